@@ -1,0 +1,6 @@
+//! implicit-goals: finds what a user wanted but never said, asks the fewest
+//! questions in expectation, and returns a policy that honours every true
+//! implicit subgoal.
+#![deny(missing_docs)]
+
+pub mod planning;

@@ -1,0 +1,246 @@
+//! Achievability of candidate sets in the robot model, memoized, with a
+//! cheap necessary pre-test on the support graph before the product model.
+
+use rustc_hash::FxHashMap;
+
+use super::input::Achievement;
+use super::mdp::Mdp;
+use super::policy_check::{check_policy, PolicyError};
+use super::product::{Product, ProductTooLarge, Solution};
+
+/// A failure inside the achievability machinery.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AchievabilityError {
+    /// A product model outgrew its budget.
+    #[error(transparent)]
+    TooLarge(#[from] ProductTooLarge),
+    /// A computed policy failed its independent check (a bug, never input).
+    #[error("internal check failed: {0}")]
+    PolicyCheck(#[from] PolicyError),
+}
+
+/// Answers "is this set of candidates achievable?" for one robot model.
+///
+/// Sets are masks over candidate indices (bit `i` is the `i`-th candidate
+/// in state order), so at most 64 candidates.
+pub struct Oracle {
+    mdp: Mdp,
+    mode: Achievement,
+    discount: f64,
+    bit_of_state: Vec<u64>,
+    /// `reaches[i]`: candidates reachable from candidate `i` in `D(robot)`.
+    reaches: Vec<u64>,
+    from_start: u64,
+    to_goal: u64,
+    cache: FxHashMap<u64, bool>,
+    product_limit: usize,
+    /// How many product models were built.
+    pub product_tests: usize,
+}
+
+impl Oracle {
+    /// Prepares the oracle: one search of `D(robot)` per candidate.
+    ///
+    /// # Complexity
+    /// O(|H| · (V + E)).
+    pub fn new(
+        mdp: &Mdp,
+        candidate_states: &[u32],
+        mode: Achievement,
+        discount: f64,
+        product_limit: usize,
+    ) -> Self {
+        assert!(candidate_states.len() <= 64, "at most 64 candidates");
+        let mut bit_of_state = vec![0u64; mdp.num_states];
+        for (i, &s) in candidate_states.iter().enumerate() {
+            bit_of_state[s as usize] = 1 << i;
+        }
+        let reach_mask = |from: u32| -> (u64, bool) {
+            let mut seen = vec![false; mdp.num_states];
+            let mut stack = vec![from];
+            seen[from as usize] = true;
+            let (mut mask, mut goal) = (0u64, false);
+            while let Some(s) = stack.pop() {
+                goal |= mdp.is_goal[s as usize];
+                for a in mdp.actions(s) {
+                    for o in mdp.outcomes(a) {
+                        let t = mdp.outcome_target[o];
+                        if !seen[t as usize] {
+                            seen[t as usize] = true;
+                            mask |= bit_of_state[t as usize];
+                            stack.push(t);
+                        }
+                    }
+                }
+            }
+            (mask, goal)
+        };
+        let (from_start, _) = reach_mask(mdp.start);
+        let mut reaches = Vec::with_capacity(candidate_states.len());
+        let mut to_goal = 0u64;
+        for (i, &s) in candidate_states.iter().enumerate() {
+            let (mask, goal) = reach_mask(s);
+            reaches.push(mask);
+            if goal {
+                to_goal |= 1 << i;
+            }
+        }
+        Oracle {
+            mdp: mdp.clone(),
+            mode,
+            discount,
+            bit_of_state,
+            reaches,
+            from_start,
+            to_goal,
+            cache: FxHashMap::default(),
+            product_limit,
+            product_tests: 0,
+        }
+    }
+
+    /// A necessary condition for achievability in either mode: some path of
+    /// `D(robot)` from the start visits every member of `set` and then a
+    /// goal. Because reachability is transitive, that holds iff every member
+    /// is reachable from the start, reaches a goal, and every two members
+    /// are ordered by reachability. O(|set|).
+    pub fn path_pretest(&self, set: u64) -> bool {
+        if set & !(self.from_start & self.to_goal) != 0 {
+            return false;
+        }
+        let mut rest = set;
+        while rest != 0 {
+            let i = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            let comparable = self.reaches[i] | (1 << i);
+            // Every other member either is reached from i or reaches i.
+            let mut others = set & !comparable;
+            while others != 0 {
+                let j = others.trailing_zeros() as usize;
+                others &= others - 1;
+                if self.reaches[j] & (1 << i) == 0 {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// Whether `set` is achievable; memoized. O(1) on a hit, else the cost
+    /// of [`Product::build`] and [`Product::achievable`].
+    pub fn achievable(&mut self, set: u64) -> Result<bool, AchievabilityError> {
+        if let Some(&known) = self.cache.get(&set) {
+            return Ok(known);
+        }
+        let result = self.path_pretest(set) && {
+            self.product_tests += 1;
+            Product::build(&self.mdp, &self.bit_of_state, set, self.product_limit)?
+                .achievable(self.mode)
+        };
+        self.cache.insert(set, result);
+        Ok(result)
+    }
+
+    /// The value and checked optimal policy of `set`, `None` if it is not
+    /// achievable.
+    pub fn solve(&self, set: u64) -> Result<Option<Solution>, AchievabilityError> {
+        if !self.path_pretest(set) {
+            return Ok(None);
+        }
+        let product = Product::build(&self.mdp, &self.bit_of_state, set, self.product_limit)?;
+        let Some(solution) = product.solve(self.mode, self.discount) else {
+            return Ok(None);
+        };
+        check_policy(
+            &self.mdp,
+            &self.bit_of_state,
+            set,
+            self.mode,
+            &solution.rules,
+        )?;
+        Ok(Some(solution))
+    }
+
+    /// The state-to-bit table the product uses.
+    pub fn bit_of_state(&self) -> &[u64] {
+        &self.bit_of_state
+    }
+}
+
+/// The maximal achievable subsets of `universe`, each once, sorted by their
+/// member indices (lexicographically). `tick` is called after each search
+/// node and may stop the search.
+///
+/// Include/exclude branching in candidate order; a node whose included set
+/// plus everything still undecided is achievable closes its branch with that
+/// one set, which it reports if no excluded candidate can be added to it.
+/// Complete: a maximal set `M` is reached by including exactly its members,
+/// and every test on that branch is a subset of `M`.
+///
+/// # Complexity
+/// Output-sensitive; at most 2^|universe| nodes, one achievability test each
+/// plus |excluded| tests per leaf, every test memoized.
+pub fn maximal_sets<E>(
+    oracle: &mut Oracle,
+    universe: u64,
+    tick: &mut dyn FnMut() -> Result<(), E>,
+) -> Result<Vec<u64>, E>
+where
+    E: From<AchievabilityError>,
+{
+    let members: Vec<u32> = (0..64).filter(|&i| universe & (1u64 << i) != 0).collect();
+    let mut found = Vec::new();
+    search(oracle, &members, 0, 0, 0, &mut found, tick)?;
+    found.sort_by_key(|&set| members_of(set));
+    Ok(found)
+}
+
+fn members_of(set: u64) -> Vec<u32> {
+    (0..64).filter(|&i| set & (1u64 << i) != 0).collect()
+}
+
+fn search<E: From<AchievabilityError>>(
+    oracle: &mut Oracle,
+    members: &[u32],
+    depth: usize,
+    included: u64,
+    excluded: u64,
+    found: &mut Vec<u64>,
+    tick: &mut dyn FnMut() -> Result<(), E>,
+) -> Result<(), E> {
+    tick()?;
+    if depth == members.len() {
+        // Only reached with an achievable `included` that the parent could
+        // not close: report it if nothing excluded fits.
+        return close(oracle, included, excluded, found).map_err(E::from);
+    }
+    let undecided: u64 = members[depth..].iter().fold(0, |m, &i| m | (1u64 << i));
+    let top = included | undecided;
+    if oracle.achievable(top)? {
+        return close(oracle, top, excluded, found).map_err(E::from);
+    }
+    let bit = 1u64 << members[depth];
+    if oracle.achievable(included | bit)? {
+        search(oracle, members, depth + 1, included | bit, excluded, found, tick)?;
+    }
+    search(oracle, members, depth + 1, included, excluded | bit, found, tick)
+}
+
+/// Reports `set` if no excluded candidate can join it.
+fn close(
+    oracle: &mut Oracle,
+    set: u64,
+    excluded: u64,
+    found: &mut Vec<u64>,
+) -> Result<(), AchievabilityError> {
+    let mut rest = excluded;
+    while rest != 0 {
+        let e = rest.trailing_zeros();
+        rest &= rest - 1;
+        if oracle.achievable(set | (1u64 << e))? {
+            return Ok(());
+        }
+    }
+    found.push(set);
+    Ok(())
+}

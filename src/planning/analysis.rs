@@ -1,0 +1,449 @@
+//! The whole pipeline for one session: candidates, `B0`, maximal sets,
+//! expected costs, and then, for any set of answers, the next query or the
+//! outcome with its checked policy.
+
+use rustc_hash::FxHashMap;
+
+use super::achievability::{maximal_sets, AchievabilityError, Oracle};
+use super::bottlenecks::{candidates, Candidate};
+use super::input::StrategyKind;
+use super::model::{pointer_join, Problem};
+use super::options::Prior;
+use super::product::{ProductTooLarge, Rule};
+use super::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
+
+/// The most candidates a session can have (sets are `u64` masks).
+pub const MAX_CANDIDATES: usize = 64;
+
+/// Budgets that keep one computation bounded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Budget {
+    /// Product states per achievability test.
+    pub product_states: usize,
+    /// Memoized knowledge states per strategy.
+    pub knowledge_states: usize,
+}
+
+impl Default for Budget {
+    fn default() -> Self {
+        Budget {
+            product_states: 20_000_000,
+            knowledge_states: 20_000_000,
+        }
+    }
+}
+
+/// The phase a computation is in (SPEC 4 `progress.phase`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// Dominators per human model.
+    Bottlenecks,
+    /// Singleton tests and the maximal-set search.
+    Achievability,
+    /// Expected costs of the strategies.
+    Strategy,
+}
+
+/// A monitor asked the computation to stop (time budget, shutdown).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct Stopped(pub String);
+
+/// Why planning failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// Stopped by the monitor.
+    #[error(transparent)]
+    Stopped(#[from] Stopped),
+    /// Too many candidates for set masks.
+    #[error("{0} candidates; at most {MAX_CANDIDATES} are supported")]
+    TooManyCandidates(usize),
+    /// A product model outgrew its budget.
+    #[error(transparent)]
+    ProductTooLarge(#[from] ProductTooLarge),
+    /// The strategy search outgrew its budget.
+    #[error(transparent)]
+    StrategyTooLarge(#[from] StrategyTooLarge),
+    /// A human model reaches no goal (validation prevents this).
+    #[error("no goal is reachable in human model {0}")]
+    HumanUnreachable(usize),
+    /// The empty set is not achievable in the robot model.
+    #[error("the robot model cannot reach a goal in this achievement mode")]
+    RobotUnachievable,
+    /// An internal consistency check failed.
+    #[error("internal check failed: {0}")]
+    Internal(String),
+}
+
+impl From<AchievabilityError> for PlanError {
+    fn from(e: AchievabilityError) -> Self {
+        match e {
+            AchievabilityError::TooLarge(t) => PlanError::ProductTooLarge(t),
+            AchievabilityError::PolicyCheck(p) => PlanError::Internal(p.to_string()),
+        }
+    }
+}
+
+/// A maximal achievable set with its value.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MaximalSet {
+    /// Mask over candidate indices.
+    pub mask: u64,
+    /// `V(s0, {})` of its product.
+    pub value: f64,
+}
+
+/// What is computed before the first answer; enough, with the problem, to
+/// continue a session without recomputation.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Analysis {
+    /// Candidate states in state order.
+    pub candidates: Vec<u32>,
+    /// Human model indices per candidate.
+    pub bottleneck_in: Vec<Vec<usize>>,
+    /// Share of distinct human models per candidate.
+    pub frequency: Vec<f64>,
+    /// `B0` as a mask over candidates.
+    pub unachievable: u64,
+    /// The maximal achievable subsets of `H \ B0`.
+    pub maximal_sets: Vec<MaximalSet>,
+    /// `Q({}, {})` of the session's strategy.
+    pub expected_cost_strategy: f64,
+    /// `Q({}, {})` of `query_all`.
+    pub expected_cost_query_all: f64,
+    /// Warnings found while analysing.
+    pub warnings: Vec<String>,
+}
+
+/// A policy for a candidate set, as state indices and action names.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PolicyFor {
+    /// The candidate set (states, in state order).
+    pub subgoals: Vec<u32>,
+    /// Its value.
+    pub value: f64,
+    /// Its rules, sorted by (state, visited).
+    pub rules: Vec<Rule>,
+}
+
+/// How a session ends.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// `K ∪ U` is achievable.
+    Achievable(PolicyFor),
+    /// `K` is not achievable.
+    Infeasible {
+        /// `K`, in state order.
+        confirmed: Vec<u32>,
+        /// A minimal unachievable subset of `K`.
+        unachievable_core: Vec<u32>,
+        /// The best policy among maximal achievable subsets of `K`.
+        best_effort: Option<PolicyFor>,
+    },
+}
+
+/// The next thing to do.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Step {
+    /// Ask about this candidate (index into the candidates).
+    Ask {
+        /// Candidate index.
+        candidate: usize,
+        /// `Q(K, N)`.
+        expected_remaining_cost: f64,
+    },
+    /// Finished.
+    Finished(Outcome),
+}
+
+/// A session's planner: the problem, its analysis and the caches that make
+/// later steps cheap.
+pub struct Planner {
+    problem: Problem,
+    analysis: Analysis,
+    oracle: Oracle,
+    queries: QueryModel,
+    solver: QuerySolver,
+    values: FxHashMap<u64, f64>,
+}
+
+impl Planner {
+    /// Runs the analysis. `monitor(phase, done, total)` sees progress and may stop it.
+    ///
+    /// # Complexity
+    /// One dominator pass per distinct human model, |H| singleton tests,
+    /// the maximal-set search, then the strategy recursions from `({}, {})`.
+    pub fn analyze(
+        problem: Problem,
+        budget: Budget,
+        monitor: &mut dyn FnMut(Phase, usize, usize) -> Result<(), Stopped>,
+    ) -> Result<Planner, PlanError> {
+        let humans = problem.humans.len();
+        monitor(Phase::Bottlenecks, 0, humans)?;
+        let mut stop: Option<Stopped> = None;
+        let found: Vec<Candidate> = candidates(&problem.humans, |done| {
+            if stop.is_none() {
+                stop = monitor(Phase::Bottlenecks, done, humans).err();
+            }
+        })
+        .map_err(PlanError::HumanUnreachable)?;
+        if let Some(stop) = stop {
+            return Err(stop.into());
+        }
+        if found.len() > MAX_CANDIDATES {
+            return Err(PlanError::TooManyCandidates(found.len()));
+        }
+        let states: Vec<u32> = found.iter().map(|c| c.state).collect();
+        let options = &problem.options;
+        let mut oracle = Oracle::new(
+            &problem.robot,
+            &states,
+            options.achievement,
+            options.discount,
+            budget.product_states,
+        );
+        if !oracle.achievable(0)? {
+            return Err(PlanError::RobotUnachievable);
+        }
+        let n = states.len();
+        let mut unachievable = 0u64;
+        for i in 0..n {
+            monitor(Phase::Achievability, i, n + 1)?;
+            if !oracle.achievable(1 << i)? {
+                unachievable |= 1 << i;
+            }
+        }
+        let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+        let mut tick = || monitor(Phase::Achievability, n, n + 1).map_err(PlanError::from);
+        let masks = maximal_sets(&mut oracle, all & !unachievable, &mut tick)?;
+        let mut maximal = Vec::with_capacity(masks.len());
+        for mask in masks {
+            let solution = oracle
+                .solve(mask)?
+                .ok_or_else(|| PlanError::Internal("a maximal set has no policy".into()))?;
+            maximal.push(MaximalSet {
+                mask,
+                value: solution.value,
+            });
+        }
+        monitor(Phase::Achievability, n + 1, n + 1)?;
+
+        let mut warnings = Vec::new();
+        for (field, entries) in [("priors", &options.priors), ("costs", &options.costs)] {
+            for (id, state, _) in entries {
+                if !states.contains(state) {
+                    warnings.push(format!(
+                        "{}: {id:?} is not a candidate; this entry is unused",
+                        pointer_join(&format!("/options/{field}"), id)
+                    ));
+                }
+            }
+        }
+        let analysis = Analysis {
+            bottleneck_in: found.iter().map(|c| c.bottleneck_in.clone()).collect(),
+            frequency: found.iter().map(|c| c.frequency).collect(),
+            candidates: states,
+            unachievable,
+            maximal_sets: maximal,
+            expected_cost_strategy: 0.0,
+            expected_cost_query_all: 0.0,
+            warnings,
+        };
+        let mut planner = Planner::restore_with(problem, analysis, oracle, budget);
+        monitor(Phase::Strategy, 0, 2)?;
+        let mut query_all = QuerySolver::new(StrategyKind::QueryAll, budget.knowledge_states);
+        let query_all_cost = planner.expected_cost_with(&mut query_all)?;
+        monitor(Phase::Strategy, 1, 2)?;
+        let strategy_cost = if planner.problem.options.strategy == StrategyKind::QueryAll {
+            planner.solver = query_all;
+            query_all_cost
+        } else {
+            let mut solver = std::mem::replace(
+                &mut planner.solver,
+                QuerySolver::new(StrategyKind::Optimal, 0),
+            );
+            let cost = planner.expected_cost_with(&mut solver);
+            planner.solver = solver;
+            cost?
+        };
+        monitor(Phase::Strategy, 2, 2)?;
+        planner.analysis.expected_cost_query_all = query_all_cost;
+        planner.analysis.expected_cost_strategy = strategy_cost;
+        Ok(planner)
+    }
+
+    /// A planner for a stored analysis: no bottleneck or achievability
+    /// search is repeated.
+    pub fn restore(problem: Problem, analysis: Analysis, budget: Budget) -> Planner {
+        let oracle = Oracle::new(
+            &problem.robot,
+            &analysis.candidates,
+            problem.options.achievement,
+            problem.options.discount,
+            budget.product_states,
+        );
+        Planner::restore_with(problem, analysis, oracle, budget)
+    }
+
+    fn restore_with(problem: Problem, analysis: Analysis, oracle: Oracle, budget: Budget) -> Self {
+        let n = analysis.candidates.len();
+        let options = &problem.options;
+        let default_prior = |i: usize| match options.prior {
+            Prior::Fixed(p) => p,
+            Prior::Frequency => analysis.frequency[i],
+        };
+        let lookup = |entries: &[(String, u32, f64)], state: u32| {
+            entries.iter().find(|(_, s, _)| *s == state).map(|e| e.2)
+        };
+        let queries = QueryModel {
+            num_candidates: n,
+            cost: (0..n)
+                .map(|i| lookup(&options.costs, analysis.candidates[i]).unwrap_or(options.cost))
+                .collect(),
+            prior: (0..n)
+                .map(|i| {
+                    lookup(&options.priors, analysis.candidates[i]).unwrap_or(default_prior(i))
+                })
+                .collect(),
+            maximal: analysis.maximal_sets.iter().map(|m| m.mask).collect(),
+        };
+        let mut values = FxHashMap::default();
+        for m in &analysis.maximal_sets {
+            values.insert(m.mask, m.value);
+        }
+        Planner {
+            solver: QuerySolver::new(options.strategy, budget.knowledge_states),
+            problem,
+            analysis,
+            oracle,
+            queries,
+            values,
+        }
+    }
+
+    fn expected_cost_with(&mut self, solver: &mut QuerySolver) -> Result<f64, PlanError> {
+        let (oracle, values) = (&self.oracle, &mut self.values);
+        let mut value_of = |set: u64| set_value(oracle, values, set);
+        solver.expected_cost(&self.queries, 0, 0, &mut value_of)
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &Problem {
+        &self.problem
+    }
+
+    /// The analysis.
+    pub fn analysis(&self) -> &Analysis {
+        &self.analysis
+    }
+
+    /// The candidate index of a state, if it is a candidate.
+    pub fn candidate_index(&self, state: u32) -> Option<usize> {
+        self.analysis.candidates.iter().position(|&s| s == state)
+    }
+
+    /// The next step after `answers` (candidate index, is a subgoal), in
+    /// any order. Finished outcomes come with checked policies.
+    pub fn step(&mut self, answers: &[(usize, bool)]) -> Result<Step, PlanError> {
+        let (mut known, mut denied) = (0u64, 0u64);
+        for &(i, yes) in answers {
+            if yes {
+                known |= 1 << i;
+            } else {
+                denied |= 1 << i;
+            }
+        }
+        let (oracle, values) = (&self.oracle, &mut self.values);
+        let mut value_of = |set: u64| set_value(oracle, values, set);
+        let decision = self
+            .solver
+            .decide(&self.queries, known, denied, &mut value_of)?;
+        Ok(match decision {
+            Decision::Ask {
+                candidate,
+                expected_cost,
+            } => Step::Ask {
+                candidate: candidate as usize,
+                expected_remaining_cost: expected_cost,
+            },
+            Decision::Achievable(set) => Step::Finished(Outcome::Achievable(self.policy_for(set)?)),
+            Decision::Infeasible => Step::Finished(self.infeasible(known)?),
+        })
+    }
+
+    fn states_of(&self, set: u64) -> Vec<u32> {
+        let candidates = &self.analysis.candidates;
+        (0..candidates.len())
+            .filter(|&i| set & (1 << i) != 0)
+            .map(|i| candidates[i])
+            .collect()
+    }
+
+    fn policy_for(&self, set: u64) -> Result<PolicyFor, PlanError> {
+        let solution = self
+            .oracle
+            .solve(set)?
+            .ok_or_else(|| PlanError::Internal("an achievable set has no policy".into()))?;
+        Ok(PolicyFor {
+            subgoals: self.states_of(set),
+            value: solution.value,
+            rules: solution.rules,
+        })
+    }
+
+    fn infeasible(&mut self, known: u64) -> Result<Outcome, PlanError> {
+        // Drop members from the last in state order while the rest stays
+        // unachievable: what is left is minimal.
+        let mut core = known;
+        for i in (0..self.analysis.candidates.len()).rev() {
+            let bit = 1u64 << i;
+            if core & bit != 0 && !self.queries.achievable(core & !bit) {
+                core &= !bit;
+            }
+        }
+        // Maximal achievable subsets of K are the maximal K ∩ M.
+        let mut subsets: Vec<u64> = self.queries.maximal.iter().map(|&m| m & known).collect();
+        subsets.sort_unstable();
+        subsets.dedup();
+        let maximal: Vec<u64> = subsets
+            .iter()
+            .copied()
+            .filter(|&s| !subsets.iter().any(|&t| t != s && s & !t == 0))
+            .collect();
+        let mut best: Option<(u64, f64)> = None;
+        let mut ordered = maximal;
+        ordered.sort_by_key(|&s| self.states_of(s));
+        for set in ordered {
+            let value = set_value(&self.oracle, &mut self.values, set)?;
+            if best.is_none_or(|(_, v)| value > v + super::strategy::TIE) {
+                best = Some((set, value));
+            }
+        }
+        let best_effort = match best {
+            Some((set, _)) => Some(self.policy_for(set)?),
+            None => None,
+        };
+        Ok(Outcome::Infeasible {
+            confirmed: self.states_of(known),
+            unachievable_core: self.states_of(core),
+            best_effort,
+        })
+    }
+}
+
+fn set_value(
+    oracle: &Oracle,
+    values: &mut FxHashMap<u64, f64>,
+    set: u64,
+) -> Result<f64, PlanError> {
+    if let Some(&v) = values.get(&set) {
+        return Ok(v);
+    }
+    let v = oracle
+        .solve(set)?
+        .ok_or_else(|| PlanError::Internal("an achievable set has no value".into()))?
+        .value;
+    values.insert(set, v);
+    Ok(v)
+}

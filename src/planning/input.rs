@@ -1,0 +1,175 @@
+//! Wire types: the JSON shapes of SPEC section 2 and the `options` object of
+//! section 4, exactly as clients send them. Nothing here is validated beyond
+//! its JSON type; [`crate::planning::model`] turns these into dense models.
+
+use std::fmt;
+
+use serde::de::{self, MapAccess, Visitor};
+use serde::{Deserialize, Deserializer};
+
+/// The body of `POST /v1/sessions`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SessionRequest {
+    /// The robot's model.
+    pub robot: ModelInput,
+    /// The possible human models, in order; `bottleneck_in` indexes them.
+    pub humans: Vec<ModelInput>,
+    /// Options; every field has a default.
+    #[serde(default)]
+    pub options: Option<OptionsInput>,
+}
+
+/// A model in either the tabular or the grid form.
+///
+/// One struct rather than an untagged enum so that a wrong field is
+/// reported where it is, not as "matches no variant".
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelInput {
+    /// Tabular: the state list (humans may omit it).
+    pub states: Option<Vec<StateInput>>,
+    /// Tabular: the start state id (humans may omit it).
+    pub start: Option<String>,
+    /// Tabular: the goal state ids (humans may omit them).
+    pub goals: Option<Vec<String>>,
+    /// Tabular: the transitions.
+    pub transitions: Option<Vec<TransitionInput>>,
+    /// Grid form.
+    pub grid: Option<GridInput>,
+}
+
+/// A state: a bare id or an object with a label and description.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum StateInput {
+    /// `"lobby"`
+    Id(String),
+    /// `{"id": "bridge", "label": "the river bridge"}`
+    Object(StateObject),
+}
+
+/// The object form of a state.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateObject {
+    /// Unique id, 1..128 characters.
+    pub id: String,
+    /// What a front end shows a person.
+    pub label: Option<String>,
+    /// Longer text for a person.
+    pub description: Option<String>,
+}
+
+/// One `(from, action)` entry with its outcome distribution.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransitionInput {
+    /// Source state id.
+    pub from: String,
+    /// Action name.
+    pub action: String,
+    /// Next state id to probability, in the order given.
+    pub outcomes: Outcomes,
+}
+
+/// An outcome map kept in its JSON order, with duplicate keys rejected
+/// (serde's maps would keep only the last one silently).
+#[derive(Debug, Clone, Default)]
+pub struct Outcomes(pub Vec<(String, f64)>);
+
+impl<'de> Deserialize<'de> for Outcomes {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct OutcomesVisitor;
+        impl<'de> Visitor<'de> for OutcomesVisitor {
+            type Value = Outcomes;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an object mapping state ids to probabilities")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Outcomes, A::Error> {
+                let mut entries: Vec<(String, f64)> = Vec::new();
+                while let Some(key) = map.next_key::<String>()? {
+                    if entries.iter().any(|(k, _)| *k == key) {
+                        return Err(de::Error::custom(format!("duplicate outcome `{key}`")));
+                    }
+                    let probability: f64 = map.next_value()?;
+                    entries.push((key, probability));
+                }
+                Ok(Outcomes(entries))
+            }
+        }
+        deserializer.deserialize_map(OutcomesVisitor)
+    }
+}
+
+/// The grid form of SPEC 2.2.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridInput {
+    /// One string per row; see [`crate::planning::grid`] for the cells.
+    pub rows: Vec<String>,
+    /// Slip probability on ordinary cells (default 0).
+    pub slip: Option<f64>,
+    /// Slip probability on puddle cells (default 0.5).
+    pub puddle_slip: Option<f64>,
+}
+
+/// The `options` object of a session request.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptionsInput {
+    /// `possible` (default) or `almost_sure`.
+    pub achievement: Option<Achievement>,
+    /// Discount in (0, 1), default 0.95.
+    pub discount: Option<f64>,
+    /// `optimal` (default) or `query_all`.
+    pub strategy: Option<StrategyKind>,
+    /// A probability in (0, 1) or `"frequency"`.
+    pub prior: Option<PriorInput>,
+    /// Per candidate id.
+    pub priors: Option<IdMap>,
+    /// Cost of a question, > 0, default 1.
+    pub cost: Option<f64>,
+    /// Per candidate id.
+    pub costs: Option<IdMap>,
+}
+
+/// A JSON object from state ids to numbers, in its JSON order.
+#[derive(Debug, Clone, Default)]
+pub struct IdMap(pub Vec<(String, f64)>);
+
+impl<'de> Deserialize<'de> for IdMap {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        Outcomes::deserialize(deserializer).map(|o| IdMap(o.0))
+    }
+}
+
+/// Which achievability notion the robot must guarantee.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Achievement {
+    /// Never reach `Bad`, reach `Good` with positive probability.
+    Possible,
+    /// Reach `Good` with probability 1.
+    AlmostSure,
+}
+
+/// How the next question is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StrategyKind {
+    /// Minimum expected cost (SPEC 3).
+    Optimal,
+    /// Every unknown candidate in state order (the paper's baseline).
+    QueryAll,
+}
+
+/// The `prior` option: a number or the word `frequency`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum PriorInput {
+    /// A fixed probability.
+    Probability(f64),
+    /// Should be `"frequency"`; anything else is rejected in validation.
+    Named(String),
+}

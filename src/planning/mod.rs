@@ -1,0 +1,25 @@
+//! The planning core: pure functions over plain data, no I/O.
+//!
+//! One file per idea of the paper "Inferring Implicit Goals Across Differing
+//! Task Models": the wire types ([`input`]), the dense model ([`mdp`]), grids
+//! ([`grid`]), validation ([`model`], [`options`]), bottlenecks
+//! ([`bottlenecks`]), the product model ([`product`]), the independent
+//! policy check ([`policy_check`]), achievability and maximal sets
+//! ([`achievability`]), the query strategy ([`strategy`]) and the pipeline
+//! that ties them together ([`analysis`]).
+
+pub mod achievability;
+pub mod analysis;
+pub mod bottlenecks;
+pub mod grid;
+pub mod input;
+pub mod mdp;
+pub mod model;
+pub mod options;
+pub mod policy_check;
+pub mod product;
+pub mod strategy;
+
+pub use analysis::{Analysis, Budget, Outcome, Phase, PlanError, Planner, Step, Stopped};
+pub use input::{Achievement, SessionRequest, StrategyKind};
+pub use model::{FieldError, Problem};

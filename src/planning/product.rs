@@ -1,0 +1,408 @@
+//! The product model of SPEC 3 for one candidate set `X`: states `(s, m)`
+//! with `m ⊆ X` the candidates visited so far, built only where it is
+//! reachable from `(s0, {})`. On it: the `Safe` greatest fixpoint, the
+//! almost-sure region (Prob1E), values by value iteration and the optimal
+//! policy.
+//!
+//! Candidate sets are bit masks over candidate indices (`u64`), and
+//! `bit_of_state[s]` is the bit of state `s` (0 for non-candidates), so
+//! entering `s'` maps `m` to `m | (bit_of_state[s'] & X)`.
+
+use rustc_hash::FxHashMap;
+
+use super::input::Achievement;
+use super::mdp::Mdp;
+
+/// Value iteration stops when no value moves by more than this; with
+/// Gauss-Seidel sweeps and `gamma <= 0.99` the error is then below 1e-10.
+pub const VALUE_TOLERANCE: f64 = 1e-13;
+/// Two action values closer than this are a tie (the first action wins).
+const ACTION_TIE: f64 = 1e-12;
+/// Safety net on value iteration sweeps.
+const MAX_SWEEPS: usize = 1_000_000;
+
+/// The product grew past its budget.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the product model exceeds {limit} states")]
+pub struct ProductTooLarge {
+    /// The budget in product states.
+    pub limit: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Inner,
+    Good,
+    Bad,
+    DeadEnd,
+}
+
+/// One rule of a policy: in base state `state` with `visited` seen, take
+/// base action `action` (an index into the robot model's action table).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Rule {
+    /// Base state.
+    pub state: u32,
+    /// Candidates visited so far (mask over candidate indices).
+    pub visited: u64,
+    /// Base action index.
+    pub action: u32,
+}
+
+/// The optimal policy for an achievable set and its value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// `V(s0, {})`.
+    pub value: f64,
+    /// One rule for every non-absorbing product state the policy reaches,
+    /// sorted by (state, visited).
+    pub rules: Vec<Rule>,
+}
+
+/// The reachable product model for one candidate set.
+pub struct Product<'a> {
+    mdp: &'a Mdp,
+    base: Vec<u32>,
+    visited: Vec<u64>,
+    kind: Vec<Kind>,
+    /// Product actions of state `p`: `act_start[p]..act_start[p + 1]`.
+    act_start: Vec<u32>,
+    /// Base action of each product action.
+    act_base: Vec<u32>,
+    /// Owner product state of each product action.
+    act_owner: Vec<u32>,
+    /// Successors of product action `a`: `succ_start[a]..succ_start[a + 1]`,
+    /// parallel to the base action's outcomes.
+    succ_start: Vec<u32>,
+    succ: Vec<u32>,
+}
+
+impl<'a> Product<'a> {
+    /// Builds the product reachable from `(s0, {})` by breadth-first search.
+    ///
+    /// # Complexity
+    /// O(P + E_P) time and memory, `P` the reachable product states (at most
+    /// `V * 2^|X|`) and `E_P` their outcomes.
+    pub fn build(
+        mdp: &'a Mdp,
+        bit_of_state: &[u64],
+        set: u64,
+        limit: usize,
+    ) -> Result<Product<'a>, ProductTooLarge> {
+        let mut product = Product {
+            mdp,
+            base: Vec::new(),
+            visited: Vec::new(),
+            kind: Vec::new(),
+            act_start: vec![0],
+            act_base: Vec::new(),
+            act_owner: Vec::new(),
+            succ_start: vec![0],
+            succ: Vec::new(),
+        };
+        let mut index: FxHashMap<(u32, u64), u32> = FxHashMap::default();
+        let start = (mdp.start, bit_of_state[mdp.start as usize] & set);
+        product.intern(start, set, &mut index);
+        let mut next = 0usize;
+        while next < product.base.len() {
+            if product.base.len() > limit {
+                return Err(ProductTooLarge { limit });
+            }
+            let (s, m) = (product.base[next], product.visited[next]);
+            if product.kind[next] == Kind::Inner {
+                for a in mdp.actions(s) {
+                    for o in mdp.outcomes(a) {
+                        let t = mdp.outcome_target[o];
+                        let key = (t, m | (bit_of_state[t as usize] & set));
+                        let q = product.intern(key, set, &mut index);
+                        product.succ.push(q);
+                    }
+                    product.act_base.push(a as u32);
+                    product.act_owner.push(next as u32);
+                    product.succ_start.push(product.succ.len() as u32);
+                }
+            }
+            product.act_start.push(product.act_base.len() as u32);
+            next += 1;
+        }
+        Ok(product)
+    }
+
+    fn intern(&mut self, key: (u32, u64), set: u64, index: &mut FxHashMap<(u32, u64), u32>) -> u32 {
+        if let Some(&q) = index.get(&key) {
+            return q;
+        }
+        let q = self.base.len() as u32;
+        let (s, m) = key;
+        let kind = if self.mdp.is_goal[s as usize] {
+            if m == set {
+                Kind::Good
+            } else {
+                Kind::Bad
+            }
+        } else if self.mdp.actions(s).is_empty() {
+            Kind::DeadEnd
+        } else {
+            Kind::Inner
+        };
+        self.base.push(s);
+        self.visited.push(m);
+        self.kind.push(kind);
+        index.insert(key, q);
+        q
+    }
+
+    /// Number of reachable product states.
+    pub fn len(&self) -> usize {
+        self.base.len()
+    }
+
+    /// Whether the product is empty (never: it holds the start).
+    pub fn is_empty(&self) -> bool {
+        self.base.is_empty()
+    }
+
+    fn actions(&self, p: usize) -> std::ops::Range<usize> {
+        self.act_start[p] as usize..self.act_start[p + 1] as usize
+    }
+
+    fn successors(&self, a: usize) -> &[u32] {
+        &self.succ[self.succ_start[a] as usize..self.succ_start[a + 1] as usize]
+    }
+
+    /// Reverse adjacency: for each product state, the product actions that
+    /// can lead to it. O(P + E_P).
+    fn predecessors(&self) -> (Vec<u32>, Vec<u32>) {
+        let mut start = vec![0u32; self.len() + 1];
+        for &q in &self.succ {
+            start[q as usize + 1] += 1;
+        }
+        for i in 0..self.len() {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut actions = vec![0u32; self.succ.len()];
+        for a in 0..self.act_base.len() {
+            for &q in self.successors(a) {
+                actions[fill[q as usize] as usize] = a as u32;
+                fill[q as usize] += 1;
+            }
+        }
+        (start, actions)
+    }
+
+    /// The actions allowed by the achievability test of `mode`: their whole
+    /// support stays in `Safe` (possible) or in the almost-sure region
+    /// (almost_sure), taken from a state of that region. Also returns the
+    /// region.
+    ///
+    /// # Complexity
+    /// `Safe` is a worklist fixpoint in O(P + E_P). Prob1E repeats a backward
+    /// search until the region is stable: O(P · (P + E_P)) worst case, a few
+    /// rounds in practice.
+    pub fn allowed_actions(&self, mode: Achievement) -> (Vec<bool>, Vec<bool>) {
+        let (pred_start, pred) = self.predecessors();
+        let preds = |q: usize| &pred[pred_start[q] as usize..pred_start[q + 1] as usize];
+        let n = self.len();
+        let mut region: Vec<bool> = self.kind.iter().map(|&k| k != Kind::Bad).collect();
+        let mut allowed = vec![true; self.act_base.len()];
+        let mut alive: Vec<u32> = (0..n).map(|p| self.actions(p).len() as u32).collect();
+        let mut queue: Vec<u32> = (0..n as u32).filter(|&p| !region[p as usize]).collect();
+        while let Some(q) = queue.pop() {
+            for &a in preds(q as usize) {
+                if std::mem::replace(&mut allowed[a as usize], false) {
+                    let p = self.act_owner[a as usize] as usize;
+                    alive[p] -= 1;
+                    if alive[p] == 0 && region[p] {
+                        region[p] = false;
+                        queue.push(p as u32);
+                    }
+                }
+            }
+        }
+        if mode == Achievement::AlmostSure {
+            self.refine_almost_sure(&mut region, &mut allowed, preds);
+        }
+        for (a, ok) in allowed.iter_mut().enumerate() {
+            *ok = *ok && region[self.act_owner[a] as usize];
+        }
+        (region, allowed)
+    }
+
+    /// Shrinks `Safe` to the states that reach `Good` with probability 1 by
+    /// actions staying in the region (the Prob1E greatest fixpoint).
+    fn refine_almost_sure<'p>(
+        &self,
+        region: &mut [bool],
+        allowed: &mut [bool],
+        preds: impl Fn(usize) -> &'p [u32],
+    ) {
+        let n = self.len();
+        let mut reach = vec![false; n];
+        let mut queue = Vec::new();
+        loop {
+            reach.iter_mut().for_each(|r| *r = false);
+            for p in 0..n {
+                if self.kind[p] == Kind::Good && region[p] {
+                    reach[p] = true;
+                    queue.push(p as u32);
+                }
+            }
+            while let Some(q) = queue.pop() {
+                for &a in preds(q as usize) {
+                    let p = self.act_owner[a as usize] as usize;
+                    if allowed[a as usize] && region[p] && !reach[p] {
+                        reach[p] = true;
+                        queue.push(p as u32);
+                    }
+                }
+            }
+            let mut changed = false;
+            for q in 0..n {
+                if region[q] && !reach[q] {
+                    region[q] = false;
+                    changed = true;
+                    for &a in preds(q) {
+                        allowed[a as usize] = false;
+                    }
+                }
+            }
+            if !changed {
+                return;
+            }
+        }
+    }
+
+    /// Whether the set is achievable in `mode`. See [`Self::allowed_actions`].
+    pub fn achievable(&self, mode: Achievement) -> bool {
+        let (region, allowed) = self.allowed_actions(mode);
+        if !region[0] {
+            return false;
+        }
+        match mode {
+            Achievement::AlmostSure => true,
+            Achievement::Possible => self.reaches_good(&allowed),
+        }
+    }
+
+    /// Forward search from the start along allowed actions. O(P + E_P).
+    fn reachable_order(&self, allowed: &[bool]) -> Vec<u32> {
+        let mut seen = vec![false; self.len()];
+        let mut order = vec![0u32];
+        seen[0] = true;
+        let mut next = 0;
+        while next < order.len() {
+            let p = order[next] as usize;
+            next += 1;
+            for a in self.actions(p) {
+                if !allowed[a] {
+                    continue;
+                }
+                for &q in self.successors(a) {
+                    if !seen[q as usize] {
+                        seen[q as usize] = true;
+                        order.push(q);
+                    }
+                }
+            }
+        }
+        order
+    }
+
+    fn reaches_good(&self, allowed: &[bool]) -> bool {
+        self.reachable_order(allowed)
+            .iter()
+            .any(|&p| self.kind[p as usize] == Kind::Good)
+    }
+
+    fn action_value(&self, a: usize, values: &[f64], discount: f64) -> f64 {
+        let base = self.act_base[a] as usize;
+        let probs = &self.mdp.outcome_prob[self.mdp.outcomes(base)];
+        let expected: f64 = self
+            .successors(a)
+            .iter()
+            .zip(probs)
+            .map(|(&q, &p)| p * values[q as usize])
+            .sum();
+        discount * expected
+    }
+
+    /// The value and optimal policy of an achievable set, `None` if the set
+    /// is not achievable in `mode`.
+    ///
+    /// # Complexity
+    /// Gauss-Seidel value iteration over the allowed sub-model in reverse
+    /// breadth-first order: O(sweeps · E_P), where sweeps is 1 on acyclic
+    /// parts and at most log(tolerance)/log(gamma) elsewhere.
+    pub fn solve(&self, mode: Achievement, discount: f64) -> Option<Solution> {
+        let (region, allowed) = self.allowed_actions(mode);
+        if !region[0] || (mode == Achievement::Possible && !self.reaches_good(&allowed)) {
+            return None;
+        }
+        let order = self.reachable_order(&allowed);
+        let mut values = vec![0.0f64; self.len()];
+        for &p in &order {
+            if self.kind[p as usize] == Kind::Good {
+                values[p as usize] = 1.0;
+            }
+        }
+        for _ in 0..MAX_SWEEPS {
+            let mut delta = 0.0f64;
+            for &p in order.iter().rev() {
+                let p = p as usize;
+                if self.kind[p] != Kind::Inner {
+                    continue;
+                }
+                let best = self
+                    .actions(p)
+                    .filter(|&a| allowed[a])
+                    .map(|a| self.action_value(a, &values, discount))
+                    .fold(0.0f64, f64::max);
+                delta = delta.max((best - values[p]).abs());
+                values[p] = best;
+            }
+            if delta <= VALUE_TOLERANCE {
+                break;
+            }
+        }
+        Some(Solution {
+            value: values[0],
+            rules: self.greedy_policy(&allowed, &values, discount),
+        })
+    }
+
+    /// The greedy policy on `values`, ties to the first action, listed for
+    /// every non-absorbing state it reaches.
+    fn greedy_policy(&self, allowed: &[bool], values: &[f64], discount: f64) -> Vec<Rule> {
+        let mut seen = vec![false; self.len()];
+        let mut stack = vec![0u32];
+        seen[0] = true;
+        let mut rules = Vec::new();
+        while let Some(p) = stack.pop() {
+            let p = p as usize;
+            if self.kind[p] != Kind::Inner {
+                continue;
+            }
+            let mut best: Option<(usize, f64)> = None;
+            for a in self.actions(p).filter(|&a| allowed[a]) {
+                let v = self.action_value(a, values, discount);
+                if best.is_none_or(|(_, b)| v > b + ACTION_TIE) {
+                    best = Some((a, v));
+                }
+            }
+            let (a, _) = best.expect("every reachable state of the allowed model has an action");
+            rules.push(Rule {
+                state: self.base[p],
+                visited: self.visited[p],
+                action: self.act_base[a],
+            });
+            for &q in self.successors(a) {
+                if !std::mem::replace(&mut seen[q as usize], true) {
+                    stack.push(q);
+                }
+            }
+        }
+        rules.sort_unstable();
+        rules
+    }
+}
