@@ -3,4 +3,7 @@
 //! implicit subgoal.
 #![deny(missing_docs)]
 
+pub mod cli;
 pub mod planning;
+pub mod request;
+pub mod session;

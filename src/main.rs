@@ -1,1 +1,89 @@
-fn main() {}
+//! The `implicit-goals` binary: boots the service or runs a CLI command.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use implicit_goals::cli;
+
+#[derive(Parser)]
+#[command(
+    name = "implicit-goals",
+    version,
+    about,
+    args_conflicts_with_subcommands = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Computes everything before the first answer and prints the session body.
+    Analyze {
+        /// The robot's model (JSON).
+        robot: PathBuf,
+        /// A JSON array of human models.
+        humans: PathBuf,
+        /// The `options` object of the API (JSON).
+        #[arg(long)]
+        options: Option<PathBuf>,
+    },
+    /// Asks until finished and prints the finished session body with `queries`.
+    Solve {
+        /// The robot's model (JSON).
+        robot: PathBuf,
+        /// A JSON array of human models.
+        humans: PathBuf,
+        /// The `options` object of the API (JSON).
+        #[arg(long)]
+        options: Option<PathBuf>,
+        /// Answer as a user whose true implicit subgoals are these ids.
+        #[arg(long, value_name = "ID,ID,...")]
+        subgoals: Option<String>,
+    },
+}
+
+fn print(result: Result<serde_json::Value, cli::CliError>) -> ExitCode {
+    match result {
+        Ok(value) => {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&value).expect("a JSON value serializes")
+            );
+            ExitCode::SUCCESS
+        }
+        Err(error) => {
+            eprintln!("error: {error}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let args = Cli::parse();
+    match args.command {
+        Some(Command::Analyze {
+            robot,
+            humans,
+            options,
+        }) => print(cli::analyze(&robot, &humans, options.as_deref())),
+        Some(Command::Solve {
+            robot,
+            humans,
+            options,
+            subgoals,
+        }) => print(cli::solve(
+            &robot,
+            &humans,
+            options.as_deref(),
+            subgoals.as_deref(),
+        )),
+        None => {
+            eprintln!("the server is not built yet");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -221,9 +221,25 @@ fn search<E: From<AchievabilityError>>(
     }
     let bit = 1u64 << members[depth];
     if oracle.achievable(included | bit)? {
-        search(oracle, members, depth + 1, included | bit, excluded, found, tick)?;
+        search(
+            oracle,
+            members,
+            depth + 1,
+            included | bit,
+            excluded,
+            found,
+            tick,
+        )?;
     }
-    search(oracle, members, depth + 1, included, excluded | bit, found, tick)
+    search(
+        oracle,
+        members,
+        depth + 1,
+        included,
+        excluded | bit,
+        found,
+        tick,
+    )
 }
 
 /// Reports `set` if no excluded candidate can join it.

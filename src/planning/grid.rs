@@ -318,9 +318,17 @@ mod tests {
         };
         assert!(parse(&[]).is_err());
         assert!(parse(&["S.", "G"]).unwrap_err()[0].row == Some(1));
-        assert!(parse(&["..", ".G"]).unwrap_err()[0].message.contains("no start"));
-        assert!(parse(&["SS", ".G"]).unwrap_err()[0].message.contains("2 start"));
-        assert!(parse(&["S.", ".."]).unwrap_err()[0].message.contains("no goal"));
-        assert!(parse(&["Sx", ".G"]).unwrap_err()[0].message.contains("unknown cell"));
+        assert!(parse(&["..", ".G"]).unwrap_err()[0]
+            .message
+            .contains("no start"));
+        assert!(parse(&["SS", ".G"]).unwrap_err()[0]
+            .message
+            .contains("2 start"));
+        assert!(parse(&["S.", ".."]).unwrap_err()[0]
+            .message
+            .contains("no goal"));
+        assert!(parse(&["Sx", ".G"]).unwrap_err()[0]
+            .message
+            .contains("unknown cell"));
     }
 }

@@ -145,7 +145,9 @@ impl MdpBuilder {
 
     /// Closes the current state and moves to the next one.
     pub fn end_state(&mut self) {
-        self.mdp.action_start.push(self.mdp.action_name.len() as u32);
+        self.mdp
+            .action_start
+            .push(self.mdp.action_name.len() as u32);
     }
 
     /// The finished model. Every state must have been closed.

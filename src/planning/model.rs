@@ -6,9 +6,11 @@
 use std::collections::HashMap;
 
 use super::grid::Grid;
+use super::input::Achievement;
 use super::input::{ModelInput, Outcomes, SessionRequest, StateInput, TransitionInput};
 use super::mdp::{Mdp, MdpBuilder};
 use super::options::{resolve_options, Options};
+use super::product::Product;
 
 /// Tolerance on the sum of an outcome distribution.
 pub const PROBABILITY_SUM_TOLERANCE: f64 = 1e-6;
@@ -87,7 +89,10 @@ impl Problem {
             None => return Err(errors),
         };
         if request.humans.is_empty() {
-            errors.push(FieldError::new("/humans", "at least one human model is needed"));
+            errors.push(FieldError::new(
+                "/humans",
+                "at least one human model is needed",
+            ));
         }
         let mut humans = Vec::with_capacity(request.humans.len());
         for (i, human) in request.humans.iter().enumerate() {
@@ -112,12 +117,21 @@ impl Problem {
         if !errors.is_empty() {
             return Err(errors);
         }
+        let options = options.expect("options resolve when there are no errors");
+        if options.achievement == Achievement::AlmostSure && !almost_surely_reaches_goal(&robot.mdp)
+        {
+            return Err(vec![FieldError::new(
+                "/robot",
+                "no policy of the robot model reaches a goal with probability 1 \
+                 (achievement `almost_sure`)",
+            )]);
+        }
         Ok(Problem {
             states: robot.states,
             index: robot.index,
             robot: robot.mdp,
             humans,
-            options: options.expect("options resolve when there are no errors"),
+            options,
             warnings,
         })
     }
@@ -126,6 +140,15 @@ impl Problem {
     pub fn num_states(&self) -> usize {
         self.states.len()
     }
+}
+
+/// Whether the empty subgoal set is achievable almost surely. O(V + E) per
+/// Prob1E round.
+fn almost_surely_reaches_goal(mdp: &Mdp) -> bool {
+    let no_candidates = vec![0u64; mdp.num_states];
+    Product::build(mdp, &no_candidates, 0, usize::MAX)
+        .map(|product| product.achievable(Achievement::AlmostSure))
+        .unwrap_or(false)
 }
 
 /// The robot model with the state space it defines.
@@ -177,14 +200,20 @@ fn parse_robot(
     let (states, index) = parse_states(state_inputs, "/robot/states", errors)?;
     let start = match &input.start {
         None => {
-            errors.push(FieldError::new("/robot/start", "the robot model needs a `start`"));
+            errors.push(FieldError::new(
+                "/robot/start",
+                "the robot model needs a `start`",
+            ));
             None
         }
         Some(id) => lookup(&index, id, "/robot/start", errors),
     };
     let goals = match &input.goals {
         None => {
-            errors.push(FieldError::new("/robot/goals", "the robot model needs `goals`"));
+            errors.push(FieldError::new(
+                "/robot/goals",
+                "the robot model needs `goals`",
+            ));
             None
         }
         Some(goals) => parse_goals(goals, &index, "/robot/goals", errors),

@@ -72,9 +72,10 @@ pub fn check_policy(
         if mdp.actions(s).is_empty() {
             continue;
         }
-        let &action = table
-            .get(&(s, m))
-            .ok_or(PolicyError::MissingRule { state: s, visited: m })?;
+        let &action = table.get(&(s, m)).ok_or(PolicyError::MissingRule {
+            state: s,
+            visited: m,
+        })?;
         if !mdp.actions(s).contains(&(action as usize)) {
             return Err(PolicyError::ForeignAction { state: s });
         }

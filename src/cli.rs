@@ -1,0 +1,196 @@
+//! `implicit-goals analyze` and `implicit-goals solve`: the pipeline in one
+//! process, without a server.
+
+use std::collections::HashSet;
+use std::io::{BufRead, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use serde_json::{json, Value};
+
+use crate::planning::{Budget, Planner, Step};
+use crate::request::{parse_session_request, RequestError};
+use crate::session::{now_rfc3339, results_view, step_view, Answer, SessionBody, Status};
+
+/// A CLI failure, printed to stderr with exit code 2.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A file is not JSON.
+    #[error("{path} is not JSON: {source}")]
+    NotJson {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: serde_json::Error,
+    },
+    /// The request is invalid.
+    #[error("invalid input:\n{0}")]
+    Invalid(String),
+    /// The computation failed.
+    #[error("planning failed: {0}")]
+    Plan(#[from] crate::planning::PlanError),
+    /// Questions need a person or `--subgoals`.
+    #[error("standard input is not a terminal: pass --subgoals to answer for the user")]
+    NoTerminal,
+    /// Terminal I/O failed.
+    #[error("terminal: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+fn read_json(path: &Path) -> Result<Value, CliError> {
+    let text = std::fs::read(path).map_err(|source| CliError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    serde_json::from_slice(&text).map_err(|source| CliError::NotJson {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Reads the three files into a planner, validated exactly as the API does
+/// (pointers are relative to the API body: `/robot/...`, `/humans/2/...`).
+fn load(robot: &Path, humans: &Path, options: Option<&Path>) -> Result<Planner, CliError> {
+    let mut body = json!({"robot": read_json(robot)?, "humans": read_json(humans)?});
+    if let Some(options) = options {
+        body["options"] = read_json(options)?;
+    }
+    let bytes = serde_json::to_vec(&body).expect("a JSON value serializes");
+    let (_, problem) = parse_session_request(&bytes).map_err(|e| match e {
+        RequestError::Syntax(message) => CliError::Invalid(message),
+        RequestError::Invalid(errors) => CliError::Invalid(
+            errors
+                .iter()
+                .map(|e| format!("  {}: {}", e.pointer, e.message))
+                .collect::<Vec<_>>()
+                .join("\n"),
+        ),
+    })?;
+    Ok(Planner::analyze(
+        problem,
+        Budget::default(),
+        &mut |_, _, _| Ok(()),
+    )?)
+}
+
+fn body(planner: &Planner, answers: &[Answer], step: &Step) -> SessionBody {
+    let results = results_view(planner);
+    let step = step_view(planner, step, answers.len());
+    let problem = planner.problem();
+    let mut warnings = problem.warnings.clone();
+    warnings.extend(planner.analysis().warnings.iter().cloned());
+    SessionBody {
+        id: uuid::Uuid::new_v4().to_string(),
+        status: if step.outcome.is_some() {
+            Status::Finished
+        } else {
+            Status::AwaitingAnswer
+        },
+        created_at: now_rfc3339(),
+        progress: None,
+        options: serde_json::to_value(&problem.options).expect("options serialize"),
+        candidates: Some(results.candidates),
+        unachievable: Some(results.unachievable),
+        maximal_sets: Some(results.maximal_sets),
+        expected_cost: Some(results.expected_cost),
+        answers: answers.to_vec(),
+        next_query: step.next_query,
+        outcome: step.outcome,
+        failure: None,
+        warnings,
+    }
+}
+
+/// `analyze`: the session body before the first answer.
+pub fn analyze(robot: &Path, humans: &Path, options: Option<&Path>) -> Result<Value, CliError> {
+    let mut planner = load(robot, humans, options)?;
+    let step = planner.step(&[])?;
+    Ok(serde_json::to_value(body(&planner, &[], &step)).expect("the body serializes"))
+}
+
+/// `solve`: asks until finished, answering for `subgoals` when given and
+/// otherwise asking a person on the terminal.
+pub fn solve(
+    robot: &Path,
+    humans: &Path,
+    options: Option<&Path>,
+    subgoals: Option<&str>,
+) -> Result<Value, CliError> {
+    let mut planner = load(robot, humans, options)?;
+    let truth: Option<HashSet<String>> = subgoals.map(|s| {
+        s.split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(str::to_owned)
+            .collect()
+    });
+    if let Some(truth) = &truth {
+        if let Some(unknown) = truth
+            .iter()
+            .find(|id| !planner.problem().index.contains_key(*id))
+        {
+            return Err(CliError::Invalid(format!(
+                "  --subgoals: unknown state {unknown:?}"
+            )));
+        }
+    } else if !std::io::stdin().is_terminal() {
+        return Err(CliError::NoTerminal);
+    }
+    let mut answers: Vec<(usize, bool)> = Vec::new();
+    let mut answer_views = Vec::new();
+    let mut queries = Vec::new();
+    loop {
+        let step = planner.step(&answers)?;
+        let Step::Ask { candidate, .. } = step else {
+            let mut value = serde_json::to_value(body(&planner, &answer_views, &step))
+                .expect("the body serializes");
+            value["queries"] = json!(queries);
+            return Ok(value);
+        };
+        let state = planner.analysis().candidates[candidate] as usize;
+        let info = planner.problem().states[state].clone();
+        let yes = match &truth {
+            Some(truth) => truth.contains(&info.id),
+            None => ask_person(
+                info.display_label(),
+                &info.id,
+                &planner.analysis().bottleneck_in[candidate],
+            )?,
+        };
+        queries.push(info.id.clone());
+        answers.push((candidate, yes));
+        answer_views.push(Answer {
+            state: info.id,
+            is_subgoal: yes,
+        });
+    }
+}
+
+fn ask_person(label: &str, id: &str, models: &[usize]) -> Result<bool, CliError> {
+    let stdin = std::io::stdin();
+    let mut stderr = std::io::stderr();
+    loop {
+        write!(
+            stderr,
+            "Should the route pass through {label} ({id})? In your picture of the world it \
+             is unavoidable (a bottleneck in human models {models:?}). [y/n] "
+        )?;
+        stderr.flush()?;
+        let mut line = String::new();
+        if stdin.lock().read_line(&mut line)? == 0 {
+            return Err(CliError::NoTerminal);
+        }
+        match line.trim().to_ascii_lowercase().as_str() {
+            "y" | "yes" => return Ok(true),
+            "n" | "no" => return Ok(false),
+            _ => writeln!(stderr, "Please answer y or n.")?,
+        }
+    }
+}

@@ -1,0 +1,105 @@
+//! Reading a session request from JSON bytes, with errors that point at the
+//! offending field (RFC 6901) rather than at a line and column.
+
+use serde::de::DeserializeOwned;
+
+use crate::planning::model::pointer_join;
+use crate::planning::{FieldError, Problem, SessionRequest};
+
+/// Why a body is not a valid request.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RequestError {
+    /// Not JSON at all (HTTP 400).
+    Syntax(String),
+    /// JSON of the wrong shape, or a model that fails validation (HTTP 422).
+    Invalid(Vec<FieldError>),
+}
+
+/// Deserializes `bytes` as `T`, mapping a shape error to the pointer of the
+/// field where it happened.
+pub fn from_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, RequestError> {
+    let mut deserializer = serde_json::Deserializer::from_slice(bytes);
+    let result: Result<T, _> = serde_path_to_error::deserialize(&mut deserializer);
+    let value = result.map_err(|e| {
+        let pointer = path_to_pointer(e.path());
+        let inner = e.into_inner();
+        if inner.is_data() {
+            RequestError::Invalid(vec![FieldError::new(pointer, strip_position(&inner))])
+        } else {
+            RequestError::Syntax(inner.to_string())
+        }
+    })?;
+    deserializer
+        .end()
+        .map_err(|e| RequestError::Syntax(e.to_string()))?;
+    Ok(value)
+}
+
+/// Parses and validates a whole session request.
+pub fn parse_session_request(bytes: &[u8]) -> Result<(SessionRequest, Problem), RequestError> {
+    let request: SessionRequest = from_json(bytes)?;
+    let problem = Problem::from_request(&request).map_err(RequestError::Invalid)?;
+    Ok((request, problem))
+}
+
+fn path_to_pointer(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut pointer = String::new();
+    for segment in path.iter() {
+        pointer = match segment {
+            Segment::Seq { index } => pointer_join(&pointer, index),
+            Segment::Map { key } => pointer_join(&pointer, key),
+            Segment::Enum { variant } => pointer_join(&pointer, variant),
+            Segment::Unknown => pointer,
+        };
+    }
+    pointer
+}
+
+/// serde_json appends " at line L column C"; the pointer says where.
+fn strip_position(error: &serde_json::Error) -> String {
+    let text = error.to_string();
+    match text.rfind(" at line ") {
+        Some(at) => text[..at].to_owned(),
+        None => text,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shape_errors_point_at_the_field() {
+        let body = br#"{"robot": {"states": ["a"], "start": 3}, "humans": []}"#;
+        match from_json::<SessionRequest>(body) {
+            Err(RequestError::Invalid(errors)) => assert_eq!(errors[0].pointer, "/robot/start"),
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+
+    #[test]
+    fn unknown_fields_point_at_the_field() {
+        let body =
+            br#"{"robot": {"grid": {"rows": ["SG"]}}, "humans": [], "options": {"colour": 1}}"#;
+        match from_json::<SessionRequest>(body) {
+            Err(RequestError::Invalid(errors)) => {
+                assert!(errors[0].pointer.starts_with("/options"), "{errors:?}");
+                assert!(errors[0].message.contains("colour"));
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+
+    #[test]
+    fn syntax_errors_are_not_field_errors() {
+        assert!(matches!(
+            from_json::<SessionRequest>(b"{\"robot\": "),
+            Err(RequestError::Syntax(_))
+        ));
+        assert!(matches!(
+            from_json::<SessionRequest>(b"{} trailing"),
+            Err(RequestError::Syntax(_))
+        ));
+    }
+}

@@ -1,0 +1,349 @@
+//! The session body of SPEC 4 and the pieces it is made of, rendered from
+//! the planning core's results. Shared by the HTTP service and the CLI.
+
+use serde::{Deserialize, Serialize};
+
+use crate::planning::analysis::{Outcome, PolicyFor};
+use crate::planning::{Phase, Planner, Problem, Step};
+
+/// Where a session is in its life.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Stored, waiting for a worker.
+    Queued,
+    /// A worker is computing it.
+    Computing,
+    /// A question is waiting for its answer.
+    AwaitingAnswer,
+    /// An outcome is known.
+    Finished,
+    /// The computation failed; see `failure`.
+    Failed,
+}
+
+impl Status {
+    /// The stored name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Queued => "queued",
+            Status::Computing => "computing",
+            Status::AwaitingAnswer => "awaiting_answer",
+            Status::Finished => "finished",
+            Status::Failed => "failed",
+        }
+    }
+
+    /// Parses a stored name.
+    pub fn parse(name: &str) -> Option<Status> {
+        Some(match name {
+            "queued" => Status::Queued,
+            "computing" => Status::Computing,
+            "awaiting_answer" => Status::AwaitingAnswer,
+            "finished" => Status::Finished,
+            "failed" => Status::Failed,
+            _ => return None,
+        })
+    }
+}
+
+/// `progress`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Current phase.
+    pub phase: Phase,
+    /// Steps done in it.
+    pub done: usize,
+    /// Steps in it.
+    pub total: usize,
+}
+
+/// One entry of `candidates`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CandidateView {
+    /// State id.
+    pub state: String,
+    /// What to show a person.
+    pub label: String,
+    /// Human models in which it is a bottleneck.
+    pub bottleneck_in: Vec<usize>,
+}
+
+/// One entry of `maximal_sets`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MaximalSetView {
+    /// Member ids in state order.
+    pub states: Vec<String>,
+    /// Its value.
+    pub value: f64,
+}
+
+/// `expected_cost`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ExpectedCost {
+    /// `Q({}, {})` of the session's strategy.
+    pub strategy: f64,
+    /// `Q({}, {})` of `query_all`.
+    pub query_all: f64,
+}
+
+/// What is known once the computation is done, before any answer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResultsView {
+    /// `candidates`.
+    pub candidates: Vec<CandidateView>,
+    /// `unachievable` (B0) ids.
+    pub unachievable: Vec<String>,
+    /// `maximal_sets`.
+    pub maximal_sets: Vec<MaximalSetView>,
+    /// `expected_cost`.
+    pub expected_cost: ExpectedCost,
+}
+
+/// One entry of `answers`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Answer {
+    /// Candidate id.
+    pub state: String,
+    /// The user's answer.
+    pub is_subgoal: bool,
+}
+
+/// `next_query`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NextQuery {
+    /// Candidate id.
+    pub state: String,
+    /// What to show a person.
+    pub label: String,
+    /// Human models in which it is a bottleneck.
+    pub bottleneck_in: Vec<usize>,
+    /// `Q(K, N)` under the session's strategy.
+    pub expected_remaining_cost: f64,
+    /// Answers so far.
+    pub asked_so_far: usize,
+}
+
+/// One policy rule.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RuleView {
+    /// State id.
+    pub state: String,
+    /// Subgoals visited so far, in state order.
+    pub visited: Vec<String>,
+    /// Action name.
+    pub action: String,
+}
+
+/// A policy.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PolicyView {
+    /// Every non-absorbing product state the policy reaches.
+    pub rules: Vec<RuleView>,
+}
+
+/// A policy with the set it honours.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanView {
+    /// The subgoals it visits, in state order.
+    pub subgoals: Vec<String>,
+    /// Its value.
+    pub value: f64,
+    /// The policy.
+    pub policy: PolicyView,
+}
+
+/// `outcome`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum OutcomeView {
+    /// A policy honours every true implicit subgoal.
+    Achievable {
+        /// `K ∪ U`.
+        subgoals: Vec<String>,
+        /// Its value.
+        value: f64,
+        /// Its policy.
+        policy: PolicyView,
+    },
+    /// No policy honours what the user confirmed.
+    Infeasible {
+        /// `K`.
+        confirmed: Vec<String>,
+        /// A minimal unachievable subset of `K`.
+        unachievable_core: Vec<String>,
+        /// Best effort among maximal achievable subsets of `K`.
+        best_effort: Option<PlanView>,
+    },
+}
+
+/// The session's next query or outcome.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepView {
+    /// Set while a question is open.
+    pub next_query: Option<NextQuery>,
+    /// Set once finished.
+    pub outcome: Option<OutcomeView>,
+}
+
+/// The session body, every field always present.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionBody {
+    /// Session id.
+    pub id: String,
+    /// Status.
+    pub status: Status,
+    /// RFC 3339.
+    pub created_at: String,
+    /// Progress of the computation.
+    pub progress: Option<Progress>,
+    /// Resolved options.
+    pub options: serde_json::Value,
+    /// `candidates`.
+    pub candidates: Option<Vec<CandidateView>>,
+    /// `unachievable`.
+    pub unachievable: Option<Vec<String>>,
+    /// `maximal_sets`.
+    pub maximal_sets: Option<Vec<MaximalSetView>>,
+    /// `expected_cost`.
+    pub expected_cost: Option<ExpectedCost>,
+    /// Answers in the order received.
+    pub answers: Vec<Answer>,
+    /// The open question.
+    pub next_query: Option<NextQuery>,
+    /// The outcome.
+    pub outcome: Option<OutcomeView>,
+    /// Why the computation failed.
+    pub failure: Option<String>,
+    /// Validation and analysis warnings.
+    pub warnings: Vec<String>,
+}
+
+/// Renders the analysis part of the body.
+pub fn results_view(planner: &Planner) -> ResultsView {
+    let problem = planner.problem();
+    let analysis = planner.analysis();
+    let candidates = analysis
+        .candidates
+        .iter()
+        .zip(&analysis.bottleneck_in)
+        .map(|(&s, models)| CandidateView {
+            state: problem.states[s as usize].id.clone(),
+            label: problem.states[s as usize].display_label().to_owned(),
+            bottleneck_in: models.clone(),
+        })
+        .collect();
+    let ids_of = |mask: u64| -> Vec<String> {
+        analysis
+            .candidates
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| mask & (1u64 << i) != 0)
+            .map(|(_, &s)| problem.states[s as usize].id.clone())
+            .collect()
+    };
+    ResultsView {
+        candidates,
+        unachievable: ids_of(analysis.unachievable),
+        maximal_sets: analysis
+            .maximal_sets
+            .iter()
+            .map(|m| MaximalSetView {
+                states: ids_of(m.mask),
+                value: m.value,
+            })
+            .collect(),
+        expected_cost: ExpectedCost {
+            strategy: analysis.expected_cost_strategy,
+            query_all: analysis.expected_cost_query_all,
+        },
+    }
+}
+
+/// Renders a step after `asked_so_far` answers.
+pub fn step_view(planner: &Planner, step: &Step, asked_so_far: usize) -> StepView {
+    let problem = planner.problem();
+    match step {
+        Step::Ask {
+            candidate,
+            expected_remaining_cost,
+        } => {
+            let state = planner.analysis().candidates[*candidate] as usize;
+            StepView {
+                next_query: Some(NextQuery {
+                    state: problem.states[state].id.clone(),
+                    label: problem.states[state].display_label().to_owned(),
+                    bottleneck_in: planner.analysis().bottleneck_in[*candidate].clone(),
+                    expected_remaining_cost: *expected_remaining_cost,
+                    asked_so_far,
+                }),
+                outcome: None,
+            }
+        }
+        Step::Finished(outcome) => StepView {
+            next_query: None,
+            outcome: Some(outcome_view(planner, outcome)),
+        },
+    }
+}
+
+fn ids(problem: &Problem, states: &[u32]) -> Vec<String> {
+    states
+        .iter()
+        .map(|&s| problem.states[s as usize].id.clone())
+        .collect()
+}
+
+fn plan_view(planner: &Planner, plan: &PolicyFor) -> PlanView {
+    let problem = planner.problem();
+    let candidates = &planner.analysis().candidates;
+    let rules = plan
+        .rules
+        .iter()
+        .map(|rule| RuleView {
+            state: problem.states[rule.state as usize].id.clone(),
+            visited: candidates
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| rule.visited & (1u64 << i) != 0)
+                .map(|(_, &s)| problem.states[s as usize].id.clone())
+                .collect(),
+            action: problem.robot.action_label(rule.action as usize).to_owned(),
+        })
+        .collect();
+    PlanView {
+        subgoals: ids(problem, &plan.subgoals),
+        value: plan.value,
+        policy: PolicyView { rules },
+    }
+}
+
+fn outcome_view(planner: &Planner, outcome: &Outcome) -> OutcomeView {
+    let problem = planner.problem();
+    match outcome {
+        Outcome::Achievable(plan) => {
+            let plan = plan_view(planner, plan);
+            OutcomeView::Achievable {
+                subgoals: plan.subgoals,
+                value: plan.value,
+                policy: plan.policy,
+            }
+        }
+        Outcome::Infeasible {
+            confirmed,
+            unachievable_core,
+            best_effort,
+        } => OutcomeView::Infeasible {
+            confirmed: ids(problem, confirmed),
+            unachievable_core: ids(problem, unachievable_core),
+            best_effort: best_effort.as_ref().map(|p| plan_view(planner, p)),
+        },
+    }
+}
+
+/// The current RFC 3339 time, UTC.
+pub fn now_rfc3339() -> String {
+    time::OffsetDateTime::now_utc()
+        .format(&time::format_description::well_known::Rfc3339)
+        .expect("RFC 3339 formatting of the current time")
+}

@@ -1,0 +1,308 @@
+//! Slow, obviously-correct reference implementations, written from the
+//! definitions in SPEC 3 and sharing no code with the crate.
+
+use std::collections::{HashMap, HashSet, VecDeque};
+
+/// A tiny goal MDP: `actions[s]` lists actions, each a list of (target, probability).
+#[derive(Debug, Clone)]
+pub struct Tiny {
+    pub n: usize,
+    pub start: usize,
+    pub goal: Vec<bool>,
+    pub actions: Vec<Vec<Vec<(usize, f64)>>>,
+}
+
+impl Tiny {
+    fn edges(&self, s: usize) -> impl Iterator<Item = usize> + '_ {
+        let absorbing = self.goal[s];
+        self.actions[s]
+            .iter()
+            .filter(move |_| !absorbing)
+            .flat_map(|a| a.iter().map(|&(t, _)| t))
+    }
+
+    /// Goal reachable from the start while never entering `avoid`.
+    pub fn goal_reachable_avoiding(&self, avoid: Option<usize>) -> bool {
+        if Some(self.start) == avoid {
+            return false;
+        }
+        let mut seen = vec![false; self.n];
+        let mut stack = vec![self.start];
+        seen[self.start] = true;
+        while let Some(s) = stack.pop() {
+            if self.goal[s] {
+                return true;
+            }
+            for t in self.edges(s) {
+                if Some(t) != avoid && !seen[t] {
+                    seen[t] = true;
+                    stack.push(t);
+                }
+            }
+        }
+        false
+    }
+
+    /// Bottlenecks by definition: removing `s` disconnects the start from every goal.
+    pub fn bottlenecks(&self) -> Vec<usize> {
+        (0..self.n)
+            .filter(|&s| !self.goal_reachable_avoiding(Some(s)))
+            .collect()
+    }
+}
+
+/// Result of the exhaustive search for one set.
+#[derive(Debug, Clone, Copy)]
+pub struct Exhaustive {
+    pub achievable: bool,
+    pub value: f64,
+}
+
+type PState = (usize, Vec<usize>);
+
+/// Exhaustive search over every memoryless deterministic policy of the
+/// product for `set` (state indices). `None` when there are too many.
+pub fn exhaustive(
+    model: &Tiny,
+    set: &[usize],
+    almost_sure: bool,
+    discount: f64,
+    max_policies: u64,
+) -> Option<Exhaustive> {
+    let enter = |m: &Vec<usize>, t: usize| -> Vec<usize> {
+        let mut m = m.clone();
+        if set.contains(&t) && !m.contains(&t) {
+            m.push(t);
+            m.sort_unstable();
+        }
+        m
+    };
+    let full: Vec<usize> = {
+        let mut f = set.to_vec();
+        f.sort_unstable();
+        f
+    };
+    let start: PState = (model.start, enter(&Vec::new(), model.start));
+    // Every product state reachable under some policy.
+    let mut index: HashMap<PState, usize> = HashMap::new();
+    let mut states: Vec<PState> = vec![start.clone()];
+    index.insert(start, 0);
+    let mut i = 0;
+    while i < states.len() {
+        let (s, m) = states[i].clone();
+        i += 1;
+        if model.goal[s] {
+            continue;
+        }
+        for a in &model.actions[s] {
+            for &(t, _) in a {
+                let q = (t, enter(&m, t));
+                if !index.contains_key(&q) {
+                    index.insert(q.clone(), states.len());
+                    states.push(q);
+                }
+            }
+        }
+    }
+    let deciding: Vec<usize> = (0..states.len())
+        .filter(|&p| !model.goal[states[p].0] && !model.actions[states[p].0].is_empty())
+        .collect();
+    let mut combos: u64 = 1;
+    for &p in &deciding {
+        combos = combos.checked_mul(model.actions[states[p].0].len() as u64)?;
+        if combos > max_policies {
+            return None;
+        }
+    }
+    let mut best = Exhaustive {
+        achievable: false,
+        value: 0.0,
+    };
+    let mut choice = vec![0usize; states.len()];
+    for code in 0..combos {
+        let mut c = code;
+        for &p in &deciding {
+            let k = model.actions[states[p].0].len() as u64;
+            choice[p] = (c % k) as usize;
+            c /= k;
+        }
+        // The policy's chain from the start.
+        let succ = |p: usize| -> Vec<(usize, f64)> {
+            let (s, m) = &states[p];
+            if model.goal[*s] || model.actions[*s].is_empty() {
+                return Vec::new();
+            }
+            model.actions[*s][choice[p]]
+                .iter()
+                .map(|&(t, pr)| (index[&(t, enter(m, t))], pr))
+                .collect()
+        };
+        let mut reached = vec![false; states.len()];
+        let mut queue = VecDeque::from([0usize]);
+        reached[0] = true;
+        while let Some(p) = queue.pop_front() {
+            for (q, _) in succ(p) {
+                if !reached[q] {
+                    reached[q] = true;
+                    queue.push_back(q);
+                }
+            }
+        }
+        let is_good = |p: usize| model.goal[states[p].0] && states[p].1 == full;
+        let is_bad = |p: usize| model.goal[states[p].0] && states[p].1 != full;
+        if (0..states.len()).any(|p| reached[p] && is_bad(p)) {
+            continue;
+        }
+        if !(0..states.len()).any(|p| reached[p] && is_good(p)) {
+            continue;
+        }
+        if almost_sure {
+            // Every reached state must be able to reach Good in the chain.
+            let mut can: HashSet<usize> = (0..states.len())
+                .filter(|&p| reached[p] && is_good(p))
+                .collect();
+            loop {
+                let before = can.len();
+                for p in 0..states.len() {
+                    if reached[p]
+                        && !can.contains(&p)
+                        && succ(p).iter().any(|(q, _)| can.contains(q))
+                    {
+                        can.insert(p);
+                    }
+                }
+                if can.len() == before {
+                    break;
+                }
+            }
+            if (0..states.len()).any(|p| reached[p] && !can.contains(&p)) {
+                continue;
+            }
+        }
+        let value = chain_value(states.len(), &succ, &is_good, discount)[0];
+        best.achievable = true;
+        best.value = best.value.max(value);
+    }
+    Some(best)
+}
+
+/// `E[gamma^T]` of reaching `good` in a Markov chain, by plain iteration.
+pub fn chain_value(
+    n: usize,
+    succ: &dyn Fn(usize) -> Vec<(usize, f64)>,
+    good: &dyn Fn(usize) -> bool,
+    discount: f64,
+) -> Vec<f64> {
+    let mut v: Vec<f64> = (0..n).map(|p| if good(p) { 1.0 } else { 0.0 }).collect();
+    for _ in 0..100_000 {
+        let mut delta = 0.0f64;
+        for p in 0..n {
+            if good(p) {
+                continue;
+            }
+            let next: f64 = discount * succ(p).iter().map(|&(q, pr)| pr * v[q]).sum::<f64>();
+            delta = delta.max((next - v[p]).abs());
+            v[p] = next;
+        }
+        if delta < 1e-15 {
+            break;
+        }
+    }
+    v
+}
+
+/// Value of a policy given as a rule table `(state, visited states) -> action index`.
+pub fn policy_value(
+    model: &Tiny,
+    set: &[usize],
+    rules: &HashMap<(usize, Vec<usize>), usize>,
+    discount: f64,
+) -> f64 {
+    let mut full = set.to_vec();
+    full.sort_unstable();
+    let enter = |m: &Vec<usize>, t: usize| -> Vec<usize> {
+        let mut m = m.clone();
+        if set.contains(&t) && !m.contains(&t) {
+            m.push(t);
+            m.sort_unstable();
+        }
+        m
+    };
+    let start: PState = (model.start, enter(&Vec::new(), model.start));
+    let mut index: HashMap<PState, usize> = HashMap::from([(start.clone(), 0)]);
+    let mut states = vec![start];
+    let mut edges: Vec<Vec<(usize, f64)>> = Vec::new();
+    let mut i = 0;
+    while i < states.len() {
+        let (s, m) = states[i].clone();
+        i += 1;
+        let mut out = Vec::new();
+        if !model.goal[s] && !model.actions[s].is_empty() {
+            let a = rules[&(s, m.clone())];
+            for &(t, pr) in &model.actions[s][a] {
+                let q = (t, enter(&m, t));
+                let qi = *index.entry(q.clone()).or_insert_with(|| {
+                    states.push(q);
+                    states.len() - 1
+                });
+                out.push((qi, pr));
+            }
+        }
+        edges.push(out);
+    }
+    let good: Vec<bool> = states
+        .iter()
+        .map(|(s, m)| model.goal[*s] && *m == full)
+        .collect();
+    chain_value(states.len(), &|p| edges[p].clone(), &|p| good[p], discount)[0]
+}
+
+/// The expected cost, final value and first choice of a strategy, by plain
+/// recursion without memo. `achievable` answers for sets of candidate
+/// indices; `value` gives the value of an achievable set.
+pub struct BruteStrategy<'a> {
+    pub n: usize,
+    pub cost: Vec<f64>,
+    pub prior: Vec<f64>,
+    pub achievable: &'a dyn Fn(&[usize]) -> bool,
+    pub value: &'a dyn Fn(&[usize]) -> f64,
+    pub query_all: bool,
+}
+
+impl BruteStrategy<'_> {
+    /// (Q, W, chosen candidate) at (K, N) as membership vectors.
+    pub fn solve(&self, known: &[bool], denied: &[bool]) -> (f64, f64, Option<usize>) {
+        let unknown: Vec<usize> = (0..self.n).filter(|&i| !known[i] && !denied[i]).collect();
+        let k: Vec<usize> = (0..self.n).filter(|&i| known[i]).collect();
+        let ku: Vec<usize> = (0..self.n).filter(|&i| !denied[i]).collect();
+        if (self.achievable)(&ku) {
+            return (0.0, (self.value)(&ku), None);
+        }
+        if !(self.achievable)(&k) {
+            return (0.0, 0.0, None);
+        }
+        let mut options = Vec::new();
+        for &q in &unknown {
+            let mut yes = known.to_vec();
+            yes[q] = true;
+            let mut no = denied.to_vec();
+            no[q] = true;
+            let (qy, wy, _) = self.solve(&yes, denied);
+            let (qn, wn, _) = self.solve(known, &no);
+            let p = self.prior[q];
+            options.push((
+                q,
+                self.cost[q] + p * qy + (1.0 - p) * qn,
+                p * wy + (1.0 - p) * wn,
+            ));
+            if self.query_all {
+                break;
+            }
+        }
+        let min_cost = options.iter().map(|o| o.1).fold(f64::INFINITY, f64::min);
+        let close: Vec<_> = options.iter().filter(|o| o.1 <= min_cost + 1e-9).collect();
+        let max_value = close.iter().map(|o| o.2).fold(f64::NEG_INFINITY, f64::max);
+        let pick = close.iter().find(|o| o.2 >= max_value - 1e-9).unwrap();
+        (pick.1, pick.2, Some(pick.0))
+    }
+}

@@ -1,0 +1,398 @@
+//! The planning core against slow, obviously-correct implementations on
+//! random small models (`brute`), plus unit tests of every validation error.
+
+mod brute;
+mod validation;
+
+use std::collections::HashMap;
+
+use implicit_goals::planning::achievability::Oracle;
+use implicit_goals::planning::input::{
+    ModelInput, OptionsInput, Outcomes, StateInput, TransitionInput,
+};
+use implicit_goals::planning::{
+    Achievement, Budget, Outcome, Planner, Problem, SessionRequest, Step,
+};
+use proptest::prelude::*;
+
+use brute::{exhaustive, policy_value, BruteStrategy, Tiny};
+
+fn tiny_model(n: usize, goal: Vec<bool>) -> impl Strategy<Value = Tiny> {
+    let action = prop::collection::vec((0..n, 1u32..4), 1..3);
+    prop::collection::vec(prop::collection::vec(action, 0..3), n).prop_map(move |raw| {
+        let actions = raw
+            .into_iter()
+            .enumerate()
+            .map(|(s, acts)| {
+                if goal[s] {
+                    return Vec::new();
+                }
+                acts.into_iter()
+                    .map(|outs| {
+                        let mut merged: Vec<(usize, u32)> = Vec::new();
+                        for (t, w) in outs {
+                            match merged.iter_mut().find(|(x, _)| *x == t) {
+                                Some((_, mw)) => *mw += w,
+                                None => merged.push((t, w)),
+                            }
+                        }
+                        let total: u32 = merged.iter().map(|(_, w)| w).sum();
+                        merged
+                            .into_iter()
+                            .map(|(t, w)| (t, w as f64 / total as f64))
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        Tiny {
+            n,
+            start: 0,
+            goal: goal.clone(),
+            actions,
+        }
+    })
+}
+
+/// A robot model and 1..=3 human models over 3..=6 states, every model
+/// reaching a goal.
+fn instance() -> impl Strategy<Value = (Tiny, Vec<Tiny>)> {
+    (3usize..=6, any::<bool>())
+        .prop_flat_map(|(n, two_goals)| {
+            let mut goal = vec![false; n];
+            goal[n - 1] = true;
+            if two_goals && n > 3 {
+                goal[n - 2] = true;
+            }
+            (
+                tiny_model(n, goal.clone()),
+                prop::collection::vec(tiny_model(n, goal), 1..=3),
+            )
+        })
+        .prop_filter("every model reaches a goal", |(robot, humans)| {
+            robot.goal_reachable_avoiding(None)
+                && humans.iter().all(|h| h.goal_reachable_avoiding(None))
+        })
+}
+
+fn id(s: usize) -> String {
+    format!("s{s}")
+}
+
+fn transitions(model: &Tiny) -> Vec<TransitionInput> {
+    let mut result = Vec::new();
+    for s in 0..model.n {
+        for (a, outs) in model.actions[s].iter().enumerate() {
+            result.push(TransitionInput {
+                from: id(s),
+                action: format!("a{a}"),
+                outcomes: Outcomes(outs.iter().map(|&(t, p)| (id(t), p)).collect()),
+            });
+        }
+    }
+    result
+}
+
+fn request(robot: &Tiny, humans: &[Tiny], options: OptionsInput) -> SessionRequest {
+    SessionRequest {
+        robot: ModelInput {
+            states: Some((0..robot.n).map(|s| StateInput::Id(id(s))).collect()),
+            start: Some(id(robot.start)),
+            goals: Some((0..robot.n).filter(|&s| robot.goal[s]).map(id).collect()),
+            transitions: Some(transitions(robot)),
+            grid: None,
+        },
+        humans: humans
+            .iter()
+            .map(|h| ModelInput {
+                transitions: Some(transitions(h)),
+                ..ModelInput::default()
+            })
+            .collect(),
+        options: Some(options),
+    }
+}
+
+/// The validated problem; `None` only where almost-sure mode rejects the
+/// robot model (no goal reached with probability 1), which the tests skip.
+fn problem(robot: &Tiny, humans: &[Tiny], mode: Achievement) -> Option<Problem> {
+    let options = OptionsInput {
+        achievement: Some(mode),
+        ..OptionsInput::default()
+    };
+    match Problem::from_request(&request(robot, humans, options)) {
+        Ok(problem) => Some(problem),
+        Err(errors) => {
+            assert_eq!(mode, Achievement::AlmostSure, "{errors:?}");
+            assert_eq!(errors[0].pointer, "/robot");
+            None
+        }
+    }
+}
+
+macro_rules! valid_problem {
+    ($robot:expr, $humans:expr, $mode:expr) => {{
+        let problem = problem($robot, $humans, $mode);
+        prop_assume!(problem.is_some());
+        problem.unwrap()
+    }};
+}
+
+fn mode_strategy() -> impl Strategy<Value = Achievement> {
+    prop_oneof![Just(Achievement::Possible), Just(Achievement::AlmostSure)]
+}
+
+fn members(mask: u64, candidates: &[u32]) -> Vec<usize> {
+    (0..candidates.len())
+        .filter(|&i| mask & (1 << i) != 0)
+        .map(|i| candidates[i] as usize)
+        .collect()
+}
+
+const MAX_POLICIES: u64 = 20_000;
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// Candidates are exactly the states whose removal disconnects the start
+    /// from every goal in some human model, minus start and goals, with the
+    /// right `bottleneck_in`.
+    #[test]
+    fn candidates_are_the_brute_force_bottlenecks((robot, humans) in instance()) {
+        let mut planner = Planner::analyze(valid_problem!(&robot, &humans, Achievement::Possible), Budget::default(), &mut |_, _, _| Ok(())).unwrap();
+        let _ = planner.step(&[]).unwrap();
+        let analysis = planner.analysis();
+        let mut expected: HashMap<usize, Vec<usize>> = HashMap::new();
+        for (i, h) in humans.iter().enumerate() {
+            for b in h.bottlenecks() {
+                if b != h.start && !h.goal[b] {
+                    expected.entry(b).or_default().push(i);
+                }
+            }
+        }
+        let mut expected: Vec<(usize, Vec<usize>)> = expected.into_iter().collect();
+        expected.sort();
+        let got: Vec<(usize, Vec<usize>)> = analysis
+            .candidates
+            .iter()
+            .zip(&analysis.bottleneck_in)
+            .map(|(&s, m)| (s as usize, m.clone()))
+            .collect();
+        prop_assert_eq!(got, expected);
+    }
+
+    /// Achievability and values agree with an exhaustive search over every
+    /// memoryless policy of the product, and returned policies are valid and
+    /// worth what they claim.
+    #[test]
+    fn achievability_matches_exhaustive_search((robot, humans) in instance(), mode in mode_strategy()) {
+        let problem = valid_problem!(&robot, &humans, mode);
+        let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
+        let mut oracle = Oracle::new(&problem.robot, &states, mode, 0.95, 1_000_000);
+        for mask in 0u64..(1 << states.len()) {
+            let set = members(mask, &states);
+            let Some(truth) = exhaustive(&robot, &set, mode == Achievement::AlmostSure, 0.95, MAX_POLICIES) else { continue };
+            prop_assert_eq!(oracle.achievable(mask).unwrap(), truth.achievable, "set {:?}", set);
+            let solution = oracle.solve(mask).unwrap();
+            prop_assert_eq!(solution.is_some(), truth.achievable);
+            if let Some(solution) = solution {
+                prop_assert!((solution.value - truth.value).abs() < 1e-6, "value {} vs {}", solution.value, truth.value);
+                let rules: HashMap<(usize, Vec<usize>), usize> = solution.rules.iter().map(|r| {
+                    let visited = members(r.visited, &states);
+                    let first = problem.robot.actions(r.state).start;
+                    ((r.state as usize, visited), r.action as usize - first)
+                }).collect();
+                let achieved = policy_value(&robot, &set, &rules, 0.95);
+                prop_assert!((achieved - solution.value).abs() < 1e-6, "policy worth {} claims {}", achieved, solution.value);
+            }
+        }
+    }
+
+    /// Achievability is closed under subsets.
+    #[test]
+    fn achievability_is_closed_under_subsets((robot, humans) in instance(), mode in mode_strategy()) {
+        let problem = valid_problem!(&robot, &humans, mode);
+        let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
+        let mut oracle = Oracle::new(&problem.robot, &states, mode, 0.95, 1_000_000);
+        for mask in 0u64..(1 << states.len()) {
+            if oracle.achievable(mask).unwrap() {
+                let mut sub = mask;
+                while sub != 0 {
+                    sub = (sub - 1) & mask;
+                    prop_assert!(oracle.achievable(sub).unwrap());
+                }
+            }
+        }
+    }
+
+    /// B0 and the maximal sets equal those found by enumerating every subset
+    /// with the exhaustive search; expected costs equal a plain recursion
+    /// without memo or pruning, and optimal <= query_all.
+    #[test]
+    fn maximal_sets_and_costs_match_enumeration((robot, humans) in instance(), mode in mode_strategy(), query_all in any::<bool>()) {
+        let mut problem = valid_problem!(&robot, &humans, mode);
+        if query_all {
+            problem.options.strategy = implicit_goals::planning::StrategyKind::QueryAll;
+        }
+        let mut planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
+        let analysis = planner.analysis().clone();
+        let cands: Vec<usize> = analysis.candidates.iter().map(|&s| s as usize).collect();
+        let n = cands.len();
+        let mut truth: HashMap<u64, (bool, f64)> = HashMap::new();
+        for mask in 0u64..(1 << n) {
+            let set: Vec<usize> = (0..n).filter(|&i| mask & (1 << i) != 0).map(|i| cands[i]).collect();
+            let Some(e) = exhaustive(&robot, &set, mode == Achievement::AlmostSure, 0.95, MAX_POLICIES) else {
+                return Ok(());
+            };
+            truth.insert(mask, (e.achievable, e.value));
+        }
+        let b0: u64 = (0..n).filter(|&i| !truth[&(1 << i)].0).fold(0, |m, i| m | (1 << i));
+        prop_assert_eq!(analysis.unachievable, b0);
+        let mut maximal: Vec<u64> = truth.iter()
+            .filter(|(&m, &(ok, _))| ok && m & b0 == 0)
+            .map(|(&m, _)| m)
+            .filter(|&m| !(0..n).any(|i| m & (1 << i) == 0 && b0 & (1 << i) == 0 && truth[&(m | (1 << i))].0))
+            .collect();
+        maximal.sort_by_key(|&m| (0..n).filter(|&i| m & (1 << i) != 0).collect::<Vec<_>>());
+        let got: Vec<u64> = analysis.maximal_sets.iter().map(|m| m.mask).collect();
+        prop_assert_eq!(&got, &maximal);
+        for m in &analysis.maximal_sets {
+            prop_assert!((m.value - truth[&m.mask].1).abs() < 1e-6);
+        }
+        let to_mask = |set: &[usize]| set.iter().fold(0u64, |m, &i| m | (1 << i));
+        let achievable = |set: &[usize]| truth[&to_mask(set)].0;
+        let value = |set: &[usize]| truth[&to_mask(set)].1;
+        let brute = |query_all: bool| BruteStrategy {
+            n, cost: vec![1.0; n], prior: vec![0.5; n],
+            achievable: &achievable, value: &value, query_all,
+        }.solve(&vec![false; n], &vec![false; n]);
+        let (optimal_cost, _, optimal_choice) = brute(false);
+        let (all_cost, _, all_choice) = brute(true);
+        prop_assert!((analysis.expected_cost_query_all - all_cost).abs() < 1e-9);
+        prop_assert!(optimal_cost <= all_cost + 1e-9);
+        let (strategy_cost, strategy_choice) = if query_all { (all_cost, all_choice) } else { (optimal_cost, optimal_choice) };
+        prop_assert!((analysis.expected_cost_strategy - strategy_cost).abs() < 1e-9);
+        match planner.step(&[]).unwrap() {
+            Step::Ask { candidate, expected_remaining_cost } => {
+                prop_assert_eq!(Some(candidate), strategy_choice);
+                prop_assert!((expected_remaining_cost - strategy_cost).abs() < 1e-9);
+            }
+            Step::Finished(_) => prop_assert_eq!(strategy_choice, None),
+        }
+    }
+
+    /// Driving a session for any true subgoal set ends in an outcome that
+    /// honours it: achievable outcomes contain every true candidate, and
+    /// infeasible ones only when the true set is unachievable.
+    #[test]
+    fn sessions_honour_the_true_subgoals((robot, humans) in instance(), mode in mode_strategy(), truth_bits in any::<u64>(), shuffle in any::<bool>()) {
+        let mut planner = Planner::analyze(valid_problem!(&robot, &humans, mode), Budget::default(), &mut |_, _, _| Ok(())).unwrap();
+        let n = planner.analysis().candidates.len();
+        let truth = |i: usize| truth_bits & (1 << i) != 0;
+        let mut answers: Vec<(usize, bool)> = Vec::new();
+        if shuffle && n > 0 {
+            // Answer the last candidate first, out of the asked order.
+            answers.push((n - 1, truth(n - 1)));
+        }
+        let outcome = loop {
+            match planner.step(&answers).unwrap() {
+                Step::Ask { candidate, .. } => {
+                    prop_assert!(!answers.iter().any(|(c, _)| *c == candidate), "asked twice");
+                    answers.push((candidate, truth(candidate)));
+                }
+                Step::Finished(outcome) => break outcome,
+            }
+        };
+        let true_states: Vec<u32> = (0..n).filter(|&i| truth(i)).map(|i| planner.analysis().candidates[i]).collect();
+        match outcome {
+            Outcome::Achievable(plan) => {
+                for s in &true_states {
+                    prop_assert!(plan.subgoals.contains(s));
+                }
+            }
+            Outcome::Infeasible { confirmed, unachievable_core, best_effort } => {
+                prop_assert!(unachievable_core.iter().all(|s| confirmed.contains(s)));
+                prop_assert!(confirmed.iter().all(|s| true_states.contains(s)));
+                prop_assert!(!unachievable_core.is_empty());
+                prop_assert!(best_effort.is_some());
+            }
+        }
+    }
+}
+
+/// A random downward-closed family of achievable sets over `n` candidates,
+/// given by its maximal sets, with a value per set and per-candidate costs
+/// and priors (uniform half of the time, where ties abound).
+fn set_family() -> impl Strategy<Value = (usize, Vec<u64>, Vec<f64>, Vec<f64>, Vec<f64>)> {
+    (1usize..=6).prop_flat_map(|n| {
+        let sets = prop::collection::vec(0u64..(1 << n), 1..4);
+        let values = prop::collection::vec(0.1f64..1.0, 1 << n);
+        let uniform = any::<bool>();
+        let costs = prop::collection::vec(prop_oneof![Just(1.0), Just(2.0), 0.5f64..3.0], n);
+        let priors = prop::collection::vec(prop_oneof![Just(0.5), 0.05f64..0.95], n);
+        (Just(n), sets, values, uniform, costs, priors).prop_map(
+            |(n, sets, values, uniform, costs, priors)| {
+                // Keep the inclusion-maximal ones.
+                let mut maximal: Vec<u64> = sets.clone();
+                maximal.sort_unstable();
+                maximal.dedup();
+                let maximal: Vec<u64> = maximal
+                    .iter()
+                    .copied()
+                    .filter(|&s| !maximal.iter().any(|&t| t != s && s & !t == 0))
+                    .collect();
+                if uniform {
+                    (n, maximal, values, vec![1.0; n], vec![0.5; n])
+                } else {
+                    (n, maximal, values, costs, priors)
+                }
+            },
+        )
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// At every knowledge state, both strategies decide as the plain
+    /// recursion does: same expected cost, same query (tie-breaks included).
+    #[test]
+    fn strategy_decisions_match_the_plain_recursion((n, maximal, values, cost, prior) in set_family(), query_all in any::<bool>()) {
+        use implicit_goals::planning::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
+        use implicit_goals::planning::StrategyKind;
+        let model = QueryModel { num_candidates: n, cost: cost.clone(), prior: prior.clone(), maximal: maximal.clone() };
+        let to_mask = |set: &[usize]| set.iter().fold(0u64, |m, &i| m | (1 << i));
+        let achievable = |set: &[usize]| { let m = to_mask(set); maximal.iter().any(|&x| m & !x == 0) };
+        let value = |set: &[usize]| values[to_mask(set) as usize];
+        let brute = BruteStrategy { n, cost, prior, achievable: &achievable, value: &value, query_all };
+        let kind = if query_all { StrategyKind::QueryAll } else { StrategyKind::Optimal };
+        let mut solver = QuerySolver::new(kind, 1_000_000);
+        let mut value_of = |set: u64| -> Result<f64, StrategyTooLarge> { Ok(values[set as usize]) };
+        // Every (K, N) with K and N disjoint.
+        for code in 0..3usize.pow(n as u32) {
+            let (mut known, mut denied, mut c) = (vec![false; n], vec![false; n], code);
+            for i in 0..n {
+                match c % 3 { 1 => known[i] = true, 2 => denied[i] = true, _ => {} }
+                c /= 3;
+            }
+            let (cost, _, choice) = brute.solve(&known, &denied);
+            let k = (0..n).filter(|&i| known[i]).fold(0u64, |m, i| m | (1 << i));
+            let d = (0..n).filter(|&i| denied[i]).fold(0u64, |m, i| m | (1 << i));
+            match solver.decide(&model, k, d, &mut value_of).unwrap() {
+                Decision::Ask { candidate, expected_cost } => {
+                    prop_assert_eq!(Some(candidate as usize), choice, "at K={:b} N={:b}", k, d);
+                    prop_assert!((expected_cost - cost).abs() < 1e-9);
+                }
+                Decision::Achievable(set) => {
+                    prop_assert_eq!(choice, None);
+                    prop_assert_eq!(set, model.all() & !d);
+                    prop_assert!(model.achievable(set));
+                }
+                Decision::Infeasible => {
+                    prop_assert_eq!(choice, None);
+                    prop_assert!(!model.achievable(k));
+                }
+            }
+        }
+    }
+}
