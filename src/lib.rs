@@ -3,7 +3,12 @@
 //! implicit subgoal.
 #![deny(missing_docs)]
 
+pub mod api;
+pub mod app;
 pub mod cli;
 pub mod planning;
 pub mod request;
+pub mod server;
 pub mod session;
+pub mod store;
+pub mod worker;

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use implicit_goals::cli;
+use implicit_goals::server::{self, ServeConfig};
 
 #[derive(Parser)]
 #[command(
@@ -17,10 +18,15 @@ use implicit_goals::cli;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// With no subcommand, the service runs with these options.
+    #[command(flatten)]
+    serve: ServeConfig,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Serves the HTTP API (the default with no subcommand).
+    Serve(ServeConfig),
     /// Computes everything before the first answer and prints the session body.
     Analyze {
         /// The robot's model (JSON).
@@ -81,9 +87,24 @@ fn main() -> ExitCode {
             options.as_deref(),
             subgoals.as_deref(),
         )),
-        None => {
-            eprintln!("the server is not built yet");
-            ExitCode::from(2)
+        Some(Command::Serve(config)) => serve(config),
+        None => serve(args.serve),
+    }
+}
+
+fn serve(config: ServeConfig) -> ExitCode {
+    let runtime = match tokio::runtime::Runtime::new() {
+        Ok(runtime) => runtime,
+        Err(error) => {
+            eprintln!("error: cannot start the runtime: {error}");
+            return ExitCode::from(1);
+        }
+    };
+    match runtime.block_on(server::run(config)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error}");
+            ExitCode::from(1)
         }
     }
 }

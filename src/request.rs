@@ -23,10 +23,17 @@ pub fn from_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, RequestError> {
     let value = result.map_err(|e| {
         let pointer = path_to_pointer(e.path());
         let inner = e.into_inner();
-        if inner.is_data() {
+        // A shape error can come before a syntax error further on: a body
+        // that is not JSON at all is a 400 whatever its shape.
+        let well_formed = serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok();
+        if inner.is_data() && well_formed {
             RequestError::Invalid(vec![FieldError::new(pointer, strip_position(&inner))])
-        } else {
+        } else if well_formed {
             RequestError::Syntax(inner.to_string())
+        } else {
+            let syntax = serde_json::from_slice::<serde::de::IgnoredAny>(bytes)
+                .expect_err("not well-formed");
+            RequestError::Syntax(syntax.to_string())
         }
     })?;
     deserializer
@@ -99,6 +106,11 @@ mod tests {
         ));
         assert!(matches!(
             from_json::<SessionRequest>(b"{} trailing"),
+            Err(RequestError::Syntax(_))
+        ));
+        // A type error before the truncation is still a syntax error.
+        assert!(matches!(
+            from_json::<SessionRequest>(b"{\"robot\": 1"),
             Err(RequestError::Syntax(_))
         ));
     }

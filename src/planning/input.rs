@@ -9,7 +9,10 @@ use serde::{Deserialize, Deserializer};
 
 /// The body of `POST /v1/sessions`.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a session request: an object with `robot`, `humans` and optional `options`"
+)]
 pub struct SessionRequest {
     /// The robot's model.
     pub robot: ModelInput,
@@ -25,7 +28,10 @@ pub struct SessionRequest {
 /// One struct rather than an untagged enum so that a wrong field is
 /// reported where it is, not as "matches no variant".
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a model: an object with `states`, `start`, `goals` and `transitions`, or with `grid`"
+)]
 pub struct ModelInput {
     /// Tabular: the state list (humans may omit it).
     pub states: Option<Vec<StateInput>>,
@@ -41,7 +47,7 @@ pub struct ModelInput {
 
 /// A state: a bare id or an object with a label and description.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[serde(untagged, expecting = "a state: an id string or an object with `id`")]
 pub enum StateInput {
     /// `"lobby"`
     Id(String),
@@ -51,7 +57,10 @@ pub enum StateInput {
 
 /// The object form of a state.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a state object with `id` and optional `label` and `description`"
+)]
 pub struct StateObject {
     /// Unique id, 1..128 characters.
     pub id: String,
@@ -63,7 +72,10 @@ pub struct StateObject {
 
 /// One `(from, action)` entry with its outcome distribution.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a transition: an object with `from`, `action` and `outcomes`"
+)]
 pub struct TransitionInput {
     /// Source state id.
     pub from: String,
@@ -104,7 +116,10 @@ impl<'de> Deserialize<'de> for Outcomes {
 
 /// The grid form of SPEC 2.2.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a grid: an object with `rows` and optional `slip` and `puddle_slip`"
+)]
 pub struct GridInput {
     /// One string per row; see [`crate::planning::grid`] for the cells.
     pub rows: Vec<String>,
@@ -116,7 +131,7 @@ pub struct GridInput {
 
 /// The `options` object of a session request.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an options object")]
 pub struct OptionsInput {
     /// `possible` (default) or `almost_sure`.
     pub achievement: Option<Achievement>,
@@ -166,7 +181,7 @@ pub enum StrategyKind {
 
 /// The `prior` option: a number or the word `frequency`.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[serde(untagged, expecting = "a probability in (0, 1) or \"frequency\"")]
 pub enum PriorInput {
     /// A fixed probability.
     Probability(f64),

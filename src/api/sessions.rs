@@ -1,0 +1,323 @@
+//! The `/v1/sessions` routes of SPEC 4.
+
+use axum::extract::{Path, State};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde::Deserialize;
+
+use super::error::ApiError;
+use super::extract::JsonBytes;
+use crate::app::{restore_planner, AppState};
+use crate::planning::{Planner, Step};
+use crate::request::{from_json, parse_session_request};
+use crate::session::{now_rfc3339, step_view, Answer, ResultsView, SessionBody, Status, StepView};
+use crate::store::{AnswerRow, SessionRow};
+
+/// Longest accepted session id.
+const MAX_ID_LEN: usize = 64;
+
+/// The body of `POST /v1/sessions/{id}/answers`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AnswerInput {
+    state: String,
+    is_subgoal: bool,
+}
+
+/// Rejects ids that cannot name a session (400); unknown ones are 404 later.
+fn check_id(id: &str) -> Result<(), ApiError> {
+    let well_formed = !id.is_empty()
+        && id.len() <= MAX_ID_LEN
+        && id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
+    if well_formed {
+        Ok(())
+    } else {
+        Err(ApiError::bad_request(format!(
+            "a session id has 1 to {MAX_ID_LEN} characters from [A-Za-z0-9_-]"
+        )))
+    }
+}
+
+async fn load(state: &AppState, id: &str) -> Result<(SessionRow, Vec<AnswerRow>), ApiError> {
+    check_id(id)?;
+    let row = state
+        .store
+        .get(id)
+        .await?
+        .ok_or_else(|| ApiError::not_found(format!("no session {id:?}")))?;
+    let answers = state.store.answers(id).await?;
+    Ok((row, answers))
+}
+
+fn parse_stored<T: serde::de::DeserializeOwned>(json: Option<&str>) -> Result<Option<T>, ApiError> {
+    json.map(|j| {
+        serde_json::from_str(j).map_err(|e| ApiError::internal(format!("stored JSON: {e}")))
+    })
+    .transpose()
+}
+
+fn body_of(
+    state: &AppState,
+    row: &SessionRow,
+    answers: &[AnswerRow],
+) -> Result<SessionBody, ApiError> {
+    let results: Option<ResultsView> = parse_stored(row.results.as_deref())?;
+    let step: Option<StepView> = parse_stored(row.step.as_deref())?;
+    let progress = match state.live.progress(&row.id) {
+        Some(live) => Some(live),
+        None => parse_stored(row.progress.as_deref())?.flatten(),
+    };
+    let (next_query, outcome) = step.map_or((None, None), |s| (s.next_query, s.outcome));
+    Ok(SessionBody {
+        id: row.id.clone(),
+        status: row.status(),
+        created_at: row.created_at.clone(),
+        progress,
+        options: parse_stored(Some(&row.options))?.unwrap_or_default(),
+        candidates: results.as_ref().map(|r| r.candidates.clone()),
+        unachievable: results.as_ref().map(|r| r.unachievable.clone()),
+        maximal_sets: results.as_ref().map(|r| r.maximal_sets.clone()),
+        expected_cost: results.as_ref().map(|r| r.expected_cost),
+        answers: answers
+            .iter()
+            .map(|a| Answer {
+                state: a.state.clone(),
+                is_subgoal: a.is_subgoal,
+            })
+            .collect(),
+        next_query,
+        outcome,
+        failure: row.failure.clone(),
+        warnings: parse_stored(Some(&row.warnings))?.unwrap_or_default(),
+    })
+}
+
+fn location(id: &str) -> HeaderValue {
+    HeaderValue::from_str(&format!("/v1/sessions/{id}")).expect("ids are header-safe")
+}
+
+/// `POST /v1/sessions`: validate, store, queue; `202` with the session.
+pub async fn create(
+    State(state): State<AppState>,
+    JsonBytes(bytes): JsonBytes,
+) -> Result<Response, ApiError> {
+    let text = std::str::from_utf8(&bytes)
+        .map_err(|_| ApiError::bad_request("the body is not UTF-8"))?
+        .to_owned();
+    let (_, problem) = tokio::task::spawn_blocking(move || parse_session_request(&bytes))
+        .await
+        .map_err(ApiError::internal)??;
+    let id = uuid::Uuid::new_v4().to_string();
+    let options = serde_json::to_string(&problem.options).expect("options serialize");
+    let warnings = serde_json::to_string(&problem.warnings).expect("warnings serialize");
+    state
+        .store
+        .insert(&id, &now_rfc3339(), &text, &options, &warnings)
+        .await?;
+    state.wake.notify_one();
+    let (row, answers) = load(&state, &id).await?;
+    let body = body_of(&state, &row, &answers)?;
+    let mut headers = HeaderMap::new();
+    headers.insert(header::LOCATION, location(&id));
+    Ok((StatusCode::ACCEPTED, headers, Json(body)).into_response())
+}
+
+/// `GET /v1/sessions/{id}`.
+pub async fn get(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<SessionBody>, ApiError> {
+    let (row, answers) = load(&state, &id).await?;
+    Ok(Json(body_of(&state, &row, &answers)?))
+}
+
+/// `GET /v1/sessions/{id}/query`: `200` the next query, `202` while computing.
+pub async fn query(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let (row, answers) = load(&state, &id).await?;
+    let body = body_of(&state, &row, &answers)?;
+    match body.status {
+        Status::Queued | Status::Computing => {
+            let mut headers = HeaderMap::new();
+            headers.insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+            Ok((StatusCode::ACCEPTED, headers, Json(body)).into_response())
+        }
+        Status::AwaitingAnswer => match body.next_query {
+            Some(q) => Ok(Json(q).into_response()),
+            None => Err(ApiError::internal(format!(
+                "session {id} awaits an answer without a query"
+            ))),
+        },
+        Status::Finished => Err(ApiError::conflict(
+            "the session is finished: no query remains; GET its policy",
+        )),
+        Status::Failed => Err(ApiError::conflict(format!(
+            "the session failed: {}",
+            body.failure.unwrap_or_default()
+        ))),
+    }
+}
+
+/// `GET /v1/sessions/{id}/policy`: the outcome once finished.
+pub async fn policy(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let (row, answers) = load(&state, &id).await?;
+    let body = body_of(&state, &row, &answers)?;
+    match (body.status, body.outcome) {
+        (Status::Finished, Some(outcome)) => Ok(Json(outcome).into_response()),
+        (Status::Queued | Status::Computing, _) => {
+            Err(ApiError::conflict("the session is still computing"))
+        }
+        (Status::Failed, _) => Err(ApiError::conflict(format!(
+            "the session failed: {}",
+            body.failure.unwrap_or_default()
+        ))),
+        _ => Err(ApiError::conflict(
+            "questions remain: answer the next query first",
+        )),
+    }
+}
+
+/// `DELETE /v1/sessions/{id}`.
+pub async fn delete(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<StatusCode, ApiError> {
+    check_id(&id)?;
+    let lock = state.live.session_lock(&id);
+    let _guard = lock.lock().await;
+    if !state.store.delete(&id).await? {
+        return Err(ApiError::not_found(format!("no session {id:?}")));
+    }
+    state.live.forget(&id);
+    Ok(StatusCode::NO_CONTENT)
+}
+
+/// `POST /v1/sessions/{id}/answers`: store an answer, return the session.
+pub async fn answer(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    JsonBytes(bytes): JsonBytes,
+) -> Result<Json<SessionBody>, ApiError> {
+    check_id(&id)?;
+    let input: AnswerInput = from_json(&bytes)?;
+    // Answers to one session are applied one at a time.
+    let lock = state.live.session_lock(&id);
+    let _guard = lock.lock().await;
+    let (row, answers) = load(&state, &id).await?;
+    match row.status() {
+        Status::Queued | Status::Computing => {
+            return Err(ApiError::conflict(
+                "the session is still computing; retry when it awaits an answer",
+            ))
+        }
+        Status::Failed => {
+            return Err(ApiError::conflict(
+                "the session failed; it takes no answers",
+            ))
+        }
+        Status::AwaitingAnswer | Status::Finished => {}
+    }
+    let results: ResultsView = parse_stored(row.results.as_deref())?
+        .ok_or_else(|| ApiError::internal(format!("session {id} has no results")))?;
+    if !results.candidates.iter().any(|c| c.state == input.state) {
+        return Err(ApiError::invalid(vec![crate::planning::FieldError::new(
+            "/state",
+            format!("{:?} is not a candidate of this session", input.state),
+        )]));
+    }
+    if let Some(previous) = answers.iter().find(|a| a.state == input.state) {
+        if previous.is_subgoal == input.is_subgoal {
+            return Ok(Json(body_of(&state, &row, &answers)?));
+        }
+        return Err(ApiError::conflict(format!(
+            "{:?} was already answered with is_subgoal = {}",
+            input.state, previous.is_subgoal
+        )));
+    }
+    if row.status() == Status::Finished {
+        return Err(ApiError::conflict(
+            "the session is finished; it takes no more answers",
+        ));
+    }
+    let planner = match state.live.planner(&id) {
+        Some(planner) => planner,
+        None => {
+            let (stored, budget) = (row.clone(), state.settings.budget);
+            let planner = tokio::task::spawn_blocking(move || restore_planner(&stored, budget))
+                .await
+                .map_err(ApiError::internal)?
+                .map_err(ApiError::internal)?;
+            state
+                .live
+                .keep_planner(&id, planner, state.settings.planner_cache)
+        }
+    };
+    let mut all: Vec<(String, bool)> = answers
+        .iter()
+        .map(|a| (a.state.clone(), a.is_subgoal))
+        .collect();
+    all.push((input.state.clone(), input.is_subgoal));
+    let span = tracing::Span::current();
+    let (status, step) = tokio::task::spawn_blocking(move || {
+        span.in_scope(|| {
+            let mut planner = planner
+                .lock()
+                .map_err(|_| ApiError::internal("a planner lock was poisoned"))?;
+            next_step(&mut planner, &all)
+        })
+    })
+    .await
+    .map_err(ApiError::internal)??;
+    let step_json = serde_json::to_string(&step).expect("the step serializes");
+    state
+        .store
+        .record_answer(
+            &id,
+            answers.len(),
+            &input.state,
+            input.is_subgoal,
+            status,
+            &step_json,
+        )
+        .await?;
+    let (row, answers) = load(&state, &id).await?;
+    Ok(Json(body_of(&state, &row, &answers)?))
+}
+
+fn next_step(
+    planner: &mut Planner,
+    answers: &[(String, bool)],
+) -> Result<(Status, StepView), ApiError> {
+    let mut indexed = Vec::with_capacity(answers.len());
+    for (state, is_subgoal) in answers {
+        let candidate = planner
+            .problem()
+            .index
+            .get(state)
+            .and_then(|&s| planner.candidate_index(s))
+            .ok_or_else(|| {
+                ApiError::internal(format!("stored answer for non-candidate {state:?}"))
+            })?;
+        indexed.push((candidate, *is_subgoal));
+    }
+    let step = planner.step(&indexed).map_err(|e| match e {
+        crate::planning::PlanError::StrategyTooLarge(_)
+        | crate::planning::PlanError::ProductTooLarge(_) => {
+            ApiError::new(StatusCode::SERVICE_UNAVAILABLE, e.to_string())
+        }
+        other => ApiError::internal(other),
+    })?;
+    let status = match step {
+        Step::Ask { .. } => Status::AwaitingAnswer,
+        Step::Finished(_) => Status::Finished,
+    };
+    Ok((status, step_view(planner, &step, answers.len())))
+}

@@ -1,0 +1,193 @@
+//! Booting the service: configuration, the store, the worker, the listener,
+//! and a graceful shutdown on SIGINT/SIGTERM.
+
+use std::future::Future;
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use tokio::net::TcpListener;
+use tracing::info;
+
+use crate::app::{AppState, Settings};
+use crate::planning::Budget;
+use crate::store::Store;
+
+/// Log output format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LogFormat {
+    /// Human-readable lines.
+    Text,
+    /// One JSON object per line.
+    Json,
+}
+
+/// `implicit-goals serve` options; every one can also come from the environment.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeConfig {
+    /// Address to listen on.
+    #[arg(long, env = "IMPLICIT_GOALS_ADDR", default_value = "127.0.0.1:8080")]
+    pub addr: SocketAddr,
+    /// SQLite database URL; the file is created if missing.
+    #[arg(
+        long,
+        env = "DATABASE_URL",
+        default_value = "sqlite://implicit-goals.db"
+    )]
+    pub database: String,
+    /// Concurrent computations (default: one per core).
+    #[arg(long, env = "IMPLICIT_GOALS_WORKERS")]
+    pub workers: Option<usize>,
+    /// Largest request body in bytes.
+    #[arg(long, env = "IMPLICIT_GOALS_BODY_LIMIT", default_value_t = 16 * 1024 * 1024)]
+    pub body_limit: usize,
+    /// Longest a request may take, in seconds.
+    #[arg(long, env = "IMPLICIT_GOALS_REQUEST_TIMEOUT", default_value_t = 30)]
+    pub request_timeout: u64,
+    /// Longest one session's computation may take, in seconds.
+    #[arg(
+        long,
+        env = "IMPLICIT_GOALS_COMPUTATION_TIMEOUT",
+        default_value_t = 300
+    )]
+    pub computation_timeout: u64,
+    /// Product states allowed per achievability test.
+    #[arg(
+        long,
+        env = "IMPLICIT_GOALS_MAX_PRODUCT_STATES",
+        default_value_t = 20_000_000
+    )]
+    pub max_product_states: usize,
+    /// Knowledge states allowed per query strategy.
+    #[arg(
+        long,
+        env = "IMPLICIT_GOALS_MAX_KNOWLEDGE_STATES",
+        default_value_t = 20_000_000
+    )]
+    pub max_knowledge_states: usize,
+    /// Log format.
+    #[arg(
+        long,
+        env = "IMPLICIT_GOALS_LOG_FORMAT",
+        value_enum,
+        default_value = "text"
+    )]
+    pub log_format: LogFormat,
+}
+
+impl ServeConfig {
+    /// The settings these options describe.
+    pub fn settings(&self) -> Settings {
+        let defaults = Settings::default();
+        Settings {
+            body_limit: self.body_limit,
+            request_timeout: Duration::from_secs(self.request_timeout),
+            computation_timeout: Duration::from_secs(self.computation_timeout),
+            workers: self.workers.unwrap_or(defaults.workers).max(1),
+            budget: Budget {
+                product_states: self.max_product_states,
+                knowledge_states: self.max_knowledge_states,
+            },
+            planner_cache: defaults.planner_cache,
+        }
+    }
+}
+
+/// Installs the global tracing subscriber (`RUST_LOG` filters, default `info`).
+pub fn init_logging(format: LogFormat) {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt().with_env_filter(filter);
+    let _ = match format {
+        LogFormat::Text => builder.try_init(),
+        LogFormat::Json => builder.json().try_init(),
+    };
+}
+
+/// Why the service could not start or stopped badly.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    /// The database could not be opened or migrated.
+    #[error("cannot open the database {url}: {source}")]
+    Database {
+        /// Its URL.
+        url: String,
+        /// Why.
+        source: sqlx::Error,
+    },
+    /// Listening or serving failed.
+    #[error("cannot serve: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// Opens the store and builds the state, putting interrupted computations
+/// back in the queue.
+pub async fn prepare(settings: Settings, database: &str) -> Result<AppState, ServeError> {
+    let database_error = |source| ServeError::Database {
+        url: database.to_owned(),
+        source,
+    };
+    let store = Store::connect(database).await.map_err(database_error)?;
+    let requeued = store.requeue_interrupted().await.map_err(database_error)?;
+    if requeued > 0 {
+        info!(
+            sessions = requeued,
+            "computations interrupted by the last stop are queued again"
+        );
+    }
+    Ok(AppState::new(settings, store))
+}
+
+/// Serves on `listener` until `shutdown` resolves, then lets in-flight
+/// requests finish and the worker store its state before returning.
+pub async fn serve(
+    state: AppState,
+    listener: TcpListener,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> Result<(), ServeError> {
+    let worker = tokio::spawn(crate::worker::run(state.clone()));
+    let app = crate::api::router(state.clone());
+    info!(addr = %listener.local_addr()?, "listening");
+    let token = state.shutdown.clone();
+    axum::serve(listener, app)
+        .with_graceful_shutdown(async move {
+            shutdown.await;
+            token.cancel();
+        })
+        .await?;
+    state.shutdown.cancel();
+    let _ = worker.await;
+    state.store.close().await;
+    info!("stopped");
+    Ok(())
+}
+
+/// Resolves on SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    let interrupt = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut signal) => {
+                signal.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        _ = interrupt => {},
+        _ = terminate => {},
+    }
+    info!("shutdown requested");
+}
+
+/// `implicit-goals serve`.
+pub async fn run(config: ServeConfig) -> Result<(), ServeError> {
+    init_logging(config.log_format);
+    let state = prepare(config.settings(), &config.database).await?;
+    let listener = TcpListener::bind(config.addr).await?;
+    serve(state, listener, shutdown_signal()).await
+}

@@ -1,0 +1,282 @@
+//! Durable sessions in SQLite (WAL, `synchronous=FULL`): the request, the
+//! computed results, the current step and an append-only answers table.
+//! The sessions table doubles as the job queue: a worker claims the oldest
+//! queued session with one `UPDATE … RETURNING`.
+
+use std::str::FromStr;
+use std::time::Duration;
+
+use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
+use sqlx::{FromRow, SqlitePool};
+
+use crate::session::{now_rfc3339, Status};
+
+/// A stored session.
+#[derive(Debug, Clone, FromRow)]
+pub struct SessionRow {
+    /// Public id.
+    pub id: String,
+    /// RFC 3339.
+    pub created_at: String,
+    /// One of [`Status`]'s names.
+    pub status: String,
+    /// The request body as received.
+    pub request: String,
+    /// Resolved options (JSON).
+    pub options: String,
+    /// Warnings (JSON array).
+    pub warnings: String,
+    /// Last stored progress (JSON).
+    pub progress: Option<String>,
+    /// The planner's analysis (JSON).
+    pub analysis: Option<String>,
+    /// The results view (JSON).
+    pub results: Option<String>,
+    /// The step view (JSON).
+    pub step: Option<String>,
+    /// Why it failed.
+    pub failure: Option<String>,
+}
+
+impl SessionRow {
+    /// The parsed status.
+    pub fn status(&self) -> Status {
+        Status::parse(&self.status).unwrap_or(Status::Failed)
+    }
+}
+
+/// A stored answer.
+#[derive(Debug, Clone, FromRow)]
+pub struct AnswerRow {
+    /// Candidate id.
+    pub state: String,
+    /// The answer.
+    pub is_subgoal: bool,
+}
+
+/// A claimed job.
+#[derive(Debug, Clone, FromRow)]
+pub struct Job {
+    /// Session id.
+    pub id: String,
+    /// The request body.
+    pub request: String,
+}
+
+/// What a finished computation stores.
+#[derive(Debug, Clone)]
+pub struct Computed {
+    /// `awaiting_answer` or `finished`.
+    pub status: Status,
+    /// Final progress (JSON).
+    pub progress: String,
+    /// Analysis (JSON).
+    pub analysis: String,
+    /// Results view (JSON).
+    pub results: String,
+    /// Step view (JSON).
+    pub step: String,
+    /// Warnings (JSON array).
+    pub warnings: String,
+}
+
+/// The session store.
+#[derive(Debug, Clone)]
+pub struct Store {
+    pool: SqlitePool,
+}
+
+impl Store {
+    /// Opens (creating if missing) and migrates the database at `url`.
+    pub async fn connect(url: &str) -> Result<Store, sqlx::Error> {
+        let options = SqliteConnectOptions::from_str(url)?
+            .create_if_missing(true)
+            .journal_mode(SqliteJournalMode::Wal)
+            .synchronous(SqliteSynchronous::Full)
+            .busy_timeout(Duration::from_secs(10))
+            .foreign_keys(true);
+        let pool = SqlitePoolOptions::new()
+            .max_connections(8)
+            .connect_with(options)
+            .await?;
+        sqlx::migrate!("./migrations").run(&pool).await?;
+        Ok(Store { pool })
+    }
+
+    /// Checks that the database answers.
+    pub async fn ping(&self) -> Result<(), sqlx::Error> {
+        sqlx::query("SELECT 1")
+            .execute(&self.pool)
+            .await
+            .map(|_| ())
+    }
+
+    /// Stores a new queued session.
+    pub async fn insert(
+        &self,
+        id: &str,
+        created_at: &str,
+        request: &str,
+        options: &str,
+        warnings: &str,
+    ) -> Result<(), sqlx::Error> {
+        sqlx::query(
+            "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings)
+             VALUES ($1, $2, $2, 'queued', $3, $4, $5)",
+        )
+        .bind(id)
+        .bind(created_at)
+        .bind(request)
+        .bind(options)
+        .bind(warnings)
+        .execute(&self.pool)
+        .await
+        .map(|_| ())
+    }
+
+    /// A session by id.
+    pub async fn get(&self, id: &str) -> Result<Option<SessionRow>, sqlx::Error> {
+        sqlx::query_as::<_, SessionRow>(
+            "SELECT id, created_at, status, request, options, warnings, progress, analysis,
+                    results, step, failure
+             FROM sessions WHERE id = $1",
+        )
+        .bind(id)
+        .fetch_optional(&self.pool)
+        .await
+    }
+
+    /// A session's answers in the order received.
+    pub async fn answers(&self, id: &str) -> Result<Vec<AnswerRow>, sqlx::Error> {
+        sqlx::query_as::<_, AnswerRow>(
+            "SELECT state, is_subgoal FROM answers WHERE session_id = $1 ORDER BY position",
+        )
+        .bind(id)
+        .fetch_all(&self.pool)
+        .await
+    }
+
+    /// Puts sessions a crashed or stopped process was computing back in the queue.
+    pub async fn requeue_interrupted(&self) -> Result<u64, sqlx::Error> {
+        sqlx::query(
+            "UPDATE sessions SET status = 'queued', updated_at = $1 WHERE status = 'computing'",
+        )
+        .bind(now_rfc3339())
+        .execute(&self.pool)
+        .await
+        .map(|r| r.rows_affected())
+    }
+
+    /// Claims the oldest queued session, atomically.
+    pub async fn claim(&self) -> Result<Option<Job>, sqlx::Error> {
+        sqlx::query_as::<_, Job>(
+            "UPDATE sessions SET status = 'computing', attempts = attempts + 1, updated_at = $1
+             WHERE seq = (SELECT seq FROM sessions WHERE status = 'queued' ORDER BY seq LIMIT 1)
+             RETURNING id, request",
+        )
+        .bind(now_rfc3339())
+        .fetch_optional(&self.pool)
+        .await
+    }
+
+    /// Puts one session back in the queue (its computation was interrupted).
+    pub async fn requeue(&self, id: &str) -> Result<(), sqlx::Error> {
+        sqlx::query(
+            "UPDATE sessions SET status = 'queued', updated_at = $2 WHERE id = $1 AND status = 'computing'",
+        )
+        .bind(id)
+        .bind(now_rfc3339())
+        .execute(&self.pool)
+        .await
+        .map(|_| ())
+    }
+
+    /// Stores a finished computation.
+    pub async fn complete(&self, id: &str, computed: &Computed) -> Result<(), sqlx::Error> {
+        sqlx::query(
+            "UPDATE sessions SET status = $2, progress = $3, analysis = $4, results = $5,
+                    step = $6, warnings = $7, updated_at = $8
+             WHERE id = $1 AND status = 'computing'",
+        )
+        .bind(id)
+        .bind(computed.status.as_str())
+        .bind(&computed.progress)
+        .bind(&computed.analysis)
+        .bind(&computed.results)
+        .bind(&computed.step)
+        .bind(&computed.warnings)
+        .bind(now_rfc3339())
+        .execute(&self.pool)
+        .await
+        .map(|_| ())
+    }
+
+    /// Marks a computation failed.
+    pub async fn fail(
+        &self,
+        id: &str,
+        reason: &str,
+        progress: Option<&str>,
+    ) -> Result<(), sqlx::Error> {
+        sqlx::query(
+            "UPDATE sessions SET status = 'failed', failure = $2, progress = COALESCE($3, progress),
+                    updated_at = $4
+             WHERE id = $1 AND status = 'computing'",
+        )
+        .bind(id)
+        .bind(reason)
+        .bind(progress)
+        .bind(now_rfc3339())
+        .execute(&self.pool)
+        .await
+        .map(|_| ())
+    }
+
+    /// Appends an answer and stores the step it leads to, in one
+    /// transaction: once this returns, the answer is durable.
+    pub async fn record_answer(
+        &self,
+        id: &str,
+        position: usize,
+        state: &str,
+        is_subgoal: bool,
+        status: Status,
+        step: &str,
+    ) -> Result<(), sqlx::Error> {
+        let now = now_rfc3339();
+        let mut tx = self.pool.begin().await?;
+        sqlx::query(
+            "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at)
+             VALUES ($1, $2, $3, $4, $5)",
+        )
+        .bind(id)
+        .bind(position as i64)
+        .bind(state)
+        .bind(is_subgoal)
+        .bind(&now)
+        .execute(&mut *tx)
+        .await?;
+        sqlx::query("UPDATE sessions SET status = $2, step = $3, updated_at = $4 WHERE id = $1")
+            .bind(id)
+            .bind(status.as_str())
+            .bind(step)
+            .bind(&now)
+            .execute(&mut *tx)
+            .await?;
+        tx.commit().await
+    }
+
+    /// Deletes a session and its answers; whether it existed.
+    pub async fn delete(&self, id: &str) -> Result<bool, sqlx::Error> {
+        sqlx::query("DELETE FROM sessions WHERE id = $1")
+            .bind(id)
+            .execute(&self.pool)
+            .await
+            .map(|r| r.rows_affected() > 0)
+    }
+
+    /// Closes the pool, flushing the WAL.
+    pub async fn close(&self) {
+        self.pool.close().await;
+    }
+}
