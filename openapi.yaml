@@ -1,0 +1,521 @@
+openapi: 3.1.0
+info:
+  title: implicit-goals
+  version: 0.1.0
+  summary: Finds what a user wanted but never said, and plans a policy that honours it.
+  description: |
+    Post a robot model and possible human models; the service finds every
+    human bottleneck (candidate implicit subgoal), works out which sets of
+    them the robot can guarantee, asks the fewest yes/no questions in
+    expectation, and returns a policy honouring every true implicit
+    subgoal, or says that none exists and why. Every 4xx and 5xx answer is
+    an RFC 9457 problem body (`application/problem+json`).
+servers:
+  - url: http://127.0.0.1:8080
+paths:
+  /v1/sessions:
+    post:
+      operationId: createSession
+      summary: Validate models, store the session and start computing it.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/SessionRequest'}
+      responses:
+        '202':
+          description: Stored and queued; poll the session or its query.
+          headers:
+            Location:
+              description: The session's URL.
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/Invalid'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/sessions/{id}:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    get:
+      operationId: getSession
+      summary: The session, with whatever is known so far.
+      responses:
+        '200':
+          description: The session.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
+    delete:
+      operationId: deleteSession
+      summary: Delete the session and its answers.
+      responses:
+        '204':
+          description: Deleted.
+        '400': {$ref: '#/components/responses/Malformed'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
+  /v1/sessions/{id}/query:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    get:
+      operationId: getQuery
+      summary: The next question to put to the user.
+      responses:
+        '200':
+          description: The next query.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/NextQuery'}
+        '202':
+          description: Still queued or computing; the body is the session.
+          headers:
+            Retry-After:
+              description: Seconds to wait before polling again.
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '500': {$ref: '#/components/responses/Internal'}
+  /v1/sessions/{id}/answers:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    post:
+      operationId: postAnswer
+      summary: Answer a question about any candidate not yet answered.
+      description: |
+        The answer is committed before the `200`. Repeating an answer is a
+        no-op; contradicting one is a `409`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/AnswerRequest'}
+      responses:
+        '200':
+          description: The session after the answer.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/Invalid'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/sessions/{id}/policy:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    get:
+      operationId: getPolicy
+      summary: The outcome with its policy, once finished.
+      responses:
+        '200':
+          description: The outcome.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Outcome'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '500': {$ref: '#/components/responses/Internal'}
+  /healthz:
+    get:
+      operationId: healthz
+      summary: Liveness.
+      responses:
+        '200':
+          description: The process answers.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Health'}
+  /readyz:
+    get:
+      operationId: readyz
+      summary: Readiness; checks the database.
+      responses:
+        '200':
+          description: The database answers.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Health'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /openapi.yaml:
+    get:
+      operationId: openapi
+      summary: This document.
+      responses:
+        '200':
+          description: The OpenAPI description.
+          content:
+            application/yaml:
+              schema: {type: string}
+components:
+  parameters:
+    SessionId:
+      name: id
+      in: path
+      required: true
+      description: A session id; anything outside 1 to 64 characters of [A-Za-z0-9_-] is a 400.
+      schema: {type: string}
+  responses:
+    Malformed:
+      description: The body is not JSON, or the session id is malformed.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    NotFound:
+      description: No such session or route.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Conflict:
+      description: The session is not in a state that allows this.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    TooLarge:
+      description: The body exceeds the configured limit.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    UnsupportedMediaType:
+      description: The body is not declared as JSON.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Invalid:
+      description: The JSON has the wrong shape or fails validation; `errors` point at the fields.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/ValidationProblem'}
+    Internal:
+      description: An internal error; details are in the service's log only.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Unavailable:
+      description: The database does not answer, a budget was exceeded, or the request timed out.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+  schemas:
+    SessionRequest:
+      type: object
+      additionalProperties: false
+      required: [robot, humans]
+      properties:
+        robot: {$ref: '#/components/schemas/Model'}
+        humans:
+          type: array
+          minItems: 1
+          items: {$ref: '#/components/schemas/Model'}
+        options:
+          oneOf:
+            - {$ref: '#/components/schemas/Options'}
+            - {type: 'null'}
+    Model:
+      description: |
+        Tabular (`states`, `start`, `goals`, `transitions`; a human model may
+        omit all but `transitions` and inherits the robot's) or grid (`grid`
+        alone).
+      type: object
+      additionalProperties: false
+      properties:
+        states:
+          type: [array, 'null']
+          items: {$ref: '#/components/schemas/State'}
+        start: {type: [string, 'null']}
+        goals:
+          type: [array, 'null']
+          items: {type: string}
+        transitions:
+          type: [array, 'null']
+          items: {$ref: '#/components/schemas/Transition'}
+        grid:
+          oneOf:
+            - {$ref: '#/components/schemas/Grid'}
+            - {type: 'null'}
+    State:
+      oneOf:
+        - {type: string, minLength: 1, maxLength: 128}
+        - type: object
+          additionalProperties: false
+          required: [id]
+          properties:
+            id: {type: string, minLength: 1, maxLength: 128}
+            label: {type: [string, 'null']}
+            description: {type: [string, 'null']}
+    Transition:
+      type: object
+      additionalProperties: false
+      required: [from, action, outcomes]
+      properties:
+        from: {type: string}
+        action: {type: string, minLength: 1}
+        outcomes:
+          description: Next state id to probability in (0, 1]; they sum to 1 within 1e-6.
+          type: object
+          minProperties: 1
+          additionalProperties: {type: number, exclusiveMinimum: 0, maximum: 1}
+    Grid:
+      type: object
+      additionalProperties: false
+      required: [rows]
+      properties:
+        rows:
+          type: array
+          minItems: 1
+          items: {type: string, minLength: 1, pattern: '^[.#SG~><^v]+$'}
+        slip: {type: [number, 'null'], minimum: 0, maximum: 1}
+        puddle_slip: {type: [number, 'null'], minimum: 0, maximum: 1}
+    Options:
+      type: object
+      additionalProperties: false
+      properties:
+        achievement:
+          oneOf:
+            - {type: string, enum: [possible, almost_sure]}
+            - {type: 'null'}
+        discount: {type: [number, 'null'], exclusiveMinimum: 0, exclusiveMaximum: 1}
+        strategy:
+          oneOf:
+            - {type: string, enum: [optimal, query_all]}
+            - {type: 'null'}
+        prior:
+          oneOf:
+            - {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+            - {type: string, const: frequency}
+            - {type: 'null'}
+        priors:
+          type: [object, 'null']
+          description: Per state id, a probability in (0, 1).
+          additionalProperties: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+        cost: {type: [number, 'null'], exclusiveMinimum: 0}
+        costs:
+          type: [object, 'null']
+          description: Per state id, a cost > 0.
+          additionalProperties: {type: number, exclusiveMinimum: 0}
+    ResolvedOptions:
+      type: object
+      additionalProperties: false
+      required: [achievement, discount, strategy, prior, priors, cost, costs]
+      properties:
+        achievement: {type: string, enum: [possible, almost_sure]}
+        discount: {type: number}
+        strategy: {type: string, enum: [optimal, query_all]}
+        prior:
+          oneOf:
+            - {type: number}
+            - {type: string, const: frequency}
+        priors:
+          type: object
+          additionalProperties: {type: number}
+        cost: {type: number}
+        costs:
+          type: object
+          additionalProperties: {type: number}
+    AnswerRequest:
+      type: object
+      additionalProperties: false
+      required: [state, is_subgoal]
+      properties:
+        state: {type: string, description: A candidate's id.}
+        is_subgoal: {type: boolean}
+    Session:
+      type: object
+      additionalProperties: false
+      required: [id, status, created_at, progress, options, candidates, unachievable,
+                 maximal_sets, expected_cost, answers, next_query, outcome, failure, warnings]
+      properties:
+        id: {type: string}
+        status: {type: string, enum: [queued, computing, awaiting_answer, finished, failed]}
+        created_at: {type: string, format: date-time}
+        progress:
+          oneOf:
+            - {$ref: '#/components/schemas/Progress'}
+            - {type: 'null'}
+        options: {$ref: '#/components/schemas/ResolvedOptions'}
+        candidates:
+          type: [array, 'null']
+          items: {$ref: '#/components/schemas/Candidate'}
+        unachievable:
+          type: [array, 'null']
+          items: {type: string}
+        maximal_sets:
+          type: [array, 'null']
+          items: {$ref: '#/components/schemas/MaximalSet'}
+        expected_cost:
+          oneOf:
+            - {$ref: '#/components/schemas/ExpectedCost'}
+            - {type: 'null'}
+        answers:
+          type: array
+          items: {$ref: '#/components/schemas/Answer'}
+        next_query:
+          oneOf:
+            - {$ref: '#/components/schemas/NextQuery'}
+            - {type: 'null'}
+        outcome:
+          oneOf:
+            - {$ref: '#/components/schemas/Outcome'}
+            - {type: 'null'}
+        failure: {type: [string, 'null']}
+        warnings:
+          type: array
+          items: {type: string}
+    Progress:
+      type: object
+      additionalProperties: false
+      required: [phase, done, total]
+      properties:
+        phase: {type: string, enum: [bottlenecks, achievability, strategy]}
+        done: {type: integer, minimum: 0}
+        total: {type: integer, minimum: 0}
+    Candidate:
+      type: object
+      additionalProperties: false
+      required: [state, label, bottleneck_in]
+      properties:
+        state: {type: string}
+        label: {type: string, description: The state's label, or its id where it has none.}
+        bottleneck_in:
+          type: array
+          description: Indices of the human models in which it is a bottleneck.
+          items: {type: integer, minimum: 0}
+    MaximalSet:
+      type: object
+      additionalProperties: false
+      required: [states, value]
+      properties:
+        states:
+          type: array
+          items: {type: string}
+        value: {type: number}
+    ExpectedCost:
+      type: object
+      additionalProperties: false
+      required: [strategy, query_all]
+      properties:
+        strategy: {type: number}
+        query_all: {type: number}
+    Answer:
+      type: object
+      additionalProperties: false
+      required: [state, is_subgoal]
+      properties:
+        state: {type: string}
+        is_subgoal: {type: boolean}
+    NextQuery:
+      type: object
+      additionalProperties: false
+      required: [state, label, bottleneck_in, expected_remaining_cost, asked_so_far]
+      properties:
+        state: {type: string}
+        label: {type: string}
+        bottleneck_in:
+          type: array
+          items: {type: integer, minimum: 0}
+        expected_remaining_cost: {type: number}
+        asked_so_far: {type: integer, minimum: 0}
+    Rule:
+      type: object
+      additionalProperties: false
+      required: [state, visited, action]
+      properties:
+        state: {type: string}
+        visited:
+          type: array
+          items: {type: string}
+        action: {type: string}
+    Policy:
+      type: object
+      additionalProperties: false
+      required: [rules]
+      properties:
+        rules:
+          type: array
+          items: {$ref: '#/components/schemas/Rule'}
+    Plan:
+      type: object
+      additionalProperties: false
+      required: [subgoals, value, policy]
+      properties:
+        subgoals:
+          type: array
+          items: {type: string}
+        value: {type: number}
+        policy: {$ref: '#/components/schemas/Policy'}
+    Outcome:
+      oneOf:
+        - type: object
+          additionalProperties: false
+          required: [kind, subgoals, value, policy]
+          properties:
+            kind: {type: string, const: achievable}
+            subgoals:
+              type: array
+              items: {type: string}
+            value: {type: number}
+            policy: {$ref: '#/components/schemas/Policy'}
+        - type: object
+          additionalProperties: false
+          required: [kind, confirmed, unachievable_core, best_effort]
+          properties:
+            kind: {type: string, const: infeasible}
+            confirmed:
+              type: array
+              items: {type: string}
+            unachievable_core:
+              type: array
+              items: {type: string}
+            best_effort:
+              oneOf:
+                - {$ref: '#/components/schemas/Plan'}
+                - {type: 'null'}
+    Health:
+      type: object
+      additionalProperties: false
+      required: [status]
+      properties:
+        status: {type: string}
+    FieldError:
+      type: object
+      additionalProperties: false
+      required: [pointer, message]
+      properties:
+        pointer: {type: string, description: RFC 6901 JSON pointer into the request body.}
+        message: {type: string}
+    Problem:
+      type: object
+      additionalProperties: false
+      required: [type, title, status, detail]
+      properties:
+        type: {type: string}
+        title: {type: string}
+        status: {type: integer}
+        detail: {type: string}
+        errors:
+          type: array
+          items: {$ref: '#/components/schemas/FieldError'}
+    ValidationProblem:
+      allOf:
+        - {$ref: '#/components/schemas/Problem'}
+        - type: object
+          required: [errors]
+          properties:
+            errors:
+              type: array
+              minItems: 1

@@ -1,0 +1,464 @@
+//! The HTTP API through the real router and a real SQLite file per test.
+
+mod helpers;
+
+use std::time::Duration;
+
+use axum::http::{Method, StatusCode};
+use helpers::{grid, museum, open_app, spawn_app, spawn_app_with, spec, template_of};
+use implicit_goals::api::ROUTES;
+use implicit_goals::app::Settings;
+use implicit_goals::planning::{Budget, Planner, Step};
+use implicit_goals::request::parse_session_request;
+use implicit_goals::session::step_view;
+use serde_json::{json, Value};
+
+/// The outcome the planning core gives in-process for a truth set, asking
+/// in the strategy's order.
+fn reference_outcome(body: &Value, truth: &[&str]) -> (Vec<String>, Value) {
+    let (_, problem) = parse_session_request(&serde_json::to_vec(body).unwrap()).unwrap();
+    let mut planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
+    let mut answers = Vec::new();
+    let mut asked = Vec::new();
+    loop {
+        let step = planner.step(&answers).unwrap();
+        match step {
+            Step::Ask { candidate, .. } => {
+                let id = planner.problem().states
+                    [planner.analysis().candidates[candidate] as usize]
+                    .id
+                    .clone();
+                answers.push((candidate, truth.contains(&id.as_str())));
+                asked.push(id);
+            }
+            Step::Finished(_) => {
+                let view = step_view(&planner, &step, answers.len());
+                return (asked, serde_json::to_value(view.outcome).unwrap());
+            }
+        }
+    }
+}
+
+/// Drives a session over HTTP, answering for `truth`; returns the states asked and the outcome.
+async fn drive(app: &helpers::TestApp, id: &str, truth: &[&str]) -> (Vec<String>, Value) {
+    let session = app.get(&format!("/v1/sessions/{id}")).await;
+    let answered_before = session.json()["answers"].as_array().unwrap().len();
+    let mut asked = Vec::new();
+    loop {
+        let query = app.get(&format!("/v1/sessions/{id}/query")).await;
+        if query.status == StatusCode::CONFLICT {
+            let policy = app.get(&format!("/v1/sessions/{id}/policy")).await;
+            assert_eq!(policy.status, StatusCode::OK, "{}", policy.text);
+            return (asked, policy.json().clone());
+        }
+        assert_eq!(query.status, StatusCode::OK, "{}", query.text);
+        let state = query.json()["state"].as_str().unwrap().to_owned();
+        assert_eq!(query.json()["asked_so_far"], answered_before + asked.len());
+        let response = app
+            .answer(id, &state, truth.contains(&state.as_str()))
+            .await;
+        assert_eq!(response.status, StatusCode::OK, "{}", response.text);
+        asked.push(state);
+    }
+}
+
+#[tokio::test]
+async fn a_session_goes_from_queued_to_its_policy() {
+    let app = spawn_app().await;
+    let response = app.post("/v1/sessions", &museum()).await;
+    assert_eq!(response.status, StatusCode::ACCEPTED);
+    let id = response.json()["id"].as_str().unwrap().to_owned();
+    assert_eq!(response.headers["location"], format!("/v1/sessions/{id}"));
+    assert_eq!(response.json()["status"], "queued");
+    for field in [
+        "candidates",
+        "unachievable",
+        "maximal_sets",
+        "expected_cost",
+        "next_query",
+        "outcome",
+        "failure",
+    ] {
+        assert!(
+            response.json()[field].is_null(),
+            "{field} is known before computing"
+        );
+    }
+    let session = app.wait_computed(&id).await;
+    assert_eq!(session["status"], "awaiting_answer");
+    assert_eq!(session["candidates"].as_array().unwrap().len(), 4);
+    assert_eq!(session["maximal_sets"].as_array().unwrap().len(), 2);
+    assert_eq!(session["expected_cost"]["strategy"], 1.5);
+    assert_eq!(session["progress"]["phase"], "strategy");
+    let (asked, outcome) = drive(&app, &id, &["bridge"]).await;
+    let (expected_asked, expected_outcome) = reference_outcome(&museum(), &["bridge"]);
+    assert_eq!(asked, expected_asked);
+    assert_eq!(outcome, expected_outcome);
+    assert_eq!(outcome["kind"], "achievable");
+    let session = app.get(&format!("/v1/sessions/{id}")).await;
+    assert_eq!(session.json()["status"], "finished");
+    assert_eq!(session.json()["outcome"], outcome);
+    assert!(session.json()["next_query"].is_null());
+}
+
+#[tokio::test]
+async fn every_truth_set_gets_the_core_s_outcome() {
+    let app = spawn_app().await;
+    for body in [museum(), grid()] {
+        let id = app.create(&body).await;
+        let session = app.wait_computed(&id).await;
+        let candidates: Vec<String> = session["candidates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["state"].as_str().unwrap().to_owned())
+            .collect();
+        app.delete(&format!("/v1/sessions/{id}")).await;
+        // Every truth set over the first few candidates, the rest false.
+        let n = candidates.len().min(5);
+        for bits in 0..(1u32 << n) {
+            let truth: Vec<&str> = (0..n)
+                .filter(|i| bits & (1 << i) != 0)
+                .map(|i| candidates[i].as_str())
+                .collect();
+            let id = app.create(&body).await;
+            app.wait_computed(&id).await;
+            let (asked, outcome) = drive(&app, &id, &truth).await;
+            let (expected_asked, expected) = reference_outcome(&body, &truth);
+            assert_eq!(asked, expected_asked, "truth {truth:?}");
+            assert_eq!(outcome, expected, "truth {truth:?}");
+        }
+    }
+}
+
+#[tokio::test]
+async fn answers_out_of_order_and_repeats() {
+    let app = spawn_app().await;
+    let id = app.create(&museum()).await;
+    app.wait_computed(&id).await;
+    // Not the asked candidate: any unknown one is fine.
+    let first = app.answer(&id, "square", true).await;
+    assert_eq!(first.status, StatusCode::OK);
+    assert_eq!(
+        first.json()["answers"],
+        json!([{"state": "square", "is_subgoal": true}])
+    );
+    assert_eq!(first.json()["next_query"]["asked_so_far"], 1);
+    // The same answer again is a no-op.
+    let again = app.answer(&id, "square", true).await;
+    assert_eq!(again.status, StatusCode::OK);
+    assert_eq!(again.json()["answers"].as_array().unwrap().len(), 1);
+    // A contradicting one is a conflict.
+    let conflict = app.answer(&id, "square", false).await;
+    assert_eq!(conflict.status, StatusCode::CONFLICT);
+    // A state that is not a candidate is a 422 pointing at `state`.
+    let invalid = app.answer(&id, "hotel", true).await;
+    assert_eq!(invalid.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(invalid.json()["errors"][0]["pointer"], "/state");
+    // The policy is not there while questions remain.
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}/policy")).await.status,
+        StatusCode::CONFLICT
+    );
+    // Confirm both exclusive routes: infeasible.
+    app.answer(&id, "bridge", true).await;
+    let last = app.answer(&id, "centre", true).await;
+    assert_eq!(last.status, StatusCode::OK);
+    assert_eq!(last.json()["status"], "finished");
+    let outcome = &last.json()["outcome"];
+    assert_eq!(outcome["kind"], "infeasible");
+    assert_eq!(outcome["confirmed"], json!(["bridge", "centre", "square"]));
+    assert_eq!(outcome["unachievable_core"], json!(["bridge", "centre"]));
+    assert!(outcome["best_effort"]["policy"]["rules"].is_array());
+    // Finished: no query, no new answers, but repeats stay no-ops.
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}/query")).await.status,
+        StatusCode::CONFLICT
+    );
+    assert_eq!(
+        app.answer(&id, "street", true).await.status,
+        StatusCode::CONFLICT
+    );
+    assert_eq!(app.answer(&id, "centre", true).await.status, StatusCode::OK);
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}/policy")).await.json(),
+        outcome
+    );
+}
+
+#[tokio::test]
+async fn queued_sessions_take_no_answers() {
+    let mut app = spawn_app_with(Settings::default(), false).await;
+    let id = app.create(&museum()).await;
+    let query = app.get(&format!("/v1/sessions/{id}/query")).await;
+    assert_eq!(query.status, StatusCode::ACCEPTED);
+    assert_eq!(query.headers["retry-after"], "1");
+    assert_eq!(
+        app.answer(&id, "bridge", true).await.status,
+        StatusCode::CONFLICT
+    );
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}/policy")).await.status,
+        StatusCode::CONFLICT
+    );
+    app.start_worker();
+    assert_eq!(app.wait_computed(&id).await["status"], "awaiting_answer");
+}
+
+#[tokio::test]
+async fn validation_errors_point_at_the_field() {
+    let app = spawn_app().await;
+    let mut body = museum();
+    body["humans"][1]["transitions"][2]["outcomes"] = json!({"square": 0.5});
+    let response = app.post("/v1/sessions", &body).await;
+    assert_eq!(response.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(
+        response.json()["errors"][0]["pointer"],
+        "/humans/1/transitions/2/outcomes"
+    );
+    let mut body = museum();
+    body["options"] = json!({"discount": 2});
+    let response = app.post("/v1/sessions", &body).await;
+    assert_eq!(response.json()["errors"][0]["pointer"], "/options/discount");
+    let mut body = museum();
+    body["robot"]["colour"] = json!("red");
+    let response = app.post("/v1/sessions", &body).await;
+    assert_eq!(response.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(response.json()["errors"][0]["message"]
+        .as_str()
+        .unwrap()
+        .contains("colour"));
+    let mut body = museum();
+    body["humans"] = json!("everyone");
+    let response = app.post("/v1/sessions", &body).await;
+    assert_eq!(response.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(response.json()["errors"][0]["pointer"], "/humans");
+    let mut body = museum();
+    body["options"] = json!({"priors": {"square": 0.9, "hotel": 0.2}, "costs": {"museum": 2}});
+    let id = app.create(&body).await;
+    let session = app.wait_computed(&id).await;
+    let warnings = session["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 2, "{warnings:?}");
+    assert_eq!(
+        session["options"]["priors"],
+        json!({"square": 0.9, "hotel": 0.2})
+    );
+}
+
+#[tokio::test]
+async fn malformed_requests_get_problem_bodies() {
+    let mut settings = Settings::default();
+    settings.body_limit = 64 * 1024;
+    let app = spawn_app_with(settings, true).await;
+    let cases: Vec<(Method, &str, Option<&str>, Vec<u8>, StatusCode)> = vec![
+        (Method::POST, "/v1/sessions", Some("application/json"), b"{\"robot\": ".to_vec(), StatusCode::BAD_REQUEST),
+        (Method::POST, "/v1/sessions", Some("application/json"), b"{\"robot\": 1".to_vec(), StatusCode::BAD_REQUEST),
+        (Method::POST, "/v1/sessions", Some("application/json"), Vec::new(), StatusCode::BAD_REQUEST),
+        (Method::POST, "/v1/sessions", Some("text/plain"), b"{}".to_vec(), StatusCode::UNSUPPORTED_MEDIA_TYPE),
+        (Method::POST, "/v1/sessions", None, b"{}".to_vec(), StatusCode::UNSUPPORTED_MEDIA_TYPE),
+        (Method::POST, "/v1/sessions", Some("application/json"), b"{}".to_vec(), StatusCode::UNPROCESSABLE_ENTITY),
+        (Method::POST, "/v1/sessions", Some("application/json"), b"[1, 2]".to_vec(), StatusCode::UNPROCESSABLE_ENTITY),
+        (Method::POST, "/v1/sessions", Some("application/json"), vec![b' '; 100 * 1024], StatusCode::PAYLOAD_TOO_LARGE),
+        (Method::POST, "/v1/sessions", Some("application/json"), vec![0xff, 0xfe], StatusCode::BAD_REQUEST),
+        (Method::GET, "/v1/nothing", None, Vec::new(), StatusCode::NOT_FOUND),
+        (Method::GET, "/v1/sessions/no-such-session", None, Vec::new(), StatusCode::NOT_FOUND),
+        (Method::GET, "/v1/sessions/bad%20id", None, Vec::new(), StatusCode::BAD_REQUEST),
+        (Method::GET, &"/v1/sessions/aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa", None, Vec::new(), StatusCode::BAD_REQUEST),
+        (Method::PUT, "/v1/sessions", Some("application/json"), b"{}".to_vec(), StatusCode::METHOD_NOT_ALLOWED),
+        (Method::PATCH, "/healthz", None, Vec::new(), StatusCode::METHOD_NOT_ALLOWED),
+        (Method::DELETE, "/v1/sessions/unknown", None, Vec::new(), StatusCode::NOT_FOUND),
+        (Method::GET, "/v1/sessions/unknown/query", None, Vec::new(), StatusCode::NOT_FOUND),
+        (Method::GET, "/v1/sessions/unknown/policy", None, Vec::new(), StatusCode::NOT_FOUND),
+        (Method::POST, "/v1/sessions/unknown/answers", Some("application/json"), br#"{"state": "a", "is_subgoal": true}"#.to_vec(), StatusCode::NOT_FOUND),
+        (Method::POST, "/v1/sessions/unknown/answers", Some("application/json"), br#"{"state": "a"}"#.to_vec(), StatusCode::UNPROCESSABLE_ENTITY),
+        (Method::POST, "/v1/sessions/unknown/answers", Some("application/json"), br#"{"state": "a", "is_subgoal": "yes"}"#.to_vec(), StatusCode::UNPROCESSABLE_ENTITY),
+        (Method::POST, "/v1/sessions/unknown/answers", Some("text/csv"), b"a,1".to_vec(), StatusCode::UNSUPPORTED_MEDIA_TYPE),
+    ];
+    for (method, path, content_type, body, expected) in cases {
+        let response = app.send(method.clone(), path, content_type, body).await;
+        assert_eq!(
+            response.status, expected,
+            "{method} {path}: {}",
+            response.text
+        );
+        assert!(response
+            .content_type
+            .starts_with("application/problem+json"));
+    }
+}
+
+#[tokio::test]
+async fn deleting_a_session() {
+    let app = spawn_app().await;
+    let id = app.create(&museum()).await;
+    app.wait_computed(&id).await;
+    app.answer(&id, "bridge", false).await;
+    assert_eq!(
+        app.delete(&format!("/v1/sessions/{id}")).await.status,
+        StatusCode::NO_CONTENT
+    );
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}")).await.status,
+        StatusCode::NOT_FOUND
+    );
+    assert_eq!(
+        app.delete(&format!("/v1/sessions/{id}")).await.status,
+        StatusCode::NOT_FOUND
+    );
+    assert_eq!(
+        app.answer(&id, "centre", false).await.status,
+        StatusCode::NOT_FOUND
+    );
+}
+
+#[tokio::test]
+async fn budgets_fail_sessions_with_a_reason() {
+    let mut settings = Settings::default();
+    settings.budget.product_states = 2;
+    let app = spawn_app_with(settings, true).await;
+    let id = app.create(&museum()).await;
+    let session = app.wait_computed(&id).await;
+    assert_eq!(session["status"], "failed");
+    assert!(
+        session["failure"]
+            .as_str()
+            .unwrap()
+            .contains("product model exceeds"),
+        "{session}"
+    );
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}/query")).await.status,
+        StatusCode::CONFLICT
+    );
+    assert_eq!(
+        app.answer(&id, "bridge", true).await.status,
+        StatusCode::CONFLICT
+    );
+
+    let mut settings = Settings::default();
+    settings.computation_timeout = Duration::ZERO;
+    let app = spawn_app_with(settings, true).await;
+    let id = app.create(&grid()).await;
+    let session = app.wait_computed(&id).await;
+    assert_eq!(session["status"], "failed");
+    assert!(
+        session["failure"].as_str().unwrap().contains("time budget"),
+        "{session}"
+    );
+}
+
+#[tokio::test]
+async fn a_restarted_app_resumes_from_the_store() {
+    let app = spawn_app().await;
+    let database = app.database.clone();
+    let id = app.create(&grid()).await;
+    let before = app.wait_computed(&id).await;
+    let asked = before["next_query"]["state"].as_str().unwrap().to_owned();
+    app.answer(&id, &asked, false).await;
+    let after_one = app.get(&format!("/v1/sessions/{id}")).await.json().clone();
+    // A new app over the same file: nothing in memory, nothing recomputed.
+    let restarted = open_app(Settings::default(), &database, false).await;
+    let resumed = restarted.get(&format!("/v1/sessions/{id}")).await;
+    assert_eq!(resumed.json(), &after_one);
+    let (mut asked_rest, outcome) = drive(&restarted, &id, &[]).await;
+    let (expected_asked, expected) = reference_outcome(&grid(), &[]);
+    let mut all = vec![asked];
+    all.append(&mut asked_rest);
+    assert_eq!(all, expected_asked);
+    assert_eq!(outcome, expected);
+    drop(app);
+}
+
+#[tokio::test]
+async fn concurrent_answers_to_one_session_serialize() {
+    let app = std::sync::Arc::new(spawn_app().await);
+    let id = app.create(&grid()).await;
+    let session = app.wait_computed(&id).await;
+    let candidates: Vec<String> = session["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["state"].as_str().unwrap().to_owned())
+        .collect();
+    let mut tasks = Vec::new();
+    for state in candidates.iter().take(4).cloned() {
+        let (app, id) = (app.clone(), id.clone());
+        tasks.push(tokio::spawn(async move {
+            app.answer(&id, &state, false).await.status
+        }));
+    }
+    let mut ok = 0;
+    for task in tasks {
+        let status = task.await.unwrap();
+        assert!(
+            status == StatusCode::OK || status == StatusCode::CONFLICT,
+            "{status}"
+        );
+        ok += (status == StatusCode::OK) as usize;
+    }
+    let session = app.get(&format!("/v1/sessions/{id}")).await.json().clone();
+    assert_eq!(
+        session["answers"].as_array().unwrap().len(),
+        ok,
+        "every acknowledged answer is stored"
+    );
+}
+
+#[tokio::test]
+async fn health_readiness_and_the_openapi_document() {
+    let app = spawn_app().await;
+    assert_eq!(app.get("/healthz").await.json()["status"], "ok");
+    assert_eq!(app.get("/readyz").await.json()["status"], "ready");
+    let doc = app.get("/openapi.yaml").await;
+    assert_eq!(doc.status, StatusCode::OK);
+    assert!(doc.text.starts_with("openapi: 3.1"));
+    assert!(doc.headers.contains_key("x-request-id"));
+}
+
+#[tokio::test]
+async fn the_router_and_openapi_yaml_have_the_same_routes() {
+    let mut documented: Vec<(String, String)> = Vec::new();
+    for (path, item) in spec()["paths"].as_object().unwrap() {
+        for method in ["get", "post", "put", "patch", "delete"] {
+            if item.get(method).is_some() {
+                documented.push((method.to_owned(), path.clone()));
+            }
+        }
+    }
+    let mut routed: Vec<(String, String)> = ROUTES
+        .iter()
+        .map(|(m, p)| (m.to_string(), p.to_string()))
+        .collect();
+    documented.sort();
+    routed.sort();
+    assert_eq!(documented, routed);
+    // And the router really serves each of them (no fallback 404 or 405).
+    let app = spawn_app().await;
+    for (method, path) in ROUTES {
+        let concrete = path.replace("{id}", "00000000-0000-0000-0000-000000000000");
+        assert_eq!(template_of(&concrete), Some(*path));
+        let method: Method = method.to_uppercase().parse().unwrap();
+        let body = if method == Method::POST {
+            b"{}".to_vec()
+        } else {
+            Vec::new()
+        };
+        let response = app
+            .send(method.clone(), &concrete, Some("application/json"), body)
+            .await;
+        assert_ne!(
+            response.status,
+            StatusCode::METHOD_NOT_ALLOWED,
+            "{method} {path}"
+        );
+        if response.status == StatusCode::NOT_FOUND {
+            assert!(
+                response.json()["detail"]
+                    .as_str()
+                    .unwrap()
+                    .contains("no session"),
+                "{method} {path} is not routed"
+            );
+        }
+    }
+}
