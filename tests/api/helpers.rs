@@ -1,7 +1,8 @@
 //! `spawn_app()`: the real router over a fresh SQLite file, with typed
 //! helpers. Every response is checked against `openapi.yaml`.
 
-use std::sync::OnceLock;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Duration;
 
 use axum::body::Body;
@@ -23,12 +24,28 @@ pub fn spec() -> &'static Value {
 
 /// Validates `instance` against the component schema at `reference`.
 pub fn validate(reference: &str, instance: &Value) -> Result<(), String> {
-    let schema = json!({
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "$ref": reference,
-        "components": spec()["components"],
-    });
-    let validator = jsonschema::validator_for(&schema).map_err(|e| format!("bad schema: {e}"))?;
+    static VALIDATORS: OnceLock<Mutex<HashMap<String, Arc<jsonschema::Validator>>>> =
+        OnceLock::new();
+    let cache = VALIDATORS.get_or_init(Default::default);
+    let cached = cache.lock().unwrap().get(reference).cloned();
+    let validator = match cached {
+        Some(validator) => validator,
+        None => {
+            let schema = json!({
+                "$schema": "https://json-schema.org/draft/2020-12/schema",
+                "$ref": reference,
+                "components": spec()["components"],
+            });
+            let validator = Arc::new(
+                jsonschema::validator_for(&schema).map_err(|e| format!("bad schema: {e}"))?,
+            );
+            cache
+                .lock()
+                .unwrap()
+                .insert(reference.to_owned(), validator.clone());
+            validator
+        }
+    };
     let errors: Vec<String> = validator
         .iter_errors(instance)
         .map(|e| format!("{} at {}", e, e.instance_path()))

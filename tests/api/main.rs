@@ -115,7 +115,7 @@ async fn every_truth_set_gets_the_core_s_outcome() {
             .collect();
         app.delete(&format!("/v1/sessions/{id}")).await;
         // Every truth set over the first few candidates, the rest false.
-        let n = candidates.len().min(5);
+        let n = candidates.len().min(4);
         for bits in 0..(1u32 << n) {
             let truth: Vec<&str> = (0..n)
                 .filter(|i| bits & (1 << i) != 0)

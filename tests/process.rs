@@ -1,0 +1,238 @@
+//! The real binary: SIGKILL and restart on the same database lose nothing
+//! that was acknowledged; SIGTERM shuts down cleanly.
+
+use std::io::{Read, Write};
+use std::net::{TcpListener, TcpStream};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::{json, Value};
+
+struct Server {
+    child: Child,
+    port: u16,
+}
+
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+impl Server {
+    fn start(database: &Path, port: u16) -> Server {
+        let child = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+            .args(["serve", "--addr", &format!("127.0.0.1:{port}")])
+            .arg("--database")
+            .arg(format!("sqlite://{}", database.display()))
+            .args(["--workers", "1"])
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("the binary starts");
+        let server = Server { child, port };
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while Instant::now() < deadline {
+            if let Ok((200, _)) = server.try_request("GET", "/healthz", None) {
+                return server;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        panic!("the server did not come up");
+    }
+
+    fn try_request(
+        &self,
+        method: &str,
+        path: &str,
+        body: Option<&Value>,
+    ) -> std::io::Result<(u16, Value)> {
+        let mut stream = TcpStream::connect(("127.0.0.1", self.port))?;
+        stream.set_read_timeout(Some(Duration::from_secs(30)))?;
+        let body = body
+            .map(|b| serde_json::to_vec(b).unwrap())
+            .unwrap_or_default();
+        write!(
+            stream,
+            "{method} {path} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+            body.len()
+        )?;
+        stream.write_all(&body)?;
+        let mut response = Vec::new();
+        stream.read_to_end(&mut response)?;
+        let text = String::from_utf8_lossy(&response);
+        let status: u16 = text
+            .split_whitespace()
+            .nth(1)
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| std::io::Error::other("no status line"))?;
+        let body = text.split("\r\n\r\n").nth(1).unwrap_or("");
+        Ok((status, serde_json::from_str(body).unwrap_or(Value::Null)))
+    }
+
+    fn request(&self, method: &str, path: &str, body: Option<&Value>) -> (u16, Value) {
+        self.try_request(method, path, body)
+            .expect("the server answers")
+    }
+
+    fn wait_computed(&self, id: &str, limit: Duration) -> Value {
+        let deadline = Instant::now() + limit;
+        loop {
+            let (status, session) = self.request("GET", &format!("/v1/sessions/{id}"), None);
+            assert_eq!(status, 200);
+            if session["status"] != "queued" && session["status"] != "computing" {
+                return session;
+            }
+            assert!(Instant::now() < deadline, "not computed in time: {session}");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    fn kill(mut self) {
+        self.child.kill().unwrap(); // SIGKILL
+        self.child.wait().unwrap();
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn museum() -> Value {
+    let robot: Value = serde_json::from_str(include_str!("../examples/museum/robot.json")).unwrap();
+    let humans: Value =
+        serde_json::from_str(include_str!("../examples/museum/humans.json")).unwrap();
+    json!({"robot": robot, "humans": humans})
+}
+
+/// An open n x n grid whose one human model believes in a single route
+/// along the top row and the right column: 2n - 3 jointly achievable
+/// candidates, a few seconds of product search at n = 9.
+fn heavy(n: usize) -> Value {
+    let mut robot = vec![vec!['.'; n]; n];
+    robot[0][0] = 'S';
+    robot[n - 1][n - 1] = 'G';
+    let mut human = vec![vec!['#'; n]; n];
+    for c in 0..n {
+        human[0][c] = '.';
+    }
+    for row in human.iter_mut() {
+        row[n - 1] = '.';
+    }
+    human[0][0] = 'S';
+    human[n - 1][n - 1] = 'G';
+    let rows = |g: &Vec<Vec<char>>| {
+        g.iter()
+            .map(|r| r.iter().collect::<String>())
+            .collect::<Vec<_>>()
+    };
+    json!({
+        "robot": {"grid": {"rows": rows(&robot), "slip": 0.1}},
+        "humans": [{"grid": {"rows": rows(&human)}}]
+    })
+}
+
+#[test]
+fn sigkill_after_an_answer_loses_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let database = dir.path().join("sessions.db");
+    let port = free_port();
+    let server = Server::start(&database, port);
+    let (status, created) = server.request("POST", "/v1/sessions", Some(&museum()));
+    assert_eq!(status, 202);
+    let id = created["id"].as_str().unwrap().to_owned();
+    let computed = server.wait_computed(&id, Duration::from_secs(30));
+    let asked = computed["next_query"]["state"].as_str().unwrap().to_owned();
+    let (status, answered) = server.request(
+        "POST",
+        &format!("/v1/sessions/{id}/answers"),
+        Some(&json!({"state": asked, "is_subgoal": true})),
+    );
+    assert_eq!(status, 200);
+    server.kill();
+
+    let server = Server::start(&database, port);
+    let (status, session) = server.request("GET", &format!("/v1/sessions/{id}"), None);
+    assert_eq!(status, 200);
+    assert_eq!(session, answered, "the session is exactly as acknowledged");
+    // Carry on to the outcome.
+    let mut session = session;
+    while session["status"] == "awaiting_answer" {
+        let state = session["next_query"]["state"].as_str().unwrap().to_owned();
+        let (status, next) = server.request(
+            "POST",
+            &format!("/v1/sessions/{id}/answers"),
+            Some(&json!({"state": state, "is_subgoal": false})),
+        );
+        assert_eq!(status, 200);
+        session = next;
+    }
+    assert_eq!(session["status"], "finished");
+    let (status, outcome) = server.request("GET", &format!("/v1/sessions/{id}/policy"), None);
+    assert_eq!(status, 200);
+    assert_eq!(outcome["kind"], "achievable");
+    assert!(outcome["subgoals"]
+        .as_array()
+        .unwrap()
+        .contains(&json!(asked)));
+}
+
+#[test]
+fn sigkill_during_a_computation_computes_it_after_restart() {
+    let dir = tempfile::tempdir().unwrap();
+    let database = dir.path().join("sessions.db");
+    let port = free_port();
+    let server = Server::start(&database, port);
+    let (status, created) = server.request("POST", "/v1/sessions", Some(&heavy(9)));
+    assert_eq!(status, 202);
+    let id = created["id"].as_str().unwrap().to_owned();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut seen_computing = false;
+    while Instant::now() < deadline {
+        let (_, session) = server.request("GET", &format!("/v1/sessions/{id}"), None);
+        if session["status"] == "computing" {
+            seen_computing = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(seen_computing, "the computation was never seen running");
+    server.kill();
+
+    let server = Server::start(&database, port);
+    let session = server.wait_computed(&id, Duration::from_secs(300));
+    assert_eq!(session["status"], "finished", "{session}");
+    assert_eq!(session["candidates"].as_array().unwrap().len(), 15);
+    assert_eq!(session["outcome"]["kind"], "achievable");
+}
+
+#[test]
+fn sigterm_shuts_down_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let database = dir.path().join("sessions.db");
+    let mut server = Server::start(&database, free_port());
+    let (status, _) = server.request("POST", "/v1/sessions", Some(&museum()));
+    assert_eq!(status, 202);
+    let pid = server.child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        if let Some(status) = server.child.try_wait().unwrap() {
+            assert!(status.success(), "exit status {status}");
+            break;
+        }
+        assert!(Instant::now() < deadline, "still running after SIGTERM");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
