@@ -120,9 +120,7 @@ fn heavy(n: usize) -> Value {
     robot[0][0] = 'S';
     robot[n - 1][n - 1] = 'G';
     let mut human = vec![vec!['#'; n]; n];
-    for c in 0..n {
-        human[0][c] = '.';
-    }
+    human[0].iter_mut().for_each(|cell| *cell = '.');
     for row in human.iter_mut() {
         row[n - 1] = '.';
     }

@@ -217,9 +217,9 @@ impl Grid {
         }
         let mut builder = MdpBuilder::new(n, self.start as u32, is_goal.clone());
         let mut outcomes: Vec<(u32, f64)> = Vec::with_capacity(3);
-        for cell in 0..n {
+        for (cell, &goal) in is_goal.iter().enumerate() {
             let kind = self.cells[cell];
-            if kind != Cell::Wall && !is_goal[cell] {
+            if kind != Cell::Wall && !goal {
                 for dir in Direction::ALL {
                     outcomes.clear();
                     match kind {

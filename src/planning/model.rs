@@ -528,8 +528,9 @@ fn parse_transitions(
     for &g in goals {
         is_goal[g as usize] = true;
     }
-    // Per state, the accepted transitions in input order.
-    let mut by_state: Vec<Vec<(usize, Vec<(u32, f64)>)>> = vec![Vec::new(); n];
+    // Per state, the accepted transitions (input index, outcomes) in input order.
+    type Accepted = (usize, Vec<(u32, f64)>);
+    let mut by_state: Vec<Vec<Accepted>> = vec![Vec::new(); n];
     let mut seen: HashMap<(u32, &str), usize> = HashMap::new();
     for (j, t) in transitions.iter().enumerate() {
         let t_at = pointer_join(at, j);

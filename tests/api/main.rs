@@ -247,10 +247,14 @@ async fn validation_errors_point_at_the_field() {
 
 #[tokio::test]
 async fn malformed_requests_get_problem_bodies() {
-    let mut settings = Settings::default();
-    settings.body_limit = 64 * 1024;
+    let settings = Settings {
+        body_limit: 64 * 1024,
+        ..Settings::default()
+    };
     let app = spawn_app_with(settings, true).await;
-    let cases: Vec<(Method, &str, Option<&str>, Vec<u8>, StatusCode)> = vec![
+    type Case<'a> = (Method, &'a str, Option<&'a str>, Vec<u8>, StatusCode);
+    #[rustfmt::skip]
+    let cases: Vec<Case> = vec![
         (Method::POST, "/v1/sessions", Some("application/json"), b"{\"robot\": ".to_vec(), StatusCode::BAD_REQUEST),
         (Method::POST, "/v1/sessions", Some("application/json"), b"{\"robot\": 1".to_vec(), StatusCode::BAD_REQUEST),
         (Method::POST, "/v1/sessions", Some("application/json"), Vec::new(), StatusCode::BAD_REQUEST),
@@ -263,7 +267,7 @@ async fn malformed_requests_get_problem_bodies() {
         (Method::GET, "/v1/nothing", None, Vec::new(), StatusCode::NOT_FOUND),
         (Method::GET, "/v1/sessions/no-such-session", None, Vec::new(), StatusCode::NOT_FOUND),
         (Method::GET, "/v1/sessions/bad%20id", None, Vec::new(), StatusCode::BAD_REQUEST),
-        (Method::GET, &"/v1/sessions/aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa", None, Vec::new(), StatusCode::BAD_REQUEST),
+        (Method::GET, "/v1/sessions/aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa", None, Vec::new(), StatusCode::BAD_REQUEST),
         (Method::PUT, "/v1/sessions", Some("application/json"), b"{}".to_vec(), StatusCode::METHOD_NOT_ALLOWED),
         (Method::PATCH, "/healthz", None, Vec::new(), StatusCode::METHOD_NOT_ALLOWED),
         (Method::DELETE, "/v1/sessions/unknown", None, Vec::new(), StatusCode::NOT_FOUND),
@@ -335,8 +339,10 @@ async fn budgets_fail_sessions_with_a_reason() {
         StatusCode::CONFLICT
     );
 
-    let mut settings = Settings::default();
-    settings.computation_timeout = Duration::ZERO;
+    let settings = Settings {
+        computation_timeout: Duration::ZERO,
+        ..Settings::default()
+    };
     let app = spawn_app_with(settings, true).await;
     let id = app.create(&grid()).await;
     let session = app.wait_computed(&id).await;
@@ -381,7 +387,7 @@ async fn concurrent_answers_to_one_session_serialize() {
         .map(|c| c["state"].as_str().unwrap().to_owned())
         .collect();
     let mut tasks = Vec::new();
-    for state in candidates.iter().take(4).cloned() {
+    for state in candidates.into_iter().take(4) {
         let (app, id) = (app.clone(), id.clone());
         tasks.push(tokio::spawn(async move {
             app.answer(&id, &state, false).await.status

@@ -163,8 +163,8 @@ pub fn exhaustive(
                 .collect();
             loop {
                 let before = can.len();
-                for p in 0..states.len() {
-                    if reached[p]
+                for (p, &was_reached) in reached.iter().enumerate() {
+                    if was_reached
                         && !can.contains(&p)
                         && succ(p).iter().any(|(q, _)| can.contains(q))
                     {
