@@ -234,3 +234,29 @@ fn sigterm_shuts_down_cleanly() {
         std::thread::sleep(Duration::from_millis(20));
     }
 }
+
+#[test]
+fn the_readme_walkthrough_works() {
+    if Command::new("curl").arg("--version").output().is_err() {
+        panic!("the walk-through needs curl");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(&dir.path().join("sessions.db"), free_port());
+    let output = Command::new("bash")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/walkthrough.sh"
+        ))
+        .env("BASE_URL", format!("http://127.0.0.1:{}", server.port))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let policy: Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    assert_eq!(policy["kind"], "achievable");
+    assert_eq!(policy["subgoals"], json!(["street", "bridge", "square"]));
+}
