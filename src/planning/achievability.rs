@@ -32,6 +32,9 @@ pub struct Oracle {
     reaches: Vec<u64>,
     from_start: u64,
     to_goal: u64,
+    /// Set when the chain test on goal-free actions is exact (see
+    /// [`Oracle::new`]): `(reaches, from_start)` along those actions.
+    goal_free: Option<(Vec<u64>, u64)>,
     cache: FxHashMap<u64, bool>,
     product_limit: usize,
     /// How many product models were built.
@@ -40,6 +43,15 @@ pub struct Oracle {
 
 impl Oracle {
     /// Prepares the oracle: one search of `D(robot)` per candidate.
+    ///
+    /// In mode `possible`, when every non-goal state reachable from the
+    /// start lies in the region `Z` from which the goals can be avoided
+    /// forever, `Safe` is exactly `Z × 2^X` plus `Good`, so the allowed
+    /// actions are those without a goal outcome until every member of `X`
+    /// is visited, and any action after. `X` is then achievable iff its
+    /// members are all reachable from the start along goal-free actions,
+    /// pairwise ordered by that reachability, and the last one reaches a
+    /// goal: an O(|X|) test, with no product model at all.
     ///
     /// # Complexity
     /// O(|H| · (V + E)).
@@ -55,14 +67,16 @@ impl Oracle {
         for (i, &s) in candidate_states.iter().enumerate() {
             bit_of_state[s as usize] = 1 << i;
         }
-        let reach_mask = |from: u32| -> (u64, bool) {
+        // Candidates reachable from `from` along the actions in `usable`,
+        // and whether a goal is.
+        let reach_mask = |from: u32, usable: &[bool]| -> (u64, bool) {
             let mut seen = vec![false; mdp.num_states];
             let mut stack = vec![from];
             seen[from as usize] = true;
             let (mut mask, mut goal) = (0u64, false);
             while let Some(s) = stack.pop() {
                 goal |= mdp.is_goal[s as usize];
-                for a in mdp.actions(s) {
+                for a in mdp.actions(s).filter(|&a| usable[a]) {
                     for o in mdp.outcomes(a) {
                         let t = mdp.outcome_target[o];
                         if !seen[t as usize] {
@@ -75,16 +89,37 @@ impl Oracle {
             }
             (mask, goal)
         };
-        let (from_start, _) = reach_mask(mdp.start);
+        let all_actions = vec![true; mdp.num_actions()];
+        let (from_start, _) = reach_mask(mdp.start, &all_actions);
         let mut reaches = Vec::with_capacity(candidate_states.len());
         let mut to_goal = 0u64;
         for (i, &s) in candidate_states.iter().enumerate() {
-            let (mask, goal) = reach_mask(s);
+            let (mask, goal) = reach_mask(s, &all_actions);
             reaches.push(mask);
             if goal {
                 to_goal |= 1 << i;
             }
         }
+        let goal_free = (mode == Achievement::Possible)
+            .then(|| goal_avoiding_region(mdp))
+            .filter(|region| {
+                let reachable = mdp.reachable_from_start();
+                (0..mdp.num_states).all(|s| !reachable[s] || mdp.is_goal[s] || region[s])
+            })
+            .map(|region| {
+                let goal_free: Vec<bool> = (0..mdp.num_actions())
+                    .map(|a| {
+                        mdp.outcomes(a)
+                            .all(|o| region[mdp.outcome_target[o] as usize])
+                    })
+                    .collect();
+                let (start_mask, _) = reach_mask(mdp.start, &goal_free);
+                let masks = candidate_states
+                    .iter()
+                    .map(|&s| reach_mask(s, &goal_free).0)
+                    .collect();
+                (masks, start_mask)
+            });
         Oracle {
             mdp: mdp.clone(),
             mode,
@@ -93,6 +128,7 @@ impl Oracle {
             reaches,
             from_start,
             to_goal,
+            goal_free,
             cache: FxHashMap::default(),
             product_limit,
             product_tests: 0,
@@ -105,25 +141,22 @@ impl Oracle {
     /// is reachable from the start, reaches a goal, and every two members
     /// are ordered by reachability. O(|set|).
     pub fn path_pretest(&self, set: u64) -> bool {
-        if set & !(self.from_start & self.to_goal) != 0 {
-            return false;
-        }
-        let mut rest = set;
-        while rest != 0 {
-            let i = rest.trailing_zeros() as usize;
-            rest &= rest - 1;
-            let comparable = self.reaches[i] | (1 << i);
-            // Every other member either is reached from i or reaches i.
-            let mut others = set & !comparable;
-            while others != 0 {
-                let j = others.trailing_zeros() as usize;
-                others &= others - 1;
-                if self.reaches[j] & (1 << i) == 0 {
-                    return false;
-                }
-            }
-        }
-        true
+        chain_test(&self.reaches, self.from_start, self.to_goal, set)
+    }
+
+    /// Whether [`Oracle::achievable`] answers by the exact chain test on
+    /// goal-free actions instead of building product models.
+    pub fn uses_chain_test(&self) -> bool {
+        self.goal_free.is_some()
+    }
+
+    /// Achievability by the product model alone, without shortcuts (for
+    /// checking the shortcuts).
+    pub fn product_achievable(&self, set: u64) -> Result<bool, AchievabilityError> {
+        Ok(
+            Product::build(&self.mdp, &self.bit_of_state, set, self.product_limit)?
+                .achievable(self.mode),
+        )
     }
 
     /// Whether `set` is achievable; memoized. O(1) on a hit, else the cost
@@ -132,10 +165,14 @@ impl Oracle {
         if let Some(&known) = self.cache.get(&set) {
             return Ok(known);
         }
-        let result = self.path_pretest(set) && {
-            self.product_tests += 1;
-            Product::build(&self.mdp, &self.bit_of_state, set, self.product_limit)?
-                .achievable(self.mode)
+        let result = match &self.goal_free {
+            Some((reaches, from_start)) => chain_test(reaches, *from_start, self.to_goal, set),
+            None => {
+                self.path_pretest(set) && {
+                    self.product_tests += 1;
+                    self.product_achievable(set)?
+                }
+            }
         };
         self.cache.insert(set, result);
         Ok(result)
@@ -165,6 +202,67 @@ impl Oracle {
     pub fn bit_of_state(&self) -> &[u64] {
         &self.bit_of_state
     }
+}
+
+/// Whether some walk from the start visits every member of `set` and then
+/// reaches a goal, where `reaches[i]` is what candidate `i` reaches,
+/// `from_start` what the start reaches and `to_goal` the candidates that
+/// reach a goal. Reachability is transitive, so that holds iff every member
+/// is reached from the start and reaches a goal, and every two members are
+/// ordered by reachability. O(|set|²) bit operations.
+fn chain_test(reaches: &[u64], from_start: u64, to_goal: u64, set: u64) -> bool {
+    if set & !(from_start & to_goal) != 0 {
+        return false;
+    }
+    let mut rest = set;
+    while rest != 0 {
+        let i = rest.trailing_zeros() as usize;
+        rest &= rest - 1;
+        // Every other member either is reached from i or reaches i.
+        let mut others = set & !(reaches[i] | (1 << i));
+        while others != 0 {
+            let j = others.trailing_zeros() as usize;
+            others &= others - 1;
+            if reaches[j] & (1 << i) == 0 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// The greatest set of non-goal states from which the goals can be avoided
+/// forever: every state in it with actions has one whose whole support
+/// stays in it (dead ends qualify). A worklist fixpoint, O(V + E).
+pub fn goal_avoiding_region(mdp: &Mdp) -> Vec<bool> {
+    let n = mdp.num_states;
+    let mut region: Vec<bool> = mdp.is_goal.iter().map(|&g| !g).collect();
+    let mut owner = vec![0u32; mdp.num_actions()];
+    let mut users: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for s in 0..n as u32 {
+        for a in mdp.actions(s) {
+            owner[a] = s;
+            for o in mdp.outcomes(a) {
+                users[mdp.outcome_target[o] as usize].push(a as u32);
+            }
+        }
+    }
+    let mut usable = vec![true; mdp.num_actions()];
+    let mut alive: Vec<usize> = (0..n as u32).map(|s| mdp.actions(s).len()).collect();
+    let mut queue: Vec<u32> = (0..n as u32).filter(|&s| !region[s as usize]).collect();
+    while let Some(t) = queue.pop() {
+        for &a in &users[t as usize] {
+            if std::mem::replace(&mut usable[a as usize], false) {
+                let s = owner[a as usize] as usize;
+                alive[s] -= 1;
+                if alive[s] == 0 && region[s] {
+                    region[s] = false;
+                    queue.push(s as u32);
+                }
+            }
+        }
+    }
+    region
 }
 
 /// The maximal achievable subsets of `universe`, each once, sorted by their

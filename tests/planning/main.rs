@@ -396,3 +396,84 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// Where the chain test replaces the product model, it agrees with the
+    /// product on every candidate subset.
+    #[test]
+    fn the_chain_test_agrees_with_the_product((robot, humans) in instance()) {
+        let problem = valid_problem!(&robot, &humans, Achievement::Possible);
+        let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
+        let mut oracle = Oracle::new(&problem.robot, &states, Achievement::Possible, 0.95, 1_000_000);
+        if oracle.uses_chain_test() {
+            for mask in 0u64..(1 << states.len()) {
+                prop_assert_eq!(oracle.achievable(mask).unwrap(), oracle.product_achievable(mask).unwrap(), "mask {:b}", mask);
+            }
+        }
+    }
+}
+
+/// Random grids with slip, doors and puddles: the chain test applies (no
+/// door forces the goal) and agrees with the product on every subset of up
+/// to 10 candidates.
+#[test]
+fn the_chain_test_agrees_with_the_product_on_grids() {
+    use implicit_goals::planning::input::GridInput;
+    use proptest::strategy::ValueTree;
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let cells = prop::sample::select(vec!['.', '.', '.', '.', '#', '~', '>', 'v', '<', '^']);
+    let grid = prop::collection::vec(cells, 16);
+    let mut exercised = 0;
+    for _ in 0..200 {
+        let tree = grid.new_tree(&mut runner).unwrap();
+        let mut cells = tree.current();
+        cells[0] = 'S';
+        cells[15] = 'G';
+        let rows: Vec<String> = cells.chunks(4).map(|r| r.iter().collect()).collect();
+        let model = ModelInput {
+            grid: Some(GridInput {
+                rows,
+                slip: Some(0.2),
+                puddle_slip: None,
+            }),
+            ..ModelInput::default()
+        };
+        let request = SessionRequest {
+            robot: model.clone(),
+            humans: vec![model],
+            options: None,
+        };
+        let Ok(problem) = Problem::from_request(&request) else {
+            continue;
+        };
+        let states: Vec<u32> = (1..15)
+            .filter(|&s| problem.robot.actions(s).len() > 0)
+            .take(10)
+            .collect();
+        let mut oracle = Oracle::new(
+            &problem.robot,
+            &states,
+            Achievement::Possible,
+            0.95,
+            10_000_000,
+        );
+        if !oracle.uses_chain_test() {
+            continue;
+        }
+        exercised += 1;
+        for mask in 0u64..(1 << states.len()) {
+            assert_eq!(
+                oracle.achievable(mask).unwrap(),
+                oracle.product_achievable(mask).unwrap(),
+                "{:?} mask {mask:b}",
+                request.robot.grid.as_ref().unwrap().rows
+            );
+        }
+    }
+    assert!(
+        exercised > 50,
+        "only {exercised} grids exercised the chain test"
+    );
+}
