@@ -6,7 +6,7 @@ use rustc_hash::FxHashMap;
 use super::input::Achievement;
 use super::mdp::Mdp;
 use super::policy_check::{check_policy, PolicyError};
-use super::product::{Product, ProductTooLarge, Solution};
+use super::product::{Product, ProductTooLarge, Pruning, Solution};
 
 /// A failure inside the achievability machinery.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -36,6 +36,7 @@ pub struct Oracle {
     /// [`Oracle::new`]): `(reaches, from_start)` along those actions.
     goal_free: Option<(Vec<u64>, u64)>,
     cache: FxHashMap<u64, bool>,
+    pruning: Pruning,
     product_limit: usize,
     /// How many product models were built.
     pub product_tests: usize,
@@ -120,6 +121,7 @@ impl Oracle {
                     .collect();
                 (masks, start_mask)
             });
+        let pruning = Pruning::new(mdp, &bit_of_state);
         Oracle {
             mdp: mdp.clone(),
             mode,
@@ -129,6 +131,7 @@ impl Oracle {
             from_start,
             to_goal,
             goal_free,
+            pruning,
             cache: FxHashMap::default(),
             product_limit,
             product_tests: 0,
@@ -150,13 +153,24 @@ impl Oracle {
         self.goal_free.is_some()
     }
 
-    /// Achievability by the product model alone, without shortcuts (for
-    /// checking the shortcuts).
-    pub fn product_achievable(&self, set: u64) -> Result<bool, AchievabilityError> {
-        Ok(
-            Product::build(&self.mdp, &self.bit_of_state, set, self.product_limit)?
-                .achievable(self.mode),
-        )
+    /// Achievability by the product model alone, without the chain test,
+    /// and with or without pruning (for checking both).
+    pub fn product_achievable(&self, set: u64, pruned: bool) -> Result<bool, AchievabilityError> {
+        let pruning = pruned.then_some(&self.pruning);
+        Ok(Product::build(
+            &self.mdp,
+            &self.bit_of_state,
+            set,
+            self.product_limit,
+            pruning,
+        )?
+        .achievable(self.mode))
+    }
+
+    /// The value of `set` from the unpruned product (for checking the pruning).
+    pub fn unpruned_value(&self, set: u64) -> Result<Option<f64>, AchievabilityError> {
+        let product = Product::build(&self.mdp, &self.bit_of_state, set, self.product_limit, None)?;
+        Ok(product.solve(self.mode, self.discount).map(|s| s.value))
     }
 
     /// Whether `set` is achievable; memoized. O(1) on a hit, else the cost
@@ -170,7 +184,7 @@ impl Oracle {
             None => {
                 self.path_pretest(set) && {
                     self.product_tests += 1;
-                    self.product_achievable(set)?
+                    self.product_achievable(set, true)?
                 }
             }
         };
@@ -184,7 +198,13 @@ impl Oracle {
         if !self.path_pretest(set) {
             return Ok(None);
         }
-        let product = Product::build(&self.mdp, &self.bit_of_state, set, self.product_limit)?;
+        let product = Product::build(
+            &self.mdp,
+            &self.bit_of_state,
+            set,
+            self.product_limit,
+            Some(&self.pruning),
+        )?;
         let Some(solution) = product.solve(self.mode, self.discount) else {
             return Ok(None);
         };

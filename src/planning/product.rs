@@ -35,6 +35,62 @@ enum Kind {
     Good,
     Bad,
     DeadEnd,
+    /// Some unvisited member of `X` is unreachable from here, so `Good` is
+    /// too: not expanded. Safe iff the goals can be avoided forever from
+    /// its base state.
+    Doomed,
+}
+
+/// What lets [`Product::build`] skip states that cannot reach `Good`.
+#[derive(Debug, Clone)]
+pub struct Pruning {
+    /// Candidates reachable from each state in `D(M)`, its own bit included.
+    pub reach: Vec<u64>,
+    /// The states from which the goals can be avoided forever.
+    pub goal_avoiding: Vec<bool>,
+}
+
+impl Pruning {
+    /// Precomputes reachability by strongly connected components
+    /// (petgraph's Tarjan, reverse topological order) and the
+    /// goal-avoiding region. O(V + E) bitset operations.
+    pub fn new(mdp: &Mdp, bit_of_state: &[u64]) -> Pruning {
+        use petgraph::graph::{DiGraph, NodeIndex};
+        let n = mdp.num_states;
+        let mut graph: DiGraph<(), ()> = DiGraph::with_capacity(n, mdp.outcome_target.len());
+        for _ in 0..n {
+            graph.add_node(());
+        }
+        for s in 0..n as u32 {
+            for a in mdp.actions(s) {
+                for o in mdp.outcomes(a) {
+                    graph.add_edge(
+                        NodeIndex::new(s as usize),
+                        NodeIndex::new(mdp.outcome_target[o] as usize),
+                        (),
+                    );
+                }
+            }
+        }
+        let mut reach = vec![0u64; n];
+        // Successor components come first, so their masks are final.
+        for component in petgraph::algo::tarjan_scc(&graph) {
+            let mut mask = 0u64;
+            for node in &component {
+                mask |= bit_of_state[node.index()];
+                for next in graph.neighbors(*node) {
+                    mask |= reach[next.index()];
+                }
+            }
+            for node in &component {
+                reach[node.index()] = mask;
+            }
+        }
+        Pruning {
+            reach,
+            goal_avoiding: super::achievability::goal_avoiding_region(mdp),
+        }
+    }
 }
 
 /// One rule of a policy: in base state `state` with `visited` seen, take
@@ -75,6 +131,9 @@ pub struct Product<'a> {
     /// parallel to the base action's outcomes.
     succ_start: Vec<u32>,
     succ: Vec<u32>,
+    pruning: Option<&'a Pruning>,
+    bit_of_state: &'a [u64],
+    set: u64,
 }
 
 impl<'a> Product<'a> {
@@ -83,11 +142,15 @@ impl<'a> Product<'a> {
     /// # Complexity
     /// O(P + E_P) time and memory, `P` the reachable product states (at most
     /// `V * 2^|X|`) and `E_P` their outcomes.
+    ///
+    /// With `pruning`, states that cannot reach `Good` are kept as
+    /// unexpanded [`Kind::Doomed`] leaves; every result is unchanged.
     pub fn build(
         mdp: &'a Mdp,
-        bit_of_state: &[u64],
+        bit_of_state: &'a [u64],
         set: u64,
         limit: usize,
+        pruning: Option<&'a Pruning>,
     ) -> Result<Product<'a>, ProductTooLarge> {
         let mut product = Product {
             mdp,
@@ -99,6 +162,9 @@ impl<'a> Product<'a> {
             act_owner: Vec::new(),
             succ_start: vec![0],
             succ: Vec::new(),
+            pruning,
+            bit_of_state,
+            set,
         };
         let mut index: FxHashMap<(u32, u64), u32> = FxHashMap::default();
         let start = (mdp.start, bit_of_state[mdp.start as usize] & set);
@@ -142,6 +208,11 @@ impl<'a> Product<'a> {
             }
         } else if self.mdp.actions(s).is_empty() {
             Kind::DeadEnd
+        } else if self
+            .pruning
+            .is_some_and(|p| set & !m & !p.reach[s as usize] != 0)
+        {
+            Kind::Doomed
         } else {
             Kind::Inner
         };
@@ -204,7 +275,13 @@ impl<'a> Product<'a> {
         let (pred_start, pred) = self.predecessors();
         let preds = |q: usize| &pred[pred_start[q] as usize..pred_start[q + 1] as usize];
         let n = self.len();
-        let mut region: Vec<bool> = self.kind.iter().map(|&k| k != Kind::Bad).collect();
+        let mut region: Vec<bool> = (0..n)
+            .map(|p| match self.kind[p] {
+                Kind::Bad => false,
+                Kind::Doomed => self.doomed_is_safe(p),
+                _ => true,
+            })
+            .collect();
         let mut allowed = vec![true; self.act_base.len()];
         let mut alive: Vec<u32> = (0..n).map(|p| self.actions(p).len() as u32).collect();
         let mut queue: Vec<u32> = (0..n as u32).filter(|&p| !region[p as usize]).collect();
@@ -227,6 +304,15 @@ impl<'a> Product<'a> {
             *ok = *ok && region[self.act_owner[a] as usize];
         }
         (region, allowed)
+    }
+
+    fn visited_bit(&self, s: u32) -> u64 {
+        self.bit_of_state[s as usize] & self.set
+    }
+
+    fn doomed_is_safe(&self, p: usize) -> bool {
+        self.pruning
+            .is_some_and(|pr| pr.goal_avoiding[self.base[p] as usize])
     }
 
     /// Shrinks `Safe` to the states that reach `Good` with probability 1 by
@@ -380,6 +466,10 @@ impl<'a> Product<'a> {
         let mut rules = Vec::new();
         while let Some(p) = stack.pop() {
             let p = p as usize;
+            if self.kind[p] == Kind::Doomed {
+                self.goal_avoiding_rules(p, &mut rules);
+                continue;
+            }
             if self.kind[p] != Kind::Inner {
                 continue;
             }
@@ -403,6 +493,39 @@ impl<'a> Product<'a> {
             }
         }
         rules.sort_unstable();
+        rules.dedup();
         rules
+    }
+
+    /// Rules from a safe doomed state on: the first action that keeps to
+    /// the goal-avoiding region, for every state that choice reaches.
+    fn goal_avoiding_rules(&self, p: usize, rules: &mut Vec<Rule>) {
+        let Some(pruning) = self.pruning else { return };
+        let region = &pruning.goal_avoiding;
+        let set_bits = |t: u32, m: u64| m | (self.visited_bit(t));
+        let mut seen: rustc_hash::FxHashSet<(u32, u64)> = Default::default();
+        let mut stack = vec![(self.base[p], self.visited[p])];
+        seen.insert(stack[0]);
+        while let Some((s, m)) = stack.pop() {
+            let Some(a) = self.mdp.actions(s).find(|&a| {
+                self.mdp
+                    .outcomes(a)
+                    .all(|o| region[self.mdp.outcome_target[o] as usize])
+            }) else {
+                continue; // a dead end
+            };
+            rules.push(Rule {
+                state: s,
+                visited: m,
+                action: a as u32,
+            });
+            for o in self.mdp.outcomes(a) {
+                let t = self.mdp.outcome_target[o];
+                let next = (t, set_bits(t, m));
+                if seen.insert(next) {
+                    stack.push(next);
+                }
+            }
+        }
     }
 }

@@ -193,6 +193,11 @@ proptest! {
             let set = members(mask, &states);
             let Some(truth) = exhaustive(&robot, &set, mode == Achievement::AlmostSure, 0.95, MAX_POLICIES) else { continue };
             prop_assert_eq!(oracle.achievable(mask).unwrap(), truth.achievable, "set {:?}", set);
+            prop_assert_eq!(oracle.product_achievable(mask, false).unwrap(), truth.achievable);
+            prop_assert_eq!(oracle.product_achievable(mask, true).unwrap(), truth.achievable);
+            if let Some(unpruned) = oracle.unpruned_value(mask).unwrap() {
+                prop_assert!((unpruned - truth.value).abs() < 1e-6);
+            }
             let solution = oracle.solve(mask).unwrap();
             prop_assert_eq!(solution.is_some(), truth.achievable);
             if let Some(solution) = solution {
@@ -409,7 +414,7 @@ proptest! {
         let mut oracle = Oracle::new(&problem.robot, &states, Achievement::Possible, 0.95, 1_000_000);
         if oracle.uses_chain_test() {
             for mask in 0u64..(1 << states.len()) {
-                prop_assert_eq!(oracle.achievable(mask).unwrap(), oracle.product_achievable(mask).unwrap(), "mask {:b}", mask);
+                prop_assert_eq!(oracle.achievable(mask).unwrap(), oracle.product_achievable(mask, true).unwrap(), "mask {:b}", mask);
             }
         }
     }
@@ -466,7 +471,7 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
         for mask in 0u64..(1 << states.len()) {
             assert_eq!(
                 oracle.achievable(mask).unwrap(),
-                oracle.product_achievable(mask).unwrap(),
+                oracle.product_achievable(mask, true).unwrap(),
                 "{:?} mask {mask:b}",
                 request.robot.grid.as_ref().unwrap().rows
             );
