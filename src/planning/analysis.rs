@@ -323,9 +323,7 @@ impl Planner {
     }
 
     fn expected_cost_with(&mut self, solver: &mut QuerySolver) -> Result<f64, PlanError> {
-        let (oracle, values) = (&self.oracle, &mut self.values);
-        let mut value_of = |set: u64| set_value(oracle, values, set);
-        solver.expected_cost(&self.queries, 0, 0, &mut value_of)
+        Ok(solver.expected_cost(&self.queries, 0, 0)?)
     }
 
     /// The problem.

@@ -66,24 +66,47 @@ impl QueryModel {
 
 #[derive(Debug, Clone, Copy)]
 struct Entry {
+    /// `Q(K, N)`.
     cost: f64,
-    value: f64,
+    /// The chosen query, once asked for ([`UNSET`] before).
     choice: u32,
+    /// `W(K, N)`, once asked for (NaN before).
+    value: f64,
 }
 
-const FINISHED: u32 = u32::MAX;
+const UNSET: u32 = u32::MAX;
 
 /// Memoized solver for one strategy kind.
 ///
 /// `Q(K,N) = min_q c(q) + p(q) Q(K+q, N) + (1-p(q)) Q(K, N+q)`, `Q = 0`
-/// where finished. Alongside, `W(K,N)` is the expected value of the final
-/// policy (the value of `K ∪ U` when achievable, 0 when infeasible). The
-/// chosen query has the least cost; among costs within [`TIE`] of it the
-/// highest `W`; among those (within [`TIE`]) the first candidate.
+/// where finished. `W(K,N)` is the expected value of the final policy
+/// under the chosen queries (the value of `K ∪ U` when achievable, 0 when
+/// infeasible). The chosen query has the least cost; among costs within
+/// [`TIE`] of it the highest `W`; among those (within [`TIE`]) the first
+/// candidate. `W` is only computed where costs tie, so most finished sets
+/// never need their value.
 pub struct QuerySolver {
     kind: StrategyKind,
     memo: FxHashMap<(u64, u64), Entry>,
     limit: usize,
+}
+
+/// Where a knowledge state stands before any search.
+enum Status {
+    Achievable(u64),
+    Infeasible,
+    Open,
+}
+
+fn status(model: &QueryModel, known: u64, denied: u64) -> Status {
+    let rest = model.all() & !denied;
+    if model.achievable(rest) {
+        Status::Achievable(rest)
+    } else if !model.achievable(known) {
+        Status::Infeasible
+    } else {
+        Status::Open
+    }
 }
 
 impl QuerySolver {
@@ -99,12 +122,11 @@ impl QuerySolver {
     /// The decision at `(known, denied)`.
     ///
     /// `value_of(set)` gives the value of an achievable set; it is called
-    /// once per distinct finished set reached.
+    /// only to break ties between queries of equal cost.
     ///
     /// # Complexity
-    /// O(R · |U|) memo lookups for the `R` non-finished knowledge states
-    /// reachable from `(K, N)`, at most 3^|U|; each finished check is
-    /// O(|maximal|).
+    /// O(R · |U|) memo lookups for the `R` open knowledge states reachable
+    /// from `(K, N)`, at most 3^|U|; each status check is O(|maximal|).
     pub fn decide<E>(
         &mut self,
         model: &QueryModel,
@@ -115,125 +137,161 @@ impl QuerySolver {
     where
         E: From<StrategyTooLarge>,
     {
-        let entry = self.solve(model, known, denied, value_of)?;
-        Ok(if entry.choice != FINISHED {
-            Decision::Ask {
-                candidate: entry.choice,
-                expected_cost: entry.cost,
-            }
-        } else if model.achievable(known | (model.all() & !(known | denied))) {
-            Decision::Achievable(known | (model.all() & !(known | denied)))
-        } else {
-            Decision::Infeasible
+        Ok(match status(model, known, denied) {
+            Status::Achievable(set) => Decision::Achievable(set),
+            Status::Infeasible => Decision::Infeasible,
+            Status::Open => Decision::Ask {
+                candidate: self.choice(model, known, denied, value_of)?,
+                expected_cost: self.cost(model, known, denied)?,
+            },
         })
     }
 
-    /// `Q(K, N)` under this strategy.
-    pub fn expected_cost<E: From<StrategyTooLarge>>(
+    /// `Q(K, N)` under this strategy; needs no values.
+    pub fn expected_cost(
+        &mut self,
+        model: &QueryModel,
+        known: u64,
+        denied: u64,
+    ) -> Result<f64, StrategyTooLarge> {
+        self.cost(model, known, denied)
+    }
+
+    fn cost(
+        &mut self,
+        model: &QueryModel,
+        known: u64,
+        denied: u64,
+    ) -> Result<f64, StrategyTooLarge> {
+        if !matches!(status(model, known, denied), Status::Open) {
+            return Ok(0.0);
+        }
+        if let Some(entry) = self.memo.get(&(known, denied)) {
+            return Ok(entry.cost);
+        }
+        if self.memo.len() >= self.limit {
+            return Err(StrategyTooLarge { limit: self.limit });
+        }
+        let unknown = model.all() & !(known | denied);
+        let mut best = f64::INFINITY;
+        let mut rest = unknown;
+        while rest != 0 {
+            let q = rest.trailing_zeros();
+            rest &= rest - 1;
+            best = best.min(self.ask_cost(model, known, denied, q)?);
+            if self.kind == StrategyKind::QueryAll {
+                break;
+            }
+        }
+        self.memo.insert(
+            (known, denied),
+            Entry {
+                cost: best,
+                choice: UNSET,
+                value: f64::NAN,
+            },
+        );
+        Ok(best)
+    }
+
+    fn ask_cost(
+        &mut self,
+        model: &QueryModel,
+        known: u64,
+        denied: u64,
+        q: u32,
+    ) -> Result<f64, StrategyTooLarge> {
+        let bit = 1u64 << q;
+        let p = model.prior[q as usize];
+        let yes = self.cost(model, known | bit, denied)?;
+        let no = self.cost(model, known, denied | bit)?;
+        Ok(model.cost[q as usize] + p * yes + (1.0 - p) * no)
+    }
+
+    /// The query chosen at an open knowledge state.
+    fn choice<E: From<StrategyTooLarge>>(
+        &mut self,
+        model: &QueryModel,
+        known: u64,
+        denied: u64,
+        value_of: &mut dyn FnMut(u64) -> Result<f64, E>,
+    ) -> Result<u32, E> {
+        let best = self.cost(model, known, denied)?;
+        let entry = self.memo[&(known, denied)];
+        if entry.choice != UNSET {
+            return Ok(entry.choice);
+        }
+        let unknown = model.all() & !(known | denied);
+        let choice = if self.kind == StrategyKind::QueryAll {
+            unknown.trailing_zeros()
+        } else {
+            let mut near_best: Vec<u32> = Vec::new();
+            let mut rest = unknown;
+            while rest != 0 {
+                let q = rest.trailing_zeros();
+                rest &= rest - 1;
+                if self.ask_cost(model, known, denied, q)? <= best + TIE {
+                    near_best.push(q);
+                }
+            }
+            if near_best.len() == 1 {
+                near_best[0]
+            } else {
+                let mut values = Vec::with_capacity(near_best.len());
+                for &q in &near_best {
+                    values.push(self.ask_value(model, known, denied, q, value_of)?);
+                }
+                let top = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let first = values
+                    .iter()
+                    .position(|&v| v >= top - TIE)
+                    .expect("a maximum exists");
+                near_best[first]
+            }
+        };
+        if let Some(entry) = self.memo.get_mut(&(known, denied)) {
+            entry.choice = choice;
+        }
+        Ok(choice)
+    }
+
+    /// `W(K, N)`.
+    fn final_value<E: From<StrategyTooLarge>>(
         &mut self,
         model: &QueryModel,
         known: u64,
         denied: u64,
         value_of: &mut dyn FnMut(u64) -> Result<f64, E>,
     ) -> Result<f64, E> {
-        Ok(self.solve(model, known, denied, value_of)?.cost)
+        match status(model, known, denied) {
+            Status::Achievable(set) => return value_of(set),
+            Status::Infeasible => return Ok(0.0),
+            Status::Open => {}
+        }
+        let q = self.choice(model, known, denied, value_of)?;
+        let entry = self.memo[&(known, denied)];
+        if !entry.value.is_nan() {
+            return Ok(entry.value);
+        }
+        let value = self.ask_value(model, known, denied, q, value_of)?;
+        if let Some(entry) = self.memo.get_mut(&(known, denied)) {
+            entry.value = value;
+        }
+        Ok(value)
     }
 
-    fn solve<E: From<StrategyTooLarge>>(
-        &mut self,
-        model: &QueryModel,
-        known: u64,
-        denied: u64,
-        value_of: &mut dyn FnMut(u64) -> Result<f64, E>,
-    ) -> Result<Entry, E> {
-        let unknown = model.all() & !(known | denied);
-        if model.achievable(known | unknown) {
-            return Ok(Entry {
-                cost: 0.0,
-                value: value_of(known | unknown)?,
-                choice: FINISHED,
-            });
-        }
-        if !model.achievable(known) {
-            return Ok(Entry {
-                cost: 0.0,
-                value: 0.0,
-                choice: FINISHED,
-            });
-        }
-        if let Some(&entry) = self.memo.get(&(known, denied)) {
-            return Ok(entry);
-        }
-        if self.memo.len() >= self.limit {
-            return Err(StrategyTooLarge { limit: self.limit }.into());
-        }
-        let entry = match self.kind {
-            StrategyKind::QueryAll => {
-                let q = unknown.trailing_zeros();
-                let (cost, value) = self.ask(model, known, denied, q, value_of)?;
-                Entry {
-                    cost,
-                    value,
-                    choice: q,
-                }
-            }
-            StrategyKind::Optimal => {
-                let mut options: [(f64, f64); 64] = [(0.0, 0.0); 64];
-                let mut best_cost = f64::INFINITY;
-                let mut rest = unknown;
-                while rest != 0 {
-                    let q = rest.trailing_zeros();
-                    rest &= rest - 1;
-                    options[q as usize] = self.ask(model, known, denied, q, value_of)?;
-                    best_cost = best_cost.min(options[q as usize].0);
-                }
-                let near_best = |q: u32| options[q as usize].0 <= best_cost + TIE;
-                let mut best_value = f64::NEG_INFINITY;
-                let mut rest = unknown;
-                while rest != 0 {
-                    let q = rest.trailing_zeros();
-                    rest &= rest - 1;
-                    if near_best(q) {
-                        best_value = best_value.max(options[q as usize].1);
-                    }
-                }
-                let mut rest = unknown;
-                let mut choice = FINISHED;
-                while rest != 0 {
-                    let q = rest.trailing_zeros();
-                    rest &= rest - 1;
-                    if near_best(q) && options[q as usize].1 >= best_value - TIE {
-                        choice = q;
-                        break;
-                    }
-                }
-                Entry {
-                    cost: options[choice as usize].0,
-                    value: options[choice as usize].1,
-                    choice,
-                }
-            }
-        };
-        self.memo.insert((known, denied), entry);
-        Ok(entry)
-    }
-
-    /// Cost and final value of asking `q` now.
-    fn ask<E: From<StrategyTooLarge>>(
+    fn ask_value<E: From<StrategyTooLarge>>(
         &mut self,
         model: &QueryModel,
         known: u64,
         denied: u64,
         q: u32,
         value_of: &mut dyn FnMut(u64) -> Result<f64, E>,
-    ) -> Result<(f64, f64), E> {
+    ) -> Result<f64, E> {
         let bit = 1u64 << q;
         let p = model.prior[q as usize];
-        let yes = self.solve(model, known | bit, denied, value_of)?;
-        let no = self.solve(model, known, denied | bit, value_of)?;
-        Ok((
-            model.cost[q as usize] + p * yes.cost + (1.0 - p) * no.cost,
-            p * yes.value + (1.0 - p) * no.value,
-        ))
+        let yes = self.final_value(model, known | bit, denied, value_of)?;
+        let no = self.final_value(model, known, denied | bit, value_of)?;
+        Ok(p * yes + (1.0 - p) * no)
     }
 }

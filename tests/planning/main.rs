@@ -454,7 +454,7 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
             continue;
         };
         let states: Vec<u32> = (1..15)
-            .filter(|&s| problem.robot.actions(s).len() > 0)
+            .filter(|&s| !problem.robot.actions(s).is_empty())
             .take(10)
             .collect();
         let mut oracle = Oracle::new(
