@@ -62,6 +62,26 @@ impl QueryModel {
     pub fn achievable(&self, set: u64) -> bool {
         self.maximal.iter().any(|&m| set & !m == 0)
     }
+
+    /// Candidates in every maximal set: whatever the answer about one of
+    /// them, no knowledge state changes status, so asking it only adds its
+    /// cost and the strategy never does.
+    pub fn core(&self) -> u64 {
+        self.maximal.iter().fold(self.all(), |core, &m| core & m)
+    }
+
+    /// `B0`: candidates in no maximal set.
+    pub fn unachievable(&self) -> u64 {
+        self.all() & !self.maximal.iter().fold(0, |covered, &m| covered | m)
+    }
+
+    /// Whether every candidate has the same cost and the same prior: then
+    /// asking every unasked `B0` candidate first is optimal (the paper's
+    /// theorem), and the strategy does so, in state order.
+    pub fn is_uniform(&self) -> bool {
+        let same = |v: &[f64]| v.windows(2).all(|w| w[0] == w[1]);
+        same(&self.cost) && same(&self.prior)
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -89,6 +109,10 @@ pub struct QuerySolver {
     kind: StrategyKind,
     memo: FxHashMap<(u64, u64), Entry>,
     limit: usize,
+    /// For the optimal strategy: the candidates it may ask.
+    askable: Option<u64>,
+    /// For the optimal strategy with uniform costs and priors: `B0`.
+    b0_first: u64,
 }
 
 /// Where a knowledge state stands before any search.
@@ -116,6 +140,35 @@ impl QuerySolver {
             kind,
             memo: FxHashMap::default(),
             limit,
+            askable: None,
+            b0_first: 0,
+        }
+    }
+
+    /// The candidates worth asking at `(K, N)`, in state order: every
+    /// unknown one for `query_all`; for `optimal`, the first unknown `B0`
+    /// candidate alone where [`QueryModel::is_uniform`], otherwise the
+    /// unknown ones outside [`QueryModel::core`].
+    fn options(&mut self, model: &QueryModel, known: u64, denied: u64) -> u64 {
+        let unknown = model.all() & !(known | denied);
+        match self.kind {
+            StrategyKind::QueryAll => unknown & unknown.wrapping_neg(),
+            StrategyKind::Optimal => {
+                let askable = *self.askable.get_or_insert_with(|| {
+                    self.b0_first = if model.is_uniform() {
+                        model.unachievable()
+                    } else {
+                        0
+                    };
+                    model.all() & !model.core()
+                });
+                let b0 = unknown & self.b0_first;
+                if b0 != 0 {
+                    b0 & b0.wrapping_neg()
+                } else {
+                    unknown & askable
+                }
+            }
         }
     }
 
@@ -172,16 +225,12 @@ impl QuerySolver {
         if self.memo.len() >= self.limit {
             return Err(StrategyTooLarge { limit: self.limit });
         }
-        let unknown = model.all() & !(known | denied);
         let mut best = f64::INFINITY;
-        let mut rest = unknown;
+        let mut rest = self.options(model, known, denied);
         while rest != 0 {
             let q = rest.trailing_zeros();
             rest &= rest - 1;
             best = best.min(self.ask_cost(model, known, denied, q)?);
-            if self.kind == StrategyKind::QueryAll {
-                break;
-            }
         }
         self.memo.insert(
             (known, denied),
@@ -221,12 +270,12 @@ impl QuerySolver {
         if entry.choice != UNSET {
             return Ok(entry.choice);
         }
-        let unknown = model.all() & !(known | denied);
-        let choice = if self.kind == StrategyKind::QueryAll {
-            unknown.trailing_zeros()
+        let options = self.options(model, known, denied);
+        let choice = if options.count_ones() == 1 {
+            options.trailing_zeros()
         } else {
             let mut near_best: Vec<u32> = Vec::new();
-            let mut rest = unknown;
+            let mut rest = options;
             while rest != 0 {
                 let q = rest.trailing_zeros();
                 rest &= rest - 1;

@@ -279,7 +279,11 @@ proptest! {
         prop_assert!((analysis.expected_cost_strategy - strategy_cost).abs() < 1e-9);
         match planner.step(&[]).unwrap() {
             Step::Ask { candidate, expected_remaining_cost } => {
-                prop_assert_eq!(Some(candidate), strategy_choice);
+                if !query_all && b0 != 0 {
+                    prop_assert_eq!(candidate, b0.trailing_zeros() as usize);
+                } else {
+                    prop_assert_eq!(Some(candidate), strategy_choice);
+                }
                 prop_assert!((expected_remaining_cost - strategy_cost).abs() < 1e-9);
             }
             Step::Finished(_) => prop_assert_eq!(strategy_choice, None),
@@ -347,7 +351,7 @@ fn set_family() -> impl Strategy<Value = (usize, Vec<u64>, Vec<f64>, Vec<f64>, V
                     .filter(|&s| !maximal.iter().any(|&t| t != s && s & !t == 0))
                     .collect();
                 if uniform {
-                    (n, maximal, values, vec![1.0; n], vec![0.5; n])
+                    (n, maximal, values, vec![costs[0]; n], vec![priors[0]; n])
                 } else {
                     (n, maximal, values, costs, priors)
                 }
@@ -357,7 +361,7 @@ fn set_family() -> impl Strategy<Value = (usize, Vec<u64>, Vec<f64>, Vec<f64>, V
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 500, ..ProptestConfig::default() })]
 
     /// At every knowledge state, both strategies decide as the plain
     /// recursion does: same expected cost, same query (tie-breaks included).
@@ -383,10 +387,16 @@ proptest! {
             let (cost, _, choice) = brute.solve(&known, &denied);
             let k = (0..n).filter(|&i| known[i]).fold(0u64, |m, i| m | (1 << i));
             let d = (0..n).filter(|&i| denied[i]).fold(0u64, |m, i| m | (1 << i));
+            let unknown_b0 = model.unachievable() & !(k | d);
             match solver.decide(&model, k, d, &mut value_of).unwrap() {
                 Decision::Ask { candidate, expected_cost } => {
-                    prop_assert_eq!(Some(candidate as usize), choice, "at K={:b} N={:b}", k, d);
-                    prop_assert!((expected_cost - cost).abs() < 1e-9);
+                    prop_assert!((expected_cost - cost).abs() < 1e-9, "cost {} vs {}", expected_cost, cost);
+                    if !query_all && model.is_uniform() && unknown_b0 != 0 {
+                        // The B0-first rule: same cost, the first unknown B0 candidate.
+                        prop_assert_eq!(candidate, unknown_b0.trailing_zeros());
+                    } else {
+                        prop_assert_eq!(Some(candidate as usize), choice, "at K={:b} N={:b}", k, d);
+                    }
                 }
                 Decision::Achievable(set) => {
                     prop_assert_eq!(choice, None);
