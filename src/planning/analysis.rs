@@ -15,6 +15,10 @@ use super::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
 /// The most candidates a session can have (sets are `u64` masks).
 pub const MAX_CANDIDATES: usize = 64;
 
+/// The full (tie-exact) strategy search gets this fraction of the
+/// knowledge-state budget before the `B0`-first reduction takes over.
+const FULL_SEARCH_SHARE: usize = 10;
+
 /// Budgets that keep one computation bounded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Budget {
@@ -114,6 +118,9 @@ pub struct Analysis {
     pub expected_cost_query_all: f64,
     /// Warnings found while analysing.
     pub warnings: Vec<String>,
+    /// Whether the optimal strategy needed the `B0`-first reduction.
+    #[serde(default)]
+    pub reduced_strategy: bool,
 }
 
 /// A policy for a candidate set, as state indices and action names.
@@ -160,6 +167,7 @@ pub enum Step {
 /// A session's planner: the problem, its analysis and the caches that make
 /// later steps cheap.
 pub struct Planner {
+    budget: Budget,
     problem: Problem,
     analysis: Analysis,
     oracle: Oracle,
@@ -249,6 +257,7 @@ impl Planner {
             expected_cost_strategy: 0.0,
             expected_cost_query_all: 0.0,
             warnings,
+            reduced_strategy: false,
         };
         let mut planner = Planner::restore_with(problem, analysis, oracle, budget);
         monitor(Phase::Strategy, 0, 2)?;
@@ -259,13 +268,25 @@ impl Planner {
             planner.solver = query_all;
             query_all_cost
         } else {
-            let mut solver = std::mem::replace(
-                &mut planner.solver,
-                QuerySolver::new(StrategyKind::Optimal, 0),
-            );
-            let cost = planner.expected_cost_with(&mut solver);
-            planner.solver = solver;
-            cost?
+            let full_budget = (budget.knowledge_states / FULL_SEARCH_SHARE).max(1);
+            let mut solver = QuerySolver::new(StrategyKind::Optimal, full_budget);
+            match planner.expected_cost_with(&mut solver) {
+                Ok(cost) => {
+                    planner.solver = solver;
+                    cost
+                }
+                Err(PlanError::StrategyTooLarge(_)) => {
+                    planner.use_reduced_strategy();
+                    let mut solver = std::mem::replace(
+                        &mut planner.solver,
+                        QuerySolver::new(StrategyKind::Optimal, 0),
+                    );
+                    let cost = planner.expected_cost_with(&mut solver);
+                    planner.solver = solver;
+                    cost?
+                }
+                Err(e) => return Err(e),
+            }
         };
         monitor(Phase::Strategy, 2, 2)?;
         planner.analysis.expected_cost_query_all = query_all_cost;
@@ -312,13 +333,34 @@ impl Planner {
         for m in &analysis.maximal_sets {
             values.insert(m.mask, m.value);
         }
+        let solver = if analysis.reduced_strategy {
+            QuerySolver::reduced(options.strategy, budget.knowledge_states)
+        } else {
+            QuerySolver::new(options.strategy, budget.knowledge_states)
+        };
         Planner {
-            solver: QuerySolver::new(options.strategy, budget.knowledge_states),
+            solver,
+            budget,
             problem,
             analysis,
             oracle,
             queries,
             values,
+        }
+    }
+
+    /// Switches to the `B0`-first reduction (for good: later steps too).
+    fn use_reduced_strategy(&mut self) {
+        self.solver = QuerySolver::reduced(StrategyKind::Optimal, self.budget.knowledge_states);
+        if !self.analysis.reduced_strategy {
+            self.analysis.reduced_strategy = true;
+            self.analysis.warnings.push(format!(
+                "the full search for the optimal strategy exceeded {} knowledge states, so every \
+                 candidate that no maximal set compatible with the confirmed ones contains is asked \
+                 first (optimal by the paper's theorem for uniform costs and priors): expected costs \
+                 stay exact, ties between equally good questions may fall differently",
+                (self.budget.knowledge_states / FULL_SEARCH_SHARE).max(1)
+            ));
         }
     }
 
@@ -354,9 +396,19 @@ impl Planner {
         }
         let (oracle, values) = (&self.oracle, &mut self.values);
         let mut value_of = |set: u64| set_value(oracle, values, set);
-        let decision = self
+        let decision = match self
             .solver
-            .decide(&self.queries, known, denied, &mut value_of)?;
+            .decide(&self.queries, known, denied, &mut value_of)
+        {
+            Err(PlanError::StrategyTooLarge(_)) if !self.solver.is_reduced() => {
+                self.use_reduced_strategy();
+                let (oracle, values) = (&self.oracle, &mut self.values);
+                let mut value_of = |set: u64| set_value(oracle, values, set);
+                self.solver
+                    .decide(&self.queries, known, denied, &mut value_of)?
+            }
+            other => other?,
+        };
         Ok(match decision {
             Decision::Ask {
                 candidate,

@@ -63,13 +63,6 @@ impl QueryModel {
         self.maximal.iter().any(|&m| set & !m == 0)
     }
 
-    /// Candidates in every maximal set: whatever the answer about one of
-    /// them, no knowledge state changes status, so asking it only adds its
-    /// cost and the strategy never does.
-    pub fn core(&self) -> u64 {
-        self.maximal.iter().fold(self.all(), |core, &m| core & m)
-    }
-
     /// `B0`: candidates in no maximal set.
     pub fn unachievable(&self) -> u64 {
         self.all() & !self.maximal.iter().fold(0, |covered, &m| covered | m)
@@ -109,10 +102,7 @@ pub struct QuerySolver {
     kind: StrategyKind,
     memo: FxHashMap<(u64, u64), Entry>,
     limit: usize,
-    /// For the optimal strategy: the candidates it may ask.
-    askable: Option<u64>,
-    /// For the optimal strategy with uniform costs and priors: `B0`.
-    b0_first: u64,
+    b0_first: bool,
 }
 
 /// Where a knowledge state stands before any search.
@@ -140,33 +130,48 @@ impl QuerySolver {
             kind,
             memo: FxHashMap::default(),
             limit,
-            askable: None,
-            b0_first: 0,
+            b0_first: false,
         }
     }
 
-    /// The candidates worth asking at `(K, N)`, in state order: every
-    /// unknown one for `query_all`; for `optimal`, the first unknown `B0`
-    /// candidate alone where [`QueryModel::is_uniform`], otherwise the
-    /// unknown ones outside [`QueryModel::core`].
-    fn options(&mut self, model: &QueryModel, known: u64, denied: u64) -> u64 {
+    /// A solver that also asks, under uniform costs and priors, every
+    /// unknown candidate outside all maximal sets compatible with `K` first
+    /// (the paper's `B0`-first theorem applied to the subproblem at
+    /// `(K, N)`): the same expected costs from a much smaller search, but
+    /// ties between queries may fall differently than in the full recursion.
+    pub fn reduced(kind: StrategyKind, limit: usize) -> Self {
+        QuerySolver {
+            b0_first: true,
+            ..QuerySolver::new(kind, limit)
+        }
+    }
+
+    /// Whether this solver uses the `B0`-first reduction.
+    pub fn is_reduced(&self) -> bool {
+        self.b0_first
+    }
+
+    /// The candidates worth asking at `(K, N)`: the first unknown one for
+    /// `query_all`. For `optimal`, given `K` only the maximal sets that
+    /// contain it matter; an unknown candidate in all of them changes no
+    /// status whatever the answer, so asking it only adds cost and it is
+    /// left out. With the reduction and uniform costs and priors, the first
+    /// unknown candidate in none of them is asked alone.
+    fn options(&self, model: &QueryModel, known: u64, denied: u64) -> u64 {
         let unknown = model.all() & !(known | denied);
         match self.kind {
             StrategyKind::QueryAll => unknown & unknown.wrapping_neg(),
             StrategyKind::Optimal => {
-                let askable = *self.askable.get_or_insert_with(|| {
-                    self.b0_first = if model.is_uniform() {
-                        model.unachievable()
-                    } else {
-                        0
-                    };
-                    model.all() & !model.core()
-                });
-                let b0 = unknown & self.b0_first;
-                if b0 != 0 {
-                    b0 & b0.wrapping_neg()
+                let (mut inside_all, mut inside_any) = (model.all(), 0u64);
+                for &m in model.maximal.iter().filter(|&&m| known & !m == 0) {
+                    inside_all &= m;
+                    inside_any |= m;
+                }
+                let excluded = unknown & !inside_any;
+                if self.b0_first && excluded != 0 && model.is_uniform() {
+                    excluded & excluded.wrapping_neg()
                 } else {
-                    unknown & askable
+                    unknown & !inside_all
                 }
             }
         }

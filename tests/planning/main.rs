@@ -279,11 +279,7 @@ proptest! {
         prop_assert!((analysis.expected_cost_strategy - strategy_cost).abs() < 1e-9);
         match planner.step(&[]).unwrap() {
             Step::Ask { candidate, expected_remaining_cost } => {
-                if !query_all && b0 != 0 {
-                    prop_assert_eq!(candidate, b0.trailing_zeros() as usize);
-                } else {
-                    prop_assert_eq!(Some(candidate), strategy_choice);
-                }
+                prop_assert_eq!(Some(candidate), strategy_choice);
                 prop_assert!((expected_remaining_cost - strategy_cost).abs() < 1e-9);
             }
             Step::Finished(_) => prop_assert_eq!(strategy_choice, None),
@@ -376,6 +372,7 @@ proptest! {
         let brute = BruteStrategy { n, cost, prior, achievable: &achievable, value: &value, query_all };
         let kind = if query_all { StrategyKind::QueryAll } else { StrategyKind::Optimal };
         let mut solver = QuerySolver::new(kind, 1_000_000);
+        let mut reduced = QuerySolver::reduced(kind, 1_000_000);
         let mut value_of = |set: u64| -> Result<f64, StrategyTooLarge> { Ok(values[set as usize]) };
         // Every (K, N) with K and N disjoint.
         for code in 0..3usize.pow(n as u32) {
@@ -387,15 +384,23 @@ proptest! {
             let (cost, _, choice) = brute.solve(&known, &denied);
             let k = (0..n).filter(|&i| known[i]).fold(0u64, |m, i| m | (1 << i));
             let d = (0..n).filter(|&i| denied[i]).fold(0u64, |m, i| m | (1 << i));
-            let unknown_b0 = model.unachievable() & !(k | d);
             match solver.decide(&model, k, d, &mut value_of).unwrap() {
                 Decision::Ask { candidate, expected_cost } => {
                     prop_assert!((expected_cost - cost).abs() < 1e-9, "cost {} vs {}", expected_cost, cost);
-                    if !query_all && model.is_uniform() && unknown_b0 != 0 {
-                        // The B0-first rule: same cost, the first unknown B0 candidate.
-                        prop_assert_eq!(candidate, unknown_b0.trailing_zeros());
-                    } else {
-                        prop_assert_eq!(Some(candidate as usize), choice, "at K={:b} N={:b}", k, d);
+                    prop_assert_eq!(Some(candidate as usize), choice, "at K={:b} N={:b}", k, d);
+                    // The reduced search: the same cost, and an optimal question.
+                    match reduced.decide(&model, k, d, &mut value_of).unwrap() {
+                        Decision::Ask { candidate, expected_cost } => {
+                            prop_assert!((expected_cost - cost).abs() < 1e-9);
+                            let q = candidate as usize;
+                            let (mut yes, mut no) = (known.clone(), denied.clone());
+                            yes[q] = true;
+                            no[q] = true;
+                            let p = brute.prior[q];
+                            let asked = brute.cost[q] + p * brute.solve(&yes, &denied).0 + (1.0 - p) * brute.solve(&known, &no).0;
+                            prop_assert!(asked <= cost + 1e-9, "the reduced search asks a worse question");
+                        }
+                        other => prop_assert!(false, "reduced decided {:?}", other),
                     }
                 }
                 Decision::Achievable(set) => {
