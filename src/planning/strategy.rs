@@ -198,6 +198,10 @@ impl QuerySolver {
         Ok(match status(model, known, denied) {
             Status::Achievable(set) => Decision::Achievable(set),
             Status::Infeasible => Decision::Infeasible,
+            Status::Open if self.kind == StrategyKind::QueryAll => Decision::Ask {
+                candidate: (model.all() & !(known | denied)).trailing_zeros(),
+                expected_cost: query_all_cost(model, known, denied),
+            },
             Status::Open => Decision::Ask {
                 candidate: self.choice(model, known, denied, value_of)?,
                 expected_cost: self.cost(model, known, denied)?,
@@ -212,7 +216,10 @@ impl QuerySolver {
         known: u64,
         denied: u64,
     ) -> Result<f64, StrategyTooLarge> {
-        self.cost(model, known, denied)
+        match self.kind {
+            StrategyKind::QueryAll => Ok(query_all_cost(model, known, denied)),
+            StrategyKind::Optimal => self.cost(model, known, denied),
+        }
     }
 
     fn cost(
@@ -348,4 +355,57 @@ impl QuerySolver {
         let no = self.final_value(model, known, denied | bit, value_of)?;
         Ok(p * yes + (1.0 - p) * no)
     }
+}
+
+/// `Q(K, N)` of `query_all`, which asks the unknown candidates in state
+/// order. What decides when it stops is only which maximal sets are still
+/// compatible with the confirmed candidates, so a forward pass over (place
+/// in the order, compatible family) with the probability of each family
+/// gives the exact expectation without walking the decision tree.
+///
+/// # Complexity
+/// O(|U| · F · |maximal|) for the `F` distinct compatible families that
+/// arise (at most |U| + 1 per step in practice).
+pub fn query_all_cost(model: &QueryModel, known: u64, denied: u64) -> f64 {
+    let words = model.maximal.len().div_ceil(64).max(1);
+    let contains = |family: &[u64], j: usize| family[j / 64] & (1 << (j % 64)) != 0;
+    let mut compatible = vec![0u64; words];
+    for (j, &m) in model.maximal.iter().enumerate() {
+        if known & !m == 0 {
+            compatible[j / 64] |= 1 << (j % 64);
+        }
+    }
+    let mut alive: FxHashMap<Vec<u64>, f64> = FxHashMap::default();
+    alive.insert(compatible, 1.0);
+    let mut rest = model.all() & !(known | denied);
+    let mut expected = 0.0;
+    while rest != 0 {
+        // Drop the families that are finished before asking the next one.
+        alive.retain(|family, _| {
+            let feasible = family.iter().any(|&w| w != 0);
+            let done = (0..model.maximal.len())
+                .any(|j| contains(family, j) && rest & !model.maximal[j] == 0);
+            feasible && !done
+        });
+        if alive.is_empty() {
+            break;
+        }
+        let q = rest.trailing_zeros() as usize;
+        rest &= rest - 1;
+        let p = model.prior[q];
+        let mut next: FxHashMap<Vec<u64>, f64> = FxHashMap::default();
+        for (family, mass) in alive {
+            expected += mass * model.cost[q];
+            let mut yes = family.clone();
+            for (j, &m) in model.maximal.iter().enumerate() {
+                if m & (1 << q) == 0 {
+                    yes[j / 64] &= !(1 << (j % 64));
+                }
+            }
+            *next.entry(yes).or_default() += p * mass;
+            *next.entry(family).or_default() += (1.0 - p) * mass;
+        }
+        alive = next;
+    }
+    expected
 }
