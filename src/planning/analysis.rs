@@ -378,6 +378,38 @@ impl Planner {
         &self.analysis
     }
 
+    /// How many questions `kind` asks a user whose true implicit subgoals
+    /// are `truth` (a mask over candidates), asking until finished. Builds
+    /// no policy.
+    pub fn count_queries(&mut self, kind: StrategyKind, truth: u64) -> Result<usize, PlanError> {
+        let mut solver = if kind == self.problem.options.strategy {
+            std::mem::replace(&mut self.solver, QuerySolver::new(kind, 0))
+        } else {
+            QuerySolver::new(kind, self.budget.knowledge_states)
+        };
+        let (mut known, mut denied, mut asked) = (0u64, 0u64, 0usize);
+        let result = loop {
+            let (oracle, values) = (&self.oracle, &mut self.values);
+            let mut value_of = |set: u64| set_value(oracle, values, set);
+            match solver.decide(&self.queries, known, denied, &mut value_of) {
+                Ok(Decision::Ask { candidate, .. }) => {
+                    asked += 1;
+                    if truth & (1 << candidate) != 0 {
+                        known |= 1 << candidate;
+                    } else {
+                        denied |= 1 << candidate;
+                    }
+                }
+                Ok(_) => break Ok(asked),
+                Err(e) => break Err(e),
+            }
+        };
+        if kind == self.problem.options.strategy {
+            self.solver = solver;
+        }
+        result
+    }
+
     /// The candidate index of a state, if it is a candidate.
     pub fn candidate_index(&self, state: u32) -> Option<usize> {
         self.analysis.candidates.iter().position(|&s| s == state)

@@ -1,0 +1,257 @@
+//! `implicit-goals bench`: the paper's experiment (SPEC 7). For each
+//! domain, size and number of human models, draw instances, time each
+//! phase of the analysis, and count the questions `optimal` and
+//! `query_all` ask users with random true subgoal sets.
+
+pub mod domains;
+
+use std::io::{IsTerminal, Write};
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::planning::{Budget, Phase, Planner, Problem, SessionRequest, StrategyKind};
+use domains::{instance, Domain};
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct BenchConfig {
+    /// Domains, in order.
+    pub domains: Vec<Domain>,
+    /// Grid sizes.
+    pub sizes: Vec<usize>,
+    /// Numbers of human models.
+    pub humans: Vec<usize>,
+    /// Obstacle density.
+    pub density: f64,
+    /// Instances per row.
+    pub trials: usize,
+    /// Base seed.
+    pub seed: u64,
+}
+
+/// Mean time per phase, in milliseconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct PhaseMs {
+    /// Bottlenecks.
+    pub bottlenecks: f64,
+    /// Achievability and maximal sets.
+    pub achievability: f64,
+    /// Expected costs of the strategies.
+    pub strategy: f64,
+    /// All of it.
+    pub total: f64,
+}
+
+/// One row of the report (SPEC 7's `bench --json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Row {
+    /// Domain name.
+    pub domain: &'static str,
+    /// Grid size n (n x n).
+    pub size: usize,
+    /// Human models per instance.
+    pub humans: usize,
+    /// Instances that completed.
+    pub trials: usize,
+    /// Mean |H|.
+    pub candidates_mean: f64,
+    /// Mean |B0|.
+    pub unachievable_mean: f64,
+    /// Mean number of maximal achievable sets.
+    pub maximal_sets_mean: f64,
+    /// Questions asked by `optimal`.
+    pub queries_optimal_mean: f64,
+    /// Their standard deviation.
+    pub queries_optimal_sd: f64,
+    /// Questions asked by `query_all`.
+    pub queries_query_all_mean: f64,
+    /// Their standard deviation.
+    pub queries_query_all_sd: f64,
+    /// `100 (1 - optimal / query_all)` of the means.
+    pub reduction_pct: f64,
+    /// Mean time per phase.
+    pub ms: PhaseMs,
+}
+
+/// The whole report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// One row per domain, size and number of human models.
+    pub rows: Vec<Row>,
+}
+
+fn mean_sd(values: &[f64]) -> (f64, f64) {
+    if values.is_empty() {
+        return (0.0, 0.0);
+    }
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+    (mean, var.sqrt())
+}
+
+/// One analysed instance.
+struct Trial {
+    candidates: usize,
+    unachievable: usize,
+    maximal_sets: usize,
+    optimal: usize,
+    query_all: usize,
+    ms: PhaseMs,
+}
+
+fn run_trial(
+    domain: Domain,
+    size: usize,
+    humans: usize,
+    density: f64,
+    seed: u64,
+) -> Result<Trial, String> {
+    let drawn = instance(domain, size, humans, density, seed);
+    let request = SessionRequest {
+        robot: drawn.robot,
+        humans: drawn.humans,
+        options: None,
+    };
+    let started = Instant::now();
+    let problem = Problem::from_request(&request).map_err(|e| format!("{e:?}"))?;
+    let mut phase_started: [Option<Instant>; 3] = [None; 3];
+    let mut monitor = |phase: Phase, _: usize, _: usize| {
+        let slot = &mut phase_started[phase as usize];
+        slot.get_or_insert_with(Instant::now);
+        Ok(())
+    };
+    let mut planner =
+        Planner::analyze(problem, Budget::default(), &mut monitor).map_err(|e| e.to_string())?;
+    let finished = Instant::now();
+    let at = |i: usize| phase_started[i].unwrap_or(finished);
+    let ms = |from: Instant, to: Instant| to.saturating_duration_since(from).as_secs_f64() * 1e3;
+    let times = PhaseMs {
+        bottlenecks: ms(started, at(1)),
+        achievability: ms(at(1), at(2)),
+        strategy: ms(at(2), finished),
+        total: ms(started, finished),
+    };
+    let analysis = planner.analysis();
+    let n = analysis.candidates.len();
+    let (unachievable, maximal_sets) = (
+        analysis.unachievable.count_ones() as usize,
+        analysis.maximal_sets.len(),
+    );
+    // A random true subgoal set: each candidate with probability 1/2.
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7a7a);
+    let truth = (0..n)
+        .filter(|_| rng.gen_bool(0.5))
+        .fold(0u64, |m, i| m | (1 << i));
+    let optimal = planner
+        .count_queries(StrategyKind::Optimal, truth)
+        .map_err(|e| e.to_string())?;
+    let query_all = planner
+        .count_queries(StrategyKind::QueryAll, truth)
+        .map_err(|e| e.to_string())?;
+    Ok(Trial {
+        candidates: n,
+        unachievable,
+        maximal_sets,
+        optimal,
+        query_all,
+        ms: times,
+    })
+}
+
+/// Runs the benchmark; `progress(done, total)` after each instance.
+pub fn run(config: &BenchConfig, progress: &mut dyn FnMut(usize, usize)) -> Report {
+    let total = config.domains.len() * config.sizes.len() * config.humans.len() * config.trials;
+    let mut done = 0;
+    let mut rows = Vec::new();
+    for &domain in &config.domains {
+        for &size in &config.sizes {
+            for &humans in &config.humans {
+                let mut trials = Vec::new();
+                for t in 0..config.trials {
+                    let seed = config.seed.wrapping_add(1_000_003 * t as u64);
+                    match run_trial(domain, size, humans, config.density, seed) {
+                        Ok(trial) => trials.push(trial),
+                        Err(e) => eprintln!(
+                            "{} {size}x{size}, {humans} humans, seed {seed}: {e}",
+                            domain.name()
+                        ),
+                    }
+                    done += 1;
+                    progress(done, total);
+                }
+                rows.push(row(domain, size, humans, &trials));
+            }
+        }
+    }
+    Report { rows }
+}
+
+fn row(domain: Domain, size: usize, humans: usize, trials: &[Trial]) -> Row {
+    let of = |f: &dyn Fn(&Trial) -> f64| mean_sd(&trials.iter().map(f).collect::<Vec<_>>());
+    let (optimal, optimal_sd) = of(&|t| t.optimal as f64);
+    let (query_all, query_all_sd) = of(&|t| t.query_all as f64);
+    Row {
+        domain: domain.name(),
+        size,
+        humans,
+        trials: trials.len(),
+        candidates_mean: of(&|t| t.candidates as f64).0,
+        unachievable_mean: of(&|t| t.unachievable as f64).0,
+        maximal_sets_mean: of(&|t| t.maximal_sets as f64).0,
+        queries_optimal_mean: optimal,
+        queries_optimal_sd: optimal_sd,
+        queries_query_all_mean: query_all,
+        queries_query_all_sd: query_all_sd,
+        reduction_pct: if query_all > 0.0 {
+            100.0 * (1.0 - optimal / query_all)
+        } else {
+            0.0
+        },
+        ms: PhaseMs {
+            bottlenecks: of(&|t| t.ms.bottlenecks).0,
+            achievability: of(&|t| t.ms.achievability).0,
+            strategy: of(&|t| t.ms.strategy).0,
+            total: of(&|t| t.ms.total).0,
+        },
+    }
+}
+
+/// The report as a table for a terminal.
+pub fn table(report: &Report) -> String {
+    let mut out = String::from(
+        "domain      size humans trials  |H|   |B0|  max  queries optimal  queries query_all  reduction  ms bottl.  ms achiev.  ms strat.  ms total\n",
+    );
+    for r in &report.rows {
+        out.push_str(&format!(
+            "{:<11} {:>4} {:>6} {:>6} {:>5.1} {:>5.1} {:>4.1}  {:>6.2} ± {:<6.2}   {:>6.2} ± {:<6.2}   {:>8.1}%  {:>9.2}  {:>10.2}  {:>9.2}  {:>8.2}\n",
+            r.domain, r.size, r.humans, r.trials, r.candidates_mean, r.unachievable_mean, r.maximal_sets_mean,
+            r.queries_optimal_mean, r.queries_optimal_sd, r.queries_query_all_mean, r.queries_query_all_sd,
+            r.reduction_pct, r.ms.bottlenecks, r.ms.achievability, r.ms.strategy, r.ms.total
+        ));
+    }
+    out
+}
+
+/// A progress bar on stderr when it is a terminal.
+pub fn progress_bar() -> impl FnMut(usize, usize) {
+    let terminal = std::io::stderr().is_terminal();
+    move |done, total| {
+        if terminal {
+            let width = 40;
+            let filled = width * done / total.max(1);
+            eprint!(
+                "\r[{}{}] {done}/{total}",
+                "#".repeat(filled),
+                " ".repeat(width - filled)
+            );
+            if done == total {
+                eprintln!();
+            }
+            let _ = std::io::stderr().flush();
+        }
+    }
+}
