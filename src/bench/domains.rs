@@ -55,7 +55,7 @@ pub fn instance(domain: Domain, size: usize, humans: usize, density: f64, seed: 
     let size = size.max(2);
     let rocks = match domain {
         Domain::Rocks => {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_0c5);
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x0005_eed0_f0c5);
             let mut cells = interior_cells(size);
             cells.shuffle(&mut rng);
             cells.truncate(((size * size) as f64 * density).round() as usize);
@@ -98,9 +98,11 @@ fn draw_grid(
     let mut doors = Vec::new();
     if domain == Domain::FourRooms && size >= 3 {
         let mid = size / 2;
-        for i in 0..size {
-            grid[mid][i] = '#';
-            grid[i][mid] = '#';
+        for (i, row) in grid.iter_mut().enumerate() {
+            row[mid] = '#';
+            if i == mid {
+                row.iter_mut().for_each(|cell| *cell = '#');
+            }
         }
         // One door in each of the four wall segments.
         let segments: [(bool, std::ops::Range<usize>); 4] = [
