@@ -86,6 +86,7 @@ impl ServeConfig {
             budget: Budget {
                 product_states: self.max_product_states,
                 knowledge_states: self.max_knowledge_states,
+                deadline: None,
             },
             planner_cache: defaults.planner_cache,
         }

@@ -12,7 +12,7 @@ use tokio::task::JoinSet;
 use tracing::{error, info, warn, Instrument};
 
 use crate::app::AppState;
-use crate::planning::{PlanError, Planner, Step, Stopped};
+use crate::planning::{Budget, PlanError, Planner, Step, Stopped};
 use crate::request::parse_session_request;
 use crate::session::{results_view, step_view, Progress, Status};
 use crate::store::{Computed, Job};
@@ -138,8 +138,14 @@ fn analyse(state: &AppState, id: &str, request: &str) -> Result<(Planner, Comput
         Ok(())
     };
     let mut warnings = problem.warnings.clone();
-    let mut planner = Planner::analyze(problem, state.settings.budget, &mut monitor)?;
+    let budget = Budget {
+        deadline: Some(deadline),
+        ..state.settings.budget
+    };
+    let mut planner = Planner::analyze(problem, budget, &mut monitor)?;
+    planner.set_deadline(Some(deadline));
     let step = planner.step(&[])?;
+    planner.set_deadline(None);
     warnings.extend(planner.analysis().warnings.iter().cloned());
     let status = match step {
         Step::Ask { .. } => Status::AwaitingAnswer,

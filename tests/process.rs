@@ -260,3 +260,61 @@ fn the_readme_walkthrough_works() {
     assert_eq!(policy["kind"], "achievable");
     assert_eq!(policy["subgoals"], json!(["street", "bridge", "square"]));
 }
+
+#[test]
+fn bench_json_has_the_spec_s_rows() {
+    let output = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+        .args([
+            "bench", "--sizes", "4", "--humans", "3", "--trials", "2", "--seed", "5", "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report: Value = serde_json::from_slice(&output.stdout).unwrap();
+    let rows = report["rows"].as_array().unwrap();
+    let domains: Vec<&str> = rows.iter().map(|r| r["domain"].as_str().unwrap()).collect();
+    assert_eq!(domains, ["maze", "four_rooms", "puddle", "rocks"]);
+    for row in rows {
+        for key in [
+            "size",
+            "humans",
+            "trials",
+            "candidates_mean",
+            "unachievable_mean",
+            "maximal_sets_mean",
+            "queries_optimal_mean",
+            "queries_optimal_sd",
+            "queries_query_all_mean",
+            "queries_query_all_sd",
+            "reduction_pct",
+        ] {
+            assert!(row[key].is_number(), "{key} in {row}");
+        }
+        for key in ["bottlenecks", "achievability", "strategy", "total"] {
+            assert!(row["ms"][key].is_number(), "ms.{key} in {row}");
+        }
+        assert_eq!(row["size"], 4);
+        assert_eq!(row["trials"], 2);
+        let optimal = row["queries_optimal_mean"].as_f64().unwrap();
+        assert!(
+            optimal <= row["queries_query_all_mean"].as_f64().unwrap() + 1e-9,
+            "{row}"
+        );
+    }
+    // The same seed gives the same instances.
+    let again = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+        .args([
+            "bench", "--sizes", "4", "--humans", "3", "--trials", "2", "--seed", "5", "--json",
+        ])
+        .output()
+        .unwrap();
+    let again: Value = serde_json::from_slice(&again.stdout).unwrap();
+    for (a, b) in rows.iter().zip(again["rows"].as_array().unwrap()) {
+        assert_eq!(a["candidates_mean"], b["candidates_mean"]);
+        assert_eq!(a["queries_optimal_mean"], b["queries_optimal_mean"]);
+    }
+}

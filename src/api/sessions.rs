@@ -266,12 +266,16 @@ pub async fn answer(
         .collect();
     all.push((input.state.clone(), input.is_subgoal));
     let span = tracing::Span::current();
+    let deadline = std::time::Instant::now() + state.settings.request_timeout;
     let (status, step) = tokio::task::spawn_blocking(move || {
         span.in_scope(|| {
             let mut planner = planner
                 .lock()
                 .map_err(|_| ApiError::internal("a planner lock was poisoned"))?;
-            next_step(&mut planner, &all)
+            planner.set_deadline(Some(deadline));
+            let step = next_step(&mut planner, &all);
+            planner.set_deadline(None);
+            step
         })
     })
     .await
@@ -310,7 +314,8 @@ fn next_step(
     }
     let step = planner.step(&indexed).map_err(|e| match e {
         crate::planning::PlanError::StrategyTooLarge(_)
-        | crate::planning::PlanError::ProductTooLarge(_) => {
+        | crate::planning::PlanError::ProductTooLarge(_)
+        | crate::planning::PlanError::Stopped(_) => {
             ApiError::new(StatusCode::SERVICE_UNAVAILABLE, e.to_string())
         }
         other => ApiError::internal(other),

@@ -6,14 +6,14 @@ use rustc_hash::FxHashMap;
 use super::input::Achievement;
 use super::mdp::Mdp;
 use super::policy_check::{check_policy, PolicyError};
-use super::product::{Product, ProductTooLarge, Pruning, Solution};
+use super::product::{Product, ProductLimit, Pruning, Solution};
 
 /// A failure inside the achievability machinery.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AchievabilityError {
     /// A product model outgrew its budget.
     #[error(transparent)]
-    TooLarge(#[from] ProductTooLarge),
+    TooLarge(#[from] ProductLimit),
     /// A computed policy failed its independent check (a bug, never input).
     #[error("internal check failed: {0}")]
     PolicyCheck(#[from] PolicyError),
@@ -36,6 +36,7 @@ pub struct Oracle {
     /// [`Oracle::new`]): `(reaches, from_start)` along those actions.
     goal_free: Option<(Vec<u64>, u64)>,
     cache: FxHashMap<u64, bool>,
+    deadline: Option<std::time::Instant>,
     pruning: Pruning,
     product_limit: usize,
     /// How many product models were built.
@@ -132,6 +133,7 @@ impl Oracle {
             to_goal,
             goal_free,
             pruning,
+            deadline: None,
             cache: FxHashMap::default(),
             product_limit,
             product_tests: 0,
@@ -163,14 +165,22 @@ impl Oracle {
             set,
             self.product_limit,
             pruning,
+            self.deadline,
         )?
         .achievable(self.mode))
     }
 
     /// The value of `set` from the unpruned product (for checking the pruning).
     pub fn unpruned_value(&self, set: u64) -> Result<Option<f64>, AchievabilityError> {
-        let product = Product::build(&self.mdp, &self.bit_of_state, set, self.product_limit, None)?;
-        Ok(product.solve(self.mode, self.discount).map(|s| s.value))
+        let product = Product::build(
+            &self.mdp,
+            &self.bit_of_state,
+            set,
+            self.product_limit,
+            None,
+            self.deadline,
+        )?;
+        Ok(product.solve(self.mode, self.discount)?.map(|s| s.value))
     }
 
     /// Whether `set` is achievable; memoized. O(1) on a hit, else the cost
@@ -204,8 +214,9 @@ impl Oracle {
             set,
             self.product_limit,
             Some(&self.pruning),
+            self.deadline,
         )?;
-        let Some(solution) = product.solve(self.mode, self.discount) else {
+        let Some(solution) = product.solve(self.mode, self.discount)? else {
             return Ok(None);
         };
         check_policy(
@@ -216,6 +227,12 @@ impl Oracle {
             &solution.rules,
         )?;
         Ok(Some(solution))
+    }
+
+    /// Product computations after `deadline` fail with
+    /// [`ProductLimit::Deadline`].
+    pub fn set_deadline(&mut self, deadline: Option<std::time::Instant>) {
+        self.deadline = deadline;
     }
 
     /// The state-to-bit table the product uses.

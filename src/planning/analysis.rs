@@ -9,7 +9,7 @@ use super::bottlenecks::{candidates, Candidate};
 use super::input::StrategyKind;
 use super::model::{pointer_join, Problem};
 use super::options::Prior;
-use super::product::{ProductTooLarge, Rule};
+use super::product::{ProductLimit, Rule};
 use super::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
 
 /// The most candidates a session can have (sets are `u64` masks).
@@ -26,6 +26,8 @@ pub struct Budget {
     pub product_states: usize,
     /// Memoized knowledge states per strategy.
     pub knowledge_states: usize,
+    /// Product computations stop with an error after this instant.
+    pub deadline: Option<std::time::Instant>,
 }
 
 impl Default for Budget {
@@ -33,6 +35,7 @@ impl Default for Budget {
         Budget {
             product_states: 20_000_000,
             knowledge_states: 20_000_000,
+            deadline: None,
         }
     }
 }
@@ -63,9 +66,9 @@ pub enum PlanError {
     /// Too many candidates for set masks.
     #[error("{0} candidates; at most {MAX_CANDIDATES} are supported")]
     TooManyCandidates(usize),
-    /// A product model outgrew its budget.
-    #[error(transparent)]
-    ProductTooLarge(#[from] ProductTooLarge),
+    /// A product model outgrew its budget of states.
+    #[error("the product model exceeds {0} states")]
+    ProductTooLarge(usize),
     /// The strategy search outgrew its budget.
     #[error(transparent)]
     StrategyTooLarge(#[from] StrategyTooLarge),
@@ -83,7 +86,12 @@ pub enum PlanError {
 impl From<AchievabilityError> for PlanError {
     fn from(e: AchievabilityError) -> Self {
         match e {
-            AchievabilityError::TooLarge(t) => PlanError::ProductTooLarge(t),
+            AchievabilityError::TooLarge(ProductLimit::States(limit)) => {
+                PlanError::ProductTooLarge(limit)
+            }
+            AchievabilityError::TooLarge(ProductLimit::Deadline) => {
+                PlanError::Stopped(Stopped("the computation exceeded its time budget".into()))
+            }
             AchievabilityError::PolicyCheck(p) => PlanError::Internal(p.to_string()),
         }
     }
@@ -211,6 +219,7 @@ impl Planner {
             options.discount,
             budget.product_states,
         );
+        oracle.set_deadline(budget.deadline);
         if !oracle.achievable(0)? {
             return Err(PlanError::RobotUnachievable);
         }
@@ -366,6 +375,12 @@ impl Planner {
 
     fn expected_cost_with(&mut self, solver: &mut QuerySolver) -> Result<f64, PlanError> {
         Ok(solver.expected_cost(&self.queries, 0, 0)?)
+    }
+
+    /// Later product computations fail after `deadline` (each request sets
+    /// its own).
+    pub fn set_deadline(&mut self, deadline: Option<std::time::Instant>) {
+        self.oracle.set_deadline(deadline);
     }
 
     /// The problem.

@@ -146,7 +146,7 @@ impl Problem {
 /// Prob1E round.
 fn almost_surely_reaches_goal(mdp: &Mdp) -> bool {
     let no_candidates = vec![0u64; mdp.num_states];
-    Product::build(mdp, &no_candidates, 0, usize::MAX, None)
+    Product::build(mdp, &no_candidates, 0, usize::MAX, None, None)
         .map(|product| product.achievable(Achievement::AlmostSure))
         .unwrap_or(false)
 }

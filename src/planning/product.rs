@@ -21,12 +21,25 @@ const ACTION_TIE: f64 = 1e-12;
 /// Safety net on value iteration sweeps.
 const MAX_SWEEPS: usize = 1_000_000;
 
-/// The product grew past its budget.
+/// A product computation hit one of its limits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[error("the product model exceeds {limit} states")]
-pub struct ProductTooLarge {
-    /// The budget in product states.
-    pub limit: usize,
+pub enum ProductLimit {
+    /// The product grew past its budget of states.
+    #[error("the product model exceeds {0} states")]
+    States(usize),
+    /// The deadline passed.
+    #[error("the computation ran out of time")]
+    Deadline,
+}
+
+/// How many states or sweeps pass between two looks at the clock.
+const CLOCK_EVERY: usize = 4096;
+
+fn check_deadline(deadline: Option<std::time::Instant>) -> Result<(), ProductLimit> {
+    match deadline {
+        Some(d) if std::time::Instant::now() > d => Err(ProductLimit::Deadline),
+        _ => Ok(()),
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -134,6 +147,7 @@ pub struct Product<'a> {
     pruning: Option<&'a Pruning>,
     bit_of_state: &'a [u64],
     set: u64,
+    deadline: Option<std::time::Instant>,
 }
 
 impl<'a> Product<'a> {
@@ -151,7 +165,8 @@ impl<'a> Product<'a> {
         set: u64,
         limit: usize,
         pruning: Option<&'a Pruning>,
-    ) -> Result<Product<'a>, ProductTooLarge> {
+        deadline: Option<std::time::Instant>,
+    ) -> Result<Product<'a>, ProductLimit> {
         let mut product = Product {
             mdp,
             base: Vec::new(),
@@ -165,6 +180,7 @@ impl<'a> Product<'a> {
             pruning,
             bit_of_state,
             set,
+            deadline,
         };
         let mut index: FxHashMap<(u32, u64), u32> = FxHashMap::default();
         let start = (mdp.start, bit_of_state[mdp.start as usize] & set);
@@ -172,7 +188,10 @@ impl<'a> Product<'a> {
         let mut next = 0usize;
         while next < product.base.len() {
             if product.base.len() > limit {
-                return Err(ProductTooLarge { limit });
+                return Err(ProductLimit::States(limit));
+            }
+            if next % CLOCK_EVERY == 0 {
+                check_deadline(deadline)?;
             }
             let (s, m) = (product.base[next], product.visited[next]);
             if product.kind[next] == Kind::Inner {
@@ -420,10 +439,14 @@ impl<'a> Product<'a> {
     /// Gauss-Seidel value iteration over the allowed sub-model in reverse
     /// breadth-first order: O(sweeps · E_P), where sweeps is 1 on acyclic
     /// parts and at most log(tolerance)/log(gamma) elsewhere.
-    pub fn solve(&self, mode: Achievement, discount: f64) -> Option<Solution> {
+    pub fn solve(
+        &self,
+        mode: Achievement,
+        discount: f64,
+    ) -> Result<Option<Solution>, ProductLimit> {
         let (region, allowed) = self.allowed_actions(mode);
         if !region[0] || (mode == Achievement::Possible && !self.reaches_good(&allowed)) {
-            return None;
+            return Ok(None);
         }
         let order = self.reachable_order(&allowed);
         let mut values = vec![0.0f64; self.len()];
@@ -432,7 +455,10 @@ impl<'a> Product<'a> {
                 values[p as usize] = 1.0;
             }
         }
-        for _ in 0..MAX_SWEEPS {
+        for sweep in 0..MAX_SWEEPS {
+            if sweep % 8 == 0 || order.len() > CLOCK_EVERY {
+                check_deadline(self.deadline)?;
+            }
             let mut delta = 0.0f64;
             for &p in order.iter().rev() {
                 let p = p as usize;
@@ -451,10 +477,10 @@ impl<'a> Product<'a> {
                 break;
             }
         }
-        Some(Solution {
+        Ok(Some(Solution {
             value: values[0],
             rules: self.greedy_policy(&allowed, &values, discount),
-        })
+        }))
     }
 
     /// The greedy policy on `values`, ties to the first action, listed for

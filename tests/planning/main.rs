@@ -497,3 +497,29 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
         "only {exercised} grids exercised the chain test"
     );
 }
+
+/// A deadline in the past stops the first product computation with a
+/// time-budget error instead of running on.
+#[test]
+fn a_passed_deadline_stops_product_computations() {
+    use implicit_goals::planning::PlanError;
+    let robot: serde_json::Value =
+        serde_json::from_str(include_str!("../../examples/grid/robot.json")).unwrap();
+    let humans: serde_json::Value =
+        serde_json::from_str(include_str!("../../examples/grid/humans.json")).unwrap();
+    let body = serde_json::to_vec(&serde_json::json!({"robot": robot, "humans": humans})).unwrap();
+    let (_, problem) = implicit_goals::request::parse_session_request(&body).unwrap();
+    let past = std::time::Instant::now();
+    std::thread::sleep(std::time::Duration::from_millis(2));
+    let budget = Budget {
+        deadline: Some(past),
+        ..Budget::default()
+    };
+    match Planner::analyze(problem.clone(), budget, &mut |_, _, _| Ok(())) {
+        Err(PlanError::Stopped(stopped)) => assert!(stopped.0.contains("time budget"), "{stopped}"),
+        Err(other) => panic!("unexpected error {other}"),
+        Ok(_) => panic!("the analysis ignored its deadline"),
+    }
+    // Without a deadline the same problem is analysed.
+    assert!(Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).is_ok());
+}
