@@ -309,9 +309,10 @@ components:
           description: Per state id, a cost > 0.
           additionalProperties: {type: number, exclusiveMinimum: 0}
     ResolvedOptions:
+      description: The three main options, resolved; prior, priors, cost and costs where the request gave them.
       type: object
       additionalProperties: false
-      required: [achievement, discount, strategy, prior, priors, cost, costs]
+      required: [achievement, discount, strategy]
       properties:
         achievement: {type: string, enum: [possible, almost_sure]}
         discount: {type: number}

@@ -70,6 +70,10 @@ async fn a_session_goes_from_queued_to_its_policy() {
     let id = response.json()["id"].as_str().unwrap().to_owned();
     assert_eq!(response.headers["location"], format!("/v1/sessions/{id}"));
     assert_eq!(response.json()["status"], "queued");
+    assert_eq!(
+        response.json()["options"],
+        json!({"achievement": "possible", "discount": 0.95, "strategy": "optimal"})
+    );
     for field in [
         "candidates",
         "unachievable",
