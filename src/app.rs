@@ -56,6 +56,8 @@ pub struct AppState {
     pub wake: Arc<Notify>,
     /// Cancelled at shutdown.
     pub shutdown: CancellationToken,
+    /// The lock on the database file, held while the service runs.
+    pub database_lock: Option<Arc<std::fs::File>>,
 }
 
 impl AppState {
@@ -67,6 +69,7 @@ impl AppState {
             live: Arc::new(Live::default()),
             wake: Arc::new(Notify::new()),
             shutdown: CancellationToken::new(),
+            database_lock: None,
         }
     }
 }

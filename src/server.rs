@@ -115,9 +115,43 @@ pub enum ServeError {
         /// Why.
         source: sqlx::Error,
     },
+    /// Another process serves this database.
+    #[error("the database {path} is in use by another implicit-goals process (lock file {path}.lock); stop it first")]
+    InUse {
+        /// The database file.
+        path: String,
+    },
     /// Listening or serving failed.
     #[error("cannot serve: {0}")]
     Io(#[from] std::io::Error),
+}
+
+/// The file behind a `sqlite:` URL, if it names one.
+fn database_file(url: &str) -> Option<&str> {
+    let rest = url.strip_prefix("sqlite:")?;
+    let rest = rest.strip_prefix("//").unwrap_or(rest);
+    let path = rest.split('?').next().unwrap_or(rest);
+    (!path.is_empty() && !path.starts_with(':')).then_some(path)
+}
+
+/// Takes the exclusive lock that keeps a second process off the same
+/// database file; held as long as the returned file lives.
+fn lock_database(url: &str) -> Result<Option<std::fs::File>, ServeError> {
+    let Some(path) = database_file(url) else {
+        return Ok(None);
+    };
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(format!("{path}.lock"))?;
+    match file.try_lock() {
+        Ok(()) => Ok(Some(file)),
+        Err(std::fs::TryLockError::WouldBlock) => Err(ServeError::InUse {
+            path: path.to_owned(),
+        }),
+        Err(std::fs::TryLockError::Error(e)) => Err(e.into()),
+    }
 }
 
 /// Opens the store and builds the state, putting interrupted computations
@@ -127,6 +161,7 @@ pub async fn prepare(settings: Settings, database: &str) -> Result<AppState, Ser
         url: database.to_owned(),
         source,
     };
+    let lock = lock_database(database)?;
     let store = Store::connect(database).await.map_err(database_error)?;
     let requeued = store.requeue_interrupted().await.map_err(database_error)?;
     if requeued > 0 {
@@ -135,7 +170,9 @@ pub async fn prepare(settings: Settings, database: &str) -> Result<AppState, Ser
             "computations interrupted by the last stop are queued again"
         );
     }
-    Ok(AppState::new(settings, store))
+    let mut state = AppState::new(settings, store);
+    state.database_lock = lock.map(std::sync::Arc::new);
+    Ok(state)
 }
 
 /// Serves on `listener` until `shutdown` resolves, then lets in-flight
@@ -160,6 +197,26 @@ pub async fn serve(
     state.store.close().await;
     info!("stopped");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::database_file;
+
+    #[test]
+    fn database_files_of_urls() {
+        assert_eq!(
+            database_file("sqlite://implicit-goals.db"),
+            Some("implicit-goals.db")
+        );
+        assert_eq!(
+            database_file("sqlite:///data/x.db?mode=rwc"),
+            Some("/data/x.db")
+        );
+        assert_eq!(database_file("sqlite:x.db"), Some("x.db"));
+        assert_eq!(database_file("sqlite::memory:"), None);
+        assert_eq!(database_file("postgres://x"), None);
+    }
 }
 
 /// Resolves on SIGINT or SIGTERM.

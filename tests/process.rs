@@ -318,3 +318,22 @@ fn bench_json_has_the_spec_s_rows() {
         assert_eq!(a["queries_optimal_mean"], b["queries_optimal_mean"]);
     }
 }
+
+#[test]
+fn a_second_process_on_the_same_database_fails_at_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let database = dir.path().join("sessions.db");
+    let _first = Server::start(&database, free_port());
+    let output = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+        .args(["serve", "--addr", &format!("127.0.0.1:{}", free_port())])
+        .arg("--database")
+        .arg(format!("sqlite://{}", database.display()))
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("in use by another implicit-goals process"),
+        "{stderr}"
+    );
+}

@@ -219,7 +219,35 @@ pub async fn open_app(settings: Settings, database: &str, worker: bool) -> TestA
     }
 }
 
+/// Opens an app over a database another app in this process just dropped,
+/// waiting for its worker to let go of the file lock.
+pub async fn reopen_app(settings: Settings, database: &str) -> TestApp {
+    for _ in 0..200 {
+        match prepare(settings.clone(), database).await {
+            Ok(state) => {
+                return TestApp {
+                    router: router(state.clone()),
+                    state,
+                    database: database.to_owned(),
+                    worker: None,
+                    _dir: None,
+                };
+            }
+            Err(implicit_goals::server::ServeError::InUse { .. }) => {
+                tokio::time::sleep(Duration::from_millis(10)).await;
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    panic!("the database stayed locked");
+}
+
 impl TestApp {
+    /// Takes ownership of the database's directory, so it outlives the app.
+    pub fn take_dir(&mut self) -> Option<tempfile::TempDir> {
+        self._dir.take()
+    }
+
     /// Starts the worker of an app spawned without one.
     pub fn start_worker(&mut self) {
         if self.worker.is_none() {

@@ -5,7 +5,7 @@ mod helpers;
 use std::time::Duration;
 
 use axum::http::{Method, StatusCode};
-use helpers::{grid, museum, open_app, spawn_app, spawn_app_with, spec, template_of};
+use helpers::{grid, museum, spawn_app, spawn_app_with, spec, template_of};
 use implicit_goals::api::ROUTES;
 use implicit_goals::app::Settings;
 use implicit_goals::planning::{Budget, Planner, Step};
@@ -359,7 +359,7 @@ async fn budgets_fail_sessions_with_a_reason() {
 
 #[tokio::test]
 async fn a_restarted_app_resumes_from_the_store() {
-    let app = spawn_app().await;
+    let mut app = spawn_app().await;
     let database = app.database.clone();
     let id = app.create(&grid()).await;
     let before = app.wait_computed(&id).await;
@@ -367,7 +367,10 @@ async fn a_restarted_app_resumes_from_the_store() {
     app.answer(&id, &asked, false).await;
     let after_one = app.get(&format!("/v1/sessions/{id}")).await.json().clone();
     // A new app over the same file: nothing in memory, nothing recomputed.
-    let restarted = open_app(Settings::default(), &database, false).await;
+    // The old one must let go of the file first.
+    let _dir = app.take_dir();
+    drop(app);
+    let restarted = helpers::reopen_app(Settings::default(), &database).await;
     let resumed = restarted.get(&format!("/v1/sessions/{id}")).await;
     assert_eq!(resumed.json(), &after_one);
     let (mut asked_rest, outcome) = drive(&restarted, &id, &[]).await;
@@ -376,7 +379,6 @@ async fn a_restarted_app_resumes_from_the_store() {
     all.append(&mut asked_rest);
     assert_eq!(all, expected_asked);
     assert_eq!(outcome, expected);
-    drop(app);
 }
 
 #[tokio::test]
