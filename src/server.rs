@@ -199,26 +199,6 @@ pub async fn serve(
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::database_file;
-
-    #[test]
-    fn database_files_of_urls() {
-        assert_eq!(
-            database_file("sqlite://implicit-goals.db"),
-            Some("implicit-goals.db")
-        );
-        assert_eq!(
-            database_file("sqlite:///data/x.db?mode=rwc"),
-            Some("/data/x.db")
-        );
-        assert_eq!(database_file("sqlite:x.db"), Some("x.db"));
-        assert_eq!(database_file("sqlite::memory:"), None);
-        assert_eq!(database_file("postgres://x"), None);
-    }
-}
-
 /// Resolves on SIGINT or SIGTERM.
 pub async fn shutdown_signal() {
     let interrupt = async {
@@ -248,4 +228,24 @@ pub async fn run(config: ServeConfig) -> Result<(), ServeError> {
     let state = prepare(config.settings(), &config.database).await?;
     let listener = TcpListener::bind(config.addr).await?;
     serve(state, listener, shutdown_signal()).await
+}
+
+#[cfg(test)]
+mod tests {
+    use super::database_file;
+
+    #[test]
+    fn database_files_of_urls() {
+        assert_eq!(
+            database_file("sqlite://implicit-goals.db"),
+            Some("implicit-goals.db")
+        );
+        assert_eq!(
+            database_file("sqlite:///data/x.db?mode=rwc"),
+            Some("/data/x.db")
+        );
+        assert_eq!(database_file("sqlite:x.db"), Some("x.db"));
+        assert_eq!(database_file("sqlite::memory:"), None);
+        assert_eq!(database_file("postgres://x"), None);
+    }
 }
