@@ -190,7 +190,7 @@ impl<'a> Product<'a> {
             if product.base.len() > limit {
                 return Err(ProductLimit::States(limit));
             }
-            if next % CLOCK_EVERY == 0 {
+            if next.is_multiple_of(CLOCK_EVERY) {
                 check_deadline(deadline)?;
             }
             let (s, m) = (product.base[next], product.visited[next]);
@@ -456,7 +456,7 @@ impl<'a> Product<'a> {
             }
         }
         for sweep in 0..MAX_SWEEPS {
-            if sweep % 8 == 0 || order.len() > CLOCK_EVERY {
+            if sweep.is_multiple_of(8) || order.len() > CLOCK_EVERY {
                 check_deadline(self.deadline)?;
             }
             let mut delta = 0.0f64;
