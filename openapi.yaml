@@ -12,6 +12,9 @@ info:
     an RFC 9457 problem body (`application/problem+json`).
 servers:
   - url: http://127.0.0.1:8080
+security:
+  - {}
+  - bearer: []
 paths:
   /v1/sessions:
     post:
@@ -33,6 +36,7 @@ paths:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
         '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '413': {$ref: '#/components/responses/TooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/Invalid'}
@@ -51,6 +55,7 @@ paths:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
         '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
     delete:
@@ -60,6 +65,7 @@ paths:
         '204':
           description: Deleted.
         '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
   /v1/sessions/{id}/query:
@@ -84,6 +90,7 @@ paths:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
         '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '500': {$ref: '#/components/responses/Internal'}
@@ -108,6 +115,7 @@ paths:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
         '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '413': {$ref: '#/components/responses/TooLarge'}
@@ -128,6 +136,7 @@ paths:
             application/json:
               schema: {$ref: '#/components/schemas/Outcome'}
         '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '500': {$ref: '#/components/responses/Internal'}
@@ -163,6 +172,11 @@ paths:
             application/yaml:
               schema: {type: string}
 components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: Only when the service runs with `--api-token`; `/healthz`, `/readyz` and `/openapi.yaml` never need it.
   parameters:
     SessionId:
       name: id
@@ -173,6 +187,15 @@ components:
   responses:
     Malformed:
       description: The body is not JSON, or the session id is malformed.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Unauthorized:
+      description: 'The service was started with an API token and the request lacks `Authorization: Bearer <token>`.'
+      headers:
+        WWW-Authenticate:
+          description: '`Bearer`'
+          schema: {type: string}
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}

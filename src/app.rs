@@ -28,6 +28,10 @@ pub struct Settings {
     pub budget: Budget,
     /// How many live planners stay in memory.
     pub planner_cache: usize,
+    /// When set, `/v1` routes need `Authorization: Bearer <token>`.
+    pub api_token: Option<String>,
+    /// Origins allowed to call the API from a browser (CORS); none by default.
+    pub cors_origins: Vec<String>,
 }
 
 impl Default for Settings {
@@ -39,6 +43,8 @@ impl Default for Settings {
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
             budget: Budget::default(),
             planner_cache: 64,
+            api_token: None,
+            cors_origins: Vec::new(),
         }
     }
 }

@@ -72,6 +72,12 @@ pub struct ServeConfig {
         default_value = "text"
     )]
     pub log_format: LogFormat,
+    /// Require `Authorization: Bearer <token>` on every `/v1` route.
+    #[arg(long, env = "IMPLICIT_GOALS_API_TOKEN", hide_env_values = true)]
+    pub api_token: Option<String>,
+    /// Origins allowed to call the API from a browser (comma-separated).
+    #[arg(long, env = "IMPLICIT_GOALS_CORS_ORIGINS", value_delimiter = ',')]
+    pub cors_origins: Vec<String>,
 }
 
 impl ServeConfig {
@@ -89,6 +95,8 @@ impl ServeConfig {
                 deadline: None,
             },
             planner_cache: defaults.planner_cache,
+            api_token: self.api_token.clone().filter(|t| !t.is_empty()),
+            cors_origins: self.cors_origins.clone(),
         }
     }
 }

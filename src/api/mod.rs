@@ -1,5 +1,6 @@
 //! The HTTP API: the router, its layers and the small routes.
 
+pub mod auth;
 pub mod error;
 pub mod extract;
 pub mod sessions;
@@ -44,7 +45,7 @@ pub fn router(state: AppState) -> Router {
             .unwrap_or("");
         tracing::info_span!("request", method = %request.method(), path = %request.uri().path(), request_id = %id)
     });
-    Router::new()
+    let v1 = Router::new()
         .route("/v1/sessions", post(sessions::create))
         .route(
             "/v1/sessions/{id}",
@@ -53,6 +54,13 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/sessions/{id}/query", get(sessions::query))
         .route("/v1/sessions/{id}/answers", post(sessions::answer))
         .route("/v1/sessions/{id}/policy", get(sessions::policy))
+        .route_layer(middleware::from_fn_with_state(
+            state.clone(),
+            auth::require_token,
+        ));
+    let cors = auth::cors(&state.settings.cors_origins);
+    Router::new()
+        .merge(v1)
         .route("/healthz", get(healthz))
         .route("/readyz", get(readyz))
         .route("/openapi.yaml", get(openapi))
@@ -66,6 +74,7 @@ pub fn router(state: AppState) -> Router {
         .layer(PropagateRequestIdLayer::new(request_id.clone()))
         .layer(trace)
         .layer(SetRequestIdLayer::new(request_id, MakeRequestUuid))
+        .layer(cors)
         .with_state(state)
 }
 

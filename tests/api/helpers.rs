@@ -73,6 +73,9 @@ pub fn template_of(path: &str) -> Option<&'static str> {
 
 /// Checks a response against the operation's declared responses.
 fn check_against_spec(method: &Method, path: &str, response: &TestResponse) {
+    if method == Method::OPTIONS {
+        return; // CORS preflights are answered by the CORS layer, not the API.
+    }
     let status = response.status.as_u16().to_string();
     let problem = response
         .content_type
@@ -266,9 +269,24 @@ impl TestApp {
         content_type: Option<&str>,
         body: Vec<u8>,
     ) -> TestResponse {
+        let headers: Vec<(&str, &str)> = content_type
+            .map(|ct| ("content-type", ct))
+            .into_iter()
+            .collect();
+        self.send_with(method, path, &headers, body).await
+    }
+
+    /// Sends a request with the given headers.
+    pub async fn send_with(
+        &self,
+        method: Method,
+        path: &str,
+        headers: &[(&str, &str)],
+        body: Vec<u8>,
+    ) -> TestResponse {
         let mut request = Request::builder().method(method.clone()).uri(path);
-        if let Some(ct) = content_type {
-            request = request.header("content-type", ct);
+        for (name, value) in headers {
+            request = request.header(*name, *value);
         }
         let response = self
             .router

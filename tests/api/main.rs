@@ -474,3 +474,89 @@ async fn the_router_and_openapi_yaml_have_the_same_routes() {
         }
     }
 }
+
+#[tokio::test]
+async fn an_api_token_guards_the_v1_routes_only() {
+    let settings = Settings {
+        api_token: Some("s3cret".into()),
+        ..Settings::default()
+    };
+    let app = spawn_app_with(settings, true).await;
+    let body = serde_json::to_vec(&museum()).unwrap();
+    let json = ("content-type", "application/json");
+    let none = app
+        .send_with(Method::POST, "/v1/sessions", &[json], body.clone())
+        .await;
+    assert_eq!(none.status, StatusCode::UNAUTHORIZED);
+    assert_eq!(none.headers["www-authenticate"], "Bearer");
+    let wrong = app
+        .send_with(
+            Method::POST,
+            "/v1/sessions",
+            &[json, ("authorization", "Bearer s3creT")],
+            body.clone(),
+        )
+        .await;
+    assert_eq!(wrong.status, StatusCode::UNAUTHORIZED);
+    let right = app
+        .send_with(
+            Method::POST,
+            "/v1/sessions",
+            &[json, ("authorization", "Bearer s3cret")],
+            body,
+        )
+        .await;
+    assert_eq!(right.status, StatusCode::ACCEPTED);
+    let id = right.json()["id"].as_str().unwrap().to_owned();
+    let unauthorized_get = app.get(&format!("/v1/sessions/{id}")).await;
+    assert_eq!(unauthorized_get.status, StatusCode::UNAUTHORIZED);
+    assert_eq!(app.get("/healthz").await.status, StatusCode::OK);
+    assert_eq!(app.get("/readyz").await.status, StatusCode::OK);
+    assert_eq!(app.get("/openapi.yaml").await.status, StatusCode::OK);
+    // Without a token configured, no header is needed (every other test).
+}
+
+#[tokio::test]
+async fn cors_allows_the_configured_origins() {
+    let settings = Settings {
+        cors_origins: vec!["http://front.test".into()],
+        ..Settings::default()
+    };
+    let app = spawn_app_with(settings, true).await;
+    let preflight = app
+        .send_with(
+            Method::OPTIONS,
+            "/v1/sessions",
+            &[
+                ("origin", "http://front.test"),
+                ("access-control-request-method", "POST"),
+            ],
+            Vec::new(),
+        )
+        .await;
+    assert_eq!(
+        preflight.headers["access-control-allow-origin"],
+        "http://front.test"
+    );
+    let other = app
+        .send_with(
+            Method::GET,
+            "/healthz",
+            &[("origin", "http://elsewhere.test")],
+            Vec::new(),
+        )
+        .await;
+    assert!(!other.headers.contains_key("access-control-allow-origin"));
+    let allowed = app
+        .send_with(
+            Method::GET,
+            "/healthz",
+            &[("origin", "http://front.test")],
+            Vec::new(),
+        )
+        .await;
+    assert_eq!(
+        allowed.headers["access-control-allow-origin"],
+        "http://front.test"
+    );
+}
