@@ -37,6 +37,9 @@ pub struct Oracle {
     goal_free: Option<(Vec<u64>, u64)>,
     cache: FxHashMap<u64, bool>,
     deadline: Option<std::time::Instant>,
+    /// The last solved set: a finished session asks again for the policy of
+    /// the set whose value it just computed.
+    last_solution: std::cell::RefCell<Option<(u64, Solution)>>,
     pruning: Pruning,
     product_limit: usize,
     /// How many product models were built.
@@ -134,6 +137,7 @@ impl Oracle {
             goal_free,
             pruning,
             deadline: None,
+            last_solution: std::cell::RefCell::new(None),
             cache: FxHashMap::default(),
             product_limit,
             product_tests: 0,
@@ -208,6 +212,11 @@ impl Oracle {
         if !self.path_pretest(set) {
             return Ok(None);
         }
+        if let Some((cached, solution)) = &*self.last_solution.borrow() {
+            if *cached == set {
+                return Ok(Some(solution.clone()));
+            }
+        }
         let product = Product::build(
             &self.mdp,
             &self.bit_of_state,
@@ -226,6 +235,7 @@ impl Oracle {
             self.mode,
             &solution.rules,
         )?;
+        *self.last_solution.borrow_mut() = Some((set, solution.clone()));
         Ok(Some(solution))
     }
 

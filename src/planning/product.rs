@@ -65,7 +65,7 @@ pub struct Pruning {
 
 impl Pruning {
     /// Precomputes reachability by strongly connected components
-    /// (petgraph's Tarjan, reverse topological order) and the
+    /// (petgraph's Kosaraju, reverse topological order) and the
     /// goal-avoiding region. O(V + E) bitset operations.
     pub fn new(mdp: &Mdp, bit_of_state: &[u64]) -> Pruning {
         use petgraph::graph::{DiGraph, NodeIndex};
@@ -86,8 +86,10 @@ impl Pruning {
             }
         }
         let mut reach = vec![0u64; n];
-        // Successor components come first, so their masks are final.
-        for component in petgraph::algo::tarjan_scc(&graph) {
+        // Successor components come first (post order), so their masks are
+        // final. Kosaraju's search is iterative: deep models cannot
+        // overflow the stack, which Tarjan's recursion in petgraph can.
+        for component in petgraph::algo::kosaraju_scc(&graph) {
             let mut mask = 0u64;
             for node in &component {
                 mask |= bit_of_state[node.index()];
@@ -455,26 +457,42 @@ impl<'a> Product<'a> {
                 values[p as usize] = 1.0;
             }
         }
-        for sweep in 0..MAX_SWEEPS {
-            if sweep.is_multiple_of(8) || order.len() > CLOCK_EVERY {
-                check_deadline(self.deadline)?;
-            }
-            let mut delta = 0.0f64;
-            for &p in order.iter().rev() {
-                let p = p as usize;
-                if self.kind[p] != Kind::Inner {
-                    continue;
+        // Visited sets only grow, so every successor of a state lies in its
+        // own layer (same visited set) or in a layer with more members.
+        // Solving layers from the fullest down, each to convergence, gives
+        // each layer final successors and sweeps no layer twice.
+        let mut inner: Vec<u32> = order
+            .iter()
+            .rev()
+            .copied()
+            .filter(|&p| self.kind[p as usize] == Kind::Inner)
+            .collect();
+        inner.sort_by_key(|&p| {
+            let m = self.visited[p as usize];
+            (std::cmp::Reverse(m.count_ones()), std::cmp::Reverse(m))
+        });
+        let mut swept = 0usize;
+        for layer in inner.chunk_by(|&a, &b| self.visited[a as usize] == self.visited[b as usize]) {
+            for _ in 0..MAX_SWEEPS {
+                swept += layer.len();
+                if swept > CLOCK_EVERY {
+                    swept = 0;
+                    check_deadline(self.deadline)?;
                 }
-                let best = self
-                    .actions(p)
-                    .filter(|&a| allowed[a])
-                    .map(|a| self.action_value(a, &values, discount))
-                    .fold(0.0f64, f64::max);
-                delta = delta.max((best - values[p]).abs());
-                values[p] = best;
-            }
-            if delta <= VALUE_TOLERANCE {
-                break;
+                let mut delta = 0.0f64;
+                for &p in layer {
+                    let p = p as usize;
+                    let best = self
+                        .actions(p)
+                        .filter(|&a| allowed[a])
+                        .map(|a| self.action_value(a, &values, discount))
+                        .fold(0.0f64, f64::max);
+                    delta = delta.max((best - values[p]).abs());
+                    values[p] = best;
+                }
+                if delta <= VALUE_TOLERANCE {
+                    break;
+                }
             }
         }
         Ok(Some(Solution {
