@@ -16,6 +16,11 @@ use super::product::Product;
 pub const PROBABILITY_SUM_TOLERANCE: f64 = 1e-6;
 /// Longest state id, in characters.
 pub const MAX_ID_CHARS: usize = 128;
+/// Most states a model may have (grid cells included): past this, one
+/// dominator pass or product model no longer fits a request's budget.
+pub const MAX_STATES: usize = 1_000_000;
+/// Most human models in one request.
+pub const MAX_HUMANS: usize = 10_000;
 
 /// One rejected field.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
@@ -88,6 +93,16 @@ impl Problem {
             Some(robot) => robot,
             None => return Err(errors),
         };
+        if request.humans.len() > MAX_HUMANS {
+            errors.push(FieldError::new(
+                "/humans",
+                format!(
+                    "at most {MAX_HUMANS} human models, got {}",
+                    request.humans.len()
+                ),
+            ));
+            return Err(errors);
+        }
         if request.humans.is_empty() {
             errors.push(FieldError::new(
                 "/humans",
@@ -404,6 +419,14 @@ fn parse_grid(
     let slip = probability(input.slip, 0.0, "slip");
     let puddle_slip = probability(input.puddle_slip, 0.5, "puddle_slip");
     let rows_at = pointer_join(at, "rows");
+    let cells = input.rows.len() * input.rows.first().map_or(0, |r| r.chars().count());
+    if cells > MAX_STATES {
+        errors.push(FieldError::new(
+            rows_at,
+            format!("at most {MAX_STATES} cells, this grid has {cells}"),
+        ));
+        return None;
+    }
     match Grid::parse(&input.rows, slip, puddle_slip) {
         Ok(grid) if valid => Some(grid),
         Ok(_) => None,
@@ -430,6 +453,13 @@ fn parse_states(
     let before = errors.len();
     if inputs.is_empty() {
         errors.push(FieldError::new(at, "at least one state is needed"));
+    }
+    if inputs.len() > MAX_STATES {
+        errors.push(FieldError::new(
+            at,
+            format!("at most {MAX_STATES} states, got {}", inputs.len()),
+        ));
+        return None;
     }
     let mut states = Vec::with_capacity(inputs.len());
     let mut index = HashMap::with_capacity(inputs.len());

@@ -296,3 +296,18 @@ fn transitions_out_of_goals_are_ignored_with_a_warning() {
     );
     assert!(problem.robot.actions(2).is_empty());
 }
+
+#[test]
+fn models_too_large_are_rejected_before_any_work() {
+    let wide = ".".repeat(1001);
+    let mut rows = vec![wide.clone(); 1000];
+    rows[0] = format!("S{}", &wide[1..]);
+    rows[999] = format!("{}G", &wide[1..]);
+    let body =
+        json!({"robot": {"grid": {"rows": rows}}, "humans": [{"grid": {"rows": ["S.", ".G"]}}]});
+    assert_error(body, "/robot/grid/rows", "at most 1000000 cells");
+    let states: Vec<String> = (0..1_000_001).map(|i| format!("s{i}")).collect();
+    let mut body = museum();
+    body["robot"]["states"] = json!(states);
+    assert_error(body, "/robot/states", "at most 1000000 states");
+}
