@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use implicit_goals::bench::{self, domains::Domain, BenchConfig};
+use implicit_goals::bench::{self, BenchConfig};
 use implicit_goals::cli;
 use implicit_goals::server::{self, ServeConfig};
 
@@ -53,29 +53,9 @@ enum Command {
     },
     /// The paper's experiment on the benchmark domains (SPEC 7).
     Bench {
-        /// Domains to run.
-        #[arg(
-            long,
-            value_enum,
-            value_delimiter = ',',
-            default_value = "maze,four_rooms,puddle,rocks"
-        )]
-        domains: Vec<Domain>,
-        /// Grid sizes n (n x n).
-        #[arg(long, value_delimiter = ',', default_value = "4,6,8")]
-        sizes: Vec<usize>,
-        /// Numbers of human models.
-        #[arg(long, value_delimiter = ',', default_value = "5,10,20")]
-        humans: Vec<usize>,
-        /// Obstacle density.
-        #[arg(long, default_value_t = 0.1)]
-        density: f64,
-        /// Instances (each with a random true subgoal set) per row.
-        #[arg(long, default_value_t = 10)]
-        trials: usize,
-        /// Base seed; the same seed gives the same instances.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
+        /// What to run.
+        #[command(flatten)]
+        config: BenchConfig,
         /// Print `{"rows": [...]}` instead of a table.
         #[arg(long)]
         json: bool,
@@ -118,23 +98,7 @@ fn main() -> ExitCode {
             subgoals.as_deref(),
         )),
         Some(Command::Serve(config)) => serve(config),
-        Some(Command::Bench {
-            domains,
-            sizes,
-            humans,
-            density,
-            trials,
-            seed,
-            json,
-        }) => {
-            let config = BenchConfig {
-                domains,
-                sizes,
-                humans,
-                density,
-                trials,
-                seed,
-            };
+        Some(Command::Bench { config, json }) => {
             let report = bench::run(&config, &mut bench::progress_bar());
             if json {
                 println!(

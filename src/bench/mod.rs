@@ -15,20 +15,31 @@ use serde::Serialize;
 use crate::planning::{Budget, Phase, Planner, Problem, SessionRequest, StrategyKind};
 use domains::{instance, Domain};
 
-/// What to run.
-#[derive(Debug, Clone)]
+/// What to run (the options of `implicit-goals bench`).
+#[derive(Debug, Clone, clap::Args)]
 pub struct BenchConfig {
-    /// Domains, in order.
+    /// Domains to run, in order.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "maze,four_rooms,puddle,rocks"
+    )]
     pub domains: Vec<Domain>,
-    /// Grid sizes.
+    /// Grid sizes n (n x n).
+    #[arg(long, value_delimiter = ',', default_value = "4,6,8")]
     pub sizes: Vec<usize>,
     /// Numbers of human models.
+    #[arg(long, value_delimiter = ',', default_value = "5,10,20")]
     pub humans: Vec<usize>,
     /// Obstacle density.
+    #[arg(long, default_value_t = 0.1)]
     pub density: f64,
-    /// Instances per row.
+    /// Instances (each with a random true subgoal set) per row.
+    #[arg(long, default_value_t = 10)]
     pub trials: usize,
-    /// Base seed.
+    /// Base seed; the same seed gives the same instances.
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
 }
 

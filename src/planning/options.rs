@@ -75,13 +75,6 @@ impl Default for Options {
     }
 }
 
-impl Options {
-    /// Whether every candidate has the same cost and the same fixed prior.
-    pub fn is_uniform(&self) -> bool {
-        self.priors.is_empty() && self.costs.is_empty() && matches!(self.prior, Prior::Fixed(_))
-    }
-}
-
 impl Serialize for Options {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         struct IdValues<'a>(&'a [(String, u32, f64)]);
