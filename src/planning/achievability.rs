@@ -42,8 +42,6 @@ pub struct Oracle {
     last_solution: std::cell::RefCell<Option<(u64, Solution)>>,
     pruning: Pruning,
     product_limit: usize,
-    /// How many product models were built.
-    pub product_tests: usize,
 }
 
 impl Oracle {
@@ -140,7 +138,6 @@ impl Oracle {
             last_solution: std::cell::RefCell::new(None),
             cache: FxHashMap::default(),
             product_limit,
-            product_tests: 0,
         }
     }
 
@@ -195,12 +192,7 @@ impl Oracle {
         }
         let result = match &self.goal_free {
             Some((reaches, from_start)) => chain_test(reaches, *from_start, self.to_goal, set),
-            None => {
-                self.path_pretest(set) && {
-                    self.product_tests += 1;
-                    self.product_achievable(set, true)?
-                }
-            }
+            None => self.path_pretest(set) && self.product_achievable(set, true)?,
         };
         self.cache.insert(set, result);
         Ok(result)
@@ -243,11 +235,6 @@ impl Oracle {
     /// [`ProductLimit::Deadline`].
     pub fn set_deadline(&mut self, deadline: Option<std::time::Instant>) {
         self.deadline = deadline;
-    }
-
-    /// The state-to-bit table the product uses.
-    pub fn bit_of_state(&self) -> &[u64] {
-        &self.bit_of_state
     }
 }
 

@@ -150,11 +150,6 @@ impl Problem {
             warnings,
         })
     }
-
-    /// Number of states.
-    pub fn num_states(&self) -> usize {
-        self.states.len()
-    }
 }
 
 /// Whether the empty subgoal set is achievable almost surely. O(V + E) per
