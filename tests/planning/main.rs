@@ -2,6 +2,7 @@
 //! random small models (`brute`), plus unit tests of every validation error.
 
 mod brute;
+mod fuzz;
 mod validation;
 
 use std::collections::HashMap;
