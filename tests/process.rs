@@ -10,7 +10,8 @@ use std::time::{Duration, Instant};
 use serde_json::{json, Value};
 
 struct Server {
-    child: Child,
+    /// `None` for a client of a server started elsewhere.
+    child: Option<Child>,
     port: u16,
 }
 
@@ -34,7 +35,10 @@ impl Server {
             .stderr(Stdio::null())
             .spawn()
             .expect("the binary starts");
-        let server = Server { child, port };
+        let server = Server {
+            child: Some(child),
+            port,
+        };
         let deadline = Instant::now() + Duration::from_secs(30);
         while Instant::now() < deadline {
             if let Ok((200, _)) = server.try_request("GET", "/healthz", None) {
@@ -92,16 +96,24 @@ impl Server {
         }
     }
 
+    /// A client of the server on `port`, owning no process.
+    fn client(port: u16) -> Server {
+        Server { child: None, port }
+    }
+
     fn kill(mut self) {
-        self.child.kill().unwrap(); // SIGKILL
-        self.child.wait().unwrap();
+        let mut child = self.child.take().expect("a started server");
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
     }
 }
 
 impl Drop for Server {
     fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+        if let Some(child) = self.child.as_mut() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
     }
 }
 
@@ -218,7 +230,7 @@ fn sigterm_shuts_down_cleanly() {
     let mut server = Server::start(&database, free_port());
     let (status, _) = server.request("POST", "/v1/sessions", Some(&museum()));
     assert_eq!(status, 202);
-    let pid = server.child.id().to_string();
+    let pid = server.child.as_ref().unwrap().id().to_string();
     assert!(Command::new("kill")
         .args(["-TERM", &pid])
         .status()
@@ -226,7 +238,7 @@ fn sigterm_shuts_down_cleanly() {
         .success());
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {
-        if let Some(status) = server.child.try_wait().unwrap() {
+        if let Some(status) = server.child.as_mut().unwrap().try_wait().unwrap() {
             assert!(status.success(), "exit status {status}");
             break;
         }
@@ -335,5 +347,126 @@ fn a_second_process_on_the_same_database_fails_at_start() {
     assert!(
         stderr.contains("in use by another implicit-goals process"),
         "{stderr}"
+    );
+}
+
+/// Concurrent clients create sessions and answer while the server is
+/// SIGKILLed and restarted: afterwards every acknowledged session and
+/// answer is there, every computation finished, and SQLite's integrity
+/// check passes.
+#[test]
+fn nothing_acknowledged_is_lost_across_kills_under_load() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::{Arc, Mutex};
+
+    const CLIENTS: usize = 6;
+    const KILLS: usize = 3;
+    let dir = tempfile::tempdir().unwrap();
+    let database = dir.path().join("sessions.db");
+    let port = free_port();
+    let server = Arc::new(Mutex::new(Some(Server::start(&database, port))));
+    let stop = Arc::new(AtomicBool::new(false));
+    let requests = Arc::new(AtomicUsize::new(0));
+    let sessions: Arc<Mutex<Vec<String>>> = Arc::default();
+    let answers: Arc<Mutex<Vec<(String, String, bool)>>> = Arc::default();
+    let probe = Server::client(port);
+
+    let clients: Vec<_> = (0..CLIENTS)
+        .map(|c| {
+            let (stop, requests, sessions, answers) = (
+                stop.clone(),
+                requests.clone(),
+                sessions.clone(),
+                answers.clone(),
+            );
+            std::thread::spawn(move || {
+                let client = Server::client(port);
+                let mut round = 0usize;
+                while !stop.load(Ordering::Relaxed) {
+                    round += 1;
+                    requests.fetch_add(1, Ordering::Relaxed);
+                    let Ok((202, created)) =
+                        client.try_request("POST", "/v1/sessions", Some(&museum()))
+                    else {
+                        std::thread::sleep(Duration::from_millis(50));
+                        continue;
+                    };
+                    let id = created["id"].as_str().unwrap().to_owned();
+                    sessions.lock().unwrap().push(id.clone());
+                    // Answer until finished, riding out restarts.
+                    let mut step = 0usize;
+                    while !stop.load(Ordering::Relaxed) && step < 40 {
+                        step += 1;
+                        requests.fetch_add(1, Ordering::Relaxed);
+                        match client.try_request("GET", &format!("/v1/sessions/{id}/query"), None) {
+                            Ok((200, query)) => {
+                                let state = query["state"].as_str().unwrap().to_owned();
+                                let yes = (c + round + step).is_multiple_of(2);
+                                requests.fetch_add(1, Ordering::Relaxed);
+                                let body = json!({"state": state, "is_subgoal": yes});
+                                if let Ok((200, _)) = client.try_request(
+                                    "POST",
+                                    &format!("/v1/sessions/{id}/answers"),
+                                    Some(&body),
+                                ) {
+                                    answers.lock().unwrap().push((id.clone(), state, yes));
+                                }
+                            }
+                            Ok((409, _)) => break,
+                            _ => std::thread::sleep(Duration::from_millis(30)),
+                        }
+                    }
+                }
+            })
+        })
+        .collect();
+
+    for _ in 0..KILLS {
+        std::thread::sleep(Duration::from_millis(1500));
+        server.lock().unwrap().take().unwrap().kill();
+        *server.lock().unwrap() = Some(Server::start(&database, port));
+    }
+    std::thread::sleep(Duration::from_millis(1000));
+    stop.store(true, Ordering::Relaxed);
+    for client in clients {
+        client.join().unwrap();
+    }
+
+    let sessions = sessions.lock().unwrap().clone();
+    let answers = answers.lock().unwrap().clone();
+    let mut found = 0;
+    for id in &sessions {
+        let session = probe.wait_computed(id, Duration::from_secs(60));
+        let stored = session["answers"].as_array().unwrap();
+        for (_, state, yes) in answers.iter().filter(|(s, _, _)| s == id) {
+            assert!(
+                stored.contains(&json!({"state": state, "is_subgoal": yes})),
+                "acknowledged answer {state}={yes} missing from {id}: {session}"
+            );
+            found += 1;
+        }
+    }
+    server.lock().unwrap().take().unwrap().kill();
+    let integrity: String = tokio::runtime::Runtime::new().unwrap().block_on(async {
+        let url = format!("sqlite://{}", database.display());
+        let pool = sqlx::SqlitePool::connect(&url).await.unwrap();
+        sqlx::query_scalar("PRAGMA integrity_check")
+            .fetch_one(&pool)
+            .await
+            .unwrap()
+    });
+    assert_eq!(integrity, "ok");
+    println!(
+        "requests sent {}, kills survived {KILLS}, sessions acknowledged {} (all found, all computed), \
+         answers acknowledged {} / found {found}, integrity_check {integrity}",
+        requests.load(Ordering::Relaxed),
+        sessions.len(),
+        answers.len()
+    );
+    assert_eq!(found, answers.len());
+    assert!(
+        answers.len() > 10,
+        "too little load: {} answers",
+        answers.len()
     );
 }

@@ -114,7 +114,9 @@ fn near_valid() -> impl Strategy<Value = Value> {
 
 /// Random small grids and option combinations: mostly valid requests.
 fn realistic() -> impl Strategy<Value = Value> {
-    let cells = prop::sample::select(vec!['.', '.', '.', '.', '.', '.', '.', '#', '~', '>', 'v', '<', '^']);
+    let cells = prop::sample::select(vec![
+        '.', '.', '.', '.', '.', '.', '.', '#', '~', '>', 'v', '<', '^',
+    ]);
     let grid = (3usize..=4).prop_flat_map(move |n| {
         prop::collection::vec(cells.clone(), n * n).prop_map(move |mut c| {
             c[0] = 'S';
