@@ -51,6 +51,18 @@ enum Command {
         #[arg(long, value_name = "ID,ID,...")]
         subgoals: Option<String>,
     },
+    /// Writes a consistent copy of the database, safe while the service runs.
+    Backup {
+        /// SQLite database URL to copy.
+        #[arg(
+            long,
+            env = "DATABASE_URL",
+            default_value = "sqlite://implicit-goals.db"
+        )]
+        database: String,
+        /// The copy's path; it must not exist yet.
+        destination: PathBuf,
+    },
     /// The paper's experiment on the benchmark domains (SPEC 7).
     Bench {
         /// What to run.
@@ -98,6 +110,10 @@ fn main() -> ExitCode {
             subgoals.as_deref(),
         )),
         Some(Command::Serve(config)) => serve(config),
+        Some(Command::Backup {
+            database,
+            destination,
+        }) => backup(&database, &destination),
         Some(Command::Bench { config, json }) => {
             let report = bench::run(&config, &mut bench::progress_bar());
             if json {
@@ -126,6 +142,30 @@ fn serve(config: ServeConfig) -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             eprintln!("error: {error}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn backup(database: &str, destination: &std::path::Path) -> ExitCode {
+    let copy = async {
+        let store = implicit_goals::store::Store::connect(database).await?;
+        store.backup(&destination.to_string_lossy()).await?;
+        store.close().await;
+        Ok::<(), sqlx::Error>(())
+    };
+    let result = tokio::runtime::Runtime::new().map(|runtime| runtime.block_on(copy));
+    match result {
+        Ok(Ok(())) => {
+            eprintln!("backed up {database} to {}", destination.display());
+            ExitCode::SUCCESS
+        }
+        Ok(Err(error)) => {
+            eprintln!("error: backup failed: {error}");
+            ExitCode::from(1)
+        }
+        Err(error) => {
+            eprintln!("error: cannot start the runtime: {error}");
             ExitCode::from(1)
         }
     }

@@ -275,6 +275,16 @@ impl Store {
             .map(|r| r.rows_affected() > 0)
     }
 
+    /// Writes a consistent copy of the database to `destination` while the
+    /// service keeps running (SQLite's `VACUUM INTO`). The file must not exist.
+    pub async fn backup(&self, destination: &str) -> Result<(), sqlx::Error> {
+        sqlx::query("VACUUM INTO $1")
+            .bind(destination)
+            .execute(&self.pool)
+            .await
+            .map(|_| ())
+    }
+
     /// Closes the pool, flushing the WAL.
     pub async fn close(&self) {
         self.pool.close().await;

@@ -470,3 +470,63 @@ fn nothing_acknowledged_is_lost_across_kills_under_load() {
         answers.len()
     );
 }
+
+#[test]
+fn backup_copies_a_live_database() {
+    let dir = tempfile::tempdir().unwrap();
+    let database = dir.path().join("sessions.db");
+    let server = Server::start(&database, free_port());
+    let (_, created) = server.request("POST", "/v1/sessions", Some(&museum()));
+    let id = created["id"].as_str().unwrap().to_owned();
+    let computed = server.wait_computed(&id, Duration::from_secs(30));
+    let copy = dir.path().join("copy.db");
+    let status = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+        .arg("backup")
+        .arg("--database")
+        .arg(format!("sqlite://{}", database.display()))
+        .arg(&copy)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    server.kill();
+    // The copy serves the same session.
+    let restored = Server::start(&copy, free_port());
+    let (status, session) = restored.request("GET", &format!("/v1/sessions/{id}"), None);
+    assert_eq!(status, 200);
+    assert_eq!(session, computed);
+}
+
+#[test]
+fn json_logs_are_json_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+        .args([
+            "--addr",
+            &format!("127.0.0.1:{}", free_port()),
+            "--log-format",
+            "json",
+        ])
+        .arg("--database")
+        .arg(format!(
+            "sqlite://{}",
+            dir.path().join("db.sqlite").display()
+        ))
+        .env("RUST_LOG", "info")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut logs = std::io::BufReader::new(child.stdout.take().unwrap());
+    // A watchdog so a silent server cannot hang the test.
+    let pid = child.id().to_string();
+    std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_secs(20));
+        let _ = Command::new("kill").args(["-KILL", &pid]).status();
+    });
+    let mut line = String::new();
+    std::io::BufRead::read_line(&mut logs, &mut line).unwrap();
+    let _ = child.kill();
+    let _ = child.wait();
+    let entry: Value = serde_json::from_str(&line).unwrap_or_else(|e| panic!("{e}: {line}"));
+    assert_eq!(entry["fields"]["message"], "listening", "{entry}");
+}
