@@ -115,7 +115,13 @@ fn main() -> ExitCode {
             destination,
         }) => backup(&database, &destination),
         Some(Command::Bench { config, json }) => {
-            let report = bench::run(&config, &mut bench::progress_bar());
+            let report = match bench::run(&config, &mut bench::progress_bar()) {
+                Ok(report) => report,
+                Err(error) => {
+                    eprintln!("error: {error}");
+                    return ExitCode::from(1);
+                }
+            };
             if json {
                 println!(
                     "{}",

@@ -317,6 +317,36 @@ fn bench_json_has_the_spec_s_rows() {
             "{row}"
         );
     }
+    // With the baseline every row adds its times and the speed ratio.
+    let with_baseline = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+        .args([
+            "bench",
+            "--domains",
+            "rocks",
+            "--sizes",
+            "4",
+            "--humans",
+            "3",
+            "--trials",
+            "2",
+            "--json",
+            "--baseline",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        with_baseline.status.success(),
+        "{}",
+        String::from_utf8_lossy(&with_baseline.stderr)
+    );
+    let report: Value = serde_json::from_slice(&with_baseline.stdout).unwrap();
+    let row = &report["rows"][0];
+    assert!(row["baseline_ms"]["total"].is_number(), "{row}");
+    assert!(row["speedup"].is_number(), "{row}");
+    assert!(
+        rows[0].get("baseline_ms").is_none(),
+        "no baseline keys without --baseline"
+    );
     // The same seed gives the same instances.
     let again = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
         .args([

@@ -3,6 +3,7 @@
 //! phase of the analysis, and count the questions `optimal` and
 //! `query_all` ask users with random true subgoal sets.
 
+pub mod baseline;
 pub mod domains;
 
 use std::io::{IsTerminal, Write};
@@ -41,6 +42,11 @@ pub struct BenchConfig {
     /// Base seed; the same seed gives the same instances.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Also run the paper's method on every instance it can take (at most
+    /// 12 candidates, fixed priors), fail if it disagrees on the candidates
+    /// or the expected number of questions, and report the speed ratio.
+    #[arg(long)]
+    pub baseline: bool,
 }
 
 /// Mean time per phase, in milliseconds.
@@ -85,6 +91,13 @@ pub struct Row {
     pub reduction_pct: f64,
     /// Mean time per phase.
     pub ms: PhaseMs,
+    /// With `--baseline`: the paper's method's mean time per phase on the
+    /// instances it could take (`null` if none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub baseline_ms: Option<Option<PhaseMs>>,
+    /// With `--baseline`: its mean total time over ours on those instances.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speedup: Option<Option<f64>>,
 }
 
 /// The whole report.
@@ -112,6 +125,15 @@ struct Trial {
     optimal: usize,
     query_all: usize,
     ms: PhaseMs,
+    baseline_ms: Option<PhaseMs>,
+}
+
+/// Why a trial produced no row entry.
+enum TrialError {
+    /// The instance could not be analysed (reported, skipped).
+    Skipped(String),
+    /// The baseline disagrees with the fast path: the bench fails.
+    Disagreement(String),
 }
 
 fn run_trial(
@@ -120,7 +142,9 @@ fn run_trial(
     humans: usize,
     density: f64,
     seed: u64,
-) -> Result<Trial, String> {
+    with_baseline: bool,
+) -> Result<Trial, TrialError> {
+    use TrialError::{Disagreement, Skipped};
     let drawn = instance(domain, size, humans, density, seed);
     let request = SessionRequest {
         robot: drawn.robot,
@@ -128,15 +152,16 @@ fn run_trial(
         options: None,
     };
     let started = Instant::now();
-    let problem = Problem::from_request(&request).map_err(|e| format!("{e:?}"))?;
+    let problem = Problem::from_request(&request).map_err(|e| Skipped(format!("{e:?}")))?;
+    let baseline_problem = with_baseline.then(|| problem.clone());
     let mut phase_started: [Option<Instant>; 3] = [None; 3];
     let mut monitor = |phase: Phase, _: usize, _: usize| {
         let slot = &mut phase_started[phase as usize];
         slot.get_or_insert_with(Instant::now);
         Ok(())
     };
-    let mut planner =
-        Planner::analyze(problem, Budget::default(), &mut monitor).map_err(|e| e.to_string())?;
+    let mut planner = Planner::analyze(problem, Budget::default(), &mut monitor)
+        .map_err(|e| Skipped(e.to_string()))?;
     let finished = Instant::now();
     let at = |i: usize| phase_started[i].unwrap_or(finished);
     let ms = |from: Instant, to: Instant| to.saturating_duration_since(from).as_secs_f64() * 1e3;
@@ -159,10 +184,29 @@ fn run_trial(
         .fold(0u64, |m, i| m | (1 << i));
     let optimal = planner
         .count_queries(StrategyKind::Optimal, truth)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| Skipped(e.to_string()))?;
     let query_all = planner
         .count_queries(StrategyKind::QueryAll, truth)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| Skipped(e.to_string()))?;
+    let baseline_ms = match baseline_problem.map(|p| baseline::run(&p)) {
+        None | Some(Err(_)) => None,
+        Some(Ok(result)) => {
+            let analysis = planner.analysis();
+            if result.candidates != analysis.candidates {
+                return Err(Disagreement(format!(
+                    "candidates: baseline {:?}, ours {:?}",
+                    result.candidates, analysis.candidates
+                )));
+            }
+            if (result.expected_cost - analysis.expected_cost_strategy).abs() > 1e-6 {
+                return Err(Disagreement(format!(
+                    "expected questions: baseline {}, ours {}",
+                    result.expected_cost, analysis.expected_cost_strategy
+                )));
+            }
+            Some(result.ms)
+        }
+    };
     Ok(Trial {
         candidates: n,
         unachievable,
@@ -170,11 +214,13 @@ fn run_trial(
         optimal,
         query_all,
         ms: times,
+        baseline_ms,
     })
 }
 
-/// Runs the benchmark; `progress(done, total)` after each instance.
-pub fn run(config: &BenchConfig, progress: &mut dyn FnMut(usize, usize)) -> Report {
+/// Runs the benchmark; `progress(done, total)` after each instance. Fails
+/// when the baseline disagrees with the fast path on any instance.
+pub fn run(config: &BenchConfig, progress: &mut dyn FnMut(usize, usize)) -> Result<Report, String> {
     let total = config.domains.len() * config.sizes.len() * config.humans.len() * config.trials;
     let mut done = 0;
     let mut rows = Vec::new();
@@ -184,24 +230,28 @@ pub fn run(config: &BenchConfig, progress: &mut dyn FnMut(usize, usize)) -> Repo
                 let mut trials = Vec::new();
                 for t in 0..config.trials {
                     let seed = config.seed.wrapping_add(1_000_003 * t as u64);
-                    match run_trial(domain, size, humans, config.density, seed) {
+                    let at = format!(
+                        "{} {size}x{size}, {humans} humans, seed {seed}",
+                        domain.name()
+                    );
+                    match run_trial(domain, size, humans, config.density, seed, config.baseline) {
                         Ok(trial) => trials.push(trial),
-                        Err(e) => eprintln!(
-                            "{} {size}x{size}, {humans} humans, seed {seed}: {e}",
-                            domain.name()
-                        ),
+                        Err(TrialError::Skipped(e)) => eprintln!("{at}: {e}"),
+                        Err(TrialError::Disagreement(e)) => {
+                            return Err(format!("{at}: the baseline disagrees: {e}"))
+                        }
                     }
                     done += 1;
                     progress(done, total);
                 }
-                rows.push(row(domain, size, humans, &trials));
+                rows.push(row(domain, size, humans, &trials, config.baseline));
             }
         }
     }
-    Report { rows }
+    Ok(Report { rows })
 }
 
-fn row(domain: Domain, size: usize, humans: usize, trials: &[Trial]) -> Row {
+fn row(domain: Domain, size: usize, humans: usize, trials: &[Trial], with_baseline: bool) -> Row {
     let of = |f: &dyn Fn(&Trial) -> f64| mean_sd(&trials.iter().map(f).collect::<Vec<_>>());
     let (optimal, optimal_sd) = of(&|t| t.optimal as f64);
     let (query_all, query_all_sd) = of(&|t| t.query_all as f64);
@@ -228,13 +278,38 @@ fn row(domain: Domain, size: usize, humans: usize, trials: &[Trial]) -> Row {
             strategy: of(&|t| t.ms.strategy).0,
             total: of(&|t| t.ms.total).0,
         },
+        baseline_ms: with_baseline.then(|| baseline_means(trials).map(|(ms, _)| ms)),
+        speedup: with_baseline
+            .then(|| baseline_means(trials).map(|(ms, ours)| ms.total / ours.max(1e-9))),
     }
+}
+
+/// Mean baseline phases and our mean total over the trials the baseline ran.
+fn baseline_means(trials: &[Trial]) -> Option<(PhaseMs, f64)> {
+    let paired: Vec<(&PhaseMs, f64)> = trials
+        .iter()
+        .filter_map(|t| t.baseline_ms.as_ref().map(|b| (b, t.ms.total)))
+        .collect();
+    if paired.is_empty() {
+        return None;
+    }
+    let n = paired.len() as f64;
+    let sum = |f: &dyn Fn(&PhaseMs) -> f64| paired.iter().map(|(b, _)| f(b)).sum::<f64>() / n;
+    Some((
+        PhaseMs {
+            bottlenecks: sum(&|b| b.bottlenecks),
+            achievability: sum(&|b| b.achievability),
+            strategy: sum(&|b| b.strategy),
+            total: sum(&|b| b.total),
+        },
+        paired.iter().map(|(_, ours)| ours).sum::<f64>() / n,
+    ))
 }
 
 /// The report as a table for a terminal.
 pub fn table(report: &Report) -> String {
     let mut out = String::from(
-        "domain      size humans trials  |H|   |B0|  max  queries optimal  queries query_all  reduction  ms bottl.  ms achiev.  ms strat.  ms total\n",
+        "domain      size humans trials  |H|   |B0|  max  queries optimal  queries query_all  reduction  ms bottl.  ms achiev.  ms strat.  ms total  speedup\n",
     );
     for r in &report.rows {
         out.push_str(&format!(
@@ -243,6 +318,12 @@ pub fn table(report: &Report) -> String {
             r.queries_optimal_mean, r.queries_optimal_sd, r.queries_query_all_mean, r.queries_query_all_sd,
             r.reduction_pct, r.ms.bottlenecks, r.ms.achievability, r.ms.strategy, r.ms.total
         ));
+        out.pop();
+        match r.speedup {
+            Some(Some(x)) => out.push_str(&format!("  {x:>7.1}x\n")),
+            Some(None) => out.push_str("        -\n"),
+            None => out.push('\n'),
+        }
     }
     out
 }

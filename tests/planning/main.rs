@@ -524,3 +524,18 @@ fn a_passed_deadline_stops_product_computations() {
     // Without a deadline the same problem is analysed.
     assert!(Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).is_ok());
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 100, ..ProptestConfig::default() })]
+
+    /// The paper's method (the bench baseline) finds the same candidates
+    /// and the same expected number of questions as the fast path.
+    #[test]
+    fn the_baseline_agrees_with_the_fast_path((robot, humans) in instance(), mode in mode_strategy()) {
+        let problem = valid_problem!(&robot, &humans, mode);
+        let baseline = implicit_goals::bench::baseline::run(&problem).unwrap();
+        let planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
+        prop_assert_eq!(&baseline.candidates, &planner.analysis().candidates);
+        prop_assert!((baseline.expected_cost - planner.analysis().expected_cost_strategy).abs() < 1e-9);
+    }
+}
