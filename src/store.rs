@@ -232,8 +232,10 @@ impl Store {
         .map(|_| ())
     }
 
-    /// Appends an answer and stores the step it leads to, in one
-    /// transaction: once this returns, the answer is durable.
+    /// Appends an answer and stores the step it leads to (and the analysis,
+    /// when computing the step changed it), in one transaction: once this
+    /// returns, the answer is durable.
+    #[allow(clippy::too_many_arguments)]
     pub async fn record_answer(
         &self,
         id: &str,
@@ -242,6 +244,7 @@ impl Store {
         is_subgoal: bool,
         status: Status,
         step: &str,
+        analysis: Option<&str>,
     ) -> Result<(), sqlx::Error> {
         let now = now_rfc3339();
         let mut tx = self.pool.begin().await?;
@@ -256,13 +259,18 @@ impl Store {
         .bind(&now)
         .execute(&mut *tx)
         .await?;
-        sqlx::query("UPDATE sessions SET status = $2, step = $3, updated_at = $4 WHERE id = $1")
-            .bind(id)
-            .bind(status.as_str())
-            .bind(step)
-            .bind(&now)
-            .execute(&mut *tx)
-            .await?;
+        sqlx::query(
+            "UPDATE sessions SET status = $2, step = $3, updated_at = $4,
+                    analysis = COALESCE($5, analysis)
+             WHERE id = $1",
+        )
+        .bind(id)
+        .bind(status.as_str())
+        .bind(step)
+        .bind(&now)
+        .bind(analysis)
+        .execute(&mut *tx)
+        .await?;
         tx.commit().await
     }
 

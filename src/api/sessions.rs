@@ -267,7 +267,7 @@ pub async fn answer(
     all.push((input.state.clone(), input.is_subgoal));
     let span = tracing::Span::current();
     let deadline = std::time::Instant::now() + state.settings.request_timeout;
-    let (status, step) = tokio::task::spawn_blocking(move || {
+    let (status, step, analysis) = tokio::task::spawn_blocking(move || {
         span.in_scope(|| {
             let mut planner = planner
                 .lock()
@@ -290,16 +290,20 @@ pub async fn answer(
             input.is_subgoal,
             status,
             &step_json,
+            analysis.as_deref(),
         )
         .await?;
     let (row, answers) = load(&state, &id).await?;
     Ok(Json(body_of(&state, &row, &answers)?))
 }
 
+/// The step after `answers`, and the analysis to store when taking it
+/// switched the planner to the reduced strategy (so a restart resumes the same way).
 fn next_step(
     planner: &mut Planner,
     answers: &[(String, bool)],
-) -> Result<(Status, StepView), ApiError> {
+) -> Result<(Status, StepView, Option<String>), ApiError> {
+    let reduced_before = planner.analysis().reduced_strategy;
     let mut indexed = Vec::with_capacity(answers.len());
     for (state, is_subgoal) in answers {
         let candidate = planner
@@ -324,5 +328,7 @@ fn next_step(
         Step::Ask { .. } => Status::AwaitingAnswer,
         Step::Finished(_) => Status::Finished,
     };
-    Ok((status, step_view(planner, &step, answers.len())))
+    let analysis = (planner.analysis().reduced_strategy != reduced_before)
+        .then(|| serde_json::to_string(planner.analysis()).expect("the analysis serializes"));
+    Ok((status, step_view(planner, &step, answers.len()), analysis))
 }

@@ -560,3 +560,48 @@ async fn cors_allows_the_configured_origins() {
         "http://front.test"
     );
 }
+
+#[tokio::test]
+async fn the_reduced_strategy_is_declared_and_survives_a_restart() {
+    // A tenth of this (the full search's share) is too little for the grid
+    // example; the reduced search fits.
+    let tiny = || Settings {
+        budget: Budget {
+            knowledge_states: 60_000,
+            ..Budget::default()
+        },
+        ..Settings::default()
+    };
+    let mut app = spawn_app_with(tiny(), true).await;
+    let database = app.database.clone();
+    let id = app.create(&grid()).await;
+    let session = app.wait_computed(&id).await;
+    assert_eq!(session["status"], "awaiting_answer", "{session}");
+    let warnings = session["warnings"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("exceeded")),
+        "{warnings:?}"
+    );
+    // Same expected cost as the full search with the default budget.
+    let full = spawn_app().await;
+    let full_id = full.create(&grid()).await;
+    let full_session = full.wait_computed(&full_id).await;
+    assert_eq!(session["expected_cost"], full_session["expected_cost"]);
+    // One answer, a restart, and the planner resumes the reduced search.
+    let first = session["next_query"]["state"].as_str().unwrap().to_owned();
+    let after = app.answer(&id, &first, false).await.json().clone();
+    let _dir = app.take_dir();
+    drop(app);
+    let restarted = helpers::reopen_app(tiny(), &database).await;
+    let resumed = restarted
+        .get(&format!("/v1/sessions/{id}"))
+        .await
+        .json()
+        .clone();
+    assert_eq!(resumed["next_query"], after["next_query"]);
+    let second = resumed["next_query"]["state"].as_str().unwrap().to_owned();
+    let next = restarted.answer(&id, &second, false).await;
+    assert_eq!(next.status, StatusCode::OK, "{}", next.text);
+}
