@@ -273,12 +273,12 @@ fn the_readme_walkthrough_works() {
     assert_eq!(policy["subgoals"], json!(["street", "bridge", "square"]));
 }
 
-#[test]
-fn bench_json_has_the_spec_s_rows() {
+/// Runs `implicit-goals bench ARGS --json` and parses its report.
+fn bench_json(args: &[&str]) -> Value {
     let output = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
-        .args([
-            "bench", "--sizes", "4", "--humans", "3", "--trials", "2", "--seed", "5", "--json",
-        ])
+        .arg("bench")
+        .args(args)
+        .arg("--json")
         .output()
         .unwrap();
     assert!(
@@ -286,7 +286,15 @@ fn bench_json_has_the_spec_s_rows() {
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
-    let report: Value = serde_json::from_slice(&output.stdout).unwrap();
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
+#[test]
+fn bench_json_has_the_spec_s_rows() {
+    let small = [
+        "--sizes", "4", "--humans", "3", "--trials", "2", "--seed", "5",
+    ];
+    let report = bench_json(&small);
     let rows = report["rows"].as_array().unwrap();
     let domains: Vec<&str> = rows.iter().map(|r| r["domain"].as_str().unwrap()).collect();
     assert_eq!(domains, ["maze", "four_rooms", "puddle", "rocks"]);
@@ -316,45 +324,28 @@ fn bench_json_has_the_spec_s_rows() {
             optimal <= row["queries_query_all_mean"].as_f64().unwrap() + 1e-9,
             "{row}"
         );
+        assert!(
+            row.get("baseline_ms").is_none(),
+            "no baseline keys without --baseline"
+        );
     }
     // With the baseline every row adds its times and the speed ratio.
-    let with_baseline = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
-        .args([
-            "bench",
-            "--domains",
-            "rocks",
-            "--sizes",
-            "4",
-            "--humans",
-            "3",
-            "--trials",
-            "2",
-            "--json",
-            "--baseline",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        with_baseline.status.success(),
-        "{}",
-        String::from_utf8_lossy(&with_baseline.stderr)
-    );
-    let report: Value = serde_json::from_slice(&with_baseline.stdout).unwrap();
-    let row = &report["rows"][0];
+    let with_baseline = bench_json(&[
+        "--domains",
+        "rocks",
+        "--sizes",
+        "4",
+        "--humans",
+        "3",
+        "--trials",
+        "2",
+        "--baseline",
+    ]);
+    let row = &with_baseline["rows"][0];
     assert!(row["baseline_ms"]["total"].is_number(), "{row}");
     assert!(row["speedup"].is_number(), "{row}");
-    assert!(
-        rows[0].get("baseline_ms").is_none(),
-        "no baseline keys without --baseline"
-    );
     // The same seed gives the same instances.
-    let again = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
-        .args([
-            "bench", "--sizes", "4", "--humans", "3", "--trials", "2", "--seed", "5", "--json",
-        ])
-        .output()
-        .unwrap();
-    let again: Value = serde_json::from_slice(&again.stdout).unwrap();
+    let again = bench_json(&small);
     for (a, b) in rows.iter().zip(again["rows"].as_array().unwrap()) {
         assert_eq!(a["candidates_mean"], b["candidates_mean"]);
         assert_eq!(a["queries_optimal_mean"], b["queries_optimal_mean"]);
