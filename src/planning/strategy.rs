@@ -77,17 +77,14 @@ impl QueryModel {
     }
 }
 
+/// The choice and tie-break value at one knowledge state, once asked for.
 #[derive(Debug, Clone, Copy)]
-struct Entry {
-    /// `Q(K, N)`.
-    cost: f64,
-    /// The chosen query, once asked for ([`UNSET`] before).
-    choice: u32,
-    /// `W(K, N)`, once asked for (NaN before).
+struct Choice {
+    /// The chosen query.
+    query: u32,
+    /// `W(K, N)` (NaN until asked for).
     value: f64,
 }
-
-const UNSET: u32 = u32::MAX;
 
 /// Memoized solver for one strategy kind.
 ///
@@ -98,9 +95,17 @@ const UNSET: u32 = u32::MAX;
 /// [`TIE`] of it the highest `W`; among those (within [`TIE`]) the first
 /// candidate. `W` is only computed where costs tie, so most finished sets
 /// never need their value.
+///
+/// `Q` depends on `(K, N)` only through the family `F` of maximal sets that
+/// contain `K` and the unknown candidates outside `∩F` (those inside `∩F`
+/// never change a status, see [`QuerySolver::options`]); `F` is named by
+/// `∩F`. Costs are memoized under that key, so knowledge states that
+/// differ only in what no longer matters share one entry. `W` depends on
+/// `K ∪ U` itself and is memoized per `(K, N)`, only where asked for.
 pub struct QuerySolver {
     kind: StrategyKind,
-    memo: FxHashMap<(u64, u64), Entry>,
+    memo: Memo,
+    choices: FxHashMap<(u64, u64), Choice>,
     limit: usize,
     b0_first: bool,
 }
@@ -112,14 +117,47 @@ enum Status {
     Open,
 }
 
-fn status(model: &QueryModel, known: u64, denied: u64) -> Status {
-    let rest = model.all() & !denied;
-    if model.achievable(rest) {
-        Status::Achievable(rest)
-    } else if !model.achievable(known) {
-        Status::Infeasible
-    } else {
-        Status::Open
+/// What the maximal sets say about a knowledge state, from one pass.
+struct Frame {
+    status: Status,
+    /// `∩F`: candidates in every maximal set compatible with `K`.
+    inside_all: u64,
+    /// `∪F`.
+    inside_any: u64,
+    /// `U`.
+    unknown: u64,
+}
+
+impl Frame {
+    fn of(model: &QueryModel, known: u64, denied: u64) -> Frame {
+        let all = model.all();
+        let rest = all & !denied;
+        let (mut inside_all, mut inside_any, mut compatible) = (all, 0u64, false);
+        let mut done = false;
+        for &m in model.maximal.iter().filter(|&&m| known & !m == 0) {
+            compatible = true;
+            inside_all &= m;
+            inside_any |= m;
+            done |= rest & !m == 0;
+        }
+        let status = if done {
+            Status::Achievable(rest)
+        } else if !compatible {
+            Status::Infeasible
+        } else {
+            Status::Open
+        };
+        Frame {
+            status,
+            inside_all,
+            inside_any,
+            unknown: all & !(known | denied),
+        }
+    }
+
+    /// The memo key of the cost (see [`QuerySolver`]).
+    fn key(&self) -> (u64, u64) {
+        (self.inside_all, self.unknown & !self.inside_all)
     }
 }
 
@@ -128,7 +166,8 @@ impl QuerySolver {
     pub fn new(kind: StrategyKind, limit: usize) -> Self {
         QuerySolver {
             kind,
-            memo: FxHashMap::default(),
+            memo: Memo::Unset,
+            choices: FxHashMap::default(),
             limit,
             b0_first: false,
         }
@@ -146,6 +185,16 @@ impl QuerySolver {
         }
     }
 
+    /// Memoized cost entries so far.
+    pub fn memo_len(&self) -> usize {
+        match &self.memo {
+            Memo::Unset => 0,
+            Memo::Narrow(memo) => memo.costs.len(),
+            Memo::Medium(memo) => memo.costs.len(),
+            Memo::Wide(costs) => costs.len(),
+        }
+    }
+
     /// Whether this solver uses the `B0`-first reduction.
     pub fn is_reduced(&self) -> bool {
         self.b0_first
@@ -157,21 +206,16 @@ impl QuerySolver {
     /// status whatever the answer, so asking it only adds cost and it is
     /// left out. With the reduction and uniform costs and priors, the first
     /// unknown candidate in none of them is asked alone.
-    fn options(&self, model: &QueryModel, known: u64, denied: u64) -> u64 {
-        let unknown = model.all() & !(known | denied);
+    fn options(&self, model: &QueryModel, frame: &Frame) -> u64 {
+        let unknown = frame.unknown;
         match self.kind {
             StrategyKind::QueryAll => unknown & unknown.wrapping_neg(),
             StrategyKind::Optimal => {
-                let (mut inside_all, mut inside_any) = (model.all(), 0u64);
-                for &m in model.maximal.iter().filter(|&&m| known & !m == 0) {
-                    inside_all &= m;
-                    inside_any |= m;
-                }
-                let excluded = unknown & !inside_any;
+                let excluded = unknown & !frame.inside_any;
                 if self.b0_first && excluded != 0 && model.is_uniform() {
                     excluded & excluded.wrapping_neg()
                 } else {
-                    unknown & !inside_all
+                    unknown & !frame.inside_all
                 }
             }
         }
@@ -183,8 +227,8 @@ impl QuerySolver {
     /// only to break ties between queries of equal cost.
     ///
     /// # Complexity
-    /// O(R · |U|) memo lookups for the `R` open knowledge states reachable
-    /// from `(K, N)`, at most 3^|U|; each status check is O(|maximal|).
+    /// O(R · |U| · |maximal|) for the `R` distinct cost keys reachable from
+    /// `(K, N)`, at most 3^|U|.
     pub fn decide<E>(
         &mut self,
         model: &QueryModel,
@@ -195,11 +239,12 @@ impl QuerySolver {
     where
         E: From<StrategyTooLarge>,
     {
-        Ok(match status(model, known, denied) {
+        let frame = Frame::of(model, known, denied);
+        Ok(match frame.status {
             Status::Achievable(set) => Decision::Achievable(set),
             Status::Infeasible => Decision::Infeasible,
             Status::Open if self.kind == StrategyKind::QueryAll => Decision::Ask {
-                candidate: (model.all() & !(known | denied)).trailing_zeros(),
+                candidate: frame.unknown.trailing_zeros(),
                 expected_cost: query_all_cost(model, known, denied),
             },
             Status::Open => Decision::Ask {
@@ -228,30 +273,39 @@ impl QuerySolver {
         known: u64,
         denied: u64,
     ) -> Result<f64, StrategyTooLarge> {
-        if !matches!(status(model, known, denied), Status::Open) {
+        if matches!(self.memo, Memo::Unset) {
+            self.memo = Memo::for_model(model);
+        }
+        let b0_first = self.b0_first && model.is_uniform();
+        match &mut self.memo {
+            Memo::Narrow(memo) => return memo.cost(model, known, denied, self.limit, b0_first),
+            Memo::Medium(memo) => return memo.cost(model, known, denied, self.limit, b0_first),
+            Memo::Unset | Memo::Wide(_) => {}
+        }
+        let frame = Frame::of(model, known, denied);
+        if !matches!(frame.status, Status::Open) {
             return Ok(0.0);
         }
-        if let Some(entry) = self.memo.get(&(known, denied)) {
-            return Ok(entry.cost);
+        let key = frame.key();
+        let Memo::Wide(costs) = &self.memo else {
+            unreachable!("set above")
+        };
+        if let Some(&cost) = costs.get(&key) {
+            return Ok(cost);
         }
-        if self.memo.len() >= self.limit {
+        if costs.len() >= self.limit {
             return Err(StrategyTooLarge { limit: self.limit });
         }
         let mut best = f64::INFINITY;
-        let mut rest = self.options(model, known, denied);
+        let mut rest = self.options(model, &frame);
         while rest != 0 {
             let q = rest.trailing_zeros();
             rest &= rest - 1;
             best = best.min(self.ask_cost(model, known, denied, q)?);
         }
-        self.memo.insert(
-            (known, denied),
-            Entry {
-                cost: best,
-                choice: UNSET,
-                value: f64::NAN,
-            },
-        );
+        if let Memo::Wide(costs) = &mut self.memo {
+            costs.insert(key, best);
+        }
         Ok(best)
     }
 
@@ -277,13 +331,12 @@ impl QuerySolver {
         denied: u64,
         value_of: &mut dyn FnMut(u64) -> Result<f64, E>,
     ) -> Result<u32, E> {
-        let best = self.cost(model, known, denied)?;
-        let entry = self.memo[&(known, denied)];
-        if entry.choice != UNSET {
-            return Ok(entry.choice);
+        if let Some(choice) = self.choices.get(&(known, denied)) {
+            return Ok(choice.query);
         }
-        let options = self.options(model, known, denied);
-        let choice = if options.count_ones() == 1 {
+        let best = self.cost(model, known, denied)?;
+        let options = self.options(model, &Frame::of(model, known, denied));
+        let query = if options.count_ones() == 1 {
             options.trailing_zeros()
         } else {
             let mut near_best: Vec<u32> = Vec::new();
@@ -310,10 +363,14 @@ impl QuerySolver {
                 near_best[first]
             }
         };
-        if let Some(entry) = self.memo.get_mut(&(known, denied)) {
-            entry.choice = choice;
-        }
-        Ok(choice)
+        self.choices.insert(
+            (known, denied),
+            Choice {
+                query,
+                value: f64::NAN,
+            },
+        );
+        Ok(query)
     }
 
     /// `W(K, N)`.
@@ -324,19 +381,19 @@ impl QuerySolver {
         denied: u64,
         value_of: &mut dyn FnMut(u64) -> Result<f64, E>,
     ) -> Result<f64, E> {
-        match status(model, known, denied) {
+        match Frame::of(model, known, denied).status {
             Status::Achievable(set) => return value_of(set),
             Status::Infeasible => return Ok(0.0),
             Status::Open => {}
         }
         let q = self.choice(model, known, denied, value_of)?;
-        let entry = self.memo[&(known, denied)];
-        if !entry.value.is_nan() {
-            return Ok(entry.value);
+        let choice = self.choices[&(known, denied)];
+        if !choice.value.is_nan() {
+            return Ok(choice.value);
         }
         let value = self.ask_value(model, known, denied, q, value_of)?;
-        if let Some(entry) = self.memo.get_mut(&(known, denied)) {
-            entry.value = value;
+        if let Some(choice) = self.choices.get_mut(&(known, denied)) {
+            choice.value = value;
         }
         Ok(value)
     }
@@ -354,6 +411,250 @@ impl QuerySolver {
         let yes = self.final_value(model, known | bit, denied, value_of)?;
         let no = self.final_value(model, known, denied | bit, value_of)?;
         Ok(p * yes + (1.0 - p) * no)
+    }
+}
+
+/// A set of maximal sets, by index, as bits.
+trait Family:
+    Copy
+    + Eq
+    + std::hash::Hash
+    + From<u8>
+    + std::ops::BitAnd<Output = Self>
+    + std::ops::BitOr<Output = Self>
+    + std::ops::Not<Output = Self>
+    + std::ops::Shl<usize, Output = Self>
+{
+    const WIDTH: usize;
+}
+
+impl Family for u64 {
+    const WIDTH: usize = 64;
+}
+
+impl Family for u128 {
+    const WIDTH: usize = 128;
+}
+
+/// The cost memo, keyed as fits the number of maximal sets.
+enum Memo {
+    /// Not used yet.
+    Unset,
+    /// At most 64 maximal sets.
+    Narrow(NarrowMemo<u64>),
+    /// At most 128.
+    Medium(NarrowMemo<u128>),
+    /// More: keyed by `(∩F, U')` and found by passes over the sets.
+    Wide(FxHashMap<(u64, u64), f64>),
+}
+
+impl Memo {
+    fn for_model(model: &QueryModel) -> Memo {
+        match model.maximal.len() {
+            n if n <= u64::WIDTH => Memo::Narrow(NarrowMemo::new(model)),
+            n if n <= u128::WIDTH => Memo::Medium(NarrowMemo::new(model)),
+            _ => Memo::Wide(FxHashMap::default()),
+        }
+    }
+}
+
+/// The cost recursion over canonical states `(F, U')` where the maximal
+/// sets fit in `F`'s bits: `F` is a mask over the maximal sets and `U'` the
+/// unknown candidates outside `∩F`, so a child state takes O(|U'|) bit
+/// operations instead of a pass over the maximal sets.
+struct NarrowMemo<F> {
+    /// Per candidate, the maximal sets that contain it.
+    has: Vec<F>,
+    /// Per candidate, the first candidate with the same cost and prior.
+    twin: Vec<u32>,
+    costs: FxHashMap<(F, u64), f64>,
+    /// Per family, the classes of interchangeable candidates with more
+    /// than one member.
+    classes: FxHashMap<F, Vec<u64>>,
+}
+
+impl<F: Family> NarrowMemo<F> {
+    fn new(model: &QueryModel) -> Self {
+        let has = (0..model.num_candidates)
+            .map(|c| {
+                let one = F::from(1);
+                model
+                    .maximal
+                    .iter()
+                    .enumerate()
+                    .fold(F::from(0), |sets, (j, &m)| {
+                        if m >> c & 1 == 1 {
+                            sets | one << j
+                        } else {
+                            sets
+                        }
+                    })
+            })
+            .collect();
+        let twin = (0..model.num_candidates)
+            .map(|c| {
+                (0..c)
+                    .find(|&d| model.cost[d] == model.cost[c] && model.prior[d] == model.prior[c])
+                    .unwrap_or(c) as u32
+            })
+            .collect();
+        NarrowMemo {
+            has,
+            twin,
+            costs: FxHashMap::default(),
+            classes: FxHashMap::default(),
+        }
+    }
+
+    /// `Q(K, N)`.
+    fn cost(
+        &mut self,
+        model: &QueryModel,
+        known: u64,
+        denied: u64,
+        limit: usize,
+        b0_first: bool,
+    ) -> Result<f64, StrategyTooLarge> {
+        let one = F::from(1);
+        let family = model
+            .maximal
+            .iter()
+            .enumerate()
+            .filter(|&(_, &m)| known & !m == 0)
+            .fold(F::from(0), |sets, (j, _)| sets | one << j);
+        if family == F::from(0) {
+            return Ok(0.0);
+        }
+        let mut search = NarrowSearch {
+            model,
+            memo: self,
+            limit,
+            b0_first,
+        };
+        let open = search.relevant(family, model.all() & !(known | denied));
+        search.cost(family, open)
+    }
+}
+
+/// One run of the recursion over a [`NarrowMemo`].
+struct NarrowSearch<'a, F> {
+    model: &'a QueryModel,
+    memo: &'a mut NarrowMemo<F>,
+    limit: usize,
+    /// Ask the first candidate outside `∪F` alone (uniform costs, priors).
+    b0_first: bool,
+}
+
+impl<F: Family> NarrowSearch<'_, F> {
+    /// The members of `unknown` outside `∩family`.
+    fn relevant(&self, family: F, unknown: u64) -> u64 {
+        let mut open = 0;
+        let mut rest = unknown;
+        while rest != 0 {
+            let c = rest.trailing_zeros();
+            rest &= rest - 1;
+            if family & !self.memo.has[c as usize] != F::from(0) {
+                open |= 1 << c;
+            }
+        }
+        open
+    }
+
+    /// `open` with every class of interchangeable candidates (the same
+    /// maximal sets within `family`, the same cost and prior) replaced by
+    /// as many of that class's first members: `Q` is the same, as
+    /// exchanging such candidates maps one search tree onto the other.
+    fn canonical(&mut self, family: F, open: u64) -> u64 {
+        let NarrowMemo {
+            has, twin, classes, ..
+        } = &mut *self.memo;
+        let classes = classes.entry(family).or_insert_with(|| {
+            let mut classes: Vec<(F, u32, u64)> = Vec::new();
+            for c in 0..has.len() {
+                let pattern = family & has[c];
+                if pattern == family {
+                    continue;
+                }
+                match classes
+                    .iter_mut()
+                    .find(|e| (e.0, e.1) == (pattern, twin[c]))
+                {
+                    Some(entry) => entry.2 |= 1 << c,
+                    None => classes.push((pattern, twin[c], 1 << c)),
+                }
+            }
+            classes
+                .into_iter()
+                .map(|(_, _, members)| members)
+                .filter(|members| members.count_ones() > 1)
+                .collect()
+        });
+        let mut canonical = open;
+        for &members in classes.iter() {
+            let mut count = (open & members).count_ones();
+            let mut first = 0;
+            let mut rest = members;
+            while count > 0 {
+                let low = rest & rest.wrapping_neg();
+                first |= low;
+                rest ^= low;
+                count -= 1;
+            }
+            canonical = (canonical & !members) | first;
+        }
+        canonical
+    }
+
+    /// `Q` at a state with a nonempty family.
+    fn cost(&mut self, family: F, open: u64) -> Result<f64, StrategyTooLarge> {
+        let zero = F::from(0);
+        let open = self.canonical(family, open);
+        // Finished with `K ∪ U`: some compatible maximal set holds all of `U'`.
+        let mut holding = family;
+        let mut rest = open;
+        while rest != 0 && holding != zero {
+            holding = holding & self.memo.has[rest.trailing_zeros() as usize];
+            rest &= rest - 1;
+        }
+        if holding != zero {
+            return Ok(0.0);
+        }
+        if let Some(&cost) = self.memo.costs.get(&(family, open)) {
+            return Ok(cost);
+        }
+        if self.memo.costs.len() >= self.limit {
+            return Err(StrategyTooLarge { limit: self.limit });
+        }
+        let mut options = open;
+        if self.b0_first {
+            let mut rest = open;
+            while rest != 0 {
+                let c = rest.trailing_zeros();
+                rest &= rest - 1;
+                if family & self.memo.has[c as usize] == zero {
+                    options = 1 << c;
+                    break;
+                }
+            }
+        }
+        let mut best = f64::INFINITY;
+        while options != 0 {
+            let q = options.trailing_zeros();
+            options &= options - 1;
+            let without = open & !(1 << q);
+            let narrowed = family & self.memo.has[q as usize];
+            let yes = if narrowed == zero {
+                0.0
+            } else {
+                let open = self.relevant(narrowed, without);
+                self.cost(narrowed, open)?
+            };
+            let no = self.cost(family, without)?;
+            let p = self.model.prior[q as usize];
+            best = best.min(self.model.cost[q as usize] + p * yes + (1.0 - p) * no);
+        }
+        self.memo.costs.insert((family, open), best);
+        Ok(best)
     }
 }
 

@@ -331,7 +331,7 @@ proptest! {
 /// and priors (uniform half of the time, where ties abound).
 fn set_family() -> impl Strategy<Value = (usize, Vec<u64>, Vec<f64>, Vec<f64>, Vec<f64>)> {
     (1usize..=6).prop_flat_map(|n| {
-        let sets = prop::collection::vec(0u64..(1 << n), 1..4);
+        let sets = prop::collection::vec(0u64..(1 << n), 1..10);
         let values = prop::collection::vec(0.1f64..1.0, 1 << n);
         let uniform = any::<bool>();
         let costs = prop::collection::vec(prop_oneof![Just(1.0), Just(2.0), 0.5f64..3.0], n);
@@ -537,5 +537,65 @@ proptest! {
         let planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
         prop_assert_eq!(&baseline.candidates, &planner.analysis().candidates);
         prop_assert!((baseline.expected_cost - planner.analysis().expected_cost_strategy).abs() < 1e-9);
+    }
+}
+
+/// `Q(K, N)` straight from its definition, memoized on `(K, N)` itself.
+fn plain_cost(
+    model: &implicit_goals::planning::strategy::QueryModel,
+    known: u64,
+    denied: u64,
+    memo: &mut std::collections::HashMap<(u64, u64), f64>,
+) -> f64 {
+    let rest = model.all() & !denied;
+    if model.achievable(rest) || !model.achievable(known) {
+        return 0.0;
+    }
+    if let Some(&q) = memo.get(&(known, denied)) {
+        return q;
+    }
+    let unknown = model.all() & !(known | denied);
+    let best = (0..model.num_candidates)
+        .filter(|&q| unknown >> q & 1 == 1)
+        .map(|q| {
+            let p = model.prior[q];
+            model.cost[q]
+                + p * plain_cost(model, known | 1 << q, denied, memo)
+                + (1.0 - p) * plain_cost(model, known, denied | 1 << q, memo)
+        })
+        .fold(f64::INFINITY, f64::min);
+    memo.insert((known, denied), best);
+    best
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// With more maximal sets than one machine word holds (65–128) or two
+    /// (more than 128), the optimal strategy's expected costs are those of
+    /// the plain recursion, at the root and at random knowledge states.
+    #[test]
+    fn many_maximal_sets_give_the_plain_costs(
+        sets in prop::collection::btree_set(prop::sample::subsequence((0..10u64).collect::<Vec<_>>(), 5), 40..200),
+        uniform in any::<bool>(),
+        costs in prop::collection::vec(prop_oneof![Just(1.0), Just(2.0)], 10),
+        states in prop::collection::vec((0u64..1024, 0u64..1024), 8),
+    ) {
+        use implicit_goals::planning::strategy::{QueryModel, QuerySolver};
+        use implicit_goals::planning::StrategyKind;
+        // Sets of one size form an antichain, so all of them are maximal.
+        let maximal: Vec<u64> = sets.iter().map(|s| s.iter().fold(0u64, |m, &i| m | 1 << i)).collect();
+        let cost = if uniform { vec![1.0; 10] } else { costs };
+        let model = QueryModel { num_candidates: 10, cost, prior: vec![0.5; 10], maximal };
+        let mut memo = std::collections::HashMap::new();
+        let mut solver = QuerySolver::new(StrategyKind::Optimal, 10_000_000);
+        let mut reduced = QuerySolver::reduced(StrategyKind::Optimal, 10_000_000);
+        for (known, denied) in std::iter::once((0, 0)).chain(states.into_iter().map(|(k, d)| (k, d & !k))) {
+            let plain = plain_cost(&model, known, denied, &mut memo);
+            let fast = solver.expected_cost(&model, known, denied).unwrap();
+            prop_assert!((fast - plain).abs() < 1e-9, "{} sets, K={:b} N={:b}: {} vs {}", model.maximal.len(), known, denied, fast, plain);
+            let fast = reduced.expected_cost(&model, known, denied).unwrap();
+            prop_assert!((fast - plain).abs() < 1e-9, "reduced, {} sets: {} vs {}", model.maximal.len(), fast, plain);
+        }
     }
 }
