@@ -64,6 +64,14 @@ pub struct ServeConfig {
         default_value_t = 20_000_000
     )]
     pub max_knowledge_states: usize,
+    /// Open candidates allowed for the exact optimal strategy; with more,
+    /// a declared approximation answers.
+    #[arg(
+        long,
+        env = "IMPLICIT_GOALS_MAX_EXACT_CANDIDATES",
+        default_value_t = 40
+    )]
+    pub max_exact_candidates: usize,
     /// Log format.
     #[arg(
         long,
@@ -93,6 +101,7 @@ impl ServeConfig {
                 product_states: self.max_product_states,
                 knowledge_states: self.max_knowledge_states,
                 deadline: None,
+                exact_candidates: self.max_exact_candidates,
             },
             planner_cache: defaults.planner_cache,
             api_token: self.api_token.clone().filter(|t| !t.is_empty()),

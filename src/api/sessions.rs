@@ -298,12 +298,16 @@ pub async fn answer(
 }
 
 /// The step after `answers`, and the analysis to store when taking it
-/// switched the planner to the reduced strategy (so a restart resumes the same way).
+/// switched the planner to another strategy tier (so a restart resumes the same way).
 fn next_step(
     planner: &mut Planner,
     answers: &[(String, bool)],
 ) -> Result<(Status, StepView, Option<String>), ApiError> {
-    let reduced_before = planner.analysis().reduced_strategy;
+    let tier = |planner: &Planner| {
+        let analysis = planner.analysis();
+        (analysis.reduced_strategy, analysis.approximate_strategy)
+    };
+    let tier_before = tier(planner);
     let mut indexed = Vec::with_capacity(answers.len());
     for (state, is_subgoal) in answers {
         let candidate = planner
@@ -328,7 +332,7 @@ fn next_step(
         Step::Ask { .. } => Status::AwaitingAnswer,
         Step::Finished(_) => Status::Finished,
     };
-    let analysis = (planner.analysis().reduced_strategy != reduced_before)
+    let analysis = (tier(planner) != tier_before)
         .then(|| serde_json::to_string(planner.analysis()).expect("the analysis serializes"));
     Ok((status, step_view(planner, &step, answers.len()), analysis))
 }

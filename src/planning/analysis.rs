@@ -10,7 +10,7 @@ use super::input::StrategyKind;
 use super::model::{pointer_join, Problem};
 use super::options::Prior;
 use super::product::{ProductLimit, Rule};
-use super::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
+use super::strategy::{query_all_cost, Decision, QueryModel, QuerySolver, StrategyTooLarge};
 
 /// The most candidates a session can have (sets are `u64` masks).
 pub const MAX_CANDIDATES: usize = 64;
@@ -28,6 +28,10 @@ pub struct Budget {
     pub knowledge_states: usize,
     /// Product computations stop with an error after this instant.
     pub deadline: Option<std::time::Instant>,
+    /// With more open candidates than this (outside `B0` and outside every
+    /// maximal set's common part), the optimal strategy is not searched
+    /// exactly; the declared lookahead answers instead.
+    pub exact_candidates: usize,
 }
 
 impl Default for Budget {
@@ -36,8 +40,15 @@ impl Default for Budget {
             product_states: 20_000_000,
             knowledge_states: 20_000_000,
             deadline: None,
+            exact_candidates: 40,
         }
     }
+}
+
+/// Why the lookahead answers instead of the exact search.
+enum LookaheadReason {
+    Candidates,
+    Budget,
 }
 
 /// The phase a computation is in (SPEC 4 `progress.phase`).
@@ -129,6 +140,10 @@ pub struct Analysis {
     /// Whether the optimal strategy needed the `B0`-first reduction.
     #[serde(default)]
     pub reduced_strategy: bool,
+    /// Whether exact search was out of reach and the declared lookahead
+    /// approximation answers instead.
+    #[serde(default)]
+    pub approximate_strategy: bool,
 }
 
 /// A policy for a candidate set, as state indices and action names.
@@ -267,35 +282,22 @@ impl Planner {
             expected_cost_query_all: 0.0,
             warnings,
             reduced_strategy: false,
+            approximate_strategy: false,
         };
         let mut planner = Planner::restore_with(problem, analysis, oracle, budget);
         monitor(Phase::Strategy, 0, 2)?;
-        let mut query_all = QuerySolver::new(StrategyKind::QueryAll, budget.knowledge_states);
-        let query_all_cost = planner.expected_cost_with(&mut query_all)?;
+        let query_all_cost = query_all_cost(&planner.queries, 0, 0);
         monitor(Phase::Strategy, 1, 2)?;
         let strategy_cost = if planner.problem.options.strategy == StrategyKind::QueryAll {
-            planner.solver = query_all;
             query_all_cost
         } else {
-            let full_budget = (budget.knowledge_states / FULL_SEARCH_SHARE).max(1);
-            let mut solver = QuerySolver::new(StrategyKind::Optimal, full_budget);
-            match planner.expected_cost_with(&mut solver) {
-                Ok(cost) => {
-                    planner.solver = solver;
-                    cost
-                }
-                Err(PlanError::StrategyTooLarge(_)) => {
-                    planner.use_reduced_strategy();
-                    let mut solver = std::mem::replace(
-                        &mut planner.solver,
-                        QuerySolver::new(StrategyKind::Optimal, 0),
-                    );
-                    let cost = planner.expected_cost_with(&mut solver);
-                    planner.solver = solver;
-                    cost?
-                }
-                Err(e) => return Err(e),
+            if planner.open_candidates() > budget.exact_candidates {
+                planner.use_lookahead_strategy(LookaheadReason::Candidates);
+            } else {
+                let full_budget = (budget.knowledge_states / FULL_SEARCH_SHARE).max(1);
+                planner.solver = QuerySolver::new(StrategyKind::Optimal, full_budget);
             }
+            planner.strategy_cost()?
         };
         monitor(Phase::Strategy, 2, 2)?;
         planner.analysis.expected_cost_query_all = query_all_cost;
@@ -342,7 +344,9 @@ impl Planner {
         for m in &analysis.maximal_sets {
             values.insert(m.mask, m.value);
         }
-        let solver = if analysis.reduced_strategy {
+        let solver = if analysis.approximate_strategy {
+            QuerySolver::lookahead()
+        } else if analysis.reduced_strategy {
             QuerySolver::reduced(options.strategy, budget.knowledge_states)
         } else {
             QuerySolver::new(options.strategy, budget.knowledge_states)
@@ -355,6 +359,34 @@ impl Planner {
             oracle,
             queries,
             values,
+        }
+    }
+
+    /// Candidates the exact search would branch on: outside `B0` and
+    /// outside the part common to every maximal set.
+    fn open_candidates(&self) -> usize {
+        let common = self.queries.maximal.iter().fold(u64::MAX, |c, &m| c & m);
+        let covered = self.queries.maximal.iter().fold(0, |c, &m| c | m);
+        (covered & !common).count_ones() as usize
+    }
+
+    /// `Q({}, {})` of the current solver, moving to the next tier
+    /// (reduced search, then the lookahead) while a search is too large.
+    fn strategy_cost(&mut self) -> Result<f64, PlanError> {
+        loop {
+            match self.solver.expected_cost(&self.queries, 0, 0) {
+                Err(_) => self.next_tier(),
+                Ok(cost) => return Ok(cost),
+            }
+        }
+    }
+
+    /// The next strategy tier after a search grew past its budget.
+    fn next_tier(&mut self) {
+        if self.solver.is_reduced() {
+            self.use_lookahead_strategy(LookaheadReason::Budget);
+        } else {
+            self.use_reduced_strategy();
         }
     }
 
@@ -373,8 +405,29 @@ impl Planner {
         }
     }
 
-    fn expected_cost_with(&mut self, solver: &mut QuerySolver) -> Result<f64, PlanError> {
-        Ok(solver.expected_cost(&self.queries, 0, 0)?)
+    /// Switches to the approximate lookahead (for good).
+    fn use_lookahead_strategy(&mut self, reason: LookaheadReason) {
+        self.solver = QuerySolver::lookahead();
+        if !self.analysis.approximate_strategy {
+            self.analysis.approximate_strategy = true;
+            let why = match reason {
+                LookaheadReason::Candidates => format!(
+                    "{} candidates are open, more than the {} allowed for the exact search",
+                    self.open_candidates(),
+                    self.budget.exact_candidates
+                ),
+                LookaheadReason::Budget => format!(
+                    "the exact search for the optimal strategy exceeded {} knowledge states",
+                    self.budget.knowledge_states
+                ),
+            };
+            self.analysis.warnings.push(format!(
+                "approximate strategy: {why}, so each question is the best one assuming later \
+                 questions follow query_all's order (skipping those that cannot matter); \
+                 expected costs are that estimate, an upper bound on the true expected cost and \
+                 never above query_all's"
+            ));
+        }
     }
 
     /// Later product computations fail after `deadline` (each request sets
@@ -441,20 +494,18 @@ impl Planner {
                 denied |= 1 << i;
             }
         }
-        let (oracle, values) = (&self.oracle, &mut self.values);
-        let mut value_of = |set: u64| set_value(oracle, values, set);
-        let decision = match self
-            .solver
-            .decide(&self.queries, known, denied, &mut value_of)
-        {
-            Err(PlanError::StrategyTooLarge(_)) if !self.solver.is_reduced() => {
-                self.use_reduced_strategy();
-                let (oracle, values) = (&self.oracle, &mut self.values);
-                let mut value_of = |set: u64| set_value(oracle, values, set);
-                self.solver
-                    .decide(&self.queries, known, denied, &mut value_of)?
+        let decision = loop {
+            let (oracle, values) = (&self.oracle, &mut self.values);
+            let mut value_of = |set: u64| set_value(oracle, values, set);
+            match self
+                .solver
+                .decide(&self.queries, known, denied, &mut value_of)
+            {
+                Err(PlanError::StrategyTooLarge(_)) if !self.solver.is_lookahead() => {
+                    self.next_tier();
+                }
+                other => break other?,
             }
-            other => other?,
         };
         Ok(match decision {
             Decision::Ask {

@@ -108,6 +108,7 @@ pub struct QuerySolver {
     choices: FxHashMap<(u64, u64), Choice>,
     limit: usize,
     b0_first: bool,
+    lookahead: bool,
 }
 
 /// Where a knowledge state stands before any search.
@@ -170,6 +171,7 @@ impl QuerySolver {
             choices: FxHashMap::default(),
             limit,
             b0_first: false,
+            lookahead: false,
         }
     }
 
@@ -183,6 +185,46 @@ impl QuerySolver {
             b0_first: true,
             ..QuerySolver::new(kind, limit)
         }
+    }
+
+    /// The declared approximation for where exact search is out of reach:
+    /// at each knowledge state it asks the question that would be best if
+    /// every later one followed `query_all`'s order, skipping questions
+    /// that can change nothing (one step of policy improvement on that
+    /// baseline). Its reported expected cost is that one-step estimate, an
+    /// upper bound on its true expected cost and never above `query_all`'s;
+    /// each decision costs O(|U|² · F · |maximal|) and needs no memo.
+    pub fn lookahead() -> Self {
+        QuerySolver {
+            lookahead: true,
+            ..QuerySolver::new(StrategyKind::Optimal, 0)
+        }
+    }
+
+    /// Whether this is the approximate [`QuerySolver::lookahead`].
+    pub fn is_lookahead(&self) -> bool {
+        self.lookahead
+    }
+
+    /// The lookahead's question at an open knowledge state and its
+    /// estimate of the expected remaining cost; ties go to the first.
+    fn lookahead_choice(&self, model: &QueryModel, known: u64, denied: u64) -> (u32, f64) {
+        let frame = Frame::of(model, known, denied);
+        let mut best = (u32::MAX, f64::INFINITY);
+        let mut rest = frame.unknown & !frame.inside_all;
+        while rest != 0 {
+            let q = rest.trailing_zeros();
+            rest &= rest - 1;
+            let bit = 1u64 << q;
+            let p = model.prior[q as usize];
+            let estimate = model.cost[q as usize]
+                + p * in_order_cost(model, known | bit, denied, true)
+                + (1.0 - p) * in_order_cost(model, known, denied | bit, true);
+            if estimate < best.1 - TIE {
+                best = (q, estimate);
+            }
+        }
+        best
     }
 
     /// Memoized cost entries so far.
@@ -247,6 +289,13 @@ impl QuerySolver {
                 candidate: frame.unknown.trailing_zeros(),
                 expected_cost: query_all_cost(model, known, denied),
             },
+            Status::Open if self.lookahead => {
+                let (candidate, expected_cost) = self.lookahead_choice(model, known, denied);
+                Decision::Ask {
+                    candidate,
+                    expected_cost,
+                }
+            }
             Status::Open => Decision::Ask {
                 candidate: self.choice(model, known, denied, value_of)?,
                 expected_cost: self.cost(model, known, denied)?,
@@ -263,6 +312,12 @@ impl QuerySolver {
     ) -> Result<f64, StrategyTooLarge> {
         match self.kind {
             StrategyKind::QueryAll => Ok(query_all_cost(model, known, denied)),
+            StrategyKind::Optimal if self.lookahead => {
+                Ok(match Frame::of(model, known, denied).status {
+                    Status::Open => self.lookahead_choice(model, known, denied).1,
+                    _ => 0.0,
+                })
+            }
             StrategyKind::Optimal => self.cost(model, known, denied),
         }
     }
@@ -668,6 +723,14 @@ impl<F: Family> NarrowSearch<'_, F> {
 /// O(|U| · F · |maximal|) for the `F` distinct compatible families that
 /// arise (at most |U| + 1 per step in practice).
 pub fn query_all_cost(model: &QueryModel, known: u64, denied: u64) -> f64 {
+    in_order_cost(model, known, denied, false)
+}
+
+/// The expected cost of asking in state order until finished; with
+/// `skip_useless`, a question that no answer can make matter (its
+/// candidate is in every maximal set compatible with the confirmed ones) is
+/// skipped.
+fn in_order_cost(model: &QueryModel, known: u64, denied: u64, skip_useless: bool) -> f64 {
     let words = model.maximal.len().div_ceil(64).max(1);
     let contains = |family: &[u64], j: usize| family[j / 64] & (1 << (j % 64)) != 0;
     let mut compatible = vec![0u64; words];
@@ -696,6 +759,12 @@ pub fn query_all_cost(model: &QueryModel, known: u64, denied: u64) -> f64 {
         let p = model.prior[q];
         let mut next: FxHashMap<Vec<u64>, f64> = FxHashMap::default();
         for (family, mass) in alive {
+            let useless = (0..model.maximal.len())
+                .all(|j| !contains(&family, j) || model.maximal[j] & (1 << q) != 0);
+            if skip_useless && useless {
+                *next.entry(family).or_default() += mass;
+                continue;
+            }
             expected += mass * model.cost[q];
             let mut yes = family.clone();
             for (j, &m) in model.maximal.iter().enumerate() {

@@ -561,18 +561,21 @@ async fn cors_allows_the_configured_origins() {
     );
 }
 
-#[tokio::test]
-async fn the_reduced_strategy_is_declared_and_survives_a_restart() {
-    // A tenth of this (the full search's share) is too little for the grid
-    // example; the reduced search fits.
-    let tiny = || Settings {
+/// Runs the grid example with a knowledge-state budget that forces a
+/// strategy tier, checks the declaration, and resumes it across a restart.
+/// Returns the session and the same session under the default budget.
+async fn strategy_tier_survives_a_restart(
+    knowledge_states: usize,
+    declared: &str,
+) -> (Value, Value) {
+    let tight = || Settings {
         budget: Budget {
-            knowledge_states: 60_000,
+            knowledge_states,
             ..Budget::default()
         },
         ..Settings::default()
     };
-    let mut app = spawn_app_with(tiny(), true).await;
+    let mut app = spawn_app_with(tight(), true).await;
     let database = app.database.clone();
     let id = app.create(&grid()).await;
     let session = app.wait_computed(&id).await;
@@ -581,27 +584,51 @@ async fn the_reduced_strategy_is_declared_and_survives_a_restart() {
     assert!(
         warnings
             .iter()
-            .any(|w| w.as_str().unwrap().contains("exceeded")),
+            .any(|w| w.as_str().unwrap().contains(declared)),
         "{warnings:?}"
     );
-    // Same expected cost as the full search with the default budget.
     let full = spawn_app().await;
     let full_id = full.create(&grid()).await;
     let full_session = full.wait_computed(&full_id).await;
-    assert_eq!(session["expected_cost"], full_session["expected_cost"]);
-    // One answer, a restart, and the planner resumes the reduced search.
+    // One answer, a restart, and the planner resumes in the same tier.
     let first = session["next_query"]["state"].as_str().unwrap().to_owned();
     let after = app.answer(&id, &first, false).await.json().clone();
     let _dir = app.take_dir();
     drop(app);
-    let restarted = helpers::reopen_app(tiny(), &database).await;
+    let restarted = helpers::reopen_app(tight(), &database).await;
     let resumed = restarted
         .get(&format!("/v1/sessions/{id}"))
         .await
         .json()
         .clone();
     assert_eq!(resumed["next_query"], after["next_query"]);
-    let second = resumed["next_query"]["state"].as_str().unwrap().to_owned();
-    let next = restarted.answer(&id, &second, false).await;
-    assert_eq!(next.status, StatusCode::OK, "{}", next.text);
+    assert_eq!(resumed["warnings"], after["warnings"]);
+    // Answer "no" to everything: the session finishes.
+    let mut current = resumed;
+    while current["status"] == "awaiting_answer" {
+        let state = current["next_query"]["state"].as_str().unwrap().to_owned();
+        let next = restarted.answer(&id, &state, false).await;
+        assert_eq!(next.status, StatusCode::OK, "{}", next.text);
+        current = next.json().clone();
+    }
+    assert_eq!(current["status"], "finished", "{current}");
+    (session, full_session)
+}
+
+#[tokio::test]
+async fn the_reduced_strategy_is_declared_and_survives_a_restart() {
+    // A tenth of this (the full search's share) is too little for the grid
+    // example; the reduced search fits and keeps expected costs exact.
+    let (session, full) =
+        strategy_tier_survives_a_restart(200, "exceeded 20 knowledge states").await;
+    assert_eq!(session["expected_cost"], full["expected_cost"]);
+}
+
+#[tokio::test]
+async fn the_approximate_strategy_is_declared_and_survives_a_restart() {
+    let (session, full) = strategy_tier_survives_a_restart(10, "approximate strategy").await;
+    let cost = |s: &Value, k: &str| s["expected_cost"][k].as_f64().unwrap();
+    assert_eq!(cost(&session, "query_all"), cost(&full, "query_all"));
+    assert!(cost(&session, "strategy") >= cost(&full, "strategy"));
+    assert!(cost(&session, "strategy") <= cost(&session, "query_all"));
 }

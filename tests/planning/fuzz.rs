@@ -167,7 +167,7 @@ fn exercise(bytes: &[u8]) {
             let budget = Budget {
                 product_states: 100_000,
                 knowledge_states: 100_000,
-                deadline: None,
+                ..Budget::default()
             };
             if let Ok(mut planner) = Planner::analyze(problem, budget, &mut |_, _, _| Ok(())) {
                 let mut answers = Vec::new();

@@ -599,3 +599,80 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// The approximate lookahead at every knowledge state: optimal ≤ its
+    /// true expected cost ≤ its reported estimate ≤ `query_all`'s.
+    #[test]
+    fn the_lookahead_is_bounded_by_the_optimum_and_query_all((n, maximal, _values, cost, prior) in set_family()) {
+        use implicit_goals::planning::strategy::{query_all_cost, Decision, QueryModel, QuerySolver, StrategyTooLarge};
+        use implicit_goals::planning::StrategyKind;
+        let model = QueryModel { num_candidates: n, cost, prior, maximal };
+        fn true_cost(solver: &mut QuerySolver, model: &QueryModel, known: u64, denied: u64) -> f64 {
+            let mut no_values = |_: u64| -> Result<f64, StrategyTooLarge> { Ok(0.0) };
+            match solver.decide(model, known, denied, &mut no_values).unwrap() {
+                Decision::Ask { candidate, .. } => {
+                    let (q, p) = (1u64 << candidate, model.prior[candidate as usize]);
+                    model.cost[candidate as usize] + p * true_cost(solver, model, known | q, denied) + (1.0 - p) * true_cost(solver, model, known, denied | q)
+                }
+                _ => 0.0,
+            }
+        }
+        let mut lookahead = QuerySolver::lookahead();
+        let mut optimal = QuerySolver::new(StrategyKind::Optimal, 1_000_000);
+        for code in 0..3usize.pow(n as u32) {
+            let (mut known, mut denied, mut c) = (0u64, 0u64, code);
+            for i in 0..n {
+                match c % 3 { 1 => known |= 1 << i, 2 => denied |= 1 << i, _ => {} }
+                c /= 3;
+            }
+            let best = optimal.expected_cost(&model, known, denied).unwrap();
+            let actual = true_cost(&mut lookahead, &model, known, denied);
+            let estimate = lookahead.expected_cost(&model, known, denied).unwrap();
+            let baseline = query_all_cost(&model, known, denied);
+            prop_assert!(best <= actual + 1e-9, "below the optimum: {} < {}", actual, best);
+            prop_assert!(actual <= estimate + 1e-9, "estimate {} under the true cost {}", estimate, actual);
+            prop_assert!(estimate <= baseline + 1e-9, "estimate {} over query_all's {}", estimate, baseline);
+        }
+    }
+}
+
+/// Past the candidate limit for exact search the lookahead answers, and
+/// says so; within it the exact search does.
+#[test]
+fn the_candidate_limit_for_exact_search_is_declared() {
+    let robot: serde_json::Value =
+        serde_json::from_str(include_str!("../../examples/grid/robot.json")).unwrap();
+    let humans: serde_json::Value =
+        serde_json::from_str(include_str!("../../examples/grid/humans.json")).unwrap();
+    let body = serde_json::to_vec(&serde_json::json!({"robot": robot, "humans": humans})).unwrap();
+    let (_, problem) = implicit_goals::request::parse_session_request(&body).unwrap();
+    let analyze = |exact_candidates: usize| {
+        let budget = Budget {
+            exact_candidates,
+            ..Budget::default()
+        };
+        Planner::analyze(problem.clone(), budget, &mut |_, _, _| Ok(())).unwrap()
+    };
+    let limited = analyze(0);
+    assert!(limited.analysis().approximate_strategy);
+    assert!(
+        limited
+            .analysis()
+            .warnings
+            .iter()
+            .any(|w| w.contains("allowed for the exact search")),
+        "{:?}",
+        limited.analysis().warnings
+    );
+    let exact = analyze(64);
+    assert!(!exact.analysis().approximate_strategy);
+    assert!(
+        exact.analysis().warnings.is_empty(),
+        "{:?}",
+        exact.analysis().warnings
+    );
+    assert!(limited.analysis().expected_cost_strategy >= exact.analysis().expected_cost_strategy);
+}
