@@ -25,6 +25,23 @@ paths:
         content:
           application/json:
             schema: {$ref: '#/components/schemas/SessionRequest'}
+            example:
+              robot:
+                states: [home, park, square, museum]
+                start: home
+                goals: [museum]
+                transitions:
+                  - {from: home, action: walk, outcomes: {park: 1.0}}
+                  - {from: home, action: bus, outcomes: {square: 1.0}}
+                  - {from: park, action: walk, outcomes: {museum: 1.0}}
+                  - {from: square, action: walk, outcomes: {museum: 1.0}}
+              humans:
+                - transitions:
+                    - {from: home, action: walk, outcomes: {park: 1.0}}
+                    - {from: park, action: walk, outcomes: {museum: 1.0}}
+                - transitions:
+                    - {from: home, action: bus, outcomes: {square: 1.0}}
+                    - {from: square, action: walk, outcomes: {museum: 1.0}}
       responses:
         '202':
           description: Stored and queued; poll the session or its query.
@@ -35,6 +52,22 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
+          links:
+            GetSession:
+              operationId: getSession
+              parameters: {id: '$response.body#/id'}
+            GetQuery:
+              operationId: getQuery
+              parameters: {id: '$response.body#/id'}
+            PostAnswer:
+              operationId: postAnswer
+              parameters: {id: '$response.body#/id'}
+            GetPolicy:
+              operationId: getPolicy
+              parameters: {id: '$response.body#/id'}
+            DeleteSession:
+              operationId: deleteSession
+              parameters: {id: '$response.body#/id'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '413': {$ref: '#/components/responses/TooLarge'}
@@ -170,7 +203,7 @@ paths:
           description: The OpenAPI description.
           content:
             application/yaml:
-              schema: {type: string}
+              schema: {type: object}
 components:
   securitySchemes:
     bearer:
@@ -183,7 +216,7 @@ components:
       in: path
       required: true
       description: A session id; anything outside 1 to 64 characters of [A-Za-z0-9_-] is a 400.
-      schema: {type: string}
+      schema: {type: string, pattern: '^[A-Za-z0-9_-]{1,64}$'}
   responses:
     Malformed:
       description: The body is not JSON, or the session id is malformed.
@@ -220,7 +253,16 @@ components:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
     Invalid:
-      description: The JSON has the wrong shape or fails validation; `errors` point at the fields.
+      description: |
+        The JSON has the wrong shape or fails validation; `errors` point at
+        the fields. Beyond this document's schemas the service checks what a
+        schema cannot say: ids must name states and be unique, outcome
+        probabilities sum to 1 within 1e-6, a goal is reachable in every
+        model, a human model agrees with the robot model on states, start
+        and goals, a grid has one `S`, at least one `G` and rows of one
+        length, and an answer must name a candidate. Numbers are JSON numbers: `10.0` is
+        accepted wherever a number is, and there are no integer fields in a
+        request.
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/ValidationProblem'}
