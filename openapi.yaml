@@ -272,7 +272,7 @@ components:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
     Unavailable:
-      description: The database does not answer, a budget was exceeded, or the request timed out.
+      description: The database does not answer, a budget was exceeded, the request timed out, or (creating a session) the service holds its maximum of sessions.
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
@@ -404,7 +404,8 @@ components:
       type: object
       additionalProperties: false
       required: [id, status, created_at, progress, options, candidates, unachievable,
-                 maximal_sets, expected_cost, answers, next_query, outcome, failure, warnings]
+                 maximal_sets, expected_cost, answers, next_query, outcome, failure, warnings,
+                 expires_at]
       properties:
         id: {type: string}
         status: {type: string, enum: [queued, computing, awaiting_answer, finished, failed]}
@@ -442,6 +443,13 @@ components:
         warnings:
           type: array
           items: {type: string}
+        expires_at:
+          description: |
+            When the session is deleted unless answered again (each answer
+            moves it on by the service's session lifetime); `null`: never.
+            An expired session is a 404.
+          type: [string, 'null']
+          format: date-time
     Progress:
       type: object
       additionalProperties: false

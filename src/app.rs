@@ -26,12 +26,29 @@ pub struct Settings {
     pub workers: usize,
     /// Budgets of one computation.
     pub budget: Budget,
+    /// Size limits of one request.
+    pub limits: crate::planning::Limits,
     /// How many live planners stay in memory.
     pub planner_cache: usize,
     /// When set, `/v1` routes need `Authorization: Bearer <token>`.
     pub api_token: Option<String>,
     /// Origins allowed to call the API from a browser (CORS); none by default.
     pub cors_origins: Vec<String>,
+    /// How long a session lives after its creation or its last answer;
+    /// none: forever.
+    pub session_ttl: Option<Duration>,
+    /// Most unexpired sessions stored at once; creating more is a `503`.
+    pub max_sessions: usize,
+}
+
+impl Settings {
+    /// The expiry of a session touched now, in milliseconds since the epoch.
+    pub fn expiry_from_now(&self) -> Option<i64> {
+        self.session_ttl.map(|ttl| {
+            crate::store::now_millis()
+                .saturating_add(i64::try_from(ttl.as_millis()).unwrap_or(i64::MAX))
+        })
+    }
 }
 
 impl Default for Settings {
@@ -42,9 +59,12 @@ impl Default for Settings {
             computation_timeout: Duration::from_secs(300),
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
             budget: Budget::default(),
+            limits: crate::planning::Limits::default(),
             planner_cache: 64,
             api_token: None,
             cors_origins: Vec::new(),
+            session_ttl: Some(Duration::from_secs(7 * 24 * 3600)),
+            max_sessions: 100_000,
         }
     }
 }
@@ -183,8 +203,9 @@ pub fn restore_planner(row: &SessionRow, budget: Budget) -> Result<Planner, Rest
         id: row.id.clone(),
         reason,
     };
-    let (_, problem) = parse_session_request(row.request.as_bytes())
-        .map_err(|e| fail(format!("the stored request no longer validates: {e:?}")))?;
+    let (_, problem) =
+        parse_session_request(row.request.as_bytes(), &crate::planning::Limits::NONE)
+            .map_err(|e| fail(format!("the stored request no longer validates: {e:?}")))?;
     let analysis = row
         .analysis
         .as_deref()

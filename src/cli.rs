@@ -63,16 +63,18 @@ fn load(robot: &Path, humans: &Path, options: Option<&Path>) -> Result<Planner, 
         body["options"] = read_json(options)?;
     }
     let bytes = serde_json::to_vec(&body).expect("a JSON value serializes");
-    let (_, problem) = parse_session_request(&bytes).map_err(|e| match e {
-        RequestError::Syntax(message) => CliError::Invalid(message),
-        RequestError::Invalid(errors) => CliError::Invalid(
-            errors
-                .iter()
-                .map(|e| format!("  {}: {}", e.pointer, e.message))
-                .collect::<Vec<_>>()
-                .join("\n"),
-        ),
-    })?;
+    let (_, problem) = parse_session_request(&bytes, &crate::planning::Limits::default()).map_err(
+        |e| match e {
+            RequestError::Syntax(message) => CliError::Invalid(message),
+            RequestError::Invalid(errors) => CliError::Invalid(
+                errors
+                    .iter()
+                    .map(|e| format!("  {}: {}", e.pointer, e.message))
+                    .collect::<Vec<_>>()
+                    .join("\n"),
+            ),
+        },
+    )?;
     Ok(Planner::analyze(
         problem,
         Budget::default(),
@@ -105,6 +107,7 @@ fn body(planner: &Planner, answers: &[Answer], step: &Step) -> SessionBody {
         outcome: step.outcome,
         failure: None,
         warnings,
+        expires_at: None,
     }
 }
 

@@ -7,6 +7,7 @@ pub mod api;
 pub mod app;
 pub mod bench;
 pub mod cli;
+pub mod expiry;
 pub mod planning;
 pub mod request;
 pub mod server;

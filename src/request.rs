@@ -3,7 +3,7 @@
 
 use serde::de::DeserializeOwned;
 
-use crate::planning::model::pointer_join;
+use crate::planning::model::{pointer_join, Limits};
 use crate::planning::{FieldError, Problem, SessionRequest};
 
 /// Why a body is not a valid request.
@@ -42,10 +42,13 @@ pub fn from_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, RequestError> {
     Ok(value)
 }
 
-/// Parses and validates a whole session request.
-pub fn parse_session_request(bytes: &[u8]) -> Result<(SessionRequest, Problem), RequestError> {
+/// Parses and validates a whole session request within `limits`.
+pub fn parse_session_request(
+    bytes: &[u8],
+    limits: &Limits,
+) -> Result<(SessionRequest, Problem), RequestError> {
     let request: SessionRequest = from_json(bytes)?;
-    let problem = Problem::from_request(&request).map_err(RequestError::Invalid)?;
+    let problem = Problem::from_request(&request, limits).map_err(RequestError::Invalid)?;
     Ok((request, problem))
 }
 

@@ -9,7 +9,7 @@ use tokio::net::TcpListener;
 use tracing::info;
 
 use crate::app::{AppState, Settings};
-use crate::planning::Budget;
+use crate::planning::{Budget, Limits};
 use crate::store::Store;
 
 /// Log output format.
@@ -72,6 +72,25 @@ pub struct ServeConfig {
         default_value_t = 40
     )]
     pub max_exact_candidates: usize,
+    /// States per model (grid cells included).
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_STATES", default_value_t = Limits::default().states)]
+    pub max_states: usize,
+    /// Transitions per tabular model.
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_TRANSITIONS", default_value_t = Limits::default().transitions)]
+    pub max_transitions: usize,
+    /// Outcomes per transition.
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_OUTCOMES", default_value_t = Limits::default().outcomes)]
+    pub max_outcomes: usize,
+    /// Human models per request.
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_HUMANS", default_value_t = Limits::default().humans)]
+    pub max_humans: usize,
+    /// Seconds a session lives after its creation or its last answer
+    /// (0: forever); expired sessions are deleted.
+    #[arg(long, env = "IMPLICIT_GOALS_SESSION_TTL", default_value_t = 7 * 24 * 3600)]
+    pub session_ttl: u64,
+    /// Most unexpired sessions stored at once; creating more is a 503.
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_SESSIONS", default_value_t = 100_000)]
+    pub max_sessions: usize,
     /// Log format.
     #[arg(
         long,
@@ -103,9 +122,17 @@ impl ServeConfig {
                 deadline: None,
                 exact_candidates: self.max_exact_candidates,
             },
+            limits: Limits {
+                states: self.max_states,
+                transitions: self.max_transitions,
+                outcomes: self.max_outcomes,
+                humans: self.max_humans,
+            },
             planner_cache: defaults.planner_cache,
             api_token: self.api_token.clone().filter(|t| !t.is_empty()),
             cors_origins: self.cors_origins.clone(),
+            session_ttl: (self.session_ttl > 0).then(|| Duration::from_secs(self.session_ttl)),
+            max_sessions: self.max_sessions,
         }
     }
 }
@@ -200,6 +227,7 @@ pub async fn serve(
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> Result<(), ServeError> {
     let worker = tokio::spawn(crate::worker::run(state.clone()));
+    let sweeper = tokio::spawn(crate::expiry::run(state.clone()));
     let app = crate::api::router(state.clone());
     info!(addr = %listener.local_addr()?, "listening");
     let token = state.shutdown.clone();
@@ -211,6 +239,7 @@ pub async fn serve(
         .await?;
     state.shutdown.cancel();
     let _ = worker.await;
+    let _ = sweeper.await;
     state.store.close().await;
     info!("stopped");
     Ok(())

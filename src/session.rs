@@ -217,6 +217,17 @@ pub struct SessionBody {
     pub failure: Option<String>,
     /// Validation and analysis warnings.
     pub warnings: Vec<String>,
+    /// RFC 3339: when the session will be deleted unless answered again;
+    /// `null`: never.
+    pub expires_at: Option<String>,
+}
+
+/// Milliseconds since the Unix epoch as RFC 3339 (UTC).
+pub fn rfc3339_of_millis(millis: i64) -> String {
+    time::OffsetDateTime::from_unix_timestamp_nanos(i128::from(millis) * 1_000_000)
+        .unwrap_or(time::OffsetDateTime::UNIX_EPOCH)
+        .format(&time::format_description::well_known::Rfc3339)
+        .expect("RFC 3339 formatting of a valid time")
 }
 
 /// Renders the analysis part of the body.

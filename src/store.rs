@@ -36,6 +36,8 @@ pub struct SessionRow {
     pub step: Option<String>,
     /// Why it failed.
     pub failure: Option<String>,
+    /// When it expires, in milliseconds since the Unix epoch (none: never).
+    pub expires_at: Option<i64>,
 }
 
 impl SessionRow {
@@ -80,6 +82,47 @@ pub struct Computed {
     pub warnings: String,
 }
 
+/// A session to store.
+#[derive(Debug, Clone)]
+pub struct NewSession<'a> {
+    /// Public id.
+    pub id: &'a str,
+    /// RFC 3339.
+    pub created_at: &'a str,
+    /// The request body as received.
+    pub request: &'a str,
+    /// Resolved options (JSON).
+    pub options: &'a str,
+    /// Warnings (JSON array).
+    pub warnings: &'a str,
+    /// Milliseconds since the Unix epoch; none: never expires.
+    pub expires_at: Option<i64>,
+}
+
+/// An answer to store with the step it leads to.
+#[derive(Debug, Clone)]
+pub struct RecordedAnswer<'a> {
+    /// Its place among the session's answers.
+    pub position: usize,
+    /// Candidate id.
+    pub state: &'a str,
+    /// The answer.
+    pub is_subgoal: bool,
+    /// The session's status after it.
+    pub status: Status,
+    /// The step view after it (JSON).
+    pub step: &'a str,
+    /// The analysis, when taking the step changed it (JSON).
+    pub analysis: Option<&'a str>,
+    /// The session's new expiry.
+    pub expires_at: Option<i64>,
+}
+
+/// Milliseconds since the Unix epoch, now.
+pub fn now_millis() -> i64 {
+    (time::OffsetDateTime::now_utc().unix_timestamp_nanos() / 1_000_000) as i64
+}
+
 /// The session store.
 #[derive(Debug, Clone)]
 pub struct Store {
@@ -111,39 +154,49 @@ impl Store {
             .map(|_| ())
     }
 
-    /// Stores a new queued session.
-    pub async fn insert(
-        &self,
-        id: &str,
-        created_at: &str,
-        request: &str,
-        options: &str,
-        warnings: &str,
-    ) -> Result<(), sqlx::Error> {
+    /// Stores a new queued session unless `capacity` unexpired sessions
+    /// are stored already (checked and inserted in one statement); whether
+    /// it was stored.
+    pub async fn insert(&self, new: &NewSession<'_>, capacity: usize) -> Result<bool, sqlx::Error> {
         sqlx::query(
-            "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings)
-             VALUES ($1, $2, $2, 'queued', $3, $4, $5)",
+            "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
+                                   expires_at)
+             SELECT $1, $2, $2, 'queued', $3, $4, $5, $6
+             WHERE (SELECT COUNT(*) FROM sessions WHERE expires_at IS NULL OR expires_at > $7) < $8",
         )
-        .bind(id)
-        .bind(created_at)
-        .bind(request)
-        .bind(options)
-        .bind(warnings)
+        .bind(new.id)
+        .bind(new.created_at)
+        .bind(new.request)
+        .bind(new.options)
+        .bind(new.warnings)
+        .bind(new.expires_at)
+        .bind(now_millis())
+        .bind(i64::try_from(capacity).unwrap_or(i64::MAX))
         .execute(&self.pool)
         .await
-        .map(|_| ())
+        .map(|r| r.rows_affected() == 1)
     }
 
-    /// A session by id.
+    /// A session by id, unless it has expired.
     pub async fn get(&self, id: &str) -> Result<Option<SessionRow>, sqlx::Error> {
         sqlx::query_as::<_, SessionRow>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
-                    results, step, failure
-             FROM sessions WHERE id = $1",
+                    results, step, failure, expires_at
+             FROM sessions WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)",
         )
         .bind(id)
+        .bind(now_millis())
         .fetch_optional(&self.pool)
         .await
+    }
+
+    /// Deletes every expired session and its answers; how many.
+    pub async fn evict_expired(&self) -> Result<u64, sqlx::Error> {
+        sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
+            .bind(now_millis())
+            .execute(&self.pool)
+            .await
+            .map(|r| r.rows_affected())
     }
 
     /// A session's answers in the order received.
@@ -233,18 +286,12 @@ impl Store {
     }
 
     /// Appends an answer and stores the step it leads to (and the analysis,
-    /// when computing the step changed it), in one transaction: once this
-    /// returns, the answer is durable.
-    #[allow(clippy::too_many_arguments)]
+    /// when computing the step changed it, and the new expiry), in one
+    /// transaction: once this returns, the answer is durable.
     pub async fn record_answer(
         &self,
         id: &str,
-        position: usize,
-        state: &str,
-        is_subgoal: bool,
-        status: Status,
-        step: &str,
-        analysis: Option<&str>,
+        answer: &RecordedAnswer<'_>,
     ) -> Result<(), sqlx::Error> {
         let now = now_rfc3339();
         let mut tx = self.pool.begin().await?;
@@ -253,22 +300,23 @@ impl Store {
              VALUES ($1, $2, $3, $4, $5)",
         )
         .bind(id)
-        .bind(position as i64)
-        .bind(state)
-        .bind(is_subgoal)
+        .bind(answer.position as i64)
+        .bind(answer.state)
+        .bind(answer.is_subgoal)
         .bind(&now)
         .execute(&mut *tx)
         .await?;
         sqlx::query(
             "UPDATE sessions SET status = $2, step = $3, updated_at = $4,
-                    analysis = COALESCE($5, analysis)
+                    analysis = COALESCE($5, analysis), expires_at = $6
              WHERE id = $1",
         )
         .bind(id)
-        .bind(status.as_str())
-        .bind(step)
+        .bind(answer.status.as_str())
+        .bind(answer.step)
         .bind(&now)
-        .bind(analysis)
+        .bind(answer.analysis)
+        .bind(answer.expires_at)
         .execute(&mut *tx)
         .await?;
         tx.commit().await

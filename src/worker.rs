@@ -118,7 +118,7 @@ async fn compute(state: &AppState, job: Job) {
 /// The blocking part: validate the stored request again, analyse, take the
 /// first step, render.
 fn analyse(state: &AppState, id: &str, request: &str) -> Result<(Planner, Computed), PlanError> {
-    let (_, problem) = parse_session_request(request.as_bytes())
+    let (_, problem) = parse_session_request(request.as_bytes(), &crate::planning::Limits::NONE)
         .map_err(|e| PlanError::Internal(format!("the stored request does not validate: {e:?}")))?;
     let deadline = Instant::now() + state.settings.computation_timeout;
     let budget_secs = state.settings.computation_timeout.as_secs_f64();

@@ -11,8 +11,10 @@ use super::extract::JsonBytes;
 use crate::app::{restore_planner, AppState};
 use crate::planning::{Planner, Step};
 use crate::request::{from_json, parse_session_request};
-use crate::session::{now_rfc3339, step_view, Answer, ResultsView, SessionBody, Status, StepView};
-use crate::store::{AnswerRow, SessionRow};
+use crate::session::{
+    now_rfc3339, rfc3339_of_millis, step_view, Answer, ResultsView, SessionBody, Status, StepView,
+};
+use crate::store::{AnswerRow, NewSession, RecordedAnswer, SessionRow};
 
 /// Longest accepted session id.
 const MAX_ID_LEN: usize = 64;
@@ -92,6 +94,7 @@ fn body_of(
         outcome,
         failure: row.failure.clone(),
         warnings: parse_stored(Some(&row.warnings))?.unwrap_or_default(),
+        expires_at: row.expires_at.map(rfc3339_of_millis),
     })
 }
 
@@ -107,16 +110,35 @@ pub async fn create(
     let text = std::str::from_utf8(&bytes)
         .map_err(|_| ApiError::bad_request("the body is not UTF-8"))?
         .to_owned();
-    let (_, problem) = tokio::task::spawn_blocking(move || parse_session_request(&bytes))
+    let limits = state.settings.limits;
+    let (_, problem) = tokio::task::spawn_blocking(move || parse_session_request(&bytes, &limits))
         .await
         .map_err(ApiError::internal)??;
     let id = uuid::Uuid::new_v4().to_string();
     let options = serde_json::to_string(&problem.options).expect("options serialize");
     let warnings = serde_json::to_string(&problem.warnings).expect("warnings serialize");
-    state
+    let new = NewSession {
+        id: &id,
+        created_at: &now_rfc3339(),
+        request: &text,
+        options: &options,
+        warnings: &warnings,
+        expires_at: state.settings.expiry_from_now(),
+    };
+    if !state
         .store
-        .insert(&id, &now_rfc3339(), &text, &options, &warnings)
-        .await?;
+        .insert(&new, state.settings.max_sessions)
+        .await?
+    {
+        return Err(ApiError::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!(
+                "the service holds its maximum of {} sessions; delete finished ones or try again \
+                 once older ones expire",
+                state.settings.max_sessions
+            ),
+        ));
+    }
     state.wake.notify_one();
     let (row, answers) = load(&state, &id).await?;
     let body = body_of(&state, &row, &answers)?;
@@ -285,12 +307,15 @@ pub async fn answer(
         .store
         .record_answer(
             &id,
-            answers.len(),
-            &input.state,
-            input.is_subgoal,
-            status,
-            &step_json,
-            analysis.as_deref(),
+            &RecordedAnswer {
+                position: answers.len(),
+                state: &input.state,
+                is_subgoal: input.is_subgoal,
+                status,
+                step: &step_json,
+                analysis: analysis.as_deref(),
+                expires_at: state.settings.expiry_from_now(),
+            },
         )
         .await?;
     let (row, answers) = load(&state, &id).await?;

@@ -223,7 +223,7 @@ mod tests {
                     humans: a.humans,
                     options: None,
                 };
-                Problem::from_request(&request)
+                Problem::from_request(&request, &crate::planning::Limits::default())
                     .unwrap_or_else(|e| panic!("{} {size}: {e:?}", domain.name()));
             }
         }

@@ -152,7 +152,8 @@ fn run_trial(
         options: None,
     };
     let started = Instant::now();
-    let problem = Problem::from_request(&request).map_err(|e| Skipped(format!("{e:?}")))?;
+    let problem = Problem::from_request(&request, &crate::planning::Limits::default())
+        .map_err(|e| Skipped(format!("{e:?}")))?;
     let baseline_problem = with_baseline.then(|| problem.clone());
     let mut phase_started: [Option<Instant>; 3] = [None; 3];
     let mut monitor = |phase: Phase, _: usize, _: usize| {

@@ -22,4 +22,4 @@ pub mod strategy;
 
 pub use analysis::{Analysis, Budget, Outcome, Phase, PlanError, Planner, Step, Stopped};
 pub use input::{Achievement, SessionRequest, StrategyKind};
-pub use model::{FieldError, Problem};
+pub use model::{FieldError, Limits, Problem};

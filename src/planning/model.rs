@@ -16,11 +16,108 @@ use super::product::Product;
 pub const PROBABILITY_SUM_TOLERANCE: f64 = 1e-6;
 /// Longest state id, in characters.
 pub const MAX_ID_CHARS: usize = 128;
-/// Most states a model may have (grid cells included): past this, one
-/// dominator pass or product model no longer fits a request's budget.
-pub const MAX_STATES: usize = 1_000_000;
-/// Most human models in one request.
-pub const MAX_HUMANS: usize = 10_000;
+
+/// Size limits of one request, checked before anything else is validated,
+/// so an oversized model is rejected in one pass over its input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// States per model, grid cells included: past the default, one
+    /// dominator pass or product model no longer fits a request's budget.
+    pub states: usize,
+    /// Transitions per tabular model.
+    pub transitions: usize,
+    /// Outcomes per transition.
+    pub outcomes: usize,
+    /// Human models per request.
+    pub humans: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            states: 1_000_000,
+            transitions: 4_000_000,
+            outcomes: 10_000,
+            humans: 10_000,
+        }
+    }
+}
+
+impl Limits {
+    /// No limits: for requests accepted before (limits may have changed since).
+    pub const NONE: Limits = Limits {
+        states: usize::MAX,
+        transitions: usize::MAX,
+        outcomes: usize::MAX,
+        humans: usize::MAX,
+    };
+
+    /// Every limit `request` exceeds, pointing at the field.
+    pub fn check(&self, request: &SessionRequest) -> Vec<FieldError> {
+        let mut errors = Vec::new();
+        self.check_model(&request.robot, "/robot", &mut errors);
+        if request.humans.len() > self.humans {
+            errors.push(FieldError::new(
+                "/humans",
+                format!(
+                    "at most {} human models, got {}",
+                    self.humans,
+                    request.humans.len()
+                ),
+            ));
+        } else {
+            for (i, human) in request.humans.iter().enumerate() {
+                self.check_model(human, &pointer_join("/humans", i), &mut errors);
+            }
+        }
+        errors
+    }
+
+    fn check_model(&self, model: &ModelInput, at: &str, errors: &mut Vec<FieldError>) {
+        if let Some(grid) = &model.grid {
+            let cells = grid.rows.len() * grid.rows.first().map_or(0, |r| r.chars().count());
+            if cells > self.states {
+                errors.push(FieldError::new(
+                    pointer_join(&pointer_join(at, "grid"), "rows"),
+                    format!("at most {} cells, this grid has {cells}", self.states),
+                ));
+            }
+        }
+        if let Some(states) = model.states.as_ref().filter(|s| s.len() > self.states) {
+            errors.push(FieldError::new(
+                pointer_join(at, "states"),
+                format!("at most {} states, got {}", self.states, states.len()),
+            ));
+        }
+        let Some(transitions) = &model.transitions else {
+            return;
+        };
+        let transitions_at = pointer_join(at, "transitions");
+        if transitions.len() > self.transitions {
+            errors.push(FieldError::new(
+                transitions_at,
+                format!(
+                    "at most {} transitions, got {}",
+                    self.transitions,
+                    transitions.len()
+                ),
+            ));
+            return;
+        }
+        for (j, t) in transitions.iter().enumerate() {
+            if t.outcomes.0.len() > self.outcomes {
+                errors.push(FieldError::new(
+                    pointer_join(&pointer_join(&transitions_at, j), "outcomes"),
+                    format!(
+                        "at most {} outcomes, got {}",
+                        self.outcomes,
+                        t.outcomes.0.len()
+                    ),
+                ));
+            }
+        }
+    }
+}
 
 /// One rejected field.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
@@ -85,24 +182,20 @@ pub struct Problem {
 }
 
 impl Problem {
-    /// Validates a session request. O(size of the request).
-    pub fn from_request(request: &SessionRequest) -> Result<Problem, Vec<FieldError>> {
-        let mut errors = Vec::new();
+    /// Validates a session request within `limits`. O(size of the request).
+    pub fn from_request(
+        request: &SessionRequest,
+        limits: &Limits,
+    ) -> Result<Problem, Vec<FieldError>> {
+        let mut errors = limits.check(request);
+        if !errors.is_empty() {
+            return Err(errors);
+        }
         let mut warnings = Vec::new();
         let robot = match parse_robot(&request.robot, &mut errors, &mut warnings) {
             Some(robot) => robot,
             None => return Err(errors),
         };
-        if request.humans.len() > MAX_HUMANS {
-            errors.push(FieldError::new(
-                "/humans",
-                format!(
-                    "at most {MAX_HUMANS} human models, got {}",
-                    request.humans.len()
-                ),
-            ));
-            return Err(errors);
-        }
         if request.humans.is_empty() {
             errors.push(FieldError::new(
                 "/humans",
@@ -414,14 +507,6 @@ fn parse_grid(
     let slip = probability(input.slip, 0.0, "slip");
     let puddle_slip = probability(input.puddle_slip, 0.5, "puddle_slip");
     let rows_at = pointer_join(at, "rows");
-    let cells = input.rows.len() * input.rows.first().map_or(0, |r| r.chars().count());
-    if cells > MAX_STATES {
-        errors.push(FieldError::new(
-            rows_at,
-            format!("at most {MAX_STATES} cells, this grid has {cells}"),
-        ));
-        return None;
-    }
     match Grid::parse(&input.rows, slip, puddle_slip) {
         Ok(grid) if valid => Some(grid),
         Ok(_) => None,
@@ -448,13 +533,6 @@ fn parse_states(
     let before = errors.len();
     if inputs.is_empty() {
         errors.push(FieldError::new(at, "at least one state is needed"));
-    }
-    if inputs.len() > MAX_STATES {
-        errors.push(FieldError::new(
-            at,
-            format!("at most {MAX_STATES} states, got {}", inputs.len()),
-        ));
-        return None;
     }
     let mut states = Vec::with_capacity(inputs.len());
     let mut index = HashMap::with_capacity(inputs.len());

@@ -16,7 +16,11 @@ use serde_json::{json, Value};
 /// The outcome the planning core gives in-process for a truth set, asking
 /// in the strategy's order.
 fn reference_outcome(body: &Value, truth: &[&str]) -> (Vec<String>, Value) {
-    let (_, problem) = parse_session_request(&serde_json::to_vec(body).unwrap()).unwrap();
+    let (_, problem) = parse_session_request(
+        &serde_json::to_vec(body).unwrap(),
+        &implicit_goals::planning::Limits::default(),
+    )
+    .unwrap();
     let mut planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
     let mut answers = Vec::new();
     let mut asked = Vec::new();
@@ -631,4 +635,125 @@ async fn the_approximate_strategy_is_declared_and_survives_a_restart() {
     assert_eq!(cost(&session, "query_all"), cost(&full, "query_all"));
     assert!(cost(&session, "strategy") >= cost(&full, "strategy"));
     assert!(cost(&session, "strategy") <= cost(&session, "query_all"));
+}
+
+#[tokio::test]
+async fn sessions_expire_unless_answered_and_are_deleted() {
+    let settings = Settings {
+        session_ttl: Some(Duration::from_millis(600)),
+        ..Settings::default()
+    };
+    let app = spawn_app_with(settings, true).await;
+    let sweeper = tokio::spawn(implicit_goals::expiry::run(app.state.clone()));
+    let id = app.create(&museum()).await;
+    let session = app.wait_computed(&id).await;
+    let expiry = |s: &Value| {
+        time::OffsetDateTime::parse(
+            s["expires_at"].as_str().expect("an expiry"),
+            &time::format_description::well_known::Rfc3339,
+        )
+        .unwrap()
+    };
+    let created = expiry(&session);
+    assert!(created > time::OffsetDateTime::now_utc(), "{session}");
+    // An answer moves the expiry on.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let first = session["next_query"]["state"].as_str().unwrap().to_owned();
+    let answered = app.answer(&id, &first, false).await.json().clone();
+    assert!(expiry(&answered) > created, "{answered}");
+    // Untouched past its lifetime, it is gone, and the sweeper deletes it.
+    tokio::time::sleep(Duration::from_millis(900)).await;
+    let gone = app.get(&format!("/v1/sessions/{id}")).await;
+    assert_eq!(gone.status, StatusCode::NOT_FOUND, "{}", gone.text);
+    let mut left = i64::MAX;
+    for _ in 0..100 {
+        let db = sqlx::SqlitePool::connect(&app.database).await.unwrap();
+        left = sqlx::query_scalar("SELECT COUNT(*) FROM sessions")
+            .fetch_one(&db)
+            .await
+            .unwrap();
+        db.close().await;
+        if left == 0 {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    assert_eq!(left, 0, "the sweeper left expired sessions");
+    app.state.shutdown.cancel();
+    sweeper.await.unwrap();
+}
+
+#[tokio::test]
+async fn the_session_cap_is_a_clear_503_and_expired_sessions_do_not_count() {
+    let settings = Settings {
+        max_sessions: 2,
+        ..Settings::default()
+    };
+    let app = spawn_app_with(settings, false).await;
+    let first = app.create(&museum()).await;
+    app.create(&museum()).await;
+    let full = app.post("/v1/sessions", &museum()).await;
+    assert_eq!(
+        full.status,
+        StatusCode::SERVICE_UNAVAILABLE,
+        "{}",
+        full.text
+    );
+    assert!(full.json()["detail"]
+        .as_str()
+        .unwrap()
+        .contains("maximum of 2 sessions"));
+    let deleted = app.delete(&format!("/v1/sessions/{first}")).await;
+    assert_eq!(deleted.status, StatusCode::NO_CONTENT);
+    app.create(&museum()).await;
+    // Sessions past their expiry leave room even before they are swept.
+    let short = Settings {
+        max_sessions: 1,
+        session_ttl: Some(Duration::from_millis(100)),
+        ..Settings::default()
+    };
+    let app = spawn_app_with(short, false).await;
+    app.create(&museum()).await;
+    tokio::time::sleep(Duration::from_millis(150)).await;
+    app.create(&museum()).await;
+}
+
+#[tokio::test]
+async fn readiness_reflects_the_database() {
+    let app = spawn_app_with(Settings::default(), false).await;
+    assert_eq!(app.get("/readyz").await.status, StatusCode::OK);
+    app.state.store.close().await;
+    let down = app.get("/readyz").await;
+    assert_eq!(
+        down.status,
+        StatusCode::SERVICE_UNAVAILABLE,
+        "{}",
+        down.text
+    );
+    assert_eq!(down.content_type, "application/problem+json");
+    // Liveness does not depend on the database.
+    assert_eq!(app.get("/healthz").await.status, StatusCode::OK);
+}
+
+#[tokio::test]
+async fn configured_request_limits_are_422s_at_the_field() {
+    let settings = Settings {
+        limits: implicit_goals::planning::Limits {
+            transitions: 2,
+            ..Default::default()
+        },
+        ..Settings::default()
+    };
+    let app = spawn_app_with(settings, false).await;
+    let response = app.post("/v1/sessions", &museum()).await;
+    assert_eq!(
+        response.status,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "{}",
+        response.text
+    );
+    assert_eq!(
+        response.json()["errors"][0]["pointer"],
+        "/robot/transitions"
+    );
 }

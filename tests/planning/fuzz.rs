@@ -161,7 +161,7 @@ fn realistic() -> impl Strategy<Value = Value> {
 }
 
 fn exercise(bytes: &[u8]) {
-    match parse_session_request(bytes) {
+    match parse_session_request(bytes, &implicit_goals::planning::Limits::default()) {
         Err(RequestError::Syntax(_)) | Err(RequestError::Invalid(_)) => {}
         Ok((_, problem)) => {
             let budget = Budget {

@@ -121,7 +121,10 @@ fn problem(robot: &Tiny, humans: &[Tiny], mode: Achievement) -> Option<Problem> 
         achievement: Some(mode),
         ..OptionsInput::default()
     };
-    match Problem::from_request(&request(robot, humans, options)) {
+    match Problem::from_request(
+        &request(robot, humans, options),
+        &implicit_goals::planning::Limits::default(),
+    ) {
         Ok(problem) => Some(problem),
         Err(errors) => {
             assert_eq!(mode, Achievement::AlmostSure, "{errors:?}");
@@ -466,7 +469,9 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
             humans: vec![model],
             options: None,
         };
-        let Ok(problem) = Problem::from_request(&request) else {
+        let Ok(problem) =
+            Problem::from_request(&request, &implicit_goals::planning::Limits::default())
+        else {
             continue;
         };
         let states: Vec<u32> = (1..15)
@@ -509,7 +514,11 @@ fn a_passed_deadline_stops_product_computations() {
     let humans: serde_json::Value =
         serde_json::from_str(include_str!("../../examples/grid/humans.json")).unwrap();
     let body = serde_json::to_vec(&serde_json::json!({"robot": robot, "humans": humans})).unwrap();
-    let (_, problem) = implicit_goals::request::parse_session_request(&body).unwrap();
+    let (_, problem) = implicit_goals::request::parse_session_request(
+        &body,
+        &implicit_goals::planning::Limits::default(),
+    )
+    .unwrap();
     let past = std::time::Instant::now();
     std::thread::sleep(std::time::Duration::from_millis(2));
     let budget = Budget {
@@ -648,7 +657,11 @@ fn the_candidate_limit_for_exact_search_is_declared() {
     let humans: serde_json::Value =
         serde_json::from_str(include_str!("../../examples/grid/humans.json")).unwrap();
     let body = serde_json::to_vec(&serde_json::json!({"robot": robot, "humans": humans})).unwrap();
-    let (_, problem) = implicit_goals::request::parse_session_request(&body).unwrap();
+    let (_, problem) = implicit_goals::request::parse_session_request(
+        &body,
+        &implicit_goals::planning::Limits::default(),
+    )
+    .unwrap();
     let analyze = |exact_candidates: usize| {
         let budget = Budget {
             exact_candidates,

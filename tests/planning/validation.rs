@@ -24,7 +24,10 @@ fn museum() -> Value {
 }
 
 fn errors_of(body: Value) -> Vec<(String, String)> {
-    match parse_session_request(&serde_json::to_vec(&body).unwrap()) {
+    match parse_session_request(
+        &serde_json::to_vec(&body).unwrap(),
+        &implicit_goals::planning::Limits::default(),
+    ) {
         Err(RequestError::Invalid(errors)) => {
             errors.into_iter().map(|e| (e.pointer, e.message)).collect()
         }
@@ -45,7 +48,11 @@ fn assert_error(body: Value, pointer: &str, fragment: &str) {
 
 #[test]
 fn the_museum_is_valid() {
-    let (_, problem) = parse_session_request(&serde_json::to_vec(&museum()).unwrap()).unwrap();
+    let (_, problem) = parse_session_request(
+        &serde_json::to_vec(&museum()).unwrap(),
+        &implicit_goals::planning::Limits::default(),
+    )
+    .unwrap();
     assert_eq!(problem.states.len(), 3);
     assert_eq!(problem.states[1].display_label(), "the river bridge");
     assert_eq!(problem.humans.len(), 1);
@@ -82,7 +89,11 @@ fn probabilities_not_summing_to_one() {
     // Within 1e-6 is accepted.
     let mut body = museum();
     body["robot"]["transitions"][0]["outcomes"] = json!({"bridge": 0.9, "lobby": 0.1000005});
-    assert!(parse_session_request(&serde_json::to_vec(&body).unwrap()).is_ok());
+    assert!(parse_session_request(
+        &serde_json::to_vec(&body).unwrap(),
+        &implicit_goals::planning::Limits::default()
+    )
+    .is_ok());
 }
 
 #[test]
@@ -103,7 +114,10 @@ fn duplicate_outcome_key_is_rejected_by_the_parser() {
         r#""outcomes":{"museum":0.5,"museum":0.5}"#,
         1,
     );
-    match parse_session_request(text.as_bytes()) {
+    match parse_session_request(
+        text.as_bytes(),
+        &implicit_goals::planning::Limits::default(),
+    ) {
         Err(RequestError::Invalid(errors)) => {
             assert_eq!(errors[0].pointer, "/robot/transitions/1/outcomes");
             assert!(errors[0].message.contains("duplicate"));
@@ -154,7 +168,11 @@ fn human_start_goals_and_states_must_match_the_robot() {
     body["humans"][0]["states"] = json!(["museum", "bridge", "lobby"]);
     body["humans"][0]["goals"] = json!(["museum"]);
     body["humans"][0]["start"] = json!("lobby");
-    assert!(parse_session_request(&serde_json::to_vec(&body).unwrap()).is_ok());
+    assert!(parse_session_request(
+        &serde_json::to_vec(&body).unwrap(),
+        &implicit_goals::planning::Limits::default()
+    )
+    .is_ok());
 }
 
 #[test]
@@ -182,7 +200,11 @@ fn almost_sure_needs_a_goal_reached_with_probability_one() {
     body["robot"]["transitions"] = json!([
         {"from": "lobby", "action": "gamble", "outcomes": {"museum": 0.5, "bridge": 0.5}}
     ]);
-    assert!(parse_session_request(&serde_json::to_vec(&body).unwrap()).is_ok());
+    assert!(parse_session_request(
+        &serde_json::to_vec(&body).unwrap(),
+        &implicit_goals::planning::Limits::default()
+    )
+    .is_ok());
     body["options"] = json!({"achievement": "almost_sure"});
     assert_error(body, "/robot", "probability 1");
 }
@@ -220,7 +242,11 @@ fn a_tabular_human_inherits_a_grid_robot_s_states() {
         {"from": "r0c0", "action": "E", "outcomes": {"r0c1": 1.0}},
         {"from": "r0c1", "action": "S", "outcomes": {"r1c1": 1.0}}
     ]}]});
-    let (_, problem) = parse_session_request(&serde_json::to_vec(&body).unwrap()).unwrap();
+    let (_, problem) = parse_session_request(
+        &serde_json::to_vec(&body).unwrap(),
+        &implicit_goals::planning::Limits::default(),
+    )
+    .unwrap();
     assert_eq!(problem.states[1].id, "r0c1");
     assert_eq!(problem.states[1].display_label(), "row 0, column 1");
 }
@@ -285,7 +311,11 @@ fn transitions_out_of_goals_are_ignored_with_a_warning() {
         .as_array_mut()
         .unwrap()
         .push(json!({"from": "museum", "action": "leave", "outcomes": {"lobby": 1.0}}));
-    let (_, problem) = parse_session_request(&serde_json::to_vec(&body).unwrap()).unwrap();
+    let (_, problem) = parse_session_request(
+        &serde_json::to_vec(&body).unwrap(),
+        &implicit_goals::planning::Limits::default(),
+    )
+    .unwrap();
     assert!(
         problem
             .warnings
@@ -310,4 +340,80 @@ fn models_too_large_are_rejected_before_any_work() {
     let mut body = museum();
     body["robot"]["states"] = json!(states);
     assert_error(body, "/robot/states", "at most 1000000 states");
+}
+
+#[test]
+fn each_configured_limit_points_at_its_field() {
+    use implicit_goals::planning::Limits;
+    let check = |limits: Limits, body: Value, pointer: &str, fragment: &str| {
+        match parse_session_request(&serde_json::to_vec(&body).unwrap(), &limits) {
+            Err(RequestError::Invalid(errors)) => assert!(
+                errors
+                    .iter()
+                    .any(|e| e.pointer == pointer && e.message.contains(fragment)),
+                "expected {pointer} ~ {fragment:?}, got {errors:?}"
+            ),
+            other => panic!("expected a limit error, got {:?}", other.map(|_| ())),
+        }
+        // The same body is valid without the limit.
+        assert!(
+            parse_session_request(&serde_json::to_vec(&body).unwrap(), &Limits::default()).is_ok()
+        );
+    };
+    let defaults = Limits::default();
+    check(
+        Limits {
+            states: 2,
+            ..defaults
+        },
+        museum(),
+        "/robot/states",
+        "at most 2 states, got 3",
+    );
+    check(
+        Limits {
+            transitions: 2,
+            ..defaults
+        },
+        museum(),
+        "/robot/transitions",
+        "at most 2 transitions, got 3",
+    );
+    let mut split = museum();
+    split["robot"]["transitions"][0]["outcomes"] = json!({"bridge": 0.5, "museum": 0.5});
+    check(
+        Limits {
+            outcomes: 1,
+            ..defaults
+        },
+        split,
+        "/robot/transitions/0/outcomes",
+        "at most 1 outcomes, got 2",
+    );
+    let mut two = museum();
+    let human = two["humans"][0].clone();
+    two["humans"].as_array_mut().unwrap().push(human);
+    check(
+        Limits {
+            humans: 1,
+            ..defaults
+        },
+        two.clone(),
+        "/humans",
+        "at most 1 human models, got 2",
+    );
+    let mut longer = two;
+    longer["humans"][1]["transitions"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"from": "lobby", "action": "metro", "outcomes": {"museum": 1.0}}));
+    check(
+        Limits {
+            transitions: 2,
+            ..defaults
+        },
+        longer,
+        "/humans/1/transitions",
+        "at most 2 transitions, got 3",
+    );
 }
