@@ -84,6 +84,10 @@ pub struct ServeConfig {
     /// Human models per request.
     #[arg(long, env = "IMPLICIT_GOALS_MAX_HUMANS", default_value_t = Limits::default().humans)]
     pub max_humans: usize,
+    /// Planners of live sessions kept in memory (others are rebuilt from
+    /// the store on their next answer).
+    #[arg(long, env = "IMPLICIT_GOALS_PLANNER_CACHE", default_value_t = 64)]
+    pub planner_cache: usize,
     /// Seconds a session lives after its creation or its last answer
     /// (0: forever); expired sessions are deleted.
     #[arg(long, env = "IMPLICIT_GOALS_SESSION_TTL", default_value_t = 7 * 24 * 3600)]
@@ -128,7 +132,7 @@ impl ServeConfig {
                 outcomes: self.max_outcomes,
                 humans: self.max_humans,
             },
-            planner_cache: defaults.planner_cache,
+            planner_cache: self.planner_cache,
             api_token: self.api_token.clone().filter(|t| !t.is_empty()),
             cors_origins: self.cors_origins.clone(),
             session_ttl: (self.session_ttl > 0).then(|| Duration::from_secs(self.session_ttl)),

@@ -47,6 +47,14 @@ impl SessionRow {
     }
 }
 
+/// A session row with its answers as a JSON array of `[state, 0|1]`.
+#[derive(FromRow)]
+struct StoredSession {
+    #[sqlx(flatten)]
+    row: SessionRow,
+    answers: String,
+}
+
 /// A stored answer.
 #[derive(Debug, Clone, FromRow)]
 pub struct AnswerRow {
@@ -101,21 +109,30 @@ pub struct NewSession<'a> {
 
 /// An answer to store with the step it leads to.
 #[derive(Debug, Clone)]
-pub struct RecordedAnswer<'a> {
+pub struct RecordedAnswer {
+    /// The session.
+    pub session: String,
     /// Its place among the session's answers.
     pub position: usize,
     /// Candidate id.
-    pub state: &'a str,
+    pub state: String,
     /// The answer.
     pub is_subgoal: bool,
     /// The session's status after it.
     pub status: Status,
     /// The step view after it (JSON).
-    pub step: &'a str,
+    pub step: String,
     /// The analysis, when taking the step changed it (JSON).
-    pub analysis: Option<&'a str>,
+    pub analysis: Option<String>,
     /// The session's new expiry.
     pub expires_at: Option<i64>,
+}
+
+/// An answer waiting for the next group commit.
+#[derive(Debug)]
+struct Pending {
+    answer: RecordedAnswer,
+    committed: tokio::sync::oneshot::Sender<Result<(), sqlx::Error>>,
 }
 
 /// Milliseconds since the Unix epoch, now.
@@ -127,6 +144,12 @@ pub fn now_millis() -> i64 {
 #[derive(Debug, Clone)]
 pub struct Store {
     pool: SqlitePool,
+    /// Held by every write: SQLite takes one writer at a time, and waiting
+    /// here is a queue, where waiting in SQLite's busy handler is sleeping
+    /// and retrying.
+    writes: std::sync::Arc<tokio::sync::Mutex<()>>,
+    /// Answers waiting for the next group commit.
+    pending: std::sync::Arc<std::sync::Mutex<Vec<Pending>>>,
 }
 
 impl Store {
@@ -143,7 +166,11 @@ impl Store {
             .connect_with(options)
             .await?;
         sqlx::migrate!("./migrations").run(&pool).await?;
-        Ok(Store { pool })
+        Ok(Store {
+            pool,
+            writes: Default::default(),
+            pending: Default::default(),
+        })
     }
 
     /// Checks that the database answers.
@@ -158,6 +185,7 @@ impl Store {
     /// are stored already (checked and inserted in one statement); whether
     /// it was stored.
     pub async fn insert(&self, new: &NewSession<'_>, capacity: usize) -> Result<bool, sqlx::Error> {
+        let _writing = self.writes.lock().await;
         sqlx::query(
             "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
                                    expires_at)
@@ -177,21 +205,38 @@ impl Store {
         .map(|r| r.rows_affected() == 1)
     }
 
-    /// A session by id, unless it has expired.
-    pub async fn get(&self, id: &str) -> Result<Option<SessionRow>, sqlx::Error> {
-        sqlx::query_as::<_, SessionRow>(
+    /// A session by id with its answers in the order received (one query),
+    /// unless it has expired.
+    pub async fn get(&self, id: &str) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, sqlx::Error> {
+        let found = sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
-                    results, step, failure, expires_at
+                    results, step, failure, expires_at,
+                    (SELECT json_group_array(
+                        json_array(state, json(CASE WHEN is_subgoal THEN 'true' ELSE 'false' END))
+                        ORDER BY position)
+                     FROM answers WHERE session_id = sessions.id) AS answers
              FROM sessions WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)",
         )
         .bind(id)
         .bind(now_millis())
         .fetch_optional(&self.pool)
-        .await
+        .await?;
+        found
+            .map(|stored| {
+                let answers: Vec<(String, bool)> = serde_json::from_str(&stored.answers)
+                    .map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
+                let answers = answers
+                    .into_iter()
+                    .map(|(state, is_subgoal)| AnswerRow { state, is_subgoal })
+                    .collect();
+                Ok((stored.row, answers))
+            })
+            .transpose()
     }
 
     /// Deletes every expired session and its answers; how many.
     pub async fn evict_expired(&self) -> Result<u64, sqlx::Error> {
+        let _writing = self.writes.lock().await;
         sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
             .bind(now_millis())
             .execute(&self.pool)
@@ -199,18 +244,9 @@ impl Store {
             .map(|r| r.rows_affected())
     }
 
-    /// A session's answers in the order received.
-    pub async fn answers(&self, id: &str) -> Result<Vec<AnswerRow>, sqlx::Error> {
-        sqlx::query_as::<_, AnswerRow>(
-            "SELECT state, is_subgoal FROM answers WHERE session_id = $1 ORDER BY position",
-        )
-        .bind(id)
-        .fetch_all(&self.pool)
-        .await
-    }
-
     /// Puts sessions a crashed or stopped process was computing back in the queue.
     pub async fn requeue_interrupted(&self) -> Result<u64, sqlx::Error> {
+        let _writing = self.writes.lock().await;
         sqlx::query(
             "UPDATE sessions SET status = 'queued', updated_at = $1 WHERE status = 'computing'",
         )
@@ -222,6 +258,7 @@ impl Store {
 
     /// Claims the oldest queued session, atomically.
     pub async fn claim(&self) -> Result<Option<Job>, sqlx::Error> {
+        let _writing = self.writes.lock().await;
         sqlx::query_as::<_, Job>(
             "UPDATE sessions SET status = 'computing', attempts = attempts + 1, updated_at = $1
              WHERE seq = (SELECT seq FROM sessions WHERE status = 'queued' ORDER BY seq LIMIT 1)
@@ -234,6 +271,7 @@ impl Store {
 
     /// Puts one session back in the queue (its computation was interrupted).
     pub async fn requeue(&self, id: &str) -> Result<(), sqlx::Error> {
+        let _writing = self.writes.lock().await;
         sqlx::query(
             "UPDATE sessions SET status = 'queued', updated_at = $2 WHERE id = $1 AND status = 'computing'",
         )
@@ -246,6 +284,7 @@ impl Store {
 
     /// Stores a finished computation.
     pub async fn complete(&self, id: &str, computed: &Computed) -> Result<(), sqlx::Error> {
+        let _writing = self.writes.lock().await;
         sqlx::query(
             "UPDATE sessions SET status = $2, progress = $3, analysis = $4, results = $5,
                     step = $6, warnings = $7, updated_at = $8
@@ -271,6 +310,7 @@ impl Store {
         reason: &str,
         progress: Option<&str>,
     ) -> Result<(), sqlx::Error> {
+        let _writing = self.writes.lock().await;
         sqlx::query(
             "UPDATE sessions SET status = 'failed', failure = $2, progress = COALESCE($3, progress),
                     updated_at = $4
@@ -286,44 +326,96 @@ impl Store {
     }
 
     /// Appends an answer and stores the step it leads to (and the analysis,
-    /// when computing the step changed it, and the new expiry), in one
-    /// transaction: once this returns, the answer is durable.
-    pub async fn record_answer(
-        &self,
-        id: &str,
-        answer: &RecordedAnswer<'_>,
-    ) -> Result<(), sqlx::Error> {
+    /// when computing the step changed it, and the new expiry): once this
+    /// returns `Ok`, the answer is durable.
+    ///
+    /// Group commit: answers arriving while another commit runs wait in a
+    /// queue, and the next writer commits all of them in one transaction
+    /// (one fsync), so throughput is not bounded by one fsync per answer.
+    /// If that transaction fails, each answer is retried alone, so one bad
+    /// answer fails only itself.
+    pub async fn record_answer(&self, answer: RecordedAnswer) -> Result<(), sqlx::Error> {
+        let (committed, done) = tokio::sync::oneshot::channel();
+        self.pending
+            .lock()
+            .expect("the answer queue lock is never poisoned")
+            .push(Pending { answer, committed });
+        {
+            let _writing = self.writes.lock().await;
+            let batch = std::mem::take(
+                &mut *self
+                    .pending
+                    .lock()
+                    .expect("the answer queue lock is never poisoned"),
+            );
+            if !batch.is_empty() {
+                self.commit_answers(batch).await;
+            }
+        }
+        // Committed by this call or by the writer that took it from the queue.
+        done.await
+            .map_err(|_| sqlx::Error::Protocol("an answer's commit was abandoned".into()))?
+    }
+
+    async fn commit_answers(&self, batch: Vec<Pending>) {
+        let answers: Vec<&RecordedAnswer> = batch.iter().map(|p| &p.answer).collect();
+        match self.insert_answers(&answers).await {
+            Ok(()) => {
+                for pending in batch {
+                    let _ = pending.committed.send(Ok(()));
+                }
+            }
+            Err(_) if batch.len() > 1 => {
+                for pending in batch {
+                    let result = self.insert_answers(&[&pending.answer]).await;
+                    let _ = pending.committed.send(result);
+                }
+            }
+            Err(e) => {
+                for pending in batch {
+                    let _ = pending
+                        .committed
+                        .send(Err(sqlx::Error::Protocol(e.to_string())));
+                }
+            }
+        }
+    }
+
+    async fn insert_answers(&self, answers: &[&RecordedAnswer]) -> Result<(), sqlx::Error> {
         let now = now_rfc3339();
         let mut tx = self.pool.begin().await?;
-        sqlx::query(
-            "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at)
-             VALUES ($1, $2, $3, $4, $5)",
-        )
-        .bind(id)
-        .bind(answer.position as i64)
-        .bind(answer.state)
-        .bind(answer.is_subgoal)
-        .bind(&now)
-        .execute(&mut *tx)
-        .await?;
-        sqlx::query(
-            "UPDATE sessions SET status = $2, step = $3, updated_at = $4,
-                    analysis = COALESCE($5, analysis), expires_at = $6
-             WHERE id = $1",
-        )
-        .bind(id)
-        .bind(answer.status.as_str())
-        .bind(answer.step)
-        .bind(&now)
-        .bind(answer.analysis)
-        .bind(answer.expires_at)
-        .execute(&mut *tx)
-        .await?;
+        for answer in answers {
+            sqlx::query(
+                "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at)
+                 VALUES ($1, $2, $3, $4, $5)",
+            )
+            .bind(&answer.session)
+            .bind(answer.position as i64)
+            .bind(&answer.state)
+            .bind(answer.is_subgoal)
+            .bind(&now)
+            .execute(&mut *tx)
+            .await?;
+            sqlx::query(
+                "UPDATE sessions SET status = $2, step = $3, updated_at = $4,
+                        analysis = COALESCE($5, analysis), expires_at = $6
+                 WHERE id = $1",
+            )
+            .bind(&answer.session)
+            .bind(answer.status.as_str())
+            .bind(&answer.step)
+            .bind(&now)
+            .bind(&answer.analysis)
+            .bind(answer.expires_at)
+            .execute(&mut *tx)
+            .await?;
+        }
         tx.commit().await
     }
 
     /// Deletes a session and its answers; whether it existed.
     pub async fn delete(&self, id: &str) -> Result<bool, sqlx::Error> {
+        let _writing = self.writes.lock().await;
         sqlx::query("DELETE FROM sessions WHERE id = $1")
             .bind(id)
             .execute(&self.pool)

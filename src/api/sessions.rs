@@ -45,13 +45,11 @@ fn check_id(id: &str) -> Result<(), ApiError> {
 
 async fn load(state: &AppState, id: &str) -> Result<(SessionRow, Vec<AnswerRow>), ApiError> {
     check_id(id)?;
-    let row = state
+    state
         .store
         .get(id)
         .await?
-        .ok_or_else(|| ApiError::not_found(format!("no session {id:?}")))?;
-    let answers = state.store.answers(id).await?;
-    Ok((row, answers))
+        .ok_or_else(|| ApiError::not_found(format!("no session {id:?}")))
 }
 
 fn parse_stored<T: serde::de::DeserializeOwned>(json: Option<&str>) -> Result<Option<T>, ApiError> {
@@ -303,22 +301,33 @@ pub async fn answer(
     .await
     .map_err(ApiError::internal)??;
     let step_json = serde_json::to_string(&step).expect("the step serializes");
+    let expires_at = state.settings.expiry_from_now();
     state
         .store
-        .record_answer(
-            &id,
-            &RecordedAnswer {
-                position: answers.len(),
-                state: &input.state,
-                is_subgoal: input.is_subgoal,
-                status,
-                step: &step_json,
-                analysis: analysis.as_deref(),
-                expires_at: state.settings.expiry_from_now(),
-            },
-        )
+        .record_answer(RecordedAnswer {
+            session: id.clone(),
+            position: answers.len(),
+            state: input.state.clone(),
+            is_subgoal: input.is_subgoal,
+            status,
+            step: step_json.clone(),
+            analysis: analysis.clone(),
+            expires_at,
+        })
         .await?;
-    let (row, answers) = load(&state, &id).await?;
+    // The session lock is held, so the stored session is this one.
+    let mut row = row;
+    let mut answers = answers;
+    row.status = status.as_str().to_owned();
+    row.step = Some(step_json);
+    row.expires_at = expires_at;
+    if analysis.is_some() {
+        row.analysis = analysis;
+    }
+    answers.push(AnswerRow {
+        state: input.state,
+        is_subgoal: input.is_subgoal,
+    });
     Ok(Json(body_of(&state, &row, &answers)?))
 }
 

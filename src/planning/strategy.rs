@@ -389,17 +389,34 @@ impl QuerySolver {
         if let Some(choice) = self.choices.get(&(known, denied)) {
             return Ok(choice.query);
         }
+        if self.choices.len() >= self.limit {
+            return Err(StrategyTooLarge { limit: self.limit }.into());
+        }
         let best = self.cost(model, known, denied)?;
-        let options = self.options(model, &Frame::of(model, known, denied));
+        let frame = Frame::of(model, known, denied);
+        let options = self.options(model, &frame);
         let query = if options.count_ones() == 1 {
             options.trailing_zeros()
         } else {
+            // Candidates in no compatible maximal set never enter a final
+            // set, so two of them with the same cost and prior have the
+            // same `W`, and the first in state order wins their tie: only
+            // the first of each such class needs its `W`.
+            let excluded = frame.unknown & !frame.inside_any;
+            let same_class = |a: u32, b: u32| {
+                let (a, b) = (a as usize, b as usize);
+                model.cost[a] == model.cost[b] && model.prior[a] == model.prior[b]
+            };
             let mut near_best: Vec<u32> = Vec::new();
             let mut rest = options;
             while rest != 0 {
                 let q = rest.trailing_zeros();
                 rest &= rest - 1;
-                if self.ask_cost(model, known, denied, q)? <= best + TIE {
+                let shadowed = excluded >> q & 1 == 1
+                    && near_best
+                        .iter()
+                        .any(|&p| excluded >> p & 1 == 1 && same_class(p, q));
+                if !shadowed && self.ask_cost(model, known, denied, q)? <= best + TIE {
                     near_best.push(q);
                 }
             }

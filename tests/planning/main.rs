@@ -689,3 +689,39 @@ fn the_candidate_limit_for_exact_search_is_declared() {
     );
     assert!(limited.analysis().expected_cost_strategy >= exact.analysis().expected_cost_strategy);
 }
+
+/// Forty interchangeable unachievable candidates: the tie-break between
+/// them needs no search over their orders (which would be 2^40 states).
+#[test]
+fn ties_between_interchangeable_unachievable_candidates_stay_small() {
+    use implicit_goals::planning::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
+    let model = QueryModel {
+        num_candidates: 40,
+        cost: vec![1.0; 40],
+        prior: vec![0.5; 40],
+        maximal: vec![0],
+    };
+    let mut solver = QuerySolver::new(implicit_goals::planning::StrategyKind::Optimal, 10_000);
+    let mut value_of = |_: u64| -> Result<f64, StrategyTooLarge> { Ok(0.5) };
+    let decision = solver.decide(&model, 0, 0, &mut value_of).unwrap();
+    // Each question ends the session with probability 1/2 ("yes" makes it infeasible).
+    let expected = (0..40).map(|k| 0.5f64.powi(k)).sum::<f64>();
+    match decision {
+        Decision::Ask {
+            candidate,
+            expected_cost,
+        } => {
+            assert_eq!(candidate, 0);
+            assert!(
+                (expected_cost - expected).abs() < 1e-9,
+                "{expected_cost} vs {expected}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    let decision = solver.decide(&model, 0, 0b1011, &mut value_of).unwrap();
+    assert!(
+        matches!(decision, Decision::Ask { candidate: 2, .. }),
+        "{decision:?}"
+    );
+}

@@ -1,0 +1,151 @@
+//! Hot paths of the planning core, one bench each: bottlenecks per model,
+//! achievability, the maximal-set search, the query strategy, and a whole
+//! analysis (request to first query). `cargo bench --bench planning`.
+
+use divan::Bencher;
+use implicit_goals::bench::domains::{instance, Domain};
+use implicit_goals::planning::achievability::{maximal_sets, Oracle};
+use implicit_goals::planning::bottlenecks::{bottlenecks, candidates};
+use implicit_goals::planning::strategy::{QueryModel, QuerySolver};
+use implicit_goals::planning::{
+    Achievement, Budget, Limits, Planner, Problem, SessionRequest, StrategyKind,
+};
+use rand::{Rng, SeedableRng};
+
+fn main() {
+    divan::main();
+}
+
+fn problem(domain: Domain, size: usize, humans: usize) -> Problem {
+    let drawn = instance(domain, size, humans, 0.1, 1);
+    let request = SessionRequest {
+        robot: drawn.robot,
+        humans: drawn.humans,
+        options: None,
+    };
+    Problem::from_request(&request, &Limits::default()).expect("a valid instance")
+}
+
+/// Dominators of one human model's goal, by grid side.
+#[divan::bench(args = [8, 16, 32, 64])]
+fn bottlenecks_of_one_model(bencher: Bencher, size: usize) {
+    let problem = problem(Domain::Maze, size, 1);
+    bencher.bench(|| bottlenecks(divan::black_box(&problem.humans[0])));
+}
+
+/// Candidates of 20 human models (one pass per distinct model).
+#[divan::bench(args = [8, 16, 32])]
+fn candidates_of_20_models(bencher: Bencher, size: usize) {
+    let problem = problem(Domain::Maze, size, 20);
+    bencher.bench(|| candidates(divan::black_box(&problem.humans), |_| {}));
+}
+
+/// The candidates of an instance and an oracle over them.
+fn oracle_for(problem: &Problem, mode: Achievement) -> (Oracle, u64) {
+    let states: Vec<u32> = candidates(&problem.humans, |_| {})
+        .expect("goals are reachable")
+        .iter()
+        .map(|c| c.state)
+        .take(64)
+        .collect();
+    let all = if states.len() == 64 {
+        u64::MAX
+    } else {
+        (1u64 << states.len()) - 1
+    };
+    (
+        Oracle::new(&problem.robot, &states, mode, 0.95, 20_000_000),
+        all,
+    )
+}
+
+/// One achievability test of every candidate at once, from a fresh oracle.
+#[divan::bench(args = [Achievement::Possible, Achievement::AlmostSure])]
+fn achievability_of_all_candidates(bencher: Bencher, mode: Achievement) {
+    let problem = problem(Domain::FourRooms, 8, 10);
+    bencher
+        .with_inputs(|| oracle_for(&problem, mode))
+        .bench_local_values(|(mut oracle, all)| oracle.achievable(all).expect("within budget"));
+}
+
+/// The maximal achievable sets, from a fresh oracle.
+#[divan::bench(args = [Domain::Maze, Domain::FourRooms, Domain::Rocks])]
+fn maximal_sets_of_8x8_with_10_models(bencher: Bencher, domain: Domain) {
+    let problem = problem(domain, 8, 10);
+    bencher
+        .with_inputs(|| oracle_for(&problem, Achievement::Possible))
+        .bench_local_values(|(mut oracle, all)| {
+            maximal_sets::<implicit_goals::planning::achievability::AchievabilityError>(
+                &mut oracle,
+                all,
+                &mut || Ok(()),
+            )
+            .expect("within budget")
+        });
+}
+
+/// Maximal sets of `n` candidates: the maximal independent sets of a random
+/// conflict graph with edge probability 0.3 (many overlapping sets).
+fn conflict_family(n: usize) -> QueryModel {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut conflict = vec![0u64; n];
+    for i in 0..n {
+        for j in i + 1..n {
+            if rng.gen_bool(0.3) {
+                conflict[i] |= 1 << j;
+                conflict[j] |= 1 << i;
+            }
+        }
+    }
+    fn extend(chosen: u64, open: u64, excluded: u64, conflict: &[u64], out: &mut Vec<u64>) {
+        if open == 0 && excluded == 0 {
+            out.push(chosen);
+            return;
+        }
+        let (mut open, mut excluded) = (open, excluded);
+        while open != 0 {
+            let v = open.trailing_zeros() as usize;
+            let compatible = !conflict[v] & !(1u64 << v);
+            extend(
+                chosen | 1 << v,
+                open & compatible,
+                excluded & compatible,
+                conflict,
+                out,
+            );
+            open &= !(1 << v);
+            excluded |= 1 << v;
+        }
+    }
+    let mut maximal = Vec::new();
+    extend(0, (1u64 << n) - 1, 0, &conflict, &mut maximal);
+    QueryModel {
+        num_candidates: n,
+        cost: vec![1.0; n],
+        prior: vec![0.5; n],
+        maximal,
+    }
+}
+
+/// `Q({}, {})` of the exact optimal strategy, from a fresh solver.
+#[divan::bench(args = [10, 14, 17], sample_count = 10)]
+fn optimal_strategy(bencher: Bencher, n: usize) {
+    let model = conflict_family(n);
+    bencher.bench(|| {
+        QuerySolver::new(StrategyKind::Optimal, usize::MAX)
+            .expected_cost(&model, 0, 0)
+            .expect("unbounded")
+    });
+}
+
+/// The whole analysis of SPEC 3 up to the first query.
+#[divan::bench(args = [Domain::Maze, Domain::FourRooms, Domain::Puddle, Domain::Rocks], sample_count = 10)]
+fn analysis_of_8x8_with_20_models(bencher: Bencher, domain: Domain) {
+    let problem = problem(domain, 8, 20);
+    bencher.bench(|| {
+        let mut planner =
+            Planner::analyze(problem.clone(), Budget::default(), &mut |_, _, _| Ok(()))
+                .expect("within budget");
+        planner.step(&[]).expect("a first step")
+    });
+}
