@@ -17,7 +17,9 @@ fn main() {
 }
 
 fn problem(domain: Domain, size: usize, humans: usize) -> Problem {
-    let drawn = instance(domain, size, humans, 0.1, 1);
+    // Seed 2: seed 1's four-rooms 8x8 draw with 20 models is one whose
+    // product exceeds the default budget.
+    let drawn = instance(domain, size, humans, 0.1, 2);
     let request = SessionRequest {
         robot: drawn.robot,
         humans: drawn.humans,
@@ -59,17 +61,26 @@ fn oracle_for(problem: &Problem, mode: Achievement) -> (Oracle, u64) {
     )
 }
 
-/// One achievability test of every candidate at once, from a fresh oracle.
-#[divan::bench(args = [Achievement::Possible, Achievement::AlmostSure])]
-fn achievability_of_all_candidates(bencher: Bencher, mode: Achievement) {
+/// One achievability test of the largest achievable set (the first
+/// maximal set), from a fresh oracle: the test every other one is cheaper
+/// than.
+#[divan::bench(args = [Achievement::Possible, Achievement::AlmostSure], sample_count = 10)]
+fn achievability_of_a_maximal_set(bencher: Bencher, mode: Achievement) {
     let problem = problem(Domain::FourRooms, 8, 10);
+    let (mut oracle, all) = oracle_for(&problem, mode);
+    let maximal = maximal_sets::<implicit_goals::planning::achievability::AchievabilityError>(
+        &mut oracle,
+        all,
+        &mut || Ok(()),
+    )
+    .expect("within budget")[0];
     bencher
-        .with_inputs(|| oracle_for(&problem, mode))
-        .bench_local_values(|(mut oracle, all)| oracle.achievable(all).expect("within budget"));
+        .with_inputs(|| oracle_for(&problem, mode).0)
+        .bench_local_values(|mut oracle| oracle.achievable(maximal).expect("within budget"));
 }
 
 /// The maximal achievable sets, from a fresh oracle.
-#[divan::bench(args = [Domain::Maze, Domain::FourRooms, Domain::Rocks])]
+#[divan::bench(args = [Domain::Maze, Domain::FourRooms, Domain::Rocks], sample_count = 10)]
 fn maximal_sets_of_8x8_with_10_models(bencher: Bencher, domain: Domain) {
     let problem = problem(domain, 8, 10);
     bencher
@@ -139,7 +150,7 @@ fn optimal_strategy(bencher: Bencher, n: usize) {
 }
 
 /// The whole analysis of SPEC 3 up to the first query.
-#[divan::bench(args = [Domain::Maze, Domain::FourRooms, Domain::Puddle, Domain::Rocks], sample_count = 10)]
+#[divan::bench(args = [Domain::Maze, Domain::FourRooms, Domain::Puddle, Domain::Rocks], sample_count = 5)]
 fn analysis_of_8x8_with_20_models(bencher: Bencher, domain: Domain) {
     let problem = problem(domain, 8, 20);
     bencher.bench(|| {
