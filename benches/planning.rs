@@ -3,14 +3,13 @@
 //! analysis (request to first query). `cargo bench --bench planning`.
 
 use divan::Bencher;
-use implicit_goals::bench::domains::{instance, Domain};
+use implicit_goals::bench::domains::{conflict_family, instance, Domain};
 use implicit_goals::planning::achievability::{maximal_sets, Oracle};
 use implicit_goals::planning::bottlenecks::{bottlenecks, candidates};
-use implicit_goals::planning::strategy::{QueryModel, QuerySolver};
+use implicit_goals::planning::strategy::QuerySolver;
 use implicit_goals::planning::{
     Achievement, Budget, Limits, Planner, Problem, SessionRequest, StrategyKind,
 };
-use rand::{Rng, SeedableRng};
 
 fn main() {
     divan::main();
@@ -66,7 +65,7 @@ fn oracle_for(problem: &Problem, mode: Achievement) -> (Oracle, u64) {
 /// than.
 #[divan::bench(args = [Achievement::Possible, Achievement::AlmostSure], sample_count = 10)]
 fn achievability_of_a_maximal_set(bencher: Bencher, mode: Achievement) {
-    let problem = problem(Domain::FourRooms, 8, 10);
+    let problem = problem(Domain::Maze, 8, 10);
     let (mut oracle, all) = oracle_for(&problem, mode);
     let maximal = maximal_sets::<implicit_goals::planning::achievability::AchievabilityError>(
         &mut oracle,
@@ -95,53 +94,10 @@ fn maximal_sets_of_8x8_with_10_models(bencher: Bencher, domain: Domain) {
         });
 }
 
-/// Maximal sets of `n` candidates: the maximal independent sets of a random
-/// conflict graph with edge probability 0.3 (many overlapping sets).
-fn conflict_family(n: usize) -> QueryModel {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let mut conflict = vec![0u64; n];
-    for i in 0..n {
-        for j in i + 1..n {
-            if rng.gen_bool(0.3) {
-                conflict[i] |= 1 << j;
-                conflict[j] |= 1 << i;
-            }
-        }
-    }
-    fn extend(chosen: u64, open: u64, excluded: u64, conflict: &[u64], out: &mut Vec<u64>) {
-        if open == 0 && excluded == 0 {
-            out.push(chosen);
-            return;
-        }
-        let (mut open, mut excluded) = (open, excluded);
-        while open != 0 {
-            let v = open.trailing_zeros() as usize;
-            let compatible = !conflict[v] & !(1u64 << v);
-            extend(
-                chosen | 1 << v,
-                open & compatible,
-                excluded & compatible,
-                conflict,
-                out,
-            );
-            open &= !(1 << v);
-            excluded |= 1 << v;
-        }
-    }
-    let mut maximal = Vec::new();
-    extend(0, (1u64 << n) - 1, 0, &conflict, &mut maximal);
-    QueryModel {
-        num_candidates: n,
-        cost: vec![1.0; n],
-        prior: vec![0.5; n],
-        maximal,
-    }
-}
-
 /// `Q({}, {})` of the exact optimal strategy, from a fresh solver.
 #[divan::bench(args = [10, 14, 17], sample_count = 10)]
 fn optimal_strategy(bencher: Bencher, n: usize) {
-    let model = conflict_family(n);
+    let model = conflict_family(n, 0.3, 7);
     bencher.bench(|| {
         QuerySolver::new(StrategyKind::Optimal, usize::MAX)
             .expected_cost(&model, 0, 0)

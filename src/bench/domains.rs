@@ -7,6 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::planning::input::{GridInput, ModelInput};
+use crate::planning::strategy::QueryModel;
 
 /// Robot slip on ordinary cells.
 pub const ROBOT_SLIP: f64 = 0.1;
@@ -196,6 +197,52 @@ fn grid_model(grid: Vec<Vec<char>>, robot: bool) -> ModelInput {
             puddle_slip: Some(if robot { PUDDLE_SLIP } else { 0.0 }),
         }),
         ..ModelInput::default()
+    }
+}
+
+/// A query model for measuring the strategy alone: the maximal sets are
+/// the maximal independent sets of a random conflict graph over `n`
+/// candidates (edge probability `density`), costs and priors uniform.
+pub fn conflict_family(n: usize, density: f64, seed: u64) -> QueryModel {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut conflict = vec![0u64; n];
+    for i in 0..n {
+        for j in i + 1..n {
+            if rng.gen_bool(density) {
+                conflict[i] |= 1 << j;
+                conflict[j] |= 1 << i;
+            }
+        }
+    }
+    // Bron-Kerbosch on the complement graph.
+    fn extend(chosen: u64, open: u64, excluded: u64, conflict: &[u64], out: &mut Vec<u64>) {
+        if open == 0 && excluded == 0 {
+            out.push(chosen);
+            return;
+        }
+        let (mut open, mut excluded) = (open, excluded);
+        while open != 0 {
+            let v = open.trailing_zeros() as usize;
+            let compatible = !conflict[v] & !(1u64 << v);
+            extend(
+                chosen | 1 << v,
+                open & compatible,
+                excluded & compatible,
+                conflict,
+                out,
+            );
+            open &= !(1 << v);
+            excluded |= 1 << v;
+        }
+    }
+    let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+    let mut maximal = Vec::new();
+    extend(0, all, 0, &conflict, &mut maximal);
+    QueryModel {
+        num_candidates: n,
+        cost: vec![1.0; n],
+        prior: vec![0.5; n],
+        maximal,
     }
 }
 
