@@ -340,21 +340,27 @@ impl Store {
             .lock()
             .expect("the answer queue lock is never poisoned")
             .push(Pending { answer, committed });
-        {
-            let _writing = self.writes.lock().await;
-            let batch = std::mem::take(
-                &mut *self
-                    .pending
-                    .lock()
-                    .expect("the answer queue lock is never poisoned"),
-            );
-            if !batch.is_empty() {
-                self.commit_answers(batch).await;
+        let mut done = done;
+        let abandoned = |_| sqlx::Error::Protocol("an answer's commit was abandoned".into());
+        // Either another writer commits this answer first (and this call
+        // returns without queueing for the lock), or this call takes the
+        // lock and commits everything queued, this answer included.
+        tokio::select! {
+            biased;
+            result = &mut done => return result.map_err(abandoned)?,
+            _writing = self.writes.lock() => {
+                let batch = std::mem::take(
+                    &mut *self
+                        .pending
+                        .lock()
+                        .expect("the answer queue lock is never poisoned"),
+                );
+                if !batch.is_empty() {
+                    self.commit_answers(batch).await;
+                }
             }
         }
-        // Committed by this call or by the writer that took it from the queue.
-        done.await
-            .map_err(|_| sqlx::Error::Protocol("an answer's commit was abandoned".into()))?
+        done.await.map_err(abandoned)?
     }
 
     async fn commit_answers(&self, batch: Vec<Pending>) {
