@@ -504,21 +504,25 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
     );
 }
 
-/// A deadline in the past stops the first product computation with a
-/// time-budget error instead of running on.
-#[test]
-fn a_passed_deadline_stops_product_computations() {
-    use implicit_goals::planning::PlanError;
+/// The problem of `examples/grid`.
+fn grid_example() -> implicit_goals::planning::Problem {
     let robot: serde_json::Value =
         serde_json::from_str(include_str!("../../examples/grid/robot.json")).unwrap();
     let humans: serde_json::Value =
         serde_json::from_str(include_str!("../../examples/grid/humans.json")).unwrap();
     let body = serde_json::to_vec(&serde_json::json!({"robot": robot, "humans": humans})).unwrap();
-    let (_, problem) = implicit_goals::request::parse_session_request(
-        &body,
-        &implicit_goals::planning::Limits::default(),
-    )
-    .unwrap();
+    let limits = implicit_goals::planning::Limits::default();
+    implicit_goals::request::parse_session_request(&body, &limits)
+        .unwrap()
+        .1
+}
+
+/// A deadline in the past stops the first product computation with a
+/// time-budget error instead of running on.
+#[test]
+fn a_passed_deadline_stops_product_computations() {
+    use implicit_goals::planning::PlanError;
+    let problem = grid_example();
     let past = std::time::Instant::now();
     std::thread::sleep(std::time::Duration::from_millis(2));
     let budget = Budget {
@@ -652,16 +656,7 @@ proptest! {
 /// says so; within it the exact search does.
 #[test]
 fn the_candidate_limit_for_exact_search_is_declared() {
-    let robot: serde_json::Value =
-        serde_json::from_str(include_str!("../../examples/grid/robot.json")).unwrap();
-    let humans: serde_json::Value =
-        serde_json::from_str(include_str!("../../examples/grid/humans.json")).unwrap();
-    let body = serde_json::to_vec(&serde_json::json!({"robot": robot, "humans": humans})).unwrap();
-    let (_, problem) = implicit_goals::request::parse_session_request(
-        &body,
-        &implicit_goals::planning::Limits::default(),
-    )
-    .unwrap();
+    let problem = grid_example();
     let analyze = |exact_candidates: usize| {
         let budget = Budget {
             exact_candidates,
