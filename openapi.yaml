@@ -472,12 +472,18 @@ components:
     MaximalSet:
       type: object
       additionalProperties: false
-      required: [states, value]
+      required: [states, value, value_exact]
       properties:
         states:
           type: array
           items: {type: string}
         value: {type: number}
+        value_exact:
+          type: boolean
+          description: >-
+            False where the set's product model exceeds the product budget and
+            the value is that of an ordered policy (exact for that policy, a
+            lower bound of the optimal value).
     ExpectedCost:
       type: object
       additionalProperties: false
@@ -505,44 +511,66 @@ components:
         expected_remaining_cost: {type: number}
         asked_so_far: {type: integer, minimum: 0}
     Rule:
-      type: object
-      additionalProperties: false
-      required: [state, visited, action]
-      properties:
-        state: {type: string}
-        visited:
-          type: array
-          items: {type: string}
-        action: {type: string}
+      description: >-
+        In `state`, with `visited` (the subgoals visited so far, exact
+        policies) or `progress` (how many members of `order` were entered in
+        order, ordered policies), take `action`.
+      oneOf:
+        - type: object
+          additionalProperties: false
+          required: [state, visited, action]
+          properties:
+            state: {type: string}
+            visited:
+              type: array
+              items: {type: string}
+            action: {type: string}
+        - type: object
+          additionalProperties: false
+          required: [state, progress, action]
+          properties:
+            state: {type: string}
+            progress: {type: integer, minimum: 0}
+            action: {type: string}
     Policy:
       type: object
       additionalProperties: false
-      required: [rules]
+      required: [order, rules]
       properties:
+        order:
+          description: >-
+            The visiting order of an ordered policy (the subgoals in the order
+            it heads for them); null for the exact policy.
+          oneOf:
+            - type: array
+              items: {type: string}
+            - {type: 'null'}
         rules:
           type: array
           items: {$ref: '#/components/schemas/Rule'}
     Plan:
       type: object
       additionalProperties: false
-      required: [subgoals, value, policy]
+      required: [subgoals, value, value_exact, policy]
       properties:
         subgoals:
           type: array
           items: {type: string}
         value: {type: number}
+        value_exact: {type: boolean}
         policy: {$ref: '#/components/schemas/Policy'}
     Outcome:
       oneOf:
         - type: object
           additionalProperties: false
-          required: [kind, subgoals, value, policy]
+          required: [kind, subgoals, value, value_exact, policy]
           properties:
             kind: {type: string, const: achievable}
             subgoals:
               type: array
               items: {type: string}
             value: {type: number}
+            value_exact: {type: boolean}
             policy: {$ref: '#/components/schemas/Policy'}
         - type: object
           additionalProperties: false

@@ -9,6 +9,7 @@ use tokio::net::TcpListener;
 use tracing::info;
 
 use crate::app::{AppState, Settings};
+use crate::planning::analysis::DEFAULT_COMPUTATION_MEMORY;
 use crate::planning::{Budget, Limits};
 use crate::store::Store;
 
@@ -50,20 +51,23 @@ pub struct ServeConfig {
         default_value_t = 300
     )]
     pub computation_timeout: u64,
-    /// Product states allowed per achievability test.
+    /// Memory one session's computation may take, in bytes: it sets the
+    /// default product and knowledge-state budgets.
     #[arg(
         long,
-        env = "IMPLICIT_GOALS_MAX_PRODUCT_STATES",
-        default_value_t = 20_000_000
+        env = "IMPLICIT_GOALS_MAX_COMPUTATION_MEMORY",
+        default_value_t = DEFAULT_COMPUTATION_MEMORY
     )]
-    pub max_product_states: usize,
-    /// Knowledge states allowed per query strategy.
-    #[arg(
-        long,
-        env = "IMPLICIT_GOALS_MAX_KNOWLEDGE_STATES",
-        default_value_t = 20_000_000
-    )]
-    pub max_knowledge_states: usize,
+    pub max_computation_memory: usize,
+    /// Product states per achievability test and exact value (past them,
+    /// ordered policies); default from `--max-computation-memory`.
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_PRODUCT_STATES")]
+    pub max_product_states: Option<usize>,
+    /// Knowledge states per query strategy (past them, the reduced search,
+    /// then a declared approximation); default from
+    /// `--max-computation-memory`.
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_KNOWLEDGE_STATES")]
+    pub max_knowledge_states: Option<usize>,
     /// Open candidates allowed for the exact optimal strategy; with more,
     /// a declared approximation answers.
     #[arg(
@@ -120,11 +124,14 @@ impl ServeConfig {
             request_timeout: Duration::from_secs(self.request_timeout),
             computation_timeout: Duration::from_secs(self.computation_timeout),
             workers: self.workers.unwrap_or(defaults.workers).max(1),
-            budget: Budget {
-                product_states: self.max_product_states,
-                knowledge_states: self.max_knowledge_states,
-                deadline: None,
-                exact_candidates: self.max_exact_candidates,
+            budget: {
+                let memory = Budget::within_memory(self.max_computation_memory);
+                Budget {
+                    product_states: self.max_product_states.unwrap_or(memory.product_states),
+                    knowledge_states: self.max_knowledge_states.unwrap_or(memory.knowledge_states),
+                    deadline: None,
+                    exact_candidates: self.max_exact_candidates,
+                }
             },
             limits: Limits {
                 states: self.max_states,

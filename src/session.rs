@@ -76,6 +76,14 @@ pub struct MaximalSetView {
     pub states: Vec<String>,
     /// Its value.
     pub value: f64,
+    /// Whether `value` is the optimal value (`false`: an ordered policy's).
+    #[serde(default = "exact")]
+    pub value_exact: bool,
+}
+
+/// Rows stored before ordered policies existed hold exact values.
+fn exact() -> bool {
+    true
 }
 
 /// `expected_cost`.
@@ -126,19 +134,35 @@ pub struct NextQuery {
 
 /// One policy rule.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct RuleView {
-    /// State id.
-    pub state: String,
-    /// Subgoals visited so far, in state order.
-    pub visited: Vec<String>,
-    /// Action name.
-    pub action: String,
+#[serde(untagged)]
+pub enum RuleView {
+    /// A rule of the exact policy, by visited set.
+    Visited {
+        /// State id.
+        state: String,
+        /// Subgoals visited so far, in state order.
+        visited: Vec<String>,
+        /// Action name.
+        action: String,
+    },
+    /// A rule of an ordered policy, by progress along its order.
+    Progress {
+        /// State id.
+        state: String,
+        /// Members of the order entered in order so far.
+        progress: u64,
+        /// Action name.
+        action: String,
+    },
 }
 
 /// A policy.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct PolicyView {
-    /// Every non-absorbing product state the policy reaches.
+    /// The visiting order of an ordered policy; `null` for the exact one.
+    #[serde(default)]
+    pub order: Option<Vec<String>>,
+    /// Every non-absorbing product (or chain) state the policy reaches.
     pub rules: Vec<RuleView>,
 }
 
@@ -149,6 +173,9 @@ pub struct PlanView {
     pub subgoals: Vec<String>,
     /// Its value.
     pub value: f64,
+    /// Whether `value` is the optimal value (`false`: an ordered policy's).
+    #[serde(default = "exact")]
+    pub value_exact: bool,
     /// The policy.
     pub policy: PolicyView,
 }
@@ -163,6 +190,10 @@ pub enum OutcomeView {
         subgoals: Vec<String>,
         /// Its value.
         value: f64,
+        /// Whether `value` is the optimal value (`false`: an ordered
+        /// policy's).
+        #[serde(default = "exact")]
+        value_exact: bool,
         /// Its policy.
         policy: PolicyView,
     },
@@ -262,6 +293,7 @@ pub fn results_view(planner: &Planner) -> ResultsView {
             .map(|m| MaximalSetView {
                 states: ids_of(m.mask),
                 value: m.value,
+                value_exact: m.value_exact,
             })
             .collect(),
         expected_cost: ExpectedCost {
@@ -308,24 +340,40 @@ fn ids(problem: &Problem, states: &[u32]) -> Vec<String> {
 fn plan_view(planner: &Planner, plan: &PolicyFor) -> PlanView {
     let problem = planner.problem();
     let candidates = &planner.analysis().candidates;
+    let id = |s: u32| problem.states[s as usize].id.clone();
     let rules = plan
         .rules
         .iter()
-        .map(|rule| RuleView {
-            state: problem.states[rule.state as usize].id.clone(),
-            visited: candidates
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| rule.visited & (1u64 << i) != 0)
-                .map(|(_, &s)| problem.states[s as usize].id.clone())
-                .collect(),
-            action: problem.robot.action_label(rule.action as usize).to_owned(),
+        .map(|rule| {
+            let state = id(rule.state);
+            let action = problem.robot.action_label(rule.action as usize).to_owned();
+            match plan.order {
+                Some(_) => RuleView::Progress {
+                    state,
+                    progress: rule.visited,
+                    action,
+                },
+                None => RuleView::Visited {
+                    state,
+                    visited: candidates
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| rule.visited & (1u64 << i) != 0)
+                        .map(|(_, &s)| id(s))
+                        .collect(),
+                    action,
+                },
+            }
         })
         .collect();
     PlanView {
         subgoals: ids(problem, &plan.subgoals),
         value: plan.value,
-        policy: PolicyView { rules },
+        value_exact: plan.order.is_none(),
+        policy: PolicyView {
+            order: plan.order.as_ref().map(|order| ids(problem, order)),
+            rules,
+        },
     }
 }
 
@@ -337,6 +385,7 @@ fn outcome_view(planner: &Planner, outcome: &Outcome) -> OutcomeView {
             OutcomeView::Achievable {
                 subgoals: plan.subgoals,
                 value: plan.value,
+                value_exact: plan.value_exact,
                 policy: plan.policy,
             }
         }

@@ -73,6 +73,8 @@ pub struct Row {
     pub humans: usize,
     /// Instances that completed.
     pub trials: usize,
+    /// Instances whose analysis failed (each is reported on stderr).
+    pub failed: usize,
     /// Mean |H|.
     pub candidates_mean: f64,
     /// Mean |B0|.
@@ -91,6 +93,11 @@ pub struct Row {
     pub reduction_pct: f64,
     /// Mean time per phase.
     pub ms: PhaseMs,
+    /// Worst time per phase.
+    pub ms_max: PhaseMs,
+    /// Share of maximal sets whose value is exact (the others are ordered
+    /// policies' values), in percent.
+    pub values_exact_pct: f64,
     /// With `--baseline`: the paper's method's mean time per phase on the
     /// instances it could take (`null` if none).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -122,6 +129,7 @@ struct Trial {
     candidates: usize,
     unachievable: usize,
     maximal_sets: usize,
+    exact_values: usize,
     optimal: usize,
     query_all: usize,
     ms: PhaseMs,
@@ -178,6 +186,11 @@ fn run_trial(
         analysis.unachievable.count_ones() as usize,
         analysis.maximal_sets.len(),
     );
+    let exact_values = analysis
+        .maximal_sets
+        .iter()
+        .filter(|m| m.value_exact)
+        .count();
     // A random true subgoal set: each candidate with probability 1/2.
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7a7a);
     let truth = (0..n)
@@ -212,6 +225,7 @@ fn run_trial(
         candidates: n,
         unachievable,
         maximal_sets,
+        exact_values,
         optimal,
         query_all,
         ms: times,
@@ -228,7 +242,7 @@ pub fn run(config: &BenchConfig, progress: &mut dyn FnMut(usize, usize)) -> Resu
     for &domain in &config.domains {
         for &size in &config.sizes {
             for &humans in &config.humans {
-                let mut trials = Vec::new();
+                let (mut trials, mut failed) = (Vec::new(), 0);
                 for t in 0..config.trials {
                     let seed = config.seed.wrapping_add(1_000_003 * t as u64);
                     let at = format!(
@@ -237,7 +251,10 @@ pub fn run(config: &BenchConfig, progress: &mut dyn FnMut(usize, usize)) -> Resu
                     );
                     match run_trial(domain, size, humans, config.density, seed, config.baseline) {
                         Ok(trial) => trials.push(trial),
-                        Err(TrialError::Skipped(e)) => eprintln!("{at}: {e}"),
+                        Err(TrialError::Skipped(e)) => {
+                            failed += 1;
+                            eprintln!("{at}: {e}")
+                        }
                         Err(TrialError::Disagreement(e)) => {
                             return Err(format!("{at}: the baseline disagrees: {e}"))
                         }
@@ -245,7 +262,9 @@ pub fn run(config: &BenchConfig, progress: &mut dyn FnMut(usize, usize)) -> Resu
                     done += 1;
                     progress(done, total);
                 }
-                rows.push(row(domain, size, humans, &trials, config.baseline));
+                let mut row = row(domain, size, humans, &trials, config.baseline);
+                row.failed = failed;
+                rows.push(row);
             }
         }
     }
@@ -256,11 +275,15 @@ fn row(domain: Domain, size: usize, humans: usize, trials: &[Trial], with_baseli
     let of = |f: &dyn Fn(&Trial) -> f64| mean_sd(&trials.iter().map(f).collect::<Vec<_>>());
     let (optimal, optimal_sd) = of(&|t| t.optimal as f64);
     let (query_all, query_all_sd) = of(&|t| t.query_all as f64);
+    let worst = |f: &dyn Fn(&Trial) -> f64| trials.iter().map(f).fold(0.0, f64::max);
+    let sets: usize = trials.iter().map(|t| t.maximal_sets).sum();
+    let exact: usize = trials.iter().map(|t| t.exact_values).sum();
     Row {
         domain: domain.name(),
         size,
         humans,
         trials: trials.len(),
+        failed: 0,
         candidates_mean: of(&|t| t.candidates as f64).0,
         unachievable_mean: of(&|t| t.unachievable as f64).0,
         maximal_sets_mean: of(&|t| t.maximal_sets as f64).0,
@@ -278,6 +301,17 @@ fn row(domain: Domain, size: usize, humans: usize, trials: &[Trial], with_baseli
             achievability: of(&|t| t.ms.achievability).0,
             strategy: of(&|t| t.ms.strategy).0,
             total: of(&|t| t.ms.total).0,
+        },
+        ms_max: PhaseMs {
+            bottlenecks: worst(&|t| t.ms.bottlenecks),
+            achievability: worst(&|t| t.ms.achievability),
+            strategy: worst(&|t| t.ms.strategy),
+            total: worst(&|t| t.ms.total),
+        },
+        values_exact_pct: if sets > 0 {
+            100.0 * exact as f64 / sets as f64
+        } else {
+            100.0
         },
         baseline_ms: with_baseline.then(|| baseline_means(trials).map(|(ms, _)| ms)),
         speedup: with_baseline
@@ -310,14 +344,14 @@ fn baseline_means(trials: &[Trial]) -> Option<(PhaseMs, f64)> {
 /// The report as a table for a terminal.
 pub fn table(report: &Report) -> String {
     let mut out = String::from(
-        "domain      size humans trials  |H|   |B0|  max  queries optimal  queries query_all  reduction  ms bottl.  ms achiev.  ms strat.  ms total  speedup\n",
+        "domain      size humans trials fail  |H|   |B0|  max  queries optimal  queries query_all  reduction  ms bottl.  ms achiev.  ms strat.  ms total  ms worst  exact%  speedup\n",
     );
     for r in &report.rows {
         out.push_str(&format!(
-            "{:<11} {:>4} {:>6} {:>6} {:>5.1} {:>5.1} {:>4.1}  {:>6.2} ± {:<6.2}   {:>6.2} ± {:<6.2}   {:>8.1}%  {:>9.2}  {:>10.2}  {:>9.2}  {:>8.2}\n",
-            r.domain, r.size, r.humans, r.trials, r.candidates_mean, r.unachievable_mean, r.maximal_sets_mean,
+            "{:<11} {:>4} {:>6} {:>6} {:>4} {:>5.1} {:>5.1} {:>4.1}  {:>6.2} ± {:<6.2}   {:>6.2} ± {:<6.2}   {:>8.1}%  {:>9.2}  {:>10.2}  {:>9.2}  {:>8.2}  {:>8.2}  {:>6.1}\n",
+            r.domain, r.size, r.humans, r.trials, r.failed, r.candidates_mean, r.unachievable_mean, r.maximal_sets_mean,
             r.queries_optimal_mean, r.queries_optimal_sd, r.queries_query_all_mean, r.queries_query_all_sd,
-            r.reduction_pct, r.ms.bottlenecks, r.ms.achievability, r.ms.strategy, r.ms.total
+            r.reduction_pct, r.ms.bottlenecks, r.ms.achievability, r.ms.strategy, r.ms.total, r.ms_max.total, r.values_exact_pct
         ));
         out.pop();
         match r.speedup {

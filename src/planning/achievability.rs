@@ -1,12 +1,16 @@
 //! Achievability of candidate sets in the robot model, memoized, with a
-//! cheap necessary pre-test on the support graph before the product model.
+//! cheap necessary pre-test on the support graph before the product model,
+//! and values and policies: exact from the product where it fits the
+//! budget, from the chain of an ordered policy where it does not.
 
 use rustc_hash::FxHashMap;
 
 use super::input::Achievement;
 use super::mdp::Mdp;
+use super::ordering::{distances_from, improve_by_swaps, nearest_neighbour_order};
 use super::policy_check::{check_policy, PolicyError};
-use super::product::{Product, ProductLimit, Pruning, Solution};
+use super::product::{Memory, Product, ProductLimit, Pruning, Solution};
+use super::regions::goal_avoiding_region;
 
 /// A failure inside the achievability machinery.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -17,7 +21,22 @@ pub enum AchievabilityError {
     /// A computed policy failed its independent check (a bug, never input).
     #[error("internal check failed: {0}")]
     PolicyCheck(#[from] PolicyError),
+    /// The product is past its budget and no visiting order that was tried
+    /// makes the set achievable as a chain.
+    #[error(
+        "the product model of a set of {members} subgoals exceeds {limit} states, and no \
+         visiting order that was tried makes the set achievable in order"
+    )]
+    NoOrder {
+        /// Members of the set.
+        members: u32,
+        /// The product budget.
+        limit: usize,
+    },
 }
+
+/// Passes of neighbour swaps that improve an ordered policy's order.
+const ORDER_PASSES: usize = 2;
 
 /// Answers "is this set of candidates achievable?" for one robot model.
 ///
@@ -42,6 +61,11 @@ pub struct Oracle {
     last_solution: std::cell::RefCell<Option<(u64, Solution)>>,
     pruning: Pruning,
     product_limit: usize,
+    /// Candidate states in state order.
+    candidates: Vec<u32>,
+    /// Support-graph distances from states, computed when an order is
+    /// chosen.
+    distances: std::cell::RefCell<FxHashMap<u32, Vec<u32>>>,
 }
 
 impl Oracle {
@@ -138,6 +162,8 @@ impl Oracle {
             last_solution: std::cell::RefCell::new(None),
             cache: FxHashMap::default(),
             product_limit,
+            candidates: candidate_states.to_vec(),
+            distances: Default::default(),
         }
     }
 
@@ -192,14 +218,24 @@ impl Oracle {
         }
         let result = match &self.goal_free {
             Some((reaches, from_start)) => chain_test(reaches, *from_start, self.to_goal, set),
-            None => self.path_pretest(set) && self.product_achievable(set, true)?,
+            None if !self.path_pretest(set) => false,
+            // Past the budget, a chain that is achievable proves the set is
+            // (its policy is one for the set); achievability is never
+            // guessed, so without such a chain the computation fails.
+            None => match self.product_achievable(set, true) {
+                Err(AchievabilityError::TooLarge(ProductLimit::States(limit))) => {
+                    self.solve_ordered(set)?.is_some() || Err(self.no_order(set, limit))?
+                }
+                other => other?,
+            },
         };
         self.cache.insert(set, result);
         Ok(result)
     }
 
     /// The value and checked optimal policy of `set`, `None` if it is not
-    /// achievable.
+    /// achievable: exact where the product fits the budget, else an ordered
+    /// policy (`order` set) whose value is exact for that policy.
     pub fn solve(&self, set: u64) -> Result<Option<Solution>, AchievabilityError> {
         if !self.path_pretest(set) {
             return Ok(None);
@@ -209,26 +245,99 @@ impl Oracle {
                 return Ok(Some(solution.clone()));
             }
         }
-        let product = Product::build(
+        let solution = match Product::build(
             &self.mdp,
             &self.bit_of_state,
             set,
             self.product_limit,
             Some(&self.pruning),
             self.deadline,
-        )?;
-        let Some(solution) = product.solve(self.mode, self.discount)? else {
+        ) {
+            Ok(product) => product.solve(self.mode, self.discount)?,
+            Err(ProductLimit::States(limit)) => match self.solve_ordered(set)? {
+                Some(solution) => Some(solution),
+                None if self.uses_chain_test() => None,
+                // The set may be achievable in an order that was not tried.
+                None => return Err(self.no_order(set, limit)),
+            },
+            Err(e) => return Err(e.into()),
+        };
+        let Some(solution) = solution else {
             return Ok(None);
         };
         check_policy(
             &self.mdp,
             &self.bit_of_state,
             set,
+            solution.order.as_deref(),
             self.mode,
             &solution.rules,
         )?;
         *self.last_solution.borrow_mut() = Some((set, solution.clone()));
         Ok(Some(solution))
+    }
+
+    fn no_order(&self, set: u64, limit: usize) -> AchievabilityError {
+        AchievabilityError::NoOrder {
+            members: set.count_ones(),
+            limit,
+        }
+    }
+
+    /// The best ordered policy found for `set`: the nearest-neighbour order,
+    /// improved by neighbour swaps (see [`crate::planning::ordering`]);
+    /// `None` if the first order's chain is not achievable.
+    pub fn solve_ordered(&self, set: u64) -> Result<Option<Solution>, AchievabilityError> {
+        let mut distance = |from: u32, to: u32| {
+            let mut cache = self.distances.borrow_mut();
+            let from_here = cache
+                .entry(from)
+                .or_insert_with(|| distances_from(&self.mdp, from));
+            from_here[to as usize]
+        };
+        let first = nearest_neighbour_order(
+            self.mdp.start,
+            &self.candidates,
+            &self.reaches,
+            set,
+            &mut distance,
+        );
+        let Some(solution) = self.solve_chain(&first)? else {
+            return Ok(None);
+        };
+        let mut evaluate = |order: &[usize]| -> Result<Option<f64>, AchievabilityError> {
+            Ok(self.solve_chain(order)?.map(|s| s.value))
+        };
+        let (order, value) = improve_by_swaps(
+            first.clone(),
+            solution.value,
+            &self.reaches,
+            ORDER_PASSES,
+            &mut evaluate,
+        )?;
+        if order == first {
+            return Ok(Some(solution));
+        }
+        let better = self.solve_chain(&order)?;
+        debug_assert!(better.as_ref().is_some_and(|s| s.value == value));
+        Ok(better)
+    }
+
+    /// The chain product of `order` (candidate indices), solved.
+    fn solve_chain(&self, order: &[usize]) -> Result<Option<Solution>, AchievabilityError> {
+        let states: Vec<u32> = order.iter().map(|&i| self.candidates[i]).collect();
+        let memory = Memory::Progress {
+            order: &states,
+            bit_of_state: &self.bit_of_state,
+        };
+        let product = Product::build_with(
+            &self.mdp,
+            memory,
+            self.product_limit,
+            Some(&self.pruning),
+            self.deadline,
+        )?;
+        Ok(product.solve(self.mode, self.discount)?)
     }
 
     /// Product computations after `deadline` fail with
@@ -263,40 +372,6 @@ fn chain_test(reaches: &[u64], from_start: u64, to_goal: u64, set: u64) -> bool 
         }
     }
     true
-}
-
-/// The greatest set of non-goal states from which the goals can be avoided
-/// forever: every state in it with actions has one whose whole support
-/// stays in it (dead ends qualify). A worklist fixpoint, O(V + E).
-pub fn goal_avoiding_region(mdp: &Mdp) -> Vec<bool> {
-    let n = mdp.num_states;
-    let mut region: Vec<bool> = mdp.is_goal.iter().map(|&g| !g).collect();
-    let mut owner = vec![0u32; mdp.num_actions()];
-    let mut users: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for s in 0..n as u32 {
-        for a in mdp.actions(s) {
-            owner[a] = s;
-            for o in mdp.outcomes(a) {
-                users[mdp.outcome_target[o] as usize].push(a as u32);
-            }
-        }
-    }
-    let mut usable = vec![true; mdp.num_actions()];
-    let mut alive: Vec<usize> = (0..n as u32).map(|s| mdp.actions(s).len()).collect();
-    let mut queue: Vec<u32> = (0..n as u32).filter(|&s| !region[s as usize]).collect();
-    while let Some(t) = queue.pop() {
-        for &a in &users[t as usize] {
-            if std::mem::replace(&mut usable[a as usize], false) {
-                let s = owner[a as usize] as usize;
-                alive[s] -= 1;
-                if alive[s] == 0 && region[s] {
-                    region[s] = false;
-                    queue.push(s as u32);
-                }
-            }
-        }
-    }
-    region
 }
 
 /// The maximal achievable subsets of `universe`, each once, sorted by their

@@ -9,7 +9,7 @@ use super::bottlenecks::{candidates, Candidate};
 use super::input::StrategyKind;
 use super::model::{pointer_join, Problem};
 use super::options::Prior;
-use super::product::{ProductLimit, Rule};
+use super::product::{ProductLimit, Rule, BYTES_PER_PRODUCT_STATE};
 use super::strategy::{query_all_cost, Decision, QueryModel, QuerySolver, StrategyTooLarge};
 
 /// The most candidates a session can have (sets are `u64` masks).
@@ -34,14 +34,29 @@ pub struct Budget {
     pub exact_candidates: usize,
 }
 
-impl Default for Budget {
-    fn default() -> Self {
+/// The memory one computation may take by default.
+pub const DEFAULT_COMPUTATION_MEMORY: usize = 512 << 20;
+
+/// Bytes one memoized knowledge state costs in the strategy's memos (key,
+/// cost, choice and hash-table slack).
+pub const BYTES_PER_KNOWLEDGE_STATE: usize = 64;
+
+impl Budget {
+    /// The budgets that keep one computation's product models and strategy
+    /// memo within `bytes` of memory.
+    pub fn within_memory(bytes: usize) -> Budget {
         Budget {
-            product_states: 20_000_000,
-            knowledge_states: 20_000_000,
+            product_states: (bytes / BYTES_PER_PRODUCT_STATE).max(1),
+            knowledge_states: (bytes / BYTES_PER_KNOWLEDGE_STATE).max(1),
             deadline: None,
             exact_candidates: 40,
         }
+    }
+}
+
+impl Default for Budget {
+    fn default() -> Self {
+        Budget::within_memory(DEFAULT_COMPUTATION_MEMORY)
     }
 }
 
@@ -80,6 +95,9 @@ pub enum PlanError {
     /// A product model outgrew its budget of states.
     #[error("the product model exceeds {0} states")]
     ProductTooLarge(usize),
+    /// Past the product budget, no visiting order made a set achievable.
+    #[error("{0}")]
+    NoOrder(String),
     /// The strategy search outgrew its budget.
     #[error(transparent)]
     StrategyTooLarge(#[from] StrategyTooLarge),
@@ -104,6 +122,7 @@ impl From<AchievabilityError> for PlanError {
                 PlanError::Stopped(Stopped("the computation exceeded its time budget".into()))
             }
             AchievabilityError::PolicyCheck(p) => PlanError::Internal(p.to_string()),
+            e @ AchievabilityError::NoOrder { .. } => PlanError::NoOrder(e.to_string()),
         }
     }
 }
@@ -113,8 +132,16 @@ impl From<AchievabilityError> for PlanError {
 pub struct MaximalSet {
     /// Mask over candidate indices.
     pub mask: u64,
-    /// `V(s0, {})` of its product.
+    /// `V(s0, {})` of its product, or of its ordered policy's chain.
     pub value: f64,
+    /// Whether `value` is exact (`false`: an ordered policy's value).
+    #[serde(default = "exact")]
+    pub value_exact: bool,
+}
+
+/// Analyses stored before ordered policies existed hold exact values.
+fn exact() -> bool {
+    true
 }
 
 /// What is computed before the first answer; enough, with the problem, to
@@ -153,8 +180,11 @@ pub struct PolicyFor {
     pub subgoals: Vec<u32>,
     /// Its value.
     pub value: f64,
-    /// Its rules, sorted by (state, visited).
+    /// Its rules, sorted by (state, visited or progress).
     pub rules: Vec<Rule>,
+    /// The visiting order of an ordered policy (states); `None` for the
+    /// exact policy.
+    pub order: Option<Vec<u32>>,
 }
 
 /// How a session ends.
@@ -257,6 +287,7 @@ impl Planner {
             maximal.push(MaximalSet {
                 mask,
                 value: solution.value,
+                value_exact: solution.order.is_none(),
             });
         }
         monitor(Phase::Achievability, n + 1, n + 1)?;
@@ -537,6 +568,7 @@ impl Planner {
             subgoals: self.states_of(set),
             value: solution.value,
             rules: solution.rules,
+            order: solution.order,
         })
     }
 

@@ -16,9 +16,12 @@ pub mod input;
 pub mod mdp;
 pub mod model;
 pub mod options;
+pub mod ordering;
 pub mod policy_check;
 pub mod product;
+pub mod regions;
 pub mod strategy;
+pub mod values;
 
 pub use analysis::{Analysis, Budget, Outcome, Phase, PlanError, Planner, Step, Stopped};
 pub use input::{Achievement, SessionRequest, StrategyKind};

@@ -1,8 +1,8 @@
 //! An independent check of a policy on its own Markov chain, from the base
 //! model and the rules alone (it shares no code with the product search):
 //! every reached non-absorbing state has a rule, no goal is entered before
-//! every subgoal is visited, and `Good` is reachable (possible) or reached
-//! with probability 1 (almost_sure).
+//! every subgoal is visited (in order, for an ordered policy), and `Good` is
+//! reachable (possible) or reached with probability 1 (almost_sure).
 
 use std::collections::{HashMap, HashSet};
 
@@ -38,7 +38,9 @@ pub enum PolicyError {
     NotAlmostSure,
 }
 
-/// Checks `rules` for the candidate set `set` in `mode`.
+/// Checks `rules` for the candidate set `set` in `mode`. With `order`, the
+/// rules are an ordered policy's: their memory is the progress along
+/// `order` (states), which moves on only when its next member is entered.
 ///
 /// # Complexity
 /// O(C log C) for the chain's `C` reached states and their outcomes.
@@ -46,6 +48,7 @@ pub fn check_policy(
     mdp: &Mdp,
     bit_of_state: &[u64],
     set: u64,
+    order: Option<&[u32]>,
     mode: Achievement,
     rules: &[Rule],
 ) -> Result<(), PolicyError> {
@@ -53,7 +56,16 @@ pub fn check_policy(
         .iter()
         .map(|r| ((r.state, r.visited), r.action))
         .collect();
-    let start = (mdp.start, bit_of_state[mdp.start as usize] & set);
+    let enter = |m: u64, t: u32| match order {
+        None => m | (bit_of_state[t as usize] & set),
+        Some(order) if order.get(m as usize) == Some(&t) => m + 1,
+        Some(_) => m,
+    };
+    let complete = |m: u64| match order {
+        None => m == set,
+        Some(order) => m as usize == order.len(),
+    };
+    let start = (mdp.start, enter(0, mdp.start));
     let mut seen: HashSet<(u32, u64)> = HashSet::from([start]);
     let mut order = vec![start];
     let mut edges: Vec<((u32, u64), (u32, u64))> = Vec::new();
@@ -63,7 +75,7 @@ pub fn check_policy(
         let (s, m) = order[next];
         next += 1;
         if mdp.is_goal[s as usize] {
-            if m != set {
+            if !complete(m) {
                 return Err(PolicyError::ReachesBad);
             }
             good.push((s, m));
@@ -81,7 +93,7 @@ pub fn check_policy(
         }
         for o in mdp.outcomes(action as usize) {
             let t = mdp.outcome_target[o];
-            let q = (t, m | (bit_of_state[t as usize] & set));
+            let q = (t, enter(m, t));
             edges.push(((s, m), q));
             if seen.insert(q) {
                 order.push(q);

@@ -1,25 +1,19 @@
-//! The product model of SPEC 3 for one candidate set `X`: states `(s, m)`
-//! with `m ⊆ X` the candidates visited so far, built only where it is
-//! reachable from `(s0, {})`. On it: the `Safe` greatest fixpoint, the
-//! almost-sure region (Prob1E), values by value iteration and the optimal
-//! policy.
+//! The product model of SPEC 3 for one candidate set `X`, built only where
+//! it is reachable from the start, in one of two memories: the visited
+//! subset `m ⊆ X` (the exact product, states `(s, m)`), or the progress `i`
+//! along a fixed order of `X` (the chain `(s, i)` of an ordered policy,
+//! SPEC 3 "Values past the budget"). On it: the `Safe` greatest fixpoint,
+//! the almost-sure region (Prob1E), the progress ranking of that fixpoint,
+//! values by topological value iteration and the optimal policy.
 //!
 //! Candidate sets are bit masks over candidate indices (`u64`), and
-//! `bit_of_state[s]` is the bit of state `s` (0 for non-candidates), so
-//! entering `s'` maps `m` to `m | (bit_of_state[s'] & X)`.
+//! `bit_of_state[s]` is the bit of state `s` (0 for non-candidates).
 
 use rustc_hash::FxHashMap;
 
 use super::input::Achievement;
 use super::mdp::Mdp;
-
-/// Value iteration stops when no value moves by more than this; with
-/// Gauss-Seidel sweeps and `gamma <= 0.99` the error is then below 1e-10.
-pub const VALUE_TOLERANCE: f64 = 1e-13;
-/// Two action values closer than this are a tie (the first action wins).
-const ACTION_TIE: f64 = 1e-12;
-/// Safety net on value iteration sweeps.
-const MAX_SWEEPS: usize = 1_000_000;
+use super::values::{solve_components, ValueModel};
 
 /// A product computation hit one of its limits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
@@ -32,15 +26,30 @@ pub enum ProductLimit {
     Deadline,
 }
 
-/// How many states or sweeps pass between two looks at the clock.
-const CLOCK_EVERY: usize = 4096;
+/// How many states pass between two looks at the clock.
+pub(crate) const CLOCK_EVERY: usize = 4096;
 
-fn check_deadline(deadline: Option<std::time::Instant>) -> Result<(), ProductLimit> {
+pub(crate) fn check_deadline(deadline: Option<std::time::Instant>) -> Result<(), ProductLimit> {
     match deadline {
         Some(d) if std::time::Instant::now() > d => Err(ProductLimit::Deadline),
         _ => Ok(()),
     }
 }
+
+/// Two action values tie when they differ by at most this share of the
+/// larger (SPEC 3).
+const RELATIVE_TIE: f64 = 1e-9;
+/// Two action values both below this tie whatever their ratio (SPEC 3).
+const TINY_VALUE: f64 = 1e-300;
+
+/// Whether two action values tie (SPEC 3).
+pub fn values_tie(a: f64, b: f64) -> bool {
+    let larger = a.max(b);
+    larger < TINY_VALUE || (a - b).abs() <= RELATIVE_TIE * larger
+}
+
+/// No path to `Good` along allowed actions.
+pub(crate) const UNRANKED: u32 = u32::MAX;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Kind {
@@ -48,9 +57,9 @@ enum Kind {
     Good,
     Bad,
     DeadEnd,
-    /// Some unvisited member of `X` is unreachable from here, so `Good` is
-    /// too: not expanded. Safe iff the goals can be avoided forever from
-    /// its base state.
+    /// Some member of `X` that is still needed is unreachable from here, so
+    /// `Good` is too: not expanded. Safe iff the goals can be avoided
+    /// forever from its base state.
     Doomed,
 }
 
@@ -103,38 +112,100 @@ impl Pruning {
         }
         Pruning {
             reach,
-            goal_avoiding: super::achievability::goal_avoiding_region(mdp),
+            goal_avoiding: super::regions::goal_avoiding_region(mdp),
         }
     }
 }
 
-/// One rule of a policy: in base state `state` with `visited` seen, take
-/// base action `action` (an index into the robot model's action table).
+/// What a product state remembers besides its base state.
+#[derive(Debug, Clone, Copy)]
+pub enum Memory<'a> {
+    /// SPEC 3's product: the subset of `set` visited so far (a mask).
+    Visited {
+        /// The bit of each state (0 for non-candidates).
+        bit_of_state: &'a [u64],
+        /// `X`.
+        set: u64,
+    },
+    /// An ordered policy's chain: how many members of `order` were entered
+    /// in order; progress `i` moves to `i + 1` only on entering
+    /// `order[i]`.
+    Progress {
+        /// The members, as states, in the order the policy visits them.
+        order: &'a [u32],
+        /// The bit of each state (0 for non-candidates).
+        bit_of_state: &'a [u64],
+    },
+}
+
+impl Memory<'_> {
+    /// The memory on entering `s` with memory `m`.
+    #[inline]
+    fn enter(&self, m: u64, s: u32) -> u64 {
+        match *self {
+            Memory::Visited { bit_of_state, set } => m | (bit_of_state[s as usize] & set),
+            Memory::Progress { order, .. } => match order.get(m as usize) {
+                Some(&next) if next == s => m + 1,
+                _ => m,
+            },
+        }
+    }
+
+    /// Whether every member has been accounted for.
+    #[inline]
+    fn complete(&self, m: u64) -> bool {
+        match *self {
+            Memory::Visited { set, .. } => m == set,
+            Memory::Progress { order, .. } => m as usize == order.len(),
+        }
+    }
+
+    /// The members still to be entered, as a mask over candidates.
+    #[inline]
+    fn pending(&self, m: u64) -> u64 {
+        match *self {
+            Memory::Visited { set, .. } => set & !m,
+            Memory::Progress {
+                order,
+                bit_of_state,
+            } => order[m as usize..]
+                .iter()
+                .fold(0, |mask, &s| mask | bit_of_state[s as usize]),
+        }
+    }
+}
+
+/// One rule of a policy: in base state `state` with memory `visited` (the
+/// visited mask, or the progress index of an ordered policy), take base
+/// action `action` (an index into the robot model's action table).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Rule {
     /// Base state.
     pub state: u32,
-    /// Candidates visited so far (mask over candidate indices).
+    /// Candidates visited so far (mask over candidate indices), or the
+    /// progress along the order.
     pub visited: u64,
     /// Base action index.
     pub action: u32,
 }
 
-/// The optimal policy for an achievable set and its value.
+/// The optimal policy for an achievable set (or its chain) and its value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solution {
-    /// `V(s0, {})`.
+    /// `V` at the start.
     pub value: f64,
     /// One rule for every non-absorbing product state the policy reaches,
-    /// sorted by (state, visited).
+    /// sorted by (state, memory).
     pub rules: Vec<Rule>,
+    /// The order of an ordered policy (states), `None` for the exact one.
+    pub order: Option<Vec<u32>>,
 }
 
 /// The reachable product model for one candidate set.
 pub struct Product<'a> {
     mdp: &'a Mdp,
     base: Vec<u32>,
-    visited: Vec<u64>,
+    memory_of: Vec<u64>,
     kind: Vec<Kind>,
     /// Product actions of state `p`: `act_start[p]..act_start[p + 1]`.
     act_start: Vec<u32>,
@@ -147,13 +218,18 @@ pub struct Product<'a> {
     succ_start: Vec<u32>,
     succ: Vec<u32>,
     pruning: Option<&'a Pruning>,
-    bit_of_state: &'a [u64],
-    set: u64,
+    memory: Memory<'a>,
     deadline: Option<std::time::Instant>,
 }
 
+/// Bytes a product state costs with its share of actions and outcomes, the
+/// index, and what solving it adds (regions, ranks, values, reverse edges,
+/// components), measured on grid products; the memory bound divides by it.
+pub const BYTES_PER_PRODUCT_STATE: usize = 220;
+
 impl<'a> Product<'a> {
-    /// Builds the product reachable from `(s0, {})` by breadth-first search.
+    /// Builds SPEC 3's product for `set` reachable from `(s0, {})` by
+    /// breadth-first search.
     ///
     /// # Complexity
     /// O(P + E_P) time and memory, `P` the reachable product states (at most
@@ -169,10 +245,23 @@ impl<'a> Product<'a> {
         pruning: Option<&'a Pruning>,
         deadline: Option<std::time::Instant>,
     ) -> Result<Product<'a>, ProductLimit> {
+        let memory = Memory::Visited { bit_of_state, set };
+        Product::build_with(mdp, memory, limit, pruning, deadline)
+    }
+
+    /// Builds the product in either memory. O(P + E_P); a chain has at most
+    /// `V * (|order| + 1)` states.
+    pub fn build_with(
+        mdp: &'a Mdp,
+        memory: Memory<'a>,
+        limit: usize,
+        pruning: Option<&'a Pruning>,
+        deadline: Option<std::time::Instant>,
+    ) -> Result<Product<'a>, ProductLimit> {
         let mut product = Product {
             mdp,
             base: Vec::new(),
-            visited: Vec::new(),
+            memory_of: Vec::new(),
             kind: Vec::new(),
             act_start: vec![0],
             act_base: Vec::new(),
@@ -180,13 +269,12 @@ impl<'a> Product<'a> {
             succ_start: vec![0],
             succ: Vec::new(),
             pruning,
-            bit_of_state,
-            set,
+            memory,
             deadline,
         };
         let mut index: FxHashMap<(u32, u64), u32> = FxHashMap::default();
-        let start = (mdp.start, bit_of_state[mdp.start as usize] & set);
-        product.intern(start, set, &mut index);
+        let start = (mdp.start, memory.enter(0, mdp.start));
+        product.intern(start, &mut index);
         let mut next = 0usize;
         while next < product.base.len() {
             if product.base.len() > limit {
@@ -195,13 +283,12 @@ impl<'a> Product<'a> {
             if next.is_multiple_of(CLOCK_EVERY) {
                 check_deadline(deadline)?;
             }
-            let (s, m) = (product.base[next], product.visited[next]);
+            let (s, m) = (product.base[next], product.memory_of[next]);
             if product.kind[next] == Kind::Inner {
                 for a in mdp.actions(s) {
                     for o in mdp.outcomes(a) {
                         let t = mdp.outcome_target[o];
-                        let key = (t, m | (bit_of_state[t as usize] & set));
-                        let q = product.intern(key, set, &mut index);
+                        let q = product.intern((t, memory.enter(m, t)), &mut index);
                         product.succ.push(q);
                     }
                     product.act_base.push(a as u32);
@@ -215,14 +302,14 @@ impl<'a> Product<'a> {
         Ok(product)
     }
 
-    fn intern(&mut self, key: (u32, u64), set: u64, index: &mut FxHashMap<(u32, u64), u32>) -> u32 {
+    fn intern(&mut self, key: (u32, u64), index: &mut FxHashMap<(u32, u64), u32>) -> u32 {
         if let Some(&q) = index.get(&key) {
             return q;
         }
         let q = self.base.len() as u32;
         let (s, m) = key;
         let kind = if self.mdp.is_goal[s as usize] {
-            if m == set {
+            if self.memory.complete(m) {
                 Kind::Good
             } else {
                 Kind::Bad
@@ -231,14 +318,14 @@ impl<'a> Product<'a> {
             Kind::DeadEnd
         } else if self
             .pruning
-            .is_some_and(|p| set & !m & !p.reach[s as usize] != 0)
+            .is_some_and(|p| self.memory.pending(m) & !p.reach[s as usize] != 0)
         {
             Kind::Doomed
         } else {
             Kind::Inner
         };
         self.base.push(s);
-        self.visited.push(m);
+        self.memory_of.push(m);
         self.kind.push(kind);
         index.insert(key, q);
         q
@@ -262,9 +349,13 @@ impl<'a> Product<'a> {
         &self.succ[self.succ_start[a] as usize..self.succ_start[a + 1] as usize]
     }
 
+    fn probabilities(&self, a: usize) -> &[f64] {
+        &self.mdp.outcome_prob[self.mdp.outcomes(self.act_base[a] as usize)]
+    }
+
     /// Reverse adjacency: for each product state, the product actions that
     /// can lead to it. O(P + E_P).
-    fn predecessors(&self) -> (Vec<u32>, Vec<u32>) {
+    fn predecessors(&self) -> Predecessors {
         let mut start = vec![0u32; self.len() + 1];
         for &q in &self.succ {
             start[q as usize + 1] += 1;
@@ -280,21 +371,22 @@ impl<'a> Product<'a> {
                 fill[q as usize] += 1;
             }
         }
-        (start, actions)
+        Predecessors { start, actions }
     }
 
-    /// The actions allowed by the achievability test of `mode`: their whole
-    /// support stays in `Safe` (possible) or in the almost-sure region
-    /// (almost_sure), taken from a state of that region. Also returns the
-    /// region.
+    /// The actions allowed by the achievability test of `mode` (their whole
+    /// support stays in `Safe`, or in the almost-sure region, taken from a
+    /// state of that region), the region, and each state's progress rank:
+    /// the length of a shortest path to `Good` along allowed actions
+    /// ([`UNRANKED`] if none). In mode `almost_sure` that is the attractor
+    /// rank of the last round of the Prob1E fixpoint.
     ///
     /// # Complexity
     /// `Safe` is a worklist fixpoint in O(P + E_P). Prob1E repeats a backward
     /// search until the region is stable: O(P · (P + E_P)) worst case, a few
     /// rounds in practice.
-    pub fn allowed_actions(&self, mode: Achievement) -> (Vec<bool>, Vec<bool>) {
-        let (pred_start, pred) = self.predecessors();
-        let preds = |q: usize| &pred[pred_start[q] as usize..pred_start[q + 1] as usize];
+    fn fixpoint(&self, mode: Achievement) -> Fixpoint {
+        let preds = self.predecessors();
         let n = self.len();
         let mut region: Vec<bool> = (0..n)
             .map(|p| match self.kind[p] {
@@ -307,7 +399,7 @@ impl<'a> Product<'a> {
         let mut alive: Vec<u32> = (0..n).map(|p| self.actions(p).len() as u32).collect();
         let mut queue: Vec<u32> = (0..n as u32).filter(|&p| !region[p as usize]).collect();
         while let Some(q) = queue.pop() {
-            for &a in preds(q as usize) {
+            for &a in preds.of(q as usize) {
                 if std::mem::replace(&mut allowed[a as usize], false) {
                     let p = self.act_owner[a as usize] as usize;
                     alive[p] -= 1;
@@ -318,17 +410,41 @@ impl<'a> Product<'a> {
                 }
             }
         }
+        drop(alive);
         if mode == Achievement::AlmostSure {
-            self.refine_almost_sure(&mut region, &mut allowed, preds);
+            self.refine_almost_sure(&mut region, &mut allowed, &preds);
         }
         for (a, ok) in allowed.iter_mut().enumerate() {
             *ok = *ok && region[self.act_owner[a] as usize];
         }
-        (region, allowed)
+        let rank = self.ranks(&allowed, &preds);
+        Fixpoint {
+            region,
+            allowed,
+            rank,
+        }
     }
 
-    fn visited_bit(&self, s: u32) -> u64 {
-        self.bit_of_state[s as usize] & self.set
+    /// Breadth-first distances to `Good` backwards along allowed actions.
+    fn ranks(&self, allowed: &[bool], preds: &Predecessors) -> Vec<u32> {
+        let mut rank = vec![UNRANKED; self.len()];
+        let mut queue = std::collections::VecDeque::new();
+        for (p, kind) in self.kind.iter().enumerate() {
+            if *kind == Kind::Good {
+                rank[p] = 0;
+                queue.push_back(p as u32);
+            }
+        }
+        while let Some(q) = queue.pop_front() {
+            for &a in preds.of(q as usize) {
+                let p = self.act_owner[a as usize] as usize;
+                if allowed[a as usize] && rank[p] == UNRANKED {
+                    rank[p] = rank[q as usize] + 1;
+                    queue.push_back(p as u32);
+                }
+            }
+        }
+        rank
     }
 
     fn doomed_is_safe(&self, p: usize) -> bool {
@@ -338,12 +454,7 @@ impl<'a> Product<'a> {
 
     /// Shrinks `Safe` to the states that reach `Good` with probability 1 by
     /// actions staying in the region (the Prob1E greatest fixpoint).
-    fn refine_almost_sure<'p>(
-        &self,
-        region: &mut [bool],
-        allowed: &mut [bool],
-        preds: impl Fn(usize) -> &'p [u32],
-    ) {
+    fn refine_almost_sure(&self, region: &mut [bool], allowed: &mut [bool], preds: &Predecessors) {
         let n = self.len();
         let mut reach = vec![false; n];
         let mut queue = Vec::new();
@@ -356,7 +467,7 @@ impl<'a> Product<'a> {
                 }
             }
             while let Some(q) = queue.pop() {
-                for &a in preds(q as usize) {
+                for &a in preds.of(q as usize) {
                     let p = self.act_owner[a as usize] as usize;
                     if allowed[a as usize] && region[p] && !reach[p] {
                         reach[p] = true;
@@ -369,7 +480,7 @@ impl<'a> Product<'a> {
                 if region[q] && !reach[q] {
                     region[q] = false;
                     changed = true;
-                    for &a in preds(q) {
+                    for &a in preds.of(q) {
                         allowed[a as usize] = false;
                     }
                 }
@@ -380,16 +491,12 @@ impl<'a> Product<'a> {
         }
     }
 
-    /// Whether the set is achievable in `mode`. See [`Self::allowed_actions`].
+    /// Whether the set (or chain) is achievable in `mode`: the start is in
+    /// the region and, in mode `possible`, reaches `Good` along allowed
+    /// actions (in mode `almost_sure` the region guarantees it).
     pub fn achievable(&self, mode: Achievement) -> bool {
-        let (region, allowed) = self.allowed_actions(mode);
-        if !region[0] {
-            return false;
-        }
-        match mode {
-            Achievement::AlmostSure => true,
-            Achievement::Possible => self.reaches_good(&allowed),
-        }
+        let fixpoint = self.fixpoint(mode);
+        fixpoint.region[0] && fixpoint.rank[0] != UNRANKED
     }
 
     /// Forward search from the start along allowed actions. O(P + E_P).
@@ -416,94 +523,67 @@ impl<'a> Product<'a> {
         order
     }
 
-    fn reaches_good(&self, allowed: &[bool]) -> bool {
-        self.reachable_order(allowed)
-            .iter()
-            .any(|&p| self.kind[p as usize] == Kind::Good)
-    }
-
     fn action_value(&self, a: usize, values: &[f64], discount: f64) -> f64 {
-        let base = self.act_base[a] as usize;
-        let probs = &self.mdp.outcome_prob[self.mdp.outcomes(base)];
         let expected: f64 = self
             .successors(a)
             .iter()
-            .zip(probs)
+            .zip(self.probabilities(a))
             .map(|(&q, &p)| p * values[q as usize])
             .sum();
         discount * expected
     }
 
-    /// The value and optimal policy of an achievable set, `None` if the set
-    /// is not achievable in `mode`.
+    /// The value and optimal policy of an achievable set (or chain), `None`
+    /// if it is not achievable in `mode`.
     ///
     /// # Complexity
-    /// Gauss-Seidel value iteration over the allowed sub-model in reverse
-    /// breadth-first order: O(sweeps · E_P), where sweeps is 1 on acyclic
-    /// parts and at most log(tolerance)/log(gamma) elsewhere.
+    /// The fixpoint, then topological value iteration over the allowed
+    /// sub-model reachable from the start (see [`solve_components`]):
+    /// O(E_P) on its acyclic parts.
     pub fn solve(
         &self,
         mode: Achievement,
         discount: f64,
     ) -> Result<Option<Solution>, ProductLimit> {
-        let (region, allowed) = self.allowed_actions(mode);
-        if !region[0] || (mode == Achievement::Possible && !self.reaches_good(&allowed)) {
+        let fixpoint = self.fixpoint(mode);
+        if !fixpoint.region[0] || fixpoint.rank[0] == UNRANKED {
             return Ok(None);
         }
-        let order = self.reachable_order(&allowed);
+        let order = self.reachable_order(&fixpoint.allowed);
         let mut values = vec![0.0f64; self.len()];
         for &p in &order {
             if self.kind[p as usize] == Kind::Good {
                 values[p as usize] = 1.0;
             }
         }
-        // Visited sets only grow, so every successor of a state lies in its
-        // own layer (same visited set) or in a layer with more members.
-        // Solving layers from the fullest down, each to convergence, gives
-        // each layer final successors and sweeps no layer twice.
-        let mut inner: Vec<u32> = order
-            .iter()
-            .rev()
-            .copied()
+        let inner: Vec<u32> = order
+            .into_iter()
             .filter(|&p| self.kind[p as usize] == Kind::Inner)
             .collect();
-        inner.sort_by_key(|&p| {
-            let m = self.visited[p as usize];
-            (std::cmp::Reverse(m.count_ones()), std::cmp::Reverse(m))
-        });
-        let mut swept = 0usize;
-        for layer in inner.chunk_by(|&a, &b| self.visited[a as usize] == self.visited[b as usize]) {
-            for _ in 0..MAX_SWEEPS {
-                swept += layer.len();
-                if swept > CLOCK_EVERY {
-                    swept = 0;
-                    check_deadline(self.deadline)?;
-                }
-                let mut delta = 0.0f64;
-                for &p in layer {
-                    let p = p as usize;
-                    let best = self
-                        .actions(p)
-                        .filter(|&a| allowed[a])
-                        .map(|a| self.action_value(a, &values, discount))
-                        .fold(0.0f64, f64::max);
-                    delta = delta.max((best - values[p]).abs());
-                    values[p] = best;
-                }
-                if delta <= VALUE_TOLERANCE {
-                    break;
-                }
-            }
-        }
+        let model = AllowedModel {
+            product: self,
+            allowed: &fixpoint.allowed,
+            rank: &fixpoint.rank,
+            discount,
+        };
+        solve_components(&model, &inner, &mut values, self.deadline)?;
         Ok(Some(Solution {
             value: values[0],
-            rules: self.greedy_policy(&allowed, &values, discount),
+            rules: self.greedy_policy(&fixpoint, &values, discount),
+            order: match self.memory {
+                Memory::Visited { .. } => None,
+                Memory::Progress { order, .. } => Some(order.to_vec()),
+            },
         }))
     }
 
-    /// The greedy policy on `values`, ties to the first action, listed for
-    /// every non-absorbing state it reaches.
-    fn greedy_policy(&self, allowed: &[bool], values: &[f64], discount: f64) -> Vec<Rule> {
+    /// The greedy policy on `values`, listed for every non-absorbing state
+    /// it reaches. Among actions whose values tie with the best
+    /// ([`values_tie`]), the first that makes progress toward `Good` (a
+    /// successor of lower rank) wins, so the policy reaches `Good` even
+    /// where values underflow; otherwise the first of the best.
+    fn greedy_policy(&self, fixpoint: &Fixpoint, values: &[f64], discount: f64) -> Vec<Rule> {
+        let (allowed, rank) = (&fixpoint.allowed, &fixpoint.rank);
         let mut seen = vec![false; self.len()];
         let mut stack = vec![0u32];
         seen[0] = true;
@@ -517,17 +597,10 @@ impl<'a> Product<'a> {
             if self.kind[p] != Kind::Inner {
                 continue;
             }
-            let mut best: Option<(usize, f64)> = None;
-            for a in self.actions(p).filter(|&a| allowed[a]) {
-                let v = self.action_value(a, values, discount);
-                if best.is_none_or(|(_, b)| v > b + ACTION_TIE) {
-                    best = Some((a, v));
-                }
-            }
-            let (a, _) = best.expect("every reachable state of the allowed model has an action");
+            let a = self.best_action(p, allowed, rank, values, discount);
             rules.push(Rule {
                 state: self.base[p],
-                visited: self.visited[p],
+                visited: self.memory_of[p],
                 action: self.act_base[a],
             });
             for &q in self.successors(a) {
@@ -541,14 +614,45 @@ impl<'a> Product<'a> {
         rules
     }
 
+    fn best_action(
+        &self,
+        p: usize,
+        allowed: &[bool],
+        rank: &[u32],
+        values: &[f64],
+        discount: f64,
+    ) -> usize {
+        let scored: Vec<(usize, f64)> = self
+            .actions(p)
+            .filter(|&a| allowed[a])
+            .map(|a| (a, self.action_value(a, values, discount)))
+            .collect();
+        let top = scored
+            .iter()
+            .map(|&(_, v)| v)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let progresses = |a: usize| {
+            rank[p] != UNRANKED
+                && self
+                    .successors(a)
+                    .iter()
+                    .any(|&q| rank[q as usize] < rank[p])
+        };
+        let tied = || scored.iter().filter(|&&(_, v)| values_tie(v, top));
+        tied()
+            .find(|&&(a, _)| progresses(a))
+            .or_else(|| tied().next())
+            .expect("every reachable state of the allowed model has an action")
+            .0
+    }
+
     /// Rules from a safe doomed state on: the first action that keeps to
     /// the goal-avoiding region, for every state that choice reaches.
     fn goal_avoiding_rules(&self, p: usize, rules: &mut Vec<Rule>) {
         let Some(pruning) = self.pruning else { return };
         let region = &pruning.goal_avoiding;
-        let set_bits = |t: u32, m: u64| m | (self.visited_bit(t));
         let mut seen: rustc_hash::FxHashSet<(u32, u64)> = Default::default();
-        let mut stack = vec![(self.base[p], self.visited[p])];
+        let mut stack = vec![(self.base[p], self.memory_of[p])];
         seen.insert(stack[0]);
         while let Some((s, m)) = stack.pop() {
             let Some(a) = self.mdp.actions(s).find(|&a| {
@@ -565,10 +669,55 @@ impl<'a> Product<'a> {
             });
             for o in self.mdp.outcomes(a) {
                 let t = self.mdp.outcome_target[o];
-                let next = (t, set_bits(t, m));
+                let next = (t, self.memory.enter(m, t));
                 if seen.insert(next) {
                     stack.push(next);
                 }
+            }
+        }
+    }
+}
+
+/// The product actions that lead into each product state.
+struct Predecessors {
+    start: Vec<u32>,
+    actions: Vec<u32>,
+}
+
+impl Predecessors {
+    fn of(&self, q: usize) -> &[u32] {
+        &self.actions[self.start[q] as usize..self.start[q + 1] as usize]
+    }
+}
+
+/// The result of the achievability fixpoint on one product.
+struct Fixpoint {
+    region: Vec<bool>,
+    allowed: Vec<bool>,
+    rank: Vec<u32>,
+}
+
+/// The allowed sub-model of a product, as the value solver sees it.
+struct AllowedModel<'p, 'a> {
+    product: &'p Product<'a>,
+    allowed: &'p [bool],
+    rank: &'p [u32],
+    discount: f64,
+}
+
+impl ValueModel for AllowedModel<'_, '_> {
+    fn discount(&self) -> f64 {
+        self.discount
+    }
+
+    fn rank(&self, p: u32) -> u32 {
+        self.rank[p as usize]
+    }
+
+    fn for_each_action(&self, p: u32, f: &mut dyn FnMut(&[u32], &[f64])) {
+        for a in self.product.actions(p as usize) {
+            if self.allowed[a] {
+                f(self.product.successors(a), self.product.probabilities(a));
             }
         }
     }

@@ -1,0 +1,37 @@
+//! Regions of the robot model that do not depend on a candidate set.
+
+use super::mdp::Mdp;
+
+/// The greatest set of non-goal states from which the goals can be avoided
+/// forever: every state in it with actions has one whose whole support
+/// stays in it (dead ends qualify). A worklist fixpoint, O(V + E).
+pub fn goal_avoiding_region(mdp: &Mdp) -> Vec<bool> {
+    let n = mdp.num_states;
+    let mut region: Vec<bool> = mdp.is_goal.iter().map(|&g| !g).collect();
+    let mut owner = vec![0u32; mdp.num_actions()];
+    let mut users: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for s in 0..n as u32 {
+        for a in mdp.actions(s) {
+            owner[a] = s;
+            for o in mdp.outcomes(a) {
+                users[mdp.outcome_target[o] as usize].push(a as u32);
+            }
+        }
+    }
+    let mut usable = vec![true; mdp.num_actions()];
+    let mut alive: Vec<usize> = (0..n as u32).map(|s| mdp.actions(s).len()).collect();
+    let mut queue: Vec<u32> = (0..n as u32).filter(|&s| !region[s as usize]).collect();
+    while let Some(t) = queue.pop() {
+        for &a in &users[t as usize] {
+            if std::mem::replace(&mut usable[a as usize], false) {
+                let s = owner[a as usize] as usize;
+                alive[s] -= 1;
+                if alive[s] == 0 && region[s] {
+                    region[s] = false;
+                    queue.push(s as u32);
+                }
+            }
+        }
+    }
+    region
+}

@@ -1,0 +1,329 @@
+//! Values of a discounted goal model by topological value iteration: the
+//! strongly connected components of the allowed sub-model are solved one at
+//! a time, successors first, so every component sees final values outside
+//! itself. A component of one state is solved in closed form (its self-loop
+//! divided out); a larger one by Gauss-Seidel sweeps in the order of the
+//! progress ranking (states nearest `Good` first, so values flow outward in
+//! one sweep), until the error bound `delta · γ / (1 − γ)` is below
+//! [`VALUE_ERROR`], and by policy iteration with an exact linear solve where
+//! sweeps converge too slowly (discounts near 1 with tiny probabilities).
+
+use super::product::{check_deadline, ProductLimit, CLOCK_EVERY};
+
+/// Values are right to this, absolutely, for any discount.
+pub const VALUE_ERROR: f64 = 1e-10;
+/// Sweeps of one component before policy iteration takes over.
+const SWEEPS_BEFORE_POLICY_ITERATION: usize = 256;
+/// The largest component policy iteration solves (dense, O(n³) a round).
+const DENSE_LIMIT: usize = 768;
+/// Rounds of policy iteration before it gives up (it converges in a few).
+const MAX_POLICY_ROUNDS: usize = 200;
+
+/// A discounted model over states `0..len()`, seen through its allowed
+/// actions.
+pub trait ValueModel {
+    /// `γ`.
+    fn discount(&self) -> f64;
+    /// The progress rank of a state (lower is nearer `Good`).
+    fn rank(&self, p: u32) -> u32;
+    /// Calls `f(successors, probabilities)` for each allowed action of `p`.
+    fn for_each_action(&self, p: u32, f: &mut dyn FnMut(&[u32], &[f64]));
+}
+
+/// Solves `values` on `inner` (the non-absorbing states reachable along
+/// allowed actions; every other state's value is already final in
+/// `values`).
+///
+/// # Complexity
+/// O(V_I + E_I) for the components, then per component O(sweeps · E_C),
+/// one sweep where it is a single state; policy iteration costs O(n³) per
+/// round on a component of `n` states.
+pub fn solve_components(
+    model: &dyn ValueModel,
+    inner: &[u32],
+    values: &mut [f64],
+    deadline: Option<std::time::Instant>,
+) -> Result<(), ProductLimit> {
+    let graph = InnerGraph::new(model, inner, values.len());
+    let mut clock = 0usize;
+    for mut component in graph.components() {
+        clock += component.len();
+        if clock >= CLOCK_EVERY {
+            clock = 0;
+            check_deadline(deadline)?;
+        }
+        for p in component.iter_mut() {
+            *p = inner[*p as usize];
+        }
+        component.sort_by_key(|&p| model.rank(p));
+        solve_component(model, &component, values, deadline)?;
+    }
+    Ok(())
+}
+
+/// `γ · Σ_{q ≠ p} P(q) V(q) / (1 − γ P(p))`: the action's value with its
+/// self-loop divided out, which has the same fixpoint as the plain Bellman
+/// update and reaches it at once where the loop is the only cycle.
+fn action_value(p: u32, successors: &[u32], probs: &[f64], values: &[f64], discount: f64) -> f64 {
+    let (mut leave, mut rest) = (0.0, 0.0);
+    for (&q, &prob) in successors.iter().zip(probs) {
+        if q != p {
+            leave += prob;
+            rest += prob * values[q as usize];
+        }
+    }
+    // `1 − γ·stay` written as `(1 − γ) + γ·leave`: no cancellation when
+    // both the discount and the loop are near 1.
+    discount * rest / ((1.0 - discount) + discount * leave)
+}
+
+fn best_value(model: &dyn ValueModel, p: u32, values: &[f64]) -> f64 {
+    let discount = model.discount();
+    let mut best = 0.0f64;
+    model.for_each_action(p, &mut |succ, probs| {
+        best = best.max(action_value(p, succ, probs, values, discount));
+    });
+    best
+}
+
+fn solve_component(
+    model: &dyn ValueModel,
+    members: &[u32],
+    values: &mut [f64],
+    deadline: Option<std::time::Instant>,
+) -> Result<(), ProductLimit> {
+    if let [p] = members {
+        values[*p as usize] = best_value(model, *p, values);
+        return Ok(());
+    }
+    let discount = model.discount();
+    let error_per_delta = discount / (1.0 - discount);
+    let mut swept = 0usize;
+    for sweep in 1.. {
+        let mut delta = 0.0f64;
+        for &p in members {
+            let new = best_value(model, p, values);
+            delta = delta.max((new - values[p as usize]).abs());
+            values[p as usize] = new;
+        }
+        if delta == 0.0 || delta * error_per_delta <= VALUE_ERROR {
+            return Ok(());
+        }
+        swept += members.len();
+        if swept >= CLOCK_EVERY {
+            swept = 0;
+            check_deadline(deadline)?;
+        }
+        if sweep >= SWEEPS_BEFORE_POLICY_ITERATION && members.len() <= DENSE_LIMIT {
+            return policy_iteration(model, members, values, deadline);
+        }
+    }
+    unreachable!("the loop above returns")
+}
+
+/// Policy iteration on one component from the current values: evaluate the
+/// greedy policy exactly (a dense linear solve), improve it where another
+/// action is strictly better, until nothing changes.
+fn policy_iteration(
+    model: &dyn ValueModel,
+    members: &[u32],
+    values: &mut [f64],
+    deadline: Option<std::time::Instant>,
+) -> Result<(), ProductLimit> {
+    let n = members.len();
+    let discount = model.discount();
+    let local = |q: u32| members.iter().position(|&m| m == q);
+    let mut policy: Vec<usize> = members
+        .iter()
+        .map(|&p| greedy_action(model, p, values, None))
+        .collect();
+    for _ in 0..MAX_POLICY_ROUNDS {
+        check_deadline(deadline)?;
+        // (I − γ P_π) V = γ P_π V_outside, over the members.
+        let mut matrix = vec![0.0f64; n * n];
+        let mut rhs = vec![0.0f64; n];
+        for (i, &p) in members.iter().enumerate() {
+            matrix[i * n + i] = 1.0;
+            let mut k = 0;
+            model.for_each_action(p, &mut |succ, probs| {
+                if k == policy[i] {
+                    for (&q, &prob) in succ.iter().zip(probs) {
+                        match local(q) {
+                            Some(j) => matrix[i * n + j] -= discount * prob,
+                            None => rhs[i] += discount * prob * values[q as usize],
+                        }
+                    }
+                }
+                k += 1;
+            });
+        }
+        let solution = solve_dense(&mut matrix, &mut rhs, n);
+        for (i, &p) in members.iter().enumerate() {
+            values[p as usize] = solution[i].clamp(0.0, 1.0);
+        }
+        let mut changed = false;
+        for (i, &p) in members.iter().enumerate() {
+            let better = greedy_action(model, p, values, Some(policy[i]));
+            if better != policy[i] {
+                policy[i] = better;
+                changed = true;
+            }
+        }
+        if !changed {
+            return Ok(());
+        }
+    }
+    Ok(())
+}
+
+/// The index (among allowed actions) of the best action on `values`; with
+/// `current`, it is kept unless another is better by more than rounding.
+fn greedy_action(model: &dyn ValueModel, p: u32, values: &[f64], current: Option<usize>) -> usize {
+    let discount = model.discount();
+    let mut scored = Vec::new();
+    model.for_each_action(p, &mut |succ, probs| {
+        scored.push(action_value(p, succ, probs, values, discount));
+    });
+    let (mut best, mut best_value) = (0usize, f64::NEG_INFINITY);
+    for (k, &v) in scored.iter().enumerate() {
+        if v > best_value {
+            (best, best_value) = (k, v);
+        }
+    }
+    match current {
+        Some(c) if scored[c] >= best_value - 1e-15 * best_value.max(1e-300) => c,
+        _ => best,
+    }
+}
+
+/// Gaussian elimination with partial pivoting on a row-major `n × n`
+/// matrix; the matrix is diagonally dominant (`γ < 1`), so it is regular.
+fn solve_dense(matrix: &mut [f64], rhs: &mut [f64], n: usize) -> Vec<f64> {
+    for col in 0..n {
+        let pivot = (col..n)
+            .max_by(|&a, &b| {
+                matrix[a * n + col]
+                    .abs()
+                    .total_cmp(&matrix[b * n + col].abs())
+            })
+            .expect("a non-empty column");
+        if pivot != col {
+            for k in 0..n {
+                matrix.swap(col * n + k, pivot * n + k);
+            }
+            rhs.swap(col, pivot);
+        }
+        let diagonal = matrix[col * n + col];
+        for row in col + 1..n {
+            let factor = matrix[row * n + col] / diagonal;
+            if factor == 0.0 {
+                continue;
+            }
+            for k in col..n {
+                matrix[row * n + k] -= factor * matrix[col * n + k];
+            }
+            rhs[row] -= factor * rhs[col];
+        }
+    }
+    let mut x = vec![0.0f64; n];
+    for row in (0..n).rev() {
+        let mut sum = rhs[row];
+        for k in row + 1..n {
+            sum -= matrix[row * n + k] * x[k];
+        }
+        x[row] = sum / matrix[row * n + row];
+    }
+    x
+}
+
+/// The inner states and the edges between them along allowed actions, in
+/// local indices.
+struct InnerGraph {
+    start: Vec<u32>,
+    targets: Vec<u32>,
+}
+
+impl InnerGraph {
+    fn new(model: &dyn ValueModel, inner: &[u32], num_states: usize) -> InnerGraph {
+        let mut local = vec![u32::MAX; num_states];
+        for (i, &p) in inner.iter().enumerate() {
+            local[p as usize] = i as u32;
+        }
+        let mut start = Vec::with_capacity(inner.len() + 1);
+        start.push(0u32);
+        let mut targets = Vec::new();
+        for &p in inner {
+            model.for_each_action(p, &mut |succ, _| {
+                for &q in succ {
+                    let j = local[q as usize];
+                    if j != u32::MAX {
+                        targets.push(j);
+                    }
+                }
+            });
+            start.push(targets.len() as u32);
+        }
+        InnerGraph { start, targets }
+    }
+
+    /// Strongly connected components in reverse topological order (every
+    /// component after those it leads to), by Tarjan's algorithm with an
+    /// explicit stack: long corridors are deep, and petgraph's Tarjan
+    /// recurses.
+    fn components(&self) -> Vec<Vec<u32>> {
+        const UNSEEN: u32 = u32::MAX;
+        let n = self.start.len() - 1;
+        let mut index = vec![UNSEEN; n];
+        let mut low = vec![0u32; n];
+        let mut on_stack = vec![false; n];
+        let mut stack: Vec<u32> = Vec::new();
+        let mut calls: Vec<(u32, u32)> = Vec::new();
+        let mut components = Vec::new();
+        let mut counter = 0u32;
+        for root in 0..n as u32 {
+            if index[root as usize] != UNSEEN {
+                continue;
+            }
+            index[root as usize] = counter;
+            low[root as usize] = counter;
+            counter += 1;
+            stack.push(root);
+            on_stack[root as usize] = true;
+            calls.push((root, self.start[root as usize]));
+            while let Some(&mut (v, ref mut next)) = calls.last_mut() {
+                if *next < self.start[v as usize + 1] {
+                    let w = self.targets[*next as usize];
+                    *next += 1;
+                    if index[w as usize] == UNSEEN {
+                        index[w as usize] = counter;
+                        low[w as usize] = counter;
+                        counter += 1;
+                        stack.push(w);
+                        on_stack[w as usize] = true;
+                        calls.push((w, self.start[w as usize]));
+                    } else if on_stack[w as usize] {
+                        low[v as usize] = low[v as usize].min(index[w as usize]);
+                    }
+                    continue;
+                }
+                calls.pop();
+                if let Some(&(u, _)) = calls.last() {
+                    low[u as usize] = low[u as usize].min(low[v as usize]);
+                }
+                if low[v as usize] == index[v as usize] {
+                    let mut component = Vec::new();
+                    loop {
+                        let w = stack.pop().expect("v is on the stack");
+                        on_stack[w as usize] = false;
+                        component.push(w);
+                        if w == v {
+                            break;
+                        }
+                    }
+                    components.push(component);
+                }
+            }
+        }
+        components
+    }
+}
