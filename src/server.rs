@@ -9,7 +9,9 @@ use tokio::net::TcpListener;
 use tracing::info;
 
 use crate::app::{AppState, Settings};
-use crate::planning::analysis::DEFAULT_COMPUTATION_MEMORY;
+use crate::planning::analysis::{
+    DEFAULT_COMPUTATION_MEMORY, DEFAULT_KNOWLEDGE_STATES, DEFAULT_PRODUCT_STATES,
+};
 use crate::planning::{Budget, Limits};
 use crate::store::Store;
 
@@ -51,23 +53,30 @@ pub struct ServeConfig {
         default_value_t = 300
     )]
     pub computation_timeout: u64,
-    /// Memory one session's computation may take, in bytes: it sets the
-    /// default product and knowledge-state budgets.
+    /// Memory one session's computation may take, in bytes: the product
+    /// and knowledge-state budgets are cut to fit it.
     #[arg(
         long,
         env = "IMPLICIT_GOALS_MAX_COMPUTATION_MEMORY",
         default_value_t = DEFAULT_COMPUTATION_MEMORY
     )]
     pub max_computation_memory: usize,
-    /// Product states per achievability test and exact value (past them,
-    /// ordered policies); default from `--max-computation-memory`.
-    #[arg(long, env = "IMPLICIT_GOALS_MAX_PRODUCT_STATES")]
-    pub max_product_states: Option<usize>,
-    /// Knowledge states per query strategy (past them, the reduced search,
-    /// then a declared approximation); default from
-    /// `--max-computation-memory`.
-    #[arg(long, env = "IMPLICIT_GOALS_MAX_KNOWLEDGE_STATES")]
-    pub max_knowledge_states: Option<usize>,
+    /// Product states per achievability test and exact value; past them,
+    /// an ordered policy answers.
+    #[arg(
+        long,
+        env = "IMPLICIT_GOALS_MAX_PRODUCT_STATES",
+        default_value_t = DEFAULT_PRODUCT_STATES
+    )]
+    pub max_product_states: usize,
+    /// Knowledge states per query strategy; past them, the reduced search,
+    /// then a declared approximation.
+    #[arg(
+        long,
+        env = "IMPLICIT_GOALS_MAX_KNOWLEDGE_STATES",
+        default_value_t = DEFAULT_KNOWLEDGE_STATES
+    )]
+    pub max_knowledge_states: usize,
     /// Open candidates allowed for the exact optimal strategy; with more,
     /// a declared approximation answers.
     #[arg(
@@ -124,15 +133,13 @@ impl ServeConfig {
             request_timeout: Duration::from_secs(self.request_timeout),
             computation_timeout: Duration::from_secs(self.computation_timeout),
             workers: self.workers.unwrap_or(defaults.workers).max(1),
-            budget: {
-                let memory = Budget::within_memory(self.max_computation_memory);
-                Budget {
-                    product_states: self.max_product_states.unwrap_or(memory.product_states),
-                    knowledge_states: self.max_knowledge_states.unwrap_or(memory.knowledge_states),
-                    deadline: None,
-                    exact_candidates: self.max_exact_candidates,
-                }
-            },
+            budget: Budget {
+                product_states: self.max_product_states,
+                knowledge_states: self.max_knowledge_states,
+                deadline: None,
+                exact_candidates: self.max_exact_candidates,
+            }
+            .within_memory(self.max_computation_memory),
             limits: Limits {
                 states: self.max_states,
                 transitions: self.max_transitions,

@@ -7,7 +7,7 @@ use rustc_hash::FxHashMap;
 
 use super::input::Achievement;
 use super::mdp::Mdp;
-use super::ordering::{distances_from, improve_by_swaps, nearest_neighbour_order};
+use super::ordering::{distances_from, nearest_neighbour_order, short_tour, Distances};
 use super::policy_check::{check_policy, PolicyError};
 use super::product::{Memory, Product, ProductLimit, Pruning, Solution};
 use super::regions::goal_avoiding_region;
@@ -34,9 +34,6 @@ pub enum AchievabilityError {
         limit: usize,
     },
 }
-
-/// Passes of neighbour swaps that improve an ordered policy's order.
-const ORDER_PASSES: usize = 2;
 
 /// Answers "is this set of candidates achievable?" for one robot model.
 ///
@@ -284,43 +281,77 @@ impl Oracle {
         }
     }
 
-    /// The best ordered policy found for `set`: the nearest-neighbour order,
-    /// improved by neighbour swaps (see [`crate::planning::ordering`]);
-    /// `None` if the first order's chain is not achievable.
+    /// An ordered policy for `set`: on a short tour through its members by
+    /// support-graph distances, else on the nearest-neighbour order that
+    /// keeps the rest reachable (see [`crate::planning::ordering`]); `None`
+    /// if neither order's chain is achievable.
     pub fn solve_ordered(&self, set: u64) -> Result<Option<Solution>, AchievabilityError> {
-        let mut distance = |from: u32, to: u32| {
-            let mut cache = self.distances.borrow_mut();
-            let from_here = cache
-                .entry(from)
-                .or_insert_with(|| distances_from(&self.mdp, from));
-            from_here[to as usize]
-        };
-        let first = nearest_neighbour_order(
+        let members: Vec<usize> = (0..self.candidates.len())
+            .filter(|&i| set >> i & 1 == 1)
+            .collect();
+        let distances = self.member_distances(&members);
+        let tour: Vec<usize> = short_tour(&distances)
+            .into_iter()
+            .map(|j| members[j])
+            .collect();
+        let mut distance = |from: u32, to: u32| self.distances_from(from)[to as usize];
+        // Under the chain test, an order that keeps every later member
+        // reachable along goal-free actions always has an achievable chain.
+        let reaches = self
+            .goal_free
+            .as_ref()
+            .map_or(&self.reaches, |(reaches, _)| reaches);
+        let greedy = nearest_neighbour_order(
             self.mdp.start,
             &self.candidates,
-            &self.reaches,
+            reaches,
             set,
             &mut distance,
         );
-        let Some(solution) = self.solve_chain(&first)? else {
-            return Ok(None);
-        };
-        let mut evaluate = |order: &[usize]| -> Result<Option<f64>, AchievabilityError> {
-            Ok(self.solve_chain(order)?.map(|s| s.value))
-        };
-        let (order, value) = improve_by_swaps(
-            first.clone(),
-            solution.value,
-            &self.reaches,
-            ORDER_PASSES,
-            &mut evaluate,
-        )?;
-        if order == first {
+        if let Some(solution) = self.solve_chain(&tour)? {
             return Ok(Some(solution));
         }
-        let better = self.solve_chain(&order)?;
-        debug_assert!(better.as_ref().is_some_and(|s| s.value == value));
-        Ok(better)
+        if greedy == tour {
+            return Ok(None);
+        }
+        self.solve_chain(&greedy)
+    }
+
+    /// Support-graph distances from `from` to every state, cached.
+    fn distances_from(&self, from: u32) -> std::cell::RefMut<'_, Vec<u32>> {
+        std::cell::RefMut::map(self.distances.borrow_mut(), |cache| {
+            cache
+                .entry(from)
+                .or_insert_with(|| distances_from(&self.mdp, from))
+        })
+    }
+
+    /// Distances among the start, `members` (candidate indices) and the
+    /// goals.
+    fn member_distances(&self, members: &[usize]) -> Distances {
+        let states: Vec<u32> = members.iter().map(|&i| self.candidates[i]).collect();
+        let from_start = {
+            let d = self.distances_from(self.mdp.start);
+            states.iter().map(|&s| d[s as usize]).collect()
+        };
+        let mut between = Vec::with_capacity(states.len());
+        let mut to_goal = Vec::with_capacity(states.len());
+        for &s in &states {
+            let d = self.distances_from(s);
+            between.push(states.iter().map(|&t| d[t as usize]).collect());
+            to_goal.push(
+                (0..self.mdp.num_states)
+                    .filter(|&g| self.mdp.is_goal[g])
+                    .map(|g| d[g])
+                    .min()
+                    .unwrap_or(u32::MAX),
+            );
+        }
+        Distances {
+            from_start,
+            between,
+            to_goal,
+        }
     }
 
     /// The chain product of `order` (candidate indices), solved.

@@ -37,26 +37,46 @@ pub struct Budget {
 /// The memory one computation may take by default.
 pub const DEFAULT_COMPUTATION_MEMORY: usize = 512 << 20;
 
+/// Product states of an exact value by default: past them, an ordered
+/// policy answers (an exact product of this size takes about a tenth of a
+/// second; one a hundred times larger, which the memory bound allows, takes
+/// seconds while its ordered policy takes milliseconds).
+pub const DEFAULT_PRODUCT_STATES: usize = 120_000;
+
+/// Knowledge states of the exact strategy by default.
+pub const DEFAULT_KNOWLEDGE_STATES: usize = 20_000_000;
+
 /// Bytes one memoized knowledge state costs in the strategy's memos (key,
 /// cost, choice and hash-table slack).
 pub const BYTES_PER_KNOWLEDGE_STATE: usize = 64;
 
 impl Budget {
-    /// The budgets that keep one computation's product models and strategy
-    /// memo within `bytes` of memory.
-    pub fn within_memory(bytes: usize) -> Budget {
+    /// `self` with its product and knowledge-state budgets cut to what fits
+    /// in `bytes` of memory.
+    pub fn within_memory(self, bytes: usize) -> Budget {
         Budget {
-            product_states: (bytes / BYTES_PER_PRODUCT_STATE).max(1),
-            knowledge_states: (bytes / BYTES_PER_KNOWLEDGE_STATE).max(1),
-            deadline: None,
-            exact_candidates: 40,
+            product_states: self
+                .product_states
+                .min(bytes / BYTES_PER_PRODUCT_STATE)
+                .max(1),
+            knowledge_states: self
+                .knowledge_states
+                .min(bytes / BYTES_PER_KNOWLEDGE_STATE)
+                .max(1),
+            ..self
         }
     }
 }
 
 impl Default for Budget {
     fn default() -> Self {
-        Budget::within_memory(DEFAULT_COMPUTATION_MEMORY)
+        Budget {
+            product_states: DEFAULT_PRODUCT_STATES,
+            knowledge_states: DEFAULT_KNOWLEDGE_STATES,
+            deadline: None,
+            exact_candidates: 40,
+        }
+        .within_memory(DEFAULT_COMPUTATION_MEMORY)
     }
 }
 

@@ -1,7 +1,9 @@
 //! The visiting order of an ordered policy (SPEC 3, "Values past the
-//! budget"): a first guess by nearest neighbour on shortest-path distances
-//! of the support graph, then improved by adjacent swaps measured on the
-//! chain itself.
+//! budget"): a short tour from the start through the members to a goal on
+//! support-graph distances (nearest neighbour, then moves of one member and
+//! reversals of a stretch while the tour gets shorter), or, where that
+//! tour's chain is not achievable, the nearest-neighbour order that keeps
+//! every remaining member reachable.
 
 use super::mdp::Mdp;
 
@@ -69,40 +71,89 @@ pub fn nearest_neighbour_order(
     order
 }
 
-/// The value of an order's chain, `None` where it is not achievable.
-pub type Evaluate<'a, E> = dyn FnMut(&[usize]) -> Result<Option<f64>, E> + 'a;
+/// Support-graph distances among the start, the members of a set and the
+/// goals, for tours through the members.
+pub struct Distances {
+    /// From the start to each member.
+    pub from_start: Vec<u32>,
+    /// `between[i][j]`: from member `i` to member `j`.
+    pub between: Vec<Vec<u32>>,
+    /// From each member to the nearest goal.
+    pub to_goal: Vec<u32>,
+}
 
-/// Improves `order` by swapping neighbours while the value grows, at most
-/// `passes` passes over it. `evaluate(order)` is the chain's value, `None`
-/// where the chain is not achievable; swaps that the reachability masks
-/// rule out are not evaluated. Returns the best order and its value.
-pub fn improve_by_swaps<E>(
-    mut order: Vec<usize>,
-    mut value: f64,
-    reaches: &[u64],
-    passes: usize,
-    evaluate: &mut Evaluate<'_, E>,
-) -> Result<(Vec<usize>, f64), E> {
-    for _ in 0..passes {
+impl Distances {
+    /// The length of the walk start → `order` → goal; unreachable legs
+    /// count as very long, so any walk that exists is shorter.
+    fn length(&self, order: &[usize]) -> u64 {
+        let leg = |d: u32| if d == FAR { 1u64 << 40 } else { u64::from(d) };
+        let (Some(&first), Some(&last)) = (order.first(), order.last()) else {
+            return 0;
+        };
+        let inner: u64 = order
+            .windows(2)
+            .map(|w| leg(self.between[w[0]][w[1]]))
+            .sum();
+        leg(self.from_start[first]) + inner + leg(self.to_goal[last])
+    }
+}
+
+/// A short tour through every member (indices `0..k` into `distances`):
+/// nearest neighbour from the start, then, while the tour gets shorter,
+/// moving one member to another place and reversing stretches.
+///
+/// # Complexity
+/// O(k³) per improving pass, at most `k` passes.
+pub fn short_tour(distances: &Distances) -> Vec<usize> {
+    let k = distances.from_start.len();
+    let mut order = Vec::with_capacity(k);
+    let mut used = vec![false; k];
+    let mut at: Option<usize> = None;
+    for _ in 0..k {
+        let next = (0..k)
+            .filter(|&j| !used[j])
+            .min_by_key(|&j| {
+                let d = match at {
+                    None => distances.from_start[j],
+                    Some(i) => distances.between[i][j],
+                };
+                (d, j)
+            })
+            .expect("a member is left");
+        used[next] = true;
+        order.push(next);
+        at = Some(next);
+    }
+    let mut best = distances.length(&order);
+    for _ in 0..k {
         let mut improved = false;
-        for i in 0..order.len().saturating_sub(1) {
-            let (a, b) = (order[i], order[i + 1]);
-            // After the swap `a` comes after `b`: it must be reachable from it.
-            if reaches[b] & (1u64 << a) == 0 {
-                continue;
-            }
-            order.swap(i, i + 1);
-            match evaluate(&order)? {
-                Some(v) if v > value && !super::product::values_tie(v, value) => {
-                    value = v;
-                    improved = true;
+        for from in 0..k {
+            for to in 0..k {
+                if from == to {
+                    continue;
                 }
-                _ => order.swap(i, i + 1),
+                let mut moved = order.clone();
+                let member = moved.remove(from);
+                moved.insert(to, member);
+                let length = distances.length(&moved);
+                if length < best {
+                    (order, best, improved) = (moved, length, true);
+                }
+            }
+        }
+        for i in 0..k {
+            for j in i + 2..=k {
+                let mut reversed = order.clone();
+                reversed[i..j].reverse();
+                let length = distances.length(&reversed);
+                if length < best {
+                    (order, best, improved) = (reversed, length, true);
+                }
             }
         }
         if !improved {
             break;
         }
     }
-    Ok((order, value))
+    order
 }

@@ -714,11 +714,10 @@ impl ValueModel for AllowedModel<'_, '_> {
         self.rank[p as usize]
     }
 
-    fn for_each_action(&self, p: u32, f: &mut dyn FnMut(&[u32], &[f64])) {
-        for a in self.product.actions(p as usize) {
-            if self.allowed[a] {
-                f(self.product.successors(a), self.product.probabilities(a));
-            }
-        }
+    fn actions(&self, p: u32) -> impl Iterator<Item = (&[u32], &[f64])> {
+        self.product
+            .actions(p as usize)
+            .filter(|&a| self.allowed[a])
+            .map(|a| (self.product.successors(a), self.product.probabilities(a)))
     }
 }

@@ -68,6 +68,13 @@ impl QueryModel {
         self.all() & !self.maximal.iter().fold(0, |covered, &m| covered | m)
     }
 
+    /// The candidates whose cost is within [`TIE`] of nothing.
+    pub fn cost_within_tie(&self) -> u64 {
+        (0..self.num_candidates)
+            .filter(|&i| self.cost[i] <= TIE)
+            .fold(0, |mask, i| mask | (1u64 << i))
+    }
+
     /// Whether every candidate has the same cost and the same prior: then
     /// asking every unasked `B0` candidate first is optimal (the paper's
     /// theorem), and the strategy does so, in state order.
@@ -394,7 +401,15 @@ impl QuerySolver {
         }
         let best = self.cost(model, known, denied)?;
         let frame = Frame::of(model, known, denied);
-        let options = self.options(model, &frame);
+        let mut options = self.options(model, &frame);
+        if self.kind == StrategyKind::Optimal && !self.b0_first {
+            // Asking a candidate in every compatible maximal set costs
+            // `c(q) + Q(K, N)` (neither answer changes the canonical state),
+            // so where `c(q)` is within the tie it ties with the best
+            // question and competes on the final value, as in the full
+            // recursion.
+            options |= frame.unknown & frame.inside_all & model.cost_within_tie();
+        }
         let query = if options.count_ones() == 1 {
             options.trailing_zeros()
         } else {

@@ -26,8 +26,8 @@ pub trait ValueModel {
     fn discount(&self) -> f64;
     /// The progress rank of a state (lower is nearer `Good`).
     fn rank(&self, p: u32) -> u32;
-    /// Calls `f(successors, probabilities)` for each allowed action of `p`.
-    fn for_each_action(&self, p: u32, f: &mut dyn FnMut(&[u32], &[f64]));
+    /// The allowed actions of `p`, as (successors, probabilities).
+    fn actions(&self, p: u32) -> impl Iterator<Item = (&[u32], &[f64])>;
 }
 
 /// Solves `values` on `inner` (the non-absorbing states reachable along
@@ -38,8 +38,8 @@ pub trait ValueModel {
 /// O(V_I + E_I) for the components, then per component O(sweeps · E_C),
 /// one sweep where it is a single state; policy iteration costs O(n³) per
 /// round on a component of `n` states.
-pub fn solve_components(
-    model: &dyn ValueModel,
+pub fn solve_components<M: ValueModel>(
+    model: &M,
     inner: &[u32],
     values: &mut [f64],
     deadline: Option<std::time::Instant>,
@@ -77,17 +77,16 @@ fn action_value(p: u32, successors: &[u32], probs: &[f64], values: &[f64], disco
     discount * rest / ((1.0 - discount) + discount * leave)
 }
 
-fn best_value(model: &dyn ValueModel, p: u32, values: &[f64]) -> f64 {
+fn best_value<M: ValueModel>(model: &M, p: u32, values: &[f64]) -> f64 {
     let discount = model.discount();
-    let mut best = 0.0f64;
-    model.for_each_action(p, &mut |succ, probs| {
-        best = best.max(action_value(p, succ, probs, values, discount));
-    });
-    best
+    model
+        .actions(p)
+        .map(|(succ, probs)| action_value(p, succ, probs, values, discount))
+        .fold(0.0f64, f64::max)
 }
 
-fn solve_component(
-    model: &dyn ValueModel,
+fn solve_component<M: ValueModel>(
+    model: &M,
     members: &[u32],
     values: &mut [f64],
     deadline: Option<std::time::Instant>,
@@ -124,8 +123,8 @@ fn solve_component(
 /// Policy iteration on one component from the current values: evaluate the
 /// greedy policy exactly (a dense linear solve), improve it where another
 /// action is strictly better, until nothing changes.
-fn policy_iteration(
-    model: &dyn ValueModel,
+fn policy_iteration<M: ValueModel>(
+    model: &M,
     members: &[u32],
     values: &mut [f64],
     deadline: Option<std::time::Instant>,
@@ -144,18 +143,13 @@ fn policy_iteration(
         let mut rhs = vec![0.0f64; n];
         for (i, &p) in members.iter().enumerate() {
             matrix[i * n + i] = 1.0;
-            let mut k = 0;
-            model.for_each_action(p, &mut |succ, probs| {
-                if k == policy[i] {
-                    for (&q, &prob) in succ.iter().zip(probs) {
-                        match local(q) {
-                            Some(j) => matrix[i * n + j] -= discount * prob,
-                            None => rhs[i] += discount * prob * values[q as usize],
-                        }
-                    }
+            let (succ, probs) = model.actions(p).nth(policy[i]).expect("a chosen action");
+            for (&q, &prob) in succ.iter().zip(probs) {
+                match local(q) {
+                    Some(j) => matrix[i * n + j] -= discount * prob,
+                    None => rhs[i] += discount * prob * values[q as usize],
                 }
-                k += 1;
-            });
+            }
         }
         let solution = solve_dense(&mut matrix, &mut rhs, n);
         for (i, &p) in members.iter().enumerate() {
@@ -178,12 +172,17 @@ fn policy_iteration(
 
 /// The index (among allowed actions) of the best action on `values`; with
 /// `current`, it is kept unless another is better by more than rounding.
-fn greedy_action(model: &dyn ValueModel, p: u32, values: &[f64], current: Option<usize>) -> usize {
+fn greedy_action<M: ValueModel>(
+    model: &M,
+    p: u32,
+    values: &[f64],
+    current: Option<usize>,
+) -> usize {
     let discount = model.discount();
-    let mut scored = Vec::new();
-    model.for_each_action(p, &mut |succ, probs| {
-        scored.push(action_value(p, succ, probs, values, discount));
-    });
+    let scored: Vec<f64> = model
+        .actions(p)
+        .map(|(succ, probs)| action_value(p, succ, probs, values, discount))
+        .collect();
     let (mut best, mut best_value) = (0usize, f64::NEG_INFINITY);
     for (k, &v) in scored.iter().enumerate() {
         if v > best_value {
@@ -244,7 +243,7 @@ struct InnerGraph {
 }
 
 impl InnerGraph {
-    fn new(model: &dyn ValueModel, inner: &[u32], num_states: usize) -> InnerGraph {
+    fn new<M: ValueModel>(model: &M, inner: &[u32], num_states: usize) -> InnerGraph {
         let mut local = vec![u32::MAX; num_states];
         for (i, &p) in inner.iter().enumerate() {
             local[p as usize] = i as u32;
@@ -253,14 +252,14 @@ impl InnerGraph {
         start.push(0u32);
         let mut targets = Vec::new();
         for &p in inner {
-            model.for_each_action(p, &mut |succ, _| {
+            for (succ, _) in model.actions(p) {
                 for &q in succ {
                     let j = local[q as usize];
                     if j != u32::MAX {
                         targets.push(j);
                     }
                 }
-            });
+            }
             start.push(targets.len() as u32);
         }
         InnerGraph { start, targets }

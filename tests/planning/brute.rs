@@ -186,29 +186,84 @@ pub fn exhaustive(
     Some(best)
 }
 
-/// `E[gamma^T]` of reaching `good` in a Markov chain, by plain iteration.
+/// `E[gamma^T]` of reaching `good` in a Markov chain, exactly: the linear
+/// system `v = γ P v` (with `v = 1` on `good`) by Gaussian elimination, so
+/// discounts near 1 are as right as near 0.
 pub fn chain_value(
     n: usize,
     succ: &dyn Fn(usize) -> Vec<(usize, f64)>,
     good: &dyn Fn(usize) -> bool,
     discount: f64,
 ) -> Vec<f64> {
-    let mut v: Vec<f64> = (0..n).map(|p| if good(p) { 1.0 } else { 0.0 }).collect();
-    for _ in 0..100_000 {
-        let mut delta = 0.0f64;
-        for p in 0..n {
-            if good(p) {
-                continue;
-            }
-            let next: f64 = discount * succ(p).iter().map(|&(q, pr)| pr * v[q]).sum::<f64>();
-            delta = delta.max((next - v[p]).abs());
-            v[p] = next;
+    // Row p: v_p - γ Σ P(p, q) v_q = 0, or v_p = 1 on good states.
+    let mut a = vec![vec![0.0f64; n + 1]; n];
+    for (p, row) in a.iter_mut().enumerate() {
+        row[p] = 1.0;
+        if good(p) {
+            row[n] = 1.0;
+            continue;
         }
-        if delta < 1e-15 {
-            break;
+        for (q, pr) in succ(p) {
+            row[q] -= discount * pr;
         }
     }
-    v
+    for col in 0..n {
+        let pivot = (col..n)
+            .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))
+            .unwrap();
+        a.swap(col, pivot);
+        for row in 0..n {
+            if row != col && a[row][col] != 0.0 {
+                let f = a[row][col] / a[col][col];
+                for k in col..=n {
+                    a[row][k] -= f * a[col][k];
+                }
+            }
+        }
+    }
+    (0..n).map(|p| a[p][n] / a[p][p]).collect()
+}
+
+/// Value of an ordered policy (SPEC 3): rules by `(state, progress)`, where
+/// progress `i` moves to `i + 1` only on entering `order[i]`; `None` if a
+/// reached state has no rule or a goal is entered before the order is done.
+pub fn ordered_policy_value(
+    model: &Tiny,
+    order: &[usize],
+    rules: &HashMap<(usize, usize), usize>,
+    discount: f64,
+) -> Option<f64> {
+    let enter = |i: usize, t: usize| if order.get(i) == Some(&t) { i + 1 } else { i };
+    let start = (model.start, enter(0, model.start));
+    let mut index: HashMap<(usize, usize), usize> = HashMap::from([(start, 0)]);
+    let mut states = vec![start];
+    let mut edges: Vec<Vec<(usize, f64)>> = Vec::new();
+    let mut i = 0;
+    while i < states.len() {
+        let (s, progress) = states[i];
+        i += 1;
+        let mut out = Vec::new();
+        if model.goal[s] && progress != order.len() {
+            return None;
+        }
+        if !model.goal[s] && !model.actions[s].is_empty() {
+            let a = *rules.get(&(s, progress))?;
+            for &(t, pr) in &model.actions[s][a] {
+                let q = (t, enter(progress, t));
+                let qi = *index.entry(q).or_insert_with(|| {
+                    states.push(q);
+                    states.len() - 1
+                });
+                out.push((qi, pr));
+            }
+        }
+        edges.push(out);
+    }
+    let good: Vec<bool> = states
+        .iter()
+        .map(|&(s, progress)| model.goal[s] && progress == order.len())
+        .collect();
+    Some(chain_value(states.len(), &|p| edges[p].clone(), &|p| good[p], discount)[0])
 }
 
 /// Value of a policy given as a rule table `(state, visited states) -> action index`.

@@ -3,6 +3,7 @@
 
 mod brute;
 mod fuzz;
+mod horizons;
 mod validation;
 
 use std::collections::HashMap;
@@ -16,10 +17,12 @@ use implicit_goals::planning::{
 };
 use proptest::prelude::*;
 
-use brute::{exhaustive, policy_value, BruteStrategy, Tiny};
+use brute::{exhaustive, ordered_policy_value, policy_value, BruteStrategy, Tiny};
 
 fn tiny_model(n: usize, goal: Vec<bool>) -> impl Strategy<Value = Tiny> {
-    let action = prop::collection::vec((0..n, 1u32..4), 1..3);
+    // Outcome weights; a weight of 1e-9 makes a tiny probability.
+    let weight = prop_oneof![4 => 1.0f64..4.0, 1 => Just(1e-9)];
+    let action = prop::collection::vec((0..n, weight), 1..3);
     prop::collection::vec(prop::collection::vec(action, 0..3), n).prop_map(move |raw| {
         let actions = raw
             .into_iter()
@@ -30,18 +33,15 @@ fn tiny_model(n: usize, goal: Vec<bool>) -> impl Strategy<Value = Tiny> {
                 }
                 acts.into_iter()
                     .map(|outs| {
-                        let mut merged: Vec<(usize, u32)> = Vec::new();
+                        let mut merged: Vec<(usize, f64)> = Vec::new();
                         for (t, w) in outs {
                             match merged.iter_mut().find(|(x, _)| *x == t) {
                                 Some((_, mw)) => *mw += w,
                                 None => merged.push((t, w)),
                             }
                         }
-                        let total: u32 = merged.iter().map(|(_, w)| w).sum();
-                        merged
-                            .into_iter()
-                            .map(|(t, w)| (t, w as f64 / total as f64))
-                            .collect()
+                        let total: f64 = merged.iter().map(|(_, w)| w).sum();
+                        merged.into_iter().map(|(t, w)| (t, w / total)).collect()
                     })
                     .collect()
             })
@@ -142,6 +142,20 @@ macro_rules! valid_problem {
     }};
 }
 
+/// Discounts across (0, 1), their edges included.
+fn discount_strategy() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        3 => Just(0.95),
+        1 => Just(1e-6),
+        1 => Just(0.999999),
+        2 => 0.001f64..0.999,
+    ]
+}
+
+/// How close values must be: SPEC 3 asks 1e-9; the reference's own linear
+/// solve loses a little at discounts near 1.
+const VALUE_TOLERANCE: f64 = 1e-8;
+
 fn mode_strategy() -> impl Strategy<Value = Achievement> {
     prop_oneof![Just(Achievement::Possible), Just(Achievement::AlmostSure)]
 }
@@ -189,31 +203,73 @@ proptest! {
     /// memoryless policy of the product, and returned policies are valid and
     /// worth what they claim.
     #[test]
-    fn achievability_matches_exhaustive_search((robot, humans) in instance(), mode in mode_strategy()) {
+    fn achievability_matches_exhaustive_search((robot, humans) in instance(), mode in mode_strategy(), discount in discount_strategy()) {
         let problem = valid_problem!(&robot, &humans, mode);
         let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
-        let mut oracle = Oracle::new(&problem.robot, &states, mode, 0.95, 1_000_000);
+        let mut oracle = Oracle::new(&problem.robot, &states, mode, discount, 1_000_000);
         for mask in 0u64..(1 << states.len()) {
             let set = members(mask, &states);
-            let Some(truth) = exhaustive(&robot, &set, mode == Achievement::AlmostSure, 0.95, MAX_POLICIES) else { continue };
+            let Some(truth) = exhaustive(&robot, &set, mode == Achievement::AlmostSure, discount, MAX_POLICIES) else { continue };
             prop_assert_eq!(oracle.achievable(mask).unwrap(), truth.achievable, "set {:?}", set);
             prop_assert_eq!(oracle.product_achievable(mask, false).unwrap(), truth.achievable);
             prop_assert_eq!(oracle.product_achievable(mask, true).unwrap(), truth.achievable);
             if let Some(unpruned) = oracle.unpruned_value(mask).unwrap() {
-                prop_assert!((unpruned - truth.value).abs() < 1e-6);
+                prop_assert!((unpruned - truth.value).abs() < VALUE_TOLERANCE);
             }
             let solution = oracle.solve(mask).unwrap();
             prop_assert_eq!(solution.is_some(), truth.achievable);
             if let Some(solution) = solution {
-                prop_assert!((solution.value - truth.value).abs() < 1e-6, "value {} vs {}", solution.value, truth.value);
+                prop_assert!((solution.value - truth.value).abs() < VALUE_TOLERANCE, "value {} vs {}", solution.value, truth.value);
                 let rules: HashMap<(usize, Vec<usize>), usize> = solution.rules.iter().map(|r| {
                     let visited = members(r.visited, &states);
                     let first = problem.robot.actions(r.state).start;
                     ((r.state as usize, visited), r.action as usize - first)
                 }).collect();
-                let achieved = policy_value(&robot, &set, &rules, 0.95);
-                prop_assert!((achieved - solution.value).abs() < 1e-6, "policy worth {} claims {}", achieved, solution.value);
+                let achieved = policy_value(&robot, &set, &rules, discount);
+                prop_assert!((achieved - solution.value).abs() < VALUE_TOLERANCE, "policy worth {} claims {}", achieved, solution.value);
             }
+        }
+    }
+
+    /// Ordered policies (SPEC 3, past the budget): an order found only for
+    /// achievable sets, always found under the chain test, never worth more
+    /// than the optimum, worth what it claims on its own chain, and passing
+    /// the independent check.
+    #[test]
+    fn ordered_policies_are_checked_lower_bounds((robot, humans) in instance(), mode in mode_strategy(), discount in discount_strategy()) {
+        use implicit_goals::planning::policy_check::check_policy;
+        let problem = valid_problem!(&robot, &humans, mode);
+        let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
+        let oracle = Oracle::new(&problem.robot, &states, mode, discount, 1_000_000);
+        let mut bit_of_state = vec![0u64; robot.n];
+        for (i, &s) in states.iter().enumerate() {
+            bit_of_state[s as usize] = 1 << i;
+        }
+        for mask in 0u64..(1 << states.len()) {
+            let set = members(mask, &states);
+            let Some(truth) = exhaustive(&robot, &set, mode == Achievement::AlmostSure, discount, MAX_POLICIES) else { continue };
+            let ordered = oracle.solve_ordered(mask).unwrap();
+            if !truth.achievable {
+                prop_assert!(ordered.is_none(), "an order for the unachievable {:?}", set);
+                continue;
+            }
+            if mode == Achievement::Possible && oracle.uses_chain_test() {
+                prop_assert!(ordered.is_some(), "no order for {:?} under the chain test", set);
+            }
+            let Some(solution) = ordered else { continue };
+            let order = solution.order.clone().expect("an ordered policy names its order");
+            let mut sorted = order.clone();
+            sorted.sort_unstable();
+            prop_assert_eq!(sorted.iter().map(|&s| s as usize).collect::<Vec<_>>(), set.clone());
+            prop_assert!(solution.value <= truth.value + VALUE_TOLERANCE, "ordered {} above optimal {}", solution.value, truth.value);
+            check_policy(&problem.robot, &bit_of_state, mask, Some(&order), mode, &solution.rules).unwrap();
+            let rules: HashMap<(usize, usize), usize> = solution.rules.iter().map(|r| {
+                let first = problem.robot.actions(r.state).start;
+                ((r.state as usize, r.visited as usize), r.action as usize - first)
+            }).collect();
+            let order: Vec<usize> = order.iter().map(|&s| s as usize).collect();
+            let achieved = ordered_policy_value(&robot, &order, &rules, discount).expect("a complete ordered policy");
+            prop_assert!((achieved - solution.value).abs() < VALUE_TOLERANCE, "ordered policy worth {} claims {}", achieved, solution.value);
         }
     }
 
@@ -337,8 +393,16 @@ fn set_family() -> impl Strategy<Value = (usize, Vec<u64>, Vec<f64>, Vec<f64>, V
         let sets = prop::collection::vec(0u64..(1 << n), 1..10);
         let values = prop::collection::vec(0.1f64..1.0, 1 << n);
         let uniform = any::<bool>();
-        let costs = prop::collection::vec(prop_oneof![Just(1.0), Just(2.0), 0.5f64..3.0], n);
-        let priors = prop::collection::vec(prop_oneof![Just(0.5), 0.05f64..0.95], n);
+        // Costs within the tie of nothing and priors near 0 and 1 are where
+        // tie-breaks and rounding bite.
+        let costs = prop::collection::vec(
+            prop_oneof![4 => Just(1.0), 2 => Just(2.0), 4 => 0.5f64..3.0, 1 => Just(1e-10), 1 => 1e-12f64..1e-6],
+            n,
+        );
+        let priors = prop::collection::vec(
+            prop_oneof![4 => Just(0.5), 4 => 0.05f64..0.95, 1 => 1e-9f64..1e-6, 1 => (1.0 - 1e-6)..(1.0 - 1e-9)],
+            n,
+        );
         (Just(n), sets, values, uniform, costs, priors).prop_map(
             |(n, sets, values, uniform, costs, priors)| {
                 // Keep the inclusion-maximal ones.

@@ -1,0 +1,132 @@
+//! Long horizons, tiny probabilities and discounts near 1 (SPEC 3): closed
+//! forms against whole sessions, and the inputs that once broke the core.
+
+use implicit_goals::planning::{
+    Budget, Limits, Outcome, PlanError, Planner, Problem, SessionRequest, Step,
+};
+use proptest::prelude::*;
+use serde_json::{json, Value};
+
+/// Runs a session whose true subgoals are every candidate (answered yes),
+/// and returns its final policy's value.
+fn session_value(request: Value) -> Result<f64, PlanError> {
+    let request: SessionRequest = serde_json::from_value(request).expect("a request");
+    let problem = Problem::from_request(&request, &Limits::default()).expect("valid");
+    let mut planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(()))?;
+    let mut answers = Vec::new();
+    loop {
+        match planner.step(&answers)? {
+            Step::Ask { candidate, .. } => answers.push((candidate, true)),
+            Step::Finished(Outcome::Achievable(plan)) => return Ok(plan.value),
+            Step::Finished(other) => panic!("not achievable: {other:?}"),
+        }
+    }
+}
+
+/// A corridor `s0 … s{len}` with the goal at its end: each state can stay,
+/// step back or step on (listed in that order, so a first-action tie-break
+/// would stay forever).
+fn corridor(len: usize, discount: f64) -> Value {
+    let id = |i: usize| format!("s{i}");
+    let mut transitions = Vec::new();
+    for i in 0..len {
+        transitions.push(json!({"from": id(i), "action": "stay", "outcomes": {id(i): 1.0}}));
+        if i > 0 {
+            transitions
+                .push(json!({"from": id(i), "action": "back", "outcomes": {id(i - 1): 1.0}}));
+        }
+        transitions.push(json!({"from": id(i), "action": "on", "outcomes": {id(i + 1): 1.0}}));
+    }
+    let robot = json!({
+        "states": (0..=len).map(id).collect::<Vec<_>>(),
+        "start": id(0),
+        "goals": [id(len)],
+        "transitions": transitions,
+    });
+    // The human believes in a shortcut, so there are no candidates.
+    let shortcut = json!([{"from": id(0), "action": "on", "outcomes": {id(len): 1.0}}]);
+    json!({"robot": robot, "humans": [{"transitions": shortcut}], "options": {"discount": discount}})
+}
+
+fn discount() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        Just(0.95),
+        Just(0.999999),
+        Just(1e-6),
+        0.5f64..0.9999,
+        (1.0 - 1e-6)..(1.0 - 1e-9),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// A goal `len` steps away is worth `γ^len` and is reached, even where
+    /// that value underflows to nothing.
+    #[test]
+    fn long_corridors_are_walked_to_the_goal(len in prop_oneof![1usize..50, 400usize..600, Just(20_000)], discount in discount()) {
+        let value = session_value(corridor(len, discount)).unwrap();
+        let exact = discount.powi(len as i32);
+        prop_assert!((value - exact).abs() <= 1e-9 * exact.max(1e-300) || (value - exact).abs() < 1e-300,
+            "len {} discount {}: {} vs {}", len, discount, value, exact);
+    }
+
+    /// One state that tries for the goal with probability `p` and otherwise
+    /// stays: `V = γp / (1 − γ(1 − p))`, right to 1e-9 for any discount.
+    #[test]
+    fn self_loops_with_tiny_chances_have_their_closed_form(p in prop_oneof![Just(1e-6), 1e-12f64..1e-3, 0.001f64..1.0], discount in discount()) {
+        let robot = json!({
+            "states": ["s", "g"], "start": "s", "goals": ["g"],
+            "transitions": [{"from": "s", "action": "try", "outcomes": {"g": p, "s": 1.0 - p}}],
+        });
+        let human = json!({"transitions": [{"from": "s", "action": "try", "outcomes": {"g": 1.0}}]});
+        let value = session_value(json!({"robot": robot, "humans": [human], "options": {"discount": discount}})).unwrap();
+        let exact = discount * p / ((1.0 - discount) + discount * p);
+        prop_assert!((value - exact).abs() < 1e-9, "p {} discount {}: {} vs {}", p, discount, value, exact);
+    }
+}
+
+/// The grid of issue 10: a goal 489 cells away along a one-row corridor.
+#[test]
+fn a_far_goal_on_a_grid_gets_a_policy() {
+    let width = 490;
+    let top = format!("S{}G", ".".repeat(width - 2));
+    let request = json!({
+        "robot": {"grid": {"rows": [top, "#".repeat(width)]}},
+        "humans": [{"grid": {"rows": [top, ".".repeat(width)]}}],
+    });
+    let value = session_value(request).unwrap();
+    let exact = 0.95f64.powi(width as i32 - 1);
+    assert!((value - exact).abs() < 1e-9 * exact, "{value} vs {exact}");
+}
+
+/// Issue 10: a 1e-13 chance of the goal next to a self-loop; both values
+/// are below an absolute tie, yet only trying ever reaches the goal.
+#[test]
+fn a_tiny_chance_beats_a_loop() {
+    let robot = json!({
+        "states": ["s", "g", "d"], "start": "s", "goals": ["g"],
+        "transitions": [
+            {"from": "s", "action": "loop", "outcomes": {"s": 1.0}},
+            {"from": "s", "action": "try", "outcomes": {"g": 1e-13, "d": 0.9999999999999}},
+        ],
+    });
+    let human = json!({"transitions": [{"from": "s", "action": "try", "outcomes": {"g": 1.0}}]});
+    let value = session_value(json!({"robot": robot, "humans": [human]})).unwrap();
+    assert!((value - 0.95e-13).abs() < 1e-22, "{value}");
+}
+
+/// Issue 10: a discount of 0.999999 and a one-in-a-million chance per try.
+#[test]
+fn a_discount_near_one_is_not_cut_short() {
+    let robot = json!({
+        "states": ["s", "g"], "start": "s", "goals": ["g"],
+        "transitions": [{"from": "s", "action": "try", "outcomes": {"g": 1e-6, "s": 0.999999}}],
+    });
+    let human = json!({"transitions": [{"from": "s", "action": "try", "outcomes": {"g": 1.0}}]});
+    let value = session_value(
+        json!({"robot": robot, "humans": [human], "options": {"discount": 0.999999}}),
+    )
+    .unwrap();
+    assert!((value - 0.49999975).abs() < 1e-9, "{value}");
+}
