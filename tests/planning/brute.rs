@@ -212,11 +212,12 @@ pub fn chain_value(
             .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))
             .unwrap();
         a.swap(col, pivot);
-        for row in 0..n {
-            if row != col && a[row][col] != 0.0 {
-                let f = a[row][col] / a[col][col];
-                for k in col..=n {
-                    a[row][k] -= f * a[col][k];
+        let pivot_row = a[col].clone();
+        for (row, values) in a.iter_mut().enumerate() {
+            if row != col && values[col] != 0.0 {
+                let f = values[col] / pivot_row[col];
+                for (value, pivot) in values[col..].iter_mut().zip(&pivot_row[col..]) {
+                    *value -= f * pivot;
                 }
             }
         }
