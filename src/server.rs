@@ -135,6 +135,7 @@ impl ServeConfig {
             workers: self.workers.unwrap_or(defaults.workers).max(1),
             budget: Budget {
                 product_states: self.max_product_states,
+                chain_states: usize::MAX,
                 knowledge_states: self.max_knowledge_states,
                 deadline: None,
                 exact_candidates: self.max_exact_candidates,

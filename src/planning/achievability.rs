@@ -60,6 +60,8 @@ pub struct Oracle {
     product_limit: usize,
     /// Candidate states in state order.
     candidates: Vec<u32>,
+    /// States an ordered policy's chain may have.
+    chain_limit: usize,
     /// Support-graph distances from states, computed when an order is
     /// chosen.
     distances: std::cell::RefCell<FxHashMap<u32, Vec<u32>>>,
@@ -160,6 +162,7 @@ impl Oracle {
             cache: FxHashMap::default(),
             product_limit,
             candidates: candidate_states.to_vec(),
+            chain_limit: product_limit,
             distances: Default::default(),
         }
     }
@@ -364,11 +367,17 @@ impl Oracle {
         let product = Product::build_with(
             &self.mdp,
             memory,
-            self.product_limit,
+            self.chain_limit,
             Some(&self.pruning),
             self.deadline,
         )?;
         Ok(product.solve(self.mode, self.discount)?)
+    }
+
+    /// Ordered policies' chains may have up to `limit` states (by default
+    /// the product budget).
+    pub fn set_chain_limit(&mut self, limit: usize) {
+        self.chain_limit = limit;
     }
 
     /// Product computations after `deadline` fail with

@@ -22,8 +22,12 @@ const FULL_SEARCH_SHARE: usize = 10;
 /// Budgets that keep one computation bounded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Budget {
-    /// Product states per achievability test.
+    /// Product states per achievability test and exact value; past them,
+    /// an ordered policy answers.
     pub product_states: usize,
+    /// States of an ordered policy's chain (at most `|S| · (k + 1)`): the
+    /// memory bound, not a speed trade-off.
+    pub chain_states: usize,
     /// Memoized knowledge states per strategy.
     pub knowledge_states: usize,
     /// Product computations stop with an error after this instant.
@@ -59,6 +63,10 @@ impl Budget {
                 .product_states
                 .min(bytes / BYTES_PER_PRODUCT_STATE)
                 .max(1),
+            chain_states: self
+                .chain_states
+                .min(bytes / BYTES_PER_PRODUCT_STATE)
+                .max(1),
             knowledge_states: self
                 .knowledge_states
                 .min(bytes / BYTES_PER_KNOWLEDGE_STATE)
@@ -72,6 +80,7 @@ impl Default for Budget {
     fn default() -> Self {
         Budget {
             product_states: DEFAULT_PRODUCT_STATES,
+            chain_states: usize::MAX,
             knowledge_states: DEFAULT_KNOWLEDGE_STATES,
             deadline: None,
             exact_candidates: 40,
@@ -285,6 +294,7 @@ impl Planner {
             budget.product_states,
         );
         oracle.set_deadline(budget.deadline);
+        oracle.set_chain_limit(budget.chain_states);
         if !oracle.achievable(0)? {
             return Err(PlanError::RobotUnachievable);
         }
@@ -359,13 +369,14 @@ impl Planner {
     /// A planner for a stored analysis: no bottleneck or achievability
     /// search is repeated.
     pub fn restore(problem: Problem, analysis: Analysis, budget: Budget) -> Planner {
-        let oracle = Oracle::new(
+        let mut oracle = Oracle::new(
             &problem.robot,
             &analysis.candidates,
             problem.options.achievement,
             problem.options.discount,
             budget.product_states,
         );
+        oracle.set_chain_limit(budget.chain_states);
         Planner::restore_with(problem, analysis, oracle, budget)
     }
 

@@ -757,3 +757,100 @@ async fn configured_request_limits_are_422s_at_the_field() {
         "/robot/transitions"
     );
 }
+
+/// Past the product budget (SPEC 3), an ordered policy answers: declared in
+/// `maximal_sets` and the outcome, never worth more than the exact value,
+/// its rules by progress along its order, and the same after a restart.
+#[tokio::test]
+async fn past_the_product_budget_an_ordered_policy_answers() {
+    let tight = || Settings {
+        budget: Budget {
+            product_states: 30,
+            ..Budget::default()
+        },
+        ..Settings::default()
+    };
+    let mut app = spawn_app_with(tight(), true).await;
+    let database = app.database.clone();
+    let id = app.create(&grid()).await;
+    let session = app.wait_computed(&id).await;
+    assert_eq!(session["status"], "awaiting_answer", "{session}");
+    let exact_app = spawn_app().await;
+    let exact_id = exact_app.create(&grid()).await;
+    let exact = exact_app.wait_computed(&exact_id).await;
+    let sets = session["maximal_sets"].as_array().unwrap();
+    let exact_sets = exact["maximal_sets"].as_array().unwrap();
+    assert_eq!(sets.len(), exact_sets.len());
+    let mut ordered = None;
+    for (set, best) in sets.iter().zip(exact_sets) {
+        assert_eq!(set["states"], best["states"]);
+        assert_eq!(best["value_exact"], true, "{best}");
+        let (value, optimum) = (set["value"].as_f64().unwrap(), best["value"].as_f64().unwrap());
+        assert!(value > 0.0 && value <= optimum + 1e-12, "{set} vs {best}");
+        if set["value_exact"] == false {
+            ordered = Some(set.clone());
+        } else {
+            assert_eq!(value, optimum);
+        }
+    }
+    let ordered = ordered.expect("a set past a budget of 30 product states");
+    // The user wants exactly that set: answer every question accordingly.
+    let wanted: Vec<&str> = ordered["states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    let mut current = session.clone();
+    while current["status"] == "awaiting_answer" {
+        let state = current["next_query"]["state"].as_str().unwrap().to_owned();
+        let yes = wanted.contains(&state.as_str());
+        current = app.answer(&id, &state, yes).await.json().clone();
+    }
+    let outcome = &current["outcome"];
+    assert_eq!(outcome["kind"], "achievable", "{current}");
+    assert_eq!(outcome["subgoals"], ordered["states"]);
+    assert_eq!(outcome["value_exact"], false);
+    assert_eq!(outcome["value"], ordered["value"]);
+    let mut order: Vec<&str> = outcome["policy"]["order"]
+        .as_array()
+        .expect("an ordered policy names its order")
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    order.sort_unstable();
+    let mut members = wanted.clone();
+    members.sort_unstable();
+    assert_eq!(order, members);
+    let rules = outcome["policy"]["rules"].as_array().unwrap();
+    assert!(!rules.is_empty());
+    for rule in rules {
+        let progress = rule["progress"].as_u64().expect("rules by progress");
+        assert!(progress <= members.len() as u64, "{rule}");
+        assert!(rule.get("visited").is_none(), "{rule}");
+    }
+    let _dir = app.take_dir();
+    drop(app);
+    let restarted = helpers::reopen_app(tight(), &database).await;
+    let policy = restarted.get(&format!("/v1/sessions/{id}/policy")).await;
+    assert_eq!(policy.status, StatusCode::OK, "{}", policy.text);
+    assert_eq!(policy.json(), outcome);
+}
+
+/// An exact outcome's policy has `"order": null` and rules by visited set.
+#[tokio::test]
+async fn exact_policies_say_they_have_no_order() {
+    let app = spawn_app().await;
+    let id = app.create(&museum()).await;
+    let mut current = app.wait_computed(&id).await;
+    while current["status"] == "awaiting_answer" {
+        let state = current["next_query"]["state"].as_str().unwrap().to_owned();
+        current = app.answer(&id, &state, false).await.json().clone();
+    }
+    let outcome = &current["outcome"];
+    assert_eq!(outcome["value_exact"], true, "{current}");
+    assert_eq!(outcome["policy"]["order"], Value::Null);
+    for rule in outcome["policy"]["rules"].as_array().unwrap() {
+        assert!(rule["visited"].is_array(), "{rule}");
+    }
+}
