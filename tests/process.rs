@@ -311,12 +311,19 @@ fn bench_json_has_the_spec_s_rows() {
             "queries_query_all_mean",
             "queries_query_all_sd",
             "reduction_pct",
+            "failed",
+            "values_exact_pct",
         ] {
             assert!(row[key].is_number(), "{key} in {row}");
         }
         for key in ["bottlenecks", "achievability", "strategy", "total"] {
             assert!(row["ms"][key].is_number(), "ms.{key} in {row}");
+            let worst = row["ms_max"][key].as_f64().expect("ms_max has ms's keys");
+            assert!(worst >= row["ms"][key].as_f64().unwrap(), "{row}");
         }
+        assert_eq!(row["failed"], 0, "{row}");
+        let exact = row["values_exact_pct"].as_f64().unwrap();
+        assert!((0.0..=100.0).contains(&exact), "{row}");
         assert_eq!(row["size"], 4);
         assert_eq!(row["trials"], 2);
         let optimal = row["queries_optimal_mean"].as_f64().unwrap();

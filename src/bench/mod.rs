@@ -42,6 +42,9 @@ pub struct BenchConfig {
     /// Base seed; the same seed gives the same instances.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Product states per exact value (past them, ordered policies).
+    #[arg(long, default_value_t = crate::planning::analysis::DEFAULT_PRODUCT_STATES)]
+    pub max_product_states: usize,
     /// Also run the paper's method on every instance it can take (at most
     /// 12 candidates, fixed priors), fail if it disagrees on the candidates
     /// or the expected number of questions, and report the speed ratio.
@@ -151,6 +154,7 @@ fn run_trial(
     density: f64,
     seed: u64,
     with_baseline: bool,
+    budget: Budget,
 ) -> Result<Trial, TrialError> {
     use TrialError::{Disagreement, Skipped};
     let drawn = instance(domain, size, humans, density, seed);
@@ -169,8 +173,8 @@ fn run_trial(
         slot.get_or_insert_with(Instant::now);
         Ok(())
     };
-    let mut planner = Planner::analyze(problem, Budget::default(), &mut monitor)
-        .map_err(|e| Skipped(e.to_string()))?;
+    let mut planner =
+        Planner::analyze(problem, budget, &mut monitor).map_err(|e| Skipped(e.to_string()))?;
     let finished = Instant::now();
     let at = |i: usize| phase_started[i].unwrap_or(finished);
     let ms = |from: Instant, to: Instant| to.saturating_duration_since(from).as_secs_f64() * 1e3;
@@ -249,7 +253,20 @@ pub fn run(config: &BenchConfig, progress: &mut dyn FnMut(usize, usize)) -> Resu
                         "{} {size}x{size}, {humans} humans, seed {seed}",
                         domain.name()
                     );
-                    match run_trial(domain, size, humans, config.density, seed, config.baseline) {
+                    let budget = Budget {
+                        product_states: config.max_product_states,
+                        ..Budget::default()
+                    };
+                    let trial = run_trial(
+                        domain,
+                        size,
+                        humans,
+                        config.density,
+                        seed,
+                        config.baseline,
+                        budget,
+                    );
+                    match trial {
                         Ok(trial) => trials.push(trial),
                         Err(TrialError::Skipped(e)) => {
                             failed += 1;

@@ -7,9 +7,9 @@ use rustc_hash::FxHashMap;
 
 use super::input::Achievement;
 use super::mdp::Mdp;
-use super::ordering::{distances_from, nearest_neighbour_order, short_tour, Distances};
+use super::ordering::{distances_from, leg, nearest_neighbour_order, short_tour, Distances};
 use super::policy_check::{check_policy, PolicyError};
-use super::product::{Memory, Product, ProductLimit, Pruning, Solution};
+use super::product::{values_tie, Memory, Product, ProductLimit, Pruning, Solution};
 use super::regions::goal_avoiding_region;
 
 /// A failure inside the achievability machinery.
@@ -34,6 +34,10 @@ pub enum AchievabilityError {
         limit: usize,
     },
 }
+
+/// Distances from one state to every state: along goal-free actions, and
+/// along any action.
+type DistancesFrom = (Vec<f64>, Vec<f64>);
 
 /// Answers "is this set of candidates achievable?" for one robot model.
 ///
@@ -64,7 +68,7 @@ pub struct Oracle {
     chain_limit: usize,
     /// Support-graph distances from states, computed when an order is
     /// chosen.
-    distances: std::cell::RefCell<FxHashMap<u32, Vec<u32>>>,
+    distances: std::cell::RefCell<FxHashMap<u32, DistancesFrom>>,
 }
 
 impl Oracle {
@@ -284,10 +288,10 @@ impl Oracle {
         }
     }
 
-    /// An ordered policy for `set`: on a short tour through its members by
-    /// support-graph distances, else on the nearest-neighbour order that
-    /// keeps the rest reachable (see [`crate::planning::ordering`]); `None`
-    /// if neither order's chain is achievable.
+    /// An ordered policy for `set`: the better of a short tour through its
+    /// members by support-graph distances and the nearest-neighbour order
+    /// that keeps the rest reachable (see [`crate::planning::ordering`]);
+    /// `None` if neither order's chain is achievable.
     pub fn solve_ordered(&self, set: u64) -> Result<Option<Solution>, AchievabilityError> {
         let members: Vec<usize> = (0..self.candidates.len())
             .filter(|&i| set >> i & 1 == 1)
@@ -297,7 +301,8 @@ impl Oracle {
             .into_iter()
             .map(|j| members[j])
             .collect();
-        let mut distance = |from: u32, to: u32| self.distances_from(from)[to as usize];
+        let penalty = self.risk_penalty();
+        let mut distance = |from: u32, to: u32| self.leg(from, to, penalty);
         // Under the chain test, an order that keeps every later member
         // reachable along goal-free actions always has an achievable chain.
         let reaches = self
@@ -311,43 +316,72 @@ impl Oracle {
             set,
             &mut distance,
         );
-        if let Some(solution) = self.solve_chain(&tour)? {
-            return Ok(Some(solution));
-        }
+        let on_tour = self.solve_chain(&tour)?;
         if greedy == tour {
-            return Ok(None);
+            return Ok(on_tour);
         }
-        self.solve_chain(&greedy)
+        let on_greedy = self.solve_chain(&greedy)?;
+        // The better of the two; ties to the tour.
+        Ok(match (on_tour, on_greedy) {
+            (Some(a), Some(b)) if b.value > a.value && !values_tie(a.value, b.value) => Some(b),
+            (Some(a), _) => Some(a),
+            (None, b) => b,
+        })
     }
 
-    /// Support-graph distances from `from` to every state, cached.
-    fn distances_from(&self, from: u32) -> std::cell::RefMut<'_, Vec<u32>> {
+    /// Support-graph distances from `from` to every state, along
+    /// goal-free actions and along any, cached.
+    fn distances_from(&self, from: u32) -> std::cell::RefMut<'_, DistancesFrom> {
         std::cell::RefMut::map(self.distances.borrow_mut(), |cache| {
-            cache
-                .entry(from)
-                .or_insert_with(|| distances_from(&self.mdp, from))
+            cache.entry(from).or_insert_with(|| {
+                let region = &self.pruning.goal_avoiding;
+                let goal_free: Vec<bool> = (0..self.mdp.num_actions())
+                    .map(|a| {
+                        self.mdp
+                            .outcomes(a)
+                            .all(|o| region[self.mdp.outcome_target[o] as usize])
+                    })
+                    .collect();
+                (
+                    distances_from(&self.mdp, from, Some(&goal_free)),
+                    distances_from(&self.mdp, from, None),
+                )
+            })
         })
+    }
+
+    /// The length of a leg from `from` to `to` between members.
+    fn leg(&self, from: u32, to: u32, penalty: f64) -> f64 {
+        let d = self.distances_from(from);
+        leg(d.0[to as usize], d.1[to as usize], penalty)
+    }
+
+    /// More than any goal-free leg can be: every step costs at most the
+    /// inverse of the smallest probability.
+    fn risk_penalty(&self) -> f64 {
+        let smallest = self.mdp.outcome_prob.iter().copied().fold(1.0, f64::min);
+        self.mdp.num_states as f64 / smallest
     }
 
     /// Distances among the start, `members` (candidate indices) and the
     /// goals.
     fn member_distances(&self, members: &[usize]) -> Distances {
         let states: Vec<u32> = members.iter().map(|&i| self.candidates[i]).collect();
-        let from_start = {
-            let d = self.distances_from(self.mdp.start);
-            states.iter().map(|&s| d[s as usize]).collect()
-        };
+        let penalty = self.risk_penalty();
+        let from_start = states
+            .iter()
+            .map(|&t| self.leg(self.mdp.start, t, penalty))
+            .collect();
         let mut between = Vec::with_capacity(states.len());
         let mut to_goal = Vec::with_capacity(states.len());
         for &s in &states {
+            between.push(states.iter().map(|&t| self.leg(s, t, penalty)).collect());
             let d = self.distances_from(s);
-            between.push(states.iter().map(|&t| d[t as usize]).collect());
             to_goal.push(
                 (0..self.mdp.num_states)
                     .filter(|&g| self.mdp.is_goal[g])
-                    .map(|g| d[g])
-                    .min()
-                    .unwrap_or(u32::MAX),
+                    .map(|g| d.1[g])
+                    .fold(f64::INFINITY, f64::min),
             );
         }
         Distances {

@@ -1,33 +1,74 @@
 //! The visiting order of an ordered policy (SPEC 3, "Values past the
 //! budget"): a short tour from the start through the members to a goal on
-//! support-graph distances (nearest neighbour, then moves of one member and
-//! reversals of a stretch while the tour gets shorter), or, where that
-//! tour's chain is not achievable, the nearest-neighbour order that keeps
-//! every remaining member reachable.
+//! distances of the support graph weighted by `1 / p` per outcome, along
+//! goal-free actions between members (nearest neighbour, then moves of one
+//! member and reversals of a stretch while the tour gets shorter), and the
+//! nearest-neighbour order that keeps every remaining member reachable.
 
 use super::mdp::Mdp;
 
 /// No path.
-const FAR: u32 = u32::MAX;
+pub const FAR: f64 = f64::INFINITY;
 
-/// Breadth-first distances from `from` in the support graph `D(M)`.
-/// O(V + E).
-pub fn distances_from(mdp: &Mdp, from: u32) -> Vec<u32> {
+/// Shortest distances from `from` in the support graph `D(M)` along the
+/// actions that `usable` allows (all of them with `None`), an outcome of
+/// probability `p` counting `1 / p`: the expected tries to take that step
+/// if the others led nowhere, so a cell that a goal-free action leaves only
+/// one time in twenty is twenty steps away from its neighbour. Dijkstra,
+/// O(E log V).
+pub fn distances_from(mdp: &Mdp, from: u32, usable: Option<&[bool]>) -> Vec<f64> {
+    use std::cmp::Reverse;
     let mut distance = vec![FAR; mdp.num_states];
-    distance[from as usize] = 0;
-    let mut queue = std::collections::VecDeque::from([from]);
-    while let Some(s) = queue.pop_front() {
+    distance[from as usize] = 0.0;
+    let mut heap = std::collections::BinaryHeap::from([(Reverse(Ordered(0.0)), from)]);
+    while let Some((Reverse(Ordered(d)), s)) = heap.pop() {
+        if d > distance[s as usize] {
+            continue;
+        }
         for a in mdp.actions(s) {
+            if usable.is_some_and(|usable| !usable[a]) {
+                continue;
+            }
             for o in mdp.outcomes(a) {
                 let t = mdp.outcome_target[o] as usize;
-                if distance[t] == FAR {
-                    distance[t] = distance[s as usize] + 1;
-                    queue.push_back(t as u32);
+                let through = d + 1.0 / mdp.outcome_prob[o];
+                if through < distance[t] {
+                    distance[t] = through;
+                    heap.push((Reverse(Ordered(through)), t as u32));
                 }
             }
         }
     }
     distance
+}
+
+/// A distance with a total order (never NaN here).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Ordered(f64);
+
+impl Eq for Ordered {}
+
+impl PartialOrd for Ordered {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Ordered {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+/// A leg between members: along goal-free actions where it can be (before
+/// the last member an ordered policy may not risk a goal), else through
+/// risky ones at a penalty that makes it longer than any goal-free leg.
+pub fn leg(goal_free: f64, any: f64, penalty: f64) -> f64 {
+    if goal_free.is_finite() {
+        goal_free
+    } else {
+        any + penalty
+    }
 }
 
 /// The nearest-neighbour order of the members of `set` (candidate indices):
@@ -43,13 +84,13 @@ pub fn nearest_neighbour_order(
     candidates: &[u32],
     reaches: &[u64],
     set: u64,
-    distance: &mut dyn FnMut(u32, u32) -> u32,
+    distance: &mut dyn FnMut(u32, u32) -> f64,
 ) -> Vec<usize> {
     let mut order = Vec::new();
     let mut remaining = set;
     let mut at = start;
     while remaining != 0 {
-        let mut best: Option<(bool, u32, usize)> = None;
+        let mut best: Option<(bool, f64, usize)> = None;
         let mut rest = remaining;
         while rest != 0 {
             let i = rest.trailing_zeros() as usize;
@@ -59,7 +100,7 @@ pub fn nearest_neighbour_order(
             let d = distance(at, candidates[i]);
             // Members that keep the rest reachable first, then the nearest.
             let key = (!keeps_all, d, i);
-            if best.is_none_or(|b| key < b) {
+            if best.is_none_or(|b| (key.0, Ordered(key.1), key.2) < (b.0, Ordered(b.1), b.2)) {
                 best = Some(key);
             }
         }
@@ -75,22 +116,22 @@ pub fn nearest_neighbour_order(
 /// goals, for tours through the members.
 pub struct Distances {
     /// From the start to each member.
-    pub from_start: Vec<u32>,
+    pub from_start: Vec<f64>,
     /// `between[i][j]`: from member `i` to member `j`.
-    pub between: Vec<Vec<u32>>,
+    pub between: Vec<Vec<f64>>,
     /// From each member to the nearest goal.
-    pub to_goal: Vec<u32>,
+    pub to_goal: Vec<f64>,
 }
 
 impl Distances {
     /// The length of the walk start → `order` → goal; unreachable legs
     /// count as very long, so any walk that exists is shorter.
-    fn length(&self, order: &[usize]) -> u64 {
-        let leg = |d: u32| if d == FAR { 1u64 << 40 } else { u64::from(d) };
+    fn length(&self, order: &[usize]) -> f64 {
+        let leg = |d: f64| if d.is_finite() { d } else { 1e15 };
         let (Some(&first), Some(&last)) = (order.first(), order.last()) else {
-            return 0;
+            return 0.0;
         };
-        let inner: u64 = order
+        let inner: f64 = order
             .windows(2)
             .map(|w| leg(self.between[w[0]][w[1]]))
             .sum();
@@ -117,7 +158,7 @@ pub fn short_tour(distances: &Distances) -> Vec<usize> {
                     None => distances.from_start[j],
                     Some(i) => distances.between[i][j],
                 };
-                (d, j)
+                (Ordered(d), j)
             })
             .expect("a member is left");
         used[next] = true;
@@ -136,7 +177,7 @@ pub fn short_tour(distances: &Distances) -> Vec<usize> {
                 let member = moved.remove(from);
                 moved.insert(to, member);
                 let length = distances.length(&moved);
-                if length < best {
+                if length < best - 1e-9 {
                     (order, best, improved) = (moved, length, true);
                 }
             }
@@ -146,7 +187,7 @@ pub fn short_tour(distances: &Distances) -> Vec<usize> {
                 let mut reversed = order.clone();
                 reversed[i..j].reverse();
                 let length = distances.length(&reversed);
-                if length < best {
+                if length < best - 1e-9 {
                     (order, best, improved) = (reversed, length, true);
                 }
             }

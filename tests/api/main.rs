@@ -325,8 +325,11 @@ async fn deleting_a_session() {
 
 #[tokio::test]
 async fn budgets_fail_sessions_with_a_reason() {
+    // Past the product budget an ordered policy answers; past the memory
+    // bound on its chain too, the session fails and says why.
     let mut settings = Settings::default();
     settings.budget.product_states = 2;
+    settings.budget.chain_states = 2;
     let app = spawn_app_with(settings, true).await;
     let id = app.create(&museum()).await;
     let session = app.wait_computed(&id).await;
@@ -785,7 +788,10 @@ async fn past_the_product_budget_an_ordered_policy_answers() {
     for (set, best) in sets.iter().zip(exact_sets) {
         assert_eq!(set["states"], best["states"]);
         assert_eq!(best["value_exact"], true, "{best}");
-        let (value, optimum) = (set["value"].as_f64().unwrap(), best["value"].as_f64().unwrap());
+        let (value, optimum) = (
+            set["value"].as_f64().unwrap(),
+            best["value"].as_f64().unwrap(),
+        );
         assert!(value > 0.0 && value <= optimum + 1e-12, "{set} vs {best}");
         if set["value_exact"] == false {
             ordered = Some(set.clone());
