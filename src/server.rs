@@ -61,8 +61,8 @@ pub struct ServeConfig {
         default_value_t = DEFAULT_COMPUTATION_MEMORY
     )]
     pub max_computation_memory: usize,
-    /// Product states per achievability test and exact value; past them,
-    /// an ordered policy answers.
+    /// Product states per exact value; past them, an ordered policy
+    /// answers (achievability tests may use up to the memory bound).
     #[arg(
         long,
         env = "IMPLICIT_GOALS_MAX_PRODUCT_STATES",

@@ -64,8 +64,10 @@ pub struct Oracle {
     product_limit: usize,
     /// Candidate states in state order.
     candidates: Vec<u32>,
-    /// States an ordered policy's chain may have.
-    chain_limit: usize,
+    /// States an ordered policy's chain, or a product that decides
+    /// achievability, may have: the memory bound (achievability is never
+    /// approximated, so it does not stop at the speed budget of values).
+    memory_limit: usize,
     /// Support-graph distances from states, computed when an order is
     /// chosen.
     distances: std::cell::RefCell<FxHashMap<u32, DistancesFrom>>,
@@ -166,7 +168,7 @@ impl Oracle {
             cache: FxHashMap::default(),
             product_limit,
             candidates: candidate_states.to_vec(),
-            chain_limit: product_limit,
+            memory_limit: product_limit,
             distances: Default::default(),
         }
     }
@@ -194,7 +196,7 @@ impl Oracle {
             &self.mdp,
             &self.bit_of_state,
             set,
-            self.product_limit,
+            self.memory_limit,
             pruning,
             self.deadline,
         )?
@@ -401,17 +403,17 @@ impl Oracle {
         let product = Product::build_with(
             &self.mdp,
             memory,
-            self.chain_limit,
+            self.memory_limit,
             Some(&self.pruning),
             self.deadline,
         )?;
         Ok(product.solve(self.mode, self.discount)?)
     }
 
-    /// Ordered policies' chains may have up to `limit` states (by default
-    /// the product budget).
-    pub fn set_chain_limit(&mut self, limit: usize) {
-        self.chain_limit = limit;
+    /// Ordered policies' chains and the products that decide achievability
+    /// may have up to `limit` states (by default the product budget).
+    pub fn set_memory_limit(&mut self, limit: usize) {
+        self.memory_limit = limit.max(self.product_limit);
     }
 
     /// Product computations after `deadline` fail with

@@ -22,11 +22,12 @@ const FULL_SEARCH_SHARE: usize = 10;
 /// Budgets that keep one computation bounded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Budget {
-    /// Product states per achievability test and exact value; past them,
-    /// an ordered policy answers.
+    /// Product states per exact value; past them, an ordered policy
+    /// answers.
     pub product_states: usize,
-    /// States of an ordered policy's chain (at most `|S| · (k + 1)`): the
-    /// memory bound, not a speed trade-off.
+    /// States of an ordered policy's chain (at most `|S| · (k + 1)`) and of
+    /// a product that decides achievability: the memory bound, not a speed
+    /// trade-off.
     pub chain_states: usize,
     /// Memoized knowledge states per strategy.
     pub knowledge_states: usize,
@@ -294,7 +295,7 @@ impl Planner {
             budget.product_states,
         );
         oracle.set_deadline(budget.deadline);
-        oracle.set_chain_limit(budget.chain_states);
+        oracle.set_memory_limit(budget.chain_states);
         if !oracle.achievable(0)? {
             return Err(PlanError::RobotUnachievable);
         }
@@ -376,7 +377,7 @@ impl Planner {
             problem.options.discount,
             budget.product_states,
         );
-        oracle.set_chain_limit(budget.chain_states);
+        oracle.set_memory_limit(budget.chain_states);
         Planner::restore_with(problem, analysis, oracle, budget)
     }
 
