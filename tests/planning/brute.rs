@@ -234,37 +234,15 @@ pub fn ordered_policy_value(
     rules: &HashMap<(usize, usize), usize>,
     discount: f64,
 ) -> Option<f64> {
-    let enter = |i: usize, t: usize| if order.get(i) == Some(&t) { i + 1 } else { i };
-    let start = (model.start, enter(0, model.start));
-    let mut index: HashMap<(usize, usize), usize> = HashMap::from([(start, 0)]);
-    let mut states = vec![start];
-    let mut edges: Vec<Vec<(usize, f64)>> = Vec::new();
-    let mut i = 0;
-    while i < states.len() {
-        let (s, progress) = states[i];
-        i += 1;
-        let mut out = Vec::new();
-        if model.goal[s] && progress != order.len() {
-            return None;
-        }
-        if !model.goal[s] && !model.actions[s].is_empty() {
-            let a = *rules.get(&(s, progress))?;
-            for &(t, pr) in &model.actions[s][a] {
-                let q = (t, enter(progress, t));
-                let qi = *index.entry(q).or_insert_with(|| {
-                    states.push(q);
-                    states.len() - 1
-                });
-                out.push((qi, pr));
-            }
-        }
-        edges.push(out);
+    let enter = |i: &usize, t: usize| if order.get(*i) == Some(&t) { i + 1 } else { *i };
+    let complete = |i: &usize| *i == order.len();
+    let chain = rule_chain(model, 0, &enter, &complete, &|s, i| {
+        rules.get(&(s, *i)).copied()
+    })?;
+    if chain.reaches_bad {
+        return None;
     }
-    let good: Vec<bool> = states
-        .iter()
-        .map(|&(s, progress)| model.goal[s] && progress == order.len())
-        .collect();
-    Some(chain_value(states.len(), &|p| edges[p].clone(), &|p| good[p], discount)[0])
+    Some(chain.value(discount))
 }
 
 /// Value of a policy given as a rule table `(state, visited states) -> action index`.
@@ -284,8 +262,37 @@ pub fn policy_value(
         }
         m
     };
-    let start: PState = (model.start, enter(&Vec::new(), model.start));
-    let mut index: HashMap<PState, usize> = HashMap::from([(start.clone(), 0)]);
+    let complete = |m: &Vec<usize>| *m == full;
+    let rule = |s: usize, m: &Vec<usize>| Some(rules[&(s, m.clone())]);
+    rule_chain(model, Vec::new(), &enter, &complete, &rule)
+        .expect("every reached state has a rule")
+        .value(discount)
+}
+
+/// The Markov chain a rule table induces from the start, over (state,
+/// memory) pairs.
+struct RuleChain {
+    edges: Vec<Vec<(usize, f64)>>,
+    good: Vec<bool>,
+    reaches_bad: bool,
+}
+
+impl RuleChain {
+    fn value(&self, discount: f64) -> f64 {
+        let n = self.edges.len();
+        chain_value(n, &|p| self.edges[p].clone(), &|p| self.good[p], discount)[0]
+    }
+}
+
+fn rule_chain<M: Clone + Eq + std::hash::Hash>(
+    model: &Tiny,
+    empty: M,
+    enter: &dyn Fn(&M, usize) -> M,
+    complete: &dyn Fn(&M) -> bool,
+    rule: &dyn Fn(usize, &M) -> Option<usize>,
+) -> Option<RuleChain> {
+    let start = (model.start, enter(&empty, model.start));
+    let mut index: HashMap<(usize, M), usize> = HashMap::from([(start.clone(), 0)]);
     let mut states = vec![start];
     let mut edges: Vec<Vec<(usize, f64)>> = Vec::new();
     let mut i = 0;
@@ -294,7 +301,7 @@ pub fn policy_value(
         i += 1;
         let mut out = Vec::new();
         if !model.goal[s] && !model.actions[s].is_empty() {
-            let a = rules[&(s, m.clone())];
+            let a = rule(s, &m)?;
             for &(t, pr) in &model.actions[s][a] {
                 let q = (t, enter(&m, t));
                 let qi = *index.entry(q.clone()).or_insert_with(|| {
@@ -306,11 +313,16 @@ pub fn policy_value(
         }
         edges.push(out);
     }
-    let good: Vec<bool> = states
+    let good = states
         .iter()
-        .map(|(s, m)| model.goal[*s] && *m == full)
+        .map(|(s, m)| model.goal[*s] && complete(m))
         .collect();
-    chain_value(states.len(), &|p| edges[p].clone(), &|p| good[p], discount)[0]
+    let reaches_bad = states.iter().any(|(s, m)| model.goal[*s] && !complete(m));
+    Some(RuleChain {
+        edges,
+        good,
+        reaches_bad,
+    })
 }
 
 /// The expected cost, final value and first choice of a strategy, by plain
