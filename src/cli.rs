@@ -57,7 +57,12 @@ fn read_json(path: &Path) -> Result<Value, CliError> {
 
 /// Reads the three files into a planner, validated exactly as the API does
 /// (pointers are relative to the API body: `/robot/...`, `/humans/2/...`).
-fn load(robot: &Path, humans: &Path, options: Option<&Path>) -> Result<Planner, CliError> {
+fn load(
+    robot: &Path,
+    humans: &Path,
+    options: Option<&Path>,
+    budget: Budget,
+) -> Result<Planner, CliError> {
     let mut body = json!({"robot": read_json(robot)?, "humans": read_json(humans)?});
     if let Some(options) = options {
         body["options"] = read_json(options)?;
@@ -75,11 +80,7 @@ fn load(robot: &Path, humans: &Path, options: Option<&Path>) -> Result<Planner, 
             ),
         },
     )?;
-    Ok(Planner::analyze(
-        problem,
-        Budget::default(),
-        &mut |_, _, _| Ok(()),
-    )?)
+    Ok(Planner::analyze(problem, budget, &mut |_, _, _| Ok(()))?)
 }
 
 fn body(planner: &Planner, answers: &[Answer], step: &Step) -> SessionBody {
@@ -112,8 +113,13 @@ fn body(planner: &Planner, answers: &[Answer], step: &Step) -> SessionBody {
 }
 
 /// `analyze`: the session body before the first answer.
-pub fn analyze(robot: &Path, humans: &Path, options: Option<&Path>) -> Result<Value, CliError> {
-    let mut planner = load(robot, humans, options)?;
+pub fn analyze(
+    robot: &Path,
+    humans: &Path,
+    options: Option<&Path>,
+    budget: Budget,
+) -> Result<Value, CliError> {
+    let mut planner = load(robot, humans, options, budget)?;
     let step = planner.step(&[])?;
     Ok(serde_json::to_value(body(&planner, &[], &step)).expect("the body serializes"))
 }
@@ -125,8 +131,9 @@ pub fn solve(
     humans: &Path,
     options: Option<&Path>,
     subgoals: Option<&str>,
+    budget: Budget,
 ) -> Result<Value, CliError> {
-    let mut planner = load(robot, humans, options)?;
+    let mut planner = load(robot, humans, options, budget)?;
     let truth: Option<HashSet<String>> = subgoals.map(|s| {
         s.split(',')
             .map(str::trim)

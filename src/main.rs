@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 
 use implicit_goals::bench::{self, BenchConfig};
 use implicit_goals::cli;
-use implicit_goals::server::{self, ServeConfig};
+use implicit_goals::server::{self, BudgetConfig, ServeConfig};
 
 #[derive(Parser)]
 #[command(
@@ -37,6 +37,9 @@ enum Command {
         /// The `options` object of the API (JSON).
         #[arg(long)]
         options: Option<PathBuf>,
+        /// Budgets, as for `serve`.
+        #[command(flatten)]
+        budget: BudgetConfig,
     },
     /// Asks until finished and prints the finished session body with `queries`.
     Solve {
@@ -50,6 +53,9 @@ enum Command {
         /// Answer as a user whose true implicit subgoals are these ids.
         #[arg(long, value_name = "ID,ID,...")]
         subgoals: Option<String>,
+        /// Budgets, as for `serve`.
+        #[command(flatten)]
+        budget: BudgetConfig,
     },
     /// Writes a consistent copy of the database, safe while the service runs.
     Backup {
@@ -97,17 +103,25 @@ fn main() -> ExitCode {
             robot,
             humans,
             options,
-        }) => print(cli::analyze(&robot, &humans, options.as_deref())),
+            budget,
+        }) => print(cli::analyze(
+            &robot,
+            &humans,
+            options.as_deref(),
+            budget.budget(),
+        )),
         Some(Command::Solve {
             robot,
             humans,
             options,
             subgoals,
+            budget,
         }) => print(cli::solve(
             &robot,
             &humans,
             options.as_deref(),
             subgoals.as_deref(),
+            budget.budget(),
         )),
         Some(Command::Serve(config)) => serve(config),
         Some(Command::Backup {

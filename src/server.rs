@@ -53,38 +53,9 @@ pub struct ServeConfig {
         default_value_t = 300
     )]
     pub computation_timeout: u64,
-    /// Memory one session's computation may take, in bytes: the product
-    /// and knowledge-state budgets are cut to fit it.
-    #[arg(
-        long,
-        env = "IMPLICIT_GOALS_MAX_COMPUTATION_MEMORY",
-        default_value_t = DEFAULT_COMPUTATION_MEMORY
-    )]
-    pub max_computation_memory: usize,
-    /// Product states per exact value; past them, an ordered policy
-    /// answers (achievability tests may use up to the memory bound).
-    #[arg(
-        long,
-        env = "IMPLICIT_GOALS_MAX_PRODUCT_STATES",
-        default_value_t = DEFAULT_PRODUCT_STATES
-    )]
-    pub max_product_states: usize,
-    /// Knowledge states per query strategy; past them, the reduced search,
-    /// then a declared approximation.
-    #[arg(
-        long,
-        env = "IMPLICIT_GOALS_MAX_KNOWLEDGE_STATES",
-        default_value_t = DEFAULT_KNOWLEDGE_STATES
-    )]
-    pub max_knowledge_states: usize,
-    /// Open candidates allowed for the exact optimal strategy; with more,
-    /// a declared approximation answers.
-    #[arg(
-        long,
-        env = "IMPLICIT_GOALS_MAX_EXACT_CANDIDATES",
-        default_value_t = 40
-    )]
-    pub max_exact_candidates: usize,
+    /// Budgets of one computation.
+    #[command(flatten)]
+    pub budget: BudgetConfig,
     /// States per model (grid cells included).
     #[arg(long, env = "IMPLICIT_GOALS_MAX_STATES", default_value_t = Limits::default().states)]
     pub max_states: usize,
@@ -124,6 +95,58 @@ pub struct ServeConfig {
     pub cors_origins: Vec<String>,
 }
 
+/// The budgets of one computation, as flags (shared by `serve`, `analyze`
+/// and `solve`, so that all of them give the same bodies).
+#[derive(Debug, Clone, clap::Args)]
+pub struct BudgetConfig {
+    /// Memory one session's computation may take, in bytes: the product
+    /// and knowledge-state budgets are cut to fit it.
+    #[arg(
+        long,
+        env = "IMPLICIT_GOALS_MAX_COMPUTATION_MEMORY",
+        default_value_t = DEFAULT_COMPUTATION_MEMORY
+    )]
+    pub max_computation_memory: usize,
+    /// Product states per exact value; past them, an ordered policy
+    /// answers (achievability tests may use up to the memory bound).
+    #[arg(
+        long,
+        env = "IMPLICIT_GOALS_MAX_PRODUCT_STATES",
+        default_value_t = DEFAULT_PRODUCT_STATES
+    )]
+    pub max_product_states: usize,
+    /// Knowledge states per query strategy; past them, the reduced search,
+    /// then a declared approximation.
+    #[arg(
+        long,
+        env = "IMPLICIT_GOALS_MAX_KNOWLEDGE_STATES",
+        default_value_t = DEFAULT_KNOWLEDGE_STATES
+    )]
+    pub max_knowledge_states: usize,
+    /// Open candidates allowed for the exact optimal strategy; with more,
+    /// a declared approximation answers.
+    #[arg(
+        long,
+        env = "IMPLICIT_GOALS_MAX_EXACT_CANDIDATES",
+        default_value_t = 40
+    )]
+    pub max_exact_candidates: usize,
+}
+
+impl BudgetConfig {
+    /// The budget these flags describe, cut to the memory bound.
+    pub fn budget(&self) -> Budget {
+        Budget {
+            product_states: self.max_product_states,
+            chain_states: usize::MAX,
+            knowledge_states: self.max_knowledge_states,
+            deadline: None,
+            exact_candidates: self.max_exact_candidates,
+        }
+        .within_memory(self.max_computation_memory)
+    }
+}
+
 impl ServeConfig {
     /// The settings these options describe.
     pub fn settings(&self) -> Settings {
@@ -133,14 +156,7 @@ impl ServeConfig {
             request_timeout: Duration::from_secs(self.request_timeout),
             computation_timeout: Duration::from_secs(self.computation_timeout),
             workers: self.workers.unwrap_or(defaults.workers).max(1),
-            budget: Budget {
-                product_states: self.max_product_states,
-                chain_states: usize::MAX,
-                knowledge_states: self.max_knowledge_states,
-                deadline: None,
-                exact_candidates: self.max_exact_candidates,
-            }
-            .within_memory(self.max_computation_memory),
+            budget: self.budget.budget(),
             limits: Limits {
                 states: self.max_states,
                 transitions: self.max_transitions,

@@ -558,3 +558,91 @@ fn json_logs_are_json_lines() {
     let entry: Value = serde_json::from_str(&line).unwrap_or_else(|e| panic!("{e}: {line}"));
     assert_eq!(entry["fields"]["message"], "listening", "{entry}");
 }
+
+/// `analyze` and the service give the same body for the same request, an
+/// ordered policy's set included (the grid example at a small product
+/// budget), apart from what belongs to one stored session.
+#[test]
+fn the_cli_and_the_service_give_the_same_bodies() {
+    let dir = tempfile::tempdir().unwrap();
+    let port = free_port();
+    for budget in [None, Some("30")] {
+        let database = dir
+            .path()
+            .join(format!("same-{}.db", budget.unwrap_or("default")));
+        let mut serve = Command::new(env!("CARGO_BIN_EXE_implicit-goals"));
+        serve
+            .args(["serve", "--addr", &format!("127.0.0.1:{port}")])
+            .arg("--database")
+            .arg(format!("sqlite://{}", database.display()))
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null());
+        let mut analyze = Command::new(env!("CARGO_BIN_EXE_implicit-goals"));
+        analyze.args([
+            "analyze",
+            "examples/grid/robot.json",
+            "examples/grid/humans.json",
+        ]);
+        if let Some(states) = budget {
+            serve.env("IMPLICIT_GOALS_MAX_PRODUCT_STATES", states);
+            analyze.env("IMPLICIT_GOALS_MAX_PRODUCT_STATES", states);
+        }
+        let child = serve.spawn().expect("the binary starts");
+        let server = Server {
+            child: Some(child),
+            port,
+        };
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while server.try_request("GET", "/healthz", None).is_err() {
+            assert!(Instant::now() < deadline, "the server did not come up");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let robot: Value =
+            serde_json::from_str(include_str!("../examples/grid/robot.json")).unwrap();
+        let humans: Value =
+            serde_json::from_str(include_str!("../examples/grid/humans.json")).unwrap();
+        let (status, created) = server.request(
+            "POST",
+            "/v1/sessions",
+            Some(&json!({"robot": robot, "humans": humans})),
+        );
+        assert_eq!(status, 202, "{created}");
+        let served = server.wait_computed(created["id"].as_str().unwrap(), Duration::from_secs(30));
+        let output = analyze.output().expect("analyze runs");
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let printed: Value = serde_json::from_slice(&output.stdout).unwrap();
+        for field in [
+            "status",
+            "options",
+            "candidates",
+            "unachievable",
+            "maximal_sets",
+            "expected_cost",
+            "answers",
+            "next_query",
+            "outcome",
+            "failure",
+            "warnings",
+        ] {
+            assert_eq!(
+                printed[field], served[field],
+                "{field} with budget {budget:?}"
+            );
+        }
+        let exact: Vec<&Value> = served["maximal_sets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|set| &set["value_exact"])
+            .collect();
+        match budget {
+            None => assert!(exact.iter().all(|e| **e == true), "{served}"),
+            Some(_) => assert!(exact.iter().any(|e| **e == false), "{served}"),
+        }
+    }
+}
