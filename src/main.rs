@@ -82,16 +82,29 @@ enum Command {
 
 fn print(result: Result<serde_json::Value, cli::CliError>) -> ExitCode {
     match result {
-        Ok(value) => {
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&value).expect("a JSON value serializes")
-            );
-            ExitCode::SUCCESS
-        }
+        Ok(value) => write_out(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&value).expect("a JSON value serializes")
+        )),
         Err(error) => {
             eprintln!("error: {error}");
             ExitCode::from(2)
+        }
+    }
+}
+
+/// Writes `text` to standard output. A reader that closed the pipe early
+/// (`… | head`) has what it wanted: that ends the command quietly, where
+/// `println!` would panic.
+fn write_out(text: &str) -> ExitCode {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: cannot write the output: {e}");
+            ExitCode::from(1)
         }
     }
 }
@@ -137,14 +150,13 @@ fn main() -> ExitCode {
                 }
             };
             if json {
-                println!(
-                    "{}",
+                write_out(&format!(
+                    "{}\n",
                     serde_json::to_string_pretty(&report).expect("the report serializes")
-                );
+                ))
             } else {
-                print!("{}", bench::table(&report));
+                write_out(&bench::table(&report))
             }
-            ExitCode::SUCCESS
         }
         None => serve(args.serve),
     }

@@ -646,3 +646,38 @@ fn the_cli_and_the_service_give_the_same_bodies() {
         }
     }
 }
+
+/// `analyze … | head` closes the pipe early: the command ends quietly,
+/// without a panic.
+#[test]
+fn a_closed_output_pipe_ends_the_cli_quietly() {
+    // An open 60 x 60 grid and a human who sees it the same: no question,
+    // and a policy of 3,600 rules, far more than a pipe holds.
+    let dir = tempfile::tempdir().unwrap();
+    let mut rows = vec![".".repeat(60); 60];
+    rows[0].replace_range(0..1, "S");
+    rows[59].replace_range(59..60, "G");
+    let grid = json!({"grid": {"rows": rows}});
+    let (robot, humans) = (
+        dir.path().join("robot.json"),
+        dir.path().join("humans.json"),
+    );
+    std::fs::write(&robot, grid.to_string()).unwrap();
+    std::fs::write(&humans, json!([grid]).to_string()).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+        .arg("analyze")
+        .args([&robot, &humans])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    // Like `head -c 1`: read one byte, then close the pipe.
+    let mut stdout = child.stdout.take().unwrap();
+    let mut first = [0u8; 1];
+    stdout.read_exact(&mut first).unwrap();
+    drop(stdout);
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(output.status.success(), "{:?}: {stderr}", output.status);
+}
