@@ -228,9 +228,9 @@ pub async fn answer(
 ) -> Result<Json<SessionBody>, ApiError> {
     check_id(&id)?;
     let input: AnswerInput = from_json(&bytes)?;
-    // Answers to one session are applied one at a time.
-    let lock = state.live.session_lock(&id);
-    let _guard = lock.lock().await;
+    // Answers to one session are applied one at a time. The guard is owned
+    // so that the commit below can keep it if this request is dropped.
+    let guard = state.live.session_lock(&id).lock_owned().await;
     let (row, answers) = load(&state, &id).await?;
     match row.status() {
         Status::Queued | Status::Computing => {
@@ -302,19 +302,28 @@ pub async fn answer(
     .map_err(ApiError::internal)??;
     let step_json = serde_json::to_string(&step).expect("the step serializes");
     let expires_at = state.settings.expiry_from_now();
-    state
-        .store
-        .record_answer(RecordedAnswer {
-            session: id.clone(),
-            position: answers.len(),
-            state: input.state.clone(),
-            is_subgoal: input.is_subgoal,
-            status,
-            step: step_json.clone(),
-            analysis: analysis.clone(),
-            expires_at,
-        })
-        .await?;
+    let recorded = RecordedAnswer {
+        session: id.clone(),
+        position: answers.len(),
+        state: input.state.clone(),
+        is_subgoal: input.is_subgoal,
+        status,
+        step: step_json.clone(),
+        analysis: analysis.clone(),
+        expires_at,
+    };
+    // The commit runs in its own task that holds the session's lock: if
+    // this request is dropped (timeout, client gone) while the answer waits
+    // in the commit queue, the answer is still committed before any retry
+    // reads the session, so the retry is a repeat (a 200 no-op), never a
+    // second insert at the same position.
+    let store = state.store.clone();
+    tokio::spawn(async move {
+        let _guard = guard;
+        store.record_answer(recorded).await
+    })
+    .await
+    .map_err(ApiError::internal)??;
     // The session lock is held, so the stored session is this one.
     let mut row = row;
     let mut answers = answers;

@@ -860,3 +860,37 @@ async fn exact_policies_say_they_have_no_order() {
         assert!(rule["visited"].is_array(), "{rule}");
     }
 }
+
+/// An answer whose request is dropped while it waits for its commit (a
+/// timeout, a client gone) is still committed before a retry reads the
+/// session: the immediate retry of the same answer is a 200 repeat, and
+/// the session holds it once (issue 9, item 7).
+#[tokio::test]
+async fn a_retry_after_a_dropped_answer_is_a_repeat() {
+    let app = spawn_app().await;
+    for round in 0..30u64 {
+        // Other sessions' answers keep the commit queue busy.
+        let mut ids = Vec::new();
+        for _ in 0..4 {
+            let id = app.create(&museum()).await;
+            app.wait_computed(&id).await;
+            ids.push(id);
+        }
+        let busy = |i: usize| app.answer(&ids[i], "centre", false);
+        let dropped = async {
+            let delay = Duration::from_micros(50 * (round % 10));
+            let _ = tokio::time::timeout(delay, app.answer(&ids[0], "bridge", false)).await;
+        };
+        tokio::join!(busy(1), busy(2), busy(3), dropped);
+        let retry = app.answer(&ids[0], "bridge", false).await;
+        assert_eq!(
+            retry.status,
+            StatusCode::OK,
+            "round {round}: {}",
+            retry.text
+        );
+        let answers = retry.json()["answers"].as_array().unwrap().clone();
+        let bridges = answers.iter().filter(|a| a["state"] == "bridge").count();
+        assert_eq!(bridges, 1, "round {round}: {answers:?}");
+    }
+}
