@@ -3,16 +3,19 @@
 //! One file per idea of the paper "Inferring Implicit Goals Across Differing
 //! Task Models": the wire types ([`input`]), the dense model ([`mdp`]), grids
 //! ([`grid`]), validation ([`model`], [`options`]), bottlenecks
-//! ([`bottlenecks`]), the product model ([`product`]), the independent
-//! policy check ([`policy_check`]), achievability and maximal sets
-//! ([`achievability`]), the query strategy ([`strategy`]) and the pipeline
-//! that ties them together ([`analysis`]).
+//! ([`bottlenecks`]), the goal-avoiding region ([`regions`]), the limits of
+//! a computation ([`limits`]), the product model and ordered policies'
+//! chains ([`product`]), their values ([`values`]), visiting orders
+//! ([`ordering`]), the independent policy check ([`policy_check`]),
+//! achievability and maximal sets ([`achievability`]), the query strategy
+//! ([`strategy`]) and the pipeline that ties them together ([`analysis`]).
 
 pub mod achievability;
 pub mod analysis;
 pub mod bottlenecks;
 pub mod grid;
 pub mod input;
+pub mod limits;
 pub mod mdp;
 pub mod model;
 pub mod options;

@@ -12,29 +12,10 @@
 use rustc_hash::FxHashMap;
 
 use super::input::Achievement;
+pub use super::limits::ProductLimit;
+use super::limits::{check_deadline, CLOCK_EVERY};
 use super::mdp::Mdp;
 use super::values::{solve_components, ValueModel};
-
-/// A product computation hit one of its limits.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-pub enum ProductLimit {
-    /// The product grew past its budget of states.
-    #[error("the product model exceeds {0} states")]
-    States(usize),
-    /// The deadline passed.
-    #[error("the computation ran out of time")]
-    Deadline,
-}
-
-/// How many states pass between two looks at the clock.
-pub(crate) const CLOCK_EVERY: usize = 4096;
-
-pub(crate) fn check_deadline(deadline: Option<std::time::Instant>) -> Result<(), ProductLimit> {
-    match deadline {
-        Some(d) if std::time::Instant::now() > d => Err(ProductLimit::Deadline),
-        _ => Ok(()),
-    }
-}
 
 /// Two action values tie when they differ by at most this share of the
 /// larger (SPEC 3).

@@ -8,7 +8,7 @@
 //! [`VALUE_ERROR`], and by policy iteration with an exact linear solve where
 //! sweeps converge too slowly (discounts near 1 with tiny probabilities).
 
-use super::product::{check_deadline, ProductLimit, CLOCK_EVERY};
+use super::limits::{check_deadline, ProductLimit, CLOCK_EVERY};
 
 /// Values are right to this, absolutely, for any discount.
 pub const VALUE_ERROR: f64 = 1e-10;
