@@ -2,7 +2,7 @@
 //!
 //! One file per idea of the paper "Inferring Implicit Goals Across Differing
 //! Task Models": the wire types ([`input`]), the dense model ([`mdp`]), grids
-//! ([`grid`]), validation ([`model`], [`options`]), bottlenecks
+//! ([`grid`]), validation ([`fields`], [`model`], [`options`]), bottlenecks
 //! ([`bottlenecks`]), the goal-avoiding region ([`regions`]), the limits of
 //! a computation ([`limits`]), the product model and ordered policies'
 //! chains ([`product`]), their values ([`values`]), visiting orders
@@ -13,6 +13,7 @@
 pub mod achievability;
 pub mod analysis;
 pub mod bottlenecks;
+pub mod fields;
 pub mod grid;
 pub mod input;
 pub mod limits;

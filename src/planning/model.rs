@@ -5,6 +5,7 @@
 
 use std::collections::HashMap;
 
+pub use super::fields::{pointer_join, FieldError};
 use super::grid::Grid;
 use super::input::Achievement;
 use super::input::{ModelInput, Outcomes, SessionRequest, StateInput, TransitionInput};
@@ -117,31 +118,6 @@ impl Limits {
             }
         }
     }
-}
-
-/// One rejected field.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
-pub struct FieldError {
-    /// RFC 6901 pointer into the request body.
-    pub pointer: String,
-    /// What is wrong, for a person.
-    pub message: String,
-}
-
-impl FieldError {
-    /// An error at `pointer`.
-    pub fn new(pointer: impl Into<String>, message: impl Into<String>) -> Self {
-        FieldError {
-            pointer: pointer.into(),
-            message: message.into(),
-        }
-    }
-}
-
-/// Appends one reference token to a JSON pointer, escaping `~` and `/`.
-pub fn pointer_join(base: &str, token: impl std::fmt::Display) -> String {
-    let token = token.to_string().replace('~', "~0").replace('/', "~1");
-    format!("{base}/{token}")
 }
 
 /// A state as a front end shows it.

@@ -6,8 +6,8 @@ use std::collections::HashMap;
 use serde::ser::SerializeMap;
 use serde::{Serialize, Serializer};
 
+use super::fields::{pointer_join, FieldError};
 use super::input::{Achievement, IdMap, OptionsInput, PriorInput, StrategyKind};
-use super::model::{pointer_join, FieldError};
 
 /// Default discount.
 pub const DEFAULT_DISCOUNT: f64 = 0.95;
