@@ -313,6 +313,14 @@ components:
           oneOf:
             - {$ref: '#/components/schemas/Grid'}
             - {type: 'null'}
+        name:
+          description: >-
+            A name for a person ("walks over the bridge"); it changes nothing
+            in the computation, and explanations list the names of human
+            models.
+          type: [string, 'null']
+          minLength: 1
+          maxLength: 128
     State:
       oneOf:
         - {type: string, minLength: 1, maxLength: 128}
@@ -501,7 +509,7 @@ components:
     NextQuery:
       type: object
       additionalProperties: false
-      required: [state, label, bottleneck_in, expected_remaining_cost, asked_so_far]
+      required: [state, label, bottleneck_in, expected_remaining_cost, asked_so_far, question, explanation]
       properties:
         state: {type: string}
         label: {type: string}
@@ -510,6 +518,14 @@ components:
           items: {type: integer, minimum: 0}
         expected_remaining_cost: {type: number}
         asked_so_far: {type: integer, minimum: 0}
+        question:
+          type: string
+          description: The question to put to a person, SPEC 4.1's sentence.
+        explanation:
+          type: string
+          description: >-
+            Why it is asked: the named ways of seeing the task in which every
+            route passes it, or in how many of the distinct ways it does.
     Rule:
       description: >-
         In `state`, with `visited` (the subgoals visited so far, exact

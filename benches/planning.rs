@@ -5,7 +5,7 @@
 use divan::Bencher;
 use implicit_goals::bench::domains::{conflict_family, instance, Domain};
 use implicit_goals::planning::achievability::{maximal_sets, Oracle};
-use implicit_goals::planning::bottlenecks::{bottlenecks, candidates};
+use implicit_goals::planning::bottlenecks::{bottlenecks, candidates, model_groups};
 use implicit_goals::planning::strategy::QuerySolver;
 use implicit_goals::planning::{
     Achievement, Budget, Limits, Planner, Problem, SessionRequest, StrategyKind,
@@ -38,12 +38,18 @@ fn bottlenecks_of_one_model(bencher: Bencher, size: usize) {
 #[divan::bench(args = [8, 16, 32])]
 fn candidates_of_20_models(bencher: Bencher, size: usize) {
     let problem = problem(Domain::Maze, size, 20);
-    bencher.bench(|| candidates(divan::black_box(&problem.humans), |_| {}));
+    bencher.bench(|| {
+        candidates(
+            divan::black_box(&problem.humans),
+            &model_groups(&problem.humans),
+            |_| {},
+        )
+    });
 }
 
 /// The candidates of an instance and an oracle over them.
 fn oracle_for(problem: &Problem, mode: Achievement) -> (Oracle, u64) {
-    let states: Vec<u32> = candidates(&problem.humans, |_| {})
+    let states: Vec<u32> = candidates(&problem.humans, &model_groups(&problem.humans), |_| {})
         .expect("goals are reachable")
         .iter()
         .map(|c| c.state)

@@ -168,11 +168,12 @@ pub fn solve(
         let info = planner.problem().states[state].clone();
         let yes = match &truth {
             Some(truth) => truth.contains(&info.id),
-            None => ask_person(
-                info.display_label(),
-                &info.id,
-                &planner.analysis().bottleneck_in[candidate],
-            )?,
+            None => {
+                let query = step_view(&planner, &step, answers.len())
+                    .next_query
+                    .expect("a question is open");
+                ask_person(&query.question, &query.explanation)?
+            }
         };
         queries.push(info.id.clone());
         answers.push((candidate, yes));
@@ -183,15 +184,11 @@ pub fn solve(
     }
 }
 
-fn ask_person(label: &str, id: &str, models: &[usize]) -> Result<bool, CliError> {
+fn ask_person(question: &str, explanation: &str) -> Result<bool, CliError> {
     let stdin = std::io::stdin();
     let mut stderr = std::io::stderr();
     loop {
-        write!(
-            stderr,
-            "Should the route pass through {label} ({id})? In your picture of the world it \
-             is unavoidable (a bottleneck in human models {models:?}). [y/n] "
-        )?;
+        write!(stderr, "{explanation}\n{question} [y/n] ")?;
         stderr.flush()?;
         let mut line = String::new();
         if stdin.lock().read_line(&mut line)? == 0 {

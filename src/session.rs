@@ -130,6 +130,12 @@ pub struct NextQuery {
     pub expected_remaining_cost: f64,
     /// Answers so far.
     pub asked_so_far: usize,
+    /// The question to put to a person (SPEC 4.1).
+    #[serde(default)]
+    pub question: String,
+    /// Why it is asked (SPEC 4.1).
+    #[serde(default)]
+    pub explanation: String,
 }
 
 /// One policy rule.
@@ -311,14 +317,24 @@ pub fn step_view(planner: &Planner, step: &Step, asked_so_far: usize) -> StepVie
             candidate,
             expected_remaining_cost,
         } => {
-            let state = planner.analysis().candidates[*candidate] as usize;
+            let analysis = planner.analysis();
+            let state = analysis.candidates[*candidate] as usize;
+            let label = problem.states[state].display_label();
+            let models = &analysis.bottleneck_in[*candidate];
             StepView {
                 next_query: Some(NextQuery {
                     state: problem.states[state].id.clone(),
-                    label: problem.states[state].display_label().to_owned(),
-                    bottleneck_in: planner.analysis().bottleneck_in[*candidate].clone(),
+                    label: label.to_owned(),
+                    bottleneck_in: models.clone(),
                     expected_remaining_cost: *expected_remaining_cost,
                     asked_so_far,
+                    question: format!("Do you want the route to pass through {label}?"),
+                    explanation: explanation(
+                        label,
+                        models,
+                        &problem.human_names,
+                        &analysis.human_groups,
+                    ),
                 }),
                 outcome: None,
             }
@@ -327,6 +343,46 @@ pub fn step_view(planner: &Planner, step: &Step, asked_so_far: usize) -> StepVie
             next_query: None,
             outcome: Some(outcome_view(planner, outcome)),
         },
+    }
+}
+
+/// Why a candidate is asked, in SPEC 4.1's words: the names of the ways of
+/// seeing the task in which it is a bottleneck when all of them have one,
+/// else how many of the distinct ways (models with the same support graph
+/// count once) it is one in.
+fn explanation(
+    label: &str,
+    models: &[usize],
+    names: &[Option<String>],
+    groups: &[usize],
+) -> String {
+    let named: Option<Vec<&str>> = models
+        .iter()
+        .map(|&i| names.get(i).and_then(|n| n.as_deref()))
+        .collect();
+    if let Some(named) = named.filter(|n| !n.is_empty()) {
+        let mut once: Vec<&str> = Vec::new();
+        for name in named {
+            if !once.contains(&name) {
+                once.push(name);
+            }
+        }
+        return format!(
+            "Every route to the goal passes {label} if the task is seen as: {}.",
+            once.join("; ")
+        );
+    }
+    let mut seen: Vec<usize> = models.iter().map(|&i| groups[i]).collect();
+    seen.sort_unstable();
+    seen.dedup();
+    let all = groups.iter().max().map_or(0, |&g| g + 1);
+    if seen.len() == all {
+        format!("In every way you might see the task, every route to the goal passes {label}.")
+    } else {
+        format!(
+            "In {} of the {all} ways you might see the task, every route to the goal passes {label}.",
+            seen.len()
+        )
     }
 }
 
@@ -406,4 +462,52 @@ pub fn now_rfc3339() -> String {
     time::OffsetDateTime::now_utc()
         .format(&time::format_description::well_known::Rfc3339)
         .expect("RFC 3339 formatting of the current time")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::explanation;
+
+    const BRIDGE: &str = "the river bridge";
+
+    #[test]
+    fn explanations_count_distinct_ways_of_seeing_the_task() {
+        // Models 0 and 2 share a support graph: three models, two ways.
+        let groups = [0, 1, 0];
+        let unnamed = [None, None, None];
+        assert_eq!(
+            explanation(BRIDGE, &[0, 2], &unnamed, &groups),
+            "In 1 of the 2 ways you might see the task, every route to the goal passes the river bridge."
+        );
+        assert_eq!(
+            explanation(BRIDGE, &[0, 1, 2], &unnamed, &groups),
+            "In every way you might see the task, every route to the goal passes the river bridge."
+        );
+    }
+
+    #[test]
+    fn explanations_list_names_once_in_index_order_when_all_are_named() {
+        let groups = [0, 1, 2];
+        let name = |n: &str| Some(n.to_owned());
+        let names = [
+            name("over the bridge"),
+            name("by metro"),
+            name("over the bridge"),
+        ];
+        assert_eq!(
+            explanation(BRIDGE, &[0, 1, 2], &names, &groups),
+            "Every route to the goal passes the river bridge if the task is seen as: over the bridge; by metro."
+        );
+        // One model in `bottleneck_in` without a name: the counting sentence.
+        let partly = [name("over the bridge"), None, name("by metro")];
+        assert_eq!(
+            explanation(BRIDGE, &[0, 1], &partly, &groups),
+            "In 2 of the 3 ways you might see the task, every route to the goal passes the river bridge."
+        );
+        // Names of models outside `bottleneck_in` do not matter.
+        assert_eq!(
+            explanation(BRIDGE, &[0, 2], &partly, &groups),
+            "Every route to the goal passes the river bridge if the task is seen as: over the bridge; by metro."
+        );
+    }
 }

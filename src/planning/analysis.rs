@@ -5,7 +5,7 @@
 use rustc_hash::FxHashMap;
 
 use super::achievability::{maximal_sets, AchievabilityError, Oracle};
-use super::bottlenecks::{candidates, Candidate};
+use super::bottlenecks::{candidates, model_groups, Candidate};
 use super::input::StrategyKind;
 use super::model::{pointer_join, Problem};
 use super::options::Prior;
@@ -184,6 +184,10 @@ pub struct Analysis {
     pub bottleneck_in: Vec<Vec<usize>>,
     /// Share of distinct human models per candidate.
     pub frequency: Vec<f64>,
+    /// The determinized model (group) of each human model; recomputed on
+    /// restore for analyses stored without it.
+    #[serde(default)]
+    pub human_groups: Vec<usize>,
     /// `B0` as a mask over candidates.
     pub unachievable: u64,
     /// The maximal achievable subsets of `H \ B0`.
@@ -273,7 +277,8 @@ impl Planner {
         let humans = problem.humans.len();
         monitor(Phase::Bottlenecks, 0, humans)?;
         let mut stop: Option<Stopped> = None;
-        let found: Vec<Candidate> = candidates(&problem.humans, |done| {
+        let groups = model_groups(&problem.humans);
+        let found: Vec<Candidate> = candidates(&problem.humans, &groups, |done| {
             if stop.is_none() {
                 stop = monitor(Phase::Bottlenecks, done, humans).err();
             }
@@ -337,6 +342,7 @@ impl Planner {
         let analysis = Analysis {
             bottleneck_in: found.iter().map(|c| c.bottleneck_in.clone()).collect(),
             frequency: found.iter().map(|c| c.frequency).collect(),
+            human_groups: groups,
             candidates: states,
             unachievable,
             maximal_sets: maximal,
@@ -381,7 +387,15 @@ impl Planner {
         Planner::restore_with(problem, analysis, oracle, budget)
     }
 
-    fn restore_with(problem: Problem, analysis: Analysis, oracle: Oracle, budget: Budget) -> Self {
+    fn restore_with(
+        problem: Problem,
+        mut analysis: Analysis,
+        oracle: Oracle,
+        budget: Budget,
+    ) -> Self {
+        if analysis.human_groups.len() != problem.humans.len() {
+            analysis.human_groups = model_groups(&problem.humans);
+        }
         let n = analysis.candidates.len();
         let options = &problem.options;
         let default_prior = |i: usize| match options.prior {

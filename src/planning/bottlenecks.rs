@@ -57,10 +57,27 @@ pub struct Candidate {
     pub frequency: f64,
 }
 
+/// The determinized model of each human model: models with the same
+/// support graph share a group, numbered in order of first appearance.
+///
+/// # Complexity
+/// O(sum over models of E log E).
+pub fn model_groups(humans: &[Mdp]) -> Vec<usize> {
+    let mut groups: HashMap<Vec<(u32, u32)>, usize> = HashMap::new();
+    humans
+        .iter()
+        .map(|human| {
+            let next = groups.len();
+            *groups.entry(human.support_edges()).or_insert(next)
+        })
+        .collect()
+}
+
 /// The candidates `H` of a set of human models: the union of their
 /// bottlenecks minus the start and the goals, in state order. Models with
-/// the same support graph are computed once and count once for
-/// `frequency`. `on_model` is called after each human model.
+/// the same support graph (the same group in `groups`, from
+/// [`model_groups`]) are computed once and count once for `frequency`.
+/// `on_model` is called after each human model.
 ///
 /// Returns `Err(i)` for the first human model in which no goal is reachable.
 ///
@@ -69,30 +86,24 @@ pub struct Candidate {
 /// per distinct model.
 pub fn candidates(
     humans: &[Mdp],
+    groups: &[usize],
     mut on_model: impl FnMut(usize),
 ) -> Result<Vec<Candidate>, usize> {
     let Some(first) = humans.first() else {
         return Ok(Vec::new());
     };
     let n = first.num_states;
-    let mut groups: HashMap<Vec<(u32, u32)>, usize> = HashMap::new();
     let mut group_bottlenecks: Vec<Vec<u32>> = Vec::new();
     let mut in_models: Vec<Vec<usize>> = vec![Vec::new(); n];
     let mut in_groups: Vec<usize> = vec![0; n];
-    for (i, human) in humans.iter().enumerate() {
-        let edges = human.support_edges();
-        let group = match groups.get(&edges) {
-            Some(&g) => g,
-            None => {
-                let found = bottlenecks(human).ok_or(i)?;
-                for &s in &found {
-                    in_groups[s as usize] += 1;
-                }
-                group_bottlenecks.push(found);
-                groups.insert(edges, group_bottlenecks.len() - 1);
-                group_bottlenecks.len() - 1
+    for (i, (human, &group)) in humans.iter().zip(groups).enumerate() {
+        if group == group_bottlenecks.len() {
+            let found = bottlenecks(human).ok_or(i)?;
+            for &s in &found {
+                in_groups[s as usize] += 1;
             }
-        };
+            group_bottlenecks.push(found);
+        }
         for &s in &group_bottlenecks[group] {
             in_models[s as usize].push(i);
         }

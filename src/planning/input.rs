@@ -43,6 +43,9 @@ pub struct ModelInput {
     pub transitions: Option<Vec<TransitionInput>>,
     /// Grid form.
     pub grid: Option<GridInput>,
+    /// A name for a person ("walks over the bridge"), 1..128 characters;
+    /// it changes nothing in the computation (SPEC 4.1).
+    pub name: Option<String>,
 }
 
 /// A state: a bare id or an object with a label and description.

@@ -151,6 +151,8 @@ pub struct Problem {
     pub robot: Mdp,
     /// The human models, in request order.
     pub humans: Vec<Mdp>,
+    /// Their names (SPEC 4.1), where given.
+    pub human_names: Vec<Option<String>>,
     /// Resolved options.
     pub options: Options,
     /// Things accepted but worth telling the client.
@@ -168,6 +170,23 @@ impl Problem {
             return Err(errors);
         }
         let mut warnings = Vec::new();
+        let models = std::iter::once(("/robot".to_owned(), &request.robot)).chain(
+            request
+                .humans
+                .iter()
+                .enumerate()
+                .map(|(i, h)| (format!("/humans/{i}"), h)),
+        );
+        for (at, model) in models {
+            if let Some(name) = &model.name {
+                if !(1..=128).contains(&name.chars().count()) {
+                    errors.push(FieldError::new(
+                        format!("{at}/name"),
+                        "a name has 1 to 128 characters",
+                    ));
+                }
+            }
+        }
         let robot = match parse_robot(&request.robot, &mut errors, &mut warnings) {
             Some(robot) => robot,
             None => return Err(errors),
@@ -215,6 +234,7 @@ impl Problem {
             index: robot.index,
             robot: robot.mdp,
             humans,
+            human_names: request.humans.iter().map(|h| h.name.clone()).collect(),
             options,
             warnings,
         })

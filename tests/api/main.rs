@@ -894,3 +894,98 @@ async fn a_retry_after_a_dropped_answer_is_a_repeat() {
         assert_eq!(bridges, 1, "round {round}: {answers:?}");
     }
 }
+
+/// Questions in words (SPEC 4.1), word for word: the museum's first
+/// question, the counting explanation, and with names on the human models
+/// the explanation that lists them; `GET …/query` says the same.
+#[tokio::test]
+async fn queries_come_with_questions_and_explanations_in_words() {
+    let app = spawn_app().await;
+    let id = app.create(&museum()).await;
+    let session = app.wait_computed(&id).await;
+    let query = &session["next_query"];
+    assert_eq!(query["state"], "centre", "{session}");
+    assert_eq!(
+        query["question"],
+        "Do you want the route to pass through the city centre?"
+    );
+    assert_eq!(
+        query["explanation"],
+        "In 1 of the 2 ways you might see the task, every route to the goal passes the city centre."
+    );
+    let alone = app.get(&format!("/v1/sessions/{id}/query")).await;
+    assert_eq!(alone.json(), query);
+
+    // Named models, and a third that sees the task as the first does (the
+    // same support graph: one way of seeing it, its name listed once).
+    let mut named = museum();
+    let humans = named["humans"].as_array_mut().unwrap();
+    humans.push(humans[0].clone());
+    for (human, name) in humans.iter_mut().zip([
+        "walks over the bridge",
+        "walks through the centre",
+        "walks over the bridge",
+    ]) {
+        human["name"] = json!(name);
+    }
+    named["robot"]["name"] = json!("the city as the assistant knows it");
+    let id = app.create(&named).await;
+    let session = app.wait_computed(&id).await;
+    assert_eq!(
+        session["next_query"]["explanation"],
+        "Every route to the goal passes the city centre if the task is seen as: walks through the centre.",
+        "{session}"
+    );
+    // Answer "no": the next question, if any, is explained by its names.
+    let mut current = app.answer(&id, "centre", false).await.json().clone();
+    while current["status"] == "awaiting_answer" {
+        let query = &current["next_query"];
+        let label = query["label"].as_str().unwrap();
+        assert_eq!(
+            query["question"],
+            format!("Do you want the route to pass through {label}?")
+        );
+        let explanation = query["explanation"].as_str().unwrap();
+        assert!(
+            explanation.starts_with(&format!(
+                "Every route to the goal passes {label} if the task is seen as: "
+            )),
+            "{explanation}"
+        );
+        assert_eq!(
+            explanation.matches("walks over the bridge").count(),
+            1,
+            "{explanation}"
+        );
+        let state = query["state"].as_str().unwrap().to_owned();
+        current = app.answer(&id, &state, false).await.json().clone();
+    }
+}
+
+/// A model's name has 1 to 128 characters; otherwise a 422 at its field.
+#[tokio::test]
+async fn names_out_of_range_point_at_their_field() {
+    let app = spawn_app().await;
+    for (name, pointer) in [
+        ("", "/humans/1/name"),
+        (&"x".repeat(129)[..], "/humans/1/name"),
+    ] {
+        let mut body = museum();
+        body["humans"][1]["name"] = json!(name);
+        let response = app.post("/v1/sessions", &body).await;
+        assert_eq!(
+            response.status,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "{}",
+            response.text
+        );
+        let errors = response.json()["errors"].as_array().unwrap().clone();
+        assert!(errors.iter().any(|e| e["pointer"] == pointer), "{errors:?}");
+    }
+    let mut body = museum();
+    body["robot"]["name"] = json!("é".repeat(128));
+    assert_eq!(
+        app.post("/v1/sessions", &body).await.status,
+        StatusCode::ACCEPTED
+    );
+}

@@ -102,6 +102,7 @@ fn request(robot: &Tiny, humans: &[Tiny], options: OptionsInput) -> SessionReque
             goals: Some((0..robot.n).filter(|&s| robot.goal[s]).map(id).collect()),
             transitions: Some(transitions(robot)),
             grid: None,
+            name: None,
         },
         humans: humans
             .iter()
