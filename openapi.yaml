@@ -49,6 +49,9 @@ paths:
             Location:
               description: The session's URL.
               schema: {type: string}
+            Retry-After:
+              description: Seconds to wait before polling again (always 1).
+              schema: {type: string}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}

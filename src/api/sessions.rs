@@ -142,6 +142,8 @@ pub async fn create(
     let body = body_of(&state, &row, &answers)?;
     let mut headers = HeaderMap::new();
     headers.insert(header::LOCATION, location(&id));
+    // Every 202 tells a polling client when to look again (SPEC 4.1).
+    headers.insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
     Ok((StatusCode::ACCEPTED, headers, Json(body)).into_response())
 }
 

@@ -901,7 +901,13 @@ async fn a_retry_after_a_dropped_answer_is_a_repeat() {
 #[tokio::test]
 async fn queries_come_with_questions_and_explanations_in_words() {
     let app = spawn_app().await;
-    let id = app.create(&museum()).await;
+    let created = app.post("/v1/sessions", &museum()).await;
+    assert_eq!(created.status, StatusCode::ACCEPTED);
+    assert_eq!(
+        created.headers["retry-after"], "1",
+        "every 202 says when to retry"
+    );
+    let id = created.json()["id"].as_str().unwrap().to_owned();
     let session = app.wait_computed(&id).await;
     let query = &session["next_query"];
     assert_eq!(query["state"], "centre", "{session}");
