@@ -8,7 +8,7 @@
 use super::mdp::Mdp;
 
 /// No path.
-pub const FAR: f64 = f64::INFINITY;
+const FAR: f64 = f64::INFINITY;
 
 /// Shortest distances from `from` in the support graph `D(M)` along the
 /// actions that `usable` allows (all of them with `None`), an outcome of
@@ -60,14 +60,20 @@ impl Ord for Ordered {
     }
 }
 
+/// What a missing leg counts in a tour's length: more than any leg that
+/// exists, and still finite when 64 of them are added up.
+const UNREACHABLE_LEG: f64 = 1e300;
+
 /// A leg between members: along goal-free actions where it can be (before
 /// the last member an ordered policy may not risk a goal), else through
 /// risky ones at a penalty that makes it longer than any goal-free leg.
 pub fn leg(goal_free: f64, any: f64, penalty: f64) -> f64 {
     if goal_free.is_finite() {
         goal_free
+    } else if any.is_finite() {
+        (any + penalty).min(UNREACHABLE_LEG / 1e6)
     } else {
-        any + penalty
+        FAR
     }
 }
 
@@ -127,7 +133,8 @@ impl Distances {
     /// The length of the walk start → `order` → goal; unreachable legs
     /// count as very long, so any walk that exists is shorter.
     fn length(&self, order: &[usize]) -> f64 {
-        let leg = |d: f64| if d.is_finite() { d } else { 1e15 };
+        // Above any leg that exists (risky legs are capped below it).
+        let leg = |d: f64| if d.is_finite() { d } else { UNREACHABLE_LEG };
         let (Some(&first), Some(&last)) = (order.first(), order.last()) else {
             return 0.0;
         };
