@@ -84,12 +84,28 @@ paths:
     get:
       operationId: getSession
       summary: The session, with whatever is known so far.
+      parameters:
+        - name: If-None-Match
+          in: header
+          required: false
+          description: An `ETag` of this session; while it is current the answer is a 304.
+          schema: {type: string}
       responses:
         '200':
           description: The session.
+          headers:
+            ETag:
+              description: Changes exactly when the session body changes.
+              schema: {type: string}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
+        '304':
+          description: Not modified; `If-None-Match` names the current `ETag`.
+          headers:
+            ETag:
+              description: The current tag.
+              schema: {type: string}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}

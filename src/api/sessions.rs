@@ -147,13 +147,52 @@ pub async fn create(
     Ok((StatusCode::ACCEPTED, headers, Json(body)).into_response())
 }
 
-/// `GET /v1/sessions/{id}`.
+/// `GET /v1/sessions/{id}`, with an `ETag` that changes exactly when the
+/// body does; `If-None-Match` with the current tag is a `304` (SPEC 4.1).
 pub async fn get(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> Result<Json<SessionBody>, ApiError> {
+    request_headers: HeaderMap,
+) -> Result<Response, ApiError> {
     let (row, answers) = load(&state, &id).await?;
-    Ok(Json(body_of(&state, &row, &answers)?))
+    let body = body_of(&state, &row, &answers)?;
+    let bytes = serde_json::to_vec(&body).expect("the body serializes");
+    let tag = entity_tag(&bytes);
+    let mut headers = HeaderMap::new();
+    headers.insert(
+        header::ETAG,
+        HeaderValue::from_str(&tag).expect("a hex tag is a header value"),
+    );
+    if none_match(&request_headers, &tag) {
+        return Ok((StatusCode::NOT_MODIFIED, headers).into_response());
+    }
+    headers.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/json"),
+    );
+    Ok((StatusCode::OK, headers, bytes).into_response())
+}
+
+/// A strong entity tag of a body: its 64-bit hash by `DefaultHasher::new()`
+/// (fixed keys, so the same body gets the same tag in every process of one
+/// build), quoted.
+fn entity_tag(body: &[u8]) -> String {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::hash::DefaultHasher::new();
+    body.hash(&mut hasher);
+    format!("\"{:016x}\"", hasher.finish())
+}
+
+/// Whether `If-None-Match` names `tag` (or is `*`): RFC 9110's weak
+/// comparison, so `W/"…"` matches too.
+fn none_match(headers: &HeaderMap, tag: &str) -> bool {
+    headers
+        .get_all(header::IF_NONE_MATCH)
+        .iter()
+        .filter_map(|value| value.to_str().ok())
+        .flat_map(|value| value.split(','))
+        .map(|candidate| candidate.trim())
+        .any(|candidate| candidate == "*" || candidate.trim_start_matches("W/") == tag)
 }
 
 /// `GET /v1/sessions/{id}/query`: `200` the next query, `202` while computing.

@@ -995,3 +995,52 @@ async fn names_out_of_range_point_at_their_field() {
         StatusCode::ACCEPTED
     );
 }
+
+/// `ETag` and `If-None-Match` on the session (SPEC 4.1): the tag is stable
+/// while the body is, a 304 names it, and an answer changes both.
+#[tokio::test]
+async fn session_tags_change_exactly_when_the_body_does() {
+    let app = spawn_app().await;
+    let id = app.create(&museum()).await;
+    app.wait_computed(&id).await;
+    let path = format!("/v1/sessions/{id}");
+    let first = app.get(&path).await;
+    let tag = first.headers["etag"].to_str().unwrap().to_owned();
+    assert!(tag.starts_with('"') && tag.ends_with('"'), "{tag}");
+    let again = app.get(&path).await;
+    assert_eq!(again.headers["etag"], tag.as_str());
+    assert_eq!(again.body, first.body);
+    for condition in [
+        tag.clone(),
+        format!("W/{tag}"),
+        format!("\"other\", {tag}"),
+        "*".into(),
+    ] {
+        let cached = app
+            .send_with(
+                Method::GET,
+                &path,
+                &[("if-none-match", &condition)],
+                Vec::new(),
+            )
+            .await;
+        assert_eq!(cached.status, StatusCode::NOT_MODIFIED, "{condition}");
+        assert!(cached.body.is_empty());
+        assert_eq!(cached.headers["etag"], tag.as_str());
+    }
+    let other = app
+        .send_with(
+            Method::GET,
+            &path,
+            &[("if-none-match", "\"0000\"")],
+            Vec::new(),
+        )
+        .await;
+    assert_eq!(other.status, StatusCode::OK);
+    app.answer(&id, "centre", false).await;
+    let changed = app
+        .send_with(Method::GET, &path, &[("if-none-match", &tag)], Vec::new())
+        .await;
+    assert_eq!(changed.status, StatusCode::OK, "the body changed");
+    assert_ne!(changed.headers["etag"], tag.as_str());
+}
