@@ -208,6 +208,24 @@ impl Store {
     /// A session by id with its answers in the order received (one query),
     /// unless it has expired.
     pub async fn get(&self, id: &str) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, sqlx::Error> {
+        self.fetch(id, now_millis()).await
+    }
+
+    /// A session and its answers even if it has just expired: the `202`
+    /// of its creation carries its body whatever its lifetime.
+    pub async fn get_just_created(
+        &self,
+        id: &str,
+    ) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, sqlx::Error> {
+        self.fetch(id, i64::MIN).await
+    }
+
+    /// The session unless it expired by `now` (milliseconds).
+    async fn fetch(
+        &self,
+        id: &str,
+        now: i64,
+    ) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, sqlx::Error> {
         let found = sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at,
@@ -218,7 +236,7 @@ impl Store {
              FROM sessions WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)",
         )
         .bind(id)
-        .bind(now_millis())
+        .bind(now)
         .fetch_optional(&self.pool)
         .await?;
         found

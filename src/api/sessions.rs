@@ -138,7 +138,11 @@ pub async fn create(
         ));
     }
     state.wake.notify_one();
-    let (row, answers) = load(&state, &id).await?;
+    let (row, answers) = state
+        .store
+        .get_just_created(&id)
+        .await?
+        .ok_or_else(|| ApiError::internal(format!("session {id} vanished after its insert")))?;
     let body = body_of(&state, &row, &answers)?;
     let mut headers = HeaderMap::new();
     headers.insert(header::LOCATION, location(&id));

@@ -719,6 +719,18 @@ async fn the_session_cap_is_a_clear_503_and_expired_sessions_do_not_count() {
     app.create(&museum()).await;
     tokio::time::sleep(Duration::from_millis(150)).await;
     app.create(&museum()).await;
+    // A lifetime shorter than the request itself: the 202 still carries
+    // the body of the session it stored.
+    let fleeting = Settings {
+        session_ttl: Some(Duration::from_millis(1)),
+        ..Settings::default()
+    };
+    let app = spawn_app_with(fleeting, false).await;
+    for _ in 0..20 {
+        let created = app.post("/v1/sessions", &museum()).await;
+        assert_eq!(created.status, StatusCode::ACCEPTED, "{}", created.text);
+        assert_eq!(created.json()["status"], "queued");
+    }
 }
 
 #[tokio::test]
