@@ -9,7 +9,7 @@ use super::input::Achievement;
 use super::mdp::Mdp;
 use super::ordering::{distances_from, leg, nearest_neighbour_order, short_tour, Distances};
 use super::policy_check::{check_policy, PolicyError};
-use super::product::{values_tie, Memory, Product, ProductLimit, Pruning, Solution};
+use super::product::{pending_masks, values_tie, Memory, Product, ProductLimit, Pruning, Solution};
 use super::regions::goal_avoiding_region;
 
 /// A failure inside the achievability machinery.
@@ -396,9 +396,10 @@ impl Oracle {
     /// The chain product of `order` (candidate indices), solved.
     fn solve_chain(&self, order: &[usize]) -> Result<Option<Solution>, AchievabilityError> {
         let states: Vec<u32> = order.iter().map(|&i| self.candidates[i]).collect();
+        let pending = pending_masks(&states, &self.bit_of_state);
         let memory = Memory::Progress {
             order: &states,
-            bit_of_state: &self.bit_of_state,
+            pending: &pending,
         };
         let product = Product::build_with(
             &self.mdp,

@@ -114,9 +114,19 @@ pub enum Memory<'a> {
     Progress {
         /// The members, as states, in the order the policy visits them.
         order: &'a [u32],
-        /// The bit of each state (0 for non-candidates).
-        bit_of_state: &'a [u64],
+        /// `pending[i]`: the members of `order[i..]` as a mask over
+        /// candidates (`order.len() + 1` entries), see [`pending_masks`].
+        pending: &'a [u64],
     },
+}
+
+/// The `pending` masks of [`Memory::Progress`] for `order`.
+pub fn pending_masks(order: &[u32], bit_of_state: &[u64]) -> Vec<u64> {
+    let mut masks = vec![0u64; order.len() + 1];
+    for i in (0..order.len()).rev() {
+        masks[i] = masks[i + 1] | bit_of_state[order[i] as usize];
+    }
+    masks
 }
 
 impl Memory<'_> {
@@ -146,12 +156,7 @@ impl Memory<'_> {
     fn pending(&self, m: u64) -> u64 {
         match *self {
             Memory::Visited { set, .. } => set & !m,
-            Memory::Progress {
-                order,
-                bit_of_state,
-            } => order[m as usize..]
-                .iter()
-                .fold(0, |mask, &s| mask | bit_of_state[s as usize]),
+            Memory::Progress { pending, .. } => pending[m as usize],
         }
     }
 }

@@ -131,7 +131,9 @@ fn policy_iteration<M: ValueModel>(
 ) -> Result<(), ProductLimit> {
     let n = members.len();
     let discount = model.discount();
-    let local = |q: u32| members.iter().position(|&m| m == q);
+    let index: rustc_hash::FxHashMap<u32, usize> =
+        members.iter().enumerate().map(|(i, &m)| (m, i)).collect();
+    let local = |q: u32| index.get(&q).copied();
     let mut policy: Vec<usize> = members
         .iter()
         .map(|&p| greedy_action(model, p, values, None))

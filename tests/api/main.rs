@@ -13,6 +13,14 @@ use implicit_goals::request::parse_session_request;
 use implicit_goals::session::step_view;
 use serde_json::{json, Value};
 
+/// Default settings but for the computation budget.
+fn with_budget(budget: Budget) -> Settings {
+    Settings {
+        budget,
+        ..Settings::default()
+    }
+}
+
 /// The outcome the planning core gives in-process for a truth set, asking
 /// in the strategy's order.
 fn reference_outcome(body: &Value, truth: &[&str]) -> (Vec<String>, Value) {
@@ -575,12 +583,11 @@ async fn strategy_tier_survives_a_restart(
     knowledge_states: usize,
     declared: &str,
 ) -> (Value, Value) {
-    let tight = || Settings {
-        budget: Budget {
+    let tight = || {
+        with_budget(Budget {
             knowledge_states,
             ..Budget::default()
-        },
-        ..Settings::default()
+        })
     };
     let mut app = spawn_app_with(tight(), true).await;
     let database = app.database.clone();
@@ -778,12 +785,11 @@ async fn configured_request_limits_are_422s_at_the_field() {
 /// its rules by progress along its order, and the same after a restart.
 #[tokio::test]
 async fn past_the_product_budget_an_ordered_policy_answers() {
-    let tight = || Settings {
-        budget: Budget {
+    let tight = || {
+        with_budget(Budget {
             product_states: 30,
             ..Budget::default()
-        },
-        ..Settings::default()
+        })
     };
     let mut app = spawn_app_with(tight(), true).await;
     let database = app.database.clone();
