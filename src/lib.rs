@@ -8,7 +8,8 @@ pub mod app;
 pub mod bench;
 pub mod cli;
 pub mod expiry;
-pub mod planning;
+/// The planning core, a crate of its own so that it stays free of I/O.
+pub use implicit_goals_core as planning;
 pub mod request;
 pub mod server;
 pub mod session;

@@ -1,7 +1,7 @@
 //! Long horizons, tiny probabilities and discounts near 1 (SPEC 3): closed
 //! forms against whole sessions, and the inputs that once broke the core.
 
-use implicit_goals::planning::{
+use implicit_goals_core::{
     Budget, Limits, Outcome, PlanError, Planner, Problem, SessionRequest, Step,
 };
 use proptest::prelude::*;

@@ -1,20 +1,15 @@
 //! The planning core against slow, obviously-correct implementations on
-//! random small models (`brute`), plus unit tests of every validation error.
+//! random small models (`brute`), and long horizons (`horizons`). Request
+//! parsing and validation errors are tested with the service (`tests/input`).
 
 mod brute;
-mod fuzz;
 mod horizons;
-mod validation;
 
 use std::collections::HashMap;
 
-use implicit_goals::planning::achievability::Oracle;
-use implicit_goals::planning::input::{
-    ModelInput, OptionsInput, Outcomes, StateInput, TransitionInput,
-};
-use implicit_goals::planning::{
-    Achievement, Budget, Outcome, Planner, Problem, SessionRequest, Step,
-};
+use implicit_goals_core::achievability::Oracle;
+use implicit_goals_core::input::{ModelInput, OptionsInput, Outcomes, StateInput, TransitionInput};
+use implicit_goals_core::{Achievement, Budget, Outcome, Planner, Problem, SessionRequest, Step};
 use proptest::prelude::*;
 
 use brute::{exhaustive, ordered_policy_value, policy_value, BruteStrategy, Tiny};
@@ -124,7 +119,7 @@ fn problem(robot: &Tiny, humans: &[Tiny], mode: Achievement) -> Option<Problem> 
     };
     match Problem::from_request(
         &request(robot, humans, options),
-        &implicit_goals::planning::Limits::default(),
+        &implicit_goals_core::Limits::default(),
     ) {
         Ok(problem) => Some(problem),
         Err(errors) => {
@@ -238,7 +233,7 @@ proptest! {
     /// the independent check.
     #[test]
     fn ordered_policies_are_checked_lower_bounds((robot, humans) in instance(), mode in mode_strategy(), discount in discount_strategy()) {
-        use implicit_goals::planning::policy_check::check_policy;
+        use implicit_goals_core::policy_check::check_policy;
         let problem = valid_problem!(&robot, &humans, mode);
         let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
         let oracle = Oracle::new(&problem.robot, &states, mode, discount, 1_000_000);
@@ -298,7 +293,7 @@ proptest! {
     fn maximal_sets_and_costs_match_enumeration((robot, humans) in instance(), mode in mode_strategy(), query_all in any::<bool>()) {
         let mut problem = valid_problem!(&robot, &humans, mode);
         if query_all {
-            problem.options.strategy = implicit_goals::planning::StrategyKind::QueryAll;
+            problem.options.strategy = implicit_goals_core::StrategyKind::QueryAll;
         }
         let mut planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
         let analysis = planner.analysis().clone();
@@ -432,8 +427,8 @@ proptest! {
     /// recursion does: same expected cost, same query (tie-breaks included).
     #[test]
     fn strategy_decisions_match_the_plain_recursion((n, maximal, values, cost, prior) in set_family(), query_all in any::<bool>()) {
-        use implicit_goals::planning::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
-        use implicit_goals::planning::StrategyKind;
+        use implicit_goals_core::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
+        use implicit_goals_core::StrategyKind;
         let model = QueryModel { num_candidates: n, cost: cost.clone(), prior: prior.clone(), maximal: maximal.clone() };
         let to_mask = |set: &[usize]| set.iter().fold(0u64, |m, &i| m | (1 << i));
         let achievable = |set: &[usize]| { let m = to_mask(set); maximal.iter().any(|&x| m & !x == 0) };
@@ -509,7 +504,7 @@ proptest! {
 /// to 10 candidates.
 #[test]
 fn the_chain_test_agrees_with_the_product_on_grids() {
-    use implicit_goals::planning::input::GridInput;
+    use implicit_goals_core::input::GridInput;
     use proptest::strategy::ValueTree;
     let mut runner = proptest::test_runner::TestRunner::deterministic();
     let cells = prop::sample::select(vec!['.', '.', '.', '.', '#', '~', '>', 'v', '<', '^']);
@@ -534,8 +529,7 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
             humans: vec![model],
             options: None,
         };
-        let Ok(problem) =
-            Problem::from_request(&request, &implicit_goals::planning::Limits::default())
+        let Ok(problem) = Problem::from_request(&request, &implicit_goals_core::Limits::default())
         else {
             continue;
         };
@@ -570,23 +564,21 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
 }
 
 /// The problem of `examples/grid`.
-fn grid_example() -> implicit_goals::planning::Problem {
+fn grid_example() -> implicit_goals_core::Problem {
     let robot: serde_json::Value =
-        serde_json::from_str(include_str!("../../examples/grid/robot.json")).unwrap();
+        serde_json::from_str(include_str!("../../../../examples/grid/robot.json")).unwrap();
     let humans: serde_json::Value =
-        serde_json::from_str(include_str!("../../examples/grid/humans.json")).unwrap();
-    let body = serde_json::to_vec(&serde_json::json!({"robot": robot, "humans": humans})).unwrap();
-    let limits = implicit_goals::planning::Limits::default();
-    implicit_goals::request::parse_session_request(&body, &limits)
-        .unwrap()
-        .1
+        serde_json::from_str(include_str!("../../../../examples/grid/humans.json")).unwrap();
+    let request: SessionRequest =
+        serde_json::from_value(serde_json::json!({"robot": robot, "humans": humans})).unwrap();
+    Problem::from_request(&request, &implicit_goals_core::Limits::default()).unwrap()
 }
 
 /// A deadline in the past stops the first product computation with a
 /// time-budget error instead of running on.
 #[test]
 fn a_passed_deadline_stops_product_computations() {
-    use implicit_goals::planning::PlanError;
+    use implicit_goals_core::PlanError;
     let problem = grid_example();
     let past = std::time::Instant::now();
     std::thread::sleep(std::time::Duration::from_millis(2));
@@ -603,24 +595,9 @@ fn a_passed_deadline_stops_product_computations() {
     assert!(Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).is_ok());
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 100, ..ProptestConfig::default() })]
-
-    /// The paper's method (the bench baseline) finds the same candidates
-    /// and the same expected number of questions as the fast path.
-    #[test]
-    fn the_baseline_agrees_with_the_fast_path((robot, humans) in instance(), mode in mode_strategy()) {
-        let problem = valid_problem!(&robot, &humans, mode);
-        let baseline = implicit_goals::bench::baseline::run(&problem).unwrap();
-        let planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
-        prop_assert_eq!(&baseline.candidates, &planner.analysis().candidates);
-        prop_assert!((baseline.expected_cost - planner.analysis().expected_cost_strategy).abs() < 1e-9);
-    }
-}
-
 /// `Q(K, N)` straight from its definition, memoized on `(K, N)` itself.
 fn plain_cost(
-    model: &implicit_goals::planning::strategy::QueryModel,
+    model: &implicit_goals_core::strategy::QueryModel,
     known: u64,
     denied: u64,
     memo: &mut std::collections::HashMap<(u64, u64), f64>,
@@ -659,8 +636,8 @@ proptest! {
         costs in prop::collection::vec(prop_oneof![Just(1.0), Just(2.0)], 10),
         states in prop::collection::vec((0u64..1024, 0u64..1024), 8),
     ) {
-        use implicit_goals::planning::strategy::{QueryModel, QuerySolver};
-        use implicit_goals::planning::StrategyKind;
+        use implicit_goals_core::strategy::{QueryModel, QuerySolver};
+        use implicit_goals_core::StrategyKind;
         // Sets of one size form an antichain, so all of them are maximal.
         let maximal: Vec<u64> = sets.iter().map(|s| s.iter().fold(0u64, |m, &i| m | 1 << i)).collect();
         let cost = if uniform { vec![1.0; 10] } else { costs };
@@ -685,8 +662,8 @@ proptest! {
     /// true expected cost ≤ its reported estimate ≤ `query_all`'s.
     #[test]
     fn the_lookahead_is_bounded_by_the_optimum_and_query_all((n, maximal, _values, cost, prior) in set_family()) {
-        use implicit_goals::planning::strategy::{query_all_cost, Decision, QueryModel, QuerySolver, StrategyTooLarge};
-        use implicit_goals::planning::StrategyKind;
+        use implicit_goals_core::strategy::{query_all_cost, Decision, QueryModel, QuerySolver, StrategyTooLarge};
+        use implicit_goals_core::StrategyKind;
         let model = QueryModel { num_candidates: n, cost, prior, maximal };
         fn true_cost(solver: &mut QuerySolver, model: &QueryModel, known: u64, denied: u64) -> f64 {
             let mut no_values = |_: u64| -> Result<f64, StrategyTooLarge> { Ok(0.0) };
@@ -754,14 +731,14 @@ fn the_candidate_limit_for_exact_search_is_declared() {
 /// them needs no search over their orders (which would be 2^40 states).
 #[test]
 fn ties_between_interchangeable_unachievable_candidates_stay_small() {
-    use implicit_goals::planning::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
+    use implicit_goals_core::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
     let model = QueryModel {
         num_candidates: 40,
         cost: vec![1.0; 40],
         prior: vec![0.5; 40],
         maximal: vec![0],
     };
-    let mut solver = QuerySolver::new(implicit_goals::planning::StrategyKind::Optimal, 10_000);
+    let mut solver = QuerySolver::new(implicit_goals_core::StrategyKind::Optimal, 10_000);
     let mut value_of = |_: u64| -> Result<f64, StrategyTooLarge> { Ok(0.5) };
     let decision = solver.decide(&model, 0, 0, &mut value_of).unwrap();
     // Each question ends the session with probability 1/2 ("yes" makes it infeasible).

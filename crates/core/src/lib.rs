@@ -1,4 +1,6 @@
-//! The planning core: pure functions over plain data, no I/O.
+//! The planning core of implicit-goals: pure functions over plain data, no
+//! I/O. It depends on serde, thiserror, petgraph and rustc-hash only, so the
+//! compiler keeps the service (HTTP, store, async runtime) out of it.
 //!
 //! One file per idea of the paper "Inferring Implicit Goals Across Differing
 //! Task Models": the wire types ([`input`]), the dense model ([`mdp`]), grids
@@ -9,6 +11,8 @@
 //! ([`ordering`]), the independent policy check ([`policy_check`]),
 //! achievability and maximal sets ([`achievability`]), the query strategy
 //! ([`strategy`]) and the pipeline that ties them together ([`analysis`]).
+
+#![deny(missing_docs)]
 
 pub mod achievability;
 pub mod analysis;
