@@ -6,7 +6,8 @@ use divan::Bencher;
 use implicit_goals::bench::domains::{conflict_family, instance, Domain};
 use implicit_goals::planning::achievability::{maximal_sets, Oracle};
 use implicit_goals::planning::bottlenecks::{bottlenecks, candidates, model_groups};
-use implicit_goals::planning::strategy::QuerySolver;
+use implicit_goals::planning::sets::CandidateSet;
+use implicit_goals::planning::strategy::{QuerySolver, Tier};
 use implicit_goals::planning::{
     Achievement, Budget, Limits, Planner, Problem, SessionRequest, StrategyKind,
 };
@@ -48,18 +49,14 @@ fn candidates_of_20_models(bencher: Bencher, size: usize) {
 }
 
 /// The candidates of an instance and an oracle over them.
-fn oracle_for(problem: &Problem, mode: Achievement) -> (Oracle, u64) {
+fn oracle_for(problem: &Problem, mode: Achievement) -> (Oracle, CandidateSet) {
     let states: Vec<u32> = candidates(&problem.humans, &model_groups(&problem.humans), |_| {})
         .expect("goals are reachable")
         .iter()
         .map(|c| c.state)
         .take(64)
         .collect();
-    let all = if states.len() == 64 {
-        u64::MAX
-    } else {
-        (1u64 << states.len()) - 1
-    };
+    let all = CandidateSet::full(states.len());
     (
         Oracle::new(&problem.robot, &states, mode, 0.95, 20_000_000),
         all,
@@ -105,8 +102,8 @@ fn maximal_sets_of_8x8_with_10_models(bencher: Bencher, domain: Domain) {
 fn optimal_strategy(bencher: Bencher, n: usize) {
     let model = conflict_family(n, 0.3, 7);
     bencher.bench(|| {
-        QuerySolver::new(StrategyKind::Optimal, usize::MAX)
-            .expected_cost(&model, 0, 0)
+        QuerySolver::new(StrategyKind::Optimal, Tier::Exact, usize::MAX)
+            .expected_cost(&model, CandidateSet::EMPTY, CandidateSet::EMPTY)
             .expect("unbounded")
     });
 }
@@ -119,6 +116,6 @@ fn analysis_of_8x8_with_20_models(bencher: Bencher, domain: Domain) {
         let mut planner =
             Planner::analyze(problem.clone(), Budget::default(), &mut |_, _, _| Ok(()))
                 .expect("within budget");
-        planner.step(&[]).expect("a first step")
+        planner.step(&[], None).expect("a first step")
     });
 }

@@ -44,7 +44,7 @@ fn main() {
                 let analysis = planner.analysis();
                 let options = &problem.options;
                 for set in analysis.maximal_sets.iter().filter(|m| m.value_exact) {
-                    let members = set.mask.count_ones() as usize;
+                    let members = set.members.len();
                     let Some(b) = buckets
                         .iter()
                         .position(|&(lo, hi)| (lo..=hi).contains(&members))
@@ -62,10 +62,10 @@ fn main() {
                     };
                     let (exact_oracle, ordered_oracle) = (oracle(), oracle());
                     let started = Instant::now();
-                    let exact = exact_oracle.solve(set.mask).unwrap().unwrap();
+                    let exact = exact_oracle.solve(set.members).unwrap().unwrap();
                     let exact_ms = started.elapsed().as_secs_f64() * 1e3;
                     let started = Instant::now();
-                    let Some(ordered) = ordered_oracle.solve_ordered(set.mask).unwrap() else {
+                    let Some(ordered) = ordered_oracle.solve_ordered(set.members).unwrap() else {
                         continue;
                     };
                     let ordered_ms = started.elapsed().as_secs_f64() * 1e3;

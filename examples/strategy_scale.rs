@@ -6,7 +6,8 @@
 use std::time::Instant;
 
 use implicit_goals::bench::domains::conflict_family;
-use implicit_goals::planning::strategy::QuerySolver;
+use implicit_goals::planning::sets::CandidateSet;
+use implicit_goals::planning::strategy::{QuerySolver, Tier};
 use implicit_goals::planning::StrategyKind;
 
 fn main() {
@@ -20,8 +21,9 @@ fn main() {
     };
     let model = conflict_family(n, density, 7);
     let started = Instant::now();
-    let mut solver = QuerySolver::new(StrategyKind::Optimal, usize::MAX);
-    let cost = solver.expected_cost(&model, 0, 0).expect("no budget");
+    let mut solver = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, usize::MAX);
+    let none = CandidateSet::EMPTY;
+    let cost = solver.expected_cost(&model, none, none).expect("no budget");
     println!(
         "candidates {n}, density {density}: {} maximal sets, expected cost {cost:.6}, {} memo entries, {:.3} s",
         model.maximal.len(),

@@ -1,7 +1,7 @@
 //! Shared state of the running service: settings, the store, and what is
 //! kept in memory for live sessions (planners, progress, per-session locks).
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -90,9 +90,9 @@ impl AppState {
     /// State over an opened store.
     pub fn new(settings: Settings, store: Store) -> Self {
         AppState {
+            live: Arc::new(Live::new(settings.planner_cache)),
             settings: Arc::new(settings),
             store,
-            live: Arc::new(Live::default()),
             wake: Arc::new(Notify::new()),
             shutdown: CancellationToken::new(),
             database_lock: None,
@@ -103,86 +103,205 @@ impl AppState {
 /// A planner shared between requests of one session.
 pub type SharedPlanner = Arc<Mutex<Planner>>;
 
-/// In-memory state; all of it can be rebuilt from the store.
-#[derive(Default)]
+/// Sessions kept in memory past their use, besides those with a cached
+/// planner: beyond this many entries, idle ones are dropped.
+const IDLE_SESSIONS: usize = 1024;
+
+/// In-memory state of the sessions in use, in one bounded map; all of it
+/// can be rebuilt from the store.
 pub struct Live {
-    planners: Mutex<HashMap<String, SharedPlanner>>,
-    locks: Mutex<HashMap<String, Arc<tokio::sync::Mutex<()>>>>,
-    progress: Mutex<HashMap<String, Progress>>,
-    deleted: Mutex<HashSet<String>>,
+    sessions: Mutex<LiveMap>,
+    planner_capacity: usize,
+}
+
+#[derive(Default)]
+struct LiveMap {
+    entries: HashMap<String, LiveSession>,
+    /// Counts uses, for least-recently-used eviction of planners.
+    clock: u64,
+    /// Entries holding a planner.
+    planners: usize,
+}
+
+/// What is kept for one session.
+#[derive(Default)]
+struct LiveSession {
+    /// Serializes answers (and deletion) of the session.
+    lock: Arc<tokio::sync::Mutex<()>>,
+    /// Progress of its running computation.
+    progress: Option<Progress>,
+    /// A worker is computing it.
+    computing: bool,
+    /// Deleted while computing: the computation stops and stores nothing.
+    deleted: bool,
+    /// Its planner, for later answers without a restore.
+    planner: Option<SharedPlanner>,
+    /// When it was last used ([`LiveMap::clock`]).
+    used: u64,
+}
+
+impl LiveSession {
+    /// Nothing in it is needed: no request holds its lock, no computation
+    /// runs, no planner is cached.
+    fn is_idle(&self) -> bool {
+        Arc::strong_count(&self.lock) == 1 && !self.computing && self.planner.is_none()
+    }
+}
+
+impl LiveMap {
+    /// The entry of `id`, created if missing (dropping idle entries first
+    /// when the map is full), marked as used now.
+    fn entry(&mut self, id: &str, planner_capacity: usize) -> &mut LiveSession {
+        if !self.entries.contains_key(id) && self.entries.len() >= planner_capacity + IDLE_SESSIONS
+        {
+            // Amortized O(1): afterwards only entries in use and cached
+            // planners are left.
+            self.entries.retain(|_, session| !session.is_idle());
+        }
+        self.clock += 1;
+        let used = self.clock;
+        let session = self.entries.entry(id.to_owned()).or_default();
+        session.used = used;
+        session
+    }
+
+    /// Drops `id`'s entry if nothing in it is needed.
+    fn release(&mut self, id: &str) {
+        if self.entries.get(id).is_some_and(LiveSession::is_idle) {
+            self.entries.remove(id);
+        }
+    }
+
+    /// Drops the least recently used planner.
+    fn evict_planner(&mut self) {
+        let victim = (self.entries.iter())
+            .filter(|(_, session)| session.planner.is_some())
+            .min_by_key(|(_, session)| session.used)
+            .map(|(id, _)| id.clone());
+        if let Some(victim) = victim {
+            if let Some(session) = self.entries.get_mut(&victim) {
+                session.planner = None;
+            }
+            self.planners -= 1;
+            self.release(&victim);
+        }
+    }
 }
 
 impl Live {
-    /// The lock that serializes answers to one session.
-    pub fn session_lock(&self, id: &str) -> Arc<tokio::sync::Mutex<()>> {
-        let mut locks = self.locks.lock().expect("lock table");
-        locks.entry(id.to_owned()).or_default().clone()
+    /// Live state that caches at most `planner_capacity` planners.
+    pub fn new(planner_capacity: usize) -> Self {
+        Live {
+            sessions: Mutex::default(),
+            planner_capacity: planner_capacity.max(1),
+        }
     }
 
-    /// Records progress of a computation.
+    fn map(&self) -> std::sync::MutexGuard<'_, LiveMap> {
+        self.sessions.lock().expect("live sessions")
+    }
+
+    /// The lock that serializes answers to one session.
+    pub fn session_lock(&self, id: &str) -> Arc<tokio::sync::Mutex<()>> {
+        self.map().entry(id, self.planner_capacity).lock.clone()
+    }
+
+    /// Marks a computation as running.
+    pub fn computation_started(&self, id: &str) {
+        let mut map = self.map();
+        let session = map.entry(id, self.planner_capacity);
+        session.computing = true;
+        session.deleted = false;
+    }
+
+    /// Records progress of a running computation.
     pub fn set_progress(&self, id: &str, progress: Progress) {
-        self.progress
-            .lock()
-            .expect("progress table")
-            .insert(id.to_owned(), progress);
+        if let Some(session) = self.map().entries.get_mut(id) {
+            session.progress = Some(progress);
+        }
     }
 
     /// Progress of a running computation.
     pub fn progress(&self, id: &str) -> Option<Progress> {
-        self.progress
-            .lock()
-            .expect("progress table")
-            .get(id)
-            .copied()
+        self.map().entries.get(id).and_then(|s| s.progress)
     }
 
-    /// Forgets a finished computation's progress (the store has it now).
-    pub fn clear_progress(&self, id: &str) {
-        self.progress.lock().expect("progress table").remove(id);
-    }
-
-    /// Keeps a planner for later answers, evicting another when full.
-    pub fn keep_planner(&self, id: &str, planner: Planner, capacity: usize) -> SharedPlanner {
-        let shared = Arc::new(Mutex::new(planner));
-        let mut planners = self.planners.lock().expect("planner cache");
-        if planners.len() >= capacity.max(1) {
-            if let Some(victim) = planners.keys().next().cloned() {
-                planners.remove(&victim);
-            }
+    /// Marks a computation as ended (the store has its results now),
+    /// keeping its planner unless the session was deleted meanwhile.
+    pub fn computation_ended(&self, id: &str, planner: Option<Planner>) {
+        let mut map = self.map();
+        let Some(session) = map.entries.get_mut(id) else {
+            return;
+        };
+        let deleted = session.deleted;
+        session.computing = false;
+        session.deleted = false;
+        session.progress = None;
+        if deleted {
+            map.entries.remove(id);
+        } else if let Some(planner) = planner {
+            self.cache_planner(&mut map, id, planner);
+        } else {
+            map.release(id);
         }
-        planners.insert(id.to_owned(), shared.clone());
+    }
+
+    /// Keeps a planner for later answers, evicting the least recently used
+    /// one when full.
+    pub fn keep_planner(&self, id: &str, planner: Planner) -> SharedPlanner {
+        self.cache_planner(&mut self.map(), id, planner)
+    }
+
+    fn cache_planner(&self, map: &mut LiveMap, id: &str, planner: Planner) -> SharedPlanner {
+        let shared = Arc::new(Mutex::new(planner));
+        let session = map.entry(id, self.planner_capacity);
+        if session.planner.replace(shared.clone()).is_none() {
+            map.planners += 1;
+        }
+        while map.planners > self.planner_capacity {
+            map.evict_planner();
+        }
         shared
     }
 
     /// The cached planner of a session.
     pub fn planner(&self, id: &str) -> Option<SharedPlanner> {
-        self.planners
-            .lock()
-            .expect("planner cache")
-            .get(id)
-            .cloned()
+        let mut map = self.map();
+        map.clock += 1;
+        let now = map.clock;
+        let session = map.entries.get_mut(id)?;
+        session.used = now;
+        session.planner.clone()
     }
 
     /// Forgets everything about a deleted session; a running computation
     /// sees [`Live::is_deleted`] and stops.
     pub fn forget(&self, id: &str) {
-        self.planners.lock().expect("planner cache").remove(id);
-        self.locks.lock().expect("lock table").remove(id);
-        self.progress.lock().expect("progress table").remove(id);
-        self.deleted
-            .lock()
-            .expect("deleted set")
-            .insert(id.to_owned());
+        let mut map = self.map();
+        let Some(session) = map.entries.get_mut(id) else {
+            return;
+        };
+        let had_planner = session.planner.take().is_some();
+        session.progress = None;
+        if session.computing {
+            session.deleted = true;
+        } else {
+            map.entries.remove(id);
+        }
+        if had_planner {
+            map.planners -= 1;
+        }
     }
 
     /// Whether a session was deleted while computing.
     pub fn is_deleted(&self, id: &str) -> bool {
-        self.deleted.lock().expect("deleted set").contains(id)
+        self.map().entries.get(id).is_some_and(|s| s.deleted)
     }
 
-    /// Clears the deleted mark once its computation is gone.
-    pub fn clear_deleted(&self, id: &str) {
-        self.deleted.lock().expect("deleted set").remove(id);
+    /// Sessions held in memory, and how many of them cache a planner.
+    pub fn len(&self) -> (usize, usize) {
+        let map = self.map();
+        (map.entries.len(), map.planners)
     }
 }
 
@@ -210,6 +329,6 @@ pub fn restore_planner(row: &SessionRow, budget: Budget) -> Result<Planner, Rest
         .analysis
         .as_deref()
         .ok_or_else(|| fail("no analysis stored".into()))?;
-    let analysis = serde_json::from_str(analysis).map_err(|e| fail(e.to_string()))?;
+    let analysis = crate::stored::analysis_from_json(analysis).map_err(|e| fail(e.to_string()))?;
     Ok(Planner::restore(problem, analysis, budget))
 }

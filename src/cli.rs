@@ -9,7 +9,10 @@ use serde_json::{json, Value};
 
 use crate::planning::{Budget, Planner, Step};
 use crate::request::{parse_session_request, RequestError};
-use crate::session::{now_rfc3339, results_view, step_view, Answer, SessionBody, Status};
+use crate::session::{
+    now_rfc3339, options_view, results_view, step_view, Answer, SessionBody, SessionRecord, Status,
+};
+use crate::warnings::session_warnings;
 
 /// A CLI failure, printed to stderr with exit code 2.
 #[derive(Debug, thiserror::Error)]
@@ -57,19 +60,25 @@ fn read_json(path: &Path) -> Result<Value, CliError> {
 
 /// Reads the three files into a planner, validated exactly as the API does
 /// (pointers are relative to the API body: `/robot/...`, `/humans/2/...`).
+/// A session's planner with its options echo.
+struct Loaded {
+    planner: Planner,
+    options: Value,
+}
+
 fn load(
     robot: &Path,
     humans: &Path,
     options: Option<&Path>,
     budget: Budget,
-) -> Result<Planner, CliError> {
+) -> Result<Loaded, CliError> {
     let mut body = json!({"robot": read_json(robot)?, "humans": read_json(humans)?});
     if let Some(options) = options {
         body["options"] = read_json(options)?;
     }
     let bytes = serde_json::to_vec(&body).expect("a JSON value serializes");
-    let (_, problem) = parse_session_request(&bytes, &crate::planning::Limits::default()).map_err(
-        |e| match e {
+    let (request, problem) = parse_session_request(&bytes, &crate::planning::Limits::default())
+        .map_err(|e| match e {
             RequestError::Syntax(message) => CliError::Invalid(message),
             RequestError::Invalid(errors) => CliError::Invalid(
                 errors
@@ -78,18 +87,17 @@ fn load(
                     .collect::<Vec<_>>()
                     .join("\n"),
             ),
-        },
-    )?;
-    Ok(Planner::analyze(problem, budget, &mut |_, _, _| Ok(()))?)
+        })?;
+    let options = options_view(&problem.options, request.options.as_ref());
+    let planner = Planner::analyze(problem, budget, &mut |_, _, _| Ok(()))?;
+    Ok(Loaded { planner, options })
 }
 
-fn body(planner: &Planner, answers: &[Answer], step: &Step) -> SessionBody {
-    let results = results_view(planner);
+fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> SessionBody {
+    let planner = &loaded.planner;
     let step = step_view(planner, step, answers.len());
     let problem = planner.problem();
-    let mut warnings = problem.warnings.clone();
-    warnings.extend(planner.analysis().warnings.iter().cloned());
-    SessionBody {
+    let record = SessionRecord {
         id: uuid::Uuid::new_v4().to_string(),
         status: if step.outcome.is_some() {
             Status::Finished
@@ -98,18 +106,13 @@ fn body(planner: &Planner, answers: &[Answer], step: &Step) -> SessionBody {
         },
         created_at: now_rfc3339(),
         progress: None,
-        options: serde_json::to_value(&problem.options).expect("options serialize"),
-        candidates: Some(results.candidates),
-        unachievable: Some(results.unachievable),
-        maximal_sets: Some(results.maximal_sets),
-        expected_cost: Some(results.expected_cost),
+        options: loaded.options.clone(),
         answers: answers.to_vec(),
-        next_query: step.next_query,
-        outcome: step.outcome,
         failure: None,
-        warnings,
+        warnings: session_warnings(&problem.warnings, &planner.analysis().warnings),
         expires_at: None,
-    }
+    };
+    SessionBody::assemble(record, Some(results_view(planner)), Some(step))
 }
 
 /// `analyze`: the session body before the first answer.
@@ -119,9 +122,9 @@ pub fn analyze(
     options: Option<&Path>,
     budget: Budget,
 ) -> Result<Value, CliError> {
-    let mut planner = load(robot, humans, options, budget)?;
-    let step = planner.step(&[])?;
-    Ok(serde_json::to_value(body(&planner, &[], &step)).expect("the body serializes"))
+    let mut loaded = load(robot, humans, options, budget)?;
+    let step = loaded.planner.step(&[], None)?;
+    Ok(serde_json::to_value(body(&loaded, &[], &step)).expect("the body serializes"))
 }
 
 /// `solve`: asks until finished, answering for `subgoals` when given and
@@ -133,7 +136,7 @@ pub fn solve(
     subgoals: Option<&str>,
     budget: Budget,
 ) -> Result<Value, CliError> {
-    let mut planner = load(robot, humans, options, budget)?;
+    let mut loaded = load(robot, humans, options, budget)?;
     let truth: Option<HashSet<String>> = subgoals.map(|s| {
         s.split(',')
             .map(str::trim)
@@ -144,7 +147,7 @@ pub fn solve(
     if let Some(truth) = &truth {
         if let Some(unknown) = truth
             .iter()
-            .find(|id| !planner.problem().index.contains_key(*id))
+            .find(|id| !loaded.planner.problem().index.contains_key(*id))
         {
             return Err(CliError::Invalid(format!(
                 "  --subgoals: unknown state {unknown:?}"
@@ -157,19 +160,20 @@ pub fn solve(
     let mut answer_views = Vec::new();
     let mut queries = Vec::new();
     loop {
-        let step = planner.step(&answers)?;
+        let step = loaded.planner.step(&answers, None)?;
         let Step::Ask { candidate, .. } = step else {
-            let mut value = serde_json::to_value(body(&planner, &answer_views, &step))
+            let mut value = serde_json::to_value(body(&loaded, &answer_views, &step))
                 .expect("the body serializes");
             value["queries"] = json!(queries);
             return Ok(value);
         };
+        let planner = &loaded.planner;
         let state = planner.analysis().candidates[candidate] as usize;
         let info = planner.problem().states[state].clone();
         let yes = match &truth {
             Some(truth) => truth.contains(&info.id),
             None => {
-                let query = step_view(&planner, &step, answers.len())
+                let query = step_view(planner, &step, answers.len())
                     .next_query
                     .expect("a question is open");
                 ask_person(&query.question, &query.explanation)?

@@ -6,6 +6,7 @@
 pub mod api;
 pub mod app;
 pub mod bench;
+pub mod blocking;
 pub mod cli;
 pub mod expiry;
 /// The planning core, a crate of its own so that it stays free of I/O.
@@ -14,4 +15,6 @@ pub mod request;
 pub mod server;
 pub mod session;
 pub mod store;
+pub mod stored;
+pub mod warnings;
 pub mod worker;

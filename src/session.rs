@@ -3,7 +3,12 @@
 
 use serde::{Deserialize, Serialize};
 
+use serde_json::{Map, Value};
+
 use crate::planning::analysis::{Outcome, PolicyFor};
+use crate::planning::input::OptionsInput;
+use crate::planning::options::{Options, Prior};
+use crate::planning::sets::CandidateSet;
 use crate::planning::{Phase, Planner, Problem, Step};
 
 /// Where a session is in its life.
@@ -45,6 +50,44 @@ impl Status {
             _ => return None,
         })
     }
+}
+
+/// The session's `options` (SPEC 4): the three every session shows, with
+/// defaults filled in, and `prior`, `priors`, `cost`, `costs` only where the
+/// request gave them.
+pub fn options_view(options: &Options, given: Option<&OptionsInput>) -> Value {
+    fn by_id(entries: &[(String, u32, f64)]) -> Value {
+        Value::Object(
+            entries
+                .iter()
+                .map(|(id, _, value)| (id.clone(), Value::from(*value)))
+                .collect(),
+        )
+    }
+    let mut view = Map::new();
+    let achievement = serde_json::to_value(options.achievement).expect("a name serializes");
+    let strategy = serde_json::to_value(options.strategy).expect("a name serializes");
+    view.insert("achievement".into(), achievement);
+    view.insert("discount".into(), Value::from(options.discount));
+    view.insert("strategy".into(), strategy);
+    let gave = |field: fn(&OptionsInput) -> bool| given.is_some_and(field);
+    if gave(|o| o.prior.is_some()) {
+        let prior = match options.prior {
+            Prior::Fixed(p) => Value::from(p),
+            Prior::Frequency => Value::from("frequency"),
+        };
+        view.insert("prior".into(), prior);
+    }
+    if gave(|o| o.priors.is_some()) {
+        view.insert("priors".into(), by_id(&options.priors));
+    }
+    if gave(|o| o.cost.is_some()) {
+        view.insert("cost".into(), Value::from(options.cost));
+    }
+    if gave(|o| o.costs.is_some()) {
+        view.insert("costs".into(), by_id(&options.costs));
+    }
+    Value::Object(view)
 }
 
 /// `progress`.
@@ -259,6 +302,66 @@ pub struct SessionBody {
     pub expires_at: Option<String>,
 }
 
+/// What a session body holds besides its computed results and step.
+#[derive(Debug, Clone)]
+pub struct SessionRecord {
+    /// Session id.
+    pub id: String,
+    /// Status.
+    pub status: Status,
+    /// RFC 3339.
+    pub created_at: String,
+    /// Progress of the computation.
+    pub progress: Option<Progress>,
+    /// The options echo ([`options_view`]).
+    pub options: Value,
+    /// Answers in the order received.
+    pub answers: Vec<Answer>,
+    /// Why the computation failed.
+    pub failure: Option<String>,
+    /// Validation and analysis warnings, in words.
+    pub warnings: Vec<String>,
+    /// RFC 3339 expiry.
+    pub expires_at: Option<String>,
+}
+
+impl SessionBody {
+    /// The one place a body is put together, for the API and the CLI.
+    pub fn assemble(
+        record: SessionRecord,
+        results: Option<ResultsView>,
+        step: Option<StepView>,
+    ) -> SessionBody {
+        let (next_query, outcome) = step.map_or((None, None), |s| (s.next_query, s.outcome));
+        let (candidates, unachievable, maximal_sets, expected_cost) = match results {
+            Some(r) => (
+                Some(r.candidates),
+                Some(r.unachievable),
+                Some(r.maximal_sets),
+                Some(r.expected_cost),
+            ),
+            None => (None, None, None, None),
+        };
+        SessionBody {
+            id: record.id,
+            status: record.status,
+            created_at: record.created_at,
+            progress: record.progress,
+            options: record.options,
+            candidates,
+            unachievable,
+            maximal_sets,
+            expected_cost,
+            answers: record.answers,
+            next_query,
+            outcome,
+            failure: record.failure,
+            warnings: record.warnings,
+            expires_at: record.expires_at,
+        }
+    }
+}
+
 /// Milliseconds since the Unix epoch as RFC 3339 (UTC).
 pub fn rfc3339_of_millis(millis: i64) -> String {
     time::OffsetDateTime::from_unix_timestamp_nanos(i128::from(millis) * 1_000_000)
@@ -281,13 +384,9 @@ pub fn results_view(planner: &Planner) -> ResultsView {
             bottleneck_in: models.clone(),
         })
         .collect();
-    let ids_of = |mask: u64| -> Vec<String> {
-        analysis
-            .candidates
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| mask & (1u64 << i) != 0)
-            .map(|(_, &s)| problem.states[s as usize].id.clone())
+    let ids_of = |set: CandidateSet| -> Vec<String> {
+        set.iter()
+            .map(|i| problem.states[analysis.candidates[i] as usize].id.clone())
             .collect()
     };
     ResultsView {
@@ -297,7 +396,7 @@ pub fn results_view(planner: &Planner) -> ResultsView {
             .maximal_sets
             .iter()
             .map(|m| MaximalSetView {
-                states: ids_of(m.mask),
+                states: ids_of(m.members),
                 value: m.value,
                 value_exact: m.value_exact,
             })

@@ -124,6 +124,8 @@ pub struct RecordedAnswer {
     pub step: String,
     /// The analysis, when taking the step changed it (JSON).
     pub analysis: Option<String>,
+    /// All of the session's warnings, when taking the step added one (JSON).
+    pub warnings: Option<String>,
     /// The session's new expiry.
     pub expires_at: Option<i64>,
 }
@@ -422,7 +424,8 @@ impl Store {
             .await?;
             sqlx::query(
                 "UPDATE sessions SET status = $2, step = $3, updated_at = $4,
-                        analysis = COALESCE($5, analysis), expires_at = $6
+                        analysis = COALESCE($5, analysis), expires_at = $6,
+                        warnings = COALESCE($7, warnings)
                  WHERE id = $1",
             )
             .bind(&answer.session)
@@ -431,6 +434,7 @@ impl Store {
             .bind(&now)
             .bind(&answer.analysis)
             .bind(answer.expires_at)
+            .bind(&answer.warnings)
             .execute(&mut *tx)
             .await?;
         }

@@ -12,13 +12,41 @@ use tokio::task::JoinSet;
 use tracing::{error, info, warn, Instrument};
 
 use crate::app::AppState;
+use crate::blocking::run_blocking;
 use crate::planning::{Budget, PlanError, Planner, Step, Stopped};
 use crate::request::parse_session_request;
 use crate::session::{results_view, step_view, Progress, Status};
 use crate::store::{Computed, Job};
+use crate::stored::analysis_to_json;
+use crate::warnings::session_warnings;
 
 /// How often the worker looks for queued sessions without being woken.
 const POLL_INTERVAL: Duration = Duration::from_secs(2);
+
+/// What one [`run_once`] did.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RunOnce {
+    /// Computed this session (its result, or its failure, is stored).
+    Computed(String),
+    /// No session was queued.
+    NothingQueued,
+}
+
+/// Claims one queued session and computes it, here and now: the step the
+/// background loop repeats, for tests and tools that want a computation
+/// finished before they go on.
+pub async fn run_once(state: &AppState) -> Result<RunOnce, sqlx::Error> {
+    Ok(match state.store.claim().await? {
+        Some(job) => {
+            let id = job.id.clone();
+            compute(state, job)
+                .instrument(tracing::info_span!("compute", session = %id))
+                .await;
+            RunOnce::Computed(id)
+        }
+        None => RunOnce::NothingQueued,
+    })
+}
 
 /// Runs until shutdown, then waits for the computations in flight to store
 /// their state.
@@ -57,26 +85,23 @@ pub async fn run(state: AppState) {
     while running.join_next().await.is_some() {}
 }
 
+/// Computes a claimed session and stores what came of it.
 async fn compute(state: &AppState, job: Job) {
     let started = Instant::now();
     let worker_state = state.clone();
     let id = job.id.clone();
-    let span = tracing::Span::current();
-    let outcome = tokio::task::spawn_blocking(move || {
-        span.in_scope(|| analyse(&worker_state, &job.id, &job.request))
-    })
-    .await;
+    state.live.computation_started(&id);
+    let outcome = run_blocking(move || analyse(&worker_state, &job.id, &job.request)).await;
     let progress = state
         .live
         .progress(&id)
         .map(|p| serde_json::to_string(&p).expect("progress serializes"));
+    let mut kept = None;
     let stored = match outcome {
         Ok(Ok((planner, computed))) => {
             let result = state.store.complete(&id, &computed).await;
-            if result.is_ok() && !state.live.is_deleted(&id) {
-                state
-                    .live
-                    .keep_planner(&id, planner, state.settings.planner_cache);
+            if result.is_ok() {
+                kept = Some(planner);
             }
             info!(
                 elapsed_ms = started.elapsed().as_millis() as u64,
@@ -111,8 +136,7 @@ async fn compute(state: &AppState, job: Job) {
     if let Err(e) = stored {
         error!(error = %e, "cannot store the computation's result");
     }
-    state.live.clear_progress(&id);
-    state.live.clear_deleted(&id);
+    state.live.computation_ended(&id, kept);
 }
 
 /// The blocking part: validate the stored request again, analyse, take the
@@ -137,16 +161,14 @@ fn analyse(state: &AppState, id: &str, request: &str) -> Result<(Planner, Comput
         }
         Ok(())
     };
-    let mut warnings = problem.warnings.clone();
+    let validation_warnings = problem.warnings.clone();
     let budget = Budget {
         deadline: Some(deadline),
         ..state.settings.budget
     };
     let mut planner = Planner::analyze(problem, budget, &mut monitor)?;
-    planner.set_deadline(Some(deadline));
-    let step = planner.step(&[])?;
-    planner.set_deadline(None);
-    warnings.extend(planner.analysis().warnings.iter().cloned());
+    let step = planner.step(&[], Some(deadline))?;
+    let warnings = session_warnings(&validation_warnings, &planner.analysis().warnings);
     let status = match step {
         Step::Ask { .. } => Status::AwaitingAnswer,
         Step::Finished(_) => Status::Finished,
@@ -155,7 +177,7 @@ fn analyse(state: &AppState, id: &str, request: &str) -> Result<(Planner, Comput
     let computed = Computed {
         status,
         progress: serde_json::to_string(&progress).expect("progress serializes"),
-        analysis: serde_json::to_string(planner.analysis()).expect("analysis serializes"),
+        analysis: analysis_to_json(planner.analysis()),
         results: serde_json::to_string(&results_view(&planner)).expect("results serialize"),
         step: serde_json::to_string(&step_view(&planner, &step, 0)).expect("step serializes"),
         warnings: serde_json::to_string(&warnings).expect("warnings serialize"),

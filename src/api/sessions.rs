@@ -9,12 +9,16 @@ use serde::Deserialize;
 use super::error::ApiError;
 use super::extract::JsonBytes;
 use crate::app::{restore_planner, AppState};
+use crate::blocking::run_blocking;
 use crate::planning::{Planner, Step};
 use crate::request::{from_json, parse_session_request};
 use crate::session::{
-    now_rfc3339, rfc3339_of_millis, step_view, Answer, ResultsView, SessionBody, Status, StepView,
+    now_rfc3339, options_view, rfc3339_of_millis, step_view, Answer, ResultsView, SessionBody,
+    SessionRecord, Status, StepView,
 };
 use crate::store::{AnswerRow, NewSession, RecordedAnswer, SessionRow};
+use crate::stored::analysis_to_json;
+use crate::warnings::warning_text;
 
 /// Longest accepted session id.
 const MAX_ID_LEN: usize = 64;
@@ -70,17 +74,12 @@ fn body_of(
         Some(live) => Some(live),
         None => parse_stored(row.progress.as_deref())?.flatten(),
     };
-    let (next_query, outcome) = step.map_or((None, None), |s| (s.next_query, s.outcome));
-    Ok(SessionBody {
+    let record = SessionRecord {
         id: row.id.clone(),
         status: row.status(),
         created_at: row.created_at.clone(),
         progress,
         options: parse_stored(Some(&row.options))?.unwrap_or_default(),
-        candidates: results.as_ref().map(|r| r.candidates.clone()),
-        unachievable: results.as_ref().map(|r| r.unachievable.clone()),
-        maximal_sets: results.as_ref().map(|r| r.maximal_sets.clone()),
-        expected_cost: results.as_ref().map(|r| r.expected_cost),
         answers: answers
             .iter()
             .map(|a| Answer {
@@ -88,12 +87,11 @@ fn body_of(
                 is_subgoal: a.is_subgoal,
             })
             .collect(),
-        next_query,
-        outcome,
         failure: row.failure.clone(),
         warnings: parse_stored(Some(&row.warnings))?.unwrap_or_default(),
         expires_at: row.expires_at.map(rfc3339_of_millis),
-    })
+    };
+    Ok(SessionBody::assemble(record, results, step))
 }
 
 fn location(id: &str) -> HeaderValue {
@@ -109,11 +107,11 @@ pub async fn create(
         .map_err(|_| ApiError::bad_request("the body is not UTF-8"))?
         .to_owned();
     let limits = state.settings.limits;
-    let (_, problem) = tokio::task::spawn_blocking(move || parse_session_request(&bytes, &limits))
+    let (request, problem) = run_blocking(move || parse_session_request(&bytes, &limits))
         .await
         .map_err(ApiError::internal)??;
     let id = uuid::Uuid::new_v4().to_string();
-    let options = serde_json::to_string(&problem.options).expect("options serialize");
+    let options = options_view(&problem.options, request.options.as_ref()).to_string();
     let warnings = serde_json::to_string(&problem.warnings).expect("warnings serialize");
     let new = NewSession {
         id: &id,
@@ -316,13 +314,11 @@ pub async fn answer(
         Some(planner) => planner,
         None => {
             let (stored, budget) = (row.clone(), state.settings.budget);
-            let planner = tokio::task::spawn_blocking(move || restore_planner(&stored, budget))
+            let planner = run_blocking(move || restore_planner(&stored, budget))
                 .await
                 .map_err(ApiError::internal)?
                 .map_err(ApiError::internal)?;
-            state
-                .live
-                .keep_planner(&id, planner, state.settings.planner_cache)
+            state.live.keep_planner(&id, planner)
         }
     };
     let mut all: Vec<(String, bool)> = answers
@@ -330,22 +326,29 @@ pub async fn answer(
         .map(|a| (a.state.clone(), a.is_subgoal))
         .collect();
     all.push((input.state.clone(), input.is_subgoal));
-    let span = tracing::Span::current();
     let deadline = std::time::Instant::now() + state.settings.request_timeout;
-    let (status, step, analysis) = tokio::task::spawn_blocking(move || {
-        span.in_scope(|| {
-            let mut planner = planner
-                .lock()
-                .map_err(|_| ApiError::internal("a planner lock was poisoned"))?;
-            planner.set_deadline(Some(deadline));
-            let step = next_step(&mut planner, &all);
-            planner.set_deadline(None);
-            step
-        })
+    let stepped = run_blocking(move || {
+        let mut planner = planner
+            .lock()
+            .map_err(|_| ApiError::internal("a planner lock was poisoned"))?;
+        next_step(&mut planner, &all, deadline)
     })
     .await
     .map_err(ApiError::internal)??;
+    let Stepped {
+        status,
+        step,
+        analysis,
+        new_warnings,
+    } = stepped;
     let step_json = serde_json::to_string(&step).expect("the step serializes");
+    let warnings = if new_warnings.is_empty() {
+        None
+    } else {
+        let mut all: Vec<String> = parse_stored(Some(&row.warnings))?.unwrap_or_default();
+        all.extend(new_warnings);
+        Some(serde_json::to_string(&all).expect("warnings serialize"))
+    };
     let expires_at = state.settings.expiry_from_now();
     let recorded = RecordedAnswer {
         session: id.clone(),
@@ -355,6 +358,7 @@ pub async fn answer(
         status,
         step: step_json.clone(),
         analysis: analysis.clone(),
+        warnings: warnings.clone(),
         expires_at,
     };
     // The commit runs in its own task that holds the session's lock: if
@@ -378,6 +382,9 @@ pub async fn answer(
     if analysis.is_some() {
         row.analysis = analysis;
     }
+    if let Some(warnings) = warnings {
+        row.warnings = warnings;
+    }
     answers.push(AnswerRow {
         state: input.state,
         is_subgoal: input.is_subgoal,
@@ -385,17 +392,25 @@ pub async fn answer(
     Ok(Json(body_of(&state, &row, &answers)?))
 }
 
-/// The step after `answers`, and the analysis to store when taking it
-/// switched the planner to another strategy tier (so a restart resumes the same way).
+/// What answering leads to.
+struct Stepped {
+    status: Status,
+    step: StepView,
+    /// The analysis to store when taking the step moved the planner to
+    /// another strategy tier (so a restart resumes the same way).
+    analysis: Option<String>,
+    /// The words of the warnings that taking the step added.
+    new_warnings: Vec<String>,
+}
+
+/// The step after `answers`.
 fn next_step(
     planner: &mut Planner,
     answers: &[(String, bool)],
-) -> Result<(Status, StepView, Option<String>), ApiError> {
-    let tier = |planner: &Planner| {
-        let analysis = planner.analysis();
-        (analysis.reduced_strategy, analysis.approximate_strategy)
-    };
-    let tier_before = tier(planner);
+    deadline: std::time::Instant,
+) -> Result<Stepped, ApiError> {
+    let (tier_before, warnings_before) =
+        (planner.analysis().tier, planner.analysis().warnings.len());
     let mut indexed = Vec::with_capacity(answers.len());
     for (state, is_subgoal) in answers {
         let candidate = planner
@@ -408,19 +423,30 @@ fn next_step(
             })?;
         indexed.push((candidate, *is_subgoal));
     }
-    let step = planner.step(&indexed).map_err(|e| match e {
-        crate::planning::PlanError::StrategyTooLarge(_)
-        | crate::planning::PlanError::ProductTooLarge(_)
-        | crate::planning::PlanError::Stopped(_) => {
-            ApiError::new(StatusCode::SERVICE_UNAVAILABLE, e.to_string())
-        }
-        other => ApiError::internal(other),
-    })?;
+    let step = planner
+        .step(&indexed, Some(deadline))
+        .map_err(|e| match e {
+            crate::planning::PlanError::StrategyTooLarge(_)
+            | crate::planning::PlanError::ProductTooLarge(_)
+            | crate::planning::PlanError::Stopped(_) => {
+                ApiError::new(StatusCode::SERVICE_UNAVAILABLE, e.to_string())
+            }
+            other => ApiError::internal(other),
+        })?;
     let status = match step {
         Step::Ask { .. } => Status::AwaitingAnswer,
         Step::Finished(_) => Status::Finished,
     };
-    let analysis = (tier(planner) != tier_before)
-        .then(|| serde_json::to_string(planner.analysis()).expect("the analysis serializes"));
-    Ok((status, step_view(planner, &step, answers.len()), analysis))
+    let analysis =
+        (planner.analysis().tier != tier_before).then(|| analysis_to_json(planner.analysis()));
+    let new_warnings = planner.analysis().warnings[warnings_before..]
+        .iter()
+        .map(warning_text)
+        .collect();
+    Ok(Stepped {
+        status,
+        step: step_view(planner, &step, answers.len()),
+        analysis,
+        new_warnings,
+    })
 }

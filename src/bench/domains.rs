@@ -7,6 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::planning::input::{GridInput, ModelInput};
+use crate::planning::sets::CandidateSet;
 use crate::planning::strategy::QueryModel;
 
 /// Robot slip on ordinary cells.
@@ -41,6 +42,9 @@ impl Domain {
     }
 }
 
+/// Draws of one model at the requested density before it falls back to none.
+const MAX_DRAWS: usize = 1000;
+
 /// A generated instance: the robot model and the human models.
 #[derive(Debug, Clone)]
 pub struct Instance {
@@ -66,17 +70,22 @@ pub fn instance(domain: Domain, size: usize, humans: usize, density: f64, seed: 
     };
     let draw = |model_seed: u64, robot: bool| {
         let mut rng = ChaCha8Rng::seed_from_u64(model_seed);
-        loop {
+        for attempt in 0.. {
+            // Some densities leave no way through (a 3 x 3 four-rooms grid
+            // has two free cells besides its doors): past that many draws,
+            // the model goes without obstacles.
+            let density = if attempt < MAX_DRAWS { density } else { 0.0 };
             let rows = draw_grid(domain, size, density, &rocks, &mut rng);
             if goal_reachable(&rows) {
                 return grid_model(rows, robot);
             }
         }
+        unreachable!("the draws go on until one reaches the goal")
     };
     Instance {
         robot: draw(seed, true),
         humans: (0..humans as u64)
-            .map(|i| draw(seed + 1 + i, false))
+            .map(|i| draw(seed.wrapping_add(1 + i), false))
             .collect(),
     }
 }
@@ -242,12 +251,26 @@ pub fn conflict_family(n: usize, density: f64, seed: u64) -> QueryModel {
         num_candidates: n,
         cost: vec![1.0; n],
         prior: vec![0.5; n],
-        maximal,
+        maximal: maximal.into_iter().map(CandidateSet::from_bits).collect(),
     }
 }
 
 #[cfg(test)]
 mod tests {
+    /// A density that leaves no way through still gives an instance.
+    #[test]
+    fn impossible_densities_fall_back_to_no_obstacles() {
+        for domain in [
+            Domain::Maze,
+            Domain::FourRooms,
+            Domain::Puddle,
+            Domain::Rocks,
+        ] {
+            let drawn = instance(domain, 3, 2, 0.9, u64::MAX);
+            assert_eq!(drawn.humans.len(), 2);
+        }
+    }
+
     use super::*;
     use crate::planning::{Problem, SessionRequest};
 

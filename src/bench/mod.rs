@@ -13,6 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use crate::planning::sets::CandidateSet;
 use crate::planning::{Budget, Phase, Planner, Problem, SessionRequest, StrategyKind};
 use domains::{instance, Domain};
 
@@ -186,10 +187,7 @@ fn run_trial(
     };
     let analysis = planner.analysis();
     let n = analysis.candidates.len();
-    let (unachievable, maximal_sets) = (
-        analysis.unachievable.count_ones() as usize,
-        analysis.maximal_sets.len(),
-    );
+    let (unachievable, maximal_sets) = (analysis.unachievable.len(), analysis.maximal_sets.len());
     let exact_values = analysis
         .maximal_sets
         .iter()
@@ -197,9 +195,7 @@ fn run_trial(
         .count();
     // A random true subgoal set: each candidate with probability 1/2.
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7a7a);
-    let truth = (0..n)
-        .filter(|_| rng.gen_bool(0.5))
-        .fold(0u64, |m, i| m | (1 << i));
+    let truth: CandidateSet = (0..n).filter(|_| rng.gen_bool(0.5)).collect();
     let optimal = planner
         .count_queries(StrategyKind::Optimal, truth)
         .map_err(|e| Skipped(e.to_string()))?;

@@ -33,7 +33,7 @@ fn reference_outcome(body: &Value, truth: &[&str]) -> (Vec<String>, Value) {
     let mut answers = Vec::new();
     let mut asked = Vec::new();
     loop {
-        let step = planner.step(&answers).unwrap();
+        let step = planner.step(&answers, None).unwrap();
         match step {
             Step::Ask { candidate, .. } => {
                 let id = planner.problem().states

@@ -2,7 +2,7 @@
 //! the same expected number of questions as the fast path, on small
 //! instances of every benchmark domain.
 
-use implicit_goals::bench::baseline::{self, MAX_CANDIDATES};
+use implicit_goals::bench::baseline;
 use implicit_goals::bench::domains::{instance, Domain};
 use implicit_goals::planning::{Achievement, Budget, Limits, Planner, Problem, SessionRequest};
 use proptest::prelude::*;
@@ -36,7 +36,8 @@ proptest! {
         }
         let planner = Planner::analyze(problem.clone(), Budget::default(), &mut |_, _, _| Ok(()));
         let planner = planner.expect("small instances are analysed");
-        prop_assume!(planner.analysis().candidates.len() <= MAX_CANDIDATES);
+        // The baseline is exponential in the candidates: keep it to a handful.
+        prop_assume!(planner.analysis().candidates.len() <= 6);
         let slow = baseline::run(&problem).unwrap();
         prop_assert_eq!(&slow.candidates, &planner.analysis().candidates);
         prop_assert!((slow.expected_cost - planner.analysis().expected_cost_strategy).abs() < 1e-9);

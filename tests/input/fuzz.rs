@@ -172,7 +172,7 @@ fn exercise(bytes: &[u8]) {
             if let Ok(mut planner) = Planner::analyze(problem, budget, &mut |_, _, _| Ok(())) {
                 let mut answers = Vec::new();
                 for _ in 0..4 {
-                    match planner.step(&answers) {
+                    match planner.step(&answers, None) {
                         Ok(implicit_goals::planning::Step::Ask { candidate, .. }) => {
                             answers.push((candidate, answers.len() % 2 == 0))
                         }

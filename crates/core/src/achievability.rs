@@ -11,6 +11,7 @@ use super::ordering::{distances_from, leg, nearest_neighbour_order, short_tour, 
 use super::policy_check::{check_policy, PolicyError};
 use super::product::{pending_masks, values_tie, Memory, Product, ProductLimit, Pruning, Solution};
 use super::regions::goal_avoiding_region;
+use super::sets::CandidateSet;
 
 /// A failure inside the achievability machinery.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -29,7 +30,7 @@ pub enum AchievabilityError {
     )]
     NoOrder {
         /// Members of the set.
-        members: u32,
+        members: usize,
         /// The product budget.
         limit: usize,
     },
@@ -41,25 +42,25 @@ type DistancesFrom = (Vec<f64>, Vec<f64>);
 
 /// Answers "is this set of candidates achievable?" for one robot model.
 ///
-/// Sets are masks over candidate indices (bit `i` is the `i`-th candidate
-/// in state order), so at most 64 candidates.
+/// Sets are [`CandidateSet`]s (member `i` is the `i`-th candidate in state
+/// order), so at most 64 candidates.
 pub struct Oracle {
     mdp: Mdp,
     mode: Achievement,
     discount: f64,
     bit_of_state: Vec<u64>,
     /// `reaches[i]`: candidates reachable from candidate `i` in `D(robot)`.
-    reaches: Vec<u64>,
-    from_start: u64,
-    to_goal: u64,
+    reaches: Vec<CandidateSet>,
+    from_start: CandidateSet,
+    to_goal: CandidateSet,
     /// Set when the chain test on goal-free actions is exact (see
     /// [`Oracle::new`]): `(reaches, from_start)` along those actions.
-    goal_free: Option<(Vec<u64>, u64)>,
-    cache: FxHashMap<u64, bool>,
+    goal_free: Option<(Vec<CandidateSet>, CandidateSet)>,
+    cache: FxHashMap<CandidateSet, bool>,
     deadline: Option<std::time::Instant>,
     /// The last solved set: a finished session asks again for the policy of
     /// the set whose value it just computed.
-    last_solution: std::cell::RefCell<Option<(u64, Solution)>>,
+    last_solution: std::cell::RefCell<Option<(CandidateSet, Solution)>>,
     pruning: Pruning,
     product_limit: usize,
     /// Candidate states in state order.
@@ -101,7 +102,7 @@ impl Oracle {
         }
         // Candidates reachable from `from` along the actions in `usable`,
         // and whether a goal is.
-        let reach_mask = |from: u32, usable: &[bool]| -> (u64, bool) {
+        let reach_mask = |from: u32, usable: &[bool]| -> (CandidateSet, bool) {
             let mut seen = vec![false; mdp.num_states];
             let mut stack = vec![from];
             seen[from as usize] = true;
@@ -119,17 +120,17 @@ impl Oracle {
                     }
                 }
             }
-            (mask, goal)
+            (CandidateSet::from_bits(mask), goal)
         };
         let all_actions = vec![true; mdp.num_actions()];
         let (from_start, _) = reach_mask(mdp.start, &all_actions);
         let mut reaches = Vec::with_capacity(candidate_states.len());
-        let mut to_goal = 0u64;
+        let mut to_goal = CandidateSet::EMPTY;
         for (i, &s) in candidate_states.iter().enumerate() {
             let (mask, goal) = reach_mask(s, &all_actions);
             reaches.push(mask);
             if goal {
-                to_goal |= 1 << i;
+                to_goal.insert(i);
             }
         }
         let goal_free = (mode == Achievement::Possible)
@@ -178,7 +179,7 @@ impl Oracle {
     /// goal. Because reachability is transitive, that holds iff every member
     /// is reachable from the start, reaches a goal, and every two members
     /// are ordered by reachability. O(|set|).
-    pub fn path_pretest(&self, set: u64) -> bool {
+    pub fn path_pretest(&self, set: CandidateSet) -> bool {
         chain_test(&self.reaches, self.from_start, self.to_goal, set)
     }
 
@@ -190,12 +191,16 @@ impl Oracle {
 
     /// Achievability by the product model alone, without the chain test,
     /// and with or without pruning (for checking both).
-    pub fn product_achievable(&self, set: u64, pruned: bool) -> Result<bool, AchievabilityError> {
+    pub fn product_achievable(
+        &self,
+        set: CandidateSet,
+        pruned: bool,
+    ) -> Result<bool, AchievabilityError> {
         let pruning = pruned.then_some(&self.pruning);
         Ok(Product::build(
             &self.mdp,
             &self.bit_of_state,
-            set,
+            set.bits(),
             self.memory_limit,
             pruning,
             self.deadline,
@@ -204,11 +209,11 @@ impl Oracle {
     }
 
     /// The value of `set` from the unpruned product (for checking the pruning).
-    pub fn unpruned_value(&self, set: u64) -> Result<Option<f64>, AchievabilityError> {
+    pub fn unpruned_value(&self, set: CandidateSet) -> Result<Option<f64>, AchievabilityError> {
         let product = Product::build(
             &self.mdp,
             &self.bit_of_state,
-            set,
+            set.bits(),
             self.product_limit,
             None,
             self.deadline,
@@ -218,7 +223,7 @@ impl Oracle {
 
     /// Whether `set` is achievable; memoized. O(1) on a hit, else the cost
     /// of [`Product::build`] and [`Product::achievable`].
-    pub fn achievable(&mut self, set: u64) -> Result<bool, AchievabilityError> {
+    pub fn achievable(&mut self, set: CandidateSet) -> Result<bool, AchievabilityError> {
         if let Some(&known) = self.cache.get(&set) {
             return Ok(known);
         }
@@ -242,7 +247,7 @@ impl Oracle {
     /// The value and checked optimal policy of `set`, `None` if it is not
     /// achievable: exact where the product fits the budget, else an ordered
     /// policy (`order` set) whose value is exact for that policy.
-    pub fn solve(&self, set: u64) -> Result<Option<Solution>, AchievabilityError> {
+    pub fn solve(&self, set: CandidateSet) -> Result<Option<Solution>, AchievabilityError> {
         if !self.path_pretest(set) {
             return Ok(None);
         }
@@ -254,7 +259,7 @@ impl Oracle {
         let solution = match Product::build(
             &self.mdp,
             &self.bit_of_state,
-            set,
+            set.bits(),
             self.product_limit,
             Some(&self.pruning),
             self.deadline,
@@ -274,7 +279,7 @@ impl Oracle {
         check_policy(
             &self.mdp,
             &self.bit_of_state,
-            set,
+            set.bits(),
             solution.order.as_deref(),
             self.mode,
             &solution.rules,
@@ -283,9 +288,9 @@ impl Oracle {
         Ok(Some(solution))
     }
 
-    fn no_order(&self, set: u64, limit: usize) -> AchievabilityError {
+    fn no_order(&self, set: CandidateSet, limit: usize) -> AchievabilityError {
         AchievabilityError::NoOrder {
-            members: set.count_ones(),
+            members: set.len(),
             limit,
         }
     }
@@ -294,10 +299,8 @@ impl Oracle {
     /// members by support-graph distances and the nearest-neighbour order
     /// that keeps the rest reachable (see [`crate::planning::ordering`]);
     /// `None` if neither order's chain is achievable.
-    pub fn solve_ordered(&self, set: u64) -> Result<Option<Solution>, AchievabilityError> {
-        let members: Vec<usize> = (0..self.candidates.len())
-            .filter(|&i| set >> i & 1 == 1)
-            .collect();
+    pub fn solve_ordered(&self, set: CandidateSet) -> Result<Option<Solution>, AchievabilityError> {
+        let members: Vec<usize> = set.iter().collect();
         let distances = self.member_distances(&members);
         let tour: Vec<usize> = short_tour(&distances)
             .into_iter()
@@ -430,25 +433,21 @@ impl Oracle {
 /// reach a goal. Reachability is transitive, so that holds iff every member
 /// is reached from the start and reaches a goal, and every two members are
 /// ordered by reachability. O(|set|²) bit operations.
-fn chain_test(reaches: &[u64], from_start: u64, to_goal: u64, set: u64) -> bool {
-    if set & !(from_start & to_goal) != 0 {
+fn chain_test(
+    reaches: &[CandidateSet],
+    from_start: CandidateSet,
+    to_goal: CandidateSet,
+    set: CandidateSet,
+) -> bool {
+    if !set.is_subset(from_start.intersection(to_goal)) {
         return false;
     }
-    let mut rest = set;
-    while rest != 0 {
-        let i = rest.trailing_zeros() as usize;
-        rest &= rest - 1;
-        // Every other member either is reached from i or reaches i.
-        let mut others = set & !(reaches[i] | (1 << i));
-        while others != 0 {
-            let j = others.trailing_zeros() as usize;
-            others &= others - 1;
-            if reaches[j] & (1 << i) == 0 {
-                return false;
-            }
-        }
-    }
-    true
+    // Every other member either is reached from i or reaches i.
+    set.iter().all(|i| {
+        set.difference(reaches[i].with(i))
+            .iter()
+            .all(|j| reaches[j].contains(i))
+    })
 }
 
 /// The maximal achievable subsets of `universe`, each once, sorted by their
@@ -466,30 +465,27 @@ fn chain_test(reaches: &[u64], from_start: u64, to_goal: u64, set: u64) -> bool 
 /// plus |excluded| tests per leaf, every test memoized.
 pub fn maximal_sets<E>(
     oracle: &mut Oracle,
-    universe: u64,
+    universe: CandidateSet,
     tick: &mut dyn FnMut() -> Result<(), E>,
-) -> Result<Vec<u64>, E>
+) -> Result<Vec<CandidateSet>, E>
 where
     E: From<AchievabilityError>,
 {
-    let members: Vec<u32> = (0..64).filter(|&i| universe & (1u64 << i) != 0).collect();
+    let members: Vec<usize> = universe.iter().collect();
     let mut found = Vec::new();
-    search(oracle, &members, 0, 0, 0, &mut found, tick)?;
-    found.sort_by_key(|&set| members_of(set));
+    let none = CandidateSet::EMPTY;
+    search(oracle, &members, 0, none, none, &mut found, tick)?;
+    found.sort_by_key(|&set| set.iter().collect::<Vec<_>>());
     Ok(found)
-}
-
-fn members_of(set: u64) -> Vec<u32> {
-    (0..64).filter(|&i| set & (1u64 << i) != 0).collect()
 }
 
 fn search<E: From<AchievabilityError>>(
     oracle: &mut Oracle,
-    members: &[u32],
+    members: &[usize],
     depth: usize,
-    included: u64,
-    excluded: u64,
-    found: &mut Vec<u64>,
+    included: CandidateSet,
+    excluded: CandidateSet,
+    found: &mut Vec<CandidateSet>,
     tick: &mut dyn FnMut() -> Result<(), E>,
 ) -> Result<(), E> {
     tick()?;
@@ -498,18 +494,18 @@ fn search<E: From<AchievabilityError>>(
         // not close: report it if nothing excluded fits.
         return close(oracle, included, excluded, found).map_err(E::from);
     }
-    let undecided: u64 = members[depth..].iter().fold(0, |m, &i| m | (1u64 << i));
-    let top = included | undecided;
+    let undecided: CandidateSet = members[depth..].iter().copied().collect();
+    let top = included.union(undecided);
     if oracle.achievable(top)? {
         return close(oracle, top, excluded, found).map_err(E::from);
     }
-    let bit = 1u64 << members[depth];
-    if oracle.achievable(included | bit)? {
+    let next = members[depth];
+    if oracle.achievable(included.with(next))? {
         search(
             oracle,
             members,
             depth + 1,
-            included | bit,
+            included.with(next),
             excluded,
             found,
             tick,
@@ -520,7 +516,7 @@ fn search<E: From<AchievabilityError>>(
         members,
         depth + 1,
         included,
-        excluded | bit,
+        excluded.with(next),
         found,
         tick,
     )
@@ -529,15 +525,12 @@ fn search<E: From<AchievabilityError>>(
 /// Reports `set` if no excluded candidate can join it.
 fn close(
     oracle: &mut Oracle,
-    set: u64,
-    excluded: u64,
-    found: &mut Vec<u64>,
+    set: CandidateSet,
+    excluded: CandidateSet,
+    found: &mut Vec<CandidateSet>,
 ) -> Result<(), AchievabilityError> {
-    let mut rest = excluded;
-    while rest != 0 {
-        let e = rest.trailing_zeros();
-        rest &= rest - 1;
-        if oracle.achievable(set | (1u64 << e))? {
+    for e in excluded {
+        if oracle.achievable(set.with(e))? {
             return Ok(());
         }
     }

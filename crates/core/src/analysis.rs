@@ -7,17 +7,23 @@ use rustc_hash::FxHashMap;
 use super::achievability::{maximal_sets, AchievabilityError, Oracle};
 use super::bottlenecks::{candidates, model_groups, Candidate};
 use super::input::StrategyKind;
-use super::model::{pointer_join, Problem};
+use super::model::Problem;
 use super::options::Prior;
 use super::product::{ProductLimit, Rule, BYTES_PER_PRODUCT_STATE};
-use super::strategy::{query_all_cost, Decision, QueryModel, QuerySolver, StrategyTooLarge};
-
-/// The most candidates a session can have (sets are `u64` masks).
-pub const MAX_CANDIDATES: usize = 64;
+pub use super::sets::MAX_CANDIDATES;
+use super::sets::{CandidateIndex, CandidateSet};
+use super::strategy::{
+    query_all_cost, Decision, QueryModel, QuerySolver, StrategyTooLarge, Tier, TIE,
+};
 
 /// The full (tie-exact) strategy search gets this fraction of the
 /// knowledge-state budget before the `B0`-first reduction takes over.
 const FULL_SEARCH_SHARE: usize = 10;
+
+/// The knowledge states of the full search at analysis time.
+fn full_search_budget(budget: Budget) -> usize {
+    (budget.knowledge_states / FULL_SEARCH_SHARE).max(1)
+}
 
 /// Budgets that keep one computation bounded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -91,9 +97,50 @@ impl Default for Budget {
 }
 
 /// Why the lookahead answers instead of the exact search.
-enum LookaheadReason {
-    Candidates,
-    Budget,
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LookaheadReason {
+    /// More candidates are open than the exact search takes on.
+    Candidates {
+        /// Open candidates (see [`Budget::exact_candidates`]).
+        open: usize,
+        /// [`Budget::exact_candidates`].
+        allowed: usize,
+    },
+    /// The reduced search outgrew its budget too.
+    Budget {
+        /// [`Budget::knowledge_states`].
+        knowledge_states: usize,
+    },
+}
+
+/// Which per-state option map an entry is in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OptionMap {
+    /// `priors`.
+    Priors,
+    /// `costs`.
+    Costs,
+}
+
+/// Something an analysis found that its user should know; the service
+/// words it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Warning {
+    /// A per-state prior or cost names a state that is not a candidate.
+    UnusedEntry {
+        /// The map the entry is in.
+        map: OptionMap,
+        /// The state id.
+        id: String,
+    },
+    /// The full search for the optimal strategy outgrew its share of the
+    /// budget: the reduced tier answers.
+    ReducedStrategy {
+        /// The knowledge states the full search was allowed.
+        knowledge_states: usize,
+    },
+    /// Exact search is out of reach: the lookahead answers.
+    ApproximateStrategy(LookaheadReason),
 }
 
 /// The phase a computation is in (SPEC 4 `progress.phase`).
@@ -158,25 +205,19 @@ impl From<AchievabilityError> for PlanError {
 }
 
 /// A maximal achievable set with its value.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MaximalSet {
-    /// Mask over candidate indices.
-    pub mask: u64,
+    /// Its members.
+    pub members: CandidateSet,
     /// `V(s0, {})` of its product, or of its ordered policy's chain.
     pub value: f64,
     /// Whether `value` is exact (`false`: an ordered policy's value).
-    #[serde(default = "exact")]
     pub value_exact: bool,
-}
-
-/// Analyses stored before ordered policies existed hold exact values.
-fn exact() -> bool {
-    true
 }
 
 /// What is computed before the first answer; enough, with the problem, to
 /// continue a session without recomputation.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Analysis {
     /// Candidate states in state order.
     pub candidates: Vec<u32>,
@@ -186,25 +227,20 @@ pub struct Analysis {
     pub frequency: Vec<f64>,
     /// The determinized model (group) of each human model; recomputed on
     /// restore for analyses stored without it.
-    #[serde(default)]
     pub human_groups: Vec<usize>,
-    /// `B0` as a mask over candidates.
-    pub unachievable: u64,
+    /// `B0`.
+    pub unachievable: CandidateSet,
     /// The maximal achievable subsets of `H \ B0`.
     pub maximal_sets: Vec<MaximalSet>,
     /// `Q({}, {})` of the session's strategy.
     pub expected_cost_strategy: f64,
     /// `Q({}, {})` of `query_all`.
     pub expected_cost_query_all: f64,
-    /// Warnings found while analysing.
-    pub warnings: Vec<String>,
-    /// Whether the optimal strategy needed the `B0`-first reduction.
-    #[serde(default)]
-    pub reduced_strategy: bool,
-    /// Whether exact search was out of reach and the declared lookahead
-    /// approximation answers instead.
-    #[serde(default)]
-    pub approximate_strategy: bool,
+    /// Warnings found while analysing and answering, in order.
+    pub warnings: Vec<Warning>,
+    /// How the optimal strategy is searched (see [`Tier`]); `query_all`
+    /// sessions stay at [`Tier::Exact`].
+    pub tier: Tier,
 }
 
 /// A policy for a candidate set, as state indices and action names.
@@ -240,10 +276,10 @@ pub enum Outcome {
 /// The next thing to do.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Step {
-    /// Ask about this candidate (index into the candidates).
+    /// Ask about this candidate.
     Ask {
-        /// Candidate index.
-        candidate: usize,
+        /// Its index in the candidates.
+        candidate: CandidateIndex,
         /// `Q(K, N)`.
         expected_remaining_cost: f64,
     },
@@ -260,7 +296,7 @@ pub struct Planner {
     oracle: Oracle,
     queries: QueryModel,
     solver: QuerySolver,
-    values: FxHashMap<u64, f64>,
+    values: FxHashMap<CandidateSet, f64>,
 }
 
 impl Planner {
@@ -301,27 +337,27 @@ impl Planner {
         );
         oracle.set_deadline(budget.deadline);
         oracle.set_memory_limit(budget.chain_states);
-        if !oracle.achievable(0)? {
+        if !oracle.achievable(CandidateSet::EMPTY)? {
             return Err(PlanError::RobotUnachievable);
         }
         let n = states.len();
-        let mut unachievable = 0u64;
+        let mut unachievable = CandidateSet::EMPTY;
         for i in 0..n {
             monitor(Phase::Achievability, i, n + 1)?;
-            if !oracle.achievable(1 << i)? {
-                unachievable |= 1 << i;
+            if !oracle.achievable(CandidateSet::single(i))? {
+                unachievable.insert(i);
             }
         }
-        let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+        let universe = CandidateSet::full(n).difference(unachievable);
         let mut tick = || monitor(Phase::Achievability, n, n + 1).map_err(PlanError::from);
-        let masks = maximal_sets(&mut oracle, all & !unachievable, &mut tick)?;
-        let mut maximal = Vec::with_capacity(masks.len());
-        for mask in masks {
+        let sets = maximal_sets(&mut oracle, universe, &mut tick)?;
+        let mut maximal = Vec::with_capacity(sets.len());
+        for members in sets {
             let solution = oracle
-                .solve(mask)?
+                .solve(members)?
                 .ok_or_else(|| PlanError::Internal("a maximal set has no policy".into()))?;
             maximal.push(MaximalSet {
-                mask,
+                members,
                 value: solution.value,
                 value_exact: solution.order.is_none(),
             });
@@ -329,13 +365,15 @@ impl Planner {
         monitor(Phase::Achievability, n + 1, n + 1)?;
 
         let mut warnings = Vec::new();
-        for (field, entries) in [("priors", &options.priors), ("costs", &options.costs)] {
+        let maps = [
+            (OptionMap::Priors, &options.priors),
+            (OptionMap::Costs, &options.costs),
+        ];
+        for (map, entries) in maps {
             for (id, state, _) in entries {
                 if !states.contains(state) {
-                    warnings.push(format!(
-                        "{}: {id:?} is not a candidate; this entry is unused",
-                        pointer_join(&format!("/options/{field}"), id)
-                    ));
+                    let id = id.clone();
+                    warnings.push(Warning::UnusedEntry { map, id });
                 }
             }
         }
@@ -349,27 +387,37 @@ impl Planner {
             expected_cost_strategy: 0.0,
             expected_cost_query_all: 0.0,
             warnings,
-            reduced_strategy: false,
-            approximate_strategy: false,
+            tier: Tier::Exact,
         };
         let mut planner = Planner::restore_with(problem, analysis, oracle, budget);
         monitor(Phase::Strategy, 0, 2)?;
-        let query_all_cost = query_all_cost(&planner.queries, 0, 0);
+        let none = CandidateSet::EMPTY;
+        let query_all_cost = query_all_cost(&planner.queries, none, none);
         monitor(Phase::Strategy, 1, 2)?;
         let strategy_cost = if planner.problem.options.strategy == StrategyKind::QueryAll {
             query_all_cost
         } else {
-            if planner.open_candidates() > budget.exact_candidates {
-                planner.use_lookahead_strategy(LookaheadReason::Candidates);
+            let open = planner.open_candidates();
+            if open > budget.exact_candidates {
+                let allowed = budget.exact_candidates;
+                planner.escalate_to(
+                    Tier::Lookahead,
+                    Some(LookaheadReason::Candidates { open, allowed }),
+                );
             } else {
-                let full_budget = (budget.knowledge_states / FULL_SEARCH_SHARE).max(1);
-                planner.solver = QuerySolver::new(StrategyKind::Optimal, full_budget);
+                planner.solver = QuerySolver::new(
+                    StrategyKind::Optimal,
+                    Tier::Exact,
+                    full_search_budget(budget),
+                );
             }
             planner.strategy_cost()?
         };
         monitor(Phase::Strategy, 2, 2)?;
         planner.analysis.expected_cost_query_all = query_all_cost;
         planner.analysis.expected_cost_strategy = strategy_cost;
+        // The deadline was the analysis's; each step brings its own.
+        planner.oracle.set_deadline(None);
         Ok(planner)
     }
 
@@ -415,19 +463,13 @@ impl Planner {
                     lookup(&options.priors, analysis.candidates[i]).unwrap_or(default_prior(i))
                 })
                 .collect(),
-            maximal: analysis.maximal_sets.iter().map(|m| m.mask).collect(),
+            maximal: analysis.maximal_sets.iter().map(|m| m.members).collect(),
         };
         let mut values = FxHashMap::default();
         for m in &analysis.maximal_sets {
-            values.insert(m.mask, m.value);
+            values.insert(m.members, m.value);
         }
-        let solver = if analysis.approximate_strategy {
-            QuerySolver::lookahead()
-        } else if analysis.reduced_strategy {
-            QuerySolver::reduced(options.strategy, budget.knowledge_states)
-        } else {
-            QuerySolver::new(options.strategy, budget.knowledge_states)
-        };
+        let solver = QuerySolver::new(options.strategy, analysis.tier, budget.knowledge_states);
         Planner {
             solver,
             budget,
@@ -442,75 +484,55 @@ impl Planner {
     /// Candidates the exact search would branch on: outside `B0` and
     /// outside the part common to every maximal set.
     fn open_candidates(&self) -> usize {
-        let common = self.queries.maximal.iter().fold(u64::MAX, |c, &m| c & m);
-        let covered = self.queries.maximal.iter().fold(0, |c, &m| c | m);
-        (covered & !common).count_ones() as usize
+        let maximal = &self.queries.maximal;
+        let common = maximal
+            .iter()
+            .fold(CandidateSet::full(MAX_CANDIDATES), |c, &m| {
+                c.intersection(m)
+            });
+        let covered = maximal.iter().fold(CandidateSet::EMPTY, |c, &m| c.union(m));
+        covered.difference(common).len()
     }
 
-    /// `Q({}, {})` of the current solver, moving to the next tier
-    /// (reduced search, then the lookahead) while a search is too large.
+    /// `Q({}, {})` of the current solver, moving down a tier while a
+    /// search is too large.
     fn strategy_cost(&mut self) -> Result<f64, PlanError> {
+        let none = CandidateSet::EMPTY;
         loop {
-            match self.solver.expected_cost(&self.queries, 0, 0) {
-                Err(_) => self.next_tier(),
+            match self.solver.expected_cost(&self.queries, none, none) {
+                Err(_) => self.escalate(),
                 Ok(cost) => return Ok(cost),
             }
         }
     }
 
-    /// The next strategy tier after a search grew past its budget.
-    fn next_tier(&mut self) {
-        if self.solver.is_reduced() {
-            self.use_lookahead_strategy(LookaheadReason::Budget);
-        } else {
-            self.use_reduced_strategy();
+    /// The next tier after a search grew past its budget.
+    fn escalate(&mut self) {
+        match self.solver.tier() {
+            Tier::Exact => self.escalate_to(Tier::Reduced, None),
+            Tier::Reduced | Tier::Lookahead => {
+                let knowledge_states = self.budget.knowledge_states;
+                let reason = LookaheadReason::Budget { knowledge_states };
+                self.escalate_to(Tier::Lookahead, Some(reason));
+            }
         }
     }
 
-    /// Switches to the `B0`-first reduction (for good: later steps too).
-    fn use_reduced_strategy(&mut self) {
-        self.solver = QuerySolver::reduced(StrategyKind::Optimal, self.budget.knowledge_states);
-        if !self.analysis.reduced_strategy {
-            self.analysis.reduced_strategy = true;
-            self.analysis.warnings.push(format!(
-                "the full search for the optimal strategy exceeded {} knowledge states, so every \
-                 candidate that no maximal set compatible with the confirmed ones contains is asked \
-                 first (optimal by the paper's theorem for uniform costs and priors): expected costs \
-                 stay exact, ties between equally good questions may fall differently",
-                (self.budget.knowledge_states / FULL_SEARCH_SHARE).max(1)
-            ));
+    /// The one place a session changes tier (for good: later steps and
+    /// restored planners too), with the warning that says so.
+    fn escalate_to(&mut self, tier: Tier, reason: Option<LookaheadReason>) {
+        let limit = self.budget.knowledge_states;
+        self.solver = QuerySolver::new(StrategyKind::Optimal, tier, limit);
+        if self.analysis.tier >= tier {
+            return;
         }
-    }
-
-    /// Switches to the approximate lookahead (for good).
-    fn use_lookahead_strategy(&mut self, reason: LookaheadReason) {
-        self.solver = QuerySolver::lookahead();
-        if !self.analysis.approximate_strategy {
-            self.analysis.approximate_strategy = true;
-            let why = match reason {
-                LookaheadReason::Candidates => format!(
-                    "{} candidates are open, more than the {} allowed for the exact search",
-                    self.open_candidates(),
-                    self.budget.exact_candidates
-                ),
-                LookaheadReason::Budget => format!(
-                    "the exact search for the optimal strategy exceeded {} knowledge states",
-                    self.budget.knowledge_states
-                ),
-            };
-            self.analysis.warnings.push(format!(
-                "approximate strategy: {why}, so each question is the best one assuming later \
-                 questions follow query_all's order (skipping those that cannot matter); \
-                 expected costs are that estimate, an upper bound on the true expected cost and \
-                 never above query_all's"
-            ));
-        }
-    }
-
-    /// Later product computations fail after `deadline` (each request sets
-    /// its own).
-    pub fn set_deadline(&mut self, deadline: Option<std::time::Instant>) {
-        self.oracle.set_deadline(deadline);
+        self.analysis.tier = tier;
+        self.analysis.warnings.push(match (tier, reason) {
+            (Tier::Lookahead, Some(reason)) => Warning::ApproximateStrategy(reason),
+            _ => Warning::ReducedStrategy {
+                knowledge_states: full_search_budget(self.budget),
+            },
+        });
     }
 
     /// The problem.
@@ -524,25 +546,28 @@ impl Planner {
     }
 
     /// How many questions `kind` asks a user whose true implicit subgoals
-    /// are `truth` (a mask over candidates), asking until finished. Builds
-    /// no policy.
-    pub fn count_queries(&mut self, kind: StrategyKind, truth: u64) -> Result<usize, PlanError> {
+    /// are `truth`, asking until finished. Builds no policy.
+    pub fn count_queries(
+        &mut self,
+        kind: StrategyKind,
+        truth: CandidateSet,
+    ) -> Result<usize, PlanError> {
         let mut solver = if kind == self.problem.options.strategy {
-            std::mem::replace(&mut self.solver, QuerySolver::new(kind, 0))
+            std::mem::replace(&mut self.solver, QuerySolver::QueryAll)
         } else {
-            QuerySolver::new(kind, self.budget.knowledge_states)
+            QuerySolver::new(kind, Tier::Exact, self.budget.knowledge_states)
         };
-        let (mut known, mut denied, mut asked) = (0u64, 0u64, 0usize);
+        let (mut known, mut denied, mut asked) = (CandidateSet::EMPTY, CandidateSet::EMPTY, 0);
         let result = loop {
             let (oracle, values) = (&self.oracle, &mut self.values);
-            let mut value_of = |set: u64| set_value(oracle, values, set);
+            let mut value_of = |set| set_value(oracle, values, set);
             match solver.decide(&self.queries, known, denied, &mut value_of) {
                 Ok(Decision::Ask { candidate, .. }) => {
                     asked += 1;
-                    if truth & (1 << candidate) != 0 {
-                        known |= 1 << candidate;
+                    if truth.contains(candidate) {
+                        known.insert(candidate);
                     } else {
-                        denied |= 1 << candidate;
+                        denied.insert(candidate);
                     }
                 }
                 Ok(_) => break Ok(asked),
@@ -556,30 +581,45 @@ impl Planner {
     }
 
     /// The candidate index of a state, if it is a candidate.
-    pub fn candidate_index(&self, state: u32) -> Option<usize> {
+    pub fn candidate_index(&self, state: u32) -> Option<CandidateIndex> {
         self.analysis.candidates.iter().position(|&s| s == state)
     }
 
     /// The next step after `answers` (candidate index, is a subgoal), in
-    /// any order. Finished outcomes come with checked policies.
-    pub fn step(&mut self, answers: &[(usize, bool)]) -> Result<Step, PlanError> {
-        let (mut known, mut denied) = (0u64, 0u64);
+    /// any order. Finished outcomes come with checked policies. Product
+    /// computations of this step fail after `deadline`.
+    pub fn step(
+        &mut self,
+        answers: &[(CandidateIndex, bool)],
+        deadline: Option<std::time::Instant>,
+    ) -> Result<Step, PlanError> {
+        self.oracle.set_deadline(deadline);
+        let step = self.step_within_deadline(answers);
+        self.oracle.set_deadline(None);
+        step
+    }
+
+    fn step_within_deadline(
+        &mut self,
+        answers: &[(CandidateIndex, bool)],
+    ) -> Result<Step, PlanError> {
+        let (mut known, mut denied) = (CandidateSet::EMPTY, CandidateSet::EMPTY);
         for &(i, yes) in answers {
             if yes {
-                known |= 1 << i;
+                known.insert(i);
             } else {
-                denied |= 1 << i;
+                denied.insert(i);
             }
         }
         let decision = loop {
             let (oracle, values) = (&self.oracle, &mut self.values);
-            let mut value_of = |set: u64| set_value(oracle, values, set);
+            let mut value_of = |set| set_value(oracle, values, set);
             match self
                 .solver
                 .decide(&self.queries, known, denied, &mut value_of)
             {
-                Err(PlanError::StrategyTooLarge(_)) if !self.solver.is_lookahead() => {
-                    self.next_tier();
+                Err(PlanError::StrategyTooLarge(_)) if self.solver.tier() != Tier::Lookahead => {
+                    self.escalate();
                 }
                 other => break other?,
             }
@@ -589,7 +629,7 @@ impl Planner {
                 candidate,
                 expected_cost,
             } => Step::Ask {
-                candidate: candidate as usize,
+                candidate,
                 expected_remaining_cost: expected_cost,
             },
             Decision::Achievable(set) => Step::Finished(Outcome::Achievable(self.policy_for(set)?)),
@@ -597,15 +637,11 @@ impl Planner {
         })
     }
 
-    fn states_of(&self, set: u64) -> Vec<u32> {
-        let candidates = &self.analysis.candidates;
-        (0..candidates.len())
-            .filter(|&i| set & (1 << i) != 0)
-            .map(|i| candidates[i])
-            .collect()
+    fn states_of(&self, set: CandidateSet) -> Vec<u32> {
+        set.iter().map(|i| self.analysis.candidates[i]).collect()
     }
 
-    fn policy_for(&self, set: u64) -> Result<PolicyFor, PlanError> {
+    fn policy_for(&self, set: CandidateSet) -> Result<PolicyFor, PlanError> {
         let solution = self
             .oracle
             .solve(set)?
@@ -618,31 +654,32 @@ impl Planner {
         })
     }
 
-    fn infeasible(&mut self, known: u64) -> Result<Outcome, PlanError> {
+    fn infeasible(&mut self, known: CandidateSet) -> Result<Outcome, PlanError> {
         // Drop members from the last in state order while the rest stays
         // unachievable: what is left is minimal.
         let mut core = known;
         for i in (0..self.analysis.candidates.len()).rev() {
-            let bit = 1u64 << i;
-            if core & bit != 0 && !self.queries.achievable(core & !bit) {
-                core &= !bit;
+            if core.contains(i) && !self.queries.achievable(core.without(i)) {
+                core.remove(i);
             }
         }
         // Maximal achievable subsets of K are the maximal K ∩ M.
-        let mut subsets: Vec<u64> = self.queries.maximal.iter().map(|&m| m & known).collect();
+        let mut subsets: Vec<CandidateSet> = (self.queries.maximal.iter())
+            .map(|&m| m.intersection(known))
+            .collect();
         subsets.sort_unstable();
         subsets.dedup();
-        let maximal: Vec<u64> = subsets
+        let maximal: Vec<CandidateSet> = subsets
             .iter()
             .copied()
-            .filter(|&s| !subsets.iter().any(|&t| t != s && s & !t == 0))
+            .filter(|&s| !subsets.iter().any(|&t| t != s && s.is_subset(t)))
             .collect();
-        let mut best: Option<(u64, f64)> = None;
+        let mut best: Option<(CandidateSet, f64)> = None;
         let mut ordered = maximal;
         ordered.sort_by_key(|&s| self.states_of(s));
         for set in ordered {
             let value = set_value(&self.oracle, &mut self.values, set)?;
-            if best.is_none_or(|(_, v)| value > v + super::strategy::TIE) {
+            if best.is_none_or(|(_, v)| value > v + TIE) {
                 best = Some((set, value));
             }
         }
@@ -660,8 +697,8 @@ impl Planner {
 
 fn set_value(
     oracle: &Oracle,
-    values: &mut FxHashMap<u64, f64>,
-    set: u64,
+    values: &mut FxHashMap<CandidateSet, f64>,
+    set: CandidateSet,
 ) -> Result<f64, PlanError> {
     if let Some(&v) = values.get(&set) {
         return Ok(v);

@@ -5,7 +5,7 @@
 //! One file per idea of the paper "Inferring Implicit Goals Across Differing
 //! Task Models": the wire types ([`input`]), the dense model ([`mdp`]), grids
 //! ([`grid`]), validation ([`fields`], [`model`], [`options`]), bottlenecks
-//! ([`bottlenecks`]), the goal-avoiding region ([`regions`]), the limits of
+//! ([`bottlenecks`]), candidate sets ([`sets`]), the goal-avoiding region ([`regions`]), the limits of
 //! a computation ([`limits`]), the product model and ordered policies'
 //! chains ([`product`]), their values ([`values`]), visiting orders
 //! ([`ordering`]), the independent policy check ([`policy_check`]),
@@ -28,6 +28,7 @@ pub mod ordering;
 pub mod policy_check;
 pub mod product;
 pub mod regions;
+pub mod sets;
 pub mod strategy;
 pub mod values;
 

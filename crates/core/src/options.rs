@@ -3,9 +3,6 @@
 
 use std::collections::HashMap;
 
-use serde::ser::SerializeMap;
-use serde::{Serialize, Serializer};
-
 use super::fields::{pointer_join, FieldError};
 use super::input::{Achievement, IdMap, OptionsInput, PriorInput, StrategyKind};
 
@@ -42,22 +39,6 @@ pub struct Options {
     pub cost: f64,
     /// Per-state costs: (id, state index, cost), in request order.
     pub costs: Vec<(String, u32, f64)>,
-    /// Which of `prior`, `priors`, `cost`, `costs` the request gave: only
-    /// those are echoed next to the three options every session shows.
-    pub given: Given,
-}
-
-/// The optional options a request set explicitly.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Given {
-    /// `prior`.
-    pub prior: bool,
-    /// `priors`.
-    pub priors: bool,
-    /// `cost`.
-    pub cost: bool,
-    /// `costs`.
-    pub costs: bool,
 }
 
 impl Default for Options {
@@ -70,43 +51,7 @@ impl Default for Options {
             priors: Vec::new(),
             cost: DEFAULT_COST,
             costs: Vec::new(),
-            given: Given::default(),
         }
-    }
-}
-
-impl Serialize for Options {
-    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        struct IdValues<'a>(&'a [(String, u32, f64)]);
-        impl Serialize for IdValues<'_> {
-            fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-                let mut map = serializer.serialize_map(Some(self.0.len()))?;
-                for (id, _, value) in self.0 {
-                    map.serialize_entry(id, value)?;
-                }
-                map.end()
-            }
-        }
-        let mut map = serializer.serialize_map(None)?;
-        map.serialize_entry("achievement", &self.achievement)?;
-        map.serialize_entry("discount", &self.discount)?;
-        map.serialize_entry("strategy", &self.strategy)?;
-        if self.given.prior {
-            match self.prior {
-                Prior::Fixed(p) => map.serialize_entry("prior", &p)?,
-                Prior::Frequency => map.serialize_entry("prior", "frequency")?,
-            }
-        }
-        if self.given.priors {
-            map.serialize_entry("priors", &IdValues(&self.priors))?;
-        }
-        if self.given.cost {
-            map.serialize_entry("cost", &self.cost)?;
-        }
-        if self.given.costs {
-            map.serialize_entry("costs", &IdValues(&self.costs))?;
-        }
-        map.end()
     }
 }
 
@@ -128,12 +73,6 @@ pub fn resolve_options(
     let mut options = Options::default();
     let Some(input) = input else {
         return Some(options);
-    };
-    options.given = Given {
-        prior: input.prior.is_some(),
-        priors: input.priors.is_some(),
-        cost: input.cost.is_some(),
-        costs: input.costs.is_some(),
     };
     if let Some(a) = input.achievement {
         options.achievement = a;

@@ -6,6 +6,7 @@
 //! nearest-neighbour order that keeps every remaining member reachable.
 
 use super::mdp::Mdp;
+use super::sets::CandidateSet;
 
 /// No path.
 const FAR: f64 = f64::INFINITY;
@@ -88,21 +89,17 @@ pub fn leg(goal_free: f64, any: f64, penalty: f64) -> f64 {
 pub fn nearest_neighbour_order(
     start: u32,
     candidates: &[u32],
-    reaches: &[u64],
-    set: u64,
+    reaches: &[CandidateSet],
+    set: CandidateSet,
     distance: &mut dyn FnMut(u32, u32) -> f64,
 ) -> Vec<usize> {
     let mut order = Vec::new();
     let mut remaining = set;
     let mut at = start;
-    while remaining != 0 {
+    while !remaining.is_empty() {
         let mut best: Option<(bool, f64, usize)> = None;
-        let mut rest = remaining;
-        while rest != 0 {
-            let i = rest.trailing_zeros() as usize;
-            rest &= rest - 1;
-            let others = remaining & !(1u64 << i);
-            let keeps_all = others & !reaches[i] == 0;
+        for i in remaining {
+            let keeps_all = remaining.without(i).is_subset(reaches[i]);
             let d = distance(at, candidates[i]);
             // Members that keep the rest reachable first, then the nearest.
             let key = (!keeps_all, d, i);
@@ -112,7 +109,7 @@ pub fn nearest_neighbour_order(
         }
         let (_, _, i) = best.expect("remaining is not empty");
         order.push(i);
-        remaining &= !(1u64 << i);
+        remaining.remove(i);
         at = candidates[i];
     }
     order

@@ -15,7 +15,7 @@ fn session_value(request: Value) -> Result<f64, PlanError> {
     let mut planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(()))?;
     let mut answers = Vec::new();
     loop {
-        match planner.step(&answers)? {
+        match planner.step(&answers, None)? {
             Step::Ask { candidate, .. } => answers.push((candidate, true)),
             Step::Finished(Outcome::Achievable(plan)) => return Ok(plan.value),
             Step::Finished(other) => panic!("not achievable: {other:?}"),

@@ -8,8 +8,17 @@ mod horizons;
 use std::collections::HashMap;
 
 use implicit_goals_core::achievability::Oracle;
+use implicit_goals_core::analysis::{LookaheadReason, Warning};
 use implicit_goals_core::input::{ModelInput, OptionsInput, Outcomes, StateInput, TransitionInput};
-use implicit_goals_core::{Achievement, Budget, Outcome, Planner, Problem, SessionRequest, Step};
+use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::strategy::Tier;
+use implicit_goals_core::{
+    Achievement, Budget, Outcome, Planner, Problem, SessionRequest, Step, StrategyKind,
+};
+
+fn bits(mask: u64) -> CandidateSet {
+    CandidateSet::from_bits(mask)
+}
 use proptest::prelude::*;
 
 use brute::{exhaustive, ordered_policy_value, policy_value, BruteStrategy, Tiny};
@@ -174,7 +183,7 @@ proptest! {
     #[test]
     fn candidates_are_the_brute_force_bottlenecks((robot, humans) in instance()) {
         let mut planner = Planner::analyze(valid_problem!(&robot, &humans, Achievement::Possible), Budget::default(), &mut |_, _, _| Ok(())).unwrap();
-        let _ = planner.step(&[]).unwrap();
+        let _ = planner.step(&[], None).unwrap();
         let analysis = planner.analysis();
         let mut expected: HashMap<usize, Vec<usize>> = HashMap::new();
         for (i, h) in humans.iter().enumerate() {
@@ -206,13 +215,13 @@ proptest! {
         for mask in 0u64..(1 << states.len()) {
             let set = members(mask, &states);
             let Some(truth) = exhaustive(&robot, &set, mode == Achievement::AlmostSure, discount, MAX_POLICIES) else { continue };
-            prop_assert_eq!(oracle.achievable(mask).unwrap(), truth.achievable, "set {:?}", set);
-            prop_assert_eq!(oracle.product_achievable(mask, false).unwrap(), truth.achievable);
-            prop_assert_eq!(oracle.product_achievable(mask, true).unwrap(), truth.achievable);
-            if let Some(unpruned) = oracle.unpruned_value(mask).unwrap() {
+            prop_assert_eq!(oracle.achievable(bits(mask)).unwrap(), truth.achievable, "set {:?}", set);
+            prop_assert_eq!(oracle.product_achievable(bits(mask), false).unwrap(), truth.achievable);
+            prop_assert_eq!(oracle.product_achievable(bits(mask), true).unwrap(), truth.achievable);
+            if let Some(unpruned) = oracle.unpruned_value(bits(mask)).unwrap() {
                 prop_assert!((unpruned - truth.value).abs() < VALUE_TOLERANCE);
             }
-            let solution = oracle.solve(mask).unwrap();
+            let solution = oracle.solve(bits(mask)).unwrap();
             prop_assert_eq!(solution.is_some(), truth.achievable);
             if let Some(solution) = solution {
                 prop_assert!((solution.value - truth.value).abs() < VALUE_TOLERANCE, "value {} vs {}", solution.value, truth.value);
@@ -244,7 +253,7 @@ proptest! {
         for mask in 0u64..(1 << states.len()) {
             let set = members(mask, &states);
             let Some(truth) = exhaustive(&robot, &set, mode == Achievement::AlmostSure, discount, MAX_POLICIES) else { continue };
-            let ordered = oracle.solve_ordered(mask).unwrap();
+            let ordered = oracle.solve_ordered(bits(mask)).unwrap();
             if !truth.achievable {
                 prop_assert!(ordered.is_none(), "an order for the unachievable {:?}", set);
                 continue;
@@ -276,11 +285,11 @@ proptest! {
         let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
         let mut oracle = Oracle::new(&problem.robot, &states, mode, 0.95, 1_000_000);
         for mask in 0u64..(1 << states.len()) {
-            if oracle.achievable(mask).unwrap() {
+            if oracle.achievable(bits(mask)).unwrap() {
                 let mut sub = mask;
                 while sub != 0 {
                     sub = (sub - 1) & mask;
-                    prop_assert!(oracle.achievable(sub).unwrap());
+                    prop_assert!(oracle.achievable(bits(sub)).unwrap());
                 }
             }
         }
@@ -308,17 +317,17 @@ proptest! {
             truth.insert(mask, (e.achievable, e.value));
         }
         let b0: u64 = (0..n).filter(|&i| !truth[&(1 << i)].0).fold(0, |m, i| m | (1 << i));
-        prop_assert_eq!(analysis.unachievable, b0);
+        prop_assert_eq!(analysis.unachievable.bits(), b0);
         let mut maximal: Vec<u64> = truth.iter()
             .filter(|(&m, &(ok, _))| ok && m & b0 == 0)
             .map(|(&m, _)| m)
             .filter(|&m| !(0..n).any(|i| m & (1 << i) == 0 && b0 & (1 << i) == 0 && truth[&(m | (1 << i))].0))
             .collect();
         maximal.sort_by_key(|&m| (0..n).filter(|&i| m & (1 << i) != 0).collect::<Vec<_>>());
-        let got: Vec<u64> = analysis.maximal_sets.iter().map(|m| m.mask).collect();
+        let got: Vec<u64> = analysis.maximal_sets.iter().map(|m| m.members.bits()).collect();
         prop_assert_eq!(&got, &maximal);
         for m in &analysis.maximal_sets {
-            prop_assert!((m.value - truth[&m.mask].1).abs() < 1e-6);
+            prop_assert!((m.value - truth[&m.members.bits()].1).abs() < 1e-6);
         }
         let to_mask = |set: &[usize]| set.iter().fold(0u64, |m, &i| m | (1 << i));
         let achievable = |set: &[usize]| truth[&to_mask(set)].0;
@@ -333,7 +342,7 @@ proptest! {
         prop_assert!(optimal_cost <= all_cost + 1e-9);
         let (strategy_cost, strategy_choice) = if query_all { (all_cost, all_choice) } else { (optimal_cost, optimal_choice) };
         prop_assert!((analysis.expected_cost_strategy - strategy_cost).abs() < 1e-9);
-        match planner.step(&[]).unwrap() {
+        match planner.step(&[], None).unwrap() {
             Step::Ask { candidate, expected_remaining_cost } => {
                 prop_assert_eq!(Some(candidate), strategy_choice);
                 prop_assert!((expected_remaining_cost - strategy_cost).abs() < 1e-9);
@@ -356,7 +365,7 @@ proptest! {
             answers.push((n - 1, truth(n - 1)));
         }
         let outcome = loop {
-            match planner.step(&answers).unwrap() {
+            match planner.step(&answers, None).unwrap() {
                 Step::Ask { candidate, .. } => {
                     prop_assert!(!answers.iter().any(|(c, _)| *c == candidate), "asked twice");
                     answers.push((candidate, truth(candidate)));
@@ -429,15 +438,15 @@ proptest! {
     fn strategy_decisions_match_the_plain_recursion((n, maximal, values, cost, prior) in set_family(), query_all in any::<bool>()) {
         use implicit_goals_core::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
         use implicit_goals_core::StrategyKind;
-        let model = QueryModel { num_candidates: n, cost: cost.clone(), prior: prior.clone(), maximal: maximal.clone() };
+        let model = QueryModel { num_candidates: n, cost: cost.clone(), prior: prior.clone(), maximal: maximal.iter().map(|&m| bits(m)).collect() };
         let to_mask = |set: &[usize]| set.iter().fold(0u64, |m, &i| m | (1 << i));
         let achievable = |set: &[usize]| { let m = to_mask(set); maximal.iter().any(|&x| m & !x == 0) };
         let value = |set: &[usize]| values[to_mask(set) as usize];
         let brute = BruteStrategy { n, cost, prior, achievable: &achievable, value: &value, query_all };
         let kind = if query_all { StrategyKind::QueryAll } else { StrategyKind::Optimal };
-        let mut solver = QuerySolver::new(kind, 1_000_000);
-        let mut reduced = QuerySolver::reduced(kind, 1_000_000);
-        let mut value_of = |set: u64| -> Result<f64, StrategyTooLarge> { Ok(values[set as usize]) };
+        let mut solver = QuerySolver::new(kind, Tier::Exact, 1_000_000);
+        let mut reduced = QuerySolver::new(kind, Tier::Reduced, 1_000_000);
+        let mut value_of = |set: CandidateSet| -> Result<f64, StrategyTooLarge> { Ok(values[set.bits() as usize]) };
         // Every (K, N) with K and N disjoint.
         for code in 0..3usize.pow(n as u32) {
             let (mut known, mut denied, mut c) = (vec![false; n], vec![false; n], code);
@@ -448,15 +457,16 @@ proptest! {
             let (cost, _, choice) = brute.solve(&known, &denied);
             let k = (0..n).filter(|&i| known[i]).fold(0u64, |m, i| m | (1 << i));
             let d = (0..n).filter(|&i| denied[i]).fold(0u64, |m, i| m | (1 << i));
+            let (k, d) = (bits(k), bits(d));
             match solver.decide(&model, k, d, &mut value_of).unwrap() {
                 Decision::Ask { candidate, expected_cost } => {
                     prop_assert!((expected_cost - cost).abs() < 1e-9, "cost {} vs {}", expected_cost, cost);
-                    prop_assert_eq!(Some(candidate as usize), choice, "at K={:b} N={:b}", k, d);
+                    prop_assert_eq!(Some(candidate), choice, "at K={:?} N={:?}", k, d);
                     // The reduced search: the same cost, and an optimal question.
                     match reduced.decide(&model, k, d, &mut value_of).unwrap() {
                         Decision::Ask { candidate, expected_cost } => {
                             prop_assert!((expected_cost - cost).abs() < 1e-9);
-                            let q = candidate as usize;
+                            let q = candidate;
                             let (mut yes, mut no) = (known.clone(), denied.clone());
                             yes[q] = true;
                             no[q] = true;
@@ -469,7 +479,7 @@ proptest! {
                 }
                 Decision::Achievable(set) => {
                     prop_assert_eq!(choice, None);
-                    prop_assert_eq!(set, model.all() & !d);
+                    prop_assert_eq!(set, model.all().difference(d));
                     prop_assert!(model.achievable(set));
                 }
                 Decision::Infeasible => {
@@ -493,7 +503,7 @@ proptest! {
         let mut oracle = Oracle::new(&problem.robot, &states, Achievement::Possible, 0.95, 1_000_000);
         if oracle.uses_chain_test() {
             for mask in 0u64..(1 << states.len()) {
-                prop_assert_eq!(oracle.achievable(mask).unwrap(), oracle.product_achievable(mask, true).unwrap(), "mask {:b}", mask);
+                prop_assert_eq!(oracle.achievable(bits(mask)).unwrap(), oracle.product_achievable(bits(mask), true).unwrap(), "mask {:b}", mask);
             }
         }
     }
@@ -550,8 +560,8 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
         exercised += 1;
         for mask in 0u64..(1 << states.len()) {
             assert_eq!(
-                oracle.achievable(mask).unwrap(),
-                oracle.product_achievable(mask, true).unwrap(),
+                oracle.achievable(bits(mask)).unwrap(),
+                oracle.product_achievable(bits(mask), true).unwrap(),
                 "{:?} mask {mask:b}",
                 request.robot.grid.as_ref().unwrap().rows
             );
@@ -602,14 +612,14 @@ fn plain_cost(
     denied: u64,
     memo: &mut std::collections::HashMap<(u64, u64), f64>,
 ) -> f64 {
-    let rest = model.all() & !denied;
-    if model.achievable(rest) || !model.achievable(known) {
+    let rest = model.all().bits() & !denied;
+    if model.achievable(bits(rest)) || !model.achievable(bits(known)) {
         return 0.0;
     }
     if let Some(&q) = memo.get(&(known, denied)) {
         return q;
     }
-    let unknown = model.all() & !(known | denied);
+    let unknown = model.all().bits() & !(known | denied);
     let best = (0..model.num_candidates)
         .filter(|&q| unknown >> q & 1 == 1)
         .map(|q| {
@@ -641,15 +651,16 @@ proptest! {
         // Sets of one size form an antichain, so all of them are maximal.
         let maximal: Vec<u64> = sets.iter().map(|s| s.iter().fold(0u64, |m, &i| m | 1 << i)).collect();
         let cost = if uniform { vec![1.0; 10] } else { costs };
+        let maximal = maximal.into_iter().map(bits).collect();
         let model = QueryModel { num_candidates: 10, cost, prior: vec![0.5; 10], maximal };
         let mut memo = std::collections::HashMap::new();
-        let mut solver = QuerySolver::new(StrategyKind::Optimal, 10_000_000);
-        let mut reduced = QuerySolver::reduced(StrategyKind::Optimal, 10_000_000);
+        let mut solver = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 10_000_000);
+        let mut reduced = QuerySolver::new(StrategyKind::Optimal, Tier::Reduced, 10_000_000);
         for (known, denied) in std::iter::once((0, 0)).chain(states.into_iter().map(|(k, d)| (k, d & !k))) {
             let plain = plain_cost(&model, known, denied, &mut memo);
-            let fast = solver.expected_cost(&model, known, denied).unwrap();
+            let fast = solver.expected_cost(&model, bits(known), bits(denied)).unwrap();
             prop_assert!((fast - plain).abs() < 1e-9, "{} sets, K={:b} N={:b}: {} vs {}", model.maximal.len(), known, denied, fast, plain);
-            let fast = reduced.expected_cost(&model, known, denied).unwrap();
+            let fast = reduced.expected_cost(&model, bits(known), bits(denied)).unwrap();
             prop_assert!((fast - plain).abs() < 1e-9, "reduced, {} sets: {} vs {}", model.maximal.len(), fast, plain);
         }
     }
@@ -664,23 +675,24 @@ proptest! {
     fn the_lookahead_is_bounded_by_the_optimum_and_query_all((n, maximal, _values, cost, prior) in set_family()) {
         use implicit_goals_core::strategy::{query_all_cost, Decision, QueryModel, QuerySolver, StrategyTooLarge};
         use implicit_goals_core::StrategyKind;
+        let maximal = maximal.into_iter().map(bits).collect();
         let model = QueryModel { num_candidates: n, cost, prior, maximal };
-        fn true_cost(solver: &mut QuerySolver, model: &QueryModel, known: u64, denied: u64) -> f64 {
-            let mut no_values = |_: u64| -> Result<f64, StrategyTooLarge> { Ok(0.0) };
+        fn true_cost(solver: &mut QuerySolver, model: &QueryModel, known: CandidateSet, denied: CandidateSet) -> f64 {
+            let mut no_values = |_| -> Result<f64, StrategyTooLarge> { Ok(0.0) };
             match solver.decide(model, known, denied, &mut no_values).unwrap() {
-                Decision::Ask { candidate, .. } => {
-                    let (q, p) = (1u64 << candidate, model.prior[candidate as usize]);
-                    model.cost[candidate as usize] + p * true_cost(solver, model, known | q, denied) + (1.0 - p) * true_cost(solver, model, known, denied | q)
+                Decision::Ask { candidate: q, .. } => {
+                    let p = model.prior[q];
+                    model.cost[q] + p * true_cost(solver, model, known.with(q), denied) + (1.0 - p) * true_cost(solver, model, known, denied.with(q))
                 }
                 _ => 0.0,
             }
         }
-        let mut lookahead = QuerySolver::lookahead();
-        let mut optimal = QuerySolver::new(StrategyKind::Optimal, 1_000_000);
+        let mut lookahead = QuerySolver::new(StrategyKind::Optimal, Tier::Lookahead, 0);
+        let mut optimal = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000);
         for code in 0..3usize.pow(n as u32) {
-            let (mut known, mut denied, mut c) = (0u64, 0u64, code);
+            let (mut known, mut denied, mut c) = (CandidateSet::EMPTY, CandidateSet::EMPTY, code);
             for i in 0..n {
-                match c % 3 { 1 => known |= 1 << i, 2 => denied |= 1 << i, _ => {} }
+                match c % 3 { 1 => known.insert(i), 2 => denied.insert(i), _ => {} }
                 c /= 3;
             }
             let best = optimal.expected_cost(&model, known, denied).unwrap();
@@ -707,18 +719,17 @@ fn the_candidate_limit_for_exact_search_is_declared() {
         Planner::analyze(problem.clone(), budget, &mut |_, _, _| Ok(())).unwrap()
     };
     let limited = analyze(0);
-    assert!(limited.analysis().approximate_strategy);
+    assert_eq!(limited.analysis().tier, Tier::Lookahead);
     assert!(
-        limited
-            .analysis()
-            .warnings
-            .iter()
-            .any(|w| w.contains("allowed for the exact search")),
+        limited.analysis().warnings.iter().any(|w| matches!(
+            w,
+            Warning::ApproximateStrategy(LookaheadReason::Candidates { allowed: 0, .. })
+        )),
         "{:?}",
         limited.analysis().warnings
     );
     let exact = analyze(64);
-    assert!(!exact.analysis().approximate_strategy);
+    assert_eq!(exact.analysis().tier, Tier::Exact);
     assert!(
         exact.analysis().warnings.is_empty(),
         "{:?}",
@@ -736,11 +747,12 @@ fn ties_between_interchangeable_unachievable_candidates_stay_small() {
         num_candidates: 40,
         cost: vec![1.0; 40],
         prior: vec![0.5; 40],
-        maximal: vec![0],
+        maximal: vec![CandidateSet::EMPTY],
     };
-    let mut solver = QuerySolver::new(implicit_goals_core::StrategyKind::Optimal, 10_000);
-    let mut value_of = |_: u64| -> Result<f64, StrategyTooLarge> { Ok(0.5) };
-    let decision = solver.decide(&model, 0, 0, &mut value_of).unwrap();
+    let mut solver = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 10_000);
+    let mut value_of = |_| -> Result<f64, StrategyTooLarge> { Ok(0.5) };
+    let none = CandidateSet::EMPTY;
+    let decision = solver.decide(&model, none, none, &mut value_of).unwrap();
     // Each question ends the session with probability 1/2 ("yes" makes it infeasible).
     let expected = (0..40).map(|k| 0.5f64.powi(k)).sum::<f64>();
     match decision {
@@ -756,7 +768,7 @@ fn ties_between_interchangeable_unachievable_candidates_stay_small() {
         }
         other => panic!("{other:?}"),
     }
-    let decision = solver.decide(&model, 0, 0b1011, &mut value_of).unwrap();
+    let decision = (solver.decide(&model, none, bits(0b1011), &mut value_of)).unwrap();
     assert!(
         matches!(decision, Decision::Ask { candidate: 2, .. }),
         "{decision:?}"

@@ -1,0 +1,32 @@
+//! The declared approximation for where exact search is out of reach: at
+//! each knowledge state it asks the question that would be best if every
+//! later one followed `query_all`'s order, skipping questions that can
+//! change nothing (one step of policy improvement on that baseline). Its
+//! reported expected cost is that one-step estimate, an upper bound on its
+//! true expected cost and never above `query_all`'s; each decision costs
+//! O(|U|² · F · |maximal|) and needs no memo.
+
+use super::query_all::in_order_cost;
+use super::{Frame, QueryModel, TIE};
+use crate::sets::{CandidateIndex, CandidateSet};
+
+/// The question at an open knowledge state and the estimate of the expected
+/// remaining cost; ties go to the first.
+pub(super) fn choice(
+    model: &QueryModel,
+    frame: &Frame,
+    known: CandidateSet,
+    denied: CandidateSet,
+) -> (CandidateIndex, f64) {
+    let mut best = (usize::MAX, f64::INFINITY);
+    for q in frame.unknown.difference(frame.inside_all) {
+        let p = model.prior[q];
+        let estimate = model.cost[q]
+            + p * in_order_cost(model, known.with(q), denied, true)
+            + (1.0 - p) * in_order_cost(model, known, denied.with(q), true);
+        if estimate < best.1 - TIE {
+            best = (q, estimate);
+        }
+    }
+    best
+}

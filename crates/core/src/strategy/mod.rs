@@ -1,0 +1,270 @@
+//! The query strategy of SPEC 3: which candidate to ask about at a knowledge
+//! state `(K, N)` (confirmed, denied) and the expected cost of asking so.
+//! Achievability of a set is a subset test against the maximal achievable
+//! sets, so no product model is built here; only the values of finished
+//! sets (for the tie-break) are asked of the caller.
+//!
+//! One module per solver: [`exact`] (the recursion with its tie-breaks, on
+//! the family memo of [`memo`]), [`lookahead`] (the declared approximation)
+//! and [`query_all`] (the baseline). [`QuerySolver`] is one of them; which
+//! one answers an optimal strategy is its [`Tier`].
+
+mod exact;
+mod lookahead;
+mod memo;
+mod query_all;
+
+pub use query_all::query_all_cost;
+
+use super::input::StrategyKind;
+use super::sets::{CandidateIndex, CandidateSet};
+use exact::ExactSearch;
+
+/// Two expected costs (or values) closer than this are a tie.
+pub const TIE: f64 = 1e-9;
+
+/// The search grew past its budget of knowledge states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the exact query strategy needs more than {limit} knowledge states")]
+pub struct StrategyTooLarge {
+    /// The budget.
+    pub limit: usize,
+}
+
+/// What the strategy says at a knowledge state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Decision {
+    /// `K ∪ U` is achievable: done, with that set.
+    Achievable(CandidateSet),
+    /// `K` is not achievable: done, infeasible.
+    Infeasible,
+    /// Ask `candidate`; `expected_cost` is `Q(K, N)`.
+    Ask {
+        /// The candidate to ask about.
+        candidate: CandidateIndex,
+        /// Expected remaining cost under this strategy.
+        expected_cost: f64,
+    },
+}
+
+/// The fixed inputs of the recursion.
+#[derive(Debug, Clone)]
+pub struct QueryModel {
+    /// Number of candidates `|H|`.
+    pub num_candidates: usize,
+    /// `c(q)` per candidate.
+    pub cost: Vec<f64>,
+    /// `p(q)` per candidate.
+    pub prior: Vec<f64>,
+    /// The maximal achievable sets.
+    pub maximal: Vec<CandidateSet>,
+}
+
+impl QueryModel {
+    /// All candidates.
+    pub fn all(&self) -> CandidateSet {
+        CandidateSet::full(self.num_candidates)
+    }
+
+    /// Achievable iff contained in a maximal achievable set. O(|maximal|).
+    pub fn achievable(&self, set: CandidateSet) -> bool {
+        self.maximal.iter().any(|&m| set.is_subset(m))
+    }
+
+    /// `B0`: candidates in no maximal set.
+    pub fn unachievable(&self) -> CandidateSet {
+        let covered = self
+            .maximal
+            .iter()
+            .fold(CandidateSet::EMPTY, |c, &m| c.union(m));
+        self.all().difference(covered)
+    }
+
+    /// The candidates whose cost is within [`TIE`] of nothing.
+    pub fn cost_within_tie(&self) -> CandidateSet {
+        (0..self.num_candidates)
+            .filter(|&i| self.cost[i] <= TIE)
+            .collect()
+    }
+
+    /// Whether every candidate has the same cost and the same prior: then
+    /// asking every unasked `B0` candidate first is optimal (the paper's
+    /// theorem), and the reduced search does so, in state order.
+    pub fn is_uniform(&self) -> bool {
+        let same = |v: &[f64]| v.windows(2).all(|w| w[0] == w[1]);
+        same(&self.cost) && same(&self.prior)
+    }
+
+    /// Whether `a` and `b` cost the same and have the same prior.
+    fn interchangeable(&self, a: CandidateIndex, b: CandidateIndex) -> bool {
+        self.cost[a] == self.cost[b] && self.prior[a] == self.prior[b]
+    }
+}
+
+/// How an optimal strategy is searched, from the most exact to the most
+/// affordable; a session moves down a tier when a search outgrows its
+/// budget, and never back.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Tier {
+    /// The full recursion.
+    Exact,
+    /// The recursion with the paper's `B0`-first reduction under uniform
+    /// costs and priors: the same expected costs from a much smaller search,
+    /// but ties between queries may fall differently.
+    Reduced,
+    /// The declared approximation of [`lookahead`].
+    Lookahead,
+}
+
+/// The solver behind a session's strategy.
+pub enum QuerySolver {
+    /// `query_all`: the unknown candidates in state order.
+    QueryAll,
+    /// `optimal` by exact search, full or reduced.
+    Exact(ExactSearch),
+    /// `optimal` approximated by one step of lookahead on `query_all`.
+    Lookahead,
+}
+
+impl QuerySolver {
+    /// The solver of `kind` at `tier` (ignored for `query_all`), with a
+    /// budget of `limit` memoized knowledge states.
+    pub fn new(kind: StrategyKind, tier: Tier, limit: usize) -> Self {
+        match (kind, tier) {
+            (StrategyKind::QueryAll, _) => QuerySolver::QueryAll,
+            (StrategyKind::Optimal, Tier::Exact) => {
+                QuerySolver::Exact(ExactSearch::new(limit, false))
+            }
+            (StrategyKind::Optimal, Tier::Reduced) => {
+                QuerySolver::Exact(ExactSearch::new(limit, true))
+            }
+            (StrategyKind::Optimal, Tier::Lookahead) => QuerySolver::Lookahead,
+        }
+    }
+
+    /// The tier of an optimal strategy (`query_all` counts as exact).
+    pub fn tier(&self) -> Tier {
+        match self {
+            QuerySolver::QueryAll => Tier::Exact,
+            QuerySolver::Exact(search) if search.is_reduced() => Tier::Reduced,
+            QuerySolver::Exact(_) => Tier::Exact,
+            QuerySolver::Lookahead => Tier::Lookahead,
+        }
+    }
+
+    /// Memoized cost entries so far.
+    pub fn memo_len(&self) -> usize {
+        match self {
+            QuerySolver::Exact(search) => search.memo_len(),
+            QuerySolver::QueryAll | QuerySolver::Lookahead => 0,
+        }
+    }
+
+    /// The decision at `(known, denied)`.
+    ///
+    /// `value_of(set)` gives the value of an achievable set; it is called
+    /// only to break ties between queries of equal cost.
+    ///
+    /// # Complexity
+    /// Exact: O(R · |U| · |maximal|) for the `R` distinct cost keys
+    /// reachable from `(K, N)`, at most 3^|U|. See the other solvers' modules.
+    pub fn decide<E>(
+        &mut self,
+        model: &QueryModel,
+        known: CandidateSet,
+        denied: CandidateSet,
+        value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
+    ) -> Result<Decision, E>
+    where
+        E: From<StrategyTooLarge>,
+    {
+        let frame = Frame::of(model, known, denied);
+        Ok(match frame.status {
+            Status::Achievable(set) => Decision::Achievable(set),
+            Status::Infeasible => Decision::Infeasible,
+            Status::Open => {
+                let (candidate, expected_cost) = match self {
+                    QuerySolver::QueryAll => (
+                        frame.unknown.first().expect("an open state has unknowns"),
+                        query_all_cost(model, known, denied),
+                    ),
+                    QuerySolver::Lookahead => lookahead::choice(model, &frame, known, denied),
+                    QuerySolver::Exact(search) => (
+                        search.choice(model, known, denied, value_of)?,
+                        search.cost(model, known, denied)?,
+                    ),
+                };
+                Decision::Ask {
+                    candidate,
+                    expected_cost,
+                }
+            }
+        })
+    }
+
+    /// `Q(K, N)` under this strategy; needs no values.
+    pub fn expected_cost(
+        &mut self,
+        model: &QueryModel,
+        known: CandidateSet,
+        denied: CandidateSet,
+    ) -> Result<f64, StrategyTooLarge> {
+        match self {
+            QuerySolver::QueryAll => Ok(query_all_cost(model, known, denied)),
+            QuerySolver::Lookahead => {
+                let frame = Frame::of(model, known, denied);
+                Ok(match frame.status {
+                    Status::Open => lookahead::choice(model, &frame, known, denied).1,
+                    _ => 0.0,
+                })
+            }
+            QuerySolver::Exact(search) => search.cost(model, known, denied),
+        }
+    }
+}
+
+/// Where a knowledge state stands before any search.
+enum Status {
+    Achievable(CandidateSet),
+    Infeasible,
+    Open,
+}
+
+/// What the maximal sets say about a knowledge state, from one pass.
+struct Frame {
+    status: Status,
+    /// `∩F`: candidates in every maximal set compatible with `K`.
+    inside_all: CandidateSet,
+    /// `∪F`.
+    inside_any: CandidateSet,
+    /// `U`.
+    unknown: CandidateSet,
+}
+
+impl Frame {
+    fn of(model: &QueryModel, known: CandidateSet, denied: CandidateSet) -> Frame {
+        let all = model.all();
+        let rest = all.difference(denied);
+        let (mut inside_all, mut inside_any, mut compatible) = (all, CandidateSet::EMPTY, false);
+        let mut done = false;
+        for &m in model.maximal.iter().filter(|&&m| known.is_subset(m)) {
+            compatible = true;
+            inside_all = inside_all.intersection(m);
+            inside_any = inside_any.union(m);
+            done |= rest.is_subset(m);
+        }
+        let status = if done {
+            Status::Achievable(rest)
+        } else if !compatible {
+            Status::Infeasible
+        } else {
+            Status::Open
+        };
+        Frame {
+            status,
+            inside_all,
+            inside_any,
+            unknown: all.difference(known.union(denied)),
+        }
+    }
+}

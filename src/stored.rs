@@ -1,0 +1,146 @@
+//! The stored form of a planner's analysis: what the `analysis` column
+//! holds, so a session continues after a restart without recomputation.
+//! The JSON is the one earlier versions wrote (rows written before a field
+//! existed still load), kept apart from the core's types so that the core
+//! knows nothing of storage.
+
+use serde::{Deserialize, Serialize};
+
+use crate::planning::analysis::MaximalSet;
+use crate::planning::sets::CandidateSet;
+use crate::planning::strategy::Tier;
+use crate::planning::Analysis;
+
+#[derive(Serialize, Deserialize)]
+struct StoredAnalysis {
+    candidates: Vec<u32>,
+    bottleneck_in: Vec<Vec<usize>>,
+    frequency: Vec<f64>,
+    /// Absent in rows written before it existed; recomputed on restore.
+    #[serde(default)]
+    human_groups: Vec<usize>,
+    unachievable: u64,
+    maximal_sets: Vec<StoredMaximalSet>,
+    expected_cost_strategy: f64,
+    expected_cost_query_all: f64,
+    #[serde(default)]
+    reduced_strategy: bool,
+    #[serde(default)]
+    approximate_strategy: bool,
+}
+
+#[derive(Serialize, Deserialize)]
+struct StoredMaximalSet {
+    mask: u64,
+    value: f64,
+    /// Rows written before ordered policies existed hold exact values.
+    #[serde(default = "exact")]
+    value_exact: bool,
+}
+
+fn exact() -> bool {
+    true
+}
+
+/// The analysis as stored (JSON).
+pub fn analysis_to_json(analysis: &Analysis) -> String {
+    let stored = StoredAnalysis {
+        candidates: analysis.candidates.clone(),
+        bottleneck_in: analysis.bottleneck_in.clone(),
+        frequency: analysis.frequency.clone(),
+        human_groups: analysis.human_groups.clone(),
+        unachievable: analysis.unachievable.bits(),
+        maximal_sets: analysis
+            .maximal_sets
+            .iter()
+            .map(|m| StoredMaximalSet {
+                mask: m.members.bits(),
+                value: m.value,
+                value_exact: m.value_exact,
+            })
+            .collect(),
+        expected_cost_strategy: analysis.expected_cost_strategy,
+        expected_cost_query_all: analysis.expected_cost_query_all,
+        reduced_strategy: analysis.tier == Tier::Reduced,
+        approximate_strategy: analysis.tier == Tier::Lookahead,
+    };
+    serde_json::to_string(&stored).expect("an analysis serializes")
+}
+
+/// A stored analysis read back. Its warnings are not stored here (the
+/// session's `warnings` column holds their words), so it starts with none.
+pub fn analysis_from_json(json: &str) -> Result<Analysis, serde_json::Error> {
+    let stored: StoredAnalysis = serde_json::from_str(json)?;
+    let tier = if stored.approximate_strategy {
+        Tier::Lookahead
+    } else if stored.reduced_strategy {
+        Tier::Reduced
+    } else {
+        Tier::Exact
+    };
+    Ok(Analysis {
+        candidates: stored.candidates,
+        bottleneck_in: stored.bottleneck_in,
+        frequency: stored.frequency,
+        human_groups: stored.human_groups,
+        unachievable: CandidateSet::from_bits(stored.unachievable),
+        maximal_sets: stored
+            .maximal_sets
+            .into_iter()
+            .map(|m| MaximalSet {
+                members: CandidateSet::from_bits(m.mask),
+                value: m.value,
+                value_exact: m.value_exact,
+            })
+            .collect(),
+        expected_cost_strategy: stored.expected_cost_strategy,
+        expected_cost_query_all: stored.expected_cost_query_all,
+        warnings: Vec::new(),
+        tier,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row written before `human_groups`, `value_exact` and the tier
+    /// flags existed still loads, with their defaults.
+    #[test]
+    fn rows_from_earlier_versions_load() {
+        let old = r#"{"candidates":[1,2],"bottleneck_in":[[0],[0]],"frequency":[1.0,1.0],
+            "unachievable":2,"maximal_sets":[{"mask":1,"value":0.5}],
+            "expected_cost_strategy":1.0,"expected_cost_query_all":1.5,
+            "warnings":["an old warning"]}"#;
+        let analysis = analysis_from_json(old).unwrap();
+        assert_eq!(analysis.tier, Tier::Exact);
+        assert_eq!(analysis.unachievable, CandidateSet::single(1));
+        assert!(analysis.maximal_sets[0].value_exact);
+        let again = analysis_from_json(&analysis_to_json(&analysis)).unwrap();
+        assert_eq!(again, analysis);
+    }
+
+    #[test]
+    fn the_tier_round_trips() {
+        for tier in [Tier::Exact, Tier::Reduced, Tier::Lookahead] {
+            let analysis = Analysis {
+                candidates: vec![],
+                bottleneck_in: vec![],
+                frequency: vec![],
+                human_groups: vec![],
+                unachievable: CandidateSet::EMPTY,
+                maximal_sets: vec![],
+                expected_cost_strategy: 0.0,
+                expected_cost_query_all: 0.0,
+                warnings: vec![],
+                tier,
+            };
+            assert_eq!(
+                analysis_from_json(&analysis_to_json(&analysis))
+                    .unwrap()
+                    .tier,
+                tier
+            );
+        }
+    }
+}

@@ -1,0 +1,54 @@
+//! The words of the core's analysis warnings, as the session body's
+//! `warnings` lists them.
+
+use crate::planning::analysis::{LookaheadReason, OptionMap, Warning};
+use crate::planning::fields::pointer_join;
+
+/// One warning as a sentence, starting with the field it is about where
+/// there is one.
+pub fn warning_text(warning: &Warning) -> String {
+    match warning {
+        Warning::UnusedEntry { map, id } => {
+            let field = match map {
+                OptionMap::Priors => "/options/priors",
+                OptionMap::Costs => "/options/costs",
+            };
+            format!(
+                "{}: {id:?} is not a candidate; this entry is unused",
+                pointer_join(field, id)
+            )
+        }
+        Warning::ReducedStrategy { knowledge_states } => format!(
+            "the full search for the optimal strategy exceeded {knowledge_states} knowledge \
+             states, so every candidate that no maximal set compatible with the confirmed ones \
+             contains is asked first (optimal by the paper's theorem for uniform costs and \
+             priors): expected costs stay exact, ties between equally good questions may fall \
+             differently"
+        ),
+        Warning::ApproximateStrategy(reason) => {
+            let why = match reason {
+                LookaheadReason::Candidates { open, allowed } => format!(
+                    "{open} candidates are open, more than the {allowed} allowed for the exact \
+                     search"
+                ),
+                LookaheadReason::Budget { knowledge_states } => format!(
+                    "the exact search for the optimal strategy exceeded {knowledge_states} \
+                     knowledge states"
+                ),
+            };
+            format!(
+                "approximate strategy: {why}, so each question is the best one assuming later \
+                 questions follow query_all's order (skipping those that cannot matter); \
+                 expected costs are that estimate, an upper bound on the true expected cost and \
+                 never above query_all's"
+            )
+        }
+    }
+}
+
+/// Every warning of a session so far: validation's, then the analysis's.
+pub fn session_warnings(validation: &[String], analysis: &[Warning]) -> Vec<String> {
+    let mut all = validation.to_vec();
+    all.extend(analysis.iter().map(warning_text));
+    all
+}
