@@ -3,13 +3,16 @@
 FROM rust:1.95-slim-bookworm AS build
 WORKDIR /src
 COPY Cargo.toml Cargo.lock ./
-RUN mkdir src && echo 'fn main() {}' > src/main.rs && touch src/lib.rs \
+COPY crates/core/Cargo.toml crates/core/
+RUN mkdir -p src crates/core/src && echo 'fn main() {}' > src/main.rs \
+ && touch src/lib.rs crates/core/src/lib.rs \
  && cargo build --release --locked \
- && rm -rf src
+ && rm -rf src crates/core/src
+COPY crates crates
 COPY src src
 COPY migrations migrations
 COPY openapi.yaml ./
-RUN touch src/main.rs src/lib.rs && cargo build --release --locked
+RUN touch src/main.rs src/lib.rs crates/core/src/lib.rs && cargo build --release --locked
 
 # Run: a slim image, a non-root user, the database on a volume.
 FROM debian:bookworm-slim

@@ -332,3 +332,70 @@ pub fn restore_planner(row: &SessionRow, budget: Budget) -> Result<Planner, Rest
     let analysis = crate::stored::analysis_from_json(analysis).map_err(|e| fail(e.to_string()))?;
     Ok(Planner::restore(problem, analysis, budget))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn planner() -> Planner {
+        let body = format!(
+            r#"{{"robot": {}, "humans": {}}}"#,
+            include_str!("../examples/museum/robot.json"),
+            include_str!("../examples/museum/humans.json")
+        );
+        let limits = crate::planning::Limits::default();
+        let (_, problem) = parse_session_request(body.as_bytes(), &limits).unwrap();
+        Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap()
+    }
+
+    #[test]
+    fn planners_are_evicted_least_recently_used_first() {
+        let live = Live::new(2);
+        live.keep_planner("a", planner());
+        live.keep_planner("b", planner());
+        assert!(live.planner("a").is_some(), "a is used again");
+        live.keep_planner("c", planner());
+        assert!(live.planner("b").is_none(), "b was the least recently used");
+        assert!(live.planner("a").is_some() && live.planner("c").is_some());
+        assert_eq!(live.len(), (2, 2));
+    }
+
+    #[test]
+    fn sessions_that_are_no_longer_used_do_not_accumulate() {
+        let live = Live::new(4);
+        let held = live.session_lock("held");
+        let guard = held.clone().try_lock_owned().unwrap();
+        for i in 0..20_000 {
+            drop(live.session_lock(&format!("session {i}")));
+        }
+        let (sessions, _) = live.len();
+        assert!(
+            sessions <= 4 + IDLE_SESSIONS,
+            "{sessions} sessions in memory"
+        );
+        // The held lock survived every sweep: the same mutex is handed out.
+        assert!(Arc::ptr_eq(&held, &live.session_lock("held")));
+        drop(guard);
+    }
+
+    #[test]
+    fn a_deleted_session_leaves_nothing_behind() {
+        let live = Live::new(4);
+        live.keep_planner("idle", planner());
+        live.forget("idle");
+        live.computation_started("running");
+        live.set_progress(
+            "running",
+            Progress {
+                phase: crate::planning::Phase::Strategy,
+                done: 1,
+                total: 2,
+            },
+        );
+        live.forget("running");
+        assert!(live.is_deleted("running"));
+        live.computation_ended("running", Some(planner()));
+        assert_eq!(live.len(), (0, 0));
+        assert!(live.planner("running").is_none() && !live.is_deleted("running"));
+    }
+}

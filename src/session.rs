@@ -11,9 +11,10 @@ use crate::planning::options::{Options, Prior};
 use crate::planning::sets::CandidateSet;
 use crate::planning::{Phase, Planner, Problem, Step};
 
-/// Where a session is in its life.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// Where a session is in its life (stored under the same names).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, sqlx::Type)]
 #[serde(rename_all = "snake_case")]
+#[sqlx(rename_all = "snake_case")]
 pub enum Status {
     /// Stored, waiting for a worker.
     Queued,
@@ -37,18 +38,6 @@ impl Status {
             Status::Finished => "finished",
             Status::Failed => "failed",
         }
-    }
-
-    /// Parses a stored name.
-    pub fn parse(name: &str) -> Option<Status> {
-        Some(match name {
-            "queued" => Status::Queued,
-            "computing" => Status::Computing,
-            "awaiting_answer" => Status::AwaitingAnswer,
-            "finished" => Status::Finished,
-            "failed" => Status::Failed,
-            _ => return None,
-        })
     }
 }
 

@@ -7,9 +7,10 @@ use std::str::FromStr;
 use std::time::Duration;
 
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
+use sqlx::types::Json;
 use sqlx::{FromRow, SqlitePool};
 
-use crate::session::{now_rfc3339, Status};
+use crate::session::{now_rfc3339, Progress, ResultsView, Status, StepView};
 
 /// A stored session.
 #[derive(Debug, Clone, FromRow)]
@@ -18,22 +19,22 @@ pub struct SessionRow {
     pub id: String,
     /// RFC 3339.
     pub created_at: String,
-    /// One of [`Status`]'s names.
-    pub status: String,
+    /// Status.
+    pub status: Status,
     /// The request body as received.
     pub request: String,
-    /// Resolved options (JSON).
-    pub options: String,
-    /// Warnings (JSON array).
-    pub warnings: String,
-    /// Last stored progress (JSON).
-    pub progress: Option<String>,
-    /// The planner's analysis (JSON).
+    /// The options echo.
+    pub options: Json<serde_json::Value>,
+    /// Warnings, in words.
+    pub warnings: Json<Vec<String>>,
+    /// Last stored progress (rows may hold a JSON `null`).
+    pub progress: Option<Json<Option<Progress>>>,
+    /// The planner's analysis, in [`crate::stored`]'s format.
     pub analysis: Option<String>,
-    /// The results view (JSON).
-    pub results: Option<String>,
-    /// The step view (JSON).
-    pub step: Option<String>,
+    /// The results view.
+    pub results: Option<Json<ResultsView>>,
+    /// The step view.
+    pub step: Option<Json<StepView>>,
     /// Why it failed.
     pub failure: Option<String>,
     /// When it expires, in milliseconds since the Unix epoch (none: never).
@@ -41,9 +42,9 @@ pub struct SessionRow {
 }
 
 impl SessionRow {
-    /// The parsed status.
-    pub fn status(&self) -> Status {
-        Status::parse(&self.status).unwrap_or(Status::Failed)
+    /// The last stored progress.
+    pub fn stored_progress(&self) -> Option<Progress> {
+        self.progress.as_ref().and_then(|p| p.0)
     }
 }
 
@@ -78,16 +79,16 @@ pub struct Job {
 pub struct Computed {
     /// `awaiting_answer` or `finished`.
     pub status: Status,
-    /// Final progress (JSON).
-    pub progress: String,
-    /// Analysis (JSON).
+    /// Final progress.
+    pub progress: Option<Progress>,
+    /// Analysis, in [`crate::stored`]'s format.
     pub analysis: String,
-    /// Results view (JSON).
-    pub results: String,
-    /// Step view (JSON).
-    pub step: String,
-    /// Warnings (JSON array).
-    pub warnings: String,
+    /// Results view.
+    pub results: ResultsView,
+    /// Step view.
+    pub step: StepView,
+    /// Warnings, in words.
+    pub warnings: Vec<String>,
 }
 
 /// A session to store.
@@ -99,10 +100,10 @@ pub struct NewSession<'a> {
     pub created_at: &'a str,
     /// The request body as received.
     pub request: &'a str,
-    /// Resolved options (JSON).
-    pub options: &'a str,
-    /// Warnings (JSON array).
-    pub warnings: &'a str,
+    /// The options echo.
+    pub options: &'a serde_json::Value,
+    /// Validation warnings, in words.
+    pub warnings: &'a [String],
     /// Milliseconds since the Unix epoch; none: never expires.
     pub expires_at: Option<i64>,
 }
@@ -120,12 +121,12 @@ pub struct RecordedAnswer {
     pub is_subgoal: bool,
     /// The session's status after it.
     pub status: Status,
-    /// The step view after it (JSON).
-    pub step: String,
-    /// The analysis, when taking the step changed it (JSON).
+    /// The step view after it.
+    pub step: StepView,
+    /// The analysis, when taking the step changed it.
     pub analysis: Option<String>,
-    /// All of the session's warnings, when taking the step added one (JSON).
-    pub warnings: Option<String>,
+    /// All of the session's warnings, when taking the step added one.
+    pub warnings: Option<Vec<String>>,
     /// The session's new expiry.
     pub expires_at: Option<i64>,
 }
@@ -197,8 +198,8 @@ impl Store {
         .bind(new.id)
         .bind(new.created_at)
         .bind(new.request)
-        .bind(new.options)
-        .bind(new.warnings)
+        .bind(Json(new.options))
+        .bind(Json(new.warnings))
         .bind(new.expires_at)
         .bind(now_millis())
         .bind(i64::try_from(capacity).unwrap_or(i64::MAX))
@@ -311,12 +312,12 @@ impl Store {
              WHERE id = $1 AND status = 'computing'",
         )
         .bind(id)
-        .bind(computed.status.as_str())
-        .bind(&computed.progress)
+        .bind(computed.status)
+        .bind(Json(&computed.progress))
         .bind(&computed.analysis)
-        .bind(&computed.results)
-        .bind(&computed.step)
-        .bind(&computed.warnings)
+        .bind(Json(&computed.results))
+        .bind(Json(&computed.step))
+        .bind(Json(&computed.warnings))
         .bind(now_rfc3339())
         .execute(&self.pool)
         .await
@@ -328,7 +329,7 @@ impl Store {
         &self,
         id: &str,
         reason: &str,
-        progress: Option<&str>,
+        progress: Option<Progress>,
     ) -> Result<(), sqlx::Error> {
         let _writing = self.writes.lock().await;
         sqlx::query(
@@ -338,7 +339,7 @@ impl Store {
         )
         .bind(id)
         .bind(reason)
-        .bind(progress)
+        .bind(progress.map(Json))
         .bind(now_rfc3339())
         .execute(&self.pool)
         .await
@@ -429,12 +430,12 @@ impl Store {
                  WHERE id = $1",
             )
             .bind(&answer.session)
-            .bind(answer.status.as_str())
-            .bind(&answer.step)
+            .bind(answer.status)
+            .bind(Json(&answer.step))
             .bind(&now)
             .bind(&answer.analysis)
             .bind(answer.expires_at)
-            .bind(&answer.warnings)
+            .bind(answer.warnings.as_ref().map(Json))
             .execute(&mut *tx)
             .await?;
         }

@@ -92,10 +92,7 @@ async fn compute(state: &AppState, job: Job) {
     let id = job.id.clone();
     state.live.computation_started(&id);
     let outcome = run_blocking(move || analyse(&worker_state, &job.id, &job.request)).await;
-    let progress = state
-        .live
-        .progress(&id)
-        .map(|p| serde_json::to_string(&p).expect("progress serializes"));
+    let progress = state.live.progress(&id);
     let mut kept = None;
     let stored = match outcome {
         Ok(Ok((planner, computed))) => {
@@ -116,20 +113,13 @@ async fn compute(state: &AppState, job: Job) {
         }
         Ok(Err(e)) => {
             warn!(error = %e, "computation failed");
-            state
-                .store
-                .fail(&id, &e.to_string(), progress.as_deref())
-                .await
+            state.store.fail(&id, &e.to_string(), progress).await
         }
         Err(join_error) => {
             error!(error = %join_error, "computation panicked");
             state
                 .store
-                .fail(
-                    &id,
-                    "internal error during the computation",
-                    progress.as_deref(),
-                )
+                .fail(&id, "internal error during the computation", progress)
                 .await
         }
     };
@@ -176,11 +166,11 @@ fn analyse(state: &AppState, id: &str, request: &str) -> Result<(Planner, Comput
     let progress = state.live.progress(id);
     let computed = Computed {
         status,
-        progress: serde_json::to_string(&progress).expect("progress serializes"),
+        progress,
         analysis: analysis_to_json(planner.analysis()),
-        results: serde_json::to_string(&results_view(&planner)).expect("results serialize"),
-        step: serde_json::to_string(&step_view(&planner, &step, 0)).expect("step serializes"),
-        warnings: serde_json::to_string(&warnings).expect("warnings serialize"),
+        results: results_view(&planner),
+        step: step_view(&planner, &step, 0),
+        warnings,
     };
     Ok((planner, computed))
 }

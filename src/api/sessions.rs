@@ -13,8 +13,8 @@ use crate::blocking::run_blocking;
 use crate::planning::{Planner, Step};
 use crate::request::{from_json, parse_session_request};
 use crate::session::{
-    now_rfc3339, options_view, rfc3339_of_millis, step_view, Answer, ResultsView, SessionBody,
-    SessionRecord, Status, StepView,
+    now_rfc3339, options_view, rfc3339_of_millis, step_view, Answer, SessionBody, SessionRecord,
+    Status, StepView,
 };
 use crate::store::{AnswerRow, NewSession, RecordedAnswer, SessionRow};
 use crate::stored::analysis_to_json;
@@ -56,30 +56,17 @@ async fn load(state: &AppState, id: &str) -> Result<(SessionRow, Vec<AnswerRow>)
         .ok_or_else(|| ApiError::not_found(format!("no session {id:?}")))
 }
 
-fn parse_stored<T: serde::de::DeserializeOwned>(json: Option<&str>) -> Result<Option<T>, ApiError> {
-    json.map(|j| {
-        serde_json::from_str(j).map_err(|e| ApiError::internal(format!("stored JSON: {e}")))
-    })
-    .transpose()
-}
-
-fn body_of(
-    state: &AppState,
-    row: &SessionRow,
-    answers: &[AnswerRow],
-) -> Result<SessionBody, ApiError> {
-    let results: Option<ResultsView> = parse_stored(row.results.as_deref())?;
-    let step: Option<StepView> = parse_stored(row.step.as_deref())?;
-    let progress = match state.live.progress(&row.id) {
-        Some(live) => Some(live),
-        None => parse_stored(row.progress.as_deref())?.flatten(),
-    };
+fn body_of(state: &AppState, row: &SessionRow, answers: &[AnswerRow]) -> SessionBody {
+    let progress = state
+        .live
+        .progress(&row.id)
+        .or_else(|| row.stored_progress());
     let record = SessionRecord {
         id: row.id.clone(),
-        status: row.status(),
+        status: row.status,
         created_at: row.created_at.clone(),
         progress,
-        options: parse_stored(Some(&row.options))?.unwrap_or_default(),
+        options: row.options.0.clone(),
         answers: answers
             .iter()
             .map(|a| Answer {
@@ -88,10 +75,12 @@ fn body_of(
             })
             .collect(),
         failure: row.failure.clone(),
-        warnings: parse_stored(Some(&row.warnings))?.unwrap_or_default(),
+        warnings: row.warnings.0.clone(),
         expires_at: row.expires_at.map(rfc3339_of_millis),
     };
-    Ok(SessionBody::assemble(record, results, step))
+    let results = row.results.as_ref().map(|r| r.0.clone());
+    let step = row.step.as_ref().map(|s| s.0.clone());
+    SessionBody::assemble(record, results, step)
 }
 
 fn location(id: &str) -> HeaderValue {
@@ -111,14 +100,13 @@ pub async fn create(
         .await
         .map_err(ApiError::internal)??;
     let id = uuid::Uuid::new_v4().to_string();
-    let options = options_view(&problem.options, request.options.as_ref()).to_string();
-    let warnings = serde_json::to_string(&problem.warnings).expect("warnings serialize");
+    let options = options_view(&problem.options, request.options.as_ref());
     let new = NewSession {
         id: &id,
         created_at: &now_rfc3339(),
         request: &text,
         options: &options,
-        warnings: &warnings,
+        warnings: &problem.warnings,
         expires_at: state.settings.expiry_from_now(),
     };
     if !state
@@ -141,7 +129,7 @@ pub async fn create(
         .get_just_created(&id)
         .await?
         .ok_or_else(|| ApiError::internal(format!("session {id} vanished after its insert")))?;
-    let body = body_of(&state, &row, &answers)?;
+    let body = body_of(&state, &row, &answers);
     let mut headers = HeaderMap::new();
     headers.insert(header::LOCATION, location(&id));
     // Every 202 tells a polling client when to look again (SPEC 4.1).
@@ -157,7 +145,7 @@ pub async fn get(
     request_headers: HeaderMap,
 ) -> Result<Response, ApiError> {
     let (row, answers) = load(&state, &id).await?;
-    let body = body_of(&state, &row, &answers)?;
+    let body = body_of(&state, &row, &answers);
     let bytes = serde_json::to_vec(&body).expect("the body serializes");
     let tag = entity_tag(&bytes);
     let mut headers = HeaderMap::new();
@@ -203,7 +191,7 @@ pub async fn query(
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
     let (row, answers) = load(&state, &id).await?;
-    let body = body_of(&state, &row, &answers)?;
+    let body = body_of(&state, &row, &answers);
     match body.status {
         Status::Queued | Status::Computing => {
             let mut headers = HeaderMap::new();
@@ -232,7 +220,7 @@ pub async fn policy(
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
     let (row, answers) = load(&state, &id).await?;
-    let body = body_of(&state, &row, &answers)?;
+    let body = body_of(&state, &row, &answers);
     match (body.status, body.outcome) {
         (Status::Finished, Some(outcome)) => Ok(Json(outcome).into_response()),
         (Status::Queued | Status::Computing, _) => {
@@ -275,7 +263,7 @@ pub async fn answer(
     // so that the commit below can keep it if this request is dropped.
     let guard = state.live.session_lock(&id).lock_owned().await;
     let (row, answers) = load(&state, &id).await?;
-    match row.status() {
+    match row.status {
         Status::Queued | Status::Computing => {
             return Err(ApiError::conflict(
                 "the session is still computing; retry when it awaits an answer",
@@ -288,7 +276,7 @@ pub async fn answer(
         }
         Status::AwaitingAnswer | Status::Finished => {}
     }
-    let results: ResultsView = parse_stored(row.results.as_deref())?
+    let results = (row.results.as_ref())
         .ok_or_else(|| ApiError::internal(format!("session {id} has no results")))?;
     if !results.candidates.iter().any(|c| c.state == input.state) {
         return Err(ApiError::invalid(vec![crate::planning::FieldError::new(
@@ -298,14 +286,14 @@ pub async fn answer(
     }
     if let Some(previous) = answers.iter().find(|a| a.state == input.state) {
         if previous.is_subgoal == input.is_subgoal {
-            return Ok(Json(body_of(&state, &row, &answers)?));
+            return Ok(Json(body_of(&state, &row, &answers)));
         }
         return Err(ApiError::conflict(format!(
             "{:?} was already answered with is_subgoal = {}",
             input.state, previous.is_subgoal
         )));
     }
-    if row.status() == Status::Finished {
+    if row.status == Status::Finished {
         return Err(ApiError::conflict(
             "the session is finished; it takes no more answers",
         ));
@@ -341,14 +329,11 @@ pub async fn answer(
         analysis,
         new_warnings,
     } = stepped;
-    let step_json = serde_json::to_string(&step).expect("the step serializes");
-    let warnings = if new_warnings.is_empty() {
-        None
-    } else {
-        let mut all: Vec<String> = parse_stored(Some(&row.warnings))?.unwrap_or_default();
+    let warnings = (!new_warnings.is_empty()).then(|| {
+        let mut all = row.warnings.0.clone();
         all.extend(new_warnings);
-        Some(serde_json::to_string(&all).expect("warnings serialize"))
-    };
+        all
+    });
     let expires_at = state.settings.expiry_from_now();
     let recorded = RecordedAnswer {
         session: id.clone(),
@@ -356,7 +341,7 @@ pub async fn answer(
         state: input.state.clone(),
         is_subgoal: input.is_subgoal,
         status,
-        step: step_json.clone(),
+        step: step.clone(),
         analysis: analysis.clone(),
         warnings: warnings.clone(),
         expires_at,
@@ -376,20 +361,20 @@ pub async fn answer(
     // The session lock is held, so the stored session is this one.
     let mut row = row;
     let mut answers = answers;
-    row.status = status.as_str().to_owned();
-    row.step = Some(step_json);
+    row.status = status;
+    row.step = Some(sqlx::types::Json(step));
     row.expires_at = expires_at;
     if analysis.is_some() {
         row.analysis = analysis;
     }
     if let Some(warnings) = warnings {
-        row.warnings = warnings;
+        row.warnings = sqlx::types::Json(warnings);
     }
     answers.push(AnswerRow {
         state: input.state,
         is_subgoal: input.is_subgoal,
     });
-    Ok(Json(body_of(&state, &row, &answers)?))
+    Ok(Json(body_of(&state, &row, &answers)))
 }
 
 /// What answering leads to.

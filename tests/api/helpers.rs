@@ -12,6 +12,7 @@ use http_body_util::BodyExt;
 use implicit_goals::api::{router, OPENAPI_YAML, ROUTES};
 use implicit_goals::app::{AppState, Settings};
 use implicit_goals::server::prepare;
+use implicit_goals::worker::{run_once, RunOnce};
 use serde_json::{json, Value};
 use tokio::task::JoinHandle;
 use tower::ServiceExt;
@@ -194,9 +195,10 @@ fn init_test_logging() {
     });
 }
 
-/// A fresh app with default settings and its worker running.
+/// A fresh app with default settings and no background worker: tests
+/// compute queued sessions with [`TestApp::wait_computed`].
 pub async fn spawn_app() -> TestApp {
-    spawn_app_with(Settings::default(), true).await
+    spawn_app_with(Settings::default(), false).await
 }
 
 /// A fresh app over a new database file.
@@ -347,8 +349,14 @@ impl TestApp {
         response.json()["id"].as_str().unwrap().to_owned()
     }
 
-    /// Polls until the session is no longer queued or computing.
+    /// The session once it is no longer queued or computing. Without a
+    /// background worker the queued sessions are computed here, one
+    /// `worker::run_once` at a time; with one, this polls.
     pub async fn wait_computed(&self, id: &str) -> Value {
+        if self.worker.is_none() {
+            while let RunOnce::Computed(_) = run_once(&self.state).await.expect("the store works") {
+            }
+        }
         for _ in 0..3000 {
             let response = self.get(&format!("/v1/sessions/{id}")).await;
             assert_eq!(response.status, StatusCode::OK, "{}", response.text);

@@ -1,6 +1,7 @@
 //! The HTTP API through the real router and a real SQLite file per test.
 
 mod helpers;
+mod soak;
 
 use std::time::Duration;
 

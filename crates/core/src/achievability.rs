@@ -297,7 +297,7 @@ impl Oracle {
 
     /// An ordered policy for `set`: the better of a short tour through its
     /// members by support-graph distances and the nearest-neighbour order
-    /// that keeps the rest reachable (see [`crate::planning::ordering`]);
+    /// that keeps the rest reachable (see [`crate::ordering`]);
     /// `None` if neither order's chain is achievable.
     pub fn solve_ordered(&self, set: CandidateSet) -> Result<Option<Solution>, AchievabilityError> {
         let members: Vec<usize> = set.iter().collect();

@@ -1,6 +1,6 @@
 //! Wire types: the JSON shapes of SPEC section 2 and the `options` object of
 //! section 4, exactly as clients send them. Nothing here is validated beyond
-//! its JSON type; [`crate::planning::model`] turns these into dense models.
+//! its JSON type; [`crate::model`] turns these into dense models.
 
 use std::fmt;
 
@@ -124,7 +124,7 @@ impl<'de> Deserialize<'de> for Outcomes {
     expecting = "a grid: an object with `rows` and optional `slip` and `puddle_slip`"
 )]
 pub struct GridInput {
-    /// One string per row; see [`crate::planning::grid`] for the cells.
+    /// One string per row; see [`crate::grid`] for the cells.
     pub rows: Vec<String>,
     /// Slip probability on ordinary cells (default 0).
     pub slip: Option<f64>,

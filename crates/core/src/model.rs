@@ -11,7 +11,7 @@ use super::input::Achievement;
 use super::input::{ModelInput, Outcomes, SessionRequest, StateInput, TransitionInput};
 use super::mdp::{Mdp, MdpBuilder};
 use super::options::{resolve_options, Options};
-use super::product::Product;
+use super::regions::reaches_goal_almost_surely;
 
 /// Tolerance on the sum of an outcome distribution.
 pub const PROBABILITY_SUM_TOLERANCE: f64 = 1e-6;
@@ -221,7 +221,7 @@ impl Problem {
             return Err(errors);
         }
         let options = options.expect("options resolve when there are no errors");
-        if options.achievement == Achievement::AlmostSure && !almost_surely_reaches_goal(&robot.mdp)
+        if options.achievement == Achievement::AlmostSure && !reaches_goal_almost_surely(&robot.mdp)
         {
             return Err(vec![FieldError::new(
                 "/robot",
@@ -239,15 +239,6 @@ impl Problem {
             warnings,
         })
     }
-}
-
-/// Whether the empty subgoal set is achievable almost surely. O(V + E) per
-/// Prob1E round.
-fn almost_surely_reaches_goal(mdp: &Mdp) -> bool {
-    let no_candidates = vec![0u64; mdp.num_states];
-    Product::build(mdp, &no_candidates, 0, usize::MAX, None, None)
-        .map(|product| product.achievable(Achievement::AlmostSure))
-        .unwrap_or(false)
 }
 
 /// The robot model with the state space it defines.

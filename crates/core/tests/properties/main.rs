@@ -278,6 +278,20 @@ proptest! {
         }
     }
 
+    /// Validation's almost-sure test on the model itself agrees with the
+    /// product model's for the empty set and with the exhaustive search.
+    #[test]
+    fn the_almost_sure_region_agrees_with_the_product((robot, humans) in instance()) {
+        use implicit_goals_core::regions::reaches_goal_almost_surely;
+        let problem = valid_problem!(&robot, &humans, Achievement::Possible);
+        let mut oracle = Oracle::new(&problem.robot, &[], Achievement::AlmostSure, 0.95, 1_000_000);
+        let by_product = oracle.achievable(CandidateSet::EMPTY).unwrap();
+        prop_assert_eq!(reaches_goal_almost_surely(&problem.robot), by_product);
+        if let Some(truth) = exhaustive(&robot, &[], true, 0.95, MAX_POLICIES) {
+            prop_assert_eq!(by_product, truth.achievable);
+        }
+    }
+
     /// Achievability is closed under subsets.
     #[test]
     fn achievability_is_closed_under_subsets((robot, humans) in instance(), mode in mode_strategy()) {
