@@ -20,6 +20,16 @@ paths:
     post:
       operationId: createSession
       summary: Validate models, store the session and start computing it.
+      description: |
+        With `Idempotency-Key`, a repeat of the same body with the same key
+        within 24 hours answers `202` with the same session (no new one);
+        the same key with another body is a `422`.
+      parameters:
+        - name: Idempotency-Key
+          in: header
+          required: false
+          description: 1 to 255 visible ASCII characters; anything else is a 400.
+          schema: {type: string, minLength: 1, maxLength: 255, pattern: '^[!-~]+$'}
       requestBody:
         required: true
         content:
@@ -84,7 +94,13 @@ paths:
     get:
       operationId: getSession
       summary: The session, with whatever is known so far.
+      description: |
+        With a wait, the request is held while the session is queued or
+        computing, or, with `If-None-Match`, until the body changes; then
+        (or when the wait is over) it is answered as without one.
       parameters:
+        - $ref: '#/components/parameters/Wait'
+        - $ref: '#/components/parameters/Prefer'
         - name: If-None-Match
           in: header
           required: false
@@ -97,6 +113,7 @@ paths:
             ETag:
               description: Changes exactly when the session body changes.
               schema: {type: string}
+            Preference-Applied: {$ref: '#/components/headers/PreferenceApplied'}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
@@ -106,6 +123,7 @@ paths:
             ETag:
               description: The current tag.
               schema: {type: string}
+            Preference-Applied: {$ref: '#/components/headers/PreferenceApplied'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
@@ -126,9 +144,15 @@ paths:
     get:
       operationId: getQuery
       summary: The next question to put to the user.
+      description: With a wait, the request is held while the session is queued or computing.
+      parameters:
+        - $ref: '#/components/parameters/Wait'
+        - $ref: '#/components/parameters/Prefer'
       responses:
         '200':
           description: The next query.
+          headers:
+            Preference-Applied: {$ref: '#/components/headers/PreferenceApplied'}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/NextQuery'}
@@ -138,6 +162,7 @@ paths:
             Retry-After:
               description: Seconds to wait before polling again.
               schema: {type: string}
+            Preference-Applied: {$ref: '#/components/headers/PreferenceApplied'}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
@@ -192,6 +217,38 @@ paths:
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '500': {$ref: '#/components/responses/Internal'}
+  /v1/sessions/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    get:
+      operationId: getEvents
+      summary: The session's changes as Server-Sent Events.
+      description: |
+        On connect one event with the session's current state, then one per
+        change: `progress` (data: the progress object, `null` while queued),
+        `query` (data: the next query), `outcome` (data: the outcome),
+        `failed` (data: `{"failure": ...}`), `expired` (data: `{}`; also for
+        a session deleted while the stream is open). Each event's `id` is a
+        number that grows; reconnecting with `Last-Event-ID` sends the
+        current state again, numbered on from that id. The stream ends after
+        `outcome`, `failed` or `expired`; a comment keeps it alive every 15
+        seconds; the request timeout does not apply.
+      parameters:
+        - name: Last-Event-ID
+          in: header
+          required: false
+          description: The id of the last event received.
+          schema: {type: string}
+      responses:
+        '200':
+          description: The event stream.
+          content:
+            text/event-stream:
+              schema: {type: string}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
   /healthz:
     get:
       operationId: healthz
@@ -229,7 +286,23 @@ components:
       type: http
       scheme: bearer
       description: Only when the service runs with `--api-token`; `/healthz`, `/readyz` and `/openapi.yaml` never need it.
+  headers:
+    PreferenceApplied:
+      description: '`wait=S`, when the request asked with `Prefer: wait=S` (at most 25).'
+      schema: {type: string}
   parameters:
+    Wait:
+      name: wait
+      in: query
+      required: false
+      description: Seconds to hold the request while the session computes (0 to 25; more is a 400).
+      schema: {type: number, minimum: 0, maximum: 25}
+    Prefer:
+      name: Prefer
+      in: header
+      required: false
+      description: '`wait=S` (RFC 7240) means the same as `?wait=S`; a longer wait is cut to 25 s.'
+      schema: {type: string}
     SessionId:
       name: id
       in: path

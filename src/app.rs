@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use tokio::sync::Notify;
+use tokio::sync::{watch, Notify};
 use tokio_util::sync::CancellationToken;
 
 use crate::planning::{Budget, Planner};
@@ -124,7 +124,6 @@ struct LiveMap {
 }
 
 /// What is kept for one session.
-#[derive(Default)]
 struct LiveSession {
     /// Serializes answers (and deletion) of the session.
     lock: Arc<tokio::sync::Mutex<()>>,
@@ -138,13 +137,33 @@ struct LiveSession {
     planner: Option<SharedPlanner>,
     /// When it was last used ([`LiveMap::clock`]).
     used: u64,
+    /// Counts the changes of the stored session, for the requests and
+    /// event streams that wait for one.
+    changes: watch::Sender<u64>,
+}
+
+impl Default for LiveSession {
+    fn default() -> Self {
+        LiveSession {
+            lock: Arc::default(),
+            progress: None,
+            computing: false,
+            deleted: false,
+            planner: None,
+            used: 0,
+            changes: watch::channel(0).0,
+        }
+    }
 }
 
 impl LiveSession {
-    /// Nothing in it is needed: no request holds its lock, no computation
-    /// runs, no planner is cached.
+    /// Nothing in it is needed: no request holds its lock or waits for a
+    /// change, no computation runs, no planner is cached.
     fn is_idle(&self) -> bool {
-        Arc::strong_count(&self.lock) == 1 && !self.computing && self.planner.is_none()
+        Arc::strong_count(&self.lock) == 1
+            && self.changes.receiver_count() == 0
+            && !self.computing
+            && self.planner.is_none()
     }
 }
 
@@ -212,12 +231,33 @@ impl Live {
         let session = map.entry(id, self.planner_capacity);
         session.computing = true;
         session.deleted = false;
+        // Claimed: the stored status is `computing` now.
+        session.changes.send_modify(|n| *n += 1);
     }
 
-    /// Records progress of a running computation.
+    /// Records progress of a running computation (a change when it moved).
     pub fn set_progress(&self, id: &str, progress: Progress) {
         if let Some(session) = self.map().entries.get_mut(id) {
-            session.progress = Some(progress);
+            if session.progress.replace(progress) != Some(progress) {
+                session.changes.send_modify(|n| *n += 1);
+            }
+        }
+    }
+
+    /// A receiver that sees the session's next change (its computation
+    /// ending, an answer, progress, deletion: the sender is dropped then).
+    /// Take it before reading the store, so that no change is missed.
+    pub fn watch(&self, id: &str) -> watch::Receiver<u64> {
+        self.map()
+            .entry(id, self.planner_capacity)
+            .changes
+            .subscribe()
+    }
+
+    /// Wakes whoever waits for a change of the session.
+    pub fn changed(&self, id: &str) {
+        if let Some(session) = self.map().entries.get(id) {
+            session.changes.send_modify(|n| *n += 1);
         }
     }
 
@@ -237,6 +277,7 @@ impl Live {
         session.computing = false;
         session.deleted = false;
         session.progress = None;
+        session.changes.send_modify(|n| *n += 1);
         if deleted {
             map.entries.remove(id);
         } else if let Some(planner) = planner {

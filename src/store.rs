@@ -108,6 +108,31 @@ pub struct NewSession<'a> {
     pub expires_at: Option<i64>,
 }
 
+/// How long an idempotency key is remembered: 24 hours.
+pub const IDEMPOTENCY_WINDOW_MS: i64 = 24 * 3600 * 1000;
+
+/// A request's `Idempotency-Key` with the hash of its body.
+#[derive(Debug, Clone, Copy)]
+pub struct IdempotencyKey<'a> {
+    /// The key.
+    pub key: &'a str,
+    /// A hash of the body's bytes.
+    pub body_hash: &'a str,
+}
+
+/// What [`Store::insert`] did.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Inserted {
+    /// Stored the new session.
+    New,
+    /// The key was used for this session with the same body.
+    Repeat(String),
+    /// The key was used with another body.
+    KeyReused,
+    /// The store holds its maximum of sessions.
+    Full,
+}
+
 /// An answer to store with the step it leads to.
 #[derive(Debug, Clone)]
 pub struct RecordedAnswer {
@@ -185,11 +210,49 @@ impl Store {
     }
 
     /// Stores a new queued session unless `capacity` unexpired sessions
-    /// are stored already (checked and inserted in one statement); whether
-    /// it was stored.
-    pub async fn insert(&self, new: &NewSession<'_>, capacity: usize) -> Result<bool, sqlx::Error> {
+    /// are stored already (checked and inserted in one statement). With an
+    /// idempotency key, a key seen within [`IDEMPOTENCY_WINDOW_MS`] answers
+    /// instead: its session for the same body, a refusal for another; the
+    /// key and the session are stored in one transaction.
+    pub async fn insert(
+        &self,
+        new: &NewSession<'_>,
+        capacity: usize,
+        key: Option<&IdempotencyKey<'_>>,
+    ) -> Result<Inserted, sqlx::Error> {
         let _writing = self.writes.lock().await;
-        sqlx::query(
+        let now = now_millis();
+        let mut tx = self.pool.begin().await?;
+        if let Some(key) = key {
+            let seen: Option<(String, String)> = sqlx::query_as(
+                "SELECT body_hash, session_id FROM idempotency_keys
+                 WHERE key = $1 AND created_at > $2",
+            )
+            .bind(key.key)
+            .bind(now - IDEMPOTENCY_WINDOW_MS)
+            .fetch_optional(&mut *tx)
+            .await?;
+            match seen {
+                Some((hash, _)) if hash != key.body_hash => return Ok(Inserted::KeyReused),
+                Some((_, session)) => {
+                    let alive: Option<(i64,)> = sqlx::query_as(
+                        "SELECT 1 FROM sessions
+                         WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)",
+                    )
+                    .bind(&session)
+                    .bind(now)
+                    .fetch_optional(&mut *tx)
+                    .await?;
+                    // A deleted or expired session is not brought back: the
+                    // key makes a new one.
+                    if alive.is_some() {
+                        return Ok(Inserted::Repeat(session));
+                    }
+                }
+                None => {}
+            }
+        }
+        let stored = sqlx::query(
             "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
                                    expires_at)
              SELECT $1, $2, $2, 'queued', $3, $4, $5, $6
@@ -201,11 +264,29 @@ impl Store {
         .bind(Json(new.options))
         .bind(Json(new.warnings))
         .bind(new.expires_at)
-        .bind(now_millis())
+        .bind(now)
         .bind(i64::try_from(capacity).unwrap_or(i64::MAX))
-        .execute(&self.pool)
-        .await
-        .map(|r| r.rows_affected() == 1)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected()
+            == 1;
+        if !stored {
+            return Ok(Inserted::Full);
+        }
+        if let Some(key) = key {
+            sqlx::query(
+                "INSERT OR REPLACE INTO idempotency_keys (key, body_hash, session_id, created_at)
+                 VALUES ($1, $2, $3, $4)",
+            )
+            .bind(key.key)
+            .bind(key.body_hash)
+            .bind(new.id)
+            .bind(now)
+            .execute(&mut *tx)
+            .await?;
+        }
+        tx.commit().await?;
+        Ok(Inserted::New)
     }
 
     /// A session by id with its answers in the order received (one query),
@@ -258,8 +339,13 @@ impl Store {
     /// Deletes every expired session and its answers; how many.
     pub async fn evict_expired(&self) -> Result<u64, sqlx::Error> {
         let _writing = self.writes.lock().await;
+        let now = now_millis();
+        sqlx::query("DELETE FROM idempotency_keys WHERE created_at <= $1")
+            .bind(now - IDEMPOTENCY_WINDOW_MS)
+            .execute(&self.pool)
+            .await?;
         sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
-            .bind(now_millis())
+            .bind(now)
             .execute(&self.pool)
             .await
             .map(|r| r.rows_affected())

@@ -2,8 +2,10 @@
 
 pub mod auth;
 pub mod error;
+pub mod events;
 pub mod extract;
 pub mod sessions;
+pub mod wait;
 
 use axum::extract::{DefaultBodyLimit, State};
 use axum::http::{header, HeaderName, StatusCode};
@@ -12,7 +14,6 @@ use axum::routing::{get, post};
 use axum::{middleware, Json, Router};
 use serde_json::json;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
-use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::TraceLayer;
 
 use crate::app::AppState;
@@ -29,6 +30,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/v1/sessions/{id}/query"),
     ("post", "/v1/sessions/{id}/answers"),
     ("get", "/v1/sessions/{id}/policy"),
+    ("get", "/v1/sessions/{id}/events"),
     ("get", "/healthz"),
     ("get", "/readyz"),
     ("get", "/openapi.yaml"),
@@ -54,6 +56,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/sessions/{id}/query", get(sessions::query))
         .route("/v1/sessions/{id}/answers", post(sessions::answer))
         .route("/v1/sessions/{id}/policy", get(sessions::policy))
+        .route("/v1/sessions/{id}/events", get(events::events))
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
             auth::require_token,
@@ -66,9 +69,9 @@ pub fn router(state: AppState) -> Router {
         .route("/openapi.yaml", get(openapi))
         .fallback(not_found)
         .layer(DefaultBodyLimit::max(state.settings.body_limit))
-        .layer(TimeoutLayer::with_status_code(
-            StatusCode::SERVICE_UNAVAILABLE,
-            state.settings.request_timeout,
+        .layer(middleware::from_fn_with_state(
+            state.clone(),
+            wait::deadline,
         ))
         .layer(middleware::map_response(error::ensure_problem))
         .layer(PropagateRequestIdLayer::new(request_id.clone()))

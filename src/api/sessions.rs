@@ -1,13 +1,14 @@
 //! The `/v1/sessions` routes of SPEC 4.
 
 use axum::extract::{Path, State};
-use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::Deserialize;
 
 use super::error::ApiError;
 use super::extract::JsonBytes;
+use super::wait::{requested_wait, Wait};
 use crate::app::{restore_planner, AppState};
 use crate::blocking::run_blocking;
 use crate::planning::{Planner, Step};
@@ -16,7 +17,7 @@ use crate::session::{
     now_rfc3339, options_view, rfc3339_of_millis, step_view, Answer, SessionBody, SessionRecord,
     Status, StepView,
 };
-use crate::store::{AnswerRow, NewSession, RecordedAnswer, SessionRow};
+use crate::store::{AnswerRow, IdempotencyKey, Inserted, NewSession, RecordedAnswer, SessionRow};
 use crate::stored::analysis_to_json;
 use crate::warnings::warning_text;
 
@@ -87,19 +88,39 @@ fn location(id: &str) -> HeaderValue {
     HeaderValue::from_str(&format!("/v1/sessions/{id}")).expect("ids are header-safe")
 }
 
-/// `POST /v1/sessions`: validate, store, queue; `202` with the session.
+/// The `Idempotency-Key` of a request: 1 to 255 visible ASCII characters.
+fn idempotency_key(headers: &HeaderMap) -> Result<Option<&str>, ApiError> {
+    let Some(value) = headers.get("idempotency-key") else {
+        return Ok(None);
+    };
+    let key = value.to_str().unwrap_or("");
+    let visible = (1..=255).contains(&key.len()) && key.bytes().all(|b| b.is_ascii_graphic());
+    if visible {
+        Ok(Some(key))
+    } else {
+        Err(ApiError::bad_request(
+            "Idempotency-Key must be 1 to 255 visible ASCII characters",
+        ))
+    }
+}
+
+/// `POST /v1/sessions`: validate, store, queue; `202` with the session. A
+/// repeat with the same `Idempotency-Key` and body gets the same session.
 pub async fn create(
     State(state): State<AppState>,
+    request_headers: HeaderMap,
     JsonBytes(bytes): JsonBytes,
 ) -> Result<Response, ApiError> {
     let text = std::str::from_utf8(&bytes)
         .map_err(|_| ApiError::bad_request("the body is not UTF-8"))?
         .to_owned();
     let limits = state.settings.limits;
+    let key = idempotency_key(&request_headers)?;
+    let body_hash = entity_tag(&bytes);
     let (request, problem) = run_blocking(move || parse_session_request(&bytes, &limits))
         .await
         .map_err(ApiError::internal)??;
-    let id = uuid::Uuid::new_v4().to_string();
+    let mut id = uuid::Uuid::new_v4().to_string();
     let options = options_view(&problem.options, request.options.as_ref());
     let new = NewSession {
         id: &id,
@@ -109,21 +130,36 @@ pub async fn create(
         warnings: &problem.warnings,
         expires_at: state.settings.expiry_from_now(),
     };
-    if !state
+    let key = key.map(|key| IdempotencyKey {
+        key,
+        body_hash: &body_hash,
+    });
+    let inserted = state
         .store
-        .insert(&new, state.settings.max_sessions)
-        .await?
-    {
-        return Err(ApiError::new(
-            StatusCode::SERVICE_UNAVAILABLE,
-            format!(
-                "the service holds its maximum of {} sessions; delete finished ones or try again \
-                 once older ones expire",
-                state.settings.max_sessions
-            ),
-        ));
+        .insert(&new, state.settings.max_sessions, key.as_ref())
+        .await?;
+    match inserted {
+        Inserted::New => state.wake.notify_one(),
+        Inserted::Repeat(existing) => id = existing,
+        Inserted::KeyReused => {
+            // The pointer "" is the whole body: it is what differs.
+            return Err(ApiError::invalid(vec![crate::planning::FieldError::new(
+                "",
+                "this Idempotency-Key was used with another body in the last 24 hours; use a \
+                 new key for a new session",
+            )]));
+        }
+        Inserted::Full => {
+            return Err(ApiError::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                format!(
+                    "the service holds its maximum of {} sessions; delete finished ones or try \
+                     again once older ones expire",
+                    state.settings.max_sessions
+                ),
+            ))
+        }
     }
-    state.wake.notify_one();
     let (row, answers) = state
         .store
         .get_just_created(&id)
@@ -137,30 +173,87 @@ pub async fn create(
     Ok((StatusCode::ACCEPTED, headers, Json(body)).into_response())
 }
 
+/// A session body as sent, with its entity tag.
+pub(super) struct Snapshot {
+    pub(super) body: SessionBody,
+    pub(super) bytes: Vec<u8>,
+    pub(super) tag: String,
+}
+
+/// The session now.
+pub(super) async fn snapshot(state: &AppState, id: &str) -> Result<Snapshot, ApiError> {
+    let (row, answers) = load(state, id).await?;
+    let body = body_of(state, &row, &answers);
+    let bytes = serde_json::to_vec(&body).expect("the body serializes");
+    let tag = entity_tag(&bytes);
+    Ok(Snapshot { body, bytes, tag })
+}
+
+/// The session once `settled` holds for it, or once `wait` is over (or the
+/// service shuts down). Woken by the session's changes, never by polling.
+async fn hold(
+    state: &AppState,
+    id: &str,
+    wait: &Wait,
+    settled: impl Fn(&Snapshot) -> bool,
+) -> Result<Snapshot, ApiError> {
+    if wait.duration.is_zero() {
+        return snapshot(state, id).await;
+    }
+    let deadline = tokio::time::Instant::now() + wait.duration;
+    loop {
+        // Subscribed before reading, so a change in between still wakes.
+        let mut changes = state.live.watch(id);
+        let now = snapshot(state, id).await?;
+        if settled(&now) || tokio::time::Instant::now() >= deadline {
+            return Ok(now);
+        }
+        tokio::select! {
+            _ = changes.changed() => {}
+            _ = tokio::time::sleep_until(deadline) => {}
+            _ = state.shutdown.cancelled() => return Ok(now),
+        }
+    }
+}
+
+fn is_computing(status: Status) -> bool {
+    matches!(status, Status::Queued | Status::Computing)
+}
+
 /// `GET /v1/sessions/{id}`, with an `ETag` that changes exactly when the
-/// body does; `If-None-Match` with the current tag is a `304` (SPEC 4.1).
+/// body does; `If-None-Match` with the current tag is a `304`. With a
+/// wait, held while computing, or with `If-None-Match` until the body
+/// changes (SPEC 4.1).
 pub async fn get(
     State(state): State<AppState>,
     Path(id): Path<String>,
+    uri: Uri,
     request_headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let (row, answers) = load(&state, &id).await?;
-    let body = body_of(&state, &row, &answers);
-    let bytes = serde_json::to_vec(&body).expect("the body serializes");
-    let tag = entity_tag(&bytes);
+    check_id(&id)?;
+    let wait = requested_wait(uri.query(), &request_headers)?;
+    let conditional = request_headers.contains_key(header::IF_NONE_MATCH);
+    let now = hold(&state, &id, &wait, |now| {
+        if conditional {
+            !none_match(&request_headers, &now.tag)
+        } else {
+            !is_computing(now.body.status)
+        }
+    })
+    .await?;
     let mut headers = HeaderMap::new();
     headers.insert(
         header::ETAG,
-        HeaderValue::from_str(&tag).expect("a hex tag is a header value"),
+        HeaderValue::from_str(&now.tag).expect("a hex tag is a header value"),
     );
-    if none_match(&request_headers, &tag) {
-        return Ok((StatusCode::NOT_MODIFIED, headers).into_response());
+    if none_match(&request_headers, &now.tag) {
+        return Ok(wait.mark((StatusCode::NOT_MODIFIED, headers).into_response()));
     }
     headers.insert(
         header::CONTENT_TYPE,
         HeaderValue::from_static("application/json"),
     );
-    Ok((StatusCode::OK, headers, bytes).into_response())
+    Ok(wait.mark((StatusCode::OK, headers, now.bytes).into_response()))
 }
 
 /// A strong entity tag of a body: its 64-bit hash by `DefaultHasher::new()`
@@ -185,14 +278,25 @@ fn none_match(headers: &HeaderMap, tag: &str) -> bool {
         .any(|candidate| candidate == "*" || candidate.trim_start_matches("W/") == tag)
 }
 
-/// `GET /v1/sessions/{id}/query`: `200` the next query, `202` while computing.
+/// `GET /v1/sessions/{id}/query`: `200` the next query, `202` while
+/// computing; with a wait, held while computing.
 pub async fn query(
     State(state): State<AppState>,
     Path(id): Path<String>,
+    uri: Uri,
+    request_headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let (row, answers) = load(&state, &id).await?;
-    let body = body_of(&state, &row, &answers);
-    match body.status {
+    check_id(&id)?;
+    let wait = requested_wait(uri.query(), &request_headers)?;
+    let now = hold(&state, &id, &wait, |now| !is_computing(now.body.status)).await;
+    Ok(wait.mark(match now {
+        Ok(now) => query_response(&id, now.body),
+        Err(e) => e.into_response(),
+    }))
+}
+
+fn query_response(id: &str, body: SessionBody) -> Response {
+    let answer: Result<Response, ApiError> = match body.status {
         Status::Queued | Status::Computing => {
             let mut headers = HeaderMap::new();
             headers.insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
@@ -211,7 +315,8 @@ pub async fn query(
             "the session failed: {}",
             body.failure.unwrap_or_default()
         ))),
-    }
+    };
+    answer.unwrap_or_else(IntoResponse::into_response)
 }
 
 /// `GET /v1/sessions/{id}/policy`: the outcome once finished.
@@ -358,6 +463,7 @@ pub async fn answer(
     })
     .await
     .map_err(ApiError::internal)??;
+    state.live.changed(&id);
     // The session lock is held, so the stored session is this one.
     let mut row = row;
     let mut answers = answers;

@@ -2,6 +2,7 @@
 
 mod helpers;
 mod soak;
+mod waiting;
 
 use std::time::Duration;
 

@@ -1,0 +1,131 @@
+//! `GET /v1/sessions/{id}/events` (SPEC 4.1): the session's changes as
+//! Server-Sent Events. One event with the current state on connect, then
+//! one per change, each woken by the session's change notifications (never
+//! by polling the store); the stream ends after `outcome`, `failed` or
+//! `expired`, or when the service shuts down.
+
+use std::convert::Infallible;
+use std::time::Duration;
+
+use axum::extract::{Path, State};
+use axum::http::{HeaderMap, StatusCode};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use futures_util::stream::{self, Stream};
+use serde_json::{json, Value};
+use tokio::sync::watch;
+
+use super::error::ApiError;
+use super::sessions::{snapshot, Snapshot};
+use crate::app::AppState;
+use crate::session::{SessionBody, Status};
+
+/// How often a comment keeps an idle stream open.
+const KEEP_ALIVE: Duration = Duration::from_secs(15);
+
+/// The event a session's state is announced by: its name and data.
+fn event_of(body: &SessionBody) -> (&'static str, Value) {
+    let (name, data) = match body.status {
+        Status::Queued | Status::Computing => ("progress", serde_json::to_value(body.progress)),
+        Status::AwaitingAnswer => ("query", serde_json::to_value(&body.next_query)),
+        Status::Finished => ("outcome", serde_json::to_value(&body.outcome)),
+        Status::Failed => ("failed", Ok(json!({"failure": body.failure}))),
+    };
+    (name, data.expect("a body part serializes"))
+}
+
+/// The stream's state between events.
+struct Feed {
+    state: AppState,
+    id: String,
+    /// The next event's id.
+    next_id: u64,
+    /// The last event sent, not to send it twice.
+    last: Option<(&'static str, Value)>,
+    /// The snapshot taken before the stream began (a 404 came as a problem).
+    first: Option<Snapshot>,
+    changes: Option<watch::Receiver<u64>>,
+    ended: bool,
+}
+
+/// How long until an RFC 3339 instant (a little after, so the store sees
+/// it passed).
+fn until(rfc3339: &str) -> Option<Duration> {
+    let at = time::OffsetDateTime::parse(rfc3339, &time::format_description::well_known::Rfc3339)
+        .ok()?;
+    let left = at - time::OffsetDateTime::now_utc();
+    Some(Duration::try_from(left).unwrap_or_default() + Duration::from_millis(20))
+}
+
+impl Feed {
+    async fn next(mut self) -> Option<(Result<Event, Infallible>, Feed)> {
+        if self.ended {
+            return None;
+        }
+        loop {
+            // Subscribed before reading, so a change in between still wakes.
+            let mut changes = match self.changes.take() {
+                Some(changes) => changes,
+                None => self.state.live.watch(&self.id),
+            };
+            changes.borrow_and_update();
+            let current = match self.first.take() {
+                Some(first) => Ok(first),
+                None => snapshot(&self.state, &self.id).await,
+            };
+            let (name, data, expires_at) = match current {
+                Ok(now) => {
+                    let (name, data) = event_of(&now.body);
+                    (name, data, now.body.expires_at.clone())
+                }
+                Err(e) if e.status() == StatusCode::NOT_FOUND => ("expired", json!({}), None),
+                // The store failed: end here; the client reconnects.
+                Err(_) => return None,
+            };
+            if self.last.as_ref() != Some(&(name, data.clone())) {
+                self.ended = matches!(name, "outcome" | "failed" | "expired");
+                let event = Event::default()
+                    .event(name)
+                    .id(self.next_id.to_string())
+                    .data(data.to_string());
+                self.next_id += 1;
+                self.last = Some((name, data));
+                self.changes = Some(changes);
+                return Some((Ok(event), self));
+            }
+            let expiry = expires_at.as_deref().and_then(until);
+            tokio::select! {
+                changed = changes.changed() => {
+                    // A dropped sender (the session was deleted) wakes too.
+                    self.changes = changed.is_ok().then_some(changes);
+                }
+                _ = tokio::time::sleep(expiry.unwrap_or(Duration::MAX)), if expiry.is_some() => {}
+                _ = self.state.shutdown.cancelled() => return None,
+            }
+        }
+    }
+}
+
+/// `GET /v1/sessions/{id}/events`; `Last-Event-ID` resumes the numbering
+/// (the current state is sent again).
+pub async fn events(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, ApiError> {
+    let first = snapshot(&state, &id).await?;
+    let resumed = headers
+        .get("last-event-id")
+        .and_then(|value| value.to_str().ok())
+        .and_then(|value| value.trim().parse::<u64>().ok());
+    let feed = Feed {
+        state,
+        id,
+        next_id: resumed.map_or(1, |last| last.saturating_add(1)),
+        last: None,
+        first: Some(first),
+        changes: None,
+        ended: false,
+    };
+    let stream = stream::unfold(feed, Feed::next);
+    Ok(Sse::new(stream).keep_alive(KeepAlive::new().interval(KEEP_ALIVE)))
+}
