@@ -244,7 +244,14 @@ paths:
           description: The event stream.
           content:
             text/event-stream:
-              schema: {type: string}
+              schema:
+                description: One event; `data` is JSON.
+                type: object
+                required: [event, id, data]
+                properties:
+                  event: {type: string, enum: [progress, query, outcome, failed, expired]}
+                  id: {type: string, pattern: '^[0-9]+$'}
+                  data: {type: string}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}

@@ -208,10 +208,12 @@ async fn hold(
         if settled(&now) || tokio::time::Instant::now() >= deadline {
             return Ok(now);
         }
+        // Nothing of the session is kept while held: thousands may wait.
+        drop(now);
         tokio::select! {
             _ = changes.changed() => {}
             _ = tokio::time::sleep_until(deadline) => {}
-            _ = state.shutdown.cancelled() => return Ok(now),
+            _ = state.shutdown.cancelled() => return snapshot(state, id).await,
         }
     }
 }

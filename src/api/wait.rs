@@ -39,13 +39,14 @@ impl Wait {
     }
 }
 
-/// Seconds as written: digits with at most one decimal point.
+/// A finite, non-negative number of seconds (JSON number syntax, so
+/// `5e-324` too).
 fn seconds(text: &str) -> Option<f64> {
-    let plain = !text.is_empty()
-        && text.chars().all(|c| c.is_ascii_digit() || c == '.')
-        && text.chars().filter(|&c| c == '.').count() <= 1
-        && text != ".";
-    plain.then(|| text.parse().ok()).flatten()
+    let number_like = text
+        .bytes()
+        .all(|b| b.is_ascii_digit() || matches!(b, b'.' | b'e' | b'E' | b'+' | b'-'));
+    let secs: f64 = text.parse().ok().filter(|_| number_like)?;
+    (secs.is_finite() && secs >= 0.0).then_some(secs.max(0.0))
 }
 
 /// The `wait` value of a query string, if any.
@@ -131,13 +132,14 @@ mod tests {
         let wait = requested_wait(Some("x=1&wait=2.5"), &prefer("wait=9")).unwrap();
         assert_eq!(wait.duration, Duration::from_millis(2500));
         assert_eq!(wait.applied, None);
-        for bad in ["26", "-1", "abc", "", "1e1", "inf", "25.5"] {
+        for bad in ["26", "-1", "abc", "", "3e1", "inf", "NaN", "25.5"] {
             assert!(
                 requested_wait(Some(&format!("wait={bad}")), &none).is_err(),
                 "{bad}"
             );
         }
         assert!(requested_wait(Some("wait=25"), &none).is_ok());
+        assert!(requested_wait(Some("wait=5e-324"), &none).is_ok());
     }
 
     #[test]
