@@ -340,3 +340,39 @@ async fn post(app: &TestApp, key: &str, body: &Value) -> crate::helpers::TestRes
     app.send_with(Method::POST, "/v1/sessions", &headers, bytes)
         .await
 }
+
+#[tokio::test]
+async fn a_failed_computation_ends_its_stream_with_failed() {
+    let settings = Settings {
+        computation_timeout: Duration::ZERO,
+        ..Settings::default()
+    };
+    let app = spawn_app_with(settings, false).await;
+    let id = app.create(&museum()).await;
+    let mut events = Events::open(&app, &id, None).await;
+    assert_eq!(events.next().await.unwrap().0, "progress");
+    compute_after(&app, Duration::ZERO).await;
+    let (name, _, data) = events.next().await.unwrap();
+    assert_eq!(name, "failed");
+    let session = app.get(&format!("/v1/sessions/{id}")).await;
+    assert_eq!(data, json!({"failure": session.json()["failure"]}));
+    assert!(data["failure"].as_str().unwrap().contains("time budget"));
+    assert!(events.next().await.is_none());
+}
+
+#[tokio::test]
+async fn an_expiring_session_ends_its_stream_with_expired() {
+    let settings = Settings {
+        session_ttl: Some(Duration::from_millis(500)),
+        ..Settings::default()
+    };
+    let app = spawn_app_with(settings, false).await;
+    let id = app.create(&museum()).await;
+    let mut events = Events::open(&app, &id, None).await;
+    assert_eq!(events.next().await.unwrap().0, "progress");
+    let started = Instant::now();
+    let (name, _, data) = events.next().await.unwrap();
+    assert_eq!((name.as_str(), data), ("expired", json!({})));
+    assert!(started.elapsed() < Duration::from_secs(5));
+    assert!(events.next().await.is_none());
+}
