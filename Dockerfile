@@ -11,6 +11,7 @@ RUN mkdir -p src crates/core/src && echo 'fn main() {}' > src/main.rs \
 COPY crates crates
 COPY src src
 COPY migrations migrations
+COPY examples examples
 COPY openapi.yaml ./
 RUN touch src/main.rs src/lib.rs crates/core/src/lib.rs && cargo build --release --locked
 

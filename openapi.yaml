@@ -287,6 +287,61 @@ paths:
           content:
             application/yaml:
               schema: {type: object}
+  /:
+    get:
+      operationId: page
+      summary: The web page for a person (SPEC 4.2).
+      description: Cacheable with its `ETag`; a Content-Security-Policy allows nothing from elsewhere.
+      parameters:
+        - name: If-None-Match
+          in: header
+          required: false
+          schema: {type: string}
+      responses:
+        '200':
+          description: The page.
+          headers:
+            ETag: {description: The page's tag., schema: {type: string}}
+            Content-Security-Policy: {description: Only this origin., schema: {type: string}}
+          content:
+            text/html:
+              schema: {type: string}
+        '304':
+          description: Not modified.
+          headers:
+            ETag: {description: The page's tag., schema: {type: string}}
+  /assets/{name}:
+    parameters:
+      - name: name
+        in: path
+        required: true
+        description: '`app.js`, `api.js`, `draw.js`, `style.css` or `examples.json`.'
+        schema: {type: string}
+    get:
+      operationId: asset
+      summary: A script, style sheet or the bundled examples of the page.
+      parameters:
+        - name: If-None-Match
+          in: header
+          required: false
+          schema: {type: string}
+      responses:
+        '200':
+          description: The asset.
+          headers:
+            ETag: {description: The asset's tag., schema: {type: string}}
+          content:
+            text/javascript:
+              schema: {type: string}
+            text/css:
+              schema: {type: string}
+            application/json:
+              schema: {type: object}
+        '304':
+          description: Not modified.
+          headers:
+            ETag: {description: The asset's tag., schema: {type: string}}
+        '404': {$ref: '#/components/responses/NotFound'}
 components:
   securitySchemes:
     bearer:

@@ -17,4 +17,5 @@ pub mod session;
 pub mod store;
 pub mod stored;
 pub mod warnings;
+pub mod web;
 pub mod worker;

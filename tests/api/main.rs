@@ -464,7 +464,9 @@ async fn the_router_and_openapi_yaml_have_the_same_routes() {
     // And the router really serves each of them (no fallback 404 or 405).
     let app = spawn_app().await;
     for (method, path) in ROUTES {
-        let concrete = path.replace("{id}", "00000000-0000-0000-0000-000000000000");
+        let concrete = path
+            .replace("{id}", "00000000-0000-0000-0000-000000000000")
+            .replace("{name}", "app.js");
         assert_eq!(template_of(&concrete), Some(*path));
         let method: Method = method.to_uppercase().parse().unwrap();
         let body = if method == Method::POST {
@@ -1063,4 +1065,46 @@ async fn session_tags_change_exactly_when_the_body_does() {
         .await;
     assert_eq!(changed.status, StatusCode::OK, "the body changed");
     assert_ne!(changed.headers["etag"], tag.as_str());
+}
+
+/// The page and its assets: cacheable, with a policy that allows nothing
+/// from elsewhere, reachable without the API token.
+#[tokio::test]
+async fn the_page_is_served_with_its_policy_and_tags() {
+    let settings = Settings {
+        api_token: Some("s3cret".into()),
+        ..Settings::default()
+    };
+    let app = spawn_app_with(settings, false).await;
+    for path in [
+        "/",
+        "/assets/app.js",
+        "/assets/api.js",
+        "/assets/draw.js",
+        "/assets/style.css",
+        "/assets/examples.json",
+    ] {
+        let response = app.get(path).await;
+        assert_eq!(response.status, StatusCode::OK, "{path}");
+        let policy = response.headers["content-security-policy"]
+            .to_str()
+            .unwrap();
+        assert!(policy.contains("default-src 'none'") && policy.contains("script-src 'self'"));
+        let tag = response.headers["etag"].to_str().unwrap().to_owned();
+        let again = app
+            .send_with(Method::GET, path, &[("if-none-match", &tag)], Vec::new())
+            .await;
+        assert_eq!(again.status, StatusCode::NOT_MODIFIED, "{path}");
+    }
+    let examples = app.get("/assets/examples.json").await;
+    assert_eq!(examples.json()["museum"], museum());
+    assert_eq!(examples.json()["grid"], grid());
+    assert_eq!(
+        app.get("/assets/index.html").await.status,
+        StatusCode::NOT_FOUND
+    );
+    assert_eq!(
+        app.get("/assets/nothing.js").await.status,
+        StatusCode::NOT_FOUND
+    );
 }

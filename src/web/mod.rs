@@ -1,0 +1,119 @@
+//! The web page of SPEC 4.2 at `GET /`: HTML, CSS, JavaScript modules and
+//! the bundled examples, embedded in the binary. Every answer carries an
+//! `ETag` (a `304` for `If-None-Match`) and a Content-Security-Policy that
+//! allows nothing from elsewhere; the page talks to the public API only.
+
+use std::sync::OnceLock;
+
+use axum::extract::Path;
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::response::{IntoResponse, Response};
+
+use crate::api::error::ApiError;
+
+/// Scripts, styles and connections from this origin only; no frames, no
+/// plugins, no forms posted elsewhere.
+pub const CONTENT_SECURITY_POLICY: &str = "default-src 'none'; script-src 'self'; \
+     style-src 'self'; img-src 'self' data: blob:; connect-src 'self'; base-uri 'none'; \
+     form-action 'none'; frame-ancestors 'none'";
+
+/// One embedded file.
+struct Asset {
+    content_type: &'static str,
+    body: &'static [u8],
+}
+
+fn asset(name: &str) -> Option<Asset> {
+    let (content_type, body): (&str, &[u8]) = match name {
+        "index.html" => (
+            "text/html; charset=utf-8",
+            include_bytes!("assets/index.html"),
+        ),
+        "app.js" => (
+            "text/javascript; charset=utf-8",
+            include_bytes!("assets/app.js"),
+        ),
+        "api.js" => (
+            "text/javascript; charset=utf-8",
+            include_bytes!("assets/api.js"),
+        ),
+        "draw.js" => (
+            "text/javascript; charset=utf-8",
+            include_bytes!("assets/draw.js"),
+        ),
+        "style.css" => (
+            "text/css; charset=utf-8",
+            include_bytes!("assets/style.css"),
+        ),
+        "examples.json" => ("application/json", examples_json().as_bytes()),
+        _ => return None,
+    };
+    Some(Asset { content_type, body })
+}
+
+/// The bundled examples as one JSON object: `{"museum": {"robot", "humans"}, "grid": …}`.
+fn examples_json() -> &'static str {
+    static JSON: OnceLock<String> = OnceLock::new();
+    JSON.get_or_init(|| {
+        format!(
+            r#"{{"museum": {{"robot": {}, "humans": {}}}, "grid": {{"robot": {}, "humans": {}}}}}"#,
+            include_str!("../../examples/museum/robot.json"),
+            include_str!("../../examples/museum/humans.json"),
+            include_str!("../../examples/grid/robot.json"),
+            include_str!("../../examples/grid/humans.json"),
+        )
+    })
+}
+
+fn tag_of(body: &[u8]) -> String {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::hash::DefaultHasher::new();
+    body.hash(&mut hasher);
+    format!("\"{:016x}\"", hasher.finish())
+}
+
+fn serve(asset: Asset, request: &HeaderMap) -> Response {
+    let tag = tag_of(asset.body);
+    let mut headers = HeaderMap::new();
+    headers.insert(
+        header::ETAG,
+        HeaderValue::from_str(&tag).expect("a hex tag"),
+    );
+    headers.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    headers.insert(
+        header::CONTENT_SECURITY_POLICY,
+        HeaderValue::from_static(CONTENT_SECURITY_POLICY),
+    );
+    headers.insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        HeaderValue::from_static("nosniff"),
+    );
+    let fresh = request
+        .get(header::IF_NONE_MATCH)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| {
+            v.split(',')
+                .any(|t| t.trim().trim_start_matches("W/") == tag)
+        });
+    if fresh {
+        return (StatusCode::NOT_MODIFIED, headers).into_response();
+    }
+    headers.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static(asset.content_type),
+    );
+    (StatusCode::OK, headers, asset.body).into_response()
+}
+
+/// `GET /`: the page.
+pub async fn page(request: HeaderMap) -> Response {
+    serve(asset("index.html").expect("embedded"), &request)
+}
+
+/// `GET /assets/{name}`: its scripts, styles and examples.
+pub async fn assets(Path(name): Path<String>, request: HeaderMap) -> Result<Response, ApiError> {
+    let asset = asset(&name)
+        .filter(|_| name != "index.html")
+        .ok_or_else(|| ApiError::not_found(format!("no asset {name:?}")))?;
+    Ok(serve(asset, &request))
+}
