@@ -135,7 +135,7 @@ function render() {
   if (query) {
     $("question").textContent = query.question;
     $("explanation").textContent = query.explanation;
-    $("remaining").textContent = `About ${query.expected_remaining_cost.toFixed(2)} more questions expected (cost ${query.asked_so_far} asked so far).`;
+    $("remaining").textContent = `About ${query.expected_remaining_cost.toFixed(2)} more questions expected (${query.asked_so_far} asked so far).`;
   }
 
   const outcome = body.outcome;
