@@ -4,7 +4,7 @@
 import { test, after } from "node:test";
 import assert from "node:assert/strict";
 import { spawn } from "node:child_process";
-import { mkdirSync, mkdtempSync } from "node:fs";
+import { mkdirSync, mkdtempSync, readFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join, resolve } from "node:path";
 import { createServer } from "node:net";
@@ -115,6 +115,13 @@ test("the grid: a question answered by clicking its cell, the policy arrows on t
   const first = policy.policy.rules[0];
   assert.ok(drawn.includes(`${first.state} ${first.action}`), "the first step's rules are drawn");
   await page.screenshot({ path: join(shots, "grid-policy.png"), fullPage: true });
+  // The drawing as a standalone SVG file, policy arrows included.
+  const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download")]);
+  const saved = join(shots, "grid-policy.svg");
+  await download.saveAs(saved);
+  const svg = readFileSync(saved, "utf8");
+  assert.match(svg, /^<svg [^>]*xmlns="http:\/\/www.w3.org\/2000\/svg"/);
+  assert.equal((svg.match(/data-policy=/g) || []).length, drawn.length);
   assert.deepEqual(problems, []);
 });
 

@@ -75,10 +75,13 @@ async function startRequest() {
   } else {
     ({ robot, humans } = (await examples())[example]);
   }
+  const prior = $("prior").value.trim();
   const options = {
     achievement: $("achievement").value,
     strategy: $("strategy").value,
     discount: Number($("discount").value),
+    prior: prior === "frequency" ? prior : Number(prior),
+    cost: Number($("cost").value),
   };
   return { robot, humans, options };
 }
@@ -164,7 +167,9 @@ function render() {
   for (const c of body.candidates || []) {
     const item = document.createElement("li");
     const name = document.createElement("span");
-    name.textContent = `${c.label}${unachievable.has(c.state) ? " (unachievable)" : ""}${answers.has(c.state) ? (answers.get(c.state) ? ": yes" : ": no") : ""}`;
+    const models = c.bottleneck_in.map((i) => (request?.humans?.[i]?.name ? `“${request.humans[i].name}”` : `${i + 1}`));
+    const where = `every route passes it in human model${models.length > 1 ? "s" : ""} ${models.join(", ")}`;
+    name.textContent = `${c.label}${unachievable.has(c.state) ? " (unachievable)" : ""}${answers.has(c.state) ? (answers.get(c.state) ? ": yes" : ": no") : ""}: ${where}`;
     item.appendChild(name);
     if (body.status === "awaiting_answer" && !answers.has(c.state)) {
       for (const [word, value] of [["yes", true], ["no", false]]) {
