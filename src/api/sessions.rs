@@ -261,7 +261,7 @@ pub async fn get(
 /// A strong entity tag of a body: its 64-bit hash by `DefaultHasher::new()`
 /// (fixed keys, so the same body gets the same tag in every process of one
 /// build), quoted.
-fn entity_tag(body: &[u8]) -> String {
+pub fn entity_tag(body: &[u8]) -> String {
     use std::hash::{Hash, Hasher};
     let mut hasher = std::hash::DefaultHasher::new();
     body.hash(&mut hasher);
@@ -270,7 +270,7 @@ fn entity_tag(body: &[u8]) -> String {
 
 /// Whether `If-None-Match` names `tag` (or is `*`): RFC 9110's weak
 /// comparison, so `W/"…"` matches too.
-fn none_match(headers: &HeaderMap, tag: &str) -> bool {
+pub fn none_match(headers: &HeaderMap, tag: &str) -> bool {
     headers
         .get_all(header::IF_NONE_MATCH)
         .iter()

@@ -10,6 +10,7 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 
 use crate::api::error::ApiError;
+use crate::api::sessions::{entity_tag, none_match};
 
 /// Scripts, styles and connections from this origin only; no frames, no
 /// plugins, no forms posted elsewhere.
@@ -65,15 +66,8 @@ fn examples_json() -> &'static str {
     })
 }
 
-fn tag_of(body: &[u8]) -> String {
-    use std::hash::{Hash, Hasher};
-    let mut hasher = std::hash::DefaultHasher::new();
-    body.hash(&mut hasher);
-    format!("\"{:016x}\"", hasher.finish())
-}
-
 fn serve(asset: Asset, request: &HeaderMap) -> Response {
-    let tag = tag_of(asset.body);
+    let tag = entity_tag(asset.body);
     let mut headers = HeaderMap::new();
     headers.insert(
         header::ETAG,
@@ -88,14 +82,7 @@ fn serve(asset: Asset, request: &HeaderMap) -> Response {
         header::X_CONTENT_TYPE_OPTIONS,
         HeaderValue::from_static("nosniff"),
     );
-    let fresh = request
-        .get(header::IF_NONE_MATCH)
-        .and_then(|v| v.to_str().ok())
-        .is_some_and(|v| {
-            v.split(',')
-                .any(|t| t.trim().trim_start_matches("W/") == tag)
-        });
-    if fresh {
+    if none_match(request, &tag) {
         return (StatusCode::NOT_MODIFIED, headers).into_response();
     }
     headers.insert(
