@@ -81,6 +81,9 @@ paths:
             DeleteSession:
               operationId: deleteSession
               parameters: {id: '$response.body#/id'}
+            GetRequest:
+              operationId: getRequest
+              parameters: {id: '$response.body#/id'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '413': {$ref: '#/components/responses/TooLarge'}
@@ -216,6 +219,23 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
+        '500': {$ref: '#/components/responses/Internal'}
+  /v1/sessions/{id}/request:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    get:
+      operationId: getRequest
+      summary: The request body as it was posted (the models and options).
+      description: Lets a client that did not create the session (the web page in another tab) draw its models.
+      responses:
+        '200':
+          description: The request.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SessionRequest'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
   /v1/sessions/{id}/events:
     parameters:

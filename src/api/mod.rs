@@ -31,6 +31,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("post", "/v1/sessions/{id}/answers"),
     ("get", "/v1/sessions/{id}/policy"),
     ("get", "/v1/sessions/{id}/events"),
+    ("get", "/v1/sessions/{id}/request"),
     ("get", "/healthz"),
     ("get", "/readyz"),
     ("get", "/openapi.yaml"),
@@ -59,6 +60,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/sessions/{id}/answers", post(sessions::answer))
         .route("/v1/sessions/{id}/policy", get(sessions::policy))
         .route("/v1/sessions/{id}/events", get(events::events))
+        .route("/v1/sessions/{id}/request", get(sessions::request))
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
             auth::require_token,

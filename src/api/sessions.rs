@@ -321,6 +321,24 @@ fn query_response(id: &str, body: SessionBody) -> Response {
     answer.unwrap_or_else(IntoResponse::into_response)
 }
 
+/// `GET /v1/sessions/{id}/request`: the request body as it was posted, so
+/// that another client (the web page in another tab, say) can draw the
+/// models of a session it did not create.
+pub async fn request(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let (row, _) = load(&state, &id).await?;
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        row.request,
+    )
+        .into_response())
+}
+
 /// `GET /v1/sessions/{id}/policy`: the outcome once finished.
 pub async fn policy(
     State(state): State<AppState>,

@@ -1108,3 +1108,15 @@ async fn the_page_is_served_with_its_policy_and_tags() {
         StatusCode::NOT_FOUND
     );
 }
+
+/// The request a session was created with comes back as posted.
+#[tokio::test]
+async fn a_session_gives_back_its_request() {
+    let app = spawn_app().await;
+    let id = app.create(&museum()).await;
+    let request = app.get(&format!("/v1/sessions/{id}/request")).await;
+    assert_eq!(request.status, StatusCode::OK);
+    assert_eq!(request.json(), &museum());
+    let missing = app.get("/v1/sessions/no-such-session/request").await;
+    assert_eq!(missing.status, StatusCode::NOT_FOUND);
+}

@@ -150,7 +150,7 @@ test("a bad file gives an error as a sentence with its field; labels stay text",
   assert.equal(alerted, false);
 });
 
-test("a reload mid-session finds the same question", async () => {
+test("a reload or a shared address finds the same question", async () => {
   const base = await startService();
   const { page } = await open(base);
   await page.click("#start");
@@ -164,6 +164,12 @@ test("a reload mid-session finds the same question", async () => {
   assert.equal(await page.textContent("#question"), question);
   assert.ok((await page.$$("[data-mark=candidate]")).length > 0, "the drawing is back");
   await page.screenshot({ path: join(shots, "reloaded.png"), fullPage: true });
+  // The shared address in a fresh context (nothing in its storage).
+  const { page: other } = await open(base);
+  await other.goto(address);
+  await other.waitForSelector("#question-panel:not([hidden])");
+  assert.equal(await other.textContent("#question"), question);
+  assert.ok((await other.$$("[data-mark=candidate]")).length > 0, "drawn from the session's request");
 });
 
 test("with an API token the page asks for it once", async () => {

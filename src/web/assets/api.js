@@ -61,6 +61,11 @@ export async function answer(id, state, isSubgoal) {
   return (await call("POST", path, { body: { state, is_subgoal: isSubgoal } })).json();
 }
 
+/** The request a session was created with (its models and options). */
+export async function sessionRequest(id) {
+  return (await call("GET", `/v1/sessions/${encodeURIComponent(id)}/request`)).json();
+}
+
 /** The bundled examples: {museum: {robot, humans}, grid: {...}}. */
 export async function examples() {
   return (await call("GET", "/assets/examples.json")).json();

@@ -1,7 +1,7 @@
 // The page: pick or load models, start a session, follow it, answer, see
 // the policy. Routes: `#/` (start) and `#/sessions/{id}` (a session; its
 // models are kept for this tab so a reload draws it again).
-import { ApiError, answer, createSession, examples, nextChange, setToken } from "./api.js";
+import { ApiError, answer, createSession, examples, nextChange, sessionRequest, setToken } from "./api.js";
 import { draw } from "./draw.js";
 
 const $ = (id) => document.getElementById(id);
@@ -191,7 +191,7 @@ function render() {
     drawing.appendChild(draw(request.robot, { candidates: candidateIds(body), unachievable, answers, rules, onChoose }));
   } else {
     const note = document.createElement("p");
-    note.textContent = "The models of this session were loaded in another tab; the drawing needs them.";
+    note.textContent = "The models of this session could not be read, so there is no drawing.";
     drawing.appendChild(note);
   }
 }
@@ -217,6 +217,15 @@ async function follow(id) {
   const stored = sessionStorage.getItem(MODEL_KEY(id));
   current = { id, body: null, request: stored ? JSON.parse(stored) : null, etag: null };
   stepIndex = 0;
+  if (!current.request) {
+    // A session from another tab or a shared address: fetch its models.
+    try {
+      current.request = await sessionRequest(id);
+      sessionStorage.setItem(MODEL_KEY(id), JSON.stringify(current.request));
+    } catch (error) {
+      if (!(error instanceof ApiError && error.status === 401)) showErrors(error);
+    }
+  }
   while (following === id) {
     try {
       const { body, etag } = await nextChange(id, current.etag);
