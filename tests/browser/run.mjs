@@ -82,6 +82,7 @@ test("the museum from the example picker to the policy", async () => {
   assert.match(await page.textContent("#question"), /^Do you want the route to pass through .+\?$/);
   assert.match(await page.textContent("#explanation"), /every route to the goal passes/);
   assert.ok((await page.$$("[data-mark=candidate]")).length > 0, "candidates are marked");
+  assert.equal((await page.$$("[data-mark=asked]")).length, 1, "the open question is marked");
   await page.screenshot({ path: join(shots, "museum-question.png"), fullPage: true });
   const asked = await answerAll(page, true);
   assert.ok(asked >= 1);
@@ -194,4 +195,35 @@ test("a 360 px wide screen", async () => {
   assert.ok(width <= 360, `the page is ${width} px wide`);
   assert.ok(await page.isVisible("#yes"));
   await page.screenshot({ path: join(shots, "narrow.png"), fullPage: true });
+});
+
+test("keyboard only: tab to the answers and to a candidate on the drawing", async () => {
+  const base = await startService();
+  const { page } = await open(base);
+  await page.selectOption("#example", "grid");
+  await page.focus("#start");
+  await page.keyboard.press("Enter");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  async function tabTo(matches) {
+    for (let i = 0; i < 80; i++) {
+      await page.keyboard.press("Tab");
+      if (await page.evaluate(matches)) return;
+    }
+    throw new Error("not reachable with Tab");
+  }
+  await tabTo(() => document.activeElement?.id === "yes");
+  const question = await page.textContent("#question");
+  await page.keyboard.press("Enter");
+  await page.waitForFunction((q) => document.querySelector("#question").textContent !== q || !document.querySelector("#outcome-panel").hidden, question);
+  if (await page.isVisible("#question-panel")) {
+    await tabTo(() => Boolean(document.activeElement?.dataset?.candidate));
+    const chosen = await page.evaluate(() => document.activeElement.dataset.candidate);
+    page.once("dialog", (dialog) => dialog.dismiss());
+    await page.keyboard.press("Enter");
+    await page.waitForFunction((s) => !document.querySelector(`[data-candidate="${s}"]`), chosen);
+    const id = (await page.evaluate(() => location.hash)).split("/").pop();
+    const session = await (await fetch(`${base}/v1/sessions/${id}`)).json();
+    assert.ok(session.answers.some((a) => a.state === chosen && a.is_subgoal === false));
+  }
+  await page.screenshot({ path: join(shots, "keyboard.png"), fullPage: true });
 });

@@ -188,7 +188,8 @@ function render() {
   drawing.replaceChildren();
   if (request) {
     const onChoose = body.status === "awaiting_answer" ? choose : null;
-    drawing.appendChild(draw(request.robot, { candidates: candidateIds(body), unachievable, answers, rules, onChoose }));
+    const asked = body.next_query ? body.next_query.state : null;
+    drawing.appendChild(draw(request.robot, { candidates: candidateIds(body), unachievable, answers, asked, rules, onChoose }));
   } else {
     const note = document.createElement("p");
     note.textContent = "The models of this session could not be read, so there is no drawing.";

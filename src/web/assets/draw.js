@@ -47,6 +47,10 @@ function marks(group, x, y, r, state, view) {
   } else if (view.candidates.has(state)) {
     el("circle", { cx: x, cy: y, r, fill: "none", stroke: CANDIDATE, "stroke-width": 3, "stroke-dasharray": "4 3", "data-mark": "candidate" }, group);
   }
+  if (view.asked === state) {
+    // The open question: a solid ring around the dashed one.
+    el("circle", { cx: x, cy: y, r: r + 3, fill: "none", stroke: INK, "stroke-width": 2, "data-mark": "asked" }, group);
+  }
   if (answered === true) el("rect", { x: x - 5, y: y - 5, width: 10, height: 10, fill: CANDIDATE, "data-mark": "yes" }, group);
   if (answered === false) el("circle", { cx: x, cy: y, r: 5, fill: "none", stroke: CANDIDATE, "stroke-width": 2, "data-mark": "no" }, group);
 }
@@ -175,8 +179,9 @@ function drawGraph(robot, view) {
 
 /**
  * The drawing of `robot` with the session's marks. `view`: {candidates,
- * unachievable: Set of ids, answers: Map id -> bool, rules: the policy
- * rules of the step shown, onChoose(id) or null}.
+ * unachievable: Set of ids, answers: Map id -> bool, asked: the id of the
+ * open question or null, rules: the policy rules of the step shown,
+ * onChoose(id) or null}.
  */
 export function draw(robot, view) {
   return robot.grid ? drawGrid(robot, view) : drawGraph(robot, view);
