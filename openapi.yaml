@@ -84,6 +84,9 @@ paths:
             GetRequest:
               operationId: getRequest
               parameters: {id: '$response.body#/id'}
+            GetQuestions:
+              operationId: getQuestions
+              parameters: {id: '$response.body#/id'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '413': {$ref: '#/components/responses/TooLarge'}
@@ -215,6 +218,34 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Outcome'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '500': {$ref: '#/components/responses/Internal'}
+  /v1/sessions/{id}/questions:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    get:
+      operationId: getQuestions
+      summary: Every candidate with the question and explanation of SPEC 4.1.
+      description: The words `next_query` has when that candidate is asked, for front ends that show them all.
+      responses:
+        '200':
+          description: The candidates in state order.
+          content:
+            application/json:
+              schema:
+                type: array
+                items:
+                  type: object
+                  additionalProperties: false
+                  required: [state, label, question, explanation]
+                  properties:
+                    state: {type: string}
+                    label: {type: string}
+                    question: {type: string}
+                    explanation: {type: string}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}

@@ -397,32 +397,58 @@ pub fn results_view(planner: &Planner) -> ResultsView {
     }
 }
 
+/// A candidate in the words a person is asked about it (SPEC 4.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CandidateQuestion {
+    /// State id.
+    pub state: String,
+    /// Its label.
+    pub label: String,
+    /// `Do you want the route to pass through {label}?`
+    pub question: String,
+    /// Why it is asked.
+    pub explanation: String,
+}
+
+/// The question and explanation of candidate `candidate`: the same words
+/// as in `next_query` when it is asked.
+pub fn candidate_question(planner: &Planner, candidate: usize) -> CandidateQuestion {
+    let (problem, analysis) = (planner.problem(), planner.analysis());
+    let state = analysis.candidates[candidate] as usize;
+    let label = problem.states[state].display_label();
+    let models = &analysis.bottleneck_in[candidate];
+    CandidateQuestion {
+        state: problem.states[state].id.clone(),
+        label: label.to_owned(),
+        question: format!("Do you want the route to pass through {label}?"),
+        explanation: explanation(label, models, &problem.human_names, &analysis.human_groups),
+    }
+}
+
+/// Every candidate's question and explanation, in candidate order.
+pub fn candidate_questions(planner: &Planner) -> Vec<CandidateQuestion> {
+    (0..planner.analysis().candidates.len())
+        .map(|i| candidate_question(planner, i))
+        .collect()
+}
+
 /// Renders a step after `asked_so_far` answers.
 pub fn step_view(planner: &Planner, step: &Step, asked_so_far: usize) -> StepView {
-    let problem = planner.problem();
     match step {
         Step::Ask {
             candidate,
             expected_remaining_cost,
         } => {
-            let analysis = planner.analysis();
-            let state = analysis.candidates[*candidate] as usize;
-            let label = problem.states[state].display_label();
-            let models = &analysis.bottleneck_in[*candidate];
+            let words = candidate_question(planner, *candidate);
             StepView {
                 next_query: Some(NextQuery {
-                    state: problem.states[state].id.clone(),
-                    label: label.to_owned(),
-                    bottleneck_in: models.clone(),
+                    state: words.state,
+                    label: words.label,
+                    bottleneck_in: planner.analysis().bottleneck_in[*candidate].clone(),
                     expected_remaining_cost: *expected_remaining_cost,
                     asked_so_far,
-                    question: format!("Do you want the route to pass through {label}?"),
-                    explanation: explanation(
-                        label,
-                        models,
-                        &problem.human_names,
-                        &analysis.human_groups,
-                    ),
+                    question: words.question,
+                    explanation: words.explanation,
                 }),
                 outcome: None,
             }

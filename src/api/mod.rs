@@ -32,6 +32,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/v1/sessions/{id}/policy"),
     ("get", "/v1/sessions/{id}/events"),
     ("get", "/v1/sessions/{id}/request"),
+    ("get", "/v1/sessions/{id}/questions"),
     ("get", "/healthz"),
     ("get", "/readyz"),
     ("get", "/openapi.yaml"),
@@ -61,6 +62,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/sessions/{id}/policy", get(sessions::policy))
         .route("/v1/sessions/{id}/events", get(events::events))
         .route("/v1/sessions/{id}/request", get(sessions::request))
+        .route("/v1/sessions/{id}/questions", get(sessions::questions))
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
             auth::require_token,

@@ -9,13 +9,13 @@ use serde::Deserialize;
 use super::error::ApiError;
 use super::extract::JsonBytes;
 use super::wait::{requested_wait, Wait};
-use crate::app::{restore_planner, AppState};
+use crate::app::{restore_planner, AppState, SharedPlanner};
 use crate::blocking::run_blocking;
 use crate::planning::{Planner, Step};
 use crate::request::{from_json, parse_session_request};
 use crate::session::{
-    now_rfc3339, options_view, rfc3339_of_millis, step_view, Answer, SessionBody, SessionRecord,
-    Status, StepView,
+    candidate_questions, now_rfc3339, options_view, rfc3339_of_millis, step_view, Answer,
+    CandidateQuestion, SessionBody, SessionRecord, Status, StepView,
 };
 use crate::store::{AnswerRow, IdempotencyKey, Inserted, NewSession, RecordedAnswer, SessionRow};
 use crate::stored::analysis_to_json;
@@ -321,6 +321,50 @@ fn query_response(id: &str, body: SessionBody) -> Response {
     answer.unwrap_or_else(IntoResponse::into_response)
 }
 
+/// The session's planner: the cached one, or one restored from the store.
+async fn planner_of(state: &AppState, row: &SessionRow) -> Result<SharedPlanner, ApiError> {
+    if let Some(planner) = state.live.planner(&row.id) {
+        return Ok(planner);
+    }
+    let (stored, budget) = (row.clone(), state.settings.budget);
+    let planner = run_blocking(move || restore_planner(&stored, budget))
+        .await
+        .map_err(ApiError::internal)?
+        .map_err(ApiError::internal)?;
+    Ok(state.live.keep_planner(&row.id, planner))
+}
+
+/// `GET /v1/sessions/{id}/questions`: every candidate with the question and
+/// explanation a person would be asked (SPEC 4.1's words), for front ends
+/// that show them all; `409` until computed.
+pub async fn questions(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Vec<CandidateQuestion>>, ApiError> {
+    let (row, _) = load(&state, &id).await?;
+    match row.status {
+        Status::Queued | Status::Computing => {
+            return Err(ApiError::conflict("the session is still computing"))
+        }
+        Status::Failed => {
+            return Err(ApiError::conflict(
+                "the session failed; it has no candidates",
+            ))
+        }
+        Status::AwaitingAnswer | Status::Finished => {}
+    }
+    let planner = planner_of(&state, &row).await?;
+    let words = run_blocking(move || {
+        let planner = planner
+            .lock()
+            .map_err(|_| ApiError::internal("a planner lock was poisoned"))?;
+        Ok::<_, ApiError>(candidate_questions(&planner))
+    })
+    .await
+    .map_err(ApiError::internal)??;
+    Ok(Json(words))
+}
+
 /// `GET /v1/sessions/{id}/request`: the request body as it was posted, so
 /// that another client (the web page in another tab, say) can draw the
 /// models of a session it did not create.
@@ -423,17 +467,7 @@ pub async fn answer(
             "the session is finished; it takes no more answers",
         ));
     }
-    let planner = match state.live.planner(&id) {
-        Some(planner) => planner,
-        None => {
-            let (stored, budget) = (row.clone(), state.settings.budget);
-            let planner = run_blocking(move || restore_planner(&stored, budget))
-                .await
-                .map_err(ApiError::internal)?
-                .map_err(ApiError::internal)?;
-            state.live.keep_planner(&id, planner)
-        }
-    };
+    let planner = planner_of(&state, &row).await?;
     let mut all: Vec<(String, bool)> = answers
         .iter()
         .map(|a| (a.state.clone(), a.is_subgoal))

@@ -1120,3 +1120,40 @@ async fn a_session_gives_back_its_request() {
     let missing = app.get("/v1/sessions/no-such-session/request").await;
     assert_eq!(missing.status, StatusCode::NOT_FOUND);
 }
+
+/// Every candidate's words are those its `next_query` has when asked.
+#[tokio::test]
+async fn every_candidate_has_the_words_it_is_asked_in() {
+    let app = spawn_app().await;
+    let id = app.create(&grid()).await;
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}/questions"))
+            .await
+            .status,
+        StatusCode::CONFLICT,
+        "not before the computation"
+    );
+    let session = app.wait_computed(&id).await;
+    let words = app.get(&format!("/v1/sessions/{id}/questions")).await;
+    assert_eq!(words.status, StatusCode::OK);
+    let words = words.json().as_array().unwrap().clone();
+    let candidates = session["candidates"].as_array().unwrap();
+    assert_eq!(words.len(), candidates.len());
+    for (w, c) in words.iter().zip(candidates) {
+        assert_eq!(w["state"], c["state"]);
+        let label = c["label"].as_str().unwrap();
+        assert_eq!(
+            w["question"],
+            json!(format!("Do you want the route to pass through {label}?"))
+        );
+    }
+    // Asked one after another, each next_query says what the list said.
+    let mut session = session;
+    while let Some(query) = session["next_query"].as_object().cloned() {
+        let listed = words.iter().find(|w| w["state"] == query["state"]).unwrap();
+        assert_eq!(listed["explanation"], query["explanation"]);
+        assert_eq!(listed["question"], query["question"]);
+        let state = query["state"].as_str().unwrap();
+        session = app.answer(&id, state, false).await.json().clone();
+    }
+}

@@ -83,6 +83,8 @@ test("the museum from the example picker to the policy", async () => {
   assert.match(await page.textContent("#explanation"), /every route to the goal passes/);
   assert.ok((await page.$$("[data-mark=candidate]")).length > 0, "candidates are marked");
   assert.equal((await page.$$("[data-mark=asked]")).length, 1, "the open question is marked");
+  const explanations = await page.$$eval("#candidates .why", (items) => items.map((i) => i.textContent));
+  assert.ok(explanations.length > 0 && explanations.every((e) => /every route to the goal passes|Every route to the goal passes/.test(e)), explanations.join(" | "));
   await page.screenshot({ path: join(shots, "museum-question.png"), fullPage: true });
   const asked = await answerAll(page, true);
   assert.ok(asked >= 1);

@@ -66,6 +66,11 @@ export async function sessionRequest(id) {
   return (await call("GET", `/v1/sessions/${encodeURIComponent(id)}/request`)).json();
 }
 
+/** Every candidate's question and explanation (SPEC 4.1), once computed. */
+export async function questions(id) {
+  return (await call("GET", `/v1/sessions/${encodeURIComponent(id)}/questions`)).json();
+}
+
 /** The bundled examples: {museum: {robot, humans}, grid: {...}}. */
 export async function examples() {
   return (await call("GET", "/assets/examples.json")).json();

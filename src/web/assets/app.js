@@ -1,7 +1,7 @@
 // The page: pick or load models, start a session, follow it, answer, see
 // the policy. Routes: `#/` (start) and `#/sessions/{id}` (a session; its
 // models are kept for this tab so a reload draws it again).
-import { ApiError, answer, createSession, examples, nextChange, sessionRequest, setToken } from "./api.js";
+import { ApiError, answer, createSession, examples, nextChange, questions, sessionRequest, setToken } from "./api.js";
 import { draw } from "./draw.js";
 
 const $ = (id) => document.getElementById(id);
@@ -167,10 +167,15 @@ function render() {
   for (const c of body.candidates || []) {
     const item = document.createElement("li");
     const name = document.createElement("span");
-    const models = c.bottleneck_in.map((i) => (request?.humans?.[i]?.name ? `“${request.humans[i].name}”` : `${i + 1}`));
-    const where = `every route passes it in human model${models.length > 1 ? "s" : ""} ${models.join(", ")}`;
-    name.textContent = `${c.label}${unachievable.has(c.state) ? " (unachievable)" : ""}${answers.has(c.state) ? (answers.get(c.state) ? ": yes" : ": no") : ""}: ${where}`;
+    const words = current.questions?.get(c.state);
+    name.textContent = `${c.label}${unachievable.has(c.state) ? " (unachievable)" : ""}${answers.has(c.state) ? (answers.get(c.state) ? ": yes" : ": no") : ""}`;
     item.appendChild(name);
+    if (words) {
+      const why = document.createElement("span");
+      why.className = "why";
+      why.textContent = words.explanation;
+      item.appendChild(why);
+    }
     if (body.status === "awaiting_answer" && !answers.has(c.state)) {
       for (const [word, value] of [["yes", true], ["no", false]]) {
         const button = document.createElement("button");
@@ -234,6 +239,10 @@ async function follow(id) {
       if (body) {
         current.body = body;
         current.etag = etag;
+        if (!current.questions && (body.status === "awaiting_answer" || body.status === "finished")) {
+          const words = await questions(id);
+          current.questions = new Map(words.map((w) => [w.state, w]));
+        }
         render();
         if (body.status === "finished" || body.status === "failed") {
           // Only answers change it now; they come from this page.
