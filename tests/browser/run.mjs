@@ -229,3 +229,22 @@ test("keyboard only: tab to the answers and to a candidate on the drawing", asyn
   }
   await page.screenshot({ path: join(shots, "keyboard.png"), fullPage: true });
 });
+
+test("model files dropped on the page start a session", async () => {
+  const base = await startService();
+  const { page, problems } = await open(base);
+  const { grid } = await (await fetch(`${base}/assets/examples.json`)).json();
+  const files = await page.evaluateHandle(([robot, humans]) => {
+    const transfer = new DataTransfer();
+    transfer.items.add(new File([robot], "robot.json", { type: "application/json" }));
+    transfer.items.add(new File([humans], "humans.json", { type: "application/json" }));
+    return transfer;
+  }, [JSON.stringify(grid.robot), JSON.stringify(grid.humans)]);
+  await page.dispatchEvent("body", "drop", { dataTransfer: files });
+  await page.waitForFunction(() => document.querySelector("#drop-zone").textContent.startsWith("Dropped"));
+  assert.equal(await page.inputValue("#example"), "files");
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  assert.ok((await page.$$("[data-candidate]")).length > 0, "the dropped grid is drawn");
+  assert.deepEqual(problems, []);
+});
