@@ -11,6 +11,8 @@ pub mod cli;
 pub mod expiry;
 /// The planning core, a crate of its own so that it stays free of I/O.
 pub use implicit_goals_core as planning;
+pub mod operations;
+pub mod problem;
 pub mod request;
 pub mod server;
 pub mod session;

@@ -7,7 +7,7 @@ use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use tower_http::cors::{AllowOrigin, CorsLayer};
 
-use super::error::ApiError;
+use super::error::Problem;
 use crate::app::AppState;
 
 /// Compares without stopping at the first difference, so timing does not
@@ -40,7 +40,7 @@ pub async fn require_token(
             next.run(request).await
         }
         _ => {
-            let mut response = ApiError::new(
+            let mut response = Problem::new(
                 StatusCode::UNAUTHORIZED,
                 "this service needs `Authorization: Bearer <token>`",
             )

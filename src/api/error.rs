@@ -7,20 +7,13 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 
 use crate::planning::FieldError;
+pub use crate::problem::Problem;
 
 /// The media type of problem bodies.
 pub const PROBLEM_JSON: &str = "application/problem+json";
 
-/// An error answered with a problem body.
-#[derive(Debug, Clone)]
-pub struct ApiError {
-    status: StatusCode,
-    detail: String,
-    errors: Vec<FieldError>,
-}
-
 #[derive(Serialize)]
-struct Problem<'a> {
+struct ProblemBody<'a> {
     #[serde(rename = "type")]
     kind: String,
     title: &'a str,
@@ -28,65 +21,6 @@ struct Problem<'a> {
     detail: &'a str,
     #[serde(skip_serializing_if = "<[FieldError]>::is_empty")]
     errors: &'a [FieldError],
-}
-
-impl ApiError {
-    /// An error with a status and a detail for the client.
-    pub fn new(status: StatusCode, detail: impl Into<String>) -> Self {
-        ApiError {
-            status,
-            detail: detail.into(),
-            errors: Vec::new(),
-        }
-    }
-
-    /// 400.
-    pub fn bad_request(detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::BAD_REQUEST, detail)
-    }
-
-    /// 404.
-    pub fn not_found(detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::NOT_FOUND, detail)
-    }
-
-    /// 409.
-    pub fn conflict(detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::CONFLICT, detail)
-    }
-
-    /// 422 with the fields at fault.
-    pub fn invalid(errors: Vec<FieldError>) -> Self {
-        let detail = match errors.as_slice() {
-            [one] => format!("{}: {}", one.pointer, one.message),
-            many => format!("the request has {} invalid fields", many.len()),
-        };
-        ApiError {
-            status: StatusCode::UNPROCESSABLE_ENTITY,
-            detail,
-            errors,
-        }
-    }
-
-    /// 500: the cause goes to the log, never to the client.
-    pub fn internal(cause: impl std::fmt::Display) -> Self {
-        tracing::error!(error = %cause, "internal error");
-        Self::new(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            "the service failed to handle this request; it has been logged",
-        )
-    }
-
-    /// The status.
-    pub fn status(&self) -> StatusCode {
-        self.status
-    }
-}
-
-impl From<sqlx::Error> for ApiError {
-    fn from(e: sqlx::Error) -> Self {
-        ApiError::internal(format!("database: {e}"))
-    }
 }
 
 /// The problem type URI for a status: one per kind of failure.
@@ -110,7 +44,7 @@ fn problem_type(status: StatusCode) -> String {
 
 /// A problem response for `status`.
 pub fn problem_response(status: StatusCode, detail: &str, errors: &[FieldError]) -> Response {
-    let body = Problem {
+    let body = ProblemBody {
         kind: problem_type(status),
         title: status.canonical_reason().unwrap_or("Error"),
         status: status.as_u16(),
@@ -126,9 +60,9 @@ pub fn problem_response(status: StatusCode, detail: &str, errors: &[FieldError])
     response
 }
 
-impl IntoResponse for ApiError {
+impl IntoResponse for Problem {
     fn into_response(self) -> Response {
-        problem_response(self.status, &self.detail, &self.errors)
+        problem_response(self.status(), self.detail(), self.errors())
     }
 }
 

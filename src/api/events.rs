@@ -14,9 +14,9 @@ use futures_util::stream::{self, Stream};
 use serde_json::{json, Value};
 use tokio::sync::watch;
 
-use super::error::ApiError;
-use super::sessions::{snapshot, Snapshot};
+use super::error::Problem;
 use crate::app::AppState;
+use crate::operations::{snapshot, Snapshot};
 use crate::session::{SessionBody, Status};
 
 /// How often a comment keeps an idle stream open.
@@ -111,7 +111,7 @@ pub async fn events(
     State(state): State<AppState>,
     Path(id): Path<String>,
     headers: HeaderMap,
-) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, ApiError> {
+) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, Problem> {
     let first = snapshot(&state, &id).await?;
     let resumed = headers
         .get("last-event-id")

@@ -5,8 +5,7 @@ use axum::body::Bytes;
 use axum::extract::{FromRequest, Request};
 use axum::http::{header, StatusCode};
 
-use super::error::ApiError;
-use crate::request::RequestError;
+use super::error::Problem;
 
 /// A request body declared as JSON, not yet parsed.
 pub struct JsonBytes(pub Bytes);
@@ -23,7 +22,7 @@ fn is_json(content_type: &str) -> bool {
 }
 
 impl<S: Send + Sync> FromRequest<S> for JsonBytes {
-    type Rejection = ApiError;
+    type Rejection = Problem;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
         let content_type = req
@@ -32,34 +31,22 @@ impl<S: Send + Sync> FromRequest<S> for JsonBytes {
             .and_then(|v| v.to_str().ok())
             .unwrap_or("");
         if !is_json(content_type) {
-            return Err(ApiError::new(
+            return Err(Problem::new(
                 StatusCode::UNSUPPORTED_MEDIA_TYPE,
                 "the body must be JSON, sent with `Content-Type: application/json`",
             ));
         }
         let bytes = Bytes::from_request(req, state).await.map_err(|rejection| {
             if rejection.status() == StatusCode::PAYLOAD_TOO_LARGE {
-                ApiError::new(
+                Problem::new(
                     StatusCode::PAYLOAD_TOO_LARGE,
                     "the request body is larger than the configured limit",
                 )
             } else {
-                ApiError::bad_request(format!("cannot read the request body: {rejection}"))
+                Problem::bad_request(format!("cannot read the request body: {rejection}"))
             }
         })?;
         Ok(JsonBytes(bytes))
-    }
-}
-
-/// The API error of a request that failed to parse or validate.
-impl From<RequestError> for ApiError {
-    fn from(e: RequestError) -> Self {
-        match e {
-            RequestError::Syntax(message) => {
-                ApiError::bad_request(format!("the body is not valid JSON: {message}"))
-            }
-            RequestError::Invalid(errors) => ApiError::invalid(errors),
-        }
     }
 }
 

@@ -9,7 +9,7 @@ use axum::http::{header, HeaderMap, HeaderName, HeaderValue, Method, StatusCode}
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
-use super::error::ApiError;
+use super::error::Problem;
 use crate::app::AppState;
 
 /// The longest wait a request may ask for, in seconds.
@@ -74,14 +74,14 @@ fn preferred_wait(headers: &HeaderMap) -> Option<String> {
 /// The wait a request asks for: `?wait=S` (0..=25, else a 400), or else
 /// `Prefer: wait=S` (a preference: beyond 25 it is cut to 25, unreadable it
 /// is ignored).
-pub fn requested_wait(query: Option<&str>, headers: &HeaderMap) -> Result<Wait, ApiError> {
+pub fn requested_wait(query: Option<&str>, headers: &HeaderMap) -> Result<Wait, Problem> {
     if let Some(text) = query_wait(query) {
         return match seconds(text) {
             Some(secs) if secs <= MAX_WAIT_SECS => Ok(Wait {
                 duration: Duration::from_secs_f64(secs),
                 applied: None,
             }),
-            _ => Err(ApiError::bad_request(format!(
+            _ => Err(Problem::bad_request(format!(
                 "wait must be a number of seconds from 0 to 25, got {text:?}"
             ))),
         };

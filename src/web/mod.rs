@@ -9,8 +9,9 @@ use axum::extract::Path;
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 
-use crate::api::error::ApiError;
-use crate::api::sessions::{entity_tag, none_match};
+use crate::api::error::Problem;
+use crate::api::sessions::none_match;
+use crate::operations::entity_tag;
 
 /// Scripts, styles and connections from this origin only; no frames, no
 /// plugins, no forms posted elsewhere.
@@ -98,9 +99,9 @@ pub async fn page(request: HeaderMap) -> Response {
 }
 
 /// `GET /assets/{name}`: its scripts, styles and examples.
-pub async fn assets(Path(name): Path<String>, request: HeaderMap) -> Result<Response, ApiError> {
+pub async fn assets(Path(name): Path<String>, request: HeaderMap) -> Result<Response, Problem> {
     let asset = asset(&name)
         .filter(|_| name != "index.html")
-        .ok_or_else(|| ApiError::not_found(format!("no asset {name:?}")))?;
+        .ok_or_else(|| Problem::not_found(format!("no asset {name:?}")))?;
     Ok(serve(asset, &request))
 }

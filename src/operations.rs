@@ -1,0 +1,498 @@
+//! The session operations of SPEC 4, one code path each, for every face:
+//! the HTTP routes and the MCP tools call these and only add their own way
+//! of reading arguments and showing results.
+
+use std::time::Duration;
+
+use serde::Deserialize;
+
+use crate::app::{restore_planner, AppState, SharedPlanner};
+use crate::blocking::run_blocking;
+use crate::planning::{FieldError, PlanError, Planner, Step};
+use crate::problem::Problem;
+use crate::request::parse_session_request;
+use crate::session::{
+    candidate_questions, now_rfc3339, options_view, rfc3339_of_millis, step_view, Answer,
+    CandidateQuestion, NextQuery, OutcomeView, SessionBody, SessionRecord, Status, StepView,
+};
+use crate::store::{AnswerRow, IdempotencyKey, Inserted, NewSession, RecordedAnswer, SessionRow};
+use crate::stored::analysis_to_json;
+use crate::warnings::warning_text;
+
+/// Longest accepted session id.
+const MAX_ID_LEN: usize = 64;
+
+/// An answer to one candidate: the body of `POST …/answers`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnswerInput {
+    /// The candidate's state id.
+    pub state: String,
+    /// Whether the user wants the route to pass through it.
+    pub is_subgoal: bool,
+}
+
+/// Rejects ids that cannot name a session (400); unknown ones are 404 later.
+pub fn check_id(id: &str) -> Result<(), Problem> {
+    let well_formed = !id.is_empty()
+        && id.len() <= MAX_ID_LEN
+        && id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
+    if well_formed {
+        Ok(())
+    } else {
+        Err(Problem::bad_request(format!(
+            "a session id has 1 to {MAX_ID_LEN} characters from [A-Za-z0-9_-]"
+        )))
+    }
+}
+
+async fn load(state: &AppState, id: &str) -> Result<(SessionRow, Vec<AnswerRow>), Problem> {
+    check_id(id)?;
+    state
+        .store
+        .get(id)
+        .await?
+        .ok_or_else(|| Problem::not_found(format!("no session {id:?}")))
+}
+
+fn body_of(state: &AppState, row: &SessionRow, answers: &[AnswerRow]) -> SessionBody {
+    let progress = state
+        .live
+        .progress(&row.id)
+        .or_else(|| row.stored_progress());
+    let record = SessionRecord {
+        id: row.id.clone(),
+        status: row.status,
+        created_at: row.created_at.clone(),
+        progress,
+        options: row.options.0.clone(),
+        answers: answers
+            .iter()
+            .map(|a| Answer {
+                state: a.state.clone(),
+                is_subgoal: a.is_subgoal,
+            })
+            .collect(),
+        failure: row.failure.clone(),
+        warnings: row.warnings.0.clone(),
+        expires_at: row.expires_at.map(rfc3339_of_millis),
+    };
+    let results = row.results.as_ref().map(|r| r.0.clone());
+    let step = row.step.as_ref().map(|s| s.0.clone());
+    SessionBody::assemble(record, results, step)
+}
+
+/// A strong entity tag of a body: its 64-bit hash by `DefaultHasher::new()`
+/// (fixed keys, so the same body gets the same tag in every process of one
+/// build), quoted.
+pub fn entity_tag(body: &[u8]) -> String {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::hash::DefaultHasher::new();
+    body.hash(&mut hasher);
+    format!("\"{:016x}\"", hasher.finish())
+}
+
+/// Validates a session request (the JSON bytes of `POST /v1/sessions`),
+/// stores it and queues its computation; the session as created. With an
+/// idempotency key, a repeat of the same bytes gets the same session.
+pub async fn create(
+    state: &AppState,
+    bytes: Vec<u8>,
+    idempotency_key: Option<&str>,
+) -> Result<SessionBody, Problem> {
+    let text = std::str::from_utf8(&bytes)
+        .map_err(|_| Problem::bad_request("the body is not UTF-8"))?
+        .to_owned();
+    let limits = state.settings.limits;
+    let body_hash = entity_tag(&bytes);
+    let (request, problem) = run_blocking(move || parse_session_request(&bytes, &limits))
+        .await
+        .map_err(Problem::internal)??;
+    let mut id = uuid::Uuid::new_v4().to_string();
+    let options = options_view(&problem.options, request.options.as_ref());
+    let new = NewSession {
+        id: &id,
+        created_at: &now_rfc3339(),
+        request: &text,
+        options: &options,
+        warnings: &problem.warnings,
+        expires_at: state.settings.expiry_from_now(),
+    };
+    let key = idempotency_key.map(|key| IdempotencyKey {
+        key,
+        body_hash: &body_hash,
+    });
+    let inserted = state
+        .store
+        .insert(&new, state.settings.max_sessions, key.as_ref())
+        .await?;
+    match inserted {
+        Inserted::New => state.wake.notify_one(),
+        Inserted::Repeat(existing) => id = existing,
+        Inserted::KeyReused => {
+            // The pointer "" is the whole body: it is what differs.
+            return Err(Problem::invalid(vec![FieldError::new(
+                "",
+                "this Idempotency-Key was used with another body in the last 24 hours; use a \
+                 new key for a new session",
+            )]));
+        }
+        Inserted::Full => {
+            return Err(Problem::unavailable(format!(
+                "the service holds its maximum of {} sessions; delete finished ones or try \
+                 again once older ones expire",
+                state.settings.max_sessions
+            )))
+        }
+    }
+    let (row, answers) = state
+        .store
+        .get_just_created(&id)
+        .await?
+        .ok_or_else(|| Problem::internal(format!("session {id} vanished after its insert")))?;
+    Ok(body_of(state, &row, &answers))
+}
+
+/// A session body as sent, with its entity tag.
+pub struct Snapshot {
+    /// The body.
+    pub body: SessionBody,
+    /// Its JSON.
+    pub bytes: Vec<u8>,
+    /// Its entity tag.
+    pub tag: String,
+}
+
+/// The session now.
+pub async fn snapshot(state: &AppState, id: &str) -> Result<Snapshot, Problem> {
+    let (row, answers) = load(state, id).await?;
+    let body = body_of(state, &row, &answers);
+    let bytes = serde_json::to_vec(&body).expect("the body serializes");
+    let tag = entity_tag(&bytes);
+    Ok(Snapshot { body, bytes, tag })
+}
+
+/// The session once `settled` holds for it, or once `wait` is over (or the
+/// service shuts down). Woken by the session's changes, never by polling.
+pub async fn hold(
+    state: &AppState,
+    id: &str,
+    wait: Duration,
+    settled: impl Fn(&Snapshot) -> bool,
+) -> Result<Snapshot, Problem> {
+    if wait.is_zero() {
+        return snapshot(state, id).await;
+    }
+    let deadline = tokio::time::Instant::now() + wait;
+    loop {
+        // Subscribed before reading, so a change in between still wakes.
+        let mut changes = state.live.watch(id);
+        let now = snapshot(state, id).await?;
+        if settled(&now) || tokio::time::Instant::now() >= deadline {
+            return Ok(now);
+        }
+        // Nothing of the session is kept while held: thousands may wait.
+        drop(now);
+        tokio::select! {
+            _ = changes.changed() => {}
+            _ = tokio::time::sleep_until(deadline) => {}
+            _ = state.shutdown.cancelled() => return snapshot(state, id).await,
+        }
+    }
+}
+
+/// Whether a session's computation has not ended yet.
+pub fn is_computing(status: Status) -> bool {
+    matches!(status, Status::Queued | Status::Computing)
+}
+
+/// The session, held up to `wait` while it computes.
+pub async fn session(state: &AppState, id: &str, wait: Duration) -> Result<SessionBody, Problem> {
+    check_id(id)?;
+    let now = hold(state, id, wait, |now| !is_computing(now.body.status)).await?;
+    Ok(now.body)
+}
+
+/// What asking for the next query finds.
+pub enum NextQueryOr {
+    /// The query to put to the user.
+    Query(NextQuery),
+    /// No query: the session computes, is finished or failed.
+    Session(SessionBody),
+}
+
+/// The next query, held up to `wait` while the session computes.
+pub async fn next_query(
+    state: &AppState,
+    id: &str,
+    wait: Duration,
+) -> Result<NextQueryOr, Problem> {
+    let body = session(state, id, wait).await?;
+    match (body.status, body.next_query) {
+        (Status::AwaitingAnswer, Some(query)) => Ok(NextQueryOr::Query(query)),
+        (Status::AwaitingAnswer, None) => Err(Problem::internal(format!(
+            "session {id} awaits an answer without a query"
+        ))),
+        (_, next_query) => Ok(NextQueryOr::Session(SessionBody { next_query, ..body })),
+    }
+}
+
+/// Why a finished or failed session has no query (a `409`).
+pub fn no_query(body: &SessionBody) -> Problem {
+    match body.status {
+        Status::Failed => Problem::conflict(format!(
+            "the session failed: {}",
+            body.failure.clone().unwrap_or_default()
+        )),
+        _ => Problem::conflict("the session is finished: no query remains; GET its policy"),
+    }
+}
+
+/// The session's planner: the cached one, or one restored from the store.
+async fn planner_of(state: &AppState, row: &SessionRow) -> Result<SharedPlanner, Problem> {
+    if let Some(planner) = state.live.planner(&row.id) {
+        return Ok(planner);
+    }
+    let (stored, budget) = (row.clone(), state.settings.budget);
+    let planner = run_blocking(move || restore_planner(&stored, budget))
+        .await
+        .map_err(Problem::internal)?
+        .map_err(Problem::internal)?;
+    Ok(state.live.keep_planner(&row.id, planner))
+}
+
+/// Every candidate with the question and explanation a person would be
+/// asked (SPEC 4.1's words); `409` until computed.
+pub async fn questions(state: &AppState, id: &str) -> Result<Vec<CandidateQuestion>, Problem> {
+    let (row, _) = load(state, id).await?;
+    match row.status {
+        Status::Queued | Status::Computing => {
+            return Err(Problem::conflict("the session is still computing"))
+        }
+        Status::Failed => {
+            return Err(Problem::conflict(
+                "the session failed; it has no candidates",
+            ))
+        }
+        Status::AwaitingAnswer | Status::Finished => {}
+    }
+    let planner = planner_of(state, &row).await?;
+    run_blocking(move || {
+        let planner = planner
+            .lock()
+            .map_err(|_| Problem::internal("a planner lock was poisoned"))?;
+        Ok::<_, Problem>(candidate_questions(&planner))
+    })
+    .await
+    .map_err(Problem::internal)?
+}
+
+/// The request as it was posted (its JSON text).
+pub async fn request(state: &AppState, id: &str) -> Result<String, Problem> {
+    let (row, _) = load(state, id).await?;
+    Ok(row.request)
+}
+
+/// The outcome once finished; `409` before.
+pub async fn policy(state: &AppState, id: &str) -> Result<OutcomeView, Problem> {
+    let (row, answers) = load(state, id).await?;
+    let body = body_of(state, &row, &answers);
+    match (body.status, body.outcome) {
+        (Status::Finished, Some(outcome)) => Ok(outcome),
+        (Status::Queued | Status::Computing, _) => {
+            Err(Problem::conflict("the session is still computing"))
+        }
+        (Status::Failed, _) => Err(Problem::conflict(format!(
+            "the session failed: {}",
+            body.failure.unwrap_or_default()
+        ))),
+        _ => Err(Problem::conflict(
+            "questions remain: answer the next query first",
+        )),
+    }
+}
+
+/// Deletes a session.
+pub async fn delete(state: &AppState, id: &str) -> Result<(), Problem> {
+    check_id(id)?;
+    let lock = state.live.session_lock(id);
+    let _guard = lock.lock().await;
+    if !state.store.delete(id).await? {
+        return Err(Problem::not_found(format!("no session {id:?}")));
+    }
+    state.live.forget(id);
+    Ok(())
+}
+
+/// Commits an answer and takes the next step; the session after it.
+/// Answers to one session are applied one at a time, whichever face
+/// brought them; repeating an answer is a no-op.
+pub async fn answer(
+    state: &AppState,
+    id: &str,
+    input: AnswerInput,
+) -> Result<SessionBody, Problem> {
+    check_id(id)?;
+    // The guard is owned so that the commit below can keep it if this
+    // request is dropped.
+    let guard = state.live.session_lock(id).lock_owned().await;
+    let (row, answers) = load(state, id).await?;
+    match row.status {
+        Status::Queued | Status::Computing => {
+            return Err(Problem::conflict(
+                "the session is still computing; retry when it awaits an answer",
+            ))
+        }
+        Status::Failed => return Err(Problem::conflict("the session failed; it takes no answers")),
+        Status::AwaitingAnswer | Status::Finished => {}
+    }
+    let results = (row.results.as_ref())
+        .ok_or_else(|| Problem::internal(format!("session {id} has no results")))?;
+    if !results.candidates.iter().any(|c| c.state == input.state) {
+        return Err(Problem::invalid(vec![FieldError::new(
+            "/state",
+            format!("{:?} is not a candidate of this session", input.state),
+        )]));
+    }
+    if let Some(previous) = answers.iter().find(|a| a.state == input.state) {
+        if previous.is_subgoal == input.is_subgoal {
+            return Ok(body_of(state, &row, &answers));
+        }
+        return Err(Problem::conflict(format!(
+            "{:?} was already answered with is_subgoal = {}",
+            input.state, previous.is_subgoal
+        )));
+    }
+    if row.status == Status::Finished {
+        return Err(Problem::conflict(
+            "the session is finished; it takes no more answers",
+        ));
+    }
+    let planner = planner_of(state, &row).await?;
+    let mut all: Vec<(String, bool)> = answers
+        .iter()
+        .map(|a| (a.state.clone(), a.is_subgoal))
+        .collect();
+    all.push((input.state.clone(), input.is_subgoal));
+    let deadline = std::time::Instant::now() + state.settings.request_timeout;
+    let stepped = run_blocking(move || {
+        let mut planner = planner
+            .lock()
+            .map_err(|_| Problem::internal("a planner lock was poisoned"))?;
+        next_step(&mut planner, &all, deadline)
+    })
+    .await
+    .map_err(Problem::internal)??;
+    let Stepped {
+        status,
+        step,
+        analysis,
+        new_warnings,
+    } = stepped;
+    let warnings = (!new_warnings.is_empty()).then(|| {
+        let mut all = row.warnings.0.clone();
+        all.extend(new_warnings);
+        all
+    });
+    let expires_at = state.settings.expiry_from_now();
+    let recorded = RecordedAnswer {
+        session: id.to_owned(),
+        position: answers.len(),
+        state: input.state.clone(),
+        is_subgoal: input.is_subgoal,
+        status,
+        step: step.clone(),
+        analysis: analysis.clone(),
+        warnings: warnings.clone(),
+        expires_at,
+    };
+    // The commit runs in its own task that holds the session's lock: if
+    // this request is dropped (timeout, client gone) while the answer waits
+    // in the commit queue, the answer is still committed before any retry
+    // reads the session, so the retry is a repeat (a no-op), never a
+    // second insert at the same position.
+    let store = state.store.clone();
+    tokio::spawn(async move {
+        let _guard = guard;
+        store.record_answer(recorded).await
+    })
+    .await
+    .map_err(Problem::internal)??;
+    state.live.changed(id);
+    // The session lock was held, so the stored session is this one.
+    let mut row = row;
+    let mut answers = answers;
+    row.status = status;
+    row.step = Some(sqlx::types::Json(step));
+    row.expires_at = expires_at;
+    if analysis.is_some() {
+        row.analysis = analysis;
+    }
+    if let Some(warnings) = warnings {
+        row.warnings = sqlx::types::Json(warnings);
+    }
+    answers.push(AnswerRow {
+        state: input.state,
+        is_subgoal: input.is_subgoal,
+    });
+    Ok(body_of(state, &row, &answers))
+}
+
+/// What answering leads to.
+struct Stepped {
+    status: Status,
+    step: StepView,
+    /// The analysis to store when taking the step moved the planner to
+    /// another strategy tier (so a restart resumes the same way).
+    analysis: Option<String>,
+    /// The words of the warnings that taking the step added.
+    new_warnings: Vec<String>,
+}
+
+/// The step after `answers`.
+fn next_step(
+    planner: &mut Planner,
+    answers: &[(String, bool)],
+    deadline: std::time::Instant,
+) -> Result<Stepped, Problem> {
+    let (tier_before, warnings_before) =
+        (planner.analysis().tier, planner.analysis().warnings.len());
+    let mut indexed = Vec::with_capacity(answers.len());
+    for (state, is_subgoal) in answers {
+        let candidate = planner
+            .problem()
+            .index
+            .get(state)
+            .and_then(|&s| planner.candidate_index(s))
+            .ok_or_else(|| {
+                Problem::internal(format!("stored answer for non-candidate {state:?}"))
+            })?;
+        indexed.push((candidate, *is_subgoal));
+    }
+    let step = planner
+        .step(&indexed, Some(deadline))
+        .map_err(|e| match e {
+            PlanError::StrategyTooLarge(_)
+            | PlanError::ProductTooLarge(_)
+            | PlanError::Stopped(_) => Problem::unavailable(e.to_string()),
+            other => Problem::internal(other),
+        })?;
+    let status = match step {
+        Step::Ask { .. } => Status::AwaitingAnswer,
+        Step::Finished(_) => Status::Finished,
+    };
+    let analysis =
+        (planner.analysis().tier != tier_before).then(|| analysis_to_json(planner.analysis()));
+    let new_warnings = planner.analysis().warnings[warnings_before..]
+        .iter()
+        .map(warning_text)
+        .collect();
+    Ok(Stepped {
+        status,
+        step: step_view(planner, &step, answers.len()),
+        analysis,
+        new_warnings,
+    })
+}
