@@ -2,7 +2,8 @@
 # Build: dependencies first (cached while Cargo.toml and Cargo.lock are unchanged).
 FROM rust:1.95-slim-bookworm AS build
 WORKDIR /src
-COPY Cargo.toml Cargo.lock ./
+# build.rs reads openapi.yaml (the MCP tools' schemas come from it).
+COPY Cargo.toml Cargo.lock build.rs openapi.yaml ./
 COPY crates/core/Cargo.toml crates/core/
 RUN mkdir -p src crates/core/src && echo 'fn main() {}' > src/main.rs \
  && touch src/lib.rs crates/core/src/lib.rs \
@@ -12,7 +13,6 @@ COPY crates crates
 COPY src src
 COPY migrations migrations
 COPY examples examples
-COPY openapi.yaml ./
 RUN touch src/main.rs src/lib.rs crates/core/src/lib.rs && cargo build --release --locked
 
 # Run: a slim image, a non-root user, the database on a volume.

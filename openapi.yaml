@@ -10,6 +10,13 @@ info:
     expectation, and returns a policy honouring every true implicit
     subgoal, or says that none exists and why. Every 4xx and 5xx answer is
     an RFC 9457 problem body (`application/problem+json`).
+
+    Assistant back ends can use the same sessions through the Model Context
+    Protocol at `/mcp` (streamable HTTP, behind the same token and body
+    limit): its five tools (create_session, next_question, answer,
+    get_session, get_policy) take and give the schemas below, and
+    `tools/list` describes them. MCP's own specification describes the
+    route, so it has no entry under `paths`.
 servers:
   - url: http://127.0.0.1:8080
 security:

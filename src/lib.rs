@@ -8,9 +8,11 @@ pub mod app;
 pub mod bench;
 pub mod blocking;
 pub mod cli;
+pub mod examples;
 pub mod expiry;
 /// The planning core, a crate of its own so that it stays free of I/O.
 pub use implicit_goals_core as planning;
+pub mod mcp;
 pub mod operations;
 pub mod problem;
 pub mod request;

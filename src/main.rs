@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 
 use implicit_goals::bench::{self, BenchConfig};
 use implicit_goals::cli;
-use implicit_goals::server::{self, BudgetConfig, ServeConfig};
+use implicit_goals::server::{self, BudgetConfig, ServeConfig, ServeError, ServiceConfig};
 
 #[derive(Parser)]
 #[command(
@@ -28,6 +28,8 @@ struct Cli {
 enum Command {
     /// Serves the HTTP API (the default with no subcommand).
     Serve(ServeConfig),
+    /// Serves the MCP tools on standard input and output (for assistant back ends).
+    Mcp(ServiceConfig),
     /// Computes everything before the first answer and prints the session body.
     Analyze {
         /// The robot's model (JSON).
@@ -137,6 +139,7 @@ fn main() -> ExitCode {
             budget.budget(),
         )),
         Some(Command::Serve(config)) => serve(config),
+        Some(Command::Mcp(config)) => run(implicit_goals::mcp::run_stdio(config)),
         Some(Command::Backup {
             database,
             destination,
@@ -163,6 +166,11 @@ fn main() -> ExitCode {
 }
 
 fn serve(config: ServeConfig) -> ExitCode {
+    run(server::run(config))
+}
+
+/// Runs a face of the service to its end on a fresh runtime.
+fn run(face: impl std::future::Future<Output = Result<(), ServeError>>) -> ExitCode {
     let runtime = match tokio::runtime::Runtime::new() {
         Ok(runtime) => runtime,
         Err(error) => {
@@ -170,7 +178,7 @@ fn serve(config: ServeConfig) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    match runtime.block_on(server::run(config)) {
+    match runtime.block_on(face) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             eprintln!("error: {error}");

@@ -19,6 +19,9 @@ use crate::store::{AnswerRow, IdempotencyKey, Inserted, NewSession, RecordedAnsw
 use crate::stored::analysis_to_json;
 use crate::warnings::warning_text;
 
+/// The longest wait a client may ask for, in seconds (SPEC 4.1).
+pub const MAX_WAIT_SECS: f64 = 25.0;
+
 /// Longest accepted session id.
 const MAX_ID_LEN: usize = 64;
 
@@ -220,7 +223,7 @@ pub enum NextQueryOr {
     /// The query to put to the user.
     Query(NextQuery),
     /// No query: the session computes, is finished or failed.
-    Session(SessionBody),
+    Session(Box<SessionBody>),
 }
 
 /// The next query, held up to `wait` while the session computes.
@@ -229,14 +232,14 @@ pub async fn next_query(
     id: &str,
     wait: Duration,
 ) -> Result<NextQueryOr, Problem> {
-    let body = session(state, id, wait).await?;
-    match (body.status, body.next_query) {
-        (Status::AwaitingAnswer, Some(query)) => Ok(NextQueryOr::Query(query)),
-        (Status::AwaitingAnswer, None) => Err(Problem::internal(format!(
-            "session {id} awaits an answer without a query"
-        ))),
-        (_, next_query) => Ok(NextQueryOr::Session(SessionBody { next_query, ..body })),
+    let mut body = session(state, id, wait).await?;
+    if body.status != Status::AwaitingAnswer {
+        return Ok(NextQueryOr::Session(Box::new(body)));
     }
+    body.next_query
+        .take()
+        .map(NextQueryOr::Query)
+        .ok_or_else(|| Problem::internal(format!("session {id} awaits an answer without a query")))
 }
 
 /// Why a finished or failed session has no query (a `409`).

@@ -48,9 +48,27 @@ impl Problem {
 
     /// 422 with the fields at fault.
     pub fn invalid(errors: Vec<FieldError>) -> Self {
+        // The detail alone must be enough to act on (an MCP tool error is
+        // nothing but the detail): the first few fields, with their pointers.
+        const SHOWN: usize = 3;
+        let located = |e: &FieldError| match e.pointer.as_str() {
+            "" => e.message.clone(),
+            pointer => format!("{pointer}: {}", e.message),
+        };
         let detail = match errors.as_slice() {
-            [one] => format!("{}: {}", one.pointer, one.message),
-            many => format!("the request has {} invalid fields", many.len()),
+            [one] => located(one),
+            many => {
+                let shown: Vec<String> = many.iter().take(SHOWN).map(located).collect();
+                let more = match many.len().saturating_sub(SHOWN) {
+                    0 => String::new(),
+                    rest => format!("; and {rest} more"),
+                };
+                format!(
+                    "the request has {} invalid fields: {}{more}",
+                    many.len(),
+                    shown.join("; ")
+                )
+            }
         };
         Problem {
             status: StatusCode::UNPROCESSABLE_ENTITY,

@@ -30,6 +30,21 @@ pub struct ServeConfig {
     /// Address to listen on.
     #[arg(long, env = "IMPLICIT_GOALS_ADDR", default_value = "127.0.0.1:8080")]
     pub addr: SocketAddr,
+    /// The service's own options.
+    #[command(flatten)]
+    pub service: ServiceConfig,
+    /// Require `Authorization: Bearer <token>` on every `/v1` route.
+    #[arg(long, env = "IMPLICIT_GOALS_API_TOKEN", hide_env_values = true)]
+    pub api_token: Option<String>,
+    /// Origins allowed to call the API from a browser (comma-separated).
+    #[arg(long, env = "IMPLICIT_GOALS_CORS_ORIGINS", value_delimiter = ',')]
+    pub cors_origins: Vec<String>,
+}
+
+/// The options of the service itself, shared by `serve` and `mcp`; every
+/// one can also come from the environment.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServiceConfig {
     /// SQLite database URL; the file is created if missing.
     #[arg(
         long,
@@ -87,12 +102,6 @@ pub struct ServeConfig {
         default_value = "text"
     )]
     pub log_format: LogFormat,
-    /// Require `Authorization: Bearer <token>` on every `/v1` route.
-    #[arg(long, env = "IMPLICIT_GOALS_API_TOKEN", hide_env_values = true)]
-    pub api_token: Option<String>,
-    /// Origins allowed to call the API from a browser (comma-separated).
-    #[arg(long, env = "IMPLICIT_GOALS_CORS_ORIGINS", value_delimiter = ',')]
-    pub cors_origins: Vec<String>,
 }
 
 /// The budgets of one computation, as flags (shared by `serve`, `analyze`
@@ -147,7 +156,7 @@ impl BudgetConfig {
     }
 }
 
-impl ServeConfig {
+impl ServiceConfig {
     /// The settings these options describe.
     pub fn settings(&self) -> Settings {
         let defaults = Settings::default();
@@ -164,22 +173,49 @@ impl ServeConfig {
                 humans: self.max_humans,
             },
             planner_cache: self.planner_cache,
-            api_token: self.api_token.clone().filter(|t| !t.is_empty()),
-            cors_origins: self.cors_origins.clone(),
+            api_token: None,
+            cors_origins: Vec::new(),
             session_ttl: (self.session_ttl > 0).then(|| Duration::from_secs(self.session_ttl)),
             max_sessions: self.max_sessions,
         }
     }
 }
 
+impl ServeConfig {
+    /// The settings these options describe.
+    pub fn settings(&self) -> Settings {
+        Settings {
+            api_token: self.api_token.clone().filter(|t| !t.is_empty()),
+            cors_origins: self.cors_origins.clone(),
+            ..self.service.settings()
+        }
+    }
+}
+
+/// Where log lines go.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogOutput {
+    /// Standard output (`serve`).
+    Stdout,
+    /// Standard error (`mcp`, whose standard output carries the protocol).
+    Stderr,
+}
+
 /// Installs the global tracing subscriber (`RUST_LOG` filters, default `info`).
-pub fn init_logging(format: LogFormat) {
+pub fn init_logging(format: LogFormat, output: LogOutput) {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
     let builder = tracing_subscriber::fmt().with_env_filter(filter);
-    let _ = match format {
-        LogFormat::Text => builder.try_init(),
-        LogFormat::Json => builder.json().try_init(),
+    let _ = match (format, output) {
+        (LogFormat::Text, LogOutput::Stdout) => builder.try_init(),
+        (LogFormat::Json, LogOutput::Stdout) => builder.json().try_init(),
+        (LogFormat::Text, LogOutput::Stderr) => builder
+            .with_writer(std::io::stderr)
+            .with_ansi(false)
+            .try_init(),
+        (LogFormat::Json, LogOutput::Stderr) => {
+            builder.json().with_writer(std::io::stderr).try_init()
+        }
     };
 }
 
@@ -200,6 +236,9 @@ pub enum ServeError {
         /// The database file.
         path: String,
     },
+    /// The MCP connection could not start.
+    #[error("cannot start the MCP server: {0}")]
+    Mcp(String),
     /// Listening or serving failed.
     #[error("cannot serve: {0}")]
     Io(#[from] std::io::Error),
@@ -254,6 +293,34 @@ pub async fn prepare(settings: Settings, database: &str) -> Result<AppState, Ser
     Ok(state)
 }
 
+/// The tasks that run beside every face: the worker that computes queued
+/// sessions and the sweeper of expired ones.
+pub struct Background {
+    state: AppState,
+    worker: tokio::task::JoinHandle<()>,
+    sweeper: tokio::task::JoinHandle<()>,
+}
+
+impl Background {
+    /// Starts them over `state`.
+    pub fn start(state: &AppState) -> Self {
+        Background {
+            state: state.clone(),
+            worker: tokio::spawn(crate::worker::run(state.clone())),
+            sweeper: tokio::spawn(crate::expiry::run(state.clone())),
+        }
+    }
+
+    /// Stops them, lets the worker store its state, and closes the store.
+    pub async fn stop(self) {
+        self.state.shutdown.cancel();
+        let _ = self.worker.await;
+        let _ = self.sweeper.await;
+        self.state.store.close().await;
+        info!("stopped");
+    }
+}
+
 /// Serves on `listener` until `shutdown` resolves, then lets in-flight
 /// requests finish and the worker store its state before returning.
 pub async fn serve(
@@ -261,8 +328,7 @@ pub async fn serve(
     listener: TcpListener,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> Result<(), ServeError> {
-    let worker = tokio::spawn(crate::worker::run(state.clone()));
-    let sweeper = tokio::spawn(crate::expiry::run(state.clone()));
+    let background = Background::start(&state);
     let app = crate::api::router(state.clone());
     info!(addr = %listener.local_addr()?, "listening");
     let token = state.shutdown.clone();
@@ -272,11 +338,7 @@ pub async fn serve(
             token.cancel();
         })
         .await?;
-    state.shutdown.cancel();
-    let _ = worker.await;
-    let _ = sweeper.await;
-    state.store.close().await;
-    info!("stopped");
+    background.stop().await;
     Ok(())
 }
 
@@ -305,8 +367,8 @@ pub async fn shutdown_signal() {
 
 /// `implicit-goals serve`.
 pub async fn run(config: ServeConfig) -> Result<(), ServeError> {
-    init_logging(config.log_format);
-    let state = prepare(config.settings(), &config.database).await?;
+    init_logging(config.service.log_format, LogOutput::Stdout);
+    let state = prepare(config.settings(), &config.service.database).await?;
     let listener = TcpListener::bind(config.addr).await?;
     serve(state, listener, shutdown_signal()).await
 }

@@ -40,6 +40,14 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/assets/{name}"),
 ];
 
+/// Routes that `openapi.yaml` names but does not describe, with the reason.
+pub const OUTSIDE_OPENAPI: &[(&str, &str, &str)] = &[(
+    "post",
+    "/mcp",
+    "the Model Context Protocol (streamable HTTP, JSON-RPC bodies) is described by its own \
+     specification and by `tools/list`, not by OpenAPI",
+)];
+
 /// The application router with all its layers.
 pub fn router(state: AppState) -> Router {
     let request_id = HeaderName::from_static("x-request-id");
@@ -68,7 +76,7 @@ pub fn router(state: AppState) -> Router {
             auth::require_token,
         ));
     let cors = auth::cors(&state.settings.cors_origins);
-    Router::new()
+    let api = Router::new()
         .merge(v1)
         .route("/healthz", get(healthz))
         .route("/readyz", get(readyz))
@@ -81,7 +89,23 @@ pub fn router(state: AppState) -> Router {
             state.clone(),
             wait::deadline,
         ))
-        .layer(middleware::map_response(error::ensure_problem))
+        .layer(middleware::map_response(error::ensure_problem));
+    // MCP answers protocol errors in its own JSON-RPC bodies, so its route
+    // stays outside the layer that makes every error a problem body; it
+    // has the same token, body limit (the service's own) and deadline.
+    let mcp = Router::new()
+        .route_service("/mcp", crate::mcp::http_service(&state))
+        .route_layer(middleware::from_fn_with_state(
+            state.clone(),
+            auth::require_token,
+        ))
+        .layer(middleware::from_fn_with_state(
+            state.clone(),
+            wait::deadline,
+        ));
+    Router::new()
+        .merge(api)
+        .merge(mcp)
         .layer(PropagateRequestIdLayer::new(request_id.clone()))
         .layer(trace)
         .layer(SetRequestIdLayer::new(request_id, MakeRequestUuid))

@@ -116,7 +116,7 @@ pub async fn query(
     let wait = requested_wait(uri.query(), &request_headers)?;
     let response = match operations::next_query(&state, &id, wait.duration).await {
         Ok(NextQueryOr::Query(query)) => Json(query).into_response(),
-        Ok(NextQueryOr::Session(body)) if is_computing(body.status) => accepted(body),
+        Ok(NextQueryOr::Session(body)) if is_computing(body.status) => accepted(*body),
         Ok(NextQueryOr::Session(body)) => operations::no_query(&body).into_response(),
         Err(problem) => problem.into_response(),
     };

@@ -5,15 +5,14 @@
 use std::time::Duration;
 
 use axum::extract::{Request, State};
-use axum::http::{header, HeaderMap, HeaderName, HeaderValue, Method, StatusCode};
+use axum::http::{header, HeaderMap, HeaderName, HeaderValue, Method};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
 use super::error::Problem;
 use crate::app::AppState;
 
-/// The longest wait a request may ask for, in seconds.
-pub const MAX_WAIT_SECS: f64 = 25.0;
+pub use crate::operations::MAX_WAIT_SECS;
 
 /// `Preference-Applied` (RFC 7240).
 pub static PREFERENCE_APPLIED: HeaderName = HeaderName::from_static("preference-applied");
@@ -99,19 +98,28 @@ pub fn requested_wait(query: Option<&str>, headers: &HeaderMap) -> Result<Wait, 
 
 /// The request deadline: the configured timeout plus whatever legal wait
 /// the request asks for, and none for an event stream. Past it the answer
-/// is a 503 (made a problem body by the outer layer).
+/// is a 503 problem.
 pub async fn deadline(State(state): State<AppState>, request: Request, next: Next) -> Response {
     let streaming = request.method() == Method::GET && request.uri().path().ends_with("/events");
     if streaming {
         return next.run(request).await;
     }
-    let held = requested_wait(request.uri().query(), request.headers())
-        .map(|wait| wait.duration)
-        .unwrap_or_default();
+    // An MCP tool call carries its wait in its arguments: allow the most.
+    let held = if request.uri().path() == "/mcp" {
+        Duration::from_secs_f64(MAX_WAIT_SECS)
+    } else {
+        requested_wait(request.uri().query(), request.headers())
+            .map(|wait| wait.duration)
+            .unwrap_or_default()
+    };
     let limit = state.settings.request_timeout + held;
     match tokio::time::timeout(limit, next.run(request)).await {
         Ok(response) => response,
-        Err(_) => StatusCode::SERVICE_UNAVAILABLE.into_response(),
+        Err(_) => Problem::unavailable(format!(
+            "the request took longer than the {} s it may take",
+            limit.as_secs_f64()
+        ))
+        .into_response(),
     }
 }
 

@@ -3,8 +3,6 @@
 //! `ETag` (a `304` for `If-None-Match`) and a Content-Security-Policy that
 //! allows nothing from elsewhere; the page talks to the public API only.
 
-use std::sync::OnceLock;
-
 use axum::extract::Path;
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -47,24 +45,13 @@ fn asset(name: &str) -> Option<Asset> {
             "text/css; charset=utf-8",
             include_bytes!("assets/style.css"),
         ),
-        "examples.json" => ("application/json", examples_json().as_bytes()),
+        "examples.json" => (
+            "application/json",
+            crate::examples::examples_json().as_bytes(),
+        ),
         _ => return None,
     };
     Some(Asset { content_type, body })
-}
-
-/// The bundled examples as one JSON object: `{"museum": {"robot", "humans"}, "grid": …}`.
-fn examples_json() -> &'static str {
-    static JSON: OnceLock<String> = OnceLock::new();
-    JSON.get_or_init(|| {
-        format!(
-            r#"{{"museum": {{"robot": {}, "humans": {}}}, "grid": {{"robot": {}, "humans": {}}}}}"#,
-            include_str!("../../examples/museum/robot.json"),
-            include_str!("../../examples/museum/humans.json"),
-            include_str!("../../examples/grid/robot.json"),
-            include_str!("../../examples/grid/humans.json"),
-        )
-    })
 }
 
 fn serve(asset: Asset, request: &HeaderMap) -> Response {

@@ -190,7 +190,10 @@ fn init_test_logging() {
     static INIT: OnceLock<()> = OnceLock::new();
     INIT.get_or_init(|| {
         if std::env::var_os("TEST_LOG").is_some() {
-            implicit_goals::server::init_logging(implicit_goals::server::LogFormat::Text);
+            implicit_goals::server::init_logging(
+                implicit_goals::server::LogFormat::Text,
+                implicit_goals::server::LogOutput::Stdout,
+            );
         }
     });
 }

@@ -1,6 +1,7 @@
 //! The HTTP API through the real router and a real SQLite file per test.
 
 mod helpers;
+mod mcp;
 mod soak;
 mod waiting;
 
