@@ -83,6 +83,10 @@ pub struct ServiceConfig {
     /// Human models per request.
     #[arg(long, env = "IMPLICIT_GOALS_MAX_HUMANS", default_value_t = Limits::default().humans)]
     pub max_humans: usize,
+    /// Bytes of one text of another tool's model form (a DRN file, a
+    /// PRISM `.tra`, `.lab` or `.sta`).
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_IMPORT_BYTES", default_value_t = Limits::default().import_bytes)]
+    pub max_import_bytes: usize,
     /// Planners of live sessions kept in memory (others are rebuilt from
     /// the store on their next answer).
     #[arg(long, env = "IMPLICIT_GOALS_PLANNER_CACHE", default_value_t = 64)]
@@ -171,6 +175,7 @@ impl ServiceConfig {
                 transitions: self.max_transitions,
                 outcomes: self.max_outcomes,
                 humans: self.max_humans,
+                import_bytes: self.max_import_bytes,
             },
             planner_cache: self.planner_cache,
             api_token: None,

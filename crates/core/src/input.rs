@@ -30,7 +30,7 @@ pub struct SessionRequest {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "a model: an object with `states`, `start`, `goals` and `transitions`, or with `grid`"
+    expecting = "a model: an object with `states`, `start`, `goals` and `transitions`, or with `grid`, `gymnasium`, `drn` or `prism`"
 )]
 pub struct ModelInput {
     /// Tabular: the state list (humans may omit it).
@@ -43,6 +43,14 @@ pub struct ModelInput {
     pub transitions: Option<Vec<TransitionInput>>,
     /// Grid form.
     pub grid: Option<GridInput>,
+    /// gymnasium's `P` table (SPEC 2.3).
+    pub gymnasium: Option<crate::import::GymnasiumInput>,
+    /// Storm's DRN export, the whole file (SPEC 2.3).
+    pub drn: Option<String>,
+    /// PRISM's explicit export (SPEC 2.3).
+    pub prism: Option<crate::import::PrismInput>,
+    /// The label of goal states in `drn` and `prism` (default `goal`).
+    pub goal_label: Option<String>,
     /// A name for a person ("walks over the bridge"), 1..128 characters;
     /// it changes nothing in the computation (SPEC 4.1).
     pub name: Option<String>,

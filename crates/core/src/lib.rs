@@ -4,7 +4,7 @@
 //!
 //! One file per idea of the paper "Inferring Implicit Goals Across Differing
 //! Task Models": the wire types ([`input`]), the dense model ([`mdp`]), grids
-//! ([`grid`]), validation ([`fields`], [`model`], [`options`]), bottlenecks
+//! ([`grid`]), other tools' forms ([`import`]), validation ([`fields`], [`model`], [`options`]), bottlenecks
 //! ([`bottlenecks`]), candidate sets ([`sets`]), the goal-avoiding region ([`regions`]), the limits of
 //! a computation ([`limits`]), the product model and ordered policies'
 //! chains ([`product`]), their values ([`values`]), visiting orders
@@ -19,6 +19,7 @@ pub mod analysis;
 pub mod bottlenecks;
 pub mod fields;
 pub mod grid;
+pub mod import;
 pub mod input;
 pub mod limits;
 pub mod mdp;

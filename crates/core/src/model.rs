@@ -7,6 +7,7 @@ use std::collections::HashMap;
 
 pub use super::fields::{pointer_join, FieldError};
 use super::grid::Grid;
+use super::import;
 use super::input::Achievement;
 use super::input::{ModelInput, Outcomes, SessionRequest, StateInput, TransitionInput};
 use super::mdp::{Mdp, MdpBuilder};
@@ -31,6 +32,8 @@ pub struct Limits {
     pub outcomes: usize,
     /// Human models per request.
     pub humans: usize,
+    /// Bytes of one text of another tool's form (a DRN file, a `.tra`).
+    pub import_bytes: usize,
 }
 
 impl Default for Limits {
@@ -40,6 +43,7 @@ impl Default for Limits {
             transitions: 4_000_000,
             outcomes: 10_000,
             humans: 10_000,
+            import_bytes: 64 * 1024 * 1024,
         }
     }
 }
@@ -51,6 +55,7 @@ impl Limits {
         transitions: usize::MAX,
         outcomes: usize::MAX,
         humans: usize::MAX,
+        import_bytes: usize::MAX,
     };
 
     /// Every limit `request` exceeds, pointing at the field.
@@ -165,6 +170,36 @@ impl Problem {
         request: &SessionRequest,
         limits: &Limits,
     ) -> Result<Problem, Vec<FieldError>> {
+        if request.humans.len() > limits.humans {
+            return Err(limits.check(request));
+        }
+        // Models in other tools' forms are read into the tabular form
+        // first; their errors are moved back to the fields they came from.
+        let (resolved, origins) = import::resolve(request, limits)?;
+        let relocate = |errors: Vec<FieldError>| -> Vec<FieldError> {
+            errors
+                .into_iter()
+                .map(|e| match origin_of(&origins, &e.pointer) {
+                    Some(origin) => origin.relocate(e),
+                    None => e,
+                })
+                .collect()
+        };
+        let mut problem = Self::from_tabular(&resolved, limits, &origins).map_err(relocate)?;
+        for warning in &mut problem.warnings {
+            if let Some(origin) = origin_of(&origins, warning) {
+                *warning = origin.relocate_warning(warning);
+            }
+        }
+        Ok(problem)
+    }
+
+    /// Validates a request whose models are all in our own forms.
+    fn from_tabular(
+        request: &SessionRequest,
+        limits: &Limits,
+        origins: &[Option<import::Origin>],
+    ) -> Result<Problem, Vec<FieldError>> {
         let mut errors = limits.check(request);
         if !errors.is_empty() {
             return Err(errors);
@@ -200,6 +235,15 @@ impl Problem {
         let mut humans = Vec::with_capacity(request.humans.len());
         for (i, human) in request.humans.iter().enumerate() {
             let at = format!("/humans/{i}");
+            // An imported human model lists its own states: all must be
+            // the robot's (it may lack some).
+            if let Some(origin) = origins.get(i + 1).and_then(Option::as_ref) {
+                let foreign = origin.foreign_states(|id| robot.index.contains_key(id));
+                if !foreign.is_empty() {
+                    errors.extend(foreign);
+                    continue;
+                }
+            }
             if let Some(mdp) = parse_human(human, &robot, &at, &mut errors, &mut warnings) {
                 if !mdp.goal_reachable() {
                     errors.push(FieldError::new(
@@ -239,6 +283,24 @@ impl Problem {
             warnings,
         })
     }
+}
+
+/// The origin of the model a pointer (or a warning starting with one)
+/// points into, if that model was imported.
+fn origin_of<'a>(
+    origins: &'a [Option<import::Origin>],
+    pointer: &str,
+) -> Option<&'a import::Origin> {
+    let index = if pointer.starts_with("/robot") {
+        0
+    } else {
+        let rest = pointer.strip_prefix("/humans/")?;
+        let digits = rest.split(['/', ':']).next()?;
+        digits.parse::<usize>().ok()? + 1
+    };
+    let origin = origins.get(index)?.as_ref()?;
+    let after = pointer.strip_prefix(origin.model.as_str())?;
+    (after.is_empty() || after.starts_with('/') || after.starts_with(':')).then_some(origin)
 }
 
 /// The robot model with the state space it defines.
