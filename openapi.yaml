@@ -506,8 +506,13 @@ components:
     Model:
       description: |
         Tabular (`states`, `start`, `goals`, `transitions`; a human model may
-        omit all but `transitions` and inherits the robot's) or grid (`grid`
-        alone).
+        omit all but `transitions` and inherits the robot's), grid (`grid`
+        alone), or the form another tool writes (SPEC 2.3): `gymnasium` (a
+        toy-text `P` table), `drn` (Storm's DRN file) or `prism` (PRISM's
+        explicit files), with `goal_label` for the last two. A human model
+        in a tool's form may lack some of the robot's states, never add
+        one. A file that does not parse is a 422 pointing at the field, its
+        message starting with `line N:`.
       type: object
       additionalProperties: false
       properties:
@@ -525,6 +530,20 @@ components:
           oneOf:
             - {$ref: '#/components/schemas/Grid'}
             - {type: 'null'}
+        gymnasium:
+          oneOf:
+            - {$ref: '#/components/schemas/Gymnasium'}
+            - {type: 'null'}
+        drn:
+          description: Storm's DRN export (`--exportbuild`, `stormpy.io.export_to_drn`), the whole file.
+          type: [string, 'null']
+        prism:
+          oneOf:
+            - {$ref: '#/components/schemas/PrismExplicit'}
+            - {type: 'null'}
+        goal_label:
+          description: The label of the goal states of a `drn` or `prism` model (default `goal`).
+          type: [string, 'null']
         name:
           description: >-
             A name for a person ("walks over the bridge"); it changes nothing
@@ -533,6 +552,54 @@ components:
           type: [string, 'null']
           minLength: 1
           maxLength: 128
+    Gymnasium:
+      description: |
+        `env.unwrapped.P` of a gymnasium toy-text environment as `json.dumps`
+        writes it: `P[state][action]` lists `[probability, next_state,
+        reward, terminated]`. Goals default to the states entered by a
+        terminating transition with reward > 0; transitions out of terminal
+        states are ignored.
+      type: object
+      additionalProperties: false
+      required: [P, start]
+      properties:
+        P:
+          type: object
+          additionalProperties:
+            type: object
+            additionalProperties:
+              type: array
+              items:
+                type: array
+                minItems: 4
+                maxItems: 4
+                prefixItems:
+                  - {type: number}
+                  - {type: integer, minimum: 0}
+                  - {type: number}
+                  - {type: boolean}
+        start: {type: integer, minimum: 0}
+        goals:
+          type: [array, 'null']
+          items: {type: integer, minimum: 0}
+        states:
+          description: Ids (or `{"id", "label"}` objects) in state order; default the decimal numbers.
+          type: [array, 'null']
+          items: {$ref: '#/components/schemas/State'}
+    PrismExplicit:
+      description: |
+        PRISM's explicit export (`-exportmodel out.all`): `tra` in the MDP
+        form (`states choices transitions`, then `s c t p [action]`) or the
+        DTMC form (`states transitions`, then `s t p`), `lab` the labels
+        (the start is the state labelled `init`), and optionally `sta`,
+        whose valuations become the state ids.
+      type: object
+      additionalProperties: false
+      required: [tra, lab]
+      properties:
+        tra: {type: string}
+        lab: {type: string}
+        sta: {type: [string, 'null']}
     State:
       oneOf:
         - {type: string, minLength: 1, maxLength: 128}

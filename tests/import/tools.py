@@ -151,7 +151,7 @@ module corridor
   [east]  x<3 & {east} -> 0.9:(x'=x+1) + 0.1:(x'=x);
   [east]  x=3 -> 0.9:(x'=4)&(y'=0) + 0.1:(x'=x);
   [north] y=0 & x<4 & {north} -> (y'=1);
-  [south] y=1 & x<4 -> (y'=0);
+  [south] y=1 & x<4 & {south} -> (y'=0);
   [] x=4 -> true;
 endmodule
 label "goal" = x=4;
@@ -291,15 +291,15 @@ def check_with_storm(model, tra, names, lab_lines, is_dtmc):
 
 
 def storm_cases():
-    robot = build(CORRIDOR.format(east="true", north="true"))
-    humans = [build(CORRIDOR.format(east="true", north="false")),       # the top row is closed
-              build(CORRIDOR.format(east="!(x=1 & y=0)", north="true"))]  # only the top row passes x=1
+    robot = build(CORRIDOR.format(east="true", north="true", south="false"))
+    humans = [build(CORRIDOR.format(east="true", north="false", south="true")),       # the top row is closed
+              build(CORRIDOR.format(east="!(x=1 & y=0)", north="true", south="true"))]  # only the top row passes x=1
     check(humans[0].nr_states < robot.nr_states, "a human model with fewer states")
     tabular = (storm_tabular(robot), [storm_tabular(h, robot=False) for h in humans])
     compare("stormpy DRN corridor MDP", (drn_form(robot), [drn_form(h) for h in humans]), tabular)
-    exact = (drn_form(build(CORRIDOR.format(east="true", north="true"), exact=True)),
-             [drn_form(build(CORRIDOR.format(east="true", north="false"), exact=True)),
-              drn_form(build(CORRIDOR.format(east="!(x=1 & y=0)", north="true"), exact=True))])
+    exact = (drn_form(build(CORRIDOR.format(east="true", north="true", south="false"), exact=True)),
+             [drn_form(build(CORRIDOR.format(east="true", north="false", south="true"), exact=True)),
+              drn_form(build(CORRIDOR.format(east="!(x=1 & y=0)", north="true", south="true"), exact=True))])
     check("@value_type: rational" in exact[0]["drn"], "an exact export")
     compare("stormpy DRN corridor MDP, exact rationals", exact, tabular)
     compare("PRISM explicit corridor MDP", (prism_form(robot), [prism_form(h) for h in humans]),
@@ -327,11 +327,11 @@ def examples():
     plain["name"] = "the ice does not slip"
     hole = gym_form(frozen_lake("4x4", False, [(1, 0)]))
     hole["name"] = "the ice does not slip, and there is a hole below the start"
-    corridor = build(CORRIDOR.format(east="true", north="true"))
-    closed = drn_form(build(CORRIDOR.format(east="true", north="false")))
+    corridor = build(CORRIDOR.format(east="true", north="true", south="false"))
+    closed = drn_form(build(CORRIDOR.format(east="true", north="false", south="true")))
     closed["name"] = "the top row is closed"
-    narrow = drn_form(build(CORRIDOR.format(east="!(x=1 & y=0)", north="true")))
-    narrow["name"] = "only the top row passes x=1"
+    narrow = drn_form(build(CORRIDOR.format(east="!(x=1 & y=0)", north="true", south="true")))
+    narrow["name"] = "only the top row passes x=1, and one can step down again"
     return {
         "frozenlake/robot.json": robot,
         "frozenlake/humans.json": [plain, hole],

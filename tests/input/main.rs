@@ -5,4 +5,5 @@
 
 mod baseline;
 mod fuzz;
+mod imports;
 mod validation;

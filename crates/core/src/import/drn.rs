@@ -9,12 +9,15 @@ use crate::model::Limits;
 /// The action of a DTMC's states (SPEC 2.3).
 const DTMC_ACTION: &str = "step";
 
+/// A choice as read: its action name, its line, and its targets (state
+/// indices) with probabilities.
+type Choice = (String, usize, Vec<(usize, f64)>);
+
 struct State {
     labels: Vec<String>,
     valuation: Option<String>,
     line: usize,
-    /// (action name, line, targets by index with probabilities).
-    choices: Vec<(String, usize, Vec<(usize, f64)>)>,
+    choices: Vec<Choice>,
 }
 
 /// What the header says.

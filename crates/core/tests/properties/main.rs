@@ -105,8 +105,7 @@ fn request(robot: &Tiny, humans: &[Tiny], options: OptionsInput) -> SessionReque
             start: Some(id(robot.start)),
             goals: Some((0..robot.n).filter(|&s| robot.goal[s]).map(id).collect()),
             transitions: Some(transitions(robot)),
-            grid: None,
-            name: None,
+            ..ModelInput::default()
         },
         humans: humans
             .iter()
