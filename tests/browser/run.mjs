@@ -12,6 +12,7 @@ import { chromium } from "playwright-core";
 
 const binary = resolve(process.argv[2] || "target/debug/implicit-goals");
 const shots = resolve("target/browser");
+const repository = resolve(new URL("../..", import.meta.url).pathname);
 mkdirSync(shots, { recursive: true });
 
 async function freePort() {
@@ -246,5 +247,23 @@ test("model files dropped on the page start a session", async () => {
   await page.click("#start");
   await page.waitForSelector("#question-panel:not([hidden])");
   assert.ok((await page.$$("[data-candidate]")).length > 0, "the dropped grid is drawn");
+  assert.deepEqual(problems, []);
+});
+
+test("a model Storm wrote (DRN files) runs a whole session, its drawing named instead", async () => {
+  const base = await startService();
+  const { page, problems } = await open(base);
+  await page.selectOption("#example", "files");
+  for (const [input, name] of [["#robot-file", "robot.json"], ["#humans-file", "humans.json"]]) {
+    const buffer = readFileSync(join(repository, "examples", "drn", name));
+    await page.setInputFiles(input, { name, mimeType: "application/json", buffer });
+  }
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  assert.match(await page.textContent("#question"), /^Do you want the route to pass through x=\d & y=\d\?$/);
+  assert.match(await page.textContent("#drawing"), /came as a drn file/);
+  await page.screenshot({ path: join(shots, "drn-question.png"), fullPage: true });
+  await answerAll(page);
+  assert.match(await page.textContent("#outcome"), /value \d/);
   assert.deepEqual(problems, []);
 });

@@ -184,5 +184,15 @@ function drawGraph(robot, view) {
  * onChoose(id) or null}.
  */
 export function draw(robot, view) {
-  return robot.grid ? drawGrid(robot, view) : drawGraph(robot, view);
+  if (robot.grid) return drawGrid(robot, view);
+  if (Array.isArray(robot.states) && Array.isArray(robot.transitions)) return drawGraph(robot, view);
+  return drawUnavailable(robot);
+}
+
+/** A model in another tool's form (SPEC 2.3): named, not drawn. */
+function drawUnavailable(robot) {
+  const form = ["gymnasium", "drn", "prism"].find((f) => robot[f] != null) || "unknown";
+  const svg = el("svg", { xmlns: NS, width: 640, height: 48, viewBox: "0 0 640 48", role: "img" });
+  text(svg, 8, 28, `This model came as a ${form} file; it is not drawn. The candidates are listed below.`);
+  return svg;
 }
