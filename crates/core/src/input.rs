@@ -23,6 +23,19 @@ pub struct SessionRequest {
     pub options: Option<OptionsInput>,
 }
 
+impl SessionRequest {
+    /// Every model with its pointer: the robot (`/robot`), then the humans
+    /// (`/humans/0`, …).
+    pub fn models(&self) -> impl Iterator<Item = (String, &ModelInput)> {
+        std::iter::once(("/robot".to_owned(), &self.robot)).chain(
+            self.humans
+                .iter()
+                .enumerate()
+                .map(|(i, h)| (format!("/humans/{i}"), h)),
+        )
+    }
+}
+
 /// A model in either the tabular or the grid form.
 ///
 /// One struct rather than an untagged enum so that a wrong field is

@@ -205,13 +205,7 @@ impl Problem {
             return Err(errors);
         }
         let mut warnings = Vec::new();
-        let models = std::iter::once(("/robot".to_owned(), &request.robot)).chain(
-            request
-                .humans
-                .iter()
-                .enumerate()
-                .map(|(i, h)| (format!("/humans/{i}"), h)),
-        );
+        let models = request.models();
         for (at, model) in models {
             if let Some(name) = &model.name {
                 if !(1..=128).contains(&name.chars().count()) {

@@ -99,13 +99,7 @@ pub fn resolve(
         humans: Vec::with_capacity(request.humans.len()),
         options: request.options.clone(),
     };
-    let models = std::iter::once(("/robot".to_owned(), &request.robot)).chain(
-        request
-            .humans
-            .iter()
-            .enumerate()
-            .map(|(i, h)| (format!("/humans/{i}"), h)),
-    );
+    let models = request.models();
     for (at, model) in models {
         let (model, origin) = match resolve_model(model, &at, limits, &mut errors) {
             Some((tabular, origin)) => (tabular, Some(origin)),
