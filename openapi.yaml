@@ -264,7 +264,17 @@ paths:
     get:
       operationId: getRequest
       summary: The request body as it was posted (the models and options).
-      description: Lets a client that did not create the session (the web page in another tab) draw its models.
+      description: |
+        Lets a client that did not create the session (the web page in
+        another tab) draw its models. With `models=tabular`, each model
+        posted in another tool's form (`gymnasium`, `drn`, `prism`) comes
+        in the tabular form the service read it into (a human model without
+        `states`: it has the robot's).
+      parameters:
+        - name: models
+          in: query
+          required: false
+          schema: {type: string, enum: [as_posted, tabular], default: as_posted}
       responses:
         '200':
           description: The request.

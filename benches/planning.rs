@@ -119,3 +119,55 @@ fn analysis_of_8x8_with_20_models(bencher: Bencher, domain: Domain) {
         planner.step(&[], None).expect("a first step")
     });
 }
+
+/// Reading (parsing and validating) one 40,000-state model with three
+/// actions a state, written as our tabular JSON and as Storm's DRN: the
+/// import's cost against the native form's.
+#[divan::bench(args = ["tabular", "drn"], sample_count = 10)]
+fn reading_a_40000_state_model(bencher: Bencher, form: &str) {
+    use std::fmt::Write;
+    let n = 40_000;
+    let next = |s: usize, k: usize| (s * 7 + k * 13 + 1) % n;
+    let body = if form == "tabular" {
+        let mut transitions = Vec::new();
+        for s in 0..n - 1 {
+            for a in 0..3 {
+                let outcomes = if next(s, a) == s + 1 {
+                    serde_json::json!({ (s + 1).to_string(): 1.0 })
+                } else {
+                    serde_json::json!({ (s + 1).to_string(): 0.5, next(s, a).to_string(): 0.5 })
+                };
+                transitions.push(serde_json::json!({"from": s.to_string(), "action": a.to_string(), "outcomes": outcomes}));
+            }
+        }
+        let model = serde_json::json!({
+            "states": (0..n).map(|s| s.to_string()).collect::<Vec<_>>(),
+            "start": "0", "goals": [(n - 1).to_string()], "transitions": transitions,
+        });
+        serde_json::json!({"robot": model, "humans": [{"transitions": model["transitions"]}]})
+    } else {
+        let mut text = format!("@type: MDP\n@value_type: double\n@nr_states\n{n}\n@model\n");
+        for s in 0..n {
+            let labels = match s {
+                0 => " init",
+                _ if s == n - 1 => " goal",
+                _ => "",
+            };
+            writeln!(text, "state {s}{labels}\n//[{s}]").unwrap();
+            for a in 0..3.min((n - 1 - s) * 3) {
+                writeln!(text, "\taction {a}").unwrap();
+                if next(s, a) == s + 1 {
+                    writeln!(text, "\t\t{} : 1", s + 1).unwrap();
+                } else {
+                    writeln!(text, "\t\t{} : 0.5\n\t\t{} : 0.5", s + 1, next(s, a)).unwrap();
+                }
+            }
+        }
+        serde_json::json!({"robot": {"drn": text}, "humans": [{"drn": text}]})
+    };
+    let bytes = serde_json::to_vec(&body).unwrap();
+    bencher.bench(|| {
+        implicit_goals::request::parse_session_request(divan::black_box(&bytes), &Limits::default())
+            .expect("a valid model")
+    });
+}

@@ -293,9 +293,84 @@ pub async fn questions(state: &AppState, id: &str) -> Result<Vec<CandidateQuesti
 }
 
 /// The request as it was posted (its JSON text).
-pub async fn request(state: &AppState, id: &str) -> Result<String, Problem> {
+pub async fn request(state: &AppState, id: &str, forms: ModelForms) -> Result<String, Problem> {
     let (row, _) = load(state, id).await?;
-    Ok(row.request)
+    match forms {
+        ModelForms::AsPosted => Ok(row.request),
+        ModelForms::Tabular => run_blocking(move || tabular_request(&row.request))
+            .await
+            .map_err(Problem::internal)?,
+    }
+}
+
+/// How [`request`] shows the models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelForms {
+    /// As they were posted.
+    AsPosted,
+    /// Those posted in another tool's form (SPEC 2.3) in the tabular form
+    /// they were read into, so that a client can draw them.
+    Tabular,
+}
+
+/// A stored request with every imported model in its tabular form.
+fn tabular_request(text: &str) -> Result<String, Problem> {
+    use crate::planning::input::{ModelInput, SessionRequest, StateInput};
+    use serde_json::{json, Map, Value};
+    let parsed: SessionRequest = crate::request::from_json(text.as_bytes())?;
+    let (resolved, origins) =
+        crate::planning::import::resolve(&parsed, &crate::planning::Limits::NONE)
+            .map_err(Problem::invalid)?;
+    let tabular = |model: &ModelInput| -> Value {
+        let mut out = Map::new();
+        if let Some(states) = &model.states {
+            let states: Vec<Value> = states
+                .iter()
+                .map(|s| match s {
+                    StateInput::Id(id) => json!(id),
+                    StateInput::Object(o) => {
+                        json!({"id": o.id, "label": o.label, "description": o.description})
+                    }
+                })
+                .collect();
+            out.insert("states".into(), json!(states));
+        }
+        out.insert("start".into(), json!(model.start));
+        out.insert("goals".into(), json!(model.goals));
+        let transitions: Vec<Value> = (model.transitions.iter().flatten())
+            .map(|t| {
+                let outcomes: Map<String, Value> = t
+                    .outcomes
+                    .0
+                    .iter()
+                    .map(|(id, p)| (id.clone(), json!(p)))
+                    .collect();
+                json!({"from": t.from, "action": t.action, "outcomes": outcomes})
+            })
+            .collect();
+        out.insert("transitions".into(), json!(transitions));
+        if let Some(name) = &model.name {
+            out.insert("name".into(), json!(name));
+        }
+        Value::Object(out)
+    };
+    let mut request: Value = serde_json::from_str(text).map_err(Problem::internal)?;
+    for (i, (origin, model)) in origins
+        .iter()
+        .zip(std::iter::once(&resolved.robot).chain(&resolved.humans))
+        .enumerate()
+    {
+        if origin.is_some() {
+            let slot = if i == 0 {
+                &mut request["robot"]
+            } else {
+                &mut request["humans"][i - 1]
+            };
+            *slot = tabular(model);
+        }
+    }
+    Ok(serde_json::to_string(&request).expect("a JSON value serializes"))
 }
 
 /// The outcome once finished; `409` before.

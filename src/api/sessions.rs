@@ -1,16 +1,17 @@
 //! The `/v1/sessions` routes of SPEC 4: HTTP's way into the operations of
 //! [`crate::operations`] (headers, status codes, waits, entity tags).
 
-use axum::extract::{Path, State};
+use axum::extract::{Path, Query, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
+use serde::Deserialize;
 
 use super::error::Problem;
 use super::extract::JsonBytes;
 use super::wait::requested_wait;
 use crate::app::AppState;
-use crate::operations::{self, check_id, hold, is_computing, AnswerInput, NextQueryOr};
+use crate::operations::{self, check_id, hold, is_computing, AnswerInput, ModelForms, NextQueryOr};
 use crate::request::from_json;
 use crate::session::{CandidateQuestion, SessionBody};
 
@@ -133,14 +134,25 @@ pub async fn questions(
     Ok(Json(operations::questions(&state, &id).await?))
 }
 
+/// The query of `GET …/request`.
+#[derive(Debug, Deserialize)]
+pub struct RequestQuery {
+    /// `as_posted` (the default) or `tabular`.
+    models: Option<ModelForms>,
+}
+
 /// `GET /v1/sessions/{id}/request`: the request body as it was posted, so
 /// that another client (the web page in another tab, say) can draw the
-/// models of a session it did not create.
+/// models of a session it did not create; with `?models=tabular`, models
+/// posted in another tool's form come in the tabular form they were read
+/// into.
 pub async fn request(
     State(state): State<AppState>,
     Path(id): Path<String>,
+    Query(query): Query<RequestQuery>,
 ) -> Result<Response, Problem> {
-    let text = operations::request(&state, &id).await?;
+    let forms = query.models.unwrap_or(ModelForms::AsPosted);
+    let text = operations::request(&state, &id, forms).await?;
     Ok((
         [(
             header::CONTENT_TYPE,

@@ -1158,3 +1158,60 @@ async fn every_candidate_has_the_words_it_is_asked_in() {
         session = app.answer(&id, state, false).await.json().clone();
     }
 }
+
+#[tokio::test]
+async fn the_request_route_gives_imported_models_in_the_tabular_form() {
+    let app = spawn_app().await;
+    let read = |name: &str| -> Value {
+        let path = format!("{}/examples/drn/{name}", env!("CARGO_MANIFEST_DIR"));
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    };
+    let posted = json!({"robot": read("robot.json"), "humans": read("humans.json")});
+    let id = app.create(&posted).await;
+    let as_posted = app.get(&format!("/v1/sessions/{id}/request")).await;
+    assert_eq!(as_posted.json(), &posted);
+    let tabular = app
+        .get(&format!("/v1/sessions/{id}/request?models=tabular"))
+        .await;
+    assert_eq!(tabular.status, StatusCode::OK);
+    let robot = &tabular.json()["robot"];
+    let states: Vec<&str> = robot["states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["id"].as_str().unwrap())
+        .collect();
+    assert!(states.contains(&"x=1 & y=1"), "{states:?}");
+    assert_eq!(robot["start"], "x=0 & y=0");
+    assert_eq!(robot["goals"], json!(["x=4 & y=0"]));
+    assert!(!robot["transitions"].as_array().unwrap().is_empty());
+    // Human models inherit the robot's states; their names stay.
+    let human = &tabular.json()["humans"][0];
+    assert!(human.get("states").is_none());
+    assert_eq!(human["name"], posted["humans"][0]["name"]);
+    // Read back as a request, the tabular form is the same problem.
+    let again = app.create(tabular.json()).await;
+    let (first, second) = (
+        app.wait_computed(&id).await,
+        app.wait_computed(&again).await,
+    );
+    for field in [
+        "candidates",
+        "unachievable",
+        "maximal_sets",
+        "expected_cost",
+        "next_query",
+    ] {
+        assert_eq!(first[field], second[field], "{field}");
+    }
+    // A tabular request is the same either way; a bad form is a 400.
+    let museum_id = app.create(&museum()).await;
+    let plain = app
+        .get(&format!("/v1/sessions/{museum_id}/request?models=tabular"))
+        .await;
+    assert_eq!(plain.json(), &museum());
+    let bad = app
+        .get(&format!("/v1/sessions/{museum_id}/request?models=yaml"))
+        .await;
+    assert_eq!(bad.status, StatusCode::BAD_REQUEST);
+}

@@ -250,7 +250,7 @@ test("model files dropped on the page start a session", async () => {
   assert.deepEqual(problems, []);
 });
 
-test("a model Storm wrote (DRN files) runs a whole session, its drawing named instead", async () => {
+test("a model Storm wrote (DRN files) is drawn as the graph it was read into, and runs a whole session", async () => {
   const base = await startService();
   const { page, problems } = await open(base);
   await page.selectOption("#example", "files");
@@ -261,7 +261,9 @@ test("a model Storm wrote (DRN files) runs a whole session, its drawing named in
   await page.click("#start");
   await page.waitForSelector("#question-panel:not([hidden])");
   assert.match(await page.textContent("#question"), /^Do you want the route to pass through x=\d & y=\d\?$/);
-  assert.match(await page.textContent("#drawing"), /came as a drn file/);
+  const drawn = await page.$$eval("#drawing text", (texts) => texts.map((t) => t.textContent));
+  assert.ok(drawn.includes("x=1 & y=1"), drawn.join(" | "));
+  assert.ok((await page.$$("[data-mark=candidate]")).length > 0, "candidates are marked on the graph");
   await page.screenshot({ path: join(shots, "drn-question.png"), fullPage: true });
   await answerAll(page);
   assert.match(await page.textContent("#outcome"), /value \d/);

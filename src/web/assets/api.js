@@ -61,9 +61,12 @@ export async function answer(id, state, isSubgoal) {
   return (await call("POST", path, { body: { state, is_subgoal: isSubgoal } })).json();
 }
 
-/** The request a session was created with (its models and options). */
-export async function sessionRequest(id) {
-  return (await call("GET", `/v1/sessions/${encodeURIComponent(id)}/request`)).json();
+/**
+ * The request a session was created with (its models and options); with
+ * `models` "tabular", models from other tools as the service read them.
+ */
+export async function sessionRequest(id, models = "as_posted") {
+  return (await call("GET", `/v1/sessions/${encodeURIComponent(id)}/request?models=${models}`)).json();
 }
 
 /** Every candidate's question and explanation (SPEC 4.1), once computed. */

@@ -223,10 +223,12 @@ async function follow(id) {
   const stored = sessionStorage.getItem(MODEL_KEY(id));
   current = { id, body: null, request: stored ? JSON.parse(stored) : null, etag: null };
   stepIndex = 0;
-  if (!current.request) {
-    // A session from another tab or a shared address: fetch its models.
+  const drawable = (request) => request && (request.robot.grid || Array.isArray(request.robot.states));
+  if (!drawable(current.request)) {
+    // A session from another tab or a shared address, or models from
+    // another tool: fetch them in a form the drawing reads.
     try {
-      current.request = await sessionRequest(id);
+      current.request = await sessionRequest(id, "tabular");
       sessionStorage.setItem(MODEL_KEY(id), JSON.stringify(current.request));
     } catch (error) {
       if (!(error instanceof ApiError && error.status === 401)) showErrors(error);
