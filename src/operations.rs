@@ -319,9 +319,11 @@ fn tabular_request(text: &str) -> Result<String, Problem> {
     use crate::planning::input::{ModelInput, SessionRequest, StateInput};
     use serde_json::{json, Map, Value};
     let parsed: SessionRequest = crate::request::from_json(text.as_bytes())?;
-    let (resolved, origins) =
-        crate::planning::import::resolve(&parsed, &crate::planning::Limits::NONE)
-            .map_err(Problem::invalid)?;
+    let resolved = crate::planning::import::resolve(&parsed, &crate::planning::Limits::NONE)
+        .map_err(Problem::invalid)?;
+    let Some((resolved, origins)) = resolved else {
+        return Ok(text.to_owned());
+    };
     let tabular = |model: &ModelInput| -> Value {
         let mut out = Map::new();
         if let Some(states) = &model.states {

@@ -175,7 +175,9 @@ impl Problem {
         }
         // Models in other tools' forms are read into the tabular form
         // first; their errors are moved back to the fields they came from.
-        let (resolved, origins) = import::resolve(request, limits)?;
+        let Some((resolved, origins)) = import::resolve(request, limits)? else {
+            return Self::from_tabular(request, limits, &[]);
+        };
         let relocate = |errors: Vec<FieldError>| -> Vec<FieldError> {
             errors
                 .into_iter()
@@ -677,21 +679,37 @@ fn parse_transitions(
     // Per state, the accepted transitions (input index, outcomes) in input order.
     type Accepted = (usize, Vec<(u32, f64)>);
     let mut by_state: Vec<Vec<Accepted>> = vec![Vec::new(); n];
-    let mut seen: HashMap<(u32, &str), usize> = HashMap::new();
+    let mut seen: rustc_hash::FxHashMap<(u32, &str), usize> = Default::default();
     for (j, t) in transitions.iter().enumerate() {
-        let t_at = pointer_join(at, j);
-        let from = lookup(index, &t.from, &pointer_join(&t_at, "from"), errors);
+        // Pointers are made only for errors: a valid model of millions of
+        // transitions makes none.
+        let t_at = || pointer_join(at, j);
+        let from = match index.get(&t.from) {
+            Some(&s) => Some(s),
+            None => {
+                errors.push(FieldError::new(
+                    pointer_join(&t_at(), "from"),
+                    format!("unknown state {:?}", t.from),
+                ));
+                None
+            }
+        };
         if t.action.is_empty() {
             errors.push(FieldError::new(
-                pointer_join(&t_at, "action"),
+                pointer_join(&t_at(), "action"),
                 "an action name must not be empty",
             ));
         }
-        let outcomes = parse_outcomes(&t.outcomes, index, &pointer_join(&t_at, "outcomes"), errors);
+        let outcomes = parse_outcomes(
+            &t.outcomes,
+            index,
+            || pointer_join(&t_at(), "outcomes"),
+            errors,
+        );
         let Some(from) = from else { continue };
         if let Some(first) = seen.insert((from, t.action.as_str()), j) {
             errors.push(FieldError::new(
-                t_at,
+                t_at(),
                 format!(
                     "duplicate transition for ({:?}, {:?}), first at {at}/{first}",
                     t.from, t.action
@@ -702,7 +720,8 @@ fn parse_transitions(
         let Some(outcomes) = outcomes else { continue };
         if is_goal[from as usize] {
             warnings.push(format!(
-                "{t_at}: transitions out of goal state {:?} are ignored (goals are absorbing)",
+                "{}: transitions out of goal state {:?} are ignored (goals are absorbing)",
+                t_at(),
                 t.from
             ));
             continue;
@@ -725,22 +744,27 @@ fn parse_transitions(
 fn parse_outcomes(
     outcomes: &Outcomes,
     index: &HashMap<String, u32>,
-    at: &str,
+    at: impl Fn() -> String,
     errors: &mut Vec<FieldError>,
 ) -> Option<Vec<(u32, f64)>> {
     let before = errors.len();
     if outcomes.0.is_empty() {
-        errors.push(FieldError::new(at, "at least one outcome is needed"));
+        errors.push(FieldError::new(at(), "at least one outcome is needed"));
         return None;
     }
     let mut result = Vec::with_capacity(outcomes.0.len());
     let mut sum = 0.0;
     for (id, p) in &outcomes.0 {
-        let o_at = pointer_join(at, id);
-        let target = lookup(index, id, &o_at, errors);
+        let target = index.get(id).copied();
+        if target.is_none() {
+            errors.push(FieldError::new(
+                pointer_join(&at(), id),
+                format!("unknown state {id:?}"),
+            ));
+        }
         if !(*p > 0.0 && *p <= 1.0) {
             errors.push(FieldError::new(
-                o_at,
+                pointer_join(&at(), id),
                 format!("a probability must be in (0, 1], got {p}"),
             ));
             continue;
@@ -752,7 +776,7 @@ fn parse_outcomes(
     }
     if errors.len() == before && (sum - 1.0).abs() > PROBABILITY_SUM_TOLERANCE {
         errors.push(FieldError::new(
-            at,
+            at(),
             format!("probabilities must sum to 1 (within {PROBABILITY_SUM_TOLERANCE}), they sum to {sum}"),
         ));
     }

@@ -69,6 +69,10 @@ pub struct Origin {
     pub transitions: Vec<Place>,
 }
 
+/// A request with its imported models read, and per model (robot first)
+/// where their parts came from.
+pub type Resolved = (SessionRequest, Vec<Option<Origin>>);
+
 /// The forms of SPEC 2.3 a model may take, by their field names.
 const FORMS: [&str; 3] = ["gymnasium", "drn", "prism"];
 
@@ -87,11 +91,16 @@ fn forms_of(model: &ModelInput) -> Vec<&'static str> {
 
 /// Reads every imported model of `request` into the tabular form: the
 /// request as validation sees it, and per model (robot first) where its
-/// parts came from (`None` for models sent in our own forms).
+/// parts came from (`None` for models sent in our own forms). `None` when
+/// no model is imported: the request is validated as it is, uncopied.
 pub fn resolve(
     request: &SessionRequest,
     limits: &Limits,
-) -> Result<(SessionRequest, Vec<Option<Origin>>), Vec<FieldError>> {
+) -> Result<Option<Resolved>, Vec<FieldError>> {
+    let imported = |m: &ModelInput| !forms_of(m).is_empty() || m.goal_label.is_some();
+    if !request.models().any(|(_, m)| imported(m)) {
+        return Ok(None);
+    }
     let mut errors = Vec::new();
     let mut origins = Vec::with_capacity(request.humans.len() + 1);
     let mut resolved = SessionRequest {
@@ -113,7 +122,7 @@ pub fn resolve(
         origins.push(origin);
     }
     if errors.is_empty() {
-        Ok((resolved, origins))
+        Ok(Some((resolved, origins)))
     } else {
         Err(errors)
     }
