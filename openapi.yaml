@@ -141,6 +141,7 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
     delete:
       operationId: deleteSession
       summary: Delete the session and its answers.
@@ -151,6 +152,7 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
   /v1/sessions/{id}/query:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -184,6 +186,7 @@ paths:
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
   /v1/sessions/{id}/answers:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -230,6 +233,7 @@ paths:
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
   /v1/sessions/{id}/questions:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -258,6 +262,7 @@ paths:
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
   /v1/sessions/{id}/request:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -285,6 +290,7 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
   /v1/sessions/{id}/events:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -324,6 +330,7 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
   /healthz:
     get:
       operationId: healthz
@@ -494,7 +501,7 @@ components:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
     Unavailable:
-      description: The database does not answer, a budget was exceeded, the request timed out, or (creating a session) the service holds its maximum of sessions.
+      description: The database does not answer for a moment, a budget was exceeded, the request timed out, or (creating a session) the service holds its maximum of sessions. `Retry-After` says when to retry.
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}

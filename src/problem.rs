@@ -103,8 +103,17 @@ impl Problem {
 }
 
 impl From<sqlx::Error> for Problem {
+    /// A database that cannot be reached for a moment (no connection in
+    /// time, a dropped or closed connection) is a 503 to retry; anything
+    /// else is a 500.
     fn from(e: sqlx::Error) -> Self {
-        Problem::internal(format!("database: {e}"))
+        match e {
+            sqlx::Error::PoolTimedOut | sqlx::Error::PoolClosed | sqlx::Error::Io(_) => {
+                tracing::warn!(error = %e, "the database is unavailable");
+                Problem::unavailable("the database is unavailable for a moment; retry shortly")
+            }
+            other => Problem::internal(format!("database: {other}")),
+        }
     }
 }
 
@@ -117,5 +126,28 @@ impl From<RequestError> for Problem {
             }
             RequestError::Invalid(errors) => Problem::invalid(errors),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unreachable_database_is_a_503_and_other_failures_a_500() {
+        for transient in [
+            sqlx::Error::PoolTimedOut,
+            sqlx::Error::PoolClosed,
+            sqlx::Error::Io(std::io::Error::from(std::io::ErrorKind::ConnectionReset)),
+        ] {
+            assert_eq!(
+                Problem::from(transient).status(),
+                StatusCode::SERVICE_UNAVAILABLE
+            );
+        }
+        assert_eq!(
+            Problem::from(sqlx::Error::RowNotFound).status(),
+            StatusCode::INTERNAL_SERVER_ERROR
+        );
     }
 }

@@ -57,6 +57,12 @@ pub fn problem_response(status: StatusCode, detail: &str, errors: &[FieldError])
     response
         .headers_mut()
         .insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
+    if status == StatusCode::SERVICE_UNAVAILABLE {
+        // Every 503 is worth a retry: say when.
+        response
+            .headers_mut()
+            .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+    }
     response
 }
 

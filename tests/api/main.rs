@@ -1215,3 +1215,22 @@ async fn the_request_route_gives_imported_models_in_the_tabular_form() {
         .await;
     assert_eq!(bad.status, StatusCode::BAD_REQUEST);
 }
+
+#[tokio::test]
+async fn a_database_out_of_reach_is_a_503_to_retry_never_a_500() {
+    let app = spawn_app().await;
+    let id = app.create(&museum()).await;
+    app.state.store.close().await;
+    for path in [
+        format!("/v1/sessions/{id}"),
+        format!("/v1/sessions/{id}/query"),
+        format!("/v1/sessions/{id}/policy"),
+        "/readyz".to_owned(),
+    ] {
+        let response = app.get(&path).await;
+        assert_eq!(response.status, StatusCode::SERVICE_UNAVAILABLE, "{path}");
+        assert_eq!(response.headers["retry-after"], "1", "{path}");
+    }
+    let answer = app.answer(&id, "bridge", true).await;
+    assert_eq!(answer.status, StatusCode::SERVICE_UNAVAILABLE);
+}
