@@ -60,8 +60,14 @@ them. `kind` \"infeasible\": no plan can pass every place the user confirmed; \
 user, and `best_effort` is the best plan for the rest, if any. An error while questions \
 remain.";
 
-/// The tools, as `tools/list` describes them.
-pub fn list() -> Vec<Tool> {
+/// The tools, as `tools/list` describes them: built once, as the schemas
+/// they carry never change while the process runs.
+pub fn list() -> &'static [Tool] {
+    static TOOLS: std::sync::OnceLock<Vec<Tool>> = std::sync::OnceLock::new();
+    TOOLS.get_or_init(build)
+}
+
+fn build() -> Vec<Tool> {
     let session_output =
         || with_definitions(json!({"type": "object", "allOf": [component("Session")]}));
     let example_names: Vec<&str> = EXAMPLES.iter().map(|e| e.name).collect();

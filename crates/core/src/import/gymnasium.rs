@@ -123,17 +123,18 @@ pub fn read(
             })
             .collect(),
     };
-    let number = |value: u64, pointer: String, errors: &mut Vec<FieldError>| {
+    // The pointer is made only for an error: a table has many entries.
+    let number = |value: u64, pointer: &dyn Fn() -> String, errors: &mut Vec<FieldError>| {
         let fits = usize::try_from(value).ok().filter(|&v| v < n);
         if fits.is_none() {
             errors.push(FieldError::new(
-                pointer,
+                pointer(),
                 format!("no state {value}: `P` has {n} states"),
             ));
         }
         fits
     };
-    let start = number(input.start, pointer_join(at, "start"), errors)?;
+    let start = number(input.start, &|| pointer_join(at, "start"), errors)?;
     let mut terminal = vec![false; n];
     let mut rewarded = vec![false; n];
     let mut transitions = 0usize;
@@ -152,11 +153,11 @@ pub fn read(
                 return None;
             }
             for (e, entry) in entries.iter().enumerate() {
-                let pointer = pointer_join(
-                    &pointer_join(&pointer_join(&pointer_join(&p_at, key), action), e),
-                    1,
-                );
-                let next = number(entry.1, pointer, errors)?;
+                let pointer = || {
+                    let entry_at = pointer_join(&pointer_join(&p_at, key), action);
+                    pointer_join(&pointer_join(&entry_at, e), 1)
+                };
+                let next = number(entry.1, &pointer, errors)?;
                 if entry.3 {
                     terminal[next] = true;
                     rewarded[next] |= entry.2 > 0.0;
@@ -178,11 +179,8 @@ pub fn read(
         Some(goals) => {
             let mut result = Vec::with_capacity(goals.len());
             for (i, &g) in goals.iter().enumerate() {
-                result.push(number(
-                    g,
-                    pointer_join(&pointer_join(at, "goals"), i),
-                    errors,
-                )?);
+                let pointer = || pointer_join(&pointer_join(at, "goals"), i);
+                result.push(number(g, &pointer, errors)?);
             }
             result
         }

@@ -166,7 +166,7 @@ pub fn read(
                 ),
             );
         }
-        let action = tokens.get(columns).map(|a| a.to_string());
+        let action = tokens.get(columns).copied();
         let same = choices
             .last()
             .is_some_and(|c| c.state == state && c.index == index);
@@ -182,13 +182,13 @@ pub fn read(
             choices.push(Choice {
                 state,
                 index,
-                action: action.clone(),
+                action: action.map(str::to_owned),
                 line: line_number,
                 targets: Vec::new(),
             });
         }
         let choice = choices.last_mut().expect("just pushed or continued");
-        if choice.action != action {
+        if choice.action.as_deref() != action {
             return fail(
                 errors,
                 &tra_at,
