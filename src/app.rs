@@ -39,6 +39,8 @@ pub struct Settings {
     pub session_ttl: Option<Duration>,
     /// Most unexpired sessions stored at once; creating more is a `503`.
     pub max_sessions: usize,
+    /// How long a computation's lease lasts without renewal (PostgreSQL).
+    pub lease: Duration,
 }
 
 impl Settings {
@@ -65,6 +67,7 @@ impl Default for Settings {
             cors_origins: Vec::new(),
             session_ttl: Some(Duration::from_secs(7 * 24 * 3600)),
             max_sessions: 100_000,
+            lease: Duration::from_secs(30),
         }
     }
 }
@@ -133,8 +136,11 @@ struct LiveSession {
     computing: bool,
     /// Deleted while computing: the computation stops and stores nothing.
     deleted: bool,
-    /// Its planner, for later answers without a restore.
-    planner: Option<SharedPlanner>,
+    /// Its planner, for later answers without a restore, with the number of
+    /// the session's warnings it was in step with: another process's
+    /// answer that moved the stored analysis to another strategy tier adds
+    /// a warning, and then this planner is stale.
+    planner: Option<(SharedPlanner, usize)>,
     /// When it was last used ([`LiveMap::clock`]).
     used: u64,
     /// Counts the changes of the stored session, for the requests and
@@ -261,14 +267,22 @@ impl Live {
         }
     }
 
+    /// Wakes whoever waits for a change of any session.
+    pub fn changed_all(&self) {
+        for session in self.map().entries.values() {
+            session.changes.send_modify(|n| *n += 1);
+        }
+    }
+
     /// Progress of a running computation.
     pub fn progress(&self, id: &str) -> Option<Progress> {
         self.map().entries.get(id).and_then(|s| s.progress)
     }
 
     /// Marks a computation as ended (the store has its results now),
-    /// keeping its planner unless the session was deleted meanwhile.
-    pub fn computation_ended(&self, id: &str, planner: Option<Planner>) {
+    /// keeping its planner (with the count of the session's warnings)
+    /// unless the session was deleted meanwhile.
+    pub fn computation_ended(&self, id: &str, planner: Option<(Planner, usize)>) {
         let mut map = self.map();
         let Some(session) = map.entries.get_mut(id) else {
             return;
@@ -280,23 +294,29 @@ impl Live {
         session.changes.send_modify(|n| *n += 1);
         if deleted {
             map.entries.remove(id);
-        } else if let Some(planner) = planner {
-            self.cache_planner(&mut map, id, planner);
+        } else if let Some((planner, warnings)) = planner {
+            self.cache_planner(&mut map, id, planner, warnings);
         } else {
             map.release(id);
         }
     }
 
-    /// Keeps a planner for later answers, evicting the least recently used
-    /// one when full.
-    pub fn keep_planner(&self, id: &str, planner: Planner) -> SharedPlanner {
-        self.cache_planner(&mut self.map(), id, planner)
+    /// Keeps a planner for later answers, in step with a session that has
+    /// `warnings` warnings, evicting the least recently used one when full.
+    pub fn keep_planner(&self, id: &str, planner: Planner, warnings: usize) -> SharedPlanner {
+        self.cache_planner(&mut self.map(), id, planner, warnings)
     }
 
-    fn cache_planner(&self, map: &mut LiveMap, id: &str, planner: Planner) -> SharedPlanner {
+    fn cache_planner(
+        &self,
+        map: &mut LiveMap,
+        id: &str,
+        planner: Planner,
+        warnings: usize,
+    ) -> SharedPlanner {
         let shared = Arc::new(Mutex::new(planner));
         let session = map.entry(id, self.planner_capacity);
-        if session.planner.replace(shared.clone()).is_none() {
+        if session.planner.replace((shared.clone(), warnings)).is_none() {
             map.planners += 1;
         }
         while map.planners > self.planner_capacity {
@@ -305,14 +325,31 @@ impl Live {
         shared
     }
 
-    /// The cached planner of a session.
-    pub fn planner(&self, id: &str) -> Option<SharedPlanner> {
+    /// The cached planner of a session whose stored row has `warnings`
+    /// warnings, unless it is out of step with it.
+    pub fn planner(&self, id: &str, warnings: usize) -> Option<SharedPlanner> {
         let mut map = self.map();
         map.clock += 1;
         let now = map.clock;
         let session = map.entries.get_mut(id)?;
         session.used = now;
-        session.planner.clone()
+        match &session.planner {
+            Some((planner, seen)) if *seen == warnings => Some(planner.clone()),
+            _ => None,
+        }
+    }
+
+    /// Records that a session's cached planner is in step with a stored
+    /// session of `warnings` warnings (after an answer it took).
+    pub fn planner_in_step(&self, id: &str, warnings: usize) {
+        if let Some((_, seen)) = self
+            .map()
+            .entries
+            .get_mut(id)
+            .and_then(|s| s.planner.as_mut())
+        {
+            *seen = warnings;
+        }
     }
 
     /// Forgets everything about a deleted session; a running computation
@@ -392,12 +429,12 @@ mod tests {
     #[test]
     fn planners_are_evicted_least_recently_used_first() {
         let live = Live::new(2);
-        live.keep_planner("a", planner());
-        live.keep_planner("b", planner());
-        assert!(live.planner("a").is_some(), "a is used again");
-        live.keep_planner("c", planner());
-        assert!(live.planner("b").is_none(), "b was the least recently used");
-        assert!(live.planner("a").is_some() && live.planner("c").is_some());
+        live.keep_planner("a", planner(), 0);
+        live.keep_planner("b", planner(), 0);
+        assert!(live.planner("a", 0).is_some(), "a is used again");
+        live.keep_planner("c", planner(), 0);
+        assert!(live.planner("b", 0).is_none(), "b was the least recently used");
+        assert!(live.planner("a", 0).is_some() && live.planner("c", 0).is_some());
         assert_eq!(live.len(), (2, 2));
     }
 
@@ -422,7 +459,7 @@ mod tests {
     #[test]
     fn a_deleted_session_leaves_nothing_behind() {
         let live = Live::new(4);
-        live.keep_planner("idle", planner());
+        live.keep_planner("idle", planner(), 0);
         live.forget("idle");
         live.computation_started("running");
         live.set_progress(
@@ -435,8 +472,8 @@ mod tests {
         );
         live.forget("running");
         assert!(live.is_deleted("running"));
-        live.computation_ended("running", Some(planner()));
+        live.computation_ended("running", Some((planner(), 0)));
         assert_eq!(live.len(), (0, 0));
-        assert!(live.planner("running").is_none() && !live.is_deleted("running"));
+        assert!(live.planner("running", 0).is_none() && !live.is_deleted("running"));
     }
 }

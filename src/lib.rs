@@ -7,6 +7,7 @@ pub mod api;
 pub mod app;
 pub mod bench;
 pub mod blocking;
+pub mod changes;
 pub mod cli;
 pub mod examples;
 pub mod expiry;

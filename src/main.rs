@@ -188,8 +188,16 @@ fn run(face: impl std::future::Future<Output = Result<(), ServeError>>) -> ExitC
 }
 
 fn backup(database: &str, destination: &std::path::Path) -> ExitCode {
+    if implicit_goals::store::is_postgres_url(database) {
+        eprintln!(
+            "error: this command copies SQLite databases; back up PostgreSQL with pg_dump, \
+             for example: pg_dump --format=custom --file=implicit-goals.dump \"$DATABASE_URL\""
+        );
+        return ExitCode::from(2);
+    }
     let copy = async {
-        let store = implicit_goals::store::Store::connect(database).await?;
+        let options = implicit_goals::store::StoreOptions::default();
+        let store = implicit_goals::store::Store::connect(database, options).await?;
         store.backup(&destination.to_string_lossy()).await?;
         store.close().await;
         Ok::<(), sqlx::Error>(())

@@ -15,7 +15,9 @@ use crate::session::{
     candidate_questions, now_rfc3339, options_view, rfc3339_of_millis, step_view, Answer,
     CandidateQuestion, NextQuery, OutcomeView, SessionBody, SessionRecord, Status, StepView,
 };
-use crate::store::{AnswerRow, IdempotencyKey, Inserted, NewSession, RecordedAnswer, SessionRow};
+use crate::store::{
+    AnswerRow, IdempotencyKey, Inserted, NewSession, RecordedAnswer, Recorded, SessionRow,
+};
 use crate::stored::analysis_to_json;
 use crate::warnings::warning_text;
 
@@ -255,7 +257,8 @@ pub fn no_query(body: &SessionBody) -> Problem {
 
 /// The session's planner: the cached one, or one restored from the store.
 async fn planner_of(state: &AppState, row: &SessionRow) -> Result<SharedPlanner, Problem> {
-    if let Some(planner) = state.live.planner(&row.id) {
+    let warnings = row.warnings.0.len();
+    if let Some(planner) = state.live.planner(&row.id, warnings) {
         return Ok(planner);
     }
     let (stored, budget) = (row.clone(), state.settings.budget);
@@ -263,7 +266,7 @@ async fn planner_of(state: &AppState, row: &SessionRow) -> Result<SharedPlanner,
         .await
         .map_err(Problem::internal)?
         .map_err(Problem::internal)?;
-    Ok(state.live.keep_planner(&row.id, planner))
+    Ok(state.live.keep_planner(&row.id, planner, warnings))
 }
 
 /// Every candidate with the question and explanation a person would be
@@ -409,6 +412,12 @@ pub async fn delete(state: &AppState, id: &str) -> Result<(), Problem> {
 /// Commits an answer and takes the next step; the session after it.
 /// Answers to one session are applied one at a time, whichever face
 /// brought them; repeating an answer is a no-op.
+///
+/// In this process a lock per session serializes them. Across processes
+/// (PostgreSQL), an answer is committed only at the position it was
+/// decided for, under the session's row lock; when another process
+/// answered first, the session is read again and the answer decided again
+/// (a repeat, a conflict or the next step), as if it had come later.
 pub async fn answer(
     state: &AppState,
     id: &str,
@@ -417,7 +426,28 @@ pub async fn answer(
     check_id(id)?;
     // The guard is owned so that the commit below can keep it if this
     // request is dropped.
-    let guard = state.live.session_lock(id).lock_owned().await;
+    let mut guard = state.live.session_lock(id).lock_owned().await;
+    loop {
+        match answer_once(state, id, &input, guard).await? {
+            Attempt::Answered(body) => return Ok(body),
+            Attempt::Again(held) => guard = held,
+        }
+    }
+}
+
+/// What one try at an answer came to.
+enum Attempt {
+    Answered(SessionBody),
+    /// Another process answered meanwhile: the session lock, to try again.
+    Again(tokio::sync::OwnedMutexGuard<()>),
+}
+
+async fn answer_once(
+    state: &AppState,
+    id: &str,
+    input: &AnswerInput,
+    guard: tokio::sync::OwnedMutexGuard<()>,
+) -> Result<Attempt, Problem> {
     let (row, answers) = load(state, id).await?;
     match row.status {
         Status::Queued | Status::Computing => {
@@ -438,7 +468,7 @@ pub async fn answer(
     }
     if let Some(previous) = answers.iter().find(|a| a.state == input.state) {
         if previous.is_subgoal == input.is_subgoal {
-            return Ok(body_of(state, &row, &answers));
+            return Ok(Attempt::Answered(body_of(state, &row, &answers)));
         }
         return Err(Problem::conflict(format!(
             "{:?} was already answered with is_subgoal = {}",
@@ -494,12 +524,20 @@ pub async fn answer(
     // reads the session, so the retry is a repeat (a no-op), never a
     // second insert at the same position.
     let store = state.store.clone();
-    tokio::spawn(async move {
-        let _guard = guard;
-        store.record_answer(recorded).await
+    let (guard, recorded) = tokio::spawn(async move {
+        let recorded = store.record_answer(recorded).await;
+        (guard, recorded)
     })
     .await
-    .map_err(Problem::internal)??;
+    .map_err(Problem::internal)?;
+    match recorded? {
+        Recorded::Stored => {}
+        Recorded::Stale => return Ok(Attempt::Again(guard)),
+        Recorded::Gone => return Err(Problem::not_found(format!("no session {id:?}"))),
+    }
+    let warnings_now = warnings.as_ref().map_or(row.warnings.0.len(), Vec::len);
+    state.live.planner_in_step(id, warnings_now);
+    drop(guard);
     state.live.changed(id);
     // The session lock was held, so the stored session is this one.
     let mut row = row;
@@ -514,10 +552,10 @@ pub async fn answer(
         row.warnings = sqlx::types::Json(warnings);
     }
     answers.push(AnswerRow {
-        state: input.state,
+        state: input.state.clone(),
         is_subgoal: input.is_subgoal,
     });
-    Ok(body_of(state, &row, &answers))
+    Ok(Attempt::Answered(body_of(state, &row, &answers)))
 }
 
 /// What answering leads to.

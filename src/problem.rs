@@ -104,15 +104,14 @@ impl Problem {
 
 impl From<sqlx::Error> for Problem {
     /// A database that cannot be reached for a moment (no connection in
-    /// time, a dropped or closed connection) is a 503 to retry; anything
-    /// else is a 500.
+    /// time, a dropped or closed connection, a server restarting) is a 503
+    /// to retry; anything else is a 500.
     fn from(e: sqlx::Error) -> Self {
-        match e {
-            sqlx::Error::PoolTimedOut | sqlx::Error::PoolClosed | sqlx::Error::Io(_) => {
-                tracing::warn!(error = %e, "the database is unavailable");
-                Problem::unavailable("the database is unavailable for a moment; retry shortly")
-            }
-            other => Problem::internal(format!("database: {other}")),
+        if crate::store::is_transient(&e) {
+            tracing::warn!(error = %e, "the database is unavailable");
+            Problem::unavailable("the database is unavailable for a moment; retry shortly")
+        } else {
+            Problem::internal(format!("database: {e}"))
         }
     }
 }

@@ -13,7 +13,7 @@ use crate::planning::analysis::{
     DEFAULT_COMPUTATION_MEMORY, DEFAULT_KNOWLEDGE_STATES, DEFAULT_PRODUCT_STATES,
 };
 use crate::planning::{Budget, Limits};
-use crate::store::Store;
+use crate::store::{Store, StoreOptions};
 
 /// Log output format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -45,7 +45,8 @@ pub struct ServeConfig {
 /// one can also come from the environment.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ServiceConfig {
-    /// SQLite database URL; the file is created if missing.
+    /// Database URL: `sqlite://FILE` (created if missing; one process) or
+    /// `postgres://…` (any number of processes on one database).
     #[arg(
         long,
         env = "DATABASE_URL",
@@ -98,6 +99,10 @@ pub struct ServiceConfig {
     /// Most unexpired sessions stored at once; creating more is a 503.
     #[arg(long, env = "IMPLICIT_GOALS_MAX_SESSIONS", default_value_t = 100_000)]
     pub max_sessions: usize,
+    /// Seconds a computation's lease lasts without renewal, on PostgreSQL:
+    /// a computation whose process died is taken over after this long.
+    #[arg(long, env = "IMPLICIT_GOALS_LEASE", default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..))]
+    pub lease: u64,
     /// Log format.
     #[arg(
         long,
@@ -182,6 +187,7 @@ impl ServiceConfig {
             cors_origins: Vec::new(),
             session_ttl: (self.session_ttl > 0).then(|| Duration::from_secs(self.session_ttl)),
             max_sessions: self.max_sessions,
+            lease: Duration::from_secs(self.lease),
         }
     }
 }
@@ -277,15 +283,42 @@ fn lock_database(url: &str) -> Result<Option<std::fs::File>, ServeError> {
     }
 }
 
-/// Opens the store and builds the state, putting interrupted computations
-/// back in the queue.
+/// A database URL fit for logs: without its password.
+pub fn redacted(url: &str) -> String {
+    let Some((scheme, rest)) = url.split_once("://") else {
+        return url.to_owned();
+    };
+    let Some((credentials, host)) = rest.split_once('@') else {
+        return url.to_owned();
+    };
+    match credentials.split_once(':') {
+        Some((user, _)) => format!("{scheme}://{user}:***@{host}"),
+        None => url.to_owned(),
+    }
+}
+
+/// Opens the store and builds the state. On SQLite: takes the lock file
+/// and puts the computations of the last stop back in the queue. On
+/// PostgreSQL: neither (other processes share the database; a dead one's
+/// computations come back when their leases run out).
 pub async fn prepare(settings: Settings, database: &str) -> Result<AppState, ServeError> {
     let database_error = |source| ServeError::Database {
-        url: database.to_owned(),
+        url: redacted(database),
         source,
     };
     let lock = lock_database(database)?;
-    let store = Store::connect(database).await.map_err(database_error)?;
+    let options = StoreOptions {
+        lease: settings.lease,
+    };
+    let store = Store::connect(database, options)
+        .await
+        .map_err(database_error)?;
+    if store.leases() {
+        info!(
+            lease_s = settings.lease.as_secs_f64(),
+            "on PostgreSQL: shared with other processes, no lock file, computations leased"
+        );
+    }
     let requeued = store.requeue_interrupted().await.map_err(database_error)?;
     if requeued > 0 {
         info!(
@@ -299,11 +332,13 @@ pub async fn prepare(settings: Settings, database: &str) -> Result<AppState, Ser
 }
 
 /// The tasks that run beside every face: the worker that computes queued
-/// sessions and the sweeper of expired ones.
+/// sessions, the sweeper of expired ones, and the relay of other processes'
+/// changes.
 pub struct Background {
     state: AppState,
     worker: tokio::task::JoinHandle<()>,
     sweeper: tokio::task::JoinHandle<()>,
+    relay: tokio::task::JoinHandle<()>,
 }
 
 impl Background {
@@ -313,6 +348,7 @@ impl Background {
             state: state.clone(),
             worker: tokio::spawn(crate::worker::run(state.clone())),
             sweeper: tokio::spawn(crate::expiry::run(state.clone())),
+            relay: tokio::spawn(crate::changes::run(state.clone())),
         }
     }
 
@@ -321,6 +357,7 @@ impl Background {
         self.state.shutdown.cancel();
         let _ = self.worker.await;
         let _ = self.sweeper.await;
+        let _ = self.relay.await;
         self.state.store.close().await;
         info!("stopped");
     }

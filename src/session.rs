@@ -12,9 +12,8 @@ use crate::planning::sets::CandidateSet;
 use crate::planning::{Phase, Planner, Problem, Step};
 
 /// Where a session is in its life (stored under the same names).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, sqlx::Type)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-#[sqlx(rename_all = "snake_case")]
 pub enum Status {
     /// Stored, waiting for a worker.
     Queued,
@@ -38,6 +37,19 @@ impl Status {
             Status::Finished => "finished",
             Status::Failed => "failed",
         }
+    }
+
+    /// The status of a stored name.
+    pub fn from_name(name: &str) -> Option<Status> {
+        [
+            Status::Queued,
+            Status::Computing,
+            Status::AwaitingAnswer,
+            Status::Finished,
+            Status::Failed,
+        ]
+        .into_iter()
+        .find(|status| status.as_str() == name)
     }
 }
 

@@ -4,6 +4,7 @@
 //! budget leaves its session `failed` with a reason; one interrupted by
 //! shutdown goes back to `queued` and is computed again at the next start.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -91,14 +92,29 @@ async fn compute(state: &AppState, job: Job) {
     let worker_state = state.clone();
     let id = job.id.clone();
     state.live.computation_started(&id);
-    let outcome = run_blocking(move || analyse(&worker_state, &job.id, &job.request)).await;
+    let lease_lost = Arc::new(AtomicBool::new(false));
+    let heartbeat = state
+        .store
+        .leases()
+        .then(|| tokio::spawn(renew_lease(state.clone(), id.clone(), lease_lost.clone())));
+    let lost = lease_lost.clone();
+    let outcome = run_blocking(move || analyse(&worker_state, &job.id, &job.request, &lost)).await;
+    if let Some(heartbeat) = heartbeat {
+        heartbeat.abort();
+    }
     let progress = state.live.progress(&id);
     let mut kept = None;
     let stored = match outcome {
+        _ if lease_lost.load(Ordering::Relaxed) => {
+            info!("the lease was lost (the session was deleted or taken over); nothing stored");
+            Ok(false)
+        }
         Ok(Ok((planner, computed))) => {
-            let result = state.store.complete(&id, &computed).await;
-            if result.is_ok() {
-                kept = Some(planner);
+            let (id, computed) = (&id, &computed);
+            let result =
+                persist(state, |store| async move { store.complete(id, computed).await }).await;
+            if matches!(result, Ok(true)) {
+                kept = Some((planner, computed.warnings.len()));
             }
             info!(
                 elapsed_ms = started.elapsed().as_millis() as u64,
@@ -109,29 +125,87 @@ async fn compute(state: &AppState, job: Job) {
         }
         Ok(Err(PlanError::Stopped(_))) if state.shutdown.is_cancelled() => {
             info!("interrupted by shutdown; queued again");
-            state.store.requeue(&id).await
+            state.store.requeue(&id).await.map(|()| true)
         }
         Ok(Err(e)) => {
             warn!(error = %e, "computation failed");
-            state.store.fail(&id, &e.to_string(), progress).await
+            let (id, reason) = (&id, &e.to_string());
+            persist(state, |store| async move { store.fail(id, reason, progress).await }).await
         }
         Err(join_error) => {
             error!(error = %join_error, "computation panicked");
-            state
-                .store
-                .fail(&id, "internal error during the computation", progress)
-                .await
+            let (id, reason) = (&id, "internal error during the computation");
+            persist(state, |store| async move { store.fail(id, reason, progress).await }).await
         }
     };
-    if let Err(e) = stored {
-        error!(error = %e, "cannot store the computation's result");
+    match stored {
+        Err(e) => error!(error = %e, "cannot store the computation's result"),
+        Ok(false) if !lease_lost.load(Ordering::Relaxed) => {
+            warn!("the computation's result was not stored: another process holds it now")
+        }
+        Ok(_) => {}
     }
     state.live.computation_ended(&id, kept);
 }
 
+/// Stores a result, riding out a moment's unavailability of the database
+/// (a restart, a dropped connection) for up to one lease: what took long
+/// to compute is not thrown away for a blip.
+async fn persist<F, Fut>(state: &AppState, write: F) -> Result<bool, sqlx::Error>
+where
+    F: Fn(crate::store::Store) -> Fut,
+    Fut: std::future::Future<Output = Result<bool, sqlx::Error>>,
+{
+    let give_up = Instant::now() + state.settings.lease;
+    loop {
+        match write(state.store.clone()).await {
+            Err(e) if crate::store::is_transient(&e) && Instant::now() < give_up => {
+                warn!(error = %e, "the database is unavailable; storing the result again shortly");
+                tokio::time::sleep(Duration::from_millis(250)).await;
+            }
+            other => return other,
+        }
+    }
+}
+
+/// The heartbeat of a leased computation: renews the lease every third of
+/// it, and stores progress (which other processes show) at most once a
+/// second, until aborted or the lease is lost.
+async fn renew_lease(state: AppState, id: String, lost: Arc<AtomicBool>) {
+    let renew_every = state.settings.lease / 3;
+    let tick = renew_every.min(Duration::from_secs(1));
+    let mut renewed = Instant::now();
+    let mut stored_progress = None;
+    loop {
+        tokio::time::sleep(tick).await;
+        let progress = state.live.progress(&id);
+        let moved = progress != stored_progress;
+        if !moved && renewed.elapsed() < renew_every {
+            continue;
+        }
+        match state.store.renew(&id, progress.filter(|_| moved)).await {
+            Ok(true) => {
+                renewed = Instant::now();
+                stored_progress = progress;
+            }
+            Ok(false) => {
+                lost.store(true, Ordering::Relaxed);
+                return;
+            }
+            // Tried again at the next tick; the lease outlasts a blip.
+            Err(e) => warn!(error = %e, "cannot renew the lease"),
+        }
+    }
+}
+
 /// The blocking part: validate the stored request again, analyse, take the
 /// first step, render.
-fn analyse(state: &AppState, id: &str, request: &str) -> Result<(Planner, Computed), PlanError> {
+fn analyse(
+    state: &AppState,
+    id: &str,
+    request: &str,
+    lease_lost: &AtomicBool,
+) -> Result<(Planner, Computed), PlanError> {
     let (_, problem) = parse_session_request(request.as_bytes(), &crate::planning::Limits::NONE)
         .map_err(|e| PlanError::Internal(format!("the stored request does not validate: {e:?}")))?;
     let deadline = Instant::now() + state.settings.computation_timeout;
@@ -143,6 +217,9 @@ fn analyse(state: &AppState, id: &str, request: &str) -> Result<(Planner, Comput
         }
         if state.live.is_deleted(id) {
             return Err(Stopped("the session was deleted".into()));
+        }
+        if lease_lost.load(Ordering::Relaxed) {
+            return Err(Stopped("the computation's lease was lost".into()));
         }
         if Instant::now() > deadline {
             return Err(Stopped(format!(

@@ -1,160 +1,19 @@
-//! Durable sessions in SQLite (WAL, `synchronous=FULL`): the request, the
-//! computed results, the current step and an append-only answers table.
-//! The sessions table doubles as the job queue: a worker claims the oldest
-//! queued session with one `UPDATE … RETURNING`.
+//! Sessions in SQLite (WAL, `synchronous=FULL`), for one process (the lock
+//! file sees to that): a worker claims the oldest queued session with one
+//! `UPDATE … RETURNING`, and answers are group-committed.
 
 use std::str::FromStr;
 use std::time::Duration;
 
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
 use sqlx::types::Json;
-use sqlx::{FromRow, SqlitePool};
+use sqlx::SqlitePool;
 
-use crate::session::{now_rfc3339, Progress, ResultsView, Status, StepView};
-
-/// A stored session.
-#[derive(Debug, Clone, FromRow)]
-pub struct SessionRow {
-    /// Public id.
-    pub id: String,
-    /// RFC 3339.
-    pub created_at: String,
-    /// Status.
-    pub status: Status,
-    /// The request body as received.
-    pub request: String,
-    /// The options echo.
-    pub options: Json<serde_json::Value>,
-    /// Warnings, in words.
-    pub warnings: Json<Vec<String>>,
-    /// Last stored progress (rows may hold a JSON `null`).
-    pub progress: Option<Json<Option<Progress>>>,
-    /// The planner's analysis, in [`crate::stored`]'s format.
-    pub analysis: Option<String>,
-    /// The results view.
-    pub results: Option<Json<ResultsView>>,
-    /// The step view.
-    pub step: Option<Json<StepView>>,
-    /// Why it failed.
-    pub failure: Option<String>,
-    /// When it expires, in milliseconds since the Unix epoch (none: never).
-    pub expires_at: Option<i64>,
-}
-
-impl SessionRow {
-    /// The last stored progress.
-    pub fn stored_progress(&self) -> Option<Progress> {
-        self.progress.as_ref().and_then(|p| p.0)
-    }
-}
-
-/// A session row with its answers as a JSON array of `[state, 0|1]`.
-#[derive(FromRow)]
-struct StoredSession {
-    #[sqlx(flatten)]
-    row: SessionRow,
-    answers: String,
-}
-
-/// A stored answer.
-#[derive(Debug, Clone, FromRow)]
-pub struct AnswerRow {
-    /// Candidate id.
-    pub state: String,
-    /// The answer.
-    pub is_subgoal: bool,
-}
-
-/// A claimed job.
-#[derive(Debug, Clone, FromRow)]
-pub struct Job {
-    /// Session id.
-    pub id: String,
-    /// The request body.
-    pub request: String,
-}
-
-/// What a finished computation stores.
-#[derive(Debug, Clone)]
-pub struct Computed {
-    /// `awaiting_answer` or `finished`.
-    pub status: Status,
-    /// Final progress.
-    pub progress: Option<Progress>,
-    /// Analysis, in [`crate::stored`]'s format.
-    pub analysis: String,
-    /// Results view.
-    pub results: ResultsView,
-    /// Step view.
-    pub step: StepView,
-    /// Warnings, in words.
-    pub warnings: Vec<String>,
-}
-
-/// A session to store.
-#[derive(Debug, Clone)]
-pub struct NewSession<'a> {
-    /// Public id.
-    pub id: &'a str,
-    /// RFC 3339.
-    pub created_at: &'a str,
-    /// The request body as received.
-    pub request: &'a str,
-    /// The options echo.
-    pub options: &'a serde_json::Value,
-    /// Validation warnings, in words.
-    pub warnings: &'a [String],
-    /// Milliseconds since the Unix epoch; none: never expires.
-    pub expires_at: Option<i64>,
-}
-
-/// How long an idempotency key is remembered: 24 hours.
-pub const IDEMPOTENCY_WINDOW_MS: i64 = 24 * 3600 * 1000;
-
-/// A request's `Idempotency-Key` with the hash of its body.
-#[derive(Debug, Clone, Copy)]
-pub struct IdempotencyKey<'a> {
-    /// The key.
-    pub key: &'a str,
-    /// A hash of the body's bytes.
-    pub body_hash: &'a str,
-}
-
-/// What [`Store::insert`] did.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Inserted {
-    /// Stored the new session.
-    New,
-    /// The key was used for this session with the same body.
-    Repeat(String),
-    /// The key was used with another body.
-    KeyReused,
-    /// The store holds its maximum of sessions.
-    Full,
-}
-
-/// An answer to store with the step it leads to.
-#[derive(Debug, Clone)]
-pub struct RecordedAnswer {
-    /// The session.
-    pub session: String,
-    /// Its place among the session's answers.
-    pub position: usize,
-    /// Candidate id.
-    pub state: String,
-    /// The answer.
-    pub is_subgoal: bool,
-    /// The session's status after it.
-    pub status: Status,
-    /// The step view after it.
-    pub step: StepView,
-    /// The analysis, when taking the step changed it.
-    pub analysis: Option<String>,
-    /// All of the session's warnings, when taking the step added one.
-    pub warnings: Option<Vec<String>>,
-    /// The session's new expiry.
-    pub expires_at: Option<i64>,
-}
+use super::{
+    now_millis, Computed, IdempotencyKey, Inserted, Job, NewSession, RecordedAnswer,
+    StoredSession, IDEMPOTENCY_WINDOW_MS,
+};
+use crate::session::{now_rfc3339, Progress};
 
 /// An answer waiting for the next group commit.
 #[derive(Debug)]
@@ -163,14 +22,9 @@ struct Pending {
     committed: tokio::sync::oneshot::Sender<Result<(), sqlx::Error>>,
 }
 
-/// Milliseconds since the Unix epoch, now.
-pub fn now_millis() -> i64 {
-    (time::OffsetDateTime::now_utc().unix_timestamp_nanos() / 1_000_000) as i64
-}
-
-/// The session store.
+/// The SQLite store.
 #[derive(Debug, Clone)]
-pub struct Store {
+pub struct SqliteStore {
     pool: SqlitePool,
     /// Held by every write: SQLite takes one writer at a time, and waiting
     /// here is a queue, where waiting in SQLite's busy handler is sleeping
@@ -180,9 +34,9 @@ pub struct Store {
     pending: std::sync::Arc<std::sync::Mutex<Vec<Pending>>>,
 }
 
-impl Store {
+impl SqliteStore {
     /// Opens (creating if missing) and migrates the database at `url`.
-    pub async fn connect(url: &str) -> Result<Store, sqlx::Error> {
+    pub async fn connect(url: &str) -> Result<SqliteStore, sqlx::Error> {
         let options = SqliteConnectOptions::from_str(url)?
             .create_if_missing(true)
             .journal_mode(SqliteJournalMode::Wal)
@@ -193,8 +47,8 @@ impl Store {
             .max_connections(8)
             .connect_with(options)
             .await?;
-        sqlx::migrate!("./migrations").run(&pool).await?;
-        Ok(Store {
+        sqlx::migrate!("./migrations/sqlite").run(&pool).await?;
+        Ok(SqliteStore {
             pool,
             writes: Default::default(),
             pending: Default::default(),
@@ -289,28 +143,13 @@ impl Store {
         Ok(Inserted::New)
     }
 
-    /// A session by id with its answers in the order received (one query),
-    /// unless it has expired.
-    pub async fn get(&self, id: &str) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, sqlx::Error> {
-        self.fetch(id, now_millis()).await
-    }
-
-    /// A session and its answers even if it has just expired: the `202`
-    /// of its creation carries its body whatever its lifetime.
-    pub async fn get_just_created(
-        &self,
-        id: &str,
-    ) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, sqlx::Error> {
-        self.fetch(id, i64::MIN).await
-    }
-
     /// The session unless it expired by `now` (milliseconds).
-    async fn fetch(
+    pub(super) async fn fetch(
         &self,
         id: &str,
         now: i64,
-    ) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, sqlx::Error> {
-        let found = sqlx::query_as::<_, StoredSession>(
+    ) -> Result<Option<StoredSession>, sqlx::Error> {
+        sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at,
                     (SELECT json_group_array(
@@ -322,18 +161,7 @@ impl Store {
         .bind(id)
         .bind(now)
         .fetch_optional(&self.pool)
-        .await?;
-        found
-            .map(|stored| {
-                let answers: Vec<(String, bool)> = serde_json::from_str(&stored.answers)
-                    .map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
-                let answers = answers
-                    .into_iter()
-                    .map(|(state, is_subgoal)| AnswerRow { state, is_subgoal })
-                    .collect();
-                Ok((stored.row, answers))
-            })
-            .transpose()
+        .await
     }
 
     /// Deletes every expired session and its answers; how many.
@@ -390,7 +218,7 @@ impl Store {
     }
 
     /// Stores a finished computation.
-    pub async fn complete(&self, id: &str, computed: &Computed) -> Result<(), sqlx::Error> {
+    pub async fn complete(&self, id: &str, computed: &Computed) -> Result<bool, sqlx::Error> {
         let _writing = self.writes.lock().await;
         sqlx::query(
             "UPDATE sessions SET status = $2, progress = $3, analysis = $4, results = $5,
@@ -407,7 +235,7 @@ impl Store {
         .bind(now_rfc3339())
         .execute(&self.pool)
         .await
-        .map(|_| ())
+        .map(|r| r.rows_affected() == 1)
     }
 
     /// Marks a computation failed.
@@ -416,7 +244,7 @@ impl Store {
         id: &str,
         reason: &str,
         progress: Option<Progress>,
-    ) -> Result<(), sqlx::Error> {
+    ) -> Result<bool, sqlx::Error> {
         let _writing = self.writes.lock().await;
         sqlx::query(
             "UPDATE sessions SET status = 'failed', failure = $2, progress = COALESCE($3, progress),
@@ -429,7 +257,7 @@ impl Store {
         .bind(now_rfc3339())
         .execute(&self.pool)
         .await
-        .map(|_| ())
+        .map(|r| r.rows_affected() == 1)
     }
 
     /// Appends an answer and stores the step it leads to (and the analysis,
