@@ -1,5 +1,6 @@
-//! `spawn_app()`: the real router over a fresh SQLite file, with typed
-//! helpers. Every response is checked against `openapi.yaml`.
+//! `spawn_app()`: the real router over a fresh database (a SQLite file, or
+//! a PostgreSQL database of its own), with typed helpers. Every response
+//! is checked against `openapi.yaml`.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -204,8 +205,26 @@ pub async fn spawn_app() -> TestApp {
     spawn_app_with(Settings::default(), false).await
 }
 
-/// A fresh app over a new database file.
+/// The store a test binary runs on (each binary names one).
+#[allow(dead_code)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StoreKind {
+    Sqlite,
+    Postgres,
+}
+
+/// A fresh app over a new database: a file, or on PostgreSQL a database of
+/// its own (on SQLite, said loudly, when no PostgreSQL server is here).
 pub async fn spawn_app_with(settings: Settings, worker: bool) -> TestApp {
+    if crate::STORE == StoreKind::Postgres {
+        if let Some(database) = crate::postgres::fresh_database().await {
+            return open_app(settings, &database, worker).await;
+        }
+        static SAID: OnceLock<()> = OnceLock::new();
+        SAID.get_or_init(|| {
+            eprintln!("\n!!! NO POSTGRESQL: the PostgreSQL API tests run on SQLite instead !!!\n")
+        });
+    }
     let dir = tempfile::tempdir().expect("a temporary directory");
     let database = format!("sqlite://{}", dir.path().join("test.db").display());
     let mut app = open_app(settings, &database, worker).await;
@@ -251,6 +270,22 @@ pub async fn reopen_app(settings: Settings, database: &str) -> TestApp {
 }
 
 impl TestApp {
+    /// How many rows a table of the app's database holds.
+    pub async fn count_rows(&self, table: &str) -> i64 {
+        let query = format!("SELECT COUNT(*) FROM {table}");
+        if implicit_goals::store::is_postgres_url(&self.database) {
+            let db = sqlx::PgPool::connect(&self.database).await.unwrap();
+            let count = sqlx::query_scalar(&query).fetch_one(&db).await.unwrap();
+            db.close().await;
+            count
+        } else {
+            let db = sqlx::SqlitePool::connect(&self.database).await.unwrap();
+            let count = sqlx::query_scalar(&query).fetch_one(&db).await.unwrap();
+            db.close().await;
+            count
+        }
+    }
+
     /// Takes ownership of the database's directory, so it outlives the app.
     pub fn take_dir(&mut self) -> Option<tempfile::TempDir> {
         self._dir.take()

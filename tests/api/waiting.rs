@@ -322,11 +322,7 @@ async fn an_idempotent_create_survives_a_restart() {
         assert_eq!(response.status, StatusCode::BAD_REQUEST, "key {bad:?}");
     }
     // One session per key: two created in all.
-    let count: (i64,) = sqlx::query_as("SELECT COUNT(*) FROM sessions")
-        .fetch_one(&sqlx::SqlitePool::connect(&database).await.unwrap())
-        .await
-        .unwrap();
-    assert_eq!(count.0, 2);
+    assert_eq!(app.count_rows("sessions").await, 2);
     drop(dir);
 }
 
