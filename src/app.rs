@@ -316,7 +316,11 @@ impl Live {
     ) -> SharedPlanner {
         let shared = Arc::new(Mutex::new(planner));
         let session = map.entry(id, self.planner_capacity);
-        if session.planner.replace((shared.clone(), warnings)).is_none() {
+        if session
+            .planner
+            .replace((shared.clone(), warnings))
+            .is_none()
+        {
             map.planners += 1;
         }
         while map.planners > self.planner_capacity {
@@ -433,7 +437,10 @@ mod tests {
         live.keep_planner("b", planner(), 0);
         assert!(live.planner("a", 0).is_some(), "a is used again");
         live.keep_planner("c", planner(), 0);
-        assert!(live.planner("b", 0).is_none(), "b was the least recently used");
+        assert!(
+            live.planner("b", 0).is_none(),
+            "b was the least recently used"
+        );
         assert!(live.planner("a", 0).is_some() && live.planner("c", 0).is_some());
         assert_eq!(live.len(), (2, 2));
     }

@@ -16,7 +16,7 @@ use crate::session::{
     CandidateQuestion, NextQuery, OutcomeView, SessionBody, SessionRecord, Status, StepView,
 };
 use crate::store::{
-    AnswerRow, IdempotencyKey, Inserted, NewSession, RecordedAnswer, Recorded, SessionRow,
+    AnswerRow, IdempotencyKey, Inserted, NewSession, Recorded, RecordedAnswer, SessionRow,
 };
 use crate::stored::analysis_to_json;
 use crate::warnings::warning_text;

@@ -111,8 +111,11 @@ async fn compute(state: &AppState, job: Job) {
         }
         Ok(Ok((planner, computed))) => {
             let (id, computed) = (&id, &computed);
-            let result =
-                persist(state, |store| async move { store.complete(id, computed).await }).await;
+            let result = persist(
+                state,
+                |store| async move { store.complete(id, computed).await },
+            )
+            .await;
             if matches!(result, Ok(true)) {
                 kept = Some((planner, computed.warnings.len()));
             }
@@ -130,12 +133,18 @@ async fn compute(state: &AppState, job: Job) {
         Ok(Err(e)) => {
             warn!(error = %e, "computation failed");
             let (id, reason) = (&id, &e.to_string());
-            persist(state, |store| async move { store.fail(id, reason, progress).await }).await
+            persist(state, |store| async move {
+                store.fail(id, reason, progress).await
+            })
+            .await
         }
         Err(join_error) => {
             error!(error = %join_error, "computation panicked");
             let (id, reason) = (&id, "internal error during the computation");
-            persist(state, |store| async move { store.fail(id, reason, progress).await }).await
+            persist(state, |store| async move {
+                store.fail(id, reason, progress).await
+            })
+            .await
         }
     };
     match stored {

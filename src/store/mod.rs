@@ -221,7 +221,10 @@ pub fn is_transient(error: &sqlx::Error) -> bool {
             // admin/crash shutdown and "cannot connect now" (57P01..03),
             // too many connections, serialization failures and deadlocks.
             code.starts_with("08")
-                || matches!(&*code, "57P01" | "57P02" | "57P03" | "53300" | "40001" | "40P01")
+                || matches!(
+                    &*code,
+                    "57P01" | "57P02" | "57P03" | "53300" | "40001" | "40P01"
+                )
         }),
         _ => false,
     }

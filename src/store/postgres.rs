@@ -239,7 +239,11 @@ impl PgStore {
         .map(|_| ())
     }
 
-    pub(super) async fn complete(&self, id: &str, computed: &Computed) -> Result<bool, sqlx::Error> {
+    pub(super) async fn complete(
+        &self,
+        id: &str,
+        computed: &Computed,
+    ) -> Result<bool, sqlx::Error> {
         sqlx::query(
             "UPDATE sessions SET status = $3, progress = $4::json, analysis = $5,
                     results = $6::json, step = $7::json, warnings = $8::json, updated_at = $9,

@@ -10,8 +10,8 @@ use sqlx::types::Json;
 use sqlx::SqlitePool;
 
 use super::{
-    now_millis, Computed, IdempotencyKey, Inserted, Job, NewSession, RecordedAnswer,
-    StoredSession, IDEMPOTENCY_WINDOW_MS,
+    now_millis, Computed, IdempotencyKey, Inserted, Job, NewSession, RecordedAnswer, StoredSession,
+    IDEMPOTENCY_WINDOW_MS,
 };
 use crate::session::{now_rfc3339, Progress};
 

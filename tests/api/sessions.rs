@@ -3,8 +3,8 @@
 
 use std::time::Duration;
 
-use axum::http::{Method, StatusCode};
 use crate::helpers::{self, grid, museum, spawn_app, spawn_app_with, spec, template_of};
+use axum::http::{Method, StatusCode};
 use implicit_goals::api::ROUTES;
 use implicit_goals::app::Settings;
 use implicit_goals::planning::{Budget, Planner, Step};

@@ -1,0 +1,321 @@
+//! Several real `serve` processes on one PostgreSQL database (SPEC 5.1):
+//! any process answers for any session, waits wake across processes, a
+//! killed process's computation is taken over once its lease runs out
+//! (and a live one's never is), and nothing acknowledged is lost under
+//! load while processes are killed and PostgreSQL restarts.
+
+#[path = "support/postgres.rs"]
+mod postgres;
+#[path = "support/server.rs"]
+mod server;
+
+use std::time::{Duration, Instant};
+
+use serde_json::{json, Value};
+use server::{free_port, museum, Server};
+
+/// Three processes on `database`, each with `args`.
+fn three(database: &str, args: &[&str]) -> Vec<Server> {
+    (0..3)
+        .map(|_| Server::start_on(database, free_port(), args))
+        .collect()
+}
+
+/// An open n x n grid and `walls` human models that each see one wall
+/// across it with one door: a door per model to ask about, and seconds of
+/// computation at n = 150.
+fn walled(n: usize, walls: usize) -> Value {
+    let rows = |grid: &Vec<Vec<char>>| {
+        grid.iter()
+            .map(|r| r.iter().collect::<String>())
+            .collect::<Vec<_>>()
+    };
+    let mut robot = vec![vec!['.'; n]; n];
+    robot[0][0] = 'S';
+    robot[n - 1][n - 1] = 'G';
+    let humans: Vec<Value> = (0..walls)
+        .map(|i| {
+            let mut human = robot.clone();
+            let column = (i + 1) * n / (walls + 1);
+            for row in human.iter_mut() {
+                row[column] = '#';
+            }
+            human[(i * 37 + 11) % n][column] = '.';
+            json!({"grid": {"rows": rows(&human)}})
+        })
+        .collect();
+    json!({"robot": {"grid": {"rows": rows(&robot), "slip": 0.1}}, "humans": humans})
+}
+
+/// `(status, attempts, lease owner)` of a session, read from the database.
+fn stored(database: &str, id: &str) -> (String, i32, Option<String>) {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap()
+        .block_on(async {
+            let pool = sqlx::PgPool::connect(database).await.unwrap();
+            let row =
+                sqlx::query_as("SELECT status, attempts, lease_owner FROM sessions WHERE id = $1")
+                    .bind(id)
+                    .fetch_one(&pool)
+                    .await
+                    .unwrap();
+            pool.close().await;
+            row
+        })
+}
+
+fn session_path(id: &str) -> String {
+    format!("/v1/sessions/{id}")
+}
+
+#[test]
+fn three_processes_serve_one_session_together() {
+    let Some(database) = postgres::fresh_database_blocking() else {
+        return;
+    };
+    let servers = three(&database, &[]);
+    let (status, created) = servers[0].request("POST", "/v1/sessions", Some(&museum()));
+    assert_eq!(status, 202, "{created}");
+    let id = created["id"].as_str().unwrap().to_owned();
+    // Waited for on the second process, whichever computes it.
+    let (status, computed) =
+        servers[1].request("GET", &format!("{}?wait=25", session_path(&id)), None);
+    assert_eq!(status, 200);
+    assert_eq!(computed["status"], "awaiting_answer", "{computed}");
+    let mut session = computed;
+    let mut asked = 0;
+    while session["status"] == "awaiting_answer" {
+        // A wait on the first process for the body to change (held up to
+        // 25 s, then a 304) is woken by the answer the third one takes.
+        let (status, head, _) = servers[0]
+            .try_exchange("GET", &session_path(&id), None, &[])
+            .unwrap();
+        assert_eq!(status, 200);
+        let etag = Server::header(&head, "etag").expect("an ETag").to_owned();
+        let (first, path) = (servers[0].port, format!("{}?wait=25", session_path(&id)));
+        let waiter = std::thread::spawn(move || {
+            Server::client(first)
+                .try_exchange("GET", &path, None, &[("If-None-Match", &etag)])
+                .unwrap()
+        });
+        std::thread::sleep(Duration::from_millis(300));
+        let state = session["next_query"]["state"].as_str().unwrap().to_owned();
+        let (status, next) = servers[2].request(
+            "POST",
+            &format!("{}/answers", session_path(&id)),
+            Some(&json!({"state": state, "is_subgoal": asked % 2 == 0})),
+        );
+        assert_eq!(status, 200, "{next}");
+        let (status, _, woken) = waiter.join().unwrap();
+        assert_eq!(status, 200, "the wait on another process was not woken");
+        assert_eq!(woken, next);
+        asked += 1;
+        session = next;
+    }
+    assert!(asked > 0);
+    assert_eq!(session["status"], "finished");
+    // Every process answers the same for the session.
+    for server in &servers {
+        let (status, body) = server.request("GET", &session_path(&id), None);
+        assert_eq!(status, 200);
+        assert_eq!(body, session);
+        let (status, policy) =
+            server.request("GET", &format!("{}/policy", session_path(&id)), None);
+        assert_eq!(status, 200);
+        assert_eq!(policy, session["outcome"]);
+    }
+}
+
+#[test]
+fn a_killed_process_s_computation_is_taken_over_after_its_lease_and_a_live_one_s_never() {
+    let Some(database) = postgres::fresh_database_blocking() else {
+        return;
+    };
+    let lease = ["--lease", "2"];
+    let computing = Server::start_on(&database, free_port(), &lease);
+    let (status, created) = computing.request("POST", "/v1/sessions", Some(&walled(150, 12)));
+    assert_eq!(status, 202, "{created}");
+    let id = created["id"].as_str().unwrap().to_owned();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while stored(&database, &id).0 != "computing" {
+        assert!(Instant::now() < deadline, "the computation never started");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (_, _, owner) = stored(&database, &id);
+    // A process started meanwhile leaves the live computation alone, past
+    // a whole lease: the first one keeps renewing it.
+    let other = Server::start_on(&database, free_port(), &lease);
+    std::thread::sleep(Duration::from_secs(3));
+    let (status, attempts, still) = stored(&database, &id);
+    assert_eq!(
+        status, "computing",
+        "the computation ended before the kill: make it heavier"
+    );
+    assert_eq!(
+        (attempts, &still),
+        (1, &owner),
+        "a live computation was taken over"
+    );
+    computing.kill();
+    // The other one takes it once the lease runs out, and finishes it.
+    let session = other.wait_computed(&id, Duration::from_secs(120));
+    assert_eq!(session["status"], "finished", "{}", session["failure"]);
+    let (_, attempts, owner_after) = stored(&database, &id);
+    assert_eq!(attempts, 2);
+    assert_eq!(owner_after, None, "a completed computation holds no lease");
+}
+
+/// Concurrent clients create sessions and answer on random processes of
+/// three while random processes are SIGKILLed and started again and, in
+/// the middle, PostgreSQL restarts: afterwards every acknowledged session
+/// and answer is there, on every process, and every computation finished.
+#[test]
+fn nothing_acknowledged_is_lost_across_kills_and_a_database_restart() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::{Arc, Mutex};
+
+    const CLIENTS: usize = 6;
+    const KILLS: usize = 4;
+    // This test restarts its server, so it owns one.
+    let Some(cluster) = postgres::Cluster::start() else {
+        eprintln!("\n!!! SKIPPED: no PostgreSQL binaries to restart a server with !!!\n");
+        return;
+    };
+    let database = cluster.url("postgres");
+    let args = ["--lease", "2"];
+    let ports: Vec<u16> = (0..3).map(|_| free_port()).collect();
+    let servers: Arc<Mutex<Vec<Option<Server>>>> = Arc::new(Mutex::new(
+        ports
+            .iter()
+            .map(|&port| Some(Server::start_on(&database, port, &args)))
+            .collect(),
+    ));
+    let stop = Arc::new(AtomicBool::new(false));
+    let requests = Arc::new(AtomicUsize::new(0));
+    let unavailable = Arc::new(AtomicUsize::new(0));
+    let sessions: Arc<Mutex<Vec<String>>> = Arc::default();
+    let answers: Arc<Mutex<Vec<(String, String, bool)>>> = Arc::default();
+
+    let clients: Vec<_> = (0..CLIENTS)
+        .map(|c| {
+            let (stop, requests, unavailable, sessions, answers, ports) = (
+                stop.clone(),
+                requests.clone(),
+                unavailable.clone(),
+                sessions.clone(),
+                answers.clone(),
+                ports.clone(),
+            );
+            std::thread::spawn(move || {
+                let mut round = 0usize;
+                // Each request goes to the next process in turn.
+                let mut turn = c;
+                let mut next = move || {
+                    turn += 1;
+                    Server::client(ports[turn % ports.len()])
+                };
+                let count = |result: &std::io::Result<(u16, Value)>| {
+                    requests.fetch_add(1, Ordering::Relaxed);
+                    if matches!(result, Ok((503, _))) {
+                        unavailable.fetch_add(1, Ordering::Relaxed);
+                    }
+                };
+                while !stop.load(Ordering::Relaxed) {
+                    round += 1;
+                    let created = next().try_request("POST", "/v1/sessions", Some(&museum()));
+                    count(&created);
+                    let Ok((202, created)) = created else {
+                        std::thread::sleep(Duration::from_millis(50));
+                        continue;
+                    };
+                    let id = created["id"].as_str().unwrap().to_owned();
+                    sessions.lock().unwrap().push(id.clone());
+                    let mut step = 0usize;
+                    while !stop.load(Ordering::Relaxed) && step < 40 {
+                        step += 1;
+                        let query =
+                            next().try_request("GET", &format!("/v1/sessions/{id}/query"), None);
+                        count(&query);
+                        match query {
+                            Ok((200, query)) => {
+                                let state = query["state"].as_str().unwrap().to_owned();
+                                let yes = (c + round + step).is_multiple_of(2);
+                                let body = json!({"state": state, "is_subgoal": yes});
+                                let answered = next().try_request(
+                                    "POST",
+                                    &format!("/v1/sessions/{id}/answers"),
+                                    Some(&body),
+                                );
+                                count(&answered);
+                                if let Ok((200, _)) = answered {
+                                    answers.lock().unwrap().push((id.clone(), state, yes));
+                                }
+                            }
+                            Ok((409, _)) => break,
+                            _ => std::thread::sleep(Duration::from_millis(30)),
+                        }
+                    }
+                }
+            })
+        })
+        .collect();
+
+    for kill in 0..KILLS {
+        std::thread::sleep(Duration::from_millis(1200));
+        let victim = (kill * 7 + 1) % ports.len();
+        let server = servers.lock().unwrap()[victim].take().unwrap();
+        server.kill();
+        if kill == KILLS / 2 {
+            // PostgreSQL goes away for a moment under the load.
+            cluster.stop_server();
+            std::thread::sleep(Duration::from_millis(700));
+            cluster.start_server();
+        }
+        servers.lock().unwrap()[victim] = Some(Server::start_on(&database, ports[victim], &args));
+    }
+    std::thread::sleep(Duration::from_millis(1500));
+    stop.store(true, Ordering::Relaxed);
+    for client in clients {
+        client.join().unwrap();
+    }
+
+    let sessions = sessions.lock().unwrap().clone();
+    let answers = answers.lock().unwrap().clone();
+    let mut found = 0;
+    for (i, id) in sessions.iter().enumerate() {
+        let probe = Server::client(ports[i % ports.len()]);
+        let session = probe.wait_computed(id, Duration::from_secs(120));
+        assert_ne!(session["status"], "failed", "{session}");
+        let stored = session["answers"].as_array().unwrap();
+        for (_, state, yes) in answers.iter().filter(|(s, _, _)| s == id) {
+            assert!(
+                stored.contains(&json!({"state": state, "is_subgoal": yes})),
+                "acknowledged answer {state}={yes} missing from {id}: {session}"
+            );
+            found += 1;
+        }
+        // Every process answers the same.
+        for &port in &ports {
+            let (status, body) = Server::client(port).request("GET", &session_path(id), None);
+            assert_eq!((status, &body), (200, &session));
+        }
+    }
+    println!(
+        "requests sent {}, 503s {}, kills survived {KILLS}, database restarts 1, sessions \
+         acknowledged {} (all found, all computed), answers acknowledged {} / found {found}",
+        requests.load(Ordering::Relaxed),
+        unavailable.load(Ordering::Relaxed),
+        sessions.len(),
+        answers.len()
+    );
+    assert_eq!(found, answers.len());
+    assert!(
+        answers.len() > 10,
+        "too little load: {} answers",
+        answers.len()
+    );
+    drop(servers);
+    drop(cluster);
+}
