@@ -20,6 +20,8 @@ pub struct Cluster {
     bin: PathBuf,
     dir: PathBuf,
     pub port: u16,
+    /// Whether it syncs its writes to disk (off for tests, on for benchmarks).
+    fsync: bool,
     /// Whether dropping it stops it (a shared one is left to its watchdog).
     owned: bool,
 }
@@ -84,8 +86,18 @@ fn run(mut command: Command, what: &str) {
 
 impl Cluster {
     /// Makes and starts a cluster on a free port, or `None` without
-    /// PostgreSQL's binaries.
+    /// PostgreSQL's binaries. fsync is off: the tests kill processes, not
+    /// the machine, and a killed process's writes survive in the page cache.
     pub fn start() -> Option<Cluster> {
+        Cluster::make(false)
+    }
+
+    /// A cluster that syncs its writes as deployed ones do (benchmarks).
+    pub fn start_durable() -> Option<Cluster> {
+        Cluster::make(true)
+    }
+
+    fn make(fsync: bool) -> Option<Cluster> {
         let bin = bin_dir()?;
         let dir = tempfile::Builder::new()
             .prefix("implicit-goals-pg-")
@@ -117,6 +129,7 @@ impl Cluster {
             bin,
             dir,
             port: free_port(),
+            fsync,
             owned: true,
         };
         cluster.start_server();
@@ -125,12 +138,11 @@ impl Cluster {
 
     /// Starts the server (again), waiting until it takes connections.
     pub fn start_server(&self) {
-        // fsync is off: the tests kill processes, not the machine, and a
-        // killed process's writes survive in the page cache.
         let options = format!(
-            "-p {} -k {} -c listen_addresses=127.0.0.1 -c fsync=off -c max_connections=400",
+            "-p {} -k {} -c listen_addresses=127.0.0.1 -c fsync={} -c max_connections=400",
             self.port,
-            self.dir.display()
+            self.dir.display(),
+            if self.fsync { "on" } else { "off" }
         );
         let mut pg_ctl = as_postgres(&self.bin.join("pg_ctl"));
         pg_ctl
@@ -212,6 +224,9 @@ fn server() -> Option<&'static str> {
             }
             match Cluster::start() {
                 Some(cluster) => Some(cluster.detach()),
+                None if std::env::var_os("CI").is_some() => {
+                    panic!("CI must not skip the PostgreSQL tests: install postgresql")
+                }
                 None => {
                     eprintln!(
                         "\n!!! SKIPPED: the PostgreSQL tests need TEST_DATABASE_URL or Debian's \
