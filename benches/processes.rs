@@ -59,7 +59,7 @@ fn create(servers: &[Server], bodies: &[Value]) -> Vec<String> {
 /// Answers per second: `CLIENTS` threads answer computed museum sessions
 /// (always "no") until every one is finished.
 fn answers_per_second(database: &str) -> f64 {
-    let server = Server::start_on(database, free_port(), &["--workers", "2"]);
+    let server = Server::start_on(database, free_port(), &[]);
     let bodies = vec![museum(); ANSWERED_SESSIONS];
     let ids = create(std::slice::from_ref(&server), &bodies);
     for id in &ids {
@@ -78,7 +78,8 @@ fn answers_per_second(database: &str) -> f64 {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(id) = ids.get(i) else { return };
-                    let (_, mut session) = client.request("GET", &format!("/v1/sessions/{id}"), None);
+                    let (_, mut session) =
+                        client.request("GET", &format!("/v1/sessions/{id}"), None);
                     while session["status"] == "awaiting_answer" {
                         let state = session["next_query"]["state"].clone();
                         let (status, next) = client.request(
@@ -129,13 +130,20 @@ fn main() {
     let dir = tempfile::tempdir().unwrap();
     let sqlite = format!("sqlite://{}", dir.path().join("bench.db").display());
     let pg = postgres::fresh_database_blocking().unwrap();
-    println!("answers per second, one process, {CLIENTS} clients, {ANSWERED_SESSIONS} museum sessions:");
+    println!(
+        "answers per second, one process, {CLIENTS} clients, {ANSWERED_SESSIONS} museum sessions:"
+    );
     let on_sqlite = answers_per_second(&sqlite);
     let on_pg = answers_per_second(&pg);
     println!("  SQLite      {on_sqlite:8.0} /s");
-    println!("  PostgreSQL  {on_pg:8.0} /s   ({:.2}x SQLite)", on_pg / on_sqlite);
+    println!(
+        "  PostgreSQL  {on_pg:8.0} /s   ({:.2}x SQLite)",
+        on_pg / on_sqlite
+    );
 
-    let bodies: Vec<Value> = (0..COMPUTED_SESSIONS as u64).map(|s| four_rooms(s + 2)).collect();
+    let bodies: Vec<Value> = (0..COMPUTED_SESSIONS as u64)
+        .map(|s| four_rooms(s + 2))
+        .collect();
     println!(
         "sessions computed per second on PostgreSQL, {COMPUTED_SESSIONS} four-rooms 8x8 sessions \
          with 10 models, one worker per process ({} cores here):",
@@ -145,7 +153,10 @@ fn main() {
     println!("  1 process   {one:8.1} /s");
     for processes in [2, 3] {
         let rate = sessions_per_second(processes, &bodies);
-        println!("  {processes} processes {rate:8.1} /s   ({:.2}x one)", rate / one);
+        println!(
+            "  {processes} processes {rate:8.1} /s   ({:.2}x one)",
+            rate / one
+        );
     }
     drop(cluster);
 }

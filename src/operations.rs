@@ -429,7 +429,7 @@ pub async fn answer(
     let mut guard = state.live.session_lock(id).lock_owned().await;
     loop {
         match answer_once(state, id, &input, guard).await? {
-            Attempt::Answered(body) => return Ok(body),
+            Attempt::Answered(body) => return Ok(*body),
             Attempt::Again(held) => guard = held,
         }
     }
@@ -437,7 +437,7 @@ pub async fn answer(
 
 /// What one try at an answer came to.
 enum Attempt {
-    Answered(SessionBody),
+    Answered(Box<SessionBody>),
     /// Another process answered meanwhile: the session lock, to try again.
     Again(tokio::sync::OwnedMutexGuard<()>),
 }
@@ -468,7 +468,7 @@ async fn answer_once(
     }
     if let Some(previous) = answers.iter().find(|a| a.state == input.state) {
         if previous.is_subgoal == input.is_subgoal {
-            return Ok(Attempt::Answered(body_of(state, &row, &answers)));
+            return Ok(Attempt::Answered(Box::new(body_of(state, &row, &answers))));
         }
         return Err(Problem::conflict(format!(
             "{:?} was already answered with is_subgoal = {}",
@@ -555,7 +555,7 @@ async fn answer_once(
         state: input.state.clone(),
         is_subgoal: input.is_subgoal,
     });
-    Ok(Attempt::Answered(body_of(state, &row, &answers)))
+    Ok(Attempt::Answered(Box::new(body_of(state, &row, &answers))))
 }
 
 /// What answering leads to.

@@ -188,13 +188,16 @@ impl Cluster {
             data = self.dir.join("data").display(),
             dir = self.dir.display(),
         );
-        Command::new("setsid")
-            .args(["sh", "-c", &script])
+        // `setsid --fork` returns at once, leaving the watchdog running in
+        // a session of its own.
+        let started = Command::new("setsid")
+            .args(["--fork", "sh", "-c", &script])
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::null())
-            .spawn()
+            .status()
             .expect("the cluster's watchdog starts");
+        assert!(started.success(), "the cluster's watchdog did not start");
         self.url("postgres")
     }
 }
