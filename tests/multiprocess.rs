@@ -319,3 +319,85 @@ fn nothing_acknowledged_is_lost_across_kills_and_a_database_restart() {
     drop(servers);
     drop(cluster);
 }
+
+/// Answers to one session sent at the same moment to two processes are
+/// applied one at a time: of two contradicting answers to the asked
+/// candidate exactly one is taken and the other is a 409; two answers to
+/// different candidates are both taken, one after the other.
+#[test]
+fn concurrent_answers_on_two_processes_are_applied_one_at_a_time() {
+    let Some(database) = postgres::fresh_database_blocking() else {
+        return;
+    };
+    let servers = [
+        Server::start_on(&database, free_port(), &[]),
+        Server::start_on(&database, free_port(), &[]),
+    ];
+    let ports = [servers[0].port, servers[1].port];
+    let race = |id: &str, answers: [(String, bool); 2]| {
+        let barrier = std::sync::Arc::new(std::sync::Barrier::new(2));
+        let racers: Vec<_> = answers
+            .into_iter()
+            .zip(ports)
+            .map(|((state, yes), port)| {
+                let (barrier, path) = (barrier.clone(), format!("/v1/sessions/{id}/answers"));
+                std::thread::spawn(move || {
+                    barrier.wait();
+                    Server::client(port).request(
+                        "POST",
+                        &path,
+                        Some(&json!({"state": state, "is_subgoal": yes})),
+                    )
+                })
+            })
+            .collect();
+        racers
+            .into_iter()
+            .map(|r| r.join().unwrap().0)
+            .collect::<Vec<u16>>()
+    };
+    for round in 0..10 {
+        let (_, created) = servers[round % 2].request("POST", "/v1/sessions", Some(&museum()));
+        let id = created["id"].as_str().unwrap().to_owned();
+        let computed = servers[0].wait_computed(&id, Duration::from_secs(30));
+        let asked = computed["next_query"]["state"].as_str().unwrap().to_owned();
+        let mut statuses = race(&id, [(asked.clone(), true), (asked.clone(), false)]);
+        statuses.sort();
+        assert_eq!(statuses, [200, 409], "round {round}");
+        let (_, session) = servers[1].request("GET", &session_path(&id), None);
+        let answers = session["answers"].as_array().unwrap();
+        assert_eq!(answers.len(), 1, "{session}");
+        assert_eq!(answers[0]["state"], json!(asked));
+        // Two other candidates at once: both are stored, in some order.
+        let others: Vec<String> = computed["candidates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["state"].as_str().unwrap().to_owned())
+            .filter(|c| *c != asked)
+            .take(2)
+            .collect();
+        if session["status"] != "awaiting_answer" || others.len() < 2 {
+            continue;
+        }
+        let statuses = race(
+            &id,
+            [(others[0].clone(), false), (others[1].clone(), false)],
+        );
+        let (_, session) = servers[0].request("GET", &session_path(&id), None);
+        let stored: Vec<&str> = session["answers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a["state"].as_str().unwrap())
+            .collect();
+        for (status, other) in statuses.iter().zip(&others) {
+            // An answer after the outcome is known is a 409; otherwise taken.
+            assert!(
+                (*status == 200) == stored.contains(&other.as_str()),
+                "{status} for {other}: {session}"
+            );
+        }
+        assert!(stored.len() >= 2, "{session}");
+    }
+}

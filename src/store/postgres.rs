@@ -295,18 +295,25 @@ impl PgStore {
         let now = now_rfc3339();
         let mut tx = self.pool.begin().await?;
         // The row lock: whoever holds it is the only one appending to
-        // this session until its commit.
-        let answered: Option<(i64,)> = sqlx::query_as(
-            "SELECT (SELECT COUNT(*) FROM answers WHERE session_id = $1)
-             FROM sessions WHERE id = $1 FOR UPDATE",
-        )
-        .bind(&answer.session)
-        .fetch_optional(&mut *tx)
-        .await?;
-        match answered {
-            None => return Ok(Recorded::Gone),
-            Some((count,)) if count != answer.position as i64 => return Ok(Recorded::Stale),
-            Some(_) => {}
+        // this session until its commit. The count is a statement of its
+        // own, after the lock: a statement sees what was committed when it
+        // began, so a count in the locking statement would miss the
+        // answer committed by the holder it waited for.
+        let locked: Option<(i32,)> =
+            sqlx::query_as("SELECT 1 FROM sessions WHERE id = $1 FOR UPDATE")
+                .bind(&answer.session)
+                .fetch_optional(&mut *tx)
+                .await?;
+        if locked.is_none() {
+            return Ok(Recorded::Gone);
+        }
+        let (answered,): (i64,) =
+            sqlx::query_as("SELECT COUNT(*) FROM answers WHERE session_id = $1")
+                .bind(&answer.session)
+                .fetch_one(&mut *tx)
+                .await?;
+        if answered != answer.position as i64 {
+            return Ok(Recorded::Stale);
         }
         sqlx::query(
             "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at)
