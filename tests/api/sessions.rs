@@ -651,7 +651,8 @@ async fn the_approximate_strategy_is_declared_and_survives_a_restart() {
 #[tokio::test]
 async fn sessions_expire_unless_answered_and_are_deleted() {
     let settings = Settings {
-        session_ttl: Some(Duration::from_millis(600)),
+        // Long enough for a computation on a loaded machine.
+        session_ttl: Some(Duration::from_millis(2000)),
         ..Settings::default()
     };
     let app = spawn_app_with(settings, true).await;
@@ -668,12 +669,12 @@ async fn sessions_expire_unless_answered_and_are_deleted() {
     let created = expiry(&session);
     assert!(created > time::OffsetDateTime::now_utc(), "{session}");
     // An answer moves the expiry on.
-    tokio::time::sleep(Duration::from_millis(300)).await;
+    tokio::time::sleep(Duration::from_millis(500)).await;
     let first = session["next_query"]["state"].as_str().unwrap().to_owned();
     let answered = app.answer(&id, &first, false).await.json().clone();
     assert!(expiry(&answered) > created, "{answered}");
     // Untouched past its lifetime, it is gone, and the sweeper deletes it.
-    tokio::time::sleep(Duration::from_millis(900)).await;
+    tokio::time::sleep(Duration::from_millis(2600)).await;
     let gone = app.get(&format!("/v1/sessions/{id}")).await;
     assert_eq!(gone.status, StatusCode::NOT_FOUND, "{}", gone.text);
     let mut left = i64::MAX;
