@@ -3,6 +3,9 @@
 //! and stores the results. A computation that errs or exceeds its time
 //! budget leaves its session `failed` with a reason; one interrupted by
 //! shutdown goes back to `queued` and is computed again at the next start.
+//! On a store with leases (PostgreSQL), a heartbeat renews the computation's
+//! lease and stores its progress while it runs; a computation whose lease
+//! is lost (deleted, or taken over after a stall) stops and stores nothing.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -110,12 +113,7 @@ async fn compute(state: &AppState, job: Job) {
             Ok(false)
         }
         Ok(Ok((planner, computed))) => {
-            let (id, computed) = (&id, &computed);
-            let result = persist(
-                state,
-                |store| async move { store.complete(id, computed).await },
-            )
-            .await;
+            let result = persist(state, || state.store.complete(&id, &computed)).await;
             if matches!(result, Ok(true)) {
                 kept = Some((planner, computed.warnings.len()));
             }
@@ -132,19 +130,13 @@ async fn compute(state: &AppState, job: Job) {
         }
         Ok(Err(e)) => {
             warn!(error = %e, "computation failed");
-            let (id, reason) = (&id, &e.to_string());
-            persist(state, |store| async move {
-                store.fail(id, reason, progress).await
-            })
-            .await
+            let reason = e.to_string();
+            persist(state, || state.store.fail(&id, &reason, progress)).await
         }
         Err(join_error) => {
             error!(error = %join_error, "computation panicked");
-            let (id, reason) = (&id, "internal error during the computation");
-            persist(state, |store| async move {
-                store.fail(id, reason, progress).await
-            })
-            .await
+            let reason = "internal error during the computation";
+            persist(state, || state.store.fail(&id, reason, progress)).await
         }
     };
     match stored {
@@ -162,12 +154,12 @@ async fn compute(state: &AppState, job: Job) {
 /// to compute is not thrown away for a blip.
 async fn persist<F, Fut>(state: &AppState, write: F) -> Result<bool, sqlx::Error>
 where
-    F: Fn(crate::store::Store) -> Fut,
+    F: Fn() -> Fut,
     Fut: std::future::Future<Output = Result<bool, sqlx::Error>>,
 {
     let give_up = Instant::now() + state.settings.lease;
     loop {
-        match write(state.store.clone()).await {
+        match write().await {
             Err(e) if crate::store::is_transient(&e) && Instant::now() < give_up => {
                 warn!(error = %e, "the database is unavailable; storing the result again shortly");
                 tokio::time::sleep(Duration::from_millis(250)).await;

@@ -12,7 +12,7 @@ mod server;
 use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
-use server::{free_port, museum, Server};
+use server::{free_port, museum, Load, Server};
 
 /// Three processes on `database`, each with `args`.
 fn three(database: &str, args: &[&str]) -> Vec<Server> {
@@ -173,10 +173,6 @@ fn a_killed_process_s_computation_is_taken_over_after_its_lease_and_a_live_one_s
 /// and answer is there, on every process, and every computation finished.
 #[test]
 fn nothing_acknowledged_is_lost_across_kills_and_a_database_restart() {
-    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-    use std::sync::{Arc, Mutex};
-
-    const CLIENTS: usize = 6;
     const KILLS: usize = 4;
     // This test restarts its server, so it owns one.
     let Some(cluster) = postgres::Cluster::start() else {
@@ -186,135 +182,34 @@ fn nothing_acknowledged_is_lost_across_kills_and_a_database_restart() {
     let database = cluster.url("postgres");
     let args = ["--lease", "2"];
     let ports: Vec<u16> = (0..3).map(|_| free_port()).collect();
-    let servers: Arc<Mutex<Vec<Option<Server>>>> = Arc::new(Mutex::new(
-        ports
-            .iter()
-            .map(|&port| Some(Server::start_on(&database, port, &args)))
-            .collect(),
-    ));
-    let stop = Arc::new(AtomicBool::new(false));
-    let requests = Arc::new(AtomicUsize::new(0));
-    let unavailable = Arc::new(AtomicUsize::new(0));
-    let sessions: Arc<Mutex<Vec<String>>> = Arc::default();
-    let answers: Arc<Mutex<Vec<(String, String, bool)>>> = Arc::default();
-
-    let clients: Vec<_> = (0..CLIENTS)
-        .map(|c| {
-            let (stop, requests, unavailable, sessions, answers, ports) = (
-                stop.clone(),
-                requests.clone(),
-                unavailable.clone(),
-                sessions.clone(),
-                answers.clone(),
-                ports.clone(),
-            );
-            std::thread::spawn(move || {
-                let mut round = 0usize;
-                // Each request goes to the next process in turn.
-                let mut turn = c;
-                let mut next = move || {
-                    turn += 1;
-                    Server::client(ports[turn % ports.len()])
-                };
-                let count = |result: &std::io::Result<(u16, Value)>| {
-                    requests.fetch_add(1, Ordering::Relaxed);
-                    if matches!(result, Ok((503, _))) {
-                        unavailable.fetch_add(1, Ordering::Relaxed);
-                    }
-                };
-                while !stop.load(Ordering::Relaxed) {
-                    round += 1;
-                    let created = next().try_request("POST", "/v1/sessions", Some(&museum()));
-                    count(&created);
-                    let Ok((202, created)) = created else {
-                        std::thread::sleep(Duration::from_millis(50));
-                        continue;
-                    };
-                    let id = created["id"].as_str().unwrap().to_owned();
-                    sessions.lock().unwrap().push(id.clone());
-                    let mut step = 0usize;
-                    while !stop.load(Ordering::Relaxed) && step < 40 {
-                        step += 1;
-                        let query =
-                            next().try_request("GET", &format!("/v1/sessions/{id}/query"), None);
-                        count(&query);
-                        match query {
-                            Ok((200, query)) => {
-                                let state = query["state"].as_str().unwrap().to_owned();
-                                let yes = (c + round + step).is_multiple_of(2);
-                                let body = json!({"state": state, "is_subgoal": yes});
-                                let answered = next().try_request(
-                                    "POST",
-                                    &format!("/v1/sessions/{id}/answers"),
-                                    Some(&body),
-                                );
-                                count(&answered);
-                                if let Ok((200, _)) = answered {
-                                    answers.lock().unwrap().push((id.clone(), state, yes));
-                                }
-                            }
-                            Ok((409, _)) => break,
-                            _ => std::thread::sleep(Duration::from_millis(30)),
-                        }
-                    }
-                }
-            })
-        })
+    let mut servers: Vec<Option<Server>> = ports
+        .iter()
+        .map(|&port| Some(Server::start_on(&database, port, &args)))
         .collect();
-
+    let load = Load::start(6, &ports);
     for kill in 0..KILLS {
         std::thread::sleep(Duration::from_millis(1200));
         let victim = (kill * 7 + 1) % ports.len();
-        let server = servers.lock().unwrap()[victim].take().unwrap();
-        server.kill();
+        servers[victim].take().unwrap().kill();
         if kill == KILLS / 2 {
             // PostgreSQL goes away for a moment under the load.
             cluster.stop_server();
             std::thread::sleep(Duration::from_millis(700));
             cluster.start_server();
         }
-        servers.lock().unwrap()[victim] = Some(Server::start_on(&database, ports[victim], &args));
+        servers[victim] = Some(Server::start_on(&database, ports[victim], &args));
     }
     std::thread::sleep(Duration::from_millis(1500));
-    stop.store(true, Ordering::Relaxed);
-    for client in clients {
-        client.join().unwrap();
-    }
-
-    let sessions = sessions.lock().unwrap().clone();
-    let answers = answers.lock().unwrap().clone();
-    let mut found = 0;
-    for (i, id) in sessions.iter().enumerate() {
-        let probe = Server::client(ports[i % ports.len()]);
-        let session = probe.wait_computed(id, Duration::from_secs(120));
-        assert_ne!(session["status"], "failed", "{session}");
-        let stored = session["answers"].as_array().unwrap();
-        for (_, state, yes) in answers.iter().filter(|(s, _, _)| s == id) {
-            assert!(
-                stored.contains(&json!({"state": state, "is_subgoal": yes})),
-                "acknowledged answer {state}={yes} missing from {id}: {session}"
-            );
-            found += 1;
-        }
-        // Every process answers the same.
-        for &port in &ports {
-            let (status, body) = Server::client(port).request("GET", &session_path(id), None);
-            assert_eq!((status, &body), (200, &session));
-        }
-    }
+    let acknowledged = load.stop();
+    let found = acknowledged.check(&ports);
     println!(
         "requests sent {}, 503s {}, kills survived {KILLS}, database restarts 1, sessions \
-         acknowledged {} (all found, all computed), answers acknowledged {} / found {found}",
-        requests.load(Ordering::Relaxed),
-        unavailable.load(Ordering::Relaxed),
-        sessions.len(),
-        answers.len()
-    );
-    assert_eq!(found, answers.len());
-    assert!(
-        answers.len() > 10,
-        "too little load: {} answers",
-        answers.len()
+         acknowledged {} (all found, all computed, the same on every process), answers \
+         acknowledged {} / found {found}",
+        acknowledged.requests,
+        acknowledged.unavailable,
+        acknowledged.sessions.len(),
+        acknowledged.answers.len()
     );
     drop(servers);
     drop(cluster);

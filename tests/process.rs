@@ -9,7 +9,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
-use server::{free_port, heavy, museum, Server};
+use server::{free_port, heavy, museum, Load, Server};
 
 #[test]
 fn sigkill_after_an_answer_loses_nothing() {
@@ -246,97 +246,21 @@ fn a_second_process_on_the_same_database_fails_at_start() {
 /// check passes.
 #[test]
 fn nothing_acknowledged_is_lost_across_kills_under_load() {
-    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-    use std::sync::{Arc, Mutex};
-
-    const CLIENTS: usize = 6;
     const KILLS: usize = 3;
     let dir = tempfile::tempdir().unwrap();
     let database = dir.path().join("sessions.db");
     let port = free_port();
-    let server = Arc::new(Mutex::new(Some(Server::start(&database, port))));
-    let stop = Arc::new(AtomicBool::new(false));
-    let requests = Arc::new(AtomicUsize::new(0));
-    let sessions: Arc<Mutex<Vec<String>>> = Arc::default();
-    let answers: Arc<Mutex<Vec<(String, String, bool)>>> = Arc::default();
-    let probe = Server::client(port);
-
-    let clients: Vec<_> = (0..CLIENTS)
-        .map(|c| {
-            let (stop, requests, sessions, answers) = (
-                stop.clone(),
-                requests.clone(),
-                sessions.clone(),
-                answers.clone(),
-            );
-            std::thread::spawn(move || {
-                let client = Server::client(port);
-                let mut round = 0usize;
-                while !stop.load(Ordering::Relaxed) {
-                    round += 1;
-                    requests.fetch_add(1, Ordering::Relaxed);
-                    let Ok((202, created)) =
-                        client.try_request("POST", "/v1/sessions", Some(&museum()))
-                    else {
-                        std::thread::sleep(Duration::from_millis(50));
-                        continue;
-                    };
-                    let id = created["id"].as_str().unwrap().to_owned();
-                    sessions.lock().unwrap().push(id.clone());
-                    // Answer until finished, riding out restarts.
-                    let mut step = 0usize;
-                    while !stop.load(Ordering::Relaxed) && step < 40 {
-                        step += 1;
-                        requests.fetch_add(1, Ordering::Relaxed);
-                        match client.try_request("GET", &format!("/v1/sessions/{id}/query"), None) {
-                            Ok((200, query)) => {
-                                let state = query["state"].as_str().unwrap().to_owned();
-                                let yes = (c + round + step).is_multiple_of(2);
-                                requests.fetch_add(1, Ordering::Relaxed);
-                                let body = json!({"state": state, "is_subgoal": yes});
-                                if let Ok((200, _)) = client.try_request(
-                                    "POST",
-                                    &format!("/v1/sessions/{id}/answers"),
-                                    Some(&body),
-                                ) {
-                                    answers.lock().unwrap().push((id.clone(), state, yes));
-                                }
-                            }
-                            Ok((409, _)) => break,
-                            _ => std::thread::sleep(Duration::from_millis(30)),
-                        }
-                    }
-                }
-            })
-        })
-        .collect();
-
+    let mut server = Server::start(&database, port);
+    let load = Load::start(6, &[port]);
     for _ in 0..KILLS {
         std::thread::sleep(Duration::from_millis(1500));
-        server.lock().unwrap().take().unwrap().kill();
-        *server.lock().unwrap() = Some(Server::start(&database, port));
+        server.kill();
+        server = Server::start(&database, port);
     }
     std::thread::sleep(Duration::from_millis(1000));
-    stop.store(true, Ordering::Relaxed);
-    for client in clients {
-        client.join().unwrap();
-    }
-
-    let sessions = sessions.lock().unwrap().clone();
-    let answers = answers.lock().unwrap().clone();
-    let mut found = 0;
-    for id in &sessions {
-        let session = probe.wait_computed(id, Duration::from_secs(60));
-        let stored = session["answers"].as_array().unwrap();
-        for (_, state, yes) in answers.iter().filter(|(s, _, _)| s == id) {
-            assert!(
-                stored.contains(&json!({"state": state, "is_subgoal": yes})),
-                "acknowledged answer {state}={yes} missing from {id}: {session}"
-            );
-            found += 1;
-        }
-    }
-    server.lock().unwrap().take().unwrap().kill();
+    let acknowledged = load.stop();
+    let found = acknowledged.check(&[port]);
+    server.kill();
     let integrity: String = tokio::runtime::Runtime::new().unwrap().block_on(async {
         let url = format!("sqlite://{}", database.display());
         let pool = sqlx::SqlitePool::connect(&url).await.unwrap();
@@ -349,15 +273,9 @@ fn nothing_acknowledged_is_lost_across_kills_under_load() {
     println!(
         "requests sent {}, kills survived {KILLS}, sessions acknowledged {} (all found, all computed), \
          answers acknowledged {} / found {found}, integrity_check {integrity}",
-        requests.load(Ordering::Relaxed),
-        sessions.len(),
-        answers.len()
-    );
-    assert_eq!(found, answers.len());
-    assert!(
-        answers.len() > 10,
-        "too little load: {} answers",
-        answers.len()
+        acknowledged.requests,
+        acknowledged.sessions.len(),
+        acknowledged.answers.len()
     );
 }
 

@@ -192,3 +192,126 @@ pub fn heavy(n: usize) -> Value {
         "humans": [{"grid": {"rows": rows(&human)}}]
     })
 }
+
+/// Clients that create museum sessions and answer them, each request to
+/// the next of `ports` in turn, riding out refused connections and 503s,
+/// and remembering what was acknowledged.
+pub struct Load {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    clients: Vec<std::thread::JoinHandle<Acknowledged>>,
+}
+
+/// What the load's clients sent and what was acknowledged to them.
+#[derive(Debug, Default)]
+pub struct Acknowledged {
+    pub requests: usize,
+    /// Requests answered 503 (the database away for a moment).
+    pub unavailable: usize,
+    /// Sessions whose creation was answered 202.
+    pub sessions: Vec<String>,
+    /// `(session, state, is_subgoal)` of answers answered 200.
+    pub answers: Vec<(String, String, bool)>,
+}
+
+impl Load {
+    pub fn start(clients: usize, ports: &[u16]) -> Load {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let clients = (0..clients)
+            .map(|c| {
+                let (stop, ports) = (stop.clone(), ports.to_vec());
+                std::thread::spawn(move || load_client(c, &ports, &stop))
+            })
+            .collect();
+        Load { stop, clients }
+    }
+
+    /// Stops the clients; what they were acknowledged, all together.
+    pub fn stop(self) -> Acknowledged {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        let mut all = Acknowledged::default();
+        for client in self.clients {
+            let one = client.join().unwrap();
+            all.requests += one.requests;
+            all.unavailable += one.unavailable;
+            all.sessions.extend(one.sessions);
+            all.answers.extend(one.answers);
+        }
+        all
+    }
+}
+
+fn load_client(c: usize, ports: &[u16], stop: &std::sync::atomic::AtomicBool) -> Acknowledged {
+    let mut seen = Acknowledged::default();
+    let mut turn = c;
+    let mut send = |seen: &mut Acknowledged, method: &str, path: &str, body: Option<&Value>| {
+        turn += 1;
+        let result = Server::client(ports[turn % ports.len()]).try_request(method, path, body);
+        seen.requests += 1;
+        if matches!(result, Ok((503, _))) {
+            seen.unavailable += 1;
+        }
+        result
+    };
+    let mut round = 0usize;
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+        round += 1;
+        let Ok((202, created)) = send(&mut seen, "POST", "/v1/sessions", Some(&museum())) else {
+            std::thread::sleep(Duration::from_millis(50));
+            continue;
+        };
+        let id = created["id"].as_str().unwrap().to_owned();
+        seen.sessions.push(id.clone());
+        let mut step = 0usize;
+        while !stop.load(std::sync::atomic::Ordering::Relaxed) && step < 40 {
+            step += 1;
+            match send(&mut seen, "GET", &format!("/v1/sessions/{id}/query"), None) {
+                Ok((200, query)) => {
+                    let state = query["state"].as_str().unwrap().to_owned();
+                    let yes = (c + round + step).is_multiple_of(2);
+                    let body = json!({"state": state, "is_subgoal": yes});
+                    let path = format!("/v1/sessions/{id}/answers");
+                    if let Ok((200, _)) = send(&mut seen, "POST", &path, Some(&body)) {
+                        seen.answers.push((id.clone(), state, yes));
+                    }
+                }
+                Ok((409, _)) => break,
+                _ => std::thread::sleep(Duration::from_millis(30)),
+            }
+        }
+    }
+    seen
+}
+
+impl Acknowledged {
+    /// Checks that every acknowledged session is there and computed (not
+    /// failed) with every acknowledged answer, and that every one of
+    /// `ports` gives the same body for it; how many answers were found.
+    pub fn check(&self, ports: &[u16]) -> usize {
+        let mut found = 0;
+        for (i, id) in self.sessions.iter().enumerate() {
+            let probe = Server::client(ports[i % ports.len()]);
+            let session = probe.wait_computed(id, Duration::from_secs(120));
+            assert_ne!(session["status"], "failed", "{session}");
+            let stored = session["answers"].as_array().unwrap();
+            for (_, state, yes) in self.answers.iter().filter(|(s, _, _)| s == id) {
+                assert!(
+                    stored.contains(&json!({"state": state, "is_subgoal": yes})),
+                    "acknowledged answer {state}={yes} missing from {id}: {session}"
+                );
+                found += 1;
+            }
+            for &port in ports {
+                let (status, body) =
+                    Server::client(port).request("GET", &format!("/v1/sessions/{id}"), None);
+                assert_eq!((status, &body), (200, &session), "port {port}");
+            }
+        }
+        assert_eq!(found, self.answers.len());
+        assert!(
+            self.answers.len() > 10,
+            "too little load: {} answers",
+            self.answers.len()
+        );
+        found
+    }
+}
