@@ -189,10 +189,7 @@ fn run(face: impl std::future::Future<Output = Result<(), ServeError>>) -> ExitC
 
 fn backup(database: &str, destination: &std::path::Path) -> ExitCode {
     if implicit_goals::store::is_postgres_url(database) {
-        eprintln!(
-            "error: this command copies SQLite databases; back up PostgreSQL with pg_dump, \
-             for example: pg_dump --format=custom --file=implicit-goals.dump \"$DATABASE_URL\""
-        );
+        eprintln!("error: {}", implicit_goals::store::PG_BACKUP);
         return ExitCode::from(2);
     }
     let copy = async {

@@ -461,3 +461,20 @@ fn a_closed_output_pipe_ends_the_cli_quietly() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(output.status.success(), "{:?}: {stderr}", output.status);
 }
+
+#[test]
+fn backup_of_a_postgresql_database_points_at_pg_dump() {
+    let output = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+        .args([
+            "backup",
+            "--database",
+            "postgres://app@db.invalid/sessions",
+            "copy.db",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let said = String::from_utf8_lossy(&output.stderr);
+    assert!(said.contains("pg_dump --format=custom"), "{said}");
+    assert!(!std::path::Path::new("copy.db").exists());
+}

@@ -230,6 +230,10 @@ pub fn is_transient(error: &sqlx::Error) -> bool {
     }
 }
 
+/// What backs up a PostgreSQL database instead of `VACUUM INTO`.
+pub const PG_BACKUP: &str = "this command copies SQLite databases; back up PostgreSQL with \
+     pg_dump, for example: pg_dump --format=custom --file=implicit-goals.dump \"$DATABASE_URL\"";
+
 /// How the store is opened.
 #[derive(Debug, Clone, Copy)]
 pub struct StoreOptions {
@@ -419,12 +423,7 @@ impl Store {
     pub async fn backup(&self, destination: &str) -> Result<(), sqlx::Error> {
         match self {
             Store::Sqlite(s) => s.backup(destination).await,
-            Store::Postgres(_) => Err(sqlx::Error::Configuration(
-                "a PostgreSQL database is backed up with pg_dump (for example \
-                 `pg_dump --format=custom --file=implicit-goals.dump DATABASE_URL`), \
-                 not with this command"
-                    .into(),
-            )),
+            Store::Postgres(_) => Err(sqlx::Error::Configuration(PG_BACKUP.into())),
         }
     }
 
