@@ -239,7 +239,7 @@ paths:
       - $ref: '#/components/parameters/SessionId'
     get:
       operationId: getQuestions
-      summary: Every candidate with the question and explanation of SPEC 4.1.
+      summary: Every candidate with the question and explanation it is asked with.
       description: The words `next_query` has when that candidate is asked, for front ends that show them all.
       responses:
         '200':
@@ -365,7 +365,7 @@ paths:
   /:
     get:
       operationId: page
-      summary: The web page for a person (SPEC 4.2).
+      summary: The web page for a person.
       description: Cacheable with its `ETag`; a Content-Security-Policy allows nothing from elsewhere.
       parameters:
         - name: If-None-Match
@@ -524,7 +524,7 @@ components:
       description: |
         Tabular (`states`, `start`, `goals`, `transitions`; a human model may
         omit all but `transitions` and inherits the robot's), grid (`grid`
-        alone), or the form another tool writes (SPEC 2.3): `gymnasium` (a
+        alone), or the form another tool writes (docs/api.md, Models): `gymnasium` (a
         toy-text `P` table), `drn` (Storm's DRN file) or `prism` (PRISM's
         explicit files), with `goal_label` for the last two. A human model
         in a tool's form may lack some of the robot's states, never add
@@ -816,7 +816,7 @@ components:
         asked_so_far: {type: integer, minimum: 0}
         question:
           type: string
-          description: The question to put to a person, SPEC 4.1's sentence.
+          description: 'The question to put to a person: `Do you want the route to pass through {label}?`'
         explanation:
           type: string
           description: >-
