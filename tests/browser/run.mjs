@@ -1,4 +1,4 @@
-// The web page of SPEC 4.2 end to end in Debian's chromium, headless,
+// The web page (docs/api.md, The web page) end to end in Debian's chromium, headless,
 // against the real binary: `node tests/browser/run.mjs target/debug/implicit-goals`.
 // Each test saves a screenshot under target/browser/.
 import { test, after } from "node:test";

@@ -1,4 +1,4 @@
-"""Models from the tools people use (SPEC 2.3), written by the tools themselves.
+"""Models from the tools people use (docs/api.md, Models), written by the tools themselves.
 
 gymnasium writes the `P` tables of FrozenLake 4x4 and 8x8, slippery and not
 (and a map with one more hole); stormpy builds MDPs and DTMCs from small

@@ -1,4 +1,4 @@
-// The public HTTP API of SPEC 4, as the page uses it: a worked example for
+// The public HTTP API (docs/api.md), as the page uses it: a worked example for
 // front-end authors. Waiting uses `?wait=` with `If-None-Match` (an
 // EventSource cannot send the bearer token that `--api-token` asks for).
 
@@ -69,7 +69,7 @@ export async function sessionRequest(id, models = "as_posted") {
   return (await call("GET", `/v1/sessions/${encodeURIComponent(id)}/request?models=${models}`)).json();
 }
 
-/** Every candidate's question and explanation (SPEC 4.1), once computed. */
+/** Every candidate's question and explanation (docs/api.md, Questions), once computed. */
 export async function questions(id) {
   return (await call("GET", `/v1/sessions/${encodeURIComponent(id)}/questions`)).json();
 }

@@ -189,7 +189,7 @@ export function draw(robot, view) {
   return drawUnavailable(robot);
 }
 
-/** A model in another tool's form (SPEC 2.3): named, not drawn. */
+/** A model in another tool's form (docs/api.md, Models): named, not drawn. */
 function drawUnavailable(robot) {
   const form = ["gymnasium", "drn", "prism"].find((f) => robot[f] != null) || "unknown";
   const svg = el("svg", { xmlns: NS, width: 640, height: 48, viewBox: "0 0 640 48", role: "img" });
