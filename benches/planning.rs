@@ -108,7 +108,7 @@ fn optimal_strategy(bencher: Bencher, n: usize) {
     });
 }
 
-/// The whole analysis of SPEC 3 up to the first query.
+/// The whole analysis (docs/method.md) up to the first query.
 #[divan::bench(args = [Domain::Maze, Domain::FourRooms, Domain::Puddle, Domain::Rocks], sample_count = 5)]
 fn analysis_of_8x8_with_20_models(bencher: Bencher, domain: Domain) {
     let problem = problem(domain, 8, 20);

@@ -1,4 +1,4 @@
-//! The service as deployed, in real processes (SPEC 5.1), all figures of
+//! The service as deployed, in real processes (README, "Several processes"), all figures of
 //! one run so that they compare:
 //!
 //! - answers per second through one process on SQLite and on PostgreSQL;

@@ -1,4 +1,4 @@
-//! Writes benchmark instances (SPEC 7) as `robot.json` and `humans.json`
+//! Writes benchmark instances (docs/method.md, The paper's experiment) as `robot.json` and `humans.json`
 //! pairs for the command line, so that two builds can be timed on the same
 //! inputs: `cargo run --release --example dump_instances -- DIR DOMAIN SIZE HUMANS COUNT SEED`.
 

@@ -1,5 +1,5 @@
 //! How far an ordered policy's value falls below the exact value, and how
-//! much faster it is, on the benchmark domains (SPEC 7) outside the test
+//! much faster it is, on the benchmark domains (docs/method.md) outside the test
 //! suite: `cargo run --release --example ordered_vs_exact -- [instances]`.
 //! For every maximal set with 6 to 14 members whose exact product fits in
 //! 5,000,000 states, both are computed in the same run.

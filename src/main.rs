@@ -71,7 +71,7 @@ enum Command {
         /// The copy's path; it must not exist yet.
         destination: PathBuf,
     },
-    /// The paper's experiment on the benchmark domains (SPEC 7).
+    /// The paper's experiment on the benchmark domains (see docs/method.md).
     Bench {
         /// What to run.
         #[command(flatten)]

@@ -1,4 +1,4 @@
-//! The session operations of SPEC 4, one code path each, for every face:
+//! The session operations (docs/api.md), one code path each, for every face:
 //! the HTTP routes and the MCP tools call these and only add their own way
 //! of reading arguments and showing results.
 
@@ -21,7 +21,7 @@ use crate::store::{
 use crate::stored::analysis_to_json;
 use crate::warnings::warning_text;
 
-/// The longest wait a client may ask for, in seconds (SPEC 4.1).
+/// The longest wait a client may ask for, in seconds (docs/api.md, Waiting).
 pub const MAX_WAIT_SECS: f64 = 25.0;
 
 /// Longest accepted session id.
@@ -270,7 +270,7 @@ async fn planner_of(state: &AppState, row: &SessionRow) -> Result<SharedPlanner,
 }
 
 /// Every candidate with the question and explanation a person would be
-/// asked (SPEC 4.1's words); `409` until computed.
+/// asked (docs/api.md, Questions); `409` until computed.
 pub async fn questions(state: &AppState, id: &str) -> Result<Vec<CandidateQuestion>, Problem> {
     let (row, _) = load(state, id).await?;
     match row.status {
@@ -312,7 +312,7 @@ pub async fn request(state: &AppState, id: &str, forms: ModelForms) -> Result<St
 pub enum ModelForms {
     /// As they were posted.
     AsPosted,
-    /// Those posted in another tool's form (SPEC 2.3) in the tabular form
+    /// Those posted in another tool's form (docs/api.md, Models) in the tabular form
     /// they were read into, so that a client can draw them.
     Tabular,
 }

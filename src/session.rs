@@ -1,4 +1,4 @@
-//! The session body of SPEC 4 and the pieces it is made of, rendered from
+//! The session body (docs/api.md, The session body) and the pieces it is made of, rendered from
 //! the planning core's results. Shared by the HTTP service and the CLI.
 
 use serde::{Deserialize, Serialize};
@@ -53,7 +53,7 @@ impl Status {
     }
 }
 
-/// The session's `options` (SPEC 4): the three every session shows, with
+/// The session's `options` (docs/api.md, Options): the three every session shows, with
 /// defaults filled in, and `prior`, `priors`, `cost`, `costs` only where the
 /// request gave them.
 pub fn options_view(options: &Options, given: Option<&OptionsInput>) -> Value {
@@ -174,10 +174,10 @@ pub struct NextQuery {
     pub expected_remaining_cost: f64,
     /// Answers so far.
     pub asked_so_far: usize,
-    /// The question to put to a person (SPEC 4.1).
+    /// The question to put to a person (docs/api.md, Questions).
     #[serde(default)]
     pub question: String,
-    /// Why it is asked (SPEC 4.1).
+    /// Why it is asked (docs/api.md, Questions).
     #[serde(default)]
     pub explanation: String,
 }
@@ -409,7 +409,7 @@ pub fn results_view(planner: &Planner) -> ResultsView {
     }
 }
 
-/// A candidate in the words a person is asked about it (SPEC 4.1).
+/// A candidate in the words a person is asked about it (docs/api.md, Questions).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CandidateQuestion {
     /// State id.
@@ -472,7 +472,7 @@ pub fn step_view(planner: &Planner, step: &Step, asked_so_far: usize) -> StepVie
     }
 }
 
-/// Why a candidate is asked, in SPEC 4.1's words: the names of the ways of
+/// Why a candidate is asked, in the words of docs/api.md: the names of the ways of
 /// seeing the task in which it is a bottleneck when all of them have one,
 /// else how many of the distinct ways (models with the same support graph
 /// count once) it is one in.

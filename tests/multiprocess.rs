@@ -1,4 +1,4 @@
-//! Several real `serve` processes on one PostgreSQL database (SPEC 5.1):
+//! Several real `serve` processes on one PostgreSQL database (README, "Several processes"):
 //! any process answers for any session, waits wake across processes, a
 //! killed process's computation is taken over once its lease runs out
 //! (and a live one's never is), and nothing acknowledged is lost under

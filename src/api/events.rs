@@ -1,4 +1,4 @@
-//! `GET /v1/sessions/{id}/events` (SPEC 4.1): the session's changes as
+//! `GET /v1/sessions/{id}/events` (docs/api.md, Events): the session's changes as
 //! Server-Sent Events. One event with the current state on connect, then
 //! one per change, each woken by the session's change notifications (never
 //! by polling the store); the stream ends after `outcome`, `failed` or

@@ -1,4 +1,4 @@
-//! The `/v1/sessions` routes of SPEC 4: HTTP's way into the operations of
+//! The `/v1/sessions` routes (docs/api.md): HTTP's way into the operations of
 //! [`crate::operations`] (headers, status codes, waits, entity tags).
 
 use axum::extract::{Path, Query, State};
@@ -36,7 +36,7 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<&str>, Problem> {
 }
 
 /// A `202` with the session: it tells a polling client when to look again
-/// (SPEC 4.1), and where the session lives.
+/// (docs/api.md, Creating a session), and where the session lives.
 fn accepted(body: SessionBody) -> Response {
     let mut headers = HeaderMap::new();
     headers.insert(header::LOCATION, location(&body.id));
@@ -59,7 +59,7 @@ pub async fn create(
 /// `GET /v1/sessions/{id}`, with an `ETag` that changes exactly when the
 /// body does; `If-None-Match` with the current tag is a `304`. With a
 /// wait, held while computing, or with `If-None-Match` until the body
-/// changes (SPEC 4.1).
+/// changes (docs/api.md, Conditional requests).
 pub async fn get(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -125,7 +125,7 @@ pub async fn query(
 }
 
 /// `GET /v1/sessions/{id}/questions`: every candidate with the question and
-/// explanation a person would be asked (SPEC 4.1's words), for front ends
+/// explanation a person would be asked (docs/api.md, Questions), for front ends
 /// that show them all; `409` until computed.
 pub async fn questions(
     State(state): State<AppState>,

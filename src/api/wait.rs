@@ -1,4 +1,4 @@
-//! Waiting instead of polling (SPEC 4.1): `?wait=S` and `Prefer: wait=S`
+//! Waiting instead of polling (docs/api.md): `?wait=S` and `Prefer: wait=S`
 //! on the session and its query, and the request deadline that leaves room
 //! for a legal wait (and none for an event stream).
 

@@ -1,4 +1,4 @@
-//! The benchmark domains of SPEC 7 as grid models: n x n, start top-left,
+//! The benchmark domains (docs/method.md) as grid models: n x n, start top-left,
 //! goal bottom-right, obstacles at a density, one seed per model, every
 //! model redrawn until its goal is reachable. Pure: seeds in, models out.
 

@@ -1,4 +1,4 @@
-//! `implicit-goals bench`: the paper's experiment (SPEC 7). For each
+//! `implicit-goals bench`: the paper's experiment (docs/method.md). For each
 //! domain, size and number of human models, draw instances, time each
 //! phase of the analysis, and count the questions `optimal` and
 //! `query_all` ask users with random true subgoal sets.
@@ -66,7 +66,7 @@ pub struct PhaseMs {
     pub total: f64,
 }
 
-/// One row of the report (SPEC 7's `bench --json`).
+/// One row of the report (`bench --json`, docs/method.md, The paper's experiment).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Row {
     /// Domain name.

@@ -1,4 +1,4 @@
-//! The Model Context Protocol face (SPEC 6): the five session tools for
+//! The Model Context Protocol face (README, "From an assistant"): the five session tools for
 //! assistant back ends, over standard input and output
 //! (`implicit-goals mcp`) or streamable HTTP (`/mcp` of `serve`).
 

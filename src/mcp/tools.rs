@@ -1,4 +1,4 @@
-//! The five tools of SPEC 6: their names, their descriptions (written for a
+//! The five tools (README, "From an assistant"): their names, their descriptions (written for a
 //! language model that talks with the user), their schemas, and the
 //! operation each one calls. Nothing here computes: every tool goes
 //! through [`crate::operations`], the code path of the HTTP routes.

@@ -1,6 +1,6 @@
 //! Durable sessions: the request, the computed results, the current step
 //! and an append-only answers table, in SQLite (one process, the default)
-//! or PostgreSQL (any number of processes, SPEC 5.1). The sessions table
+//! or PostgreSQL (any number of processes, README "Several processes"). The sessions table
 //! doubles as the job queue.
 //!
 //! Two implementations behind one enum rather than one over `sqlx::Any`:

@@ -1,4 +1,4 @@
-//! Sessions in PostgreSQL, shared by any number of processes (SPEC 5.1).
+//! Sessions in PostgreSQL, shared by any number of processes (README, "Several processes").
 //!
 //! - A worker claims the oldest queued session, or one whose lease ran
 //!   out, with `FOR UPDATE SKIP LOCKED`, and holds it under a lease (the

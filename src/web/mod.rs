@@ -1,4 +1,4 @@
-//! The web page of SPEC 4.2 at `GET /`: HTML, CSS, JavaScript modules and
+//! The web page at `GET /` (docs/api.md, The web page): HTML, CSS, JavaScript modules and
 //! the bundled examples, embedded in the binary. Every answer carries an
 //! `ETag` (a `304` for `If-None-Match`) and a Content-Security-Policy that
 //! allows nothing from elsewhere; the page talks to the public API only.

@@ -777,7 +777,7 @@ async fn configured_request_limits_are_422s_at_the_field() {
     );
 }
 
-/// Past the product budget (SPEC 3), an ordered policy answers: declared in
+/// Past the product budget (docs/method.md), an ordered policy answers: declared in
 /// `maximal_sets` and the outcome, never worth more than the exact value,
 /// its rules by progress along its order, and the same after a restart.
 #[tokio::test]
@@ -910,7 +910,7 @@ async fn a_retry_after_a_dropped_answer_is_a_repeat() {
     }
 }
 
-/// Questions in words (SPEC 4.1), word for word: the museum's first
+/// Questions in words (docs/api.md, Questions), word for word: the museum's first
 /// question, the counting explanation, and with names on the human models
 /// the explanation that lists them; `GET …/query` says the same.
 #[tokio::test]
@@ -1011,7 +1011,7 @@ async fn names_out_of_range_point_at_their_field() {
     );
 }
 
-/// `ETag` and `If-None-Match` on the session (SPEC 4.1): the tag is stable
+/// `ETag` and `If-None-Match` on the session (docs/api.md): the tag is stable
 /// while the body is, a 304 names it, and an answer changes both.
 #[tokio::test]
 async fn session_tags_change_exactly_when_the_body_does() {

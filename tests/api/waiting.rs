@@ -1,5 +1,5 @@
 //! Waiting instead of polling, event streams, conditional waits and
-//! idempotent creation (SPEC 4.1), through the real router over a real
+//! idempotent creation (docs/api.md), through the real router over a real
 //! SQLite file. Computations run when the test says so (`run_once`), so a
 //! held request is seen to be woken by the computation's end.
 

@@ -1,4 +1,4 @@
-//! The forms of other tools (SPEC 2.3) against our tabular form: a random
+//! The forms of other tools (docs/api.md, Models) against our tabular form: a random
 //! model written as a DRN file, as PRISM explicit files and as a gymnasium
 //! `P` table reads back to the very problem its tabular form gives; broken
 //! texts are 422s that point at the form's field and the line, never at a

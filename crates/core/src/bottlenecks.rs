@@ -1,4 +1,4 @@
-//! Bottlenecks (SPEC 3): the dominators of a virtual sink that every goal
+//! Bottlenecks (docs/method.md): the dominators of a virtual sink that every goal
 //! points to, on the support graph `D(M)`, one dominator pass per distinct
 //! determinized model.
 

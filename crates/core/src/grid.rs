@@ -1,4 +1,4 @@
-//! The grid form of SPEC 2.2: cells, slip, puddles and one-way doors.
+//! The grid form of a model (docs/api.md, Models): cells, slip, puddles and one-way doors.
 
 use super::mdp::{Mdp, MdpBuilder};
 

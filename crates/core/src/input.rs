@@ -1,5 +1,5 @@
-//! Wire types: the JSON shapes of SPEC section 2 and the `options` object of
-//! section 4, exactly as clients send them. Nothing here is validated beyond
+//! Wire types: the JSON shapes of models and of the `options` object of
+//! a request (docs/api.md), exactly as clients send them. Nothing here is validated beyond
 //! its JSON type; [`crate::model`] turns these into dense models.
 
 use std::fmt;
@@ -56,16 +56,16 @@ pub struct ModelInput {
     pub transitions: Option<Vec<TransitionInput>>,
     /// Grid form.
     pub grid: Option<GridInput>,
-    /// gymnasium's `P` table (SPEC 2.3).
+    /// gymnasium's `P` table (docs/api.md, Models).
     pub gymnasium: Option<crate::import::GymnasiumInput>,
-    /// Storm's DRN export, the whole file (SPEC 2.3).
+    /// Storm's DRN export, the whole file (docs/api.md, Models).
     pub drn: Option<String>,
-    /// PRISM's explicit export (SPEC 2.3).
+    /// PRISM's explicit export (docs/api.md, Models).
     pub prism: Option<crate::import::PrismInput>,
     /// The label of goal states in `drn` and `prism` (default `goal`).
     pub goal_label: Option<String>,
     /// A name for a person ("walks over the bridge"), 1..128 characters;
-    /// it changes nothing in the computation (SPEC 4.1).
+    /// it changes nothing in the computation.
     pub name: Option<String>,
 }
 
@@ -138,7 +138,7 @@ impl<'de> Deserialize<'de> for Outcomes {
     }
 }
 
-/// The grid form of SPEC 2.2.
+/// The grid form (docs/api.md, Models).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(
     deny_unknown_fields,
@@ -197,7 +197,7 @@ pub enum Achievement {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StrategyKind {
-    /// Minimum expected cost (SPEC 3).
+    /// Minimum expected cost (docs/method.md, The query strategy).
     Optimal,
     /// Every unknown candidate in state order (the paper's baseline).
     QueryAll,

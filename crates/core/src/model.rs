@@ -156,7 +156,7 @@ pub struct Problem {
     pub robot: Mdp,
     /// The human models, in request order.
     pub humans: Vec<Mdp>,
-    /// Their names (SPEC 4.1), where given.
+    /// Their names (`name`), where given.
     pub human_names: Vec<Option<String>>,
     /// Resolved options.
     pub options: Options,

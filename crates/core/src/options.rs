@@ -1,4 +1,4 @@
-//! Session options (SPEC 4) with their defaults, validated against the
+//! Session options (docs/api.md, Options) with their defaults, validated against the
 //! state space.
 
 use std::collections::HashMap;

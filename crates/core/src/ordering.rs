@@ -1,4 +1,4 @@
-//! The visiting order of an ordered policy (SPEC 3, "Values past the
+//! The visiting order of an ordered policy (docs/method.md, "Ordered policies past the product
 //! budget"): a short tour from the start through the members to a goal on
 //! distances of the support graph weighted by `1 / p` per outcome, along
 //! goal-free actions between members (nearest neighbour, then moves of one

@@ -1,8 +1,8 @@
-//! The product model of SPEC 3 for one candidate set `X`, built only where
+//! The product model (docs/method.md) for one candidate set `X`, built only where
 //! it is reachable from the start, in one of two memories: the visited
 //! subset `m ⊆ X` (the exact product, states `(s, m)`), or the progress `i`
 //! along a fixed order of `X` (the chain `(s, i)` of an ordered policy,
-//! SPEC 3 "Values past the budget"). On it: the `Safe` greatest fixpoint,
+//! docs/method.md, "Ordered policies past the product budget"). On it: the `Safe` greatest fixpoint,
 //! the almost-sure region (Prob1E), the progress ranking of that fixpoint,
 //! values by topological value iteration and the optimal policy.
 //!
@@ -18,12 +18,12 @@ use super::mdp::Mdp;
 use super::values::{solve_components, ValueModel};
 
 /// Two action values tie when they differ by at most this share of the
-/// larger (SPEC 3).
+/// larger (docs/method.md, Policies).
 const RELATIVE_TIE: f64 = 1e-9;
-/// Two action values both below this tie whatever their ratio (SPEC 3).
+/// Two action values both below this tie whatever their ratio (docs/method.md, Policies).
 const TINY_VALUE: f64 = 1e-300;
 
-/// Whether two action values tie (SPEC 3).
+/// Whether two action values tie (docs/method.md, Policies).
 pub fn values_tie(a: f64, b: f64) -> bool {
     let larger = a.max(b);
     larger < TINY_VALUE || (a - b).abs() <= RELATIVE_TIE * larger
@@ -101,7 +101,7 @@ impl Pruning {
 /// What a product state remembers besides its base state.
 #[derive(Debug, Clone, Copy)]
 pub enum Memory<'a> {
-    /// SPEC 3's product: the subset of `set` visited so far (a mask).
+    /// The exact product's memory: the subset of `set` visited so far (a mask).
     Visited {
         /// The bit of each state (0 for non-candidates).
         bit_of_state: &'a [u64],
@@ -214,7 +214,7 @@ pub struct Product<'a> {
 pub const BYTES_PER_PRODUCT_STATE: usize = 220;
 
 impl<'a> Product<'a> {
-    /// Builds SPEC 3's product for `set` reachable from `(s0, {})` by
+    /// Builds the product model for `set` reachable from `(s0, {})` by
     /// breadth-first search.
     ///
     /// # Complexity

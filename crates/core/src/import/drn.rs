@@ -6,7 +6,7 @@ use crate::fields::FieldError;
 use crate::input::{Outcomes, StateObject, TransitionInput};
 use crate::model::Limits;
 
-/// The action of a DTMC's states (SPEC 2.3).
+/// The action of a DTMC's states (docs/api.md, Models).
 const DTMC_ACTION: &str = "step";
 
 /// A choice as read: its action name, its line, and its targets (state

@@ -1,4 +1,4 @@
-//! Models in the forms other tools write (SPEC 2.3): gymnasium's `P`
+//! Models in the forms other tools write (docs/api.md, Models): gymnasium's `P`
 //! tables, Storm's DRN and PRISM's explicit files. Each is read into the
 //! tabular form, and [`Origin`] remembers where each state and transition
 //! came from, so that validation's errors point at the field and the line
@@ -73,7 +73,7 @@ pub struct Origin {
 /// where their parts came from.
 pub type Resolved = (SessionRequest, Vec<Option<Origin>>);
 
-/// The forms of SPEC 2.3 a model may take, by their field names.
+/// The forms of other tools a model may take, by their field names.
 const FORMS: [&str; 3] = ["gymnasium", "drn", "prism"];
 
 fn forms_of(model: &ModelInput) -> Vec<&'static str> {
@@ -282,7 +282,7 @@ fn probability(text: &str) -> Option<f64> {
 }
 
 /// Adds `p` to the outcome for `target`, keeping first-seen order: tools
-/// may list one next state twice, and SPEC 2.3 sums them.
+/// may list one next state twice, and they are summed.
 fn add_outcome(outcomes: &mut Vec<(String, f64)>, target: &str, p: f64) {
     match outcomes.iter_mut().find(|(t, _)| t == target) {
         Some((_, sum)) => *sum += p,

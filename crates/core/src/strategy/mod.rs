@@ -1,4 +1,4 @@
-//! The query strategy of SPEC 3: which candidate to ask about at a knowledge
+//! The query strategy (docs/method.md): which candidate to ask about at a knowledge
 //! state `(K, N)` (confirmed, denied) and the expected cost of asking so.
 //! Achievability of a set is a subset test against the maximal achievable
 //! sets, so no product model is built here; only the values of finished

@@ -1,5 +1,5 @@
 //! Slow, obviously-correct reference implementations, written from the
-//! definitions in SPEC 3 and sharing no code with the crate.
+//! definitions in docs/method.md and sharing no code with the crate.
 
 use std::collections::{HashMap, HashSet, VecDeque};
 
@@ -225,7 +225,7 @@ pub fn chain_value(
     (0..n).map(|p| a[p][n] / a[p][p]).collect()
 }
 
-/// Value of an ordered policy (SPEC 3): rules by `(state, progress)`, where
+/// Value of an ordered policy (docs/method.md): rules by `(state, progress)`, where
 /// progress `i` moves to `i + 1` only on entering `order[i]`; `None` if a
 /// reached state has no rule or a goal is entered before the order is done.
 pub fn ordered_policy_value(

@@ -1,4 +1,4 @@
-//! Long horizons, tiny probabilities and discounts near 1 (SPEC 3): closed
+//! Long horizons, tiny probabilities and discounts near 1 (docs/method.md, Policies): closed
 //! forms against whole sessions, and the inputs that once broke the core.
 
 use implicit_goals_core::{

@@ -156,7 +156,7 @@ fn discount_strategy() -> impl Strategy<Value = f64> {
     ]
 }
 
-/// How close values must be: SPEC 3 asks 1e-9; the reference's own linear
+/// How close values must be: docs/method.md promises 1e-9; the reference's own linear
 /// solve loses a little at discounts near 1.
 const VALUE_TOLERANCE: f64 = 1e-8;
 
@@ -235,7 +235,7 @@ proptest! {
         }
     }
 
-    /// Ordered policies (SPEC 3, past the budget): an order found only for
+    /// Ordered policies (past the product budget, docs/method.md): an order found only for
     /// achievable sets, always found under the chain test, never worth more
     /// than the optimum, worth what it claims on its own chain, and passing
     /// the independent check.
