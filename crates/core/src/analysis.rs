@@ -143,7 +143,7 @@ pub enum Warning {
     ApproximateStrategy(LookaheadReason),
 }
 
-/// The phase a computation is in (SPEC 4 `progress.phase`).
+/// The phase a computation is in (`progress.phase`, docs/api.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
