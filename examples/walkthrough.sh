@@ -1,33 +1,46 @@
 #!/usr/bin/env bash
-# The README's curl walk-through: create a session from examples/museum,
-# wait for each question (?wait=25 holds the request while it computes),
-# answer every question as a tourist who wants to cross the river bridge,
-# then fetch the policy.
+# The README's curl walk-through ("A session with curl"), command for
+# command: everything after these first lines is the README's walk-through
+# blocks, and tests/process.rs checks that the two agree and runs them
+# against the real binary. Start the service first (`cargo run --release`,
+# listening on localhost:8080), then run `examples/walkthrough.sh`.
 set -euo pipefail
-base=${BASE_URL:-http://127.0.0.1:8080}
-cd "$(dirname "$0")/museum"
+cd "$(dirname "$0")/.."
 
-reply=$(mktemp)
-trap 'rm -f "$reply"' EXIT
+body=$(printf '{"robot": %s, "humans": %s}' "$(cat examples/museum/robot.json)" "$(cat examples/museum/humans.json)")
 
-body=$(printf '{"robot": %s, "humans": %s}' "$(cat robot.json)" "$(cat humans.json)")
-id=$(curl -sf -X POST "$base/v1/sessions" -H 'content-type: application/json' \
-          -H 'Idempotency-Key: walkthrough-'"$$" -d "$body" \
-     | sed -E 's/^\{"id":"([^"]+)".*/\1/')
-echo "session $id"
+# 1. Create a session: 202 with a Location header; the computation runs in the background.
+#    With an Idempotency-Key, a retry of the same request gets the same session
+#    ($$, this shell's process id, keeps this walk-through's key apart from the next one's).
+created=$(curl -s -X POST localhost:8080/v1/sessions -H 'content-type: application/json' \
+               -H "Idempotency-Key: museum-$$" -d "$body")
+echo "$created"
+#   {"id":"5ded…","status":"queued",…}
+id=$(echo "$created" | sed -E 's/^\{"id":"([^"]+)".*/\1/')
 
-while :; do
-  code=$(curl -s -o "$reply" -w '%{http_code}' "$base/v1/sessions/$id/query?wait=25")
-  case $code in
-    202) ;;                                             # still computing after 25 s: ask again
-    200) state=$(sed -E 's/^\{"state":"([^"]+)".*/\1/' "$reply")
-         answer=$([ "$state" = bridge ] && echo true || echo false)
-         echo "asked about $state, answering $answer"
-         curl -sf -X POST "$base/v1/sessions/$id/answers" -H 'content-type: application/json' \
-              -d "{\"state\": \"$state\", \"is_subgoal\": $answer}" > /dev/null ;;
-    409) break ;;                                       # finished: no question left
-    *)   cat "$reply"; exit 1 ;;
-  esac
-done
-curl -sf "$base/v1/sessions/$id/policy"
-echo
+# 2. The next question: ?wait=25 holds the request until the computation ends
+#    (at most 25 s; a 202 means it is still computing, ask again).
+curl -s "localhost:8080/v1/sessions/$id/query?wait=25"; echo
+#   {"state":"centre","label":"the city centre","bottleneck_in":[1],
+#    "expected_remaining_cost":1.5,"asked_so_far":0,
+#    "question":"Do you want the route to pass through the city centre?",
+#    "explanation":"In 1 of the 2 ways you might see the task, every route to the goal passes the city centre."}
+
+# 3. Answer it (any unanswered candidate may be answered, in any order).
+curl -s -X POST "localhost:8080/v1/sessions/$id/answers" \
+     -H 'content-type: application/json' -d '{"state": "centre", "is_subgoal": false}'; echo
+#   the session, now "finished": {"id":"5ded…","status":"finished",…,"outcome":{"kind":"achievable",…},…}
+
+# 4. When /query answers 409 (no question left), fetch the policy.
+curl -s "localhost:8080/v1/sessions/$id/policy"; echo
+#   {"kind":"achievable","subgoals":["street","bridge","square"],"value":0.8145062499999999,
+#    "value_exact":true,"reach_probability":1.0,"expected_steps":4.0,
+#    "route":[{"state":"hotel","label":"your hotel"},{"state":"street","label":"the main street"},
+#             {"state":"bridge","label":"the river bridge"},{"state":"square","label":"the museum square"},
+#             {"state":"museum","label":"the museum"}],
+#    "policy":{"order":null,"rules":[{"state":"hotel","visited":[],"action":"walk"},…]}}
+
+curl -sN "localhost:8080/v1/sessions/$id/events"
+#   event: outcome
+#   id: 1
+#   data: {"kind":"achievable","subgoals":["street","bridge","square"],…}

@@ -109,30 +109,160 @@ fn sigterm_shuts_down_cleanly() {
     }
 }
 
+/// The contents of the README's ```sh blocks marked `<!-- test: {name} -->`
+/// (the line before the block), in order.
+fn readme_blocks(name: &str) -> Vec<String> {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
+        .expect("README.md is readable");
+    let marker = format!("<!-- test: {name} -->");
+    let mut lines = readme.lines();
+    let mut blocks = Vec::new();
+    while let Some(line) = lines.next() {
+        if line != marker {
+            continue;
+        }
+        assert_eq!(
+            lines.next(),
+            Some("```sh"),
+            "{marker} must precede a ```sh block"
+        );
+        let mut block = String::new();
+        for line in lines.by_ref().take_while(|line| *line != "```") {
+            block.push_str(line);
+            block.push('\n');
+        }
+        blocks.push(block);
+    }
+    assert!(!blocks.is_empty(), "README.md has no block marked {marker}");
+    blocks
+}
+
+/// Runs `bash -c script` from the repository root, stdin closed; kills it
+/// after `limit`. Its exit status, standard output and standard error.
+fn run_bash(script: &str, limit: Duration) -> (std::process::ExitStatus, String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, err) = (dir.path().join("stdout"), dir.path().join("stderr"));
+    let mut child = Command::new("bash")
+        .args(["-c", script])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::null())
+        .stdout(std::fs::File::create(&out).unwrap())
+        .stderr(std::fs::File::create(&err).unwrap())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + limit;
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if Instant::now() > deadline {
+            child.kill().unwrap();
+            let _ = child.wait();
+            panic!(
+                "still running after {limit:?}: {script}\n{}",
+                std::fs::read_to_string(&out).unwrap_or_default()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let read = |path| std::fs::read_to_string(path).unwrap();
+    (status, read(&out), read(&err))
+}
+
+/// The README's curl walk-through ("A session with curl"), as the reader
+/// runs it: its blocks, run from the repository root in order against the
+/// real binary (on a free port in place of localhost:8080), and
+/// `examples/walkthrough.sh` is the same commands word for word.
 #[test]
 fn the_readme_walkthrough_works() {
     if Command::new("curl").arg("--version").output().is_err() {
         panic!("the walk-through needs curl");
     }
+    let commands = readme_blocks("walkthrough").join("\n");
+    let script = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/walkthrough.sh"
+    ))
+    .unwrap();
+    assert!(
+        script.ends_with(&commands),
+        "examples/walkthrough.sh must end with the README's walk-through blocks, word for word:\n{commands}"
+    );
+    assert!(commands.contains("localhost:8080"), "{commands}");
     let dir = tempfile::tempdir().unwrap();
     let server = Server::start(&dir.path().join("sessions.db"), free_port());
-    let output = Command::new("bash")
-        .arg(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/examples/walkthrough.sh"
-        ))
-        .env("BASE_URL", format!("http://127.0.0.1:{}", server.port))
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&output.stderr)
+    let commands = commands.replace("localhost:8080", &format!("127.0.0.1:{}", server.port));
+    let (status, stdout, stderr) = run_bash(
+        &format!("set -euo pipefail\n{commands}"),
+        Duration::from_secs(120),
     );
-    let policy: Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    assert!(status.success(), "{stdout}\n{stderr}");
+    let lines: Vec<&str> = stdout.lines().collect();
+    let json_line = |prefix: &str| -> Value {
+        let line = lines
+            .iter()
+            .find(|line| line.starts_with(prefix))
+            .unwrap_or_else(|| panic!("no line starting with {prefix} in:\n{stdout}"));
+        serde_json::from_str(line).unwrap()
+    };
+    let created = json_line(r#"{"id":"#);
+    assert_eq!(created["status"], "queued", "{created}");
+    let query = json_line(r#"{"state":"#);
+    assert_eq!(query["state"], "centre", "the README's first question");
+    assert_eq!(
+        query["question"],
+        "Do you want the route to pass through the city centre?"
+    );
+    let policy = json_line(r#"{"kind":"#);
     assert_eq!(policy["kind"], "achievable");
     assert_eq!(policy["subgoals"], json!(["street", "bridge", "square"]));
+    // The events of the finished session: one `outcome`, then the end.
+    let events = stdout.split("event: ").skip(1).collect::<Vec<_>>();
+    assert_eq!(events.len(), 1, "{stdout}");
+    assert!(events[0].starts_with("outcome\n"), "{stdout}");
+}
+
+/// The README's commands without a server ("Without a server", "Models
+/// from other tools"): every line of the blocks marked `test: cli`, run as
+/// written from the repository root, with the debug binary for
+/// `cargo run --release --`; and the grid figures the README quotes.
+#[test]
+fn the_readme_commands_without_a_server_work() {
+    let prefix = "cargo run --release -- ";
+    let binary = env!("CARGO_BIN_EXE_implicit-goals");
+    let mut grid = None;
+    let mut ran = 0;
+    for block in readme_blocks("cli") {
+        for line in block
+            .lines()
+            .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        {
+            assert!(!line.ends_with('\\'), "one command per line: {line}");
+            let args = line
+                .strip_prefix(prefix)
+                .unwrap_or_else(|| panic!("a `test: cli` command starts with `{prefix}`: {line}"));
+            let (status, stdout, stderr) =
+                run_bash(&format!("'{binary}' {args}"), Duration::from_secs(120));
+            assert!(status.success(), "{line}\n{stderr}");
+            let body: Value = serde_json::from_str(&stdout)
+                .unwrap_or_else(|e| panic!("{line} prints JSON: {e}\n{stdout}"));
+            assert!(body["candidates"].is_array(), "{line}: {body}");
+            if args.starts_with("solve examples/grid/") {
+                grid = Some(body);
+            }
+            ran += 1;
+        }
+    }
+    assert!(ran >= 5, "{ran} commands");
+    // "`solve --subgoals r0c2` asks 7 questions … and returns the policy for
+    // the top route; the expected cost over all answers is 3.91 questions
+    // against 8.78".
+    let grid = grid.expect("the README solves the grid example");
+    assert_eq!(grid["queries"].as_array().unwrap().len(), 7, "{grid}");
+    assert_eq!(grid["outcome"]["kind"], "achievable");
+    let cost = |key: &str| grid["expected_cost"][key].as_f64().unwrap();
+    assert_eq!(format!("{:.2}", cost("strategy")), "3.91");
+    assert_eq!(format!("{:.2}", cost("query_all")), "8.78");
 }
 
 /// Runs `implicit-goals bench ARGS --json` and parses its report.
@@ -152,7 +282,7 @@ fn bench_json(args: &[&str]) -> Value {
 }
 
 #[test]
-fn bench_json_has_the_spec_s_rows() {
+fn bench_json_has_the_documented_rows() {
     let small = [
         "--sizes", "4", "--humans", "3", "--trials", "2", "--seed", "5",
     ];
