@@ -863,19 +863,39 @@ components:
     Plan:
       type: object
       additionalProperties: false
-      required: [subgoals, value, value_exact, policy]
+      required: [subgoals, value, value_exact, reach_probability, expected_steps, route, policy]
       properties:
         subgoals:
           type: array
           items: {type: string}
         value: {type: number}
         value_exact: {type: boolean}
+        reach_probability:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: The probability that the policy enters the goal with every subgoal visited, on the policy's own Markov chain.
+        expected_steps:
+          type: [number, 'null']
+          minimum: 0
+          description: The expected number of steps to the goal given that the policy reaches it; null when it never does.
+        route:
+          type: array
+          items: {$ref: '#/components/schemas/RouteStop'}
+          description: The states of the policy's most probable path from the start to the goal (ties to the fewer steps, then the first in state order), in visiting order, each consecutive repeat once.
         policy: {$ref: '#/components/schemas/Policy'}
+    RouteStop:
+      type: object
+      additionalProperties: false
+      required: [state, label]
+      properties:
+        state: {type: string}
+        label: {type: string}
     Outcome:
       oneOf:
         - type: object
           additionalProperties: false
-          required: [kind, subgoals, value, value_exact, policy]
+          required: [kind, subgoals, value, value_exact, reach_probability, expected_steps, route, policy]
           properties:
             kind: {type: string, const: achievable}
             subgoals:
@@ -883,6 +903,19 @@ components:
               items: {type: string}
             value: {type: number}
             value_exact: {type: boolean}
+            reach_probability:
+              type: number
+              minimum: 0
+              maximum: 1
+              description: The probability that the policy enters the goal with every subgoal visited, on the policy's own Markov chain.
+            expected_steps:
+              type: [number, 'null']
+              minimum: 0
+              description: The expected number of steps to the goal given that the policy reaches it; null when it never does.
+            route:
+              type: array
+              items: {$ref: '#/components/schemas/RouteStop'}
+              description: The states of the policy's most probable path from the start to the goal (ties to the fewer steps, then the first in state order), in visiting order, each consecutive repeat once.
             policy: {$ref: '#/components/schemas/Policy'}
         - type: object
           additionalProperties: false

@@ -226,8 +226,23 @@ pub struct PlanView {
     /// Whether `value` is the optimal value (`false`: an ordered policy's).
     #[serde(default = "exact")]
     pub value_exact: bool,
+    /// The probability that the policy reaches the goal with every subgoal.
+    pub reach_probability: f64,
+    /// The expected steps to the goal given that it is reached.
+    pub expected_steps: Option<f64>,
+    /// The states of its most probable path from the start to the goal.
+    pub route: Vec<RouteStop>,
     /// The policy.
     pub policy: PolicyView,
+}
+
+/// A state of a route, with what a person reads for it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RouteStop {
+    /// State id.
+    pub state: String,
+    /// Its label (the id where it has none).
+    pub label: String,
 }
 
 /// `outcome`.
@@ -244,6 +259,13 @@ pub enum OutcomeView {
         /// policy's).
         #[serde(default = "exact")]
         value_exact: bool,
+        /// The probability that the policy reaches the goal with every
+        /// subgoal.
+        reach_probability: f64,
+        /// The expected steps to the goal given that it is reached.
+        expected_steps: Option<f64>,
+        /// The states of its most probable path from the start to the goal.
+        route: Vec<RouteStop>,
         /// Its policy.
         policy: PolicyView,
     },
@@ -552,6 +574,14 @@ fn plan_view(planner: &Planner, plan: &PolicyFor) -> PlanView {
         subgoals: ids(problem, &plan.subgoals),
         value: plan.value,
         value_exact: plan.order.is_none(),
+        reach_probability: plan.behaviour.reach_probability,
+        expected_steps: plan.behaviour.expected_steps,
+        route: (plan.behaviour.route.iter())
+            .map(|&s| RouteStop {
+                state: id(s),
+                label: problem.states[s as usize].display_label().to_owned(),
+            })
+            .collect(),
         policy: PolicyView {
             order: plan.order.as_ref().map(|order| ids(problem, order)),
             rules,
@@ -568,6 +598,9 @@ fn outcome_view(planner: &Planner, outcome: &Outcome) -> OutcomeView {
                 subgoals: plan.subgoals,
                 value: plan.value,
                 value_exact: plan.value_exact,
+                reach_probability: plan.reach_probability,
+                expected_steps: plan.expected_steps,
+                route: plan.route,
                 policy: plan.policy,
             }
         }

@@ -6,6 +6,7 @@
 use rustc_hash::FxHashMap;
 
 use super::input::Achievement;
+use super::behaviour::{behaviour, Behaviour};
 use super::mdp::Mdp;
 use super::ordering::{distances_from, leg, nearest_neighbour_order, short_tour, Distances};
 use super::policy_check::{check_policy, PolicyError};
@@ -286,6 +287,17 @@ impl Oracle {
         )?;
         *self.last_solution.borrow_mut() = Some((set, solution.clone()));
         Ok(Some(solution))
+    }
+
+    /// How `solution`, a policy for `set`, behaves on its own chain.
+    pub fn behaviour(&self, set: CandidateSet, solution: &Solution) -> Behaviour {
+        behaviour(
+            &self.mdp,
+            &self.bit_of_state,
+            set.bits(),
+            solution.order.as_deref(),
+            &solution.rules,
+        )
     }
 
     fn no_order(&self, set: CandidateSet, limit: usize) -> AchievabilityError {

@@ -5,6 +5,7 @@
 use rustc_hash::FxHashMap;
 
 use super::achievability::{maximal_sets, AchievabilityError, Oracle};
+use super::behaviour::Behaviour;
 use super::bottlenecks::{candidates, model_groups, Candidate};
 use super::input::StrategyKind;
 use super::model::Problem;
@@ -255,6 +256,8 @@ pub struct PolicyFor {
     /// The visiting order of an ordered policy (states); `None` for the
     /// exact policy.
     pub order: Option<Vec<u32>>,
+    /// How it behaves: its chance of success, its expected steps, its route.
+    pub behaviour: Behaviour,
 }
 
 /// How a session ends.
@@ -649,6 +652,7 @@ impl Planner {
         Ok(PolicyFor {
             subgoals: self.states_of(set),
             value: solution.value,
+            behaviour: self.oracle.behaviour(set, &solution),
             rules: solution.rules,
             order: solution.order,
         })

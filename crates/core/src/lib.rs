@@ -8,7 +8,8 @@
 //! ([`bottlenecks`]), candidate sets ([`sets`]), the goal-avoiding region ([`regions`]), the limits of
 //! a computation ([`limits`]), the product model and ordered policies'
 //! chains ([`product`]), their values ([`values`]), visiting orders
-//! ([`ordering`]), the independent policy check ([`policy_check`]),
+//! ([`ordering`]), the independent policy check ([`policy_check`]), how a policy behaves
+//! for people ([`behaviour`]),
 //! achievability and maximal sets ([`achievability`]), the query strategy
 //! ([`strategy`]) and the pipeline that ties them together ([`analysis`]).
 
@@ -16,6 +17,7 @@
 
 pub mod achievability;
 pub mod analysis;
+pub mod behaviour;
 pub mod bottlenecks;
 pub mod fields;
 pub mod grid;

@@ -1,0 +1,494 @@
+//! How a policy behaves, in terms a person reads: on the policy's own Markov
+//! chain (the one [`crate::policy_check`] checks), the probability that it
+//! enters `Good`, the expected number of steps given that it does, and its
+//! most probable route from the start to `Good`.
+//!
+//! Reach probabilities are solved qualitatively first (states that cannot
+//! reach `Good` have 0, states from which nothing but `Good` can be reached
+//! have exactly 1), and the rest by a linear solve, one strongly connected
+//! component at a time, successors first. The expected steps come from the
+//! same solve on `E[T · 1{Good}]`, divided by the reach probability.
+
+use rustc_hash::FxHashMap;
+
+use super::mdp::Mdp;
+use super::product::Rule;
+use super::values::{solve_dense, strongly_connected_components};
+
+/// What a person reads about a policy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Behaviour {
+    /// The probability that the policy enters `Good` from the start.
+    pub reach_probability: f64,
+    /// The expected number of steps to `Good`, given that it is entered;
+    /// `None` when it never is.
+    pub expected_steps: Option<f64>,
+    /// The base states of the most probable path from the start to `Good`
+    /// (the product of its transition probabilities maximised; ties to the
+    /// fewer steps, then to the first sequence in state order), each
+    /// consecutive repeat once; empty when `Good` is unreachable.
+    pub route: Vec<u32>,
+}
+
+/// Two path costs (sums of `−ln p`) within this are one probability.
+const COST_TIE: f64 = 1e-9;
+/// The largest component solved by dense elimination; larger ones are swept.
+const DENSE_LIMIT: usize = 512;
+/// Sweeps stop once no value moves by more than this.
+const SWEEP_CONVERGED: f64 = 1e-15;
+/// Work (edge visits) a swept component may take before it stops.
+const SWEEP_WORK: usize = 400_000_000;
+
+/// What a chain state is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Node {
+    /// A goal entered with every subgoal visited (in order).
+    Good,
+    /// Absorbing and not `Good`: a goal entered too early, a dead end, or a
+    /// state without a rule.
+    Stop,
+    /// Moves on along its rule's action.
+    Moves,
+}
+
+/// The policy's Markov chain over (state, memory) pairs reached from the
+/// start, edges in CSR form.
+struct Chain {
+    base: Vec<u32>,
+    node: Vec<Node>,
+    edge_start: Vec<u32>,
+    edge_target: Vec<u32>,
+    edge_prob: Vec<f64>,
+}
+
+impl Chain {
+    fn edges(&self, v: usize) -> std::ops::Range<usize> {
+        self.edge_start[v] as usize..self.edge_start[v + 1] as usize
+    }
+
+    fn len(&self) -> usize {
+        self.base.len()
+    }
+
+    /// Reverse edges in CSR form: `(start, sources)`.
+    fn reverse(&self) -> (Vec<u32>, Vec<u32>) {
+        let n = self.len();
+        let mut count = vec![0u32; n + 1];
+        for &t in &self.edge_target {
+            count[t as usize + 1] += 1;
+        }
+        for i in 0..n {
+            count[i + 1] += count[i];
+        }
+        let mut fill = count.clone();
+        let mut sources = vec![0u32; self.edge_target.len()];
+        for v in 0..n {
+            for e in self.edges(v) {
+                let t = self.edge_target[e] as usize;
+                sources[fill[t] as usize] = v as u32;
+                fill[t] += 1;
+            }
+        }
+        (count, sources)
+    }
+}
+
+/// The behaviour of `rules` for the candidate set `set` (a mask over
+/// `bit_of_state`), with `order` for an ordered policy (its memory is the
+/// progress along `order`, as in [`crate::policy_check::check_policy`]).
+/// `rules` are sorted by (state, memory).
+///
+/// # Complexity
+/// O(C log C) for the chain's `C` states and edges, plus the linear solve:
+/// O(n³) for a component of `n ≤ 512` states, sweeps for larger ones.
+pub fn behaviour(
+    mdp: &Mdp,
+    bit_of_state: &[u64],
+    set: u64,
+    order: Option<&[u32]>,
+    rules: &[Rule],
+) -> Behaviour {
+    let chain = build_chain(mdp, bit_of_state, set, order, rules);
+    let (rev_start, rev_source) = chain.reverse();
+    let to_good = distances_to(&chain, &rev_start, &rev_source, |v| {
+        chain.node[v] == Node::Good
+    });
+    if to_good[0] == u32::MAX {
+        return Behaviour {
+            reach_probability: 0.0,
+            expected_steps: None,
+            route: Vec::new(),
+        };
+    }
+    let to_failure = distances_to(&chain, &rev_start, &rev_source, |v| {
+        to_good[v] == u32::MAX
+    });
+    let n = chain.len();
+    // Reach probabilities: 1 where no failure is reachable, 0 where Good is
+    // not, solved in between.
+    let mut reach = vec![0.0f64; n];
+    let mut open = vec![false; n];
+    for v in 0..n {
+        if to_good[v] != u32::MAX {
+            if to_failure[v] == u32::MAX {
+                reach[v] = 1.0;
+            } else {
+                open[v] = true;
+            }
+        }
+    }
+    let known: Vec<f64> = (0..n)
+        .map(|v| {
+            chain
+                .edges(v)
+                .filter(|&e| !open[chain.edge_target[e] as usize])
+                .map(|e| chain.edge_prob[e] * reach[chain.edge_target[e] as usize])
+                .sum()
+        })
+        .collect();
+    solve_transient(&chain, &open, &known, &to_good, &mut reach);
+    // E[T · 1{Good}] satisfies y = x + P y on the moving states with x > 0.
+    let mut weighted_steps = vec![0.0f64; n];
+    let moving: Vec<bool> = (0..n)
+        .map(|v| chain.node[v] == Node::Moves && reach[v] > 0.0)
+        .collect();
+    solve_transient(&chain, &moving, &reach, &to_good, &mut weighted_steps);
+    let reach_probability = reach[0].clamp(0.0, 1.0);
+    Behaviour {
+        reach_probability,
+        expected_steps: (reach_probability > 0.0).then(|| weighted_steps[0] / reach_probability),
+        route: most_probable_route(&chain),
+    }
+}
+
+fn build_chain(
+    mdp: &Mdp,
+    bit_of_state: &[u64],
+    set: u64,
+    order: Option<&[u32]>,
+    rules: &[Rule],
+) -> Chain {
+    let enter = |m: u64, t: u32| match order {
+        None => m | (bit_of_state[t as usize] & set),
+        Some(order) if order.get(m as usize) == Some(&t) => m + 1,
+        Some(_) => m,
+    };
+    let complete = |m: u64| match order {
+        None => m == set,
+        Some(order) => m as usize == order.len(),
+    };
+    let start = (mdp.start, enter(0, mdp.start));
+    let mut index: FxHashMap<(u32, u64), u32> = FxHashMap::default();
+    index.insert(start, 0);
+    let mut states = vec![start];
+    let mut chain = Chain {
+        base: Vec::new(),
+        node: Vec::new(),
+        edge_start: vec![0],
+        edge_target: Vec::new(),
+        edge_prob: Vec::new(),
+    };
+    let mut next = 0;
+    while next < states.len() {
+        let (s, m) = states[next];
+        next += 1;
+        chain.base.push(s);
+        let rule = rules
+            .binary_search_by_key(&(s, m), |r| (r.state, r.visited))
+            .ok()
+            .map(|i| rules[i].action as usize);
+        let node = match rule {
+            _ if mdp.is_goal[s as usize] => {
+                if complete(m) {
+                    Node::Good
+                } else {
+                    Node::Stop
+                }
+            }
+            Some(action) if mdp.actions(s).contains(&action) => {
+                for o in mdp.outcomes(action) {
+                    let t = mdp.outcome_target[o];
+                    let q = (t, enter(m, t));
+                    let fresh = states.len() as u32;
+                    let target = *index.entry(q).or_insert_with(|| {
+                        states.push(q);
+                        fresh
+                    });
+                    chain.edge_target.push(target);
+                    chain.edge_prob.push(mdp.outcome_prob[o]);
+                }
+                Node::Moves
+            }
+            _ => Node::Stop,
+        };
+        chain.node.push(node);
+        chain.edge_start.push(chain.edge_target.len() as u32);
+    }
+    chain
+}
+
+/// Steps from each chain state to the nearest state where `target` holds
+/// (`u32::MAX`: none is reachable), by a backward search.
+fn distances_to(
+    chain: &Chain,
+    rev_start: &[u32],
+    rev_source: &[u32],
+    target: impl Fn(usize) -> bool,
+) -> Vec<u32> {
+    let n = chain.len();
+    let mut distance = vec![u32::MAX; n];
+    let mut queue = std::collections::VecDeque::new();
+    for v in 0..n {
+        if target(v) {
+            distance[v] = 0;
+            queue.push_back(v);
+        }
+    }
+    while let Some(v) = queue.pop_front() {
+        for &u in &rev_source[rev_start[v] as usize..rev_start[v + 1] as usize] {
+            if distance[u as usize] == u32::MAX {
+                distance[u as usize] = distance[v] + 1;
+                queue.push_back(u as usize);
+            }
+        }
+    }
+    distance
+}
+
+/// Solves `z(v) = constant(v) + Σ_{w open} P(v, w) z(w)` for the `open`
+/// states, whose every component can leave itself (so the system is
+/// regular), writing `z` for them; other entries are left as they are.
+fn solve_transient(
+    chain: &Chain,
+    open: &[bool],
+    constant: &[f64],
+    to_good: &[u32],
+    z: &mut [f64],
+) {
+    let inner: Vec<u32> = (0..chain.len() as u32)
+        .filter(|&v| open[v as usize])
+        .collect();
+    if inner.is_empty() {
+        return;
+    }
+    let mut local = vec![u32::MAX; chain.len()];
+    for (i, &v) in inner.iter().enumerate() {
+        local[v as usize] = i as u32;
+    }
+    let mut start = Vec::with_capacity(inner.len() + 1);
+    start.push(0u32);
+    let mut targets = Vec::new();
+    for &v in &inner {
+        for e in chain.edges(v as usize) {
+            let j = local[chain.edge_target[e] as usize];
+            if j != u32::MAX {
+                targets.push(j);
+            }
+        }
+        start.push(targets.len() as u32);
+    }
+    let mut solved = vec![false; chain.len()];
+    for mut component in strongly_connected_components(&start, &targets) {
+        for v in component.iter_mut() {
+            *v = inner[*v as usize];
+        }
+        // Nearest to Good first, so values flow outward within a sweep.
+        component.sort_by_key(|&v| (to_good[v as usize], v));
+        solve_component(chain, &component, constant, &solved, z);
+        for &v in &component {
+            solved[v as usize] = true;
+        }
+    }
+}
+
+/// One component, every state it leads to outside it already in `z`.
+fn solve_component(chain: &Chain, component: &[u32], constant: &[f64], solved: &[bool], z: &mut [f64]) {
+    let size = component.len();
+    let mut member = FxHashMap::default();
+    for (i, &v) in component.iter().enumerate() {
+        member.insert(v, i);
+    }
+    // Per member: the constant plus what solved states contribute, and the
+    // probability of leaving the member (not `1 − loop`: no cancellation
+    // when the loop is near 1).
+    let mut rhs = vec![0.0f64; size];
+    let mut leave = vec![0.0f64; size];
+    for (i, &v) in component.iter().enumerate() {
+        rhs[i] = constant[v as usize];
+        for e in chain.edges(v as usize) {
+            let t = chain.edge_target[e];
+            let p = chain.edge_prob[e];
+            if t != v {
+                leave[i] += p;
+            }
+            if solved[t as usize] {
+                rhs[i] += p * z[t as usize];
+            }
+        }
+    }
+    if size == 1 {
+        z[component[0] as usize] = rhs[0] / leave[0];
+        return;
+    }
+    if size <= DENSE_LIMIT {
+        let mut matrix = vec![0.0f64; size * size];
+        for (i, &v) in component.iter().enumerate() {
+            matrix[i * size + i] = leave[i];
+            for e in chain.edges(v as usize) {
+                let t = chain.edge_target[e];
+                if t != v {
+                    if let Some(&j) = member.get(&t) {
+                        matrix[i * size + j] -= chain.edge_prob[e];
+                    }
+                }
+            }
+        }
+        let x = solve_dense(&mut matrix, &mut rhs, size);
+        for (i, &v) in component.iter().enumerate() {
+            z[v as usize] = x[i];
+        }
+        return;
+    }
+    let edges: usize = component
+        .iter()
+        .map(|&v| chain.edges(v as usize).len())
+        .sum();
+    let sweeps = (SWEEP_WORK / edges.max(1)).max(1000);
+    for &v in component {
+        z[v as usize] = 0.0;
+    }
+    for _ in 0..sweeps {
+        let mut moved = 0.0f64;
+        for (i, &v) in component.iter().enumerate() {
+            let mut sum = rhs[i];
+            for e in chain.edges(v as usize) {
+                let t = chain.edge_target[e];
+                if t != v && member.contains_key(&t) {
+                    sum += chain.edge_prob[e] * z[t as usize];
+                }
+            }
+            let value = sum / leave[i];
+            moved = moved.max((value - z[v as usize]).abs() / value.abs().max(1.0));
+            z[v as usize] = value;
+        }
+        if moved <= SWEEP_CONVERGED {
+            break;
+        }
+    }
+}
+
+/// The most probable path from the start to a `Good` state: the least sum
+/// of `−ln p` (within [`COST_TIE`]), then the fewest steps, then the first
+/// sequence of states in state order.
+fn most_probable_route(chain: &Chain) -> Vec<u32> {
+    let n = chain.len();
+    let cost = |e: usize| -chain.edge_prob[e].ln();
+    // Least costs from the start (Dijkstra; costs are ≥ 0).
+    let mut best = vec![f64::INFINITY; n];
+    best[0] = 0.0;
+    let mut heap = std::collections::BinaryHeap::new();
+    heap.push(std::cmp::Reverse((Ordered(0.0), 0u32)));
+    while let Some(std::cmp::Reverse((Ordered(d), v))) = heap.pop() {
+        if d > best[v as usize] {
+            continue;
+        }
+        for e in chain.edges(v as usize) {
+            let t = chain.edge_target[e] as usize;
+            let through = d + cost(e);
+            if through < best[t] {
+                best[t] = through;
+                heap.push(std::cmp::Reverse((Ordered(through), t as u32)));
+            }
+        }
+    }
+    let goods = (0..n).filter(|&v| chain.node[v] == Node::Good && best[v].is_finite());
+    let Some(least) = goods.clone().map(|v| best[v]).min_by(f64::total_cmp) else {
+        return Vec::new();
+    };
+    let ties = |a: f64, b: f64| a <= b + COST_TIE + 1e-12 * b.abs();
+    let tight = |v: usize, e: usize| ties(best[v] + cost(e), best[chain.edge_target[e] as usize]);
+    // Fewest steps along tight edges (every edge of a most probable path is
+    // tight).
+    let mut steps = vec![u32::MAX; n];
+    steps[0] = 0;
+    let mut queue = std::collections::VecDeque::from([0usize]);
+    while let Some(v) = queue.pop_front() {
+        for e in chain.edges(v) {
+            let t = chain.edge_target[e] as usize;
+            if steps[t] == u32::MAX && tight(v, e) {
+                steps[t] = steps[v] + 1;
+                queue.push_back(t);
+            }
+        }
+    }
+    let Some(fewest) = goods
+        .clone()
+        .filter(|&v| ties(best[v], least))
+        .map(|v| steps[v])
+        .min()
+    else {
+        return Vec::new();
+    };
+    // States from which an end (a tied Good at `fewest` steps) is reached
+    // along tight edges that each add one step.
+    let level = |v: usize, e: usize| {
+        let t = chain.edge_target[e] as usize;
+        tight(v, e) && steps[v] != u32::MAX && steps[t] == steps[v] + 1
+    };
+    let mut leads = vec![false; n];
+    for v in goods.filter(|&v| ties(best[v], least) && steps[v] == fewest) {
+        leads[v] = true;
+    }
+    let mut by_steps: Vec<usize> = (0..n).filter(|&v| steps[v] < fewest).collect();
+    by_steps.sort_by_key(|&v| std::cmp::Reverse(steps[v]));
+    for v in by_steps {
+        leads[v] = chain
+            .edges(v)
+            .any(|e| level(v, e) && leads[chain.edge_target[e] as usize]);
+    }
+    // Walk forward, every state of the frontier sharing the route so far,
+    // taking the first state in state order at each step.
+    let mut frontier = vec![0usize];
+    let mut route = vec![chain.base[0]];
+    for _ in 0..fewest {
+        let mut next: Vec<usize> = frontier
+            .iter()
+            .flat_map(|&v| {
+                chain
+                    .edges(v)
+                    .filter(move |&e| level(v, e))
+                    .map(|e| chain.edge_target[e] as usize)
+            })
+            .filter(|&t| leads[t])
+            .collect();
+        let Some(first) = next.iter().map(|&t| chain.base[t]).min() else {
+            return Vec::new();
+        };
+        next.retain(|&t| chain.base[t] == first);
+        next.sort_unstable();
+        next.dedup();
+        frontier = next;
+        if route.last() != Some(&first) {
+            route.push(first);
+        }
+    }
+    route
+}
+
+/// An `f64` ordered by `total_cmp`, for the heap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Ordered(f64);
+
+impl Eq for Ordered {}
+
+impl PartialOrd for Ordered {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Ordered {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
