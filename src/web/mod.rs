@@ -41,6 +41,14 @@ fn asset(name: &str) -> Option<Asset> {
             "text/javascript; charset=utf-8",
             include_bytes!("assets/draw.js"),
         ),
+        "frame.js" => (
+            "text/javascript; charset=utf-8",
+            include_bytes!("assets/frame.js"),
+        ),
+        "words.js" => (
+            "text/javascript; charset=utf-8",
+            include_bytes!("assets/words.js"),
+        ),
         "style.css" => (
             "text/css; charset=utf-8",
             include_bytes!("assets/style.css"),

@@ -74,6 +74,88 @@ async function answerAll(page, byKey = false) {
   throw new Error("too many questions");
 }
 
+/** Starts a session on `model` (museum, grid: the picker; any other: files from examples/). */
+async function startModel(page, model) {
+  if (model === "museum" || model === "grid") {
+    await page.selectOption("#example", model);
+  } else {
+    await page.selectOption("#example", "files");
+    for (const [input, name] of [["#robot-file", "robot.json"], ["#humans-file", "humans.json"]]) {
+      const buffer = readFileSync(join(repository, "examples", model, name));
+      await page.setInputFiles(input, { name, mimeType: "application/json", buffer });
+    }
+  }
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden]), #outcome-panel:not([hidden])");
+}
+
+const sessionId = (page) => page.evaluate(() => location.hash.split("/").pop());
+
+async function api(base, path, body) {
+  const response = await fetch(`${base}${path}`, body === undefined ? {} : { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body) });
+  return response.json();
+}
+
+/**
+ * What a person would trip on in the drawing now: texts over texts or over
+ * marks, numbers with more than 3 significant digits, marks beside their
+ * state, a drawing wider than its frame or the page, the asked candidate
+ * out of sight. An empty list when there is none.
+ */
+async function drawingProblems(page) {
+  return page.evaluate(() => {
+    const problems = [];
+    const frame = document.querySelector("#drawing .viewport");
+    const svg = frame.querySelector("svg");
+    if (!svg) return ["nothing is drawn"];
+    const box = (node) => node.getBBox();
+    const overlap = (a, b) => Math.min(a.x + a.width, b.x + b.width) - Math.max(a.x, b.x) > 0.5 && Math.min(a.y + a.height, b.y + b.height) - Math.max(a.y, b.y) > 0.5;
+    const texts = [...svg.querySelectorAll("text")].filter((t) => t.textContent.trim());
+    const boxes = texts.map(box);
+    for (let i = 0; i < texts.length; i++) {
+      for (let j = i + 1; j < texts.length; j++) {
+        if (overlap(boxes[i], boxes[j])) problems.push(`"${texts[i].textContent}" overlaps "${texts[j].textContent}"`);
+      }
+    }
+    for (const mark of svg.querySelectorAll("[data-mark=yes], [data-mark=no], [data-mark=unachievable], [data-door]")) {
+      const b = box(mark);
+      texts.forEach((t, i) => { if (overlap(boxes[i], b)) problems.push(`"${t.textContent}" is drawn over a mark`); });
+    }
+    const significant = (token) => {
+      const mantissa = token.toLowerCase().split("e")[0];
+      let digits = mantissa.replace(".", "").replace(/^0+/, "");
+      if (!mantissa.includes(".")) digits = digits.replace(/0+$/, "");
+      return digits.length;
+    };
+    for (const t of texts) {
+      for (const token of t.textContent.match(/\d+(?:\.\d+)?(?:e[-+]?\d+)?/gi) || []) {
+        if (significant(token) > 3) problems.push(`"${t.textContent}" has a number with more than 3 significant digits`);
+      }
+    }
+    // Every mark sits on its own state.
+    for (const mark of svg.querySelectorAll("[data-mark]")) {
+      const state = mark.closest("[data-state]");
+      const shape = state?.querySelector("rect");
+      if (!shape) { problems.push(`a ${mark.dataset.mark} mark outside any state`); continue; }
+      const m = box(mark);
+      const s = box(shape);
+      const [cx, cy] = [m.x + m.width / 2, m.y + m.height / 2];
+      if (cx < s.x || cx > s.x + s.width || cy < s.y || cy > s.y + s.height) problems.push(`the ${mark.dataset.mark} mark of ${state.dataset.state} is beside it`);
+    }
+    const frameBox = frame.getBoundingClientRect();
+    const svgBox = svg.getBoundingClientRect();
+    if (svgBox.width > frame.clientWidth + 0.5) problems.push(`the drawing is ${svgBox.width} px wide in a ${frame.clientWidth} px frame`);
+    if (document.documentElement.scrollWidth > innerWidth) problems.push(`the page is ${document.documentElement.scrollWidth} px wide in a ${innerWidth} px window`);
+    const asked = svg.querySelector("[data-mark=asked]");
+    if (asked) {
+      const a = asked.getBoundingClientRect();
+      const seen = { left: Math.max(0, frameBox.left), right: Math.min(innerWidth, frameBox.right), top: frameBox.top, bottom: frameBox.bottom };
+      if (a.left < seen.left - 0.5 || a.right > seen.right + 0.5 || a.top < seen.top - 0.5 || a.bottom > seen.bottom + 0.5) problems.push("the asked candidate is out of sight");
+    }
+    return problems;
+  });
+}
+
 test("the museum from the example picker to the policy", async () => {
   const base = await startService();
   const { page, problems } = await open(base);
@@ -86,30 +168,77 @@ test("the museum from the example picker to the policy", async () => {
   assert.equal((await page.$$("[data-mark=asked]")).length, 1, "the open question is marked");
   const explanations = await page.$$eval("#candidates .why", (items) => items.map((i) => i.textContent));
   assert.ok(explanations.length > 0 && explanations.every((e) => /every route to the goal passes|Every route to the goal passes/.test(e)), explanations.join(" | "));
+  // The answers are named for what they do; the key is a shortcut, not part of the name.
+  const yes = page.getByRole("button", { name: "Yes, pass through it", exact: true });
+  assert.equal(await yes.count(), 1);
+  assert.equal(await yes.getAttribute("aria-keyshortcuts"), "y");
+  assert.equal(await page.getByRole("button", { name: "No", exact: true }).getAttribute("aria-keyshortcuts"), "n");
   await page.screenshot({ path: join(shots, "museum-question.png"), fullPage: true });
   const asked = await answerAll(page, true);
   assert.ok(asked >= 1);
-  assert.match(await page.textContent("#outcome"), /value \d/);
+  assert.match(await page.textContent("#outcome"), /^(From|No route)/);
+  assert.match(await page.textContent("#outcome-value"), /^Value \d[\d.]*: the chance of reaching .+, counted 5% less for every step it takes \(1 is best\)\./);
   assert.ok((await page.$$("path[data-policy]")).length > 0, "the policy's edges are drawn");
   await page.screenshot({ path: join(shots, "museum-policy.png"), fullPage: true });
   assert.deepEqual(problems, []);
 });
 
-test("the grid: a question answered by clicking its cell, the policy arrows on the right cells", async () => {
+test("the outcome is said in words first, its route in order, and the route drawn whole", async () => {
   const base = await startService();
   const { page, problems } = await open(base);
+  await page.selectOption("#example", "museum");
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  // No to every question: the robot may take any route it likes.
+  for (let i = 0; i < 10 && await page.isVisible("#question-panel"); i++) {
+    const question = await page.textContent("#question");
+    await page.click("#no");
+    await page.waitForFunction((q) => document.querySelector("#question").textContent !== q || !document.querySelector("#outcome-panel").hidden, question);
+  }
+  await page.waitForSelector("#outcome-panel:not([hidden])");
+  const outcome = await api(base, `/v1/sessions/${await sessionId(page)}/policy`);
+  const policy = outcome.kind === "achievable" ? outcome : outcome.best_effort;
+  assert.ok(policy.route.length >= 2, JSON.stringify(policy.route));
+  const said = await page.textContent("#outcome");
+  let at = -1;
+  for (const step of policy.route) {
+    const next = said.indexOf(step.label, at + 1);
+    assert.ok(next > at, `"${step.label}" comes next in: ${said}`);
+    at = next;
+  }
+  assert.match(said, /with probability (1|0\.\d{1,3})( in (about )?[\d.]+ steps?)?\.$/);
+  assert.ok(!/value/i.test(said), "the sentence has no jargon");
+  // Words first, then the drawing, then the step-through control.
+  const order = await page.evaluate(() => ["#outcome", "#drawing", "#policy-steps"].map((s) => document.querySelector(s).getBoundingClientRect().top));
+  assert.ok(order[0] < order[1] && order[1] < order[2], order.join(" "));
+  // The whole route at once: every state on it and every edge between them.
+  for (const step of policy.route) assert.ok(await page.$(`[data-state="${step.state}"] [data-route=state]`), `${step.state} is on the drawn route`);
+  for (let i = 1; i < policy.route.length; i++) {
+    assert.ok(await page.$(`path[data-route="${policy.route[i - 1].state} ${policy.route[i].state}"]`), `the edge ${policy.route[i - 1].state} -> ${policy.route[i].state} is drawn on the route`);
+  }
+  await page.screenshot({ path: join(shots, "museum-route.png"), fullPage: true });
+  assert.deepEqual(problems, []);
+});
+
+test("the grid: a question answered by choosing its cell, the policy arrows on the right cells", async () => {
+  const base = await startService();
+  const { page, problems } = await open(base);
+  let native = false;
+  page.on("dialog", (dialog) => { native = true; dialog.dismiss(); });
   await page.selectOption("#example", "grid");
   await page.click("#start");
   await page.waitForSelector("#question-panel:not([hidden])");
-  const id = (await page.evaluate(() => location.hash)).split("/").pop();
-  const query = await (await fetch(`${base}/v1/sessions/${id}/query`)).json();
-  page.once("dialog", (dialog) => dialog.accept());
+  const id = await sessionId(page);
+  const query = await api(base, `/v1/sessions/${id}/query`);
   await page.click(`[data-candidate="${query.state}"]`);
+  await page.waitForSelector("#choice[open]");
+  assert.equal(await page.textContent("#choice-question"), query.question);
+  await page.click("#choice-yes");
   await page.waitForFunction((s) => !document.querySelector(`[data-candidate="${s}"]`), query.state);
-  const session = await (await fetch(`${base}/v1/sessions/${id}`)).json();
+  const session = await api(base, `/v1/sessions/${id}`);
   assert.deepEqual(session.answers[0], { state: query.state, is_subgoal: true });
   await answerAll(page);
-  const outcome = await (await fetch(`${base}/v1/sessions/${id}/policy`)).json();
+  const outcome = await api(base, `/v1/sessions/${id}/policy`);
   // Infeasible outcomes draw their best effort.
   const policy = outcome.kind === "achievable" ? outcome : outcome.best_effort;
   const drawn = await page.$$eval("line[data-policy]", (lines) => lines.map((l) => `${l.dataset.policy} ${l.dataset.action}`));
@@ -118,6 +247,13 @@ test("the grid: a question answered by clicking its cell, the policy arrows on t
   for (const arrow of drawn) assert.ok(rules.has(arrow), `${arrow} is a rule of the policy`);
   const first = policy.policy.rules[0];
   assert.ok(drawn.includes(`${first.state} ${first.action}`), "the first step's rules are drawn");
+  assert.ok(await page.$("polyline[data-route]"), "the route is drawn");
+  if (outcome.kind === "infeasible") {
+    // Labels with commas stay apart in a list.
+    assert.match(await page.textContent("#outcome"), /\u201crow \d, column \d\u201d and \u201crow \d, column \d\u201d/);
+  }
+  // One-way doors are not arrows: grey wedges, apart from the blue policy arrows.
+  assert.equal((await page.$$("#drawing polygon[data-door]")).length, 2);
   await page.screenshot({ path: join(shots, "grid-policy.png"), fullPage: true });
   // The drawing as a standalone SVG file, policy arrows included.
   const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download")]);
@@ -126,6 +262,126 @@ test("the grid: a question answered by clicking its cell, the policy arrows on t
   const svg = readFileSync(saved, "utf8");
   assert.match(svg, /^<svg [^>]*xmlns="http:\/\/www.w3.org\/2000\/svg"/);
   assert.equal((svg.match(/data-policy=/g) || []).length, drawn.length);
+  assert.equal(native, false, "no native dialog");
+  assert.deepEqual(problems, []);
+});
+
+test("a candidate chosen on the drawing: Cancel and Escape record nothing, No records no", async () => {
+  const base = await startService();
+  const { page, problems } = await open(base);
+  let native = false;
+  page.on("dialog", (dialog) => { native = true; dialog.dismiss(); });
+  await page.selectOption("#example", "grid");
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  const id = await sessionId(page);
+  const chosen = await page.getAttribute("[data-candidate]", "data-candidate");
+  await page.click(`[data-candidate="${chosen}"]`);
+  await page.waitForSelector("#choice[open]");
+  await page.screenshot({ path: join(shots, "choice.png") });
+  await page.click("#choice-cancel");
+  await page.waitForSelector("#choice:not([open])", { state: "attached" });
+  await page.click(`[data-candidate="${chosen}"]`);
+  await page.waitForSelector("#choice[open]");
+  await page.keyboard.press("Escape");
+  await page.waitForSelector("#choice:not([open])", { state: "attached" });
+  await new Promise((r) => setTimeout(r, 200));
+  assert.deepEqual((await api(base, `/v1/sessions/${id}`)).answers, [], "nothing recorded");
+  assert.ok(await page.$(`[data-candidate="${chosen}"]`), "still open to an answer");
+  await page.click(`[data-candidate="${chosen}"]`);
+  await page.waitForSelector("#choice[open]");
+  await page.click("#choice-no");
+  await page.waitForFunction((s) => !document.querySelector(`[data-candidate="${s}"]`), chosen);
+  assert.deepEqual((await api(base, `/v1/sessions/${id}`)).answers, [{ state: chosen, is_subgoal: false }]);
+  assert.equal(native, false, "no native dialog");
+  assert.deepEqual(problems, []);
+});
+
+for (const width of [1440, 360]) {
+  test(`drawings a person can read at ${width} px: the museum, the grid, FrozenLake and DRN`, async () => {
+    const base = await startService();
+    for (const model of ["museum", "grid", "frozenlake", "drn"]) {
+      const { page, problems } = await open(base, { width, height: width > 500 ? 900 : 740 });
+      await startModel(page, model);
+      assert.deepEqual(await drawingProblems(page), [], `${model} at ${width} px, first view`);
+      await page.screenshot({ path: join(shots, `${model}-${width}-first.png`), fullPage: true });
+      await answerAll(page);
+      assert.ok((await page.$$("#drawing [data-route]")).length > 0, `${model}: the route is drawn`);
+      assert.deepEqual(await drawingProblems(page), [], `${model} at ${width} px, outcome`);
+      await page.screenshot({ path: join(shots, `${model}-${width}-outcome.png`), fullPage: true });
+      assert.deepEqual(problems, [], model);
+      await page.context().close();
+    }
+  });
+}
+
+test("zoom and pan: buttons, Ctrl + wheel and drag move the view, never the page", async () => {
+  const base = await startService();
+  const { page, problems } = await open(base, { width: 360, height: 740 });
+  await startModel(page, "frozenlake");
+  const view = () => page.getAttribute("#drawing svg", "viewBox").then((v) => v.split(" ").map(Number));
+  const before = await view();
+  await page.click("#drawing button[aria-label='Zoom in']");
+  const zoomed = await view();
+  assert.ok(zoomed[2] < before[2], `zoomed in: ${zoomed} from ${before}`);
+  const frame = await page.$("#drawing .viewport");
+  await frame.scrollIntoViewIfNeeded();
+  const box = await frame.boundingBox();
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width / 2 - 60, box.y + box.height / 2, { steps: 5 });
+  await page.mouse.up();
+  const panned = await view();
+  assert.ok(panned[0] > zoomed[0], `dragged left, the view moves right: ${panned} from ${zoomed}`);
+  await page.keyboard.down("Control");
+  await page.mouse.wheel(0, 200);
+  await page.keyboard.up("Control");
+  const out = await view();
+  assert.ok(out[2] > panned[2], `Ctrl + wheel zooms out: ${out} from ${panned}`);
+  await page.click("#drawing button[aria-label='Show the whole model']");
+  const whole = await view();
+  const width = Number(await page.getAttribute("#drawing svg", "data-width"));
+  assert.ok(whole[2] >= width - 0.5, `the whole model shows: ${whole}`);
+  assert.ok(await page.evaluate(() => document.documentElement.scrollWidth <= innerWidth));
+  assert.deepEqual(problems, []);
+});
+
+test("a model of more than 2,500 states is listed, not drawn", async () => {
+  const base = await startService();
+  const { page, problems } = await open(base);
+  const many = Array.from({ length: 3000 }, (_, i) => `x${i}`);
+  const robot = {
+    states: ["s", "m", "n", "g", ...many],
+    start: "s",
+    goals: ["g"],
+    transitions: [
+      { from: "s", action: "via m", outcomes: { m: 1 } },
+      { from: "s", action: "via n", outcomes: { n: 1 } },
+      { from: "s", action: "wander", outcomes: Object.fromEntries(many.map((x) => [x, 1 / many.length])) },
+      { from: "m", action: "on", outcomes: { g: 1 } },
+      { from: "n", action: "on", outcomes: { g: 1 } },
+    ],
+  };
+  const humans = [
+    { transitions: [robot.transitions[0], robot.transitions[3]] },
+    { transitions: [robot.transitions[1], robot.transitions[4]] },
+  ];
+  await page.selectOption("#example", "files");
+  await page.setInputFiles("#robot-file", { name: "robot.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(robot)) });
+  await page.setInputFiles("#humans-file", { name: "humans.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(humans)) });
+  await page.waitForFunction(() => /too many to draw/.test(document.querySelector("#start-drawing").textContent));
+  const started = Date.now();
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  assert.ok(Date.now() - started < 10000, "the page does not hang");
+  assert.match(await page.textContent("#drawing"), /3,004 states: too many to draw/);
+  assert.equal(await page.$("#drawing svg [data-state]"), null, "no graph is drawn");
+  assert.equal((await page.$$("#candidates li")).length, 2);
+  await answerAll(page, true); // yes, then no
+  const route = await page.$$eval("#route-list li", (items) => items.map((i) => i.textContent));
+  assert.ok(route.length === 3 && route[0] === "s" && route[2] === "g", route.join(" "));
+  assert.match(await page.textContent("#outcome"), /^From s, the route passes [mn] and reaches g with probability 1 in 2 steps\.$/);
+  await page.screenshot({ path: join(shots, "large-model.png"), fullPage: true });
   assert.deepEqual(problems, []);
 });
 
@@ -150,8 +406,77 @@ test("a bad file gives an error as a sentence with its field; labels stay text",
   await page.click("#start");
   await page.waitForSelector("#outcome-panel:not([hidden])");
   assert.ok((await page.textContent("#candidates")).includes("<img src=x onerror=alert(1)>"));
+  assert.ok((await page.textContent("#outcome")).includes("<img src=x onerror=alert(1)>"));
   assert.equal(await page.$$eval("img", (images) => images.length), 0);
   assert.equal(alerted, false);
+});
+
+test("an option typed wrongly is an error at its field, and nothing is sent", async () => {
+  const base = await startService();
+  const { page } = await open(base);
+  const posted = [];
+  page.on("request", (request) => { if (request.method() === "POST") posted.push(request.url()); });
+  await page.fill("#prior", "often");
+  await page.click("#start");
+  await page.waitForSelector("#prior-error:not([hidden])");
+  assert.match(await page.textContent("#prior-error"), /\u201coften\u201d is neither a probability nor \u201cfrequency\u201d/);
+  assert.equal(await page.getAttribute("#prior", "aria-invalid"), "true");
+  assert.ok((await page.getAttribute("#prior", "aria-describedby")).split(" ").includes("prior-error"));
+  assert.equal(await page.evaluate(() => document.activeElement.id), "prior");
+  for (const [field, typed] of [["discount", "1.5"], ["cost", "0"]]) {
+    await page.fill(`#${field}`, typed);
+    await page.click("#start");
+    await page.waitForSelector(`#${field}-error:not([hidden])`);
+  }
+  await page.screenshot({ path: join(shots, "option-errors.png"), fullPage: true });
+  await new Promise((r) => setTimeout(r, 200));
+  assert.deepEqual(posted, [], "nothing was sent");
+  assert.equal(await page.isVisible("#session-panel"), false);
+  // A correction clears the error; "frequency" is a prior too.
+  await page.fill("#prior", "frequency");
+  await page.fill("#discount", "0.9");
+  await page.fill("#cost", "2");
+  assert.equal(await page.isVisible("#prior-error"), false);
+  // The service's own refusal of an option is shown at its field as well.
+  await page.route("**/v1/sessions", (route) => route.fulfill({
+    status: 422,
+    contentType: "application/problem+json",
+    body: JSON.stringify({ type: "about:blank", title: "Unprocessable Entity", status: 422, detail: "…", errors: [{ pointer: "/options/discount", message: "the discount must be in (0, 1), got 0.9" }] }),
+  }));
+  await page.click("#start");
+  await page.waitForSelector("#discount-error:not([hidden])");
+  assert.equal(await page.textContent("#discount-error"), "The discount must be in (0, 1), got 0.9.");
+  assert.ok((await page.$$eval("#error-list li", (items) => items.map((i) => i.textContent))).includes("Discount: the discount must be in (0, 1), got 0.9"));
+  assert.equal(posted.length, 1);
+});
+
+test("a first visit explains itself: the example in words, drawn; every option explained; New session comes back", async () => {
+  const base = await startService();
+  const { page, problems } = await open(base);
+  await page.waitForSelector("#start-drawing svg");
+  const about = await page.textContent("#example-about");
+  assert.match(about, /hotel/);
+  assert.match(about, /metro/);
+  assert.equal(about.split(/(?<=[.;!?])\s+(?=[A-Z])/).length, 2, `two sentences: ${about}`);
+  assert.ok((await page.$$eval("#start-drawing text", (texts) => texts.map((t) => t.textContent))).some((t) => t.startsWith("the river bridge")));
+  for (const field of ["achievement", "strategy", "discount", "prior", "cost"]) {
+    const hint = await page.textContent(`#${field}-hint`);
+    assert.ok(hint.trim().length > 20, field);
+    assert.ok((await page.getAttribute(`#${field}`, "aria-describedby")).split(" ").includes(`${field}-hint`), field);
+  }
+  await page.screenshot({ path: join(shots, "start-museum.png"), fullPage: true });
+  await page.selectOption("#example", "grid");
+  await page.waitForSelector("#start-drawing polygon[data-door]");
+  assert.match(await page.textContent("#example-about"), /one-way doors/);
+  await page.screenshot({ path: join(shots, "start-grid.png"), fullPage: true });
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  await page.click("#new-session");
+  await page.waitForSelector("#start-panel:not([hidden])");
+  assert.equal(await page.isVisible("#session-panel"), false);
+  assert.match(page.url(), /#\/$/);
+  await page.waitForSelector("#start-drawing svg [data-state]");
+  assert.deepEqual(problems, []);
 });
 
 test("a reload or a shared address finds the same question", async () => {
@@ -176,6 +501,29 @@ test("a reload or a shared address finds the same question", async () => {
   assert.ok((await other.$$("[data-mark=candidate]")).length > 0, "drawn from the session's request");
 });
 
+test("a finished session reloaded shows its outcome within a second", async () => {
+  const base = await startService();
+  const examples = await api(base, "/assets/examples.json");
+  const created = await api(base, "/v1/sessions", examples.museum);
+  const id = created.id;
+  for (let i = 0; i < 20; i++) {
+    const session = await (await fetch(`${base}/v1/sessions/${id}?wait=25`)).json();
+    if (session.status === "finished") break;
+    if (session.next_query) await api(base, `/v1/sessions/${id}/answers`, { state: session.next_query.state, is_subgoal: false });
+  }
+  const { page } = await open(base);
+  await page.goto(`${base}/#/sessions/${id}`);
+  await page.waitForSelector("#outcome-panel:not([hidden])", { timeout: 3000 });
+  for (let i = 0; i < 2; i++) {
+    const started = Date.now();
+    await page.reload();
+    await page.waitForSelector("#outcome-panel:not([hidden])", { timeout: 3000 });
+    const took = Date.now() - started;
+    assert.ok(took < 1000, `the outcome showed after ${took} ms`);
+    assert.equal(await page.isVisible("#start-panel"), false);
+  }
+});
+
 test("with an API token the page asks for it once", async () => {
   const base = await startService(["--api-token", "s3cret"]);
   const { page } = await open(base);
@@ -192,6 +540,8 @@ test("with an API token the page asks for it once", async () => {
 test("a 360 px wide screen", async () => {
   const base = await startService();
   const { page } = await open(base, { width: 360, height: 740 });
+  await page.waitForSelector("#start-drawing svg");
+  assert.ok(await page.evaluate(() => document.documentElement.scrollWidth) <= 360, "the start view fits");
   await page.click("#start");
   await page.waitForSelector("#question-panel:not([hidden])");
   const width = await page.evaluate(() => document.documentElement.scrollWidth);
@@ -221,11 +571,24 @@ test("keyboard only: tab to the answers and to a candidate on the drawing", asyn
   if (await page.isVisible("#question-panel")) {
     await tabTo(() => Boolean(document.activeElement?.dataset?.candidate));
     const chosen = await page.evaluate(() => document.activeElement.dataset.candidate);
-    page.once("dialog", (dialog) => dialog.dismiss());
+    // Space opens the choice and leaves it open; Escape closes it, recording nothing.
+    await page.keyboard.press(" ");
+    await page.waitForSelector("#choice[open]");
+    await new Promise((r) => setTimeout(r, 100));
+    assert.ok(await page.$("#choice[open]"), "Space leaves the choice open");
+    assert.equal(await page.evaluate(() => document.activeElement.id), "choice-cancel");
+    await page.keyboard.press("Escape");
+    await page.waitForSelector("#choice:not([open])", { state: "attached" });
+    const id = (await page.evaluate(() => location.hash)).split("/").pop();
+    assert.ok(!(await api(base, `/v1/sessions/${id}`)).answers.some((a) => a.state === chosen));
+    await page.focus(`[data-candidate="${chosen}"]`);
+    await page.keyboard.press("Enter");
+    await page.waitForSelector("#choice[open]");
+    await page.keyboard.press("Shift+Tab");
+    assert.equal(await page.evaluate(() => document.activeElement.id), "choice-no");
     await page.keyboard.press("Enter");
     await page.waitForFunction((s) => !document.querySelector(`[data-candidate="${s}"]`), chosen);
-    const id = (await page.evaluate(() => location.hash)).split("/").pop();
-    const session = await (await fetch(`${base}/v1/sessions/${id}`)).json();
+    const session = await api(base, `/v1/sessions/${id}`);
     assert.ok(session.answers.some((a) => a.state === chosen && a.is_subgoal === false));
   }
   await page.screenshot({ path: join(shots, "keyboard.png"), fullPage: true });
@@ -244,6 +607,7 @@ test("model files dropped on the page start a session", async () => {
   await page.dispatchEvent("body", "drop", { dataTransfer: files });
   await page.waitForFunction(() => document.querySelector("#drop-zone").textContent.startsWith("Dropped"));
   assert.equal(await page.inputValue("#example"), "files");
+  await page.waitForSelector("#start-drawing svg [data-door]");
   await page.click("#start");
   await page.waitForSelector("#question-panel:not([hidden])");
   assert.ok((await page.$$("[data-candidate]")).length > 0, "the dropped grid is drawn");
@@ -253,19 +617,14 @@ test("model files dropped on the page start a session", async () => {
 test("a model Storm wrote (DRN files) is drawn as the graph it was read into, and runs a whole session", async () => {
   const base = await startService();
   const { page, problems } = await open(base);
-  await page.selectOption("#example", "files");
-  for (const [input, name] of [["#robot-file", "robot.json"], ["#humans-file", "humans.json"]]) {
-    const buffer = readFileSync(join(repository, "examples", "drn", name));
-    await page.setInputFiles(input, { name, mimeType: "application/json", buffer });
-  }
-  await page.click("#start");
-  await page.waitForSelector("#question-panel:not([hidden])");
+  await startModel(page, "drn");
   assert.match(await page.textContent("#question"), /^Do you want the route to pass through x=\d & y=\d\?$/);
   const drawn = await page.$$eval("#drawing text", (texts) => texts.map((t) => t.textContent));
   assert.ok(drawn.includes("x=1 & y=1"), drawn.join(" | "));
   assert.ok((await page.$$("[data-mark=candidate]")).length > 0, "candidates are marked on the graph");
   await page.screenshot({ path: join(shots, "drn-question.png"), fullPage: true });
   await answerAll(page);
-  assert.match(await page.textContent("#outcome"), /value \d/);
+  assert.match(await page.textContent("#outcome"), /^(From|No route)/);
+  assert.match(await page.textContent("#outcome-value"), /^Value \d/);
   assert.deepEqual(problems, []);
 });

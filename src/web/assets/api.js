@@ -1,18 +1,29 @@
-// The public HTTP API (docs/api.md), as the page uses it: a worked example for
-// front-end authors. Waiting uses `?wait=` with `If-None-Match` (an
-// EventSource cannot send the bearer token that `--api-token` asks for).
+// The public HTTP API as the page uses it: a worked example for front-end
+// authors. Waiting uses `?wait=` with `If-None-Match` (an EventSource
+// cannot send the bearer token that `--api-token` asks for).
+//
+// Every call bypasses the browser's HTTP cache (`cache: "no-store"`): a
+// cached session body would make the browser add its own `If-None-Match`
+// to a held read, and a finished session, which never changes, would then
+// be held for the whole wait. The only conditional reads are the ones this
+// page makes itself, with the tag it was given.
 
 const TOKEN_KEY = "implicit-goals:token";
 
-/** An error answer: its status and the sentences of its problem body. */
+/**
+ * An error answer: its status, the sentences of its problem body, and its
+ * validation errors as `[{pointer, message}]` (empty when it has none).
+ */
 export class ApiError extends Error {
   constructor(status, problem) {
-    const sentences = (problem && Array.isArray(problem.errors) && problem.errors.length)
-      ? problem.errors.map((e) => `${e.pointer || "the body"}: ${e.message}`)
+    const errors = (problem && Array.isArray(problem.errors)) ? problem.errors.filter((e) => e && typeof e.message === "string") : [];
+    const sentences = errors.length
+      ? errors.map((e) => `${e.pointer || "the body"}: ${e.message}`)
       : [(problem && problem.detail) || `the service answered ${status}`];
     super(sentences.join("; "));
     this.status = status;
     this.sentences = sentences;
+    this.errors = errors;
   }
 }
 
@@ -32,6 +43,7 @@ async function call(method, path, { body, headers = {} } = {}) {
   const response = await fetch(path, {
     method,
     headers: all,
+    cache: "no-store",
     body: body === undefined ? undefined : JSON.stringify(body),
   });
   if (response.status >= 400) {
@@ -42,23 +54,33 @@ async function call(method, path, { body, headers = {} } = {}) {
   return response;
 }
 
+const sessionPath = (id) => `/v1/sessions/${encodeURIComponent(id)}`;
+
 /** Creates a session; its body. */
 export async function createSession(request) {
   return (await call("POST", "/v1/sessions", { body: request })).json();
 }
 
-/** The session once it differs from `etag` (or after 25 s): {body, etag}. */
+/** The session as it is now, never held: {body, etag}. The first read of a session. */
+export async function readSession(id) {
+  const response = await call("GET", sessionPath(id));
+  return { body: await response.json(), etag: response.headers.get("etag") };
+}
+
+/**
+ * The session once it differs from `etag`, the tag this page was given
+ * (or after 25 s, then `body` is null): {body, etag}.
+ */
 export async function nextChange(id, etag) {
   const headers = etag ? { "if-none-match": etag } : {};
-  const response = await call("GET", `/v1/sessions/${encodeURIComponent(id)}?wait=25`, { headers });
+  const response = await call("GET", `${sessionPath(id)}?wait=25`, { headers });
   if (response.status === 304) return { body: null, etag };
   return { body: await response.json(), etag: response.headers.get("etag") };
 }
 
 /** Answers about a candidate; the session after it. */
 export async function answer(id, state, isSubgoal) {
-  const path = `/v1/sessions/${encodeURIComponent(id)}/answers`;
-  return (await call("POST", path, { body: { state, is_subgoal: isSubgoal } })).json();
+  return (await call("POST", `${sessionPath(id)}/answers`, { body: { state, is_subgoal: isSubgoal } })).json();
 }
 
 /**
@@ -66,12 +88,12 @@ export async function answer(id, state, isSubgoal) {
  * `models` "tabular", models from other tools as the service read them.
  */
 export async function sessionRequest(id, models = "as_posted") {
-  return (await call("GET", `/v1/sessions/${encodeURIComponent(id)}/request?models=${models}`)).json();
+  return (await call("GET", `${sessionPath(id)}/request?models=${models}`)).json();
 }
 
-/** Every candidate's question and explanation (docs/api.md, Questions), once computed. */
+/** Every candidate's question and explanation, once computed. */
 export async function questions(id) {
-  return (await call("GET", `/v1/sessions/${encodeURIComponent(id)}/questions`)).json();
+  return (await call("GET", `${sessionPath(id)}/questions`)).json();
 }
 
 /** The bundled examples: {museum: {robot, humans}, grid: {...}}. */

@@ -1,32 +1,94 @@
 // The page: pick or load models, start a session, follow it, answer, see
-// the policy. Routes: `#/` (start) and `#/sessions/{id}` (a session; its
-// models are kept for this tab so a reload draws it again).
-import { ApiError, answer, createSession, examples, nextChange, questions, sessionRequest, setToken } from "./api.js";
-import { draw } from "./draw.js";
+// the outcome in words and the route on the drawing. Routes: `#/` (start)
+// and `#/sessions/{id}` (a session; its models are kept for this tab so a
+// reload draws it again).
+import { ApiError, answer, createSession, examples, nextChange, questions, readSession, sessionRequest, setToken } from "./api.js";
+import { DRAW_LIMIT, draw, legend, stateCount, swatch } from "./draw.js";
+import { Frame } from "./frame.js";
+import { PHASES, listOf, quoter, routeSentence, short, valueSentence } from "./words.js";
 
 const $ = (id) => document.getElementById(id);
 const MODEL_KEY = (id) => `implicit-goals:model:${id}`;
 
+/** What each bundled example is, in two sentences. */
+const ABOUT = {
+  museum: "A tourist goes from their hotel to the museum; in their picture of the city every way there crosses the river bridge or the city centre, so they would never think to say that they want to see either. The robot also knows a metro that skips both, so before taking it, it asks whether the route should pass the bridge, the centre or the places around them.",
+  grid: "A 5 by 5 grid with a block of walls in the middle, two one-way doors (the grey wedges) and moves that slip sideways one time in ten; the robot may go round either side to the goal. Each of the two human models believes in one route only, along the top and the right or along the left and the bottom, so every cell on it seems unavoidable, and the robot asks which of those cells you want to pass.",
+  files: "Your own models: the robot's model and a JSON array of human models, in any form the service reads (tabular, grid, gymnasium, Storm DRN or PRISM). A tabular or grid robot model is drawn here once chosen; models in other tools' forms are drawn when the session starts.",
+};
+
+const FIELDS = {
+  achievement: "Achievement",
+  strategy: "Strategy",
+  discount: "Discount",
+  prior: "Prior",
+  cost: "Cost of one question",
+};
+
 let following = null; // the id of the session being followed
-let current = null; // {id, body, request}
+let current = null; // {id, body, request, etag, questions}
 let stepIndex = 0;
 let pendingAction = null; // retried after a token is given
+let dropped = null; // files dropped on the page: [robot, humans]
+let exampleModels = null;
+let startFrame = null;
+let sessionFrame = null;
+let choosing = null; // the candidate the in-page choice is about
 
 function show(id, visible) {
   $(id).hidden = !visible;
 }
 
+function store(key, value) {
+  try {
+    sessionStorage.setItem(key, value);
+  } catch { /* too large for this tab's storage: fetched again when needed */ }
+}
+
+// ------------------------------------------------------------ errors
+
+function clearFieldErrors() {
+  for (const field of Object.keys(FIELDS)) setFieldError(field, null);
+}
+
+function setFieldError(field, message) {
+  const input = $(field);
+  const slot = $(`${field}-error`);
+  if (!input || !slot) return false;
+  slot.textContent = message || "";
+  slot.hidden = !message;
+  if (message) input.setAttribute("aria-invalid", "true");
+  else input.removeAttribute("aria-invalid");
+  return true;
+}
+
 function showErrors(error) {
   const list = $("error-list");
   list.replaceChildren();
-  const sentences = error instanceof ApiError ? error.sentences : [String(error.message || error)];
-  for (const sentence of sentences) {
+  let sentences;
+  if (error instanceof ApiError && error.errors.length) {
+    // Errors about an option go to its field as well.
+    sentences = error.errors.map((e) => {
+      const field = /^\/options\/([a-z_]+)$/.exec(e.pointer || "")?.[1];
+      if (field && setFieldError(field, sentence(e.message))) return `${FIELDS[field]}: ${e.message}`;
+      return `${e.pointer || "the body"}: ${e.message}`;
+    });
+  } else {
+    sentences = error instanceof ApiError ? error.sentences : [String(error.message || error)];
+  }
+  for (const words of sentences) {
     const item = document.createElement("li");
-    item.textContent = sentence;
+    item.textContent = words;
     list.appendChild(item);
   }
   show("errors", true);
-  $("errors").focus?.();
+}
+
+/** "the discount must be…" as a sentence: capital first, full stop last. */
+function sentence(message) {
+  const text = String(message).trim();
+  const capital = text.charAt(0).toUpperCase() + text.slice(1);
+  return /[.!?]$/.test(capital) ? capital : `${capital}.`;
 }
 
 function clearErrors() {
@@ -49,6 +111,8 @@ async function guarded(action) {
   }
 }
 
+// ------------------------------------------------------------ the start view
+
 async function readFile(input) {
   const file = input.files[0];
   if (!file) throw new Error(`${input.labels[0].textContent}: choose a file`);
@@ -63,59 +127,251 @@ function parseJson(content, name) {
   }
 }
 
-let dropped = null; // files dropped on the page: [robot, humans]
+/** A number typed in a field, or an error sentence. */
+function numberIn(field, words) {
+  const typed = $(field).value.trim();
+  if (typed === "") return { error: `Give ${words}.` };
+  if (/^-?\d+,\d+$/.test(typed)) return { error: `\u201c${typed}\u201d is not a number here: write it with a point (${typed.replace(",", ".")}).` };
+  const value = Number(typed);
+  if (!Number.isFinite(value)) return { error: `\u201c${typed}\u201d is not a number: give ${words}.` };
+  return { value, typed };
+}
 
-async function startRequest() {
-  let robot;
-  let humans;
+/** The options as typed, or the error sentence of each wrong field. */
+function readOptions() {
+  const errors = {};
+  const options = { achievement: $("achievement").value, strategy: $("strategy").value };
+  const discount = numberIn("discount", "a number between 0 and 1, both excluded (for example 0.95)");
+  if (discount.error) errors.discount = discount.error;
+  else if (!(discount.value > 0 && discount.value < 1)) errors.discount = `The discount must be between 0 and 1, both excluded (for example 0.95); ${discount.typed} is not.`;
+  else options.discount = discount.value;
+  const prior = $("prior").value.trim();
+  if (prior.toLowerCase() === "frequency") {
+    options.prior = "frequency";
+  } else {
+    const said = numberIn("prior", "a probability between 0 and 1, both excluded (for example 0.5), or the word \u201cfrequency\u201d");
+    if (said.error) errors.prior = said.error.replace("is not a number: give", "is neither a probability nor \u201cfrequency\u201d: give");
+    else if (!(said.value > 0 && said.value < 1)) errors.prior = `A prior must be a probability between 0 and 1, both excluded (for example 0.5), or the word \u201cfrequency\u201d; ${said.typed} is not.`;
+    else options.prior = said.value;
+  }
+  const cost = numberIn("cost", "a number above 0 (for example 1)");
+  if (cost.error) errors.cost = cost.error;
+  else if (!(cost.value > 0)) errors.cost = `The cost of a question must be above 0 (for example 1); ${cost.typed} is not.`;
+  else options.cost = cost.value;
+  return { options, errors };
+}
+
+async function models() {
   const example = $("example").value;
   if (example === "files") {
-    if (dropped) [robot, humans] = dropped;
-    else [robot, humans] = [await readFile($("robot-file")), await readFile($("humans-file"))];
-  } else {
-    ({ robot, humans } = (await examples())[example]);
+    if (dropped) return dropped;
+    return [await readFile($("robot-file")), await readFile($("humans-file"))];
   }
-  const prior = $("prior").value.trim();
-  const options = {
-    achievement: $("achievement").value,
-    strategy: $("strategy").value,
-    discount: Number($("discount").value),
-    prior: prior === "frequency" ? prior : Number(prior),
-    cost: Number($("cost").value),
-  };
-  return { robot, humans, options };
+  exampleModels ||= await examples();
+  const { robot, humans } = exampleModels[example];
+  return [robot, humans];
 }
 
 async function start(event) {
   event.preventDefault();
+  clearFieldErrors();
+  const { options, errors } = readOptions();
+  const wrong = Object.keys(errors);
+  if (wrong.length) {
+    // Nothing is sent while an option is wrong.
+    for (const field of wrong) setFieldError(field, errors[field]);
+    clearErrors();
+    $(wrong[0]).focus();
+    return;
+  }
   await guarded(async () => {
-    const request = await startRequest();
+    const [robot, humans] = await models();
+    const request = { robot, humans, options };
     const body = await createSession(request);
-    sessionStorage.setItem(MODEL_KEY(body.id), JSON.stringify(request));
+    store(MODEL_KEY(body.id), JSON.stringify(request));
     location.hash = `#/sessions/${body.id}`;
   });
 }
 
-function candidateIds(body) {
-  return new Set((body.candidates || []).map((c) => c.state));
-}
+const EMPTY_VIEW = () => ({ candidates: new Set(), unachievable: new Set(), answers: new Map(), asked: null, route: null, rules: [], onChoose: null });
 
-/** The policy steps of an outcome: rules grouped by visited set or progress. */
-function steps(outcome) {
-  const policyOf = outcome.kind === "achievable" ? outcome : outcome.best_effort;
-  if (!policyOf) return [];
-  const groups = new Map();
-  for (const rule of policyOf.policy.rules) {
-    const key = "progress" in rule ? `step ${rule.progress} of the order` : `visited: ${rule.visited.length ? rule.visited.join(", ") : "none yet"}`;
-    if (!groups.has(key)) groups.set(key, []);
-    groups.get(key).push(rule);
+/** The start view: what the chosen example is, and its robot model drawn. */
+async function renderStart() {
+  const example = $("example").value;
+  $("example-about").textContent = ABOUT[example] || "";
+  show("file-inputs", example === "files");
+  let robot = null;
+  let note = null;
+  try {
+    if (example === "files") {
+      if (dropped) robot = dropped[0];
+      else if ($("robot-file").files[0]) robot = await readFile($("robot-file"));
+      if (!robot) note = "Choose or drop the model files to see the robot's model here.";
+    } else {
+      exampleModels ||= await examples();
+      robot = exampleModels[example].robot;
+    }
+  } catch (error) {
+    note = String(error.message || error);
   }
-  return [...groups.entries()].map(([label, rules]) => ({ label, rules }));
+  if (example !== $("example").value) return; // chosen again meanwhile
+  showDrawing(startFrame, $("start-legend"), robot, EMPTY_VIEW(), `start:${example}:${Math.random()}`, note, "The robot's model, as the robot sees the task.");
 }
 
-function labelOf(body, state) {
-  const found = (body.candidates || []).find((c) => c.state === state);
-  return found ? found.label : state;
+/**
+ * Draws `robot` in `frame` with its legend, or says why it is not drawn.
+ * `caption` opens the legend.
+ */
+function showDrawing(frame, legendNode, robot, view, key, note = null, caption = "") {
+  legendNode.replaceChildren();
+  const drawn = robot && !note ? draw(robot, view) : null;
+  if (drawn) {
+    frame.show(drawn.svg, drawn, key);
+    if (caption) {
+      const lead = document.createElement("p");
+      lead.textContent = caption;
+      legendNode.appendChild(lead);
+    }
+    const list = document.createElement("ul");
+    list.className = "legend";
+    for (const [kind, words] of legend(robot, view)) {
+      const item = document.createElement("li");
+      item.append(swatch(kind, Boolean(robot.grid)), document.createTextNode(words));
+      list.appendChild(item);
+    }
+    legendNode.appendChild(list);
+    return true;
+  }
+  const box = document.createElement("div");
+  box.className = "not-drawn";
+  const words = document.createElement("p");
+  if (note) words.textContent = note;
+  else if (!robot) words.textContent = "The models of this session could not be read, so there is no drawing.";
+  else if (stateCount(robot) > DRAW_LIMIT) words.textContent = `This model has ${stateCount(robot).toLocaleString("en")} states: too many to draw usefully, so its candidates and, once known, its route are listed instead.`;
+  else if (frame === startFrame) words.textContent = "This robot model is in another tool's form; the service reads it when the session starts, and it is drawn then.";
+  else words.textContent = "This model came in another tool's form and could not be read back for drawing; the candidates are listed below.";
+  box.appendChild(words);
+  if (view.route && view.route.length) {
+    const title = document.createElement("p");
+    title.textContent = "The route, in visiting order:";
+    const list = document.createElement("ol");
+    list.id = "route-list";
+    for (const id of view.route) {
+      const item = document.createElement("li");
+      item.textContent = labelOf(id);
+      list.appendChild(item);
+    }
+    box.append(title, list);
+  }
+  frame.showElement(box);
+  return false;
+}
+
+// ------------------------------------------------------------ the session view
+
+/** A state's label, from wherever the session names it. */
+function labelOf(state) {
+  const body = current?.body;
+  const candidate = body?.candidates?.find((c) => c.state === state);
+  if (candidate) return candidate.label;
+  for (const outcome of [body?.outcome, body?.outcome?.best_effort]) {
+    const step = outcome?.route?.find?.((r) => r.state === state);
+    if (step) return step.label ?? state;
+  }
+  const robot = current?.request?.robot;
+  if (Array.isArray(robot?.states)) {
+    const found = robot.states.find((s) => (typeof s === "string" ? s : s.id) === state);
+    if (found && typeof found === "object" && found.label) return found.label;
+  }
+  const cell = /^r(\d+)c(\d+)$/.exec(state);
+  if (cell && robot?.grid) return `row ${cell[1]}, column ${cell[2]}`;
+  return state;
+}
+
+/** The policy an outcome shows: its own, or the best effort of an infeasible one. */
+function shownPolicy(outcome) {
+  if (!outcome) return null;
+  return outcome.kind === "achievable" ? outcome : outcome.best_effort;
+}
+
+/** The stages of a policy: its rules grouped by what it has passed (or by its place in its order). */
+function stages(policy) {
+  if (!policy?.policy) return [];
+  const groups = new Map();
+  const order = policy.policy.order || [];
+  for (const rule of policy.policy.rules) {
+    let key;
+    let words;
+    if ("progress" in rule) {
+      key = `p${rule.progress}`;
+      words = rule.progress < order.length
+        ? `heading for ${quoted(labelOf(order[rule.progress]))}, place ${rule.progress + 1} of ${order.length} in the order it takes them`
+        : "every place to keep passed, heading for the goal";
+    } else {
+      key = `v${[...rule.visited].sort().join("\u0000")}`;
+      words = rule.visited.length ? `after passing ${listOf(rule.visited.map(labelOf))}` : "before passing any of the places to keep";
+    }
+    if (!groups.has(key)) groups.set(key, { words, rules: [] });
+    groups.get(key).rules.push(rule);
+  }
+  return [...groups.values()];
+}
+
+function quoted(label) {
+  return quoter([label])(label);
+}
+
+function goalWords(policy) {
+  const route = policy?.route;
+  if (Array.isArray(route) && route.length) return quoted(route[route.length - 1].label ?? route[route.length - 1].state);
+  const robot = current?.request?.robot;
+  if (Array.isArray(robot?.goals) && robot.goals.length === 1) return quoted(labelOf(robot.goals[0]));
+  return "the goal";
+}
+
+function sessionStatus(body) {
+  if (!body) return "Loading the session\u2026";
+  const progress = body.progress;
+  const doing = progress ? `: ${PHASES[progress.phase] || progress.phase} (step ${progress.done} of ${progress.total})` : "";
+  return {
+    queued: "Waiting for a worker to start",
+    computing: `Computing${doing}`,
+    awaiting_answer: "A question is waiting for you",
+    finished: "Finished",
+    failed: `Failed: ${body.failure}`,
+  }[body.status] || body.status;
+}
+
+function renderOutcome(body) {
+  const outcome = body.outcome;
+  const policy = shownPolicy(outcome);
+  const discount = body.options?.discount ?? current.request?.options?.discount;
+  const said = [];
+  const detail = [];
+  if (outcome.kind === "achievable") {
+    said.push(routeSentence(outcome) || "A route honours every place you want.");
+    detail.push(outcome.subgoals.length
+      ? `Whenever it gets there it has passed ${listOf(outcome.subgoals.map(labelOf))}: each place you said yes to or were not asked about.`
+      : "No place had to be kept on the way.");
+  } else {
+    const confirmed = outcome.confirmed.map(labelOf);
+    const core = outcome.unachievable_core.map(labelOf);
+    said.push(core.length === 1
+      ? `No route of the robot can pass ${listOf(core)}, which you said yes to.`
+      : `No route of the robot can pass all of ${listOf(core)}, which you said yes to.`);
+    if (confirmed.length > core.length) detail.push(`You said yes to ${listOf(confirmed)}.`);
+    if (policy) {
+      const route = routeSentence(policy);
+      detail.push(`The closest it can come: ${route ? route.charAt(0).toLowerCase() + route.slice(1) : "a route"}`);
+      detail.push(policy.subgoals.length ? `It keeps ${listOf(policy.subgoals.map(labelOf))}, the most of them that go together.` : "It keeps none of them.");
+    } else {
+      detail.push("No route keeps any of them either.");
+    }
+  }
+  $("outcome").textContent = said.join(" ");
+  $("outcome-detail").textContent = detail.join(" ");
+  $("outcome-value").textContent = policy ? valueSentence(policy.value, discount, goalWords(policy), policy.value_exact) : "";
+  show("outcome-value", Boolean(policy));
 }
 
 function render() {
@@ -123,61 +379,67 @@ function render() {
   const { body, request } = current;
   show("start-panel", false);
   show("session-panel", true);
-  const progress = body.progress ? ` (${body.progress.phase}: ${body.progress.done} of ${body.progress.total})` : "";
-  const said = {
-    queued: "Waiting for a worker",
-    computing: "Computing",
-    awaiting_answer: "A question is waiting for you",
-    finished: "Finished",
-    failed: `Failed: ${body.failure}`,
-  }[body.status];
-  $("status").textContent = said + (body.status === "computing" || body.status === "queued" ? progress : "");
+  $("status").textContent = sessionStatus(body);
+  if (!body) return;
 
   const query = body.next_query;
   show("question-panel", Boolean(query));
   if (query) {
     $("question").textContent = query.question;
     $("explanation").textContent = query.explanation;
-    $("remaining").textContent = `About ${query.expected_remaining_cost.toFixed(2)} more questions expected (${query.asked_so_far} asked so far).`;
+    const cost = request?.options?.cost;
+    const remaining = short(query.expected_remaining_cost);
+    $("remaining").textContent = cost == null || cost === 1
+      ? `About ${remaining} more questions expected (${query.asked_so_far} asked so far).`
+      : `Expected cost of the questions still to come: ${remaining}, at ${short(cost)} a question (${query.asked_so_far} asked so far).`;
   }
 
   const outcome = body.outcome;
   show("outcome-panel", Boolean(outcome));
   let rules = [];
+  let route = null;
   if (outcome) {
-    const all = steps(outcome);
+    renderOutcome(body);
+    const policy = shownPolicy(outcome);
+    route = Array.isArray(policy?.route) ? policy.route.map((r) => r.state) : null;
+    const all = stages(policy);
     stepIndex = Math.min(stepIndex, Math.max(0, all.length - 1));
-    if (outcome.kind === "achievable") {
-      $("outcome").textContent = `Every true subgoal is honoured: the route passes ${outcome.subgoals.map((s) => labelOf(body, s)).join(", ") || "no extra state"}; value ${outcome.value.toFixed(4)}${outcome.value_exact ? "" : " (an ordered policy's value)"}.`;
-    } else {
-      const best = outcome.best_effort;
-      $("outcome").textContent = `No policy honours all of ${outcome.confirmed.map((s) => labelOf(body, s)).join(", ")}: ${outcome.unachievable_core.map((s) => labelOf(body, s)).join(" and ")} cannot be had together. ${best ? `Best effort: ${best.subgoals.map((s) => labelOf(body, s)).join(", ") || "no subgoal"}, value ${best.value.toFixed(4)}.` : "No best effort either."}`;
-    }
+    show("policy-steps", all.length > 0);
     show("steps", all.length > 1);
     if (all.length) {
-      $("step-label").textContent = `${all[stepIndex].label} (${stepIndex + 1} of ${all.length})`;
+      $("step-label").textContent = all.length > 1
+        ? `Stage ${stepIndex + 1} of ${all.length}: ${all[stepIndex].words}.`
+        : "";
+      $("step-back").disabled = stepIndex === 0;
+      $("step-next").disabled = stepIndex >= all.length - 1;
       rules = all[stepIndex].rules;
     }
   }
+  if (choosing && (body.status !== "awaiting_answer" || (body.answers || []).some((a) => a.state === choosing))) closeChoice();
 
   const list = $("candidates");
   list.replaceChildren();
   const unachievable = new Set(body.unachievable || []);
   const answers = new Map((body.answers || []).map((a) => [a.state, a.is_subgoal]));
+  show("candidates-none", (body.candidates || []).length === 0 && body.status !== "queued" && body.status !== "computing");
   for (const c of body.candidates || []) {
     const item = document.createElement("li");
     const name = document.createElement("span");
     const words = current.questions?.get(c.state);
-    name.textContent = `${c.label}${unachievable.has(c.state) ? " (unachievable)" : ""}${answers.has(c.state) ? (answers.get(c.state) ? ": yes" : ": no") : ""}`;
+    const notes = [];
+    if (unachievable.has(c.state)) notes.push("no route of the robot can pass it");
+    if (answers.has(c.state)) notes.push(answers.get(c.state) ? "you said yes" : "you said no");
+    if (query && query.state === c.state) notes.push("asked now");
+    name.textContent = c.label;
     item.appendChild(name);
-    if (words) {
-      const why = document.createElement("span");
-      why.className = "why";
-      why.textContent = words.explanation;
-      item.appendChild(why);
+    if (notes.length) {
+      const note = document.createElement("span");
+      note.className = "note";
+      note.textContent = `(${notes.join("; ")})`;
+      item.appendChild(note);
     }
     if (body.status === "awaiting_answer" && !answers.has(c.state)) {
-      for (const [word, value] of [["yes", true], ["no", false]]) {
+      for (const [word, value] of [["Yes", true], ["No", false]]) {
         const button = document.createElement("button");
         button.type = "button";
         button.textContent = word;
@@ -186,80 +448,123 @@ function render() {
         item.appendChild(button);
       }
     }
+    if (words) {
+      const why = document.createElement("span");
+      why.className = "why";
+      why.textContent = words.explanation;
+      item.appendChild(why);
+    }
     list.appendChild(item);
   }
 
-  const drawing = $("drawing");
-  drawing.replaceChildren();
-  if (request) {
-    const onChoose = body.status === "awaiting_answer" ? choose : null;
-    const asked = body.next_query ? body.next_query.state : null;
-    drawing.appendChild(draw(request.robot, { candidates: candidateIds(body), unachievable, answers, asked, rules, onChoose }));
-  } else {
-    const note = document.createElement("p");
-    note.textContent = "The models of this session could not be read, so there is no drawing.";
-    drawing.appendChild(note);
-  }
+  const view = {
+    candidates: new Set((body.candidates || []).map((c) => c.state)),
+    unachievable,
+    answers,
+    asked: query ? query.state : null,
+    route,
+    rules,
+    onChoose: body.status === "awaiting_answer" ? openChoice : null,
+  };
+  showDrawing(sessionFrame, $("legend"), request?.robot || null, view, current.id, null, "");
 }
 
-/** A candidate chosen on the drawing: ask about it. */
-function choose(state) {
-  const label = labelOf(current.body, state);
-  const yes = confirm(`Do you want the route to pass through ${label}? OK for yes, Cancel for no.`);
-  reply(state, yes);
+// ------------------------------------------------------------ answering
+
+/** A candidate chosen on the drawing: Yes, No or Cancel, in the page. */
+function openChoice(state) {
+  const dialog = $("choice");
+  const words = current?.questions?.get(state);
+  const label = labelOf(state);
+  choosing = state;
+  $("choice-question").textContent = words?.question || `Do you want the route to pass through ${label}?`;
+  $("choice-explanation").textContent = words?.explanation || "";
+  if (!dialog.open) dialog.showModal();
+  $("choice-cancel").focus();
+}
+
+function closeChoice() {
+  choosing = null;
+  const dialog = $("choice");
+  if (dialog.open) dialog.close();
+}
+
+function chosen(isSubgoal) {
+  const state = choosing;
+  closeChoice();
+  if (state != null) reply(state, isSubgoal);
 }
 
 async function reply(state, isSubgoal) {
   if (!current) return;
   await guarded(async () => {
     current.body = await answer(current.id, state, isSubgoal);
-    current.etag = null;
     render();
   });
+}
+
+// ------------------------------------------------------------ following a session
+
+const drawable = (request) => Boolean(request?.robot && (request.robot.grid || Array.isArray(request.robot.states)));
+
+async function loadQuestions(id) {
+  const words = await questions(id);
+  if (current?.id === id) current.questions = new Map(words.map((w) => [w.state, w]));
 }
 
 async function follow(id) {
   following = id;
   const stored = sessionStorage.getItem(MODEL_KEY(id));
-  current = { id, body: null, request: stored ? JSON.parse(stored) : null, etag: null };
+  current = { id, body: null, request: stored ? JSON.parse(stored) : null, etag: null, questions: null };
   stepIndex = 0;
-  const drawable = (request) => request && (request.robot.grid || Array.isArray(request.robot.states));
-  if (!drawable(current.request)) {
-    // A session from another tab or a shared address, or models from
-    // another tool: fetch them in a form the drawing reads.
-    try {
-      current.request = await sessionRequest(id, "tabular");
-      sessionStorage.setItem(MODEL_KEY(id), JSON.stringify(current.request));
-    } catch (error) {
-      if (!(error instanceof ApiError && error.status === 401)) showErrors(error);
-    }
-  }
+  render();
+  // A session from another tab or a shared address, or models from
+  // another tool: fetch them in a form the drawing reads, while the
+  // session itself is read.
+  const models = drawable(current.request) ? null : sessionRequest(id, "tabular").then((request) => {
+    if (current?.id !== id) return;
+    current.request = request;
+    store(MODEL_KEY(id), JSON.stringify(request));
+  }).catch((error) => {
+    if (!(error instanceof ApiError && error.status === 401)) showErrors(error);
+  });
+  let first = true;
+  let failures = 0;
   while (following === id) {
     try {
-      const { body, etag } = await nextChange(id, current.etag);
+      // The first read is never held: it shows the session as it is now.
+      const { body, etag } = first ? await readSession(id) : await nextChange(id, current.etag);
+      first = false;
+      failures = 0;
       if (following !== id) return;
       if (body) {
         current.body = body;
         current.etag = etag;
-        if (!current.questions && (body.status === "awaiting_answer" || body.status === "finished")) {
-          const words = await questions(id);
-          current.questions = new Map(words.map((w) => [w.state, w]));
-        }
+        const work = [];
+        if (models) work.push(models);
+        if (!current.questions && (body.status === "awaiting_answer" || body.status === "finished")) work.push(loadQuestions(id).catch(() => {}));
+        await Promise.all(work);
+        if (following !== id) return;
         render();
-        if (body.status === "finished" || body.status === "failed") {
-          // Only answers change it now; they come from this page.
-          await new Promise((resolve) => { current.wake = resolve; });
-        }
+        // Only this page's answers change a finished session now.
+        if (body.status === "finished" || body.status === "failed") return;
       }
     } catch (error) {
-      if (error instanceof ApiError && error.status === 401) {
-        pendingAction = () => follow(id);
-        show("token-panel", true);
-        $("token-input").focus();
-      } else {
-        showErrors(error);
+      if (error instanceof ApiError) {
+        if (error.status === 401) {
+          pendingAction = () => follow(id);
+          show("token-panel", true);
+          $("token-input").focus();
+        } else {
+          showErrors(error);
+        }
+        return;
       }
-      return;
+      // The connection dropped: try again, a little later each time.
+      failures += 1;
+      $("status").textContent = "The connection to the service was lost; trying again\u2026";
+      await new Promise((resolve) => setTimeout(resolve, Math.min(10000, 500 * 2 ** failures)));
+      first = true;
     }
   }
 }
@@ -267,6 +572,7 @@ async function follow(id) {
 function route() {
   const match = /^#\/sessions\/([A-Za-z0-9_-]{1,64})$/.exec(location.hash);
   clearErrors();
+  closeChoice();
   if (match) {
     if (following !== match[1]) follow(match[1]);
   } else {
@@ -274,13 +580,14 @@ function route() {
     current = null;
     show("session-panel", false);
     show("start-panel", true);
+    renderStart();
   }
 }
 
 function downloadSvg() {
-  const svg = $("drawing").querySelector("svg");
+  const svg = sessionFrame.standalone();
   if (!svg) return;
-  const blob = new Blob([new XMLSerializer().serializeToString(svg)], { type: "image/svg+xml" });
+  const blob = new Blob([svg], { type: "image/svg+xml" });
   const link = document.createElement("a");
   link.href = URL.createObjectURL(blob);
   link.download = current ? `session-${current.id}.svg` : "model.svg";
@@ -289,10 +596,19 @@ function downloadSvg() {
 }
 
 function setUp() {
+  startFrame = new Frame($("start-drawing"));
+  sessionFrame = new Frame($("drawing"));
   $("start-form").addEventListener("submit", start);
-  $("example").addEventListener("change", () => show("file-inputs", $("example").value === "files"));
+  $("example").addEventListener("change", renderStart);
+  $("robot-file").addEventListener("change", () => { dropped = null; renderStart(); });
+  for (const field of Object.keys(FIELDS)) $(field).addEventListener("input", () => setFieldError(field, null));
   $("yes").addEventListener("click", () => reply(current.body.next_query.state, true));
   $("no").addEventListener("click", () => reply(current.body.next_query.state, false));
+  $("choice-yes").addEventListener("click", () => chosen(true));
+  $("choice-no").addEventListener("click", () => chosen(false));
+  $("choice-cancel").addEventListener("click", closeChoice);
+  $("choice").addEventListener("close", () => { choosing = null; });
+  $("new-session").addEventListener("click", () => { location.hash = "#/"; });
   $("step-back").addEventListener("click", () => { stepIndex = Math.max(0, stepIndex - 1); render(); });
   $("step-next").addEventListener("click", () => { stepIndex += 1; render(); });
   $("download").addEventListener("click", downloadSvg);
@@ -305,9 +621,15 @@ function setUp() {
     if (action) guarded(action);
   });
   document.addEventListener("keydown", (event) => {
+    if (event.ctrlKey || event.metaKey || event.altKey) return;
+    if ($("choice").open) {
+      if (event.key === "y") { event.preventDefault(); chosen(true); }
+      if (event.key === "n") { event.preventDefault(); chosen(false); }
+      return;
+    }
     const query = current?.body?.next_query;
     const typing = ["INPUT", "SELECT", "TEXTAREA"].includes(document.activeElement?.tagName);
-    if (!query || typing) return;
+    if (!query || typing || $("session-panel").hidden) return;
     if (event.key === "y") reply(query.state, true);
     if (event.key === "n") reply(query.state, false);
   });
@@ -320,8 +642,8 @@ function setUp() {
       if (files.length !== 2) throw new Error("drop two files: the robot's model, then the humans'");
       dropped = await Promise.all(files.map(async (f) => parseJson(await f.text(), f.name)));
       $("example").value = "files";
-      show("file-inputs", true);
       $("drop-zone").textContent = `Dropped ${files.map((f) => f.name).join(" and ")}.`;
+      await renderStart();
     });
   });
   window.addEventListener("hashchange", route);

@@ -1,0 +1,269 @@
+// A frame for a drawing: the SVG always exactly as wide as the frame, its
+// viewBox scaled to fit, with zoom (buttons, Ctrl + wheel, pinch), pan
+// (drag, arrow keys) and "Whole model". A drawing too wide to read when
+// scaled down starts zoomed to a readable size, centred on its focus (the
+// open question, or the start), so nothing needs sideways scrolling.
+
+const READABLE = 0.8; // the smallest scale at which a drawing starts
+const LARGEST_FIT = 1.5; // a small drawing is scaled up to fill its frame, up to this
+const MOST = 3;
+const STEP = 1.4;
+
+function button(parent, label, text) {
+  const node = document.createElement("button");
+  node.type = "button";
+  node.setAttribute("aria-label", label);
+  node.title = label;
+  node.textContent = text;
+  parent.appendChild(node);
+  return node;
+}
+
+export class Frame {
+  /** `host`: an element the frame fills (its toolbar, then its viewport). */
+  constructor(host) {
+    this.host = host;
+    host.classList.add("frame");
+    this.toolbar = document.createElement("div");
+    this.toolbar.className = "frame-tools";
+    this.zoomIn = button(this.toolbar, "Zoom in", "+");
+    this.zoomOut = button(this.toolbar, "Zoom out", "\u2212");
+    this.whole = button(this.toolbar, "Show the whole model", "Whole model");
+    const hint = document.createElement("span");
+    hint.className = "hint";
+    hint.textContent = "Drag to move; Ctrl + wheel or pinch to zoom.";
+    this.toolbar.appendChild(hint);
+    this.viewport = document.createElement("div");
+    this.viewport.className = "viewport";
+    host.replaceChildren(this.toolbar, this.viewport);
+    this.svg = null;
+    this.key = null;
+    this.zoomIn.addEventListener("click", () => this.zoomBy(STEP));
+    this.zoomOut.addEventListener("click", () => this.zoomBy(1 / STEP));
+    this.whole.addEventListener("click", () => this.showWhole());
+    this.listen();
+    if (typeof ResizeObserver === "function") {
+      let width = 0;
+      new ResizeObserver(() => {
+        const now = this.viewport.clientWidth;
+        if (this.svg && now && Math.abs(now - width) > 0.5) {
+          width = now;
+          this.layout();
+        }
+      }).observe(this.viewport);
+    }
+  }
+
+  /** Shows something that is not a drawing (a note, a list): no zoom. */
+  showElement(element) {
+    this.svg = null;
+    this.key = null;
+    this.toolbar.hidden = true;
+    this.viewport.classList.remove("pannable");
+    this.viewport.replaceChildren(element);
+  }
+
+  /**
+   * Shows `svg` of content size `meta.width` x `meta.height` (user units).
+   * The same `key` as before keeps the zoom and the place; `meta.focus`
+   * ({x, y} or null) is brought into view when it is outside it.
+   */
+  show(svg, meta, key) {
+    const same = key != null && key === this.key && this.meta && this.meta.width === meta.width && this.meta.height === meta.height;
+    this.svg = svg;
+    this.meta = meta;
+    this.key = key;
+    this.toolbar.hidden = false;
+    this.viewport.replaceChildren(svg);
+    this.viewport.classList.add("pannable");
+    if (!same) {
+      this.scale = null; // chosen by layout
+      this.centre = meta.focus ? { ...meta.focus } : { x: meta.width / 2, y: meta.height / 2 };
+      this.height = null;
+    }
+    this.layout();
+    if (same && meta.focus) this.reveal(meta.focus);
+  }
+
+  width() {
+    return Math.max(1, this.viewport.clientWidth || this.host.clientWidth || 320);
+  }
+
+  /** The scales: the one that shows the whole width, and the least. */
+  scales() {
+    const { width, height } = this.meta;
+    const fitWidth = Math.min(LARGEST_FIT, this.width() / width);
+    const least = Math.min(fitWidth, (this.height || height * fitWidth) / height);
+    return { fitWidth, least };
+  }
+
+  layout() {
+    if (!this.svg) return;
+    const { width, height } = this.meta;
+    const { fitWidth } = this.scales();
+    if (this.scale == null) {
+      this.scale = Math.max(fitWidth, READABLE);
+    }
+    if (this.height == null) {
+      const most = Math.max(240, Math.round(window.innerHeight * 0.7));
+      this.height = Math.max(80, Math.min(most, Math.ceil(height * this.scale)));
+    }
+    const { least } = this.scales();
+    this.scale = Math.min(MOST, Math.max(least, this.scale));
+    this.apply();
+  }
+
+  /** Sets the viewBox from the scale and centre, kept inside the content. */
+  apply() {
+    const { width, height } = this.meta;
+    const pixels = this.width();
+    const viewW = pixels / this.scale;
+    const viewH = this.height / this.scale;
+    const clamp = (centre, view, content) => (view >= content ? content / 2 : Math.min(content - view / 2, Math.max(view / 2, centre)));
+    this.centre = { x: clamp(this.centre.x, viewW, width), y: clamp(this.centre.y, viewH, height) };
+    const x = this.centre.x - viewW / 2;
+    const y = this.centre.y - viewH / 2;
+    this.svg.setAttribute("width", String(pixels));
+    this.svg.setAttribute("height", String(this.height));
+    this.svg.setAttribute("viewBox", `${x} ${y} ${viewW} ${viewH}`);
+    const { least } = this.scales();
+    this.zoomOut.disabled = this.scale <= least + 1e-9;
+    this.zoomIn.disabled = this.scale >= MOST - 1e-9;
+    const moves = viewW < width - 0.5 || viewH < height - 0.5;
+    this.svg.style.touchAction = moves ? "none" : "pan-y";
+    this.svg.style.cursor = moves ? "grab" : "";
+  }
+
+  /** Zooms by `factor` keeping the content under `at` (px in the viewport) still. */
+  zoomBy(factor, at = null) {
+    if (!this.svg) return;
+    const pixels = this.width();
+    const point = at || { x: pixels / 2, y: this.height / 2 };
+    const before = this.scale;
+    const { least } = this.scales();
+    const after = Math.min(MOST, Math.max(least, before * factor));
+    // The content point under `point` stays there.
+    const cx = this.centre.x + (point.x - pixels / 2) / before;
+    const cy = this.centre.y + (point.y - this.height / 2) / before;
+    this.scale = after;
+    this.centre = { x: cx - (point.x - pixels / 2) / after, y: cy - (point.y - this.height / 2) / after };
+    this.apply();
+  }
+
+  showWhole() {
+    if (!this.svg) return;
+    this.scale = this.scales().least;
+    this.centre = { x: this.meta.width / 2, y: this.meta.height / 2 };
+    this.apply();
+  }
+
+  /** Moves the view by (dx, dy) pixels. */
+  panBy(dx, dy) {
+    this.centre = { x: this.centre.x - dx / this.scale, y: this.centre.y - dy / this.scale };
+    this.apply();
+  }
+
+  /** Brings content point `p` into view when it is outside (or near the edge). */
+  reveal(p, margin = 40) {
+    if (!this.svg) return;
+    const viewW = this.width() / this.scale;
+    const viewH = this.height / this.scale;
+    const m = Math.min(margin, viewW / 4, viewH / 4);
+    const inside = Math.abs(p.x - this.centre.x) <= viewW / 2 - m && Math.abs(p.y - this.centre.y) <= viewH / 2 - m;
+    if (!inside) {
+      this.centre = { x: p.x, y: p.y };
+      this.apply();
+    }
+  }
+
+  listen() {
+    const viewport = this.viewport;
+    const pointers = new Map();
+    let dragged = false;
+    let pinch = null;
+    const local = (event) => {
+      const box = viewport.getBoundingClientRect();
+      return { x: event.clientX - box.left, y: event.clientY - box.top };
+    };
+    viewport.addEventListener("pointerdown", (event) => {
+      if (!this.svg || (event.pointerType === "mouse" && event.button !== 0)) return;
+      pointers.set(event.pointerId, { start: local(event), last: local(event), captured: false });
+      dragged = false;
+      if (pointers.size === 2) {
+        const [a, b] = [...pointers.values()];
+        pinch = { distance: Math.hypot(a.last.x - b.last.x, a.last.y - b.last.y) || 1 };
+      }
+    });
+    viewport.addEventListener("pointermove", (event) => {
+      const pointer = pointers.get(event.pointerId);
+      if (!pointer || !this.svg) return;
+      const now = local(event);
+      if (!pointer.captured && Math.hypot(now.x - pointer.start.x, now.y - pointer.start.y) > 4) {
+        pointer.captured = true;
+        dragged = true;
+        viewport.setPointerCapture?.(event.pointerId);
+      }
+      if (pointers.size === 2 && pinch) {
+        pointer.last = now;
+        const [a, b] = [...pointers.values()];
+        const distance = Math.hypot(a.last.x - b.last.x, a.last.y - b.last.y) || 1;
+        this.zoomBy(distance / pinch.distance, { x: (a.last.x + b.last.x) / 2, y: (a.last.y + b.last.y) / 2 });
+        pinch.distance = distance;
+        return;
+      }
+      if (pointer.captured) {
+        this.panBy(now.x - pointer.last.x, now.y - pointer.last.y);
+        event.preventDefault();
+      }
+      pointer.last = now;
+    });
+    const end = (event) => {
+      pointers.delete(event.pointerId);
+      if (pointers.size < 2) pinch = null;
+    };
+    viewport.addEventListener("pointerup", end);
+    viewport.addEventListener("pointercancel", end);
+    // A drag is not a click on what it started on.
+    viewport.addEventListener("click", (event) => {
+      if (dragged) {
+        event.stopPropagation();
+        event.preventDefault();
+        dragged = false;
+      }
+    }, true);
+    viewport.addEventListener("wheel", (event) => {
+      if (!this.svg || !(event.ctrlKey || event.metaKey)) return;
+      event.preventDefault();
+      this.zoomBy(Math.exp(-event.deltaY * 0.0025), local(event));
+    }, { passive: false });
+    viewport.addEventListener("keydown", (event) => {
+      if (!this.svg) return;
+      const moves = { ArrowLeft: [60, 0], ArrowRight: [-60, 0], ArrowUp: [0, 60], ArrowDown: [0, -60] }[event.key];
+      if (moves) {
+        event.preventDefault();
+        this.panBy(...moves);
+      } else if (event.key === "+" || event.key === "=") {
+        this.zoomBy(STEP);
+      } else if (event.key === "-") {
+        this.zoomBy(1 / STEP);
+      }
+    });
+    // Whatever gets keyboard focus in the drawing is brought into view.
+    viewport.addEventListener("focusin", (event) => {
+      const id = event.target?.dataset?.state;
+      const at = id != null ? this.meta?.centres?.get(id) : null;
+      if (at) this.reveal(at);
+    });
+  }
+
+  /** The whole drawing as a standalone SVG document (for "Download SVG"). */
+  standalone() {
+    if (!this.svg) return null;
+    const copy = this.svg.cloneNode(true);
+    copy.setAttribute("viewBox", `0 0 ${this.meta.width} ${this.meta.height}`);
+    copy.setAttribute("width", String(this.meta.width));
+    copy.setAttribute("height", String(this.meta.height));
+    copy.removeAttribute("style");
+    return new XMLSerializer().serializeToString(copy);
+  }
+}
