@@ -269,9 +269,214 @@ pub fn policy_value(
         .value(discount)
 }
 
+/// What a person reads about a policy, from its chain: the chance of
+/// reaching `Good`, the expected steps given that it is reached, and the
+/// most probable route (base states, consecutive repeats once).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BruteBehaviour {
+    pub reach: f64,
+    pub steps: Option<f64>,
+    pub route: Vec<usize>,
+}
+
+/// [`BruteBehaviour`] of a policy given as `(state, visited states) -> action index`.
+pub fn policy_behaviour(
+    model: &Tiny,
+    set: &[usize],
+    rules: &HashMap<(usize, Vec<usize>), usize>,
+) -> BruteBehaviour {
+    let mut full = set.to_vec();
+    full.sort_unstable();
+    let enter = |m: &Vec<usize>, t: usize| -> Vec<usize> {
+        let mut m = m.clone();
+        if set.contains(&t) && !m.contains(&t) {
+            m.push(t);
+            m.sort_unstable();
+        }
+        m
+    };
+    let complete = |m: &Vec<usize>| *m == full;
+    let rule = |s: usize, m: &Vec<usize>| Some(rules[&(s, m.clone())]);
+    rule_chain(model, Vec::new(), &enter, &complete, &rule)
+        .expect("every reached state has a rule")
+        .behaviour()
+}
+
+/// [`BruteBehaviour`] of an ordered policy given as `(state, progress) -> action index`.
+pub fn ordered_policy_behaviour(
+    model: &Tiny,
+    order: &[usize],
+    rules: &HashMap<(usize, usize), usize>,
+) -> BruteBehaviour {
+    let enter = |i: &usize, t: usize| if order.get(*i) == Some(&t) { i + 1 } else { *i };
+    let complete = |i: &usize| *i == order.len();
+    rule_chain(model, 0, &enter, &complete, &|s, i| rules.get(&(s, *i)).copied())
+        .expect("every reached state has a rule")
+        .behaviour()
+}
+
+/// Solves `z_p = rhs(p) + Σ_q P(p, q) z_q` where `pinned(p)` is `None`, with
+/// `z_p` fixed elsewhere, by Gauss-Jordan elimination on the whole chain.
+fn solve_pinned(
+    edges: &[Vec<(usize, f64)>],
+    pinned: &dyn Fn(usize) -> Option<f64>,
+    rhs: &dyn Fn(usize) -> f64,
+) -> Vec<f64> {
+    let n = edges.len();
+    let mut a = vec![vec![0.0f64; n + 1]; n];
+    for (p, row) in a.iter_mut().enumerate() {
+        row[p] = 1.0;
+        if let Some(value) = pinned(p) {
+            row[n] = value;
+            continue;
+        }
+        // `1 − P(p, p)` as the chance of leaving: no cancellation when the
+        // loop is within 1e-9 of 1.
+        row[p] = edges[p].iter().filter(|&&(q, _)| q != p).map(|&(_, pr)| pr).sum();
+        row[n] = rhs(p);
+        for &(q, pr) in edges[p].iter().filter(|&&(q, _)| q != p) {
+            row[q] -= pr;
+        }
+    }
+    for col in 0..n {
+        let pivot = (col..n)
+            .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))
+            .unwrap();
+        a.swap(col, pivot);
+        let pivot_row = a[col].clone();
+        for (row, values) in a.iter_mut().enumerate() {
+            if row != col && values[col] != 0.0 {
+                let f = values[col] / pivot_row[col];
+                for (value, pivot) in values[col..].iter_mut().zip(&pivot_row[col..]) {
+                    *value -= f * pivot;
+                }
+            }
+        }
+    }
+    (0..n).map(|p| a[p][n] / a[p][p]).collect()
+}
+
+impl RuleChain {
+    fn behaviour(&self) -> BruteBehaviour {
+        let n = self.edges.len();
+        // Which states can reach Good at all: a plain fixpoint.
+        let mut can = self.good.clone();
+        loop {
+            let mut changed = false;
+            for p in 0..n {
+                if !can[p] && self.edges[p].iter().any(|&(q, _)| can[q]) {
+                    can[p] = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        // And which can reach a state that cannot: elsewhere Good is sure.
+        let mut doubtful: Vec<bool> = can.iter().map(|&c| !c).collect();
+        loop {
+            let mut changed = false;
+            for p in 0..n {
+                if !doubtful[p] && self.edges[p].iter().any(|&(q, _)| doubtful[q]) {
+                    doubtful[p] = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let reach = solve_pinned(
+            &self.edges,
+            &|p| match (can[p], doubtful[p]) {
+                (false, _) => Some(0.0),
+                (true, false) => Some(1.0),
+                (true, true) => None,
+            },
+            &|_| 0.0,
+        );
+        // E[T · 1{Good}] = x + P E[T · 1{Good}] off Good and the hopeless.
+        let weighted = solve_pinned(
+            &self.edges,
+            &|p| if self.good[p] || !can[p] { Some(0.0) } else { None },
+            &|p| reach[p],
+        );
+        let steps = (reach[0] > 0.0).then(|| weighted[0] / reach[0]);
+        BruteBehaviour { reach: reach[0], steps, route: self.route() }
+    }
+
+    /// Every simple path from the start to Good, the most probable first
+    /// (relative ties within 1e-9), then the shortest, then the first in
+    /// state order. Most probable paths are simple: a cycle's probability
+    /// is at most 1.
+    fn route(&self) -> Vec<usize> {
+        let mut best: Option<(f64, Vec<usize>)> = None;
+        let mut path = vec![0usize];
+        let mut on_path = vec![false; self.edges.len()];
+        on_path[0] = true;
+        self.extend_route(&mut path, &mut on_path, 1.0, &mut best);
+        let Some((_, nodes)) = best else { return Vec::new() };
+        let mut route: Vec<usize> = Vec::new();
+        for v in nodes {
+            if route.last() != Some(&self.base[v]) {
+                route.push(self.base[v]);
+            }
+        }
+        route
+    }
+
+    fn extend_route(
+        &self,
+        path: &mut Vec<usize>,
+        on_path: &mut [bool],
+        probability: f64,
+        best: &mut Option<(f64, Vec<usize>)>,
+    ) {
+        let v = *path.last().unwrap();
+        if self.good[v] {
+            let better = match best {
+                None => true,
+                Some((p, nodes)) => {
+                    let bases = |ns: &[usize]| ns.iter().map(|&u| self.base[u]).collect::<Vec<_>>();
+                    if probability > *p * (1.0 + 1e-9) {
+                        true
+                    } else if probability < *p * (1.0 - 1e-9) {
+                        false
+                    } else if path.len() != nodes.len() {
+                        path.len() < nodes.len()
+                    } else {
+                        bases(path) < bases(nodes)
+                    }
+                }
+            };
+            if better {
+                *best = Some((probability, path.clone()));
+            }
+            return;
+        }
+        for &(q, pr) in &self.edges[v] {
+            if on_path[q] {
+                continue;
+            }
+            if let Some((p, _)) = best {
+                if probability * pr < *p * (1.0 - 1e-9) {
+                    continue;
+                }
+            }
+            on_path[q] = true;
+            path.push(q);
+            self.extend_route(path, on_path, probability * pr, best);
+            path.pop();
+            on_path[q] = false;
+        }
+    }
+}
+
 /// The Markov chain a rule table induces from the start, over (state,
 /// memory) pairs.
 struct RuleChain {
+    base: Vec<usize>,
     edges: Vec<Vec<(usize, f64)>>,
     good: Vec<bool>,
     reaches_bad: bool,
@@ -319,6 +524,7 @@ fn rule_chain<M: Clone + Eq + std::hash::Hash>(
         .collect();
     let reaches_bad = states.iter().any(|(s, m)| model.goal[*s] && !complete(m));
     Some(RuleChain {
+        base: states.iter().map(|(s, _)| *s).collect(),
         edges,
         good,
         reaches_bad,

@@ -1,6 +1,7 @@
 //! Long horizons, tiny probabilities and discounts near 1 (docs/method.md, Policies): closed
 //! forms against whole sessions, and the inputs that once broke the core.
 
+use implicit_goals_core::analysis::PolicyFor;
 use implicit_goals_core::{
     Budget, Limits, Outcome, PlanError, Planner, Problem, SessionRequest, Step,
 };
@@ -10,6 +11,12 @@ use serde_json::{json, Value};
 /// Runs a session whose true subgoals are every candidate (answered yes),
 /// and returns its final policy's value.
 fn session_value(request: Value) -> Result<f64, PlanError> {
+    session_plan(request).map(|plan| plan.value)
+}
+
+/// Runs a session whose true subgoals are every candidate (answered yes),
+/// and returns its final policy.
+fn session_plan(request: Value) -> Result<PolicyFor, PlanError> {
     let request: SessionRequest = serde_json::from_value(request).expect("a request");
     let problem = Problem::from_request(&request, &Limits::default()).expect("valid");
     let mut planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(()))?;
@@ -17,7 +24,7 @@ fn session_value(request: Value) -> Result<f64, PlanError> {
     loop {
         match planner.step(&answers, None)? {
             Step::Ask { candidate, .. } => answers.push((candidate, true)),
-            Step::Finished(Outcome::Achievable(plan)) => return Ok(plan.value),
+            Step::Finished(Outcome::Achievable(plan)) => return Ok(plan),
             Step::Finished(other) => panic!("not achievable: {other:?}"),
         }
     }
@@ -65,7 +72,12 @@ proptest! {
     /// that value underflows to nothing.
     #[test]
     fn long_corridors_are_walked_to_the_goal(len in prop_oneof![1usize..50, 400usize..600, Just(20_000)], discount in discount()) {
-        let value = session_value(corridor(len, discount)).unwrap();
+        let plan = session_plan(corridor(len, discount)).unwrap();
+        let value = plan.value;
+        // It walks straight on: surely, in `len` steps, along every state.
+        prop_assert_eq!(plan.behaviour.reach_probability, 1.0);
+        prop_assert_eq!(plan.behaviour.expected_steps, Some(len as f64));
+        prop_assert_eq!(plan.behaviour.route, (0..=len as u32).collect::<Vec<_>>());
         let exact = discount.powi(len as i32);
         prop_assert!((value - exact).abs() <= 1e-9 * exact.max(1e-300) || (value - exact).abs() < 1e-300,
             "len {} discount {}: {} vs {}", len, discount, value, exact);
@@ -80,7 +92,14 @@ proptest! {
             "transitions": [{"from": "s", "action": "try", "outcomes": {"g": p, "s": 1.0 - p}}],
         });
         let human = json!({"transitions": [{"from": "s", "action": "try", "outcomes": {"g": 1.0}}]});
-        let value = session_value(json!({"robot": robot, "humans": [human], "options": {"discount": discount}})).unwrap();
+        let plan = session_plan(json!({"robot": robot, "humans": [human], "options": {"discount": discount}})).unwrap();
+        let value = plan.value;
+        // Tries until it succeeds: surely, in 1/p tries on average, and
+        // the most probable path succeeds at once (the loop is one stop).
+        prop_assert_eq!(plan.behaviour.reach_probability, 1.0);
+        let steps = plan.behaviour.expected_steps.unwrap();
+        prop_assert!((steps - 1.0 / p).abs() <= 1e-9 / p, "p {}: {} steps", p, steps);
+        prop_assert_eq!(plan.behaviour.route, vec![0, 1]);
         let exact = discount * p / ((1.0 - discount) + discount * p);
         prop_assert!((value - exact).abs() < 1e-9, "p {} discount {}: {} vs {}", p, discount, value, exact);
     }
@@ -95,7 +114,12 @@ fn a_far_goal_on_a_grid_gets_a_policy() {
         "robot": {"grid": {"rows": [top, "#".repeat(width)]}},
         "humans": [{"grid": {"rows": [top, ".".repeat(width)]}}],
     });
-    let value = session_value(request).unwrap();
+    let plan = session_plan(request).unwrap();
+    let value = plan.value;
+    assert_eq!(plan.behaviour.reach_probability, 1.0);
+    assert_eq!(plan.behaviour.expected_steps, Some(width as f64 - 1.0));
+    // Row-major ids: the top row is states 0..width.
+    assert_eq!(plan.behaviour.route, (0..width as u32).collect::<Vec<_>>());
     let exact = 0.95f64.powi(width as i32 - 1);
     assert!((value - exact).abs() < 1e-9 * exact, "{value} vs {exact}");
 }
@@ -112,8 +136,12 @@ fn a_tiny_chance_beats_a_loop() {
         ],
     });
     let human = json!({"transitions": [{"from": "s", "action": "try", "outcomes": {"g": 1.0}}]});
-    let value = session_value(json!({"robot": robot, "humans": [human]})).unwrap();
-    assert!((value - 0.95e-13).abs() < 1e-22, "{value}");
+    let plan = session_plan(json!({"robot": robot, "humans": [human]})).unwrap();
+    assert!((plan.value - 0.95e-13).abs() < 1e-22, "{}", plan.value);
+    // A tiny chance of success, in one step when it comes.
+    assert!((plan.behaviour.reach_probability - 1e-13).abs() < 1e-25);
+    assert_eq!(plan.behaviour.expected_steps, Some(1.0));
+    assert_eq!(plan.behaviour.route, vec![0, 1]);
 }
 
 /// Issue 10: a discount of 0.999999 and a one-in-a-million chance per try.

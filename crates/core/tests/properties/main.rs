@@ -21,7 +21,10 @@ fn bits(mask: u64) -> CandidateSet {
 }
 use proptest::prelude::*;
 
-use brute::{exhaustive, ordered_policy_value, policy_value, BruteStrategy, Tiny};
+use brute::{
+    exhaustive, ordered_policy_behaviour, ordered_policy_value, policy_behaviour, policy_value,
+    BruteBehaviour, BruteStrategy, Tiny,
+};
 
 fn tiny_model(n: usize, goal: Vec<bool>) -> impl Strategy<Value = Tiny> {
     // Outcome weights; a weight of 1e-9 makes a tiny probability.
@@ -173,6 +176,33 @@ fn members(mask: u64, candidates: &[u32]) -> Vec<usize> {
 
 const MAX_POLICIES: u64 = 20_000;
 
+/// The core's behaviour of a policy against the brute-force one.
+fn assert_behaves(
+    ours: &implicit_goals_core::behaviour::Behaviour,
+    truth: &BruteBehaviour,
+    mode: Achievement,
+) -> Result<(), TestCaseError> {
+    // Both are linear solves: a cycle left with chance 1e-9 costs either
+    // up to 1e-7 of its digits.
+    prop_assert!((ours.reach_probability - truth.reach).abs() < 1e-6, "reach {} vs {}", ours.reach_probability, truth.reach);
+    prop_assert!(ours.reach_probability > 0.0, "a checked policy reaches Good");
+    if mode == Achievement::AlmostSure {
+        prop_assert_eq!(ours.reach_probability, 1.0);
+    }
+    let (Some(steps), Some(expected)) = (ours.expected_steps, truth.steps) else {
+        return Err(TestCaseError::fail(format!("steps {:?} vs {:?}", ours.expected_steps, truth.steps)));
+    };
+    // Past 1e12 expected steps a cycle is left with a chance below what a
+    // double resolves next to 1, and no linear solve keeps its digits.
+    if !(expected.is_finite() && expected > 0.0 && expected < 1e12) {
+        return Ok(());
+    }
+    prop_assert!((steps - expected).abs() <= 1e-5 * expected.max(1.0), "steps {} vs {}", steps, expected);
+    let route: Vec<usize> = ours.route.iter().map(|&s| s as usize).collect();
+    prop_assert_eq!(route, truth.route.clone());
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
@@ -274,6 +304,36 @@ proptest! {
             let order: Vec<usize> = order.iter().map(|&s| s as usize).collect();
             let achieved = ordered_policy_value(&robot, &order, &rules, discount).expect("a complete ordered policy");
             prop_assert!((achieved - solution.value).abs() < VALUE_TOLERANCE, "ordered policy worth {} claims {}", achieved, solution.value);
+        }
+    }
+
+    /// Every returned policy, exact or ordered, behaves as its own chain
+    /// says: the chance of reaching `Good`, the expected steps given that,
+    /// and the most probable route, against a dense solve and an
+    /// enumeration of simple paths.
+    #[test]
+    fn policies_behave_as_their_chains_say((robot, humans) in instance(), mode in mode_strategy(), discount in discount_strategy()) {
+        let problem = valid_problem!(&robot, &humans, mode);
+        let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
+        let oracle = Oracle::new(&problem.robot, &states, mode, discount, 1_000_000);
+        let local = |r: &implicit_goals_core::product::Rule| r.action as usize - problem.robot.actions(r.state).start;
+        for mask in 0u64..(1 << states.len()) {
+            let set = members(mask, &states);
+            if let Some(solution) = oracle.solve(bits(mask)).unwrap() {
+                let rules: HashMap<(usize, Vec<usize>), usize> = solution.rules.iter()
+                    .map(|r| ((r.state as usize, members(r.visited, &states)), local(r)))
+                    .collect();
+                let truth = policy_behaviour(&robot, &set, &rules);
+                assert_behaves(&oracle.behaviour(bits(mask), &solution), &truth, mode)?;
+            }
+            if let Some(solution) = oracle.solve_ordered(bits(mask)).unwrap() {
+                let order: Vec<usize> = solution.order.iter().flatten().map(|&s| s as usize).collect();
+                let rules: HashMap<(usize, usize), usize> = solution.rules.iter()
+                    .map(|r| ((r.state as usize, r.visited as usize), local(r)))
+                    .collect();
+                let truth = ordered_policy_behaviour(&robot, &order, &rules);
+                assert_behaves(&oracle.behaviour(bits(mask), &solution), &truth, mode)?;
+            }
         }
     }
 
