@@ -126,6 +126,9 @@ paths:
             ETag:
               description: Changes exactly when the session body changes.
               schema: {type: string}
+            Cache-Control:
+              description: '`no-cache`, as on every `/v1` response: a browser asks again (with its tag) before it reuses a body.'
+              schema: {type: string, const: no-cache}
             Preference-Applied: {$ref: '#/components/headers/PreferenceApplied'}
           content:
             application/json:
@@ -448,7 +451,7 @@ components:
       schema: {type: string, pattern: '^[A-Za-z0-9_-]{1,64}$'}
   responses:
     Malformed:
-      description: The body is not JSON, or the session id is malformed.
+      description: The body is not JSON, or a parameter or header is malformed (the session id, `wait`, `models`, `Idempotency-Key`); `detail` names it, what it takes and what came.
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}

@@ -8,8 +8,8 @@ pub mod sessions;
 pub mod wait;
 
 use axum::extract::{DefaultBodyLimit, State};
-use axum::http::{header, HeaderName, StatusCode};
-use axum::response::IntoResponse;
+use axum::http::{header, HeaderName, HeaderValue, StatusCode};
+use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{middleware, Json, Router};
 use serde_json::json;
@@ -74,7 +74,8 @@ pub fn router(state: AppState) -> Router {
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
             auth::require_token,
-        ));
+        ))
+        .layer(middleware::map_response(revalidate));
     let cors = auth::cors(&state.settings.cors_origins);
     let api = Router::new()
         .merge(v1)
@@ -111,6 +112,17 @@ pub fn router(state: AppState) -> Router {
         .layer(SetRequestIdLayer::new(request_id, MakeRequestUuid))
         .layer(cors)
         .with_state(state)
+}
+
+/// Sessions change under the same URL, so a browser must ask again before
+/// it reuses what it has: `Cache-Control: no-cache` on every `/v1`
+/// response that does not say otherwise.
+async fn revalidate(mut response: Response) -> Response {
+    response
+        .headers_mut()
+        .entry(header::CACHE_CONTROL)
+        .or_insert(HeaderValue::from_static("no-cache"));
+    response
 }
 
 async fn healthz() -> Json<serde_json::Value> {

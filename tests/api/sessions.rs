@@ -1022,6 +1022,12 @@ async fn session_tags_change_exactly_when_the_body_does() {
     let first = app.get(&path).await;
     let tag = first.headers["etag"].to_str().unwrap().to_owned();
     assert!(tag.starts_with('"') && tag.ends_with('"'), "{tag}");
+    // A browser revalidates before reusing a body, so a reload never
+    // serves a stale session from its cache.
+    for route in ["", "/query", "/policy", "/questions", "/request"] {
+        let response = app.get(&format!("{path}{route}")).await;
+        assert_eq!(response.headers["cache-control"], "no-cache", "{route}");
+    }
     let again = app.get(&path).await;
     assert_eq!(again.headers["etag"], tag.as_str());
     assert_eq!(again.body, first.body);
