@@ -54,11 +54,13 @@ a session again after an interruption, or to tell the user what is known so far.
 
 const GET_POLICY: &str = "The plan of a finished session. `kind` \"achievable\": `subgoals` \
 are the places the user wants passed, and `policy` honours every one of them (each rule: in \
-this state, having visited these subgoals, take this action); tell the user the plan passes \
-them. `kind` \"infeasible\": no plan can pass every place the user confirmed; \
+this state, having visited these subgoals, take this action). Tell the user the plan in the \
+words of its `route` (the places of its most probable path, in order, by `label`), \
+`reach_probability` (its chance of reaching the goal with every subgoal) and `expected_steps` \
+(how many steps it takes on average when it does). `kind` \"infeasible\": no plan can pass every place the user confirmed; \
 `unachievable_core` names the ones that cannot all be honoured, which is what to tell the \
-user, and `best_effort` is the best plan for the rest, if any. An error while questions \
-remain.";
+user, and `best_effort` is the best plan for the rest, if any, with its own `route`. An error while \
+questions remain.";
 
 /// The tools, as `tools/list` describes them: built once, as the schemas
 /// they carry never change while the process runs.

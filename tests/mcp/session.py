@@ -114,6 +114,15 @@ async def whole_session(client, subgoals):
     queries, expected = solve(subgoals)
     check(asked == queries, f"asked {asked}, solve asks {queries}")
     check(outcome == expected, f"outcome {outcome} differs from solve's {expected}")
+    plan = outcome if outcome["kind"] == "achievable" else outcome["best_effort"]
+    if plan is not None:
+        # What an assistant tells the user: the route from the hotel to the
+        # museum through every subgoal, its chance and its length.
+        route = [stop["state"] for stop in plan["route"]]
+        check(route[0] == "hotel" and route[-1] == "museum", f"route {route}")
+        check(all(s in route for s in plan["subgoals"]), f"route {route} misses a subgoal")
+        check(0 < plan["reach_probability"] <= 1, plan["reach_probability"])
+        check(plan["expected_steps"] >= len(route) - 1, plan["expected_steps"])
     return session_id
 
 
