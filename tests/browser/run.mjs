@@ -137,8 +137,8 @@ async function drawingProblems(page) {
       const state = mark.closest("[data-state]");
       const shape = state?.querySelector("rect");
       if (!shape) { problems.push(`a ${mark.dataset.mark} mark outside any state`); continue; }
-      const m = box(mark);
-      const s = box(shape);
+      const m = mark.getBoundingClientRect();
+      const s = shape.getBoundingClientRect();
       const [cx, cy] = [m.x + m.width / 2, m.y + m.height / 2];
       if (cx < s.x || cx > s.x + s.width || cy < s.y || cy > s.y + s.height) problems.push(`the ${mark.dataset.mark} mark of ${state.dataset.state} is beside it`);
     }
