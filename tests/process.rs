@@ -216,6 +216,13 @@ fn the_readme_walkthrough_works() {
     let policy = json_line(r#"{"kind":"#);
     assert_eq!(policy["kind"], "achievable");
     assert_eq!(policy["subgoals"], json!(["street", "bridge", "square"]));
+    // What the README says the outcome reads as.
+    assert_eq!(policy["reach_probability"], 1.0);
+    assert_eq!(policy["expected_steps"], 4.0);
+    let route: Vec<&str> = (policy["route"].as_array().unwrap().iter())
+        .map(|step| step["state"].as_str().unwrap())
+        .collect();
+    assert_eq!(route, ["hotel", "street", "bridge", "square", "museum"]);
     // The events of the finished session: one `outcome`, then the end.
     let events = stdout.split("event: ").skip(1).collect::<Vec<_>>();
     assert_eq!(events.len(), 1, "{stdout}");
