@@ -5,8 +5,8 @@
 
 use rustc_hash::FxHashMap;
 
-use super::input::Achievement;
 use super::behaviour::{behaviour, Behaviour};
+use super::input::Achievement;
 use super::mdp::Mdp;
 use super::ordering::{distances_from, leg, nearest_neighbour_order, short_tour, Distances};
 use super::policy_check::{check_policy, PolicyError};

@@ -120,9 +120,7 @@ pub fn behaviour(
             route: Vec::new(),
         };
     }
-    let to_failure = distances_to(&chain, &rev_start, &rev_source, |v| {
-        to_good[v] == u32::MAX
-    });
+    let to_failure = distances_to(&chain, &rev_start, &rev_source, |v| to_good[v] == u32::MAX);
     let n = chain.len();
     // Reach probabilities: 1 where no failure is reachable, 0 where Good is
     // not, solved in between.
@@ -235,12 +233,11 @@ fn distances_to(
     rev_source: &[u32],
     target: impl Fn(usize) -> bool,
 ) -> Vec<u32> {
-    let n = chain.len();
-    let mut distance = vec![u32::MAX; n];
+    let mut distance = vec![u32::MAX; chain.len()];
     let mut queue = std::collections::VecDeque::new();
-    for v in 0..n {
+    for (v, d) in distance.iter_mut().enumerate() {
         if target(v) {
-            distance[v] = 0;
+            *d = 0;
             queue.push_back(v);
         }
     }
@@ -258,13 +255,7 @@ fn distances_to(
 /// Solves `z(v) = constant(v) + Σ_{w open} P(v, w) z(w)` for the `open`
 /// states, whose every component can leave itself (so the system is
 /// regular), writing `z` for them; other entries are left as they are.
-fn solve_transient(
-    chain: &Chain,
-    open: &[bool],
-    constant: &[f64],
-    to_good: &[u32],
-    z: &mut [f64],
-) {
+fn solve_transient(chain: &Chain, open: &[bool], constant: &[f64], to_good: &[u32], z: &mut [f64]) {
     let inner: Vec<u32> = (0..chain.len() as u32)
         .filter(|&v| open[v as usize])
         .collect();
@@ -302,7 +293,13 @@ fn solve_transient(
 }
 
 /// One component, every state it leads to outside it already in `z`.
-fn solve_component(chain: &Chain, component: &[u32], constant: &[f64], solved: &[bool], z: &mut [f64]) {
+fn solve_component(
+    chain: &Chain,
+    component: &[u32],
+    constant: &[f64],
+    solved: &[bool],
+    z: &mut [f64],
+) {
     let size = component.len();
     let mut member = FxHashMap::default();
     for (i, &v) in component.iter().enumerate() {

@@ -310,9 +310,11 @@ pub fn ordered_policy_behaviour(
 ) -> BruteBehaviour {
     let enter = |i: &usize, t: usize| if order.get(*i) == Some(&t) { i + 1 } else { *i };
     let complete = |i: &usize| *i == order.len();
-    rule_chain(model, 0, &enter, &complete, &|s, i| rules.get(&(s, *i)).copied())
-        .expect("every reached state has a rule")
-        .behaviour()
+    rule_chain(model, 0, &enter, &complete, &|s, i| {
+        rules.get(&(s, *i)).copied()
+    })
+    .expect("every reached state has a rule")
+    .behaviour()
 }
 
 /// Solves `z_p = rhs(p) + Σ_q P(p, q) z_q` where `pinned(p)` is `None`, with
@@ -332,7 +334,11 @@ fn solve_pinned(
         }
         // `1 − P(p, p)` as the chance of leaving: no cancellation when the
         // loop is within 1e-9 of 1.
-        row[p] = edges[p].iter().filter(|&&(q, _)| q != p).map(|&(_, pr)| pr).sum();
+        row[p] = edges[p]
+            .iter()
+            .filter(|&&(q, _)| q != p)
+            .map(|&(_, pr)| pr)
+            .sum();
         row[n] = rhs(p);
         for &(q, pr) in edges[p].iter().filter(|&&(q, _)| q != p) {
             row[q] -= pr;
@@ -399,11 +405,21 @@ impl RuleChain {
         // E[T · 1{Good}] = x + P E[T · 1{Good}] off Good and the hopeless.
         let weighted = solve_pinned(
             &self.edges,
-            &|p| if self.good[p] || !can[p] { Some(0.0) } else { None },
+            &|p| {
+                if self.good[p] || !can[p] {
+                    Some(0.0)
+                } else {
+                    None
+                }
+            },
             &|p| reach[p],
         );
         let steps = (reach[0] > 0.0).then(|| weighted[0] / reach[0]);
-        BruteBehaviour { reach: reach[0], steps, route: self.route() }
+        BruteBehaviour {
+            reach: reach[0],
+            steps,
+            route: self.route(),
+        }
     }
 
     /// Every simple path from the start to Good, the most probable first
@@ -416,7 +432,9 @@ impl RuleChain {
         let mut on_path = vec![false; self.edges.len()];
         on_path[0] = true;
         self.extend_route(&mut path, &mut on_path, 1.0, &mut best);
-        let Some((_, nodes)) = best else { return Vec::new() };
+        let Some((_, nodes)) = best else {
+            return Vec::new();
+        };
         let mut route: Vec<usize> = Vec::new();
         for v in nodes {
             if route.last() != Some(&self.base[v]) {

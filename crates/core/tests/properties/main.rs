@@ -184,20 +184,36 @@ fn assert_behaves(
 ) -> Result<(), TestCaseError> {
     // Both are linear solves: a cycle left with chance 1e-9 costs either
     // up to 1e-7 of its digits.
-    prop_assert!((ours.reach_probability - truth.reach).abs() < 1e-6, "reach {} vs {}", ours.reach_probability, truth.reach);
-    prop_assert!(ours.reach_probability > 0.0, "a checked policy reaches Good");
+    prop_assert!(
+        (ours.reach_probability - truth.reach).abs() < 1e-6,
+        "reach {} vs {}",
+        ours.reach_probability,
+        truth.reach
+    );
+    prop_assert!(
+        ours.reach_probability > 0.0,
+        "a checked policy reaches Good"
+    );
     if mode == Achievement::AlmostSure {
         prop_assert_eq!(ours.reach_probability, 1.0);
     }
     let (Some(steps), Some(expected)) = (ours.expected_steps, truth.steps) else {
-        return Err(TestCaseError::fail(format!("steps {:?} vs {:?}", ours.expected_steps, truth.steps)));
+        return Err(TestCaseError::fail(format!(
+            "steps {:?} vs {:?}",
+            ours.expected_steps, truth.steps
+        )));
     };
     // Past 1e12 expected steps a cycle is left with a chance below what a
     // double resolves next to 1, and no linear solve keeps its digits.
     if !(expected.is_finite() && expected > 0.0 && expected < 1e12) {
         return Ok(());
     }
-    prop_assert!((steps - expected).abs() <= 1e-5 * expected.max(1.0), "steps {} vs {}", steps, expected);
+    prop_assert!(
+        (steps - expected).abs() <= 1e-5 * expected.max(1.0),
+        "steps {} vs {}",
+        steps,
+        expected
+    );
     let route: Vec<usize> = ours.route.iter().map(|&s| s as usize).collect();
     prop_assert_eq!(route, truth.route.clone());
     Ok(())
