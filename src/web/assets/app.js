@@ -12,7 +12,7 @@ const MODEL_KEY = (id) => `implicit-goals:model:${id}`;
 
 /** What each bundled example is, in two sentences. */
 const ABOUT = {
-  museum: "A tourist goes from their hotel to the museum; in their picture of the city every way there crosses the river bridge or the city centre, so they would never think to say that they want to see either. The robot also knows a metro that skips both, so before taking it, it asks whether the route should pass the bridge, the centre or the places around them.",
+  museum: "A tourist goes from their hotel to the museum, and in their picture of the city every way there crosses the river bridge or the city centre, so they would never say that they want to see either. The robot also knows a metro that skips both, so before taking it, it asks whether the route should pass them.",
   grid: "A 5 by 5 grid with a block of walls in the middle, two one-way doors (the grey wedges) and moves that slip sideways one time in ten; the robot may go round either side to the goal. Each of the two human models believes in one route only, along the top and the right or along the left and the bottom, so every cell on it seems unavoidable, and the robot asks which of those cells you want to pass.",
   files: "Your own models: the robot's model and a JSON array of human models, in any form the service reads (tabular, grid, gymnasium, Storm DRN or PRISM). A tabular or grid robot model is drawn here once chosen; models in other tools' forms are drawn when the session starts.",
 };
@@ -220,13 +220,13 @@ async function renderStart() {
 
 /**
  * Draws `robot` in `frame` with its legend, or says why it is not drawn.
- * `caption` opens the legend.
+ * `caption` opens the legend; `whole` starts with the whole model in view.
  */
-function showDrawing(frame, legendNode, robot, view, key, note = null, caption = "") {
+function showDrawing(frame, legendNode, robot, view, key, note = null, caption = "", whole = false) {
   legendNode.replaceChildren();
   const drawn = robot && !note ? draw(robot, view) : null;
   if (drawn) {
-    frame.show(drawn.svg, drawn, key);
+    frame.show(drawn.svg, { ...drawn, whole }, key);
     if (caption) {
       const lead = document.createElement("p");
       lead.textContent = caption;
@@ -439,14 +439,17 @@ function render() {
       item.appendChild(note);
     }
     if (body.status === "awaiting_answer" && !answers.has(c.state)) {
+      const buttons = document.createElement("span");
+      buttons.className = "buttons";
       for (const [word, value] of [["Yes", true], ["No", false]]) {
         const button = document.createElement("button");
         button.type = "button";
         button.textContent = word;
         button.setAttribute("aria-label", `${word} to ${c.label}`);
         button.addEventListener("click", () => reply(c.state, value));
-        item.appendChild(button);
+        buttons.appendChild(button);
       }
+      item.appendChild(buttons);
     }
     if (words) {
       const why = document.createElement("span");
@@ -466,7 +469,8 @@ function render() {
     rules,
     onChoose: body.status === "awaiting_answer" ? openChoice : null,
   };
-  showDrawing(sessionFrame, $("legend"), request?.robot || null, view, current.id, null, "");
+  // A new view for the outcome: the whole model, so the whole route shows.
+  showDrawing(sessionFrame, $("legend"), request?.robot || null, view, `${current.id}:${outcome ? "outcome" : "questions"}`, null, "", Boolean(outcome));
 }
 
 // ------------------------------------------------------------ answering

@@ -642,7 +642,8 @@ function drawGraph(robot, view) {
     graphMarks(group, x0, y0, n, s.id, view);
     choosable(group, s.id, s.label, view);
   }
-  const focus = (view.asked && centres.get(view.asked)) || (route.length && centres.get(route[0])) || centres.get(robot.start) || null;
+  // The open question, or the route's first step (the start beside it).
+  const focus = (view.asked && centres.get(view.asked)) || (route.length && centres.get(route[Math.min(1, route.length - 1)])) || centres.get(robot.start) || null;
   return { svg, width, height, centres, focus };
 }
 

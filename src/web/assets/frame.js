@@ -5,6 +5,8 @@
 // open question, or the start), so nothing needs sideways scrolling.
 
 const READABLE = 0.8; // the smallest scale at which a drawing starts
+const LABELS_LEGIBLE = 0.45; // below this scale edge labels are hidden (not in downloads)
+const WHOLE_LEGIBLE = 0.5; // below this a drawing is not shown whole at first
 const LARGEST_FIT = 1.5; // a small drawing is scaled up to fill its frame, up to this
 const MOST = 3;
 const STEP = 1.4;
@@ -29,10 +31,9 @@ export class Frame {
     this.zoomIn = button(this.toolbar, "Zoom in", "+");
     this.zoomOut = button(this.toolbar, "Zoom out", "\u2212");
     this.whole = button(this.toolbar, "Show the whole model", "Whole model");
-    const hint = document.createElement("span");
-    hint.className = "hint";
-    hint.textContent = "Drag to move; Ctrl + wheel or pinch to zoom.";
-    this.toolbar.appendChild(hint);
+    this.hint = document.createElement("span");
+    this.hint.className = "hint";
+    this.toolbar.appendChild(this.hint);
     this.viewport = document.createElement("div");
     this.viewport.className = "viewport";
     host.replaceChildren(this.toolbar, this.viewport);
@@ -66,7 +67,9 @@ export class Frame {
   /**
    * Shows `svg` of content size `meta.width` x `meta.height` (user units).
    * The same `key` as before keeps the zoom and the place; `meta.focus`
-   * ({x, y} or null) is brought into view when it is outside it.
+   * ({x, y} or null) is brought into view when it is outside it. With
+   * `meta.whole`, a new view starts with the whole width in view where its
+   * words stay legible.
    */
   show(svg, meta, key) {
     const same = key != null && key === this.key && this.meta && this.meta.width === meta.width && this.meta.height === meta.height;
@@ -102,7 +105,8 @@ export class Frame {
     const { width, height } = this.meta;
     const { fitWidth } = this.scales();
     if (this.scale == null) {
-      this.scale = Math.max(fitWidth, READABLE);
+      // The whole width where its words stay legible, else a readable part.
+      this.scale = this.meta.whole && fitWidth >= WHOLE_LEGIBLE ? fitWidth : Math.max(fitWidth, READABLE);
     }
     if (this.height == null) {
       const most = Math.max(240, Math.round(window.innerHeight * 0.7));
@@ -129,6 +133,11 @@ export class Frame {
     const { least } = this.scales();
     this.zoomOut.disabled = this.scale <= least + 1e-9;
     this.zoomIn.disabled = this.scale >= MOST - 1e-9;
+    // Too small to read, edge labels would only blur into each other.
+    const low = this.scale < LABELS_LEGIBLE;
+    if (low) this.svg.setAttribute("data-detail", "low");
+    else this.svg.removeAttribute("data-detail");
+    this.hint.textContent = `Drag to move; Ctrl + wheel or pinch to zoom.${low ? " Zoom in to read the actions." : ""}`;
     const moves = viewW < width - 0.5 || viewH < height - 0.5;
     this.svg.style.touchAction = moves ? "none" : "pan-y";
     this.svg.style.cursor = moves ? "grab" : "";
@@ -264,6 +273,7 @@ export class Frame {
     copy.setAttribute("width", String(this.meta.width));
     copy.setAttribute("height", String(this.meta.height));
     copy.removeAttribute("style");
+    copy.removeAttribute("data-detail");
     return new XMLSerializer().serializeToString(copy);
   }
 }
