@@ -470,7 +470,10 @@ function render() {
     onChoose: body.status === "awaiting_answer" ? openChoice : null,
   };
   // A new view for the outcome: the whole model, so the whole route shows.
-  showDrawing(sessionFrame, $("legend"), request?.robot || null, view, `${current.id}:${outcome ? "outcome" : "questions"}`, null, "", Boolean(outcome));
+  const drawn = showDrawing(sessionFrame, $("legend"), request?.robot || null, view, `${current.id}:${outcome ? "outcome" : "questions"}`, null, "", Boolean(outcome));
+  show("download", drawn);
+  // The stages of the policy are shown on the drawing; without one, only the route is listed.
+  if (!drawn) show("policy-steps", false);
 }
 
 // ------------------------------------------------------------ answering
