@@ -507,6 +507,10 @@ async function reply(state, isSubgoal) {
   await guarded(async () => {
     current.body = await answer(current.id, state, isSubgoal);
     render();
+    // Where the answer came from may be gone: keyboard focus goes on to
+    // the next question, or to the outcome.
+    const lost = !document.activeElement || document.activeElement === document.body;
+    if (lost) (current.body.next_query ? $("yes") : $("outcome")).focus();
   });
 }
 

@@ -18,7 +18,8 @@ export function chance(p) {
 
 /** Whether labels must be quoted to be told apart in a list. */
 function needsQuotes(labels) {
-  return labels.some((label) => /[,;]/.test(label));
+  // A comma, or a word that joins, inside a label would read as the list's own.
+  return labels.some((label) => /[,;&]|\b(and|or|then)\b/i.test(label));
 }
 
 /** A quoting function for one list of labels: all quoted, or none. */
@@ -26,7 +27,7 @@ export function quoter(labels) {
   return needsQuotes(labels) ? (label) => `\u201c${label}\u201d` : (label) => label;
 }
 
-/** "a", "a and b", "a, b and c"; each label quoted where one holds a comma. */
+/** "a", "a and b", "a, b and c"; each label quoted where one holds a comma or "and". */
 export function listOf(labels, conjunction = "and") {
   const q = quoter(labels);
   const items = labels.map(q);
