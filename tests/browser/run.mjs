@@ -142,6 +142,15 @@ async function drawingProblems(page) {
       const [cx, cy] = [m.x + m.width / 2, m.y + m.height / 2];
       if (cx < s.x || cx > s.x + s.width || cy < s.y || cy > s.y + s.height) problems.push(`the ${mark.dataset.mark} mark of ${state.dataset.state} is beside it`);
     }
+    // Edge labels stay off the states and their marks.
+    const states = [...svg.querySelectorAll("[data-state]")].map((g) => [g.dataset.state, g.getBoundingClientRect()]);
+    for (const t of svg.querySelectorAll("[data-layer=labels] text")) {
+      const r = t.getBoundingClientRect();
+      if (!r.width) continue;
+      for (const [state, b] of states) {
+        if (Math.min(r.right, b.right) - Math.max(r.left, b.left) > 0.5 && Math.min(r.bottom, b.bottom) - Math.max(r.top, b.top) > 0.5) problems.push(`"${t.textContent}" is drawn over the state ${state}`);
+      }
+    }
     const frameBox = frame.getBoundingClientRect();
     const svgBox = svg.getBoundingClientRect();
     if (svgBox.width > frame.clientWidth + 0.5) problems.push(`the drawing is ${svgBox.width} px wide in a ${frame.clientWidth} px frame`);
@@ -262,6 +271,20 @@ test("the grid: a question answered by choosing its cell, the policy arrows on t
   const svg = readFileSync(saved, "utf8");
   assert.match(svg, /^<svg [^>]*xmlns="http:\/\/www.w3.org\/2000\/svg"/);
   assert.equal((svg.match(/data-policy=/g) || []).length, drawn.length);
+  // On a door every action moves the door's way, and so does its policy arrow, in every stage.
+  const doors = { r0c2: [1, 0], r2c0: [0, 1] };
+  let onDoors = 0;
+  for (let stage = 0; stage < 20; stage++) {
+    const arrows = await page.$$eval("#drawing line[data-policy]", (lines) => lines.map((l) => ({ state: l.dataset.policy, dx: l.x2.baseVal.value - l.x1.baseVal.value, dy: l.y2.baseVal.value - l.y1.baseVal.value })));
+    for (const arrow of arrows.filter((a) => doors[a.state])) {
+      const [dx, dy] = doors[arrow.state];
+      assert.ok(Math.sign(arrow.dx) === dx && Math.sign(arrow.dy) === dy, `the arrow on the door ${arrow.state} points its way`);
+      onDoors += 1;
+    }
+    if (!(await page.isVisible("#steps")) || await page.isDisabled("#step-next")) break;
+    await page.click("#step-next");
+  }
+  assert.ok(onDoors > 0, "a policy arrow on a door was checked");
   assert.equal(native, false, "no native dialog");
   assert.deepEqual(problems, []);
 });
