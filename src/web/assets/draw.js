@@ -720,7 +720,7 @@ export function legend(robot, view) {
   const grid = Boolean(robot?.grid);
   const rows = grid ? robot.grid.rows.join("") : "";
   const entries = [];
-  if (view.candidates.size) entries.push(["candidate", "a candidate: a place every route passes in some way you might see the task; choose it to answer about it"]);
+  if (view.candidates.size) entries.push(["candidate", `a candidate: a place every route passes in some way you might see the task${view.onChoose ? "; choose it to answer about it" : ""}`]);
   if (view.asked) entries.push(["asked", "the place the open question is about"]);
   if (view.unachievable.size) entries.push(["unachievable", "a candidate that no route of the robot can pass"]);
   if ([...view.answers.values()].includes(true)) entries.push(["yes", "you said yes: the route must pass it"]);
