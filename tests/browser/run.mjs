@@ -225,6 +225,13 @@ test("the outcome is said in words first, its route in order, and the route draw
   for (let i = 1; i < policy.route.length; i++) {
     assert.ok(await page.$(`path[data-route="${policy.route[i - 1].state} ${policy.route[i].state}"]`), `the edge ${policy.route[i - 1].state} -> ${policy.route[i].state} is drawn on the route`);
   }
+  // Stepping through the policy's stages moves neither the states nor the view.
+  const places = () => page.$$eval("#drawing [data-state] rect", (rects) => [rects[0].ownerSVGElement.getAttribute("viewBox"), ...rects.map((r) => `${r.parentNode.dataset.state} ${r.getAttribute("x")} ${r.getAttribute("y")}`)]);
+  const before = await places();
+  assert.ok(await page.isVisible("#steps"), "the policy has stages");
+  await page.click("#step-next");
+  assert.match(await page.textContent("#step-label"), /^Stage 2 of \d+: after passing .+\.$/);
+  assert.deepEqual(await places(), before);
   await page.screenshot({ path: join(shots, "museum-route.png"), fullPage: true });
   assert.deepEqual(problems, []);
 });

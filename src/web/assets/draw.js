@@ -341,6 +341,11 @@ function drawGraph(robot, view) {
     e.chosenAction = e.actions.find((a) => (chosen.get(e.from) || new Set()).has(a.action))?.action;
     e.w = Math.max(...e.lines.map((l) => measure(l.text, EDGE_FONT, l.policy ? "bold" : "normal"))) + 6;
     e.h = e.lines.length * LINE + 2;
+    // The layout makes room for the label as any stage of the policy may
+    // write it, so states stay where they are from stage to stage.
+    const plain = labelLines(e.actions, new Set());
+    e.roomW = Math.max(e.w, ...plain.map((l) => measure(l.text, EDGE_FONT, "bold") + 6));
+    e.roomH = Math.max(e.h, (plain.length + (e.actions.length > 1 ? 1 : 0)) * LINE + 2);
   }
 
   // Columns by breadth-first distance from the start (so every forward
@@ -422,24 +427,24 @@ function drawGraph(robot, view) {
   const gap = columns.map(() => 90);
   for (const e of edges) {
     const [a, b] = [layer.get(e.from), layer.get(e.to)];
-    if (e.kind === "near") gap[Math.min(a, b)] = Math.max(gap[Math.min(a, b)], e.w + 70);
-    if (e.kind === "same") gap[a] = Math.max(gap[a], e.w + 60);
+    if (e.kind === "near") gap[Math.min(a, b)] = Math.max(gap[Math.min(a, b)], e.roomW + 70);
+    if (e.kind === "same") gap[a] = Math.max(gap[a], e.roomW + 60);
     if (e.kind === "far") {
       gap[Math.min(a, b)] = Math.max(gap[Math.min(a, b)], 110);
       if (Math.max(a, b) > 0) gap[Math.max(a, b) - 1] = Math.max(gap[Math.max(a, b) - 1], 110);
     }
   }
   const tallest = Math.max(...columns.map((c) => c.length));
-  const loopLines = Math.max(0, ...edges.filter((e) => e.kind === "loop").map((e) => e.lines.length));
+  const loopLines = Math.max(0, ...edges.filter((e) => e.kind === "loop").map((e) => Math.round((e.roomH - 2) / LINE)));
   let pitch = NODE_H + 24 + Math.max(34, loopLines ? 30 + loopLines * LINE : 0);
   // Room for the labels between two columns: the column must be tall enough.
   const area = columns.map(() => 0);
   for (const e of edges) {
-    if (e.kind === "near" || e.kind === "same") area[Math.min(layer.get(e.from), layer.get(e.to))] += (e.w + 8) * (e.h + 6);
+    if (e.kind === "near" || e.kind === "same") area[Math.min(layer.get(e.from), layer.get(e.to))] += (e.roomW + 8) * (e.roomH + 6);
   }
   area.forEach((a, i) => { pitch = Math.max(pitch, a / (0.45 * gap[i]) / tallest); });
   pitch = Math.ceil(pitch);
-  const laneSpacing = Math.max(0, ...far.map((e) => e.h)) + 14;
+  const laneSpacing = Math.max(0, ...far.map((e) => e.roomH)) + 14;
   const loopTop = loopLines ? 30 + loopLines * LINE + 8 : 12;
   const top = 12 + far.length * laneSpacing + loopTop;
   const leftEdge = 16;

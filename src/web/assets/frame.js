@@ -66,13 +66,14 @@ export class Frame {
 
   /**
    * Shows `svg` of content size `meta.width` x `meta.height` (user units).
-   * The same `key` as before keeps the zoom and the place; `meta.focus`
+   * The same `key` as before keeps the zoom and the place (kept inside the
+   * drawing should its size have changed); `meta.focus`
    * ({x, y} or null) is brought into view when it is outside it. With
    * `meta.whole`, a new view starts with the whole width in view where its
    * words stay legible.
    */
   show(svg, meta, key) {
-    const same = key != null && key === this.key && this.meta && this.meta.width === meta.width && this.meta.height === meta.height;
+    const same = key != null && key === this.key && this.meta;
     this.svg = svg;
     this.meta = meta;
     this.key = key;
