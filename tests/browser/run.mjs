@@ -74,10 +74,27 @@ async function answerAll(page, byKey = false) {
   throw new Error("too many questions");
 }
 
-/** Starts a session on `model` (museum, grid: the picker; any other: files from examples/). */
+// A small model as PRISM exports it (`-exportmodel out.all`): states named by
+// their valuations, which hold commas; two human models, one road each.
+const PRISM_STA = "(x,y)\n0:(0,0)\n1:(1,0)\n2:(0,1)\n3:(1,1)\n4:(2,0)\n";
+const PRISM_LAB = '0="init" 1="deadlock" 2="goal"\n0: 0\n4: 2\n';
+const prism = (tra, name) => ({ prism: { tra, lab: PRISM_LAB, sta: PRISM_STA }, ...(name ? { name } : {}) });
+const PRISM = {
+  robot: prism("5 6 7\n0 0 1 0.9 east\n0 0 0 0.1 east\n0 1 2 1 north\n1 0 4 1 east\n2 0 3 1 east\n3 0 4 1 east\n4 0 4 1\n"),
+  humans: [
+    prism("5 3 3\n0 0 1 1 east\n1 0 4 1 east\n4 0 4 1\n", "the low road"),
+    prism("5 4 4\n0 0 2 1 north\n2 0 3 1 east\n3 0 4 1 east\n4 0 4 1\n", "the high road"),
+  ],
+};
+
+/** Starts a session on `model` (museum, grid: the picker; prism: the model above; any other: files from examples/). */
 async function startModel(page, model) {
   if (model === "museum" || model === "grid") {
     await page.selectOption("#example", model);
+  } else if (model === "prism") {
+    await page.selectOption("#example", "files");
+    await page.setInputFiles("#robot-file", { name: "robot.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(PRISM.robot)) });
+    await page.setInputFiles("#humans-file", { name: "humans.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(PRISM.humans)) });
   } else {
     await page.selectOption("#example", "files");
     for (const [input, name] of [["#robot-file", "robot.json"], ["#humans-file", "humans.json"]]) {
@@ -328,9 +345,9 @@ test("a candidate chosen on the drawing: Cancel and Escape record nothing, No re
 });
 
 for (const width of [1440, 360]) {
-  test(`drawings a person can read at ${width} px: the museum, the grid, FrozenLake and DRN`, async () => {
+  test(`drawings a person can read at ${width} px: the museum, the grid, FrozenLake, DRN and PRISM`, async () => {
     const base = await startService();
-    for (const model of ["museum", "grid", "frozenlake", "drn"]) {
+    for (const model of ["museum", "grid", "frozenlake", "drn", "prism"]) {
       const { page, problems } = await open(base, { width, height: width > 500 ? 900 : 740 });
       await startModel(page, model);
       assert.deepEqual(await drawingProblems(page), [], `${model} at ${width} px, first view`);
