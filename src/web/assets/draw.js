@@ -55,7 +55,7 @@ function measure(content, size, weight = "normal") {
 
 function svgRoot(width, height, title) {
   const id = `d${++drawings}`;
-  const svg = el("svg", { xmlns: NS, viewBox: `0 0 ${width} ${height}`, width, height, role: "img", "data-width": width, "data-height": height });
+  const svg = el("svg", { xmlns: NS, viewBox: `0 0 ${width} ${height}`, width, height, role: "group", "aria-label": title, "data-width": width, "data-height": height });
   el("title", {}, svg).textContent = title;
   const defs = el("defs", {}, svg);
   const hatch = el("pattern", { id: `${id}-wall`, width: 6, height: 6, patternUnits: "userSpaceOnUse", patternTransform: "rotate(45)" }, defs);
