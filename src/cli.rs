@@ -58,14 +58,14 @@ fn read_json(path: &Path) -> Result<Value, CliError> {
     })
 }
 
-/// Reads the three files into a planner, validated exactly as the API does
-/// (pointers are relative to the API body: `/robot/...`, `/humans/2/...`).
 /// A session's planner with its options echo.
 struct Loaded {
     planner: Planner,
     options: Value,
 }
 
+/// Reads the three files into a planner, validated exactly as the API does
+/// (pointers are relative to the API body: `/robot/...`, `/humans/2/...`).
 fn load(
     robot: &Path,
     humans: &Path,
@@ -76,6 +76,7 @@ fn load(
     if let Some(options) = options {
         body["options"] = read_json(options)?;
     }
+    let hint = shape_hint(&body["robot"], &body["humans"]);
     let bytes = serde_json::to_vec(&body).expect("a JSON value serializes");
     let (request, problem) = parse_session_request(&bytes, &crate::planning::Limits::default())
         .map_err(|e| match e {
@@ -84,6 +85,7 @@ fn load(
                 errors
                     .iter()
                     .map(|e| format!("  {}: {}", e.pointer, e.message))
+                    .chain(hint.map(|hint| format!("  ({hint})")))
                     .collect::<Vec<_>>()
                     .join("\n"),
             ),
@@ -91,6 +93,22 @@ fn load(
     let options = options_view(&problem.options, request.options.as_ref());
     let planner = Planner::analyze(problem, budget, &mut |_, _, _| Ok(()))?;
     Ok(Loaded { planner, options })
+}
+
+/// What to do about files of the wrong shape, in the terms of the command
+/// line (the messages themselves name the API body's fields).
+fn shape_hint(robot: &Value, humans: &Value) -> Option<&'static str> {
+    match (robot, humans) {
+        (Value::Array(_), Value::Object(_)) => Some(
+            "ROBOT and HUMANS look swapped: the robot's model (an object) comes first, \
+             then the file of human models (an array)",
+        ),
+        (_, Value::Object(_)) => {
+            Some("HUMANS must be a JSON array of models, even for one model: [{...}]")
+        }
+        (Value::Array(_), _) => Some("ROBOT must be one model, a JSON object"),
+        _ => None,
+    }
 }
 
 fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> SessionBody {

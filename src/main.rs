@@ -3,38 +3,67 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use implicit_goals::bench::{self, BenchConfig};
 use implicit_goals::cli;
 use implicit_goals::server::{self, BudgetConfig, ServeConfig, ServeError, ServiceConfig};
+
+/// What the top-level help says below the commands.
+const AFTER_HELP: &str = "\
+With no command, implicit-goals serves, as `implicit-goals serve` does, and takes
+the same flags (address, database, budgets, ...). They are listed by
+
+  implicit-goals serve --help
+
+Each command's own --help says more. The words of the flags and of the answers
+(candidate, product states, ordered policy, declared approximation, ...) are
+explained in docs/glossary.md.";
 
 #[derive(Parser)]
 #[command(
     name = "implicit-goals",
     version,
     about,
+    override_usage = "implicit-goals <COMMAND> [ARGS]...\n       \
+                      implicit-goals [SERVE FLAGS]...   (the same as `implicit-goals serve`)",
+    after_help = AFTER_HELP,
     args_conflicts_with_subcommands = true
 )]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
-    /// With no subcommand, the service runs with these options.
+    /// With no subcommand, the service runs with these options (hidden
+    /// from this help: `serve --help` lists them).
     #[command(flatten)]
     serve: ServeConfig,
 }
 
 #[derive(Subcommand)]
 enum Command {
-    /// Serves the HTTP API (the default with no subcommand).
+    /// Serves the HTTP API, the web page and MCP at /mcp (the default).
+    ///
+    /// Listens on --addr, keeps sessions in --database, and logs one line
+    /// when it listens; SIGINT or SIGTERM stop it cleanly. Every flag can
+    /// also come from the environment variable shown beside it.
     Serve(ServeConfig),
-    /// Serves the MCP tools on standard input and output (for assistant back ends).
+    /// Serves the MCP tools on standard input and output, for assistant back ends.
+    ///
+    /// Standard output carries the protocol; the logs go to standard error.
+    /// The flags are those of `serve` without --addr, --api-token and
+    /// --cors-origins.
     Mcp(ServiceConfig),
-    /// Computes everything before the first answer and prints the session body.
+    /// Prints what a session computes before its first question; no server.
+    ///
+    /// The session body as `GET /v1/sessions/{id}` gives it right after the
+    /// computation: the candidates, the unachievable ones, the maximal
+    /// achievable sets, the expected costs and the first question. Asks
+    /// nothing. Bad input is reported with the field's pointer in the
+    /// API's body (`/robot/...`, `/humans/2/...`) and exit status 2.
     Analyze {
-        /// The robot's model (JSON).
+        /// The robot's model: one JSON object.
         robot: PathBuf,
-        /// A JSON array of human models.
+        /// The human models: a JSON array of models, even for one.
         humans: PathBuf,
         /// The `options` object of the API (JSON).
         #[arg(long)]
@@ -43,23 +72,35 @@ enum Command {
         #[command(flatten)]
         budget: BudgetConfig,
     },
-    /// Asks until finished and prints the finished session body with `queries`.
+    /// Asks the questions on the terminal, then prints the finished session; no server.
+    ///
+    /// Without --subgoals, each question is written to standard error with
+    /// the reason it is asked, and read back as y or n from standard input,
+    /// until the session is finished. Standard input must then be a
+    /// terminal: otherwise (a pipe, a file, /dev/null) `solve` asks nothing
+    /// and stops with exit status 2, saying to pass --subgoals. With
+    /// --subgoals, nothing is asked: each question is answered yes exactly
+    /// when its state is listed.
+    ///
+    /// Prints the finished session body as JSON on standard output, with
+    /// `queries`: the states asked, in order.
     Solve {
-        /// The robot's model (JSON).
+        /// The robot's model: one JSON object.
         robot: PathBuf,
-        /// A JSON array of human models.
+        /// The human models: a JSON array of models, even for one.
         humans: PathBuf,
         /// The `options` object of the API (JSON).
         #[arg(long)]
         options: Option<PathBuf>,
-        /// Answer as a user whose true implicit subgoals are these ids.
+        /// Answer for a user whose true implicit subgoals are these state
+        /// ids (comma-separated), instead of asking on the terminal.
         #[arg(long, value_name = "ID,ID,...")]
         subgoals: Option<String>,
         /// Budgets, as for `serve`.
         #[command(flatten)]
         budget: BudgetConfig,
     },
-    /// Writes a consistent copy of the database, safe while the service runs.
+    /// Writes a consistent copy of the SQLite database, safe while the service runs.
     Backup {
         /// SQLite database URL to copy.
         #[arg(
@@ -71,7 +112,7 @@ enum Command {
         /// The copy's path; it must not exist yet.
         destination: PathBuf,
     },
-    /// The paper's experiment on the benchmark domains (see docs/method.md).
+    /// Runs the paper's experiment on the benchmark domains (see docs/method.md).
     Bench {
         /// What to run.
         #[command(flatten)]
@@ -111,8 +152,16 @@ fn write_out(text: &str) -> ExitCode {
     }
 }
 
+/// The command line. The top level takes `serve`'s flags (it serves when
+/// no command is given) but its help shows only the commands.
+fn parse() -> Cli {
+    let command = Cli::command().mut_args(|arg| arg.hide(true));
+    let matches = command.get_matches();
+    Cli::from_arg_matches(&matches).unwrap_or_else(|error| error.exit())
+}
+
 fn main() -> ExitCode {
-    let args = Cli::parse();
+    let args = parse();
     match args.command {
         Some(Command::Analyze {
             robot,

@@ -45,12 +45,21 @@ pub fn check_id(id: &str) -> Result<(), Problem> {
             .bytes()
             .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
     if well_formed {
-        Ok(())
-    } else {
-        Err(Problem::bad_request(format!(
-            "a session id has 1 to {MAX_ID_LEN} characters from [A-Za-z0-9_-]"
-        )))
+        return Ok(());
     }
+    let got = match id.chars().count() {
+        0 => "nothing".to_owned(),
+        n if n > MAX_ID_LEN => format!("{n} characters"),
+        _ => format!("{id:?}"),
+    };
+    Err(bad_id(&got))
+}
+
+/// The 400 for a session id that is not one; `got` says what came.
+pub fn bad_id(got: &str) -> Problem {
+    Problem::bad_request(format!(
+        "a session id has 1 to {MAX_ID_LEN} characters from [A-Za-z0-9_-], got {got}"
+    ))
 }
 
 async fn load(state: &AppState, id: &str) -> Result<(SessionRow, Vec<AnswerRow>), Problem> {

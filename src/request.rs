@@ -2,7 +2,9 @@
 //! offending field (RFC 6901) rather than at a line and column.
 
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Deserializer};
 
+use crate::planning::input::ObjectOnly;
 use crate::planning::model::{pointer_join, Limits};
 use crate::planning::{FieldError, Problem, SessionRequest};
 
@@ -47,9 +49,23 @@ pub fn parse_session_request(
     bytes: &[u8],
     limits: &Limits,
 ) -> Result<(SessionRequest, Problem), RequestError> {
-    let request: SessionRequest = from_json(bytes)?;
+    let WholeRequest(request) = from_json(bytes)?;
     let problem = Problem::from_request(&request, limits).map_err(RequestError::Invalid)?;
     Ok((request, problem))
+}
+
+/// A session request that is a JSON object: serde's derived structs also
+/// take an array, which would make `[…]` a message about its first element.
+struct WholeRequest(SessionRequest);
+
+impl<'de> Deserialize<'de> for WholeRequest {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer
+            .deserialize_any(ObjectOnly::new(
+                "a session request (an object with `robot`, `humans` and optional `options`)",
+            ))
+            .map(WholeRequest)
+    }
 }
 
 fn path_to_pointer(path: &serde_path_to_error::Path) -> String {

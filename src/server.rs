@@ -18,7 +18,7 @@ use crate::store::{Store, StoreOptions};
 /// Log output format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum LogFormat {
-    /// Human-readable lines.
+    /// Human-readable lines, coloured only on a terminal.
     Text,
     /// One JSON object per line.
     Json,
@@ -114,35 +114,61 @@ pub struct ServiceConfig {
 }
 
 /// The budgets of one computation, as flags (shared by `serve`, `analyze`
-/// and `solve`, so that all of them give the same bodies).
+/// and `solve`, so that all of them give the same bodies). Their words are
+/// explained in docs/glossary.md; the help says what happens at each limit.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BudgetConfig {
-    /// Memory one session's computation may take, in bytes: the product
-    /// and knowledge-state budgets are cut to fit it.
+    /// Memory one session's computation may use, in bytes.
+    ///
+    /// The product-state and knowledge-state budgets below are lowered to
+    /// fit in it (about 220 bytes a product state, 64 a knowledge state).
+    /// Whether a set of subgoals can be had at all is never guessed: that
+    /// test may use this much memory, and past it a set counts as
+    /// achievable only where an ordered policy (see --max-product-states)
+    /// shows it is. A computation that still needs more fails, and the
+    /// session's `failure` says why.
     #[arg(
         long,
         env = "IMPLICIT_GOALS_MAX_COMPUTATION_MEMORY",
         default_value_t = DEFAULT_COMPUTATION_MEMORY
     )]
     pub max_computation_memory: usize,
-    /// Product states per exact value; past them, an ordered policy
-    /// answers (achievability tests may use up to the memory bound).
+    /// Largest product model for an exact value: robot states × the sets of
+    /// subgoals visited so far.
+    ///
+    /// A set of subgoals whose product model would be larger gets an
+    /// ordered policy instead: one that visits the subgoals in a fixed
+    /// order the service picks. Its value is exact for that policy but may
+    /// be below the best one, and the answer says so with
+    /// `value_exact: false`. Whether the set can be had at all is still
+    /// decided exactly (within --max-computation-memory).
     #[arg(
         long,
         env = "IMPLICIT_GOALS_MAX_PRODUCT_STATES",
         default_value_t = DEFAULT_PRODUCT_STATES
     )]
     pub max_product_states: usize,
-    /// Knowledge states per query strategy; past them, the reduced search,
-    /// then a declared approximation.
+    /// Most knowledge states (combinations of yes and no answers so far)
+    /// the search for the fewest questions may remember.
+    ///
+    /// Past a tenth of it, with the default costs and priors, the search
+    /// asks first about candidates that cannot be had with what was
+    /// confirmed: the expected number of questions stays the fewest, only
+    /// ties may fall differently. Past all of it, the questions come from a
+    /// declared approximation: each is the best one if the later ones were
+    /// asked in a fixed order, the expected costs are then an upper bound,
+    /// and the session's `warnings` says so.
     #[arg(
         long,
         env = "IMPLICIT_GOALS_MAX_KNOWLEDGE_STATES",
         default_value_t = DEFAULT_KNOWLEDGE_STATES
     )]
     pub max_knowledge_states: usize,
-    /// Open candidates allowed for the exact optimal strategy; with more,
-    /// a declared approximation answers.
+    /// Most open candidates (those whose answer can still change the
+    /// outcome) for which the fewest questions are searched exactly.
+    ///
+    /// With more, the questions come from the declared approximation (see
+    /// --max-knowledge-states), and the session's `warnings` says so.
     #[arg(
         long,
         env = "IMPLICIT_GOALS_MAX_EXACT_CANDIDATES",
@@ -212,18 +238,29 @@ pub enum LogOutput {
     Stderr,
 }
 
+/// Whether log lines to `output` may carry colours: only on a terminal
+/// (a file or a pipe gets plain text), and never with `NO_COLOR` set.
+fn colours(output: LogOutput) -> bool {
+    use std::io::IsTerminal;
+    let terminal = match output {
+        LogOutput::Stdout => std::io::stdout().is_terminal(),
+        LogOutput::Stderr => std::io::stderr().is_terminal(),
+    };
+    let no_color = std::env::var_os("NO_COLOR").is_some_and(|value| !value.is_empty());
+    terminal && !no_color
+}
+
 /// Installs the global tracing subscriber (`RUST_LOG` filters, default `info`).
 pub fn init_logging(format: LogFormat, output: LogOutput) {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let builder = tracing_subscriber::fmt().with_env_filter(filter);
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_ansi(colours(output));
     let _ = match (format, output) {
         (LogFormat::Text, LogOutput::Stdout) => builder.try_init(),
         (LogFormat::Json, LogOutput::Stdout) => builder.json().try_init(),
-        (LogFormat::Text, LogOutput::Stderr) => builder
-            .with_writer(std::io::stderr)
-            .with_ansi(false)
-            .try_init(),
+        (LogFormat::Text, LogOutput::Stderr) => builder.with_writer(std::io::stderr).try_init(),
         (LogFormat::Json, LogOutput::Stderr) => {
             builder.json().with_writer(std::io::stderr).try_init()
         }

@@ -1,17 +1,16 @@
 //! The `/v1/sessions` routes (docs/api.md): HTTP's way into the operations of
 //! [`crate::operations`] (headers, status codes, waits, entity tags).
 
-use axum::extract::{Path, Query, State};
+use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use serde::Deserialize;
 
 use super::error::Problem;
-use super::extract::JsonBytes;
+use super::extract::{JsonBytes, Models};
 use super::wait::requested_wait;
 use crate::app::AppState;
-use crate::operations::{self, check_id, hold, is_computing, AnswerInput, ModelForms, NextQueryOr};
+use crate::operations::{self, check_id, hold, is_computing, AnswerInput, NextQueryOr};
 use crate::request::from_json;
 use crate::session::{CandidateQuestion, SessionBody};
 
@@ -24,15 +23,19 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<&str>, Problem> {
     let Some(value) = headers.get("idempotency-key") else {
         return Ok(None);
     };
-    let key = value.to_str().unwrap_or("");
-    let visible = (1..=255).contains(&key.len()) && key.bytes().all(|b| b.is_ascii_graphic());
-    if visible {
-        Ok(Some(key))
+    let bytes = value.as_bytes();
+    let got = if bytes.is_empty() {
+        "an empty value".to_owned()
+    } else if bytes.len() > 255 {
+        format!("{} characters", bytes.len())
+    } else if let Some(b) = bytes.iter().find(|b| !b.is_ascii_graphic()) {
+        format!("a value with byte {b:#04x} in it")
     } else {
-        Err(Problem::bad_request(
-            "Idempotency-Key must be 1 to 255 visible ASCII characters",
-        ))
-    }
+        return Ok(value.to_str().ok());
+    };
+    Err(Problem::bad_request(format!(
+        "Idempotency-Key must be 1 to 255 visible ASCII characters, got {got}"
+    )))
 }
 
 /// A `202` with the session: it tells a polling client when to look again
@@ -134,13 +137,6 @@ pub async fn questions(
     Ok(Json(operations::questions(&state, &id).await?))
 }
 
-/// The query of `GET …/request`.
-#[derive(Debug, Deserialize)]
-pub struct RequestQuery {
-    /// `as_posted` (the default) or `tabular`.
-    models: Option<ModelForms>,
-}
-
 /// `GET /v1/sessions/{id}/request`: the request body as it was posted, so
 /// that another client (the web page in another tab, say) can draw the
 /// models of a session it did not create; with `?models=tabular`, models
@@ -149,9 +145,8 @@ pub struct RequestQuery {
 pub async fn request(
     State(state): State<AppState>,
     Path(id): Path<String>,
-    Query(query): Query<RequestQuery>,
+    Models(forms): Models,
 ) -> Result<Response, Problem> {
-    let forms = query.models.unwrap_or(ModelForms::AsPosted);
     let text = operations::request(&state, &id, forms).await?;
     Ok((
         [(

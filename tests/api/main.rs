@@ -3,6 +3,7 @@
 
 mod helpers;
 mod mcp;
+mod messages;
 #[path = "../support/postgres.rs"]
 mod postgres;
 mod sessions;

@@ -417,3 +417,57 @@ fn each_configured_limit_points_at_its_field() {
         "at most 2 transitions, got 3",
     );
 }
+
+#[test]
+fn models_of_the_wrong_shape_name_the_shape_expected() {
+    let good = museum();
+    let model = "expected a model (an object with `states`, `start`, `goals` and `transitions`, \
+                 or with `grid`, `gymnasium`, `drn` or `prism`), got";
+    // The humans' array where the robot's model goes: one message at
+    // `/robot`, not a type error inside its first element.
+    let swapped = json!({"robot": good["humans"], "humans": good["robot"]});
+    assert_eq!(
+        errors_of(swapped),
+        vec![("/robot".to_owned(), format!("{model} an array"))]
+    );
+    let one_human = json!({"robot": good["robot"], "humans": good["humans"][0]});
+    assert_eq!(
+        errors_of(one_human),
+        vec![(
+            "/humans".to_owned(),
+            "expected an array of models, got an object".to_owned()
+        )]
+    );
+    for (value, got) in [
+        (json!("robot.json"), "a string"),
+        (json!(1.5), "a number"),
+        (json!(null), "null"),
+        (json!(false), "true or false"),
+        (json!([]), "an array"),
+    ] {
+        let mut body = good.clone();
+        body["humans"][0] = value.clone();
+        assert_error(body, "/humans/0", &format!("{model} {got}"));
+        let mut body = good.clone();
+        body["robot"] = value;
+        assert_error(body, "/robot", &format!("{model} {got}"));
+    }
+    assert_error(
+        json!({"robot": good["robot"], "humans": "humans.json"}),
+        "/humans",
+        "expected an array of models, got a string",
+    );
+    assert_error(
+        json!([good["robot"], good["humans"]]),
+        "",
+        "expected a session request (an object with `robot`, `humans` and optional `options`), got an array",
+    );
+    // Inside a model of the right shape, errors still point at the field.
+    let mut body = good.clone();
+    body["humans"][0]["transitions"][1]["outcomes"] = json!([1]);
+    assert_error(
+        body,
+        "/humans/0/transitions/1/outcomes",
+        "an object mapping state ids",
+    );
+}

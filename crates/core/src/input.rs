@@ -4,7 +4,7 @@
 
 use std::fmt;
 
-use serde::de::{self, MapAccess, Visitor};
+use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer};
 
 /// The body of `POST /v1/sessions`.
@@ -15,8 +15,10 @@ use serde::{Deserialize, Deserializer};
 )]
 pub struct SessionRequest {
     /// The robot's model.
+    #[serde(deserialize_with = "model")]
     pub robot: ModelInput,
     /// The possible human models, in order; `bottleneck_in` indexes them.
+    #[serde(deserialize_with = "models")]
     pub humans: Vec<ModelInput>,
     /// Options; every field has a default.
     #[serde(default)]
@@ -34,6 +36,133 @@ impl SessionRequest {
                 .map(|(i, h)| (format!("/humans/{i}"), h)),
         )
     }
+}
+
+/// What a model is, for messages about a value that is not one.
+const A_MODEL: &str = "a model (an object with `states`, `start`, `goals` and `transitions`, \
+                       or with `grid`, `gymnasium`, `drn` or `prism`)";
+
+/// `expected …, got …`, naming the JSON type that came instead.
+fn wrong_shape<E: de::Error>(expected: &str, got: &str) -> E {
+    E::custom(format_args!("expected {expected}, got {got}"))
+}
+
+/// Deserializes a derived struct from a JSON object only. serde's derived
+/// structs also take an array (their fields by position), so a file of
+/// models in the robot's place would be reported as a type error inside
+/// its first element rather than as the wrong shape.
+pub struct ObjectOnly<T> {
+    expected: &'static str,
+    wanted: std::marker::PhantomData<T>,
+}
+
+impl<T> ObjectOnly<T> {
+    /// A visitor that says `expected {expected}, got …` for a non-object.
+    pub fn new(expected: &'static str) -> Self {
+        ObjectOnly {
+            expected,
+            wanted: std::marker::PhantomData,
+        }
+    }
+
+    fn shape(&self) -> &'static str {
+        self.expected
+    }
+}
+
+/// The visits of a visitor that wants one shape and says which it got.
+/// Each names what it wants with an inherent `fn shape(&self) -> &'static str`.
+macro_rules! reject_other_shapes {
+    () => {
+        fn visit_bool<E: de::Error>(self, _: bool) -> Result<Self::Value, E> {
+            Err(wrong_shape(self.shape(), "true or false"))
+        }
+        fn visit_i64<E: de::Error>(self, _: i64) -> Result<Self::Value, E> {
+            Err(wrong_shape(self.shape(), "a number"))
+        }
+        fn visit_u64<E: de::Error>(self, _: u64) -> Result<Self::Value, E> {
+            Err(wrong_shape(self.shape(), "a number"))
+        }
+        fn visit_f64<E: de::Error>(self, _: f64) -> Result<Self::Value, E> {
+            Err(wrong_shape(self.shape(), "a number"))
+        }
+        fn visit_str<E: de::Error>(self, _: &str) -> Result<Self::Value, E> {
+            Err(wrong_shape(self.shape(), "a string"))
+        }
+        fn visit_unit<E: de::Error>(self) -> Result<Self::Value, E> {
+            Err(wrong_shape(self.shape(), "null"))
+        }
+        fn visit_none<E: de::Error>(self) -> Result<Self::Value, E> {
+            Err(wrong_shape(self.shape(), "null"))
+        }
+    };
+}
+
+impl<'de, T: Deserialize<'de>> Visitor<'de> for ObjectOnly<T> {
+    type Value = T;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(self.expected)
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
+        T::deserialize(de::value::MapAccessDeserializer::new(map))
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, _: A) -> Result<T, A::Error> {
+        Err(wrong_shape(self.expected, "an array"))
+    }
+
+    reject_other_shapes!();
+}
+
+/// The robot's model: an object.
+fn model<'de, D: Deserializer<'de>>(deserializer: D) -> Result<ModelInput, D::Error> {
+    deserializer.deserialize_any(ObjectOnly::new(A_MODEL))
+}
+
+/// One model of an array, an object.
+struct ModelSeed;
+
+impl<'de> de::DeserializeSeed<'de> for ModelSeed {
+    type Value = ModelInput;
+
+    fn deserialize<D: Deserializer<'de>>(self, deserializer: D) -> Result<ModelInput, D::Error> {
+        model(deserializer)
+    }
+}
+
+/// The human models: an array of objects.
+fn models<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Vec<ModelInput>, D::Error> {
+    struct Models;
+    const MODELS: &str = "an array of models";
+    impl Models {
+        fn shape(&self) -> &'static str {
+            MODELS
+        }
+    }
+    impl<'de> Visitor<'de> for Models {
+        type Value = Vec<ModelInput>;
+
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str(MODELS)
+        }
+
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+            let mut models = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(1024));
+            while let Some(model) = seq.next_element_seed(ModelSeed)? {
+                models.push(model);
+            }
+            Ok(models)
+        }
+
+        fn visit_map<A: MapAccess<'de>>(self, _: A) -> Result<Self::Value, A::Error> {
+            Err(wrong_shape(MODELS, "an object"))
+        }
+
+        reject_other_shapes!();
+    }
+    deserializer.deserialize_any(Models)
 }
 
 /// A model in either the tabular or the grid form.
