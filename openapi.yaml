@@ -520,9 +520,7 @@ components:
           minItems: 1
           items: {$ref: '#/components/schemas/Model'}
         options:
-          oneOf:
-            - {$ref: '#/components/schemas/Options'}
-            - {type: 'null'}
+          $ref: '#/components/schemas/Options'
     Model:
       description: |
         Tabular (`states`, `start`, `goals`, `transitions`; a human model may
@@ -537,39 +535,33 @@ components:
       additionalProperties: false
       properties:
         states:
-          type: [array, 'null']
+          type: array
           items: {$ref: '#/components/schemas/State'}
-        start: {type: [string, 'null']}
+        start: {type: string}
         goals:
-          type: [array, 'null']
+          type: array
           items: {type: string}
         transitions:
-          type: [array, 'null']
+          type: array
           items: {$ref: '#/components/schemas/Transition'}
         grid:
-          oneOf:
-            - {$ref: '#/components/schemas/Grid'}
-            - {type: 'null'}
+          $ref: '#/components/schemas/Grid'
         gymnasium:
-          oneOf:
-            - {$ref: '#/components/schemas/Gymnasium'}
-            - {type: 'null'}
+          $ref: '#/components/schemas/Gymnasium'
         drn:
           description: Storm's DRN export (`--exportbuild`, `stormpy.io.export_to_drn`), the whole file.
-          type: [string, 'null']
+          type: string
         prism:
-          oneOf:
-            - {$ref: '#/components/schemas/PrismExplicit'}
-            - {type: 'null'}
+          $ref: '#/components/schemas/PrismExplicit'
         goal_label:
           description: The label of the goal states of a `drn` or `prism` model (default `goal`).
-          type: [string, 'null']
+          type: string
         name:
           description: >-
             A name for a person ("walks over the bridge"); it changes nothing
             in the computation, and explanations list the names of human
             models.
-          type: [string, 'null']
+          type: string
           minLength: 1
           maxLength: 128
     Gymnasium:
@@ -600,11 +592,11 @@ components:
                   - {type: boolean}
         start: {type: integer, minimum: 0}
         goals:
-          type: [array, 'null']
+          type: array
           items: {type: integer, minimum: 0}
         states:
           description: Ids (or `{"id", "label"}` objects) in state order; default the decimal numbers.
-          type: [array, 'null']
+          type: array
           items: {$ref: '#/components/schemas/State'}
     PrismExplicit:
       description: |
@@ -619,7 +611,7 @@ components:
       properties:
         tra: {type: string}
         lab: {type: string}
-        sta: {type: [string, 'null']}
+        sta: {type: string}
     State:
       oneOf:
         - {type: string, minLength: 1, maxLength: 128}
@@ -628,8 +620,8 @@ components:
           required: [id]
           properties:
             id: {type: string, minLength: 1, maxLength: 128}
-            label: {type: [string, 'null']}
-            description: {type: [string, 'null']}
+            label: {type: string}
+            description: {type: string}
     Transition:
       type: object
       additionalProperties: false
@@ -651,33 +643,30 @@ components:
           type: array
           minItems: 1
           items: {type: string, minLength: 1, pattern: '^[.#SG~><^v]+$'}
-        slip: {type: [number, 'null'], minimum: 0, maximum: 1}
-        puddle_slip: {type: [number, 'null'], minimum: 0, maximum: 1}
+        slip: {type: number, minimum: 0, maximum: 1}
+        puddle_slip: {type: number, minimum: 0, maximum: 1}
     Options:
       type: object
       additionalProperties: false
       properties:
         achievement:
-          oneOf:
-            - {type: string, enum: [possible, almost_sure]}
-            - {type: 'null'}
-        discount: {type: [number, 'null'], exclusiveMinimum: 0, exclusiveMaximum: 1}
+          type: string
+          enum: [possible, almost_sure]
+        discount: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
         strategy:
-          oneOf:
-            - {type: string, enum: [optimal, query_all]}
-            - {type: 'null'}
+          type: string
+          enum: [optimal, query_all]
         prior:
           oneOf:
             - {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
             - {type: string, const: frequency}
-            - {type: 'null'}
         priors:
-          type: [object, 'null']
+          type: object
           description: Per state id, a probability in (0, 1).
           additionalProperties: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-        cost: {type: [number, 'null'], exclusiveMinimum: 0}
+        cost: {type: number, exclusiveMinimum: 0}
         costs:
-          type: [object, 'null']
+          type: object
           description: Per state id, a cost > 0.
           additionalProperties: {type: number, exclusiveMinimum: 0}
     ResolvedOptions:

@@ -343,15 +343,29 @@ fn tabular_request(text: &str) -> Result<String, Problem> {
                 .iter()
                 .map(|s| match s {
                     StateInput::Id(id) => json!(id),
+                    // Absent, not null: the tabular form is a request one
+                    // can post again.
                     StateInput::Object(o) => {
-                        json!({"id": o.id, "label": o.label, "description": o.description})
+                        let mut state = Map::new();
+                        state.insert("id".into(), json!(o.id));
+                        if let Some(label) = &o.label {
+                            state.insert("label".into(), json!(label));
+                        }
+                        if let Some(description) = &o.description {
+                            state.insert("description".into(), json!(description));
+                        }
+                        Value::Object(state)
                     }
                 })
                 .collect();
             out.insert("states".into(), json!(states));
         }
-        out.insert("start".into(), json!(model.start));
-        out.insert("goals".into(), json!(model.goals));
+        if let Some(start) = &model.start {
+            out.insert("start".into(), json!(start));
+        }
+        if let Some(goals) = &model.goals {
+            out.insert("goals".into(), json!(goals));
+        }
         let transitions: Vec<Value> = (model.transitions.iter().flatten())
             .map(|t| {
                 let outcomes: Map<String, Value> = t

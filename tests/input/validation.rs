@@ -471,3 +471,59 @@ fn models_of_the_wrong_shape_name_the_shape_expected() {
         "an object mapping state ids",
     );
 }
+
+/// `null` is no way of leaving a field out: every optional field given as
+/// `null` is an error at its own pointer, never its default.
+#[test]
+fn null_where_a_value_is_expected_is_an_error_at_its_field() {
+    let null_at = |path: &[&str]| {
+        let mut body = museum();
+        let mut place = &mut body;
+        for key in &path[..path.len() - 1] {
+            place = match key.parse::<usize>() {
+                Ok(i) => &mut place[i],
+                Err(_) => place
+                    .as_object_mut()
+                    .unwrap()
+                    .entry(*key)
+                    .or_insert(json!({})),
+            };
+        }
+        place[path[path.len() - 1]] = Value::Null;
+        body
+    };
+    let fields: &[&[&str]] = &[
+        &["options"],
+        &["options", "achievement"],
+        &["options", "discount"],
+        &["options", "strategy"],
+        &["options", "prior"],
+        &["options", "priors"],
+        &["options", "cost"],
+        &["options", "costs"],
+        &["robot", "name"],
+        &["robot", "goal_label"],
+        &["robot", "states", "1", "label"],
+        &["robot", "states", "1", "description"],
+        &["humans", "0", "states"],
+        &["humans", "0", "start"],
+        &["humans", "0", "goals"],
+        &["humans", "0", "grid"],
+        &["humans", "0", "drn"],
+        &["humans", "0", "prism"],
+        &["humans", "0", "gymnasium"],
+    ];
+    for path in fields {
+        let pointer = format!("/{}", path.join("/"));
+        assert_error(null_at(path), &pointer, "expected a value, got null");
+    }
+    let grid = json!({
+        "robot": {"grid": {"rows": ["S.G"], "slip": null}},
+        "humans": [{"grid": {"rows": ["S.G"], "puddle_slip": null}}],
+    });
+    let errors = errors_of(grid);
+    assert!(
+        errors.iter().any(|(p, _)| p == "/robot/grid/slip"),
+        "{errors:?}"
+    );
+}

@@ -21,7 +21,7 @@ pub struct SessionRequest {
     #[serde(deserialize_with = "models")]
     pub humans: Vec<ModelInput>,
     /// Options; every field has a default.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub options: Option<OptionsInput>,
 }
 
@@ -165,6 +165,20 @@ fn models<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Vec<ModelInput>,
     deserializer.deserialize_any(Models)
 }
 
+/// An optional field that holds a value when it is there: `null` is no way
+/// of leaving a field out (an absent field takes its default), so it is an
+/// error at its pointer rather than a default in disguise.
+pub(crate) fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    deserializer: D,
+) -> Result<Option<T>, D::Error> {
+    match Option::<T>::deserialize(deserializer)? {
+        Some(value) => Ok(Some(value)),
+        None => Err(de::Error::custom(
+            "expected a value, got null (leave the field out to use its default)",
+        )),
+    }
+}
+
 /// A model in either the tabular or the grid form.
 ///
 /// One struct rather than an untagged enum so that a wrong field is
@@ -176,36 +190,70 @@ fn models<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Vec<ModelInput>,
 )]
 pub struct ModelInput {
     /// Tabular: the state list (humans may omit it).
+    #[serde(default, deserialize_with = "present")]
     pub states: Option<Vec<StateInput>>,
     /// Tabular: the start state id (humans may omit it).
+    #[serde(default, deserialize_with = "present")]
     pub start: Option<String>,
     /// Tabular: the goal state ids (humans may omit them).
+    #[serde(default, deserialize_with = "present")]
     pub goals: Option<Vec<String>>,
     /// Tabular: the transitions.
+    #[serde(default, deserialize_with = "present")]
     pub transitions: Option<Vec<TransitionInput>>,
     /// Grid form.
+    #[serde(default, deserialize_with = "present")]
     pub grid: Option<GridInput>,
     /// gymnasium's `P` table (docs/api.md, Models).
+    #[serde(default, deserialize_with = "present")]
     pub gymnasium: Option<crate::import::GymnasiumInput>,
     /// Storm's DRN export, the whole file (docs/api.md, Models).
+    #[serde(default, deserialize_with = "present")]
     pub drn: Option<String>,
     /// PRISM's explicit export (docs/api.md, Models).
+    #[serde(default, deserialize_with = "present")]
     pub prism: Option<crate::import::PrismInput>,
     /// The label of goal states in `drn` and `prism` (default `goal`).
+    #[serde(default, deserialize_with = "present")]
     pub goal_label: Option<String>,
     /// A name for a person ("walks over the bridge"), 1..128 characters;
     /// it changes nothing in the computation.
+    #[serde(default, deserialize_with = "present")]
     pub name: Option<String>,
 }
 
 /// A state: a bare id or an object with a label and description.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged, expecting = "a state: an id string or an object with `id`")]
+#[derive(Debug, Clone)]
 pub enum StateInput {
     /// `"lobby"`
     Id(String),
     /// `{"id": "bridge", "label": "the river bridge"}`
     Object(StateObject),
+}
+
+/// By hand rather than untagged, so that an error inside a state object
+/// (a `null` label, an unknown field) points at its field.
+impl<'de> Deserialize<'de> for StateInput {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct StateVisitor;
+        impl<'de> Visitor<'de> for StateVisitor {
+            type Value = StateInput;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a state: an id string or an object with `id`")
+            }
+            fn visit_str<E: de::Error>(self, id: &str) -> Result<StateInput, E> {
+                Ok(StateInput::Id(id.to_owned()))
+            }
+            fn visit_string<E: de::Error>(self, id: String) -> Result<StateInput, E> {
+                Ok(StateInput::Id(id))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<StateInput, A::Error> {
+                StateObject::deserialize(de::value::MapAccessDeserializer::new(map))
+                    .map(StateInput::Object)
+            }
+        }
+        deserializer.deserialize_any(StateVisitor)
+    }
 }
 
 /// The object form of a state.
@@ -218,8 +266,10 @@ pub struct StateObject {
     /// Unique id, 1..128 characters.
     pub id: String,
     /// What a front end shows a person.
+    #[serde(default, deserialize_with = "present")]
     pub label: Option<String>,
     /// Longer text for a person.
+    #[serde(default, deserialize_with = "present")]
     pub description: Option<String>,
 }
 
@@ -277,8 +327,10 @@ pub struct GridInput {
     /// One string per row; see [`crate::grid`] for the cells.
     pub rows: Vec<String>,
     /// Slip probability on ordinary cells (default 0).
+    #[serde(default, deserialize_with = "present")]
     pub slip: Option<f64>,
     /// Slip probability on puddle cells (default 0.5).
+    #[serde(default, deserialize_with = "present")]
     pub puddle_slip: Option<f64>,
 }
 
@@ -287,18 +339,25 @@ pub struct GridInput {
 #[serde(deny_unknown_fields, expecting = "an options object")]
 pub struct OptionsInput {
     /// `possible` (default) or `almost_sure`.
+    #[serde(default, deserialize_with = "present")]
     pub achievement: Option<Achievement>,
     /// Discount in (0, 1), default 0.95.
+    #[serde(default, deserialize_with = "present")]
     pub discount: Option<f64>,
     /// `optimal` (default) or `query_all`.
+    #[serde(default, deserialize_with = "present")]
     pub strategy: Option<StrategyKind>,
     /// A probability in (0, 1) or `"frequency"`.
+    #[serde(default, deserialize_with = "present")]
     pub prior: Option<PriorInput>,
     /// Per candidate id.
+    #[serde(default, deserialize_with = "present")]
     pub priors: Option<IdMap>,
     /// Cost of a question, > 0, default 1.
+    #[serde(default, deserialize_with = "present")]
     pub cost: Option<f64>,
     /// Per candidate id.
+    #[serde(default, deserialize_with = "present")]
     pub costs: Option<IdMap>,
 }
 

@@ -27,8 +27,10 @@ pub struct GymnasiumInput {
     pub start: u64,
     /// Goal state numbers (default: every state entered by a transition
     /// that terminates with a reward > 0).
+    #[serde(default, deserialize_with = "crate::input::present")]
     pub goals: Option<Vec<u64>>,
     /// Ids (or `{"id", "label"}` objects) in state order.
+    #[serde(default, deserialize_with = "crate::input::present")]
     pub states: Option<Vec<StateInput>>,
 }
 

@@ -21,6 +21,7 @@ pub struct PrismInput {
     /// The `.lab` file.
     pub lab: String,
     /// The `.sta` file.
+    #[serde(default, deserialize_with = "crate::input::present")]
     pub sta: Option<String>,
 }
 
