@@ -45,7 +45,9 @@ enum Command {
     ///
     /// Listens on --addr, keeps sessions in --database, and logs one line
     /// when it listens; SIGINT or SIGTERM stop it cleanly. Every flag can
-    /// also come from the environment variable shown beside it.
+    /// also come from the environment variable shown beside it. The words
+    /// of the budget flags (product states, ordered policy, knowledge
+    /// states, declared approximation) are explained in docs/glossary.md.
     Serve(ServeConfig),
     /// Serves the MCP tools on standard input and output, for assistant back ends.
     ///

@@ -55,6 +55,7 @@ fn the_top_level_help_lists_the_commands_and_points_at_serve() {
 #[test]
 fn the_budget_flags_say_what_happens_at_their_limit() {
     let help = stdout(&run(&["serve", "--help"]));
+    assert!(help.contains("docs/glossary.md"), "{help}");
     let section = |flag: &str| {
         let start = help
             .find(&format!("      {flag} <"))
