@@ -12,6 +12,7 @@
 use rustc_hash::FxHashMap;
 
 use super::mdp::Mdp;
+use super::ordering::Ordered;
 use super::product::Rule;
 use super::values::{solve_dense, strongly_connected_components};
 
@@ -470,22 +471,4 @@ fn most_probable_route(chain: &Chain) -> Vec<u32> {
         }
     }
     route
-}
-
-/// An `f64` ordered by `total_cmp`, for the heap.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Ordered(f64);
-
-impl Eq for Ordered {}
-
-impl PartialOrd for Ordered {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for Ordered {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
-    }
 }

@@ -43,9 +43,9 @@ pub fn distances_from(mdp: &Mdp, from: u32, usable: Option<&[bool]>) -> Vec<f64>
     distance
 }
 
-/// A distance with a total order (never NaN here).
+/// A distance with a total order (never NaN here), for heaps.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Ordered(f64);
+pub(crate) struct Ordered(pub(crate) f64);
 
 impl Eq for Ordered {}
 

@@ -195,34 +195,8 @@ pub fn chain_value(
     good: &dyn Fn(usize) -> bool,
     discount: f64,
 ) -> Vec<f64> {
-    // Row p: v_p - γ Σ P(p, q) v_q = 0, or v_p = 1 on good states.
-    let mut a = vec![vec![0.0f64; n + 1]; n];
-    for (p, row) in a.iter_mut().enumerate() {
-        row[p] = 1.0;
-        if good(p) {
-            row[n] = 1.0;
-            continue;
-        }
-        for (q, pr) in succ(p) {
-            row[q] -= discount * pr;
-        }
-    }
-    for col in 0..n {
-        let pivot = (col..n)
-            .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))
-            .unwrap();
-        a.swap(col, pivot);
-        let pivot_row = a[col].clone();
-        for (row, values) in a.iter_mut().enumerate() {
-            if row != col && values[col] != 0.0 {
-                let f = values[col] / pivot_row[col];
-                for (value, pivot) in values[col..].iter_mut().zip(&pivot_row[col..]) {
-                    *value -= f * pivot;
-                }
-            }
-        }
-    }
-    (0..n).map(|p| a[p][n] / a[p][p]).collect()
+    let edges: Vec<Vec<(usize, f64)>> = (0..n).map(succ).collect();
+    solve_pinned(&edges, discount, &|p| good(p).then_some(1.0), &|_| 0.0)
 }
 
 /// Value of an ordered policy (docs/method.md): rules by `(state, progress)`, where
@@ -317,10 +291,11 @@ pub fn ordered_policy_behaviour(
     .behaviour()
 }
 
-/// Solves `z_p = rhs(p) + Σ_q P(p, q) z_q` where `pinned(p)` is `None`, with
+/// Solves `z_p = rhs(p) + γ Σ_q P(p, q) z_q` where `pinned(p)` is `None`, with
 /// `z_p` fixed elsewhere, by Gauss-Jordan elimination on the whole chain.
 fn solve_pinned(
     edges: &[Vec<(usize, f64)>],
+    discount: f64,
     pinned: &dyn Fn(usize) -> Option<f64>,
     rhs: &dyn Fn(usize) -> f64,
 ) -> Vec<f64> {
@@ -332,16 +307,16 @@ fn solve_pinned(
             row[n] = value;
             continue;
         }
-        // `1 − P(p, p)` as the chance of leaving: no cancellation when the
-        // loop is within 1e-9 of 1.
-        row[p] = edges[p]
-            .iter()
+        // `1 − γ P(p, p)` as `(1 − γ) + γ · leave`: no cancellation when
+        // the loop and the discount are within 1e-9 of 1.
+        let leave: f64 = (edges[p].iter())
             .filter(|&&(q, _)| q != p)
             .map(|&(_, pr)| pr)
             .sum();
+        row[p] = (1.0 - discount) + discount * leave;
         row[n] = rhs(p);
         for &(q, pr) in edges[p].iter().filter(|&&(q, _)| q != p) {
-            row[q] -= pr;
+            row[q] -= discount * pr;
         }
     }
     for col in 0..n {
@@ -395,6 +370,7 @@ impl RuleChain {
         }
         let reach = solve_pinned(
             &self.edges,
+            1.0,
             &|p| match (can[p], doubtful[p]) {
                 (false, _) => Some(0.0),
                 (true, false) => Some(1.0),
@@ -405,6 +381,7 @@ impl RuleChain {
         // E[T · 1{Good}] = x + P E[T · 1{Good}] off Good and the hopeless.
         let weighted = solve_pinned(
             &self.edges,
+            1.0,
             &|p| {
                 if self.good[p] || !can[p] {
                     Some(0.0)
