@@ -675,3 +675,30 @@ test("a model Storm wrote (DRN files) is drawn as the graph it was read into, an
   assert.match(await page.textContent("#outcome-value"), /^Value \d/);
   assert.deepEqual(problems, []);
 });
+
+test("a new session forgets the previous one: no stale stages, outcome or route", async () => {
+  const base = await startService();
+  const { page, problems } = await open(base);
+  await page.selectOption("#example", "museum");
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  for (let i = 0; i < 10 && await page.isVisible("#question-panel"); i++) {
+    const question = await page.textContent("#question");
+    await page.click("#no");
+    await page.waitForFunction((q) => document.querySelector("#question").textContent !== q || !document.querySelector("#outcome-panel").hidden, question);
+  }
+  await page.waitForSelector("#outcome-panel:not([hidden])");
+  await page.click("#step-next");
+  assert.match(await page.textContent("#step-label"), /^Stage 2 of/);
+  await page.click("#new-session");
+  await page.waitForSelector("#start-panel:not([hidden])");
+  await page.selectOption("#example", "grid");
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  assert.equal(await page.isVisible("#policy-steps"), false, "no policy while questions are open");
+  assert.equal(await page.isVisible("#outcome-panel"), false, "no outcome while questions are open");
+  assert.equal(await page.textContent("#step-label"), "");
+  assert.equal((await page.$$("#drawing [data-route]")).length, 0, "no route of the museum");
+  assert.ok(!(await page.textContent("#session-panel")).includes("main street"), "nothing of the museum");
+  assert.deepEqual(problems, []);
+});

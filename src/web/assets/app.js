@@ -374,6 +374,17 @@ function renderOutcome(body) {
   show("outcome-value", Boolean(policy));
 }
 
+/** Forgets everything shown of a session: its outcome, stages, route, questions and any open choice. */
+function resetSession() {
+  closeChoice();
+  stepIndex = 0;
+  for (const id of ["question-panel", "outcome-panel", "policy-steps", "steps", "candidates-none", "download"]) show(id, false);
+  for (const id of ["question", "explanation", "remaining", "outcome", "outcome-detail", "outcome-value", "step-label", "status"]) $(id).textContent = "";
+  $("candidates").replaceChildren();
+  $("legend").replaceChildren();
+  sessionFrame?.showElement(document.createElement("div"));
+}
+
 function render() {
   if (!current) return;
   const { body, request } = current;
@@ -396,6 +407,8 @@ function render() {
 
   const outcome = body.outcome;
   show("outcome-panel", Boolean(outcome));
+  // The stages of a policy belong to a finished session only.
+  show("policy-steps", false);
   let rules = [];
   let route = null;
   if (outcome) {
@@ -525,9 +538,9 @@ async function loadQuestions(id) {
 
 async function follow(id) {
   following = id;
+  resetSession();
   const stored = sessionStorage.getItem(MODEL_KEY(id));
   current = { id, body: null, request: stored ? JSON.parse(stored) : null, etag: null, questions: null };
-  stepIndex = 0;
   render();
   // A session from another tab or a shared address, or models from
   // another tool: fetch them in a form the drawing reads, while the
@@ -589,6 +602,7 @@ function route() {
   } else {
     following = null;
     current = null;
+    resetSession();
     show("session-panel", false);
     show("start-panel", true);
     renderStart();
