@@ -270,6 +270,11 @@ test("the grid: a question answered by choosing its cell, the policy arrows on t
   await page.waitForFunction((s) => !document.querySelector(`[data-candidate="${s}"]`), query.state);
   const session = await api(base, `/v1/sessions/${id}`);
   assert.deepEqual(session.answers[0], { state: query.state, is_subgoal: true });
+  if (session.next_query) {
+    // The answers given are counted, in words that agree with their number.
+    await page.waitForFunction(() => /\(1 answer so far\)/.test(document.querySelector("#remaining").textContent));
+    assert.ok(!/\b1 more questions\b/.test(await page.textContent("#remaining")), await page.textContent("#remaining"));
+  }
   await answerAll(page);
   const outcome = await api(base, `/v1/sessions/${id}/policy`);
   // Infeasible outcomes draw their best effort.

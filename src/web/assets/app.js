@@ -400,9 +400,12 @@ function render() {
     $("explanation").textContent = query.explanation;
     const cost = request?.options?.cost;
     const remaining = short(query.expected_remaining_cost);
+    // Answers given count, whether asked or volunteered.
+    const given = (body.answers || []).length;
+    const so = `${given} ${given === 1 ? "answer" : "answers"} so far`;
     $("remaining").textContent = cost == null || cost === 1
-      ? `About ${remaining} more questions expected (${query.asked_so_far} asked so far).`
-      : `Expected cost of the questions still to come: ${remaining}, at ${short(cost)} a question (${query.asked_so_far} asked so far).`;
+      ? `About ${remaining} more ${Number(remaining) === 1 ? "question" : "questions"} expected (${so}).`
+      : `Expected cost of the questions still to come: ${remaining}, at ${short(cost)} a question (${so}).`;
   }
 
   const outcome = body.outcome;
