@@ -707,3 +707,19 @@ test("a new session forgets the previous one: no stale stages, outcome or route"
   assert.ok(!(await page.textContent("#session-panel")).includes("main street"), "nothing of the museum");
   assert.deepEqual(problems, []);
 });
+
+test("an address with no session says so, with a way back, and nothing else of a session", async () => {
+  const base = await startService();
+  const { page } = await open(base);
+  await page.goto(`${base}/#/sessions/does-not-exist`);
+  await page.waitForSelector("#missing-panel:not([hidden])");
+  assert.equal(await page.textContent("#missing-text"), "There is no session does-not-exist: it may have expired or been deleted.");
+  for (const other of ["#session-panel", "#start-panel", "#errors"]) assert.equal(await page.isVisible(other), false, other);
+  await page.screenshot({ path: join(shots, "missing-session.png"), fullPage: true });
+  await page.goto(`${base}/#/sessions/bad.id!`);
+  await page.waitForFunction(() => /is not a session address/.test(document.querySelector("#missing-text").textContent));
+  assert.equal(await page.isVisible("#start-panel"), false);
+  await page.click("#missing-new");
+  await page.waitForSelector("#start-panel:not([hidden])");
+  assert.equal(await page.isVisible("#missing-panel"), false);
+});

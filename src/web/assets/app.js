@@ -553,7 +553,8 @@ async function follow(id) {
     current.request = request;
     store(MODEL_KEY(id), JSON.stringify(request));
   }).catch((error) => {
-    if (!(error instanceof ApiError && error.status === 401)) showErrors(error);
+    // A session that is not there is said once, by the read below.
+    if (!(error instanceof ApiError && (error.status === 401 || error.status === 404))) showErrors(error);
   });
   let first = true;
   let failures = 0;
@@ -578,7 +579,9 @@ async function follow(id) {
       }
     } catch (error) {
       if (error instanceof ApiError) {
-        if (error.status === 401) {
+        if (error.status === 404) {
+          if (following === id) showMissing(`There is no session ${id}: it may have expired or been deleted.`);
+        } else if (error.status === 401) {
           pendingAction = () => follow(id);
           show("token-panel", true);
           $("token-input").focus();
@@ -596,11 +599,28 @@ async function follow(id) {
   }
 }
 
+/** Says why an address shows no session, with nothing else of the session view. */
+function showMissing(words) {
+  following = null;
+  current = null;
+  resetSession();
+  clearErrors();
+  show("session-panel", false);
+  show("start-panel", false);
+  $("missing-text").textContent = words;
+  show("missing-panel", true);
+}
+
 function route() {
   const match = /^#\/sessions\/([A-Za-z0-9_-]{1,64})$/.exec(location.hash);
   clearErrors();
   closeChoice();
-  if (match) {
+  show("missing-panel", false);
+  if (!match && /^#\/sessions(\/|$)/.test(location.hash)) {
+    let typed = location.hash.slice("#/sessions/".length);
+    try { typed = decodeURIComponent(typed); } catch { /* shown as typed */ }
+    showMissing(`The address ${location.hash} is not a session address: a session id is 1 to 64 letters, digits, \u201c-\u201d or \u201c_\u201d${typed ? `, and \u201c${typed}\u201d is not one` : ""}.`);
+  } else if (match) {
     if (following !== match[1]) follow(match[1]);
   } else {
     following = null;
@@ -637,6 +657,7 @@ function setUp() {
   $("choice-cancel").addEventListener("click", closeChoice);
   $("choice").addEventListener("close", () => { choosing = null; });
   $("new-session").addEventListener("click", () => { location.hash = "#/"; });
+  $("missing-new").addEventListener("click", () => { location.hash = "#/"; });
   $("step-back").addEventListener("click", () => { stepIndex = Math.max(0, stepIndex - 1); render(); });
   $("step-next").addEventListener("click", () => { stepIndex += 1; render(); });
   $("download").addEventListener("click", downloadSvg);
