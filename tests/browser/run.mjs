@@ -205,6 +205,13 @@ test("the museum from the example picker to the policy", async () => {
   assert.match(await page.textContent("#outcome"), /^(From|No route)/);
   assert.match(await page.textContent("#outcome-value"), /^Value \d[\d.]*: the chance of reaching .+, counted 5% less for every step it takes \(1 is best\)\./);
   assert.ok((await page.$$("path[data-policy]")).length > 0, "the policy's edges are drawn");
+  // Once finished, the candidates are past ones, each with what became of it.
+  assert.match(await page.textContent("#candidates-hint"), /^The session is finished/);
+  const session = await api(base, `/v1/sessions/${await sessionId(page)}`);
+  const answered = new Set(session.answers.map((a) => a.state));
+  const notes = await page.$$eval("#candidates li", (items) => items.map((i) => i.querySelector(".note")?.textContent || ""));
+  session.candidates.forEach((c, i) => assert.ok(answered.has(c.state) ? /you said (yes|no)/.test(notes[i]) : /not asked/.test(notes[i]), `${c.label}: ${notes[i]}`));
+  assert.match(await page.textContent("#prior-hint"), /share of the ways of seeing the task/);
   await page.screenshot({ path: join(shots, "museum-policy.png"), fullPage: true });
   assert.deepEqual(problems, []);
 });

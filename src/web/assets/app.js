@@ -433,6 +433,12 @@ function render() {
   }
   if (choosing && (body.status !== "awaiting_answer" || (body.answers || []).some((a) => a.state === choosing))) closeChoice();
 
+  const finished = body.status === "finished";
+  const what = "In at least one way you might see the task, every route to the goal passes each of them, so you might take it for granted.";
+  $("candidates-hint").textContent = finished
+    ? "The session is finished; these are the places that were candidates."
+    : `${what} While questions remain, you may answer about any of them, here or on the drawing.`;
+  const kept = new Set(finished ? shownPolicy(outcome)?.subgoals || [] : []);
   const list = $("candidates");
   list.replaceChildren();
   const unachievable = new Set(body.unachievable || []);
@@ -446,6 +452,7 @@ function render() {
     if (unachievable.has(c.state)) notes.push("no route of the robot can pass it");
     if (answers.has(c.state)) notes.push(answers.get(c.state) ? "you said yes" : "you said no");
     if (query && query.state === c.state) notes.push("asked now");
+    if (finished && !answers.has(c.state)) notes.push(kept.has(c.state) ? "not asked: kept, since it could be had together with the rest" : "not asked");
     name.textContent = c.label;
     item.appendChild(name);
     if (notes.length) {
