@@ -172,6 +172,11 @@ async function drawingProblems(page) {
     const svgBox = svg.getBoundingClientRect();
     if (svgBox.width > frame.clientWidth + 0.5) problems.push(`the drawing is ${svgBox.width} px wide in a ${frame.clientWidth} px frame`);
     if (document.documentElement.scrollWidth > innerWidth) problems.push(`the page is ${document.documentElement.scrollWidth} px wide in a ${innerWidth} px window`);
+    // A view as wide as the drawing shows all of it: nothing cut at an edge.
+    const [vx, vy, vw, vh] = svg.getAttribute("viewBox").split(" ").map(Number);
+    const ink = svg.getBBox();
+    if (vw >= ink.width && (ink.x < vx - 0.5 || ink.x + ink.width > vx + vw + 0.5)) problems.push(`the drawing (${ink.x}..${ink.x + ink.width}) is cut at the edge of its view (${vx}..${vx + vw})`);
+    if (vh >= ink.height && (ink.y < vy - 0.5 || ink.y + ink.height > vy + vh + 0.5)) problems.push(`the drawing (${ink.y}..${ink.y + ink.height}) is cut at the top or bottom of its view (${vy}..${vy + vh})`);
     const asked = svg.querySelector("[data-mark=asked]");
     if (asked) {
       const a = asked.getBoundingClientRect();
@@ -277,6 +282,8 @@ test("the grid: a question answered by choosing its cell, the policy arrows on t
   await page.waitForFunction((s) => !document.querySelector(`[data-candidate="${s}"]`), query.state);
   const session = await api(base, `/v1/sessions/${id}`);
   assert.deepEqual(session.answers[0], { state: query.state, is_subgoal: true });
+  // The badge of an answer is drawn above the doors and the route.
+  assert.ok(await page.$(`[data-layer=badges] [data-state="${query.state}"] [data-mark=yes]`), "the yes badge is on top");
   if (session.next_query) {
     // The answers given are counted, in words that agree with their number.
     await page.waitForFunction(() => /\(1 answer so far\)/.test(document.querySelector("#remaining").textContent));

@@ -226,7 +226,8 @@ function showDrawing(frame, legendNode, robot, view, key, note = null, caption =
   legendNode.replaceChildren();
   const drawn = robot && !note ? draw(robot, view) : null;
   if (drawn) {
-    frame.show(drawn.svg, { ...drawn, whole }, key);
+    // A whole view too wide for the frame starts at the route's start.
+    frame.show(drawn.svg, { ...drawn, whole, lead: whole && !view.asked && Boolean(view.route?.length) }, key);
     if (caption) {
       const lead = document.createElement("p");
       lead.textContent = caption;

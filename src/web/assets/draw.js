@@ -183,8 +183,25 @@ function drawGrid(robot, view) {
     const cy = y + 5; // below the cell's "start" text
     el("line", { x1: cx - move[0] * 12, y1: cy - move[1] * 11, x2: cx + move[0] * 12, y2: cy + move[1] * 11, stroke: POLICY, "stroke-width": 3.5, "marker-end": refs.policyHead, "data-policy": rule.state, "data-action": rule.action }, policy);
   }
+  gridBadges(svg, centres, view);
   const focus = (view.asked && centres.get(view.asked)) || (view.route && centres.get(view.route[0])) || centres.get(start) || null;
   return { svg, width, height, centres, focus };
+}
+
+/** "You said yes / no" badges, above the door wedges, the route and the policy arrows. */
+function gridBadges(svg, centres, view) {
+  const layer = el("g", { "data-layer": "badges", "pointer-events": "none" }, svg);
+  for (const [state, answered] of view.answers) {
+    const at = centres.get(state);
+    if (!at) continue;
+    const group = el("g", { "data-state": state, "data-badge": "" }, layer);
+    const { x, y } = at;
+    el("rect", { x: x - CELL / 2, y: y - CELL / 2, width: CELL, height: CELL, fill: "none" }, group);
+    if (answered === true) el("rect", { x: x - 5, y: y - 5, width: 10, height: 10, fill: CANDIDATE, stroke: "#fff", "stroke-width": 1.5, "data-mark": "yes" }, group);
+    if (answered === false) {
+      el("circle", { cx: x, cy: y, r: 5, fill: "#fff", stroke: CANDIDATE, "stroke-width": 2, "data-mark": "no" }, group);
+    }
+  }
 }
 
 function gridMarks(group, x, y, state, view) {
@@ -195,9 +212,7 @@ function gridMarks(group, x, y, state, view) {
     el("circle", { cx: x, cy: y, r, fill: "none", stroke: CANDIDATE, "stroke-width": 2.5, "stroke-dasharray": "4 3", "data-mark": "candidate" }, group);
   }
   if (view.asked === state) el("circle", { cx: x, cy: y, r: r + 4, fill: "none", stroke: INK, "stroke-width": 2.5, "data-mark": "asked" }, group);
-  const answered = view.answers.get(state);
-  if (answered === true) el("rect", { x: x - 5, y: y - 5, width: 10, height: 10, fill: CANDIDATE, "data-mark": "yes" }, group);
-  if (answered === false) el("circle", { cx: x, cy: y, r: 5, fill: "none", stroke: CANDIDATE, "stroke-width": 2, "data-mark": "no" }, group);
+  // The answer badges go on top (see gridBadges), over doors and the route.
 }
 
 // ---------------------------------------------------------------- graphs
@@ -647,8 +662,8 @@ function drawGraph(robot, view) {
     graphMarks(group, x0, y0, n, s.id, view);
     choosable(group, s.id, s.label, view);
   }
-  // The open question, or the route's first step (the start beside it).
-  const focus = (view.asked && centres.get(view.asked)) || (route.length && centres.get(route[Math.min(1, route.length - 1)])) || centres.get(robot.start) || null;
+  // The open question, or the route's start (the view then starts there).
+  const focus = (view.asked && centres.get(view.asked)) || (route.length && centres.get(route[0])) || centres.get(robot.start) || null;
   return { svg, width, height, centres, focus };
 }
 

@@ -10,6 +10,34 @@ const WHOLE_LEGIBLE = 0.5; // below this a drawing is not shown whole at first
 const LARGEST_FIT = 1.5; // a small drawing is scaled up to fill its frame, up to this
 const MOST = 3;
 const STEP = 1.4;
+const PAD = 12; // room kept round the drawing's ink, labels included
+
+/** The box of everything drawn in `svg` (texts included), padded; at least its declared size. */
+function contentBounds(svg, meta) {
+  let [x0, y0, x1, y1] = [0, 0, meta.width, meta.height];
+  try {
+    const b = svg.getBBox();
+    if (b.width > 0 || b.height > 0) {
+      x0 = Math.min(x0, b.x);
+      y0 = Math.min(y0, b.y);
+      x1 = Math.max(x1, b.x + b.width);
+      y1 = Math.max(y1, b.y + b.height);
+    }
+  } catch { /* not rendered: the declared size */ }
+  return { x: x0 - PAD, y: y0 - PAD, w: x1 - x0 + 2 * PAD, h: y1 - y0 + 2 * PAD };
+}
+
+/** The boxes of the drawn states, to keep whole at the frame's edges. */
+function stateBoxes(svg) {
+  const boxes = [];
+  for (const group of svg.querySelectorAll("[data-state]:not([data-badge])")) {
+    try {
+      const b = group.getBBox();
+      if (b.width > 0) boxes.push(b);
+    } catch { /* not rendered */ }
+  }
+  return boxes;
+}
 
 function button(parent, label, text) {
   const node = document.createElement("button");
@@ -80,10 +108,13 @@ export class Frame {
     this.toolbar.hidden = false;
     this.viewport.replaceChildren(svg);
     this.viewport.classList.add("pannable");
+    this.bounds = contentBounds(svg, meta);
+    this.boxes = stateBoxes(svg);
     if (!same) {
       this.scale = null; // chosen by layout
-      this.centre = meta.focus ? { ...meta.focus } : { x: meta.width / 2, y: meta.height / 2 };
+      this.centre = meta.focus ? { ...meta.focus } : { x: this.bounds.x + this.bounds.w / 2, y: this.bounds.y + this.bounds.h / 2 };
       this.height = null;
+      this.fresh = true;
     }
     this.layout();
     if (same && meta.focus) this.reveal(meta.focus);
@@ -95,7 +126,7 @@ export class Frame {
 
   /** The scales: the one that shows the whole width, and the least. */
   scales() {
-    const { width, height } = this.meta;
+    const { w: width, h: height } = this.bounds;
     const fitWidth = Math.min(LARGEST_FIT, this.width() / width);
     const least = Math.min(fitWidth, (this.height || height * fitWidth) / height);
     return { fitWidth, least };
@@ -103,7 +134,7 @@ export class Frame {
 
   layout() {
     if (!this.svg) return;
-    const { width, height } = this.meta;
+    const { h: height } = this.bounds;
     const { fitWidth } = this.scales();
     if (this.scale == null) {
       // The whole width where its words stay legible, else a readable part.
@@ -116,16 +147,54 @@ export class Frame {
     const { least } = this.scales();
     this.scale = Math.min(MOST, Math.max(least, this.scale));
     this.apply();
+    if (this.fresh) {
+      this.fresh = false;
+      this.settle();
+    }
+  }
+
+  /**
+   * A first view narrower than the drawing: led by the focus where asked
+   * (`meta.lead`, the route's start at the left), and moved a little so
+   * that no state is cut at the left or right edge while the focus stays in view.
+   */
+  settle() {
+    const viewW = this.width() / this.scale;
+    if (viewW >= this.bounds.w - 0.5) return;
+    const focus = this.meta.focus;
+    const holding = (p) => (b) => p && p.x >= b.x && p.x <= b.x + b.width && p.y >= b.y && p.y <= b.y + b.height;
+    const own = focus ? this.boxes.find(holding(focus)) : null;
+    if (this.meta.lead && own) {
+      this.centre.x = own.x - PAD + viewW / 2;
+      this.apply();
+    }
+    const cuts = (left) => this.boxes.filter((b) => (b.x < left && b.x + b.width > left) || (b.x < left + viewW && b.x + b.width > left + viewW)).length;
+    const left = this.centre.x - viewW / 2;
+    if (!cuts(left)) return;
+    const shifts = [];
+    for (const b of this.boxes) {
+      // Each edge just before or after a state.
+      for (const edge of [b.x - 4, b.x + b.width + 4]) shifts.push(edge - left, edge - viewW - left);
+    }
+    const seen = (l) => !focus || !own ? true : own.x >= l && own.x + own.width <= l + viewW;
+    const fits = (l) => l >= this.bounds.x - 0.5 && l + viewW <= this.bounds.x + this.bounds.w + 0.5;
+    const best = shifts
+      .filter((d) => Math.abs(d) < viewW / 2 && fits(left + d) && seen(left + d))
+      .sort((a, b) => cuts(left + a) - cuts(left + b) || Math.abs(a) - Math.abs(b))[0];
+    if (best !== undefined && cuts(left + best) < cuts(left)) {
+      this.centre.x = left + best + viewW / 2;
+      this.apply();
+    }
   }
 
   /** Sets the viewBox from the scale and centre, kept inside the content. */
   apply() {
-    const { width, height } = this.meta;
+    const { x: bx, y: by, w: width, h: height } = this.bounds;
     const pixels = this.width();
     const viewW = pixels / this.scale;
     const viewH = this.height / this.scale;
-    const clamp = (centre, view, content) => (view >= content ? content / 2 : Math.min(content - view / 2, Math.max(view / 2, centre)));
-    this.centre = { x: clamp(this.centre.x, viewW, width), y: clamp(this.centre.y, viewH, height) };
+    const clamp = (centre, view, start, content) => (view >= content ? start + content / 2 : Math.min(start + content - view / 2, Math.max(start + view / 2, centre)));
+    this.centre = { x: clamp(this.centre.x, viewW, bx, width), y: clamp(this.centre.y, viewH, by, height) };
     const x = this.centre.x - viewW / 2;
     const y = this.centre.y - viewH / 2;
     this.svg.setAttribute("width", String(pixels));
@@ -163,7 +232,7 @@ export class Frame {
   showWhole() {
     if (!this.svg) return;
     this.scale = this.scales().least;
-    this.centre = { x: this.meta.width / 2, y: this.meta.height / 2 };
+    this.centre = { x: this.bounds.x + this.bounds.w / 2, y: this.bounds.y + this.bounds.h / 2 };
     this.apply();
   }
 
@@ -270,9 +339,10 @@ export class Frame {
   standalone() {
     if (!this.svg) return null;
     const copy = this.svg.cloneNode(true);
-    copy.setAttribute("viewBox", `0 0 ${this.meta.width} ${this.meta.height}`);
-    copy.setAttribute("width", String(this.meta.width));
-    copy.setAttribute("height", String(this.meta.height));
+    const { x, y, w, h } = this.bounds;
+    copy.setAttribute("viewBox", `${x} ${y} ${w} ${h}`);
+    copy.setAttribute("width", String(Math.ceil(w)));
+    copy.setAttribute("height", String(Math.ceil(h)));
     copy.removeAttribute("style");
     copy.removeAttribute("data-detail");
     return new XMLSerializer().serializeToString(copy);
