@@ -243,6 +243,15 @@ fn backup(database: &str, destination: &std::path::Path) -> ExitCode {
         eprintln!("error: {}", implicit_goals::store::PG_BACKUP);
         return ExitCode::from(2);
     }
+    // SQLite refuses to write over a file; say so in our words, before
+    // connecting.
+    if destination.exists() {
+        eprintln!(
+            "error: {} already exists: a backup is written to a new file; choose another path or remove it",
+            destination.display()
+        );
+        return ExitCode::from(2);
+    }
     let copy = async {
         let options = implicit_goals::store::StoreOptions::default();
         let store = implicit_goals::store::Store::connect(database, options).await?;

@@ -601,17 +601,32 @@ fn a_closed_output_pipe_ends_the_cli_quietly() {
 
 #[test]
 fn backup_of_a_postgresql_database_points_at_pg_dump() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("copy.db");
     let output = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
-        .args([
-            "backup",
-            "--database",
-            "postgres://app@db.invalid/sessions",
-            "copy.db",
-        ])
+        .args(["backup", "--database", "postgres://app@db.invalid/sessions"])
+        .arg(&copy)
         .output()
         .unwrap();
     assert_eq!(output.status.code(), Some(2));
     let said = String::from_utf8_lossy(&output.stderr);
     assert!(said.contains("pg_dump --format=custom"), "{said}");
-    assert!(!std::path::Path::new("copy.db").exists());
+    assert!(!copy.exists());
+}
+
+#[test]
+fn a_backup_never_writes_over_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("copy.db");
+    std::fs::write(&copy, b"kept").unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+        .args(["backup", "--database"])
+        .arg(format!("sqlite://{}", dir.path().join("live.db").display()))
+        .arg(&copy)
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let said = String::from_utf8_lossy(&output.stderr);
+    assert!(said.contains("already exists") && said.contains("choose another path"), "{said}");
+    assert_eq!(std::fs::read(&copy).unwrap(), b"kept");
 }
