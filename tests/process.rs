@@ -627,6 +627,9 @@ fn a_backup_never_writes_over_a_file() {
         .unwrap();
     assert_eq!(output.status.code(), Some(2));
     let said = String::from_utf8_lossy(&output.stderr);
-    assert!(said.contains("already exists") && said.contains("choose another path"), "{said}");
+    assert!(
+        said.contains("already exists") && said.contains("choose another path"),
+        "{said}"
+    );
     assert_eq!(std::fs::read(&copy).unwrap(), b"kept");
 }
