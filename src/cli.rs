@@ -10,7 +10,8 @@ use serde_json::{json, Value};
 use crate::planning::{Budget, Planner, Step};
 use crate::request::{parse_session_request, RequestError};
 use crate::session::{
-    now_rfc3339, options_view, results_view, step_view, Answer, SessionBody, SessionRecord, Status,
+    now_rfc3339, options_view, results_view, step_view, Answer, Progress, SessionBody,
+    SessionRecord, Status,
 };
 use crate::warnings::session_warnings;
 
@@ -62,6 +63,7 @@ fn read_json(path: &Path) -> Result<Value, CliError> {
 struct Loaded {
     planner: Planner,
     options: Value,
+    progress: Option<Progress>,
 }
 
 /// Reads the three files into a planner, validated exactly as the API does
@@ -91,8 +93,18 @@ fn load(
             ),
         })?;
     let options = options_view(&problem.options, request.options.as_ref());
-    let planner = Planner::analyze(problem, budget, &mut |_, _, _| Ok(()))?;
-    Ok(Loaded { planner, options })
+    // The last progress reported, as the service's body shows it once
+    // computed.
+    let mut progress = None;
+    let planner = Planner::analyze(problem, budget, &mut |phase, done, total| {
+        progress = Some(Progress { phase, done, total });
+        Ok(())
+    })?;
+    Ok(Loaded {
+        planner,
+        options,
+        progress,
+    })
 }
 
 /// What to do about files of the wrong shape, in the terms of the command
@@ -123,7 +135,7 @@ fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> SessionBody {
             Status::AwaitingAnswer
         },
         created_at: now_rfc3339(),
-        progress: None,
+        progress: loaded.progress,
         options: loaded.options.clone(),
         answers: answers.to_vec(),
         failure: None,
