@@ -226,21 +226,7 @@ pub fn policy_value(
     rules: &HashMap<(usize, Vec<usize>), usize>,
     discount: f64,
 ) -> f64 {
-    let mut full = set.to_vec();
-    full.sort_unstable();
-    let enter = |m: &Vec<usize>, t: usize| -> Vec<usize> {
-        let mut m = m.clone();
-        if set.contains(&t) && !m.contains(&t) {
-            m.push(t);
-            m.sort_unstable();
-        }
-        m
-    };
-    let complete = |m: &Vec<usize>| *m == full;
-    let rule = |s: usize, m: &Vec<usize>| Some(rules[&(s, m.clone())]);
-    rule_chain(model, Vec::new(), &enter, &complete, &rule)
-        .expect("every reached state has a rule")
-        .value(discount)
+    visited_chain(model, set, rules).value(discount)
 }
 
 /// What a person reads about a policy, from its chain: the chance of
@@ -259,6 +245,16 @@ pub fn policy_behaviour(
     set: &[usize],
     rules: &HashMap<(usize, Vec<usize>), usize>,
 ) -> BruteBehaviour {
+    visited_chain(model, set, rules).behaviour()
+}
+
+/// The chain of a policy whose memory is the sorted list of visited members
+/// of `set`.
+fn visited_chain(
+    model: &Tiny,
+    set: &[usize],
+    rules: &HashMap<(usize, Vec<usize>), usize>,
+) -> RuleChain {
     let mut full = set.to_vec();
     full.sort_unstable();
     let enter = |m: &Vec<usize>, t: usize| -> Vec<usize> {
@@ -271,9 +267,7 @@ pub fn policy_behaviour(
     };
     let complete = |m: &Vec<usize>| *m == full;
     let rule = |s: usize, m: &Vec<usize>| Some(rules[&(s, m.clone())]);
-    rule_chain(model, Vec::new(), &enter, &complete, &rule)
-        .expect("every reached state has a rule")
-        .behaviour()
+    rule_chain(model, Vec::new(), &enter, &complete, &rule).expect("every reached state has a rule")
 }
 
 /// [`BruteBehaviour`] of an ordered policy given as `(state, progress) -> action index`.
