@@ -62,13 +62,15 @@ async function open(base, viewport = { width: 1440, height: 900 }) {
 }
 
 /** Answers every question with `yes` (buttons and keys in turn) until the outcome shows. */
-async function answerAll(page, byKey = false) {
+/** Answers every question (`#yes`, or `#no` with `button`), every other one
+ * by the `n` key with `byKey`, until the outcome; returns how many. */
+async function answerAll(page, byKey = false, button = "#yes") {
   for (let asked = 0; asked < 20; asked++) {
     await page.waitForSelector("#question-panel:not([hidden]), #outcome-panel:not([hidden])");
     if (await page.isVisible("#outcome-panel")) return asked;
     const question = await page.textContent("#question");
     if (byKey && asked % 2 === 1) await page.keyboard.press("n");
-    else await page.click("#yes");
+    else await page.click(button);
     await page.waitForFunction((q) => document.querySelector("#question").textContent !== q || !document.querySelector("#outcome-panel").hidden, question);
   }
   throw new Error("too many questions");
@@ -226,14 +228,8 @@ test("the outcome is said in words first, its route in order, and the route draw
   const { page, problems } = await open(base);
   await page.selectOption("#example", "museum");
   await page.click("#start");
-  await page.waitForSelector("#question-panel:not([hidden])");
   // No to every question: the robot may take any route it likes.
-  for (let i = 0; i < 10 && await page.isVisible("#question-panel"); i++) {
-    const question = await page.textContent("#question");
-    await page.click("#no");
-    await page.waitForFunction((q) => document.querySelector("#question").textContent !== q || !document.querySelector("#outcome-panel").hidden, question);
-  }
-  await page.waitForSelector("#outcome-panel:not([hidden])");
+  await answerAll(page, false, "#no");
   const outcome = await api(base, `/v1/sessions/${await sessionId(page)}/policy`);
   const policy = outcome.kind === "achievable" ? outcome : outcome.best_effort;
   assert.ok(policy.route.length >= 2, JSON.stringify(policy.route));
@@ -700,13 +696,7 @@ test("a new session forgets the previous one: no stale stages, outcome or route"
   const { page, problems } = await open(base);
   await page.selectOption("#example", "museum");
   await page.click("#start");
-  await page.waitForSelector("#question-panel:not([hidden])");
-  for (let i = 0; i < 10 && await page.isVisible("#question-panel"); i++) {
-    const question = await page.textContent("#question");
-    await page.click("#no");
-    await page.waitForFunction((q) => document.querySelector("#question").textContent !== q || !document.querySelector("#outcome-panel").hidden, question);
-  }
-  await page.waitForSelector("#outcome-panel:not([hidden])");
+  await answerAll(page, false, "#no");
   await page.click("#step-next");
   assert.match(await page.textContent("#step-label"), /^Stage 2 of/);
   await page.click("#new-session");

@@ -280,13 +280,14 @@ fn solve_transient(chain: &Chain, open: &[bool], constant: &[f64], to_good: &[u3
         start.push(targets.len() as u32);
     }
     let mut solved = vec![false; chain.len()];
+    let mut slot = vec![u32::MAX; chain.len()];
     for mut component in strongly_connected_components(&start, &targets) {
         for v in component.iter_mut() {
             *v = inner[*v as usize];
         }
         // Nearest to Good first, so values flow outward within a sweep.
         component.sort_by_key(|&v| (to_good[v as usize], v));
-        solve_component(chain, &component, constant, &solved, z);
+        solve_component(chain, &component, constant, &solved, &mut slot, z);
         for &v in &component {
             solved[v as usize] = true;
         }
@@ -299,13 +300,10 @@ fn solve_component(
     component: &[u32],
     constant: &[f64],
     solved: &[bool],
+    slot: &mut [u32],
     z: &mut [f64],
 ) {
     let size = component.len();
-    let mut member = FxHashMap::default();
-    for (i, &v) in component.iter().enumerate() {
-        member.insert(v, i);
-    }
     // Per member: the constant plus what solved states contribute, and the
     // probability of leaving the member (not `1 − loop`: no cancellation
     // when the loop is near 1).
@@ -328,50 +326,56 @@ fn solve_component(
         z[component[0] as usize] = rhs[0] / leave[0];
         return;
     }
-    if size <= DENSE_LIMIT {
-        let mut matrix = vec![0.0f64; size * size];
-        for (i, &v) in component.iter().enumerate() {
-            matrix[i * size + i] = leave[i];
-            for e in chain.edges(v as usize) {
-                let t = chain.edge_target[e];
-                if t != v {
-                    if let Some(&j) = member.get(&t) {
-                        matrix[i * size + j] -= chain.edge_prob[e];
-                    }
-                }
-            }
-        }
-        let x = solve_dense(&mut matrix, &mut rhs, size);
-        for (i, &v) in component.iter().enumerate() {
-            z[v as usize] = x[i];
-        }
-        return;
+    // The edges within the component, in local indices (`slot` maps a
+    // chain state to its place in the component, and is cleared after).
+    for (i, &v) in component.iter().enumerate() {
+        slot[v as usize] = i as u32;
     }
-    let edges: usize = component
-        .iter()
-        .map(|&v| chain.edges(v as usize).len())
-        .sum();
-    let sweeps = (SWEEP_WORK / edges.max(1)).max(1000);
+    let mut within_start = Vec::with_capacity(size + 1);
+    within_start.push(0usize);
+    let mut within: Vec<(usize, f64)> = Vec::new();
     for &v in component {
-        z[v as usize] = 0.0;
-    }
-    for _ in 0..sweeps {
-        let mut moved = 0.0f64;
-        for (i, &v) in component.iter().enumerate() {
-            let mut sum = rhs[i];
-            for e in chain.edges(v as usize) {
-                let t = chain.edge_target[e];
-                if t != v && member.contains_key(&t) {
-                    sum += chain.edge_prob[e] * z[t as usize];
-                }
+        for e in chain.edges(v as usize) {
+            let t = chain.edge_target[e];
+            let j = slot[t as usize];
+            if t != v && j != u32::MAX {
+                within.push((j as usize, chain.edge_prob[e]));
             }
-            let value = sum / leave[i];
-            moved = moved.max((value - z[v as usize]).abs() / value.abs().max(1.0));
-            z[v as usize] = value;
         }
-        if moved <= SWEEP_CONVERGED {
-            break;
+        within_start.push(within.len());
+    }
+    for &v in component {
+        slot[v as usize] = u32::MAX;
+    }
+    let edges_of = |i: usize| &within[within_start[i]..within_start[i + 1]];
+    let x = if size <= DENSE_LIMIT {
+        let mut matrix = vec![0.0f64; size * size];
+        for i in 0..size {
+            matrix[i * size + i] = leave[i];
+            for &(j, p) in edges_of(i) {
+                matrix[i * size + j] -= p;
+            }
         }
+        solve_dense(&mut matrix, &mut rhs, size)
+    } else {
+        let sweeps = (SWEEP_WORK / within.len().max(1)).max(1000);
+        let mut x = vec![0.0f64; size];
+        for _ in 0..sweeps {
+            let mut moved = 0.0f64;
+            for i in 0..size {
+                let sum: f64 = rhs[i] + edges_of(i).iter().map(|&(j, p)| p * x[j]).sum::<f64>();
+                let value = sum / leave[i];
+                moved = moved.max((value - x[i]).abs() / value.abs().max(1.0));
+                x[i] = value;
+            }
+            if moved <= SWEEP_CONVERGED {
+                break;
+            }
+        }
+        x
+    };
+    for (i, &v) in component.iter().enumerate() {
+        z[v as usize] = x[i];
     }
 }
 
