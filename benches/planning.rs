@@ -4,19 +4,19 @@
 
 use divan::Bencher;
 use implicit_goals::bench::domains::{conflict_family, instance, Domain};
-use implicit_goals::planning::achievability::{maximal_sets, Oracle};
-use implicit_goals::planning::bottlenecks::{bottlenecks, candidates, model_groups};
-use implicit_goals::planning::sets::CandidateSet;
-use implicit_goals::planning::strategy::{QuerySolver, Tier};
-use implicit_goals::planning::{
-    Achievement, Budget, Limits, Planner, Problem, SessionRequest, StrategyKind,
+use implicit_goals_core::achievability::{maximal_sets, Oracle};
+use implicit_goals_core::bottlenecks::{bottlenecks, candidates, model_groups};
+use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::strategy::{QuerySolver, Tier};
+use implicit_goals_core::{
+    Achievement, Budget, Planner, SessionRequest, SizeLimits, StrategyKind, Task,
 };
 
 fn main() {
     divan::main();
 }
 
-fn problem(domain: Domain, size: usize, humans: usize) -> Problem {
+fn problem(domain: Domain, size: usize, humans: usize) -> Task {
     // Seed 2: seed 1's four-rooms 8x8 draw with 20 models is one whose
     // product exceeds the default budget.
     let drawn = instance(domain, size, humans, 0.1, 2);
@@ -25,7 +25,7 @@ fn problem(domain: Domain, size: usize, humans: usize) -> Problem {
         humans: drawn.humans,
         options: None,
     };
-    Problem::from_request(&request, &Limits::default()).expect("a valid instance")
+    Task::from_request(&request, &SizeLimits::default()).expect("a valid instance")
 }
 
 /// Dominators of one human model's goal, by grid side.
@@ -49,7 +49,7 @@ fn candidates_of_20_models(bencher: Bencher, size: usize) {
 }
 
 /// The candidates of an instance and an oracle over them.
-fn oracle_for(problem: &Problem, mode: Achievement) -> (Oracle, CandidateSet) {
+fn oracle_for(problem: &Task, mode: Achievement) -> (Oracle, CandidateSet) {
     let states: Vec<u32> = candidates(&problem.humans, &model_groups(&problem.humans), |_| {})
         .expect("goals are reachable")
         .iter()
@@ -70,7 +70,7 @@ fn oracle_for(problem: &Problem, mode: Achievement) -> (Oracle, CandidateSet) {
 fn achievability_of_a_maximal_set(bencher: Bencher, mode: Achievement) {
     let problem = problem(Domain::Maze, 8, 10);
     let (mut oracle, all) = oracle_for(&problem, mode);
-    let maximal = maximal_sets::<implicit_goals::planning::achievability::AchievabilityError>(
+    let maximal = maximal_sets::<implicit_goals_core::achievability::AchievabilityError>(
         &mut oracle,
         all,
         &mut || Ok(()),
@@ -88,7 +88,7 @@ fn maximal_sets_of_8x8_with_10_models(bencher: Bencher, domain: Domain) {
     bencher
         .with_inputs(|| oracle_for(&problem, Achievement::Possible))
         .bench_local_values(|(mut oracle, all)| {
-            maximal_sets::<implicit_goals::planning::achievability::AchievabilityError>(
+            maximal_sets::<implicit_goals_core::achievability::AchievabilityError>(
                 &mut oracle,
                 all,
                 &mut || Ok(()),
@@ -167,7 +167,10 @@ fn reading_a_40000_state_model(bencher: Bencher, form: &str) {
     };
     let bytes = serde_json::to_vec(&body).unwrap();
     bencher.bench(|| {
-        implicit_goals::request::parse_session_request(divan::black_box(&bytes), &Limits::default())
-            .expect("a valid model")
+        implicit_goals::request::parse_session_request(
+            divan::black_box(&bytes),
+            &SizeLimits::default(),
+        )
+        .expect("a valid model")
     });
 }

@@ -18,7 +18,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use implicit_goals::bench::domains::{instance, Domain};
-use implicit_goals::planning::input::ModelInput;
+use implicit_goals_core::input::ModelInput;
 use serde_json::{json, Value};
 use server::{free_port, museum, Server};
 

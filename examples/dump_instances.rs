@@ -3,7 +3,7 @@
 //! inputs: `cargo run --release --example dump_instances -- DIR DOMAIN SIZE HUMANS COUNT SEED`.
 
 use implicit_goals::bench::domains::{instance, Domain};
-use implicit_goals::planning::input::ModelInput;
+use implicit_goals_core::input::ModelInput;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -7,8 +7,8 @@
 use std::time::Instant;
 
 use implicit_goals::bench::domains::{instance, Domain};
-use implicit_goals::planning::achievability::Oracle;
-use implicit_goals::planning::{Budget, Limits, Planner, Problem, SessionRequest};
+use implicit_goals_core::achievability::Oracle;
+use implicit_goals_core::{Budget, Planner, SessionRequest, SizeLimits, Task};
 
 fn main() {
     let instances: u64 = std::env::args()
@@ -36,7 +36,7 @@ fn main() {
                     humans: drawn.humans,
                     options: None,
                 };
-                let problem = Problem::from_request(&request, &Limits::default()).expect("valid");
+                let problem = Task::from_request(&request, &SizeLimits::default()).expect("valid");
                 let Ok(planner) = Planner::analyze(problem.clone(), big, &mut |_, _, _| Ok(()))
                 else {
                     continue;

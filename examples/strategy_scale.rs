@@ -6,9 +6,9 @@
 use std::time::Instant;
 
 use implicit_goals::bench::domains::conflict_family;
-use implicit_goals::planning::sets::CandidateSet;
-use implicit_goals::planning::strategy::{QuerySolver, Tier};
-use implicit_goals::planning::StrategyKind;
+use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::strategy::{QuerySolver, Tier};
+use implicit_goals_core::StrategyKind;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

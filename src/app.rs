@@ -8,10 +8,10 @@ use std::time::Duration;
 use tokio::sync::{watch, Notify};
 use tokio_util::sync::CancellationToken;
 
-use crate::planning::{Budget, Planner};
 use crate::request::parse_session_request;
 use crate::session::Progress;
 use crate::store::{SessionRow, Store};
+use implicit_goals_core::{Budget, Planner};
 
 /// Service settings, independent of how they were given.
 #[derive(Debug, Clone)]
@@ -27,7 +27,7 @@ pub struct Settings {
     /// Budgets of one computation.
     pub budget: Budget,
     /// Size limits of one request.
-    pub limits: crate::planning::Limits,
+    pub limits: implicit_goals_core::SizeLimits,
     /// How many live planners stay in memory.
     pub planner_cache: usize,
     /// When set, `/v1` routes need `Authorization: Bearer <token>`.
@@ -61,7 +61,7 @@ impl Default for Settings {
             computation_timeout: Duration::from_secs(300),
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
             budget: Budget::default(),
-            limits: crate::planning::Limits::default(),
+            limits: implicit_goals_core::SizeLimits::default(),
             planner_cache: 64,
             api_token: None,
             cors_origins: Vec::new(),
@@ -404,9 +404,11 @@ pub fn restore_planner(row: &SessionRow, budget: Budget) -> Result<Planner, Rest
         id: row.id.clone(),
         reason,
     };
-    let (_, problem) =
-        parse_session_request(row.request.as_bytes(), &crate::planning::Limits::NONE)
-            .map_err(|e| fail(format!("the stored request no longer validates: {e:?}")))?;
+    let (_, problem) = parse_session_request(
+        row.request.as_bytes(),
+        &implicit_goals_core::SizeLimits::NONE,
+    )
+    .map_err(|e| fail(format!("the stored request no longer validates: {e:?}")))?;
     let analysis = row
         .analysis
         .as_deref()
@@ -425,7 +427,7 @@ mod tests {
             include_str!("../examples/museum/robot.json"),
             include_str!("../examples/museum/humans.json")
         );
-        let limits = crate::planning::Limits::default();
+        let limits = implicit_goals_core::SizeLimits::default();
         let (_, problem) = parse_session_request(body.as_bytes(), &limits).unwrap();
         Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap()
     }
@@ -472,7 +474,7 @@ mod tests {
         live.set_progress(
             "running",
             Progress {
-                phase: crate::planning::Phase::Strategy,
+                phase: implicit_goals_core::Phase::Strategy,
                 done: 1,
                 total: 2,
             },

@@ -7,13 +7,13 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
-use crate::planning::{Budget, Planner, Step};
 use crate::request::{parse_session_request, RequestError};
 use crate::session::{
     now_rfc3339, options_view, results_view, step_view, Answer, Progress, SessionBody,
     SessionRecord, Status,
 };
 use crate::warnings::session_warnings;
+use implicit_goals_core::{Budget, Planner, Step};
 
 /// A CLI failure, printed to stderr with exit code 2.
 #[derive(Debug, thiserror::Error)]
@@ -39,7 +39,7 @@ pub enum CliError {
     Invalid(String),
     /// The computation failed.
     #[error("planning failed: {0}")]
-    Plan(#[from] crate::planning::PlanError),
+    Plan(#[from] implicit_goals_core::PlanError),
     /// Questions need a person or `--subgoals`.
     #[error("standard input is not a terminal: pass --subgoals to answer for the user")]
     NoTerminal,
@@ -80,18 +80,20 @@ fn load(
     }
     let hint = shape_hint(&body["robot"], &body["humans"]);
     let bytes = serde_json::to_vec(&body).expect("a JSON value serializes");
-    let (request, problem) = parse_session_request(&bytes, &crate::planning::Limits::default())
-        .map_err(|e| match e {
-            RequestError::Syntax(message) => CliError::Invalid(message),
-            RequestError::Invalid(errors) => CliError::Invalid(
-                errors
-                    .iter()
-                    .map(|e| format!("  {}: {}", e.pointer, e.message))
-                    .chain(hint.map(|hint| format!("  ({hint})")))
-                    .collect::<Vec<_>>()
-                    .join("\n"),
-            ),
-        })?;
+    let (request, problem) =
+        parse_session_request(&bytes, &implicit_goals_core::SizeLimits::default()).map_err(
+            |e| match e {
+                RequestError::Syntax(message) => CliError::Invalid(message),
+                RequestError::Invalid(errors) => CliError::Invalid(
+                    errors
+                        .iter()
+                        .map(|e| format!("  {}: {}", e.pointer, e.message))
+                        .chain(hint.map(|hint| format!("  ({hint})")))
+                        .collect::<Vec<_>>()
+                        .join("\n"),
+                ),
+            },
+        )?;
     let options = options_view(&problem.options, request.options.as_ref());
     // The last progress reported, as the service's body shows it once
     // computed.
@@ -126,7 +128,7 @@ fn shape_hint(robot: &Value, humans: &Value) -> Option<&'static str> {
 fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> SessionBody {
     let planner = &loaded.planner;
     let step = step_view(planner, step, answers.len());
-    let problem = planner.problem();
+    let problem = planner.task();
     let record = SessionRecord {
         id: uuid::Uuid::new_v4().to_string(),
         status: if step.outcome.is_some() {
@@ -177,7 +179,7 @@ pub fn solve(
     if let Some(truth) = &truth {
         if let Some(unknown) = truth
             .iter()
-            .find(|id| !loaded.planner.problem().index.contains_key(*id))
+            .find(|id| !loaded.planner.task().index.contains_key(*id))
         {
             return Err(CliError::Invalid(format!(
                 "  --subgoals: unknown state {unknown:?}"
@@ -199,7 +201,7 @@ pub fn solve(
         };
         let planner = &loaded.planner;
         let state = planner.analysis().candidates[candidate] as usize;
-        let info = planner.problem().states[state].clone();
+        let info = planner.task().states[state].clone();
         let yes = match &truth {
             Some(truth) => truth.contains(&info.id),
             None => {

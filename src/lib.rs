@@ -11,8 +11,6 @@ pub mod changes;
 pub mod cli;
 pub mod examples;
 pub mod expiry;
-/// The planning core, a crate of its own so that it stays free of I/O.
-pub use implicit_goals_core as planning;
 pub mod mcp;
 pub mod operations;
 pub mod problem;

@@ -8,7 +8,6 @@ use serde::Deserialize;
 
 use crate::app::{restore_planner, AppState, SharedPlanner};
 use crate::blocking::run_blocking;
-use crate::planning::{FieldError, PlanError, Planner, Step};
 use crate::problem::Problem;
 use crate::request::parse_session_request;
 use crate::session::{
@@ -20,6 +19,7 @@ use crate::store::{
 };
 use crate::stored::analysis_to_json;
 use crate::warnings::warning_text;
+use implicit_goals_core::{FieldError, PlanError, Planner, Step};
 
 /// The longest wait a client may ask for, in seconds (docs/api.md, Waiting).
 pub const MAX_WAIT_SECS: f64 = 25.0;
@@ -328,11 +328,12 @@ pub enum ModelForms {
 
 /// A stored request with every imported model in its tabular form.
 fn tabular_request(text: &str) -> Result<String, Problem> {
-    use crate::planning::input::{ModelInput, SessionRequest, StateInput};
+    use implicit_goals_core::input::{ModelInput, SessionRequest, StateInput};
     use serde_json::{json, Map, Value};
     let parsed: SessionRequest = crate::request::from_json(text.as_bytes())?;
-    let resolved = crate::planning::import::resolve(&parsed, &crate::planning::Limits::NONE)
-        .map_err(Problem::invalid)?;
+    let resolved =
+        implicit_goals_core::import::resolve(&parsed, &implicit_goals_core::SizeLimits::NONE)
+            .map_err(Problem::invalid)?;
     let Some((resolved, origins)) = resolved else {
         return Ok(text.to_owned());
     };
@@ -603,7 +604,7 @@ fn next_step(
     let mut indexed = Vec::with_capacity(answers.len());
     for (state, is_subgoal) in answers {
         let candidate = planner
-            .problem()
+            .task()
             .index
             .get(state)
             .and_then(|&s| planner.candidate_index(s))

@@ -5,8 +5,8 @@
 
 use axum::http::StatusCode;
 
-use crate::planning::FieldError;
 use crate::request::RequestError;
+use implicit_goals_core::FieldError;
 
 /// An error of one operation, for the client.
 #[derive(Debug, Clone)]

@@ -4,9 +4,10 @@
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Deserializer};
 
-use crate::planning::input::ObjectOnly;
-use crate::planning::model::{pointer_join, Limits};
-use crate::planning::{FieldError, Problem, SessionRequest};
+use implicit_goals_core::fields::pointer_join;
+use implicit_goals_core::input::ObjectOnly;
+use implicit_goals_core::SizeLimits;
+use implicit_goals_core::{FieldError, SessionRequest, Task};
 
 /// Why a body is not a valid request.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,10 +48,10 @@ pub fn from_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, RequestError> {
 /// Parses and validates a whole session request within `limits`.
 pub fn parse_session_request(
     bytes: &[u8],
-    limits: &Limits,
-) -> Result<(SessionRequest, Problem), RequestError> {
+    limits: &SizeLimits,
+) -> Result<(SessionRequest, Task), RequestError> {
     let WholeRequest(request) = from_json(bytes)?;
-    let problem = Problem::from_request(&request, limits).map_err(RequestError::Invalid)?;
+    let problem = Task::from_request(&request, limits).map_err(RequestError::Invalid)?;
     Ok((request, problem))
 }
 

@@ -9,11 +9,11 @@ use tokio::net::TcpListener;
 use tracing::info;
 
 use crate::app::{AppState, Settings};
-use crate::planning::analysis::{
+use crate::store::{Store, StoreOptions};
+use implicit_goals_core::analysis::{
     DEFAULT_COMPUTATION_MEMORY, DEFAULT_KNOWLEDGE_STATES, DEFAULT_PRODUCT_STATES,
 };
-use crate::planning::{Budget, Limits};
-use crate::store::{Store, StoreOptions};
+use implicit_goals_core::{Budget, SizeLimits};
 
 /// Log output format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -73,20 +73,20 @@ pub struct ServiceConfig {
     #[command(flatten)]
     pub budget: BudgetConfig,
     /// States per model (grid cells included).
-    #[arg(long, env = "IMPLICIT_GOALS_MAX_STATES", default_value_t = Limits::default().states)]
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_STATES", default_value_t = SizeLimits::default().states)]
     pub max_states: usize,
     /// Transitions per tabular model.
-    #[arg(long, env = "IMPLICIT_GOALS_MAX_TRANSITIONS", default_value_t = Limits::default().transitions)]
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_TRANSITIONS", default_value_t = SizeLimits::default().transitions)]
     pub max_transitions: usize,
     /// Outcomes per transition.
-    #[arg(long, env = "IMPLICIT_GOALS_MAX_OUTCOMES", default_value_t = Limits::default().outcomes)]
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_OUTCOMES", default_value_t = SizeLimits::default().outcomes)]
     pub max_outcomes: usize,
     /// Human models per request.
-    #[arg(long, env = "IMPLICIT_GOALS_MAX_HUMANS", default_value_t = Limits::default().humans)]
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_HUMANS", default_value_t = SizeLimits::default().humans)]
     pub max_humans: usize,
     /// Bytes of one text of another tool's model form (a DRN file, a
     /// PRISM `.tra`, `.lab` or `.sta`).
-    #[arg(long, env = "IMPLICIT_GOALS_MAX_IMPORT_BYTES", default_value_t = Limits::default().import_bytes)]
+    #[arg(long, env = "IMPLICIT_GOALS_MAX_IMPORT_BYTES", default_value_t = SizeLimits::default().import_bytes)]
     pub max_import_bytes: usize,
     /// Planners of live sessions kept in memory (others are rebuilt from
     /// the store on their next answer).
@@ -201,7 +201,7 @@ impl ServiceConfig {
             computation_timeout: Duration::from_secs(self.computation_timeout),
             workers: self.workers.unwrap_or(defaults.workers).max(1),
             budget: self.budget.budget(),
-            limits: Limits {
+            limits: SizeLimits {
                 states: self.max_states,
                 transitions: self.max_transitions,
                 outcomes: self.max_outcomes,

@@ -5,11 +5,11 @@ use serde::{Deserialize, Serialize};
 
 use serde_json::{Map, Value};
 
-use crate::planning::analysis::{Outcome, PolicyFor};
-use crate::planning::input::OptionsInput;
-use crate::planning::options::{Options, Prior};
-use crate::planning::sets::CandidateSet;
-use crate::planning::{Phase, Planner, Problem, Step};
+use implicit_goals_core::analysis::{Outcome, PolicyFor};
+use implicit_goals_core::input::OptionsInput;
+use implicit_goals_core::options::{Options, Prior};
+use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::{Phase, Planner, Step, Task};
 
 /// Where a session is in its life (stored under the same names).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -395,7 +395,7 @@ pub fn rfc3339_of_millis(millis: i64) -> String {
 
 /// Renders the analysis part of the body.
 pub fn results_view(planner: &Planner) -> ResultsView {
-    let problem = planner.problem();
+    let problem = planner.task();
     let analysis = planner.analysis();
     let candidates = analysis
         .candidates
@@ -447,7 +447,7 @@ pub struct CandidateQuestion {
 /// The question and explanation of candidate `candidate`: the same words
 /// as in `next_query` when it is asked.
 pub fn candidate_question(planner: &Planner, candidate: usize) -> CandidateQuestion {
-    let (problem, analysis) = (planner.problem(), planner.analysis());
+    let (problem, analysis) = (planner.task(), planner.analysis());
     let state = analysis.candidates[candidate] as usize;
     let label = problem.states[state].display_label();
     let models = &analysis.bottleneck_in[candidate];
@@ -534,7 +534,7 @@ fn explanation(
     }
 }
 
-fn ids(problem: &Problem, states: &[u32]) -> Vec<String> {
+fn ids(problem: &Task, states: &[u32]) -> Vec<String> {
     states
         .iter()
         .map(|&s| problem.states[s as usize].id.clone())
@@ -542,7 +542,7 @@ fn ids(problem: &Problem, states: &[u32]) -> Vec<String> {
 }
 
 fn plan_view(planner: &Planner, plan: &PolicyFor) -> PlanView {
-    let problem = planner.problem();
+    let problem = planner.task();
     let candidates = &planner.analysis().candidates;
     let id = |s: u32| problem.states[s as usize].id.clone();
     let rules = plan
@@ -590,7 +590,7 @@ fn plan_view(planner: &Planner, plan: &PolicyFor) -> PlanView {
 }
 
 fn outcome_view(planner: &Planner, outcome: &Outcome) -> OutcomeView {
-    let problem = planner.problem();
+    let problem = planner.task();
     match outcome {
         Outcome::Achievable(plan) => {
             let plan = plan_view(planner, plan);

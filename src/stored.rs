@@ -6,10 +6,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::planning::analysis::MaximalSet;
-use crate::planning::sets::CandidateSet;
-use crate::planning::strategy::Tier;
-use crate::planning::Analysis;
+use implicit_goals_core::analysis::MaximalSet;
+use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::strategy::Tier;
+use implicit_goals_core::Analysis;
 
 #[derive(Serialize, Deserialize)]
 struct StoredAnalysis {

@@ -1,8 +1,8 @@
 //! The words of the core's analysis warnings, as the session body's
 //! `warnings` lists them.
 
-use crate::planning::analysis::{LookaheadReason, OptionMap, Warning};
-use crate::planning::fields::pointer_join;
+use implicit_goals_core::analysis::{LookaheadReason, OptionMap, Warning};
+use implicit_goals_core::fields::pointer_join;
 
 /// One warning as a sentence, starting with the field it is about where
 /// there is one.

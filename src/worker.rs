@@ -17,12 +17,12 @@ use tracing::{error, info, warn, Instrument};
 
 use crate::app::AppState;
 use crate::blocking::run_blocking;
-use crate::planning::{Budget, PlanError, Planner, Step, Stopped};
 use crate::request::parse_session_request;
 use crate::session::{results_view, step_view, Progress, Status};
 use crate::store::{Computed, Job};
 use crate::stored::analysis_to_json;
 use crate::warnings::session_warnings;
+use implicit_goals_core::{Budget, PlanError, Planner, Step, Stopped};
 
 /// How often the worker looks for queued sessions without being woken.
 const POLL_INTERVAL: Duration = Duration::from_secs(2);
@@ -207,8 +207,10 @@ fn analyse(
     request: &str,
     lease_lost: &AtomicBool,
 ) -> Result<(Planner, Computed), PlanError> {
-    let (_, problem) = parse_session_request(request.as_bytes(), &crate::planning::Limits::NONE)
-        .map_err(|e| PlanError::Internal(format!("the stored request does not validate: {e:?}")))?;
+    let (_, problem) =
+        parse_session_request(request.as_bytes(), &implicit_goals_core::SizeLimits::NONE).map_err(
+            |e| PlanError::Internal(format!("the stored request does not validate: {e:?}")),
+        )?;
     let deadline = Instant::now() + state.settings.computation_timeout;
     let budget_secs = state.settings.computation_timeout.as_secs_f64();
     let mut monitor = |phase, done, total| {

@@ -8,9 +8,9 @@
 use std::collections::HashSet;
 use std::time::Instant;
 
-use crate::planning::mdp::Mdp;
-use crate::planning::product::Product;
-use crate::planning::Problem;
+use implicit_goals_core::mdp::Mdp;
+use implicit_goals_core::product::Product;
+use implicit_goals_core::Task;
 
 use super::PhaseMs;
 
@@ -67,7 +67,7 @@ fn ms_since(from: Instant) -> f64 {
 }
 
 /// Runs the paper's method on a validated problem.
-pub fn run(problem: &Problem) -> Result<BaselineResult, String> {
+pub fn run(problem: &Task) -> Result<BaselineResult, String> {
     let options = &problem.options;
     let started = Instant::now();
     let n = problem.robot.num_states;
@@ -134,8 +134,8 @@ pub fn run(problem: &Problem) -> Result<BaselineResult, String> {
     };
     let prior = |i: usize| {
         let default = match options.prior {
-            crate::planning::options::Prior::Fixed(p) => p,
-            crate::planning::options::Prior::Frequency => f64::NAN,
+            implicit_goals_core::options::Prior::Fixed(p) => p,
+            implicit_goals_core::options::Prior::Frequency => f64::NAN,
         };
         options
             .priors

@@ -6,9 +6,9 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::planning::input::{GridInput, ModelInput};
-use crate::planning::sets::CandidateSet;
-use crate::planning::strategy::QueryModel;
+use implicit_goals_core::input::{GridInput, ModelInput};
+use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::strategy::QueryModel;
 
 /// Robot slip on ordinary cells.
 pub const ROBOT_SLIP: f64 = 0.1;
@@ -272,7 +272,7 @@ mod tests {
     }
 
     use super::*;
-    use crate::planning::{Problem, SessionRequest};
+    use implicit_goals_core::{SessionRequest, Task};
 
     #[test]
     fn instances_are_valid_and_deterministic() {
@@ -293,7 +293,7 @@ mod tests {
                     humans: a.humans,
                     options: None,
                 };
-                Problem::from_request(&request, &crate::planning::Limits::default())
+                Task::from_request(&request, &implicit_goals_core::SizeLimits::default())
                     .unwrap_or_else(|e| panic!("{} {size}: {e:?}", domain.name()));
             }
         }

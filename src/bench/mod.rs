@@ -13,9 +13,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::planning::sets::CandidateSet;
-use crate::planning::{Budget, Phase, Planner, Problem, SessionRequest, StrategyKind};
 use domains::{instance, Domain};
+use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::{Budget, Phase, Planner, SessionRequest, StrategyKind, Task};
 
 /// What to run (the options of `implicit-goals bench`).
 #[derive(Debug, Clone, clap::Args)]
@@ -44,7 +44,7 @@ pub struct BenchConfig {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Product states per exact value (past them, ordered policies).
-    #[arg(long, default_value_t = crate::planning::analysis::DEFAULT_PRODUCT_STATES)]
+    #[arg(long, default_value_t = implicit_goals_core::analysis::DEFAULT_PRODUCT_STATES)]
     pub max_product_states: usize,
     /// Also run the paper's method on every instance it can take (at most
     /// 12 candidates, fixed priors), fail if it disagrees on the candidates
@@ -165,7 +165,7 @@ fn run_trial(
         options: None,
     };
     let started = Instant::now();
-    let problem = Problem::from_request(&request, &crate::planning::Limits::default())
+    let problem = Task::from_request(&request, &implicit_goals_core::SizeLimits::default())
         .map_err(|e| Skipped(format!("{e:?}")))?;
     let baseline_problem = with_baseline.then(|| problem.clone());
     let mut phase_started: [Option<Instant>; 3] = [None; 3];

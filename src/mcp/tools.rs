@@ -15,9 +15,9 @@ use super::schemas::{component, object, session_id, with_definitions};
 use crate::app::AppState;
 use crate::examples::{example, EXAMPLES};
 use crate::operations::{self, AnswerInput, NextQueryOr, MAX_WAIT_SECS};
-use crate::planning::FieldError;
 use crate::problem::Problem;
 use crate::request::from_json;
+use implicit_goals_core::FieldError;
 
 const CREATE_SESSION: &str = "Start finding out what the user wants but has not said. Give \
 `robot`, the agent's own model of the task (an MDP: tabular with states, start, goals and \

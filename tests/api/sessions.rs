@@ -7,9 +7,9 @@ use crate::helpers::{self, grid, museum, spawn_app, spawn_app_with, spec, templa
 use axum::http::{Method, StatusCode};
 use implicit_goals::api::ROUTES;
 use implicit_goals::app::Settings;
-use implicit_goals::planning::{Budget, Planner, Step};
 use implicit_goals::request::parse_session_request;
 use implicit_goals::session::step_view;
+use implicit_goals_core::{Budget, Planner, Step};
 use serde_json::{json, Value};
 
 /// Default settings but for the computation budget.
@@ -25,7 +25,7 @@ fn with_budget(budget: Budget) -> Settings {
 fn reference_outcome(body: &Value, truth: &[&str]) -> (Vec<String>, Value) {
     let (_, problem) = parse_session_request(
         &serde_json::to_vec(body).unwrap(),
-        &implicit_goals::planning::Limits::default(),
+        &implicit_goals_core::SizeLimits::default(),
     )
     .unwrap();
     let mut planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
@@ -35,8 +35,7 @@ fn reference_outcome(body: &Value, truth: &[&str]) -> (Vec<String>, Value) {
         let step = planner.step(&answers, None).unwrap();
         match step {
             Step::Ask { candidate, .. } => {
-                let id = planner.problem().states
-                    [planner.analysis().candidates[candidate] as usize]
+                let id = planner.task().states[planner.analysis().candidates[candidate] as usize]
                     .id
                     .clone();
                 answers.push((candidate, truth.contains(&id.as_str())));
@@ -757,7 +756,7 @@ async fn readiness_reflects_the_database() {
 #[tokio::test]
 async fn configured_request_limits_are_422s_at_the_field() {
     let settings = Settings {
-        limits: implicit_goals::planning::Limits {
+        limits: implicit_goals_core::SizeLimits {
             transitions: 2,
             ..Default::default()
         },

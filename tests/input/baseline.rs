@@ -4,7 +4,7 @@
 
 use implicit_goals::bench::baseline;
 use implicit_goals::bench::domains::{instance, Domain};
-use implicit_goals::planning::{Achievement, Budget, Limits, Planner, Problem, SessionRequest};
+use implicit_goals_core::{Achievement, Budget, Planner, SessionRequest, SizeLimits, Task};
 use proptest::prelude::*;
 
 fn domain_strategy() -> impl Strategy<Value = Domain> {
@@ -30,7 +30,7 @@ proptest! {
     ) {
         let drawn = instance(domain, size, humans, density, seed);
         let request = SessionRequest { robot: drawn.robot, humans: drawn.humans, options: None };
-        let mut problem = Problem::from_request(&request, &Limits::default()).expect("a valid instance");
+        let mut problem = Task::from_request(&request, &SizeLimits::default()).expect("a valid instance");
         if almost_sure {
             problem.options.achievement = Achievement::AlmostSure;
         }

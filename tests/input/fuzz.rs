@@ -2,8 +2,8 @@
 //! names and values, through parsing, validation and (when valid) the whole
 //! analysis and a few steps: errors are fine, panics are not.
 
-use implicit_goals::planning::{Budget, Planner};
 use implicit_goals::request::{parse_session_request, RequestError};
+use implicit_goals_core::{Budget, Planner};
 use proptest::prelude::*;
 use serde_json::{Map, Value};
 
@@ -161,7 +161,7 @@ fn realistic() -> impl Strategy<Value = Value> {
 }
 
 fn exercise(bytes: &[u8]) {
-    match parse_session_request(bytes, &implicit_goals::planning::Limits::default()) {
+    match parse_session_request(bytes, &implicit_goals_core::SizeLimits::default()) {
         Err(RequestError::Syntax(_)) | Err(RequestError::Invalid(_)) => {}
         Ok((_, problem)) => {
             let budget = Budget {
@@ -173,7 +173,7 @@ fn exercise(bytes: &[u8]) {
                 let mut answers = Vec::new();
                 for _ in 0..4 {
                     match planner.step(&answers, None) {
-                        Ok(implicit_goals::planning::Step::Ask { candidate, .. }) => {
+                        Ok(implicit_goals_core::Step::Ask { candidate, .. }) => {
                             answers.push((candidate, answers.len() % 2 == 0))
                         }
                         _ => break,

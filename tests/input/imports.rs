@@ -7,8 +7,8 @@
 
 use std::fmt::Write;
 
-use implicit_goals::planning::{Budget, Limits, Planner};
 use implicit_goals::request::{parse_session_request, RequestError};
+use implicit_goals_core::{Budget, Planner, SizeLimits};
 use proptest::prelude::*;
 use serde_json::{json, Value};
 
@@ -187,15 +187,20 @@ fn gymnasium(model: &Model) -> Value {
 
 /// The problem a request gives, as the analysis sees it.
 fn analysis_of(request: &Value) -> String {
-    let (_, problem) =
-        parse_session_request(&serde_json::to_vec(request).unwrap(), &Limits::default())
-            .unwrap_or_else(|e| panic!("{e:?} for {request}"));
+    let (_, problem) = parse_session_request(
+        &serde_json::to_vec(request).unwrap(),
+        &SizeLimits::default(),
+    )
+    .unwrap_or_else(|e| panic!("{e:?} for {request}"));
     let planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
     format!("{:?}", planner.analysis())
 }
 
 fn errors_of(request: &Value) -> Vec<(String, String)> {
-    match parse_session_request(&serde_json::to_vec(request).unwrap(), &Limits::default()) {
+    match parse_session_request(
+        &serde_json::to_vec(request).unwrap(),
+        &SizeLimits::default(),
+    ) {
         Err(RequestError::Invalid(errors)) => {
             errors.into_iter().map(|e| (e.pointer, e.message)).collect()
         }
@@ -390,9 +395,9 @@ fn prism_errors_give_the_file_and_the_line() {
 #[test]
 fn imported_forms_are_held_to_the_limits_before_parsing() {
     let text = corridor_drn();
-    let limits = Limits {
+    let limits = SizeLimits {
         import_bytes: 100,
-        ..Limits::default()
+        ..SizeLimits::default()
     };
     let body = json!({"robot": {"drn": text.clone()}, "humans": [{"drn": text.clone()}]});
     let Err(RequestError::Invalid(errors)) =
@@ -402,9 +407,9 @@ fn imported_forms_are_held_to_the_limits_before_parsing() {
     };
     assert_eq!(errors[0].pointer, "/robot/drn");
     assert!(errors[0].message.starts_with("at most 100 bytes of text"));
-    let limits = Limits {
+    let limits = SizeLimits {
         states: 2,
-        ..Limits::default()
+        ..SizeLimits::default()
     };
     let Err(RequestError::Invalid(errors)) =
         parse_session_request(&serde_json::to_vec(&body).unwrap(), &limits)

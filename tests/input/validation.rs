@@ -26,7 +26,7 @@ fn museum() -> Value {
 fn errors_of(body: Value) -> Vec<(String, String)> {
     match parse_session_request(
         &serde_json::to_vec(&body).unwrap(),
-        &implicit_goals::planning::Limits::default(),
+        &implicit_goals_core::SizeLimits::default(),
     ) {
         Err(RequestError::Invalid(errors)) => {
             errors.into_iter().map(|e| (e.pointer, e.message)).collect()
@@ -50,7 +50,7 @@ fn assert_error(body: Value, pointer: &str, fragment: &str) {
 fn the_museum_is_valid() {
     let (_, problem) = parse_session_request(
         &serde_json::to_vec(&museum()).unwrap(),
-        &implicit_goals::planning::Limits::default(),
+        &implicit_goals_core::SizeLimits::default(),
     )
     .unwrap();
     assert_eq!(problem.states.len(), 3);
@@ -91,7 +91,7 @@ fn probabilities_not_summing_to_one() {
     body["robot"]["transitions"][0]["outcomes"] = json!({"bridge": 0.9, "lobby": 0.1000005});
     assert!(parse_session_request(
         &serde_json::to_vec(&body).unwrap(),
-        &implicit_goals::planning::Limits::default()
+        &implicit_goals_core::SizeLimits::default()
     )
     .is_ok());
 }
@@ -114,10 +114,7 @@ fn duplicate_outcome_key_is_rejected_by_the_parser() {
         r#""outcomes":{"museum":0.5,"museum":0.5}"#,
         1,
     );
-    match parse_session_request(
-        text.as_bytes(),
-        &implicit_goals::planning::Limits::default(),
-    ) {
+    match parse_session_request(text.as_bytes(), &implicit_goals_core::SizeLimits::default()) {
         Err(RequestError::Invalid(errors)) => {
             assert_eq!(errors[0].pointer, "/robot/transitions/1/outcomes");
             assert!(errors[0].message.contains("duplicate"));
@@ -170,7 +167,7 @@ fn human_start_goals_and_states_must_match_the_robot() {
     body["humans"][0]["start"] = json!("lobby");
     assert!(parse_session_request(
         &serde_json::to_vec(&body).unwrap(),
-        &implicit_goals::planning::Limits::default()
+        &implicit_goals_core::SizeLimits::default()
     )
     .is_ok());
 }
@@ -202,7 +199,7 @@ fn almost_sure_needs_a_goal_reached_with_probability_one() {
     ]);
     assert!(parse_session_request(
         &serde_json::to_vec(&body).unwrap(),
-        &implicit_goals::planning::Limits::default()
+        &implicit_goals_core::SizeLimits::default()
     )
     .is_ok());
     body["options"] = json!({"achievement": "almost_sure"});
@@ -244,7 +241,7 @@ fn a_tabular_human_inherits_a_grid_robot_s_states() {
     ]}]});
     let (_, problem) = parse_session_request(
         &serde_json::to_vec(&body).unwrap(),
-        &implicit_goals::planning::Limits::default(),
+        &implicit_goals_core::SizeLimits::default(),
     )
     .unwrap();
     assert_eq!(problem.states[1].id, "r0c1");
@@ -313,7 +310,7 @@ fn transitions_out_of_goals_are_ignored_with_a_warning() {
         .push(json!({"from": "museum", "action": "leave", "outcomes": {"lobby": 1.0}}));
     let (_, problem) = parse_session_request(
         &serde_json::to_vec(&body).unwrap(),
-        &implicit_goals::planning::Limits::default(),
+        &implicit_goals_core::SizeLimits::default(),
     )
     .unwrap();
     assert!(
@@ -344,8 +341,8 @@ fn models_too_large_are_rejected_before_any_work() {
 
 #[test]
 fn each_configured_limit_points_at_its_field() {
-    use implicit_goals::planning::Limits;
-    let check = |limits: Limits, body: Value, pointer: &str, fragment: &str| {
+    use implicit_goals_core::SizeLimits;
+    let check = |limits: SizeLimits, body: Value, pointer: &str, fragment: &str| {
         match parse_session_request(&serde_json::to_vec(&body).unwrap(), &limits) {
             Err(RequestError::Invalid(errors)) => assert!(
                 errors
@@ -357,12 +354,13 @@ fn each_configured_limit_points_at_its_field() {
         }
         // The same body is valid without the limit.
         assert!(
-            parse_session_request(&serde_json::to_vec(&body).unwrap(), &Limits::default()).is_ok()
+            parse_session_request(&serde_json::to_vec(&body).unwrap(), &SizeLimits::default())
+                .is_ok()
         );
     };
-    let defaults = Limits::default();
+    let defaults = SizeLimits::default();
     check(
-        Limits {
+        SizeLimits {
             states: 2,
             ..defaults
         },
@@ -371,7 +369,7 @@ fn each_configured_limit_points_at_its_field() {
         "at most 2 states, got 3",
     );
     check(
-        Limits {
+        SizeLimits {
             transitions: 2,
             ..defaults
         },
@@ -382,7 +380,7 @@ fn each_configured_limit_points_at_its_field() {
     let mut split = museum();
     split["robot"]["transitions"][0]["outcomes"] = json!({"bridge": 0.5, "museum": 0.5});
     check(
-        Limits {
+        SizeLimits {
             outcomes: 1,
             ..defaults
         },
@@ -394,7 +392,7 @@ fn each_configured_limit_points_at_its_field() {
     let human = two["humans"][0].clone();
     two["humans"].as_array_mut().unwrap().push(human);
     check(
-        Limits {
+        SizeLimits {
             humans: 1,
             ..defaults
         },
@@ -408,7 +406,7 @@ fn each_configured_limit_points_at_its_field() {
         .unwrap()
         .push(json!({"from": "lobby", "action": "metro", "outcomes": {"museum": 1.0}}));
     check(
-        Limits {
+        SizeLimits {
             transitions: 2,
             ..defaults
         },

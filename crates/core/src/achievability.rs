@@ -6,11 +6,12 @@
 use rustc_hash::FxHashMap;
 
 use super::behaviour::{behaviour, Behaviour};
+use super::budget::BudgetExceeded;
 use super::input::Achievement;
 use super::mdp::Mdp;
 use super::ordering::{distances_from, leg, nearest_neighbour_order, short_tour, Distances};
 use super::policy_check::{check_policy, PolicyError};
-use super::product::{pending_masks, values_tie, Memory, Product, ProductLimit, Pruning, Solution};
+use super::product::{pending_masks, values_tie, Memory, Product, Pruning, Solution};
 use super::regions::goal_avoiding_region;
 use super::sets::CandidateSet;
 
@@ -19,7 +20,7 @@ use super::sets::CandidateSet;
 pub enum AchievabilityError {
     /// A product model outgrew its budget.
     #[error(transparent)]
-    TooLarge(#[from] ProductLimit),
+    TooLarge(#[from] BudgetExceeded),
     /// A computed policy failed its independent check (a bug, never input).
     #[error("internal check failed: {0}")]
     PolicyCheck(#[from] PolicyError),
@@ -235,7 +236,7 @@ impl Oracle {
             // (its policy is one for the set); achievability is never
             // guessed, so without such a chain the computation fails.
             None => match self.product_achievable(set, true) {
-                Err(AchievabilityError::TooLarge(ProductLimit::States(limit))) => {
+                Err(AchievabilityError::TooLarge(BudgetExceeded::States(limit))) => {
                     self.solve_ordered(set)?.is_some() || Err(self.no_order(set, limit))?
                 }
                 other => other?,
@@ -266,7 +267,7 @@ impl Oracle {
             self.deadline,
         ) {
             Ok(product) => product.solve(self.mode, self.discount)?,
-            Err(ProductLimit::States(limit)) => match self.solve_ordered(set)? {
+            Err(BudgetExceeded::States(limit)) => match self.solve_ordered(set)? {
                 Some(solution) => Some(solution),
                 None if self.uses_chain_test() => None,
                 // The set may be achievable in an order that was not tried.
@@ -433,7 +434,7 @@ impl Oracle {
     }
 
     /// Product computations after `deadline` fail with
-    /// [`ProductLimit::Deadline`].
+    /// [`BudgetExceeded::Deadline`].
     pub fn set_deadline(&mut self, deadline: Option<std::time::Instant>) {
         self.deadline = deadline;
     }

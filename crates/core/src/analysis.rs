@@ -7,11 +7,12 @@ use rustc_hash::FxHashMap;
 use super::achievability::{maximal_sets, AchievabilityError, Oracle};
 use super::behaviour::Behaviour;
 use super::bottlenecks::{candidates, model_groups, Candidate};
+use super::budget::BudgetExceeded;
 use super::input::StrategyKind;
-use super::model::Problem;
+use super::model::Task;
 use super::options::Prior;
-use super::product::{ProductLimit, Rule, BYTES_PER_PRODUCT_STATE};
-pub use super::sets::MAX_CANDIDATES;
+use super::product::{Rule, BYTES_PER_PRODUCT_STATE};
+use super::sets::MAX_CANDIDATES;
 use super::sets::{CandidateIndex, CandidateSet};
 use super::strategy::{
     query_all_cost, Decision, QueryModel, QuerySolver, StrategyTooLarge, Tier, TIE,
@@ -193,10 +194,10 @@ pub enum PlanError {
 impl From<AchievabilityError> for PlanError {
     fn from(e: AchievabilityError) -> Self {
         match e {
-            AchievabilityError::TooLarge(ProductLimit::States(limit)) => {
+            AchievabilityError::TooLarge(BudgetExceeded::States(limit)) => {
                 PlanError::ProductTooLarge(limit)
             }
-            AchievabilityError::TooLarge(ProductLimit::Deadline) => {
+            AchievabilityError::TooLarge(BudgetExceeded::Deadline) => {
                 PlanError::Stopped(Stopped("the computation exceeded its time budget".into()))
             }
             AchievabilityError::PolicyCheck(p) => PlanError::Internal(p.to_string()),
@@ -294,7 +295,7 @@ pub enum Step {
 /// later steps cheap.
 pub struct Planner {
     budget: Budget,
-    problem: Problem,
+    problem: Task,
     analysis: Analysis,
     oracle: Oracle,
     queries: QueryModel,
@@ -309,7 +310,7 @@ impl Planner {
     /// One dominator pass per distinct human model, |H| singleton tests,
     /// the maximal-set search, then the strategy recursions from `({}, {})`.
     pub fn analyze(
-        problem: Problem,
+        problem: Task,
         budget: Budget,
         monitor: &mut dyn FnMut(Phase, usize, usize) -> Result<(), Stopped>,
     ) -> Result<Planner, PlanError> {
@@ -426,7 +427,7 @@ impl Planner {
 
     /// A planner for a stored analysis: no bottleneck or achievability
     /// search is repeated.
-    pub fn restore(problem: Problem, analysis: Analysis, budget: Budget) -> Planner {
+    pub fn restore(problem: Task, analysis: Analysis, budget: Budget) -> Planner {
         let mut oracle = Oracle::new(
             &problem.robot,
             &analysis.candidates,
@@ -438,12 +439,7 @@ impl Planner {
         Planner::restore_with(problem, analysis, oracle, budget)
     }
 
-    fn restore_with(
-        problem: Problem,
-        mut analysis: Analysis,
-        oracle: Oracle,
-        budget: Budget,
-    ) -> Self {
+    fn restore_with(problem: Task, mut analysis: Analysis, oracle: Oracle, budget: Budget) -> Self {
         if analysis.human_groups.len() != problem.humans.len() {
             analysis.human_groups = model_groups(&problem.humans);
         }
@@ -539,7 +535,7 @@ impl Planner {
     }
 
     /// The problem.
-    pub fn problem(&self) -> &Problem {
+    pub fn task(&self) -> &Task {
         &self.problem
     }
 

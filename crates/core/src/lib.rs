@@ -6,7 +6,7 @@
 //! Task Models": the wire types ([`input`]), the dense model ([`mdp`]), grids
 //! ([`grid`]), other tools' forms ([`import`]), validation ([`fields`], [`model`], [`options`]), bottlenecks
 //! ([`bottlenecks`]), candidate sets ([`sets`]), the goal-avoiding region ([`regions`]), the limits of
-//! a computation ([`limits`]), the product model and ordered policies'
+//! a computation ([`budget`]), the product model and ordered policies'
 //! chains ([`product`]), their values ([`values`]), visiting orders
 //! ([`ordering`]), the independent policy check ([`policy_check`]), how a policy behaves
 //! for people ([`behaviour`]),
@@ -19,11 +19,11 @@ pub mod achievability;
 pub mod analysis;
 pub mod behaviour;
 pub mod bottlenecks;
+pub mod budget;
 pub mod fields;
 pub mod grid;
 pub mod import;
 pub mod input;
-pub mod limits;
 pub mod mdp;
 pub mod model;
 pub mod options;
@@ -36,5 +36,6 @@ pub mod strategy;
 pub mod values;
 
 pub use analysis::{Analysis, Budget, Outcome, Phase, PlanError, Planner, Step, Stopped};
+pub use fields::FieldError;
 pub use input::{Achievement, SessionRequest, StrategyKind};
-pub use model::{FieldError, Limits, Problem};
+pub use model::{SizeLimits, Task};

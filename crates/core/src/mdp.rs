@@ -2,7 +2,7 @@
 //! compressed (CSR) table of actions and outcomes, so inner loops walk flat
 //! slices and allocate nothing.
 
-/// A goal MDP over the shared state space of a [`crate::Problem`].
+/// A goal MDP over the shared state space of a [`crate::Task`].
 ///
 /// Goal states and dead ends have no actions: both are absorbing.
 #[derive(Debug, Clone, PartialEq)]

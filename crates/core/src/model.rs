@@ -1,11 +1,11 @@
-//! Validation: from the wire types of [`super::input`] to a [`Problem`] of
+//! Validation: from the wire types of [`super::input`] to a [`Task`] of
 //! dense models over one state space. Every rejection is a [`FieldError`]
 //! naming the JSON pointer of the offending field; all errors found are
 //! reported at once, nothing panics.
 
 use std::collections::HashMap;
 
-pub use super::fields::{pointer_join, FieldError};
+use super::fields::{pointer_join, FieldError};
 use super::grid::Grid;
 use super::import;
 use super::input::Achievement;
@@ -22,7 +22,7 @@ pub const MAX_ID_CHARS: usize = 128;
 /// Size limits of one request, checked before anything else is validated,
 /// so an oversized model is rejected in one pass over its input.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Limits {
+pub struct SizeLimits {
     /// States per model, grid cells included: past the default, one
     /// dominator pass or product model no longer fits a request's budget.
     pub states: usize,
@@ -36,9 +36,9 @@ pub struct Limits {
     pub import_bytes: usize,
 }
 
-impl Default for Limits {
+impl Default for SizeLimits {
     fn default() -> Self {
-        Limits {
+        SizeLimits {
             states: 1_000_000,
             transitions: 4_000_000,
             outcomes: 10_000,
@@ -48,9 +48,9 @@ impl Default for Limits {
     }
 }
 
-impl Limits {
+impl SizeLimits {
     /// No limits: for requests accepted before (limits may have changed since).
-    pub const NONE: Limits = Limits {
+    pub const NONE: SizeLimits = SizeLimits {
         states: usize::MAX,
         transitions: usize::MAX,
         outcomes: usize::MAX,
@@ -146,7 +146,7 @@ impl StateInfo {
 /// A validated problem: the shared state space, the robot model, the human
 /// models and the resolved options.
 #[derive(Debug, Clone)]
-pub struct Problem {
+pub struct Task {
     /// States in the robot model's order (row-major for grids): this order
     /// breaks every tie.
     pub states: Vec<StateInfo>,
@@ -164,12 +164,12 @@ pub struct Problem {
     pub warnings: Vec<String>,
 }
 
-impl Problem {
+impl Task {
     /// Validates a session request within `limits`. O(size of the request).
     pub fn from_request(
         request: &SessionRequest,
-        limits: &Limits,
-    ) -> Result<Problem, Vec<FieldError>> {
+        limits: &SizeLimits,
+    ) -> Result<Task, Vec<FieldError>> {
         if request.humans.len() > limits.humans {
             return Err(limits.check(request));
         }
@@ -199,9 +199,9 @@ impl Problem {
     /// Validates a request whose models are all in our own forms.
     fn from_tabular(
         request: &SessionRequest,
-        limits: &Limits,
+        limits: &SizeLimits,
         origins: &[Option<import::Origin>],
-    ) -> Result<Problem, Vec<FieldError>> {
+    ) -> Result<Task, Vec<FieldError>> {
         let mut errors = limits.check(request);
         if !errors.is_empty() {
             return Err(errors);
@@ -269,7 +269,7 @@ impl Problem {
                  (achievement `almost_sure`)",
             )]);
         }
-        Ok(Problem {
+        Ok(Task {
             states: robot.states,
             index: robot.index,
             robot: robot.mdp,

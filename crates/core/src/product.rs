@@ -11,9 +11,8 @@
 
 use rustc_hash::FxHashMap;
 
+use super::budget::{check_deadline, BudgetExceeded, CLOCK_EVERY};
 use super::input::Achievement;
-pub use super::limits::ProductLimit;
-use super::limits::{check_deadline, CLOCK_EVERY};
 use super::mdp::Mdp;
 use super::values::{solve_components, ValueModel};
 
@@ -230,7 +229,7 @@ impl<'a> Product<'a> {
         limit: usize,
         pruning: Option<&'a Pruning>,
         deadline: Option<std::time::Instant>,
-    ) -> Result<Product<'a>, ProductLimit> {
+    ) -> Result<Product<'a>, BudgetExceeded> {
         let memory = Memory::Visited { bit_of_state, set };
         Product::build_with(mdp, memory, limit, pruning, deadline)
     }
@@ -243,7 +242,7 @@ impl<'a> Product<'a> {
         limit: usize,
         pruning: Option<&'a Pruning>,
         deadline: Option<std::time::Instant>,
-    ) -> Result<Product<'a>, ProductLimit> {
+    ) -> Result<Product<'a>, BudgetExceeded> {
         let mut product = Product {
             mdp,
             base: Vec::new(),
@@ -264,7 +263,7 @@ impl<'a> Product<'a> {
         let mut next = 0usize;
         while next < product.base.len() {
             if product.base.len() > limit {
-                return Err(ProductLimit::States(limit));
+                return Err(BudgetExceeded::States(limit));
             }
             if next.is_multiple_of(CLOCK_EVERY) {
                 check_deadline(deadline)?;
@@ -530,7 +529,7 @@ impl<'a> Product<'a> {
         &self,
         mode: Achievement,
         discount: f64,
-    ) -> Result<Option<Solution>, ProductLimit> {
+    ) -> Result<Option<Solution>, BudgetExceeded> {
         let fixpoint = self.fixpoint(mode);
         if !fixpoint.region[0] || fixpoint.rank[0] == UNRANKED {
             return Ok(None);

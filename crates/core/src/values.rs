@@ -8,7 +8,7 @@
 //! [`VALUE_ERROR`], and by policy iteration with an exact linear solve where
 //! sweeps converge too slowly (discounts near 1 with tiny probabilities).
 
-use super::limits::{check_deadline, ProductLimit, CLOCK_EVERY};
+use super::budget::{check_deadline, BudgetExceeded, CLOCK_EVERY};
 
 /// Values are right to this, absolutely, for any discount.
 pub const VALUE_ERROR: f64 = 1e-10;
@@ -43,7 +43,7 @@ pub fn solve_components<M: ValueModel>(
     inner: &[u32],
     values: &mut [f64],
     deadline: Option<std::time::Instant>,
-) -> Result<(), ProductLimit> {
+) -> Result<(), BudgetExceeded> {
     let graph = InnerGraph::new(model, inner, values.len());
     let mut clock = 0usize;
     for mut component in graph.components() {
@@ -90,7 +90,7 @@ fn solve_component<M: ValueModel>(
     members: &[u32],
     values: &mut [f64],
     deadline: Option<std::time::Instant>,
-) -> Result<(), ProductLimit> {
+) -> Result<(), BudgetExceeded> {
     if let [p] = members {
         values[*p as usize] = best_value(model, *p, values);
         return Ok(());
@@ -128,7 +128,7 @@ fn policy_iteration<M: ValueModel>(
     members: &[u32],
     values: &mut [f64],
     deadline: Option<std::time::Instant>,
-) -> Result<(), ProductLimit> {
+) -> Result<(), BudgetExceeded> {
     let n = members.len();
     let discount = model.discount();
     let index: rustc_hash::FxHashMap<u32, usize> =

@@ -4,7 +4,7 @@
 use super::{add_outcome, probability, Place, Tabular};
 use crate::fields::FieldError;
 use crate::input::{Outcomes, StateObject, TransitionInput};
-use crate::model::Limits;
+use crate::model::SizeLimits;
 
 /// The action of a DTMC's states (docs/api.md, Models).
 const DTMC_ACTION: &str = "step";
@@ -50,7 +50,7 @@ pub fn read(
     text: &str,
     goal_label: &str,
     at: &str,
-    limits: &Limits,
+    limits: &SizeLimits,
     errors: &mut Vec<FieldError>,
 ) -> Option<Tabular> {
     let fail = |errors: &mut Vec<FieldError>, line: usize, message: String| {

@@ -11,7 +11,7 @@ use serde::{Deserialize, Deserializer};
 use super::{add_outcome, Place, Tabular};
 use crate::fields::{pointer_join, FieldError};
 use crate::input::{Outcomes, StateInput, StateObject, TransitionInput};
-use crate::model::Limits;
+use crate::model::SizeLimits;
 
 /// The `gymnasium` form of a model.
 #[derive(Debug, Clone, Deserialize)]
@@ -69,7 +69,7 @@ impl<'de, V: Deserialize<'de>> Deserialize<'de> for OrderedMap<V> {
 pub fn read(
     input: &GymnasiumInput,
     at: &str,
-    limits: &Limits,
+    limits: &SizeLimits,
     errors: &mut Vec<FieldError>,
 ) -> Option<Tabular> {
     let p_at = pointer_join(at, "P");

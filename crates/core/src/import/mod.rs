@@ -11,7 +11,7 @@ mod prism;
 
 use super::fields::{pointer_join, FieldError};
 use super::input::{ModelInput, SessionRequest, StateInput, StateObject, TransitionInput};
-use super::model::Limits;
+use super::model::SizeLimits;
 
 pub use gymnasium::{GymnasiumEntry, GymnasiumInput};
 pub use prism::PrismInput;
@@ -95,7 +95,7 @@ fn forms_of(model: &ModelInput) -> Vec<&'static str> {
 /// no model is imported: the request is validated as it is, uncopied.
 pub fn resolve(
     request: &SessionRequest,
-    limits: &Limits,
+    limits: &SizeLimits,
 ) -> Result<Option<Resolved>, Vec<FieldError>> {
     let imported = |m: &ModelInput| !forms_of(m).is_empty() || m.goal_label.is_some();
     if !request.models().any(|(_, m)| imported(m)) {
@@ -133,7 +133,7 @@ pub fn resolve(
 fn resolve_model(
     model: &ModelInput,
     at: &str,
-    limits: &Limits,
+    limits: &SizeLimits,
     errors: &mut Vec<FieldError>,
 ) -> Option<(ModelInput, Origin)> {
     let forms = forms_of(model);

@@ -7,7 +7,7 @@ use serde::Deserialize;
 use super::{add_outcome, probability, Place, Tabular};
 use crate::fields::{pointer_join, FieldError};
 use crate::input::{Outcomes, StateObject, TransitionInput};
-use crate::model::Limits;
+use crate::model::SizeLimits;
 
 /// The `prism` form of a model: the texts of the exported files.
 #[derive(Debug, Clone, Deserialize)]
@@ -51,7 +51,7 @@ pub fn read(
     input: &PrismInput,
     goal_label: &str,
     at: &str,
-    limits: &Limits,
+    limits: &SizeLimits,
     errors: &mut Vec<FieldError>,
 ) -> Option<Tabular> {
     let tra_at = pointer_join(at, "tra");

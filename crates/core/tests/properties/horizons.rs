@@ -3,7 +3,7 @@
 
 use implicit_goals_core::analysis::PolicyFor;
 use implicit_goals_core::{
-    Budget, Limits, Outcome, PlanError, Planner, Problem, SessionRequest, Step,
+    Budget, Outcome, PlanError, Planner, SessionRequest, SizeLimits, Step, Task,
 };
 use proptest::prelude::*;
 use serde_json::{json, Value};
@@ -18,7 +18,7 @@ fn session_value(request: Value) -> Result<f64, PlanError> {
 /// and returns its final policy.
 fn session_plan(request: Value) -> Result<PolicyFor, PlanError> {
     let request: SessionRequest = serde_json::from_value(request).expect("a request");
-    let problem = Problem::from_request(&request, &Limits::default()).expect("valid");
+    let problem = Task::from_request(&request, &SizeLimits::default()).expect("valid");
     let mut planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(()))?;
     let mut answers = Vec::new();
     loop {

@@ -13,7 +13,7 @@ use implicit_goals_core::input::{ModelInput, OptionsInput, Outcomes, StateInput,
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::Tier;
 use implicit_goals_core::{
-    Achievement, Budget, Outcome, Planner, Problem, SessionRequest, Step, StrategyKind,
+    Achievement, Budget, Outcome, Planner, SessionRequest, Step, StrategyKind, Task,
 };
 
 fn bits(mask: u64) -> CandidateSet {
@@ -123,14 +123,14 @@ fn request(robot: &Tiny, humans: &[Tiny], options: OptionsInput) -> SessionReque
 
 /// The validated problem; `None` only where almost-sure mode rejects the
 /// robot model (no goal reached with probability 1), which the tests skip.
-fn problem(robot: &Tiny, humans: &[Tiny], mode: Achievement) -> Option<Problem> {
+fn problem(robot: &Tiny, humans: &[Tiny], mode: Achievement) -> Option<Task> {
     let options = OptionsInput {
         achievement: Some(mode),
         ..OptionsInput::default()
     };
-    match Problem::from_request(
+    match Task::from_request(
         &request(robot, humans, options),
-        &implicit_goals_core::Limits::default(),
+        &implicit_goals_core::SizeLimits::default(),
     ) {
         Ok(problem) => Some(problem),
         Err(errors) => {
@@ -628,7 +628,7 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
             humans: vec![model],
             options: None,
         };
-        let Ok(problem) = Problem::from_request(&request, &implicit_goals_core::Limits::default())
+        let Ok(problem) = Task::from_request(&request, &implicit_goals_core::SizeLimits::default())
         else {
             continue;
         };
@@ -663,14 +663,14 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
 }
 
 /// The problem of `examples/grid`.
-fn grid_example() -> implicit_goals_core::Problem {
+fn grid_example() -> implicit_goals_core::Task {
     let robot: serde_json::Value =
         serde_json::from_str(include_str!("../../../../examples/grid/robot.json")).unwrap();
     let humans: serde_json::Value =
         serde_json::from_str(include_str!("../../../../examples/grid/humans.json")).unwrap();
     let request: SessionRequest =
         serde_json::from_value(serde_json::json!({"robot": robot, "humans": humans})).unwrap();
-    Problem::from_request(&request, &implicit_goals_core::Limits::default()).unwrap()
+    Task::from_request(&request, &implicit_goals_core::SizeLimits::default()).unwrap()
 }
 
 /// A deadline in the past stops the first product computation with a

@@ -3,7 +3,7 @@
 
 /// A product computation hit one of its limits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-pub enum ProductLimit {
+pub enum BudgetExceeded {
     /// The product grew past its budget of states.
     #[error("the product model exceeds {0} states")]
     States(usize),
@@ -16,9 +16,9 @@ pub enum ProductLimit {
 pub const CLOCK_EVERY: usize = 4096;
 
 /// `Err(Deadline)` once `deadline` has passed.
-pub fn check_deadline(deadline: Option<std::time::Instant>) -> Result<(), ProductLimit> {
+pub fn check_deadline(deadline: Option<std::time::Instant>) -> Result<(), BudgetExceeded> {
     match deadline {
-        Some(d) if std::time::Instant::now() > d => Err(ProductLimit::Deadline),
+        Some(d) if std::time::Instant::now() > d => Err(BudgetExceeded::Deadline),
         _ => Ok(()),
     }
 }
