@@ -105,7 +105,7 @@ proptest! {
     }
 }
 
-/// The grid of issue 10: a goal 489 cells away along a one-row corridor.
+/// A grid whose goal is 489 cells away along a one-row corridor.
 #[test]
 fn a_far_goal_on_a_grid_gets_a_policy() {
     let width = 490;
@@ -124,7 +124,7 @@ fn a_far_goal_on_a_grid_gets_a_policy() {
     assert!((value - exact).abs() < 1e-9 * exact, "{value} vs {exact}");
 }
 
-/// Issue 10: a 1e-13 chance of the goal next to a self-loop; both values
+/// A 1e-13 chance of the goal next to a self-loop: both values
 /// are below an absolute tie, yet only trying ever reaches the goal.
 #[test]
 fn a_tiny_chance_beats_a_loop() {
@@ -144,7 +144,7 @@ fn a_tiny_chance_beats_a_loop() {
     assert_eq!(plan.behaviour.route, vec![0, 1]);
 }
 
-/// Issue 10: a discount of 0.999999 and a one-in-a-million chance per try.
+/// A discount of 0.999999 and a one-in-a-million chance per try.
 #[test]
 fn a_discount_near_one_is_not_cut_short() {
     let robot = json!({
