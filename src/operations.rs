@@ -18,7 +18,7 @@ use crate::store::{
     AnswerRow, IdempotencyKey, Inserted, NewSession, Recorded, RecordedAnswer, SessionRow,
 };
 use crate::stored::analysis_to_json;
-use crate::warnings::warning_text;
+use crate::warnings::{validation_warnings, warning_text};
 use implicit_goals_core::{FieldError, PlanError, Planner, Step};
 
 /// The longest wait a client may ask for, in seconds (docs/api.md, Waiting).
@@ -126,12 +126,13 @@ pub async fn create(
         .map_err(Problem::internal)??;
     let mut id = uuid::Uuid::new_v4().to_string();
     let options = options_view(&problem.options, request.options.as_ref());
+    let warnings = validation_warnings(&problem.warnings);
     let new = NewSession {
         id: &id,
         created_at: &now_rfc3339(),
         request: &text,
         options: &options,
-        warnings: &problem.warnings,
+        warnings: &warnings,
         expires_at: state.settings.expiry_from_now(),
     };
     let key = idempotency_key.map(|key| IdempotencyKey {

@@ -8,6 +8,7 @@ use serde_json::{Map, Value};
 use implicit_goals_core::analysis::{Outcome, PolicyFor};
 use implicit_goals_core::input::OptionsInput;
 use implicit_goals_core::options::{Options, Prior};
+use implicit_goals_core::product::Memory;
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::{Phase, Planner, Step, Task};
 
@@ -551,20 +552,15 @@ fn plan_view(planner: &Planner, plan: &PolicyFor) -> PlanView {
         .map(|rule| {
             let state = id(rule.state);
             let action = problem.robot.action_label(rule.action as usize).to_owned();
-            match plan.order {
-                Some(_) => RuleView::Progress {
+            match rule.memory {
+                Memory::Progress(progress) => RuleView::Progress {
                     state,
-                    progress: rule.visited,
+                    progress: progress.into(),
                     action,
                 },
-                None => RuleView::Visited {
+                Memory::Visited(set) => RuleView::Visited {
                     state,
-                    visited: candidates
-                        .iter()
-                        .enumerate()
-                        .filter(|(i, _)| rule.visited & (1u64 << i) != 0)
-                        .map(|(_, &s)| id(s))
-                        .collect(),
+                    visited: set.iter().map(|i| id(candidates[i])).collect(),
                     action,
                 },
             }

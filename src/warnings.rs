@@ -2,7 +2,7 @@
 //! `warnings` lists them.
 
 use implicit_goals_core::analysis::{LookaheadReason, OptionMap, Warning};
-use implicit_goals_core::fields::pointer_join;
+use implicit_goals_core::fields::{pointer_join, FieldWarning};
 
 /// One warning as a sentence, starting with the field it is about where
 /// there is one.
@@ -46,9 +46,17 @@ pub fn warning_text(warning: &Warning) -> String {
     }
 }
 
+/// Validation's warnings as sentences, each starting with its field.
+pub fn validation_warnings(validation: &[FieldWarning]) -> Vec<String> {
+    validation
+        .iter()
+        .map(|w| format!("{}: {}", w.pointer, w.message))
+        .collect()
+}
+
 /// Every warning of a session so far: validation's, then the analysis's.
-pub fn session_warnings(validation: &[String], analysis: &[Warning]) -> Vec<String> {
-    let mut all = validation.to_vec();
+pub fn session_warnings(validation: &[FieldWarning], analysis: &[Warning]) -> Vec<String> {
+    let mut all = validation_warnings(validation);
     all.extend(analysis.iter().map(warning_text));
     all
 }

@@ -317,7 +317,7 @@ fn transitions_out_of_goals_are_ignored_with_a_warning() {
         problem
             .warnings
             .iter()
-            .any(|w| w.starts_with("/robot/transitions/3")),
+            .any(|w| w.pointer.starts_with("/robot/transitions/3")),
         "{:?}",
         problem.warnings
     );

@@ -11,7 +11,7 @@ use super::input::Achievement;
 use super::mdp::Mdp;
 use super::ordering::{distances_from, leg, nearest_neighbour_order, short_tour, Distances};
 use super::policy_check::{check_policy, PolicyError};
-use super::product::{pending_masks, values_tie, Memory, Product, Pruning, Solution};
+use super::product::{pending_masks, values_tie, Product, Pruning, Solution, Tracking};
 use super::regions::goal_avoiding_region;
 use super::sets::CandidateSet;
 
@@ -413,13 +413,13 @@ impl Oracle {
     fn solve_chain(&self, order: &[usize]) -> Result<Option<Solution>, AchievabilityError> {
         let states: Vec<u32> = order.iter().map(|&i| self.candidates[i]).collect();
         let pending = pending_masks(&states, &self.bit_of_state);
-        let memory = Memory::Progress {
+        let tracking = Tracking::Progress {
             order: &states,
             pending: &pending,
         };
         let product = Product::build_with(
             &self.mdp,
-            memory,
+            tracking,
             self.memory_limit,
             Some(&self.pruning),
             self.deadline,

@@ -59,6 +59,9 @@ pub const DEFAULT_PRODUCT_STATES: usize = 120_000;
 /// Knowledge states of the exact strategy by default.
 pub const DEFAULT_KNOWLEDGE_STATES: usize = 20_000_000;
 
+/// Open candidates the exact strategy takes on by default.
+pub const DEFAULT_EXACT_CANDIDATES: usize = 40;
+
 /// Bytes one memoized knowledge state costs in the strategy's memos (key,
 /// cost, choice and hash-table slack).
 pub const BYTES_PER_KNOWLEDGE_STATE: usize = 64;
@@ -92,7 +95,7 @@ impl Default for Budget {
             chain_states: usize::MAX,
             knowledge_states: DEFAULT_KNOWLEDGE_STATES,
             deadline: None,
-            exact_candidates: 40,
+            exact_candidates: DEFAULT_EXACT_CANDIDATES,
         }
         .within_memory(DEFAULT_COMPUTATION_MEMORY)
     }

@@ -13,7 +13,7 @@ use rustc_hash::FxHashMap;
 
 use super::mdp::Mdp;
 use super::ordering::Ordered;
-use super::product::Rule;
+use super::product::{Memory, Rule};
 use super::values::{solve_dense, strongly_connected_components};
 
 /// What a person reads about a policy.
@@ -176,6 +176,7 @@ fn build_chain(
         None => m == set,
         Some(order) => m as usize == order.len(),
     };
+    let ordered = order.is_some();
     let start = (mdp.start, enter(0, mdp.start));
     let mut index: FxHashMap<(u32, u64), u32> = FxHashMap::default();
     index.insert(start, 0);
@@ -193,7 +194,7 @@ fn build_chain(
         next += 1;
         chain.base.push(s);
         let rule = rules
-            .binary_search_by_key(&(s, m), |r| (r.state, r.visited))
+            .binary_search_by_key(&(s, Memory::of(m, ordered)), |r| (r.state, r.memory))
             .ok()
             .map(|i| rules[i].action as usize);
         let node = match rule {

@@ -5,7 +5,7 @@
 
 use std::collections::HashMap;
 
-use super::fields::{pointer_join, FieldError};
+use super::fields::{pointer_join, FieldError, FieldWarning};
 use super::grid::Grid;
 use super::import;
 use super::input::Achievement;
@@ -161,7 +161,7 @@ pub struct Task {
     /// Resolved options.
     pub options: Options,
     /// Things accepted but worth telling the client.
-    pub warnings: Vec<String>,
+    pub warnings: Vec<FieldWarning>,
 }
 
 impl Task {
@@ -189,7 +189,7 @@ impl Task {
         };
         let mut problem = Self::from_tabular(&resolved, limits, &origins).map_err(relocate)?;
         for warning in &mut problem.warnings {
-            if let Some(origin) = origin_of(&origins, warning) {
+            if let Some(origin) = origin_of(&origins, &warning.pointer) {
                 *warning = origin.relocate_warning(warning);
             }
         }
@@ -281,8 +281,8 @@ impl Task {
     }
 }
 
-/// The origin of the model a pointer (or a warning starting with one)
-/// points into, if that model was imported.
+/// The origin of the model a pointer points into, if that model was
+/// imported.
 fn origin_of<'a>(
     origins: &'a [Option<import::Origin>],
     pointer: &str,
@@ -291,12 +291,12 @@ fn origin_of<'a>(
         0
     } else {
         let rest = pointer.strip_prefix("/humans/")?;
-        let digits = rest.split(['/', ':']).next()?;
+        let digits = rest.split('/').next()?;
         digits.parse::<usize>().ok()? + 1
     };
     let origin = origins.get(index)?.as_ref()?;
     let after = pointer.strip_prefix(origin.model.as_str())?;
-    (after.is_empty() || after.starts_with('/') || after.starts_with(':')).then_some(origin)
+    (after.is_empty() || after.starts_with('/')).then_some(origin)
 }
 
 /// The robot model with the state space it defines.
@@ -311,7 +311,7 @@ struct RobotModel {
 fn parse_robot(
     input: &ModelInput,
     errors: &mut Vec<FieldError>,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<FieldWarning>,
 ) -> Option<RobotModel> {
     let at = "/robot";
     if let Some(grid) = &input.grid {
@@ -378,7 +378,10 @@ fn parse_robot(
     };
     let (start, goals, transitions) = (start?, goals?, transitions?);
     if goals.contains(&start) {
-        warnings.push("/robot/start: the start state is a goal".into());
+        warnings.push(FieldWarning::new(
+            "/robot/start",
+            "the start state is a goal",
+        ));
     }
     let mdp = parse_transitions(
         transitions,
@@ -403,7 +406,7 @@ fn parse_human(
     robot: &RobotModel,
     at: &str,
     errors: &mut Vec<FieldError>,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<FieldWarning>,
 ) -> Option<Mdp> {
     if let Some(grid_input) = &input.grid {
         reject_tabular_fields(input, at, errors);
@@ -668,7 +671,7 @@ fn parse_transitions(
     goals: &[u32],
     at: &str,
     errors: &mut Vec<FieldError>,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<FieldWarning>,
 ) -> Option<Mdp> {
     let before = errors.len();
     let n = index.len();
@@ -719,10 +722,12 @@ fn parse_transitions(
         }
         let Some(outcomes) = outcomes else { continue };
         if is_goal[from as usize] {
-            warnings.push(format!(
-                "{}: transitions out of goal state {:?} are ignored (goals are absorbing)",
+            warnings.push(FieldWarning::new(
                 t_at(),
-                t.from
+                format!(
+                    "transitions out of goal state {:?} are ignored (goals are absorbing)",
+                    t.from
+                ),
             ));
             continue;
         }

@@ -8,7 +8,7 @@ use std::collections::{HashMap, HashSet};
 
 use super::input::Achievement;
 use super::mdp::Mdp;
-use super::product::Rule;
+use super::product::{Memory, Rule};
 
 /// Why a policy fails its check.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -52,9 +52,9 @@ pub fn check_policy(
     mode: Achievement,
     rules: &[Rule],
 ) -> Result<(), PolicyError> {
-    let table: HashMap<(u32, u64), u32> = rules
+    let table: HashMap<(u32, Memory), u32> = rules
         .iter()
-        .map(|r| ((r.state, r.visited), r.action))
+        .map(|r| ((r.state, r.memory), r.action))
         .collect();
     let enter = |m: u64, t: u32| match order {
         None => m | (bit_of_state[t as usize] & set),
@@ -65,6 +65,7 @@ pub fn check_policy(
         None => m == set,
         Some(order) => m as usize == order.len(),
     };
+    let ordered = order.is_some();
     let start = (mdp.start, enter(0, mdp.start));
     let mut seen: HashSet<(u32, u64)> = HashSet::from([start]);
     let mut order = vec![start];
@@ -84,10 +85,12 @@ pub fn check_policy(
         if mdp.actions(s).is_empty() {
             continue;
         }
-        let &action = table.get(&(s, m)).ok_or(PolicyError::MissingRule {
-            state: s,
-            visited: m,
-        })?;
+        let &action = table
+            .get(&(s, Memory::of(m, ordered)))
+            .ok_or(PolicyError::MissingRule {
+                state: s,
+                visited: m,
+            })?;
         if !mdp.actions(s).contains(&(action as usize)) {
             return Err(PolicyError::ForeignAction { state: s });
         }

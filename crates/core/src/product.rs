@@ -14,6 +14,7 @@ use rustc_hash::FxHashMap;
 use super::budget::{check_deadline, BudgetExceeded, CLOCK_EVERY};
 use super::input::Achievement;
 use super::mdp::Mdp;
+use super::sets::CandidateSet;
 use super::values::{solve_components, ValueModel};
 
 /// Two action values tie when they differ by at most this share of the
@@ -97,9 +98,9 @@ impl Pruning {
     }
 }
 
-/// What a product state remembers besides its base state.
+/// How a product tracks what its states remember besides their base state.
 #[derive(Debug, Clone, Copy)]
-pub enum Memory<'a> {
+pub enum Tracking<'a> {
     /// The exact product's memory: the subset of `set` visited so far (a mask).
     Visited {
         /// The bit of each state (0 for non-candidates).
@@ -119,7 +120,7 @@ pub enum Memory<'a> {
     },
 }
 
-/// The `pending` masks of [`Memory::Progress`] for `order`.
+/// The `pending` masks of [`Tracking::Progress`] for `order`.
 pub fn pending_masks(order: &[u32], bit_of_state: &[u64]) -> Vec<u64> {
     let mut masks = vec![0u64; order.len() + 1];
     for i in (0..order.len()).rev() {
@@ -128,13 +129,13 @@ pub fn pending_masks(order: &[u32], bit_of_state: &[u64]) -> Vec<u64> {
     masks
 }
 
-impl Memory<'_> {
+impl Tracking<'_> {
     /// The memory on entering `s` with memory `m`.
     #[inline]
     fn enter(&self, m: u64, s: u32) -> u64 {
         match *self {
-            Memory::Visited { bit_of_state, set } => m | (bit_of_state[s as usize] & set),
-            Memory::Progress { order, .. } => match order.get(m as usize) {
+            Tracking::Visited { bit_of_state, set } => m | (bit_of_state[s as usize] & set),
+            Tracking::Progress { order, .. } => match order.get(m as usize) {
                 Some(&next) if next == s => m + 1,
                 _ => m,
             },
@@ -145,8 +146,8 @@ impl Memory<'_> {
     #[inline]
     fn complete(&self, m: u64) -> bool {
         match *self {
-            Memory::Visited { set, .. } => m == set,
-            Memory::Progress { order, .. } => m as usize == order.len(),
+            Tracking::Visited { set, .. } => m == set,
+            Tracking::Progress { order, .. } => m as usize == order.len(),
         }
     }
 
@@ -154,22 +155,43 @@ impl Memory<'_> {
     #[inline]
     fn pending(&self, m: u64) -> u64 {
         match *self {
-            Memory::Visited { set, .. } => set & !m,
-            Memory::Progress { pending, .. } => pending[m as usize],
+            Tracking::Visited { set, .. } => set & !m,
+            Tracking::Progress { pending, .. } => pending[m as usize],
         }
     }
 }
 
-/// One rule of a policy: in base state `state` with memory `visited` (the
-/// visited mask, or the progress index of an ordered policy), take base
-/// action `action` (an index into the robot model's action table).
+/// What a policy's state remembers besides its base state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Memory {
+    /// The exact policy's: the members of the set visited so far.
+    Visited(CandidateSet),
+    /// An ordered policy's: how many members of its order were entered in
+    /// order.
+    Progress(u32),
+}
+
+impl Memory {
+    /// The memory a product state holds as `m`: a visited mask, or with an
+    /// order, the progress along it.
+    #[inline]
+    pub fn of(m: u64, ordered: bool) -> Memory {
+        if ordered {
+            Memory::Progress(m as u32)
+        } else {
+            Memory::Visited(CandidateSet::from_bits(m))
+        }
+    }
+}
+
+/// One rule of a policy: in base state `state` with memory `memory`, take
+/// base action `action` (an index into the robot model's action table).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Rule {
     /// Base state.
     pub state: u32,
-    /// Candidates visited so far (mask over candidate indices), or the
-    /// progress along the order.
-    pub visited: u64,
+    /// What the policy remembers.
+    pub memory: Memory,
     /// Base action index.
     pub action: u32,
 }
@@ -203,7 +225,7 @@ pub struct Product<'a> {
     succ_start: Vec<u32>,
     succ: Vec<u32>,
     pruning: Option<&'a Pruning>,
-    memory: Memory<'a>,
+    tracking: Tracking<'a>,
     deadline: Option<std::time::Instant>,
 }
 
@@ -230,15 +252,15 @@ impl<'a> Product<'a> {
         pruning: Option<&'a Pruning>,
         deadline: Option<std::time::Instant>,
     ) -> Result<Product<'a>, BudgetExceeded> {
-        let memory = Memory::Visited { bit_of_state, set };
-        Product::build_with(mdp, memory, limit, pruning, deadline)
+        let tracking = Tracking::Visited { bit_of_state, set };
+        Product::build_with(mdp, tracking, limit, pruning, deadline)
     }
 
-    /// Builds the product in either memory. O(P + E_P); a chain has at most
-    /// `V * (|order| + 1)` states.
+    /// Builds the product with either tracking. O(P + E_P); a chain has at
+    /// most `V * (|order| + 1)` states.
     pub fn build_with(
         mdp: &'a Mdp,
-        memory: Memory<'a>,
+        tracking: Tracking<'a>,
         limit: usize,
         pruning: Option<&'a Pruning>,
         deadline: Option<std::time::Instant>,
@@ -254,11 +276,11 @@ impl<'a> Product<'a> {
             succ_start: vec![0],
             succ: Vec::new(),
             pruning,
-            memory,
+            tracking,
             deadline,
         };
         let mut index: FxHashMap<(u32, u64), u32> = FxHashMap::default();
-        let start = (mdp.start, memory.enter(0, mdp.start));
+        let start = (mdp.start, tracking.enter(0, mdp.start));
         product.intern(start, &mut index);
         let mut next = 0usize;
         while next < product.base.len() {
@@ -273,7 +295,7 @@ impl<'a> Product<'a> {
                 for a in mdp.actions(s) {
                     for o in mdp.outcomes(a) {
                         let t = mdp.outcome_target[o];
-                        let q = product.intern((t, memory.enter(m, t)), &mut index);
+                        let q = product.intern((t, tracking.enter(m, t)), &mut index);
                         product.succ.push(q);
                     }
                     product.act_base.push(a as u32);
@@ -294,7 +316,7 @@ impl<'a> Product<'a> {
         let q = self.base.len() as u32;
         let (s, m) = key;
         let kind = if self.mdp.is_goal[s as usize] {
-            if self.memory.complete(m) {
+            if self.tracking.complete(m) {
                 Kind::Good
             } else {
                 Kind::Bad
@@ -303,7 +325,7 @@ impl<'a> Product<'a> {
             Kind::DeadEnd
         } else if self
             .pruning
-            .is_some_and(|p| self.memory.pending(m) & !p.reach[s as usize] != 0)
+            .is_some_and(|p| self.tracking.pending(m) & !p.reach[s as usize] != 0)
         {
             Kind::Doomed
         } else {
@@ -314,6 +336,10 @@ impl<'a> Product<'a> {
         self.kind.push(kind);
         index.insert(key, q);
         q
+    }
+
+    fn memory(&self, m: u64) -> Memory {
+        Memory::of(m, matches!(self.tracking, Tracking::Progress { .. }))
     }
 
     /// Number of reachable product states.
@@ -555,9 +581,9 @@ impl<'a> Product<'a> {
         Ok(Some(Solution {
             value: values[0],
             rules: self.greedy_policy(&fixpoint, &values, discount),
-            order: match self.memory {
-                Memory::Visited { .. } => None,
-                Memory::Progress { order, .. } => Some(order.to_vec()),
+            order: match self.tracking {
+                Tracking::Visited { .. } => None,
+                Tracking::Progress { order, .. } => Some(order.to_vec()),
             },
         }))
     }
@@ -585,7 +611,7 @@ impl<'a> Product<'a> {
             let a = self.best_action(p, allowed, rank, values, discount);
             rules.push(Rule {
                 state: self.base[p],
-                visited: self.memory_of[p],
+                memory: self.memory(self.memory_of[p]),
                 action: self.act_base[a],
             });
             for &q in self.successors(a) {
@@ -649,12 +675,12 @@ impl<'a> Product<'a> {
             };
             rules.push(Rule {
                 state: s,
-                visited: m,
+                memory: self.memory(m),
                 action: a as u32,
             });
             for o in self.mdp.outcomes(a) {
                 let t = self.mdp.outcome_target[o];
-                let next = (t, self.memory.enter(m, t));
+                let next = (t, self.tracking.enter(m, t));
                 if seen.insert(next) {
                     stack.push(next);
                 }

@@ -9,7 +9,7 @@ mod drn;
 mod gymnasium;
 mod prism;
 
-use super::fields::{pointer_join, FieldError};
+use super::fields::{pointer_join, FieldError, FieldWarning};
 use super::input::{ModelInput, SessionRequest, StateInput, StateObject, TransitionInput};
 use super::model::SizeLimits;
 
@@ -243,15 +243,11 @@ impl Origin {
         }
     }
 
-    /// A warning's text (`pointer: words`), moved likewise.
-    pub fn relocate_warning(&self, warning: &str) -> String {
-        match warning.split_once(": ") {
-            Some((pointer, words)) if pointer.starts_with(&self.model) => {
-                let moved = self.relocate(FieldError::new(pointer, words));
-                format!("{}: {}", moved.pointer, moved.message)
-            }
-            _ => warning.to_owned(),
-        }
+    /// A warning validation gave at a field inside this model, moved
+    /// likewise.
+    pub fn relocate_warning(&self, warning: &FieldWarning) -> FieldWarning {
+        let moved = self.relocate(FieldError::new(&warning.pointer, &warning.message));
+        FieldWarning::new(moved.pointer, moved.message)
     }
 
     /// The errors for this human model's states that the robot lacks.

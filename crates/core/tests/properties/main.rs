@@ -10,6 +10,7 @@ use std::collections::HashMap;
 use implicit_goals_core::achievability::Oracle;
 use implicit_goals_core::analysis::{LookaheadReason, Warning};
 use implicit_goals_core::input::{ModelInput, OptionsInput, Outcomes, StateInput, TransitionInput};
+use implicit_goals_core::product::{Memory, Rule};
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::Tier;
 use implicit_goals_core::{
@@ -174,6 +175,22 @@ fn members(mask: u64, candidates: &[u32]) -> Vec<usize> {
         .collect()
 }
 
+/// The visited set of an exact policy's rule, as a mask.
+fn visited_bits(rule: &Rule) -> u64 {
+    match rule.memory {
+        Memory::Visited(set) => set.bits(),
+        Memory::Progress(_) => panic!("an exact policy's rule remembers a visited set"),
+    }
+}
+
+/// The progress of an ordered policy's rule.
+fn progress(rule: &Rule) -> usize {
+    match rule.memory {
+        Memory::Progress(i) => i as usize,
+        Memory::Visited(_) => panic!("an ordered policy's rule remembers its progress"),
+    }
+}
+
 const MAX_POLICIES: u64 = 20_000;
 
 /// The core's behaviour of a policy against the brute-force one.
@@ -271,7 +288,7 @@ proptest! {
             if let Some(solution) = solution {
                 prop_assert!((solution.value - truth.value).abs() < VALUE_TOLERANCE, "value {} vs {}", solution.value, truth.value);
                 let rules: HashMap<(usize, Vec<usize>), usize> = solution.rules.iter().map(|r| {
-                    let visited = members(r.visited, &states);
+                    let visited = members(visited_bits(r), &states);
                     let first = problem.robot.actions(r.state).start;
                     ((r.state as usize, visited), r.action as usize - first)
                 }).collect();
@@ -315,7 +332,7 @@ proptest! {
             check_policy(&problem.robot, &bit_of_state, mask, Some(&order), mode, &solution.rules).unwrap();
             let rules: HashMap<(usize, usize), usize> = solution.rules.iter().map(|r| {
                 let first = problem.robot.actions(r.state).start;
-                ((r.state as usize, r.visited as usize), r.action as usize - first)
+                ((r.state as usize, progress(r)), r.action as usize - first)
             }).collect();
             let order: Vec<usize> = order.iter().map(|&s| s as usize).collect();
             let achieved = ordered_policy_value(&robot, &order, &rules, discount).expect("a complete ordered policy");
@@ -332,12 +349,12 @@ proptest! {
         let problem = valid_problem!(&robot, &humans, mode);
         let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
         let oracle = Oracle::new(&problem.robot, &states, mode, discount, 1_000_000);
-        let local = |r: &implicit_goals_core::product::Rule| r.action as usize - problem.robot.actions(r.state).start;
+        let local = |r: &Rule| r.action as usize - problem.robot.actions(r.state).start;
         for mask in 0u64..(1 << states.len()) {
             let set = members(mask, &states);
             if let Some(solution) = oracle.solve(bits(mask)).unwrap() {
                 let rules: HashMap<(usize, Vec<usize>), usize> = solution.rules.iter()
-                    .map(|r| ((r.state as usize, members(r.visited, &states)), local(r)))
+                    .map(|r| ((r.state as usize, members(visited_bits(r), &states)), local(r)))
                     .collect();
                 let truth = policy_behaviour(&robot, &set, &rules);
                 assert_behaves(&oracle.behaviour(bits(mask), &solution), &truth, mode)?;
@@ -345,7 +362,7 @@ proptest! {
             if let Some(solution) = oracle.solve_ordered(bits(mask)).unwrap() {
                 let order: Vec<usize> = solution.order.iter().flatten().map(|&s| s as usize).collect();
                 let rules: HashMap<(usize, usize), usize> = solution.rules.iter()
-                    .map(|r| ((r.state as usize, r.visited as usize), local(r)))
+                    .map(|r| ((r.state as usize, progress(r)), local(r)))
                     .collect();
                 let truth = ordered_policy_behaviour(&robot, &order, &rules);
                 assert_behaves(&oracle.behaviour(bits(mask), &solution), &truth, mode)?;
