@@ -3,7 +3,7 @@
 //! analysis (request to first query). `cargo bench --bench planning`.
 
 use divan::Bencher;
-use implicit_goals::bench::domains::{conflict_family, instance, Domain};
+use implicit_goals::experiment::domains::{conflict_family, instance, Domain};
 use implicit_goals_core::achievability::{maximal_sets, Oracle};
 use implicit_goals_core::bottlenecks::{bottlenecks, candidates, model_groups};
 use implicit_goals_core::sets::CandidateSet;

@@ -2,7 +2,7 @@
 //! pairs for the command line, so that two builds can be timed on the same
 //! inputs: `cargo run --release --example dump_instances -- DIR DOMAIN SIZE HUMANS COUNT SEED`.
 
-use implicit_goals::bench::domains::{instance, Domain};
+use implicit_goals::experiment::domains::{instance, Domain};
 use implicit_goals_core::input::ModelInput;
 
 fn main() {

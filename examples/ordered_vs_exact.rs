@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 
-use implicit_goals::bench::domains::{instance, Domain};
+use implicit_goals::experiment::domains::{instance, Domain};
 use implicit_goals_core::achievability::Oracle;
 use implicit_goals_core::{Budget, Planner, SessionRequest, SizeLimits, Task};
 

@@ -5,7 +5,7 @@
 
 use std::time::Instant;
 
-use implicit_goals::bench::domains::conflict_family;
+use implicit_goals::experiment::domains::conflict_family;
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::{QuerySolver, Tier};
 use implicit_goals_core::StrategyKind;

@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
+use crate::clock::now_rfc3339;
 use crate::request::{parse_session_request, RequestError};
 use crate::session::{
-    now_rfc3339, options_view, results_view, step_view, Answer, Progress, SessionBody,
-    SessionRecord, Status,
+    options_view, results_view, step_view, Answer, Progress, SessionBody, SessionRecord, Status,
 };
 use crate::warnings::session_warnings;
 use implicit_goals_core::{Budget, Planner, Step};
@@ -80,7 +80,7 @@ fn load(
     }
     let hint = shape_hint(&body["robot"], &body["humans"]);
     let bytes = serde_json::to_vec(&body).expect("a JSON value serializes");
-    let (request, problem) =
+    let (request, task) =
         parse_session_request(&bytes, &implicit_goals_core::SizeLimits::default()).map_err(
             |e| match e {
                 RequestError::Syntax(message) => CliError::Invalid(message),
@@ -94,11 +94,11 @@ fn load(
                 ),
             },
         )?;
-    let options = options_view(&problem.options, request.options.as_ref());
+    let options = options_view(&task.options, request.options.as_ref());
     // The last progress reported, as the service's body shows it once
     // computed.
     let mut progress = None;
-    let planner = Planner::analyze(problem, budget, &mut |phase, done, total| {
+    let planner = Planner::analyze(task, budget, &mut |phase, done, total| {
         progress = Some(Progress { phase, done, total });
         Ok(())
     })?;
@@ -127,21 +127,18 @@ fn shape_hint(robot: &Value, humans: &Value) -> Option<&'static str> {
 
 fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> SessionBody {
     let planner = &loaded.planner;
+    let status = Status::after(step);
     let step = step_view(planner, step, answers.len());
-    let problem = planner.task();
+    let task = planner.task();
     let record = SessionRecord {
         id: uuid::Uuid::new_v4().to_string(),
-        status: if step.outcome.is_some() {
-            Status::Finished
-        } else {
-            Status::AwaitingAnswer
-        },
+        status,
         created_at: now_rfc3339(),
         progress: loaded.progress,
         options: loaded.options.clone(),
         answers: answers.to_vec(),
         failure: None,
-        warnings: session_warnings(&problem.warnings, &planner.analysis().warnings),
+        warnings: session_warnings(&task.warnings, &planner.analysis().warnings),
         expires_at: None,
     };
     SessionBody::assemble(record, Some(results_view(planner)), Some(step))

@@ -4,21 +4,23 @@
 #![deny(missing_docs)]
 
 pub mod api;
-pub mod app;
-pub mod bench;
 pub mod blocking;
-pub mod changes;
 pub mod cli;
+pub mod clock;
+pub mod entity_tags;
 pub mod examples;
-pub mod expiry;
+pub mod experiment;
+pub mod flags;
+pub mod live;
 pub mod mcp;
 pub mod operations;
 pub mod problem;
 pub mod request;
+pub mod runtime;
 pub mod server;
 pub mod session;
+pub mod settings;
+pub mod state;
 pub mod store;
-pub mod stored;
 pub mod warnings;
 pub mod web;
-pub mod worker;

@@ -5,9 +5,13 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
-use implicit_goals::bench::{self, BenchConfig};
 use implicit_goals::cli;
-use implicit_goals::server::{self, BudgetConfig, ServeConfig, ServeError, ServiceConfig};
+use implicit_goals::experiment::{self, BenchConfig};
+use implicit_goals::flags::{BudgetConfig, ServeConfig, ServiceConfig};
+use implicit_goals::runtime::startup::ServeError;
+use implicit_goals::server;
+use implicit_goals::settings::{DEFAULT_DATABASE, DEFAULT_LEASE_SECS};
+use implicit_goals::store::{self, Store, StoreOptions};
 
 /// What the top-level help says below the commands.
 const AFTER_HELP: &str = "\
@@ -105,11 +109,7 @@ enum Command {
     /// Writes a consistent copy of the SQLite database, safe while the service runs.
     Backup {
         /// SQLite database URL to copy.
-        #[arg(
-            long,
-            env = "DATABASE_URL",
-            default_value = "sqlite://implicit-goals.db"
-        )]
+        #[arg(long, env = "DATABASE_URL", default_value = DEFAULT_DATABASE)]
         database: String,
         /// The copy's path; it must not exist yet.
         destination: PathBuf,
@@ -190,13 +190,13 @@ fn main() -> ExitCode {
             budget.budget(),
         )),
         Some(Command::Serve(config)) => serve(config),
-        Some(Command::Mcp(config)) => run(implicit_goals::mcp::run_stdio(config)),
+        Some(Command::Mcp(config)) => run(server::run_mcp(config)),
         Some(Command::Backup {
             database,
             destination,
         }) => backup(&database, &destination),
         Some(Command::Bench { config, json }) => {
-            let report = match bench::run(&config, &mut bench::progress_bar()) {
+            let report = match experiment::run(&config, &mut experiment::progress_bar()) {
                 Ok(report) => report,
                 Err(error) => {
                     eprintln!("error: {error}");
@@ -209,7 +209,7 @@ fn main() -> ExitCode {
                     serde_json::to_string_pretty(&report).expect("the report serializes")
                 ))
             } else {
-                write_out(&bench::table(&report))
+                write_out(&experiment::report::table(&report))
             }
         }
         None => serve(args.serve),
@@ -239,8 +239,8 @@ fn run(face: impl std::future::Future<Output = Result<(), ServeError>>) -> ExitC
 }
 
 fn backup(database: &str, destination: &std::path::Path) -> ExitCode {
-    if implicit_goals::store::is_postgres_url(database) {
-        eprintln!("error: {}", implicit_goals::store::PG_BACKUP);
+    if store::is_postgres_url(database) {
+        eprintln!("error: {}", store::PG_BACKUP);
         return ExitCode::from(2);
     }
     // SQLite refuses to write over a file; say so in our words, before
@@ -253,8 +253,10 @@ fn backup(database: &str, destination: &std::path::Path) -> ExitCode {
         return ExitCode::from(2);
     }
     let copy = async {
-        let options = implicit_goals::store::StoreOptions::default();
-        let store = implicit_goals::store::Store::connect(database, options).await?;
+        let options = StoreOptions {
+            lease: std::time::Duration::from_secs(DEFAULT_LEASE_SECS),
+        };
+        let store = Store::connect(database, options).await?;
         store.backup(&destination.to_string_lossy()).await?;
         store.close().await;
         Ok::<(), sqlx::Error>(())

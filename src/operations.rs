@@ -6,36 +6,30 @@ use std::time::Duration;
 
 use serde::Deserialize;
 
-use crate::app::{restore_planner, AppState, SharedPlanner};
 use crate::blocking::run_blocking;
+use crate::clock::{now_rfc3339, rfc3339_of_millis};
+use crate::entity_tags::entity_tag;
+use crate::live::SharedPlanner;
 use crate::problem::Problem;
-use crate::request::parse_session_request;
+use crate::request::{parse_session_request, AnswerInput};
 use crate::session::{
-    candidate_questions, now_rfc3339, options_view, rfc3339_of_millis, step_view, Answer,
-    CandidateQuestion, NextQuery, OutcomeView, SessionBody, SessionRecord, Status, StepView,
+    candidate_questions, options_view, step_view, Answer, CandidateQuestion, NextQuery,
+    OutcomeView, SessionBody, SessionRecord, Status, StepView,
 };
-use crate::store::{
-    AnswerRow, IdempotencyKey, Inserted, NewSession, Recorded, RecordedAnswer, SessionRow,
+use crate::state::AppState;
+use crate::store::analysis::{analysis_to_json, restore_planner};
+use crate::store::idempotency::IdempotencyKey;
+use crate::store::records::{
+    AnswerRow, Inserted, NewSession, Recorded, RecordedAnswer, SessionRow,
 };
-use crate::stored::analysis_to_json;
 use crate::warnings::{validation_warnings, warning_text};
-use implicit_goals_core::{FieldError, PlanError, Planner, Step};
+use implicit_goals_core::{FieldError, PlanError, Planner};
 
 /// The longest wait a client may ask for, in seconds (docs/api.md, Waiting).
 pub const MAX_WAIT_SECS: f64 = 25.0;
 
 /// Longest accepted session id.
 const MAX_ID_LEN: usize = 64;
-
-/// An answer to one candidate: the body of `POST …/answers`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AnswerInput {
-    /// The candidate's state id.
-    pub state: String,
-    /// Whether the user wants the route to pass through it.
-    pub is_subgoal: bool,
-}
 
 /// Rejects ids that cannot name a session (400); unknown ones are 404 later.
 pub fn check_id(id: &str) -> Result<(), Problem> {
@@ -98,16 +92,6 @@ fn body_of(state: &AppState, row: &SessionRow, answers: &[AnswerRow]) -> Session
     SessionBody::assemble(record, results, step)
 }
 
-/// A strong entity tag of a body: its 64-bit hash by `DefaultHasher::new()`
-/// (fixed keys, so the same body gets the same tag in every process of one
-/// build), quoted.
-pub fn entity_tag(body: &[u8]) -> String {
-    use std::hash::{Hash, Hasher};
-    let mut hasher = std::hash::DefaultHasher::new();
-    body.hash(&mut hasher);
-    format!("\"{:016x}\"", hasher.finish())
-}
-
 /// Validates a session request (the JSON bytes of `POST /v1/sessions`),
 /// stores it and queues its computation; the session as created. With an
 /// idempotency key, a repeat of the same bytes gets the same session.
@@ -121,12 +105,12 @@ pub async fn create(
         .to_owned();
     let limits = state.settings.limits;
     let body_hash = entity_tag(&bytes);
-    let (request, problem) = run_blocking(move || parse_session_request(&bytes, &limits))
+    let (request, task) = run_blocking(move || parse_session_request(&bytes, &limits))
         .await
         .map_err(Problem::internal)??;
     let mut id = uuid::Uuid::new_v4().to_string();
-    let options = options_view(&problem.options, request.options.as_ref());
-    let warnings = validation_warnings(&problem.warnings);
+    let options = options_view(&task.options, request.options.as_ref());
+    let warnings = validation_warnings(&task.warnings);
     let new = NewSession {
         id: &id,
         created_at: &now_rfc3339(),
@@ -256,13 +240,56 @@ pub async fn next_query(
 
 /// Why a finished or failed session has no query (a `409`).
 pub fn no_query(body: &SessionBody) -> Problem {
-    match body.status {
-        Status::Failed => Problem::conflict(format!(
-            "the session failed: {}",
-            body.failure.clone().unwrap_or_default()
-        )),
-        _ => Problem::conflict("the session is finished: no query remains; GET its policy"),
+    match refuse(Needs::Query, body.status, body.failure.as_deref()) {
+        Err(problem) => problem,
+        Ok(()) => Problem::internal(format!("session {} has a query", body.id)),
     }
+}
+
+/// What an operation needs of a session's status.
+#[derive(Debug, Clone, Copy)]
+enum Needs {
+    /// Its candidates: computed, and not failed.
+    Candidates,
+    /// To take an answer, or see a repeat of one: computed, and not failed.
+    Answers,
+    /// To take a new answer: awaiting one.
+    NewAnswer,
+    /// Its next query: awaiting an answer.
+    Query,
+    /// Its policy: finished.
+    Policy,
+}
+
+/// The `409` of an operation on a session whose status cannot give what it
+/// needs, in that operation's words; `Ok` when it can.
+fn refuse(needs: Needs, status: Status, failure: Option<&str>) -> Result<(), Problem> {
+    use Needs::*;
+    let failed = || format!("the session failed: {}", failure.unwrap_or_default());
+    let detail = match (needs, status) {
+        (Candidates | Policy, Status::Queued | Status::Computing) => {
+            "the session is still computing".to_owned()
+        }
+        (Answers | NewAnswer, Status::Queued | Status::Computing) => {
+            "the session is still computing; retry when it awaits an answer".to_owned()
+        }
+        (Candidates, Status::Failed) => "the session failed; it has no candidates".to_owned(),
+        (Answers | NewAnswer, Status::Failed) => {
+            "the session failed; it takes no answers".to_owned()
+        }
+        (Query | Policy, Status::Failed) => failed(),
+        (NewAnswer, Status::Finished) => {
+            "the session is finished; it takes no more answers".to_owned()
+        }
+        (Query, Status::Finished) => {
+            "the session is finished: no query remains; GET its policy".to_owned()
+        }
+        (Policy, Status::AwaitingAnswer) => {
+            "questions remain: answer the next query first".to_owned()
+        }
+        _ => return Ok(()),
+    };
+    Err(Problem::conflict(detail))
 }
 
 /// The session's planner: the cached one, or one restored from the store.
@@ -283,17 +310,7 @@ async fn planner_of(state: &AppState, row: &SessionRow) -> Result<SharedPlanner,
 /// asked (docs/api.md, Questions); `409` until computed.
 pub async fn questions(state: &AppState, id: &str) -> Result<Vec<CandidateQuestion>, Problem> {
     let (row, _) = load(state, id).await?;
-    match row.status {
-        Status::Queued | Status::Computing => {
-            return Err(Problem::conflict("the session is still computing"))
-        }
-        Status::Failed => {
-            return Err(Problem::conflict(
-                "the session failed; it has no candidates",
-            ))
-        }
-        Status::AwaitingAnswer | Status::Finished => {}
-    }
+    refuse(Needs::Candidates, row.status, row.failure.as_deref())?;
     let planner = planner_of(state, &row).await?;
     run_blocking(move || {
         let planner = planner
@@ -329,61 +346,14 @@ pub enum ModelForms {
 
 /// A stored request with every imported model in its tabular form.
 fn tabular_request(text: &str) -> Result<String, Problem> {
-    use implicit_goals_core::input::{ModelInput, SessionRequest, StateInput};
-    use serde_json::{json, Map, Value};
+    use implicit_goals_core::input::SessionRequest;
+    use serde_json::Value;
     let parsed: SessionRequest = crate::request::from_json(text.as_bytes())?;
     let resolved =
         implicit_goals_core::import::resolve(&parsed, &implicit_goals_core::SizeLimits::NONE)
             .map_err(Problem::invalid)?;
     let Some((resolved, origins)) = resolved else {
         return Ok(text.to_owned());
-    };
-    let tabular = |model: &ModelInput| -> Value {
-        let mut out = Map::new();
-        if let Some(states) = &model.states {
-            let states: Vec<Value> = states
-                .iter()
-                .map(|s| match s {
-                    StateInput::Id(id) => json!(id),
-                    // Absent, not null: the tabular form is a request one
-                    // can post again.
-                    StateInput::Object(o) => {
-                        let mut state = Map::new();
-                        state.insert("id".into(), json!(o.id));
-                        if let Some(label) = &o.label {
-                            state.insert("label".into(), json!(label));
-                        }
-                        if let Some(description) = &o.description {
-                            state.insert("description".into(), json!(description));
-                        }
-                        Value::Object(state)
-                    }
-                })
-                .collect();
-            out.insert("states".into(), json!(states));
-        }
-        if let Some(start) = &model.start {
-            out.insert("start".into(), json!(start));
-        }
-        if let Some(goals) = &model.goals {
-            out.insert("goals".into(), json!(goals));
-        }
-        let transitions: Vec<Value> = (model.transitions.iter().flatten())
-            .map(|t| {
-                let outcomes: Map<String, Value> = t
-                    .outcomes
-                    .0
-                    .iter()
-                    .map(|(id, p)| (id.clone(), json!(p)))
-                    .collect();
-                json!({"from": t.from, "action": t.action, "outcomes": outcomes})
-            })
-            .collect();
-        out.insert("transitions".into(), json!(transitions));
-        if let Some(name) = &model.name {
-            out.insert("name".into(), json!(name));
-        }
-        Value::Object(out)
     };
     let mut request: Value = serde_json::from_str(text).map_err(Problem::internal)?;
     for (i, (origin, model)) in origins
@@ -397,7 +367,7 @@ fn tabular_request(text: &str) -> Result<String, Problem> {
             } else {
                 &mut request["humans"][i - 1]
             };
-            *slot = tabular(model);
+            *slot = serde_json::to_value(model).map_err(Problem::internal)?;
         }
     }
     Ok(serde_json::to_string(&request).expect("a JSON value serializes"))
@@ -407,19 +377,9 @@ fn tabular_request(text: &str) -> Result<String, Problem> {
 pub async fn policy(state: &AppState, id: &str) -> Result<OutcomeView, Problem> {
     let (row, answers) = load(state, id).await?;
     let body = body_of(state, &row, &answers);
-    match (body.status, body.outcome) {
-        (Status::Finished, Some(outcome)) => Ok(outcome),
-        (Status::Queued | Status::Computing, _) => {
-            Err(Problem::conflict("the session is still computing"))
-        }
-        (Status::Failed, _) => Err(Problem::conflict(format!(
-            "the session failed: {}",
-            body.failure.unwrap_or_default()
-        ))),
-        _ => Err(Problem::conflict(
-            "questions remain: answer the next query first",
-        )),
-    }
+    refuse(Needs::Policy, body.status, body.failure.as_deref())?;
+    body.outcome
+        .ok_or_else(|| Problem::internal(format!("session {id} is finished without an outcome")))
 }
 
 /// Deletes a session.
@@ -474,15 +434,7 @@ async fn answer_once(
     guard: tokio::sync::OwnedMutexGuard<()>,
 ) -> Result<Attempt, Problem> {
     let (row, answers) = load(state, id).await?;
-    match row.status {
-        Status::Queued | Status::Computing => {
-            return Err(Problem::conflict(
-                "the session is still computing; retry when it awaits an answer",
-            ))
-        }
-        Status::Failed => return Err(Problem::conflict("the session failed; it takes no answers")),
-        Status::AwaitingAnswer | Status::Finished => {}
-    }
+    refuse(Needs::Answers, row.status, row.failure.as_deref())?;
     let results = (row.results.as_ref())
         .ok_or_else(|| Problem::internal(format!("session {id} has no results")))?;
     if !results.candidates.iter().any(|c| c.state == input.state) {
@@ -500,11 +452,7 @@ async fn answer_once(
             input.state, previous.is_subgoal
         )));
     }
-    if row.status == Status::Finished {
-        return Err(Problem::conflict(
-            "the session is finished; it takes no more answers",
-        ));
-    }
+    refuse(Needs::NewAnswer, row.status, row.failure.as_deref())?;
     let planner = planner_of(state, &row).await?;
     let mut all: Vec<(String, bool)> = answers
         .iter()
@@ -622,10 +570,7 @@ fn next_step(
             | PlanError::Stopped(_) => Problem::unavailable(e.to_string()),
             other => Problem::internal(other),
         })?;
-    let status = match step {
-        Step::Ask { .. } => Status::AwaitingAnswer,
-        Step::Finished(_) => Status::Finished,
-    };
+    let status = Status::after(&step);
     let analysis =
         (planner.analysis().tier != tier_before).then(|| analysis_to_json(planner.analysis()));
     let new_warnings = planner.analysis().warnings[warnings_before..]

@@ -1,11 +1,15 @@
 //! What went wrong with a request, as RFC 9457 describes it: a status, a
 //! sentence for the client and the fields at fault. Every face shows the
-//! same problem its own way (a problem body over HTTP, a tool error's text
-//! over MCP).
+//! same problem its own way: over HTTP the `application/problem+json` body
+//! written here, over MCP a tool error's text.
 
-use axum::http::StatusCode;
+use axum::body::Body;
+use axum::http::{header, HeaderValue, StatusCode};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
 
 use crate::request::RequestError;
+use crate::store::is_transient;
 use implicit_goals_core::FieldError;
 
 /// An error of one operation, for the client.
@@ -107,7 +111,7 @@ impl From<sqlx::Error> for Problem {
     /// time, a dropped or closed connection, a server restarting) is a 503
     /// to retry; anything else is a 500.
     fn from(e: sqlx::Error) -> Self {
-        if crate::store::is_transient(&e) {
+        if is_transient(&e) {
             tracing::warn!(error = %e, "the database is unavailable");
             Problem::unavailable("the database is unavailable for a moment; retry shortly")
         } else {
@@ -125,6 +129,69 @@ impl From<RequestError> for Problem {
             }
             RequestError::Invalid(errors) => Problem::invalid(errors),
         }
+    }
+}
+
+/// The media type of problem bodies.
+pub const PROBLEM_JSON: &str = "application/problem+json";
+
+#[derive(Serialize)]
+struct ProblemBody<'a> {
+    #[serde(rename = "type")]
+    kind: String,
+    title: &'a str,
+    status: u16,
+    detail: &'a str,
+    #[serde(skip_serializing_if = "<[FieldError]>::is_empty")]
+    errors: &'a [FieldError],
+}
+
+/// The problem type URI for a status: one per kind of failure.
+fn problem_type(status: StatusCode) -> String {
+    let slug = match status {
+        StatusCode::BAD_REQUEST => "malformed-request",
+        StatusCode::UNAUTHORIZED => "unauthorized",
+        StatusCode::NOT_FOUND => "not-found",
+        StatusCode::METHOD_NOT_ALLOWED => "method-not-allowed",
+        StatusCode::REQUEST_TIMEOUT => "request-timeout",
+        StatusCode::CONFLICT => "conflict",
+        StatusCode::PAYLOAD_TOO_LARGE => "payload-too-large",
+        StatusCode::UNSUPPORTED_MEDIA_TYPE => "unsupported-media-type",
+        StatusCode::UNPROCESSABLE_ENTITY => "validation-error",
+        StatusCode::SERVICE_UNAVAILABLE => "unavailable",
+        _ if status.is_server_error() => "internal-error",
+        _ => "error",
+    };
+    format!("urn:implicit-goals:problem:{slug}")
+}
+
+/// A problem response for `status`.
+pub fn problem_response(status: StatusCode, detail: &str, errors: &[FieldError]) -> Response {
+    let body = ProblemBody {
+        kind: problem_type(status),
+        title: status.canonical_reason().unwrap_or("Error"),
+        status: status.as_u16(),
+        detail,
+        errors,
+    };
+    let bytes = serde_json::to_vec(&body).expect("a problem serializes");
+    let mut response = Response::new(Body::from(bytes));
+    *response.status_mut() = status;
+    response
+        .headers_mut()
+        .insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
+    if status == StatusCode::SERVICE_UNAVAILABLE {
+        // Every 503 is worth a retry: say when.
+        response
+            .headers_mut()
+            .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+    }
+    response
+}
+
+impl IntoResponse for Problem {
+    fn into_response(self) -> Response {
+        problem_response(self.status(), self.detail(), self.errors())
     }
 }
 

@@ -1,5 +1,6 @@
-//! Reading a session request from JSON bytes, with errors that point at the
-//! offending field (RFC 6901) rather than at a line and column.
+//! Reading the bodies a client posts (a session request, an answer) from
+//! JSON bytes, with errors that point at the offending field (RFC 6901)
+//! rather than at a line and column.
 
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Deserializer};
@@ -8,6 +9,16 @@ use implicit_goals_core::fields::pointer_join;
 use implicit_goals_core::input::ObjectOnly;
 use implicit_goals_core::SizeLimits;
 use implicit_goals_core::{FieldError, SessionRequest, Task};
+
+/// An answer to one candidate: the body of `POST …/answers`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnswerInput {
+    /// The candidate's state id.
+    pub state: String,
+    /// Whether the user wants the route to pass through it.
+    pub is_subgoal: bool,
+}
 
 /// Why a body is not a valid request.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,8 +62,14 @@ pub fn parse_session_request(
     limits: &SizeLimits,
 ) -> Result<(SessionRequest, Task), RequestError> {
     let WholeRequest(request) = from_json(bytes)?;
-    let problem = Task::from_request(&request, limits).map_err(RequestError::Invalid)?;
-    Ok((request, problem))
+    let task = Task::from_request(&request, limits).map_err(RequestError::Invalid)?;
+    Ok((request, task))
+}
+
+/// Parses and validates a request the store holds: it was accepted once, so
+/// no size limit applies (limits lowered later never reject it).
+pub fn parse_stored_request(text: &str) -> Result<(SessionRequest, Task), RequestError> {
+    parse_session_request(text.as_bytes(), &SizeLimits::NONE)
 }
 
 /// A session request that is a JSON object: serde's derived structs also

@@ -40,6 +40,14 @@ impl Status {
         }
     }
 
+    /// The status of a computed session whose next step is `step`.
+    pub fn after(step: &Step) -> Status {
+        match step {
+            Step::Ask { .. } => Status::AwaitingAnswer,
+            Step::Finished(_) => Status::Finished,
+        }
+    }
+
     /// The status of a stored name.
     pub fn from_name(name: &str) -> Option<Status> {
         [
@@ -386,14 +394,6 @@ impl SessionBody {
     }
 }
 
-/// Milliseconds since the Unix epoch as RFC 3339 (UTC).
-pub fn rfc3339_of_millis(millis: i64) -> String {
-    time::OffsetDateTime::from_unix_timestamp_nanos(i128::from(millis) * 1_000_000)
-        .unwrap_or(time::OffsetDateTime::UNIX_EPOCH)
-        .format(&time::format_description::well_known::Rfc3339)
-        .expect("RFC 3339 formatting of a valid time")
-}
-
 /// Renders the analysis part of the body.
 pub fn results_view(planner: &Planner) -> ResultsView {
     let problem = planner.task();
@@ -610,13 +610,6 @@ fn outcome_view(planner: &Planner, outcome: &Outcome) -> OutcomeView {
             best_effort: best_effort.as_ref().map(|p| plan_view(planner, p)),
         },
     }
-}
-
-/// The current RFC 3339 time, UTC.
-pub fn now_rfc3339() -> String {
-    time::OffsetDateTime::now_utc()
-        .format(&time::format_description::well_known::Rfc3339)
-        .expect("RFC 3339 formatting of the current time")
 }
 
 #[cfg(test)]

@@ -7,8 +7,8 @@ use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use tower_http::cors::{AllowOrigin, CorsLayer};
 
-use super::error::Problem;
-use crate::app::AppState;
+use crate::problem::Problem;
+use crate::state::AppState;
 
 /// Compares without stopping at the first difference, so timing does not
 /// reveal how much of a guess was right.

@@ -1,82 +1,17 @@
-//! RFC 9457 problem details for every 4xx and 5xx the service sends,
-//! including the ones axum and tower-http produce on their own.
+//! The last layer of the router: every 4xx and 5xx that is not a problem
+//! body yet (axum's and tower-http's own) becomes one.
 
-use axum::body::Body;
-use axum::http::{header, HeaderValue, StatusCode};
-use axum::response::{IntoResponse, Response};
-use serde::Serialize;
+use axum::http::{header, StatusCode};
+use axum::response::Response;
 
-pub use crate::problem::Problem;
-use implicit_goals_core::FieldError;
-
-/// The media type of problem bodies.
-pub const PROBLEM_JSON: &str = "application/problem+json";
-
-#[derive(Serialize)]
-struct ProblemBody<'a> {
-    #[serde(rename = "type")]
-    kind: String,
-    title: &'a str,
-    status: u16,
-    detail: &'a str,
-    #[serde(skip_serializing_if = "<[FieldError]>::is_empty")]
-    errors: &'a [FieldError],
-}
-
-/// The problem type URI for a status: one per kind of failure.
-fn problem_type(status: StatusCode) -> String {
-    let slug = match status {
-        StatusCode::BAD_REQUEST => "malformed-request",
-        StatusCode::UNAUTHORIZED => "unauthorized",
-        StatusCode::NOT_FOUND => "not-found",
-        StatusCode::METHOD_NOT_ALLOWED => "method-not-allowed",
-        StatusCode::REQUEST_TIMEOUT => "request-timeout",
-        StatusCode::CONFLICT => "conflict",
-        StatusCode::PAYLOAD_TOO_LARGE => "payload-too-large",
-        StatusCode::UNSUPPORTED_MEDIA_TYPE => "unsupported-media-type",
-        StatusCode::UNPROCESSABLE_ENTITY => "validation-error",
-        StatusCode::SERVICE_UNAVAILABLE => "unavailable",
-        _ if status.is_server_error() => "internal-error",
-        _ => "error",
-    };
-    format!("urn:implicit-goals:problem:{slug}")
-}
-
-/// A problem response for `status`.
-pub fn problem_response(status: StatusCode, detail: &str, errors: &[FieldError]) -> Response {
-    let body = ProblemBody {
-        kind: problem_type(status),
-        title: status.canonical_reason().unwrap_or("Error"),
-        status: status.as_u16(),
-        detail,
-        errors,
-    };
-    let bytes = serde_json::to_vec(&body).expect("a problem serializes");
-    let mut response = Response::new(Body::from(bytes));
-    *response.status_mut() = status;
-    response
-        .headers_mut()
-        .insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
-    if status == StatusCode::SERVICE_UNAVAILABLE {
-        // Every 503 is worth a retry: say when.
-        response
-            .headers_mut()
-            .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
-    }
-    response
-}
-
-impl IntoResponse for Problem {
-    fn into_response(self) -> Response {
-        problem_response(self.status(), self.detail(), self.errors())
-    }
-}
+use crate::operations::bad_id;
+use crate::problem::{problem_response, PROBLEM_JSON};
 
 /// The detail of a 400 that an extractor answered with plain text.
 fn rejection_detail(text: &str) -> String {
     // The one path parameter of the API is the session id.
     if text.contains("Invalid UTF-8 in `id`") {
-        return crate::operations::bad_id("bytes that are not UTF-8 once percent-decoded")
+        return bad_id("bytes that are not UTF-8 once percent-decoded")
             .detail()
             .to_owned();
     }

@@ -14,10 +14,10 @@ use futures_util::stream::{self, Stream};
 use serde_json::{json, Value};
 use tokio::sync::watch;
 
-use super::error::Problem;
-use crate::app::AppState;
 use crate::operations::{snapshot, Snapshot};
+use crate::problem::Problem;
 use crate::session::{SessionBody, Status};
+use crate::state::AppState;
 
 /// How often a comment keeps an idle stream open.
 const KEEP_ALIVE: Duration = Duration::from_secs(15);

@@ -8,8 +8,8 @@ use axum::extract::{FromRequest, FromRequestParts, Query, Request};
 use axum::http::request::Parts;
 use axum::http::{header, StatusCode, Uri};
 
-use super::error::Problem;
 use crate::operations::ModelForms;
+use crate::problem::Problem;
 
 /// A request body declared as JSON, not yet parsed.
 pub struct JsonBytes(pub Bytes);

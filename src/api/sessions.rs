@@ -6,13 +6,14 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 
-use super::error::Problem;
 use super::extract::{JsonBytes, Models};
 use super::wait::requested_wait;
-use crate::app::AppState;
-use crate::operations::{self, check_id, hold, is_computing, AnswerInput, NextQueryOr};
-use crate::request::from_json;
+use crate::entity_tags::none_match;
+use crate::operations::{self, check_id, hold, is_computing, NextQueryOr};
+use crate::problem::Problem;
+use crate::request::{from_json, AnswerInput};
 use crate::session::{CandidateQuestion, SessionBody};
+use crate::state::AppState;
 
 fn location(id: &str) -> HeaderValue {
     HeaderValue::from_str(&format!("/v1/sessions/{id}")).expect("ids are header-safe")
@@ -93,18 +94,6 @@ pub async fn get(
         HeaderValue::from_static("application/json"),
     );
     Ok(wait.mark((StatusCode::OK, headers, now.bytes).into_response()))
-}
-
-/// Whether `If-None-Match` names `tag` (or is `*`): RFC 9110's weak
-/// comparison, so `W/"…"` matches too.
-pub fn none_match(headers: &HeaderMap, tag: &str) -> bool {
-    headers
-        .get_all(header::IF_NONE_MATCH)
-        .iter()
-        .filter_map(|value| value.to_str().ok())
-        .flat_map(|value| value.split(','))
-        .map(|candidate| candidate.trim())
-        .any(|candidate| candidate == "*" || candidate.trim_start_matches("W/") == tag)
 }
 
 /// `GET /v1/sessions/{id}/query`: `200` the next query, `202` while

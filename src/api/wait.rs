@@ -9,10 +9,9 @@ use axum::http::{header, HeaderMap, HeaderName, HeaderValue, Method};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
-use super::error::Problem;
-use crate::app::AppState;
-
-pub use crate::operations::MAX_WAIT_SECS;
+use crate::operations::MAX_WAIT_SECS;
+use crate::problem::Problem;
+use crate::state::AppState;
 
 /// `Preference-Applied` (RFC 7240).
 pub static PREFERENCE_APPLIED: HeaderName = HeaderName::from_static("preference-applied");

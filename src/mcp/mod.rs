@@ -17,8 +17,7 @@ use rmcp::transport::streamable_http_server::session::never::NeverSessionManager
 use rmcp::transport::streamable_http_server::{StreamableHttpServerConfig, StreamableHttpService};
 use rmcp::ErrorData;
 
-use crate::app::AppState;
-use crate::server::{init_logging, prepare, shutdown_signal, Background, LogOutput, ServeError};
+use crate::state::AppState;
 
 const INSTRUCTIONS: &str = "This server finds out what a user wants but never said. Create a \
 session from the agent's model of the task and the ways the user might see it, then ask the \
@@ -91,27 +90,4 @@ pub fn http_service(state: &AppState) -> StreamableHttpService<Assistant, NeverS
         Arc::new(NeverSessionManager::default()),
         config,
     )
-}
-
-/// `implicit-goals mcp`: the tools over standard input and output, on the
-/// database `--database` names, until the client closes the connection
-/// or the process is told to stop. Logs go to standard error: standard
-/// output carries protocol messages only.
-pub async fn run_stdio(config: crate::server::ServiceConfig) -> Result<(), ServeError> {
-    use rmcp::ServiceExt;
-    init_logging(config.log_format, LogOutput::Stderr);
-    let state = prepare(config.settings(), &config.database).await?;
-    let background = Background::start(&state);
-    let running = Assistant::new(state.clone())
-        .serve(rmcp::transport::stdio())
-        .await
-        .map_err(|e| ServeError::Mcp(e.to_string()))?;
-    tracing::info!("serving MCP on standard input and output");
-    let cancel = running.cancellation_token();
-    tokio::select! {
-        _ = running.waiting() => {}
-        _ = shutdown_signal() => cancel.cancel(),
-    }
-    background.stop().await;
-    Ok(())
 }

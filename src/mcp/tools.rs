@@ -12,11 +12,11 @@ use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
 use super::schemas::{component, object, session_id, with_definitions};
-use crate::app::AppState;
 use crate::examples::{example, EXAMPLES};
-use crate::operations::{self, AnswerInput, NextQueryOr, MAX_WAIT_SECS};
+use crate::operations::{self, NextQueryOr, MAX_WAIT_SECS};
 use crate::problem::Problem;
-use crate::request::from_json;
+use crate::request::{from_json, AnswerInput};
+use crate::state::AppState;
 use implicit_goals_core::FieldError;
 
 const CREATE_SESSION: &str = "Start finding out what the user wants but has not said. Give \

@@ -9,203 +9,23 @@
 //! SQLite's single writer with group commit, `VACUUM INTO`), and `Any`
 //! decodes neither JSON nor our status type.
 
+pub mod analysis;
+pub mod idempotency;
 mod postgres;
+pub mod records;
 mod sqlite;
 
 use std::time::Duration;
 
-use sqlx::types::Json;
-use sqlx::FromRow;
-
-use crate::session::{Progress, ResultsView, Status, StepView};
-
-pub use postgres::PgStore;
-pub use sqlite::SqliteStore;
-
-/// A stored session.
-#[derive(Debug, Clone, FromRow)]
-pub struct SessionRow {
-    /// Public id.
-    pub id: String,
-    /// RFC 3339.
-    pub created_at: String,
-    /// Status.
-    pub status: Status,
-    /// The request body as received.
-    pub request: String,
-    /// The options echo.
-    pub options: Json<serde_json::Value>,
-    /// Warnings, in words.
-    pub warnings: Json<Vec<String>>,
-    /// Last stored progress (rows may hold a JSON `null`).
-    pub progress: Option<Json<Option<Progress>>>,
-    /// The planner's analysis, in [`crate::stored`]'s format.
-    pub analysis: Option<String>,
-    /// The results view.
-    pub results: Option<Json<ResultsView>>,
-    /// The step view.
-    pub step: Option<Json<StepView>>,
-    /// Why it failed.
-    pub failure: Option<String>,
-    /// When it expires, in milliseconds since the Unix epoch (none: never).
-    pub expires_at: Option<i64>,
-}
-
-impl SessionRow {
-    /// The last stored progress.
-    pub fn stored_progress(&self) -> Option<Progress> {
-        self.progress.as_ref().and_then(|p| p.0)
-    }
-}
-
-/// A session row with its answers as a JSON array of `[state, bool]`.
-#[derive(FromRow)]
-struct StoredSession {
-    #[sqlx(flatten)]
-    row: SessionRow,
-    answers: String,
-}
-
-impl StoredSession {
-    fn into_parts(self) -> Result<(SessionRow, Vec<AnswerRow>), sqlx::Error> {
-        let answers: Vec<(String, bool)> =
-            serde_json::from_str(&self.answers).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
-        let answers = answers
-            .into_iter()
-            .map(|(state, is_subgoal)| AnswerRow { state, is_subgoal })
-            .collect();
-        Ok((self.row, answers))
-    }
-}
-
-/// A stored answer.
-#[derive(Debug, Clone, FromRow)]
-pub struct AnswerRow {
-    /// Candidate id.
-    pub state: String,
-    /// The answer.
-    pub is_subgoal: bool,
-}
-
-/// A claimed job.
-#[derive(Debug, Clone, FromRow)]
-pub struct Job {
-    /// Session id.
-    pub id: String,
-    /// The request body.
-    pub request: String,
-}
-
-/// What a finished computation stores.
-#[derive(Debug, Clone)]
-pub struct Computed {
-    /// `awaiting_answer` or `finished`.
-    pub status: Status,
-    /// Final progress.
-    pub progress: Option<Progress>,
-    /// Analysis, in [`crate::stored`]'s format.
-    pub analysis: String,
-    /// Results view.
-    pub results: ResultsView,
-    /// Step view.
-    pub step: StepView,
-    /// Warnings, in words.
-    pub warnings: Vec<String>,
-}
-
-/// A session to store.
-#[derive(Debug, Clone)]
-pub struct NewSession<'a> {
-    /// Public id.
-    pub id: &'a str,
-    /// RFC 3339.
-    pub created_at: &'a str,
-    /// The request body as received.
-    pub request: &'a str,
-    /// The options echo.
-    pub options: &'a serde_json::Value,
-    /// Validation warnings, in words.
-    pub warnings: &'a [String],
-    /// Milliseconds since the Unix epoch; none: never expires.
-    pub expires_at: Option<i64>,
-}
-
-/// How long an idempotency key is remembered: 24 hours.
-pub const IDEMPOTENCY_WINDOW_MS: i64 = 24 * 3600 * 1000;
-
-/// A request's `Idempotency-Key` with the hash of its body.
-#[derive(Debug, Clone, Copy)]
-pub struct IdempotencyKey<'a> {
-    /// The key.
-    pub key: &'a str,
-    /// A hash of the body's bytes.
-    pub body_hash: &'a str,
-}
-
-/// What [`Store::insert`] did.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Inserted {
-    /// Stored the new session.
-    New,
-    /// The key was used for this session with the same body.
-    Repeat(String),
-    /// The key was used with another body.
-    KeyReused,
-    /// The store holds its maximum of sessions.
-    Full,
-}
-
-/// An answer to store with the step it leads to.
-#[derive(Debug, Clone)]
-pub struct RecordedAnswer {
-    /// The session.
-    pub session: String,
-    /// Its place among the session's answers.
-    pub position: usize,
-    /// Candidate id.
-    pub state: String,
-    /// The answer.
-    pub is_subgoal: bool,
-    /// The session's status after it.
-    pub status: Status,
-    /// The step view after it.
-    pub step: StepView,
-    /// The analysis, when taking the step changed it.
-    pub analysis: Option<String>,
-    /// All of the session's warnings, when taking the step added one.
-    pub warnings: Option<Vec<String>>,
-    /// The session's new expiry.
-    pub expires_at: Option<i64>,
-}
-
-/// What [`Store::record_answer`] did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Recorded {
-    /// The answer is durable.
-    Stored,
-    /// Another process answered the session since it was read: nothing was
-    /// stored; read it again and decide again.
-    Stale,
-    /// The session was deleted since it was read.
-    Gone,
-}
-
-/// A change announced by another process (or this one) through the
-/// database.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Change {
-    /// A session was queued (created or given back).
-    Queued(String),
-    /// A stored session changed (or was deleted).
-    Changed(String),
-    /// The feed was interrupted: any session may have changed meanwhile.
-    Missed,
-}
-
-/// Milliseconds since the Unix epoch, now.
-pub fn now_millis() -> i64 {
-    (time::OffsetDateTime::now_utc().unix_timestamp_nanos() / 1_000_000) as i64
-}
+use crate::clock::now_millis;
+use crate::session::Progress;
+use idempotency::IdempotencyKey;
+use postgres::PgStore;
+use records::{
+    AnswerRow, Computed, Inserted, Job, NewSession, Recorded, RecordedAnswer, SessionRow,
+    StoredSession,
+};
+use sqlite::SqliteStore;
 
 /// Whether an error is a moment's unavailability of the database (no
 /// connection in time, a dropped connection, a server shutting down or
@@ -241,14 +61,6 @@ pub struct StoreOptions {
     pub lease: Duration,
 }
 
-impl Default for StoreOptions {
-    fn default() -> Self {
-        StoreOptions {
-            lease: Duration::from_secs(30),
-        }
-    }
-}
-
 /// The session store, on one of its two databases.
 #[derive(Debug, Clone)]
 pub enum Store {
@@ -267,7 +79,7 @@ impl Store {
     /// Opens (creating if missing) and migrates the database at `url`.
     pub async fn connect(url: &str, options: StoreOptions) -> Result<Store, sqlx::Error> {
         Ok(if is_postgres_url(url) {
-            Store::Postgres(PgStore::connect(url, options).await?)
+            Store::Postgres(PgStore::connect(url, options.lease).await?)
         } else {
             Store::Sqlite(SqliteStore::connect(url).await?)
         })
@@ -288,7 +100,7 @@ impl Store {
 
     /// Stores a new queued session unless `capacity` unexpired sessions
     /// are stored already. With an idempotency key, a key seen within
-    /// [`IDEMPOTENCY_WINDOW_MS`] answers instead: its session for the same
+    /// [`idempotency::IDEMPOTENCY_WINDOW_MS`] answers instead: its session for the same
     /// body, a refusal for another; the key and the session are stored in
     /// one transaction.
     pub async fn insert(
@@ -442,43 +254,5 @@ impl Store {
             Store::Sqlite(s) => s.close().await,
             Store::Postgres(s) => s.close().await,
         }
-    }
-}
-
-/// Status is stored as its name (text) in both databases.
-impl<DB: sqlx::Database> sqlx::Type<DB> for Status
-where
-    str: sqlx::Type<DB>,
-{
-    fn type_info() -> DB::TypeInfo {
-        <str as sqlx::Type<DB>>::type_info()
-    }
-
-    fn compatible(ty: &DB::TypeInfo) -> bool {
-        <str as sqlx::Type<DB>>::compatible(ty)
-    }
-}
-
-impl<'q, DB: sqlx::Database> sqlx::Encode<'q, DB> for Status
-where
-    &'q str: sqlx::Encode<'q, DB>,
-{
-    fn encode_by_ref(
-        &self,
-        buf: &mut <DB as sqlx::Database>::ArgumentBuffer<'q>,
-    ) -> Result<sqlx::encode::IsNull, sqlx::error::BoxDynError> {
-        <&str as sqlx::Encode<'q, DB>>::encode(self.as_str(), buf)
-    }
-}
-
-impl<'r, DB: sqlx::Database> sqlx::Decode<'r, DB> for Status
-where
-    &'r str: sqlx::Decode<'r, DB>,
-{
-    fn decode(
-        value: <DB as sqlx::Database>::ValueRef<'r>,
-    ) -> Result<Self, sqlx::error::BoxDynError> {
-        let name = <&str as sqlx::Decode<'r, DB>>::decode(value)?;
-        Status::from_name(name).ok_or_else(|| format!("unknown session status {name:?}").into())
     }
 }

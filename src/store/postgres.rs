@@ -18,11 +18,12 @@ use std::time::Duration;
 
 use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
 
-use super::{
-    now_millis, Change, Computed, IdempotencyKey, Inserted, Job, NewSession, Recorded,
-    RecordedAnswer, StoreOptions, StoredSession, IDEMPOTENCY_WINDOW_MS,
+use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
+use super::records::{
+    Change, Computed, Inserted, Job, NewSession, Recorded, RecordedAnswer, StoredSession,
 };
-use crate::session::{now_rfc3339, Progress};
+use crate::clock::{now_millis, now_rfc3339};
+use crate::session::Progress;
 
 /// The channel the trigger of migration 0001 announces changes on.
 const CHANNEL: &str = "implicit_goals";
@@ -50,7 +51,7 @@ fn json_text<T: serde::Serialize>(value: &T) -> Result<String, sqlx::Error> {
 
 impl PgStore {
     /// Connects to and migrates the database at `url`.
-    pub async fn connect(url: &str, options: StoreOptions) -> Result<PgStore, sqlx::Error> {
+    pub async fn connect(url: &str, lease: Duration) -> Result<PgStore, sqlx::Error> {
         let connect = PgConnectOptions::from_str(url)?.application_name("implicit-goals");
         let pool = PgPoolOptions::new()
             .max_connections(16)
@@ -63,9 +64,7 @@ impl PgStore {
         Ok(PgStore {
             pool,
             owner: uuid::Uuid::new_v4().to_string(),
-            lease_ms: i64::try_from(options.lease.as_millis())
-                .unwrap_or(i64::MAX)
-                .max(1),
+            lease_ms: i64::try_from(lease.as_millis()).unwrap_or(i64::MAX).max(1),
         })
     }
 
@@ -89,30 +88,8 @@ impl PgStore {
             .execute(&mut *tx)
             .await?;
         if let Some(key) = key {
-            let seen: Option<(String, String)> = sqlx::query_as(
-                "SELECT body_hash, session_id FROM idempotency_keys
-                 WHERE key = $1 AND created_at > $2",
-            )
-            .bind(key.key)
-            .bind(now - IDEMPOTENCY_WINDOW_MS)
-            .fetch_optional(&mut *tx)
-            .await?;
-            match seen {
-                Some((hash, _)) if hash != key.body_hash => return Ok(Inserted::KeyReused),
-                Some((_, session)) => {
-                    let alive: Option<(i32,)> = sqlx::query_as(
-                        "SELECT 1 FROM sessions
-                         WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)",
-                    )
-                    .bind(&session)
-                    .bind(now)
-                    .fetch_optional(&mut *tx)
-                    .await?;
-                    if alive.is_some() {
-                        return Ok(Inserted::Repeat(session));
-                    }
-                }
-                None => {}
+            if let Some(known) = idempotency::known::<sqlx::Postgres>(&mut *tx, key, now).await? {
+                return Ok(known);
             }
         }
         let stored = sqlx::query(

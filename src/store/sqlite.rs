@@ -9,11 +9,10 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, S
 use sqlx::types::Json;
 use sqlx::SqlitePool;
 
-use super::{
-    now_millis, Computed, IdempotencyKey, Inserted, Job, NewSession, RecordedAnswer, StoredSession,
-    IDEMPOTENCY_WINDOW_MS,
-};
-use crate::session::{now_rfc3339, Progress};
+use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
+use super::records::{Computed, Inserted, Job, NewSession, RecordedAnswer, StoredSession};
+use crate::clock::{now_millis, now_rfc3339};
+use crate::session::Progress;
 
 /// An answer waiting for the next group commit.
 #[derive(Debug)]
@@ -78,32 +77,8 @@ impl SqliteStore {
         let now = now_millis();
         let mut tx = self.pool.begin().await?;
         if let Some(key) = key {
-            let seen: Option<(String, String)> = sqlx::query_as(
-                "SELECT body_hash, session_id FROM idempotency_keys
-                 WHERE key = $1 AND created_at > $2",
-            )
-            .bind(key.key)
-            .bind(now - IDEMPOTENCY_WINDOW_MS)
-            .fetch_optional(&mut *tx)
-            .await?;
-            match seen {
-                Some((hash, _)) if hash != key.body_hash => return Ok(Inserted::KeyReused),
-                Some((_, session)) => {
-                    let alive: Option<(i64,)> = sqlx::query_as(
-                        "SELECT 1 FROM sessions
-                         WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)",
-                    )
-                    .bind(&session)
-                    .bind(now)
-                    .fetch_optional(&mut *tx)
-                    .await?;
-                    // A deleted or expired session is not brought back: the
-                    // key makes a new one.
-                    if alive.is_some() {
-                        return Ok(Inserted::Repeat(session));
-                    }
-                }
-                None => {}
+            if let Some(known) = idempotency::known::<sqlx::Sqlite>(&mut *tx, key, now).await? {
+                return Ok(known);
             }
         }
         let stored = sqlx::query(

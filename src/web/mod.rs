@@ -7,9 +7,8 @@ use axum::extract::Path;
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 
-use crate::api::error::Problem;
-use crate::api::sessions::none_match;
-use crate::operations::entity_tag;
+use crate::entity_tags::{entity_tag, none_match};
+use crate::problem::Problem;
 
 /// Scripts, styles and connections from this origin only; no frames, no
 /// plugins, no forms posted elsewhere.

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use tracing::{error, info};
 
-use crate::app::AppState;
+use crate::state::AppState;
 
 /// Runs until shutdown, sweeping a few times per session lifetime (at
 /// least every minute, also without a lifetime: sessions stored under an

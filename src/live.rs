@@ -1,107 +1,15 @@
-//! Shared state of the running service: settings, the store, and what is
-//! kept in memory for live sessions (planners, progress, per-session locks).
+//! What is kept in memory for the sessions in use, in one bounded map:
+//! per-session answer locks, the progress of running computations, change
+//! notifications for waiters, and a least-recently-used cache of planners.
+//! All of it can be rebuilt from the store.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
 
-use tokio::sync::{watch, Notify};
-use tokio_util::sync::CancellationToken;
+use tokio::sync::watch;
 
-use crate::request::parse_session_request;
 use crate::session::Progress;
-use crate::store::{SessionRow, Store};
-use implicit_goals_core::{Budget, Planner};
-
-/// Service settings, independent of how they were given.
-#[derive(Debug, Clone)]
-pub struct Settings {
-    /// Largest accepted request body, in bytes.
-    pub body_limit: usize,
-    /// Longest a request may take.
-    pub request_timeout: Duration,
-    /// Longest one session's computation may take.
-    pub computation_timeout: Duration,
-    /// Concurrent computations.
-    pub workers: usize,
-    /// Budgets of one computation.
-    pub budget: Budget,
-    /// Size limits of one request.
-    pub limits: implicit_goals_core::SizeLimits,
-    /// How many live planners stay in memory.
-    pub planner_cache: usize,
-    /// When set, `/v1` routes need `Authorization: Bearer <token>`.
-    pub api_token: Option<String>,
-    /// Origins allowed to call the API from a browser (CORS); none by default.
-    pub cors_origins: Vec<String>,
-    /// How long a session lives after its creation or its last answer;
-    /// none: forever.
-    pub session_ttl: Option<Duration>,
-    /// Most unexpired sessions stored at once; creating more is a `503`.
-    pub max_sessions: usize,
-    /// How long a computation's lease lasts without renewal (PostgreSQL).
-    pub lease: Duration,
-}
-
-impl Settings {
-    /// The expiry of a session touched now, in milliseconds since the epoch.
-    pub fn expiry_from_now(&self) -> Option<i64> {
-        self.session_ttl.map(|ttl| {
-            crate::store::now_millis()
-                .saturating_add(i64::try_from(ttl.as_millis()).unwrap_or(i64::MAX))
-        })
-    }
-}
-
-impl Default for Settings {
-    fn default() -> Self {
-        Settings {
-            body_limit: 16 * 1024 * 1024,
-            request_timeout: Duration::from_secs(30),
-            computation_timeout: Duration::from_secs(300),
-            workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
-            budget: Budget::default(),
-            limits: implicit_goals_core::SizeLimits::default(),
-            planner_cache: 64,
-            api_token: None,
-            cors_origins: Vec::new(),
-            session_ttl: Some(Duration::from_secs(7 * 24 * 3600)),
-            max_sessions: 100_000,
-            lease: Duration::from_secs(30),
-        }
-    }
-}
-
-/// Everything a handler or worker needs.
-#[derive(Clone)]
-pub struct AppState {
-    /// Settings.
-    pub settings: Arc<Settings>,
-    /// The database.
-    pub store: Store,
-    /// In-memory state of live sessions.
-    pub live: Arc<Live>,
-    /// Wakes the worker when a session is queued.
-    pub wake: Arc<Notify>,
-    /// Cancelled at shutdown.
-    pub shutdown: CancellationToken,
-    /// The lock on the database file, held while the service runs.
-    pub database_lock: Option<Arc<std::fs::File>>,
-}
-
-impl AppState {
-    /// State over an opened store.
-    pub fn new(settings: Settings, store: Store) -> Self {
-        AppState {
-            live: Arc::new(Live::new(settings.planner_cache)),
-            settings: Arc::new(settings),
-            store,
-            wake: Arc::new(Notify::new()),
-            shutdown: CancellationToken::new(),
-            database_lock: None,
-        }
-    }
-}
+use implicit_goals_core::Planner;
 
 /// A planner shared between requests of one session.
 pub type SharedPlanner = Arc<Mutex<Planner>>;
@@ -387,39 +295,11 @@ impl Live {
     }
 }
 
-/// Why a stored session cannot be brought back into memory.
-#[derive(Debug, thiserror::Error)]
-#[error("stored session {id} cannot be restored: {reason}")]
-pub struct RestoreError {
-    /// The session.
-    pub id: String,
-    /// Why.
-    pub reason: String,
-}
-
-/// Rebuilds a planner from a stored, computed session: the request is
-/// validated again, the analysis is read back, nothing is recomputed.
-pub fn restore_planner(row: &SessionRow, budget: Budget) -> Result<Planner, RestoreError> {
-    let fail = |reason: String| RestoreError {
-        id: row.id.clone(),
-        reason,
-    };
-    let (_, problem) = parse_session_request(
-        row.request.as_bytes(),
-        &implicit_goals_core::SizeLimits::NONE,
-    )
-    .map_err(|e| fail(format!("the stored request no longer validates: {e:?}")))?;
-    let analysis = row
-        .analysis
-        .as_deref()
-        .ok_or_else(|| fail("no analysis stored".into()))?;
-    let analysis = crate::stored::analysis_from_json(analysis).map_err(|e| fail(e.to_string()))?;
-    Ok(Planner::restore(problem, analysis, budget))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::request::parse_session_request;
+    use implicit_goals_core::Budget;
 
     fn planner() -> Planner {
         let body = format!(
@@ -428,8 +308,8 @@ mod tests {
             include_str!("../examples/museum/humans.json")
         );
         let limits = implicit_goals_core::SizeLimits::default();
-        let (_, problem) = parse_session_request(body.as_bytes(), &limits).unwrap();
-        Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap()
+        let (_, task) = parse_session_request(body.as_bytes(), &limits).unwrap();
+        Planner::analyze(task, Budget::default(), &mut |_, _, _| Ok(())).unwrap()
     }
 
     #[test]

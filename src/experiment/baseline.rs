@@ -12,7 +12,7 @@ use implicit_goals_core::mdp::Mdp;
 use implicit_goals_core::product::Product;
 use implicit_goals_core::Task;
 
-use super::PhaseMs;
+use super::report::PhaseMs;
 
 /// Most candidates the baseline takes on (2^n subsets, 3^n knowledge states).
 pub const MAX_CANDIDATES: usize = 12;
@@ -66,14 +66,14 @@ fn ms_since(from: Instant) -> f64 {
     from.elapsed().as_secs_f64() * 1e3
 }
 
-/// Runs the paper's method on a validated problem.
-pub fn run(problem: &Task) -> Result<BaselineResult, String> {
-    let options = &problem.options;
+/// Runs the paper's method on a validated task.
+pub fn run(task: &Task) -> Result<BaselineResult, String> {
+    let options = &task.options;
     let started = Instant::now();
-    let n = problem.robot.num_states;
-    let start = problem.robot.start;
+    let n = task.robot.num_states;
+    let start = task.robot.start;
     let mut is_candidate = vec![false; n];
-    for human in &problem.humans {
+    for human in &task.humans {
         for s in 0..n as u32 {
             if s != start
                 && !human.is_goal[s as usize]
@@ -108,7 +108,7 @@ pub fn run(problem: &Task) -> Result<BaselineResult, String> {
         if unachievable.iter().any(|&u| u & !set == 0) {
             continue;
         }
-        let product = Product::build(&problem.robot, &bit_of_state, set, usize::MAX, None, None)
+        let product = Product::build(&task.robot, &bit_of_state, set, usize::MAX, None, None)
             .map_err(|e| e.to_string())?;
         match product
             .solve(options.achievement, options.discount)

@@ -6,8 +6,8 @@
 
 use tracing::{info, warn};
 
-use crate::app::AppState;
-use crate::store::Change;
+use crate::state::AppState;
+use crate::store::records::Change;
 
 /// Runs until shutdown.
 pub async fn run(state: AppState) {

@@ -15,14 +15,15 @@ use tokio::sync::Semaphore;
 use tokio::task::JoinSet;
 use tracing::{error, info, warn, Instrument};
 
-use crate::app::AppState;
 use crate::blocking::run_blocking;
-use crate::request::parse_session_request;
+use crate::request::parse_stored_request;
 use crate::session::{results_view, step_view, Progress, Status};
-use crate::store::{Computed, Job};
-use crate::stored::analysis_to_json;
+use crate::state::AppState;
+use crate::store::analysis::analysis_to_json;
+use crate::store::is_transient;
+use crate::store::records::{Computed, Job};
 use crate::warnings::session_warnings;
-use implicit_goals_core::{Budget, PlanError, Planner, Step, Stopped};
+use implicit_goals_core::{Budget, PlanError, Planner, Stopped};
 
 /// How often the worker looks for queued sessions without being woken.
 const POLL_INTERVAL: Duration = Duration::from_secs(2);
@@ -160,7 +161,7 @@ where
     let give_up = Instant::now() + state.settings.lease;
     loop {
         match write().await {
-            Err(e) if crate::store::is_transient(&e) && Instant::now() < give_up => {
+            Err(e) if is_transient(&e) && Instant::now() < give_up => {
                 warn!(error = %e, "the database is unavailable; storing the result again shortly");
                 tokio::time::sleep(Duration::from_millis(250)).await;
             }
@@ -207,10 +208,8 @@ fn analyse(
     request: &str,
     lease_lost: &AtomicBool,
 ) -> Result<(Planner, Computed), PlanError> {
-    let (_, problem) =
-        parse_session_request(request.as_bytes(), &implicit_goals_core::SizeLimits::NONE).map_err(
-            |e| PlanError::Internal(format!("the stored request does not validate: {e:?}")),
-        )?;
+    let (_, task) = parse_stored_request(request)
+        .map_err(|e| PlanError::Internal(format!("the stored request does not validate: {e:?}")))?;
     let deadline = Instant::now() + state.settings.computation_timeout;
     let budget_secs = state.settings.computation_timeout.as_secs_f64();
     let mut monitor = |phase, done, total| {
@@ -231,18 +230,15 @@ fn analyse(
         }
         Ok(())
     };
-    let validation_warnings = problem.warnings.clone();
+    let validation_warnings = task.warnings.clone();
     let budget = Budget {
         deadline: Some(deadline),
         ..state.settings.budget
     };
-    let mut planner = Planner::analyze(problem, budget, &mut monitor)?;
+    let mut planner = Planner::analyze(task, budget, &mut monitor)?;
     let step = planner.step(&[], Some(deadline))?;
     let warnings = session_warnings(&validation_warnings, &planner.analysis().warnings);
-    let status = match step {
-        Step::Ask { .. } => Status::AwaitingAnswer,
-        Step::Finished(_) => Status::Finished,
-    };
+    let status = Status::after(&step);
     let progress = state.live.progress(id);
     let computed = Computed {
         status,

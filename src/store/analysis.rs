@@ -1,15 +1,18 @@
 //! The stored form of a planner's analysis: what the `analysis` column
-//! holds, so a session continues after a restart without recomputation.
-//! The JSON is the one earlier versions wrote (rows written before a field
-//! existed still load), kept apart from the core's types so that the core
-//! knows nothing of storage.
+//! holds, so that a session continues after a restart without
+//! recomputation, and the planner restored from it. Rows written before a
+//! field existed still load; the form is kept apart from the core's types
+//! so that the core knows nothing of storage.
 
 use serde::{Deserialize, Serialize};
+
+use super::records::SessionRow;
+use crate::request::parse_stored_request;
 
 use implicit_goals_core::analysis::MaximalSet;
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::Tier;
-use implicit_goals_core::Analysis;
+use implicit_goals_core::{Analysis, Budget, Planner};
 
 #[derive(Serialize, Deserialize)]
 struct StoredAnalysis {
@@ -98,6 +101,33 @@ pub fn analysis_from_json(json: &str) -> Result<Analysis, serde_json::Error> {
         warnings: Vec::new(),
         tier,
     })
+}
+
+/// Why a stored session cannot be brought back into memory.
+#[derive(Debug, thiserror::Error)]
+#[error("stored session {id} cannot be restored: {reason}")]
+pub struct RestoreError {
+    /// The session.
+    pub id: String,
+    /// Why.
+    pub reason: String,
+}
+
+/// Rebuilds a planner from a stored, computed session: the request is
+/// validated again, the analysis is read back, nothing is recomputed.
+pub fn restore_planner(row: &SessionRow, budget: Budget) -> Result<Planner, RestoreError> {
+    let fail = |reason: String| RestoreError {
+        id: row.id.clone(),
+        reason,
+    };
+    let (_, task) = parse_stored_request(&row.request)
+        .map_err(|e| fail(format!("the stored request no longer validates: {e:?}")))?;
+    let analysis = row
+        .analysis
+        .as_deref()
+        .ok_or_else(|| fail("no analysis stored".into()))?;
+    let analysis = analysis_from_json(analysis).map_err(|e| fail(e.to_string()))?;
+    Ok(Planner::restore(task, analysis, budget))
 }
 
 #[cfg(test)]
