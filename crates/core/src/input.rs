@@ -1,14 +1,16 @@
-//! Wire types: the JSON shapes of models and of the `options` object of
-//! a request (docs/api.md), exactly as clients send them. Nothing here is validated beyond
-//! its JSON type; [`crate::model`] turns these into dense models.
+//! Wire types: the JSON shapes of a request, its models in every form
+//! (tabular, grid and the forms other tools write) and its `options`
+//! object (docs/api.md), exactly as clients send them. Nothing here is
+//! validated beyond its JSON type. They serialize back to the same shapes,
+//! absent fields left out, so a request built here can be posted again.
 
 use std::fmt;
 
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
-use serde::{Deserialize, Deserializer};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// The body of `POST /v1/sessions`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(
     deny_unknown_fields,
     expecting = "a session request: an object with `robot`, `humans` and optional `options`"
@@ -21,7 +23,11 @@ pub struct SessionRequest {
     #[serde(deserialize_with = "models")]
     pub humans: Vec<ModelInput>,
     /// Options; every field has a default.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub options: Option<OptionsInput>,
 }
 
@@ -183,47 +189,88 @@ pub(crate) fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
 ///
 /// One struct rather than an untagged enum so that a wrong field is
 /// reported where it is, not as "matches no variant".
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(
     deny_unknown_fields,
     expecting = "a model: an object with `states`, `start`, `goals` and `transitions`, or with `grid`, `gymnasium`, `drn` or `prism`"
 )]
 pub struct ModelInput {
     /// Tabular: the state list (humans may omit it).
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub states: Option<Vec<StateInput>>,
     /// Tabular: the start state id (humans may omit it).
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub start: Option<String>,
     /// Tabular: the goal state ids (humans may omit them).
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub goals: Option<Vec<String>>,
     /// Tabular: the transitions.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub transitions: Option<Vec<TransitionInput>>,
     /// Grid form.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub grid: Option<GridInput>,
     /// gymnasium's `P` table (docs/api.md, Models).
-    #[serde(default, deserialize_with = "present")]
-    pub gymnasium: Option<crate::import::GymnasiumInput>,
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub gymnasium: Option<GymnasiumInput>,
     /// Storm's DRN export, the whole file (docs/api.md, Models).
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub drn: Option<String>,
     /// PRISM's explicit export (docs/api.md, Models).
-    #[serde(default, deserialize_with = "present")]
-    pub prism: Option<crate::import::PrismInput>,
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub prism: Option<PrismInput>,
     /// The label of goal states in `drn` and `prism` (default `goal`).
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub goal_label: Option<String>,
     /// A name for a person ("walks over the bridge"), 1..128 characters;
     /// it changes nothing in the computation.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub name: Option<String>,
 }
 
 /// A state: a bare id or an object with a label and description.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
 pub enum StateInput {
     /// `"lobby"`
     Id(String),
@@ -257,7 +304,7 @@ impl<'de> Deserialize<'de> for StateInput {
 }
 
 /// The object form of a state.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(
     deny_unknown_fields,
     expecting = "a state object with `id` and optional `label` and `description`"
@@ -266,15 +313,23 @@ pub struct StateObject {
     /// Unique id, 1..128 characters.
     pub id: String,
     /// What a front end shows a person.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub label: Option<String>,
     /// Longer text for a person.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub description: Option<String>,
 }
 
 /// One `(from, action)` entry with its outcome distribution.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(
     deny_unknown_fields,
     expecting = "a transition: an object with `from`, `action` and `outcomes`"
@@ -317,8 +372,14 @@ impl<'de> Deserialize<'de> for Outcomes {
     }
 }
 
+impl Serialize for Outcomes {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_map(self.0.iter().map(|(id, p)| (id, p)))
+    }
+}
+
 /// The grid form (docs/api.md, Models).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(
     deny_unknown_fields,
     expecting = "a grid: an object with `rows` and optional `slip` and `puddle_slip`"
@@ -327,37 +388,73 @@ pub struct GridInput {
     /// One string per row; see [`crate::grid`] for the cells.
     pub rows: Vec<String>,
     /// Slip probability on ordinary cells (default 0).
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub slip: Option<f64>,
     /// Slip probability on puddle cells (default 0.5).
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub puddle_slip: Option<f64>,
 }
 
 /// The `options` object of a session request.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "an options object")]
 pub struct OptionsInput {
     /// `possible` (default) or `almost_sure`.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub achievement: Option<Achievement>,
     /// Discount in (0, 1), default 0.95.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub discount: Option<f64>,
     /// `optimal` (default) or `query_all`.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub strategy: Option<StrategyKind>,
     /// A probability in (0, 1) or `"frequency"`.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub prior: Option<PriorInput>,
     /// Per candidate id.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub priors: Option<IdMap>,
     /// Cost of a question, > 0, default 1.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub cost: Option<f64>,
     /// Per candidate id.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub costs: Option<IdMap>,
 }
 
@@ -371,8 +468,14 @@ impl<'de> Deserialize<'de> for IdMap {
     }
 }
 
+impl Serialize for IdMap {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_map(self.0.iter().map(|(id, x)| (id, x)))
+    }
+}
+
 /// Which achievability notion the robot must guarantee.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Achievement {
     /// Never reach `Bad`, reach `Good` with positive probability.
@@ -382,7 +485,7 @@ pub enum Achievement {
 }
 
 /// How the next question is chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StrategyKind {
     /// Minimum expected cost (docs/method.md, The query strategy).
@@ -392,11 +495,97 @@ pub enum StrategyKind {
 }
 
 /// The `prior` option: a number or the word `frequency`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(untagged, expecting = "a probability in (0, 1) or \"frequency\"")]
 pub enum PriorInput {
     /// A fixed probability.
     Probability(f64),
     /// Should be `"frequency"`; anything else is rejected in validation.
     Named(String),
+}
+
+/// The `gymnasium` form of a model.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a gymnasium model: an object with `P`, `start` and optional `goals` and `states`"
+)]
+pub struct GymnasiumInput {
+    /// `P[state][action]`: the entries, keys in JSON order.
+    #[serde(rename = "P")]
+    pub p: OrderedMap<OrderedMap<Vec<GymnasiumEntry>>>,
+    /// The start state's number.
+    pub start: u64,
+    /// Goal state numbers (default: every state entered by a transition
+    /// that terminates with a reward > 0).
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub goals: Option<Vec<u64>>,
+    /// Ids (or `{"id", "label"}` objects) in state order.
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub states: Option<Vec<StateInput>>,
+}
+
+/// `[probability, next_state, reward, terminated]`.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+pub struct GymnasiumEntry(pub f64, pub u64, pub f64, pub bool);
+
+/// A JSON object kept in its order, with duplicate keys rejected.
+#[derive(Debug, Clone)]
+pub struct OrderedMap<V>(pub Vec<(String, V)>);
+
+impl<'de, V: Deserialize<'de>> Deserialize<'de> for OrderedMap<V> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct MapVisitor<V>(std::marker::PhantomData<V>);
+        impl<'de, V: Deserialize<'de>> Visitor<'de> for MapVisitor<V> {
+            type Value = OrderedMap<V>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an object keyed by decimal numbers")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<OrderedMap<V>, A::Error> {
+                let mut entries: Vec<(String, V)> = Vec::new();
+                while let Some(key) = map.next_key::<String>()? {
+                    if entries.iter().any(|(k, _)| *k == key) {
+                        return Err(de::Error::custom(format!("duplicate key `{key}`")));
+                    }
+                    entries.push((key, map.next_value()?));
+                }
+                Ok(OrderedMap(entries))
+            }
+        }
+        deserializer.deserialize_map(MapVisitor(std::marker::PhantomData))
+    }
+}
+
+impl<V: Serialize> Serialize for OrderedMap<V> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_map(self.0.iter().map(|(k, v)| (k, v)))
+    }
+}
+
+/// The `prism` form of a model: the texts of the exported files.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a PRISM explicit model: an object with `tra`, `lab` and optional `sta`"
+)]
+pub struct PrismInput {
+    /// The `.tra` file.
+    pub tra: String,
+    /// The `.lab` file.
+    pub lab: String,
+    /// The `.sta` file.
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub sta: Option<String>,
 }

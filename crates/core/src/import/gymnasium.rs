@@ -2,68 +2,10 @@
 //! `json.dumps`): `P[state][action]` lists `[probability, next_state,
 //! reward, terminated]`.
 
-use std::fmt;
-use std::marker::PhantomData;
-
-use serde::de::{self, MapAccess, Visitor};
-use serde::{Deserialize, Deserializer};
-
 use super::{add_outcome, Place, Tabular};
 use crate::fields::{pointer_join, FieldError};
-use crate::input::{Outcomes, StateInput, StateObject, TransitionInput};
+use crate::input::{GymnasiumInput, Outcomes, StateInput, StateObject, TransitionInput};
 use crate::model::SizeLimits;
-
-/// The `gymnasium` form of a model.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "a gymnasium model: an object with `P`, `start` and optional `goals` and `states`"
-)]
-pub struct GymnasiumInput {
-    /// `P[state][action]`: the entries, keys in JSON order.
-    #[serde(rename = "P")]
-    pub p: OrderedMap<OrderedMap<Vec<GymnasiumEntry>>>,
-    /// The start state's number.
-    pub start: u64,
-    /// Goal state numbers (default: every state entered by a transition
-    /// that terminates with a reward > 0).
-    #[serde(default, deserialize_with = "crate::input::present")]
-    pub goals: Option<Vec<u64>>,
-    /// Ids (or `{"id", "label"}` objects) in state order.
-    #[serde(default, deserialize_with = "crate::input::present")]
-    pub states: Option<Vec<StateInput>>,
-}
-
-/// `[probability, next_state, reward, terminated]`.
-#[derive(Debug, Clone, Copy, Deserialize)]
-pub struct GymnasiumEntry(pub f64, pub u64, pub f64, pub bool);
-
-/// A JSON object kept in its order, with duplicate keys rejected.
-#[derive(Debug, Clone)]
-pub struct OrderedMap<V>(pub Vec<(String, V)>);
-
-impl<'de, V: Deserialize<'de>> Deserialize<'de> for OrderedMap<V> {
-    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        struct MapVisitor<V>(PhantomData<V>);
-        impl<'de, V: Deserialize<'de>> Visitor<'de> for MapVisitor<V> {
-            type Value = OrderedMap<V>;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("an object keyed by decimal numbers")
-            }
-            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<OrderedMap<V>, A::Error> {
-                let mut entries: Vec<(String, V)> = Vec::new();
-                while let Some(key) = map.next_key::<String>()? {
-                    if entries.iter().any(|(k, _)| *k == key) {
-                        return Err(de::Error::custom(format!("duplicate key `{key}`")));
-                    }
-                    entries.push((key, map.next_value()?));
-                }
-                Ok(OrderedMap(entries))
-            }
-        }
-        deserializer.deserialize_map(MapVisitor(PhantomData))
-    }
-}
 
 /// Reads a `P` table; errors point into it (`at` is `/…/gymnasium`).
 pub fn read(

@@ -13,9 +13,6 @@ use super::fields::{pointer_join, FieldError, FieldWarning};
 use super::input::{ModelInput, SessionRequest, StateInput, StateObject, TransitionInput};
 use super::model::SizeLimits;
 
-pub use gymnasium::{GymnasiumEntry, GymnasiumInput};
-pub use prism::PrismInput;
-
 /// Where a piece of an imported model came from: a field of the request,
 /// and the line within its text where it is text.
 #[derive(Debug, Clone, PartialEq, Eq)]

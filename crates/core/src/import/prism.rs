@@ -2,28 +2,10 @@
 //! the transitions (`.tra`), the labels (`.lab`) and optionally the
 //! states' valuations (`.sta`).
 
-use serde::Deserialize;
-
 use super::{add_outcome, probability, Place, Tabular};
 use crate::fields::{pointer_join, FieldError};
-use crate::input::{Outcomes, StateObject, TransitionInput};
+use crate::input::{Outcomes, PrismInput, StateObject, TransitionInput};
 use crate::model::SizeLimits;
-
-/// The `prism` form of a model: the texts of the exported files.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "a PRISM explicit model: an object with `tra`, `lab` and optional `sta`"
-)]
-pub struct PrismInput {
-    /// The `.tra` file.
-    pub tra: String,
-    /// The `.lab` file.
-    pub lab: String,
-    /// The `.sta` file.
-    #[serde(default, deserialize_with = "crate::input::present")]
-    pub sta: Option<String>,
-}
 
 /// Numbered non-empty lines.
 fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
