@@ -8,19 +8,19 @@
 //! `cargo bench --bench processes`. PostgreSQL is a throwaway cluster
 //! (fsync on, as deployed), or `TEST_DATABASE_URL`.
 
-#[path = "../tests/support/postgres.rs"]
-mod postgres;
-#[path = "../tests/support/server.rs"]
-mod server;
-
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use implicit_goals::bench::domains::{instance, Domain};
+use implicit_goals::experiment::domains::{instance, Domain};
 use implicit_goals_core::input::ModelInput;
+use implicit_goals_testkit::fixtures::museum;
+use implicit_goals_testkit::server::Server;
+use implicit_goals_testkit::{free_port, postgres};
 use serde_json::{json, Value};
-use server::{free_port, museum, Server};
+
+/// The binary under measure.
+const BINARY: &str = env!("CARGO_BIN_EXE_implicit-goals");
 
 /// Sessions answered in the answers run.
 const ANSWERED_SESSIONS: usize = 300;
@@ -59,7 +59,7 @@ fn create(servers: &[Server], bodies: &[Value]) -> Vec<String> {
 /// Answers per second: `CLIENTS` threads answer computed museum sessions
 /// (always "no") until every one is finished.
 fn answers_per_second(database: &str) -> f64 {
-    let server = Server::start_on(database, free_port(), &[]);
+    let server = Server::start_on(BINARY, database, free_port(), &[]);
     let bodies = vec![museum(); ANSWERED_SESSIONS];
     let ids = create(std::slice::from_ref(&server), &bodies);
     for id in &ids {
@@ -107,7 +107,7 @@ fn answers_per_second(database: &str) -> f64 {
 fn sessions_per_second(processes: usize, bodies: &[Value]) -> f64 {
     let database = postgres::fresh_database_blocking().expect("a PostgreSQL server");
     let servers: Vec<Server> = (0..processes)
-        .map(|_| Server::start_on(&database, free_port(), &[]))
+        .map(|_| Server::start_on(BINARY, &database, free_port(), &[]))
         .collect();
     let started = Instant::now();
     let ids = create(&servers, bodies);

@@ -2,14 +2,11 @@
 //! the plain-text logs of a service whose output is not a terminal, and
 //! what `analyze` and `solve` say about files in the wrong place.
 
-#[path = "support/server.rs"]
-mod server;
-
 use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-use server::free_port;
+use implicit_goals_testkit::free_port;
 
 fn binary() -> Command {
     Command::new(env!("CARGO_BIN_EXE_implicit-goals"))

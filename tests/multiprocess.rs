@@ -4,20 +4,20 @@
 //! (and a live one's never is), and nothing acknowledged is lost under
 //! load while processes are killed and PostgreSQL restarts.
 
-#[path = "support/postgres.rs"]
-mod postgres;
-#[path = "support/server.rs"]
-mod server;
-
 use std::time::{Duration, Instant};
 
+use implicit_goals_testkit::fixtures::museum;
+use implicit_goals_testkit::server::{Load, Server};
+use implicit_goals_testkit::{free_port, postgres};
 use serde_json::{json, Value};
-use server::{free_port, museum, Load, Server};
+
+/// The binary under test.
+const BINARY: &str = env!("CARGO_BIN_EXE_implicit-goals");
 
 /// Three processes on `database`, each with `args`.
 fn three(database: &str, args: &[&str]) -> Vec<Server> {
     (0..3)
-        .map(|_| Server::start_on(database, free_port(), args))
+        .map(|_| Server::start_on(BINARY, database, free_port(), args))
         .collect()
 }
 
@@ -134,7 +134,7 @@ fn a_killed_process_s_computation_is_taken_over_after_its_lease_and_a_live_one_s
         return;
     };
     let lease = ["--lease", "2"];
-    let computing = Server::start_on(&database, free_port(), &lease);
+    let computing = Server::start_on(BINARY, &database, free_port(), &lease);
     let (status, created) = computing.request("POST", "/v1/sessions", Some(&walled(150, 12)));
     assert_eq!(status, 202, "{created}");
     let id = created["id"].as_str().unwrap().to_owned();
@@ -146,7 +146,7 @@ fn a_killed_process_s_computation_is_taken_over_after_its_lease_and_a_live_one_s
     let (_, _, owner) = stored(&database, &id);
     // A process started meanwhile leaves the live computation alone, past
     // a whole lease: the first one keeps renewing it.
-    let other = Server::start_on(&database, free_port(), &lease);
+    let other = Server::start_on(BINARY, &database, free_port(), &lease);
     std::thread::sleep(Duration::from_secs(3));
     let (status, attempts, still) = stored(&database, &id);
     assert_eq!(
@@ -184,7 +184,7 @@ fn nothing_acknowledged_is_lost_across_kills_and_a_database_restart() {
     let ports: Vec<u16> = (0..3).map(|_| free_port()).collect();
     let mut servers: Vec<Option<Server>> = ports
         .iter()
-        .map(|&port| Some(Server::start_on(&database, port, &args)))
+        .map(|&port| Some(Server::start_on(BINARY, &database, port, &args)))
         .collect();
     let load = Load::start(6, &ports);
     for kill in 0..KILLS {
@@ -197,7 +197,7 @@ fn nothing_acknowledged_is_lost_across_kills_and_a_database_restart() {
             std::thread::sleep(Duration::from_millis(700));
             cluster.start_server();
         }
-        servers[victim] = Some(Server::start_on(&database, ports[victim], &args));
+        servers[victim] = Some(Server::start_on(BINARY, &database, ports[victim], &args));
     }
     std::thread::sleep(Duration::from_millis(1500));
     let acknowledged = load.stop();
@@ -225,8 +225,8 @@ fn concurrent_answers_on_two_processes_are_applied_one_at_a_time() {
         return;
     };
     let servers = [
-        Server::start_on(&database, free_port(), &[]),
-        Server::start_on(&database, free_port(), &[]),
+        Server::start_on(BINARY, &database, free_port(), &[]),
+        Server::start_on(BINARY, &database, free_port(), &[]),
     ];
     let ports = [servers[0].port, servers[1].port];
     let race = |id: &str, answers: [(String, bool); 2]| {

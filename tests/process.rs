@@ -1,22 +1,24 @@
 //! The real binary: SIGKILL and restart on the same database lose nothing
 //! that was acknowledged; SIGTERM shuts down cleanly.
 
-#[path = "support/server.rs"]
-mod server;
-
 use std::io::Read;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use implicit_goals_testkit::fixtures::{heavy, museum};
+use implicit_goals_testkit::free_port;
+use implicit_goals_testkit::server::{Load, Server};
 use serde_json::{json, Value};
-use server::{free_port, heavy, museum, Load, Server};
+
+/// The binary under test.
+const BINARY: &str = env!("CARGO_BIN_EXE_implicit-goals");
 
 #[test]
 fn sigkill_after_an_answer_loses_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let database = dir.path().join("sessions.db");
     let port = free_port();
-    let server = Server::start(&database, port);
+    let server = Server::start(BINARY, &database, port);
     let (status, created) = server.request("POST", "/v1/sessions", Some(&museum()));
     assert_eq!(status, 202);
     let id = created["id"].as_str().unwrap().to_owned();
@@ -30,7 +32,7 @@ fn sigkill_after_an_answer_loses_nothing() {
     assert_eq!(status, 200);
     server.kill();
 
-    let server = Server::start(&database, port);
+    let server = Server::start(BINARY, &database, port);
     let (status, session) = server.request("GET", &format!("/v1/sessions/{id}"), None);
     assert_eq!(status, 200);
     assert_eq!(session, answered, "the session is exactly as acknowledged");
@@ -61,7 +63,7 @@ fn sigkill_during_a_computation_computes_it_after_restart() {
     let dir = tempfile::tempdir().unwrap();
     let database = dir.path().join("sessions.db");
     let port = free_port();
-    let server = Server::start(&database, port);
+    let server = Server::start(BINARY, &database, port);
     let (status, created) = server.request("POST", "/v1/sessions", Some(&heavy(9)));
     assert_eq!(status, 202);
     let id = created["id"].as_str().unwrap().to_owned();
@@ -78,7 +80,7 @@ fn sigkill_during_a_computation_computes_it_after_restart() {
     assert!(seen_computing, "the computation was never seen running");
     server.kill();
 
-    let server = Server::start(&database, port);
+    let server = Server::start(BINARY, &database, port);
     let session = server.wait_computed(&id, Duration::from_secs(300));
     assert_eq!(session["status"], "finished", "{session}");
     assert_eq!(session["candidates"].as_array().unwrap().len(), 15);
@@ -89,7 +91,7 @@ fn sigkill_during_a_computation_computes_it_after_restart() {
 fn sigterm_shuts_down_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let database = dir.path().join("sessions.db");
-    let mut server = Server::start(&database, free_port());
+    let mut server = Server::start(BINARY, &database, free_port());
     let (status, _) = server.request("POST", "/v1/sessions", Some(&museum()));
     assert_eq!(status, 202);
     let pid = server.child.as_ref().unwrap().id().to_string();
@@ -190,7 +192,7 @@ fn the_readme_walkthrough_works() {
     );
     assert!(commands.contains("localhost:8080"), "{commands}");
     let dir = tempfile::tempdir().unwrap();
-    let server = Server::start(&dir.path().join("sessions.db"), free_port());
+    let server = Server::start(BINARY, &dir.path().join("sessions.db"), free_port());
     let commands = commands.replace("localhost:8080", &format!("127.0.0.1:{}", server.port));
     let (status, stdout, stderr) = run_bash(
         &format!("set -euo pipefail\n{commands}"),
@@ -236,7 +238,6 @@ fn the_readme_walkthrough_works() {
 #[test]
 fn the_readme_commands_without_a_server_work() {
     let prefix = "cargo run --release -- ";
-    let binary = env!("CARGO_BIN_EXE_implicit-goals");
     let mut grid = None;
     let mut ran = 0;
     for block in readme_blocks("cli") {
@@ -249,7 +250,7 @@ fn the_readme_commands_without_a_server_work() {
                 .strip_prefix(prefix)
                 .unwrap_or_else(|| panic!("a `test: cli` command starts with `{prefix}`: {line}"));
             let (status, stdout, stderr) =
-                run_bash(&format!("'{binary}' {args}"), Duration::from_secs(120));
+                run_bash(&format!("'{BINARY}' {args}"), Duration::from_secs(120));
             assert!(status.success(), "{line}\n{stderr}");
             let body: Value = serde_json::from_str(&stdout)
                 .unwrap_or_else(|e| panic!("{line} prints JSON: {e}\n{stdout}"));
@@ -274,7 +275,7 @@ fn the_readme_commands_without_a_server_work() {
 
 /// Runs `implicit-goals bench ARGS --json` and parses its report.
 fn bench_json(args: &[&str]) -> Value {
-    let output = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+    let output = Command::new(BINARY)
         .arg("bench")
         .args(args)
         .arg("--json")
@@ -362,8 +363,8 @@ fn bench_json_has_the_documented_rows() {
 fn a_second_process_on_the_same_database_fails_at_start() {
     let dir = tempfile::tempdir().unwrap();
     let database = dir.path().join("sessions.db");
-    let _first = Server::start(&database, free_port());
-    let output = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+    let _first = Server::start(BINARY, &database, free_port());
+    let output = Command::new(BINARY)
         .args(["serve", "--addr", &format!("127.0.0.1:{}", free_port())])
         .arg("--database")
         .arg(format!("sqlite://{}", database.display()))
@@ -387,12 +388,12 @@ fn nothing_acknowledged_is_lost_across_kills_under_load() {
     let dir = tempfile::tempdir().unwrap();
     let database = dir.path().join("sessions.db");
     let port = free_port();
-    let mut server = Server::start(&database, port);
+    let mut server = Server::start(BINARY, &database, port);
     let load = Load::start(6, &[port]);
     for _ in 0..KILLS {
         std::thread::sleep(Duration::from_millis(1500));
         server.kill();
-        server = Server::start(&database, port);
+        server = Server::start(BINARY, &database, port);
     }
     std::thread::sleep(Duration::from_millis(1000));
     let acknowledged = load.stop();
@@ -420,12 +421,12 @@ fn nothing_acknowledged_is_lost_across_kills_under_load() {
 fn backup_copies_a_live_database() {
     let dir = tempfile::tempdir().unwrap();
     let database = dir.path().join("sessions.db");
-    let server = Server::start(&database, free_port());
+    let server = Server::start(BINARY, &database, free_port());
     let (_, created) = server.request("POST", "/v1/sessions", Some(&museum()));
     let id = created["id"].as_str().unwrap().to_owned();
     let computed = server.wait_computed(&id, Duration::from_secs(30));
     let copy = dir.path().join("copy.db");
-    let status = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+    let status = Command::new(BINARY)
         .arg("backup")
         .arg("--database")
         .arg(format!("sqlite://{}", database.display()))
@@ -435,7 +436,7 @@ fn backup_copies_a_live_database() {
     assert!(status.success());
     server.kill();
     // The copy serves the same session.
-    let restored = Server::start(&copy, free_port());
+    let restored = Server::start(BINARY, &copy, free_port());
     let (status, session) = restored.request("GET", &format!("/v1/sessions/{id}"), None);
     assert_eq!(status, 200);
     assert_eq!(session, computed);
@@ -444,7 +445,7 @@ fn backup_copies_a_live_database() {
 #[test]
 fn json_logs_are_json_lines() {
     let dir = tempfile::tempdir().unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+    let mut child = Command::new(BINARY)
         .args([
             "--addr",
             &format!("127.0.0.1:{}", free_port()),
@@ -487,7 +488,7 @@ fn the_cli_and_the_service_give_the_same_bodies() {
         let database = dir
             .path()
             .join(format!("same-{}.db", budget.unwrap_or("default")));
-        let mut serve = Command::new(env!("CARGO_BIN_EXE_implicit-goals"));
+        let mut serve = Command::new(BINARY);
         serve
             .args(["serve", "--addr", &format!("127.0.0.1:{port}")])
             .arg("--database")
@@ -495,7 +496,7 @@ fn the_cli_and_the_service_give_the_same_bodies() {
             .env("RUST_LOG", "warn")
             .stdout(Stdio::null())
             .stderr(Stdio::null());
-        let mut analyze = Command::new(env!("CARGO_BIN_EXE_implicit-goals"));
+        let mut analyze = Command::new(BINARY);
         analyze.args([
             "analyze",
             "examples/grid/robot.json",
@@ -581,7 +582,7 @@ fn a_closed_output_pipe_ends_the_cli_quietly() {
     );
     std::fs::write(&robot, grid.to_string()).unwrap();
     std::fs::write(&humans, json!([grid]).to_string()).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+    let mut child = Command::new(BINARY)
         .arg("analyze")
         .args([&robot, &humans])
         .stdout(Stdio::piped())
@@ -603,7 +604,7 @@ fn a_closed_output_pipe_ends_the_cli_quietly() {
 fn backup_of_a_postgresql_database_points_at_pg_dump() {
     let dir = tempfile::tempdir().unwrap();
     let copy = dir.path().join("copy.db");
-    let output = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+    let output = Command::new(BINARY)
         .args(["backup", "--database", "postgres://app@db.invalid/sessions"])
         .arg(&copy)
         .output()
@@ -619,7 +620,7 @@ fn a_backup_never_writes_over_a_file() {
     let dir = tempfile::tempdir().unwrap();
     let copy = dir.path().join("copy.db");
     std::fs::write(&copy, b"kept").unwrap();
-    let output = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+    let output = Command::new(BINARY)
         .args(["backup", "--database"])
         .arg(format!("sqlite://{}", dir.path().join("live.db").display()))
         .arg(&copy)

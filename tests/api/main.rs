@@ -1,14 +1,30 @@
-//! The HTTP API through the real router and a real SQLite file per test
-//! (`tests/api_postgres` runs the same tests on PostgreSQL).
+//! The HTTP API through the real router, one binary for both stores: each
+//! test body takes a `harness::Store`, and `on_both_stores!` runs it as
+//! `<file>::<test>::sqlite`, on a real SQLite file, and
+//! `<file>::<test>::postgres`, on a PostgreSQL database of its own
+//! (`TEST_DATABASE_URL` or a throwaway cluster; without either those pass
+//! after one loud line). `cargo test --test api postgres` runs the
+//! PostgreSQL ones alone. Every response is checked against `openapi.yaml`.
+//! `messages` and `soak` run on SQLite only.
 
-mod helpers;
+mod conformance;
+mod harness;
+
+mod answers;
+mod auth;
+mod budgets;
+mod cors;
+mod etags;
+mod events;
+mod expiry;
+mod health;
+mod idempotency;
 mod mcp;
 mod messages;
-#[path = "../support/postgres.rs"]
-mod postgres;
+mod openapi;
+mod page;
+mod questions;
 mod sessions;
 mod soak;
+mod validation;
 mod waiting;
-
-/// The store these tests run on.
-const STORE: helpers::StoreKind = helpers::StoreKind::Sqlite;

@@ -11,7 +11,15 @@ use implicit_goals::api::OUTSIDE_OPENAPI;
 use serde_json::{json, Value};
 use tower::ServiceExt;
 
-use crate::helpers::{grid, museum, spawn_app, spec, TestApp};
+use implicit_goals_testkit::fixtures::{grid, museum};
+
+use crate::conformance::spec;
+use crate::harness::{on_both_stores, spawn_app, Store, TestApp};
+
+on_both_stores!(
+    the_tools_take_and_give_what_the_api_does,
+    openapi_yaml_names_the_routes_it_leaves_to_other_specifications,
+);
 
 /// One JSON-RPC call to `/mcp`: the `result` object.
 async fn rpc(app: &TestApp, method: &str, params: Value) -> Value {
@@ -34,9 +42,8 @@ fn compile(schema: &Value) -> jsonschema::Validator {
     jsonschema::validator_for(schema).unwrap_or_else(|e| panic!("not a JSON Schema: {e}"))
 }
 
-#[tokio::test]
-async fn the_tools_take_and_give_what_the_api_does() {
-    let app = spawn_app().await;
+async fn the_tools_take_and_give_what_the_api_does(store: Store) {
+    let app = spawn_app(store).await;
     let info = rpc(
         &app,
         "initialize",
@@ -150,8 +157,7 @@ async fn the_tools_take_and_give_what_the_api_does() {
         .starts_with("no tool \"fly\""));
 }
 
-#[tokio::test]
-async fn openapi_yaml_names_the_routes_it_leaves_to_other_specifications() {
+async fn openapi_yaml_names_the_routes_it_leaves_to_other_specifications(store: Store) {
     let description = spec()["info"]["description"].as_str().unwrap();
     for (method, path, why) in OUTSIDE_OPENAPI {
         assert!(
@@ -164,7 +170,7 @@ async fn openapi_yaml_names_the_routes_it_leaves_to_other_specifications() {
         );
         assert!(!why.is_empty());
         // And the router serves it.
-        let app = spawn_app().await;
+        let app = spawn_app(store).await;
         let request = Request::builder()
             .method(method.to_uppercase().as_str())
             .uri(*path)

@@ -2,9 +2,11 @@
 //! parameter or header at fault, what it takes and what came; a model of the
 //! wrong shape names the shape that was expected.
 
-use crate::helpers::{museum, spawn_app, TestApp, TestResponse};
 use axum::http::{Method, StatusCode};
+use implicit_goals_testkit::fixtures::museum;
 use serde_json::{json, Value};
+
+use crate::harness::{spawn_app, Store, TestApp, TestResponse};
 
 /// The response is a 400 problem whose detail has every one of `words`.
 fn assert_bad_request(response: &TestResponse, words: &[&str]) {
@@ -36,7 +38,7 @@ async fn session(app: &TestApp) -> String {
 
 #[tokio::test]
 async fn a_bad_models_parameter_says_which_forms_there_are() {
-    let app = spawn_app().await;
+    let app = spawn_app(Store::Sqlite).await;
     let id = session(&app).await;
     let response = app
         .get(&format!("/v1/sessions/{id}/request?models=bogus"))
@@ -71,7 +73,7 @@ async fn a_bad_models_parameter_says_which_forms_there_are() {
 
 #[tokio::test]
 async fn a_bad_wait_says_what_it_takes() {
-    let app = spawn_app().await;
+    let app = spawn_app(Store::Sqlite).await;
     let id = session(&app).await;
     for route in ["", "/query"] {
         for bad in ["abc", "99", "-1"] {
@@ -85,7 +87,7 @@ async fn a_bad_wait_says_what_it_takes() {
 
 #[tokio::test]
 async fn a_bad_session_id_says_what_an_id_is() {
-    let app = spawn_app().await;
+    let app = spawn_app(Store::Sqlite).await;
     let long = "a".repeat(100);
     let cases = [
         ("bad%20id".to_owned(), "got \"bad id\""),
@@ -105,7 +107,7 @@ async fn a_bad_session_id_says_what_an_id_is() {
 
 #[tokio::test]
 async fn a_bad_idempotency_key_says_what_a_key_is() {
-    let app = spawn_app().await;
+    let app = spawn_app(Store::Sqlite).await;
     let body = serde_json::to_vec(&museum()).unwrap();
     let long = "k".repeat(300);
     for (key, got) in [
@@ -155,7 +157,7 @@ async fn first_error(app: &TestApp, body: &Value) -> (String, String) {
 
 #[tokio::test]
 async fn models_of_the_wrong_shape_say_which_shape_was_expected() {
-    let app = spawn_app().await;
+    let app = spawn_app(Store::Sqlite).await;
     let good = museum();
     // The two files swapped: the humans' array in the robot's place.
     let swapped = json!({"robot": good["humans"], "humans": good["robot"]});

@@ -7,12 +7,13 @@
 use axum::body::Body;
 use axum::http::{Method, Request, StatusCode};
 use http_body_util::BodyExt;
-use implicit_goals::app::Settings;
-use implicit_goals::worker::run_once;
+use implicit_goals::runtime::worker::run_once;
+use implicit_goals::settings::Settings;
+use implicit_goals_testkit::fixtures::museum;
 use serde_json::{json, Value};
 use tower::ServiceExt;
 
-use crate::helpers::{museum, spawn_app_with, TestApp};
+use crate::harness::{spawn_app_with, Store, TestApp};
 
 const SESSIONS: usize = 100_000;
 
@@ -53,7 +54,7 @@ async fn call(
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "minutes long; run by hand for BENCHMARKS.md"]
 async fn memory_stays_flat_over_100k_sessions() {
-    let app = spawn_app_with(Settings::default(), false).await;
+    let app = spawn_app_with(Store::Sqlite, Settings::default(), false).await;
     let body = museum();
     let mut samples = Vec::new();
     for i in 1..=SESSIONS {

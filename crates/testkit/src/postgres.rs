@@ -7,8 +7,6 @@
 //! started here is stopped and removed by a watchdog once the test process
 //! has exited, or by `Drop` for a cluster a test owns.
 
-#![allow(dead_code)]
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -61,14 +59,6 @@ fn as_postgres(program: &Path) -> Command {
     } else {
         Command::new(program)
     }
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
 }
 
 fn run(mut command: Command, what: &str) {
@@ -128,7 +118,7 @@ impl Cluster {
         let cluster = Cluster {
             bin,
             dir,
-            port: free_port(),
+            port: crate::free_port(),
             fsync,
             owned: true,
         };
@@ -240,6 +230,12 @@ fn server() -> Option<&'static str> {
             }
         })
         .as_deref()
+}
+
+/// Whether a PostgreSQL server is here for the tests (when not, the first
+/// call says so in one loud line, or panics under CI).
+pub fn available() -> bool {
+    server().is_some()
 }
 
 /// Replaces the database name of a PostgreSQL URL.

@@ -1,45 +1,47 @@
-//! The real binary as a server for the process tests: start, request,
-//! wait, SIGKILL.
-
-#![allow(dead_code)]
+//! The real binary as a server for the process tests and benches: start,
+//! request, wait, SIGKILL; and a load of clients that remembers what was
+//! acknowledged to it.
 
 use std::io::{Read, Write};
-use std::net::{TcpListener, TcpStream};
+use std::net::TcpStream;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
 
+use crate::fixtures::museum;
+
+/// A `serve` process of the real binary on 127.0.0.1, killed when dropped,
+/// or a client of one started elsewhere.
 pub struct Server {
     /// `None` for a client of a server started elsewhere.
     pub child: Option<Child>,
     pub port: u16,
 }
 
-pub fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 impl Server {
-    /// `serve` on a SQLite file.
-    pub fn start(database: &Path, port: u16) -> Server {
-        Server::start_on(&format!("sqlite://{}", database.display()), port, &[])
+    /// `binary serve` on a SQLite file.
+    pub fn start(binary: &str, database: &Path, port: u16) -> Server {
+        let database = format!("sqlite://{}", database.display());
+        Server::start_on(binary, &database, port, &[])
     }
 
-    /// `serve` on a database URL with one worker and more arguments;
-    /// its log goes nowhere.
-    pub fn start_on(database: &str, port: u16, args: &[&str]) -> Server {
-        Server::start_logging(database, port, args, Stdio::null())
+    /// `binary serve` on a database URL with one worker and more
+    /// arguments; its log goes nowhere.
+    pub fn start_on(binary: &str, database: &str, port: u16, args: &[&str]) -> Server {
+        Server::start_logging(binary, database, port, args, Stdio::null())
     }
 
     /// Like [`Server::start_on`], logging JSON lines to `log`.
-    pub fn start_logging(database: &str, port: u16, args: &[&str], log: Stdio) -> Server {
-        let child = Command::new(env!("CARGO_BIN_EXE_implicit-goals"))
+    pub fn start_logging(
+        binary: &str,
+        database: &str,
+        port: u16,
+        args: &[&str],
+        log: Stdio,
+    ) -> Server {
+        let child = Command::new(binary)
             .args(["serve", "--addr", &format!("127.0.0.1:{port}")])
             .args(["--database", database])
             .args(["--workers", "1", "--log-format", "json"])
@@ -158,39 +160,6 @@ impl Drop for Server {
             let _ = child.wait();
         }
     }
-}
-
-pub fn museum() -> Value {
-    let robot: Value =
-        serde_json::from_str(include_str!("../../examples/museum/robot.json")).unwrap();
-    let humans: Value =
-        serde_json::from_str(include_str!("../../examples/museum/humans.json")).unwrap();
-    json!({"robot": robot, "humans": humans})
-}
-
-/// An open n x n grid whose one human model believes in a single route
-/// along the top row and the right column: 2n - 3 jointly achievable
-/// candidates, a few seconds of product search at n = 9.
-pub fn heavy(n: usize) -> Value {
-    let mut robot = vec![vec!['.'; n]; n];
-    robot[0][0] = 'S';
-    robot[n - 1][n - 1] = 'G';
-    let mut human = vec![vec!['#'; n]; n];
-    human[0].iter_mut().for_each(|cell| *cell = '.');
-    for row in human.iter_mut() {
-        row[n - 1] = '.';
-    }
-    human[0][0] = 'S';
-    human[n - 1][n - 1] = 'G';
-    let rows = |g: &Vec<Vec<char>>| {
-        g.iter()
-            .map(|r| r.iter().collect::<String>())
-            .collect::<Vec<_>>()
-    };
-    json!({
-        "robot": {"grid": {"rows": rows(&robot), "slip": 0.1}},
-        "humans": [{"grid": {"rows": rows(&human)}}]
-    })
 }
 
 /// Clients that create museum sessions and answer them, each request to

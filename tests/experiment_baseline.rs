@@ -1,9 +1,9 @@
-//! The paper's method (the bench baseline) finds the same candidates and
+//! The experiment's baseline, the paper's method, finds the same candidates and
 //! the same expected number of questions as the fast path, on small
 //! instances of every benchmark domain.
 
-use implicit_goals::bench::baseline;
-use implicit_goals::bench::domains::{instance, Domain};
+use implicit_goals::experiment::baseline;
+use implicit_goals::experiment::domains::{instance, Domain};
 use implicit_goals_core::{Achievement, Budget, Planner, SessionRequest, SizeLimits, Task};
 use proptest::prelude::*;
 

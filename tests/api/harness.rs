@@ -1,153 +1,57 @@
-//! `spawn_app()`: the real router over a fresh database (a SQLite file, or
-//! a PostgreSQL database of its own), with typed helpers. Every response
-//! is checked against `openapi.yaml`.
+//! `spawn_app(store)`: the real router over a fresh database (a SQLite
+//! file, or a PostgreSQL database of its own), with typed helpers. Every
+//! response is checked against `openapi.yaml` (`conformance`).
+//! `on_both_stores!` turns test bodies that take a [`Store`] into one test
+//! per store.
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::OnceLock;
 use std::time::Duration;
 
 use axum::body::Body;
 use axum::http::{Method, Request, StatusCode};
 use axum::Router;
 use http_body_util::BodyExt;
-use implicit_goals::api::{router, OPENAPI_YAML, ROUTES};
-use implicit_goals::app::{AppState, Settings};
-use implicit_goals::server::prepare;
-use implicit_goals::worker::{run_once, RunOnce};
+use implicit_goals::api::router;
+use implicit_goals::runtime::startup::prepare;
+use implicit_goals::runtime::worker::{run_once, RunOnce};
+use implicit_goals::settings::Settings;
+use implicit_goals::state::AppState;
+use implicit_goals_testkit::postgres;
 use serde_json::{json, Value};
 use tokio::task::JoinHandle;
 use tower::ServiceExt;
 
-/// The parsed OpenAPI document.
-pub fn spec() -> &'static Value {
-    static SPEC: OnceLock<Value> = OnceLock::new();
-    SPEC.get_or_init(|| serde_yaml::from_str(OPENAPI_YAML).expect("openapi.yaml parses"))
+use crate::conformance::check_against_spec;
+
+/// The store a test runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Store {
+    Sqlite,
+    Postgres,
 }
 
-/// Validates `instance` against the component schema at `reference`.
-pub fn validate(reference: &str, instance: &Value) -> Result<(), String> {
-    static VALIDATORS: OnceLock<Mutex<HashMap<String, Arc<jsonschema::Validator>>>> =
-        OnceLock::new();
-    let cache = VALIDATORS.get_or_init(Default::default);
-    let cached = cache.lock().unwrap().get(reference).cloned();
-    let validator = match cached {
-        Some(validator) => validator,
-        None => {
-            let schema = json!({
-                "$schema": "https://json-schema.org/draft/2020-12/schema",
-                "$ref": reference,
-                "components": spec()["components"],
-            });
-            let validator = Arc::new(
-                jsonschema::validator_for(&schema).map_err(|e| format!("bad schema: {e}"))?,
-            );
-            cache
-                .lock()
-                .unwrap()
-                .insert(reference.to_owned(), validator.clone());
-            validator
+/// For each `name`, a module `name` with the tests `sqlite` and `postgres`
+/// that run `async fn name(store: Store)` on that store. Without a
+/// PostgreSQL server the `postgres` ones pass at once, after one loud line
+/// (`implicit_goals_testkit::postgres`).
+macro_rules! on_both_stores {
+    ($($name:ident),* $(,)?) => {$(
+        mod $name {
+            #[tokio::test]
+            async fn sqlite() {
+                super::$name($crate::harness::Store::Sqlite).await;
+            }
+
+            #[tokio::test]
+            async fn postgres() {
+                if implicit_goals_testkit::postgres::available() {
+                    super::$name($crate::harness::Store::Postgres).await;
+                }
+            }
         }
-    };
-    let errors: Vec<String> = validator
-        .iter_errors(instance)
-        .map(|e| format!("{} at {}", e, e.instance_path()))
-        .collect();
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(errors.join("; "))
-    }
+    )*};
 }
-
-/// The OpenAPI path template a concrete path matches, if any.
-pub fn template_of(path: &str) -> Option<&'static str> {
-    let path = path.split('?').next().unwrap_or(path);
-    let segments: Vec<&str> = path.split('/').collect();
-    ROUTES.iter().map(|(_, t)| *t).find(|template| {
-        let parts: Vec<&str> = template.split('/').collect();
-        parts.len() == segments.len()
-            && parts
-                .iter()
-                .zip(&segments)
-                .all(|(p, s)| (p.starts_with('{') && !s.is_empty()) || p == s)
-    })
-}
-
-/// Checks a response against the operation's declared responses.
-fn check_against_spec(method: &Method, path: &str, response: &TestResponse) {
-    if method == Method::OPTIONS {
-        return; // CORS preflights are answered by the CORS layer, not the API.
-    }
-    let status = response.status.as_u16().to_string();
-    let problem = response
-        .content_type
-        .starts_with("application/problem+json");
-    if response.status.is_client_error() || response.status.is_server_error() {
-        assert!(
-            problem,
-            "{method} {path} -> {status} is not a problem body: {:?}",
-            response.text
-        );
-        let reference = if response.status == StatusCode::UNPROCESSABLE_ENTITY {
-            "#/components/schemas/ValidationProblem"
-        } else {
-            "#/components/schemas/Problem"
-        };
-        let body = response.json.as_ref().expect("problem bodies are JSON");
-        validate(reference, body).unwrap_or_else(|e| panic!("{method} {path} -> {status}: {e}"));
-        assert_eq!(body["status"], response.status.as_u16());
-    }
-    let Some(template) = template_of(path) else {
-        assert_eq!(
-            response.status,
-            StatusCode::NOT_FOUND,
-            "{method} {path} has no route"
-        );
-        return;
-    };
-    let operation = &spec()["paths"][template][method.as_str().to_ascii_lowercase()];
-    if operation.is_null() {
-        assert_eq!(
-            response.status,
-            StatusCode::METHOD_NOT_ALLOWED,
-            "{method} {template}"
-        );
-        return;
-    }
-    let mut declared = operation["responses"][&status].clone();
-    assert!(
-        !declared.is_null(),
-        "{method} {template} answered {status}, which openapi.yaml does not declare"
-    );
-    if let Some(reference) = declared["$ref"].as_str() {
-        let name = reference.rsplit('/').next().unwrap();
-        declared = spec()["components"]["responses"][name].clone();
-    }
-    let content = &declared["content"];
-    if content.is_null() {
-        assert!(
-            response.body.is_empty(),
-            "{method} {template} -> {status} should have no body"
-        );
-        return;
-    }
-    let media = response
-        .content_type
-        .split(';')
-        .next()
-        .unwrap_or("")
-        .trim()
-        .to_owned();
-    let schema = &content[&media]["schema"];
-    assert!(
-        !schema.is_null(),
-        "{method} {template} -> {status} sent undeclared {media}"
-    );
-    if let (Some(reference), Some(body)) = (schema["$ref"].as_str(), response.json.as_ref()) {
-        validate(reference, body)
-            .unwrap_or_else(|e| panic!("{method} {template} -> {status}: {e}\n{body}"));
-    }
-}
+pub(crate) use on_both_stores;
 
 /// A response, read whole.
 #[derive(Debug)]
@@ -191,39 +95,28 @@ fn init_test_logging() {
     static INIT: OnceLock<()> = OnceLock::new();
     INIT.get_or_init(|| {
         if std::env::var_os("TEST_LOG").is_some() {
-            implicit_goals::server::init_logging(
-                implicit_goals::server::LogFormat::Text,
-                implicit_goals::server::LogOutput::Stdout,
+            implicit_goals::runtime::logging::init_logging(
+                implicit_goals::runtime::logging::LogFormat::Text,
+                implicit_goals::runtime::logging::LogOutput::Stdout,
             );
         }
     });
 }
 
-/// A fresh app with default settings and no background worker: tests
-/// compute queued sessions with [`TestApp::wait_computed`].
-pub async fn spawn_app() -> TestApp {
-    spawn_app_with(Settings::default(), false).await
-}
-
-/// The store a test binary runs on (each binary names one).
-#[allow(dead_code)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum StoreKind {
-    Sqlite,
-    Postgres,
+/// A fresh app on `store` with default settings and no background worker:
+/// tests compute queued sessions with [`TestApp::wait_computed`].
+pub async fn spawn_app(store: Store) -> TestApp {
+    spawn_app_with(store, Settings::default(), false).await
 }
 
 /// A fresh app over a new database: a file, or on PostgreSQL a database of
-/// its own (on SQLite, said loudly, when no PostgreSQL server is here).
-pub async fn spawn_app_with(settings: Settings, worker: bool) -> TestApp {
-    if crate::STORE == StoreKind::Postgres {
-        if let Some(database) = crate::postgres::fresh_database().await {
-            return open_app(settings, &database, worker).await;
-        }
-        static SAID: OnceLock<()> = OnceLock::new();
-        SAID.get_or_init(|| {
-            eprintln!("\n!!! NO POSTGRESQL: the PostgreSQL API tests run on SQLite instead !!!\n")
-        });
+/// its own.
+pub async fn spawn_app_with(store: Store, settings: Settings, worker: bool) -> TestApp {
+    if store == Store::Postgres {
+        let database = postgres::fresh_database()
+            .await
+            .expect("on_both_stores! runs PostgreSQL tests only with a server");
+        return open_app(settings, &database, worker).await;
     }
     let dir = tempfile::tempdir().expect("a temporary directory");
     let database = format!("sqlite://{}", dir.path().join("test.db").display());
@@ -236,7 +129,7 @@ pub async fn spawn_app_with(settings: Settings, worker: bool) -> TestApp {
 pub async fn open_app(settings: Settings, database: &str, worker: bool) -> TestApp {
     init_test_logging();
     let state = prepare(settings, database).await.expect("the app starts");
-    let worker = worker.then(|| tokio::spawn(implicit_goals::worker::run(state.clone())));
+    let worker = worker.then(|| tokio::spawn(implicit_goals::runtime::worker::run(state.clone())));
     TestApp {
         router: router(state.clone()),
         state,
@@ -260,7 +153,7 @@ pub async fn reopen_app(settings: Settings, database: &str) -> TestApp {
                     _dir: None,
                 };
             }
-            Err(implicit_goals::server::ServeError::InUse { .. }) => {
+            Err(implicit_goals::runtime::startup::ServeError::InUse { .. }) => {
                 tokio::time::sleep(Duration::from_millis(10)).await;
             }
             Err(e) => panic!("{e}"),
@@ -294,7 +187,7 @@ impl TestApp {
     /// Starts the worker of an app spawned without one.
     pub fn start_worker(&mut self) {
         if self.worker.is_none() {
-            self.worker = Some(tokio::spawn(implicit_goals::worker::run(
+            self.worker = Some(tokio::spawn(implicit_goals::runtime::worker::run(
                 self.state.clone(),
             )));
         }
@@ -407,6 +300,13 @@ impl TestApp {
         panic!("session {id} was not computed in time");
     }
 
+    /// Computes the queued sessions after `delay` (for an app without a
+    /// worker, so that a held request is seen to be woken by the end).
+    pub async fn compute_after(&self, delay: Duration) {
+        tokio::time::sleep(delay).await;
+        while let RunOnce::Computed(_) = run_once(&self.state).await.expect("the store works") {}
+    }
+
     pub async fn answer(&self, id: &str, state: &str, is_subgoal: bool) -> TestResponse {
         self.post(
             &format!("/v1/sessions/{id}/answers"),
@@ -414,22 +314,4 @@ impl TestApp {
         )
         .await
     }
-}
-
-/// The museum example of `examples/museum` as a request body.
-pub fn museum() -> Value {
-    let robot: Value =
-        serde_json::from_str(include_str!("../../examples/museum/robot.json")).unwrap();
-    let humans: Value =
-        serde_json::from_str(include_str!("../../examples/museum/humans.json")).unwrap();
-    json!({"robot": robot, "humans": humans})
-}
-
-/// The grid example of `examples/grid` as a request body.
-pub fn grid() -> Value {
-    let robot: Value =
-        serde_json::from_str(include_str!("../../examples/grid/robot.json")).unwrap();
-    let humans: Value =
-        serde_json::from_str(include_str!("../../examples/grid/humans.json")).unwrap();
-    json!({"robot": robot, "humans": humans})
 }

@@ -1,0 +1,156 @@
+//! Answers: out of order, repeated and contradicting, refused before the
+//! computation, concurrent on one session, and retried after a dropped
+//! request.
+
+use crate::harness::{on_both_stores, spawn_app, spawn_app_with, Store};
+use axum::http::StatusCode;
+use implicit_goals::settings::Settings;
+use implicit_goals_testkit::fixtures::{grid, museum};
+use serde_json::json;
+use std::time::Duration;
+
+on_both_stores!(
+    answers_out_of_order_and_repeats,
+    queued_sessions_take_no_answers,
+    concurrent_answers_to_one_session_serialize,
+    a_retry_after_a_dropped_answer_is_a_repeat,
+);
+
+async fn answers_out_of_order_and_repeats(store: Store) {
+    let app = spawn_app(store).await;
+    let id = app.create(&museum()).await;
+    app.wait_computed(&id).await;
+    // Not the asked candidate: any unknown one is fine.
+    let first = app.answer(&id, "square", true).await;
+    assert_eq!(first.status, StatusCode::OK);
+    assert_eq!(
+        first.json()["answers"],
+        json!([{"state": "square", "is_subgoal": true}])
+    );
+    assert_eq!(first.json()["next_query"]["asked_so_far"], 1);
+    // The same answer again is a no-op.
+    let again = app.answer(&id, "square", true).await;
+    assert_eq!(again.status, StatusCode::OK);
+    assert_eq!(again.json()["answers"].as_array().unwrap().len(), 1);
+    // A contradicting one is a conflict.
+    let conflict = app.answer(&id, "square", false).await;
+    assert_eq!(conflict.status, StatusCode::CONFLICT);
+    // A state that is not a candidate is a 422 pointing at `state`.
+    let invalid = app.answer(&id, "hotel", true).await;
+    assert_eq!(invalid.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(invalid.json()["errors"][0]["pointer"], "/state");
+    // The policy is not there while questions remain.
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}/policy")).await.status,
+        StatusCode::CONFLICT
+    );
+    // Confirm both exclusive routes: infeasible.
+    app.answer(&id, "bridge", true).await;
+    let last = app.answer(&id, "centre", true).await;
+    assert_eq!(last.status, StatusCode::OK);
+    assert_eq!(last.json()["status"], "finished");
+    let outcome = &last.json()["outcome"];
+    assert_eq!(outcome["kind"], "infeasible");
+    assert_eq!(outcome["confirmed"], json!(["bridge", "centre", "square"]));
+    assert_eq!(outcome["unachievable_core"], json!(["bridge", "centre"]));
+    assert!(outcome["best_effort"]["policy"]["rules"].is_array());
+    // Finished: no query, no new answers, but repeats stay no-ops.
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}/query")).await.status,
+        StatusCode::CONFLICT
+    );
+    assert_eq!(
+        app.answer(&id, "street", true).await.status,
+        StatusCode::CONFLICT
+    );
+    assert_eq!(app.answer(&id, "centre", true).await.status, StatusCode::OK);
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}/policy")).await.json(),
+        outcome
+    );
+}
+
+async fn queued_sessions_take_no_answers(store: Store) {
+    let mut app = spawn_app_with(store, Settings::default(), false).await;
+    let id = app.create(&museum()).await;
+    let query = app.get(&format!("/v1/sessions/{id}/query")).await;
+    assert_eq!(query.status, StatusCode::ACCEPTED);
+    assert_eq!(query.headers["retry-after"], "1");
+    assert_eq!(
+        app.answer(&id, "bridge", true).await.status,
+        StatusCode::CONFLICT
+    );
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}/policy")).await.status,
+        StatusCode::CONFLICT
+    );
+    app.start_worker();
+    assert_eq!(app.wait_computed(&id).await["status"], "awaiting_answer");
+}
+
+async fn concurrent_answers_to_one_session_serialize(store: Store) {
+    let app = std::sync::Arc::new(spawn_app(store).await);
+    let id = app.create(&grid()).await;
+    let session = app.wait_computed(&id).await;
+    let candidates: Vec<String> = session["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["state"].as_str().unwrap().to_owned())
+        .collect();
+    let mut tasks = Vec::new();
+    for state in candidates.into_iter().take(4) {
+        let (app, id) = (app.clone(), id.clone());
+        tasks.push(tokio::spawn(async move {
+            app.answer(&id, &state, false).await.status
+        }));
+    }
+    let mut ok = 0;
+    for task in tasks {
+        let status = task.await.unwrap();
+        assert!(
+            status == StatusCode::OK || status == StatusCode::CONFLICT,
+            "{status}"
+        );
+        ok += (status == StatusCode::OK) as usize;
+    }
+    let session = app.get(&format!("/v1/sessions/{id}")).await.json().clone();
+    assert_eq!(
+        session["answers"].as_array().unwrap().len(),
+        ok,
+        "every acknowledged answer is stored"
+    );
+}
+
+/// An answer whose request is dropped while it waits for its commit (a
+/// timeout, a client gone) is still committed before a retry reads the
+/// session: the immediate retry of the same answer is a 200 repeat, and
+/// the session holds it once.
+async fn a_retry_after_a_dropped_answer_is_a_repeat(store: Store) {
+    let app = spawn_app(store).await;
+    for round in 0..30u64 {
+        // Other sessions' answers keep the commit queue busy.
+        let mut ids = Vec::new();
+        for _ in 0..4 {
+            let id = app.create(&museum()).await;
+            app.wait_computed(&id).await;
+            ids.push(id);
+        }
+        let busy = |i: usize| app.answer(&ids[i], "centre", false);
+        let dropped = async {
+            let delay = Duration::from_micros(50 * (round % 10));
+            let _ = tokio::time::timeout(delay, app.answer(&ids[0], "bridge", false)).await;
+        };
+        tokio::join!(busy(1), busy(2), busy(3), dropped);
+        let retry = app.answer(&ids[0], "bridge", false).await;
+        assert_eq!(
+            retry.status,
+            StatusCode::OK,
+            "round {round}: {}",
+            retry.text
+        );
+        let answers = retry.json()["answers"].as_array().unwrap().clone();
+        let bridges = answers.iter().filter(|a| a["state"] == "bridge").count();
+        assert_eq!(bridges, 1, "round {round}: {answers:?}");
+    }
+}
