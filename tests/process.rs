@@ -5,7 +5,7 @@ use std::io::Read;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use implicit_goals_testkit::fixtures::{heavy, museum};
+use implicit_goals_testkit::fixtures::{grid, heavy, museum};
 use implicit_goals_testkit::free_port;
 use implicit_goals_testkit::server::{Load, Server};
 use serde_json::{json, Value};
@@ -516,15 +516,7 @@ fn the_cli_and_the_service_give_the_same_bodies() {
             assert!(Instant::now() < deadline, "the server did not come up");
             std::thread::sleep(Duration::from_millis(50));
         }
-        let robot: Value =
-            serde_json::from_str(include_str!("../examples/grid/robot.json")).unwrap();
-        let humans: Value =
-            serde_json::from_str(include_str!("../examples/grid/humans.json")).unwrap();
-        let (status, created) = server.request(
-            "POST",
-            "/v1/sessions",
-            Some(&json!({"robot": robot, "humans": humans})),
-        );
+        let (status, created) = server.request("POST", "/v1/sessions", Some(&grid()));
         assert_eq!(status, 202, "{created}");
         let served = server.wait_computed(created["id"].as_str().unwrap(), Duration::from_secs(30));
         let output = analyze.output().expect("analyze runs");

@@ -30,24 +30,12 @@ impl Server {
     /// `binary serve` on a database URL with one worker and more
     /// arguments; its log goes nowhere.
     pub fn start_on(binary: &str, database: &str, port: u16, args: &[&str]) -> Server {
-        Server::start_logging(binary, database, port, args, Stdio::null())
-    }
-
-    /// Like [`Server::start_on`], logging JSON lines to `log`.
-    pub fn start_logging(
-        binary: &str,
-        database: &str,
-        port: u16,
-        args: &[&str],
-        log: Stdio,
-    ) -> Server {
         let child = Command::new(binary)
             .args(["serve", "--addr", &format!("127.0.0.1:{port}")])
             .args(["--database", database])
-            .args(["--workers", "1", "--log-format", "json"])
+            .args(["--workers", "1"])
             .args(args)
-            .env("RUST_LOG", "info")
-            .stdout(log)
+            .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
             .expect("the binary starts");
