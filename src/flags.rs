@@ -5,7 +5,7 @@
 use std::net::SocketAddr;
 use std::time::Duration;
 
-use implicit_goals_core::analysis::{
+use implicit_goals_core::budget::{
     DEFAULT_COMPUTATION_MEMORY, DEFAULT_EXACT_CANDIDATES, DEFAULT_KNOWLEDGE_STATES,
     DEFAULT_PRODUCT_STATES,
 };

@@ -134,8 +134,8 @@ pub fn run(task: &Task) -> Result<BaselineResult, String> {
     };
     let prior = |i: usize| {
         let default = match options.prior {
-            implicit_goals_core::options::Prior::Fixed(p) => p,
-            implicit_goals_core::options::Prior::Frequency => f64::NAN,
+            implicit_goals_core::validate::options::Prior::Fixed(p) => p,
+            implicit_goals_core::validate::options::Prior::Frequency => f64::NAN,
         };
         options
             .priors

@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 
 use implicit_goals_core::input::{GridInput, ModelInput};
 use implicit_goals_core::sets::CandidateSet;
-use implicit_goals_core::strategy::QueryModel;
+use implicit_goals_core::strategy::queries::QueryModel;
 
 /// Robot slip on ordinary cells.
 pub const ROBOT_SLIP: f64 = 0.1;

@@ -44,7 +44,7 @@ pub struct BenchConfig {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Product states per exact value (past them, ordered policies).
-    #[arg(long, default_value_t = implicit_goals_core::analysis::DEFAULT_PRODUCT_STATES)]
+    #[arg(long, default_value_t = implicit_goals_core::budget::DEFAULT_PRODUCT_STATES)]
     pub max_product_states: usize,
     /// Also run the paper's method on every instance it can take (at most
     /// 12 candidates, fixed priors), fail if it disagrees on the candidates

@@ -7,16 +7,16 @@ use rustc_hash::FxHashMap;
 use super::achievability::{maximal_sets, AchievabilityError, Oracle};
 use super::behaviour::Behaviour;
 use super::bottlenecks::{candidates, model_groups, Candidate};
-use super::budget::BudgetExceeded;
+use super::budget::{Budget, BudgetExceeded};
 use super::input::StrategyKind;
-use super::model::Task;
-use super::options::Prior;
-use super::product::{Rule, BYTES_PER_PRODUCT_STATE};
+use super::product::Rule;
 use super::sets::MAX_CANDIDATES;
 use super::sets::{CandidateIndex, CandidateSet};
-use super::strategy::{
-    query_all_cost, Decision, QueryModel, QuerySolver, StrategyTooLarge, Tier, TIE,
-};
+use super::strategy::queries::{QueryModel, StrategyTooLarge, TIE};
+use super::strategy::query_all::query_all_cost;
+use super::strategy::{Decision, QuerySolver, Tier};
+use super::validate::options::Prior;
+use super::validate::task::Task;
 
 /// The full (tie-exact) strategy search gets this fraction of the
 /// knowledge-state budget before the `B0`-first reduction takes over.
@@ -25,80 +25,6 @@ const FULL_SEARCH_SHARE: usize = 10;
 /// The knowledge states of the full search at analysis time.
 fn full_search_budget(budget: Budget) -> usize {
     (budget.knowledge_states / FULL_SEARCH_SHARE).max(1)
-}
-
-/// Budgets that keep one computation bounded.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Budget {
-    /// Product states per exact value; past them, an ordered policy
-    /// answers.
-    pub product_states: usize,
-    /// States of an ordered policy's chain (at most `|S| · (k + 1)`) and of
-    /// a product that decides achievability: the memory bound, not a speed
-    /// trade-off.
-    pub chain_states: usize,
-    /// Memoized knowledge states per strategy.
-    pub knowledge_states: usize,
-    /// Product computations stop with an error after this instant.
-    pub deadline: Option<std::time::Instant>,
-    /// With more open candidates than this (outside `B0` and outside every
-    /// maximal set's common part), the optimal strategy is not searched
-    /// exactly; the declared lookahead answers instead.
-    pub exact_candidates: usize,
-}
-
-/// The memory one computation may take by default.
-pub const DEFAULT_COMPUTATION_MEMORY: usize = 512 << 20;
-
-/// Product states of an exact value by default: past them, an ordered
-/// policy answers (an exact product of this size takes about a tenth of a
-/// second; one a hundred times larger, which the memory bound allows, takes
-/// seconds while its ordered policy takes milliseconds).
-pub const DEFAULT_PRODUCT_STATES: usize = 120_000;
-
-/// Knowledge states of the exact strategy by default.
-pub const DEFAULT_KNOWLEDGE_STATES: usize = 20_000_000;
-
-/// Open candidates the exact strategy takes on by default.
-pub const DEFAULT_EXACT_CANDIDATES: usize = 40;
-
-/// Bytes one memoized knowledge state costs in the strategy's memos (key,
-/// cost, choice and hash-table slack).
-pub const BYTES_PER_KNOWLEDGE_STATE: usize = 64;
-
-impl Budget {
-    /// `self` with its product and knowledge-state budgets cut to what fits
-    /// in `bytes` of memory.
-    pub fn within_memory(self, bytes: usize) -> Budget {
-        Budget {
-            product_states: self
-                .product_states
-                .min(bytes / BYTES_PER_PRODUCT_STATE)
-                .max(1),
-            chain_states: self
-                .chain_states
-                .min(bytes / BYTES_PER_PRODUCT_STATE)
-                .max(1),
-            knowledge_states: self
-                .knowledge_states
-                .min(bytes / BYTES_PER_KNOWLEDGE_STATE)
-                .max(1),
-            ..self
-        }
-    }
-}
-
-impl Default for Budget {
-    fn default() -> Self {
-        Budget {
-            product_states: DEFAULT_PRODUCT_STATES,
-            chain_states: usize::MAX,
-            knowledge_states: DEFAULT_KNOWLEDGE_STATES,
-            deadline: None,
-            exact_candidates: DEFAULT_EXACT_CANDIDATES,
-        }
-        .within_memory(DEFAULT_COMPUTATION_MEMORY)
-    }
 }
 
 /// Why the lookahead answers instead of the exact search.

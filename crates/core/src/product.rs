@@ -229,11 +229,6 @@ pub struct Product<'a> {
     deadline: Option<std::time::Instant>,
 }
 
-/// Bytes a product state costs with its share of actions and outcomes, the
-/// index, and what solving it adds (regions, ranks, values, reverse edges,
-/// components), measured on grid products; the memory bound divides by it.
-pub const BYTES_PER_PRODUCT_STATE: usize = 220;
-
 impl<'a> Product<'a> {
     /// Builds the product model for `set` reachable from `(s0, {})` by
     /// breadth-first search.

@@ -1,10 +1,10 @@
 //! Storm's DRN (`--exportbuild model.drn`, `stormpy.io.export_to_drn`):
 //! one pass over the lines, nothing copied but the ids and numbers.
 
-use super::{add_outcome, probability, Place, Tabular};
+use super::tabular::{add_outcome, probability, Place, Tabular};
 use crate::fields::FieldError;
 use crate::input::{Outcomes, StateObject, TransitionInput};
-use crate::model::SizeLimits;
+use crate::sizes::SizeLimits;
 
 /// The action of a DTMC's states (docs/api.md, Models).
 const DTMC_ACTION: &str = "step";

@@ -2,10 +2,10 @@
 //! `json.dumps`): `P[state][action]` lists `[probability, next_state,
 //! reward, terminated]`.
 
-use super::{add_outcome, Place, Tabular};
+use super::tabular::{add_outcome, Place, Tabular};
 use crate::fields::{pointer_join, FieldError};
 use crate::input::{GymnasiumInput, Outcomes, StateInput, StateObject, TransitionInput};
-use crate::model::SizeLimits;
+use crate::sizes::SizeLimits;
 
 /// Reads a `P` table; errors point into it (`at` is `/…/gymnasium`).
 pub fn read(

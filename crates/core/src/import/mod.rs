@@ -1,70 +1,20 @@
 //! Models in the forms other tools write (docs/api.md, Models): gymnasium's `P`
 //! tables, Storm's DRN and PRISM's explicit files. Each is read into the
-//! tabular form, and [`Origin`] remembers where each state and transition
+//! tabular form, and [`origin::Origin`] remembers where each state and transition
 //! came from, so that validation's errors point at the field and the line
 //! of the text that caused them rather than at fields the client never
 //! sent.
 
 mod drn;
 mod gymnasium;
+pub mod origin;
 mod prism;
+pub mod tabular;
 
-use super::fields::{pointer_join, FieldError, FieldWarning};
-use super::input::{ModelInput, SessionRequest, StateInput, StateObject, TransitionInput};
-use super::model::SizeLimits;
-
-/// Where a piece of an imported model came from: a field of the request,
-/// and the line within its text where it is text.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Place {
-    /// The pointer of the field.
-    pub pointer: String,
-    /// The 1-based line within the field's text, where it is text.
-    pub line: Option<usize>,
-}
-
-impl Place {
-    fn at(pointer: &str, line: usize) -> Self {
-        Place {
-            pointer: pointer.to_owned(),
-            line: Some(line),
-        }
-    }
-
-    /// An error here.
-    fn error(&self, message: impl std::fmt::Display) -> FieldError {
-        match self.line {
-            Some(line) => FieldError::new(&self.pointer, format!("line {line}: {message}")),
-            None => FieldError::new(&self.pointer, message.to_string()),
-        }
-    }
-}
-
-/// A model read from another tool's form, in the tabular form.
-#[derive(Debug, Clone, Default)]
-pub struct Tabular {
-    /// States in the tool's order, with where each was declared.
-    pub states: Vec<(StateObject, Place)>,
-    /// The start state's id.
-    pub start: String,
-    /// The goal states' ids.
-    pub goals: Vec<String>,
-    /// Transitions, with where each was declared.
-    pub transitions: Vec<(TransitionInput, Place)>,
-}
-
-/// Where the parts of an imported model came from.
-#[derive(Debug, Clone)]
-pub struct Origin {
-    /// The model's pointer (`/robot`, `/humans/2`).
-    pub model: String,
-    /// The field holding the form (`/robot/drn`).
-    pub field: String,
-    /// Per state, in order.
-    pub states: Vec<(String, Place)>,
-    /// Per transition, in order.
-    pub transitions: Vec<Place>,
-}
+use crate::fields::{pointer_join, FieldError};
+use crate::input::{ModelInput, SessionRequest, StateInput};
+use crate::sizes::SizeLimits;
+use origin::Origin;
 
 /// A request with its imported models read, and per model (robot first)
 /// where their parts came from.
@@ -215,85 +165,4 @@ fn resolve_model(
         ..ModelInput::default()
     };
     Some((converted, origin))
-}
-
-impl Origin {
-    /// The error validation found at `pointer` (inside this model), moved
-    /// to the field and line it came from.
-    pub fn relocate(&self, error: FieldError) -> FieldError {
-        let Some(rest) = error.pointer.strip_prefix(&self.model) else {
-            return error;
-        };
-        let mut tokens = rest.split('/').skip(1);
-        let place = match (
-            tokens.next(),
-            tokens.next().and_then(|t| t.parse::<usize>().ok()),
-        ) {
-            (Some("name"), _) => return error,
-            (Some("transitions"), Some(j)) => self.transitions.get(j),
-            (Some("states"), Some(i)) => self.states.get(i).map(|(_, p)| p),
-            _ => None,
-        };
-        match place {
-            Some(place) => place.error(&error.message),
-            None => FieldError::new(&self.field, error.message),
-        }
-    }
-
-    /// A warning validation gave at a field inside this model, moved
-    /// likewise.
-    pub fn relocate_warning(&self, warning: &FieldWarning) -> FieldWarning {
-        let moved = self.relocate(FieldError::new(&warning.pointer, &warning.message));
-        FieldWarning::new(moved.pointer, moved.message)
-    }
-
-    /// The errors for this human model's states that the robot lacks.
-    pub fn foreign_states(&self, is_robot_state: impl Fn(&str) -> bool) -> Vec<FieldError> {
-        self.states
-            .iter()
-            .filter(|(id, _)| !is_robot_state(id))
-            .map(|(id, place)| {
-                place.error(format!("state {id:?} is not a state of the robot model"))
-            })
-            .collect()
-    }
-}
-
-/// Parses a probability as a tool writes it: a decimal (`0.5`, `1e-3`) or
-/// an exact rational (`1/3`).
-fn probability(text: &str) -> Option<f64> {
-    let text = text.trim();
-    let value = match text.split_once('/') {
-        Some((numerator, denominator)) => {
-            let n: f64 = numerator.trim().parse().ok()?;
-            let d: f64 = denominator.trim().parse().ok()?;
-            (d != 0.0).then(|| n / d)?
-        }
-        None => text.parse().ok()?,
-    };
-    value.is_finite().then_some(value)
-}
-
-/// Adds `p` to the outcome for `target`, keeping first-seen order: tools
-/// may list one next state twice, and they are summed.
-fn add_outcome(outcomes: &mut Vec<(String, f64)>, target: &str, p: f64) {
-    match outcomes.iter_mut().find(|(t, _)| t == target) {
-        Some((_, sum)) => *sum += p,
-        None => outcomes.push((target.to_owned(), p)),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::probability;
-
-    #[test]
-    fn probabilities_as_tools_write_them() {
-        assert_eq!(probability("0.5"), Some(0.5));
-        assert_eq!(probability(" 1/4 "), Some(0.25));
-        assert_eq!(probability("1e-3"), Some(0.001));
-        assert_eq!(probability("1/0"), None);
-        assert_eq!(probability("x"), None);
-        assert_eq!(probability("inf"), None);
-    }
 }

@@ -2,10 +2,10 @@
 //! the transitions (`.tra`), the labels (`.lab`) and optionally the
 //! states' valuations (`.sta`).
 
-use super::{add_outcome, probability, Place, Tabular};
+use super::tabular::{add_outcome, probability, Place, Tabular};
 use crate::fields::{pointer_join, FieldError};
 use crate::input::{Outcomes, PrismInput, StateObject, TransitionInput};
-use crate::model::SizeLimits;
+use crate::sizes::SizeLimits;
 
 /// Numbered non-empty lines.
 fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {

@@ -12,8 +12,9 @@
 
 use rustc_hash::FxHashMap;
 
+use super::frame::{Frame, Status};
 use super::memo::Memo;
-use super::{Frame, QueryModel, Status, StrategyTooLarge, TIE};
+use super::queries::{QueryModel, StrategyTooLarge, TIE};
 use crate::sets::{CandidateIndex, CandidateSet};
 
 /// The choice and tie-break value at one knowledge state, once asked for.

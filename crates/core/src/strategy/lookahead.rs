@@ -6,8 +6,9 @@
 //! true expected cost and never above `query_all`'s; each decision costs
 //! O(|U|² · F · |maximal|) and needs no memo.
 
+use super::frame::Frame;
+use super::queries::{QueryModel, TIE};
 use super::query_all::in_order_cost;
-use super::{Frame, QueryModel, TIE};
 use crate::sets::{CandidateIndex, CandidateSet};
 
 /// The question at an open knowledge state and the estimate of the expected

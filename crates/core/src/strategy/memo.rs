@@ -14,7 +14,7 @@ use std::hash::Hash;
 
 use rustc_hash::FxHashMap;
 
-use super::{QueryModel, StrategyTooLarge};
+use super::queries::{QueryModel, StrategyTooLarge};
 use crate::sets::{CandidateIndex, CandidateSet};
 
 /// A set of maximal sets, by index.

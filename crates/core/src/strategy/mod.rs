@@ -6,30 +6,24 @@
 //!
 //! One module per solver: [`exact`] (the recursion with its tie-breaks, on
 //! the family memo of [`memo`]), [`lookahead`] (the declared approximation)
-//! and [`query_all`] (the baseline). [`QuerySolver`] is one of them; which
-//! one answers an optimal strategy is its [`Tier`].
+//! and [`query_all`] (the baseline), over the inputs of [`queries`] and
+//! what the maximal sets say of a knowledge state ([`frame`]).
+//! [`QuerySolver`] is one of them; which one answers an optimal strategy is
+//! its [`Tier`].
 
 mod exact;
+mod frame;
 mod lookahead;
 mod memo;
-mod query_all;
+pub mod queries;
+pub mod query_all;
 
-pub use query_all::query_all_cost;
-
-use super::input::StrategyKind;
-use super::sets::{CandidateIndex, CandidateSet};
+use crate::input::StrategyKind;
+use crate::sets::{CandidateIndex, CandidateSet};
 use exact::ExactSearch;
-
-/// Two expected costs (or values) closer than this are a tie.
-pub const TIE: f64 = 1e-9;
-
-/// The search grew past its budget of knowledge states.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[error("the exact query strategy needs more than {limit} knowledge states")]
-pub struct StrategyTooLarge {
-    /// The budget.
-    pub limit: usize,
-}
+use frame::{Frame, Status};
+use queries::{QueryModel, StrategyTooLarge};
+use query_all::query_all_cost;
 
 /// What the strategy says at a knowledge state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,60 +39,6 @@ pub enum Decision {
         /// Expected remaining cost under this strategy.
         expected_cost: f64,
     },
-}
-
-/// The fixed inputs of the recursion.
-#[derive(Debug, Clone)]
-pub struct QueryModel {
-    /// Number of candidates `|H|`.
-    pub num_candidates: usize,
-    /// `c(q)` per candidate.
-    pub cost: Vec<f64>,
-    /// `p(q)` per candidate.
-    pub prior: Vec<f64>,
-    /// The maximal achievable sets.
-    pub maximal: Vec<CandidateSet>,
-}
-
-impl QueryModel {
-    /// All candidates.
-    pub fn all(&self) -> CandidateSet {
-        CandidateSet::full(self.num_candidates)
-    }
-
-    /// Achievable iff contained in a maximal achievable set. O(|maximal|).
-    pub fn achievable(&self, set: CandidateSet) -> bool {
-        self.maximal.iter().any(|&m| set.is_subset(m))
-    }
-
-    /// `B0`: candidates in no maximal set.
-    pub fn unachievable(&self) -> CandidateSet {
-        let covered = self
-            .maximal
-            .iter()
-            .fold(CandidateSet::EMPTY, |c, &m| c.union(m));
-        self.all().difference(covered)
-    }
-
-    /// The candidates whose cost is within [`TIE`] of nothing.
-    pub fn cost_within_tie(&self) -> CandidateSet {
-        (0..self.num_candidates)
-            .filter(|&i| self.cost[i] <= TIE)
-            .collect()
-    }
-
-    /// Whether every candidate has the same cost and the same prior: then
-    /// asking every unasked `B0` candidate first is optimal (the paper's
-    /// theorem), and the reduced search does so, in state order.
-    pub fn is_uniform(&self) -> bool {
-        let same = |v: &[f64]| v.windows(2).all(|w| w[0] == w[1]);
-        same(&self.cost) && same(&self.prior)
-    }
-
-    /// Whether `a` and `b` cost the same and have the same prior.
-    fn interchangeable(&self, a: CandidateIndex, b: CandidateIndex) -> bool {
-        self.cost[a] == self.cost[b] && self.prior[a] == self.prior[b]
-    }
 }
 
 /// How an optimal strategy is searched, from the most exact to the most
@@ -219,52 +159,6 @@ impl QuerySolver {
                 })
             }
             QuerySolver::Exact(search) => search.cost(model, known, denied),
-        }
-    }
-}
-
-/// Where a knowledge state stands before any search.
-enum Status {
-    Achievable(CandidateSet),
-    Infeasible,
-    Open,
-}
-
-/// What the maximal sets say about a knowledge state, from one pass.
-struct Frame {
-    status: Status,
-    /// `∩F`: candidates in every maximal set compatible with `K`.
-    inside_all: CandidateSet,
-    /// `∪F`.
-    inside_any: CandidateSet,
-    /// `U`.
-    unknown: CandidateSet,
-}
-
-impl Frame {
-    fn of(model: &QueryModel, known: CandidateSet, denied: CandidateSet) -> Frame {
-        let all = model.all();
-        let rest = all.difference(denied);
-        let (mut inside_all, mut inside_any, mut compatible) = (all, CandidateSet::EMPTY, false);
-        let mut done = false;
-        for &m in model.maximal.iter().filter(|&&m| known.is_subset(m)) {
-            compatible = true;
-            inside_all = inside_all.intersection(m);
-            inside_any = inside_any.union(m);
-            done |= rest.is_subset(m);
-        }
-        let status = if done {
-            Status::Achievable(rest)
-        } else if !compatible {
-            Status::Infeasible
-        } else {
-            Status::Open
-        };
-        Frame {
-            status,
-            inside_all,
-            inside_any,
-            unknown: all.difference(known.union(denied)),
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use rustc_hash::FxHashMap;
 
-use super::QueryModel;
+use super::queries::QueryModel;
 use crate::sets::CandidateSet;
 
 /// `Q(K, N)` of `query_all`, which asks the unknown candidates in state

@@ -542,7 +542,8 @@ proptest! {
     /// recursion does: same expected cost, same query (tie-breaks included).
     #[test]
     fn strategy_decisions_match_the_plain_recursion((n, maximal, values, cost, prior) in set_family(), query_all in any::<bool>()) {
-        use implicit_goals_core::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
+        use implicit_goals_core::strategy::queries::{QueryModel, StrategyTooLarge};
+        use implicit_goals_core::strategy::{Decision, QuerySolver};
         use implicit_goals_core::StrategyKind;
         let model = QueryModel { num_candidates: n, cost: cost.clone(), prior: prior.clone(), maximal: maximal.iter().map(|&m| bits(m)).collect() };
         let to_mask = |set: &[usize]| set.iter().fold(0u64, |m, &i| m | (1 << i));
@@ -713,7 +714,7 @@ fn a_passed_deadline_stops_product_computations() {
 
 /// `Q(K, N)` straight from its definition, memoized on `(K, N)` itself.
 fn plain_cost(
-    model: &implicit_goals_core::strategy::QueryModel,
+    model: &implicit_goals_core::strategy::queries::QueryModel,
     known: u64,
     denied: u64,
     memo: &mut std::collections::HashMap<(u64, u64), f64>,
@@ -752,7 +753,8 @@ proptest! {
         costs in prop::collection::vec(prop_oneof![Just(1.0), Just(2.0)], 10),
         states in prop::collection::vec((0u64..1024, 0u64..1024), 8),
     ) {
-        use implicit_goals_core::strategy::{QueryModel, QuerySolver};
+        use implicit_goals_core::strategy::queries::QueryModel;
+        use implicit_goals_core::strategy::QuerySolver;
         use implicit_goals_core::StrategyKind;
         // Sets of one size form an antichain, so all of them are maximal.
         let maximal: Vec<u64> = sets.iter().map(|s| s.iter().fold(0u64, |m, &i| m | 1 << i)).collect();
@@ -779,7 +781,9 @@ proptest! {
     /// true expected cost ≤ its reported estimate ≤ `query_all`'s.
     #[test]
     fn the_lookahead_is_bounded_by_the_optimum_and_query_all((n, maximal, _values, cost, prior) in set_family()) {
-        use implicit_goals_core::strategy::{query_all_cost, Decision, QueryModel, QuerySolver, StrategyTooLarge};
+        use implicit_goals_core::strategy::queries::{QueryModel, StrategyTooLarge};
+        use implicit_goals_core::strategy::query_all::query_all_cost;
+        use implicit_goals_core::strategy::{Decision, QuerySolver};
         use implicit_goals_core::StrategyKind;
         let maximal = maximal.into_iter().map(bits).collect();
         let model = QueryModel { num_candidates: n, cost, prior, maximal };
@@ -848,7 +852,8 @@ fn the_candidate_limit_for_exact_search_is_declared() {
 /// them needs no search over their orders (which would be 2^40 states).
 #[test]
 fn ties_between_interchangeable_unachievable_candidates_stay_small() {
-    use implicit_goals_core::strategy::{Decision, QueryModel, QuerySolver, StrategyTooLarge};
+    use implicit_goals_core::strategy::queries::{QueryModel, StrategyTooLarge};
+    use implicit_goals_core::strategy::{Decision, QuerySolver};
     let model = QueryModel {
         num_candidates: 40,
         cost: vec![1.0; 40],

@@ -3,8 +3,8 @@
 
 use std::collections::HashMap;
 
-use super::fields::{pointer_join, FieldError};
-use super::input::{Achievement, IdMap, OptionsInput, PriorInput, StrategyKind};
+use crate::fields::{pointer_join, FieldError};
+use crate::input::{Achievement, IdMap, OptionsInput, PriorInput, StrategyKind};
 
 /// Default discount.
 pub const DEFAULT_DISCOUNT: f64 = 0.95;
