@@ -126,7 +126,7 @@ pub async fn spawn_app_with(store: Store, settings: Settings, worker: bool) -> T
 }
 
 /// An app over an existing database (a restart).
-pub async fn open_app(settings: Settings, database: &str, worker: bool) -> TestApp {
+async fn open_app(settings: Settings, database: &str, worker: bool) -> TestApp {
     init_test_logging();
     let state = prepare(settings, database).await.expect("the app starts");
     let worker = worker.then(|| tokio::spawn(implicit_goals::runtime::worker::run(state.clone())));
