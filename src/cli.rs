@@ -9,10 +9,12 @@ use serde_json::{json, Value};
 
 use crate::clock::now_rfc3339;
 use crate::request::{parse_session_request, RequestError};
-use crate::session::{
-    options_view, results_view, step_view, Answer, Progress, SessionBody, SessionRecord, Status,
-};
-use crate::warnings::session_warnings;
+use crate::views::body::{Answer, SessionBody, SessionRecord};
+use crate::views::options::options_view;
+use crate::views::results::results_view;
+use crate::views::status::{Progress, Status};
+use crate::views::step::step_view;
+use crate::views::warnings::session_warnings;
 use implicit_goals_core::{Budget, Planner, Step};
 
 /// A CLI failure, printed to stderr with exit code 2.

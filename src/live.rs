@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex};
 
 use tokio::sync::watch;
 
-use crate::session::Progress;
+use crate::views::status::Progress;
 use implicit_goals_core::Planner;
 
 /// A planner shared between requests of one session.

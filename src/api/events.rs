@@ -16,8 +16,9 @@ use tokio::sync::watch;
 
 use crate::operations::{snapshot, Snapshot};
 use crate::problem::Problem;
-use crate::session::{SessionBody, Status};
 use crate::state::AppState;
+use crate::views::body::SessionBody;
+use crate::views::status::Status;
 
 /// How often a comment keeps an idle stream open.
 const KEEP_ALIVE: Duration = Duration::from_secs(15);

@@ -12,8 +12,9 @@ use crate::entity_tags::none_match;
 use crate::operations::{self, check_id, hold, is_computing, NextQueryOr};
 use crate::problem::Problem;
 use crate::request::{from_json, AnswerInput};
-use crate::session::{CandidateQuestion, SessionBody};
 use crate::state::AppState;
+use crate::views::body::SessionBody;
+use crate::views::question::CandidateQuestion;
 
 fn location(id: &str) -> HeaderValue {
     HeaderValue::from_str(&format!("/v1/sessions/{id}")).expect("ids are header-safe")

@@ -17,12 +17,14 @@ use tracing::{error, info, warn, Instrument};
 
 use crate::blocking::run_blocking;
 use crate::request::parse_stored_request;
-use crate::session::{results_view, step_view, Progress, Status};
 use crate::state::AppState;
 use crate::store::analysis::analysis_to_json;
 use crate::store::is_transient;
 use crate::store::records::{Computed, Job};
-use crate::warnings::session_warnings;
+use crate::views::results::results_view;
+use crate::views::status::{Progress, Status};
+use crate::views::step::step_view;
+use crate::views::warnings::session_warnings;
 use implicit_goals_core::{Budget, PlanError, Planner, Stopped};
 
 /// How often the worker looks for queued sessions without being woken.

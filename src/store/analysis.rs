@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::records::SessionRow;
 use crate::request::parse_stored_request;
 
-use implicit_goals_core::analysis::MaximalSet;
+use implicit_goals_core::analysis::record::MaximalSet;
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::Tier;
 use implicit_goals_core::{Analysis, Budget, Planner};

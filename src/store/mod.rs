@@ -18,7 +18,7 @@ mod sqlite;
 use std::time::Duration;
 
 use crate::clock::now_millis;
-use crate::session::Progress;
+use crate::views::status::Progress;
 use idempotency::IdempotencyKey;
 use postgres::PgStore;
 use records::{

@@ -23,7 +23,7 @@ use super::records::{
     Change, Computed, Inserted, Job, NewSession, Recorded, RecordedAnswer, StoredSession,
 };
 use crate::clock::{now_millis, now_rfc3339};
-use crate::session::Progress;
+use crate::views::status::Progress;
 
 /// The channel the trigger of migration 0001 announces changes on.
 const CHANNEL: &str = "implicit_goals";

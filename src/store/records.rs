@@ -5,7 +5,9 @@
 use sqlx::types::Json;
 use sqlx::FromRow;
 
-use crate::session::{Progress, ResultsView, Status, StepView};
+use crate::views::results::ResultsView;
+use crate::views::status::{Progress, Status};
+use crate::views::step::StepView;
 
 /// A stored session.
 #[derive(Debug, Clone, FromRow)]

@@ -12,7 +12,7 @@ use sqlx::SqlitePool;
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::records::{Computed, Inserted, Job, NewSession, RecordedAnswer, StoredSession};
 use crate::clock::{now_millis, now_rfc3339};
-use crate::session::Progress;
+use crate::views::status::Progress;
 
 /// An answer waiting for the next group commit.
 #[derive(Debug)]

@@ -1,7 +1,7 @@
 //! The words of the core's analysis warnings, as the session body's
 //! `warnings` lists them.
 
-use implicit_goals_core::analysis::{LookaheadReason, OptionMap, Warning};
+use implicit_goals_core::analysis::warnings::{LookaheadReason, OptionMap, Warning};
 use implicit_goals_core::fields::{pointer_join, FieldWarning};
 
 /// One warning as a sentence, starting with the field it is about where

@@ -1,0 +1,208 @@
+//! Answering a question: the answer is committed with the step it leads
+//! to, one at a time per session, across processes.
+
+use super::ids::check_id;
+use super::load::{body_of, load, planner_of};
+use super::refusals::{refuse, Needs};
+use crate::blocking::run_blocking;
+use crate::problem::Problem;
+use crate::request::AnswerInput;
+use crate::state::AppState;
+use crate::store::analysis::analysis_to_json;
+use crate::store::records::{AnswerRow, Recorded, RecordedAnswer};
+use crate::views::body::SessionBody;
+use crate::views::status::Status;
+use crate::views::step::{step_view, StepView};
+use crate::views::warnings::warning_text;
+use implicit_goals_core::{FieldError, PlanError, Planner};
+
+/// Commits an answer and takes the next step; the session after it.
+/// Answers to one session are applied one at a time, whichever face
+/// brought them; repeating an answer is a no-op.
+///
+/// In this process a lock per session serializes them. Across processes
+/// (PostgreSQL), an answer is committed only at the position it was
+/// decided for, under the session's row lock; when another process
+/// answered first, the session is read again and the answer decided again
+/// (a repeat, a conflict or the next step), as if it had come later.
+pub async fn answer(
+    state: &AppState,
+    id: &str,
+    input: AnswerInput,
+) -> Result<SessionBody, Problem> {
+    check_id(id)?;
+    // The guard is owned so that the commit below can keep it if this
+    // request is dropped.
+    let mut guard = state.live.session_lock(id).lock_owned().await;
+    loop {
+        match answer_once(state, id, &input, guard).await? {
+            Attempt::Answered(body) => return Ok(*body),
+            Attempt::Again(held) => guard = held,
+        }
+    }
+}
+
+/// What one try at an answer came to.
+enum Attempt {
+    Answered(Box<SessionBody>),
+    /// Another process answered meanwhile: the session lock, to try again.
+    Again(tokio::sync::OwnedMutexGuard<()>),
+}
+
+async fn answer_once(
+    state: &AppState,
+    id: &str,
+    input: &AnswerInput,
+    guard: tokio::sync::OwnedMutexGuard<()>,
+) -> Result<Attempt, Problem> {
+    let (row, answers) = load(state, id).await?;
+    refuse(Needs::Answers, row.status, row.failure.as_deref())?;
+    let results = (row.results.as_ref())
+        .ok_or_else(|| Problem::internal(format!("session {id} has no results")))?;
+    if !results.candidates.iter().any(|c| c.state == input.state) {
+        return Err(Problem::invalid(vec![FieldError::new(
+            "/state",
+            format!("{:?} is not a candidate of this session", input.state),
+        )]));
+    }
+    if let Some(previous) = answers.iter().find(|a| a.state == input.state) {
+        if previous.is_subgoal == input.is_subgoal {
+            return Ok(Attempt::Answered(Box::new(body_of(state, &row, &answers))));
+        }
+        return Err(Problem::conflict(format!(
+            "{:?} was already answered with is_subgoal = {}",
+            input.state, previous.is_subgoal
+        )));
+    }
+    refuse(Needs::NewAnswer, row.status, row.failure.as_deref())?;
+    let planner = planner_of(state, &row).await?;
+    let mut all: Vec<(String, bool)> = answers
+        .iter()
+        .map(|a| (a.state.clone(), a.is_subgoal))
+        .collect();
+    all.push((input.state.clone(), input.is_subgoal));
+    let deadline = std::time::Instant::now() + state.settings.request_timeout;
+    let stepped = run_blocking(move || {
+        let mut planner = planner
+            .lock()
+            .map_err(|_| Problem::internal("a planner lock was poisoned"))?;
+        next_step(&mut planner, &all, deadline)
+    })
+    .await
+    .map_err(Problem::internal)??;
+    let Stepped {
+        status,
+        step,
+        analysis,
+        new_warnings,
+    } = stepped;
+    let warnings = (!new_warnings.is_empty()).then(|| {
+        let mut all = row.warnings.0.clone();
+        all.extend(new_warnings);
+        all
+    });
+    let expires_at = state.settings.expiry_from_now();
+    let recorded = RecordedAnswer {
+        session: id.to_owned(),
+        position: answers.len(),
+        state: input.state.clone(),
+        is_subgoal: input.is_subgoal,
+        status,
+        step: step.clone(),
+        analysis: analysis.clone(),
+        warnings: warnings.clone(),
+        expires_at,
+    };
+    // The commit runs in its own task that holds the session's lock: if
+    // this request is dropped (timeout, client gone) while the answer waits
+    // in the commit queue, the answer is still committed before any retry
+    // reads the session, so the retry is a repeat (a no-op), never a
+    // second insert at the same position.
+    let store = state.store.clone();
+    let (guard, recorded) = tokio::spawn(async move {
+        let recorded = store.record_answer(recorded).await;
+        (guard, recorded)
+    })
+    .await
+    .map_err(Problem::internal)?;
+    match recorded? {
+        Recorded::Stored => {}
+        Recorded::Stale => return Ok(Attempt::Again(guard)),
+        Recorded::Gone => return Err(Problem::not_found(format!("no session {id:?}"))),
+    }
+    let warnings_now = warnings.as_ref().map_or(row.warnings.0.len(), Vec::len);
+    state.live.planner_in_step(id, warnings_now);
+    drop(guard);
+    state.live.changed(id);
+    // The session lock was held, so the stored session is this one.
+    let mut row = row;
+    let mut answers = answers;
+    row.status = status;
+    row.step = Some(sqlx::types::Json(step));
+    row.expires_at = expires_at;
+    if analysis.is_some() {
+        row.analysis = analysis;
+    }
+    if let Some(warnings) = warnings {
+        row.warnings = sqlx::types::Json(warnings);
+    }
+    answers.push(AnswerRow {
+        state: input.state.clone(),
+        is_subgoal: input.is_subgoal,
+    });
+    Ok(Attempt::Answered(Box::new(body_of(state, &row, &answers))))
+}
+
+/// What answering leads to.
+struct Stepped {
+    status: Status,
+    step: StepView,
+    /// The analysis to store when taking the step moved the planner to
+    /// another strategy tier (so a restart resumes the same way).
+    analysis: Option<String>,
+    /// The words of the warnings that taking the step added.
+    new_warnings: Vec<String>,
+}
+
+/// The step after `answers`.
+fn next_step(
+    planner: &mut Planner,
+    answers: &[(String, bool)],
+    deadline: std::time::Instant,
+) -> Result<Stepped, Problem> {
+    let (tier_before, warnings_before) =
+        (planner.analysis().tier, planner.analysis().warnings.len());
+    let mut indexed = Vec::with_capacity(answers.len());
+    for (state, is_subgoal) in answers {
+        let candidate = planner
+            .task()
+            .index
+            .get(state)
+            .and_then(|&s| planner.candidate_index(s))
+            .ok_or_else(|| {
+                Problem::internal(format!("stored answer for non-candidate {state:?}"))
+            })?;
+        indexed.push((candidate, *is_subgoal));
+    }
+    let step = planner
+        .step(&indexed, Some(deadline))
+        .map_err(|e| match e {
+            PlanError::StrategyTooLarge(_)
+            | PlanError::ProductTooLarge(_)
+            | PlanError::Stopped(_) => Problem::unavailable(e.to_string()),
+            other => Problem::internal(other),
+        })?;
+    let status = Status::after(&step);
+    let analysis =
+        (planner.analysis().tier != tier_before).then(|| analysis_to_json(planner.analysis()));
+    let new_warnings = planner.analysis().warnings[warnings_before..]
+        .iter()
+        .map(warning_text)
+        .collect();
+    Ok(Stepped {
+        status,
+        step: step_view(planner, &step, answers.len()),
+        analysis,
+        new_warnings,
+    })
+}

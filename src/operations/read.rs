@@ -1,0 +1,76 @@
+//! Reading a session now or once it settles: a snapshot with its entity
+//! tag, and the hold that waits for the session's changes (docs/api.md,
+//! Waiting).
+
+use std::time::Duration;
+
+use super::ids::check_id;
+use super::load::{body_of, load};
+use crate::entity_tags::entity_tag;
+use crate::problem::Problem;
+use crate::state::AppState;
+use crate::views::body::SessionBody;
+use crate::views::status::Status;
+
+/// The longest wait a client may ask for, in seconds (docs/api.md, Waiting).
+pub const MAX_WAIT_SECS: f64 = 25.0;
+
+/// A session body as sent, with its entity tag.
+pub struct Snapshot {
+    /// The body.
+    pub body: SessionBody,
+    /// Its JSON.
+    pub bytes: Vec<u8>,
+    /// Its entity tag.
+    pub tag: String,
+}
+
+/// The session now.
+pub async fn snapshot(state: &AppState, id: &str) -> Result<Snapshot, Problem> {
+    let (row, answers) = load(state, id).await?;
+    let body = body_of(state, &row, &answers);
+    let bytes = serde_json::to_vec(&body).expect("the body serializes");
+    let tag = entity_tag(&bytes);
+    Ok(Snapshot { body, bytes, tag })
+}
+
+/// The session once `settled` holds for it, or once `wait` is over (or the
+/// service shuts down). Woken by the session's changes, never by polling.
+pub async fn hold(
+    state: &AppState,
+    id: &str,
+    wait: Duration,
+    settled: impl Fn(&Snapshot) -> bool,
+) -> Result<Snapshot, Problem> {
+    if wait.is_zero() {
+        return snapshot(state, id).await;
+    }
+    let deadline = tokio::time::Instant::now() + wait;
+    loop {
+        // Subscribed before reading, so a change in between still wakes.
+        let mut changes = state.live.watch(id);
+        let now = snapshot(state, id).await?;
+        if settled(&now) || tokio::time::Instant::now() >= deadline {
+            return Ok(now);
+        }
+        // Nothing of the session is kept while held: thousands may wait.
+        drop(now);
+        tokio::select! {
+            _ = changes.changed() => {}
+            _ = tokio::time::sleep_until(deadline) => {}
+            _ = state.shutdown.cancelled() => return snapshot(state, id).await,
+        }
+    }
+}
+
+/// Whether a session's computation has not ended yet.
+pub fn is_computing(status: Status) -> bool {
+    matches!(status, Status::Queued | Status::Computing)
+}
+
+/// The session, held up to `wait` while it computes.
+pub async fn session(state: &AppState, id: &str, wait: Duration) -> Result<SessionBody, Problem> {
+    check_id(id)?;
+    let now = hold(state, id, wait, |now| !is_computing(now.body.status)).await?;
+    Ok(now.body)
+}

@@ -1,0 +1,60 @@
+//! The request of a session, as posted or with imported models in the
+//! tabular form they were read into.
+
+use serde::Deserialize;
+
+use super::load::load;
+use crate::blocking::run_blocking;
+use crate::problem::Problem;
+use crate::state::AppState;
+
+/// The request as it was posted (its JSON text).
+pub async fn request(state: &AppState, id: &str, forms: ModelForms) -> Result<String, Problem> {
+    let (row, _) = load(state, id).await?;
+    match forms {
+        ModelForms::AsPosted => Ok(row.request),
+        ModelForms::Tabular => run_blocking(move || tabular_request(&row.request))
+            .await
+            .map_err(Problem::internal)?,
+    }
+}
+
+/// How [`request`] shows the models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelForms {
+    /// As they were posted.
+    AsPosted,
+    /// Those posted in another tool's form (docs/api.md, Models) in the tabular form
+    /// they were read into, so that a client can draw them.
+    Tabular,
+}
+
+/// A stored request with every imported model in its tabular form.
+fn tabular_request(text: &str) -> Result<String, Problem> {
+    use implicit_goals_core::input::SessionRequest;
+    use serde_json::Value;
+    let parsed: SessionRequest = crate::request::from_json(text.as_bytes())?;
+    let resolved =
+        implicit_goals_core::import::resolve(&parsed, &implicit_goals_core::SizeLimits::NONE)
+            .map_err(Problem::invalid)?;
+    let Some((resolved, origins)) = resolved else {
+        return Ok(text.to_owned());
+    };
+    let mut request: Value = serde_json::from_str(text).map_err(Problem::internal)?;
+    for (i, (origin, model)) in origins
+        .iter()
+        .zip(std::iter::once(&resolved.robot).chain(&resolved.humans))
+        .enumerate()
+    {
+        if origin.is_some() {
+            let slot = if i == 0 {
+                &mut request["robot"]
+            } else {
+                &mut request["humans"][i - 1]
+            };
+            *slot = serde_json::to_value(model).map_err(Problem::internal)?;
+        }
+    }
+    Ok(serde_json::to_string(&request).expect("a JSON value serializes"))
+}

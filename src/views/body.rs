@@ -1,0 +1,115 @@
+//! The session body (docs/api.md, The session body), assembled in one place
+//! for the API and the CLI.
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use super::policy::OutcomeView;
+use super::results::{CandidateView, ExpectedCost, MaximalSetView, ResultsView};
+use super::status::{Progress, Status};
+use super::step::{NextQuery, StepView};
+
+/// One entry of `answers`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Answer {
+    /// Candidate id.
+    pub state: String,
+    /// The user's answer.
+    pub is_subgoal: bool,
+}
+
+/// The session body, every field always present.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionBody {
+    /// Session id.
+    pub id: String,
+    /// Status.
+    pub status: Status,
+    /// RFC 3339.
+    pub created_at: String,
+    /// Progress of the computation.
+    pub progress: Option<Progress>,
+    /// Resolved options.
+    pub options: serde_json::Value,
+    /// `candidates`.
+    pub candidates: Option<Vec<CandidateView>>,
+    /// `unachievable`.
+    pub unachievable: Option<Vec<String>>,
+    /// `maximal_sets`.
+    pub maximal_sets: Option<Vec<MaximalSetView>>,
+    /// `expected_cost`.
+    pub expected_cost: Option<ExpectedCost>,
+    /// Answers in the order received.
+    pub answers: Vec<Answer>,
+    /// The open question.
+    pub next_query: Option<NextQuery>,
+    /// The outcome.
+    pub outcome: Option<OutcomeView>,
+    /// Why the computation failed.
+    pub failure: Option<String>,
+    /// Validation and analysis warnings.
+    pub warnings: Vec<String>,
+    /// RFC 3339: when the session will be deleted unless answered again;
+    /// `null`: never.
+    pub expires_at: Option<String>,
+}
+
+/// What a session body holds besides its computed results and step.
+#[derive(Debug, Clone)]
+pub struct SessionRecord {
+    /// Session id.
+    pub id: String,
+    /// Status.
+    pub status: Status,
+    /// RFC 3339.
+    pub created_at: String,
+    /// Progress of the computation.
+    pub progress: Option<Progress>,
+    /// The options echo ([`super::options::options_view`]).
+    pub options: Value,
+    /// Answers in the order received.
+    pub answers: Vec<Answer>,
+    /// Why the computation failed.
+    pub failure: Option<String>,
+    /// Validation and analysis warnings, in words.
+    pub warnings: Vec<String>,
+    /// RFC 3339 expiry.
+    pub expires_at: Option<String>,
+}
+
+impl SessionBody {
+    /// The one place a body is put together, for the API and the CLI.
+    pub fn assemble(
+        record: SessionRecord,
+        results: Option<ResultsView>,
+        step: Option<StepView>,
+    ) -> SessionBody {
+        let (next_query, outcome) = step.map_or((None, None), |s| (s.next_query, s.outcome));
+        let (candidates, unachievable, maximal_sets, expected_cost) = match results {
+            Some(r) => (
+                Some(r.candidates),
+                Some(r.unachievable),
+                Some(r.maximal_sets),
+                Some(r.expected_cost),
+            ),
+            None => (None, None, None, None),
+        };
+        SessionBody {
+            id: record.id,
+            status: record.status,
+            created_at: record.created_at,
+            progress: record.progress,
+            options: record.options,
+            candidates,
+            unachievable,
+            maximal_sets,
+            expected_cost,
+            answers: record.answers,
+            next_query,
+            outcome,
+            failure: record.failure,
+            warnings: record.warnings,
+            expires_at: record.expires_at,
+        }
+    }
+}

@@ -1,0 +1,12 @@
+//! The bodies the service answers with, rendered from the planning core's
+//! results: the session body and each of its parts, the questions, the
+//! policies, the options echo and the words of warnings.
+
+pub mod body;
+pub mod options;
+pub mod policy;
+pub mod question;
+pub mod results;
+pub mod status;
+pub mod step;
+pub mod warnings;
