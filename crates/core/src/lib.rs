@@ -3,15 +3,25 @@
 //! compiler keeps the service (HTTP, store, async runtime) out of it.
 //!
 //! One file per idea of the paper "Inferring Implicit Goals Across Differing
-//! Task Models": the wire types ([`input`]), the dense model ([`mdp`]), grids
-//! ([`grid`]), other tools' forms ([`import`]), validation ([`fields`], [`model`], [`options`]), bottlenecks
-//! ([`bottlenecks`]), candidate sets ([`sets`]), the goal-avoiding region ([`regions`]), the limits of
-//! a computation ([`budget`]), the product model and ordered policies'
-//! chains ([`product`]), their values ([`values`]), visiting orders
-//! ([`ordering`]), the independent policy check ([`policy_check`]), how a policy behaves
-//! for people ([`behaviour`]),
-//! achievability and maximal sets ([`achievability`]), the query strategy
-//! ([`strategy`]) and the pipeline that ties them together ([`analysis`]).
+//! Task Models", and imports run one way, from the bottom up:
+//!
+//! - at the bottom, the wire types ([`input`], other tools' forms
+//!   included), the JSON pointers of rejected fields and warnings
+//!   ([`fields`]), a request's size limits ([`sizes`]), the bounds of a
+//!   computation ([`budget`]), candidate sets ([`sets`]) and the dense model
+//!   ([`mdp`]), with grids ([`grid`]) and the goal-avoiding region
+//!   ([`regions`]) on it;
+//! - other tools' forms read into the tabular one ([`import`]);
+//! - validation, from a request to a task ([`validate`]);
+//! - the algorithms: bottlenecks ([`bottlenecks`]), values ([`values`]),
+//!   the product model and ordered policies' chains ([`product`]), visiting
+//!   orders ([`ordering`]), the independent policy check ([`policy_check`]),
+//!   how a policy behaves for people ([`behaviour`]), achievability and
+//!   maximal sets ([`achievability`]) and the query strategy ([`strategy`]);
+//! - at the top, the pipeline that ties them together ([`analysis`]).
+//!
+//! The re-exports below are the crate's entry for its users; inside the
+//! crate every item is named by the module that defines it.
 
 #![deny(missing_docs)]
 
@@ -35,7 +45,11 @@ pub mod strategy;
 pub mod validate;
 pub mod values;
 
-pub use analysis::{Analysis, Outcome, Phase, PlanError, Planner, Step, Stopped};
+pub use analysis::errors::PlanError;
+pub use analysis::outcome::{Outcome, Step};
+pub use analysis::planner::Planner;
+pub use analysis::progress::{Phase, Stopped};
+pub use analysis::record::Analysis;
 pub use budget::Budget;
 pub use fields::FieldError;
 pub use input::{Achievement, SessionRequest, StrategyKind};

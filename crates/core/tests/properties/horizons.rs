@@ -1,7 +1,7 @@
 //! Long horizons, tiny probabilities and discounts near 1 (docs/method.md, Policies): closed
 //! forms against whole sessions, and the inputs that once broke the core.
 
-use implicit_goals_core::analysis::PolicyFor;
+use implicit_goals_core::analysis::outcome::PolicyFor;
 use implicit_goals_core::{
     Budget, Outcome, PlanError, Planner, SessionRequest, SizeLimits, Step, Task,
 };
@@ -18,8 +18,8 @@ fn session_value(request: Value) -> Result<f64, PlanError> {
 /// and returns its final policy.
 fn session_plan(request: Value) -> Result<PolicyFor, PlanError> {
     let request: SessionRequest = serde_json::from_value(request).expect("a request");
-    let problem = Task::from_request(&request, &SizeLimits::default()).expect("valid");
-    let mut planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(()))?;
+    let task = Task::from_request(&request, &SizeLimits::default()).expect("valid");
+    let mut planner = Planner::analyze(task, Budget::default(), &mut |_, _, _| Ok(()))?;
     let mut answers = Vec::new();
     loop {
         match planner.step(&answers, None)? {

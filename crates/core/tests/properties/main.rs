@@ -8,7 +8,7 @@ mod horizons;
 use std::collections::HashMap;
 
 use implicit_goals_core::achievability::Oracle;
-use implicit_goals_core::analysis::{LookaheadReason, Warning};
+use implicit_goals_core::analysis::warnings::{LookaheadReason, Warning};
 use implicit_goals_core::input::{ModelInput, OptionsInput, Outcomes, StateInput, TransitionInput};
 use implicit_goals_core::product::{Memory, Rule};
 use implicit_goals_core::sets::CandidateSet;
@@ -122,9 +122,9 @@ fn request(robot: &Tiny, humans: &[Tiny], options: OptionsInput) -> SessionReque
     }
 }
 
-/// The validated problem; `None` only where almost-sure mode rejects the
+/// The validated task; `None` only where almost-sure mode rejects the
 /// robot model (no goal reached with probability 1), which the tests skip.
-fn problem(robot: &Tiny, humans: &[Tiny], mode: Achievement) -> Option<Task> {
+fn task(robot: &Tiny, humans: &[Tiny], mode: Achievement) -> Option<Task> {
     let options = OptionsInput {
         achievement: Some(mode),
         ..OptionsInput::default()
@@ -133,7 +133,7 @@ fn problem(robot: &Tiny, humans: &[Tiny], mode: Achievement) -> Option<Task> {
         &request(robot, humans, options),
         &implicit_goals_core::SizeLimits::default(),
     ) {
-        Ok(problem) => Some(problem),
+        Ok(task) => Some(task),
         Err(errors) => {
             assert_eq!(mode, Achievement::AlmostSure, "{errors:?}");
             assert_eq!(errors[0].pointer, "/robot");
@@ -142,11 +142,11 @@ fn problem(robot: &Tiny, humans: &[Tiny], mode: Achievement) -> Option<Task> {
     }
 }
 
-macro_rules! valid_problem {
+macro_rules! valid_task {
     ($robot:expr, $humans:expr, $mode:expr) => {{
-        let problem = problem($robot, $humans, $mode);
-        prop_assume!(problem.is_some());
-        problem.unwrap()
+        let task = task($robot, $humans, $mode);
+        prop_assume!(task.is_some());
+        task.unwrap()
     }};
 }
 
@@ -244,7 +244,7 @@ proptest! {
     /// right `bottleneck_in`.
     #[test]
     fn candidates_are_the_brute_force_bottlenecks((robot, humans) in instance()) {
-        let mut planner = Planner::analyze(valid_problem!(&robot, &humans, Achievement::Possible), Budget::default(), &mut |_, _, _| Ok(())).unwrap();
+        let mut planner = Planner::analyze(valid_task!(&robot, &humans, Achievement::Possible), Budget::default(), &mut |_, _, _| Ok(())).unwrap();
         let _ = planner.step(&[], None).unwrap();
         let analysis = planner.analysis();
         let mut expected: HashMap<usize, Vec<usize>> = HashMap::new();
@@ -271,9 +271,9 @@ proptest! {
     /// worth what they claim.
     #[test]
     fn achievability_matches_exhaustive_search((robot, humans) in instance(), mode in mode_strategy(), discount in discount_strategy()) {
-        let problem = valid_problem!(&robot, &humans, mode);
+        let task = valid_task!(&robot, &humans, mode);
         let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
-        let mut oracle = Oracle::new(&problem.robot, &states, mode, discount, 1_000_000);
+        let mut oracle = Oracle::new(&task.robot, &states, mode, discount, 1_000_000);
         for mask in 0u64..(1 << states.len()) {
             let set = members(mask, &states);
             let Some(truth) = exhaustive(&robot, &set, mode == Achievement::AlmostSure, discount, MAX_POLICIES) else { continue };
@@ -289,7 +289,7 @@ proptest! {
                 prop_assert!((solution.value - truth.value).abs() < VALUE_TOLERANCE, "value {} vs {}", solution.value, truth.value);
                 let rules: HashMap<(usize, Vec<usize>), usize> = solution.rules.iter().map(|r| {
                     let visited = members(visited_bits(r), &states);
-                    let first = problem.robot.actions(r.state).start;
+                    let first = task.robot.actions(r.state).start;
                     ((r.state as usize, visited), r.action as usize - first)
                 }).collect();
                 let achieved = policy_value(&robot, &set, &rules, discount);
@@ -305,9 +305,9 @@ proptest! {
     #[test]
     fn ordered_policies_are_checked_lower_bounds((robot, humans) in instance(), mode in mode_strategy(), discount in discount_strategy()) {
         use implicit_goals_core::policy_check::check_policy;
-        let problem = valid_problem!(&robot, &humans, mode);
+        let task = valid_task!(&robot, &humans, mode);
         let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
-        let oracle = Oracle::new(&problem.robot, &states, mode, discount, 1_000_000);
+        let oracle = Oracle::new(&task.robot, &states, mode, discount, 1_000_000);
         let mut bit_of_state = vec![0u64; robot.n];
         for (i, &s) in states.iter().enumerate() {
             bit_of_state[s as usize] = 1 << i;
@@ -329,9 +329,9 @@ proptest! {
             sorted.sort_unstable();
             prop_assert_eq!(sorted.iter().map(|&s| s as usize).collect::<Vec<_>>(), set.clone());
             prop_assert!(solution.value <= truth.value + VALUE_TOLERANCE, "ordered {} above optimal {}", solution.value, truth.value);
-            check_policy(&problem.robot, &bit_of_state, mask, Some(&order), mode, &solution.rules).unwrap();
+            check_policy(&task.robot, &bit_of_state, mask, Some(&order), mode, &solution.rules).unwrap();
             let rules: HashMap<(usize, usize), usize> = solution.rules.iter().map(|r| {
-                let first = problem.robot.actions(r.state).start;
+                let first = task.robot.actions(r.state).start;
                 ((r.state as usize, progress(r)), r.action as usize - first)
             }).collect();
             let order: Vec<usize> = order.iter().map(|&s| s as usize).collect();
@@ -346,10 +346,10 @@ proptest! {
     /// enumeration of simple paths.
     #[test]
     fn policies_behave_as_their_chains_say((robot, humans) in instance(), mode in mode_strategy(), discount in discount_strategy()) {
-        let problem = valid_problem!(&robot, &humans, mode);
+        let task = valid_task!(&robot, &humans, mode);
         let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
-        let oracle = Oracle::new(&problem.robot, &states, mode, discount, 1_000_000);
-        let local = |r: &Rule| r.action as usize - problem.robot.actions(r.state).start;
+        let oracle = Oracle::new(&task.robot, &states, mode, discount, 1_000_000);
+        let local = |r: &Rule| r.action as usize - task.robot.actions(r.state).start;
         for mask in 0u64..(1 << states.len()) {
             let set = members(mask, &states);
             if let Some(solution) = oracle.solve(bits(mask)).unwrap() {
@@ -375,10 +375,10 @@ proptest! {
     #[test]
     fn the_almost_sure_region_agrees_with_the_product((robot, humans) in instance()) {
         use implicit_goals_core::regions::reaches_goal_almost_surely;
-        let problem = valid_problem!(&robot, &humans, Achievement::Possible);
-        let mut oracle = Oracle::new(&problem.robot, &[], Achievement::AlmostSure, 0.95, 1_000_000);
+        let task = valid_task!(&robot, &humans, Achievement::Possible);
+        let mut oracle = Oracle::new(&task.robot, &[], Achievement::AlmostSure, 0.95, 1_000_000);
         let by_product = oracle.achievable(CandidateSet::EMPTY).unwrap();
-        prop_assert_eq!(reaches_goal_almost_surely(&problem.robot), by_product);
+        prop_assert_eq!(reaches_goal_almost_surely(&task.robot), by_product);
         if let Some(truth) = exhaustive(&robot, &[], true, 0.95, MAX_POLICIES) {
             prop_assert_eq!(by_product, truth.achievable);
         }
@@ -387,9 +387,9 @@ proptest! {
     /// Achievability is closed under subsets.
     #[test]
     fn achievability_is_closed_under_subsets((robot, humans) in instance(), mode in mode_strategy()) {
-        let problem = valid_problem!(&robot, &humans, mode);
+        let task = valid_task!(&robot, &humans, mode);
         let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
-        let mut oracle = Oracle::new(&problem.robot, &states, mode, 0.95, 1_000_000);
+        let mut oracle = Oracle::new(&task.robot, &states, mode, 0.95, 1_000_000);
         for mask in 0u64..(1 << states.len()) {
             if oracle.achievable(bits(mask)).unwrap() {
                 let mut sub = mask;
@@ -406,11 +406,11 @@ proptest! {
     /// without memo or pruning, and optimal <= query_all.
     #[test]
     fn maximal_sets_and_costs_match_enumeration((robot, humans) in instance(), mode in mode_strategy(), query_all in any::<bool>()) {
-        let mut problem = valid_problem!(&robot, &humans, mode);
+        let mut task = valid_task!(&robot, &humans, mode);
         if query_all {
-            problem.options.strategy = implicit_goals_core::StrategyKind::QueryAll;
+            task.options.strategy = implicit_goals_core::StrategyKind::QueryAll;
         }
-        let mut planner = Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
+        let mut planner = Planner::analyze(task, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
         let analysis = planner.analysis().clone();
         let cands: Vec<usize> = analysis.candidates.iter().map(|&s| s as usize).collect();
         let n = cands.len();
@@ -462,7 +462,7 @@ proptest! {
     /// infeasible ones only when the true set is unachievable.
     #[test]
     fn sessions_honour_the_true_subgoals((robot, humans) in instance(), mode in mode_strategy(), truth_bits in any::<u64>(), shuffle in any::<bool>()) {
-        let mut planner = Planner::analyze(valid_problem!(&robot, &humans, mode), Budget::default(), &mut |_, _, _| Ok(())).unwrap();
+        let mut planner = Planner::analyze(valid_task!(&robot, &humans, mode), Budget::default(), &mut |_, _, _| Ok(())).unwrap();
         let n = planner.analysis().candidates.len();
         let truth = |i: usize| truth_bits & (1 << i) != 0;
         let mut answers: Vec<(usize, bool)> = Vec::new();
@@ -605,9 +605,9 @@ proptest! {
     /// product on every candidate subset.
     #[test]
     fn the_chain_test_agrees_with_the_product((robot, humans) in instance()) {
-        let problem = valid_problem!(&robot, &humans, Achievement::Possible);
+        let task = valid_task!(&robot, &humans, Achievement::Possible);
         let states: Vec<u32> = (0..robot.n as u32).filter(|&s| s != 0 && !robot.goal[s as usize]).collect();
-        let mut oracle = Oracle::new(&problem.robot, &states, Achievement::Possible, 0.95, 1_000_000);
+        let mut oracle = Oracle::new(&task.robot, &states, Achievement::Possible, 0.95, 1_000_000);
         if oracle.uses_chain_test() {
             for mask in 0u64..(1 << states.len()) {
                 prop_assert_eq!(oracle.achievable(bits(mask)).unwrap(), oracle.product_achievable(bits(mask), true).unwrap(), "mask {:b}", mask);
@@ -646,16 +646,16 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
             humans: vec![model],
             options: None,
         };
-        let Ok(problem) = Task::from_request(&request, &implicit_goals_core::SizeLimits::default())
+        let Ok(task) = Task::from_request(&request, &implicit_goals_core::SizeLimits::default())
         else {
             continue;
         };
         let states: Vec<u32> = (1..15)
-            .filter(|&s| !problem.robot.actions(s).is_empty())
+            .filter(|&s| !task.robot.actions(s).is_empty())
             .take(10)
             .collect();
         let mut oracle = Oracle::new(
-            &problem.robot,
+            &task.robot,
             &states,
             Achievement::Possible,
             0.95,
@@ -680,7 +680,7 @@ fn the_chain_test_agrees_with_the_product_on_grids() {
     );
 }
 
-/// The problem of `examples/grid`.
+/// The task of `examples/grid`.
 fn grid_example() -> implicit_goals_core::Task {
     let robot: serde_json::Value =
         serde_json::from_str(include_str!("../../../../examples/grid/robot.json")).unwrap();
@@ -696,20 +696,20 @@ fn grid_example() -> implicit_goals_core::Task {
 #[test]
 fn a_passed_deadline_stops_product_computations() {
     use implicit_goals_core::PlanError;
-    let problem = grid_example();
+    let task = grid_example();
     let past = std::time::Instant::now();
     std::thread::sleep(std::time::Duration::from_millis(2));
     let budget = Budget {
         deadline: Some(past),
         ..Budget::default()
     };
-    match Planner::analyze(problem.clone(), budget, &mut |_, _, _| Ok(())) {
+    match Planner::analyze(task.clone(), budget, &mut |_, _, _| Ok(())) {
         Err(PlanError::Stopped(stopped)) => assert!(stopped.0.contains("time budget"), "{stopped}"),
         Err(other) => panic!("unexpected error {other}"),
         Ok(_) => panic!("the analysis ignored its deadline"),
     }
-    // Without a deadline the same problem is analysed.
-    assert!(Planner::analyze(problem, Budget::default(), &mut |_, _, _| Ok(())).is_ok());
+    // Without a deadline the same task is analysed.
+    assert!(Planner::analyze(task, Budget::default(), &mut |_, _, _| Ok(())).is_ok());
 }
 
 /// `Q(K, N)` straight from its definition, memoized on `(K, N)` itself.
@@ -820,13 +820,13 @@ proptest! {
 /// says so; within it the exact search does.
 #[test]
 fn the_candidate_limit_for_exact_search_is_declared() {
-    let problem = grid_example();
+    let task = grid_example();
     let analyze = |exact_candidates: usize| {
         let budget = Budget {
             exact_candidates,
             ..Budget::default()
         };
-        Planner::analyze(problem.clone(), budget, &mut |_, _, _| Ok(())).unwrap()
+        Planner::analyze(task.clone(), budget, &mut |_, _, _| Ok(())).unwrap()
     };
     let limited = analyze(0);
     assert_eq!(limited.analysis().tier, Tier::Lookahead);

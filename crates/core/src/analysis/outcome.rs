@@ -1,0 +1,52 @@
+//! What a step of a session gives: the next question, or how it ends, with
+//! the policies for people.
+
+use crate::behaviour::Behaviour;
+use crate::product::Rule;
+use crate::sets::CandidateIndex;
+
+/// A policy for a candidate set, as state indices and action names.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PolicyFor {
+    /// The candidate set (states, in state order).
+    pub subgoals: Vec<u32>,
+    /// Its value.
+    pub value: f64,
+    /// Its rules, sorted by (state, visited or progress).
+    pub rules: Vec<Rule>,
+    /// The visiting order of an ordered policy (states); `None` for the
+    /// exact policy.
+    pub order: Option<Vec<u32>>,
+    /// How it behaves: its chance of success, its expected steps, its route.
+    pub behaviour: Behaviour,
+}
+
+/// How a session ends.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// `K ∪ U` is achievable.
+    Achievable(PolicyFor),
+    /// `K` is not achievable.
+    Infeasible {
+        /// `K`, in state order.
+        confirmed: Vec<u32>,
+        /// A minimal unachievable subset of `K`.
+        unachievable_core: Vec<u32>,
+        /// The best policy among maximal achievable subsets of `K`.
+        best_effort: Option<PolicyFor>,
+    },
+}
+
+/// The next thing to do.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Step {
+    /// Ask about this candidate.
+    Ask {
+        /// Its index in the candidates.
+        candidate: CandidateIndex,
+        /// `Q(K, N)`.
+        expected_remaining_cost: f64,
+    },
+    /// Finished.
+    Finished(Outcome),
+}
