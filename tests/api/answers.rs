@@ -2,12 +2,14 @@
 //! computation, concurrent on one session, and retried after a dropped
 //! request.
 
-use crate::harness::{on_both_stores, spawn_app, spawn_app_with, Store};
+use std::time::Duration;
+
 use axum::http::StatusCode;
 use implicit_goals::settings::Settings;
 use implicit_goals_testkit::fixtures::{grid, museum};
 use serde_json::json;
-use std::time::Duration;
+
+use crate::harness::{on_both_stores, spawn_app, spawn_app_with, Store};
 
 on_both_stores!(
     answers_out_of_order_and_repeats,

@@ -1,9 +1,10 @@
 //! The API token: it guards the `/v1` routes and nothing else.
 
-use crate::harness::{on_both_stores, spawn_app_with, Store};
 use axum::http::{Method, StatusCode};
 use implicit_goals::settings::Settings;
 use implicit_goals_testkit::fixtures::museum;
+
+use crate::harness::{on_both_stores, spawn_app_with, Store};
 
 on_both_stores!(an_api_token_guards_the_v1_routes_only,);
 

@@ -2,13 +2,15 @@
 //! a reduced or approximate strategy or an ordered policy answers, declared
 //! as such and the same after a restart; exact policies have no order.
 
-use crate::harness::{on_both_stores, reopen_app, spawn_app, spawn_app_with, Store};
+use std::time::Duration;
+
 use axum::http::StatusCode;
 use implicit_goals::settings::Settings;
 use implicit_goals_core::Budget;
 use implicit_goals_testkit::fixtures::{grid, museum};
 use serde_json::Value;
-use std::time::Duration;
+
+use crate::harness::{on_both_stores, reopen_app, spawn_app, spawn_app_with, Store};
 
 on_both_stores!(
     budgets_fail_sessions_with_a_reason,

@@ -1,8 +1,9 @@
 //! CORS: preflights and responses allow the configured origins only.
 
-use crate::harness::{on_both_stores, spawn_app_with, Store};
 use axum::http::Method;
 use implicit_goals::settings::Settings;
+
+use crate::harness::{on_both_stores, spawn_app_with, Store};
 
 on_both_stores!(cors_allows_the_configured_origins,);
 

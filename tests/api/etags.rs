@@ -1,9 +1,10 @@
 //! Entity tags on sessions: `ETag` and `If-None-Match` follow the body,
 //! and every session route asks the browser to revalidate.
 
-use crate::harness::{on_both_stores, spawn_app, Store};
 use axum::http::{Method, StatusCode};
 use implicit_goals_testkit::fixtures::museum;
+
+use crate::harness::{on_both_stores, spawn_app, Store};
 
 on_both_stores!(session_tags_change_exactly_when_the_body_does,);
 

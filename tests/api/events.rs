@@ -2,15 +2,17 @@
 //! event, a reconnect that resumes, and the end of a stream when its session
 //! finishes, fails, expires or is deleted.
 
-use crate::harness::{on_both_stores, spawn_app, spawn_app_with, Store, TestApp};
+use std::time::{Duration, Instant};
+
 use axum::body::Body;
 use axum::http::{Request, StatusCode};
 use http_body_util::BodyExt;
 use implicit_goals::settings::Settings;
 use implicit_goals_testkit::fixtures::museum;
 use serde_json::{json, Value};
-use std::time::{Duration, Instant};
 use tower::ServiceExt;
+
+use crate::harness::{on_both_stores, spawn_app, spawn_app_with, Store, TestApp};
 
 on_both_stores!(
     events_follow_a_whole_session_and_resume_after_a_reconnect,

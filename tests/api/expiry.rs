@@ -1,12 +1,14 @@
 //! Session lifetimes and the session cap: an answer moves the expiry on,
 //! expired sessions are gone and swept, and they leave room under the cap.
 
-use crate::harness::{on_both_stores, spawn_app_with, Store};
+use std::time::Duration;
+
 use axum::http::StatusCode;
 use implicit_goals::settings::Settings;
 use implicit_goals_testkit::fixtures::museum;
 use serde_json::Value;
-use std::time::Duration;
+
+use crate::harness::{on_both_stores, spawn_app_with, Store};
 
 on_both_stores!(
     sessions_expire_unless_answered_and_are_deleted,

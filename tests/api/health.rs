@@ -1,10 +1,11 @@
 //! Liveness, readiness and the served OpenAPI document; a database out of
 //! reach is a 503 to retry, never a 500.
 
-use crate::harness::{on_both_stores, spawn_app, spawn_app_with, Store};
 use axum::http::StatusCode;
 use implicit_goals::settings::Settings;
 use implicit_goals_testkit::fixtures::museum;
+
+use crate::harness::{on_both_stores, spawn_app, spawn_app_with, Store};
 
 on_both_stores!(
     health_readiness_and_the_openapi_document,

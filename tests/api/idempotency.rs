@@ -1,11 +1,12 @@
 //! Idempotent creation: one session per `Idempotency-Key`, across a
 //! restart; a key reused for another body, or a malformed key, is refused.
 
-use crate::harness::{on_both_stores, reopen_app, spawn_app, Store, TestApp, TestResponse};
 use axum::http::{Method, StatusCode};
 use implicit_goals::settings::Settings;
 use implicit_goals_testkit::fixtures::{grid, museum};
 use serde_json::{json, Value};
+
+use crate::harness::{on_both_stores, reopen_app, spawn_app, Store, TestApp, TestResponse};
 
 on_both_stores!(an_idempotent_create_survives_a_restart,);
 

@@ -1,10 +1,11 @@
 //! The router and `openapi.yaml` have the same routes, and the router
 //! serves each of them.
 
-use crate::conformance::{spec, template_of};
-use crate::harness::{on_both_stores, spawn_app, Store};
 use axum::http::{Method, StatusCode};
 use implicit_goals::api::ROUTES;
+
+use crate::conformance::{spec, template_of};
+use crate::harness::{on_both_stores, spawn_app, Store};
 
 on_both_stores!(the_router_and_openapi_yaml_have_the_same_routes,);
 

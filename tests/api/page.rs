@@ -1,10 +1,11 @@
 //! The web page and its assets: served with their content security policy
 //! and entity tags, without the API token.
 
-use crate::harness::{on_both_stores, spawn_app_with, Store};
 use axum::http::{Method, StatusCode};
 use implicit_goals::settings::Settings;
 use implicit_goals_testkit::fixtures::{grid, museum};
+
+use crate::harness::{on_both_stores, spawn_app_with, Store};
 
 on_both_stores!(the_page_is_served_with_its_policy_and_tags,);
 

@@ -1,10 +1,11 @@
 //! Questions in words: each query's question and explanation, word for
 //! word, and the list of every candidate's words.
 
-use crate::harness::{on_both_stores, spawn_app, Store};
 use axum::http::StatusCode;
 use implicit_goals_testkit::fixtures::{grid, museum};
 use serde_json::json;
+
+use crate::harness::{on_both_stores, spawn_app, Store};
 
 on_both_stores!(
     queries_come_with_questions_and_explanations_in_words,

@@ -2,14 +2,15 @@
 //! for every truth set, deletion, a restart that resumes from the store, and
 //! the request a session gives back, as posted or in the tabular form.
 
-use crate::harness::{on_both_stores, reopen_app, spawn_app, Store, TestApp};
 use axum::http::StatusCode;
 use implicit_goals::request::parse_session_request;
-use implicit_goals::views::step::step_view;
 use implicit_goals::settings::Settings;
+use implicit_goals::views::step::step_view;
 use implicit_goals_core::{Budget, Planner, Step};
 use implicit_goals_testkit::fixtures::{grid, museum};
 use serde_json::{json, Value};
+
+use crate::harness::{on_both_stores, reopen_app, spawn_app, Store, TestApp};
 
 on_both_stores!(
     a_session_goes_from_queued_to_its_policy,

@@ -1,11 +1,12 @@
 //! Requests the API refuses: problem bodies for malformed requests, and
 //! 422s that point at the field, configured size limits included.
 
-use crate::harness::{on_both_stores, spawn_app, spawn_app_with, Store};
 use axum::http::{Method, StatusCode};
 use implicit_goals::settings::Settings;
 use implicit_goals_testkit::fixtures::museum;
 use serde_json::json;
+
+use crate::harness::{on_both_stores, spawn_app, spawn_app_with, Store};
 
 on_both_stores!(
     validation_errors_point_at_the_field,

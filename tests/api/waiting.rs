@@ -3,11 +3,13 @@
 //! conditional wait until the body changes. Computations run when the test
 //! says so, so a held request is seen to be woken by the computation's end.
 
-use crate::harness::{on_both_stores, spawn_app, spawn_app_with, Store};
+use std::time::{Duration, Instant};
+
 use axum::http::{Method, StatusCode};
 use implicit_goals::settings::Settings;
 use implicit_goals_testkit::fixtures::museum;
-use std::time::{Duration, Instant};
+
+use crate::harness::{on_both_stores, spawn_app, spawn_app_with, Store};
 
 on_both_stores!(
     a_held_request_is_answered_when_the_computation_ends,
