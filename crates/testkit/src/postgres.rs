@@ -7,6 +7,7 @@
 //! started here is stopped and removed by a watchdog once the test process
 //! has exited, or by `Drop` for a cluster a test owns.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -221,7 +222,10 @@ fn server() -> Option<&'static str> {
                     panic!("CI must not skip the PostgreSQL tests: install postgresql")
                 }
                 None => {
-                    eprintln!(
+                    // Straight to the process's stderr: the test harness
+                    // captures `eprintln!` of a passing test.
+                    let _ = writeln!(
+                        std::io::stderr(),
                         "\n!!! SKIPPED: the PostgreSQL tests need TEST_DATABASE_URL or Debian's \
                          postgresql package (initdb, pg_ctl); neither is here !!!\n"
                     );
