@@ -16,8 +16,9 @@
 //! - the algorithms: bottlenecks ([`bottlenecks`]), values ([`values`]),
 //!   the product model and ordered policies' chains ([`product`]), visiting
 //!   orders ([`ordering`]), the independent policy check ([`policy_check`]),
-//!   how a policy behaves for people ([`behaviour`]), achievability and
-//!   maximal sets ([`achievability`]) and the query strategy ([`strategy`]);
+//!   how a policy behaves for people ([`behaviour`]), achievability
+//!   ([`achievability`]), the maximal sets ([`maximal`]) and the query
+//!   strategy ([`strategy`]);
 //! - at the top, the pipeline that ties them together ([`analysis`]).
 //!
 //! The re-exports below are the crate's entry for its users; inside the
@@ -34,6 +35,7 @@ pub mod fields;
 pub mod grid;
 pub mod import;
 pub mod input;
+pub mod maximal;
 pub mod mdp;
 pub mod ordering;
 pub mod policy_check;

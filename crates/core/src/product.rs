@@ -8,6 +8,14 @@
 //!
 //! Candidate sets are bit masks over candidate indices (`u64`), and
 //! `bit_of_state[s]` is the bit of state `s` (0 for non-candidates).
+//!
+//! One file although it holds several steps: the construction, the
+//! fixpoints, the values and the policy all read the product's private
+//! layout (state kinds, the compressed action and successor arrays, each
+//! state's memory as a word), and each relies on what the others
+//! guarantee: only `Inner` states are expanded, state 0 is the start, a
+//! `Doomed` state is safe exactly where its base state avoids the goals.
+//! Split, that layout would become every file's public interface.
 
 use rustc_hash::FxHashMap;
 
