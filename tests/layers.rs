@@ -378,7 +378,7 @@ fn paths(code: &str, children: &BTreeSet<String>) -> Vec<Vec<String>> {
                 .iter()
                 .position(|w| w == ";")
                 .map_or(words.len(), |p| i + p);
-            expand_use(&words[i + 1..end], &mut Vec::new(), &mut found);
+            expand_use(&words[i + 1..end], &[], &mut found);
             i = end;
             continue;
         }
@@ -410,8 +410,8 @@ fn is_identifier(word: &str) -> bool {
 }
 
 /// Expands one `use` tree (`a::{b, c::{d, e}}`) into its paths.
-fn expand_use(tree: &[String], prefix: &mut Vec<String>, found: &mut Vec<Vec<String>>) {
-    let mut path = prefix.clone();
+fn expand_use(tree: &[String], prefix: &[String], found: &mut Vec<Vec<String>>) {
+    let mut path = prefix.to_vec();
     let mut i = 0;
     while i < tree.len() {
         match tree[i].as_str() {
@@ -419,7 +419,7 @@ fn expand_use(tree: &[String], prefix: &mut Vec<String>, found: &mut Vec<Vec<Str
             "{" => {
                 let close = matching_brace(tree, i);
                 for part in split_top_level(&tree[i + 1..close]) {
-                    expand_use(part, &mut path.clone(), found);
+                    expand_use(part, &path, found);
                 }
                 return;
             }
