@@ -11,10 +11,11 @@
 
 use rustc_hash::FxHashMap;
 
+use super::components::strongly_connected_components;
+use super::dense::solve_dense;
 use super::mdp::Mdp;
 use super::ordering::Ordered;
 use super::product::{Memory, Rule};
-use super::values::{solve_dense, strongly_connected_components};
 
 /// What a person reads about a policy.
 #[derive(Debug, Clone, PartialEq)]

@@ -10,7 +10,8 @@
 //!   ([`fields`]), a request's size limits ([`sizes`]), the bounds of a
 //!   computation ([`budget`]), candidate sets ([`sets`]) and the dense model
 //!   ([`mdp`]), with grids ([`grid`]) and the goal-avoiding region
-//!   ([`regions`]) on it;
+//!   ([`regions`]) on it, strongly connected components (`components`)
+//!   and a dense linear solve (`dense`);
 //! - other tools' forms read into the tabular one ([`import`]);
 //! - validation, from a request to a task ([`validate`]);
 //! - the algorithms: bottlenecks ([`bottlenecks`]), values ([`values`]),
@@ -31,6 +32,8 @@ pub mod analysis;
 pub mod behaviour;
 pub mod bottlenecks;
 pub mod budget;
+mod components;
+mod dense;
 pub mod fields;
 pub mod grid;
 pub mod import;

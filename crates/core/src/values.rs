@@ -9,6 +9,8 @@
 //! sweeps converge too slowly (discounts near 1 with tiny probabilities).
 
 use super::budget::{check_deadline, BudgetExceeded, CLOCK_EVERY};
+use super::components::strongly_connected_components;
+use super::dense::solve_dense;
 
 /// Values are right to this, absolutely, for any discount.
 pub const VALUE_ERROR: f64 = 1e-10;
@@ -197,47 +199,6 @@ fn greedy_action<M: ValueModel>(
     }
 }
 
-/// Gaussian elimination with partial pivoting on a row-major `n × n`
-/// regular matrix (here diagonally dominant, or `I − P` of a transient
-/// part of a chain).
-pub(crate) fn solve_dense(matrix: &mut [f64], rhs: &mut [f64], n: usize) -> Vec<f64> {
-    for col in 0..n {
-        let pivot = (col..n)
-            .max_by(|&a, &b| {
-                matrix[a * n + col]
-                    .abs()
-                    .total_cmp(&matrix[b * n + col].abs())
-            })
-            .expect("a non-empty column");
-        if pivot != col {
-            for k in 0..n {
-                matrix.swap(col * n + k, pivot * n + k);
-            }
-            rhs.swap(col, pivot);
-        }
-        let diagonal = matrix[col * n + col];
-        for row in col + 1..n {
-            let factor = matrix[row * n + col] / diagonal;
-            if factor == 0.0 {
-                continue;
-            }
-            for k in col..n {
-                matrix[row * n + k] -= factor * matrix[col * n + k];
-            }
-            rhs[row] -= factor * rhs[col];
-        }
-    }
-    let mut x = vec![0.0f64; n];
-    for row in (0..n).rev() {
-        let mut sum = rhs[row];
-        for k in row + 1..n {
-            sum -= matrix[row * n + k] * x[k];
-        }
-        x[row] = sum / matrix[row * n + row];
-    }
-    x
-}
-
 /// The inner states and the edges between them along allowed actions, in
 /// local indices.
 struct InnerGraph {
@@ -272,66 +233,4 @@ impl InnerGraph {
     fn components(&self) -> Vec<Vec<u32>> {
         strongly_connected_components(&self.start, &self.targets)
     }
-}
-
-/// Strongly connected components of the graph whose node `v` has the
-/// successors `targets[start[v]..start[v + 1]]`, in reverse topological
-/// order (every component after those it leads to), by Tarjan's algorithm
-/// with an explicit stack: long corridors are deep, and petgraph's Tarjan
-/// recurses.
-pub(crate) fn strongly_connected_components(start: &[u32], targets: &[u32]) -> Vec<Vec<u32>> {
-    const UNSEEN: u32 = u32::MAX;
-    let n = start.len() - 1;
-    let mut index = vec![UNSEEN; n];
-    let mut low = vec![0u32; n];
-    let mut on_stack = vec![false; n];
-    let mut stack: Vec<u32> = Vec::new();
-    let mut calls: Vec<(u32, u32)> = Vec::new();
-    let mut components = Vec::new();
-    let mut counter = 0u32;
-    for root in 0..n as u32 {
-        if index[root as usize] != UNSEEN {
-            continue;
-        }
-        index[root as usize] = counter;
-        low[root as usize] = counter;
-        counter += 1;
-        stack.push(root);
-        on_stack[root as usize] = true;
-        calls.push((root, start[root as usize]));
-        while let Some(&mut (v, ref mut next)) = calls.last_mut() {
-            if *next < start[v as usize + 1] {
-                let w = targets[*next as usize];
-                *next += 1;
-                if index[w as usize] == UNSEEN {
-                    index[w as usize] = counter;
-                    low[w as usize] = counter;
-                    counter += 1;
-                    stack.push(w);
-                    on_stack[w as usize] = true;
-                    calls.push((w, start[w as usize]));
-                } else if on_stack[w as usize] {
-                    low[v as usize] = low[v as usize].min(index[w as usize]);
-                }
-                continue;
-            }
-            calls.pop();
-            if let Some(&(u, _)) = calls.last() {
-                low[u as usize] = low[u as usize].min(low[v as usize]);
-            }
-            if low[v as usize] == index[v as usize] {
-                let mut component = Vec::new();
-                loop {
-                    let w = stack.pop().expect("v is on the stack");
-                    on_stack[w as usize] = false;
-                    component.push(w);
-                    if w == v {
-                        break;
-                    }
-                }
-                components.push(component);
-            }
-        }
-    }
-    components
 }

@@ -12,7 +12,7 @@ pub struct PolicyFor {
     pub subgoals: Vec<u32>,
     /// Its value.
     pub value: f64,
-    /// Its rules, sorted by (state, visited or progress).
+    /// Its rules, sorted by (state, memory).
     pub rules: Vec<Rule>,
     /// The visiting order of an ordered policy (states); `None` for the
     /// exact policy.
