@@ -117,7 +117,7 @@ pub struct NewSession<'a> {
     pub expires_at: Option<i64>,
 }
 
-/// What [`Store::insert`] did.
+/// What [`super::Store::insert`] did.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Inserted {
     /// Stored the new session.
@@ -153,7 +153,7 @@ pub struct RecordedAnswer {
     pub expires_at: Option<i64>,
 }
 
-/// What [`Store::record_answer`] did.
+/// What [`super::Store::record_answer`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Recorded {
     /// The answer is durable.
