@@ -6,7 +6,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Deserializer};
 
 use implicit_goals_core::fields::pointer_join;
-use implicit_goals_core::input::ObjectOnly;
+use implicit_goals_core::shapes::ObjectOnly;
 use implicit_goals_core::SizeLimits;
 use implicit_goals_core::{FieldError, SessionRequest, Task};
 

@@ -9,6 +9,8 @@ use std::fmt;
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+use super::shapes::{present, reject_other_shapes, wrong_shape, ObjectOnly};
+
 /// The body of `POST /v1/sessions`.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(
@@ -47,80 +49,6 @@ impl SessionRequest {
 /// What a model is, for messages about a value that is not one.
 const A_MODEL: &str = "a model (an object with `states`, `start`, `goals` and `transitions`, \
                        or with `grid`, `gymnasium`, `drn` or `prism`)";
-
-/// `expected …, got …`, naming the JSON type that came instead.
-fn wrong_shape<E: de::Error>(expected: &str, got: &str) -> E {
-    E::custom(format_args!("expected {expected}, got {got}"))
-}
-
-/// Deserializes a derived struct from a JSON object only. serde's derived
-/// structs also take an array (their fields by position), so a file of
-/// models in the robot's place would be reported as a type error inside
-/// its first element rather than as the wrong shape.
-pub struct ObjectOnly<T> {
-    expected: &'static str,
-    wanted: std::marker::PhantomData<T>,
-}
-
-impl<T> ObjectOnly<T> {
-    /// A visitor that says `expected {expected}, got …` for a non-object.
-    pub fn new(expected: &'static str) -> Self {
-        ObjectOnly {
-            expected,
-            wanted: std::marker::PhantomData,
-        }
-    }
-
-    fn shape(&self) -> &'static str {
-        self.expected
-    }
-}
-
-/// The visits of a visitor that wants one shape and says which it got.
-/// Each names what it wants with an inherent `fn shape(&self) -> &'static str`.
-macro_rules! reject_other_shapes {
-    () => {
-        fn visit_bool<E: de::Error>(self, _: bool) -> Result<Self::Value, E> {
-            Err(wrong_shape(self.shape(), "true or false"))
-        }
-        fn visit_i64<E: de::Error>(self, _: i64) -> Result<Self::Value, E> {
-            Err(wrong_shape(self.shape(), "a number"))
-        }
-        fn visit_u64<E: de::Error>(self, _: u64) -> Result<Self::Value, E> {
-            Err(wrong_shape(self.shape(), "a number"))
-        }
-        fn visit_f64<E: de::Error>(self, _: f64) -> Result<Self::Value, E> {
-            Err(wrong_shape(self.shape(), "a number"))
-        }
-        fn visit_str<E: de::Error>(self, _: &str) -> Result<Self::Value, E> {
-            Err(wrong_shape(self.shape(), "a string"))
-        }
-        fn visit_unit<E: de::Error>(self) -> Result<Self::Value, E> {
-            Err(wrong_shape(self.shape(), "null"))
-        }
-        fn visit_none<E: de::Error>(self) -> Result<Self::Value, E> {
-            Err(wrong_shape(self.shape(), "null"))
-        }
-    };
-}
-
-impl<'de, T: Deserialize<'de>> Visitor<'de> for ObjectOnly<T> {
-    type Value = T;
-
-    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str(self.expected)
-    }
-
-    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
-        T::deserialize(de::value::MapAccessDeserializer::new(map))
-    }
-
-    fn visit_seq<A: SeqAccess<'de>>(self, _: A) -> Result<T, A::Error> {
-        Err(wrong_shape(self.expected, "an array"))
-    }
-
-    reject_other_shapes!();
-}
 
 /// The robot's model: an object.
 fn model<'de, D: Deserializer<'de>>(deserializer: D) -> Result<ModelInput, D::Error> {
@@ -169,20 +97,6 @@ fn models<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Vec<ModelInput>,
         reject_other_shapes!();
     }
     deserializer.deserialize_any(Models)
-}
-
-/// An optional field that holds a value when it is there: `null` is no way
-/// of leaving a field out (an absent field takes its default), so it is an
-/// error at its pointer rather than a default in disguise.
-pub(crate) fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
-    deserializer: D,
-) -> Result<Option<T>, D::Error> {
-    match Option::<T>::deserialize(deserializer)? {
-        Some(value) => Ok(Some(value)),
-        None => Err(de::Error::custom(
-            "expected a value, got null (leave the field out to use its default)",
-        )),
-    }
 }
 
 /// A model in either the tabular or the grid form.

@@ -6,7 +6,7 @@
 //! Task Models", and imports run one way, from the bottom up:
 //!
 //! - at the bottom, the wire types ([`input`], other tools' forms
-//!   included), the JSON pointers of rejected fields and warnings
+//!   included) and the reading of JSON of one shape ([`shapes`]), the JSON pointers of rejected fields and warnings
 //!   ([`fields`]), a request's size limits ([`sizes`]), the bounds of a
 //!   computation ([`budget`]), candidate sets ([`sets`]) and the dense model
 //!   ([`mdp`]), with grids ([`grid`]) and the goal-avoiding region
@@ -45,6 +45,7 @@ pub mod policy_check;
 pub mod product;
 pub mod regions;
 pub mod sets;
+pub mod shapes;
 pub mod sizes;
 pub mod strategy;
 pub mod validate;
