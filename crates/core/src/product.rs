@@ -1,10 +1,12 @@
-//! The product model (docs/method.md) for one candidate set `X`, built only where
-//! it is reachable from the start, in one of two memories: the visited
-//! subset `m ⊆ X` (the exact product, states `(s, m)`), or the progress `i`
-//! along a fixed order of `X` (the chain `(s, i)` of an ordered policy,
-//! docs/method.md, "Ordered policies past the product budget"). On it: the `Safe` greatest fixpoint,
-//! the almost-sure region (Prob1E), the progress ranking of that fixpoint,
-//! values by topological value iteration and the optimal policy.
+//! The product model (docs/method.md) for one candidate set `X`, built only
+//! where it is reachable from the start, tracking one of two memories
+//! ([`Tracking`]): the visited subset `m ⊆ X` (the exact product, states
+//! `(s, m)`), or the progress `i` along a fixed order of `X` (the chain
+//! `(s, i)` of an ordered policy, docs/method.md, "Ordered policies past the
+//! product budget"). On it: the `Safe` greatest fixpoint, the almost-sure
+//! region (Prob1E), the progress ranking of that fixpoint, values by
+//! topological value iteration and the optimal policy, whose [`Rule`]s
+//! name their memory by its kind ([`Memory`]).
 //!
 //! Candidate sets are bit masks over candidate indices (`u64`), and
 //! `bit_of_state[s]` is the bit of state `s` (0 for non-candidates).
