@@ -5,8 +5,8 @@
 use divan::Bencher;
 use implicit_goals::experiment::domains::{conflict_family, instance, Domain};
 use implicit_goals_core::achievability::Oracle;
-use implicit_goals_core::maximal::maximal_sets;
 use implicit_goals_core::bottlenecks::{bottlenecks, candidates, model_groups};
+use implicit_goals_core::maximal::maximal_sets;
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::{QuerySolver, Tier};
 use implicit_goals_core::{
