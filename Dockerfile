@@ -7,7 +7,9 @@ WORKDIR /src
 # build.rs reads openapi.yaml (the MCP tools' schemas come from it).
 COPY Cargo.toml Cargo.lock build.rs openapi.yaml ./
 COPY crates/core/Cargo.toml crates/core/
-# Empty files stand in for the sources: the library and binary roots, and
+COPY crates/testkit/Cargo.toml crates/testkit/
+# Empty files stand in for the sources: the library and binary roots (each
+# workspace member's library too), and
 # every [[bench]], [[test]] and [[example]] the manifests declare (cargo
 # looks for their files even when it does not build them). /tmp/stubs lists
 # them; they are removed once the dependencies are built, and so are the
@@ -15,7 +17,8 @@ COPY crates/core/Cargo.toml crates/core/
 # unpacks them again from its cache when it needs them).
 RUN set -eu; \
     stub() { mkdir -p "$(dirname "$1")"; echo 'fn main() {}' > "$1"; echo "$1" >> /tmp/stubs; }; \
-    stub src/main.rs; stub src/lib.rs; stub crates/core/src/lib.rs; \
+    stub src/main.rs; stub src/lib.rs; \
+    for manifest in crates/*/Cargo.toml; do stub "$(dirname "$manifest")/src/lib.rs"; done; \
     for manifest in Cargo.toml crates/*/Cargo.toml; do \
       for target in $(awk -F '"' ' \
           function flush() { if (d) print (path ? path : d "/" name ".rs"); d = path = "" } \

@@ -5,6 +5,10 @@
 //! cycle too. Unit tests (`#[cfg(test)] mod …`) are left out: they sit above
 //! everything by nature.
 //!
+//! The README draws each crate's layers, bottom row last; every import
+//! must go to a module on its own row or below, and every top-level module
+//! must be on exactly one row, so the drawing stays true to the tree.
+//!
 //! The source is read as text: comments, strings and character literals are
 //! blanked, then every path that starts at `crate`, `super`, `self` or a
 //! child module the file declares is resolved to the deepest module it
@@ -30,6 +34,127 @@ fn the_cores_modules_import_one_way() {
 #[test]
 fn the_services_modules_import_one_way() {
     assert_acyclic("src");
+}
+
+#[test]
+fn the_cores_imports_follow_the_readmes_drawing() {
+    assert_follows_drawing("crates/core/src");
+}
+
+#[test]
+fn the_services_imports_follow_the_readmes_drawing() {
+    assert_follows_drawing("src");
+}
+
+/// The drawing's rows and the checker: an import up a row is found, one
+/// sideways or down is not, and a module missing from the drawing is named.
+#[test]
+fn an_import_up_the_drawing_is_found() {
+    let readme = "<!-- layers: x -->\n```\nb/ │ top\na c │ bottom\n```\n";
+    let rows = drawing(readme, "x");
+    assert_eq!(
+        rows,
+        vec![vec!["b".to_string()], vec!["a".into(), "c".into()]]
+    );
+    let module = |m: &str| vec![m.to_string()];
+    let krate = Crate {
+        modules: [vec![], module("a"), module("b"), module("c"), module("d")].into(),
+        uses: [
+            ((module("b"), module("a")), "crate::a::X".to_string()),
+            ((module("c"), module("a")), "crate::a::Y".to_string()),
+            ((module("a"), module("b")), "crate::b::Z".to_string()),
+        ]
+        .into(),
+    };
+    assert_eq!(
+        drawing_errors(&krate, &rows),
+        vec![
+            "crate::a uses crate::b, drawn above it: crate::b::Z".to_string(),
+            "crate::d is on no row".to_string(),
+        ]
+    );
+}
+
+fn assert_follows_drawing(root: &str) {
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(manifest.join("README.md")).unwrap();
+    let rows = drawing(&readme, root);
+    assert!(
+        !rows.is_empty(),
+        "README.md has no drawing of {root}'s layers"
+    );
+    let errors = drawing_errors(&read_crate(&manifest.join(root)), &rows);
+    assert!(
+        errors.is_empty(),
+        "{root} against the README's drawing:\n  {}",
+        errors.join("\n  ")
+    );
+}
+
+/// The module names of each row of the drawing after
+/// `<!-- layers: root -->`, top row first: the words before `│`.
+fn drawing(readme: &str, root: &str) -> Vec<Vec<String>> {
+    let marker = format!("<!-- layers: {root} -->");
+    let Some(at) = readme.find(&marker) else {
+        return Vec::new();
+    };
+    readme[at + marker.len()..]
+        .lines()
+        .skip_while(|line| !line.starts_with("```"))
+        .skip(1)
+        .take_while(|line| !line.starts_with("```"))
+        .map(|line| {
+            let names = line.split('│').next().unwrap_or_default();
+            names
+                .split_whitespace()
+                .map(|name| name.trim_end_matches('/').to_string())
+                .collect()
+        })
+        .collect()
+}
+
+/// Every import that goes up a row, every module on no row or on two, and
+/// every name on a row that is not a module.
+fn drawing_errors(krate: &Crate, rows: &[Vec<String>]) -> Vec<String> {
+    let mut errors = Vec::new();
+    let mut row_of = BTreeMap::new();
+    for (row, names) in rows.iter().enumerate() {
+        for name in names {
+            if row_of.insert(vec![name.clone()], row + 1).is_some() {
+                errors.push(format!("crate::{name} is on two rows"));
+            }
+        }
+    }
+    let top_level: BTreeSet<&[String]> = krate
+        .modules
+        .iter()
+        .map(|m| Grain::TopLevel.of(m))
+        .filter(|m| !m.is_empty())
+        .collect();
+    for drawn in row_of.keys() {
+        if !top_level.contains(drawn.as_slice()) {
+            errors.push(format!("{} is drawn but is no module", name(drawn)));
+        }
+    }
+    for ((from, to), via) in &krate.uses {
+        let (from, to) = (Grain::TopLevel.of(from), Grain::TopLevel.of(to));
+        if let (Some(&user), Some(&used)) = (row_of.get(from), row_of.get(to)) {
+            // Rows count from the top.
+            if used < user {
+                errors.push(format!(
+                    "{} uses {}, drawn above it: {via}",
+                    name(from),
+                    name(to)
+                ));
+            }
+        }
+    }
+    for module in top_level {
+        if !row_of.contains_key(module) {
+            errors.push(format!("{} is on no row", name(module)));
+        }
+    }
+    errors
 }
 
 /// The checker itself finds a cycle, one through a parent's `mod.rs` and
