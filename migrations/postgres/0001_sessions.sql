@@ -39,7 +39,7 @@ CREATE TABLE answers (
     UNIQUE (session_id, state)
 );
 
--- Idempotency keys of POST /v1/sessions (SPEC 4.1).
+-- Idempotency keys of POST /v1/sessions.
 CREATE TABLE idempotency_keys (
     key          TEXT    PRIMARY KEY,
     body_hash    TEXT    NOT NULL,          -- of the request body's bytes

@@ -1,4 +1,4 @@
--- Idempotency keys of POST /v1/sessions (SPEC 4.1): a repeat with the same
+-- Idempotency keys of POST /v1/sessions: a repeat with the same
 -- key and the same body within 24 hours gets the same session. Not tied to
 -- the session row: a key outlives a deleted session (and then makes a new one).
 CREATE TABLE idempotency_keys (

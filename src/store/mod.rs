@@ -11,6 +11,7 @@
 
 pub mod analysis;
 pub mod idempotency;
+pub mod migrations;
 mod postgres;
 pub mod records;
 mod sqlite;

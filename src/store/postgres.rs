@@ -19,6 +19,7 @@ use std::time::Duration;
 use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
 
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
+use super::migrations;
 use super::records::{
     Change, Computed, Inserted, Job, NewSession, Recorded, RecordedAnswer, StoredSession,
 };
@@ -60,7 +61,13 @@ impl PgStore {
             .await?;
         // Migrations take an advisory lock: processes starting together
         // migrate once.
-        sqlx::migrate!("./migrations/postgres").run(&pool).await?;
+        migrations::migrate(
+            &pool,
+            &migrations::POSTGRES,
+            migrations::POSTGRES_REWORDED,
+            "SELECT to_regclass('_sqlx_migrations') IS NOT NULL",
+        )
+        .await?;
         Ok(PgStore {
             pool,
             owner: uuid::Uuid::new_v4().to_string(),

@@ -10,6 +10,7 @@ use sqlx::types::Json;
 use sqlx::SqlitePool;
 
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
+use super::migrations;
 use super::records::{Computed, Inserted, Job, NewSession, RecordedAnswer, StoredSession};
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
@@ -46,7 +47,13 @@ impl SqliteStore {
             .max_connections(8)
             .connect_with(options)
             .await?;
-        sqlx::migrate!("./migrations/sqlite").run(&pool).await?;
+        migrations::migrate(
+            &pool,
+            &migrations::SQLITE,
+            migrations::SQLITE_REWORDED,
+            "SELECT EXISTS (SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = '_sqlx_migrations')",
+        )
+        .await?;
         Ok(SqliteStore {
             pool,
             writes: Default::default(),

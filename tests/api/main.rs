@@ -21,6 +21,7 @@ mod health;
 mod idempotency;
 mod mcp;
 mod messages;
+mod migrations;
 mod openapi;
 mod page;
 mod questions;

@@ -1,0 +1,117 @@
+//! A database that applied an earlier wording of a migration whose comments
+//! were reworded opens, keeps its sessions, and holds the current checksum
+//! afterwards; any other checksum is still refused.
+
+use axum::http::StatusCode;
+use implicit_goals::settings::Settings;
+use implicit_goals::store::migrations::{
+    Reworded, POSTGRES, POSTGRES_REWORDED, SQLITE, SQLITE_REWORDED,
+};
+use implicit_goals::store::{is_postgres_url, Store as SessionStore, StoreOptions};
+use implicit_goals_testkit::fixtures::museum;
+use sqlx::migrate::Migrator;
+
+use crate::harness::{on_both_stores, reopen_app, spawn_app, Store};
+
+on_both_stores!(
+    an_earlier_wording_of_a_migration_opens,
+    a_changed_migration_is_still_refused,
+);
+
+fn schema(store: Store) -> (&'static Migrator, &'static [Reworded]) {
+    match store {
+        Store::Sqlite => (&SQLITE, SQLITE_REWORDED),
+        Store::Postgres => (&POSTGRES, POSTGRES_REWORDED),
+    }
+}
+
+/// Sets the checksum the database holds for `version`, and reads it back.
+async fn set_checksum(database: &str, version: i64, checksum: Option<Vec<u8>>) -> Vec<u8> {
+    let set = "UPDATE _sqlx_migrations SET checksum = $1 WHERE version = $2";
+    let get = "SELECT checksum FROM _sqlx_migrations WHERE version = $1";
+    if is_postgres_url(database) {
+        let pool = sqlx::PgPool::connect(database).await.unwrap();
+        if let Some(checksum) = checksum {
+            sqlx::query(set)
+                .bind(checksum)
+                .bind(version)
+                .execute(&pool)
+                .await
+                .unwrap();
+        }
+        let (held,): (Vec<u8>,) = sqlx::query_as(get)
+            .bind(version)
+            .fetch_one(&pool)
+            .await
+            .unwrap();
+        pool.close().await;
+        held
+    } else {
+        let pool = sqlx::SqlitePool::connect(database).await.unwrap();
+        if let Some(checksum) = checksum {
+            sqlx::query(set)
+                .bind(checksum)
+                .bind(version)
+                .execute(&pool)
+                .await
+                .unwrap();
+        }
+        let (held,): (Vec<u8>,) = sqlx::query_as(get)
+            .bind(version)
+            .fetch_one(&pool)
+            .await
+            .unwrap();
+        pool.close().await;
+        held
+    }
+}
+
+async fn an_earlier_wording_of_a_migration_opens(store: Store) {
+    let (migrator, reworded) = schema(store);
+    assert!(!reworded.is_empty(), "this test needs a reworded migration");
+    let mut app = spawn_app(store).await;
+    let database = app.database.clone();
+    let id = app.create(&museum()).await;
+    let _dir = app.take_dir();
+    drop(app);
+    for change in reworded {
+        set_checksum(
+            &database,
+            change.version,
+            Some(change.earlier_checksum_bytes()),
+        )
+        .await;
+    }
+    let reopened = reopen_app(Settings::default(), &database).await;
+    let session = reopened.get(&format!("/v1/sessions/{id}")).await;
+    assert_eq!(session.status, StatusCode::OK, "{}", session.text);
+    for change in reworded {
+        let current = migrator
+            .iter()
+            .find(|m| m.version == change.version)
+            .unwrap();
+        let held = set_checksum(&database, change.version, None).await;
+        assert_eq!(held, *current.checksum, "migration {}", change.version);
+    }
+}
+
+async fn a_changed_migration_is_still_refused(store: Store) {
+    let (_, reworded) = schema(store);
+    let mut app = spawn_app(store).await;
+    let database = app.database.clone();
+    let _dir = app.take_dir();
+    drop(app);
+    let version = reworded[0].version;
+    set_checksum(&database, version, Some(vec![7; 48])).await;
+    let refused = SessionStore::connect(
+        &database,
+        StoreOptions {
+            lease: std::time::Duration::from_secs(30),
+        },
+    )
+    .await;
+    let error = refused
+        .expect_err("a checksum nobody wrote is refused")
+        .to_string();
+    assert!(error.contains("modified"), "{error}");
+}
