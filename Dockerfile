@@ -9,9 +9,9 @@ COPY Cargo.toml Cargo.lock build.rs openapi.yaml ./
 COPY crates/core/Cargo.toml crates/core/
 COPY crates/testkit/Cargo.toml crates/testkit/
 # Empty files stand in for the sources: the library and binary roots (each
-# workspace member's library too), and
-# every [[bench]], [[test]] and [[example]] the manifests declare (cargo
-# looks for their files even when it does not build them). /tmp/stubs lists
+# workspace member's library too), and every [[bench]], [[test]] and
+# [[example]] the manifests declare (cargo looks for their files even when
+# it does not build them). /tmp/stubs lists
 # them; they are removed once the dependencies are built, and so are the
 # unpacked crate sources (over half the files of the build tree; cargo
 # unpacks them again from its cache when it needs them).
