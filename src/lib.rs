@@ -2,26 +2,20 @@
 //! questions in expectation, and returns a policy that honours every true
 //! implicit subgoal.
 //!
-//! The service over the planning core (`implicit_goals_core`). Imports run
-//! one way, from the bottom up:
+//! The service over the planning core (`implicit_goals_core`): the bodies
+//! a client posts ([`request`]) and gets back ([`views`]), the sessions in
+//! SQLite or PostgreSQL ([`store`]), an operation's error ([`problem`]),
+//! the settings ([`settings`]), the sessions in memory ([`live`]), the
+//! state every request shares ([`state`]), the session operations, one code
+//! path each ([`operations`]); the faces over them: the HTTP API ([`api`]),
+//! the web page ([`web`]), the MCP tools ([`mcp`]) and `analyze` and
+//! `solve` ([`cli`]); the paper's experiment ([`experiment`]); what runs
+//! beside a face ([`runtime`]), the command line's flags ([`flags`]) and
+//! the two ways the service runs ([`server`]). Small helpers: [`clock`],
+//! [`blocking`], [`entity_tags`], [`examples`].
 //!
-//! - at the bottom, the time as the service writes it ([`clock`]), CPU work
-//!   off the async threads ([`blocking`]), entity tags ([`entity_tags`]) and
-//!   the bundled examples ([`examples`]);
-//! - the bodies a client posts, parsed and validated ([`request`]);
-//! - the bodies the service answers with ([`views`]);
-//! - the sessions in SQLite or PostgreSQL ([`store`]);
-//! - an operation's error, RFC 9457's problem ([`problem`]);
-//! - the settings and their defaults ([`settings`]), the sessions in use in
-//!   memory ([`live`]) and the state everything shares ([`state`]);
-//! - the session operations, one code path each ([`operations`]);
-//! - the faces: the HTTP API ([`api`]), the web page ([`web`]), the MCP
-//!   tools ([`mcp`]), `analyze` and `solve` ([`cli`]) and the paper's
-//!   experiment ([`experiment`]); beside them, what runs with them: start-up,
-//!   the worker, expiry, the relay of other processes' changes, logging and
-//!   signals ([`runtime`]);
-//! - the command line's flags ([`flags`]);
-//! - at the top, the two ways the service runs ([`server`]).
+//! Imports run one way, up the rows that the README's Layout section draws;
+//! `tests/layers.rs` holds the modules to that drawing.
 #![deny(missing_docs)]
 
 pub mod blocking;

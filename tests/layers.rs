@@ -50,7 +50,7 @@ fn the_services_imports_follow_the_readmes_drawing() {
 /// sideways or down is not, and a module missing from the drawing is named.
 #[test]
 fn an_import_up_the_drawing_is_found() {
-    let readme = "<!-- layers: x -->\n```\nb/ │ top\na c │ bottom\n```\n";
+    let readme = "<!-- layers: x -->\n```\nb/ │ top\n   │ more of it\na c │ bottom\n```\n";
     let rows = drawing(readme, "x");
     assert_eq!(
         rows,
@@ -92,7 +92,8 @@ fn assert_follows_drawing(root: &str) {
 }
 
 /// The module names of each row of the drawing after
-/// `<!-- layers: root -->`, top row first: the words before `│`.
+/// `<!-- layers: root -->`, top row first: the words before `│`, on
+/// lines that have any.
 fn drawing(readme: &str, root: &str) -> Vec<Vec<String>> {
     let marker = format!("<!-- layers: {root} -->");
     let Some(at) = readme.find(&marker) else {
@@ -108,8 +109,10 @@ fn drawing(readme: &str, root: &str) -> Vec<Vec<String>> {
             names
                 .split_whitespace()
                 .map(|name| name.trim_end_matches('/').to_string())
-                .collect()
+                .collect::<Vec<_>>()
         })
+        // A line of description alone goes on with the row above.
+        .filter(|names| !names.is_empty())
         .collect()
 }
 

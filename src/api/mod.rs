@@ -69,7 +69,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/sessions/{id}/answers", post(sessions::answer))
         .route("/v1/sessions/{id}/policy", get(sessions::policy))
         .route("/v1/sessions/{id}/events", get(events::events))
-        .route("/v1/sessions/{id}/request", get(sessions::request))
+        .route("/v1/sessions/{id}/request", get(sessions::session_request))
         .route("/v1/sessions/{id}/questions", get(sessions::questions))
         .route_layer(middleware::from_fn_with_state(
             state.clone(),

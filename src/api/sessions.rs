@@ -132,12 +132,12 @@ pub async fn questions(
 /// models of a session it did not create; with `?models=tabular`, models
 /// posted in another tool's form come in the tabular form they were read
 /// into.
-pub async fn request(
+pub async fn session_request(
     State(state): State<AppState>,
     Path(id): Path<String>,
     Models(forms): Models,
 ) -> Result<Response, Problem> {
-    let text = operations::request(&state, &id, forms).await?;
+    let text = operations::session_request(&state, &id, forms).await?;
     Ok((
         [(
             header::CONTENT_TYPE,

@@ -11,7 +11,7 @@ mod policy;
 mod query;
 mod read;
 mod refusals;
-mod request;
+mod session_request;
 
 pub use answer::answer;
 pub use create::create;
@@ -20,4 +20,4 @@ pub use ids::{bad_id, check_id};
 pub use policy::policy;
 pub use query::{next_query, no_query, questions, NextQueryOr};
 pub use read::{hold, is_computing, session, snapshot, Snapshot, MAX_WAIT_SECS};
-pub use request::{request, ModelForms};
+pub use session_request::{session_request, ModelForms};

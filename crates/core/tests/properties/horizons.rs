@@ -1,5 +1,6 @@
-//! Long horizons, tiny probabilities and discounts near 1 (docs/method.md, Policies): closed
-//! forms against whole sessions, and the inputs that once broke the core.
+//! Long horizons, tiny probabilities and discounts near 1 (docs/method.md,
+//! Policies): closed forms against whole sessions, at the edges of what is
+//! valid.
 
 use implicit_goals_core::analysis::outcome::PolicyFor;
 use implicit_goals_core::{
