@@ -8,10 +8,11 @@
 //! - at the bottom, the wire types ([`input`], other tools' forms
 //!   included) and the reading of JSON of one shape ([`shapes`]), the JSON pointers of rejected fields and warnings
 //!   ([`fields`]), a request's size limits ([`sizes`]), the bounds of a
-//!   computation ([`budget`]), candidate sets ([`sets`]) and the dense model
-//!   ([`mdp`]), with grids ([`grid`]) and the goal-avoiding region
-//!   ([`regions`]) on it, strongly connected components (`components`)
-//!   and a dense linear solve (`dense`);
+//!   computation ([`budget`]), candidate sets ([`sets`]), a prior learned
+//!   from people's answers ([`learning`]) and the dense model ([`mdp`]),
+//!   with grids ([`grid`]) and the goal-avoiding region ([`regions`]) on
+//!   it, strongly connected components (`components`) and a dense linear
+//!   solve (`dense`);
 //! - other tools' forms read into the tabular one ([`import`]);
 //! - validation, from a request to a task ([`validate`]);
 //! - the algorithms: bottlenecks ([`bottlenecks`]), values ([`values`]),
@@ -38,6 +39,7 @@ pub mod fields;
 pub mod grid;
 pub mod import;
 pub mod input;
+pub mod learning;
 pub mod maximal;
 pub mod mdp;
 pub mod ordering;

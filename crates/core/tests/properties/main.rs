@@ -4,6 +4,7 @@
 
 mod brute;
 mod horizons;
+mod learning;
 
 use std::collections::HashMap;
 
