@@ -9,7 +9,11 @@ use crate::problem::Problem;
 use crate::state::AppState;
 
 /// The request as it was posted (its JSON text).
-pub async fn session_request(state: &AppState, id: &str, forms: ModelForms) -> Result<String, Problem> {
+pub async fn session_request(
+    state: &AppState,
+    id: &str,
+    forms: ModelForms,
+) -> Result<String, Problem> {
     let (row, _) = load(state, id).await?;
     match forms {
         ModelForms::AsPosted => Ok(row.request),
