@@ -175,3 +175,37 @@ fn reading_a_40000_state_model(bencher: Bencher, form: &str) {
         .expect("a valid model")
     });
 }
+
+/// A refit of the learned prior: 10,000 finished sessions over 12
+/// candidates from two classes, each answering a different part of them.
+#[divan::bench(sample_count = 10)]
+fn refit_of_10000_sessions(bencher: Bencher) {
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let sessions: Vec<(CandidateSet, CandidateSet)> = (0..10_000)
+        .map(|_| {
+            let class = usize::from(next() < 0.4);
+            let (mut known, mut denied) = (CandidateSet::EMPTY, CandidateSet::EMPTY);
+            for q in 0..12 {
+                if next() < 0.4 {
+                    continue;
+                }
+                let wanted = if (q % 2 == 0) == (class == 0) { 0.85 } else { 0.15 };
+                if next() < wanted {
+                    known.insert(q);
+                } else {
+                    denied.insert(q);
+                }
+            }
+            (known, denied)
+        })
+        .collect();
+    bencher.bench(|| {
+        implicit_goals_core::learning::fit(divan::black_box(&sessions), &[0.5; 12], 2.0)
+    });
+}
