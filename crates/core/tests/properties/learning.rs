@@ -229,6 +229,37 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// The lookahead under a mixture is declared as an estimate between
+    /// the optimal expected cost and `query_all`'s, and asks an unknown
+    /// candidate.
+    #[test]
+    fn the_lookahead_under_a_mixture_is_bounded(((n, maximal, values, cost, prior), mixture) in family_and_mixture()) {
+        let model = QueryModel { num_candidates: n, cost, prior, maximal: maximal.iter().map(|&m| bits(m)).collect() };
+        let mut value_of = |set: CandidateSet| -> Result<f64, StrategyTooLarge> { Ok(values[set.bits() as usize]) };
+        let mut lookahead = MixtureSolver::new(StrategyKind::Optimal, Tier::Lookahead, 0, mixture.clone());
+        let mut exact = MixtureSolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000, mixture.clone());
+        let mut query_all = MixtureSolver::new(StrategyKind::QueryAll, Tier::Exact, 0, mixture.clone());
+        prop_assert_eq!(lookahead.tier(), Tier::Lookahead);
+        for (known, denied) in states(n) {
+            let (k, d) = (mask(&known), mask(&denied));
+            let best = exact.expected_cost(&model, k, d).unwrap();
+            let all = query_all.expected_cost(&model, k, d).unwrap();
+            let tolerance = 1e-9 * all.abs().max(1.0);
+            match lookahead.decide(&model, k, d, &mut value_of).unwrap() {
+                Decision::Ask { candidate, expected_cost } => {
+                    prop_assert!(!known[candidate] && !denied[candidate]);
+                    prop_assert!(best <= expected_cost + tolerance, "{} below the optimum {}", expected_cost, best);
+                    prop_assert!(expected_cost <= all + tolerance, "{} above query_all {}", expected_cost, all);
+                }
+                other => prop_assert_eq!(other, exact.decide(&model, k, d, &mut value_of).unwrap()),
+            }
+        }
+    }
+}
+
 /// The class weights at a state every class contradicts are those of the
 /// classes contradicting the fewest answers.
 #[test]
