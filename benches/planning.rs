@@ -13,6 +13,9 @@ use implicit_goals_core::{
     Achievement, Budget, Planner, SessionRequest, SizeLimits, StrategyKind, Task,
 };
 
+#[path = "../crates/core/tests/properties/petgraph_bottlenecks.rs"]
+mod petgraph_bottlenecks;
+
 fn main() {
     divan::main();
 }
@@ -46,6 +49,76 @@ fn candidates_of_20_models(bencher: Bencher, size: usize) {
             &model_groups(&problem.humans),
             |_| {},
         )
+    });
+}
+
+/// A maze with 100 human models, drawn once per side.
+fn maze_of_100_models(size: usize) -> &'static Task {
+    static MAZES: std::sync::OnceLock<std::sync::Mutex<Vec<(usize, &'static Task)>>> =
+        std::sync::OnceLock::new();
+    let mut mazes = MAZES.get_or_init(Default::default).lock().unwrap();
+    if let Some(&(_, task)) = mazes.iter().find(|(side, _)| *side == size) {
+        return task;
+    }
+    let task: &'static Task = Box::leak(Box::new(problem(Domain::Maze, size, 100)));
+    mazes.push((size, task));
+    task
+}
+
+/// The bottleneck phase (groups, then candidates) of a maze with 100
+/// human models, by grid side: the core's pass.
+#[divan::bench(args = [64, 128], sample_count = 5, sample_size = 1)]
+fn bottleneck_phase_of_100_models(bencher: Bencher, size: usize) {
+    let humans = &maze_of_100_models(size).humans;
+    bencher.bench(|| {
+        let humans = divan::black_box(humans);
+        candidates(humans, &model_groups(humans), |_| {}).expect("goals are reachable")
+    });
+}
+
+/// The same phase with petgraph's dominators, one graph per model: the
+/// reference the core's pass replaces.
+#[divan::bench(args = [64, 128], sample_count = 5, sample_size = 1)]
+fn bottleneck_phase_of_100_models_petgraph(bencher: Bencher, size: usize) {
+    let humans = &maze_of_100_models(size).humans;
+    bencher.bench(|| {
+        let humans = divan::black_box(humans);
+        petgraph_bottlenecks::candidates(humans, &petgraph_bottlenecks::model_groups(humans))
+            .expect("goals are reachable")
+    });
+}
+
+/// One breadth-first search from the start of each of the same models,
+/// over the same edges, one thread: the floor for any pass that reads them.
+#[divan::bench(args = [64, 128], sample_count = 5, sample_size = 1)]
+fn bottleneck_phase_of_100_models_bfs_floor(bencher: Bencher, size: usize) {
+    let humans = &maze_of_100_models(size).humans;
+    bencher.bench(|| {
+        let humans = divan::black_box(humans);
+        let n = humans[0].num_states;
+        let (mut seen, mut queue) = (vec![false; n], Vec::with_capacity(n));
+        let mut reached = 0;
+        for human in humans {
+            seen.fill(false);
+            queue.clear();
+            seen[human.start as usize] = true;
+            queue.push(human.start);
+            let mut head = 0;
+            while let Some(&s) = queue.get(head) {
+                head += 1;
+                for a in human.actions(s) {
+                    for o in human.outcomes(a) {
+                        let t = human.outcome_target[o];
+                        if !seen[t as usize] {
+                            seen[t as usize] = true;
+                            queue.push(t);
+                        }
+                    }
+                }
+            }
+            reached += queue.len();
+        }
+        reached
     });
 }
 

@@ -2,9 +2,11 @@
 //! random small models (`brute`), and long horizons (`horizons`). Request
 //! parsing and validation errors are tested with the service (`tests/input`).
 
+mod bottleneck_pass;
 mod brute;
 mod horizons;
 mod learning;
+mod petgraph_bottlenecks;
 
 use std::collections::HashMap;
 
