@@ -31,7 +31,10 @@
 //!   1/4 where it said no and the clamped `p0` elsewhere, with equal
 //!   weights; ten rounds of hard assignment (each session wholly to its
 //!   most likely class, ties to the first, then the M-step) pull the
-//!   classes apart, and EM begins with the E-step from there.
+//!   classes apart, and EM begins with the E-step from there. A class
+//!   that a round leaves without sessions keeps weight 0 (EM cannot revive
+//!   it): that fit is one of fewer classes with more parameters, so BIC
+//!   passes over it.
 //! - **Stop.** When the log posterior rises by less than 1e-9 of its
 //!   magnitude, or after [`MAX_ITERATIONS`] M-steps.
 //! - **Choice of `C`.** The lowest `BIC = −2 L + (C·|H| + C − 1) ln n`
