@@ -33,8 +33,8 @@
 //!   most likely class, ties to the first, then the M-step) pull the
 //!   classes apart, and EM begins with the E-step from there. A class
 //!   that a round leaves without sessions keeps weight 0 (EM cannot revive
-//!   it): that fit is one of fewer classes with more parameters, so BIC
-//!   passes over it.
+//!   it): BIC counts the parameters it does not use, so it never prefers
+//!   that fit to an equally good one with fewer classes.
 //! - **Stop.** When the log posterior rises by less than 1e-9 of its
 //!   magnitude, or after [`MAX_ITERATIONS`] M-steps.
 //! - **Choice of `C`.** The lowest `BIC = −2 L + (C·|H| + C − 1) ln n`
