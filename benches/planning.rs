@@ -13,9 +13,6 @@ use implicit_goals_core::{
     Achievement, Budget, Planner, SessionRequest, SizeLimits, StrategyKind, Task,
 };
 
-#[path = "../crates/core/tests/properties/petgraph_bottlenecks.rs"]
-mod petgraph_bottlenecks;
-
 fn main() {
     divan::main();
 }
@@ -73,18 +70,6 @@ fn bottleneck_phase_of_100_models(bencher: Bencher, size: usize) {
     bencher.bench(|| {
         let humans = divan::black_box(humans);
         candidates(humans, &model_groups(humans), |_| {}).expect("goals are reachable")
-    });
-}
-
-/// The same phase with petgraph's dominators, one graph per model: the
-/// reference the core's pass replaces.
-#[divan::bench(args = [64, 128], sample_count = 5, sample_size = 1)]
-fn bottleneck_phase_of_100_models_petgraph(bencher: Bencher, size: usize) {
-    let humans = &maze_of_100_models(size).humans;
-    bencher.bench(|| {
-        let humans = divan::black_box(humans);
-        petgraph_bottlenecks::candidates(humans, &petgraph_bottlenecks::model_groups(humans))
-            .expect("goals are reachable")
     });
 }
 
@@ -268,7 +253,11 @@ fn refit_of_10000_sessions(bencher: Bencher) {
                 if next() < 0.4 {
                     continue;
                 }
-                let wanted = if (q % 2 == 0) == (class == 0) { 0.85 } else { 0.15 };
+                let wanted = if (q % 2 == 0) == (class == 0) {
+                    0.85
+                } else {
+                    0.15
+                };
                 if next() < wanted {
                     known.insert(q);
                 } else {
@@ -278,7 +267,6 @@ fn refit_of_10000_sessions(bencher: Bencher) {
             (known, denied)
         })
         .collect();
-    bencher.bench(|| {
-        implicit_goals_core::learning::fit(divan::black_box(&sessions), &[0.5; 12], 2.0)
-    });
+    bencher
+        .bench(|| implicit_goals_core::learning::fit(divan::black_box(&sessions), &[0.5; 12], 2.0));
 }

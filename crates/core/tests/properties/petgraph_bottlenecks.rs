@@ -1,7 +1,7 @@
 //! The bottleneck phase as petgraph computes it: a graph per distinct
 //! model, `simple_fast` dominators of a sink joined from the goals, models
-//! grouped by their sorted edge lists. The reference the core's own pass is
-//! tested and benched against.
+//! grouped by their sorted edge lists: the reference the core's own pass
+//! is tested against.
 
 use std::collections::HashMap;
 
