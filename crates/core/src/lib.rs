@@ -3,25 +3,25 @@
 //! compiler keeps the service (HTTP, store, async runtime) out of it.
 //!
 //! One file per idea of the paper "Inferring Implicit Goals Across Differing
-//! Task Models", and imports run one way, from the bottom up:
+//! Task Models": the wire types ([`input`], other tools' forms included),
+//! the reading of JSON of one shape ([`shapes`]), the JSON pointers of
+//! rejected fields and warnings ([`fields`]), a request's size limits
+//! ([`sizes`]), the bounds of a computation ([`budget`]), candidate sets
+//! ([`sets`]), a prior learned from people's answers ([`learning`]), the
+//! dense model ([`mdp`]), strongly connected components (`components`) and
+//! a dense linear solve (`dense`); grids ([`grid`]), the goal-avoiding
+//! region ([`regions`]), other tools' forms read into the tabular one
+//! ([`import`]); validation, from a request to a task ([`validate`]);
+//! bottlenecks ([`bottlenecks`]), values ([`values`]), visiting orders
+//! ([`ordering`]), the product model and ordered policies' chains
+//! ([`product`]), the independent policy check ([`policy_check`]), how a
+//! policy behaves for people ([`behaviour`]), achievability
+//! ([`achievability`]), the maximal sets ([`maximal`]), the query strategy
+//! ([`strategy`]); and the pipeline that ties them together
+//! ([`analysis`]).
 //!
-//! - at the bottom, the wire types ([`input`], other tools' forms
-//!   included) and the reading of JSON of one shape ([`shapes`]), the JSON pointers of rejected fields and warnings
-//!   ([`fields`]), a request's size limits ([`sizes`]), the bounds of a
-//!   computation ([`budget`]), candidate sets ([`sets`]), a prior learned
-//!   from people's answers ([`learning`]) and the dense model ([`mdp`]),
-//!   with grids ([`grid`]) and the goal-avoiding region ([`regions`]) on
-//!   it, strongly connected components (`components`) and a dense linear
-//!   solve (`dense`);
-//! - other tools' forms read into the tabular one ([`import`]);
-//! - validation, from a request to a task ([`validate`]);
-//! - the algorithms: bottlenecks ([`bottlenecks`]), values ([`values`]),
-//!   the product model and ordered policies' chains ([`product`]), visiting
-//!   orders ([`ordering`]), the independent policy check ([`policy_check`]),
-//!   how a policy behaves for people ([`behaviour`]), achievability
-//!   ([`achievability`]), the maximal sets ([`maximal`]) and the query
-//!   strategy ([`strategy`]);
-//! - at the top, the pipeline that ties them together ([`analysis`]).
+//! Imports run one way, up the rows that the README's Layout section
+//! draws; `tests/layers.rs` holds the modules to that drawing.
 //!
 //! The re-exports below are the crate's entry for its users; inside the
 //! crate every item is named by the module that defines it.
