@@ -25,44 +25,34 @@ fn schema(store: Store) -> (&'static Migrator, &'static [Reworded]) {
     }
 }
 
-/// Sets the checksum the database holds for `version`, and reads it back.
+/// Sets the checksum the database holds for `version` (when given), and
+/// reads it back, on whichever database `database` names.
 async fn set_checksum(database: &str, version: i64, checksum: Option<Vec<u8>>) -> Vec<u8> {
-    let set = "UPDATE _sqlx_migrations SET checksum = $1 WHERE version = $2";
-    let get = "SELECT checksum FROM _sqlx_migrations WHERE version = $1";
+    macro_rules! on {
+        ($pool:ty) => {{
+            let pool = <$pool>::connect(database).await.unwrap();
+            if let Some(checksum) = checksum {
+                sqlx::query("UPDATE _sqlx_migrations SET checksum = $1 WHERE version = $2")
+                    .bind(checksum)
+                    .bind(version)
+                    .execute(&pool)
+                    .await
+                    .unwrap();
+            }
+            let (held,): (Vec<u8>,) =
+                sqlx::query_as("SELECT checksum FROM _sqlx_migrations WHERE version = $1")
+                    .bind(version)
+                    .fetch_one(&pool)
+                    .await
+                    .unwrap();
+            pool.close().await;
+            held
+        }};
+    }
     if is_postgres_url(database) {
-        let pool = sqlx::PgPool::connect(database).await.unwrap();
-        if let Some(checksum) = checksum {
-            sqlx::query(set)
-                .bind(checksum)
-                .bind(version)
-                .execute(&pool)
-                .await
-                .unwrap();
-        }
-        let (held,): (Vec<u8>,) = sqlx::query_as(get)
-            .bind(version)
-            .fetch_one(&pool)
-            .await
-            .unwrap();
-        pool.close().await;
-        held
+        on!(sqlx::PgPool)
     } else {
-        let pool = sqlx::SqlitePool::connect(database).await.unwrap();
-        if let Some(checksum) = checksum {
-            sqlx::query(set)
-                .bind(checksum)
-                .bind(version)
-                .execute(&pool)
-                .await
-                .unwrap();
-        }
-        let (held,): (Vec<u8>,) = sqlx::query_as(get)
-            .bind(version)
-            .fetch_one(&pool)
-            .await
-            .unwrap();
-        pool.close().await;
-        held
+        on!(sqlx::SqlitePool)
     }
 }
 
