@@ -142,6 +142,8 @@ fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> SessionBody {
         failure: None,
         warnings: session_warnings(&task.warnings, &planner.analysis().warnings),
         expires_at: None,
+        scenario: None,
+        prior_version: None,
     };
     SessionBody::assemble(record, Some(results_view(planner)), Some(step))
 }

@@ -31,6 +31,7 @@ pub mod store;
 pub mod problem;
 
 pub mod live;
+pub mod versions;
 pub mod settings;
 pub mod state;
 

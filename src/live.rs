@@ -32,6 +32,9 @@ struct LiveMap {
     clock: u64,
     /// Entries holding a planner.
     planners: usize,
+    /// The sessions that follow a computing scenario (by its id): they
+    /// change when it does.
+    followers: HashMap<String, Vec<String>>,
 }
 
 /// What is kept for one session.
@@ -98,6 +101,16 @@ impl LiveMap {
         session
     }
 
+    /// Wakes whoever waits for a change of `id` or of a session following it.
+    fn announce(&self, id: &str) {
+        let followers = self.followers.get(id).into_iter().flatten();
+        for id in std::iter::once(id).chain(followers.map(String::as_str)) {
+            if let Some(session) = self.entries.get(id) {
+                session.changes.send_modify(|n| *n += 1);
+            }
+        }
+    }
+
     /// Drops `id`'s entry if nothing in it is needed.
     fn release(&mut self, id: &str) {
         if self.entries.get(id).is_some_and(LiveSession::is_idle) {
@@ -146,15 +159,27 @@ impl Live {
         session.computing = true;
         session.deleted = false;
         // Claimed: the stored status is `computing` now.
-        session.changes.send_modify(|n| *n += 1);
+        map.announce(id);
     }
 
     /// Records progress of a running computation (a change when it moved).
     pub fn set_progress(&self, id: &str, progress: Progress) {
-        if let Some(session) = self.map().entries.get_mut(id) {
+        let mut map = self.map();
+        if let Some(session) = map.entries.get_mut(id) {
             if session.progress.replace(progress) != Some(progress) {
-                session.changes.send_modify(|n| *n += 1);
+                map.announce(id);
             }
+        }
+    }
+
+    /// Makes a session that waits for its scenario's computation change
+    /// whenever the scenario does, until the computation ends. Call it
+    /// before reading the scenario, so that no change is missed.
+    pub fn follow(&self, session: &str, scenario: &str) {
+        let mut map = self.map();
+        let followers = map.followers.entry(scenario.to_owned()).or_default();
+        if !followers.iter().any(|f| f == session) {
+            followers.push(session.to_owned());
         }
     }
 
@@ -170,9 +195,7 @@ impl Live {
 
     /// Wakes whoever waits for a change of the session.
     pub fn changed(&self, id: &str) {
-        if let Some(session) = self.map().entries.get(id) {
-            session.changes.send_modify(|n| *n += 1);
-        }
+        self.map().announce(id);
     }
 
     /// Wakes whoever waits for a change of any session.
@@ -199,7 +222,9 @@ impl Live {
         session.computing = false;
         session.deleted = false;
         session.progress = None;
-        session.changes.send_modify(|n| *n += 1);
+        map.announce(id);
+        // Its followers read the stored end now: they follow no more.
+        map.followers.remove(id);
         if deleted {
             map.entries.remove(id);
         } else if let Some((planner, warnings)) = planner {

@@ -81,6 +81,12 @@ impl Problem {
         }
     }
 
+    /// This problem, pointing at the field `pointer` of the request.
+    pub fn at(mut self, pointer: &str, message: impl Into<String>) -> Self {
+        self.errors.push(FieldError::new(pointer, message));
+        self
+    }
+
     /// 500: the cause goes to the log, never to the client.
     pub fn internal(cause: impl std::fmt::Display) -> Self {
         tracing::error!(error = %cause, "internal error");

@@ -3,7 +3,7 @@
 //! rather than at a line and column.
 
 use serde::de::DeserializeOwned;
-use serde::{Deserialize, Deserializer};
+use serde::{Deserialize, Deserializer, Serialize};
 
 use implicit_goals_core::fields::pointer_join;
 use implicit_goals_core::shapes::ObjectOnly;
@@ -66,10 +66,219 @@ pub fn parse_session_request(
     Ok((request, task))
 }
 
-/// Parses and validates a request the store holds: it was accepted once, so
-/// no size limit applies (limits lowered later never reject it).
-pub fn parse_stored_request(text: &str) -> Result<(SessionRequest, Task), RequestError> {
-    parse_session_request(text.as_bytes(), &SizeLimits::NONE)
+/// Parses and validates a request the store holds (a session's, or with
+/// `scenario` a scenario's): it was accepted once, so no size limit applies
+/// (limits lowered later never reject it).
+pub fn parse_stored_request(
+    text: &str,
+    scenario: bool,
+) -> Result<(SessionRequest, Task), RequestError> {
+    if scenario {
+        parse_scenario_request(text.as_bytes(), &SizeLimits::NONE)
+            .map(|(_, request, task)| (request, task))
+    } else {
+        parse_session_request(text.as_bytes(), &SizeLimits::NONE)
+    }
+}
+
+/// What a scenario adds to a session request.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ScenarioSettings {
+    /// Its name, 1..128 characters.
+    pub name: Option<String>,
+    /// Whether it learns a prior from its people's answers.
+    pub learn: bool,
+    /// Finished sessions between two fits, 1..=10,000.
+    pub refit_every: u32,
+    /// `α`, the weight of the declared prior in a fit: finite, > 0.
+    pub prior_strength: f64,
+}
+
+/// The fields of [`ScenarioSettings`], as a scenario request names them.
+const SCENARIO_FIELDS: [&str; 4] = ["name", "learn", "refit_every", "prior_strength"];
+
+/// Finished sessions between two fits unless a scenario says otherwise.
+pub const DEFAULT_REFIT_EVERY: u32 = 10;
+
+/// `α` unless a scenario says otherwise.
+pub const DEFAULT_PRIOR_STRENGTH: f64 = 2.0;
+
+/// Parses and validates a scenario request: a session request plus the
+/// fields of [`ScenarioSettings`], each checked at its pointer.
+pub fn parse_scenario_request(
+    bytes: &[u8],
+    limits: &SizeLimits,
+) -> Result<(ScenarioSettings, SessionRequest, Task), RequestError> {
+    let mut object = match from_json::<serde_json::Value>(bytes)? {
+        serde_json::Value::Object(object) => object,
+        _ => {
+            // The session request's own message for a body of another shape.
+            let (request, task) = parse_session_request(bytes, limits)?;
+            return Ok((default_settings(), request, task));
+        }
+    };
+    let mut errors = Vec::new();
+    let mut settings = default_settings();
+    let extras: Vec<(&str, serde_json::Value)> = SCENARIO_FIELDS
+        .iter()
+        .filter_map(|&field| object.remove(field).map(|value| (field, value)))
+        .collect();
+    for (field, value) in extras {
+        let pointer = format!("/{field}");
+        match (field, &value) {
+            ("name", serde_json::Value::String(name))
+                if (1..=128).contains(&name.chars().count()) =>
+            {
+                settings.name = Some(name.clone())
+            }
+            ("name", _) => errors.push(FieldError::new(
+                pointer,
+                "a name is a string of 1 to 128 characters",
+            )),
+            ("learn", serde_json::Value::Bool(learn)) => settings.learn = *learn,
+            ("learn", _) => errors.push(FieldError::new(pointer, "learn is true or false")),
+            ("refit_every", value) => match value.as_u64() {
+                Some(n @ 1..=10_000) => settings.refit_every = n as u32,
+                _ => errors.push(FieldError::new(
+                    pointer,
+                    "refit_every is an integer from 1 to 10000",
+                )),
+            },
+            (_, value) => match value.as_f64() {
+                Some(alpha) if value.is_number() && alpha.is_finite() && alpha > 0.0 => {
+                    settings.prior_strength = alpha
+                }
+                _ => errors.push(FieldError::new(
+                    pointer,
+                    "prior_strength is a finite number greater than 0",
+                )),
+            },
+        }
+    }
+    let rest = serde_json::to_vec(&object).expect("a JSON object serializes");
+    let parsed = parse_session_request(&rest, limits);
+    match parsed {
+        Ok((request, task)) if errors.is_empty() => Ok((settings, request, task)),
+        Ok(_) => Err(RequestError::Invalid(errors)),
+        Err(RequestError::Invalid(more)) => {
+            errors.extend(more);
+            Err(RequestError::Invalid(errors))
+        }
+        Err(syntax) => Err(syntax),
+    }
+}
+
+/// The settings of a stored scenario request (accepted once, so valid);
+/// the models are skipped, not validated.
+pub fn stored_scenario_settings(text: &str) -> ScenarioSettings {
+    #[derive(Deserialize)]
+    struct Stored {
+        name: Option<String>,
+        #[serde(default)]
+        learn: bool,
+        refit_every: Option<u32>,
+        prior_strength: Option<f64>,
+    }
+    let defaults = default_settings();
+    match serde_json::from_str::<Stored>(text) {
+        Ok(stored) => ScenarioSettings {
+            name: stored.name,
+            learn: stored.learn,
+            refit_every: stored.refit_every.unwrap_or(defaults.refit_every),
+            prior_strength: stored.prior_strength.unwrap_or(defaults.prior_strength),
+        },
+        Err(_) => defaults,
+    }
+}
+
+/// A stored request without a scenario's own fields: the models and
+/// options, as a session request.
+pub fn models_of_request(text: &str) -> String {
+    match serde_json::from_str::<serde_json::Value>(text) {
+        Ok(serde_json::Value::Object(mut object)) => {
+            for field in SCENARIO_FIELDS {
+                object.remove(field);
+            }
+            serde_json::to_string(&object).expect("a JSON object serializes")
+        }
+        _ => text.to_owned(),
+    }
+}
+
+fn default_settings() -> ScenarioSettings {
+    ScenarioSettings {
+        name: None,
+        learn: false,
+        refit_every: DEFAULT_REFIT_EVERY,
+        prior_strength: DEFAULT_PRIOR_STRENGTH,
+    }
+}
+
+/// The body of `POST /v1/sessions` that starts a session of a scenario.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SessionOf {
+    /// The scenario's id.
+    pub scenario: String,
+    /// The session's name.
+    pub name: Option<String>,
+}
+
+/// A session request that names a scenario, or none when the body names
+/// no scenario (it is then a session request with models). A body with
+/// both a scenario and models is refused at `/scenario`.
+pub fn session_of_scenario(bytes: &[u8]) -> Option<Result<SessionOf, RequestError>> {
+    let Ok(serde_json::Value::Object(object)) = serde_json::from_slice(bytes) else {
+        return None;
+    };
+    let scenario = object.get("scenario")?;
+    let mut errors = Vec::new();
+    let models: Vec<&str> = ["robot", "humans", "options"]
+        .into_iter()
+        .filter(|field| object.contains_key(*field))
+        .collect();
+    if !models.is_empty() {
+        errors.push(FieldError::new(
+            "/scenario",
+            format!(
+                "a session of a scenario takes its models and options from the scenario; \
+                 leave out {} or leave out scenario",
+                models.join(", ")
+            ),
+        ));
+    }
+    let scenario = match scenario {
+        serde_json::Value::String(id) => id.clone(),
+        _ => {
+            errors.push(FieldError::new("/scenario", "scenario is a scenario's id"));
+            String::new()
+        }
+    };
+    let name = match object.get("name") {
+        None => None,
+        Some(serde_json::Value::String(name)) if (1..=128).contains(&name.chars().count()) => {
+            Some(name.clone())
+        }
+        Some(_) => {
+            errors.push(FieldError::new(
+                "/name",
+                "a name is a string of 1 to 128 characters",
+            ));
+            None
+        }
+    };
+    for key in object.keys() {
+        if !["scenario", "name", "robot", "humans", "options"].contains(&key.as_str()) {
+            errors.push(FieldError::new(
+                pointer_join("", key),
+                format!("unknown field `{key}`, expected `scenario` or `name`"),
+            ));
+        }
+    }
+    Some(if errors.is_empty() {
+        Ok(SessionOf { scenario, name })
+    } else {
+        Err(RequestError::Invalid(errors))
+    })
 }
 
 /// A session request that is a JSON object: serde's derived structs also

@@ -10,6 +10,7 @@ use tokio_util::sync::CancellationToken;
 use crate::live::Live;
 use crate::settings::Settings;
 use crate::store::Store;
+use crate::versions::Versions;
 
 /// Everything a handler or worker needs.
 #[derive(Clone)]
@@ -20,6 +21,8 @@ pub struct AppState {
     pub store: Store,
     /// In-memory state of live sessions.
     pub live: Arc<Live>,
+    /// The planners of scenario versions.
+    pub versions: Arc<Versions>,
     /// Wakes the worker when a session is queued.
     pub wake: Arc<Notify>,
     /// Cancelled at shutdown.
@@ -33,6 +36,7 @@ impl AppState {
     pub fn new(settings: Settings, store: Store) -> Self {
         AppState {
             live: Arc::new(Live::new(settings.planner_cache)),
+            versions: Arc::new(Versions::new(settings.planner_cache)),
             settings: Arc::new(settings),
             store,
             wake: Arc::new(Notify::new()),

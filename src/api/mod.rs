@@ -4,6 +4,7 @@ pub mod auth;
 pub mod error;
 pub mod events;
 pub mod extract;
+pub mod scenarios;
 pub mod sessions;
 pub mod wait;
 
@@ -33,6 +34,12 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/v1/sessions/{id}/events"),
     ("get", "/v1/sessions/{id}/request"),
     ("get", "/v1/sessions/{id}/questions"),
+    ("post", "/v1/scenarios"),
+    ("get", "/v1/scenarios/{id}"),
+    ("delete", "/v1/scenarios/{id}"),
+    ("get", "/v1/scenarios/{id}/sessions"),
+    ("get", "/v1/scenarios/{id}/prior"),
+    ("get", "/v1/scenarios/{id}/request"),
     ("get", "/healthz"),
     ("get", "/readyz"),
     ("get", "/openapi.yaml"),
@@ -71,6 +78,14 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/sessions/{id}/events", get(events::events))
         .route("/v1/sessions/{id}/request", get(sessions::session_request))
         .route("/v1/sessions/{id}/questions", get(sessions::questions))
+        .route("/v1/scenarios", post(scenarios::create))
+        .route(
+            "/v1/scenarios/{id}",
+            get(scenarios::get).delete(scenarios::delete),
+        )
+        .route("/v1/scenarios/{id}/sessions", get(scenarios::sessions))
+        .route("/v1/scenarios/{id}/prior", get(scenarios::prior))
+        .route("/v1/scenarios/{id}/request", get(scenarios::request))
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
             auth::require_token,

@@ -21,7 +21,7 @@ fn location(id: &str) -> HeaderValue {
 }
 
 /// The `Idempotency-Key` of a request: 1 to 255 visible ASCII characters.
-fn idempotency_key(headers: &HeaderMap) -> Result<Option<&str>, Problem> {
+pub(super) fn idempotency_key(headers: &HeaderMap) -> Result<Option<&str>, Problem> {
     let Some(value) = headers.get("idempotency-key") else {
         return Ok(None);
     };
@@ -49,8 +49,9 @@ fn accepted(body: SessionBody) -> Response {
     (StatusCode::ACCEPTED, headers, Json(body)).into_response()
 }
 
-/// `POST /v1/sessions`: validate, store, queue; `202` with the session. A
-/// repeat with the same `Idempotency-Key` and body gets the same session.
+/// `POST /v1/sessions`: validate, store, queue; `202` with the session (a
+/// session of a computed scenario: `201`, ready at once). A repeat with the
+/// same `Idempotency-Key` and body gets the same session.
 pub async fn create(
     State(state): State<AppState>,
     request_headers: HeaderMap,
@@ -58,6 +59,12 @@ pub async fn create(
 ) -> Result<Response, Problem> {
     let key = idempotency_key(&request_headers)?;
     let body = operations::create(&state, bytes.to_vec(), key).await?;
+    if body.scenario.is_some() && !is_computing(body.status) {
+        // A session of a computed scenario is complete at once.
+        let mut headers = HeaderMap::new();
+        headers.insert(header::LOCATION, location(&body.id));
+        return Ok((StatusCode::CREATED, headers, Json(body)).into_response());
+    }
     Ok(accepted(body))
 }
 

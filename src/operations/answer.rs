@@ -102,11 +102,18 @@ async fn answer_once(
         all
     });
     let expires_at = state.settings.expiry_from_now();
+    let asked = (row.step.as_ref())
+        .and_then(|s| s.0.next_query.as_ref())
+        .is_some_and(|q| q.state == input.state);
+    // A scenario's sessions share their version's planner, whose tier the
+    // scenario's analysis does not record: a restored one reaches it again.
+    let analysis = analysis.filter(|_| row.scenario_id.is_none());
     let recorded = RecordedAnswer {
         session: id.to_owned(),
         position: answers.len(),
         state: input.state.clone(),
         is_subgoal: input.is_subgoal,
+        asked,
         status,
         step: step.clone(),
         analysis: analysis.clone(),
@@ -134,6 +141,10 @@ async fn answer_once(
     state.live.planner_in_step(id, warnings_now);
     drop(guard);
     state.live.changed(id);
+    if let (Some(scenario), Status::Finished) = (&row.scenario_id, status) {
+        super::refit::refit_soon(state, scenario);
+        state.live.changed(scenario);
+    }
     // The session lock was held, so the stored session is this one.
     let mut row = row;
     let mut answers = answers;

@@ -1,4 +1,5 @@
-//! Creating a session: validate, store, queue; a repeat with the same
+//! Creating a session: validate, store, queue (or, for a session of a
+//! scenario, start it from the scenario); a repeat with the same
 //! idempotency key and body gets the same session.
 
 use super::load::body_of;
@@ -6,10 +7,10 @@ use crate::blocking::run_blocking;
 use crate::clock::now_rfc3339;
 use crate::entity_tags::entity_tag;
 use crate::problem::Problem;
-use crate::request::parse_session_request;
+use crate::request::{parse_session_request, session_of_scenario};
 use crate::state::AppState;
 use crate::store::idempotency::IdempotencyKey;
-use crate::store::records::{Inserted, NewSession};
+use crate::store::records::{Inserted, NewSession, KIND_SESSION};
 use crate::views::body::SessionBody;
 use crate::views::options::options_view;
 use crate::views::warnings::validation_warnings;
@@ -28,6 +29,13 @@ pub async fn create(
         .to_owned();
     let limits = state.settings.limits;
     let body_hash = entity_tag(&bytes);
+    let key = idempotency_key.map(|key| IdempotencyKey {
+        key,
+        body_hash: &body_hash,
+    });
+    if let Some(of) = session_of_scenario(&bytes) {
+        return super::start::start(state, of?, &text, key).await;
+    }
     let (request, task) = run_blocking(move || parse_session_request(&bytes, &limits))
         .await
         .map_err(Problem::internal)??;
@@ -41,11 +49,10 @@ pub async fn create(
         options: &options,
         warnings: &warnings,
         expires_at: state.settings.expiry_from_now(),
+        kind: KIND_SESSION,
+        name: None,
+        of_scenario: None,
     };
-    let key = idempotency_key.map(|key| IdempotencyKey {
-        key,
-        body_hash: &body_hash,
-    });
     let inserted = state
         .store
         .insert(&new, state.settings.max_sessions, key.as_ref())
@@ -61,13 +68,7 @@ pub async fn create(
                  new key for a new session",
             )]));
         }
-        Inserted::Full => {
-            return Err(Problem::unavailable(format!(
-                "the service holds its maximum of {} sessions; delete finished ones or try \
-                 again once older ones expire",
-                state.settings.max_sessions
-            )))
-        }
+        Inserted::Full => return Err(full(state)),
     }
     let (row, answers) = state
         .store
@@ -75,4 +76,13 @@ pub async fn create(
         .await?
         .ok_or_else(|| Problem::internal(format!("session {id} vanished after its insert")))?;
     Ok(body_of(state, &row, &answers))
+}
+
+/// The `503` of a store that holds its maximum of sessions.
+pub(super) fn full(state: &AppState) -> Problem {
+    Problem::unavailable(format!(
+        "the service holds its maximum of {} sessions; delete finished ones or try again once \
+         older ones expire",
+        state.settings.max_sessions
+    ))
 }

@@ -1,17 +1,30 @@
-//! Deleting a session.
+//! Deleting a session, or a scenario with all its sessions.
 
 use super::ids::check_id;
 use crate::problem::Problem;
 use crate::state::AppState;
+use crate::store::records::{KIND_SCENARIO, KIND_SESSION};
 
 /// Deletes a session.
 pub async fn delete(state: &AppState, id: &str) -> Result<(), Problem> {
     check_id(id)?;
     let lock = state.live.session_lock(id);
     let _guard = lock.lock().await;
-    if !state.store.delete(id).await? {
+    if !state.store.delete(id, KIND_SESSION).await? {
         return Err(Problem::not_found(format!("no session {id:?}")));
     }
     state.live.forget(id);
+    Ok(())
+}
+
+/// Deletes a scenario, its sessions and the versions of its prior; a
+/// computation of it stops and stores nothing.
+pub async fn delete_scenario(state: &AppState, id: &str) -> Result<(), Problem> {
+    check_id(id)?;
+    if !state.store.delete(id, KIND_SCENARIO).await? {
+        return Err(Problem::not_found(format!("no scenario {id:?}")));
+    }
+    state.live.forget(id);
+    state.versions.forget(id);
     Ok(())
 }

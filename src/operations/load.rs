@@ -1,15 +1,22 @@
 //! Reading a stored session for an operation: its row and answers, its
 //! body, and its planner (the cached one, or one restored from the store).
+//! A session of a scenario that still waits for its scenario's computation
+//! shows the scenario's status, and takes the scenario's results once they
+//! exist.
+
+use sqlx::types::Json;
 
 use super::ids::check_id;
+use super::versions::version_planner;
 use crate::blocking::run_blocking;
 use crate::clock::rfc3339_of_millis;
 use crate::live::SharedPlanner;
 use crate::problem::Problem;
 use crate::state::AppState;
 use crate::store::analysis::restore_planner;
-use crate::store::records::{AnswerRow, SessionRow};
+use crate::store::records::{Adoption, AnswerRow, SessionRow, Started};
 use crate::views::body::{Answer, SessionBody, SessionRecord};
+use crate::views::status::Status;
 
 /// The stored session and its answers; `404` for an unknown or expired one.
 pub(super) async fn load(
@@ -17,11 +24,76 @@ pub(super) async fn load(
     id: &str,
 ) -> Result<(SessionRow, Vec<AnswerRow>), Problem> {
     check_id(id)?;
-    state
-        .store
-        .get(id)
-        .await?
-        .ok_or_else(|| Problem::not_found(format!("no session {id:?}")))
+    let (mut row, answers) = (state.store.get(id).await?)
+        .filter(|(row, _)| !row.is_scenario())
+        .ok_or_else(|| Problem::not_found(format!("no session {id:?}")))?;
+    if let (Some(scenario), Status::Queued) = (row.scenario_id.clone(), row.status) {
+        follow_scenario(state, &mut row, &scenario).await?;
+    }
+    Ok((row, answers))
+}
+
+/// The stored scenario; `404` for an unknown or expired one.
+pub(super) async fn load_scenario(state: &AppState, id: &str) -> Result<SessionRow, Problem> {
+    check_id(id)?;
+    (state.store.get(id).await?)
+        .map(|(row, _)| row)
+        .filter(SessionRow::is_scenario)
+        .ok_or_else(|| Problem::not_found(format!("no scenario {id:?}")))
+}
+
+/// A waiting session of `scenario`: while the scenario computes, its status
+/// and progress; once computed, its start (stored, so that it is the
+/// session's from now on); once failed, its failure.
+async fn follow_scenario(
+    state: &AppState,
+    row: &mut SessionRow,
+    scenario: &str,
+) -> Result<(), Problem> {
+    state.live.follow(&row.id, scenario);
+    let Some((source, _)) = state.store.get(scenario).await? else {
+        return Err(Problem::not_found(format!("no session {:?}", row.id)));
+    };
+    match source.status {
+        Status::Queued | Status::Computing => {
+            let progress = (state.live.progress(scenario)).or_else(|| source.stored_progress());
+            row.status = source.status;
+            row.progress = Some(Json(progress));
+        }
+        Status::Failed => {
+            let failure = source.failure.clone().unwrap_or_default();
+            state
+                .store
+                .adopt(&row.id, &Adoption::Failed(&failure))
+                .await?;
+            row.status = Status::Failed;
+            row.failure = Some(failure);
+        }
+        Status::AwaitingAnswer | Status::Finished => {
+            let (Some(results), Some(step)) = (&source.results, &source.step) else {
+                return Err(Problem::internal(format!(
+                    "scenario {scenario} is computed but has no results"
+                )));
+            };
+            let start = Started {
+                status: source.status,
+                prior_version: 0,
+                results: &results.0,
+                step: &step.0,
+            };
+            let warnings = &source.warnings.0;
+            state
+                .store
+                .adopt(&row.id, &Adoption::Computed { start, warnings })
+                .await?;
+            row.status = source.status;
+            row.prior_version = Some(0);
+            row.results = Some(results.clone());
+            row.step = Some(step.clone());
+            row.warnings = source.warnings.clone();
+        }
+    }
+    Ok(())
 }
 
 /// The session body of a stored session, with the progress of a computation
@@ -47,6 +119,8 @@ pub(super) fn body_of(state: &AppState, row: &SessionRow, answers: &[AnswerRow])
         failure: row.failure.clone(),
         warnings: row.warnings.0.clone(),
         expires_at: row.expires_at.map(rfc3339_of_millis),
+        scenario: row.scenario_id.clone(),
+        prior_version: row.prior_version,
     };
     let results = row.results.as_ref().map(|r| r.0.clone());
     let step = row.step.as_ref().map(|s| s.0.clone());
@@ -54,10 +128,15 @@ pub(super) fn body_of(state: &AppState, row: &SessionRow, answers: &[AnswerRow])
 }
 
 /// The session's planner: the cached one, or one restored from the store.
+/// A session of a scenario shares its scenario version's planner.
 pub(super) async fn planner_of(
     state: &AppState,
     row: &SessionRow,
 ) -> Result<SharedPlanner, Problem> {
+    if let Some(scenario) = &row.scenario_id {
+        let version = row.prior_version.unwrap_or(0);
+        return Ok(version_planner(state, scenario, version).await?.planner.clone());
+    }
     let warnings = row.warnings.0.len();
     if let Some(planner) = state.live.planner(&row.id, warnings) {
         return Ok(planner);

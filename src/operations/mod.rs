@@ -1,4 +1,5 @@
-//! The session operations (docs/api.md), one code path each, for every face:
+//! The session and scenario operations (docs/api.md), one code path each,
+//! for every face:
 //! the HTTP routes and the MCP tools call these and only add their own way
 //! of reading arguments and showing results.
 
@@ -10,14 +11,24 @@ mod load;
 mod policy;
 mod query;
 mod read;
+mod refit;
 mod refusals;
+mod scenario_create;
+mod scenario_read;
 mod session_request;
+mod start;
+mod study;
+mod versions;
 
 pub use answer::answer;
 pub use create::create;
-pub use delete::delete;
+pub use delete::{delete, delete_scenario};
 pub use ids::{bad_id, check_id};
 pub use policy::policy;
 pub use query::{next_query, no_query, questions, NextQueryOr};
 pub use read::{hold, is_computing, session, snapshot, Snapshot, MAX_WAIT_SECS};
+pub use scenario_create::create_scenario;
+pub use scenario_read::{prior, scenario, scenario_request, scenario_snapshot, ScenarioSnapshot};
 pub use session_request::{session_request, ModelForms};
+pub use study::{study_page, StudyPage, MAX_PAGE};
+pub use refit::{refit_if_due, refit_soon};

@@ -42,23 +42,39 @@ pub async fn hold(
     wait: Duration,
     settled: impl Fn(&Snapshot) -> bool,
 ) -> Result<Snapshot, Problem> {
+    hold_for(state, id, wait, || snapshot(state, id), settled).await
+}
+
+/// What `take` reads of the session or scenario `id` once `settled` holds
+/// of it, or once `wait` is over (or the service shuts down). Woken by its
+/// changes, never by polling.
+pub(super) async fn hold_for<T, F>(
+    state: &AppState,
+    id: &str,
+    wait: Duration,
+    take: impl Fn() -> F,
+    settled: impl Fn(&T) -> bool,
+) -> Result<T, Problem>
+where
+    F: std::future::Future<Output = Result<T, Problem>>,
+{
     if wait.is_zero() {
-        return snapshot(state, id).await;
+        return take().await;
     }
     let deadline = tokio::time::Instant::now() + wait;
     loop {
         // Subscribed before reading, so a change in between still wakes.
         let mut changes = state.live.watch(id);
-        let now = snapshot(state, id).await?;
+        let now = take().await?;
         if settled(&now) || tokio::time::Instant::now() >= deadline {
             return Ok(now);
         }
-        // Nothing of the session is kept while held: thousands may wait.
+        // Nothing of it is kept while held: thousands may wait.
         drop(now);
         tokio::select! {
             _ = changes.changed() => {}
             _ = tokio::time::sleep_until(deadline) => {}
-            _ = state.shutdown.cancelled() => return snapshot(state, id).await,
+            _ = state.shutdown.cancelled() => return take().await,
         }
     }
 }

@@ -15,9 +15,20 @@ pub async fn session_request(
     forms: ModelForms,
 ) -> Result<String, Problem> {
     let (row, _) = load(state, id).await?;
+    match &row.scenario_id {
+        // A session of a scenario draws the scenario's models.
+        Some(scenario) => super::scenario_read::scenario_request(state, scenario, forms).await,
+        None => models_request(row.request, forms).await,
+    }
+}
+
+/// A stored request (a session's or a scenario's) as a session request, in
+/// `forms`.
+pub(super) async fn models_request(text: String, forms: ModelForms) -> Result<String, Problem> {
+    let text = crate::request::models_of_request(&text);
     match forms {
-        ModelForms::AsPosted => Ok(row.request),
-        ModelForms::Tabular => run_blocking(move || tabular_request(&row.request))
+        ModelForms::AsPosted => Ok(text),
+        ModelForms::Tabular => run_blocking(move || tabular_request(&text))
             .await
             .map_err(Problem::internal)?,
     }

@@ -20,7 +20,7 @@ use crate::request::parse_stored_request;
 use crate::state::AppState;
 use crate::store::analysis::analysis_to_json;
 use crate::store::is_transient;
-use crate::store::records::{Computed, Job};
+use crate::store::records::{Computed, Job, KIND_SCENARIO};
 use crate::views::results::results_view;
 use crate::views::status::{Progress, Status};
 use crate::views::step::step_view;
@@ -104,7 +104,7 @@ async fn compute(state: &AppState, job: Job) {
         .leases()
         .then(|| tokio::spawn(renew_lease(state.clone(), id.clone(), lease_lost.clone())));
     let lost = lease_lost.clone();
-    let outcome = run_blocking(move || analyse(&worker_state, &job.id, &job.request, &lost)).await;
+    let outcome = run_blocking(move || analyse(&worker_state, &job, &lost)).await;
     if let Some(heartbeat) = heartbeat {
         heartbeat.abort();
     }
@@ -206,11 +206,11 @@ async fn renew_lease(state: AppState, id: String, lost: Arc<AtomicBool>) {
 /// first step, render.
 fn analyse(
     state: &AppState,
-    id: &str,
-    request: &str,
+    job: &Job,
     lease_lost: &AtomicBool,
 ) -> Result<(Planner, Computed), PlanError> {
-    let (_, task) = parse_stored_request(request)
+    let id = job.id.as_str();
+    let (_, task) = parse_stored_request(&job.request, job.kind == KIND_SCENARIO)
         .map_err(|e| PlanError::Internal(format!("the stored request does not validate: {e:?}")))?;
     let deadline = Instant::now() + state.settings.computation_timeout;
     let budget_secs = state.settings.computation_timeout.as_secs_f64();

@@ -120,7 +120,7 @@ pub fn restore_planner(row: &SessionRow, budget: Budget) -> Result<Planner, Rest
         id: row.id.clone(),
         reason,
     };
-    let (_, task) = parse_stored_request(&row.request)
+    let (_, task) = parse_stored_request(&row.request, row.is_scenario())
         .map_err(|e| fail(format!("the stored request no longer validates: {e:?}")))?;
     let analysis = row
         .analysis

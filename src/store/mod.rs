@@ -23,8 +23,8 @@ use crate::views::status::Progress;
 use idempotency::IdempotencyKey;
 use postgres::PgStore;
 use records::{
-    AnswerRow, Computed, Inserted, Job, NewSession, Recorded, RecordedAnswer, SessionRow,
-    StoredSession,
+    Adoption, AnswerRow, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, Recorded,
+    RecordedAnswer, SessionCounts, SessionRow, StoredSession,
 };
 use sqlite::SqliteStore;
 
@@ -222,11 +222,67 @@ impl Store {
         }
     }
 
-    /// Deletes a session and its answers; whether it existed.
-    pub async fn delete(&self, id: &str) -> Result<bool, sqlx::Error> {
+    /// A waiting session of a scenario takes what its scenario's
+    /// computation came to; whether it was still waiting.
+    pub async fn adopt(&self, id: &str, adoption: &Adoption<'_>) -> Result<bool, sqlx::Error> {
         match self {
-            Store::Sqlite(s) => s.delete(id).await,
-            Store::Postgres(s) => s.delete(id).await,
+            Store::Sqlite(s) => s.adopt(id, adoption).await,
+            Store::Postgres(s) => s.adopt(id, adoption).await,
+        }
+    }
+
+    /// Up to `limit` finished sessions of a scenario after the cursor
+    /// `after` (a row's `seq`; 0 for the first page), oldest first.
+    pub async fn finished_sessions(
+        &self,
+        scenario: &str,
+        after: i64,
+        limit: i64,
+    ) -> Result<Vec<FinishedRow>, sqlx::Error> {
+        match self {
+            Store::Sqlite(s) => s.finished_sessions(scenario, after, limit).await,
+            Store::Postgres(s) => s.finished_sessions(scenario, after, limit).await,
+        }
+    }
+
+    /// How many sessions a scenario has, and how many of them finished.
+    pub async fn session_counts(&self, scenario: &str) -> Result<SessionCounts, sqlx::Error> {
+        match self {
+            Store::Sqlite(s) => s.session_counts(scenario).await,
+            Store::Postgres(s) => s.session_counts(scenario).await,
+        }
+    }
+
+    /// A stored version (from 1) of a scenario's learned prior; with no
+    /// version, the latest (none: only the declared prior exists).
+    pub async fn prior(
+        &self,
+        scenario: &str,
+        version: Option<i64>,
+    ) -> Result<Option<PriorRow>, sqlx::Error> {
+        match self {
+            Store::Sqlite(s) => s.prior(scenario, version).await,
+            Store::Postgres(s) => s.prior(scenario, version).await,
+        }
+    }
+
+    /// Stores a new version of a scenario's prior unless it exists (the
+    /// same fit, stored by another process) or the scenario is gone;
+    /// whether it was stored.
+    pub async fn insert_prior(&self, scenario: &str, row: &PriorRow) -> Result<bool, sqlx::Error> {
+        match self {
+            Store::Sqlite(s) => s.insert_prior(scenario, row).await,
+            Store::Postgres(s) => s.insert_prior(scenario, row).await,
+        }
+    }
+
+    /// Deletes a session and its answers (a scenario: with its sessions
+    /// and priors) of `kind` ([`records::KIND_SESSION`] or
+    /// [`records::KIND_SCENARIO`]); whether it existed.
+    pub async fn delete(&self, id: &str, kind: &str) -> Result<bool, sqlx::Error> {
+        match self {
+            Store::Sqlite(s) => s.delete(id, kind).await,
+            Store::Postgres(s) => s.delete(id, kind).await,
         }
     }
 

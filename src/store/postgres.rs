@@ -21,10 +21,11 @@ use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
 use super::records::{
-    Change, Computed, Inserted, Job, NewSession, Recorded, RecordedAnswer, StoredSession,
+    Adoption, Change, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, Recorded,
+    RecordedAnswer, SessionCounts, StoredSession,
 };
 use crate::clock::{now_millis, now_rfc3339};
-use crate::views::status::Progress;
+use crate::views::status::{Progress, Status};
 
 /// The channel the trigger of migration 0001 announces changes on.
 const CHANNEL: &str = "implicit_goals";
@@ -99,24 +100,49 @@ impl PgStore {
                 return Ok(known);
             }
         }
+        let start = new.of_scenario.as_ref().and_then(|o| o.start.as_ref());
+        let created = new.created_at;
         let stored = sqlx::query(
             "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
-                                   expires_at)
-             SELECT $1, $2, $2, 'queued', $3, $4::json, $5::json, $6
-             WHERE (SELECT COUNT(*) FROM sessions WHERE expires_at IS NULL OR expires_at > $7) < $8",
+                                   expires_at, kind, name, scenario_id, prior_version, results,
+                                   step, finished_at)
+             SELECT $1, $2, $2, $3, $4, $5::json, $6::json, $7, $8, $9, $10, $11, $12::json,
+                    $13::json, $14
+             WHERE (SELECT COUNT(*) FROM sessions WHERE expires_at IS NULL OR expires_at > $15) < $16",
         )
         .bind(new.id)
-        .bind(new.created_at)
+        .bind(created)
+        .bind(start.map_or(Status::Queued, |s| s.status))
         .bind(new.request)
         .bind(json_text(new.options)?)
         .bind(json_text(&new.warnings)?)
         .bind(new.expires_at)
+        .bind(new.kind)
+        .bind(new.name)
+        .bind(new.of_scenario.as_ref().map(|o| o.scenario_id))
+        .bind(start.map(|s| s.prior_version))
+        .bind(start.map(|s| json_text(s.results)).transpose()?)
+        .bind(start.map(|s| json_text(s.step)).transpose()?)
+        .bind(start.filter(|s| s.status == Status::Finished).map(|_| created))
         .bind(now)
         .bind(i64::try_from(capacity).unwrap_or(i64::MAX))
         .execute(&mut *tx)
         .await?
         .rows_affected()
             == 1;
+        if stored {
+            if let Some(of) = &new.of_scenario {
+                // A scenario in use stays as long as a session of it would.
+                sqlx::query(
+                    "UPDATE sessions SET expires_at = GREATEST(expires_at, $2)
+                     WHERE id = $1 AND expires_at IS NOT NULL AND $2 IS NOT NULL",
+                )
+                .bind(of.scenario_id)
+                .bind(new.expires_at)
+                .execute(&mut *tx)
+                .await?;
+            }
+        }
         if !stored {
             return Ok(Inserted::Full);
         }
@@ -146,7 +172,7 @@ impl PgStore {
     ) -> Result<Option<StoredSession>, sqlx::Error> {
         sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
-                    results, step, failure, expires_at,
+                    results, step, failure, expires_at, kind, scenario_id, prior_version, name,
                     COALESCE((SELECT json_agg(json_build_array(state, is_subgoal) ORDER BY position)
                               FROM answers WHERE session_id = sessions.id)::text, '[]') AS answers
              FROM sessions WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)",
@@ -163,8 +189,13 @@ impl PgStore {
             .bind(now - IDEMPOTENCY_WINDOW_MS)
             .execute(&self.pool)
             .await?;
-        sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
-            .bind(now)
+        // A scenario goes only once none of its sessions is left.
+        sqlx::query(
+            "DELETE FROM sessions WHERE expires_at <= $1
+             AND NOT EXISTS (SELECT 1 FROM sessions AS s WHERE s.scenario_id = sessions.id
+                             AND (s.expires_at IS NULL OR s.expires_at > $1))",
+        )
+        .bind(now)
             .execute(&self.pool)
             .await
             .map(|r| r.rows_affected())
@@ -176,11 +207,11 @@ impl PgStore {
              SET status = 'computing', attempts = attempts + 1, updated_at = $1,
                  lease_owner = $2, lease_until = clock_timestamp() + $3 * interval '1 millisecond'
              WHERE seq = (SELECT seq FROM sessions
-                          WHERE status = 'queued'
+                          WHERE (status = 'queued' AND scenario_id IS NULL)
                              OR (status = 'computing' AND lease_until < clock_timestamp())
                           ORDER BY seq LIMIT 1
                           FOR UPDATE SKIP LOCKED)
-             RETURNING id, request",
+             RETURNING id, request, kind",
         )
         .bind(now_rfc3339())
         .bind(&self.owner)
@@ -300,20 +331,22 @@ impl PgStore {
             return Ok(Recorded::Stale);
         }
         sqlx::query(
-            "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at)
-             VALUES ($1, $2, $3, $4, $5)",
+            "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked)
+             VALUES ($1, $2, $3, $4, $5, $6)",
         )
         .bind(&answer.session)
         .bind(answer.position as i64)
         .bind(&answer.state)
         .bind(answer.is_subgoal)
         .bind(&now)
+        .bind(answer.asked)
         .execute(&mut *tx)
         .await?;
         sqlx::query(
             "UPDATE sessions SET status = $2, step = $3::json, updated_at = $4,
                     analysis = COALESCE($5, analysis), expires_at = $6,
-                    warnings = COALESCE($7::json, warnings)
+                    warnings = COALESCE($7::json, warnings),
+                    finished_at = CASE WHEN $2 = 'finished' THEN $4 ELSE finished_at END
              WHERE id = $1",
         )
         .bind(&answer.session)
@@ -329,9 +362,116 @@ impl PgStore {
         Ok(Recorded::Stored)
     }
 
-    pub(super) async fn delete(&self, id: &str) -> Result<bool, sqlx::Error> {
-        sqlx::query("DELETE FROM sessions WHERE id = $1")
+    pub(super) async fn adopt(
+        &self,
+        id: &str,
+        adoption: &Adoption<'_>,
+    ) -> Result<bool, sqlx::Error> {
+        let now = now_rfc3339();
+        let query = match adoption {
+            Adoption::Computed { start, warnings } => sqlx::query(
+                "UPDATE sessions SET status = $2, prior_version = $3, results = $4::json,
+                        step = $5::json, warnings = $6::json, updated_at = $7,
+                        finished_at = CASE WHEN $2 = 'finished' THEN $7 END
+                 WHERE id = $1 AND status = 'queued'",
+            )
             .bind(id)
+            .bind(start.status)
+            .bind(start.prior_version)
+            .bind(json_text(start.results)?)
+            .bind(json_text(start.step)?)
+            .bind(json_text(warnings)?)
+            .bind(now),
+            Adoption::Failed(reason) => sqlx::query(
+                "UPDATE sessions SET status = 'failed', failure = $2, updated_at = $3
+                 WHERE id = $1 AND status = 'queued'",
+            )
+            .bind(id)
+            .bind(*reason)
+            .bind(now),
+        };
+        query
+            .execute(&self.pool)
+            .await
+            .map(|r| r.rows_affected() == 1)
+    }
+
+    pub(super) async fn finished_sessions(
+        &self,
+        scenario: &str,
+        after: i64,
+        limit: i64,
+    ) -> Result<Vec<FinishedRow>, sqlx::Error> {
+        sqlx::query_as::<_, FinishedRow>(
+            "SELECT seq, id, created_at, finished_at, prior_version, name, step,
+                    COALESCE((SELECT json_agg(json_build_array(state, is_subgoal, answered_at,
+                                                               asked) ORDER BY position)
+                              FROM answers WHERE session_id = sessions.id)::text, '[]') AS answers
+             FROM sessions
+             WHERE scenario_id = $1 AND status = 'finished' AND seq > $2
+             ORDER BY seq LIMIT $3",
+        )
+        .bind(scenario)
+        .bind(after)
+        .bind(limit)
+        .fetch_all(&self.pool)
+        .await
+    }
+
+    pub(super) async fn session_counts(
+        &self,
+        scenario: &str,
+    ) -> Result<SessionCounts, sqlx::Error> {
+        sqlx::query_as::<_, SessionCounts>(
+            "SELECT COUNT(*) AS sessions,
+                    COUNT(*) FILTER (WHERE status = 'finished') AS finished
+             FROM sessions WHERE scenario_id = $1",
+        )
+        .bind(scenario)
+        .fetch_one(&self.pool)
+        .await
+    }
+
+    pub(super) async fn prior(
+        &self,
+        scenario: &str,
+        version: Option<i64>,
+    ) -> Result<Option<PriorRow>, sqlx::Error> {
+        sqlx::query_as::<_, PriorRow>(
+            "SELECT version, sessions_used, prior FROM scenario_priors
+             WHERE scenario_id = $1 AND ($2::bigint IS NULL OR version = $2)
+             ORDER BY version DESC LIMIT 1",
+        )
+        .bind(scenario)
+        .bind(version)
+        .fetch_optional(&self.pool)
+        .await
+    }
+
+    pub(super) async fn insert_prior(
+        &self,
+        scenario: &str,
+        row: &PriorRow,
+    ) -> Result<bool, sqlx::Error> {
+        sqlx::query(
+            "INSERT INTO scenario_priors (scenario_id, version, sessions_used, prior, created_at)
+             SELECT $1, $2, $3, $4, $5 WHERE EXISTS (SELECT 1 FROM sessions WHERE id = $1)
+             ON CONFLICT DO NOTHING",
+        )
+        .bind(scenario)
+        .bind(row.version)
+        .bind(row.sessions_used)
+        .bind(&row.prior)
+        .bind(now_rfc3339())
+        .execute(&self.pool)
+        .await
+        .map(|r| r.rows_affected() == 1)
+    }
+
+    pub(super) async fn delete(&self, id: &str, kind: &str) -> Result<bool, sqlx::Error> {
+        sqlx::query("DELETE FROM sessions WHERE id = $1 AND kind = $2")
+            .bind(id)
+            .bind(kind)
             .execute(&self.pool)
             .await
             .map(|r| r.rows_affected() > 0)

@@ -36,9 +36,27 @@ pub struct SessionRow {
     pub failure: Option<String>,
     /// When it expires, in milliseconds since the Unix epoch (none: never).
     pub expires_at: Option<i64>,
+    /// `session` or `scenario`.
+    pub kind: String,
+    /// The scenario a session was started from.
+    pub scenario_id: Option<String>,
+    /// The version of its scenario's prior a session asks under.
+    pub prior_version: Option<i64>,
+    /// The name it was given.
+    pub name: Option<String>,
 }
 
+/// What a row of the sessions table is.
+pub const KIND_SESSION: &str = "session";
+/// A scenario's row.
+pub const KIND_SCENARIO: &str = "scenario";
+
 impl SessionRow {
+    /// Whether the row is a scenario's.
+    pub fn is_scenario(&self) -> bool {
+        self.kind == KIND_SCENARIO
+    }
+
     /// The last stored progress.
     pub fn stored_progress(&self) -> Option<Progress> {
         self.progress.as_ref().and_then(|p| p.0)
@@ -81,6 +99,8 @@ pub struct Job {
     pub id: String,
     /// The request body.
     pub request: String,
+    /// [`KIND_SESSION`] or [`KIND_SCENARIO`].
+    pub kind: String,
 }
 
 /// What a finished computation stores.
@@ -115,6 +135,121 @@ pub struct NewSession<'a> {
     pub warnings: &'a [String],
     /// Milliseconds since the Unix epoch; none: never expires.
     pub expires_at: Option<i64>,
+    /// [`KIND_SESSION`] or [`KIND_SCENARIO`].
+    pub kind: &'static str,
+    /// The given name.
+    pub name: Option<&'a str>,
+    /// For a session of a scenario: where it starts.
+    pub of_scenario: Option<ScenarioStart<'a>>,
+}
+
+/// Where a session of a scenario starts.
+#[derive(Debug, Clone)]
+pub struct ScenarioStart<'a> {
+    /// The scenario.
+    pub scenario_id: &'a str,
+    /// Its computed start, or none while the scenario computes (the
+    /// session is stored `queued` and takes the start later, [`Adoption`]).
+    pub start: Option<Started<'a>>,
+}
+
+/// A computed start: what a session of a computed scenario holds at once.
+#[derive(Debug, Clone)]
+pub struct Started<'a> {
+    /// `awaiting_answer` or `finished`.
+    pub status: Status,
+    /// The version of the scenario's prior.
+    pub prior_version: i64,
+    /// The results under that version.
+    pub results: &'a ResultsView,
+    /// The first step under it.
+    pub step: &'a StepView,
+}
+
+/// What a session of a scenario takes once its scenario's computation ended.
+#[derive(Debug, Clone)]
+pub enum Adoption<'a> {
+    /// The scenario's start, under its declared prior (version 0).
+    Computed {
+        /// The start.
+        start: Started<'a>,
+        /// The scenario's warnings.
+        warnings: &'a [String],
+    },
+    /// The scenario's failure.
+    Failed(&'a str),
+}
+
+/// A finished session of a scenario, for study data, stats and fits.
+#[derive(Debug, Clone, FromRow)]
+pub struct FinishedRow {
+    /// Its place in the sessions table (the cursor of the study data).
+    pub seq: i64,
+    /// Public id.
+    pub id: String,
+    /// RFC 3339.
+    pub created_at: String,
+    /// RFC 3339.
+    pub finished_at: Option<String>,
+    /// The version of the prior it was asked under.
+    pub prior_version: Option<i64>,
+    /// Its given name.
+    pub name: Option<String>,
+    /// The step view (its outcome).
+    pub step: Option<Json<StepView>>,
+    /// Its answers in order, as a JSON array of
+    /// `[state, is_subgoal, answered_at, asked]`.
+    pub answers: String,
+}
+
+/// One answer of a finished session.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TimedAnswer {
+    /// Candidate id.
+    pub state: String,
+    /// The answer.
+    pub is_subgoal: bool,
+    /// RFC 3339.
+    pub answered_at: String,
+    /// Whether it answered the question asked (not volunteered).
+    pub asked: bool,
+}
+
+impl FinishedRow {
+    /// Its answers in order.
+    pub fn timed_answers(&self) -> Result<Vec<TimedAnswer>, sqlx::Error> {
+        let raw: Vec<(String, bool, String, Option<bool>)> =
+            serde_json::from_str(&self.answers).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
+        Ok(raw
+            .into_iter()
+            .map(|(state, is_subgoal, answered_at, asked)| TimedAnswer {
+                state,
+                is_subgoal,
+                answered_at,
+                asked: asked.unwrap_or(true),
+            })
+            .collect())
+    }
+}
+
+/// A stored version of a scenario's learned prior.
+#[derive(Debug, Clone, FromRow)]
+pub struct PriorRow {
+    /// From 1.
+    pub version: i64,
+    /// How many finished sessions it was fitted on.
+    pub sessions_used: i64,
+    /// `{"classes", "log_likelihood", "bic"}` (JSON text).
+    pub prior: String,
+}
+
+/// How many sessions a scenario has, and how many of them finished.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, FromRow)]
+pub struct SessionCounts {
+    /// All its sessions.
+    pub sessions: i64,
+    /// Its finished sessions.
+    pub finished: i64,
 }
 
 /// What [`super::Store::insert`] did.
@@ -141,6 +276,8 @@ pub struct RecordedAnswer {
     pub state: String,
     /// The answer.
     pub is_subgoal: bool,
+    /// Whether it answered the question asked (not volunteered).
+    pub asked: bool,
     /// The session's status after it.
     pub status: Status,
     /// The step view after it.

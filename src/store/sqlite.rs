@@ -11,9 +11,12 @@ use sqlx::SqlitePool;
 
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
-use super::records::{Computed, Inserted, Job, NewSession, RecordedAnswer, StoredSession};
+use super::records::{
+    Adoption, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, RecordedAnswer,
+    SessionCounts, StoredSession,
+};
 use crate::clock::{now_millis, now_rfc3339};
-use crate::views::status::Progress;
+use crate::views::status::{Progress, Status};
 
 /// An answer waiting for the next group commit.
 #[derive(Debug)]
@@ -88,24 +91,48 @@ impl SqliteStore {
                 return Ok(known);
             }
         }
+        let start = new.of_scenario.as_ref().and_then(|o| o.start.as_ref());
+        let created = new.created_at;
         let stored = sqlx::query(
             "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
-                                   expires_at)
-             SELECT $1, $2, $2, 'queued', $3, $4, $5, $6
-             WHERE (SELECT COUNT(*) FROM sessions WHERE expires_at IS NULL OR expires_at > $7) < $8",
+                                   expires_at, kind, name, scenario_id, prior_version, results,
+                                   step, finished_at)
+             SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14
+             WHERE (SELECT COUNT(*) FROM sessions WHERE expires_at IS NULL OR expires_at > $15) < $16",
         )
         .bind(new.id)
-        .bind(new.created_at)
+        .bind(created)
+        .bind(start.map_or(Status::Queued, |s| s.status))
         .bind(new.request)
         .bind(Json(new.options))
         .bind(Json(new.warnings))
         .bind(new.expires_at)
+        .bind(new.kind)
+        .bind(new.name)
+        .bind(new.of_scenario.as_ref().map(|o| o.scenario_id))
+        .bind(start.map(|s| s.prior_version))
+        .bind(start.map(|s| Json(s.results)))
+        .bind(start.map(|s| Json(s.step)))
+        .bind(start.filter(|s| s.status == Status::Finished).map(|_| created))
         .bind(now)
         .bind(i64::try_from(capacity).unwrap_or(i64::MAX))
         .execute(&mut *tx)
         .await?
         .rows_affected()
             == 1;
+        if stored {
+            if let Some(of) = &new.of_scenario {
+                // A scenario in use stays as long as a session of it would.
+                sqlx::query(
+                    "UPDATE sessions SET expires_at = MAX(expires_at, $2)
+                     WHERE id = $1 AND expires_at IS NOT NULL",
+                )
+                .bind(of.scenario_id)
+                .bind(new.expires_at)
+                .execute(&mut *tx)
+                .await?;
+            }
+        }
         if !stored {
             return Ok(Inserted::Full);
         }
@@ -133,7 +160,7 @@ impl SqliteStore {
     ) -> Result<Option<StoredSession>, sqlx::Error> {
         sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
-                    results, step, failure, expires_at,
+                    results, step, failure, expires_at, kind, scenario_id, prior_version, name,
                     (SELECT json_group_array(
                         json_array(state, json(CASE WHEN is_subgoal THEN 'true' ELSE 'false' END))
                         ORDER BY position)
@@ -154,8 +181,13 @@ impl SqliteStore {
             .bind(now - IDEMPOTENCY_WINDOW_MS)
             .execute(&self.pool)
             .await?;
-        sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
-            .bind(now)
+        // A scenario goes only once none of its sessions is left.
+        sqlx::query(
+            "DELETE FROM sessions WHERE expires_at <= $1
+             AND NOT EXISTS (SELECT 1 FROM sessions AS s WHERE s.scenario_id = sessions.id
+                             AND (s.expires_at IS NULL OR s.expires_at > $1))",
+        )
+        .bind(now)
             .execute(&self.pool)
             .await
             .map(|r| r.rows_affected())
@@ -178,8 +210,9 @@ impl SqliteStore {
         let _writing = self.writes.lock().await;
         sqlx::query_as::<_, Job>(
             "UPDATE sessions SET status = 'computing', attempts = attempts + 1, updated_at = $1
-             WHERE seq = (SELECT seq FROM sessions WHERE status = 'queued' ORDER BY seq LIMIT 1)
-             RETURNING id, request",
+             WHERE seq = (SELECT seq FROM sessions WHERE status = 'queued' AND scenario_id IS NULL
+                          ORDER BY seq LIMIT 1)
+             RETURNING id, request, kind",
         )
         .bind(now_rfc3339())
         .fetch_optional(&self.pool)
@@ -309,20 +342,22 @@ impl SqliteStore {
         let mut tx = self.pool.begin().await?;
         for answer in answers {
             sqlx::query(
-                "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at)
-                 VALUES ($1, $2, $3, $4, $5)",
+                "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked)
+                 VALUES ($1, $2, $3, $4, $5, $6)",
             )
             .bind(&answer.session)
             .bind(answer.position as i64)
             .bind(&answer.state)
             .bind(answer.is_subgoal)
             .bind(&now)
+            .bind(answer.asked)
             .execute(&mut *tx)
             .await?;
             sqlx::query(
                 "UPDATE sessions SET status = $2, step = $3, updated_at = $4,
                         analysis = COALESCE($5, analysis), expires_at = $6,
-                        warnings = COALESCE($7, warnings)
+                        warnings = COALESCE($7, warnings),
+                        finished_at = CASE WHEN $2 = 'finished' THEN $4 ELSE finished_at END
                  WHERE id = $1",
             )
             .bind(&answer.session)
@@ -338,11 +373,122 @@ impl SqliteStore {
         tx.commit().await
     }
 
-    /// Deletes a session and its answers; whether it existed.
-    pub async fn delete(&self, id: &str) -> Result<bool, sqlx::Error> {
+    /// A waiting session of a scenario takes what its scenario's
+    /// computation came to; whether it was still waiting.
+    pub async fn adopt(&self, id: &str, adoption: &Adoption<'_>) -> Result<bool, sqlx::Error> {
         let _writing = self.writes.lock().await;
-        sqlx::query("DELETE FROM sessions WHERE id = $1")
+        let now = now_rfc3339();
+        let query = match adoption {
+            Adoption::Computed { start, warnings } => sqlx::query(
+                "UPDATE sessions SET status = $2, prior_version = $3, results = $4, step = $5,
+                        warnings = $6, updated_at = $7,
+                        finished_at = CASE WHEN $2 = 'finished' THEN $7 END
+                 WHERE id = $1 AND status = 'queued'",
+            )
             .bind(id)
+            .bind(start.status)
+            .bind(start.prior_version)
+            .bind(Json(start.results))
+            .bind(Json(start.step))
+            .bind(Json(warnings))
+            .bind(now),
+            Adoption::Failed(reason) => sqlx::query(
+                "UPDATE sessions SET status = 'failed', failure = $2, updated_at = $3
+                 WHERE id = $1 AND status = 'queued'",
+            )
+            .bind(id)
+            .bind(*reason)
+            .bind(now),
+        };
+        query
+            .execute(&self.pool)
+            .await
+            .map(|r| r.rows_affected() == 1)
+    }
+
+    /// Up to `limit` finished sessions of a scenario after `after` (a
+    /// `seq`), oldest first.
+    pub async fn finished_sessions(
+        &self,
+        scenario: &str,
+        after: i64,
+        limit: i64,
+    ) -> Result<Vec<FinishedRow>, sqlx::Error> {
+        sqlx::query_as::<_, FinishedRow>(
+            "SELECT seq, id, created_at, finished_at, prior_version, name, step,
+                    (SELECT json_group_array(json_array(
+                        state, json(CASE WHEN is_subgoal THEN 'true' ELSE 'false' END),
+                        answered_at,
+                        CASE WHEN asked IS NULL THEN NULL
+                             WHEN asked THEN json('true') ELSE json('false') END)
+                        ORDER BY position)
+                     FROM answers WHERE session_id = sessions.id) AS answers
+             FROM sessions
+             WHERE scenario_id = $1 AND status = 'finished' AND seq > $2
+             ORDER BY seq LIMIT $3",
+        )
+        .bind(scenario)
+        .bind(after)
+        .bind(limit)
+        .fetch_all(&self.pool)
+        .await
+    }
+
+    /// How many sessions a scenario has, and how many finished.
+    pub async fn session_counts(&self, scenario: &str) -> Result<SessionCounts, sqlx::Error> {
+        sqlx::query_as::<_, SessionCounts>(
+            "SELECT COUNT(*) AS sessions,
+                    COALESCE(SUM(CASE WHEN status = 'finished' THEN 1 ELSE 0 END), 0) AS finished
+             FROM sessions WHERE scenario_id = $1",
+        )
+        .bind(scenario)
+        .fetch_one(&self.pool)
+        .await
+    }
+
+    /// A stored version of a scenario's prior; with no version, the latest.
+    pub async fn prior(
+        &self,
+        scenario: &str,
+        version: Option<i64>,
+    ) -> Result<Option<PriorRow>, sqlx::Error> {
+        sqlx::query_as::<_, PriorRow>(
+            "SELECT version, sessions_used, prior FROM scenario_priors
+             WHERE scenario_id = $1 AND ($2 IS NULL OR version = $2)
+             ORDER BY version DESC LIMIT 1",
+        )
+        .bind(scenario)
+        .bind(version)
+        .fetch_optional(&self.pool)
+        .await
+    }
+
+    /// Stores a new version of a scenario's prior unless that version
+    /// exists already (another fit of the same sessions stored it); whether
+    /// it was stored.
+    pub async fn insert_prior(&self, scenario: &str, row: &PriorRow) -> Result<bool, sqlx::Error> {
+        let _writing = self.writes.lock().await;
+        sqlx::query(
+            "INSERT INTO scenario_priors (scenario_id, version, sessions_used, prior, created_at)
+             SELECT $1, $2, $3, $4, $5 WHERE EXISTS (SELECT 1 FROM sessions WHERE id = $1)
+             ON CONFLICT DO NOTHING",
+        )
+        .bind(scenario)
+        .bind(row.version)
+        .bind(row.sessions_used)
+        .bind(&row.prior)
+        .bind(now_rfc3339())
+        .execute(&self.pool)
+        .await
+        .map(|r| r.rows_affected() == 1)
+    }
+
+    /// Deletes a session and its answers; whether it existed.
+    pub async fn delete(&self, id: &str, kind: &str) -> Result<bool, sqlx::Error> {
+        let _writing = self.writes.lock().await;
+        sqlx::query("DELETE FROM sessions WHERE id = $1 AND kind = $2")
+            .bind(id)
+            .bind(kind)
             .execute(&self.pool)
             .await
             .map(|r| r.rows_affected() > 0)

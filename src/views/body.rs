@@ -52,6 +52,10 @@ pub struct SessionBody {
     /// RFC 3339: when the session will be deleted unless answered again;
     /// `null`: never.
     pub expires_at: Option<String>,
+    /// The scenario it was started from.
+    pub scenario: Option<String>,
+    /// The version of the scenario's prior it asks under.
+    pub prior_version: Option<i64>,
 }
 
 /// What a session body holds besides its computed results and step.
@@ -75,6 +79,10 @@ pub struct SessionRecord {
     pub warnings: Vec<String>,
     /// RFC 3339 expiry.
     pub expires_at: Option<String>,
+    /// The scenario it was started from.
+    pub scenario: Option<String>,
+    /// The version of the scenario's prior it asks under.
+    pub prior_version: Option<i64>,
 }
 
 impl SessionBody {
@@ -110,6 +118,8 @@ impl SessionBody {
             failure: record.failure,
             warnings: record.warnings,
             expires_at: record.expires_at,
+            scenario: record.scenario,
+            prior_version: record.prior_version,
         }
     }
 }

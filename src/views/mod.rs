@@ -7,6 +7,7 @@ pub mod options;
 pub mod policy;
 pub mod question;
 pub mod results;
+pub mod scenario;
 pub mod status;
 pub mod step;
 pub mod warnings;

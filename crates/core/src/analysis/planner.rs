@@ -17,7 +17,8 @@ use crate::maximal::maximal_sets;
 use crate::sets::{CandidateIndex, CandidateSet, MAX_CANDIDATES};
 use crate::strategy::queries::{QueryModel, TIE};
 use crate::strategy::query_all::query_all_cost;
-use crate::strategy::{Decision, QuerySolver, Tier};
+use crate::learning::Mixture;
+use crate::strategy::{Decision, MixtureSolver, Tier};
 use crate::validate::options::Prior;
 use crate::validate::task::Task;
 
@@ -38,7 +39,10 @@ pub struct Planner {
     analysis: Analysis,
     oracle: Oracle,
     queries: QueryModel,
-    solver: QuerySolver,
+    /// What the strategy believes of the person: the declared prior, or a
+    /// learned mixture ([`Planner::use_prior`]).
+    prior: Mixture,
+    solver: MixtureSolver,
     values: FxHashMap<CandidateSet, f64>,
 }
 
@@ -148,10 +152,11 @@ impl Planner {
                     Some(LookaheadReason::Candidates { open, allowed }),
                 );
             } else {
-                planner.solver = QuerySolver::new(
+                planner.solver = MixtureSolver::new(
                     StrategyKind::Optimal,
                     Tier::Exact,
                     full_search_budget(budget),
+                    planner.prior.clone(),
                 );
             }
             planner.strategy_cost()?
@@ -207,8 +212,15 @@ impl Planner {
         for m in &analysis.maximal_sets {
             values.insert(m.members, m.value);
         }
-        let solver = QuerySolver::new(options.strategy, analysis.tier, budget.knowledge_states);
+        let prior = Mixture::independent(&queries.prior);
+        let solver = MixtureSolver::new(
+            options.strategy,
+            analysis.tier,
+            budget.knowledge_states,
+            prior.clone(),
+        );
         Planner {
+            prior,
             solver,
             budget,
             task,
@@ -260,7 +272,7 @@ impl Planner {
     /// restored planners too), with the warning that says so.
     fn escalate_to(&mut self, tier: Tier, reason: Option<LookaheadReason>) {
         let limit = self.budget.knowledge_states;
-        self.solver = QuerySolver::new(StrategyKind::Optimal, tier, limit);
+        self.solver = MixtureSolver::new(StrategyKind::Optimal, tier, limit, self.prior.clone());
         if self.analysis.tier >= tier {
             return;
         }
@@ -283,6 +295,48 @@ impl Planner {
         &self.analysis
     }
 
+    /// The declared prior `p0(q)` of each candidate, in candidate order.
+    pub fn declared_prior(&self) -> &[f64] {
+        &self.queries.prior
+    }
+
+    /// The prior the strategy uses.
+    pub fn prior(&self) -> &Mixture {
+        &self.prior
+    }
+
+    /// Replaces the declared prior with `mixture` (one class per row of
+    /// `θ`, over the candidates in order): later steps minimise expected
+    /// cost under its posterior predictive, and the analysis's expected
+    /// costs are recomputed under it. No bottleneck, achievability or value
+    /// computation is repeated. With the declared prior as one class this
+    /// changes nothing.
+    pub fn use_prior(&mut self, mixture: Mixture) -> Result<(), PlanError> {
+        if mixture.num_candidates() != self.analysis.candidates.len() {
+            return Err(PlanError::Internal(format!(
+                "a prior over {} candidates for a task with {}",
+                mixture.num_candidates(),
+                self.analysis.candidates.len()
+            )));
+        }
+        let limit = self.budget.knowledge_states;
+        self.prior = mixture;
+        let (kind, tier) = (self.task.options.strategy, self.analysis.tier);
+        self.solver = MixtureSolver::new(kind, tier, limit, self.prior.clone());
+        let none = CandidateSet::EMPTY;
+        let query_all =
+            MixtureSolver::new(StrategyKind::QueryAll, Tier::Exact, limit, self.prior.clone())
+                .expected_cost(&self.queries, none, none)?;
+        let strategy = if kind == StrategyKind::QueryAll {
+            query_all
+        } else {
+            self.strategy_cost()?
+        };
+        self.analysis.expected_cost_query_all = query_all;
+        self.analysis.expected_cost_strategy = strategy;
+        Ok(())
+    }
+
     /// How many questions `kind` asks a user whose true implicit subgoals
     /// are `truth`, asking until finished. Builds no policy.
     pub fn count_queries(
@@ -290,10 +344,17 @@ impl Planner {
         kind: StrategyKind,
         truth: CandidateSet,
     ) -> Result<usize, PlanError> {
+        let limit = self.budget.knowledge_states;
         let mut solver = if kind == self.task.options.strategy {
-            std::mem::replace(&mut self.solver, QuerySolver::QueryAll)
+            let placeholder = MixtureSolver::new(
+                StrategyKind::QueryAll,
+                Tier::Exact,
+                limit,
+                Mixture::independent(&[]),
+            );
+            std::mem::replace(&mut self.solver, placeholder)
         } else {
-            QuerySolver::new(kind, Tier::Exact, self.budget.knowledge_states)
+            MixtureSolver::new(kind, Tier::Exact, limit, self.prior.clone())
         };
         let (mut known, mut denied, mut asked) = (CandidateSet::EMPTY, CandidateSet::EMPTY, 0);
         let result = loop {

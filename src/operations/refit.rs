@@ -1,0 +1,89 @@
+//! Learning a scenario's prior from its people (docs/method.md, Learning
+//! from the people who answered): once `refit_every` more of its sessions
+//! have finished since the latest version, a new version is fitted on the
+//! answers of all its finished sessions and stored, in the background,
+//! never on a request's path. The fit is deterministic, so every process
+//! that fits the same sessions stores the same version; the first to store
+//! it wins and the others' are dropped.
+
+use tracing::{info, warn, Instrument};
+
+use crate::blocking::run_blocking;
+use super::versions::{finished_answers, scenario_planning_inputs};
+use crate::request::stored_scenario_settings;
+use crate::state::AppState;
+use crate::store::records::PriorRow;
+use crate::views::scenario::{class_views, StoredPrior};
+use implicit_goals_core::learning::fit;
+
+/// Fits a new version of `scenario`'s prior in the background if one is
+/// due (and none is being fitted here already).
+pub fn refit_soon(state: &AppState, scenario: &str) {
+    if !state.versions.start_fit(scenario) {
+        return;
+    }
+    let (state, scenario) = (state.clone(), scenario.to_owned());
+    let span = tracing::info_span!("refit", scenario = %scenario);
+    tokio::spawn(
+        async move {
+            while let Ok(true) = refit_if_due(&state, &scenario).await.inspect_err(|e| {
+                warn!(error = %e, "cannot fit the scenario's prior");
+            }) {}
+            state.versions.end_fit(&scenario);
+        }
+        .instrument(span),
+    );
+}
+
+/// Fits and stores the next version if `refit_every` sessions finished
+/// since the latest; whether one was stored.
+pub async fn refit_if_due(state: &AppState, scenario: &str) -> Result<bool, String> {
+    let Some((row, _)) = state.store.get(scenario).await.map_err(|e| e.to_string())? else {
+        return Ok(false);
+    };
+    let settings = stored_scenario_settings(&row.request);
+    if !settings.learn {
+        return Ok(false);
+    }
+    let latest = (state.store.prior(scenario, None).await).map_err(|e| e.to_string())?;
+    let (version, used) = latest.map_or((0, 0), |p| (p.version, p.sessions_used));
+    let counts = (state.store.session_counts(scenario).await).map_err(|e| e.to_string())?;
+    if counts.finished - used < i64::from(settings.refit_every) {
+        return Ok(false);
+    }
+    let (ids, declared) = scenario_planning_inputs(state, scenario)
+        .await
+        .map_err(|p| p.detail().to_owned())?;
+    let sessions = finished_answers(state, scenario, &ids)
+        .await
+        .map_err(|p| p.detail().to_owned())?;
+    let strength = settings.prior_strength;
+    let started = std::time::Instant::now();
+    let (stored, n) = run_blocking(move || {
+        let fitted = fit(&sessions, &declared, strength);
+        let stored = StoredPrior {
+            classes: class_views(&fitted.mixture, &ids),
+            log_likelihood: fitted.log_likelihood,
+            bic: fitted.bic,
+        };
+        (stored, sessions.len())
+    })
+    .await
+    .map_err(|e| e.to_string())?;
+    let row = PriorRow {
+        version: version + 1,
+        sessions_used: n as i64,
+        prior: serde_json::to_string(&stored).expect("a prior serializes"),
+    };
+    let stored_now = (state.store.insert_prior(scenario, &row).await).map_err(|e| e.to_string())?;
+    info!(
+        version = row.version,
+        sessions = n,
+        classes = stored.classes.len(),
+        elapsed_ms = started.elapsed().as_millis() as u64,
+        stored = stored_now,
+        "fitted the scenario's prior"
+    );
+    state.live.changed(scenario);
+    Ok(stored_now)
+}

@@ -1,0 +1,68 @@
+//! Creating a scenario: validated like a session, stored and queued; the
+//! worker computes it once, as it computes a session.
+
+use super::scenario_read::scenario_snapshot;
+use crate::blocking::run_blocking;
+use crate::clock::now_rfc3339;
+use crate::entity_tags::entity_tag;
+use crate::problem::Problem;
+use crate::request::parse_scenario_request;
+use crate::state::AppState;
+use crate::store::idempotency::IdempotencyKey;
+use crate::store::records::{Inserted, NewSession, KIND_SCENARIO};
+use crate::views::options::options_view;
+use crate::views::scenario::ScenarioBody;
+use crate::views::warnings::validation_warnings;
+use implicit_goals_core::FieldError;
+
+/// Validates a scenario request (the JSON bytes of `POST /v1/scenarios`),
+/// stores it and queues its computation; the scenario as created.
+pub async fn create_scenario(
+    state: &AppState,
+    bytes: Vec<u8>,
+    idempotency_key: Option<&str>,
+) -> Result<ScenarioBody, Problem> {
+    let text = std::str::from_utf8(&bytes)
+        .map_err(|_| Problem::bad_request("the body is not UTF-8"))?
+        .to_owned();
+    let limits = state.settings.limits;
+    let body_hash = entity_tag(&bytes);
+    let (settings, request, task) =
+        run_blocking(move || parse_scenario_request(&bytes, &limits))
+            .await
+            .map_err(Problem::internal)??;
+    let mut id = uuid::Uuid::new_v4().to_string();
+    let options = options_view(&task.options, request.options.as_ref());
+    let warnings = validation_warnings(&task.warnings);
+    let new = NewSession {
+        id: &id,
+        created_at: &now_rfc3339(),
+        request: &text,
+        options: &options,
+        warnings: &warnings,
+        expires_at: state.settings.expiry_from_now(),
+        kind: KIND_SCENARIO,
+        name: settings.name.as_deref(),
+        of_scenario: None,
+    };
+    let key = idempotency_key.map(|key| IdempotencyKey {
+        key,
+        body_hash: &body_hash,
+    });
+    match (state.store)
+        .insert(&new, state.settings.max_sessions, key.as_ref())
+        .await?
+    {
+        Inserted::New => state.wake.notify_one(),
+        Inserted::Repeat(existing) => id = existing,
+        Inserted::KeyReused => {
+            return Err(Problem::invalid(vec![FieldError::new(
+                "",
+                "this Idempotency-Key was used with another body in the last 24 hours; use a \
+                 new key for a new scenario",
+            )]));
+        }
+        Inserted::Full => return Err(super::create::full(state)),
+    }
+    Ok(scenario_snapshot(state, &id, true).await?.body)
+}

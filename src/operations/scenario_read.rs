@@ -1,0 +1,128 @@
+//! Reading a scenario: its body (with the current prior and the stats of
+//! its sessions) now or once it settles, a version of its prior, and its
+//! request.
+
+use std::time::Duration;
+
+use super::ids::check_id;
+use super::load::load_scenario;
+use super::read::hold_for;
+use super::session_request::{models_request, ModelForms};
+use super::study::all_finished;
+use super::versions::{current_version, prior_view, version_planner};
+use crate::clock::rfc3339_of_millis;
+use crate::entity_tags::entity_tag;
+use crate::problem::Problem;
+use crate::request::stored_scenario_settings;
+use crate::state::AppState;
+use crate::store::records::SessionRow;
+use crate::views::scenario::{stats_of, PriorView, ScenarioBody};
+use crate::views::status::Status;
+
+/// A scenario body as sent, with its entity tag.
+pub struct ScenarioSnapshot {
+    /// The body.
+    pub body: ScenarioBody,
+    /// Its JSON.
+    pub bytes: Vec<u8>,
+    /// Its entity tag.
+    pub tag: String,
+}
+
+/// The scenario now; `just_created`: even if it has just expired (the
+/// `202` of its creation carries its body whatever its lifetime).
+pub async fn scenario_snapshot(
+    state: &AppState,
+    id: &str,
+    just_created: bool,
+) -> Result<ScenarioSnapshot, Problem> {
+    let row = if just_created {
+        (state.store.get_just_created(id).await?)
+            .map(|(row, _)| row)
+            .filter(SessionRow::is_scenario)
+            .ok_or_else(|| Problem::internal(format!("scenario {id} vanished after its insert")))?
+    } else {
+        load_scenario(state, id).await?
+    };
+    let body = scenario_body(state, row).await?;
+    let bytes = serde_json::to_vec(&body).expect("the body serializes");
+    let tag = entity_tag(&bytes);
+    Ok(ScenarioSnapshot { body, bytes, tag })
+}
+
+async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody, Problem> {
+    let settings = stored_scenario_settings(&row.request);
+    let computed = matches!(row.status, Status::AwaitingAnswer | Status::Finished);
+    let (prior, expected_cost) = if computed {
+        let version = current_version(state, &row).await?;
+        let planned = version_planner(state, &row.id, version).await?;
+        let prior = prior_view(state, &row, Some(version)).await?;
+        (Some(prior), Some(planned.results.expected_cost))
+    } else {
+        (None, None)
+    };
+    let ids: Vec<String> = (row.results.iter())
+        .flat_map(|r| r.0.candidates.iter().map(|c| c.state.clone()))
+        .collect();
+    let counts = state.store.session_counts(&row.id).await?;
+    let finished = all_finished(state, &row.id).await?;
+    let progress = (state.live.progress(&row.id)).or_else(|| row.stored_progress());
+    let results = row.results.map(|r| r.0);
+    Ok(ScenarioBody {
+        id: row.id,
+        name: row.name,
+        status: row.status,
+        progress,
+        options: row.options.0,
+        candidates: results.as_ref().map(|r| r.candidates.clone()),
+        unachievable: results.as_ref().map(|r| r.unachievable.clone()),
+        maximal_sets: results.as_ref().map(|r| r.maximal_sets.clone()),
+        expected_cost,
+        learn: settings.learn,
+        prior,
+        stats: stats_of(counts.sessions, &finished, &ids),
+        created_at: row.created_at,
+        expires_at: row.expires_at.map(rfc3339_of_millis),
+        failure: row.failure,
+        warnings: row.warnings.0,
+    })
+}
+
+/// The scenario, held up to `wait` while it computes, or while
+/// `unchanged` holds of it.
+pub async fn scenario(
+    state: &AppState,
+    id: &str,
+    wait: Duration,
+    settled: impl Fn(&ScenarioSnapshot) -> bool,
+) -> Result<ScenarioSnapshot, Problem> {
+    check_id(id)?;
+    hold_for(state, id, wait, || scenario_snapshot(state, id, false), settled).await
+}
+
+/// A version of the scenario's prior (none: the current one); `409` until
+/// the scenario is computed.
+pub async fn prior(state: &AppState, id: &str, version: Option<i64>) -> Result<PriorView, Problem> {
+    let row = load_scenario(state, id).await?;
+    match row.status {
+        Status::AwaitingAnswer | Status::Finished => prior_view(state, &row, version).await,
+        Status::Failed => Err(Problem::conflict(format!(
+            "the scenario's computation failed: {}",
+            row.failure.as_deref().unwrap_or("no reason was stored")
+        ))),
+        Status::Queued | Status::Computing => Err(Problem::conflict(
+            "the scenario is still being computed; its prior exists once it is",
+        )),
+    }
+}
+
+/// The scenario's request: its models and options as posted (or with
+/// imported models in tabular form), without the scenario's own fields.
+pub async fn scenario_request(
+    state: &AppState,
+    id: &str,
+    forms: ModelForms,
+) -> Result<String, Problem> {
+    let row = load_scenario(state, id).await?;
+    models_request(row.request, forms).await
+}

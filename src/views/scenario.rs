@@ -1,0 +1,321 @@
+//! What a scenario shows (docs/api.md, Scenarios): its body, the versions
+//! of its prior, the stats of its finished sessions and the rows of its
+//! study data.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use super::policy::OutcomeView;
+use super::results::{CandidateView, ExpectedCost, MaximalSetView};
+use super::status::{Progress, Status};
+use super::step::StepView;
+use crate::store::records::TimedAnswer;
+use implicit_goals_core::learning::Mixture;
+
+/// The scenario body, every field always present (`null` until known).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioBody {
+    /// Scenario id.
+    pub id: String,
+    /// The name it was given.
+    pub name: Option<String>,
+    /// Status, as a session's.
+    pub status: Status,
+    /// Progress of the computation.
+    pub progress: Option<Progress>,
+    /// Resolved options.
+    pub options: Value,
+    /// `candidates`.
+    pub candidates: Option<Vec<CandidateView>>,
+    /// `unachievable`.
+    pub unachievable: Option<Vec<String>>,
+    /// `maximal_sets`.
+    pub maximal_sets: Option<Vec<MaximalSetView>>,
+    /// `expected_cost` under the current version of the prior.
+    pub expected_cost: Option<ExpectedCost>,
+    /// Whether it learns from its people.
+    pub learn: bool,
+    /// The current version of its prior, once computed.
+    pub prior: Option<PriorView>,
+    /// Its sessions so far.
+    pub stats: StatsView,
+    /// RFC 3339.
+    pub created_at: String,
+    /// RFC 3339: when it will be deleted unless a session of it is started.
+    pub expires_at: Option<String>,
+    /// Why the computation failed.
+    pub failure: Option<String>,
+    /// Validation and analysis warnings.
+    pub warnings: Vec<String>,
+}
+
+/// One version of a scenario's prior.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PriorView {
+    /// 0: the declared prior; then one per fit.
+    pub version: i64,
+    /// The finished sessions it was fitted on.
+    pub sessions_used: i64,
+    /// Its classes.
+    pub classes: Vec<ClassView>,
+    /// The log-likelihood of those sessions' answers (`null` for version 0).
+    pub log_likelihood: Option<f64>,
+    /// Its BIC (`null` for version 0).
+    pub bic: Option<f64>,
+}
+
+/// One class of a prior.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClassView {
+    /// `π[c]`.
+    pub weight: f64,
+    /// `θ[c][q]` by candidate id, in candidate order.
+    pub p: serde_json::Map<String, Value>,
+}
+
+/// What a fitted version stores: a [`PriorView`] but its version and count.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StoredPrior {
+    /// Its classes.
+    pub classes: Vec<ClassView>,
+    /// The log-likelihood.
+    pub log_likelihood: f64,
+    /// Its BIC.
+    pub bic: f64,
+}
+
+/// The classes of `mixture` over candidates `ids` (in candidate order).
+pub fn class_views(mixture: &Mixture, ids: &[String]) -> Vec<ClassView> {
+    (mixture.weights.iter().zip(&mixture.theta))
+        .map(|(&weight, theta)| ClassView {
+            weight,
+            p: ids
+                .iter()
+                .zip(theta)
+                .map(|(id, &p)| (id.clone(), Value::from(p)))
+                .collect(),
+        })
+        .collect()
+}
+
+/// The mixture of `classes` over candidates `ids`, or why it does not fit
+/// them (a stored version of other candidates).
+pub fn mixture_of(classes: &[ClassView], ids: &[String]) -> Result<Mixture, String> {
+    let mut theta = Vec::with_capacity(classes.len());
+    for class in classes {
+        let row = ids
+            .iter()
+            .map(|id| {
+                (class.p.get(id).and_then(Value::as_f64))
+                    .ok_or_else(|| format!("the stored prior has no probability for {id:?}"))
+            })
+            .collect::<Result<Vec<f64>, String>>()?;
+        theta.push(row);
+    }
+    Ok(Mixture {
+        weights: classes.iter().map(|c| c.weight).collect(),
+        theta,
+    })
+}
+
+/// The stats of a scenario's sessions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StatsView {
+    /// Its sessions, finished or not.
+    pub sessions: i64,
+    /// Its finished sessions (the rest count from here on).
+    pub finished: i64,
+    /// Questions asked per finished session.
+    pub questions: QuestionStats,
+    /// Per candidate, in candidate order: how often it was asked, confirmed
+    /// and denied (answers volunteered count as confirmed or denied only).
+    pub candidates: Vec<CandidateStats>,
+    /// Finished sessions by outcome kind.
+    pub outcomes: OutcomeCounts,
+}
+
+/// Questions per finished session.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QuestionStats {
+    /// Their mean (`null` before the first finished session).
+    pub mean: Option<f64>,
+    /// Their standard deviation over the finished sessions (population,
+    /// dividing by their number; `null` before the first).
+    pub sd: Option<f64>,
+    /// How many sessions were asked each number of questions, by that
+    /// number.
+    pub counts: BTreeMap<usize, i64>,
+}
+
+/// One candidate's answers.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CandidateStats {
+    /// Candidate id.
+    pub state: String,
+    /// Asked (not volunteered).
+    pub asked: i64,
+    /// Answered yes.
+    pub confirmed: i64,
+    /// Answered no.
+    pub denied: i64,
+}
+
+/// Finished sessions by outcome kind.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct OutcomeCounts {
+    /// With a policy for every true implicit subgoal.
+    pub achievable: i64,
+    /// With no such policy.
+    pub infeasible: i64,
+}
+
+/// One finished session of the study data.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyRow {
+    /// Session id.
+    pub id: String,
+    /// RFC 3339.
+    pub created_at: String,
+    /// RFC 3339.
+    pub finished_at: Option<String>,
+    /// The version of the prior it was asked under.
+    pub prior_version: Option<i64>,
+    /// Its answers in order, with the time each arrived.
+    pub answers: Vec<StudyAnswer>,
+    /// The answers that were asked, not volunteered.
+    pub questions: usize,
+    /// `achievable` or `infeasible`.
+    pub outcome_kind: Option<String>,
+    /// The subgoals its policy honours (of the best effort, when
+    /// infeasible; none without one).
+    pub subgoals: Vec<String>,
+}
+
+/// One answer of the study data.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StudyAnswer {
+    /// Candidate id.
+    pub state: String,
+    /// The answer.
+    pub is_subgoal: bool,
+    /// RFC 3339: when it arrived.
+    pub answered_at: String,
+    /// Whether it answered the question asked (`false`: volunteered).
+    pub asked: bool,
+}
+
+/// The study row of a finished session.
+pub fn study_row(
+    id: String,
+    created_at: String,
+    finished_at: Option<String>,
+    prior_version: Option<i64>,
+    answers: Vec<TimedAnswer>,
+    step: Option<&StepView>,
+) -> StudyRow {
+    let outcome = step.and_then(|s| s.outcome.as_ref());
+    let (outcome_kind, subgoals) = match outcome {
+        Some(OutcomeView::Achievable { subgoals, .. }) => (Some("achievable"), subgoals.clone()),
+        Some(OutcomeView::Infeasible { best_effort, .. }) => (
+            Some("infeasible"),
+            best_effort
+                .as_ref()
+                .map_or_else(Vec::new, |b| b.subgoals.clone()),
+        ),
+        None => (None, Vec::new()),
+    };
+    StudyRow {
+        id,
+        created_at,
+        finished_at,
+        prior_version,
+        questions: answers.iter().filter(|a| a.asked).count(),
+        answers: answers
+            .into_iter()
+            .map(|a| StudyAnswer {
+                state: a.state,
+                is_subgoal: a.is_subgoal,
+                answered_at: a.answered_at,
+                asked: a.asked,
+            })
+            .collect(),
+        outcome_kind: outcome_kind.map(str::to_owned),
+        subgoals,
+    }
+}
+
+/// The stats of a scenario with `sessions` sessions whose finished ones
+/// are `rows`, over candidates `ids`.
+pub fn stats_of(sessions: i64, rows: &[StudyRow], ids: &[String]) -> StatsView {
+    let mut candidates: Vec<CandidateStats> = ids
+        .iter()
+        .map(|state| CandidateStats {
+            state: state.clone(),
+            asked: 0,
+            confirmed: 0,
+            denied: 0,
+        })
+        .collect();
+    let mut outcomes = OutcomeCounts::default();
+    let mut counts = BTreeMap::new();
+    for row in rows {
+        *counts.entry(row.questions).or_insert(0) += 1;
+        match row.outcome_kind.as_deref() {
+            Some("achievable") => outcomes.achievable += 1,
+            Some("infeasible") => outcomes.infeasible += 1,
+            _ => {}
+        }
+        for answer in &row.answers {
+            if let Some(c) = candidates.iter_mut().find(|c| c.state == answer.state) {
+                c.asked += i64::from(answer.asked);
+                if answer.is_subgoal {
+                    c.confirmed += 1;
+                } else {
+                    c.denied += 1;
+                }
+            }
+        }
+    }
+    let n = rows.len() as f64;
+    let mean = (!rows.is_empty()).then(|| rows.iter().map(|r| r.questions as f64).sum::<f64>() / n);
+    let sd = mean.map(|m| {
+        let squares: f64 = rows.iter().map(|r| (r.questions as f64 - m).powi(2)).sum();
+        (squares / n).sqrt()
+    });
+    StatsView {
+        sessions,
+        finished: rows.len() as i64,
+        questions: QuestionStats { mean, sd, counts },
+        candidates,
+        outcomes,
+    }
+}
+
+/// The CSV header of the study data.
+pub const STUDY_CSV_HEADER: [&str; 8] = [
+    "id",
+    "created_at",
+    "finished_at",
+    "prior_version",
+    "answers",
+    "questions",
+    "outcome_kind",
+    "subgoals",
+];
+
+/// A study row as CSV fields: `answers` and `subgoals` as JSON arrays
+/// (state ids may hold any character).
+pub fn study_csv_fields(row: &StudyRow) -> [String; 8] {
+    [
+        row.id.clone(),
+        row.created_at.clone(),
+        row.finished_at.clone().unwrap_or_default(),
+        row.prior_version.map(|v| v.to_string()).unwrap_or_default(),
+        serde_json::to_string(&row.answers).expect("answers serialize"),
+        row.questions.to_string(),
+        row.outcome_kind.clone().unwrap_or_default(),
+        serde_json::to_string(&row.subgoals).expect("ids serialize"),
+    ]
+}
