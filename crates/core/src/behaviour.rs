@@ -9,12 +9,11 @@
 //! component at a time, successors first. The expected steps come from the
 //! same solve on `E[T · 1{Good}]`, divided by the reach probability.
 
-use rustc_hash::FxHashMap;
-
 use super::components::strongly_connected_components;
-use super::dense::solve_dense;
+use super::dense::{solve_banded, solve_dense, Band};
 use super::mdp::Mdp;
 use super::ordering::Ordered;
+use super::policy_check::ChainIndex;
 use super::product::{Memory, Rule};
 
 /// What a person reads about a policy.
@@ -34,12 +33,18 @@ pub struct Behaviour {
 
 /// Two path costs (sums of `−ln p`) within this are one probability.
 const COST_TIE: f64 = 1e-9;
-/// The largest component solved by dense elimination; larger ones are swept.
+/// The largest component solved by dense elimination; larger ones by band
+/// elimination where they are narrow, else by sweeps.
 const DENSE_LIMIT: usize = 512;
 /// Sweeps stop once no value moves by more than this.
 const SWEEP_CONVERGED: f64 = 1e-15;
 /// Work (edge visits) a swept component may take before it stops.
 const SWEEP_WORK: usize = 400_000_000;
+/// The most work (multiply-adds) a band solve may take; wider components
+/// are swept.
+const BAND_WORK: usize = SWEEP_WORK;
+/// The most entries a band solve may hold (8 bytes each).
+const BAND_ENTRIES: usize = 1 << 24;
 
 /// What a chain state is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -102,7 +107,8 @@ impl Chain {
 ///
 /// # Complexity
 /// O(C log C) for the chain's `C` states and edges, plus the linear solve:
-/// O(n³) for a component of `n ≤ 512` states, sweeps for larger ones.
+/// O(n³) for a component of `n ≤ 512` states, O(n · l · u) for a larger one
+/// of band widths `l` and `u` in its order, sweeps where that is too much.
 pub fn behaviour(
     mdp: &Mdp,
     bit_of_state: &[u64],
@@ -177,10 +183,19 @@ fn build_chain(
         None => m == set,
         Some(order) => m as usize == order.len(),
     };
-    let ordered = order.is_some();
     let start = (mdp.start, enter(0, mdp.start));
-    let mut index: FxHashMap<(u32, u64), u32> = FxHashMap::default();
-    index.insert(start, 0);
+    let mut table = ChainIndex::new(mdp.num_states, order, rules.len());
+    for (k, r) in rules.iter().enumerate() {
+        // A rule of the other kind of memory is never looked up.
+        let m = match (r.memory, order) {
+            (Memory::Visited(visited), None) => visited.bits(),
+            (Memory::Progress(i), Some(_)) => u64::from(i),
+            _ => continue,
+        };
+        table.insert((r.state, m), k as u32);
+    }
+    let mut index = ChainIndex::new(mdp.num_states, order, rules.len());
+    index.get_or_insert(start, 0);
     let mut states = vec![start];
     let mut chain = Chain {
         base: Vec::new(),
@@ -194,10 +209,7 @@ fn build_chain(
         let (s, m) = states[next];
         next += 1;
         chain.base.push(s);
-        let rule = rules
-            .binary_search_by_key(&(s, Memory::of(m, ordered)), |r| (r.state, r.memory))
-            .ok()
-            .map(|i| rules[i].action as usize);
+        let rule = table.get((s, m)).map(|k| rules[k as usize].action as usize);
         let node = match rule {
             _ if mdp.is_goal[s as usize] => {
                 if complete(m) {
@@ -211,10 +223,10 @@ fn build_chain(
                     let t = mdp.outcome_target[o];
                     let q = (t, enter(m, t));
                     let fresh = states.len() as u32;
-                    let target = *index.entry(q).or_insert_with(|| {
+                    let target = index.get_or_insert(q, fresh);
+                    if target == fresh {
                         states.push(q);
-                        fresh
-                    });
+                    }
                     chain.edge_target.push(target);
                     chain.edge_prob.push(mdp.outcome_prob[o]);
                 }
@@ -359,6 +371,18 @@ fn solve_component(
             }
         }
         solve_dense(&mut matrix, &mut rhs, size)
+    } else if let Some((lower, upper)) = narrow_band(size, &within, &within_start) {
+        // Long chains (corridors) are narrow in the order nearest to Good
+        // first: an exact solve in time linear in their length, where
+        // sweeps would need a number of rounds that grows with it.
+        let mut band = Band::zeros(size, lower, upper);
+        for (i, &leave) in leave.iter().enumerate() {
+            *band.at(i, i) = leave;
+            for &(j, p) in edges_of(i) {
+                *band.at(i, j) -= p;
+            }
+        }
+        solve_banded(&mut band, &mut rhs)
     } else {
         let sweeps = (SWEEP_WORK / within.len().max(1)).max(1000);
         let mut x = vec![0.0f64; size];
@@ -379,6 +403,29 @@ fn solve_component(
     for (i, &v) in component.iter().enumerate() {
         z[v as usize] = x[i];
     }
+}
+
+/// The widths below and above the diagonal of a component's matrix in its
+/// order, where a band solve of them fits [`BAND_WORK`] and
+/// [`BAND_ENTRIES`].
+fn narrow_band(
+    size: usize,
+    within: &[(usize, f64)],
+    within_start: &[usize],
+) -> Option<(usize, usize)> {
+    let (mut lower, mut upper) = (0usize, 0usize);
+    for i in 0..size {
+        for &(j, _) in &within[within_start[i]..within_start[i + 1]] {
+            if j < i {
+                lower = lower.max(i - j);
+            } else {
+                upper = upper.max(j - i);
+            }
+        }
+    }
+    let work = size.saturating_mul((lower + 1).saturating_mul(upper + 1));
+    let entries = size.saturating_mul(lower + upper + 1);
+    (work <= BAND_WORK && entries <= BAND_ENTRIES).then_some((lower, upper))
 }
 
 /// The most probable path from the start to a `Good` state: the least sum

@@ -284,7 +284,7 @@ impl<'a> Product<'a> {
             tracking,
             deadline,
         };
-        let mut index: FxHashMap<(u32, u64), u32> = FxHashMap::default();
+        let mut index = StateIndex::new(mdp, tracking, limit);
         let start = (mdp.start, tracking.enter(0, mdp.start));
         product.intern(start, &mut index);
         let mut next = 0usize;
@@ -314,11 +314,12 @@ impl<'a> Product<'a> {
         Ok(product)
     }
 
-    fn intern(&mut self, key: (u32, u64), index: &mut FxHashMap<(u32, u64), u32>) -> u32 {
-        if let Some(&q) = index.get(&key) {
-            return q;
-        }
+    fn intern(&mut self, key: (u32, u64), index: &mut StateIndex) -> u32 {
         let q = self.base.len() as u32;
+        let known = index.get_or_insert(key, q);
+        if known != q {
+            return known;
+        }
         let (s, m) = key;
         let kind = if self.mdp.is_goal[s as usize] {
             if self.tracking.complete(m) {
@@ -339,7 +340,6 @@ impl<'a> Product<'a> {
         self.base.push(s);
         self.memory_of.push(m);
         self.kind.push(kind);
-        index.insert(key, q);
         q
     }
 
@@ -689,6 +689,53 @@ impl<'a> Product<'a> {
                 if seen.insert(next) {
                     stack.push(next);
                 }
+            }
+        }
+    }
+}
+
+/// The product state of each (base state, memory) met so far.
+enum StateIndex {
+    /// For visited sets, which are sparse among the subsets.
+    Hashed(FxHashMap<(u32, u64), u32>),
+    /// For a chain's progress, which is dense: `slots[s * layers + i]`,
+    /// `u32::MAX` where not met.
+    Dense { layers: usize, slots: Vec<u32> },
+}
+
+/// Most index slots a chain's dense index may take per state its limit
+/// allows, and at most (4 bytes each).
+const DENSE_SLOTS_PER_STATE: usize = 4;
+const DENSE_SLOTS: usize = 1 << 25;
+
+impl StateIndex {
+    fn new(mdp: &Mdp, tracking: Tracking<'_>, limit: usize) -> StateIndex {
+        if let Tracking::Progress { order, .. } = tracking {
+            let layers = order.len() + 1;
+            let slots = mdp.num_states.saturating_mul(layers);
+            // A chain is found by a hash lookup per outcome otherwise: the
+            // slots cost little next to the states they may hold.
+            if slots <= limit.saturating_mul(DENSE_SLOTS_PER_STATE).min(DENSE_SLOTS) {
+                return StateIndex::Dense {
+                    layers,
+                    slots: vec![u32::MAX; slots],
+                };
+            }
+        }
+        StateIndex::Hashed(FxHashMap::default())
+    }
+
+    /// The product state of `key`, which becomes `fresh` if it has none.
+    #[inline]
+    fn get_or_insert(&mut self, key: (u32, u64), fresh: u32) -> u32 {
+        match self {
+            StateIndex::Hashed(map) => *map.entry(key).or_insert(fresh),
+            StateIndex::Dense { layers, slots } => {
+                let slot = &mut slots[key.0 as usize * *layers + key.1 as usize];
+                if *slot == u32::MAX {
+                    *slot = fresh;
+                }
+                *slot
             }
         }
     }

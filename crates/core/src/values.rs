@@ -47,8 +47,10 @@ pub fn solve_components<M: ValueModel>(
     deadline: Option<std::time::Instant>,
 ) -> Result<(), BudgetExceeded> {
     let graph = InnerGraph::new(model, inner, values.len());
+    let components = graph.components();
     let mut clock = 0usize;
-    for mut component in graph.components() {
+    let mut slot = vec![u32::MAX; values.len()];
+    for mut component in components {
         clock += component.len();
         if clock >= CLOCK_EVERY {
             clock = 0;
@@ -58,7 +60,7 @@ pub fn solve_components<M: ValueModel>(
             *p = inner[*p as usize];
         }
         component.sort_by_key(|&p| model.rank(p));
-        solve_component(model, &component, values, deadline)?;
+        solve_component(model, &component, values, deadline, &mut slot)?;
     }
     Ok(())
 }
@@ -92,6 +94,7 @@ fn solve_component<M: ValueModel>(
     members: &[u32],
     values: &mut [f64],
     deadline: Option<std::time::Instant>,
+    slot: &mut [u32],
 ) -> Result<(), BudgetExceeded> {
     if let [p] = members {
         values[*p as usize] = best_value(model, *p, values);
@@ -100,15 +103,53 @@ fn solve_component<M: ValueModel>(
     let discount = model.discount();
     let error_per_delta = discount / (1.0 - discount);
     let mut swept = 0usize;
+    // After the first sweep only the members with a successor that changed
+    // since they were last updated are updated again: the others would get
+    // the same value, bit for bit, so the sweeps are exactly the plain ones
+    // while doing only the work where values still move (a long chain
+    // converges near the goal, and far from it underflows to rest at once).
+    let mut changed = vec![false; members.len()];
+    let mut stale: Option<(Vec<bool>, Predecessors)> = None;
     for sweep in 1.. {
         let mut delta = 0.0f64;
-        for &p in members {
+        for (i, &p) in members.iter().enumerate() {
+            if let Some((stale, _)) = &mut stale {
+                if !std::mem::replace(&mut stale[i], false) {
+                    continue;
+                }
+            }
+            let old = values[p as usize];
             let new = best_value(model, p, values);
-            delta = delta.max((new - values[p as usize]).abs());
             values[p as usize] = new;
+            if new.to_bits() == old.to_bits() {
+                continue;
+            }
+            delta = delta.max((new - old).abs());
+            match &mut stale {
+                Some((stale, predecessors)) => {
+                    for &j in predecessors.of(i) {
+                        stale[j as usize] = true;
+                    }
+                }
+                None => changed[i] = true,
+            }
         }
         if delta == 0.0 || delta * error_per_delta <= VALUE_ERROR {
             return Ok(());
+        }
+        if stale.is_none() {
+            // What the first sweep changed after a member was updated
+            // makes it stale for the second.
+            let predecessors = Predecessors::within(model, members, slot);
+            let mut first = vec![false; members.len()];
+            for (j, _) in changed.iter().enumerate().filter(|(_, &c)| c) {
+                for &i in predecessors.of(j) {
+                    if (i as usize) < j {
+                        first[i as usize] = true;
+                    }
+                }
+            }
+            stale = Some((first, predecessors));
         }
         swept += members.len();
         if swept >= CLOCK_EVERY {
@@ -120,6 +161,56 @@ fn solve_component<M: ValueModel>(
         }
     }
     unreachable!("the loop above returns")
+}
+
+/// For each member of a component (by its place in `members`), the members
+/// whose update reads its value: those with an allowed action into it,
+/// itself left out (its own loop is divided out of its update).
+struct Predecessors {
+    start: Vec<u32>,
+    sources: Vec<u32>,
+}
+
+impl Predecessors {
+    /// `slot` maps a state to its place in `members` while this runs and
+    /// is `u32::MAX` everywhere again after.
+    fn within<M: ValueModel>(model: &M, members: &[u32], slot: &mut [u32]) -> Predecessors {
+        for (i, &p) in members.iter().enumerate() {
+            slot[p as usize] = i as u32;
+        }
+        let mut edges: Vec<(u32, u32)> = Vec::new();
+        for (i, &p) in members.iter().enumerate() {
+            for (succ, _) in model.actions(p) {
+                for &q in succ {
+                    let j = slot[q as usize];
+                    if j != u32::MAX && q != p {
+                        edges.push((j, i as u32));
+                    }
+                }
+            }
+        }
+        for &p in members {
+            slot[p as usize] = u32::MAX;
+        }
+        let mut start = vec![0u32; members.len() + 1];
+        for &(j, _) in &edges {
+            start[j as usize + 1] += 1;
+        }
+        for j in 0..members.len() {
+            start[j + 1] += start[j];
+        }
+        let mut fill = start.clone();
+        let mut sources = vec![0u32; edges.len()];
+        for &(j, i) in &edges {
+            sources[fill[j as usize] as usize] = i;
+            fill[j as usize] += 1;
+        }
+        Predecessors { start, sources }
+    }
+
+    fn of(&self, j: usize) -> &[u32] {
+        &self.sources[self.start[j] as usize..self.start[j + 1] as usize]
+    }
 }
 
 /// Policy iteration on one component from the current values: evaluate the

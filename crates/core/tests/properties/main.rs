@@ -1,9 +1,11 @@
 //! The planning core against slow, obviously-correct implementations on
-//! random small models (`brute`), and long horizons (`horizons`). Request
-//! parsing and validation errors are tested with the service (`tests/input`).
+//! random small models (`brute`), long horizons (`horizons`) and long
+//! corridors with chokepoints (`corridors`). Request parsing and validation
+//! errors are tested with the service (`tests/input`).
 
 mod bottleneck_pass;
 mod brute;
+mod corridors;
 mod horizons;
 mod learning;
 mod petgraph_bottlenecks;
