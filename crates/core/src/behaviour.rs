@@ -295,10 +295,10 @@ fn solve_transient(chain: &Chain, open: &[bool], constant: &[f64], to_good: &[u3
     }
     let mut solved = vec![false; chain.len()];
     let mut slot = vec![u32::MAX; chain.len()];
-    for mut component in strongly_connected_components(&start, &targets) {
-        for v in component.iter_mut() {
-            *v = inner[*v as usize];
-        }
+    let mut component = Vec::new();
+    for members in strongly_connected_components(&start, &targets).iter() {
+        component.clear();
+        component.extend(members.iter().map(|&v| inner[v as usize]));
         // Nearest to Good first, so values flow outward within a sweep.
         component.sort_by_key(|&v| (to_good[v as usize], v));
         solve_component(chain, &component, constant, &solved, &mut slot, z);

@@ -5,8 +5,9 @@
 /// successors `targets[start[v]..start[v + 1]]`, in reverse topological
 /// order (every component after those it leads to), by Tarjan's algorithm
 /// with an explicit stack: long corridors are deep, and petgraph's Tarjan
-/// recurses.
-pub(crate) fn strongly_connected_components(start: &[u32], targets: &[u32]) -> Vec<Vec<u32>> {
+/// recurses. The components come in one flat list: a long chain has
+/// millions of them, mostly of a state or a few.
+pub(crate) fn strongly_connected_components(start: &[u32], targets: &[u32]) -> Components {
     const UNSEEN: u32 = u32::MAX;
     let n = start.len() - 1;
     let mut index = vec![UNSEEN; n];
@@ -14,7 +15,10 @@ pub(crate) fn strongly_connected_components(start: &[u32], targets: &[u32]) -> V
     let mut on_stack = vec![false; n];
     let mut stack: Vec<u32> = Vec::new();
     let mut calls: Vec<(u32, u32)> = Vec::new();
-    let mut components = Vec::new();
+    let mut components = Components {
+        members: Vec::with_capacity(n),
+        ends: Vec::new(),
+    };
     let mut counter = 0u32;
     for root in 0..n as u32 {
         if index[root as usize] != UNSEEN {
@@ -47,18 +51,34 @@ pub(crate) fn strongly_connected_components(start: &[u32], targets: &[u32]) -> V
                 low[u as usize] = low[u as usize].min(low[v as usize]);
             }
             if low[v as usize] == index[v as usize] {
-                let mut component = Vec::new();
                 loop {
                     let w = stack.pop().expect("v is on the stack");
                     on_stack[w as usize] = false;
-                    component.push(w);
+                    components.members.push(w);
                     if w == v {
                         break;
                     }
                 }
-                components.push(component);
+                components.ends.push(components.members.len() as u32);
             }
         }
     }
     components
+}
+
+/// Strongly connected components, each a run of `members`, the `i`-th
+/// ending at `ends[i]`.
+pub(crate) struct Components {
+    members: Vec<u32>,
+    ends: Vec<u32>,
+}
+
+impl Components {
+    /// The components in order, each as its members.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = &[u32]> {
+        let starts = std::iter::once(0).chain(self.ends.iter().copied());
+        starts
+            .zip(&self.ends)
+            .map(|(from, &to)| &self.members[from as usize..to as usize])
+    }
 }

@@ -638,14 +638,13 @@ impl<'a> Product<'a> {
         values: &[f64],
         discount: f64,
     ) -> usize {
-        let scored: Vec<(usize, f64)> = self
+        // Two passes over the actions instead of a list of their values:
+        // this runs once for every state of chains of millions.
+        let value = |a: usize| self.action_value(a, values, discount);
+        let top = self
             .actions(p)
             .filter(|&a| allowed[a])
-            .map(|a| (a, self.action_value(a, values, discount)))
-            .collect();
-        let top = scored
-            .iter()
-            .map(|&(_, v)| v)
+            .map(value)
             .fold(f64::NEG_INFINITY, f64::max);
         let progresses = |a: usize| {
             rank[p] != UNRANKED
@@ -654,12 +653,17 @@ impl<'a> Product<'a> {
                     .iter()
                     .any(|&q| rank[q as usize] < rank[p])
         };
-        let tied = || scored.iter().filter(|&&(_, v)| values_tie(v, top));
-        tied()
-            .find(|&&(a, _)| progresses(a))
-            .or_else(|| tied().next())
-            .expect("every reachable state of the allowed model has an action")
-            .0
+        let mut first_tied = None;
+        for a in self.actions(p).filter(|&a| allowed[a]) {
+            if !values_tie(value(a), top) {
+                continue;
+            }
+            if progresses(a) {
+                return a;
+            }
+            first_tied.get_or_insert(a);
+        }
+        first_tied.expect("every reachable state of the allowed model has an action")
     }
 
     /// Rules from a safe doomed state on: the first action that keeps to

@@ -9,7 +9,7 @@
 //! sweeps converge too slowly (discounts near 1 with tiny probabilities).
 
 use super::budget::{check_deadline, BudgetExceeded, CLOCK_EVERY};
-use super::components::strongly_connected_components;
+use super::components::{strongly_connected_components, Components};
 use super::dense::solve_dense;
 
 /// Values are right to this, absolutely, for any discount.
@@ -50,15 +50,15 @@ pub fn solve_components<M: ValueModel>(
     let components = graph.components();
     let mut clock = 0usize;
     let mut slot = vec![u32::MAX; values.len()];
-    for mut component in components {
-        clock += component.len();
+    let mut component = Vec::new();
+    for members in components.iter() {
+        clock += members.len();
         if clock >= CLOCK_EVERY {
             clock = 0;
             check_deadline(deadline)?;
         }
-        for p in component.iter_mut() {
-            *p = inner[*p as usize];
-        }
+        component.clear();
+        component.extend(members.iter().map(|&p| inner[p as usize]));
         component.sort_by_key(|&p| model.rank(p));
         solve_component(model, &component, values, deadline, &mut slot)?;
     }
@@ -321,7 +321,7 @@ impl InnerGraph {
     }
 
     /// Strongly connected components in reverse topological order.
-    fn components(&self) -> Vec<Vec<u32>> {
+    fn components(&self) -> Components {
         strongly_connected_components(&self.start, &self.targets)
     }
 }
