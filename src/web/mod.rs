@@ -44,6 +44,14 @@ fn asset(name: &str) -> Option<Asset> {
             "text/javascript; charset=utf-8",
             include_bytes!("assets/frame.js"),
         ),
+        "scenario.js" => (
+            "text/javascript; charset=utf-8",
+            include_bytes!("assets/scenario.js"),
+        ),
+        "charts.js" => (
+            "text/javascript; charset=utf-8",
+            include_bytes!("assets/charts.js"),
+        ),
         "words.js" => (
             "text/javascript; charset=utf-8",
             include_bytes!("assets/words.js"),

@@ -727,3 +727,203 @@ test("an address with no session says so, with a way back, and nothing else of a
   await page.waitForSelector("#start-panel:not([hidden])");
   assert.equal(await page.isVisible("#missing-panel"), false);
 });
+
+/** The text of a file the page downloads when `button` is clicked. */
+async function downloaded(page, button) {
+  const [file] = await Promise.all([page.waitForEvent("download"), page.click(button)]);
+  return { name: file.suggestedFilename(), text: readFileSync(await file.path(), "utf8") };
+}
+
+/** What would overflow a narrow screen: the page wider than its window, or a picture wider than its box. */
+async function overflow(page) {
+  return page.evaluate(() => {
+    const problems = [];
+    if (document.documentElement.scrollWidth > innerWidth) problems.push(`the page is ${document.documentElement.scrollWidth} px wide in a ${innerWidth} px window`);
+    for (const svg of document.querySelectorAll(".chart-host svg")) {
+      const host = svg.parentElement.getBoundingClientRect();
+      const box = svg.getBoundingClientRect();
+      if (box.right > host.right + 0.5) problems.push(`${svg.querySelector("title").textContent} is ${box.width} px wide in ${host.width} px`);
+      for (const text of svg.querySelectorAll("text")) {
+        const r = text.getBoundingClientRect();
+        if (r.right > box.right + 0.5 || r.left < box.left - 0.5) problems.push(`"${text.textContent}" is cut at the edge of ${svg.querySelector("title").textContent}`);
+      }
+    }
+    return problems;
+  });
+}
+
+test("a scenario: made on the page, shared, answered by two people, its answers pictured and downloaded", async () => {
+  const base = await startService();
+  const { page, problems } = await open(base);
+  await page.context().grantPermissions(["clipboard-read", "clipboard-write"], { origin: base });
+  await page.selectOption("#example", "museum");
+  assert.equal(await page.isVisible("#learn"), false, "learning belongs to a scenario");
+  await page.check("#audience-many");
+  await page.fill("#scenario-name", "The museum, for the class");
+  await page.check("#learn");
+  assert.equal((await page.textContent("#start")).trim(), "Create the scenario");
+  await page.screenshot({ path: join(shots, "start-scenario.png"), fullPage: true });
+  await page.click("#start");
+  await page.waitForURL(/#\/scenarios\/[A-Za-z0-9_-]+$/);
+  const id = await sessionId(page);
+  await page.waitForSelector("#share:not([hidden])");
+  const scenario = await api(base, `/v1/scenarios/${id}`);
+  assert.equal(scenario.name, "The museum, for the class");
+  assert.equal(scenario.learn, true);
+  assert.equal(await page.textContent("#scenario-title"), "Scenario: The museum, for the class");
+  // The address to share is absolute, and the copy button copies it.
+  const share = `${base}/#/scenarios/${id}/new`;
+  assert.equal(await page.inputValue("#share-link"), share);
+  await page.click("#share-copy");
+  await page.waitForFunction(() => document.querySelector("#share-copied").textContent === "Copied.");
+  assert.equal(await page.evaluate(() => navigator.clipboard.readText()), share);
+  // Its drawing, with the candidates marked; nothing answered yet.
+  await page.waitForSelector("#scenario-drawing svg [data-mark=candidate]");
+  assert.equal((await page.$$("#scenario-drawing [data-mark=candidate]")).length, scenario.candidates.length);
+  assert.equal(await page.getAttribute("#chart-questions svg", "data-sessions"), "0");
+  const expected = scenario.expected_cost;
+  assert.equal(await page.textContent("#scenario-counts"), `0 sessions started, 0 finished. Expected: ${expected.strategy} questions a session, against ${expected.query_all} when asking about every candidate.`);
+  assert.equal(await page.$$eval("#prior-table tbody tr", (rows) => rows.length), scenario.candidates.length);
+  for (const svg of await page.$$(".chart-host svg")) {
+    assert.equal(await svg.getAttribute("role"), "img");
+    assert.ok((await svg.$eval("title", (t) => t.textContent)).length > 10);
+  }
+  await page.screenshot({ path: join(shots, "scenario-empty.png"), fullPage: true });
+
+  // Two people open the shared address: a session each, at its first question.
+  const sessions = [];
+  for (const [person, button] of [[0, "#yes"], [1, "#no"]]) {
+    const { page: other, problems: theirs } = await open(base);
+    await other.goto(share);
+    await other.waitForSelector("#question-panel:not([hidden])");
+    await other.waitForURL(/#\/sessions\/[A-Za-z0-9_-]+$/);
+    const session = await sessionId(other);
+    assert.match(await other.textContent("#question"), /^Do you want the route to pass through .+\?$/);
+    assert.ok((await other.$$("#drawing [data-mark=asked]")).length === 1, "the question is drawn");
+    const body = await api(base, `/v1/sessions/${session}`);
+    assert.equal(body.scenario, id);
+    if (person === 0) {
+      // A reload shows the same session; Back leaves it, and neither starts another.
+      await other.reload();
+      await other.waitForSelector("#question-panel:not([hidden])");
+      assert.equal(await sessionId(other), session);
+      await other.screenshot({ path: join(shots, "scenario-session.png"), fullPage: true });
+    }
+    await answerAll(other, false, button);
+    assert.match(await other.textContent("#outcome"), /^(From|No route)/);
+    if (person === 1) {
+      await other.goBack();
+      await other.waitForSelector("#start-panel:not([hidden])");
+      assert.ok(!other.url().includes("/new"), other.url());
+    }
+    assert.deepEqual(theirs, []);
+    sessions.push(session);
+    await other.context().close();
+  }
+  assert.notEqual(sessions[0], sessions[1]);
+  assert.equal((await api(base, `/v1/scenarios/${id}`)).stats.sessions, 2, "a reload or Back started no session");
+
+  // The scenario page, still open, follows: two finished sessions pictured.
+  await page.waitForSelector('#chart-questions svg[data-sessions="2"]', { timeout: 30000 });
+  assert.equal((await page.$$("#chart-questions circle[data-session]")).length, 2);
+  assert.match(await page.textContent("#scenario-counts"), /^2 sessions started, 2 finished\./);
+  const after = await api(base, `/v1/scenarios/${id}`);
+  const outcomes = await page.$eval("#chart-outcomes svg desc", (d) => d.textContent);
+  assert.match(outcomes, /^Of 2 finished sessions, /);
+  assert.ok(outcomes.includes(`${after.stats.outcomes.achievable} found a route`), outcomes);
+  const bars = await page.$eval("#chart-candidates svg desc", (d) => d.textContent);
+  for (const c of after.stats.candidates) {
+    const label = after.candidates.find((k) => k.state === c.state).label;
+    const answered = c.confirmed + c.denied;
+    assert.ok(bars.includes(answered ? `${label}: ${c.confirmed} of ${answered} answers yes` : `${label}: no answer yet`), bars);
+  }
+  assert.deepEqual(await overflow(page), []);
+  await page.screenshot({ path: join(shots, "scenario.png"), fullPage: true });
+
+  // The study data: NDJSON with a line a session, CSV with a header and a row a session.
+  const ndjson = await downloaded(page, "#download-ndjson");
+  assert.match(ndjson.name, /\.ndjson$/);
+  const lines = ndjson.text.split("\n").filter((l) => l.trim());
+  assert.equal(lines.length, 2);
+  assert.deepEqual(new Set(lines.map((l) => JSON.parse(l).id)), new Set(sessions));
+  const csv = await downloaded(page, "#download-csv");
+  assert.match(csv.name, /\.csv$/);
+  const rows = csv.text.split("\n").filter((l) => l.trim());
+  assert.equal(rows.length, 3, csv.text);
+  assert.match(rows[0], /^id,/);
+  assert.ok(sessions.every((s) => rows.slice(1).some((r) => r.startsWith(`${s},`))));
+
+  // The same page at 360 px: nothing wider than the screen.
+  const { page: narrow, problems: narrowProblems } = await open(base, { width: 360, height: 740 });
+  await narrow.goto(`${base}/#/scenarios/${id}`);
+  await narrow.waitForSelector('#chart-questions svg[data-sessions="2"]');
+  assert.deepEqual(await overflow(narrow), []);
+  await narrow.screenshot({ path: join(shots, "scenario-narrow.png"), fullPage: true });
+  await narrow.goto(`${base}/#/`);
+  await narrow.check("#audience-many");
+  assert.deepEqual(await overflow(narrow), []);
+  await narrow.screenshot({ path: join(shots, "start-scenario-narrow.png"), fullPage: true });
+  // A person on a phone opens the shared address.
+  await narrow.goto(share);
+  await narrow.waitForSelector("#question-panel:not([hidden])");
+  assert.ok(await narrow.evaluate(() => document.documentElement.scrollWidth) <= 360);
+  await narrow.screenshot({ path: join(shots, "scenario-session-narrow.png"), fullPage: true });
+  assert.deepEqual(narrowProblems, []);
+  assert.deepEqual(problems, []);
+});
+
+test("a scenario made with the API is shown and shared; one that is not there says so", async () => {
+  const base = await startService();
+  const examples = await api(base, "/assets/examples.json");
+  const created = await api(base, "/v1/scenarios", { ...examples.grid, learn: false });
+  const { page, problems } = await open(base);
+  // Seen first while computing (its first read answered so here): its progress in words, then
+  // one held read brings it ready; nothing is polled.
+  let reads = 0;
+  await page.route((url) => url.pathname === `/v1/scenarios/${created.id}`, async (route) => {
+    reads += 1;
+    if (reads === 1) {
+      const computing = { ...created, status: "computing", progress: { phase: "bottlenecks", done: 1, total: 3 } };
+      await route.fulfill({ status: 200, contentType: "application/json", headers: { etag: '"computing"' }, body: JSON.stringify(computing) });
+      return;
+    }
+    if (reads === 2) await new Promise((r) => setTimeout(r, 1500));
+    await route.continue();
+  });
+  await page.goto(`${base}/#/scenarios/${created.id}`);
+  await page.waitForFunction(() => /^Computing: finding the places .+ \(step 1 of 3\)$/.test(document.querySelector("#scenario-status").textContent));
+  assert.equal(await page.isVisible("#share"), false, "no address to share before it is ready");
+  await page.screenshot({ path: join(shots, "scenario-computing.png"), fullPage: true });
+  await page.waitForSelector("#share:not([hidden])");
+  assert.ok(reads <= 3, `${reads} reads`);
+  assert.equal(await page.textContent("#scenario-title"), "Scenario");
+  assert.match(await page.textContent("#prior-about"), /does not learn/);
+  await page.waitForSelector("#scenario-drawing svg [data-door]");
+  await page.click("#share-open");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  assert.match(page.url(), /#\/sessions\/[A-Za-z0-9_-]+$/);
+  assert.equal((await api(base, `/v1/sessions/${await sessionId(page)}`)).scenario, created.id);
+  assert.deepEqual(problems, []);
+  await page.goto(`${base}/#/scenarios/not-there/new`);
+  await page.waitForSelector("#missing-panel:not([hidden])");
+  assert.equal(await page.textContent("#missing-text"), "There is no scenario not-there: it may have expired or been deleted.");
+  await page.goto(`${base}/#/scenarios/not-there`);
+  await page.waitForFunction(() => /There is no scenario not-there/.test(document.querySelector("#missing-text").textContent) && !document.querySelector("#missing-panel").hidden);
+  for (const other of ["#session-panel", "#start-panel", "#scenario-panel"]) assert.equal(await page.isVisible(other), false, other);
+});
+
+test("a scenario behind an API token: the page asks for it, then shows the scenario", async () => {
+  const base = await startService(["--api-token", "s3cret"]);
+  const examples = await api(base, "/assets/examples.json");
+  const response = await fetch(`${base}/v1/scenarios`, { method: "POST", headers: { "content-type": "application/json", authorization: "Bearer s3cret" }, body: JSON.stringify(examples.museum) });
+  const created = await response.json();
+  const { page } = await open(base);
+  await page.goto(`${base}/#/scenarios/${created.id}`);
+  await page.waitForSelector("#token-panel:not([hidden])");
+  await page.fill("#token-input", "s3cret");
+  await page.click("#token-form button");
+  await page.waitForSelector("#share:not([hidden])");
+  await page.waitForSelector('#chart-questions svg[data-sessions="0"]');
+  await page.click("#share-open");
+  await page.waitForSelector("#question-panel:not([hidden])");
+});

@@ -100,3 +100,67 @@ export async function questions(id) {
 export async function examples() {
   return (await call("GET", "/assets/examples.json")).json();
 }
+
+// ------------------------------------------------------------ scenarios
+
+const scenarioPath = (id) => `/v1/scenarios/${encodeURIComponent(id)}`;
+
+/** Creates a scenario (one task computed once, for many sessions); its body. */
+export async function createScenario(request) {
+  return (await call("POST", "/v1/scenarios", { body: request })).json();
+}
+
+/**
+ * The scenario: at once without `etag` and `wait`; with `wait`, held while
+ * it computes; with `etag`, held until it differs from it (or after 25 s,
+ * then `body` is null). {body, etag}.
+ */
+export async function readScenario(id, { etag = null, wait = false } = {}) {
+  const headers = etag ? { "if-none-match": etag } : {};
+  const response = await call("GET", `${scenarioPath(id)}${wait || etag ? "?wait=25" : ""}`, { headers });
+  if (response.status === 304) return { body: null, etag };
+  return { body: await response.json(), etag: response.headers.get("etag") };
+}
+
+/** The scenario's models and options, in a form the drawing reads with `models` "tabular". */
+export async function scenarioRequest(id, models = "as_posted") {
+  return (await call("GET", `${scenarioPath(id)}/request?models=${models}`)).json();
+}
+
+/** Starts a session of the scenario; its body. */
+export async function joinScenario(id) {
+  return (await call("POST", "/v1/sessions", { body: { scenario: id } })).json();
+}
+
+/** The `rel="next"` address of a `Link` header, or null. */
+function nextLink(header) {
+  for (const part of (header || "").split(",")) {
+    const match = /^\s*<([^>]*)>\s*;(.*)$/.exec(part);
+    if (match && /\brel="?next"?/.test(match[2])) return match[1];
+  }
+  return null;
+}
+
+/**
+ * The scenario's finished sessions, oldest first, every page followed:
+ * the text of each page, as NDJSON or (`csv`) as CSV.
+ */
+export async function studyPages(id, csv = false) {
+  const pages = [];
+  let path = `${scenarioPath(id)}/sessions?limit=1000`;
+  for (let guard = 0; path && guard < 10000; guard++) {
+    const response = await call("GET", path, { headers: { accept: csv ? "text/csv" : "application/x-ndjson" } });
+    pages.push(await response.text());
+    path = nextLink(response.headers.get("link"));
+  }
+  return pages;
+}
+
+/** The scenario's finished sessions, oldest first, as objects. */
+export async function studyRows(id) {
+  const rows = [];
+  for (const text of await studyPages(id)) {
+    for (const line of text.split("\n")) if (line.trim()) rows.push(JSON.parse(line));
+  }
+  return rows;
+}

@@ -1,11 +1,14 @@
-// The page: pick or load models, start a session, follow it, answer, see
-// the outcome in words and the route on the drawing. Routes: `#/` (start)
-// and `#/sessions/{id}` (a session; its models are kept for this tab so a
-// reload draws it again).
-import { ApiError, answer, createSession, examples, nextChange, questions, readSession, sessionRequest, setToken } from "./api.js";
+// The page: pick or load models, start a session (or a scenario for many
+// people), follow it, answer, see the outcome in words and the route on
+// the drawing. Routes: `#/` (start), `#/sessions/{id}` (a session; its
+// models are kept for this tab so a reload draws it again),
+// `#/scenarios/{id}` (a scenario and its answers so far) and
+// `#/scenarios/{id}/new` (starts a session of it and shows that session).
+import { ApiError, answer, createScenario, createSession, examples, joinScenario, nextChange, questions, readSession, sessionRequest, setToken } from "./api.js";
 import { DRAW_LIMIT, draw, legend, stateCount, swatch } from "./draw.js";
 import { Frame } from "./frame.js";
 import { PHASES, listOf, quoter, routeSentence, short, valueSentence } from "./words.js";
+import { SCENARIO_MODEL_KEY, copyShare, download, followScenario, leaveScenario, render as renderScenario, scenarioShown } from "./scenario.js";
 
 const $ = (id) => document.getElementById(id);
 const MODEL_KEY = (id) => `implicit-goals:model:${id}`;
@@ -33,6 +36,8 @@ let dropped = null; // files dropped on the page: [robot, humans]
 let exampleModels = null;
 let startFrame = null;
 let sessionFrame = null;
+let scenarioFrame = null;
+let joining = null; // the scenario a session is being started from
 let choosing = null; // the candidate the in-page choice is about
 
 function show(id, visible) {
@@ -187,10 +192,26 @@ async function start(event) {
   await guarded(async () => {
     const [robot, humans] = await models();
     const request = { robot, humans, options };
+    if (forMany()) {
+      const name = $("scenario-name").value.trim();
+      const body = await createScenario({ ...request, learn: $("learn").checked, ...(name ? { name } : {}) });
+      store(SCENARIO_MODEL_KEY(body.id), JSON.stringify(request));
+      location.hash = `#/scenarios/${body.id}`;
+      return;
+    }
     const body = await createSession(request);
     store(MODEL_KEY(body.id), JSON.stringify(request));
     location.hash = `#/sessions/${body.id}`;
   });
+}
+
+/** Whether the start form makes a scenario for many people rather than a session. */
+const forMany = () => $("audience-many").checked;
+
+function renderAudience() {
+  const many = forMany();
+  show("scenario-fields", many);
+  $("start").textContent = many ? "Create the scenario" : "Start";
 }
 
 const EMPTY_VIEW = () => ({ candidates: new Set(), unachievable: new Set(), answers: new Map(), asked: null, route: null, rules: [], onChoose: null });
@@ -247,7 +268,7 @@ function showDrawing(frame, legendNode, robot, view, key, note = null, caption =
   box.className = "not-drawn";
   const words = document.createElement("p");
   if (note) words.textContent = note;
-  else if (!robot) words.textContent = "The models of this session could not be read, so there is no drawing.";
+  else if (!robot) words.textContent = frame === sessionFrame ? "The models of this session could not be read, so there is no drawing." : "The models could not be read, so there is no drawing.";
   else if (stateCount(robot) > DRAW_LIMIT) words.textContent = `This model has ${stateCount(robot).toLocaleString("en")} states: too many to draw usefully, so its candidates and, once known, its route are listed instead.`;
   else if (frame === startFrame) words.textContent = "This robot model is in another tool's form; the service reads it when the session starts, and it is drawn then.";
   else words.textContent = "This model came in another tool's form and could not be read back for drawing; the candidates are listed below.";
@@ -611,20 +632,74 @@ async function follow(id) {
 function showMissing(words) {
   following = null;
   current = null;
+  leaveScenario();
   resetSession();
   clearErrors();
   show("session-panel", false);
   show("start-panel", false);
+  show("scenario-panel", false);
   $("missing-text").textContent = words;
   show("missing-panel", true);
 }
 
+/** Starts a session of scenario `id` and shows it, in place of the `/new` address. */
+async function join(id) {
+  if (joining === id) return;
+  joining = id;
+  following = null;
+  current = null;
+  resetSession();
+  show("start-panel", false);
+  show("session-panel", true);
+  $("status").textContent = "Starting a session of this scenario for you\u2026";
+  const address = location.hash;
+  await guarded(async () => {
+    let body;
+    try {
+      body = await joinScenario(id);
+    } catch (error) {
+      if (error instanceof ApiError && error.status === 404) {
+        showMissing(`There is no scenario ${id}: it may have expired or been deleted.`);
+        return;
+      }
+      throw error;
+    }
+    const models = sessionStorage.getItem(SCENARIO_MODEL_KEY(id));
+    if (models) store(MODEL_KEY(body.id), models);
+    if (location.hash !== address) return; // gone elsewhere meanwhile
+    // The session's own address replaces this one: a reload or Back never starts another.
+    history.replaceState(null, "", `#/sessions/${body.id}`);
+    route();
+  });
+  joining = null;
+}
+
 function route() {
   const match = /^#\/sessions\/([A-Za-z0-9_-]{1,64})$/.exec(location.hash);
+  const scenario = /^#\/scenarios\/([A-Za-z0-9_-]{1,64})(\/new)?$/.exec(location.hash);
   clearErrors();
   closeChoice();
   show("missing-panel", false);
-  if (!match && /^#\/sessions(\/|$)/.test(location.hash)) {
+  if (!scenario) {
+    leaveScenario();
+    show("scenario-panel", false);
+  }
+  if (scenario) {
+    following = null;
+    current = null;
+    resetSession();
+    show("start-panel", false);
+    if (scenario[2]) {
+      leaveScenario();
+      show("scenario-panel", false);
+      join(scenario[1]);
+    } else {
+      show("session-panel", false);
+      if (scenarioShown() !== scenario[1]) followScenario(scenario[1], scenarioHooks);
+    }
+  } else if (/^#\/scenarios(\/|$)/.test(location.hash)) {
+    showMissing(`The address ${location.hash} is not a scenario address: it is #/scenarios/ and a scenario id of 1 to 64 letters, digits, \u201c-\u201d or \u201c_\u201d, then /new to start a session of it.`);
+  } else if (!match && /^#\/sessions(\/|$)/.test(location.hash)) {
     let typed = location.hash.slice("#/sessions/".length);
     try { typed = decodeURIComponent(typed); } catch { /* shown as typed */ }
     showMissing(`The address ${location.hash} is not a session address: a session id is 1 to 64 letters, digits, \u201c-\u201d or \u201c_\u201d${typed ? `, and \u201c${typed}\u201d is not one` : ""}.`);
@@ -651,10 +726,34 @@ function downloadSvg() {
   URL.revokeObjectURL(link.href);
 }
 
+const scenarioHooks = {
+  showDrawing: (...args) => showDrawing(...args),
+  get frame() { return scenarioFrame; },
+  showErrors,
+  showMissing,
+  askToken(retry) {
+    pendingAction = retry;
+    show("token-panel", true);
+    $("token-input").focus();
+  },
+};
+
 function setUp() {
   startFrame = new Frame($("start-drawing"));
   sessionFrame = new Frame($("drawing"));
+  scenarioFrame = new Frame($("scenario-drawing"));
   $("start-form").addEventListener("submit", start);
+  for (const radio of ["audience-me", "audience-many"]) $(radio).addEventListener("change", renderAudience);
+  renderAudience();
+  $("share-copy").addEventListener("click", copyShare);
+  $("download-ndjson").addEventListener("click", () => guarded(() => download(false)));
+  $("download-csv").addEventListener("click", () => guarded(() => download(true)));
+  $("scenario-new").addEventListener("click", () => { location.hash = "#/"; });
+  let resizing = null;
+  window.addEventListener("resize", () => {
+    clearTimeout(resizing);
+    resizing = setTimeout(() => { if (!$("scenario-panel").hidden) renderScenario(); }, 150);
+  });
   $("example").addEventListener("change", renderStart);
   $("robot-file").addEventListener("change", () => { dropped = null; renderStart(); });
   for (const field of Object.keys(FIELDS)) $(field).addEventListener("input", () => setFieldError(field, null));
