@@ -1,6 +1,7 @@
 //! Hot paths of the planning core, one bench each: bottlenecks per model,
 //! achievability, the maximal-set search, the query strategy, and a whole
-//! analysis (request to first query). `cargo bench --bench planning`.
+//! analysis (request to first query), on the paper's domains and on long
+//! corridors. `cargo bench --bench planning`.
 
 use divan::Bencher;
 use implicit_goals::experiment::domains::{conflict_family, instance, Domain};
@@ -175,6 +176,57 @@ fn analysis_of_8x8_with_20_models(bencher: Bencher, domain: Domain) {
         let mut planner =
             Planner::analyze(problem.clone(), Budget::default(), &mut |_, _, _| Ok(()))
                 .expect("within budget");
+        planner.step(&[], None).expect("a first step")
+    });
+}
+
+/// A 3-row corridor, `columns` cells a row, from one end of the middle row
+/// to the other, the robot slipping 0.1. With `chokepoints`, the one human
+/// model walls off the top and bottom rows at a third and two thirds of the
+/// way: six candidates, and an ordered policy over a chain of seven copies
+/// of the corridor. Without, it is the open corridor: nothing to ask, the
+/// exact product, the baseline.
+fn corridor(columns: usize, chokepoints: bool) -> Task {
+    let rows = |walls: &[usize]| {
+        let mut rows = vec![vec!['.'; columns]; 3];
+        rows[1][0] = 'S';
+        rows[1][columns - 1] = 'G';
+        for &c in walls {
+            rows[0][c] = '#';
+            rows[2][c] = '#';
+        }
+        rows.into_iter().map(String::from_iter).collect::<Vec<_>>()
+    };
+    let walls = if chokepoints {
+        vec![columns / 3, 2 * columns / 3]
+    } else {
+        Vec::new()
+    };
+    let body = serde_json::json!({
+        "robot": {"grid": {"rows": rows(&[]), "slip": 0.1}},
+        "humans": [{"grid": {"rows": rows(&walls)}}],
+    });
+    let request: SessionRequest = serde_json::from_value(body).expect("a request");
+    Task::from_request(&request, &SizeLimits::default()).expect("a valid corridor")
+}
+
+/// The analysis and its first step on a corridor with two chokepoints,
+/// by columns: time per column stays flat.
+#[divan::bench(args = [5_000, 10_000, 20_000, 100_000], sample_count = 3, sample_size = 1)]
+fn corridor_to_first_question(bencher: Bencher, columns: usize) {
+    first_step_of(bencher, corridor(columns, true));
+}
+
+/// The same on the open corridor: the baseline for the chokepoints' cost.
+#[divan::bench(args = [5_000, 10_000, 20_000, 100_000], sample_count = 3, sample_size = 1)]
+fn open_corridor_to_first_question(bencher: Bencher, columns: usize) {
+    first_step_of(bencher, corridor(columns, false));
+}
+
+fn first_step_of(bencher: Bencher, task: Task) {
+    bencher.with_inputs(|| task.clone()).bench_values(|task| {
+        let mut planner = Planner::analyze(task, Budget::default(), &mut |_, _, _| Ok(()))
+            .expect("within budget");
         planner.step(&[], None).expect("a first step")
     });
 }

@@ -75,6 +75,9 @@ pub struct Oracle {
     /// Support-graph distances from states, computed when an order is
     /// chosen.
     distances: std::cell::RefCell<FxHashMap<u32, DistancesFrom>>,
+    /// The actions whose whole support keeps to the goal-avoiding region,
+    /// for the distances (one pass over the model, not one per member).
+    goal_free_actions: std::cell::OnceCell<Vec<bool>>,
 }
 
 impl Oracle {
@@ -174,6 +177,7 @@ impl Oracle {
             candidates: candidate_states.to_vec(),
             memory_limit: product_limit,
             distances: Default::default(),
+            goal_free_actions: Default::default(),
         }
     }
 
@@ -353,16 +357,18 @@ impl Oracle {
     fn distances_from(&self, from: u32) -> std::cell::RefMut<'_, DistancesFrom> {
         std::cell::RefMut::map(self.distances.borrow_mut(), |cache| {
             cache.entry(from).or_insert_with(|| {
-                let region = &self.pruning.goal_avoiding;
-                let goal_free: Vec<bool> = (0..self.mdp.num_actions())
-                    .map(|a| {
-                        self.mdp
-                            .outcomes(a)
-                            .all(|o| region[self.mdp.outcome_target[o] as usize])
-                    })
-                    .collect();
+                let goal_free = self.goal_free_actions.get_or_init(|| {
+                    let region = &self.pruning.goal_avoiding;
+                    (0..self.mdp.num_actions())
+                        .map(|a| {
+                            self.mdp
+                                .outcomes(a)
+                                .all(|o| region[self.mdp.outcome_target[o] as usize])
+                        })
+                        .collect()
+                });
                 (
-                    distances_from(&self.mdp, from, Some(&goal_free)),
+                    distances_from(&self.mdp, from, Some(goal_free)),
                     distances_from(&self.mdp, from, None),
                 )
             })

@@ -22,6 +22,7 @@
 use rustc_hash::FxHashMap;
 
 use super::budget::{check_deadline, BudgetExceeded, CLOCK_EVERY};
+use super::components::strongly_connected_components;
 use super::input::Achievement;
 use super::mdp::Mdp;
 use super::sets::CandidateSet;
@@ -64,41 +65,30 @@ pub struct Pruning {
 }
 
 impl Pruning {
-    /// Precomputes reachability by strongly connected components
-    /// (petgraph's Kosaraju, reverse topological order) and the
+    /// Precomputes reachability by strongly connected components (in
+    /// reverse topological order, on the model's own outcome table) and the
     /// goal-avoiding region. O(V + E) bitset operations.
     pub fn new(mdp: &Mdp, bit_of_state: &[u64]) -> Pruning {
-        use petgraph::graph::{DiGraph, NodeIndex};
         let n = mdp.num_states;
-        let mut graph: DiGraph<(), ()> = DiGraph::with_capacity(n, mdp.outcome_target.len());
-        for _ in 0..n {
-            graph.add_node(());
-        }
-        for s in 0..n as u32 {
-            for a in mdp.actions(s) {
-                for o in mdp.outcomes(a) {
-                    graph.add_edge(
-                        NodeIndex::new(s as usize),
-                        NodeIndex::new(mdp.outcome_target[o] as usize),
-                        (),
-                    );
-                }
-            }
-        }
+        // A state's outcomes are contiguous in the table: its support is a
+        // slice of it, so the graph needs no copy.
+        let start: Vec<u32> = (0..=n)
+            .map(|s| mdp.outcome_start[mdp.action_start[s] as usize])
+            .collect();
+        let targets = &mdp.outcome_target;
         let mut reach = vec![0u64; n];
-        // Successor components come first (post order), so their masks are
-        // final. Kosaraju's search is iterative: deep models cannot
-        // overflow the stack, which Tarjan's recursion in petgraph can.
-        for component in petgraph::algo::kosaraju_scc(&graph) {
+        // Successor components come first, so their masks are final; the
+        // search is iterative, so deep models cannot overflow the stack.
+        for component in strongly_connected_components(&start, targets).iter() {
             let mut mask = 0u64;
-            for node in &component {
-                mask |= bit_of_state[node.index()];
-                for next in graph.neighbors(*node) {
-                    mask |= reach[next.index()];
+            for &v in component {
+                mask |= bit_of_state[v as usize];
+                for &next in &targets[start[v as usize] as usize..start[v as usize + 1] as usize] {
+                    mask |= reach[next as usize];
                 }
             }
-            for node in &component {
-                reach[node.index()] = mask;
+            for &v in component {
+                reach[v as usize] = mask;
             }
         }
         Pruning {
