@@ -25,6 +25,7 @@ mod migrations;
 mod openapi;
 mod page;
 mod questions;
+mod scenarios;
 mod sessions;
 mod soak;
 mod validation;
