@@ -29,8 +29,12 @@ paths:
       summary: Validate models, store the session and start computing it.
       description: |
         With `Idempotency-Key`, a repeat of the same body with the same key
-        within 24 hours answers `202` with the same session (no new one);
-        the same key with another body is a `422`.
+        within 24 hours answers with the same session (no new one); the
+        same key with another body is a `422`. A body naming a `scenario`
+        starts a session of it instead: no computation of its own, `201`
+        once the scenario is computed (the session already awaits an
+        answer), `202` while it computes (the session follows it), a `404`
+        at `/scenario` for an unknown one, a `409` for one that failed.
       parameters:
         - name: Idempotency-Key
           in: header
@@ -41,7 +45,10 @@ paths:
         required: true
         content:
           application/json:
-            schema: {$ref: '#/components/schemas/SessionRequest'}
+            schema:
+              oneOf:
+                - {$ref: '#/components/schemas/SessionRequest'}
+                - {$ref: '#/components/schemas/ScenarioSessionRequest'}
             example:
               robot:
                 states: [home, park, square, museum]
@@ -60,6 +67,15 @@ paths:
                     - {from: home, action: bus, outcomes: {square: 1.0}}
                     - {from: square, action: walk, outcomes: {museum: 1.0}}
       responses:
+        '201':
+          description: A session of a computed scenario, ready at once.
+          headers:
+            Location:
+              description: The session's URL.
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
         '202':
           description: Stored and queued; poll the session or its query.
           headers:
@@ -96,6 +112,8 @@ paths:
               parameters: {id: '$response.body#/id'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
         '413': {$ref: '#/components/responses/TooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/Invalid'}
@@ -334,6 +352,226 @@ paths:
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/scenarios:
+    post:
+      operationId: createScenario
+      summary: Validate a task once, store it and compute it once, for many people.
+      description: |
+        Validated like a session request (a `422` at the field), plus the
+        scenario's own fields. Computed once in the background by the same
+        pipeline as a session, with a session's statuses, progress, waits,
+        entity tags, events and expiry; then any number of sessions start
+        from it (`POST /v1/sessions` with `{"scenario": id}`). A scenario
+        in use (a session started from it) lives at least as long as a
+        session would.
+      parameters:
+        - name: Idempotency-Key
+          in: header
+          required: false
+          description: 1 to 255 visible ASCII characters; anything else is a 400.
+          schema: {type: string, minLength: 1, maxLength: 255, pattern: '^[!-~]+$'}
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/ScenarioRequest'}
+      responses:
+        '202':
+          description: Stored and queued.
+          headers:
+            Location:
+              description: The scenario's URL.
+              schema: {type: string}
+            Retry-After:
+              description: Seconds to wait before polling again (always 1).
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Scenario'}
+          links:
+            GetScenario:
+              operationId: getScenario
+              parameters: {id: '$response.body#/id'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/Invalid'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/scenarios/{id}:
+    parameters:
+      - $ref: '#/components/parameters/ScenarioId'
+    get:
+      operationId: getScenario
+      summary: The scenario, its current prior and the stats of its sessions.
+      description: |
+        With a wait, held while the scenario is queued or computing, or,
+        with `If-None-Match`, until the body changes (a session of it
+        starts or finishes, a new prior is fitted).
+      parameters:
+        - $ref: '#/components/parameters/Wait'
+        - $ref: '#/components/parameters/Prefer'
+        - name: If-None-Match
+          in: header
+          required: false
+          description: An `ETag` of this scenario; while it is current the answer is a 304.
+          schema: {type: string}
+      responses:
+        '200':
+          description: The scenario.
+          headers:
+            ETag:
+              description: Changes exactly when the scenario body changes.
+              schema: {type: string}
+            Preference-Applied: {$ref: '#/components/headers/PreferenceApplied'}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Scenario'}
+        '304':
+          description: Not modified; `If-None-Match` names the current `ETag`.
+          headers:
+            ETag:
+              description: The current tag.
+              schema: {type: string}
+            Preference-Applied: {$ref: '#/components/headers/PreferenceApplied'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+    delete:
+      operationId: deleteScenario
+      summary: Delete the scenario, all its sessions and the versions of its prior.
+      responses:
+        '204':
+          description: Deleted.
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/scenarios/{id}/sessions:
+    parameters:
+      - $ref: '#/components/parameters/ScenarioId'
+    get:
+      operationId: getScenarioSessions
+      summary: The study data, the scenario's finished sessions, oldest first.
+      description: |
+        NDJSON (one `StudyRow` per line), or CSV with `Accept: text/csv`
+        (columns `id`, `created_at`, `finished_at`, `prior_version`,
+        `answers`, `questions`, `outcome_kind`, `subgoals`, the lists as
+        JSON). A full page carries `Link: <...>; rel="next"`, the URL of
+        the next page.
+      parameters:
+        - name: after
+          in: query
+          required: false
+          description: The cursor of a page's `Link` (absent, the first page); anything else is a 400.
+          schema: {type: string, pattern: '^[0-9]+$'}
+        - name: limit
+          in: query
+          required: false
+          description: Sessions per page, 1 to 1000 (the default); anything else is a 400.
+          schema: {type: integer, minimum: 1, maximum: 1000, default: 1000}
+      responses:
+        '200':
+          description: One page.
+          headers:
+            Link:
+              description: The next page, when this one is full.
+              schema: {type: string}
+          content:
+            application/x-ndjson:
+              schema: {$ref: '#/components/schemas/StudyRow'}
+            text/csv:
+              schema: {type: string}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/scenarios/{id}/prior:
+    parameters:
+      - $ref: '#/components/parameters/ScenarioId'
+    get:
+      operationId: getScenarioPrior
+      summary: A version of the scenario's prior (by default the current one).
+      parameters:
+        - name: version
+          in: query
+          required: false
+          description: 0 (the declared prior), 1, ... (the fits); anything else is a 400, a version that does not exist a 404.
+          schema: {type: integer, minimum: 0}
+      responses:
+        '200':
+          description: The version.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Prior'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/scenarios/{id}/request:
+    parameters:
+      - $ref: '#/components/parameters/ScenarioId'
+    get:
+      operationId: getScenarioRequest
+      summary: The scenario's models and options as posted, to draw them.
+      parameters:
+        - name: models
+          in: query
+          required: false
+          schema: {type: string, enum: [as_posted, tabular], default: as_posted}
+      responses:
+        '200':
+          description: The models and options, as a session request.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SessionRequest'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/scenarios/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/ScenarioId'
+    get:
+      operationId: getScenarioEvents
+      summary: The scenario's changes as Server-Sent Events.
+      description: |
+        As a session's stream: `progress` while it computes, then
+        `scenario` (data: the scenario body) once computed and on every
+        change of its stats or prior, `failed` or `expired` (then the
+        stream ends).
+      parameters:
+        - name: Last-Event-ID
+          in: header
+          required: false
+          description: The id of the last event received.
+          schema: {type: string}
+      responses:
+        '200':
+          description: The event stream.
+          content:
+            text/event-stream:
+              schema:
+                description: One event; `data` is JSON.
+                type: object
+                required: [event, id, data]
+                properties:
+                  event: {type: string, enum: [progress, scenario, failed, expired]}
+                  id: {type: string, pattern: '^[0-9]+$'}
+                  data: {type: string}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
   /healthz:
     get:
       operationId: healthz
@@ -448,6 +686,12 @@ components:
       in: path
       required: true
       description: A session id; anything outside 1 to 64 characters of [A-Za-z0-9_-] is a 400.
+      schema: {type: string, pattern: '^[A-Za-z0-9_-]{1,64}$'}
+    ScenarioId:
+      name: id
+      in: path
+      required: true
+      description: A scenario id; anything outside 1 to 64 characters of [A-Za-z0-9_-] is a 400.
       schema: {type: string, pattern: '^[A-Za-z0-9_-]{1,64}$'}
   responses:
     Malformed:
@@ -689,6 +933,167 @@ components:
         costs:
           type: object
           additionalProperties: {type: number}
+    ScenarioRequest:
+      type: object
+      additionalProperties: false
+      required: [robot, humans]
+      properties:
+        robot: {$ref: '#/components/schemas/Model'}
+        humans:
+          type: array
+          minItems: 1
+          items: {$ref: '#/components/schemas/Model'}
+        options:
+          $ref: '#/components/schemas/Options'
+        name: {type: string, minLength: 1, maxLength: 128}
+        learn:
+          description: Learn a prior from the answers of its finished sessions (off, no session's answers influence another's).
+          type: boolean
+          default: false
+        refit_every:
+          description: Newly finished sessions between two fits.
+          type: integer
+          minimum: 1
+          maximum: 10000
+          default: 10
+        prior_strength:
+          description: The weight `α` of the declared prior in a fit (its Beta prior's strength).
+          type: number
+          exclusiveMinimum: 0
+          default: 2
+    ScenarioSessionRequest:
+      type: object
+      additionalProperties: false
+      required: [scenario]
+      properties:
+        scenario: {type: string, description: A scenario's id.}
+        name: {type: string, minLength: 1, maxLength: 128}
+    Scenario:
+      type: object
+      additionalProperties: false
+      required: [id, name, status, progress, options, candidates, unachievable, maximal_sets,
+                 expected_cost, learn, prior, stats, created_at, expires_at, failure, warnings]
+      properties:
+        id: {type: string}
+        name: {type: [string, 'null']}
+        status: {type: string, enum: [queued, computing, awaiting_answer, finished, failed]}
+        progress:
+          oneOf:
+            - {$ref: '#/components/schemas/Progress'}
+            - {type: 'null'}
+        options: {$ref: '#/components/schemas/ResolvedOptions'}
+        candidates:
+          type: [array, 'null']
+          items: {$ref: '#/components/schemas/Candidate'}
+        unachievable:
+          type: [array, 'null']
+          items: {type: string}
+        maximal_sets:
+          type: [array, 'null']
+          items: {$ref: '#/components/schemas/MaximalSet'}
+        expected_cost:
+          description: Under the current version of the prior.
+          oneOf:
+            - {$ref: '#/components/schemas/ExpectedCost'}
+            - {type: 'null'}
+        learn: {type: boolean}
+        prior:
+          description: The current version, once computed.
+          oneOf:
+            - {$ref: '#/components/schemas/Prior'}
+            - {type: 'null'}
+        stats: {$ref: '#/components/schemas/ScenarioStats'}
+        created_at: {type: string, format: date-time}
+        expires_at: {type: [string, 'null'], format: date-time}
+        failure: {type: [string, 'null']}
+        warnings:
+          type: array
+          items: {type: string}
+    Prior:
+      type: object
+      additionalProperties: false
+      required: [version, sessions_used, classes, log_likelihood, bic]
+      properties:
+        version: {type: integer, minimum: 0, description: 0 is the declared prior.}
+        sessions_used: {type: integer, minimum: 0}
+        classes:
+          type: array
+          minItems: 1
+          items:
+            type: object
+            additionalProperties: false
+            required: [weight, p]
+            properties:
+              weight: {type: number, minimum: 0, maximum: 1}
+              p:
+                description: Each candidate's probability of being wanted in this class, by id.
+                type: object
+                additionalProperties: {type: number, minimum: 0, maximum: 1}
+        log_likelihood: {type: [number, 'null'], description: '`null` for version 0.'}
+        bic: {type: [number, 'null'], description: '`null` for version 0.'}
+    ScenarioStats:
+      type: object
+      additionalProperties: false
+      required: [sessions, finished, questions, candidates, outcomes]
+      properties:
+        sessions: {type: integer, minimum: 0}
+        finished: {type: integer, minimum: 0}
+        questions:
+          description: Questions asked (not volunteered answers) per finished session.
+          type: object
+          additionalProperties: false
+          required: [mean, sd, counts]
+          properties:
+            mean: {type: [number, 'null']}
+            sd: {type: [number, 'null'], description: Over the finished sessions (dividing by their number).}
+            counts:
+              description: Finished sessions by their number of questions.
+              type: object
+              additionalProperties: {type: integer, minimum: 1}
+        candidates:
+          type: array
+          items:
+            type: object
+            additionalProperties: false
+            required: [state, asked, confirmed, denied]
+            properties:
+              state: {type: string}
+              asked: {type: integer, minimum: 0}
+              confirmed: {type: integer, minimum: 0}
+              denied: {type: integer, minimum: 0}
+        outcomes:
+          type: object
+          additionalProperties: false
+          required: [achievable, infeasible]
+          properties:
+            achievable: {type: integer, minimum: 0}
+            infeasible: {type: integer, minimum: 0}
+    StudyRow:
+      type: object
+      additionalProperties: false
+      required: [id, created_at, finished_at, prior_version, answers, questions, outcome_kind,
+                 subgoals]
+      properties:
+        id: {type: string}
+        created_at: {type: string, format: date-time}
+        finished_at: {type: [string, 'null'], format: date-time}
+        prior_version: {type: [integer, 'null'], minimum: 0}
+        answers:
+          type: array
+          items:
+            type: object
+            additionalProperties: false
+            required: [state, is_subgoal, answered_at, asked]
+            properties:
+              state: {type: string}
+              is_subgoal: {type: boolean}
+              answered_at: {type: string, format: date-time}
+              asked: {type: boolean, description: 'Asked (`true`) or volunteered.'}
+        questions: {type: integer, minimum: 0}
+        outcome_kind: {type: [string, 'null'], enum: [achievable, infeasible, null]}
+        subgoals:
+          type: array
+          items: {type: string}
     AnswerRequest:
       type: object
       additionalProperties: false
@@ -701,7 +1106,7 @@ components:
       additionalProperties: false
       required: [id, status, created_at, progress, options, candidates, unachievable,
                  maximal_sets, expected_cost, answers, next_query, outcome, failure, warnings,
-                 expires_at]
+                 expires_at, scenario, prior_version]
       properties:
         id: {type: string}
         status: {type: string, enum: [queued, computing, awaiting_answer, finished, failed]}
@@ -746,6 +1151,13 @@ components:
             An expired session is a 404.
           type: [string, 'null']
           format: date-time
+        scenario:
+          description: The scenario the session was started from; `null` for a session of its own models.
+          type: [string, 'null']
+        prior_version:
+          description: The version of its scenario's prior it asks under, from its start to its end.
+          type: [integer, 'null']
+          minimum: 0
     Progress:
       type: object
       additionalProperties: false

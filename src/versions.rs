@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 
 use crate::live::SharedPlanner;
 use crate::views::results::ResultsView;
-use crate::views::status::Status;
+use crate::views::status::{Progress, Status};
 use crate::views::step::StepView;
 
 /// A scenario version's planner and the start of its sessions.
@@ -23,6 +23,8 @@ pub struct VersionPlanner {
     pub results: ResultsView,
     /// The first step under it.
     pub step: StepView,
+    /// The scenario computation's last progress.
+    pub progress: Option<Progress>,
 }
 
 /// The version planners, least recently used dropped first.

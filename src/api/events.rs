@@ -1,4 +1,5 @@
-//! `GET /v1/sessions/{id}/events` (docs/api.md, Events): the session's changes as
+//! `GET /v1/sessions/{id}/events` and `GET /v1/scenarios/{id}/events`
+//! (docs/api.md, Events): the changes of a session or a scenario as
 //! Server-Sent Events. One event with the current state on connect, then
 //! one per change, each woken by the session's change notifications (never
 //! by polling the store); the stream ends after `outcome`, `failed` or
@@ -14,10 +15,11 @@ use futures_util::stream::{self, Stream};
 use serde_json::{json, Value};
 use tokio::sync::watch;
 
-use crate::operations::{snapshot, Snapshot};
+use crate::operations::{scenario_snapshot, snapshot};
 use crate::problem::Problem;
 use crate::state::AppState;
 use crate::views::body::SessionBody;
+use crate::views::scenario::ScenarioBody;
 use crate::views::status::Status;
 
 /// How often a comment keeps an idle stream open.
@@ -34,6 +36,42 @@ fn event_of(body: &SessionBody) -> (&'static str, Value) {
     (name, data.expect("a body part serializes"))
 }
 
+/// The event a scenario's state is announced by: `progress` while it
+/// computes, then `scenario` (its body) on every change of its stats or
+/// prior, or `failed`.
+fn scenario_event_of(body: &ScenarioBody) -> (&'static str, Value) {
+    let (name, data) = match body.status {
+        Status::Queued | Status::Computing => ("progress", serde_json::to_value(body.progress)),
+        Status::AwaitingAnswer | Status::Finished => ("scenario", serde_json::to_value(body)),
+        Status::Failed => ("failed", Ok(json!({"failure": body.failure}))),
+    };
+    (name, data.expect("a body part serializes"))
+}
+
+/// What a stream announces: a session's or a scenario's changes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Source {
+    Session,
+    Scenario,
+}
+
+/// An event to send, with the expiry of what it announces.
+type Announced = ((&'static str, Value), Option<String>);
+
+/// The current event of `id`.
+async fn current(state: &AppState, source: Source, id: &str) -> Result<Announced, Problem> {
+    Ok(match source {
+        Source::Session => {
+            let now = snapshot(state, id).await?;
+            (event_of(&now.body), now.body.expires_at)
+        }
+        Source::Scenario => {
+            let now = scenario_snapshot(state, id, false).await?;
+            (scenario_event_of(&now.body), now.body.expires_at)
+        }
+    })
+}
+
 /// The stream's state between events.
 struct Feed {
     state: AppState,
@@ -42,8 +80,9 @@ struct Feed {
     next_id: u64,
     /// The last event sent, not to send it twice.
     last: Option<(&'static str, Value)>,
-    /// The snapshot taken before the stream began (a 404 came as a problem).
-    first: Option<Snapshot>,
+    source: Source,
+    /// The event read before the stream began (a 404 came as a problem).
+    first: Option<Announced>,
     changes: Option<watch::Receiver<u64>>,
     ended: bool,
 }
@@ -69,15 +108,12 @@ impl Feed {
                 None => self.state.live.watch(&self.id),
             };
             changes.borrow_and_update();
-            let current = match self.first.take() {
+            let now = match self.first.take() {
                 Some(first) => Ok(first),
-                None => snapshot(&self.state, &self.id).await,
+                None => current(&self.state, self.source, &self.id).await,
             };
-            let (name, data, expires_at) = match current {
-                Ok(now) => {
-                    let (name, data) = event_of(&now.body);
-                    (name, data, now.body.expires_at.clone())
-                }
+            let (name, data, expires_at) = match now {
+                Ok(((name, data), expires_at)) => (name, data, expires_at),
                 Err(e) if e.status() == StatusCode::NOT_FOUND => ("expired", json!({}), None),
                 // The store failed: end here; the client reconnects.
                 Err(_) => return None,
@@ -113,7 +149,26 @@ pub async fn events(
     Path(id): Path<String>,
     headers: HeaderMap,
 ) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, Problem> {
-    let first = snapshot(&state, &id).await?;
+    stream_of(state, Source::Session, id, &headers).await
+}
+
+/// `GET /v1/scenarios/{id}/events`, as a session's.
+pub async fn scenario_events(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, Problem> {
+    stream_of(state, Source::Scenario, id, &headers).await
+}
+
+async fn stream_of(
+    state: AppState,
+    source: Source,
+    id: String,
+    headers: &HeaderMap,
+) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, Problem> {
+    crate::operations::check_id(&id)?;
+    let first = current(&state, source, &id).await?;
     let resumed = headers
         .get("last-event-id")
         .and_then(|value| value.to_str().ok())
@@ -123,6 +178,7 @@ pub async fn events(
         id,
         next_id: resumed.map_or(1, |last| last.saturating_add(1)),
         last: None,
+        source,
         first: Some(first),
         changes: None,
         ended: false,

@@ -40,6 +40,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/v1/scenarios/{id}/sessions"),
     ("get", "/v1/scenarios/{id}/prior"),
     ("get", "/v1/scenarios/{id}/request"),
+    ("get", "/v1/scenarios/{id}/events"),
     ("get", "/healthz"),
     ("get", "/readyz"),
     ("get", "/openapi.yaml"),
@@ -86,6 +87,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/scenarios/{id}/sessions", get(scenarios::sessions))
         .route("/v1/scenarios/{id}/prior", get(scenarios::prior))
         .route("/v1/scenarios/{id}/request", get(scenarios::request))
+        .route("/v1/scenarios/{id}/events", get(events::scenario_events))
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
             auth::require_token,

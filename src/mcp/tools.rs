@@ -22,7 +22,9 @@ use implicit_goals_core::FieldError;
 const CREATE_SESSION: &str = "Start finding out what the user wants but has not said. Give \
 `robot`, the agent's own model of the task (an MDP: tabular with states, start, goals and \
 transitions, or a grid), and `humans`, one model per way the user might picture the task; or \
-give `example` (\"museum\" or \"grid\") to try the service on a bundled task. `options` is \
+give `example` (\"museum\" or \"grid\") to try the service on a bundled task; or give \
+`scenario`, the id of a scenario (a task computed once for many people), to start this user's \
+session of it: it needs no computation and comes back \"awaiting_answer\" at once. `options` is \
 optional (achievement, discount, strategy, priors, costs). The models are checked at once: an \
 invalid one is an error whose text names the field and what is wrong. The session then \
 computes in the background and comes back with `status` \"queued\" or \"computing\"; keep its \
@@ -86,6 +88,10 @@ fn build() -> Vec<Tool> {
                         "type": "string",
                         "enum": example_names,
                         "description": "A bundled task instead of `robot` and `humans`.",
+                    },
+                    "scenario": {
+                        "type": "string",
+                        "description": "A scenario's id instead of models, example and options.",
                     },
                 }),
                 &[],
@@ -178,6 +184,12 @@ fn arguments<T: DeserializeOwned>(arguments: &Map<String, Value>) -> Result<T, P
 fn session_request(arguments: &Map<String, Value>, body_limit: usize) -> Result<Vec<u8>, Problem> {
     let mut request = Map::new();
     match arguments.get("example") {
+        Some(_) if arguments.contains_key("scenario") => {
+            return Err(Problem::invalid(vec![FieldError::new(
+                "/scenario",
+                "give either `scenario` or `example`, not both",
+            )]));
+        }
         Some(name) => {
             if let Some(both) = ["robot", "humans"]
                 .iter()

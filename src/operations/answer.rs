@@ -2,7 +2,8 @@
 //! to, one at a time per session, across processes.
 
 use super::ids::check_id;
-use super::load::{body_of, load, planner_of};
+use super::load::{body_of, load};
+use super::planners::planner_of;
 use super::refusals::{refuse, Needs};
 use crate::blocking::run_blocking;
 use crate::problem::Problem;

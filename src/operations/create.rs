@@ -14,7 +14,7 @@ use crate::store::records::{Inserted, NewSession, KIND_SESSION};
 use crate::views::body::SessionBody;
 use crate::views::options::options_view;
 use crate::views::warnings::validation_warnings;
-use implicit_goals_core::FieldError;
+use super::refusals::{full, key_reused};
 
 /// Validates a session request (the JSON bytes of `POST /v1/sessions`),
 /// stores it and queues its computation; the session as created. With an
@@ -60,14 +60,7 @@ pub async fn create(
     match inserted {
         Inserted::New => state.wake.notify_one(),
         Inserted::Repeat(existing) => id = existing,
-        Inserted::KeyReused => {
-            // The pointer "" is the whole body: it is what differs.
-            return Err(Problem::invalid(vec![FieldError::new(
-                "",
-                "this Idempotency-Key was used with another body in the last 24 hours; use a \
-                 new key for a new session",
-            )]));
-        }
+        Inserted::KeyReused => return Err(key_reused("session")),
         Inserted::Full => return Err(full(state)),
     }
     let (row, answers) = state
@@ -76,13 +69,4 @@ pub async fn create(
         .await?
         .ok_or_else(|| Problem::internal(format!("session {id} vanished after its insert")))?;
     Ok(body_of(state, &row, &answers))
-}
-
-/// The `503` of a store that holds its maximum of sessions.
-pub(super) fn full(state: &AppState) -> Problem {
-    Problem::unavailable(format!(
-        "the service holds its maximum of {} sessions; delete finished ones or try again once \
-         older ones expire",
-        state.settings.max_sessions
-    ))
 }

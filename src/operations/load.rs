@@ -1,5 +1,5 @@
-//! Reading a stored session for an operation: its row and answers, its
-//! body, and its planner (the cached one, or one restored from the store).
+//! Reading a stored session or scenario for an operation: its row and
+//! answers, and its body.
 //! A session of a scenario that still waits for its scenario's computation
 //! shows the scenario's status, and takes the scenario's results once they
 //! exist.
@@ -7,13 +7,9 @@
 use sqlx::types::Json;
 
 use super::ids::check_id;
-use super::versions::version_planner;
-use crate::blocking::run_blocking;
 use crate::clock::rfc3339_of_millis;
-use crate::live::SharedPlanner;
 use crate::problem::Problem;
 use crate::state::AppState;
-use crate::store::analysis::restore_planner;
 use crate::store::records::{Adoption, AnswerRow, SessionRow, Started};
 use crate::views::body::{Answer, SessionBody, SessionRecord};
 use crate::views::status::Status;
@@ -80,6 +76,7 @@ async fn follow_scenario(
                 prior_version: 0,
                 results: &results.0,
                 step: &step.0,
+                progress: source.stored_progress(),
             };
             let warnings = &source.warnings.0;
             state
@@ -87,6 +84,7 @@ async fn follow_scenario(
                 .adopt(&row.id, &Adoption::Computed { start, warnings })
                 .await?;
             row.status = source.status;
+            row.progress = Some(Json(source.stored_progress()));
             row.prior_version = Some(0);
             row.results = Some(results.clone());
             row.step = Some(step.clone());
@@ -125,26 +123,4 @@ pub(super) fn body_of(state: &AppState, row: &SessionRow, answers: &[AnswerRow])
     let results = row.results.as_ref().map(|r| r.0.clone());
     let step = row.step.as_ref().map(|s| s.0.clone());
     SessionBody::assemble(record, results, step)
-}
-
-/// The session's planner: the cached one, or one restored from the store.
-/// A session of a scenario shares its scenario version's planner.
-pub(super) async fn planner_of(
-    state: &AppState,
-    row: &SessionRow,
-) -> Result<SharedPlanner, Problem> {
-    if let Some(scenario) = &row.scenario_id {
-        let version = row.prior_version.unwrap_or(0);
-        return Ok(version_planner(state, scenario, version).await?.planner.clone());
-    }
-    let warnings = row.warnings.0.len();
-    if let Some(planner) = state.live.planner(&row.id, warnings) {
-        return Ok(planner);
-    }
-    let (stored, budget) = (row.clone(), state.settings.budget);
-    let planner = run_blocking(move || restore_planner(&stored, budget))
-        .await
-        .map_err(Problem::internal)?
-        .map_err(Problem::internal)?;
-    Ok(state.live.keep_planner(&row.id, planner, warnings))
 }

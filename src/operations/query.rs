@@ -2,7 +2,8 @@
 
 use std::time::Duration;
 
-use super::load::{load, planner_of};
+use super::load::load;
+use super::planners::planner_of;
 use super::read::session;
 use super::refusals::{refuse, Needs};
 use crate::blocking::run_blocking;

@@ -49,3 +49,25 @@ pub(super) fn refuse(needs: Needs, status: Status, failure: Option<&str>) -> Res
     };
     Err(Problem::conflict(detail))
 }
+
+/// The `503` of a store that holds its maximum of sessions.
+pub(super) fn full(state: &crate::state::AppState) -> Problem {
+    Problem::unavailable(format!(
+        "the service holds its maximum of {} sessions; delete finished ones or try again once \
+         older ones expire",
+        state.settings.max_sessions
+    ))
+}
+
+/// The `422` of an idempotency key used before with another body; `what`
+/// the key would have created.
+pub(super) fn key_reused(what: &str) -> Problem {
+    // The pointer "" is the whole body: it is what differs.
+    Problem::invalid(vec![implicit_goals_core::FieldError::new(
+        "",
+        format!(
+            "this Idempotency-Key was used with another body in the last 24 hours; use a new \
+             key for a new {what}"
+        ),
+    )])
+}

@@ -13,7 +13,7 @@ use crate::store::records::{Inserted, NewSession, KIND_SCENARIO};
 use crate::views::options::options_view;
 use crate::views::scenario::ScenarioBody;
 use crate::views::warnings::validation_warnings;
-use implicit_goals_core::FieldError;
+use super::refusals::{full, key_reused};
 
 /// Validates a scenario request (the JSON bytes of `POST /v1/scenarios`),
 /// stores it and queues its computation; the scenario as created.
@@ -55,14 +55,8 @@ pub async fn create_scenario(
     {
         Inserted::New => state.wake.notify_one(),
         Inserted::Repeat(existing) => id = existing,
-        Inserted::KeyReused => {
-            return Err(Problem::invalid(vec![FieldError::new(
-                "",
-                "this Idempotency-Key was used with another body in the last 24 hours; use a \
-                 new key for a new scenario",
-            )]));
-        }
-        Inserted::Full => return Err(super::create::full(state)),
+        Inserted::KeyReused => return Err(key_reused("scenario")),
+        Inserted::Full => return Err(full(state)),
     }
     Ok(scenario_snapshot(state, &id, true).await?.body)
 }

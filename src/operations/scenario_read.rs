@@ -1,13 +1,11 @@
 //! Reading a scenario: its body (with the current prior and the stats of
-//! its sessions) now or once it settles, a version of its prior, and its
-//! request.
+//! its sessions) now or once it settles, and a version of its prior.
 
 use std::time::Duration;
 
 use super::ids::check_id;
 use super::load::load_scenario;
 use super::read::hold_for;
-use super::session_request::{models_request, ModelForms};
 use super::study::all_finished;
 use super::versions::{current_version, prior_view, version_planner};
 use crate::clock::rfc3339_of_millis;
@@ -114,15 +112,4 @@ pub async fn prior(state: &AppState, id: &str, version: Option<i64>) -> Result<P
             "the scenario is still being computed; its prior exists once it is",
         )),
     }
-}
-
-/// The scenario's request: its models and options as posted (or with
-/// imported models in tabular form), without the scenario's own fields.
-pub async fn scenario_request(
-    state: &AppState,
-    id: &str,
-    forms: ModelForms,
-) -> Result<String, Problem> {
-    let row = load_scenario(state, id).await?;
-    models_request(row.request, forms).await
 }

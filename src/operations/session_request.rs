@@ -1,9 +1,9 @@
-//! The request of a session, as posted or with imported models in the
-//! tabular form they were read into.
+//! The request of a session or a scenario, as posted or with imported
+//! models in the tabular form they were read into.
 
 use serde::Deserialize;
 
-use super::load::load;
+use super::load::{load, load_scenario};
 use crate::blocking::run_blocking;
 use crate::problem::Problem;
 use crate::state::AppState;
@@ -17,14 +17,25 @@ pub async fn session_request(
     let (row, _) = load(state, id).await?;
     match &row.scenario_id {
         // A session of a scenario draws the scenario's models.
-        Some(scenario) => super::scenario_read::scenario_request(state, scenario, forms).await,
+        Some(scenario) => scenario_request(state, scenario, forms).await,
         None => models_request(row.request, forms).await,
     }
 }
 
+/// The scenario's request: its models and options as posted (or with
+/// imported models in tabular form), without the scenario's own fields.
+pub async fn scenario_request(
+    state: &AppState,
+    id: &str,
+    forms: ModelForms,
+) -> Result<String, Problem> {
+    let row = load_scenario(state, id).await?;
+    models_request(row.request, forms).await
+}
+
 /// A stored request (a session's or a scenario's) as a session request, in
 /// `forms`.
-pub(super) async fn models_request(text: String, forms: ModelForms) -> Result<String, Problem> {
+async fn models_request(text: String, forms: ModelForms) -> Result<String, Problem> {
     let text = crate::request::models_of_request(&text);
     match forms {
         ModelForms::AsPosted => Ok(text),

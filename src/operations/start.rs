@@ -12,7 +12,7 @@ use crate::store::idempotency::IdempotencyKey;
 use crate::store::records::{Inserted, NewSession, ScenarioStart, Started, KIND_SESSION};
 use crate::views::body::SessionBody;
 use crate::views::status::Status;
-use implicit_goals_core::FieldError;
+use super::refusals::{full, key_reused};
 
 /// Stores a session of `of.scenario` (the request's JSON `text`); the
 /// session as created. With an idempotency key, a repeat of the same bytes
@@ -46,6 +46,7 @@ pub(super) async fn start(
         prior_version: *version,
         results: &planned.results,
         step: &planned.step,
+        progress: planned.progress,
     });
     let new = NewSession {
         id: &id,
@@ -67,14 +68,8 @@ pub(super) async fn start(
     {
         Inserted::New => {}
         Inserted::Repeat(existing) => id = existing,
-        Inserted::KeyReused => {
-            return Err(Problem::invalid(vec![FieldError::new(
-                "",
-                "this Idempotency-Key was used with another body in the last 24 hours; use a \
-                 new key for a new session",
-            )]));
-        }
-        Inserted::Full => return Err(super::create::full(state)),
+        Inserted::KeyReused => return Err(key_reused("session")),
+        Inserted::Full => return Err(full(state)),
     }
     state.live.changed(&scenario);
     if planned.is_some_and(|(_, p)| p.status == Status::Finished) {

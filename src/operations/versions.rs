@@ -66,6 +66,7 @@ fn build(
     timeout: std::time::Duration,
 ) -> Result<VersionPlanner, Problem> {
     let mut planner = restore_planner(&row, budget).map_err(Problem::internal)?;
+    let progress = row.stored_progress();
     let (status, results, step) = match prior {
         None => {
             let (Some(results), Some(step)) = (row.results, row.step) else {
@@ -98,6 +99,7 @@ fn build(
         status,
         results,
         step,
+        progress,
     })
 }
 

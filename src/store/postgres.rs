@@ -105,10 +105,12 @@ impl PgStore {
         let stored = sqlx::query(
             "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
                                    expires_at, kind, name, scenario_id, prior_version, results,
-                                   step, finished_at)
+                                   step, finished_at, progress)
              SELECT $1, $2, $2, $3, $4, $5::json, $6::json, $7, $8, $9, $10, $11, $12::json,
-                    $13::json, $14
-             WHERE (SELECT COUNT(*) FROM sessions WHERE expires_at IS NULL OR expires_at > $15) < $16",
+                    $13::json, $14, $17::json
+             WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $16 THEN TRUE
+                        ELSE (SELECT COUNT(*) FROM sessions
+                              WHERE expires_at IS NULL OR expires_at > $15) < $16 END",
         )
         .bind(new.id)
         .bind(created)
@@ -126,6 +128,7 @@ impl PgStore {
         .bind(start.filter(|s| s.status == Status::Finished).map(|_| created))
         .bind(now)
         .bind(i64::try_from(capacity).unwrap_or(i64::MAX))
+        .bind(start.and_then(|s| s.progress).map(|p| json_text(&p)).transpose()?)
         .execute(&mut *tx)
         .await?
         .rows_affected()
@@ -371,7 +374,7 @@ impl PgStore {
         let query = match adoption {
             Adoption::Computed { start, warnings } => sqlx::query(
                 "UPDATE sessions SET status = $2, prior_version = $3, results = $4::json,
-                        step = $5::json, warnings = $6::json, updated_at = $7,
+                        step = $5::json, warnings = $6::json, updated_at = $7, progress = $8::json,
                         finished_at = CASE WHEN $2 = 'finished' THEN $7 END
                  WHERE id = $1 AND status = 'queued'",
             )
@@ -381,7 +384,8 @@ impl PgStore {
             .bind(json_text(start.results)?)
             .bind(json_text(start.step)?)
             .bind(json_text(warnings)?)
-            .bind(now),
+            .bind(now)
+            .bind(start.progress.map(|p| json_text(&p)).transpose()?),
             Adoption::Failed(reason) => sqlx::query(
                 "UPDATE sessions SET status = 'failed', failure = $2, updated_at = $3
                  WHERE id = $1 AND status = 'queued'",

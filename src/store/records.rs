@@ -6,6 +6,7 @@ use sqlx::types::Json;
 use sqlx::FromRow;
 
 use crate::views::results::ResultsView;
+use crate::views::scenario::StudyAnswer;
 use crate::views::status::{Progress, Status};
 use crate::views::step::StepView;
 
@@ -164,6 +165,8 @@ pub struct Started<'a> {
     pub results: &'a ResultsView,
     /// The first step under it.
     pub step: &'a StepView,
+    /// The scenario computation's last progress.
+    pub progress: Option<Progress>,
 }
 
 /// What a session of a scenario takes once its scenario's computation ended.
@@ -202,27 +205,14 @@ pub struct FinishedRow {
     pub answers: String,
 }
 
-/// One answer of a finished session.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct TimedAnswer {
-    /// Candidate id.
-    pub state: String,
-    /// The answer.
-    pub is_subgoal: bool,
-    /// RFC 3339.
-    pub answered_at: String,
-    /// Whether it answered the question asked (not volunteered).
-    pub asked: bool,
-}
-
 impl FinishedRow {
     /// Its answers in order.
-    pub fn timed_answers(&self) -> Result<Vec<TimedAnswer>, sqlx::Error> {
+    pub fn timed_answers(&self) -> Result<Vec<StudyAnswer>, sqlx::Error> {
         let raw: Vec<(String, bool, String, Option<bool>)> =
             serde_json::from_str(&self.answers).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
         Ok(raw
             .into_iter()
-            .map(|(state, is_subgoal, answered_at, asked)| TimedAnswer {
+            .map(|(state, is_subgoal, answered_at, asked)| StudyAnswer {
                 state,
                 is_subgoal,
                 answered_at,

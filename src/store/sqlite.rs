@@ -96,9 +96,11 @@ impl SqliteStore {
         let stored = sqlx::query(
             "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
                                    expires_at, kind, name, scenario_id, prior_version, results,
-                                   step, finished_at)
-             SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14
-             WHERE (SELECT COUNT(*) FROM sessions WHERE expires_at IS NULL OR expires_at > $15) < $16",
+                                   step, finished_at, progress)
+             SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $17
+             WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $16 THEN TRUE
+                        ELSE (SELECT COUNT(*) FROM sessions
+                              WHERE expires_at IS NULL OR expires_at > $15) < $16 END",
         )
         .bind(new.id)
         .bind(created)
@@ -116,6 +118,7 @@ impl SqliteStore {
         .bind(start.filter(|s| s.status == Status::Finished).map(|_| created))
         .bind(now)
         .bind(i64::try_from(capacity).unwrap_or(i64::MAX))
+        .bind(start.and_then(|s| s.progress).map(Json))
         .execute(&mut *tx)
         .await?
         .rows_affected()
@@ -381,7 +384,7 @@ impl SqliteStore {
         let query = match adoption {
             Adoption::Computed { start, warnings } => sqlx::query(
                 "UPDATE sessions SET status = $2, prior_version = $3, results = $4, step = $5,
-                        warnings = $6, updated_at = $7,
+                        warnings = $6, updated_at = $7, progress = $8,
                         finished_at = CASE WHEN $2 = 'finished' THEN $7 END
                  WHERE id = $1 AND status = 'queued'",
             )
@@ -391,7 +394,8 @@ impl SqliteStore {
             .bind(Json(start.results))
             .bind(Json(start.step))
             .bind(Json(warnings))
-            .bind(now),
+            .bind(now)
+            .bind(start.progress.map(Json)),
             Adoption::Failed(reason) => sqlx::query(
                 "UPDATE sessions SET status = 'failed', failure = $2, updated_at = $3
                  WHERE id = $1 AND status = 'queued'",

@@ -11,7 +11,6 @@ use super::policy::OutcomeView;
 use super::results::{CandidateView, ExpectedCost, MaximalSetView};
 use super::status::{Progress, Status};
 use super::step::StepView;
-use crate::store::records::TimedAnswer;
 use implicit_goals_core::learning::Mixture;
 
 /// The scenario body, every field always present (`null` until known).
@@ -212,7 +211,7 @@ pub fn study_row(
     created_at: String,
     finished_at: Option<String>,
     prior_version: Option<i64>,
-    answers: Vec<TimedAnswer>,
+    answers: Vec<StudyAnswer>,
     step: Option<&StepView>,
 ) -> StudyRow {
     let outcome = step.and_then(|s| s.outcome.as_ref());
@@ -232,15 +231,7 @@ pub fn study_row(
         finished_at,
         prior_version,
         questions: answers.iter().filter(|a| a.asked).count(),
-        answers: answers
-            .into_iter()
-            .map(|a| StudyAnswer {
-                state: a.state,
-                is_subgoal: a.is_subgoal,
-                answered_at: a.answered_at,
-                asked: a.asked,
-            })
-            .collect(),
+        answers,
         outcome_kind: outcome_kind.map(str::to_owned),
         subgoals,
     }

@@ -47,12 +47,10 @@ async fn the_router_and_openapi_yaml_have_the_same_routes(store: Store) {
             "{method} {path}"
         );
         if response.status == StatusCode::NOT_FOUND {
+            let detail = response.json()["detail"].as_str().unwrap().to_owned();
             assert!(
-                response.json()["detail"]
-                    .as_str()
-                    .unwrap()
-                    .contains("no session"),
-                "{method} {path} is not routed"
+                detail.starts_with("no session") || detail.starts_with("no scenario"),
+                "{method} {path} is not routed: {detail}"
             );
         }
     }

@@ -22,6 +22,8 @@ async fn the_page_is_served_with_its_policy_and_tags(store: Store) {
         "/assets/app.js",
         "/assets/api.js",
         "/assets/draw.js",
+        "/assets/scenario.js",
+        "/assets/charts.js",
         "/assets/style.css",
         "/assets/examples.json",
     ] {

@@ -218,6 +218,33 @@ def raw_stdio_lines(database):
     print("stdio: standard output carries protocol messages only, body limit: ok")
 
 
+async def scenario_session(client, base):
+    """A session of a scenario posted over HTTP, started and answered over
+    MCP: it asks what `solve` asks of the same models."""
+    robot, humans = museum()
+    status, scenario = http("POST", f"{base}/v1/scenarios", {"robot": robot, "humans": humans}, TOKEN)
+    check(status == 202, f"scenario: {status} {scenario}")
+    status, scenario = http("GET", f"{base}/v1/scenarios/{scenario['id']}?wait=25", token=TOKEN)
+    check(scenario["status"] == "awaiting_answer", scenario)
+    created = await ok(client, "create_session", {"scenario": scenario["id"]})
+    check(created["status"] == "awaiting_answer" and created["scenario"] == scenario["id"], created)
+    check(created["prior_version"] == 0, created)
+    asked, subgoals, body = [], {"bridge"}, created
+    while body["status"] == "awaiting_answer":
+        state = body["next_query"]["state"]
+        asked.append(state)
+        body = await ok(client, "answer", {"session_id": created["id"], "state": state,
+                                           "is_subgoal": state in subgoals})
+    queries, expected = solve(subgoals)
+    check(asked == queries and body["outcome"] == expected, f"asked {asked}, solve asks {queries}")
+    text = await error(client, "create_session", {"scenario": scenario["id"], "example": "museum"})
+    check(text.startswith("/scenario: "), text)
+    missing = "00000000-0000-0000-0000-000000000000"
+    text = await error(client, "create_session", {"scenario": missing})
+    status, problem = http("POST", f"{base}/v1/sessions", {"scenario": missing}, TOKEN)
+    check(status == 404 and problem["detail"] == text, f"{problem} vs {text}")
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -279,7 +306,9 @@ async def over_http(database):
             again = await ok(client, "answer", {"session_id": open_id, "state": step["state"],
                                                 "is_subgoal": True})
             check(again["answers"] == [{"state": step["state"], "is_subgoal": True}], again["answers"])
-        print("streamable HTTP: token, body limit, whole session, errors, both faces agree: ok")
+            await scenario_session(client, base)
+        print("streamable HTTP: token, body limit, whole session, errors, both faces agree, "
+              "scenarios: ok")
     finally:
         server.terminate()
         server.wait(timeout=30)

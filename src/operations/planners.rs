@@ -1,0 +1,32 @@
+//! A session's planner: the cached one, one restored from the store, or,
+//! for a session of a scenario, its scenario version's shared one.
+
+use super::versions::version_planner;
+use crate::blocking::run_blocking;
+use crate::live::SharedPlanner;
+use crate::problem::Problem;
+use crate::state::AppState;
+use crate::store::analysis::restore_planner;
+use crate::store::records::SessionRow;
+
+/// The session's planner: the cached one, or one restored from the store.
+/// A session of a scenario shares its scenario version's planner.
+pub(super) async fn planner_of(
+    state: &AppState,
+    row: &SessionRow,
+) -> Result<SharedPlanner, Problem> {
+    if let Some(scenario) = &row.scenario_id {
+        let version = row.prior_version.unwrap_or(0);
+        return Ok(version_planner(state, scenario, version).await?.planner.clone());
+    }
+    let warnings = row.warnings.0.len();
+    if let Some(planner) = state.live.planner(&row.id, warnings) {
+        return Ok(planner);
+    }
+    let (stored, budget) = (row.clone(), state.settings.budget);
+    let planner = run_blocking(move || restore_planner(&stored, budget))
+        .await
+        .map_err(Problem::internal)?
+        .map_err(Problem::internal)?;
+    Ok(state.live.keep_planner(&row.id, planner, warnings))
+}
