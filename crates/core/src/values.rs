@@ -46,8 +46,9 @@ pub fn solve_components<M: ValueModel>(
     values: &mut [f64],
     deadline: Option<std::time::Instant>,
 ) -> Result<(), BudgetExceeded> {
-    let graph = InnerGraph::new(model, inner, values.len());
-    let components = graph.components();
+    // The edges are needed only to find the components: freed before the
+    // sweeps, which on a long chain are where memory peaks.
+    let components = InnerGraph::new(model, inner, values.len()).components();
     let mut clock = 0usize;
     let mut slot = vec![u32::MAX; values.len()];
     let mut component = Vec::new();
