@@ -44,3 +44,25 @@ curl -sN "localhost:8080/v1/sessions/$id/events"
 #   event: outcome
 #   id: 1
 #   data: {"kind":"achievable","subgoals":["street","bridge","square"],…}
+
+# 5. A scenario: one task for many people, computed once (learning a prior from their answers).
+scenario=$(curl -s -X POST localhost:8080/v1/scenarios -H 'content-type: application/json' \
+                -d "${body%\}}, \"name\": \"to the museum\", \"learn\": true}")
+sid=$(echo "$scenario" | sed -E 's/^\{"id":"([^"]+)".*/\1/')
+curl -s "localhost:8080/v1/scenarios/$sid?wait=25" >/dev/null
+
+# 6. A person's session of it: 201, already asking (no computation of its own).
+person=$(curl -s -X POST localhost:8080/v1/sessions -H 'content-type: application/json' \
+              -d "{\"scenario\": \"$sid\"}")
+echo "$person"
+#   {"id":"8c1f…","status":"awaiting_answer",…,"next_query":{"state":"centre",…},…,
+#    "scenario":"…","prior_version":0}
+pid=$(echo "$person" | sed -E 's/^\{"id":"([^"]+)".*/\1/')
+curl -s -X POST "localhost:8080/v1/sessions/$pid/answers" -H 'content-type: application/json' \
+     -d '{"state": "centre", "is_subgoal": false}' >/dev/null
+
+# 7. The study data: each finished session with its answers, timed (CSV with -H 'accept: text/csv').
+curl -s "localhost:8080/v1/scenarios/$sid/sessions"
+#   {"id":"8c1f…","created_at":"…","finished_at":"…","prior_version":0,
+#    "answers":[{"state":"centre","is_subgoal":false,"answered_at":"…","asked":true}],
+#    "questions":1,"outcome_kind":"achievable","subgoals":["street","bridge","square"]}

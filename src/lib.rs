@@ -31,9 +31,9 @@ pub mod store;
 pub mod problem;
 
 pub mod live;
-pub mod versions;
 pub mod settings;
 pub mod state;
+pub mod versions;
 
 pub mod operations;
 

@@ -63,7 +63,12 @@ pub fn cors(origins: &[String]) -> CorsLayer {
         .allow_origin(AllowOrigin::list(origins))
         .allow_methods([Method::GET, Method::POST, Method::DELETE])
         .allow_headers([header::CONTENT_TYPE, header::AUTHORIZATION])
-        .expose_headers([header::LOCATION, header::RETRY_AFTER, header::LINK, header::ETAG])
+        .expose_headers([
+            header::LOCATION,
+            header::RETRY_AFTER,
+            header::LINK,
+            header::ETAG,
+        ])
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ use crate::entity_tags::none_match;
 use crate::operations::{self, check_id, is_computing, MAX_PAGE};
 use crate::problem::Problem;
 use crate::state::AppState;
-use crate::views::scenario::{study_csv_fields, ScenarioBody, PriorView, STUDY_CSV_HEADER};
+use crate::views::scenario::{study_csv_fields, PriorView, ScenarioBody, STUDY_CSV_HEADER};
 
 fn location(id: &str) -> HeaderValue {
     HeaderValue::from_str(&format!("/v1/scenarios/{id}")).expect("ids are header-safe")
@@ -178,7 +178,8 @@ pub async fn sessions(
     headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(content_type));
     headers.insert(header::VARY, HeaderValue::from_static("accept"));
     if let Some(next) = page.next {
-        let link = format!("</v1/scenarios/{id}/sessions?after={next}&limit={limit}>; rel=\"next\"");
+        let link =
+            format!("</v1/scenarios/{id}/sessions?after={next}&limit={limit}>; rel=\"next\"");
         headers.insert(
             header::LINK,
             HeaderValue::from_str(&link).expect("ids and cursors are header-safe"),

@@ -3,6 +3,7 @@
 //! idempotency key and body gets the same session.
 
 use super::load::body_of;
+use super::refusals::{full, key_reused};
 use crate::blocking::run_blocking;
 use crate::clock::now_rfc3339;
 use crate::entity_tags::entity_tag;
@@ -14,7 +15,6 @@ use crate::store::records::{Inserted, NewSession, KIND_SESSION};
 use crate::views::body::SessionBody;
 use crate::views::options::options_view;
 use crate::views::warnings::validation_warnings;
-use super::refusals::{full, key_reused};
 
 /// Validates a session request (the JSON bytes of `POST /v1/sessions`),
 /// stores it and queues its computation; the session as created. With an

@@ -17,7 +17,10 @@ pub(super) async fn planner_of(
 ) -> Result<SharedPlanner, Problem> {
     if let Some(scenario) = &row.scenario_id {
         let version = row.prior_version.unwrap_or(0);
-        return Ok(version_planner(state, scenario, version).await?.planner.clone());
+        return Ok(version_planner(state, scenario, version)
+            .await?
+            .planner
+            .clone());
     }
     let warnings = row.warnings.0.len();
     if let Some(planner) = state.live.planner(&row.id, warnings) {

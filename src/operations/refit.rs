@@ -8,8 +8,8 @@
 
 use tracing::{info, warn, Instrument};
 
-use crate::blocking::run_blocking;
 use super::versions::{finished_answers, scenario_planning_inputs};
+use crate::blocking::run_blocking;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::records::PriorRow;

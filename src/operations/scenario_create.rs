@@ -1,6 +1,7 @@
 //! Creating a scenario: validated like a session, stored and queued; the
 //! worker computes it once, as it computes a session.
 
+use super::refusals::{full, key_reused};
 use super::scenario_read::scenario_snapshot;
 use crate::blocking::run_blocking;
 use crate::clock::now_rfc3339;
@@ -13,7 +14,6 @@ use crate::store::records::{Inserted, NewSession, KIND_SCENARIO};
 use crate::views::options::options_view;
 use crate::views::scenario::ScenarioBody;
 use crate::views::warnings::validation_warnings;
-use super::refusals::{full, key_reused};
 
 /// Validates a scenario request (the JSON bytes of `POST /v1/scenarios`),
 /// stores it and queues its computation; the scenario as created.
@@ -27,10 +27,9 @@ pub async fn create_scenario(
         .to_owned();
     let limits = state.settings.limits;
     let body_hash = entity_tag(&bytes);
-    let (settings, request, task) =
-        run_blocking(move || parse_scenario_request(&bytes, &limits))
-            .await
-            .map_err(Problem::internal)??;
+    let (settings, request, task) = run_blocking(move || parse_scenario_request(&bytes, &limits))
+        .await
+        .map_err(Problem::internal)??;
     let mut id = uuid::Uuid::new_v4().to_string();
     let options = options_view(&task.options, request.options.as_ref());
     let warnings = validation_warnings(&task.warnings);

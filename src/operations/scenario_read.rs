@@ -95,7 +95,14 @@ pub async fn scenario(
     settled: impl Fn(&ScenarioSnapshot) -> bool,
 ) -> Result<ScenarioSnapshot, Problem> {
     check_id(id)?;
-    hold_for(state, id, wait, || scenario_snapshot(state, id, false), settled).await
+    hold_for(
+        state,
+        id,
+        wait,
+        || scenario_snapshot(state, id, false),
+        settled,
+    )
+    .await
 }
 
 /// A version of the scenario's prior (none: the current one); `409` until

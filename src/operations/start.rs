@@ -3,6 +3,7 @@
 //! its prior says, at once; while the scenario computes, it waits for it.
 
 use super::load::{body_of, load_scenario};
+use super::refusals::{full, key_reused};
 use super::versions::{current_version, version_planner};
 use crate::clock::now_rfc3339;
 use crate::problem::Problem;
@@ -12,7 +13,6 @@ use crate::store::idempotency::IdempotencyKey;
 use crate::store::records::{Inserted, NewSession, ScenarioStart, Started, KIND_SESSION};
 use crate::views::body::SessionBody;
 use crate::views::status::Status;
-use super::refusals::{full, key_reused};
 
 /// Stores a session of `of.scenario` (the request's JSON `text`); the
 /// session as created. With an idempotency key, a repeat of the same bytes

@@ -48,7 +48,9 @@ pub(super) async fn version_planner(
         0 => None,
         _ => Some(
             (state.store.prior(scenario, Some(version)).await?).ok_or_else(|| {
-                Problem::internal(format!("scenario {scenario} has no prior version {version}"))
+                Problem::internal(format!(
+                    "scenario {scenario} has no prior version {version}"
+                ))
             })?,
         ),
     };

@@ -125,10 +125,19 @@ impl PgStore {
         .bind(start.map(|s| s.prior_version))
         .bind(start.map(|s| json_text(s.results)).transpose()?)
         .bind(start.map(|s| json_text(s.step)).transpose()?)
-        .bind(start.filter(|s| s.status == Status::Finished).map(|_| created))
+        .bind(
+            start
+                .filter(|s| s.status == Status::Finished)
+                .map(|_| created),
+        )
         .bind(now)
         .bind(i64::try_from(capacity).unwrap_or(i64::MAX))
-        .bind(start.and_then(|s| s.progress).map(|p| json_text(&p)).transpose()?)
+        .bind(
+            start
+                .and_then(|s| s.progress)
+                .map(|p| json_text(&p))
+                .transpose()?,
+        )
         .execute(&mut *tx)
         .await?
         .rows_affected()
@@ -199,9 +208,9 @@ impl PgStore {
                              AND (s.expires_at IS NULL OR s.expires_at > $1))",
         )
         .bind(now)
-            .execute(&self.pool)
-            .await
-            .map(|r| r.rows_affected())
+        .execute(&self.pool)
+        .await
+        .map(|r| r.rows_affected())
     }
 
     pub(super) async fn claim(&self) -> Result<Option<Job>, sqlx::Error> {

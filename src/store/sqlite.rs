@@ -115,7 +115,11 @@ impl SqliteStore {
         .bind(start.map(|s| s.prior_version))
         .bind(start.map(|s| Json(s.results)))
         .bind(start.map(|s| Json(s.step)))
-        .bind(start.filter(|s| s.status == Status::Finished).map(|_| created))
+        .bind(
+            start
+                .filter(|s| s.status == Status::Finished)
+                .map(|_| created),
+        )
         .bind(now)
         .bind(i64::try_from(capacity).unwrap_or(i64::MAX))
         .bind(start.and_then(|s| s.progress).map(Json))
@@ -191,9 +195,9 @@ impl SqliteStore {
                              AND (s.expires_at IS NULL OR s.expires_at > $1))",
         )
         .bind(now)
-            .execute(&self.pool)
-            .await
-            .map(|r| r.rows_affected())
+        .execute(&self.pool)
+        .await
+        .map(|r| r.rows_affected())
     }
 
     /// Puts sessions a crashed or stopped process was computing back in the queue.

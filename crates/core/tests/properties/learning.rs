@@ -558,3 +558,126 @@ fn the_fit_handles_its_edges() {
         .sum();
     assert!((p0 - 0.25).abs() < 1e-6, "{f:?}");
 }
+
+/// The museum task's planner.
+fn museum_planner() -> implicit_goals_core::Planner {
+    use implicit_goals_core::{Budget, Planner, SessionRequest, SizeLimits, Task};
+    let text = format!(
+        r#"{{"robot": {}, "humans": {}}}"#,
+        include_str!("../../../../examples/museum/robot.json"),
+        include_str!("../../../../examples/museum/humans.json")
+    );
+    let request: SessionRequest = serde_json::from_str(&text).expect("a request");
+    let task = Task::from_request(&request, &SizeLimits::default()).expect("valid");
+    Planner::analyze(task, Budget::default(), &mut |_, _, _| Ok(())).expect("analysed")
+}
+
+/// Every answer list over `n` candidates, each candidate unanswered, yes or
+/// no, in index order.
+fn answer_lists(n: usize) -> Vec<Vec<(usize, bool)>> {
+    (0..3usize.pow(n as u32))
+        .map(|code| {
+            let mut code = code;
+            let mut answers = Vec::new();
+            for q in 0..n {
+                match code % 3 {
+                    1 => answers.push((q, true)),
+                    2 => answers.push((q, false)),
+                    _ => {}
+                }
+                code /= 3;
+            }
+            answers
+        })
+        .collect()
+}
+
+/// A planner given its own declared prior as a one-class mixture decides
+/// every step as it did, and reports the same expected costs.
+#[test]
+fn a_planner_under_its_declared_prior_is_unchanged() {
+    let mut plain = museum_planner();
+    let mut declared = museum_planner();
+    let prior = Mixture::independent(declared.declared_prior());
+    declared.use_prior(prior).unwrap();
+    let (a, b) = (plain.analysis().clone(), declared.analysis().clone());
+    assert_eq!(a.expected_cost_strategy, b.expected_cost_strategy);
+    assert_eq!(a.expected_cost_query_all, b.expected_cost_query_all);
+    for answers in answer_lists(a.candidates.len()) {
+        assert_eq!(
+            plain.step(&answers, None).unwrap(),
+            declared.step(&answers, None).unwrap(),
+            "{answers:?}"
+        );
+    }
+}
+
+/// Under a learned two-class mixture the planner's expected costs are the
+/// plain recursion's over `(K, N)` with the posterior predictive, and every
+/// question it asks is one of the recursion's optimal ones.
+#[test]
+fn a_planner_under_a_mixture_has_the_recursions_costs() {
+    let mut planner = museum_planner();
+    let n = planner.analysis().candidates.len();
+    let mixture = Mixture {
+        weights: vec![0.7, 0.3],
+        theta: vec![
+            (0..n).map(|q| [0.9, 0.2, 0.05, 0.6][q % 4]).collect(),
+            (0..n).map(|q| [0.1, 0.8, 0.95, 0.3][q % 4]).collect(),
+        ],
+    };
+    planner.use_prior(mixture.clone()).unwrap();
+    let model = QueryModel {
+        num_candidates: n,
+        cost: vec![1.0; n],
+        prior: planner.declared_prior().to_vec(),
+        maximal: planner
+            .analysis()
+            .maximal_sets
+            .iter()
+            .map(|m| m.members)
+            .collect(),
+    };
+    let (mut known, mut denied) = (vec![false; n], vec![false; n]);
+    let optimal = brute_cost(&model, &mixture, &mut known, &mut denied, false);
+    let in_order = brute_cost(&model, &mixture, &mut known, &mut denied, true);
+    let analysis = planner.analysis();
+    assert!(
+        (analysis.expected_cost_strategy - optimal).abs() < 1e-12,
+        "{optimal}"
+    );
+    assert!(
+        (analysis.expected_cost_query_all - in_order).abs() < 1e-12,
+        "{in_order}"
+    );
+    for answers in answer_lists(n) {
+        let (mut known, mut denied) = (vec![false; n], vec![false; n]);
+        for &(q, yes) in &answers {
+            if yes {
+                known[q] = true;
+            } else {
+                denied[q] = true;
+            }
+        }
+        let best = brute_cost(&model, &mixture, &mut known, &mut denied, false);
+        match planner.step(&answers, None).unwrap() {
+            implicit_goals_core::Step::Ask {
+                candidate,
+                expected_remaining_cost,
+            } => {
+                assert!(
+                    (expected_remaining_cost - best).abs() < 1e-12,
+                    "{answers:?}"
+                );
+                let p = brute_predictive(&mixture, candidate, &known, &denied);
+                known[candidate] = true;
+                let yes = brute_cost(&model, &mixture, &mut known, &mut denied, false);
+                known[candidate] = false;
+                denied[candidate] = true;
+                let no = brute_cost(&model, &mixture, &mut known, &mut denied, false);
+                assert!(1.0 + p * yes + (1.0 - p) * no <= best + 1e-9, "{answers:?}");
+            }
+            implicit_goals_core::Step::Finished(_) => assert_eq!(best, 0.0, "{answers:?}"),
+        }
+    }
+}
