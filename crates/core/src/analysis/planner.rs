@@ -13,11 +13,11 @@ use crate::achievability::Oracle;
 use crate::bottlenecks::{candidates, model_groups, Candidate};
 use crate::budget::Budget;
 use crate::input::StrategyKind;
+use crate::learning::Mixture;
 use crate::maximal::maximal_sets;
 use crate::sets::{CandidateIndex, CandidateSet, MAX_CANDIDATES};
 use crate::strategy::queries::{QueryModel, TIE};
 use crate::strategy::query_all::query_all_cost;
-use crate::learning::Mixture;
 use crate::strategy::{Decision, MixtureSolver, Tier};
 use crate::validate::options::Prior;
 use crate::validate::task::Task;
@@ -324,9 +324,13 @@ impl Planner {
         let (kind, tier) = (self.task.options.strategy, self.analysis.tier);
         self.solver = MixtureSolver::new(kind, tier, limit, self.prior.clone());
         let none = CandidateSet::EMPTY;
-        let query_all =
-            MixtureSolver::new(StrategyKind::QueryAll, Tier::Exact, limit, self.prior.clone())
-                .expected_cost(&self.queries, none, none)?;
+        let query_all = MixtureSolver::new(
+            StrategyKind::QueryAll,
+            Tier::Exact,
+            limit,
+            self.prior.clone(),
+        )
+        .expected_cost(&self.queries, none, none)?;
         let strategy = if kind == StrategyKind::QueryAll {
             query_all
         } else {
