@@ -20,6 +20,9 @@ const SWEEPS_BEFORE_POLICY_ITERATION: usize = 256;
 const DENSE_LIMIT: usize = 768;
 /// Rounds of policy iteration before it gives up (it converges in a few).
 const MAX_POLICY_ROUNDS: usize = 200;
+/// The smallest component whose sweeps skip the members that cannot
+/// change: below it, finding them costs more than sweeping them.
+const STALE_TRACKING: usize = 64;
 
 /// A discounted model over states `0..len()`, seen through its allowed
 /// actions.
@@ -104,8 +107,8 @@ fn solve_component<M: ValueModel>(
     let discount = model.discount();
     let error_per_delta = discount / (1.0 - discount);
     let mut swept = 0usize;
-    // After the first sweep only the members with a successor that changed
-    // since they were last updated are updated again: the others would get
+    // In a large component, after the first sweep only the members with a
+    // successor that changed since they were last updated are updated again: the others would get
     // the same value, bit for bit, so the sweeps are exactly the plain ones
     // while doing only the work where values still move (a long chain
     // converges near the goal, and far from it underflows to rest at once).
@@ -138,7 +141,7 @@ fn solve_component<M: ValueModel>(
         if delta == 0.0 || delta * error_per_delta <= VALUE_ERROR {
             return Ok(());
         }
-        if stale.is_none() {
+        if stale.is_none() && members.len() >= STALE_TRACKING {
             // What the first sweep changed after a member was updated
             // makes it stale for the second.
             let predecessors = Predecessors::within(model, members, slot);
