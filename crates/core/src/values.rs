@@ -108,10 +108,11 @@ fn solve_component<M: ValueModel>(
     let error_per_delta = discount / (1.0 - discount);
     let mut swept = 0usize;
     // In a large component, after the first sweep only the members with a
-    // successor that changed since they were last updated are updated again: the others would get
-    // the same value, bit for bit, so the sweeps are exactly the plain ones
-    // while doing only the work where values still move (a long chain
-    // converges near the goal, and far from it underflows to rest at once).
+    // successor that changed since they were last updated are updated
+    // again: the others would get the same value, bit for bit, so the
+    // sweeps are exactly the plain ones while doing only the work where
+    // values still move (a long chain converges near the goal, and far from
+    // it underflows to rest at once).
     let mut changed = vec![false; members.len()];
     let mut stale: Option<(Vec<bool>, Predecessors)> = None;
     for sweep in 1.. {
