@@ -27,6 +27,17 @@ pub struct VersionPlanner {
     pub progress: Option<Progress>,
 }
 
+/// What starting a session needs of a computed scenario, which never
+/// changes once it is computed.
+pub struct ScenarioHead {
+    /// Its options echo.
+    pub options: serde_json::Value,
+    /// Its warnings.
+    pub warnings: Vec<String>,
+    /// Whether it learns its prior.
+    pub learn: bool,
+}
+
 /// The version planners, least recently used dropped first.
 pub struct Versions {
     map: Mutex<VersionMap>,
@@ -39,6 +50,8 @@ struct VersionMap {
     clock: u64,
     /// Scenarios whose fit runs in this process.
     fitting: HashSet<String>,
+    /// The heads of computed scenarios.
+    heads: HashMap<String, Arc<ScenarioHead>>,
 }
 
 impl Versions {
@@ -96,7 +109,26 @@ impl Versions {
 
     /// Drops every planner of a deleted scenario.
     pub fn forget(&self, scenario: &str) {
-        self.map().entries.retain(|(s, _), _| s != scenario);
+        let mut map = self.map();
+        map.entries.retain(|(s, _), _| s != scenario);
+        map.heads.remove(scenario);
+    }
+
+    /// The head of a computed scenario, if kept.
+    pub fn head(&self, scenario: &str) -> Option<Arc<ScenarioHead>> {
+        self.map().heads.get(scenario).cloned()
+    }
+
+    /// Keeps the head of a computed scenario (forgetting every head kept
+    /// when there are many: they are read again from the store).
+    pub fn keep_head(&self, scenario: &str, head: ScenarioHead) -> Arc<ScenarioHead> {
+        let mut map = self.map();
+        if map.heads.len() >= 16 * self.capacity {
+            map.heads.clear();
+        }
+        let head = Arc::new(head);
+        map.heads.insert(scenario.to_owned(), head.clone());
+        head
     }
 
     /// Marks a scenario's fit as running here; false if it runs already.

@@ -4,14 +4,17 @@
 
 use super::load::{body_of, load_scenario};
 use super::refusals::{full, key_reused};
-use super::versions::{current_version, version_planner};
-use crate::clock::now_rfc3339;
+use super::versions::{version_now, version_planner};
+use crate::clock::{now_rfc3339, rfc3339_of_millis};
 use crate::problem::Problem;
-use crate::request::SessionOf;
+use crate::request::{stored_scenario_settings, SessionOf};
 use crate::state::AppState;
 use crate::store::idempotency::IdempotencyKey;
-use crate::store::records::{Inserted, NewSession, ScenarioStart, Started, KIND_SESSION};
-use crate::views::body::SessionBody;
+use crate::store::records::{
+    Inserted, NewSession, ScenarioStart, SessionRow, Started, KIND_SESSION,
+};
+use crate::versions::ScenarioHead;
+use crate::views::body::{SessionBody, SessionRecord};
 use crate::views::status::Status;
 
 /// Stores a session of `of.scenario` (the request's JSON `text`); the
@@ -24,42 +27,124 @@ pub(super) async fn start(
     key: Option<IdempotencyKey<'_>>,
 ) -> Result<SessionBody, Problem> {
     let SessionOf { scenario, name } = of;
-    let row = load_scenario(state, &scenario)
-        .await
-        .map_err(|problem| problem.at("/scenario", "no scenario has this id"))?;
-    let planned = match row.status {
-        Status::Failed => {
-            return Err(Problem::conflict(format!(
-                "the scenario's computation failed: {}",
-                row.failure.as_deref().unwrap_or("no reason was stored")
-            )))
-        }
-        Status::Queued | Status::Computing => None,
-        Status::AwaitingAnswer | Status::Finished => {
-            let version = current_version(state, &row).await?;
-            Some((version, version_planner(state, &scenario, version).await?))
+    let not_found = |problem: Problem| problem.at("/scenario", "no scenario has this id");
+    let head = match state.versions.head(&scenario) {
+        Some(head) => head,
+        None => {
+            let row = load_scenario(state, &scenario).await.map_err(not_found)?;
+            match row.status {
+                Status::Failed => {
+                    return Err(Problem::conflict(format!(
+                        "the scenario's computation failed: {}",
+                        row.failure.as_deref().unwrap_or("no reason was stored")
+                    )))
+                }
+                Status::Queued | Status::Computing => {
+                    return wait_for(state, &row, name.as_deref(), text, key).await
+                }
+                Status::AwaitingAnswer | Status::Finished => state.versions.keep_head(
+                    &scenario,
+                    ScenarioHead {
+                        options: row.options.0,
+                        warnings: row.warnings.0,
+                        learn: stored_scenario_settings(&row.request).learn,
+                    },
+                ),
+            }
         }
     };
-    let mut id = uuid::Uuid::new_v4().to_string();
-    let start = planned.as_ref().map(|(version, planned)| Started {
+    let version = version_now(state, &scenario, head.learn).await?;
+    let planned = version_planner(state, &scenario, version).await?;
+    let id = uuid::Uuid::new_v4().to_string();
+    let created_at = now_rfc3339();
+    let start = Started {
         status: planned.status,
-        prior_version: *version,
+        prior_version: version,
         results: &planned.results,
         step: &planned.step,
         progress: planned.progress,
-    });
+    };
     let new = NewSession {
         id: &id,
-        created_at: &now_rfc3339(),
+        created_at: &created_at,
         request: text,
-        options: &row.options.0,
-        warnings: &row.warnings.0,
+        options: &head.options,
+        warnings: &head.warnings,
         expires_at: state.settings.expiry_from_now(),
         kind: KIND_SESSION,
         name: name.as_deref(),
         of_scenario: Some(ScenarioStart {
             scenario_id: &scenario,
-            start,
+            start: Some(start),
+        }),
+    };
+    let inserted = state
+        .store
+        .insert(&new, state.settings.max_sessions, key.as_ref())
+        .await;
+    let body = match inserted {
+        Ok(Inserted::New) => {
+            // The session as stored, without reading it back.
+            let record = SessionRecord {
+                id: id.clone(),
+                status: planned.status,
+                created_at: created_at.clone(),
+                progress: planned.progress,
+                options: head.options.clone(),
+                answers: Vec::new(),
+                failure: None,
+                warnings: head.warnings.clone(),
+                expires_at: new.expires_at.map(rfc3339_of_millis),
+                scenario: Some(scenario.clone()),
+                prior_version: Some(version),
+            };
+            let results = Some(planned.results.clone());
+            SessionBody::assemble(record, results, Some(planned.step.clone()))
+        }
+        Ok(Inserted::Repeat(existing)) => {
+            let (row, answers) = super::load::load(state, &existing).await?;
+            body_of(state, &row, &answers)
+        }
+        Ok(Inserted::KeyReused) => return Err(key_reused("session")),
+        Ok(Inserted::Full) => return Err(full(state)),
+        Err(e) if is_foreign_key_violation(&e) => {
+            // Deleted (or expired) since its head was kept.
+            state.versions.forget(&scenario);
+            return Err(not_found(Problem::not_found(format!(
+                "no scenario {scenario:?}"
+            ))));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    state.live.changed(&scenario);
+    if planned.status == Status::Finished {
+        super::refit::refit_soon(state, &scenario);
+    }
+    Ok(body)
+}
+
+/// A session of a scenario that is still computing: stored `queued`, it
+/// follows the scenario until the scenario's computation ends.
+async fn wait_for(
+    state: &AppState,
+    scenario: &SessionRow,
+    name: Option<&str>,
+    text: &str,
+    key: Option<IdempotencyKey<'_>>,
+) -> Result<SessionBody, Problem> {
+    let mut id = uuid::Uuid::new_v4().to_string();
+    let new = NewSession {
+        id: &id,
+        created_at: &now_rfc3339(),
+        request: text,
+        options: &scenario.options.0,
+        warnings: &scenario.warnings.0,
+        expires_at: state.settings.expiry_from_now(),
+        kind: KIND_SESSION,
+        name,
+        of_scenario: Some(ScenarioStart {
+            scenario_id: &scenario.id,
+            start: None,
         }),
     };
     match (state.store)
@@ -71,10 +156,18 @@ pub(super) async fn start(
         Inserted::KeyReused => return Err(key_reused("session")),
         Inserted::Full => return Err(full(state)),
     }
-    state.live.changed(&scenario);
-    if planned.is_some_and(|(_, p)| p.status == Status::Finished) {
-        super::refit::refit_soon(state, &scenario);
-    }
+    state.live.changed(&scenario.id);
     let (row, answers) = super::load::load(state, &id).await?;
     Ok(body_of(state, &row, &answers))
+}
+
+/// Whether a write failed on a reference to a row that is gone.
+fn is_foreign_key_violation(error: &sqlx::Error) -> bool {
+    match error {
+        // PostgreSQL's SQLSTATE, SQLite's extended result code.
+        sqlx::Error::Database(e) => e
+            .code()
+            .is_some_and(|code| code == "23503" || code == "787"),
+        _ => false,
+    }
 }

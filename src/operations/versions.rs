@@ -26,10 +26,17 @@ pub(super) async fn current_version(
     state: &AppState,
     scenario: &SessionRow,
 ) -> Result<i64, Problem> {
-    if !stored_scenario_settings(&scenario.request).learn {
+    let learn = stored_scenario_settings(&scenario.request).learn;
+    version_now(state, &scenario.id, learn).await
+}
+
+/// The version a session of scenario `id` (which learns, or not) created
+/// now takes.
+pub(super) async fn version_now(state: &AppState, id: &str, learn: bool) -> Result<i64, Problem> {
+    if !learn {
         return Ok(0);
     }
-    Ok((state.store.prior(&scenario.id, None).await?).map_or(0, |row| row.version))
+    Ok((state.store.prior(id, None).await?).map_or(0, |row| row.version))
 }
 
 /// The planner of a scenario's version, built once per process: restored

@@ -25,6 +25,149 @@ struct Pending {
     committed: tokio::sync::oneshot::Sender<Result<(), sqlx::Error>>,
 }
 
+/// A session to insert, owned and encoded, so that it can wait in the
+/// insert queue.
+#[derive(Debug)]
+struct PreparedInsert {
+    id: String,
+    created_at: String,
+    status: Status,
+    request: String,
+    options: String,
+    warnings: String,
+    expires_at: Option<i64>,
+    kind: &'static str,
+    name: Option<String>,
+    scenario_id: Option<String>,
+    prior_version: Option<i64>,
+    results: Option<String>,
+    step: Option<String>,
+    finished_at: Option<String>,
+    progress: Option<String>,
+    capacity: i64,
+    /// The idempotency key and the body's hash.
+    key: Option<(String, String)>,
+    /// When it was asked for, in milliseconds since the Unix epoch.
+    now: i64,
+}
+
+fn json_text<T: serde::Serialize + ?Sized>(value: &T) -> Result<String, sqlx::Error> {
+    serde_json::to_string(value).map_err(|e| sqlx::Error::Encode(Box::new(e)))
+}
+
+impl PreparedInsert {
+    fn of(
+        new: &NewSession<'_>,
+        capacity: usize,
+        key: Option<&IdempotencyKey<'_>>,
+    ) -> Result<Self, sqlx::Error> {
+        let start = new.of_scenario.as_ref().and_then(|o| o.start.as_ref());
+        Ok(PreparedInsert {
+            id: new.id.to_owned(),
+            created_at: new.created_at.to_owned(),
+            status: start.map_or(Status::Queued, |s| s.status),
+            request: new.request.to_owned(),
+            options: json_text(new.options)?,
+            warnings: json_text(new.warnings)?,
+            expires_at: new.expires_at,
+            kind: new.kind,
+            name: new.name.map(str::to_owned),
+            scenario_id: new.of_scenario.as_ref().map(|o| o.scenario_id.to_owned()),
+            prior_version: start.map(|s| s.prior_version),
+            results: start.map(|s| json_text(s.results)).transpose()?,
+            step: start.map(|s| json_text(s.step)).transpose()?,
+            finished_at: start
+                .filter(|s| s.status == Status::Finished)
+                .map(|_| new.created_at.to_owned()),
+            progress: start
+                .and_then(|s| s.progress)
+                .map(|p| json_text(&p))
+                .transpose()?,
+            capacity: i64::try_from(capacity).unwrap_or(i64::MAX),
+            key: key.map(|k| (k.key.to_owned(), k.body_hash.to_owned())),
+            now: now_millis(),
+        })
+    }
+}
+
+/// A session waiting for the next group commit of inserts.
+#[derive(Debug)]
+struct PendingInsert {
+    row: PreparedInsert,
+    inserted: tokio::sync::oneshot::Sender<Result<Inserted, sqlx::Error>>,
+}
+
+/// Inserts one prepared session inside `tx`: what [`SqliteStore::insert`]
+/// answers for it.
+async fn insert_row(
+    tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
+    row: &PreparedInsert,
+) -> Result<Inserted, sqlx::Error> {
+    if let Some((key, body_hash)) = &row.key {
+        let key = IdempotencyKey { key, body_hash };
+        if let Some(known) = idempotency::known::<sqlx::Sqlite>(&mut **tx, &key, row.now).await? {
+            return Ok(known);
+        }
+    }
+    let stored = sqlx::query(
+        "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
+                               expires_at, kind, name, scenario_id, prior_version, results,
+                               step, finished_at, progress)
+         SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $17
+         WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $16 THEN TRUE
+                    ELSE (SELECT COUNT(*) FROM sessions
+                          WHERE expires_at IS NULL OR expires_at > $15) < $16 END",
+    )
+    .bind(&row.id)
+    .bind(&row.created_at)
+    .bind(row.status)
+    .bind(&row.request)
+    .bind(&row.options)
+    .bind(&row.warnings)
+    .bind(row.expires_at)
+    .bind(row.kind)
+    .bind(&row.name)
+    .bind(&row.scenario_id)
+    .bind(row.prior_version)
+    .bind(&row.results)
+    .bind(&row.step)
+    .bind(&row.finished_at)
+    .bind(row.now)
+    .bind(row.capacity)
+    .bind(&row.progress)
+    .execute(&mut **tx)
+    .await?
+    .rows_affected()
+        == 1;
+    if !stored {
+        return Ok(Inserted::Full);
+    }
+    if let Some(scenario) = &row.scenario_id {
+        // A scenario in use stays as long as a session of it would.
+        sqlx::query(
+            "UPDATE sessions SET expires_at = MAX(expires_at, $2)
+             WHERE id = $1 AND expires_at IS NOT NULL",
+        )
+        .bind(scenario)
+        .bind(row.expires_at)
+        .execute(&mut **tx)
+        .await?;
+    }
+    if let Some((key, body_hash)) = &row.key {
+        sqlx::query(
+            "INSERT OR REPLACE INTO idempotency_keys (key, body_hash, session_id, created_at)
+             VALUES ($1, $2, $3, $4)",
+        )
+        .bind(key)
+        .bind(body_hash)
+        .bind(&row.id)
+        .bind(row.now)
+        .execute(&mut **tx)
+        .await?;
+    }
+    Ok(Inserted::New)
+}
+
 /// The SQLite store.
 #[derive(Debug, Clone)]
 pub struct SqliteStore {
@@ -35,6 +178,8 @@ pub struct SqliteStore {
     writes: std::sync::Arc<tokio::sync::Mutex<()>>,
     /// Answers waiting for the next group commit.
     pending: std::sync::Arc<std::sync::Mutex<Vec<Pending>>>,
+    /// Sessions waiting for the next group commit of inserts.
+    pending_inserts: std::sync::Arc<std::sync::Mutex<Vec<PendingInsert>>>,
 }
 
 impl SqliteStore {
@@ -61,6 +206,7 @@ impl SqliteStore {
             pool,
             writes: Default::default(),
             pending: Default::default(),
+            pending_inserts: Default::default(),
         })
     }
 
@@ -72,91 +218,80 @@ impl SqliteStore {
             .map(|_| ())
     }
 
-    /// Stores a new queued session unless `capacity` unexpired sessions
-    /// are stored already (checked and inserted in one statement). With an
+    /// Stores a new session unless `capacity` unexpired sessions are
+    /// stored already (checked and inserted in one statement). With an
     /// idempotency key, a key seen within [`IDEMPOTENCY_WINDOW_MS`] answers
     /// instead: its session for the same body, a refusal for another; the
     /// key and the session are stored in one transaction.
+    ///
+    /// Group commit, as for answers: inserts arriving while another commit
+    /// runs wait in a queue and the next writer commits them in one
+    /// transaction, each checked in turn (a failed batch is retried one by
+    /// one).
     pub async fn insert(
         &self,
         new: &NewSession<'_>,
         capacity: usize,
         key: Option<&IdempotencyKey<'_>>,
     ) -> Result<Inserted, sqlx::Error> {
-        let _writing = self.writes.lock().await;
-        let now = now_millis();
+        let row = PreparedInsert::of(new, capacity, key)?;
+        let (inserted, done) = tokio::sync::oneshot::channel();
+        self.pending_inserts
+            .lock()
+            .expect("the insert queue lock is never poisoned")
+            .push(PendingInsert { row, inserted });
+        let mut done = done;
+        let abandoned = |_| sqlx::Error::Protocol("an insert's commit was abandoned".into());
+        tokio::select! {
+            biased;
+            result = &mut done => return result.map_err(abandoned)?,
+            _writing = self.writes.lock() => {
+                let batch = std::mem::take(
+                    &mut *self
+                        .pending_inserts
+                        .lock()
+                        .expect("the insert queue lock is never poisoned"),
+                );
+                if !batch.is_empty() {
+                    self.commit_inserts(batch).await;
+                }
+            }
+        }
+        done.await.map_err(abandoned)?
+    }
+
+    async fn commit_inserts(&self, batch: Vec<PendingInsert>) {
+        let rows: Vec<&PreparedInsert> = batch.iter().map(|p| &p.row).collect();
+        match self.insert_rows(&rows).await {
+            Ok(results) => {
+                for (pending, result) in batch.into_iter().zip(results) {
+                    let _ = pending.inserted.send(Ok(result));
+                }
+            }
+            Err(_) if batch.len() > 1 => {
+                for pending in batch {
+                    let result = self.insert_rows(&[&pending.row]).await;
+                    let _ = pending.inserted.send(result.map(|mut r| r.remove(0)));
+                }
+            }
+            Err(e) => {
+                for pending in batch {
+                    let _ = pending
+                        .inserted
+                        .send(Err(sqlx::Error::Protocol(e.to_string())));
+                }
+            }
+        }
+    }
+
+    async fn insert_rows(&self, rows: &[&PreparedInsert]) -> Result<Vec<Inserted>, sqlx::Error> {
         let mut tx = self.pool.begin().await?;
-        if let Some(key) = key {
-            if let Some(known) = idempotency::known::<sqlx::Sqlite>(&mut *tx, key, now).await? {
-                return Ok(known);
-            }
-        }
-        let start = new.of_scenario.as_ref().and_then(|o| o.start.as_ref());
-        let created = new.created_at;
-        let stored = sqlx::query(
-            "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
-                                   expires_at, kind, name, scenario_id, prior_version, results,
-                                   step, finished_at, progress)
-             SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $17
-             WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $16 THEN TRUE
-                        ELSE (SELECT COUNT(*) FROM sessions
-                              WHERE expires_at IS NULL OR expires_at > $15) < $16 END",
-        )
-        .bind(new.id)
-        .bind(created)
-        .bind(start.map_or(Status::Queued, |s| s.status))
-        .bind(new.request)
-        .bind(Json(new.options))
-        .bind(Json(new.warnings))
-        .bind(new.expires_at)
-        .bind(new.kind)
-        .bind(new.name)
-        .bind(new.of_scenario.as_ref().map(|o| o.scenario_id))
-        .bind(start.map(|s| s.prior_version))
-        .bind(start.map(|s| Json(s.results)))
-        .bind(start.map(|s| Json(s.step)))
-        .bind(
-            start
-                .filter(|s| s.status == Status::Finished)
-                .map(|_| created),
-        )
-        .bind(now)
-        .bind(i64::try_from(capacity).unwrap_or(i64::MAX))
-        .bind(start.and_then(|s| s.progress).map(Json))
-        .execute(&mut *tx)
-        .await?
-        .rows_affected()
-            == 1;
-        if stored {
-            if let Some(of) = &new.of_scenario {
-                // A scenario in use stays as long as a session of it would.
-                sqlx::query(
-                    "UPDATE sessions SET expires_at = MAX(expires_at, $2)
-                     WHERE id = $1 AND expires_at IS NOT NULL",
-                )
-                .bind(of.scenario_id)
-                .bind(new.expires_at)
-                .execute(&mut *tx)
-                .await?;
-            }
-        }
-        if !stored {
-            return Ok(Inserted::Full);
-        }
-        if let Some(key) = key {
-            sqlx::query(
-                "INSERT OR REPLACE INTO idempotency_keys (key, body_hash, session_id, created_at)
-                 VALUES ($1, $2, $3, $4)",
-            )
-            .bind(key.key)
-            .bind(key.body_hash)
-            .bind(new.id)
-            .bind(now)
-            .execute(&mut *tx)
-            .await?;
+        let mut results = Vec::with_capacity(rows.len());
+        for row in rows {
+            results.push(insert_row(&mut tx, row).await?);
         }
         tx.commit().await?;
-        Ok(Inserted::New)
+        Ok(results)
     }
 
     /// The session unless it expired by `now` (milliseconds).
