@@ -1564,3 +1564,50 @@ async fn scenario_responses_fit_the_openapi_document(store: Store) {
         .await;
     app.delete(&format!("/v1/scenarios/{id}")).await;
 }
+
+/// Two processes on one PostgreSQL database: a scenario posted to one,
+/// sessions of it started and answered on both in turn, each asking what
+/// a fresh session asks; the learned prior one fits is the one the other
+/// starts its next sessions with.
+#[tokio::test]
+async fn two_processes_share_a_scenario() {
+    if !implicit_goals_testkit::postgres::available() {
+        return;
+    }
+    let one = spawn_app(Store::Postgres).await;
+    let two = crate::harness::reopen_app(Settings::default(), &one.database).await;
+    let mut body = museum();
+    body["learn"] = json!(true);
+    body["refit_every"] = json!(2);
+    let (id, _) = computed_scenario(&one, &body).await;
+    let fresh_body = museum();
+    for (n, pattern) in [all_yes as Pattern, all_no].into_iter().enumerate() {
+        let mut person = start(if n == 0 { &two } else { &one }, &id).await;
+        assert_eq!(person["prior_version"], 0, "{person}");
+        let mut fresh = fresh_session(&one, &fresh_body).await;
+        let mut turn = 0;
+        while person["status"] == "awaiting_answer" {
+            assert_same_session(&person, &fresh, &format!("person {n}, turn {turn}"));
+            let state = person["next_query"]["state"].as_str().unwrap().to_owned();
+            let yes = pattern(turn, &state);
+            let app = if turn % 2 == 0 { &one } else { &two };
+            person = answer(app, &id_of(&person), &state, yes).await;
+            fresh = answer(&one, &id_of(&fresh), &state, yes).await;
+            turn += 1;
+        }
+        assert_same_session(&person, &fresh, &format!("person {n}, finished"));
+        let other = session(if turn % 2 == 0 { &two } else { &one }, &id_of(&person)).await;
+        assert_eq!(other, person, "both processes show the same session");
+    }
+    let fitted = prior_reaching(&one, &id, 1).await;
+    assert_eq!(fitted["version"], 1, "{fitted}");
+    assert_eq!(fitted["sessions_used"], 2, "{fitted}");
+    let seen = get(&two, &format!("/v1/scenarios/{id}/prior?version=1")).await;
+    assert_eq!(
+        seen.json(),
+        &fitted,
+        "the other process reads the same version"
+    );
+    let next = start(&two, &id).await;
+    assert_eq!(next["prior_version"], 1, "{next}");
+}
