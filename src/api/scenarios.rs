@@ -8,7 +8,7 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 
 use super::extract::{query_param, JsonBytes, Models};
-use super::sessions::idempotency_key;
+use super::sessions::{idempotency_key, tagged};
 use super::wait::requested_wait;
 use crate::entity_tags::none_match;
 use crate::operations::{self, check_id, is_computing, MAX_PAGE};
@@ -53,19 +53,7 @@ pub async fn get(
         }
     })
     .await?;
-    let mut headers = HeaderMap::new();
-    headers.insert(
-        header::ETAG,
-        HeaderValue::from_str(&now.tag).expect("a hex tag is a header value"),
-    );
-    if none_match(&request_headers, &now.tag) {
-        return Ok(wait.mark((StatusCode::NOT_MODIFIED, headers).into_response()));
-    }
-    headers.insert(
-        header::CONTENT_TYPE,
-        HeaderValue::from_static("application/json"),
-    );
-    Ok(wait.mark((StatusCode::OK, headers, now.bytes).into_response()))
+    Ok(tagged(&wait, &request_headers, &now.tag, now.bytes))
 }
 
 /// `DELETE /v1/scenarios/{id}`: the scenario and all its sessions.

@@ -7,7 +7,7 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 
 use super::extract::{JsonBytes, Models};
-use super::wait::requested_wait;
+use super::wait::{requested_wait, Wait};
 use crate::entity_tags::none_match;
 use crate::operations::{self, check_id, hold, is_computing, NextQueryOr};
 use crate::problem::Problem;
@@ -89,19 +89,29 @@ pub async fn get(
         }
     })
     .await?;
+    Ok(tagged(&wait, &request_headers, &now.tag, now.bytes))
+}
+
+/// A JSON body with its `ETag`, or a `304` when `If-None-Match` names it.
+pub(super) fn tagged(
+    wait: &Wait,
+    request_headers: &HeaderMap,
+    tag: &str,
+    bytes: Vec<u8>,
+) -> Response {
     let mut headers = HeaderMap::new();
     headers.insert(
         header::ETAG,
-        HeaderValue::from_str(&now.tag).expect("a hex tag is a header value"),
+        HeaderValue::from_str(tag).expect("a hex tag is a header value"),
     );
-    if none_match(&request_headers, &now.tag) {
-        return Ok(wait.mark((StatusCode::NOT_MODIFIED, headers).into_response()));
+    if none_match(request_headers, tag) {
+        return wait.mark((StatusCode::NOT_MODIFIED, headers).into_response());
     }
     headers.insert(
         header::CONTENT_TYPE,
         HeaderValue::from_static("application/json"),
     );
-    Ok(wait.mark((StatusCode::OK, headers, now.bytes).into_response()))
+    wait.mark((StatusCode::OK, headers, bytes).into_response())
 }
 
 /// `GET /v1/sessions/{id}/query`: `200` the next query, `202` while
