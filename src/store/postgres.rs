@@ -45,6 +45,17 @@ pub struct PgStore {
     owner: String,
     /// Milliseconds a lease lasts without renewal.
     lease_ms: i64,
+    /// Held by the process's one committer of answers.
+    committing: std::sync::Arc<tokio::sync::Mutex<()>>,
+    /// Answers waiting for the next group commit.
+    pending: std::sync::Arc<std::sync::Mutex<Vec<PendingAnswer>>>,
+}
+
+/// An answer waiting for the next group commit.
+#[derive(Debug)]
+struct PendingAnswer {
+    answer: RecordedAnswer,
+    recorded: tokio::sync::oneshot::Sender<Result<Recorded, sqlx::Error>>,
 }
 
 fn json_text<T: serde::Serialize>(value: &T) -> Result<String, sqlx::Error> {
@@ -73,6 +84,8 @@ impl PgStore {
             pool,
             owner: uuid::Uuid::new_v4().to_string(),
             lease_ms: i64::try_from(lease.as_millis()).unwrap_or(i64::MAX).max(1),
+            committing: Default::default(),
+            pending: Default::default(),
         })
     }
 
@@ -313,65 +326,84 @@ impl PgStore {
         .map(|r| r.rows_affected() == 1)
     }
 
-    /// One transaction per answer: PostgreSQL commits concurrent
-    /// transactions together by itself, and a row lock is per session.
+    /// Appends an answer at its position, under the session's row lock,
+    /// and stores the step it leads to; once this returns
+    /// `Ok(Recorded::Stored)` the answer is durable.
+    ///
+    /// Group commit: answers arriving while this process commits others
+    /// wait in a queue, and the next committer takes all of them in one
+    /// transaction (one WAL flush), locking their sessions in id order so
+    /// that two processes' batches never wait on each other in a cycle.
+    /// Each answer is checked at its position as if alone (a stale or gone
+    /// one stores nothing and the others go on); if the transaction fails,
+    /// each answer is tried again alone, so one bad answer fails only
+    /// itself.
     pub(super) async fn record_answer(
         &self,
         answer: &RecordedAnswer,
     ) -> Result<Recorded, sqlx::Error> {
+        let (recorded, done) = tokio::sync::oneshot::channel();
+        self.pending
+            .lock()
+            .expect("the answer queue lock is never poisoned")
+            .push(PendingAnswer {
+                answer: answer.clone(),
+                recorded,
+            });
+        let mut done = done;
+        let abandoned = |_| sqlx::Error::Protocol("an answer's commit was abandoned".into());
+        tokio::select! {
+            biased;
+            result = &mut done => return result.map_err(abandoned)?,
+            _committing = self.committing.lock() => {
+                let batch = std::mem::take(
+                    &mut *self.pending.lock().expect("the answer queue lock is never poisoned"),
+                );
+                if !batch.is_empty() {
+                    self.commit_answers(batch).await;
+                }
+            }
+        }
+        done.await.map_err(abandoned)?
+    }
+
+    async fn commit_answers(&self, mut batch: Vec<PendingAnswer>) {
+        batch.sort_by(|a, b| a.answer.session.cmp(&b.answer.session));
+        let answers: Vec<&RecordedAnswer> = batch.iter().map(|p| &p.answer).collect();
+        match self.store_answers(&answers).await {
+            Ok(results) => {
+                for (pending, result) in batch.into_iter().zip(results) {
+                    let _ = pending.recorded.send(Ok(result));
+                }
+            }
+            Err(_) if batch.len() > 1 => {
+                for pending in batch {
+                    let result = self.store_answers(&[&pending.answer]).await;
+                    let _ = pending.recorded.send(result.map(|mut r| r.remove(0)));
+                }
+            }
+            Err(e) => {
+                for pending in batch {
+                    let _ = pending
+                        .recorded
+                        .send(Err(sqlx::Error::Protocol(e.to_string())));
+                }
+            }
+        }
+    }
+
+    async fn store_answers(
+        &self,
+        answers: &[&RecordedAnswer],
+    ) -> Result<Vec<Recorded>, sqlx::Error> {
         let now = now_rfc3339();
         let mut tx = self.pool.begin().await?;
-        // The row lock: whoever holds it is the only one appending to
-        // this session until its commit. The count is a statement of its
-        // own, after the lock: a statement sees what was committed when it
-        // began, so a count in the locking statement would miss the
-        // answer committed by the holder it waited for.
-        let locked: Option<(i32,)> =
-            sqlx::query_as("SELECT 1 FROM sessions WHERE id = $1 FOR UPDATE")
-                .bind(&answer.session)
-                .fetch_optional(&mut *tx)
-                .await?;
-        if locked.is_none() {
-            return Ok(Recorded::Gone);
+        let mut results = Vec::with_capacity(answers.len());
+        for answer in answers {
+            results.push(store_answer(&mut tx, answer, &now).await?);
         }
-        let (answered,): (i64,) =
-            sqlx::query_as("SELECT COUNT(*) FROM answers WHERE session_id = $1")
-                .bind(&answer.session)
-                .fetch_one(&mut *tx)
-                .await?;
-        if answered != answer.position as i64 {
-            return Ok(Recorded::Stale);
-        }
-        sqlx::query(
-            "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked)
-             VALUES ($1, $2, $3, $4, $5, $6)",
-        )
-        .bind(&answer.session)
-        .bind(answer.position as i64)
-        .bind(&answer.state)
-        .bind(answer.is_subgoal)
-        .bind(&now)
-        .bind(answer.asked)
-        .execute(&mut *tx)
-        .await?;
-        sqlx::query(
-            "UPDATE sessions SET status = $2, step = $3::json, updated_at = $4,
-                    analysis = COALESCE($5, analysis), expires_at = $6,
-                    warnings = COALESCE($7::json, warnings),
-                    finished_at = CASE WHEN $2 = 'finished' THEN $4 ELSE finished_at END
-             WHERE id = $1",
-        )
-        .bind(&answer.session)
-        .bind(answer.status)
-        .bind(json_text(&answer.step)?)
-        .bind(&now)
-        .bind(&answer.analysis)
-        .bind(answer.expires_at)
-        .bind(answer.warnings.as_ref().map(json_text).transpose()?)
-        .execute(&mut *tx)
-        .await?;
         tx.commit().await?;
-        Ok(Recorded::Stored)
+        Ok(results)
     }
 
     pub(super) async fn adopt(
@@ -499,6 +531,63 @@ impl PgStore {
     pub(super) async fn close(&self) {
         self.pool.close().await;
     }
+}
+
+/// Appends one answer inside `tx`: what [`PgStore::record_answer`]
+/// answers for it.
+async fn store_answer(
+    tx: &mut sqlx::Transaction<'_, sqlx::Postgres>,
+    answer: &RecordedAnswer,
+    now: &str,
+) -> Result<Recorded, sqlx::Error> {
+    // The row lock: whoever holds it is the only one appending to this
+    // session until its commit. The count is a statement of its own, after
+    // the lock: a statement sees what was committed when it began, so a
+    // count in the locking statement would miss the answer committed by the
+    // holder it waited for.
+    let locked: Option<(i32,)> = sqlx::query_as("SELECT 1 FROM sessions WHERE id = $1 FOR UPDATE")
+        .bind(&answer.session)
+        .fetch_optional(&mut **tx)
+        .await?;
+    if locked.is_none() {
+        return Ok(Recorded::Gone);
+    }
+    let (answered,): (i64,) = sqlx::query_as("SELECT COUNT(*) FROM answers WHERE session_id = $1")
+        .bind(&answer.session)
+        .fetch_one(&mut **tx)
+        .await?;
+    if answered != answer.position as i64 {
+        return Ok(Recorded::Stale);
+    }
+    sqlx::query(
+        "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked)
+         VALUES ($1, $2, $3, $4, $5, $6)",
+    )
+    .bind(&answer.session)
+    .bind(answer.position as i64)
+    .bind(&answer.state)
+    .bind(answer.is_subgoal)
+    .bind(now)
+    .bind(answer.asked)
+    .execute(&mut **tx)
+    .await?;
+    sqlx::query(
+        "UPDATE sessions SET status = $2, step = $3::json, updated_at = $4,
+                analysis = COALESCE($5, analysis), expires_at = $6,
+                warnings = COALESCE($7::json, warnings),
+                finished_at = CASE WHEN $2 = 'finished' THEN $4 ELSE finished_at END
+         WHERE id = $1",
+    )
+    .bind(&answer.session)
+    .bind(answer.status)
+    .bind(json_text(&answer.step)?)
+    .bind(now)
+    .bind(&answer.analysis)
+    .bind(answer.expires_at)
+    .bind(answer.warnings.as_ref().map(json_text).transpose()?)
+    .execute(&mut **tx)
+    .await?;
+    Ok(Recorded::Stored)
 }
 
 /// The changes committed by every process, from `LISTEN implicit_goals`.
