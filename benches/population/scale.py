@@ -1,116 +1,289 @@
-"""Scale of a computed scenario through HTTP, against one release serve
-process on a fresh SQLite database: session creations per second and
-committed answers per second (both from wrk, 16 connections), and the
-time and server CPU from POST to the first question for a session of a
-computed scenario against a session computed from scratch on the same
-models.
+"""Scale of a computed scenario through HTTP, against release `serve`
+processes on a fresh database of each store: session creations per second
+and committed answers per second (both from wrk, at each connection
+count), and the time and server CPU from POST to the first question for a
+session of a computed scenario against a session computed from scratch on
+the same models.
 
-Usage: scale.py BINARY SECONDS CONNECTIONS DOMAIN_DIR...
+Usage: scale.py BINARY SECONDS CONNECTIONS STORES PROCESSES DOMAIN_DIR...
+  CONNECTIONS  comma-separated wrk connection counts, e.g. 16,64
+  STORES       comma-separated: sqlite, postgres
+  PROCESSES    comma-separated process counts on PostgreSQL, e.g. 1,2
+               (SQLite is one process)
+
+PostgreSQL is a throwaway cluster started here (Debian's initdb and
+pg_ctl under /usr/lib/postgresql/*/bin, run as the `postgres` user when
+this runs as root), with fsync on as deployed; every run gets a database
+of its own. With several processes on one database, each wrk (2 threads,
+CONNECTIONS / PROCESSES connections) hits its own process at the same
+time and the rates are summed. Prints one JSON object.
 """
-import json, os, re, shutil, sqlite3, subprocess, sys, tempfile, time
+import glob, http.client, json, os, re, shutil, sqlite3, subprocess, sys, tempfile, time
 
 sys.path.insert(0, os.path.dirname(__file__))
-from population import Client, computed_scenario, free_port, start_server
+from population import Client, computed_scenario, free_port
 
 here = os.path.dirname(os.path.abspath(__file__))
-binary, seconds, connections = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-domains = sys.argv[4:]
+binary, seconds = sys.argv[1], int(sys.argv[2])
+connection_counts = [int(c) for c in sys.argv[3].split(",")]
+stores = sys.argv[4].split(",")
+pg_processes = [int(p) for p in sys.argv[5].split(",")]
+domains = sys.argv[6:]
 ANSWER_SESSIONS, CANDIDATES, REPEATS = 2000, 40, 100
+ROOT = os.geteuid() == 0
 
 
 def cpu_seconds(pid):
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def wrk(script, url, env):
-    out = subprocess.run(["wrk", "-t", "2", "-c", str(connections), "-d", f"{seconds}s", "--latency", "-s", script, url],
-                         env=dict(os.environ, **env), capture_output=True, text=True, check=True).stdout
+def as_postgres(argv):
+    return ["setpriv", "--reuid=postgres", "--regid=postgres", "--init-groups"] + argv if ROOT else argv
+
+
+class Postgres:
+    """A throwaway cluster: initdb, pg_ctl start with fsync on."""
+
+    def __init__(self):
+        bins = sorted(glob.glob("/usr/lib/postgresql/*/bin/initdb"), key=lambda p: int(p.split("/")[4]))
+        if not bins:
+            raise SystemExit("PostgreSQL is needed: apt-get install -y postgresql")
+        self.bin = os.path.dirname(bins[-1])
+        self.version = self.bin.split("/")[4]
+        self.dir = tempfile.mkdtemp(prefix="scale-pg-")
+        if ROOT:
+            shutil.chown(self.dir, "postgres", "postgres")
+        subprocess.run(as_postgres([f"{self.bin}/initdb", "-D", f"{self.dir}/data", "-A", "trust", "-U", "postgres",
+                                    "-E", "UTF8", "--no-sync"]), check=True, capture_output=True)
+        self.port = free_port()
+        options = f"-p {self.port} -k {self.dir} -c listen_addresses=127.0.0.1 -c fsync=on -c max_connections=400"
+        subprocess.run(as_postgres([f"{self.bin}/pg_ctl", "-D", f"{self.dir}/data", "-o", options, "-l",
+                                    f"{self.dir}/log", "-w", "-t", "60", "start"]), check=True, capture_output=True)
+        with open(f"{self.dir}/data/postmaster.pid") as f:
+            self.postmaster = int(f.readline())
+        self.databases = 0
+
+    def sql(self, database, query):
+        out = subprocess.run([f"{self.bin}/psql", "-h", "127.0.0.1", "-p", str(self.port), "-U", "postgres",
+                              "-d", database, "-tAc", query], check=True, capture_output=True, text=True).stdout
+        return out.strip()
+
+    def fresh_database(self):
+        self.databases += 1
+        name = f"scale_{self.databases}"
+        self.sql("postgres", f"CREATE DATABASE {name}")
+        return name
+
+    def cpu(self):
+        """CPU seconds of the postmaster and its children (the backends)."""
+        total = cpu_seconds(self.postmaster)
+        for stat in glob.glob("/proc/[0-9]*/stat"):
+            try:
+                with open(stat) as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == self.postmaster:
+                total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        return total
+
+    def stop(self):
+        subprocess.run(as_postgres([f"{self.bin}/pg_ctl", "-D", f"{self.dir}/data", "-m", "immediate", "stop"]),
+                       capture_output=True)
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def start_server(work, database, port, index):
+    server = subprocess.Popen(
+        [binary, "serve", "--addr", f"127.0.0.1:{port}", "--database", database, "--max-sessions", "1000000"],
+        stdout=open(f"{work}/log{index}", "w"), stderr=subprocess.STDOUT)
+    for _ in range(600):
+        if server.poll() is not None:
+            raise RuntimeError(f"serve exited: {open(f'{work}/log{index}').read()[-2000:]}")
+        try:
+            c = http.client.HTTPConnection("127.0.0.1", port, timeout=1)
+            c.request("GET", "/readyz")
+            if c.getresponse().status == 200:
+                return server
+        except OSError:
+            pass
+        time.sleep(0.05)
+    raise RuntimeError("the server did not start")
+
+
+def wrk_start(script, url, connections, env):
+    return subprocess.Popen(["wrk", "-t", "2", "-c", str(connections), "-d", f"{seconds}s", "--latency", "-s", script,
+                             url], env=dict(os.environ, **env), stdout=subprocess.PIPE, text=True)
+
+
+def wrk_result(p):
+    out = p.communicate()[0]
+    if p.returncode:
+        raise RuntimeError(f"wrk failed: {out}")
     requests = int(re.search(r"(\d+) requests in", out).group(1))
     non2xx = re.search(r"Non-2xx or 3xx responses: (\d+)", out)
+    errors = re.search(r"Socket errors: (.*)", out)
     lat = dict(re.findall(r"^\s+(50|99)%\s+(\S+)", out, re.M))
-    return requests, int(non2xx.group(1)) if non2xx else 0, lat, out
+    return {"requests": requests, "non_2xx": int(non2xx.group(1)) if non2xx else 0, "p50": lat.get("50"),
+            "p99": lat.get("99"), "socket_errors": errors.group(1) if errors else None}
 
 
-work = tempfile.mkdtemp()
-port = free_port()
-server = start_server(binary, work, port)
-url = f"http://127.0.0.1:{port}"
-client = Client(port)
-result = {}
+def run(store, processes):
+    """One fresh database of `store` and `processes` serve processes on it."""
+    work = tempfile.mkdtemp()
+    if store == "sqlite":
+        database = f"sqlite://{work}/s.db"
+        db = sqlite3.connect(f"{work}/s.db", timeout=30)
+        count = lambda table: db.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0]
+        store_cpu = lambda: 0.0
+    else:
+        name = pg.fresh_database()
+        database = f"postgres://postgres@127.0.0.1:{pg.port}/{name}"
+        count = lambda table: int(pg.sql(name, f"SELECT COUNT(*) FROM {table}"))
+        store_cpu = pg.cpu
+    ports = [free_port() for _ in range(processes)]
+    servers = []
+    result = {"store": store, "processes": processes}
+    try:
+        for i, port in enumerate(ports):
+            servers.append(start_server(work, database, port, i))
+        result["ready_at"] = time.strftime("%H:%M:%S", time.gmtime())
+        client = Client(ports[0])
+        server_cpu = lambda: sum(cpu_seconds(s.pid) for s in servers)
+
+        # Sequential creations of sessions of one scenario (the first
+        # domain's), at the start and after each phase below.
+        def sequential_creation(scenario, n=200):
+            stored = count("sessions")
+            c0, t0 = server_cpu(), time.perf_counter()
+            for _ in range(n):
+                client.call("POST", "/v1/sessions", {"scenario": scenario})
+            result["sequential_creation"].append({"stored_sessions": stored,
+                                                  "ms": round((time.perf_counter() - t0) / n * 1000, 3),
+                                                  "cpu_ms": round((server_cpu() - c0) / n * 1000, 3)})
+
+        result["sequential_creation"] = []
+        models = {"robot": json.load(open(f"{domains[0]}/robot.json")),
+                  "humans": json.load(open(f"{domains[0]}/humans.json"))}
+        first = computed_scenario(client, models, False)["id"]
+        sequential_creation(first)
+
+        if processes == 1:
+            # POST to the first question, one at a time.
+            result["first_question"] = []
+            for d in domains:
+                models = {"robot": json.load(open(f"{d}/robot.json")), "humans": json.load(open(f"{d}/humans.json"))}
+                scenario = computed_scenario(client, models, False)["id"]
+                row = {"domain": os.path.basename(os.path.normpath(d))}
+                # Interleaved, so that both see the same number of stored sessions.
+                spent = {"scenario": [0.0, 0.0], "scratch": [0.0, 0.0]}
+                for _ in range(REPEATS):
+                    for how in ("scenario", "scratch"):
+                        c0, t0 = server_cpu(), time.perf_counter()
+                        s = client.call("POST", "/v1/sessions", {"scenario": scenario} if how == "scenario" else models)
+                        while not s.get("next_query") and s["status"] != "finished":
+                            s = client.call("GET", f"/v1/sessions/{s['id']}?wait=25")
+                        spent[how][0] += time.perf_counter() - t0
+                        spent[how][1] += server_cpu() - c0
+                for how, (wall, cpu) in spent.items():
+                    row[f"{how}_ms"] = round(wall / REPEATS * 1000, 3)
+                    row[f"{how}_cpu_ms"] = round(cpu / REPEATS * 1000, 3)
+                row["wall_ratio"] = round(row["scratch_ms"] / row["scenario_ms"], 1)
+                row["cpu_ratio"] = round(row["scratch_cpu_ms"] / row["scenario_cpu_ms"], 1) if row["scenario_cpu_ms"] else None
+                result["first_question"].append(row)
+            sequential_creation(first)
+
+        # A scenario whose 40 candidates are all unachievable: every session
+        # asks about each of them, so "no" answers keep it open.
+        model = json.loads(subprocess.run([sys.executable, f"{here}/../http/model.py", str(CANDIDATES)],
+                                          capture_output=True, text=True, check=True).stdout)
+        scenario = computed_scenario(client, model, False)["id"]
+        result["creations"], result["answers"] = [], []
+
+        def measure(script, envs, connections):
+            time.sleep(1)
+            c0, d0 = server_cpu(), store_cpu()
+            runs = [wrk_start(script, f"http://127.0.0.1:{port}", connections // processes, env)
+                    for port, env in zip(ports, envs)]
+            out = [wrk_result(p) for p in runs]
+            c1, d1 = server_cpu(), store_cpu()
+            row = {"connections": connections, "ended_at": time.strftime("%H:%M:%S", time.gmtime()), "requests": sum(o["requests"] for o in out),
+                   "non_2xx": sum(o["non_2xx"] for o in out),
+                   "p50": [o["p50"] for o in out], "p99": [o["p99"] for o in out],
+                   "server_cpu_pct": round((c1 - c0) / seconds * 100)}
+            if store == "postgres":
+                row["postgres_cpu_pct"] = round((d1 - d0) / seconds * 100)
+            errors = [o["socket_errors"] for o in out if o["socket_errors"]]
+            if errors:
+                row["socket_errors"] = errors
+            return row
+
+        for connections in connection_counts:
+            stored = count("sessions")
+            row = measure(f"{here}/create.lua", [{"SCENARIO": scenario}] * processes, connections)
+            row["created"] = count("sessions") - stored
+            row["per_s"] = round(row["created"] / seconds)
+            row["stored_before"] = stored
+            result["creations"].append(row)
+
+            # Fresh sessions for each answer run: every run answers c0, c1, ...
+            ids = [client.call("POST", "/v1/sessions", {"scenario": scenario})["id"] for _ in range(ANSWER_SESSIONS)]
+            envs = []
+            for i in range(processes):
+                with open(f"{work}/ids{i}", "w") as f:
+                    f.write("\n".join(ids[i::processes]) + "\n")
+                envs.append({"SESSIONS": f"{work}/ids{i}", "CANDIDATES": str(CANDIDATES), "THREADS": "2"})
+            before = count("answers")
+            row = measure(f"{here}/../http/answers.lua", envs, connections)
+            row["committed"] = count("answers") - before
+            row["per_s"] = round(row["committed"] / seconds)
+            result["answers"].append(row)
+            sequential_creation(first)
+
+        # Anything the servers logged above INFO.
+        noisy = []
+        for i in range(processes):
+            with open(f"{work}/log{i}") as f:
+                noisy += [f"process {i}: {line.strip()[:300]}" for line in f if re.search(r"\b(WARN|ERROR)\b", line)]
+        result["server_warnings"] = {"count": len(noisy), "first": noisy[:5]}
+    finally:
+        for s in servers:
+            s.terminate()
+        for s in servers:
+            s.wait()
+        shutil.rmtree(work, ignore_errors=True)
+    return result
+
+
+load_at_start = os.getloadavg()
+pg = Postgres() if "postgres" in stores else None
+results = []
 try:
-    # Sequential creations of sessions of one scenario (the first domain's),
-    # at the start and after each phase below.
-    def creation_cost(scenario, n=200):
-        c0, t0 = cpu_seconds(server.pid), time.perf_counter()
-        for _ in range(n):
-            client.call("POST", "/v1/sessions", {"scenario": scenario})
-        return round((time.perf_counter() - t0) / n * 1000, 3), round((cpu_seconds(server.pid) - c0) / n * 1000, 3)
-
-    result["sequential_creation"] = []
-
-    def sequential_creation():
-        stored = sqlite3.connect(f"{work}/s.db").execute("SELECT COUNT(*) FROM sessions").fetchone()[0]
-        ms, cpu_ms = creation_cost(first)
-        result["sequential_creation"].append({"stored_sessions": stored, "ms": ms, "cpu_ms": cpu_ms})
-
-    models = {"robot": json.load(open(f"{domains[0]}/robot.json")), "humans": json.load(open(f"{domains[0]}/humans.json"))}
-    first = computed_scenario(client, models, False)["id"]
-    sequential_creation()
-
-    # POST to the first question, one at a time.
-    result["first_question"] = []
-    for d in domains:
-        models = {"robot": json.load(open(f"{d}/robot.json")), "humans": json.load(open(f"{d}/humans.json"))}
-        scenario = computed_scenario(client, models, False)["id"]
-        row = {"domain": os.path.basename(os.path.normpath(d))}
-        # Interleaved, so that both see the same number of stored sessions.
-        spent = {"scenario": [0.0, 0.0], "scratch": [0.0, 0.0]}
-        for _ in range(REPEATS):
-            for how in ("scenario", "scratch"):
-                c0, t0 = cpu_seconds(server.pid), time.perf_counter()
-                s = client.call("POST", "/v1/sessions", {"scenario": scenario} if how == "scenario" else models)
-                while not s.get("next_query") and s["status"] != "finished":
-                    s = client.call("GET", f"/v1/sessions/{s['id']}?wait=25")
-                spent[how][0] += time.perf_counter() - t0
-                spent[how][1] += cpu_seconds(server.pid) - c0
-        for how, (wall, cpu) in spent.items():
-            row[f"{how}_ms"] = round(wall / REPEATS * 1000, 3)
-            row[f"{how}_cpu_ms"] = round(cpu / REPEATS * 1000, 3)
-        row["wall_ratio"] = round(row["scratch_ms"] / row["scenario_ms"], 1)
-        row["cpu_ratio"] = round(row["scratch_cpu_ms"] / row["scenario_cpu_ms"], 1) if row["scenario_cpu_ms"] else None
-        result["first_question"].append(row)
-    sequential_creation()
-    # A scenario whose 40 candidates are all unachievable: every session
-    # asks about each of them, so "no" answers keep it open.
-    model = json.loads(subprocess.run([sys.executable, f"{here}/../http/model.py", str(CANDIDATES)],
-                                      capture_output=True, text=True, check=True).stdout)
-    scenario = computed_scenario(client, model, False)["id"]
-    time.sleep(1)
-    c0 = cpu_seconds(server.pid)
-    n, bad, lat, _ = wrk(f"{here}/create.lua", url, {"SCENARIO": scenario})
-    c1 = cpu_seconds(server.pid)
-    result["creations"] = {"per_s": round(n / seconds), "non_201": bad, "p50": lat.get("50"), "p99": lat.get("99"),
-                           "server_cpu_pct": round((c1 - c0) / seconds * 100)}
-
-    ids = [client.call("POST", "/v1/sessions", {"scenario": scenario})["id"] for _ in range(ANSWER_SESSIONS)]
-    with open(f"{work}/ids", "w") as f:
-        f.write("\n".join(ids) + "\n")
-    db = sqlite3.connect(f"{work}/s.db")
-    before = db.execute("SELECT COUNT(*) FROM answers").fetchone()[0]
-    time.sleep(1)
-    c0 = cpu_seconds(server.pid)
-    n, bad, lat, _ = wrk(f"{here}/../http/answers.lua", url,
-                         {"SESSIONS": f"{work}/ids", "CANDIDATES": str(CANDIDATES), "THREADS": "2"})
-    c1 = cpu_seconds(server.pid)
-    committed = db.execute("SELECT COUNT(*) FROM answers").fetchone()[0] - before
-    result["answers"] = {"per_s": round(committed / seconds), "requests": n, "non_2xx": bad,
-                         "p50": lat.get("50"), "p99": lat.get("99"), "server_cpu_pct": round((c1 - c0) / seconds * 100)}
-
-    sequential_creation()
+    for store in stores:
+        for processes in (pg_processes if store == "postgres" else [1]):
+            r = run(store, processes)
+            print(json.dumps(r), file=sys.stderr, flush=True)
+            results.append(r)
 finally:
-    server.terminate()
-    server.wait()
-    shutil.rmtree(work, ignore_errors=True)
-print(json.dumps(result, indent=1))
+    if pg:
+        pg.stop()
+
+# PostgreSQL against SQLite, one process, same run.
+summary = {}
+base = next((r for r in results if r["store"] == "sqlite"), None)
+for r in results:
+    key = f"{r['store']}x{r['processes']}"
+    summary[key] = {what: {row["connections"]: row["per_s"] for row in r[what]} for what in ("creations", "answers")}
+    if base and r is not base:
+        summary[key]["ratio_to_sqlite"] = {
+            what: {row["connections"]: round(row["per_s"] / b["per_s"], 2) if b["per_s"] else None
+                   for row, b in zip(r[what], base[what])} for what in ("creations", "answers")}
+out = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "cores": os.cpu_count(),
+       "load_average": {"start": load_at_start, "end": os.getloadavg()}, "postgres": pg.version if pg else None, "seconds": seconds,
+       "summary": summary, "runs": results}
+print(json.dumps(out, indent=1))
