@@ -350,21 +350,24 @@ impl PgStore {
                 answer: answer.clone(),
                 recorded,
             });
-        let mut done = done;
-        let abandoned = |_| sqlx::Error::Protocol("an answer's commit was abandoned".into());
-        tokio::select! {
-            biased;
-            result = &mut done => return result.map_err(abandoned)?,
-            _committing = self.committing.lock() => {
-                let batch = std::mem::take(
-                    &mut *self.pending.lock().expect("the answer queue lock is never poisoned"),
-                );
-                if !batch.is_empty() {
-                    self.commit_answers(batch).await;
-                }
+        // The commit runs in a task of its own, which a dropped caller
+        // cannot abandon; it finds the queue empty when an earlier one
+        // took this answer along.
+        let store = self.clone();
+        tokio::spawn(async move {
+            let _committing = store.committing.lock().await;
+            let batch = std::mem::take(
+                &mut *store
+                    .pending
+                    .lock()
+                    .expect("the answer queue lock is never poisoned"),
+            );
+            if !batch.is_empty() {
+                store.commit_answers(batch).await;
             }
-        }
-        done.await.map_err(abandoned)?
+        });
+        done.await
+            .map_err(|_| sqlx::Error::Protocol("an answer's commit was abandoned".into()))?
     }
 
     async fn commit_answers(&self, mut batch: Vec<PendingAnswer>) {

@@ -240,24 +240,25 @@ impl SqliteStore {
             .lock()
             .expect("the insert queue lock is never poisoned")
             .push(PendingInsert { row, inserted });
-        let mut done = done;
-        let abandoned = |_| sqlx::Error::Protocol("an insert's commit was abandoned".into());
-        tokio::select! {
-            biased;
-            result = &mut done => return result.map_err(abandoned)?,
-            _writing = self.writes.lock() => {
-                let batch = std::mem::take(
-                    &mut *self
-                        .pending_inserts
-                        .lock()
-                        .expect("the insert queue lock is never poisoned"),
-                );
-                if !batch.is_empty() {
-                    self.commit_inserts(batch).await;
-                }
+        // The commit runs in a task of its own: a caller dropped while it
+        // commits (its client gone) leaves the batch, and the others
+        // waiting on it, to finish. The task finds the queue empty when an
+        // earlier one took this insert along.
+        let store = self.clone();
+        tokio::spawn(async move {
+            let _writing = store.writes.lock().await;
+            let batch = std::mem::take(
+                &mut *store
+                    .pending_inserts
+                    .lock()
+                    .expect("the insert queue lock is never poisoned"),
+            );
+            if !batch.is_empty() {
+                store.commit_inserts(batch).await;
             }
-        }
-        done.await.map_err(abandoned)?
+        });
+        done.await
+            .map_err(|_| sqlx::Error::Protocol("an insert's commit was abandoned".into()))?
     }
 
     async fn commit_inserts(&self, batch: Vec<PendingInsert>) {
@@ -432,27 +433,23 @@ impl SqliteStore {
             .lock()
             .expect("the answer queue lock is never poisoned")
             .push(Pending { answer, committed });
-        let mut done = done;
-        let abandoned = |_| sqlx::Error::Protocol("an answer's commit was abandoned".into());
-        // Either another writer commits this answer first (and this call
-        // returns without queueing for the lock), or this call takes the
-        // lock and commits everything queued, this answer included.
-        tokio::select! {
-            biased;
-            result = &mut done => return result.map_err(abandoned)?,
-            _writing = self.writes.lock() => {
-                let batch = std::mem::take(
-                    &mut *self
-                        .pending
-                        .lock()
-                        .expect("the answer queue lock is never poisoned"),
-                );
-                if !batch.is_empty() {
-                    self.commit_answers(batch).await;
-                }
+        // As for inserts: the commit runs in a task of its own, which a
+        // dropped caller cannot abandon.
+        let store = self.clone();
+        tokio::spawn(async move {
+            let _writing = store.writes.lock().await;
+            let batch = std::mem::take(
+                &mut *store
+                    .pending
+                    .lock()
+                    .expect("the answer queue lock is never poisoned"),
+            );
+            if !batch.is_empty() {
+                store.commit_answers(batch).await;
             }
-        }
-        done.await.map_err(abandoned)?
+        });
+        done.await
+            .map_err(|_| sqlx::Error::Protocol("an answer's commit was abandoned".into()))?
     }
 
     async fn commit_answers(&self, batch: Vec<Pending>) {
