@@ -966,7 +966,7 @@ components:
       additionalProperties: false
       required: [scenario]
       properties:
-        scenario: {type: string, description: A scenario's id.}
+        scenario: {type: string, pattern: '^[A-Za-z0-9_-]{1,64}$', description: A scenario's id.}
         name: {type: string, minLength: 1, maxLength: 128}
     Scenario:
       type: object

@@ -2,6 +2,7 @@
 //! scenario is computed the session starts where the current version of
 //! its prior says, at once; while the scenario computes, it waits for it.
 
+use super::ids::check_id;
 use super::load::{body_of, load_scenario};
 use super::refusals::{full, key_reused};
 use super::versions::{version_now, version_planner};
@@ -16,6 +17,7 @@ use crate::store::records::{
 use crate::versions::ScenarioHead;
 use crate::views::body::{SessionBody, SessionRecord};
 use crate::views::status::Status;
+use implicit_goals_core::FieldError;
 
 /// Stores a session of `of.scenario` (the request's JSON `text`); the
 /// session as created. With an idempotency key, a repeat of the same bytes
@@ -27,6 +29,12 @@ pub(super) async fn start(
     key: Option<IdempotencyKey<'_>>,
 ) -> Result<SessionBody, Problem> {
     let SessionOf { scenario, name } = of;
+    if check_id(&scenario).is_err() {
+        return Err(Problem::invalid(vec![FieldError::new(
+            "/scenario",
+            "a scenario id has 1 to 64 characters from [A-Za-z0-9_-]",
+        )]));
+    }
     let not_found = |problem: Problem| problem.at("/scenario", "no scenario has this id");
     let head = match state.versions.head(&scenario) {
         Some(head) => head,
