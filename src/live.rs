@@ -1,13 +1,15 @@
 //! What is kept in memory for the sessions in use, in one bounded map:
 //! per-session answer locks, the progress of running computations, change
-//! notifications for waiters, and a least-recently-used cache of planners.
-//! All of it can be rebuilt from the store.
+//! notifications for waiters, a least-recently-used cache of planners, and
+//! on SQLite the row each session's last answer wrote. All of it can be
+//! rebuilt from the store.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 use tokio::sync::watch;
 
+use crate::store::records::{AnswerRow, SessionRow};
 use crate::views::status::Progress;
 use implicit_goals_core::Planner;
 
@@ -35,7 +37,20 @@ struct LiveMap {
     /// The sessions that follow a computing scenario (by its id): they
     /// change when it does.
     followers: HashMap<String, Vec<String>>,
+    /// Sessions of scenarios awaiting an answer, as this process's last
+    /// answer to each wrote them, where this process is the database's only
+    /// writer (SQLite): the next answer starts from it without reading the
+    /// row. Kept without their results, which are their scenario version's;
+    /// with when each was kept ([`LiveMap::clock`]).
+    written: HashMap<String, (Written, u64)>,
 }
+
+/// A stored session and its answers.
+type Written = Box<(SessionRow, Vec<AnswerRow>)>;
+
+/// Sessions whose rows [`LiveMap::written`] keeps at most; beyond, the
+/// older half is dropped.
+const WRITTEN_SESSIONS: usize = 8192;
 
 /// What is kept for one session.
 struct LiveSession {
@@ -289,10 +304,43 @@ impl Live {
         }
     }
 
+    /// Keeps a session of a scenario, its `row` without its results and
+    /// its `answers`, as an answer just committed them; only where no other
+    /// process writes the database.
+    pub fn keep_written(&self, row: SessionRow, answers: Vec<AnswerRow>) {
+        let mut map = self.map();
+        map.clock += 1;
+        let now = map.clock;
+        map.written
+            .insert(row.id.clone(), (Box::new((row, answers)), now));
+        if map.written.len() > WRITTEN_SESSIONS {
+            // Amortized O(1): the older half goes at once.
+            let mut kept: Vec<u64> = map.written.values().map(|(_, at)| *at).collect();
+            let (_, median, _) = kept.select_nth_unstable(WRITTEN_SESSIONS / 2);
+            let median = *median;
+            map.written.retain(|_, (_, at)| *at >= median);
+        }
+    }
+
+    /// The session as [`Live::keep_written`] kept it, unless it has expired.
+    pub fn written(&self, id: &str, now: i64) -> Option<(SessionRow, Vec<AnswerRow>)> {
+        let map = self.map();
+        let (written, _) = map.written.get(id)?;
+        let (row, answers) = &**written;
+        (row.expires_at.is_none_or(|at| at > now)).then(|| (row.clone(), answers.clone()))
+    }
+
+    /// Drops the kept rows of a deleted scenario's sessions (deleted with it).
+    pub fn forget_sessions_of(&self, scenario: &str) {
+        (self.map().written)
+            .retain(|_, (written, _)| written.0.scenario_id.as_deref() != Some(scenario));
+    }
+
     /// Forgets everything about a deleted session; a running computation
     /// sees [`Live::is_deleted`] and stops.
     pub fn forget(&self, id: &str) {
         let mut map = self.map();
+        map.written.remove(id);
         let Some(session) = map.entries.get_mut(id) else {
             return;
         };

@@ -13,6 +13,11 @@ use implicit_goals::server;
 use implicit_goals::settings::{DEFAULT_DATABASE, DEFAULT_LEASE_SECS};
 use implicit_goals::store::{self, Store, StoreOptions};
 
+// Every request allocates and frees rows, JSON and bodies on several
+// threads; glibc's allocator spent about a seventh of an answer's CPU.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// What the top-level help says below the commands.
 const AFTER_HELP: &str = "\
 With no command, implicit-goals serves, as `implicit-goals serve` does, and takes

@@ -5,12 +5,14 @@ use super::ids::check_id;
 use super::load::{body_of, load};
 use super::planners::planner_of;
 use super::refusals::{refuse, Needs};
+use super::versions::version_planner;
 use crate::blocking::run_blocking;
+use crate::clock::now_millis;
 use crate::problem::Problem;
 use crate::request::AnswerInput;
 use crate::state::AppState;
 use crate::store::analysis::analysis_to_json;
-use crate::store::records::{AnswerRow, Recorded, RecordedAnswer};
+use crate::store::records::{AnswerRow, Recorded, RecordedAnswer, SessionRow};
 use crate::views::body::SessionBody;
 use crate::views::status::Status;
 use crate::views::step::{step_view, StepView};
@@ -56,7 +58,10 @@ async fn answer_once(
     input: &AnswerInput,
     guard: tokio::sync::OwnedMutexGuard<()>,
 ) -> Result<Attempt, Problem> {
-    let (row, answers) = load(state, id).await?;
+    let (row, answers) = match kept_session(state, id).await? {
+        Some(kept) => kept,
+        None => load(state, id).await?,
+    };
     refuse(Needs::Answers, row.status, row.failure.as_deref())?;
     let results = (row.results.as_ref())
         .ok_or_else(|| Problem::internal(format!("session {id} has no results")))?;
@@ -68,7 +73,9 @@ async fn answer_once(
     }
     if let Some(previous) = answers.iter().find(|a| a.state == input.state) {
         if previous.is_subgoal == input.is_subgoal {
-            return Ok(Attempt::Answered(Box::new(body_of(state, &row, &answers))));
+            let body = body_of(state, &row, &answers);
+            keep_session(state, row, answers);
+            return Ok(Attempt::Answered(Box::new(body)));
         }
         return Err(Problem::conflict(format!(
             "{:?} was already answered with is_subgoal = {}",
@@ -162,7 +169,43 @@ async fn answer_once(
         state: input.state.clone(),
         is_subgoal: input.is_subgoal,
     });
-    Ok(Attempt::Answered(Box::new(body_of(state, &row, &answers))))
+    let body = body_of(state, &row, &answers);
+    keep_session(state, row, answers);
+    Ok(Attempt::Answered(Box::new(body)))
+}
+
+/// A session of a scenario as this process's last answer to it left it,
+/// where no other process writes the database, with its scenario version's
+/// results. The session lock is held, and every write to such a session
+/// here (an answer, a deletion of it or its scenario) goes through it or
+/// drops what is kept; an expired one is not used.
+async fn kept_session(
+    state: &AppState,
+    id: &str,
+) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, Problem> {
+    if state.store.has_other_writers() {
+        return Ok(None);
+    }
+    let Some((mut row, answers)) = state.live.written(id, now_millis()) else {
+        return Ok(None);
+    };
+    let (Some(scenario), Some(version)) = (&row.scenario_id, row.prior_version) else {
+        return Ok(None);
+    };
+    let kept = version_planner(state, scenario, version).await?;
+    row.results = Some(sqlx::types::Json(kept.results.clone()));
+    Ok(Some((row, answers)))
+}
+
+/// Keeps a session of a scenario that awaits an answer for its next one
+/// (see [`kept_session`]). Such rows are small: the request names the
+/// scenario, the results are the version's, the step is a question.
+fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) {
+    let awaits = row.status == Status::AwaitingAnswer;
+    if awaits && row.scenario_id.is_some() && !state.store.has_other_writers() {
+        row.results = None;
+        state.live.keep_written(row, answers);
+    }
 }
 
 /// What answering leads to.

@@ -25,6 +25,7 @@ pub async fn delete_scenario(state: &AppState, id: &str) -> Result<(), Problem> 
         return Err(Problem::not_found(format!("no scenario {id:?}")));
     }
     state.live.forget(id);
+    state.live.forget_sessions_of(id);
     state.versions.forget(id);
     Ok(())
 }

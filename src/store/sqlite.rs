@@ -190,9 +190,15 @@ impl SqliteStore {
             .journal_mode(SqliteJournalMode::Wal)
             .synchronous(SqliteSynchronous::Full)
             .busy_timeout(Duration::from_secs(10))
-            .foreign_keys(true);
+            .foreign_keys(true)
+            // Reads map the file instead of copying pages through read(2)
+            // into each connection's cache: answers read a row each.
+            .pragma("mmap_size", "268435456");
         let pool = SqlitePoolOptions::new()
             .max_connections(8)
+            // A file's connection does not go stale; testing each one on
+            // acquire is a round trip to its worker thread per query.
+            .test_before_acquire(false)
             .connect_with(options)
             .await?;
         migrations::migrate(

@@ -40,6 +40,7 @@ on_both_stores!(
     deleting_a_session_removes_it_from_the_study,
     deleting_a_scenario_deletes_its_sessions,
     an_untouched_scenario_expires,
+    answers_after_a_deletion_or_expiry_are_refused,
     bad_scenario_requests_point_at_the_field,
     idempotent_sessions_of_a_scenario,
     scenario_responses_fit_the_openapi_document,
@@ -1410,6 +1411,112 @@ async fn an_untouched_scenario_expires(store: Store) {
     assert_eq!(gone.status, StatusCode::NOT_FOUND, "{}", gone.text);
     let new = post(&app, "/v1/sessions", &json!({"scenario": id})).await;
     assert_eq!(new.status, StatusCode::NOT_FOUND, "{}", new.text);
+}
+
+/// Models with `n` candidates the robot cannot honour: every session asks
+/// about each of them in turn, and "no" keeps it open until the last.
+fn one_question_each(n: usize) -> Value {
+    let mut states = vec![json!("start"), json!("goal")];
+    let mut robot = vec![json!({"from": "start", "action": "go", "outcomes": {"goal": 1.0}})];
+    let mut humans = Vec::new();
+    for i in 0..n {
+        let c = format!("c{i}");
+        states.push(json!(c));
+        robot.push(json!({"from": c, "action": "go", "outcomes": {"goal": 1.0}}));
+        humans.push(json!({"transitions": [
+            {"from": "start", "action": "go", "outcomes": {c.clone(): 1.0}},
+            {"from": c, "action": "go", "outcomes": {"goal": 1.0}},
+        ]}));
+    }
+    json!({
+        "robot": {"states": states, "start": "start", "goals": ["goal"], "transitions": robot},
+        "humans": humans,
+    })
+}
+
+/// The next question of a session's body.
+fn next_state(body: &Value) -> String {
+    body["next_query"]["state"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no next question: {body}"))
+        .to_owned()
+}
+
+/// A session answered again after its scenario or itself was deleted, or
+/// after it expired, is a 404, however recently this process answered it;
+/// while it lives, each answer's body is the stored session's.
+async fn answers_after_a_deletion_or_expiry_are_refused(store: Store) {
+    let settings = Settings {
+        session_ttl: Some(Duration::from_millis(3000)),
+        ..Settings::default()
+    };
+    let app = spawn_app_with(store, settings, false).await;
+    let models = one_question_each(4);
+    let refused = |response: TestResponse, what: &str| {
+        assert_eq!(
+            response.status,
+            StatusCode::NOT_FOUND,
+            "{what}: {}",
+            response.text
+        );
+        assert!(
+            response
+                .content_type
+                .starts_with("application/problem+json"),
+            "{what}"
+        );
+        let detail = response.json()["detail"].as_str().unwrap_or_default();
+        assert!(detail.starts_with("no session"), "{what}: {detail}");
+    };
+    let answer_next = |body: Value| {
+        let app = &app;
+        async move {
+            let (id, state) = (id_of(&body), next_state(&body));
+            post(
+                app,
+                &format!("/v1/sessions/{id}/answers"),
+                &json!({"state": state, "is_subgoal": false}),
+            )
+            .await
+        }
+    };
+
+    // Each answer's body is what a read of the session gives.
+    let (scenario_id, _) = computed_scenario(&app, &models).await;
+    let mut body = start(&app, &scenario_id).await;
+    for _ in 0..2 {
+        let answered = answer_next(body).await;
+        assert_eq!(answered.status, StatusCode::OK, "{}", answered.text);
+        body = answered.json().clone();
+        assert_eq!(body, session(&app, &id_of(&body)).await);
+    }
+
+    // Its scenario deleted.
+    assert_eq!(
+        delete(&app, &format!("/v1/scenarios/{scenario_id}"))
+            .await
+            .status,
+        StatusCode::NO_CONTENT
+    );
+    refused(answer_next(body).await, "scenario deleted");
+
+    // Itself deleted.
+    let (scenario_id, _) = computed_scenario(&app, &models).await;
+    let first = start(&app, &scenario_id).await;
+    let answered = answer_next(first).await.json().clone();
+    assert_eq!(
+        delete(&app, &format!("/v1/sessions/{}", id_of(&answered)))
+            .await
+            .status,
+        StatusCode::NO_CONTENT
+    );
+    refused(answer_next(answered).await, "session deleted");
+
+    // Expired: untouched past its lifetime after an answer.
+    let first = start(&app, &scenario_id).await;
+    let answered = answer_next(first).await.json().clone();
+    tokio::time::sleep(Duration::from_millis(3400)).await;
+    refused(answer_next(answered).await, "session expired");
 }
 
 async fn bad_scenario_requests_point_at_the_field(store: Store) {
