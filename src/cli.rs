@@ -5,6 +5,7 @@ use std::collections::HashSet;
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
+use serde::Serialize;
 use serde_json::{json, Value};
 
 use crate::clock::now_rfc3339;
@@ -154,10 +155,21 @@ pub fn analyze(
     humans: &Path,
     options: Option<&Path>,
     budget: Budget,
-) -> Result<Value, CliError> {
+) -> Result<SessionBody, CliError> {
     let mut loaded = load(robot, humans, options, budget)?;
     let step = loaded.planner.step(&[], None)?;
-    Ok(serde_json::to_value(body(&loaded, &[], &step)).expect("the body serializes"))
+    Ok(body(&loaded, &[], &step))
+}
+
+/// What `solve` prints: the finished session's body and the states asked
+/// about, in order.
+#[derive(Debug, Serialize)]
+pub struct Solved {
+    /// The session body once finished.
+    #[serde(flatten)]
+    pub body: SessionBody,
+    /// The candidates asked about, in the order asked.
+    pub queries: Vec<String>,
 }
 
 /// `solve`: asks until finished, answering for `subgoals` when given and
@@ -168,7 +180,7 @@ pub fn solve(
     options: Option<&Path>,
     subgoals: Option<&str>,
     budget: Budget,
-) -> Result<Value, CliError> {
+) -> Result<Solved, CliError> {
     let mut loaded = load(robot, humans, options, budget)?;
     let truth: Option<HashSet<String>> = subgoals.map(|s| {
         s.split(',')
@@ -195,10 +207,10 @@ pub fn solve(
     loop {
         let step = loaded.planner.step(&answers, None)?;
         let Step::Ask { candidate, .. } = step else {
-            let mut value = serde_json::to_value(body(&loaded, &answer_views, &step))
-                .expect("the body serializes");
-            value["queries"] = json!(queries);
-            return Ok(value);
+            return Ok(Solved {
+                body: body(&loaded, &answer_views, &step),
+                queries,
+            });
         };
         let planner = &loaded.planner;
         let state = planner.analysis().candidates[candidate] as usize;

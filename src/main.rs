@@ -130,17 +130,24 @@ enum Command {
     },
 }
 
-fn print(result: Result<serde_json::Value, cli::CliError>) -> ExitCode {
-    match result {
-        Ok(value) => write_out(&format!(
-            "{}\n",
-            serde_json::to_string_pretty(&value).expect("a JSON value serializes")
-        )),
+/// Writes a command's result to standard output as pretty JSON, straight
+/// from the value (a long corridor's body is tens of megabytes), or its
+/// error to standard error.
+fn print(result: Result<impl serde::Serialize, cli::CliError>) -> ExitCode {
+    use std::io::Write;
+    let value = match result {
+        Ok(value) => value,
         Err(error) => {
             eprintln!("error: {error}");
-            ExitCode::from(2)
+            return ExitCode::from(2);
         }
-    }
+    };
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    let written = serde_json::to_writer_pretty(&mut out, &value)
+        .map_err(std::io::Error::from)
+        .and_then(|()| out.write_all(b"\n"))
+        .and_then(|()| out.flush());
+    write_result(written)
 }
 
 /// Writes `text` to standard output. A reader that closed the pipe early
@@ -149,7 +156,12 @@ fn print(result: Result<serde_json::Value, cli::CliError>) -> ExitCode {
 fn write_out(text: &str) -> ExitCode {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+    write_result(out.write_all(text.as_bytes()).and_then(|()| out.flush()))
+}
+
+/// The exit status of writing the output.
+fn write_result(written: std::io::Result<()>) -> ExitCode {
+    match written {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
         Err(e) => {
