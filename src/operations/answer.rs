@@ -2,10 +2,9 @@
 //! to, one at a time per session, across processes.
 
 use super::ids::check_id;
-use super::load::{body_of, load};
+use super::load::{body_of, load, with_version_results};
 use super::planners::planner_of;
 use super::refusals::{refuse, Needs};
-use super::versions::version_planner;
 use crate::blocking::run_blocking;
 use crate::clock::now_millis;
 use crate::problem::Problem;
@@ -189,11 +188,7 @@ async fn kept_session(
     let Some((mut row, answers)) = state.live.written(id, now_millis()) else {
         return Ok(None);
     };
-    let (Some(scenario), Some(version)) = (&row.scenario_id, row.prior_version) else {
-        return Ok(None);
-    };
-    let kept = version_planner(state, scenario, version).await?;
-    row.results = Some(sqlx::types::Json(kept.results.clone()));
+    with_version_results(state, &mut row).await?;
     Ok(Some((row, answers)))
 }
 
@@ -203,6 +198,7 @@ async fn kept_session(
 fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) {
     let awaits = row.status == Status::AwaitingAnswer;
     if awaits && row.scenario_id.is_some() && !state.store.has_other_writers() {
+        // They are the version's (see `with_version_results`).
         row.results = None;
         state.live.keep_written(row, answers);
     }

@@ -1,12 +1,14 @@
 //! Reading a stored session or scenario for an operation: its row and
 //! answers, and its body.
 //! A session of a scenario that still waits for its scenario's computation
-//! shows the scenario's status, and takes the scenario's results once they
-//! exist.
+//! shows the scenario's status, and takes the scenario's start once it
+//! exists. A scenario's sessions do not store their results: they are
+//! their version's, from the version's planner.
 
 use sqlx::types::Json;
 
 use super::ids::check_id;
+use super::versions::version_planner;
 use crate::clock::rfc3339_of_millis;
 use crate::problem::Problem;
 use crate::state::AppState;
@@ -26,7 +28,23 @@ pub(super) async fn load(
     if let (Some(scenario), Status::Queued) = (row.scenario_id.clone(), row.status) {
         follow_scenario(state, &mut row, &scenario).await?;
     }
+    with_version_results(state, &mut row).await?;
     Ok((row, answers))
+}
+
+/// Gives a computed session of a scenario its version's results.
+pub(super) async fn with_version_results(
+    state: &AppState,
+    row: &mut SessionRow,
+) -> Result<(), Problem> {
+    let computed = matches!(row.status, Status::AwaitingAnswer | Status::Finished);
+    if let (Some(scenario), Some(version), None, true) =
+        (&row.scenario_id, row.prior_version, &row.results, computed)
+    {
+        let kept = version_planner(state, scenario, version).await?;
+        row.results = Some(Json(kept.results.clone()));
+    }
+    Ok(())
 }
 
 /// The stored scenario; `404` for an unknown or expired one.
@@ -66,15 +84,14 @@ async fn follow_scenario(
             row.failure = Some(failure);
         }
         Status::AwaitingAnswer | Status::Finished => {
-            let (Some(results), Some(step)) = (&source.results, &source.step) else {
+            let Some(step) = &source.step else {
                 return Err(Problem::internal(format!(
-                    "scenario {scenario} is computed but has no results"
+                    "scenario {scenario} is computed but has no step"
                 )));
             };
             let start = Started {
                 status: source.status,
                 prior_version: 0,
-                results: &results.0,
                 step: &step.0,
                 progress: source.stored_progress(),
             };
@@ -86,7 +103,6 @@ async fn follow_scenario(
             row.status = source.status;
             row.progress = Some(Json(source.stored_progress()));
             row.prior_version = Some(0);
-            row.results = Some(results.clone());
             row.step = Some(step.clone());
             row.warnings = source.warnings.clone();
         }

@@ -68,7 +68,6 @@ pub(super) async fn start(
     let start = Started {
         status: planned.status,
         prior_version: version,
-        results: &planned.results,
         step: &planned.step,
         progress: planned.progress,
     };

@@ -117,13 +117,13 @@ impl PgStore {
         let created = new.created_at;
         let stored = sqlx::query(
             "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
-                                   expires_at, kind, name, scenario_id, prior_version, results,
+                                   expires_at, kind, name, scenario_id, prior_version,
                                    step, finished_at, progress)
-             SELECT $1, $2, $2, $3, $4, $5::json, $6::json, $7, $8, $9, $10, $11, $12::json,
-                    $13::json, $14, $17::json
-             WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $16 THEN TRUE
+             SELECT $1, $2, $2, $3, $4, $5::json, $6::json, $7, $8, $9, $10, $11,
+                    $12::json, $13, $16::json
+             WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
                         ELSE (SELECT COUNT(*) FROM sessions
-                              WHERE expires_at IS NULL OR expires_at > $15) < $16 END",
+                              WHERE expires_at IS NULL OR expires_at > $14) < $15 END",
         )
         .bind(new.id)
         .bind(created)
@@ -136,7 +136,6 @@ impl PgStore {
         .bind(new.name)
         .bind(new.of_scenario.as_ref().map(|o| o.scenario_id))
         .bind(start.map(|s| s.prior_version))
-        .bind(start.map(|s| json_text(s.results)).transpose()?)
         .bind(start.map(|s| json_text(s.step)).transpose()?)
         .bind(
             start
@@ -417,15 +416,14 @@ impl PgStore {
         let now = now_rfc3339();
         let query = match adoption {
             Adoption::Computed { start, warnings } => sqlx::query(
-                "UPDATE sessions SET status = $2, prior_version = $3, results = $4::json,
-                        step = $5::json, warnings = $6::json, updated_at = $7, progress = $8::json,
-                        finished_at = CASE WHEN $2 = 'finished' THEN $7 END
+                "UPDATE sessions SET status = $2, prior_version = $3,
+                        step = $4::json, warnings = $5::json, updated_at = $6, progress = $7::json,
+                        finished_at = CASE WHEN $2 = 'finished' THEN $6 END
                  WHERE id = $1 AND status = 'queued'",
             )
             .bind(id)
             .bind(start.status)
             .bind(start.prior_version)
-            .bind(json_text(start.results)?)
             .bind(json_text(start.step)?)
             .bind(json_text(warnings)?)
             .bind(now)

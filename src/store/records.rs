@@ -159,10 +159,9 @@ pub struct ScenarioStart<'a> {
 pub struct Started<'a> {
     /// `awaiting_answer` or `finished`.
     pub status: Status,
-    /// The version of the scenario's prior.
+    /// The version of the scenario's prior; the results under it are the
+    /// version's, not stored with the session.
     pub prior_version: i64,
-    /// The results under that version.
-    pub results: &'a ResultsView,
     /// The first step under it.
     pub step: &'a StepView,
     /// The scenario computation's last progress.

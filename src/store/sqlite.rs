@@ -40,7 +40,6 @@ struct PreparedInsert {
     name: Option<String>,
     scenario_id: Option<String>,
     prior_version: Option<i64>,
-    results: Option<String>,
     step: Option<String>,
     finished_at: Option<String>,
     progress: Option<String>,
@@ -74,7 +73,6 @@ impl PreparedInsert {
             name: new.name.map(str::to_owned),
             scenario_id: new.of_scenario.as_ref().map(|o| o.scenario_id.to_owned()),
             prior_version: start.map(|s| s.prior_version),
-            results: start.map(|s| json_text(s.results)).transpose()?,
             step: start.map(|s| json_text(s.step)).transpose()?,
             finished_at: start
                 .filter(|s| s.status == Status::Finished)
@@ -111,12 +109,12 @@ async fn insert_row(
     }
     let stored = sqlx::query(
         "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
-                               expires_at, kind, name, scenario_id, prior_version, results,
+                               expires_at, kind, name, scenario_id, prior_version,
                                step, finished_at, progress)
-         SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $17
-         WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $16 THEN TRUE
+         SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $16
+         WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
                     ELSE (SELECT COUNT(*) FROM sessions
-                          WHERE expires_at IS NULL OR expires_at > $15) < $16 END",
+                          WHERE expires_at IS NULL OR expires_at > $14) < $15 END",
     )
     .bind(&row.id)
     .bind(&row.created_at)
@@ -129,7 +127,6 @@ async fn insert_row(
     .bind(&row.name)
     .bind(&row.scenario_id)
     .bind(row.prior_version)
-    .bind(&row.results)
     .bind(&row.step)
     .bind(&row.finished_at)
     .bind(row.now)
@@ -525,15 +522,14 @@ impl SqliteStore {
         let now = now_rfc3339();
         let query = match adoption {
             Adoption::Computed { start, warnings } => sqlx::query(
-                "UPDATE sessions SET status = $2, prior_version = $3, results = $4, step = $5,
-                        warnings = $6, updated_at = $7, progress = $8,
-                        finished_at = CASE WHEN $2 = 'finished' THEN $7 END
+                "UPDATE sessions SET status = $2, prior_version = $3, step = $4,
+                        warnings = $5, updated_at = $6, progress = $7,
+                        finished_at = CASE WHEN $2 = 'finished' THEN $6 END
                  WHERE id = $1 AND status = 'queued'",
             )
             .bind(id)
             .bind(start.status)
             .bind(start.prior_version)
-            .bind(Json(start.results))
             .bind(Json(start.step))
             .bind(Json(warnings))
             .bind(now)
