@@ -1,7 +1,7 @@
 //! What is kept in memory for the sessions in use, in one bounded map:
 //! per-session answer locks, the progress of running computations, change
 //! notifications for waiters, a least-recently-used cache of planners, and
-//! on SQLite the row each session's last answer wrote. All of it can be
+//! the row each scenario session's last answer wrote. All of it can be
 //! rebuilt from the store.
 
 use std::collections::HashMap;
@@ -38,10 +38,10 @@ struct LiveMap {
     /// change when it does.
     followers: HashMap<String, Vec<String>>,
     /// Sessions of scenarios awaiting an answer, as this process's last
-    /// answer to each wrote them, where this process is the database's only
-    /// writer (SQLite): the next answer starts from it without reading the
-    /// row. Kept without their results, which are their scenario version's;
-    /// with when each was kept ([`LiveMap::clock`]).
+    /// answer to each wrote them: the next answer starts from it without
+    /// reading the row (its commit checks that no other process answered
+    /// since). Kept without their results, which are their scenario
+    /// version's; with when each was kept ([`LiveMap::clock`]).
     written: HashMap<String, (Written, u64)>,
 }
 
@@ -305,8 +305,7 @@ impl Live {
     }
 
     /// Keeps a session of a scenario, its `row` without its results and
-    /// its `answers`, as an answer just committed them; only where no other
-    /// process writes the database.
+    /// its `answers`, as an answer just committed them.
     pub fn keep_written(&self, row: SessionRow, answers: Vec<AnswerRow>) {
         let mut map = self.map();
         map.clock += 1;
@@ -328,6 +327,11 @@ impl Live {
         let (written, _) = map.written.get(id)?;
         let (row, answers) = &**written;
         (row.expires_at.is_none_or(|at| at > now)).then(|| (row.clone(), answers.clone()))
+    }
+
+    /// Drops the kept row of a session that changed elsewhere.
+    pub fn forget_written(&self, id: &str) {
+        self.map().written.remove(id);
     }
 
     /// Drops the kept rows of a deleted scenario's sessions (deleted with it).

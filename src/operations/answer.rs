@@ -141,8 +141,14 @@ async fn answer_once(
     .map_err(Problem::internal)?;
     match recorded? {
         Recorded::Stored => {}
-        Recorded::Stale => return Ok(Attempt::Again(guard)),
-        Recorded::Gone => return Err(Problem::not_found(format!("no session {id:?}"))),
+        Recorded::Stale => {
+            state.live.forget_written(id);
+            return Ok(Attempt::Again(guard));
+        }
+        Recorded::Gone => {
+            state.live.forget_written(id);
+            return Err(Problem::not_found(format!("no session {id:?}")));
+        }
     }
     let warnings_now = warnings.as_ref().map_or(row.warnings.0.len(), Vec::len);
     state.live.planner_in_step(id, warnings_now);
@@ -174,17 +180,16 @@ async fn answer_once(
 }
 
 /// A session of a scenario as this process's last answer to it left it,
-/// where no other process writes the database, with its scenario version's
-/// results. The session lock is held, and every write to such a session
-/// here (an answer, a deletion of it or its scenario) goes through it or
-/// drops what is kept; an expired one is not used.
+/// with its scenario version's results; none if expired. The session lock
+/// is held, and every write to such a session in this process (an answer,
+/// a deletion of it or its scenario) goes through it or drops what is
+/// kept. Another process (PostgreSQL) may have answered it since: then the
+/// answer's commit finds the session at another position, what was kept is
+/// dropped, and the answer is decided again on the stored session.
 async fn kept_session(
     state: &AppState,
     id: &str,
 ) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, Problem> {
-    if state.store.has_other_writers() {
-        return Ok(None);
-    }
     let Some((mut row, answers)) = state.live.written(id, now_millis()) else {
         return Ok(None);
     };
@@ -196,8 +201,7 @@ async fn kept_session(
 /// (see [`kept_session`]). Such rows are small: the request names the
 /// scenario, the results are the version's, the step is a question.
 fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) {
-    let awaits = row.status == Status::AwaitingAnswer;
-    if awaits && row.scenario_id.is_some() && !state.store.has_other_writers() {
+    if row.status == Status::AwaitingAnswer && row.scenario_id.is_some() {
         // They are the version's (see `with_version_results`).
         row.results = None;
         state.live.keep_written(row, answers);

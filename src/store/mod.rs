@@ -91,12 +91,6 @@ impl Store {
         matches!(self, Store::Postgres(_))
     }
 
-    /// Whether other processes may write the database (PostgreSQL), so
-    /// that what this process last wrote may be stale.
-    pub fn has_other_writers(&self) -> bool {
-        matches!(self, Store::Postgres(_))
-    }
-
     /// Checks that the database answers.
     pub async fn ping(&self) -> Result<(), sqlx::Error> {
         match self {

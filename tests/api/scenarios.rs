@@ -1718,3 +1718,56 @@ async fn two_processes_share_a_scenario() {
     let next = start(&two, &id).await;
     assert_eq!(next["prior_version"], 1, "{next}");
 }
+
+/// A session answered through two processes in turn: each answer is
+/// decided on the session as stored, although the other process answered
+/// since this one last did; repeats and conflicts are seen across them.
+#[tokio::test]
+async fn answers_through_two_processes_in_turn() {
+    if !implicit_goals_testkit::postgres::available() {
+        return;
+    }
+    let one = spawn_app(Store::Postgres).await;
+    let two = crate::harness::reopen_app(Settings::default(), &one.database).await;
+    let (id, _) = computed_scenario(&one, &one_question_each(6)).await;
+    let mut body = start(&one, &id).await;
+    let mut sent = Vec::new();
+    for turn in 0..4 {
+        let app = if turn % 2 == 0 { &one } else { &two };
+        let state = next_state(&body);
+        body = answer(app, &id_of(&body), &state, false).await;
+        sent.push(json!({"state": state, "is_subgoal": false}));
+        assert_eq!(body["answers"], json!(sent), "turn {turn}: {body}");
+    }
+    let session_id = id_of(&body);
+    // `one` answered last at turn 2; `two` answered since.
+    let repeat = answer(&one, &session_id, sent[3]["state"].as_str().unwrap(), false).await;
+    assert_eq!(repeat["answers"], json!(sent), "{repeat}");
+    let conflict = post(
+        &one,
+        &format!("/v1/sessions/{session_id}/answers"),
+        &json!({"state": sent[1]["state"], "is_subgoal": true}),
+    )
+    .await;
+    assert_eq!(conflict.status, StatusCode::CONFLICT, "{}", conflict.text);
+    let state = next_state(&body);
+    body = answer(&one, &session_id, &state, false).await;
+    sent.push(json!({"state": state, "is_subgoal": false}));
+    assert_eq!(body["answers"], json!(sent), "{body}");
+    assert_eq!(session(&two, &session_id).await, body);
+    // Deleted through the other process.
+    assert_eq!(
+        delete(&two, &format!("/v1/sessions/{session_id}"))
+            .await
+            .status,
+        StatusCode::NO_CONTENT
+    );
+    let state = next_state(&body);
+    let gone = post(
+        &one,
+        &format!("/v1/sessions/{session_id}/answers"),
+        &json!({"state": state, "is_subgoal": false}),
+    )
+    .await;
+    assert_eq!(gone.status, StatusCode::NOT_FOUND, "{}", gone.text);
+}
