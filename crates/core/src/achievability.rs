@@ -39,6 +39,14 @@ pub enum AchievabilityError {
     },
 }
 
+/// Below this much work (searches × (states + outcomes)) the distance
+/// searches run on one thread.
+const PARALLEL_DISTANCES: usize = 1 << 20;
+
+/// Chains that may have fewer states than this are solved one after the
+/// other: a thread costs more than they take.
+const PARALLEL_CHAIN_STATES: usize = 1 << 15;
+
 /// Distances from one state to every state: along goal-free actions, and
 /// along any action.
 type DistancesFrom = (Vec<f64>, Vec<f64>);
@@ -339,11 +347,27 @@ impl Oracle {
             set,
             &mut distance,
         );
-        let on_tour = self.solve_chain(&tour)?;
         if greedy == tour {
-            return Ok(on_tour);
+            return self.chain(&tour).solve();
         }
-        let on_greedy = self.solve_chain(&greedy)?;
+        let (tour_chain, greedy_chain) = (self.chain(&tour), self.chain(&greedy));
+        // The two chains are independent: on two cores at once where both
+        // fit in half the memory bound of one chain together (the rest of
+        // the task shares that memory).
+        let sizes = [tour_chain.most_states(), greedy_chain.most_states()];
+        let parallel = cores() > 1
+            && sizes[0].min(sizes[1]) >= PARALLEL_CHAIN_STATES
+            && sizes[0].saturating_add(sizes[1]) <= self.memory_limit / 2;
+        let (on_tour, on_greedy) = if parallel {
+            std::thread::scope(|scope| {
+                let greedy = scope.spawn(|| greedy_chain.solve());
+                let tour = tour_chain.solve();
+                (tour, greedy.join().expect("solving a chain does not panic"))
+            })
+        } else {
+            (tour_chain.solve(), greedy_chain.solve())
+        };
+        let (on_tour, on_greedy) = (on_tour?, on_greedy?);
         // The better of the two; ties to the tour.
         Ok(match (on_tour, on_greedy) {
             (Some(a), Some(b)) if b.value > a.value && !values_tie(a.value, b.value) => Some(b),
@@ -356,23 +380,70 @@ impl Oracle {
     /// goal-free actions and along any, cached.
     fn distances_from(&self, from: u32) -> std::cell::RefMut<'_, DistancesFrom> {
         std::cell::RefMut::map(self.distances.borrow_mut(), |cache| {
-            cache.entry(from).or_insert_with(|| {
-                let goal_free = self.goal_free_actions.get_or_init(|| {
-                    let region = &self.pruning.goal_avoiding;
-                    (0..self.mdp.num_actions())
-                        .map(|a| {
-                            self.mdp
-                                .outcomes(a)
-                                .all(|o| region[self.mdp.outcome_target[o] as usize])
-                        })
-                        .collect()
-                });
-                (
-                    distances_from(&self.mdp, from, Some(goal_free)),
-                    distances_from(&self.mdp, from, None),
-                )
-            })
+            cache
+                .entry(from)
+                .or_insert_with(|| self.compute_distances(from))
         })
+    }
+
+    fn compute_distances(&self, from: u32) -> DistancesFrom {
+        both_distances(&self.mdp, from, self.goal_free_actions())
+    }
+
+    fn goal_free_actions(&self) -> &[bool] {
+        self.goal_free_actions.get_or_init(|| {
+            let region = &self.pruning.goal_avoiding;
+            (0..self.mdp.num_actions())
+                .map(|a| {
+                    self.mdp
+                        .outcomes(a)
+                        .all(|o| region[self.mdp.outcome_target[o] as usize])
+                })
+                .collect()
+        })
+    }
+
+    /// Fills the distance cache for every state of `from`, on as many
+    /// threads as there are cores where the model is large: each search
+    /// is independent, and an order needs one per member.
+    fn prefetch_distances(&self, from: &[u32]) {
+        let mut missing: Vec<u32> = {
+            let cache = self.distances.borrow();
+            from.iter()
+                .copied()
+                .filter(|s| !cache.contains_key(s))
+                .collect()
+        };
+        missing.sort_unstable();
+        missing.dedup();
+        let work = self.mdp.num_states + self.mdp.outcome_target.len();
+        let threads = cores().min(missing.len());
+        if threads < 2 || missing.len().saturating_mul(work) < PARALLEL_DISTANCES {
+            return;
+        }
+        let (mdp, goal_free) = (&self.mdp, self.goal_free_actions());
+        let (next, missing) = (&std::sync::atomic::AtomicUsize::new(0), &missing);
+        let found: Vec<(u32, DistancesFrom)> = std::thread::scope(|scope| {
+            let workers: Vec<_> = (0..threads)
+                .map(|_| {
+                    scope.spawn(move || {
+                        let mut found = Vec::new();
+                        loop {
+                            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            let Some(&s) = missing.get(i) else {
+                                return found;
+                            };
+                            found.push((s, both_distances(mdp, s, goal_free)));
+                        }
+                    })
+                })
+                .collect();
+            workers
+                .into_iter()
+                .flat_map(|w| w.join().expect("a distance search does not panic"))
+                .collect()
+        });
+        self.distances.borrow_mut().extend(found);
     }
 
     /// The length of a leg from `from` to `to` between members.
@@ -392,6 +463,10 @@ impl Oracle {
     /// goals.
     fn member_distances(&self, members: &[usize]) -> Distances {
         let states: Vec<u32> = members.iter().map(|&i| self.candidates[i]).collect();
+        let sources: Vec<u32> = std::iter::once(self.mdp.start)
+            .chain(states.iter().copied())
+            .collect();
+        self.prefetch_distances(&sources);
         let penalty = self.risk_penalty();
         let from_start = states
             .iter()
@@ -416,22 +491,19 @@ impl Oracle {
         }
     }
 
-    /// The chain product of `order` (candidate indices), solved.
-    fn solve_chain(&self, order: &[usize]) -> Result<Option<Solution>, AchievabilityError> {
+    /// The chain product of `order` (candidate indices), to be solved.
+    fn chain(&self, order: &[usize]) -> Chain<'_> {
         let states: Vec<u32> = order.iter().map(|&i| self.candidates[i]).collect();
-        let pending = pending_masks(&states, &self.bit_of_state);
-        let tracking = Tracking::Progress {
-            order: &states,
-            pending: &pending,
-        };
-        let product = Product::build_with(
-            &self.mdp,
-            tracking,
-            self.memory_limit,
-            Some(&self.pruning),
-            self.deadline,
-        )?;
-        Ok(product.solve(self.mode, self.discount)?)
+        Chain {
+            pending: pending_masks(&states, &self.bit_of_state),
+            states,
+            mdp: &self.mdp,
+            pruning: &self.pruning,
+            limit: self.memory_limit,
+            deadline: self.deadline,
+            mode: self.mode,
+            discount: self.discount,
+        }
     }
 
     /// Ordered policies' chains and the products that decide achievability
@@ -445,6 +517,55 @@ impl Oracle {
     pub fn set_deadline(&mut self, deadline: Option<std::time::Instant>) {
         self.deadline = deadline;
     }
+}
+
+/// What solving one chain needs, apart from the oracle's caches (so that
+/// two can be solved on two threads).
+struct Chain<'a> {
+    states: Vec<u32>,
+    pending: Vec<u64>,
+    mdp: &'a Mdp,
+    pruning: &'a Pruning,
+    limit: usize,
+    deadline: Option<std::time::Instant>,
+    mode: Achievement,
+    discount: f64,
+}
+
+impl Chain<'_> {
+    /// The most states the chain can have: every state at every progress.
+    fn most_states(&self) -> usize {
+        self.mdp.num_states.saturating_mul(self.states.len() + 1)
+    }
+
+    /// The chain product, solved.
+    fn solve(&self) -> Result<Option<Solution>, AchievabilityError> {
+        let tracking = Tracking::Progress {
+            order: &self.states,
+            pending: &self.pending,
+        };
+        let product = Product::build_with(
+            self.mdp,
+            tracking,
+            self.limit,
+            Some(self.pruning),
+            self.deadline,
+        )?;
+        Ok(product.solve(self.mode, self.discount)?)
+    }
+}
+
+/// The cores this process may use.
+fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+}
+
+/// Distances from `from` along goal-free actions and along any.
+fn both_distances(mdp: &Mdp, from: u32, goal_free: &[bool]) -> DistancesFrom {
+    (
+        distances_from(mdp, from, Some(goal_free)),
+        distances_from(mdp, from, None),
+    )
 }
 
 /// Whether some walk from the start visits every member of `set` and then

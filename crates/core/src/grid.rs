@@ -52,15 +52,6 @@ impl Direction {
             Direction::East | Direction::West => [Direction::North, Direction::South],
         }
     }
-
-    fn delta(self) -> (isize, isize) {
-        match self {
-            Direction::North => (-1, 0),
-            Direction::East => (0, 1),
-            Direction::South => (1, 0),
-            Direction::West => (0, -1),
-        }
-    }
 }
 
 /// A parsed grid, before it becomes an MDP.
@@ -192,19 +183,31 @@ impl Grid {
         format!("row {}, column {}", cell / self.cols, cell % self.cols)
     }
 
-    fn step(&self, cell: usize, dir: Direction) -> usize {
-        let (dr, dc) = dir.delta();
-        let r = (cell / self.cols) as isize + dr;
-        let c = (cell % self.cols) as isize + dc;
-        if r < 0 || c < 0 || r >= self.rows as isize || c >= self.cols as isize {
-            return cell;
-        }
-        let next = r as usize * self.cols + c as usize;
-        if self.cells[next] == Cell::Wall {
-            cell
-        } else {
-            next
-        }
+    /// Where each move from `(r, c)` ends, in the order of
+    /// [`Direction::ALL`]: the cell itself at the border or a wall.
+    fn moves(&self, r: usize, c: usize) -> [usize; 4] {
+        let cell = r * self.cols + c;
+        let to = |next: usize| {
+            if self.cells[next] == Cell::Wall {
+                cell
+            } else {
+                next
+            }
+        };
+        [
+            if r > 0 { to(cell - self.cols) } else { cell },
+            if c + 1 < self.cols {
+                to(cell + 1)
+            } else {
+                cell
+            },
+            if r + 1 < self.rows {
+                to(cell + self.cols)
+            } else {
+                cell
+            },
+            if c > 0 { to(cell - 1) } else { cell },
+        ]
     }
 
     /// The MDP of this grid: actions N, E, S, W on every free non-goal cell.
@@ -215,28 +218,54 @@ impl Grid {
         for &g in &self.goals {
             is_goal[g] = true;
         }
-        let mut builder = MdpBuilder::new(n, self.start as u32, is_goal.clone());
+        // At most three outcomes an action where it slips, one elsewhere.
+        let (mut actions, mut most_outcomes) = (0, 0);
+        for (cell, &goal) in self.cells.iter().zip(&is_goal) {
+            let slip = match cell {
+                Cell::Wall => continue,
+                _ if goal => continue,
+                Cell::Door(_) => 0.0,
+                Cell::Puddle => self.puddle_slip,
+                Cell::Free => self.slip,
+            };
+            actions += 4;
+            most_outcomes += if slip > 0.0 { 12 } else { 4 };
+        }
+        let mut builder = MdpBuilder::with_capacity(
+            n,
+            self.start as u32,
+            is_goal.clone(),
+            actions,
+            most_outcomes,
+        );
         let mut outcomes: Vec<(u32, f64)> = Vec::with_capacity(3);
+        // Interned at the first cell with actions, in the order the names
+        // are first used there: the same table as naming each action.
+        let mut names: Option<[u32; 4]> = None;
         for (cell, &goal) in is_goal.iter().enumerate() {
             let kind = self.cells[cell];
             if kind != Cell::Wall && !goal {
-                for dir in Direction::ALL {
+                let moves = self.moves(cell / self.cols, cell % self.cols);
+                let step = |dir: Direction| moves[dir as usize];
+                let ids =
+                    *names.get_or_insert_with(|| Direction::ALL.map(|d| builder.name_id(d.name())));
+                for (dir, id) in Direction::ALL.into_iter().zip(ids) {
                     outcomes.clear();
                     match kind {
-                        Cell::Door(forced) => outcomes.push((self.step(cell, forced) as u32, 1.0)),
+                        Cell::Door(forced) => outcomes.push((step(forced) as u32, 1.0)),
                         _ => {
                             let slip = if kind == Cell::Puddle {
                                 self.puddle_slip
                             } else {
                                 self.slip
                             };
-                            add_outcome(&mut outcomes, self.step(cell, dir), 1.0 - slip);
+                            add_outcome(&mut outcomes, step(dir), 1.0 - slip);
                             for side in dir.perpendicular() {
-                                add_outcome(&mut outcomes, self.step(cell, side), slip / 2.0);
+                                add_outcome(&mut outcomes, step(side), slip / 2.0);
                             }
                         }
                     }
-                    builder.action(dir.name(), outcomes.iter().copied());
+                    builder.named_action(id, outcomes.iter().copied());
                 }
             }
             builder.end_state();
@@ -330,5 +359,84 @@ mod tests {
         assert!(parse(&["Sx", ".G"]).unwrap_err()[0]
             .message
             .contains("unknown cell"));
+    }
+
+    /// The model by the definition: each move by row and column arithmetic,
+    /// each action named as it is added.
+    fn by_definition(g: &Grid) -> Mdp {
+        let n = g.rows * g.cols;
+        let is_goal: Vec<bool> = (0..n).map(|c| g.goals.contains(&c)).collect();
+        let step = |cell: usize, dir: Direction| {
+            let (dr, dc) = match dir {
+                Direction::North => (-1, 0),
+                Direction::East => (0, 1),
+                Direction::South => (1, 0),
+                Direction::West => (0, -1),
+            };
+            let r = (cell / g.cols) as isize + dr;
+            let c = (cell % g.cols) as isize + dc;
+            if r < 0 || c < 0 || r >= g.rows as isize || c >= g.cols as isize {
+                return cell;
+            }
+            let next = r as usize * g.cols + c as usize;
+            if g.cells[next] == Cell::Wall {
+                cell
+            } else {
+                next
+            }
+        };
+        let mut builder = MdpBuilder::new(n, g.start as u32, is_goal.clone());
+        for (cell, &goal) in is_goal.iter().enumerate() {
+            let kind = g.cells[cell];
+            if kind != Cell::Wall && !goal {
+                for dir in Direction::ALL {
+                    let mut outcomes = Vec::new();
+                    match kind {
+                        Cell::Door(forced) => outcomes.push((step(cell, forced) as u32, 1.0)),
+                        _ => {
+                            let slip = if kind == Cell::Puddle {
+                                g.puddle_slip
+                            } else {
+                                g.slip
+                            };
+                            add_outcome(&mut outcomes, step(cell, dir), 1.0 - slip);
+                            for side in dir.perpendicular() {
+                                add_outcome(&mut outcomes, step(cell, side), slip / 2.0);
+                            }
+                        }
+                    }
+                    builder.action(dir.name(), outcomes);
+                }
+            }
+            builder.end_state();
+        }
+        builder.finish()
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_model_is_the_one_by_definition(
+            rows in 1usize..7,
+            cols in 1usize..7,
+            cells in proptest::collection::vec(0usize..8, 49),
+            slip in proptest::sample::select(vec![0.0, 0.1, 0.5, 1.0]),
+            puddle_slip in proptest::sample::select(vec![0.0, 0.3]),
+        ) {
+            let mut text: Vec<String> = (0..rows)
+                .map(|r| (0..cols).map(|c| ".#~><^v.".as_bytes()[cells[r * cols + c]] as char).collect())
+                .collect();
+            let mut set = |at: usize, ch: char| {
+                let (r, c) = (at / cols, at % cols);
+                text[r].replace_range(c..c + 1, &ch.to_string());
+            };
+            set(0, 'S');
+            if rows * cols > 1 {
+                set(rows * cols - 1, 'G');
+            } else {
+                return Ok(());
+            }
+            let g = Grid::parse(&text, slip, puddle_slip).unwrap();
+            proptest::prop_assert_eq!(g.to_mdp(), by_definition(&g));
+        }
     }
 }

@@ -74,13 +74,14 @@ impl Mdp {
         let mut stack = vec![self.start];
         seen[self.start as usize] = true;
         while let Some(s) = stack.pop() {
-            for a in self.actions(s) {
-                for o in self.outcomes(a) {
-                    let t = self.outcome_target[o];
-                    if !seen[t as usize] {
-                        seen[t as usize] = true;
-                        stack.push(t);
-                    }
+            // A state's outcomes are one contiguous run of the table.
+            let actions = self.actions(s);
+            let first = self.outcome_start[actions.start] as usize;
+            let last = self.outcome_start[actions.end] as usize;
+            for &t in &self.outcome_target[first..last] {
+                if !seen[t as usize] {
+                    seen[t as usize] = true;
+                    stack.push(t);
                 }
             }
         }
@@ -100,7 +101,7 @@ impl Mdp {
 #[derive(Debug)]
 pub struct MdpBuilder {
     mdp: Mdp,
-    names: std::collections::HashMap<String, u32>,
+    names: rustc_hash::FxHashMap<String, u32>,
 }
 
 impl MdpBuilder {
@@ -118,21 +119,48 @@ impl MdpBuilder {
                 outcome_prob: Vec::new(),
                 action_names: Vec::new(),
             },
-            names: std::collections::HashMap::new(),
+            names: Default::default(),
         }
+    }
+
+    /// [`MdpBuilder::new`] with room for `actions` actions and `outcomes`
+    /// outcomes, so a large model is not copied as it grows.
+    pub fn with_capacity(
+        num_states: usize,
+        start: u32,
+        is_goal: Vec<bool>,
+        actions: usize,
+        outcomes: usize,
+    ) -> Self {
+        let mut builder = MdpBuilder::new(num_states, start, is_goal);
+        let mdp = &mut builder.mdp;
+        mdp.action_start.reserve(num_states);
+        mdp.action_name.reserve(actions);
+        mdp.outcome_start.reserve(actions);
+        mdp.outcome_target.reserve(outcomes);
+        mdp.outcome_prob.reserve(outcomes);
+        builder
+    }
+
+    /// The id of an action name, interned on first use.
+    pub fn name_id(&mut self, name: &str) -> u32 {
+        if let Some(&id) = self.names.get(name) {
+            return id;
+        }
+        let id = self.mdp.action_names.len() as u32;
+        self.mdp.action_names.push(name.to_owned());
+        self.names.insert(name.to_owned(), id);
+        id
     }
 
     /// Adds an action of the current state with its outcomes.
     pub fn action(&mut self, name: &str, outcomes: impl IntoIterator<Item = (u32, f64)>) {
-        let id = match self.names.get(name) {
-            Some(&id) => id,
-            None => {
-                let id = self.mdp.action_names.len() as u32;
-                self.mdp.action_names.push(name.to_owned());
-                self.names.insert(name.to_owned(), id);
-                id
-            }
-        };
+        let id = self.name_id(name);
+        self.named_action(id, outcomes);
+    }
+
+    /// Adds an action whose name has the id `id` ([`MdpBuilder::name_id`]).
+    pub fn named_action(&mut self, id: u32, outcomes: impl IntoIterator<Item = (u32, f64)>) {
         self.mdp.action_name.push(id);
         for (target, prob) in outcomes {
             self.mdp.outcome_target.push(target);

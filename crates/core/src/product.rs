@@ -692,9 +692,10 @@ impl<'a> Product<'a> {
 enum StateIndex {
     /// For visited sets, which are sparse among the subsets.
     Hashed(FxHashMap<(u32, u64), u32>),
-    /// For a chain's progress, which is dense: `slots[s * layers + i]`,
-    /// `u32::MAX` where not met.
-    Dense { layers: usize, slots: Vec<u32> },
+    /// For a chain's progress, which is dense: `slots[i * states + s]`,
+    /// `u32::MAX` where not met (one layer's states together: a search
+    /// within a layer meets neighbouring states).
+    Dense { states: usize, slots: Vec<u32> },
 }
 
 /// Most index slots a chain's dense index may take per state its limit
@@ -711,7 +712,7 @@ impl StateIndex {
             // slots cost little next to the states they may hold.
             if slots <= limit.saturating_mul(DENSE_SLOTS_PER_STATE).min(DENSE_SLOTS) {
                 return StateIndex::Dense {
-                    layers,
+                    states: mdp.num_states,
                     slots: vec![u32::MAX; slots],
                 };
             }
@@ -724,8 +725,8 @@ impl StateIndex {
     fn get_or_insert(&mut self, key: (u32, u64), fresh: u32) -> u32 {
         match self {
             StateIndex::Hashed(map) => *map.entry(key).or_insert(fresh),
-            StateIndex::Dense { layers, slots } => {
-                let slot = &mut slots[key.0 as usize * *layers + key.1 as usize];
+            StateIndex::Dense { states, slots } => {
+                let slot = &mut slots[key.1 as usize * *states + key.0 as usize];
                 if *slot == u32::MAX {
                     *slot = fresh;
                 }

@@ -106,6 +106,9 @@ fn solve_component<M: ValueModel>(
     }
     let discount = model.discount();
     let error_per_delta = discount / (1.0 - discount);
+    // The sweeps read a copy of the component in its own flat arrays (see
+    // [`Local`]) and write the values back once at the end.
+    let mut local = Local::of(model, members, values, slot);
     let mut swept = 0usize;
     // In a large component, after the first sweep only the members with a
     // successor that changed since they were last updated are updated
@@ -117,15 +120,15 @@ fn solve_component<M: ValueModel>(
     let mut stale: Option<(Vec<bool>, Predecessors)> = None;
     for sweep in 1.. {
         let mut delta = 0.0f64;
-        for (i, &p) in members.iter().enumerate() {
+        for i in 0..members.len() {
             if let Some((stale, _)) = &mut stale {
                 if !std::mem::replace(&mut stale[i], false) {
                     continue;
                 }
             }
-            let old = values[p as usize];
-            let new = best_value(model, p, values);
-            values[p as usize] = new;
+            let old = local.values[i];
+            let new = local.best_value(i);
+            local.values[i] = new;
             if new.to_bits() == old.to_bits() {
                 continue;
             }
@@ -140,12 +143,13 @@ fn solve_component<M: ValueModel>(
             }
         }
         if delta == 0.0 || delta * error_per_delta <= VALUE_ERROR {
+            local.write_back(members, values);
             return Ok(());
         }
         if stale.is_none() && members.len() >= STALE_TRACKING {
             // What the first sweep changed after a member was updated
             // makes it stale for the second.
-            let predecessors = Predecessors::within(model, members, slot);
+            let predecessors = local.predecessors();
             let mut first = vec![false; members.len()];
             for (j, _) in changed.iter().enumerate().filter(|(_, &c)| c) {
                 for &i in predecessors.of(j) {
@@ -162,57 +166,183 @@ fn solve_component<M: ValueModel>(
             check_deadline(deadline)?;
         }
         if sweep >= SWEEPS_BEFORE_POLICY_ITERATION && members.len() <= DENSE_LIMIT {
+            local.write_back(members, values);
             return policy_iteration(model, members, values, deadline);
         }
     }
     unreachable!("the loop above returns")
 }
 
+/// One component as its sweeps read it: the members' values first, then
+/// one slot per edge that leaves the component holding the (final) value
+/// of its target, and each allowed action as its terms without the
+/// self-loop and its denominator, precomputed. The update of a member does
+/// the same floating-point operations in the same order as
+/// [`best_value`] on the model, so the values are the same bit for bit;
+/// only the indirections through the model's layout are gone.
+struct Local {
+    /// Members' values, then the values outside that the members read.
+    values: Vec<f64>,
+    /// Actions of member `i`: `act_start[i]..act_start[i + 1]`.
+    act_start: Vec<u32>,
+    /// Terms of action `a`: `term_start[a]..term_start[a + 1]`.
+    term_start: Vec<u32>,
+    /// `(1 − γ) + γ · leave` of each action.
+    denominator: Vec<f64>,
+    /// Whether an action's denominator differs from the one before it.
+    /// A member's actions are grouped by denominator, so each group needs
+    /// one division: correctly rounded division by the same positive number
+    /// keeps the order, so the largest quotient is that of the largest
+    /// numerator, bit for bit.
+    new_denominator: Vec<bool>,
+    /// Each term's slot in `values` and its probability.
+    term_slot: Vec<u32>,
+    term_prob: Vec<f64>,
+    discount: f64,
+    members: usize,
+}
+
+impl Local {
+    /// `slot` maps a state to its place in `members` while this runs and
+    /// is `u32::MAX` everywhere again after.
+    fn of<M: ValueModel>(model: &M, members: &[u32], values: &[f64], slot: &mut [u32]) -> Local {
+        for (i, &p) in members.iter().enumerate() {
+            slot[p as usize] = i as u32;
+        }
+        let discount = model.discount();
+        let mut local = Local {
+            values: members.iter().map(|&p| values[p as usize]).collect(),
+            act_start: Vec::with_capacity(members.len() + 1),
+            term_start: vec![0],
+            denominator: Vec::new(),
+            new_denominator: Vec::new(),
+            term_slot: Vec::new(),
+            term_prob: Vec::new(),
+            discount,
+            members: members.len(),
+        };
+        local.act_start.push(0);
+        // A member's actions as (denominator, range in `terms`), to be grouped.
+        let mut actions: Vec<(f64, std::ops::Range<usize>)> = Vec::new();
+        let mut terms: Vec<(u32, f64)> = Vec::new();
+        for &p in members {
+            actions.clear();
+            terms.clear();
+            for (successors, probs) in model.actions(p) {
+                let mut leave = 0.0;
+                let first = terms.len();
+                for (&q, &prob) in successors.iter().zip(probs) {
+                    if q == p {
+                        continue;
+                    }
+                    leave += prob;
+                    let at = match slot[q as usize] {
+                        u32::MAX => {
+                            local.values.push(values[q as usize]);
+                            local.values.len() as u32 - 1
+                        }
+                        j => j,
+                    };
+                    terms.push((at, prob));
+                }
+                actions.push(((1.0 - discount) + discount * leave, first..terms.len()));
+            }
+            actions.sort_by_key(|(denominator, _)| denominator.to_bits());
+            let mut previous: Option<u64> = None;
+            for (denominator, range) in &actions {
+                let bits = denominator.to_bits();
+                local.new_denominator.push(previous != Some(bits));
+                previous = Some(bits);
+                local.denominator.push(*denominator);
+                for &(at, prob) in &terms[range.clone()] {
+                    local.term_slot.push(at);
+                    local.term_prob.push(prob);
+                }
+                local.term_start.push(local.term_slot.len() as u32);
+            }
+            local.act_start.push(local.denominator.len() as u32);
+        }
+        for &p in members {
+            slot[p as usize] = u32::MAX;
+        }
+        local
+    }
+
+    /// [`best_value`] of member `i` on the current values.
+    #[inline]
+    fn best_value(&self, i: usize) -> f64 {
+        let actions = self.act_start[i] as usize..self.act_start[i + 1] as usize;
+        let mut best = 0.0f64;
+        // The largest numerator of the current group of denominators.
+        let mut top = f64::NEG_INFINITY;
+        for a in actions.clone() {
+            let terms = self.term_start[a] as usize..self.term_start[a + 1] as usize;
+            let mut rest = 0.0;
+            for (&at, &prob) in self.term_slot[terms.clone()]
+                .iter()
+                .zip(&self.term_prob[terms])
+            {
+                rest += prob * self.values[at as usize];
+            }
+            if self.new_denominator[a] && a > actions.start {
+                best = best.max(top / self.denominator[a - 1]);
+                top = f64::NEG_INFINITY;
+            }
+            top = top.max(self.discount * rest);
+        }
+        if !actions.is_empty() {
+            best = best.max(top / self.denominator[actions.end - 1]);
+        }
+        best
+    }
+
+    /// For each member, the members whose update reads its value (itself
+    /// left out: its own loop is divided out of its update).
+    fn predecessors(&self) -> Predecessors {
+        let n = self.members;
+        let mut start = vec![0u32; n + 1];
+        for (j, _) in self.reads() {
+            start[j + 1] += 1;
+        }
+        for j in 0..n {
+            start[j + 1] += start[j];
+        }
+        let mut fill = start.clone();
+        let mut sources = vec![0u32; start[n] as usize];
+        for (j, i) in self.reads() {
+            sources[fill[j] as usize] = i as u32;
+            fill[j] += 1;
+        }
+        Predecessors { start, sources }
+    }
+
+    /// `(j, i)` for every term of member `i` that reads member `j`.
+    fn reads(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (0..self.members).flat_map(move |i| {
+            let first = self.term_start[self.act_start[i] as usize] as usize;
+            let last = self.term_start[self.act_start[i + 1] as usize] as usize;
+            self.term_slot[first..last]
+                .iter()
+                .filter(|&&at| (at as usize) < self.members)
+                .map(move |&at| (at as usize, i))
+        })
+    }
+
+    fn write_back(&self, members: &[u32], values: &mut [f64]) {
+        for (i, &p) in members.iter().enumerate() {
+            values[p as usize] = self.values[i];
+        }
+    }
+}
+
 /// For each member of a component (by its place in `members`), the members
-/// whose update reads its value: those with an allowed action into it,
-/// itself left out (its own loop is divided out of its update).
+/// whose update reads its value.
 struct Predecessors {
     start: Vec<u32>,
     sources: Vec<u32>,
 }
 
 impl Predecessors {
-    /// `slot` maps a state to its place in `members` while this runs and
-    /// is `u32::MAX` everywhere again after.
-    fn within<M: ValueModel>(model: &M, members: &[u32], slot: &mut [u32]) -> Predecessors {
-        for (i, &p) in members.iter().enumerate() {
-            slot[p as usize] = i as u32;
-        }
-        let mut edges: Vec<(u32, u32)> = Vec::new();
-        for (i, &p) in members.iter().enumerate() {
-            for (succ, _) in model.actions(p) {
-                for &q in succ {
-                    let j = slot[q as usize];
-                    if j != u32::MAX && q != p {
-                        edges.push((j, i as u32));
-                    }
-                }
-            }
-        }
-        for &p in members {
-            slot[p as usize] = u32::MAX;
-        }
-        let mut start = vec![0u32; members.len() + 1];
-        for &(j, _) in &edges {
-            start[j as usize + 1] += 1;
-        }
-        for j in 0..members.len() {
-            start[j + 1] += start[j];
-        }
-        let mut fill = start.clone();
-        let mut sources = vec![0u32; edges.len()];
-        for &(j, i) in &edges {
-            sources[fill[j as usize] as usize] = i;
-            fill[j as usize] += 1;
-        }
-        Predecessors { start, sources }
-    }
-
     fn of(&self, j: usize) -> &[u32] {
         &self.sources[self.start[j] as usize..self.start[j + 1] as usize]
     }
@@ -328,5 +458,119 @@ impl InnerGraph {
     /// Strongly connected components in reverse topological order.
     fn components(&self) -> Components {
         strongly_connected_components(&self.start, &self.targets)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A random model: states `0..inner` solve, the two after them are
+    /// absorbing with values 0 and 1.
+    #[derive(Debug, Clone)]
+    struct Random {
+        discount: f64,
+        rank: Vec<u32>,
+        /// Per state, its actions as (successors, probabilities).
+        actions: Vec<Vec<(Vec<u32>, Vec<f64>)>>,
+    }
+
+    impl ValueModel for Random {
+        fn discount(&self) -> f64 {
+            self.discount
+        }
+        fn rank(&self, p: u32) -> u32 {
+            self.rank[p as usize]
+        }
+        fn actions(&self, p: u32) -> impl Iterator<Item = (&[u32], &[f64])> {
+            self.actions[p as usize]
+                .iter()
+                .map(|(s, p)| (s.as_slice(), p.as_slice()))
+        }
+    }
+
+    fn random_model() -> impl Strategy<Value = Random> {
+        (2usize..90, 0usize..4).prop_flat_map(|(n, d)| {
+            let discount = [0.5, 0.9, 0.95, 0.999][d];
+            let outcome = (0..n as u32 + 2, 1u32..20);
+            let action = proptest::collection::vec(outcome, 1..4);
+            let state = proptest::collection::vec(action, 1..4);
+            (
+                proptest::collection::vec(state, n),
+                proptest::collection::vec(0u32..8, n),
+            )
+                .prop_map(move |(states, rank)| Random {
+                    discount,
+                    rank,
+                    actions: states
+                        .into_iter()
+                        .map(|actions| {
+                            actions
+                                .into_iter()
+                                .map(|outcomes| {
+                                    let total: u32 = outcomes.iter().map(|o| o.1).sum();
+                                    outcomes
+                                        .iter()
+                                        .map(|&(q, w)| (q, w as f64 / total as f64))
+                                        .unzip()
+                                })
+                                .collect()
+                        })
+                        .collect(),
+                })
+        })
+    }
+
+    /// The plain sweeps on the model itself: every member updated every
+    /// sweep, the same stopping rule and the same fallback.
+    fn reference(model: &Random, values: &mut [f64]) {
+        let n = model.actions.len();
+        let inner: Vec<u32> = (0..n as u32).collect();
+        let components = InnerGraph::new(model, &inner, values.len()).components();
+        for members in components.iter() {
+            let mut members = members.to_vec();
+            members.sort_by_key(|&p| model.rank(p));
+            if let [p] = members[..] {
+                values[p as usize] = best_value(model, p, values);
+                continue;
+            }
+            let error_per_delta = model.discount / (1.0 - model.discount);
+            for sweep in 1.. {
+                let mut delta = 0.0f64;
+                for &p in &members {
+                    let new = best_value(model, p, values);
+                    delta = delta.max((new - values[p as usize]).abs());
+                    values[p as usize] = new;
+                }
+                if delta == 0.0 || delta * error_per_delta <= VALUE_ERROR {
+                    break;
+                }
+                if sweep >= SWEEPS_BEFORE_POLICY_ITERATION && members.len() <= DENSE_LIMIT {
+                    policy_iteration(model, &members, values, None).unwrap();
+                    break;
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        /// The component sweeps on their flat copies, with stale members
+        /// skipped and divisions shared, give the plain sweeps' values bit
+        /// for bit.
+        #[test]
+        fn sweeps_match_the_plain_ones_bit_for_bit(model in random_model()) {
+            let n = model.actions.len();
+            let mut expected = vec![0.0; n + 2];
+            expected[n + 1] = 1.0;
+            let mut got = expected.clone();
+            reference(&model, &mut expected);
+            let inner: Vec<u32> = (0..n as u32).collect();
+            solve_components(&model, &inner, &mut got, None).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&got), bits(&expected));
+        }
     }
 }
