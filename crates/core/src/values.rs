@@ -20,8 +20,9 @@ const SWEEPS_BEFORE_POLICY_ITERATION: usize = 256;
 const DENSE_LIMIT: usize = 768;
 /// Rounds of policy iteration before it gives up (it converges in a few).
 const MAX_POLICY_ROUNDS: usize = 200;
-/// The smallest component whose sweeps skip the members that cannot
-/// change: below it, finding them costs more than sweeping them.
+/// The smallest component whose sweeps run on a flat copy and skip the
+/// members that cannot change: below it, copying it and finding them cost
+/// more than sweeping it.
 const STALE_TRACKING: usize = 64;
 
 /// A discounted model over states `0..len()`, seen through its allowed
@@ -104,6 +105,9 @@ fn solve_component<M: ValueModel>(
         values[*p as usize] = best_value(model, *p, values);
         return Ok(());
     }
+    if members.len() < STALE_TRACKING {
+        return solve_small(model, members, values, deadline);
+    }
     let discount = model.discount();
     let error_per_delta = discount / (1.0 - discount);
     // The sweeps read a copy of the component in its own flat arrays (see
@@ -146,7 +150,7 @@ fn solve_component<M: ValueModel>(
             local.write_back(members, values);
             return Ok(());
         }
-        if stale.is_none() && members.len() >= STALE_TRACKING {
+        if stale.is_none() {
             // What the first sweep changed after a member was updated
             // makes it stale for the second.
             let predecessors = local.predecessors();
@@ -167,6 +171,39 @@ fn solve_component<M: ValueModel>(
         }
         if sweep >= SWEEPS_BEFORE_POLICY_ITERATION && members.len() <= DENSE_LIMIT {
             local.write_back(members, values);
+            return policy_iteration(model, members, values, deadline);
+        }
+    }
+    unreachable!("the loop above returns")
+}
+
+/// Plain sweeps of a small component on the model itself: copying it costs
+/// more than the sweeps gain.
+fn solve_small<M: ValueModel>(
+    model: &M,
+    members: &[u32],
+    values: &mut [f64],
+    deadline: Option<std::time::Instant>,
+) -> Result<(), BudgetExceeded> {
+    let discount = model.discount();
+    let error_per_delta = discount / (1.0 - discount);
+    let mut swept = 0usize;
+    for sweep in 1.. {
+        let mut delta = 0.0f64;
+        for &p in members {
+            let new = best_value(model, p, values);
+            delta = delta.max((new - values[p as usize]).abs());
+            values[p as usize] = new;
+        }
+        if delta == 0.0 || delta * error_per_delta <= VALUE_ERROR {
+            return Ok(());
+        }
+        swept += members.len();
+        if swept >= CLOCK_EVERY {
+            swept = 0;
+            check_deadline(deadline)?;
+        }
+        if sweep >= SWEEPS_BEFORE_POLICY_ITERATION && members.len() <= DENSE_LIMIT {
             return policy_iteration(model, members, values, deadline);
         }
     }
@@ -491,7 +528,7 @@ mod tests {
     }
 
     fn random_model() -> impl Strategy<Value = Random> {
-        (2usize..90, 0usize..4).prop_flat_map(|(n, d)| {
+        (2usize..150, 0usize..4).prop_flat_map(|(n, d)| {
             let discount = [0.5, 0.9, 0.95, 0.999][d];
             let outcome = (0..n as u32 + 2, 1u32..20);
             let action = proptest::collection::vec(outcome, 1..4);
