@@ -260,16 +260,35 @@ impl<'a> Product<'a> {
         pruning: Option<&'a Pruning>,
         deadline: Option<std::time::Instant>,
     ) -> Result<Product<'a>, BudgetExceeded> {
+        // A chain reaches most of its `V * (|order| + 1)` states: reserved
+        // up front, its tables are written once instead of copied at every
+        // doubling (reserved pages it never reaches are never touched).
+        let states = match tracking {
+            Tracking::Progress { order, .. } => {
+                (mdp.num_states.saturating_mul(order.len() + 1)).min(limit.saturating_add(1))
+            }
+            Tracking::Visited { .. } => 0,
+        };
+        let per_state = |n: usize| n.saturating_mul(states) / mdp.num_states.max(1);
+        let (actions, outcomes) = (
+            per_state(mdp.num_actions()),
+            per_state(mdp.outcome_target.len()),
+        );
+        let with_zero = |capacity: usize| {
+            let mut v = Vec::with_capacity(capacity + 1);
+            v.push(0);
+            v
+        };
         let mut product = Product {
             mdp,
-            base: Vec::new(),
-            memory_of: Vec::new(),
-            kind: Vec::new(),
-            act_start: vec![0],
-            act_base: Vec::new(),
-            act_owner: Vec::new(),
-            succ_start: vec![0],
-            succ: Vec::new(),
+            base: Vec::with_capacity(states),
+            memory_of: Vec::with_capacity(states),
+            kind: Vec::with_capacity(states),
+            act_start: with_zero(states),
+            act_base: Vec::with_capacity(actions),
+            act_owner: Vec::with_capacity(actions),
+            succ_start: with_zero(actions),
+            succ: Vec::with_capacity(outcomes),
             pruning,
             tracking,
             deadline,
