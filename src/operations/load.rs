@@ -1,5 +1,5 @@
-//! Reading a stored session or scenario for an operation: its row and
-//! answers, and its body.
+//! Reading a stored session for an operation: its row and answers, and
+//! its body.
 //! A session of a scenario that still waits for its scenario's computation
 //! shows the scenario's status, and takes the scenario's start once it
 //! exists. A scenario's sessions do not store their results: they are
@@ -45,15 +45,6 @@ pub(super) async fn with_version_results(
         row.results = Some(Json(kept.results.clone()));
     }
     Ok(())
-}
-
-/// The stored scenario; `404` for an unknown or expired one.
-pub(super) async fn load_scenario(state: &AppState, id: &str) -> Result<SessionRow, Problem> {
-    check_id(id)?;
-    (state.store.get(id).await?)
-        .map(|(row, _)| row)
-        .filter(SessionRow::is_scenario)
-        .ok_or_else(|| Problem::not_found(format!("no scenario {id:?}")))
 }
 
 /// A waiting session of `scenario`: while the scenario computes, its status

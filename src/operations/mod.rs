@@ -16,6 +16,7 @@ mod refit;
 mod refusals;
 mod scenario_create;
 mod scenario_read;
+mod scenario_row;
 mod session_request;
 mod start;
 mod study;

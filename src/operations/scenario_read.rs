@@ -4,8 +4,8 @@
 use std::time::Duration;
 
 use super::ids::check_id;
-use super::load::load_scenario;
 use super::read::hold_for;
+use super::scenario_row::load_scenario;
 use super::study::all_finished;
 use super::versions::{current_version, prior_view, version_planner};
 use crate::clock::rfc3339_of_millis;

@@ -3,7 +3,8 @@
 
 use serde::Deserialize;
 
-use super::load::{load, load_scenario};
+use super::load::load;
+use super::scenario_row::load_scenario;
 use crate::blocking::run_blocking;
 use crate::problem::Problem;
 use crate::state::AppState;

@@ -3,8 +3,9 @@
 //! its prior says, at once; while the scenario computes, it waits for it.
 
 use super::ids::check_id;
-use super::load::{body_of, load_scenario};
+use super::load::body_of;
 use super::refusals::{full, key_reused};
+use super::scenario_row::load_scenario;
 use super::versions::{version_now, version_planner};
 use crate::clock::{now_rfc3339, rfc3339_of_millis};
 use crate::problem::Problem;

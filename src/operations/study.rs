@@ -1,7 +1,7 @@
 //! The study data of a scenario: its finished sessions, oldest first, in
 //! pages with a cursor.
 
-use super::load::load_scenario;
+use super::scenario_row::load_scenario;
 use crate::problem::Problem;
 use crate::state::AppState;
 use crate::store::records::FinishedRow;

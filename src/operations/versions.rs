@@ -4,7 +4,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use super::load::load_scenario;
+use super::scenario_row::load_scenario;
 use crate::blocking::run_blocking;
 use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
