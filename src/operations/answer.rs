@@ -205,6 +205,10 @@ fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) 
         // They are the version's (see `with_version_results`).
         row.results = None;
         state.live.keep_written(row, answers);
+    } else {
+        // A finished session is read from the store, never from an older
+        // kept row.
+        state.live.forget_written(&row.id);
     }
 }
 

@@ -1491,6 +1491,24 @@ async fn answers_after_a_deletion_or_expiry_are_refused(store: Store) {
         assert_eq!(body, session(&app, &id_of(&body)).await);
     }
 
+    // Finished, it takes repeats and refuses new answers.
+    let (finished_id, _) = computed_scenario(&app, &models).await;
+    let mut done = start(&app, &finished_id).await;
+    let mut last = String::new();
+    while done["status"] == "awaiting_answer" {
+        last = next_state(&done);
+        done = answer(&app, &id_of(&done), &last, false).await;
+    }
+    let repeat = answer(&app, &id_of(&done), &last, false).await;
+    assert_eq!(repeat, done);
+    let other = post(
+        &app,
+        &format!("/v1/sessions/{}/answers", id_of(&done)),
+        &json!({"state": last, "is_subgoal": true}),
+    )
+    .await;
+    assert_eq!(other.status, StatusCode::CONFLICT, "{}", other.text);
+
     // Its scenario deleted.
     assert_eq!(
         delete(&app, &format!("/v1/scenarios/{scenario_id}"))
