@@ -394,15 +394,48 @@ impl PgStore {
         }
     }
 
+    /// Stores `answers` (sorted by session) in one transaction of three
+    /// statements whatever their number: the sessions' row locks, taken in
+    /// id order, then the answers appended (see [`append_round`]). Answers
+    /// to one session take one round each, in the order they came.
     async fn store_answers(
         &self,
         answers: &[&RecordedAnswer],
     ) -> Result<Vec<Recorded>, sqlx::Error> {
         let now = now_rfc3339();
         let mut tx = self.pool.begin().await?;
-        let mut results = Vec::with_capacity(answers.len());
-        for answer in answers {
-            results.push(store_answer(&mut tx, answer, &now).await?);
+        // The row locks: whoever holds them is the only one appending to
+        // these sessions until its commit. The positions are checked by the
+        // statements that follow: a statement sees what was committed when
+        // it began, so a check in the locking statement would miss the
+        // answers committed by the holder it waited for.
+        let ids: Vec<&str> = answers.iter().map(|a| a.session.as_str()).collect();
+        let present: std::collections::HashSet<String> =
+            sqlx::query_scalar("SELECT id FROM sessions WHERE id = ANY($1) ORDER BY id FOR UPDATE")
+                .bind(&ids)
+                .fetch_all(&mut *tx)
+                .await?
+                .into_iter()
+                .collect();
+        let mut results = vec![Recorded::Gone; answers.len()];
+        let mut waiting: Vec<usize> = (0..answers.len())
+            .filter(|&i| present.contains(&answers[i].session))
+            .collect();
+        while !waiting.is_empty() {
+            let mut sessions = std::collections::HashSet::new();
+            let (round, later): (Vec<usize>, Vec<usize>) = waiting
+                .into_iter()
+                .partition(|&i| sessions.insert(answers[i].session.as_str()));
+            let round_answers: Vec<&RecordedAnswer> = round.iter().map(|&i| answers[i]).collect();
+            let stored = append_round(&mut tx, &round_answers, &now).await?;
+            for i in round {
+                results[i] = if stored.contains(&answers[i].session) {
+                    Recorded::Stored
+                } else {
+                    Recorded::Stale
+                };
+            }
+            waiting = later;
         }
         tx.commit().await?;
         Ok(results)
@@ -534,61 +567,72 @@ impl PgStore {
     }
 }
 
-/// Appends one answer inside `tx`: what [`PgStore::record_answer`]
-/// answers for it.
-async fn store_answer(
+/// Appends `answers`, to distinct sessions locked by `tx`, in one
+/// statement: each is stored, with the step it leads to, only at the
+/// position it was decided for. The sessions it stored.
+async fn append_round(
     tx: &mut sqlx::Transaction<'_, sqlx::Postgres>,
-    answer: &RecordedAnswer,
+    answers: &[&RecordedAnswer],
     now: &str,
-) -> Result<Recorded, sqlx::Error> {
-    // The row lock: whoever holds it is the only one appending to this
-    // session until its commit. The count is a statement of its own, after
-    // the lock: a statement sees what was committed when it began, so a
-    // count in the locking statement would miss the answer committed by the
-    // holder it waited for.
-    let locked: Option<(i32,)> = sqlx::query_as("SELECT 1 FROM sessions WHERE id = $1 FOR UPDATE")
-        .bind(&answer.session)
-        .fetch_optional(&mut **tx)
-        .await?;
-    if locked.is_none() {
-        return Ok(Recorded::Gone);
-    }
-    let (answered,): (i64,) = sqlx::query_as("SELECT COUNT(*) FROM answers WHERE session_id = $1")
-        .bind(&answer.session)
-        .fetch_one(&mut **tx)
-        .await?;
-    if answered != answer.position as i64 {
-        return Ok(Recorded::Stale);
-    }
-    sqlx::query(
-        "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked)
-         VALUES ($1, $2, $3, $4, $5, $6)",
+) -> Result<std::collections::HashSet<String>, sqlx::Error> {
+    let column = |f: fn(&RecordedAnswer) -> Option<String>| -> Vec<Option<String>> {
+        answers.iter().map(|a| f(a)).collect()
+    };
+    let steps = answers
+        .iter()
+        .map(|a| json_text(&a.step))
+        .collect::<Result<Vec<_>, _>>()?;
+    let warnings = answers
+        .iter()
+        .map(|a| a.warnings.as_ref().map(json_text).transpose())
+        .collect::<Result<Vec<_>, _>>()?;
+    let stored: Vec<String> = sqlx::query_scalar(
+        "WITH given AS (
+             SELECT * FROM unnest($1::text[], $2::bigint[], $3::text[], $4::boolean[],
+                                  $5::boolean[], $6::text[], $7::text[], $8::text[],
+                                  $9::bigint[], $10::text[])
+                 AS g(session_id, position, state, is_subgoal, asked, status, step,
+                      analysis, expires_at, warnings)
+         ),
+         fresh AS (
+             SELECT * FROM given
+             WHERE position = (SELECT COUNT(*) FROM answers
+                               WHERE answers.session_id = given.session_id)
+         ),
+         appended AS (
+             INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked)
+             SELECT session_id, position, state, is_subgoal, $11, asked FROM fresh
+         ),
+         stepped AS (
+             UPDATE sessions SET status = fresh.status, step = fresh.step::json,
+                    updated_at = $11, analysis = COALESCE(fresh.analysis, sessions.analysis),
+                    expires_at = fresh.expires_at,
+                    warnings = COALESCE(fresh.warnings::json, sessions.warnings),
+                    finished_at = CASE WHEN fresh.status = 'finished' THEN $11
+                                       ELSE sessions.finished_at END
+             FROM fresh WHERE sessions.id = fresh.session_id
+         )
+         SELECT session_id FROM fresh",
     )
-    .bind(&answer.session)
-    .bind(answer.position as i64)
-    .bind(&answer.state)
-    .bind(answer.is_subgoal)
-    .bind(now)
-    .bind(answer.asked)
-    .execute(&mut **tx)
-    .await?;
-    sqlx::query(
-        "UPDATE sessions SET status = $2, step = $3::json, updated_at = $4,
-                analysis = COALESCE($5, analysis), expires_at = $6,
-                warnings = COALESCE($7::json, warnings),
-                finished_at = CASE WHEN $2 = 'finished' THEN $4 ELSE finished_at END
-         WHERE id = $1",
+    .bind(column(|a| Some(a.session.clone())))
+    .bind(
+        answers
+            .iter()
+            .map(|a| a.position as i64)
+            .collect::<Vec<_>>(),
     )
-    .bind(&answer.session)
-    .bind(answer.status)
-    .bind(json_text(&answer.step)?)
+    .bind(column(|a| Some(a.state.clone())))
+    .bind(answers.iter().map(|a| a.is_subgoal).collect::<Vec<_>>())
+    .bind(answers.iter().map(|a| a.asked).collect::<Vec<_>>())
+    .bind(column(|a| Some(a.status.as_str().to_owned())))
+    .bind(steps)
+    .bind(column(|a| a.analysis.clone()))
+    .bind(answers.iter().map(|a| a.expires_at).collect::<Vec<_>>())
+    .bind(warnings)
     .bind(now)
-    .bind(&answer.analysis)
-    .bind(answer.expires_at)
-    .bind(answer.warnings.as_ref().map(json_text).transpose()?)
-    .execute(&mut **tx)
+    .fetch_all(&mut **tx)
     .await?;
-    Ok(Recorded::Stored)
+    Ok(stored.into_iter().collect())
 }
 
 /// The changes committed by every process, from `LISTEN implicit_goals`.

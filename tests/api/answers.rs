@@ -6,6 +6,9 @@ use std::time::Duration;
 
 use axum::http::StatusCode;
 use implicit_goals::settings::Settings;
+use implicit_goals::store::records::{Recorded, RecordedAnswer};
+use implicit_goals::views::status::Status;
+use implicit_goals::views::step::StepView;
 use implicit_goals_testkit::fixtures::{grid, museum};
 use serde_json::json;
 
@@ -154,5 +157,106 @@ async fn a_retry_after_a_dropped_answer_is_a_repeat(store: Store) {
         let answers = retry.json()["answers"].as_array().unwrap().clone();
         let bridges = answers.iter().filter(|a| a["state"] == "bridge").count();
         assert_eq!(bridges, 1, "round {round}: {answers:?}");
+    }
+}
+
+/// PostgreSQL's side of an answer, under a busy commit queue: of answers
+/// committed together at one position of one session (as other
+/// processes may send them) exactly one is stored and the others are
+/// stale, answers to a missing session are gone, and each is checked as
+/// if it were alone. (SQLite has one process, whose session lock orders
+/// the answers to a session before they reach the store.)
+#[tokio::test]
+async fn answers_committed_together_are_each_checked_at_their_position() {
+    if !implicit_goals_testkit::postgres::available() {
+        return;
+    }
+    let app = spawn_app(Store::Postgres).await;
+    let mut ids = Vec::new();
+    for _ in 0..3 {
+        let id = app.create(&museum()).await;
+        app.wait_computed(&id).await;
+        ids.push(id);
+    }
+    let answer = |session: &str, position: usize, state: &str| RecordedAnswer {
+        session: session.to_owned(),
+        position,
+        state: state.to_owned(),
+        is_subgoal: false,
+        asked: false,
+        status: Status::AwaitingAnswer,
+        step: StepView {
+            next_query: None,
+            outcome: None,
+        },
+        analysis: None,
+        warnings: None,
+        expires_at: None,
+    };
+    let commit_together = |answers: Vec<RecordedAnswer>| {
+        let store = app.state.store.clone();
+        async move {
+            let tasks: Vec<_> = answers
+                .into_iter()
+                .map(|a| {
+                    let store = store.clone();
+                    tokio::spawn(async move { store.record_answer(a).await.unwrap() })
+                })
+                .collect();
+            let mut recorded = Vec::new();
+            for task in tasks {
+                recorded.push(task.await.unwrap());
+            }
+            recorded
+        }
+    };
+    let states = ["bridge", "centre", "square"];
+    let mut first = Vec::new();
+    for id in &ids {
+        for state in states {
+            first.push(answer(id, 0, state));
+        }
+    }
+    first.push(answer("no-such-session", 0, "bridge"));
+    let recorded = commit_together(first).await;
+    for (i, id) in ids.iter().enumerate() {
+        let of_session = &recorded[3 * i..3 * i + 3];
+        let stored = of_session
+            .iter()
+            .filter(|r| **r == Recorded::Stored)
+            .count();
+        assert_eq!(stored, 1, "{id}: {of_session:?}");
+        assert!(of_session
+            .iter()
+            .all(|r| matches!(r, Recorded::Stored | Recorded::Stale)));
+    }
+    assert_eq!(recorded[9], Recorded::Gone);
+
+    // Position 1 is stored after each session's first answer, whatever
+    // its state; position 0 again is stale.
+    let stored_first: Vec<&str> = ids
+        .iter()
+        .enumerate()
+        .map(|(i, _)| {
+            states[recorded[3 * i..3 * i + 3]
+                .iter()
+                .position(|r| *r == Recorded::Stored)
+                .unwrap()]
+        })
+        .collect();
+    let mut second = Vec::new();
+    for (id, taken) in ids.iter().zip(&stored_first) {
+        let other = states.iter().find(|s| *s != taken).unwrap();
+        second.push(answer(id, 1, other));
+        second.push(answer(id, 0, other));
+    }
+    let recorded = commit_together(second).await;
+    for pair in recorded.chunks(2) {
+        assert_eq!(pair, [Recorded::Stored, Recorded::Stale]);
+    }
+    assert_eq!(app.count_rows("answers").await, 6);
+    for (id, taken) in ids.iter().zip(&stored_first) {
+        let session = app.get(&format!("/v1/sessions/{id}")).await.json().clone();
+        assert_eq!(session["answers"][0]["state"], *taken, "{session}");
     }
 }
