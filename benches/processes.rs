@@ -1,7 +1,9 @@
 //! The service as deployed, in real processes (README, "Several processes"), all figures of
 //! one run so that they compare:
 //!
-//! - answers per second through one process on SQLite and on PostgreSQL;
+//! - answers per second at 16 and 64 clients through one process on
+//!   SQLite and through one, two and three processes on one PostgreSQL
+//!   database;
 //! - sessions computed per second by one, two and three processes on one
 //!   PostgreSQL database, on a CPU-heavy mix (four-rooms 8x8, 10 models).
 //!
@@ -22,10 +24,10 @@ use serde_json::{json, Value};
 /// The binary under measure.
 const BINARY: &str = env!("CARGO_BIN_EXE_implicit-goals");
 
-/// Sessions answered in the answers run.
-const ANSWERED_SESSIONS: usize = 300;
-/// Concurrent clients of the answers run.
-const CLIENTS: usize = 16;
+/// Sessions answered in each answers run.
+const ANSWERED_SESSIONS: usize = 1_000;
+/// Concurrent clients of the answers runs.
+const CLIENTS: [usize; 2] = [16, 64];
 /// Sessions computed in each computation run.
 const COMPUTED_SESSIONS: usize = 200;
 
@@ -56,23 +58,26 @@ fn create(servers: &[Server], bodies: &[Value]) -> Vec<String> {
         .collect()
 }
 
-/// Answers per second: `CLIENTS` threads answer computed museum sessions
-/// (always "no") until every one is finished.
-fn answers_per_second(database: &str) -> f64 {
-    let server = Server::start_on(BINARY, database, free_port(), &[]);
+/// Answers per second: `clients` threads, spread over `processes`
+/// processes on `database`, answer computed museum sessions (always "no")
+/// until every one is finished.
+fn answers_per_second(database: &str, processes: usize, clients: usize) -> f64 {
+    let servers: Vec<Server> = (0..processes)
+        .map(|_| Server::start_on(BINARY, database, free_port(), &[]))
+        .collect();
     let bodies = vec![museum(); ANSWERED_SESSIONS];
-    let ids = create(std::slice::from_ref(&server), &bodies);
-    for id in &ids {
-        server.wait_computed(id, Duration::from_secs(120));
+    let ids = create(&servers, &bodies);
+    for (i, id) in ids.iter().enumerate() {
+        servers[i % processes].wait_computed(id, Duration::from_secs(120));
     }
     let ids = Arc::new(ids);
     let next = Arc::new(AtomicUsize::new(0));
     let answered = Arc::new(AtomicUsize::new(0));
-    let port = server.port;
     let started = Instant::now();
-    let clients: Vec<_> = (0..CLIENTS)
-        .map(|_| {
+    let threads: Vec<_> = (0..clients)
+        .map(|c| {
             let (ids, next, answered) = (ids.clone(), next.clone(), answered.clone());
+            let port = servers[c % processes].port;
             std::thread::spawn(move || {
                 let client = Server::client(port);
                 loop {
@@ -95,8 +100,8 @@ fn answers_per_second(database: &str) -> f64 {
             })
         })
         .collect();
-    for client in clients {
-        client.join().unwrap();
+    for thread in threads {
+        thread.join().unwrap();
     }
     answered.load(Ordering::Relaxed) as f64 / started.elapsed().as_secs_f64()
 }
@@ -128,18 +133,31 @@ fn main() {
     };
     std::env::set_var("TEST_DATABASE_URL", cluster.url("postgres"));
     let dir = tempfile::tempdir().unwrap();
-    let sqlite = format!("sqlite://{}", dir.path().join("bench.db").display());
-    let pg = postgres::fresh_database_blocking().unwrap();
     println!(
-        "answers per second, one process, {CLIENTS} clients, {ANSWERED_SESSIONS} museum sessions:"
+        "answers per second, {ANSWERED_SESSIONS} museum sessions answered until finished, \
+         each run on a fresh database:"
     );
-    let on_sqlite = answers_per_second(&sqlite);
-    let on_pg = answers_per_second(&pg);
-    println!("  SQLite      {on_sqlite:8.0} /s");
-    println!(
-        "  PostgreSQL  {on_pg:8.0} /s   ({:.2}x SQLite)",
-        on_pg / on_sqlite
-    );
+    println!("  clients  SQLite x1  PostgreSQL x1     x2     x3   (PostgreSQL x1 / SQLite)");
+    for (run, clients) in CLIENTS.into_iter().enumerate() {
+        let sqlite = format!(
+            "sqlite://{}",
+            dir.path().join(format!("bench{run}.db")).display()
+        );
+        let on_sqlite = answers_per_second(&sqlite, 1, clients);
+        let on_pg: Vec<f64> = (1..=3)
+            .map(|processes| {
+                let pg = postgres::fresh_database_blocking().unwrap();
+                answers_per_second(&pg, processes, clients)
+            })
+            .collect();
+        println!(
+            "  {clients:7}  {on_sqlite:9.0}  {:13.0} {:6.0} {:6.0}   ({:.2}x)",
+            on_pg[0],
+            on_pg[1],
+            on_pg[2],
+            on_pg[0] / on_sqlite
+        );
+    }
 
     let bodies: Vec<Value> = (0..COMPUTED_SESSIONS as u64)
         .map(|s| four_rooms(s + 2))

@@ -10,6 +10,7 @@
 //! decodes neither JSON nor our status type.
 
 pub mod analysis;
+mod group_commit;
 pub mod idempotency;
 pub mod migrations;
 mod postgres;
@@ -218,7 +219,7 @@ impl Store {
     pub async fn record_answer(&self, answer: RecordedAnswer) -> Result<Recorded, sqlx::Error> {
         match self {
             Store::Sqlite(s) => s.record_answer(answer).await.map(|()| Recorded::Stored),
-            Store::Postgres(s) => s.record_answer(&answer).await,
+            Store::Postgres(s) => s.record_answer(answer).await,
         }
     }
 

@@ -14,18 +14,20 @@
 //! would reorder the keys of the bodies we give back.
 
 use std::str::FromStr;
+use std::sync::Arc;
 use std::time::Duration;
 
 use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
 
+use super::group_commit::Queue;
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
 use super::records::{
-    Adoption, Change, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, Recorded,
-    RecordedAnswer, SessionCounts, StoredSession,
+    json_text, Adoption, Change, Computed, FinishedRow, Inserted, Job, NewSession, PreparedInsert,
+    PriorRow, Recorded, RecordedAnswer, SessionCounts, StoredSession,
 };
 use crate::clock::{now_millis, now_rfc3339};
-use crate::views::status::{Progress, Status};
+use crate::views::status::Progress;
 
 /// The channel the trigger of migration 0001 announces changes on.
 const CHANNEL: &str = "implicit_goals";
@@ -46,20 +48,13 @@ pub struct PgStore {
     /// Milliseconds a lease lasts without renewal.
     lease_ms: i64,
     /// Held by the process's one committer of answers.
-    committing: std::sync::Arc<tokio::sync::Mutex<()>>,
+    committing_answers: Arc<tokio::sync::Mutex<()>>,
     /// Answers waiting for the next group commit.
-    pending: std::sync::Arc<std::sync::Mutex<Vec<PendingAnswer>>>,
-}
-
-/// An answer waiting for the next group commit.
-#[derive(Debug)]
-struct PendingAnswer {
-    answer: RecordedAnswer,
-    recorded: tokio::sync::oneshot::Sender<Result<Recorded, sqlx::Error>>,
-}
-
-fn json_text<T: serde::Serialize>(value: &T) -> Result<String, sqlx::Error> {
-    serde_json::to_string(value).map_err(|e| sqlx::Error::Encode(Box::new(e)))
+    answers: Queue<RecordedAnswer, Recorded>,
+    /// Held by the process's one committer of new sessions.
+    committing_inserts: Arc<tokio::sync::Mutex<()>>,
+    /// New sessions waiting for the next group commit.
+    inserts: Queue<PreparedInsert, Inserted>,
 }
 
 impl PgStore {
@@ -84,8 +79,10 @@ impl PgStore {
             pool,
             owner: uuid::Uuid::new_v4().to_string(),
             lease_ms: i64::try_from(lease.as_millis()).unwrap_or(i64::MAX).max(1),
-            committing: Default::default(),
-            pending: Default::default(),
+            committing_answers: Default::default(),
+            answers: Queue::new("an answer"),
+            committing_inserts: Default::default(),
+            inserts: Queue::new("an insert"),
         })
     }
 
@@ -96,97 +93,40 @@ impl PgStore {
             .map(|_| ())
     }
 
+    /// Group-committed ([`Queue::commit`]): one transaction takes the
+    /// creation lock once for the sessions that came together, and checks
+    /// each in turn.
     pub(super) async fn insert(
         &self,
         new: &NewSession<'_>,
         capacity: usize,
         key: Option<&IdempotencyKey<'_>>,
     ) -> Result<Inserted, sqlx::Error> {
-        let now = now_millis();
+        let row = PreparedInsert::of(new, capacity, key)?;
+        let store = self.clone();
+        self.inserts
+            .commit(row, &self.committing_inserts, move |rows| {
+                let store = store.clone();
+                async move { store.insert_rows(&rows).await }
+            })
+            .await
+    }
+
+    async fn insert_rows(
+        &self,
+        rows: &[Arc<PreparedInsert>],
+    ) -> Result<Vec<Inserted>, sqlx::Error> {
         let mut tx = self.pool.begin().await?;
         sqlx::query("SELECT pg_advisory_xact_lock($1)")
             .bind(CREATION_LOCK)
             .execute(&mut *tx)
             .await?;
-        if let Some(key) = key {
-            if let Some(known) = idempotency::known::<sqlx::Postgres>(&mut *tx, key, now).await? {
-                return Ok(known);
-            }
-        }
-        let start = new.of_scenario.as_ref().and_then(|o| o.start.as_ref());
-        let created = new.created_at;
-        let stored = sqlx::query(
-            "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
-                                   expires_at, kind, name, scenario_id, prior_version,
-                                   step, finished_at, progress)
-             SELECT $1, $2, $2, $3, $4, $5::json, $6::json, $7, $8, $9, $10, $11,
-                    $12::json, $13, $16::json
-             WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
-                        ELSE (SELECT COUNT(*) FROM sessions
-                              WHERE expires_at IS NULL OR expires_at > $14) < $15 END",
-        )
-        .bind(new.id)
-        .bind(created)
-        .bind(start.map_or(Status::Queued, |s| s.status))
-        .bind(new.request)
-        .bind(json_text(new.options)?)
-        .bind(json_text(&new.warnings)?)
-        .bind(new.expires_at)
-        .bind(new.kind)
-        .bind(new.name)
-        .bind(new.of_scenario.as_ref().map(|o| o.scenario_id))
-        .bind(start.map(|s| s.prior_version))
-        .bind(start.map(|s| json_text(s.step)).transpose()?)
-        .bind(
-            start
-                .filter(|s| s.status == Status::Finished)
-                .map(|_| created),
-        )
-        .bind(now)
-        .bind(i64::try_from(capacity).unwrap_or(i64::MAX))
-        .bind(
-            start
-                .and_then(|s| s.progress)
-                .map(|p| json_text(&p))
-                .transpose()?,
-        )
-        .execute(&mut *tx)
-        .await?
-        .rows_affected()
-            == 1;
-        if stored {
-            if let Some(of) = &new.of_scenario {
-                // A scenario in use stays as long as a session of it would.
-                sqlx::query(
-                    "UPDATE sessions SET expires_at = GREATEST(expires_at, $2)
-                     WHERE id = $1 AND expires_at IS NOT NULL AND $2 IS NOT NULL",
-                )
-                .bind(of.scenario_id)
-                .bind(new.expires_at)
-                .execute(&mut *tx)
-                .await?;
-            }
-        }
-        if !stored {
-            return Ok(Inserted::Full);
-        }
-        if let Some(key) = key {
-            sqlx::query(
-                "INSERT INTO idempotency_keys (key, body_hash, session_id, created_at)
-                 VALUES ($1, $2, $3, $4)
-                 ON CONFLICT (key) DO UPDATE
-                 SET body_hash = EXCLUDED.body_hash, session_id = EXCLUDED.session_id,
-                     created_at = EXCLUDED.created_at",
-            )
-            .bind(key.key)
-            .bind(key.body_hash)
-            .bind(new.id)
-            .bind(now)
-            .execute(&mut *tx)
-            .await?;
+        let mut results = Vec::with_capacity(rows.len());
+        for row in rows {
+            results.push(insert_row(&mut tx, row).await?);
         }
         tx.commit().await?;
-        Ok(Inserted::New)
+        Ok(results)
     }
 
     pub(super) async fn fetch(
@@ -329,78 +269,31 @@ impl PgStore {
     /// and stores the step it leads to; once this returns
     /// `Ok(Recorded::Stored)` the answer is durable.
     ///
-    /// Group commit: answers arriving while this process commits others
-    /// wait in a queue, and the next committer takes all of them in one
-    /// transaction (one WAL flush), locking their sessions in id order so
-    /// that two processes' batches never wait on each other in a cycle.
-    /// Each answer is checked at its position as if alone (a stale or gone
-    /// one stores nothing and the others go on); if the transaction fails,
-    /// each answer is tried again alone, so one bad answer fails only
-    /// itself.
+    /// Group-committed ([`Queue::commit`]): the sessions of a batch are
+    /// locked in id order, so that two processes' batches never wait on
+    /// each other in a cycle, and each answer is checked at its position
+    /// as if alone (a stale or gone one stores nothing and the others go
+    /// on).
     pub(super) async fn record_answer(
         &self,
-        answer: &RecordedAnswer,
+        answer: RecordedAnswer,
     ) -> Result<Recorded, sqlx::Error> {
-        let (recorded, done) = tokio::sync::oneshot::channel();
-        self.pending
-            .lock()
-            .expect("the answer queue lock is never poisoned")
-            .push(PendingAnswer {
-                answer: answer.clone(),
-                recorded,
-            });
-        // The commit runs in a task of its own, which a dropped caller
-        // cannot abandon; it finds the queue empty when an earlier one
-        // took this answer along.
         let store = self.clone();
-        tokio::spawn(async move {
-            let _committing = store.committing.lock().await;
-            let batch = std::mem::take(
-                &mut *store
-                    .pending
-                    .lock()
-                    .expect("the answer queue lock is never poisoned"),
-            );
-            if !batch.is_empty() {
-                store.commit_answers(batch).await;
-            }
-        });
-        done.await
-            .map_err(|_| sqlx::Error::Protocol("an answer's commit was abandoned".into()))?
+        self.answers
+            .commit(answer, &self.committing_answers, move |answers| {
+                let store = store.clone();
+                async move { store.store_answers(&answers).await }
+            })
+            .await
     }
 
-    async fn commit_answers(&self, mut batch: Vec<PendingAnswer>) {
-        batch.sort_by(|a, b| a.answer.session.cmp(&b.answer.session));
-        let answers: Vec<&RecordedAnswer> = batch.iter().map(|p| &p.answer).collect();
-        match self.store_answers(&answers).await {
-            Ok(results) => {
-                for (pending, result) in batch.into_iter().zip(results) {
-                    let _ = pending.recorded.send(Ok(result));
-                }
-            }
-            Err(_) if batch.len() > 1 => {
-                for pending in batch {
-                    let result = self.store_answers(&[&pending.answer]).await;
-                    let _ = pending.recorded.send(result.map(|mut r| r.remove(0)));
-                }
-            }
-            Err(e) => {
-                for pending in batch {
-                    let _ = pending
-                        .recorded
-                        .send(Err(sqlx::Error::Protocol(e.to_string())));
-                }
-            }
-        }
-    }
-
-    /// Stores `answers` (sorted by session) in one transaction of three
+    /// Stores `answers` in one transaction of three
     /// statements whatever their number: the sessions' row locks, taken in
     /// id order, then the answers appended (see [`append_round`]). Answers
     /// to one session take one round each, in the order they came.
     async fn store_answers(
         &self,
-        answers: &[&RecordedAnswer],
+        answers: &[Arc<RecordedAnswer>],
     ) -> Result<Vec<Recorded>, sqlx::Error> {
         let now = now_rfc3339();
         let mut tx = self.pool.begin().await?;
@@ -426,7 +319,7 @@ impl PgStore {
             let (round, later): (Vec<usize>, Vec<usize>) = waiting
                 .into_iter()
                 .partition(|&i| sessions.insert(answers[i].session.as_str()));
-            let round_answers: Vec<&RecordedAnswer> = round.iter().map(|&i| answers[i]).collect();
+            let round_answers: Vec<&RecordedAnswer> = round.iter().map(|&i| &*answers[i]).collect();
             let stored = append_round(&mut tx, &round_answers, &now).await?;
             for i in round {
                 results[i] = if stored.contains(&answers[i].session) {
@@ -565,6 +458,80 @@ impl PgStore {
     pub(super) async fn close(&self) {
         self.pool.close().await;
     }
+}
+
+/// Inserts one prepared session inside `tx`, which holds the creation
+/// lock: what [`PgStore::insert`] answers for it.
+async fn insert_row(
+    tx: &mut sqlx::Transaction<'_, sqlx::Postgres>,
+    row: &PreparedInsert,
+) -> Result<Inserted, sqlx::Error> {
+    if let Some((key, body_hash)) = &row.key {
+        let key = IdempotencyKey { key, body_hash };
+        if let Some(known) = idempotency::known::<sqlx::Postgres>(&mut **tx, &key, row.now).await? {
+            return Ok(known);
+        }
+    }
+    let stored = sqlx::query(
+        "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
+                               expires_at, kind, name, scenario_id, prior_version,
+                               step, finished_at, progress)
+         SELECT $1, $2, $2, $3, $4, $5::json, $6::json, $7, $8, $9, $10, $11,
+                $12::json, $13, $16::json
+         WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
+                    ELSE (SELECT COUNT(*) FROM sessions
+                          WHERE expires_at IS NULL OR expires_at > $14) < $15 END",
+    )
+    .bind(&row.id)
+    .bind(&row.created_at)
+    .bind(row.status)
+    .bind(&row.request)
+    .bind(&row.options)
+    .bind(&row.warnings)
+    .bind(row.expires_at)
+    .bind(row.kind)
+    .bind(&row.name)
+    .bind(&row.scenario_id)
+    .bind(row.prior_version)
+    .bind(&row.step)
+    .bind(&row.finished_at)
+    .bind(row.now)
+    .bind(row.capacity)
+    .bind(&row.progress)
+    .execute(&mut **tx)
+    .await?
+    .rows_affected()
+        == 1;
+    if !stored {
+        return Ok(Inserted::Full);
+    }
+    if let Some(scenario) = &row.scenario_id {
+        // A scenario in use stays as long as a session of it would.
+        sqlx::query(
+            "UPDATE sessions SET expires_at = GREATEST(expires_at, $2)
+             WHERE id = $1 AND expires_at IS NOT NULL AND $2 IS NOT NULL",
+        )
+        .bind(scenario)
+        .bind(row.expires_at)
+        .execute(&mut **tx)
+        .await?;
+    }
+    if let Some((key, body_hash)) = &row.key {
+        sqlx::query(
+            "INSERT INTO idempotency_keys (key, body_hash, session_id, created_at)
+             VALUES ($1, $2, $3, $4)
+             ON CONFLICT (key) DO UPDATE
+             SET body_hash = EXCLUDED.body_hash, session_id = EXCLUDED.session_id,
+                 created_at = EXCLUDED.created_at",
+        )
+        .bind(key)
+        .bind(body_hash)
+        .bind(&row.id)
+        .bind(row.now)
+        .execute(&mut **tx)
+        .await?;
+    }
+    Ok(Inserted::New)
 }
 
 /// Appends `answers`, to distinct sessions locked by `tx`, in one

@@ -3,97 +3,22 @@
 //! `UPDATE … RETURNING`, and answers are group-committed.
 
 use std::str::FromStr;
+use std::sync::Arc;
 use std::time::Duration;
 
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
 use sqlx::types::Json;
 use sqlx::SqlitePool;
 
+use super::group_commit::Queue;
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
 use super::records::{
-    Adoption, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, RecordedAnswer,
-    SessionCounts, StoredSession,
+    Adoption, Computed, FinishedRow, Inserted, Job, NewSession, PreparedInsert, PriorRow,
+    RecordedAnswer, SessionCounts, StoredSession,
 };
 use crate::clock::{now_millis, now_rfc3339};
-use crate::views::status::{Progress, Status};
-
-/// An answer waiting for the next group commit.
-#[derive(Debug)]
-struct Pending {
-    answer: RecordedAnswer,
-    committed: tokio::sync::oneshot::Sender<Result<(), sqlx::Error>>,
-}
-
-/// A session to insert, owned and encoded, so that it can wait in the
-/// insert queue.
-#[derive(Debug)]
-struct PreparedInsert {
-    id: String,
-    created_at: String,
-    status: Status,
-    request: String,
-    options: String,
-    warnings: String,
-    expires_at: Option<i64>,
-    kind: &'static str,
-    name: Option<String>,
-    scenario_id: Option<String>,
-    prior_version: Option<i64>,
-    step: Option<String>,
-    finished_at: Option<String>,
-    progress: Option<String>,
-    capacity: i64,
-    /// The idempotency key and the body's hash.
-    key: Option<(String, String)>,
-    /// When it was asked for, in milliseconds since the Unix epoch.
-    now: i64,
-}
-
-fn json_text<T: serde::Serialize + ?Sized>(value: &T) -> Result<String, sqlx::Error> {
-    serde_json::to_string(value).map_err(|e| sqlx::Error::Encode(Box::new(e)))
-}
-
-impl PreparedInsert {
-    fn of(
-        new: &NewSession<'_>,
-        capacity: usize,
-        key: Option<&IdempotencyKey<'_>>,
-    ) -> Result<Self, sqlx::Error> {
-        let start = new.of_scenario.as_ref().and_then(|o| o.start.as_ref());
-        Ok(PreparedInsert {
-            id: new.id.to_owned(),
-            created_at: new.created_at.to_owned(),
-            status: start.map_or(Status::Queued, |s| s.status),
-            request: new.request.to_owned(),
-            options: json_text(new.options)?,
-            warnings: json_text(new.warnings)?,
-            expires_at: new.expires_at,
-            kind: new.kind,
-            name: new.name.map(str::to_owned),
-            scenario_id: new.of_scenario.as_ref().map(|o| o.scenario_id.to_owned()),
-            prior_version: start.map(|s| s.prior_version),
-            step: start.map(|s| json_text(s.step)).transpose()?,
-            finished_at: start
-                .filter(|s| s.status == Status::Finished)
-                .map(|_| new.created_at.to_owned()),
-            progress: start
-                .and_then(|s| s.progress)
-                .map(|p| json_text(&p))
-                .transpose()?,
-            capacity: i64::try_from(capacity).unwrap_or(i64::MAX),
-            key: key.map(|k| (k.key.to_owned(), k.body_hash.to_owned())),
-            now: now_millis(),
-        })
-    }
-}
-
-/// A session waiting for the next group commit of inserts.
-#[derive(Debug)]
-struct PendingInsert {
-    row: PreparedInsert,
-    inserted: tokio::sync::oneshot::Sender<Result<Inserted, sqlx::Error>>,
-}
+use crate::views::status::Progress;
 
 /// Inserts one prepared session inside `tx`: what [`SqliteStore::insert`]
 /// answers for it.
@@ -174,9 +99,9 @@ pub struct SqliteStore {
     /// and retrying.
     writes: std::sync::Arc<tokio::sync::Mutex<()>>,
     /// Answers waiting for the next group commit.
-    pending: std::sync::Arc<std::sync::Mutex<Vec<Pending>>>,
+    answers: Queue<RecordedAnswer, ()>,
     /// Sessions waiting for the next group commit of inserts.
-    pending_inserts: std::sync::Arc<std::sync::Mutex<Vec<PendingInsert>>>,
+    inserts: Queue<PreparedInsert, Inserted>,
 }
 
 impl SqliteStore {
@@ -208,8 +133,8 @@ impl SqliteStore {
         Ok(SqliteStore {
             pool,
             writes: Default::default(),
-            pending: Default::default(),
-            pending_inserts: Default::default(),
+            answers: Queue::new("an answer"),
+            inserts: Queue::new("an insert"),
         })
     }
 
@@ -227,10 +152,8 @@ impl SqliteStore {
     /// instead: its session for the same body, a refusal for another; the
     /// key and the session are stored in one transaction.
     ///
-    /// Group commit, as for answers: inserts arriving while another commit
-    /// runs wait in a queue and the next writer commits them in one
-    /// transaction, each checked in turn (a failed batch is retried one by
-    /// one).
+    /// Group-committed ([`Queue::commit`]) under the one write lock, each
+    /// session checked in turn.
     pub async fn insert(
         &self,
         new: &NewSession<'_>,
@@ -238,57 +161,19 @@ impl SqliteStore {
         key: Option<&IdempotencyKey<'_>>,
     ) -> Result<Inserted, sqlx::Error> {
         let row = PreparedInsert::of(new, capacity, key)?;
-        let (inserted, done) = tokio::sync::oneshot::channel();
-        self.pending_inserts
-            .lock()
-            .expect("the insert queue lock is never poisoned")
-            .push(PendingInsert { row, inserted });
-        // The commit runs in a task of its own: a caller dropped while it
-        // commits (its client gone) leaves the batch, and the others
-        // waiting on it, to finish. The task finds the queue empty when an
-        // earlier one took this insert along.
         let store = self.clone();
-        tokio::spawn(async move {
-            let _writing = store.writes.lock().await;
-            let batch = std::mem::take(
-                &mut *store
-                    .pending_inserts
-                    .lock()
-                    .expect("the insert queue lock is never poisoned"),
-            );
-            if !batch.is_empty() {
-                store.commit_inserts(batch).await;
-            }
-        });
-        done.await
-            .map_err(|_| sqlx::Error::Protocol("an insert's commit was abandoned".into()))?
+        self.inserts
+            .commit(row, &self.writes, move |rows| {
+                let store = store.clone();
+                async move { store.insert_rows(&rows).await }
+            })
+            .await
     }
 
-    async fn commit_inserts(&self, batch: Vec<PendingInsert>) {
-        let rows: Vec<&PreparedInsert> = batch.iter().map(|p| &p.row).collect();
-        match self.insert_rows(&rows).await {
-            Ok(results) => {
-                for (pending, result) in batch.into_iter().zip(results) {
-                    let _ = pending.inserted.send(Ok(result));
-                }
-            }
-            Err(_) if batch.len() > 1 => {
-                for pending in batch {
-                    let result = self.insert_rows(&[&pending.row]).await;
-                    let _ = pending.inserted.send(result.map(|mut r| r.remove(0)));
-                }
-            }
-            Err(e) => {
-                for pending in batch {
-                    let _ = pending
-                        .inserted
-                        .send(Err(sqlx::Error::Protocol(e.to_string())));
-                }
-            }
-        }
-    }
-
-    async fn insert_rows(&self, rows: &[&PreparedInsert]) -> Result<Vec<Inserted>, sqlx::Error> {
+    async fn insert_rows(
+        &self,
+        rows: &[Arc<PreparedInsert>],
+    ) -> Result<Vec<Inserted>, sqlx::Error> {
         let mut tx = self.pool.begin().await?;
         let mut results = Vec::with_capacity(rows.len());
         for row in rows {
@@ -425,61 +310,21 @@ impl SqliteStore {
     /// when computing the step changed it, and the new expiry): once this
     /// returns `Ok`, the answer is durable.
     ///
-    /// Group commit: answers arriving while another commit runs wait in a
-    /// queue, and the next writer commits all of them in one transaction
-    /// (one fsync), so throughput is not bounded by one fsync per answer.
-    /// If that transaction fails, each answer is retried alone, so one bad
-    /// answer fails only itself.
+    /// Group-committed ([`Queue::commit`]) under the one write lock.
     pub async fn record_answer(&self, answer: RecordedAnswer) -> Result<(), sqlx::Error> {
-        let (committed, done) = tokio::sync::oneshot::channel();
-        self.pending
-            .lock()
-            .expect("the answer queue lock is never poisoned")
-            .push(Pending { answer, committed });
-        // As for inserts: the commit runs in a task of its own, which a
-        // dropped caller cannot abandon.
         let store = self.clone();
-        tokio::spawn(async move {
-            let _writing = store.writes.lock().await;
-            let batch = std::mem::take(
-                &mut *store
-                    .pending
-                    .lock()
-                    .expect("the answer queue lock is never poisoned"),
-            );
-            if !batch.is_empty() {
-                store.commit_answers(batch).await;
-            }
-        });
-        done.await
-            .map_err(|_| sqlx::Error::Protocol("an answer's commit was abandoned".into()))?
+        self.answers
+            .commit(answer, &self.writes, move |answers| {
+                let store = store.clone();
+                async move {
+                    store.insert_answers(&answers).await?;
+                    Ok(vec![(); answers.len()])
+                }
+            })
+            .await
     }
 
-    async fn commit_answers(&self, batch: Vec<Pending>) {
-        let answers: Vec<&RecordedAnswer> = batch.iter().map(|p| &p.answer).collect();
-        match self.insert_answers(&answers).await {
-            Ok(()) => {
-                for pending in batch {
-                    let _ = pending.committed.send(Ok(()));
-                }
-            }
-            Err(_) if batch.len() > 1 => {
-                for pending in batch {
-                    let result = self.insert_answers(&[&pending.answer]).await;
-                    let _ = pending.committed.send(result);
-                }
-            }
-            Err(e) => {
-                for pending in batch {
-                    let _ = pending
-                        .committed
-                        .send(Err(sqlx::Error::Protocol(e.to_string())));
-                }
-            }
-        }
-    }
-
-    async fn insert_answers(&self, answers: &[&RecordedAnswer]) -> Result<(), sqlx::Error> {
+    async fn insert_answers(&self, answers: &[Arc<RecordedAnswer>]) -> Result<(), sqlx::Error> {
         let now = now_rfc3339();
         let mut tx = self.pool.begin().await?;
         for answer in answers {
