@@ -37,11 +37,12 @@ struct LiveMap {
     /// The sessions that follow a computing scenario (by its id): they
     /// change when it does.
     followers: HashMap<String, Vec<String>>,
-    /// Sessions of scenarios awaiting an answer, as this process's last
-    /// answer to each wrote them: the next answer starts from it without
-    /// reading the row (its commit checks that no other process answered
-    /// since). Kept without their results, which are their scenario
-    /// version's; with when each was kept ([`LiveMap::clock`]).
+    /// Sessions awaiting an answer, as this process's last answer to each
+    /// wrote them: the next answer starts from it without reading the row
+    /// (its commit checks that no other process answered since). Kept
+    /// without what is kept elsewhere (a scenario version's results, a
+    /// cached planner's analysis); with when each was kept
+    /// ([`LiveMap::clock`]).
     written: HashMap<String, (Written, u64)>,
 }
 
@@ -143,6 +144,8 @@ impl LiveMap {
             if let Some(session) = self.entries.get_mut(&victim) {
                 session.planner = None;
             }
+            // Its kept row is of no use without the planner.
+            self.written.remove(&victim);
             self.planners -= 1;
             self.release(&victim);
         }
@@ -304,8 +307,8 @@ impl Live {
         }
     }
 
-    /// Keeps a session of a scenario, its `row` without its results and
-    /// its `answers`, as an answer just committed them.
+    /// Keeps a session's `row` and `answers` as an answer just committed
+    /// them.
     pub fn keep_written(&self, row: SessionRow, answers: Vec<AnswerRow>) {
         let mut map = self.map();
         map.clock += 1;

@@ -7,6 +7,7 @@ use super::planners::planner_of;
 use super::refusals::{refuse, Needs};
 use crate::blocking::run_blocking;
 use crate::clock::now_millis;
+use crate::live::SharedPlanner;
 use crate::problem::Problem;
 use crate::request::AnswerInput;
 use crate::state::AppState;
@@ -57,9 +58,12 @@ async fn answer_once(
     input: &AnswerInput,
     guard: tokio::sync::OwnedMutexGuard<()>,
 ) -> Result<Attempt, Problem> {
-    let (row, answers) = match kept_session(state, id).await? {
+    let (row, answers, kept_planner) = match kept_session(state, id).await? {
         Some(kept) => kept,
-        None => load(state, id).await?,
+        None => {
+            let (row, answers) = load(state, id).await?;
+            (row, answers, None)
+        }
     };
     refuse(Needs::Answers, row.status, row.failure.as_deref())?;
     let results = (row.results.as_ref())
@@ -82,7 +86,10 @@ async fn answer_once(
         )));
     }
     refuse(Needs::NewAnswer, row.status, row.failure.as_deref())?;
-    let planner = planner_of(state, &row).await?;
+    let planner = match kept_planner {
+        Some(planner) => planner,
+        None => planner_of(state, &row).await?,
+    };
     let mut all: Vec<(String, bool)> = answers
         .iter()
         .map(|a| (a.state.clone(), a.is_subgoal))
@@ -179,37 +186,56 @@ async fn answer_once(
     Ok(Attempt::Answered(Box::new(body)))
 }
 
-/// A session of a scenario as this process's last answer to it left it,
-/// with its scenario version's results; none if expired. The session lock
-/// is held, and every write to such a session in this process (an answer,
-/// a deletion of it or its scenario) goes through it or drops what is
-/// kept. Another process (PostgreSQL) may have answered it since: then the
-/// answer's commit finds the session at another position, what was kept is
-/// dropped, and the answer is decided again on the stored session.
+/// A session as this process's last answer to it left it, unless expired.
+/// The session lock is held, and every write to such a session in this
+/// process (an answer, a deletion of it or its scenario) goes through it or
+/// drops what is kept. Another process (PostgreSQL) may have answered it
+/// since: then the answer's commit finds the session at another position,
+/// what was kept is dropped, and the answer is decided again on the stored
+/// session.
+///
+/// A session of a scenario takes its version's results. Any other comes
+/// with its cached planner, as it was kept without what restores one: it
+/// is read from the store once its planner is no longer cached.
 async fn kept_session(
     state: &AppState,
     id: &str,
-) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, Problem> {
+) -> Result<Option<(SessionRow, Vec<AnswerRow>, Option<SharedPlanner>)>, Problem> {
     let Some((mut row, answers)) = state.live.written(id, now_millis()) else {
         return Ok(None);
     };
-    with_version_results(state, &mut row).await?;
-    Ok(Some((row, answers)))
+    if row.scenario_id.is_some() {
+        with_version_results(state, &mut row).await?;
+        return Ok(Some((row, answers, None)));
+    }
+    match state.live.planner(id, row.warnings.0.len()) {
+        Some(planner) => Ok(Some((row, answers, Some(planner)))),
+        None => {
+            state.live.forget_written(id);
+            Ok(None)
+        }
+    }
 }
 
-/// Keeps a session of a scenario that awaits an answer for its next one
-/// (see [`kept_session`]). Such rows are small: the request names the
-/// scenario, the results are the version's, the step is a question.
+/// Keeps a session that awaits an answer for its next one (see
+/// [`kept_session`]), without what is kept elsewhere: a scenario's
+/// session without its results (its version's), any other without its
+/// request and analysis (its cached planner's), so that kept rows are
+/// small.
 fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) {
-    if row.status == Status::AwaitingAnswer && row.scenario_id.is_some() {
-        // They are the version's (see `with_version_results`).
-        row.results = None;
-        state.live.keep_written(row, answers);
-    } else {
+    if row.status != Status::AwaitingAnswer {
         // A finished session is read from the store, never from an older
         // kept row.
         state.live.forget_written(&row.id);
+        return;
     }
+    if row.scenario_id.is_some() {
+        row.results = None;
+    } else {
+        row.request = String::new();
+        row.analysis = None;
+    }
+    state.live.keep_written(row, answers);
 }
 
 /// What answering leads to.

@@ -19,6 +19,7 @@ on_both_stores!(
     queued_sessions_take_no_answers,
     concurrent_answers_to_one_session_serialize,
     a_retry_after_a_dropped_answer_is_a_repeat,
+    answers_taking_turns_agree_with_the_store,
 );
 
 async fn answers_out_of_order_and_repeats(store: Store) {
@@ -258,5 +259,49 @@ async fn answers_committed_together_are_each_checked_at_their_position() {
     for (id, taken) in ids.iter().zip(&stored_first) {
         let session = app.get(&format!("/v1/sessions/{id}")).await.json().clone();
         assert_eq!(session["answers"][0]["state"], *taken, "{session}");
+    }
+}
+
+/// A session's next answer starts from the row its last answer wrote
+/// while its planner is cached, and reads the session again once it is
+/// not: with room for one planner, two sessions answered in turns (twice
+/// in a row, then alternately) evict each other's planner. Every answer's
+/// body is what a read of the session gives.
+async fn answers_taking_turns_agree_with_the_store(store: Store) {
+    let settings = Settings {
+        planner_cache: 1,
+        ..Settings::default()
+    };
+    let app = spawn_app_with(store, settings, false).await;
+    let ids = [app.create(&grid()).await, app.create(&grid()).await];
+    let mut bodies = Vec::new();
+    for id in &ids {
+        bodies.push(app.wait_computed(id).await);
+    }
+    let turns = [0, 0, 1, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1];
+    let mut answered = [0; 2];
+    for (turn, &i) in turns.iter().enumerate() {
+        if bodies[i]["status"] != "awaiting_answer" {
+            continue;
+        }
+        let state = bodies[i]["next_query"]["state"]
+            .as_str()
+            .unwrap()
+            .to_owned();
+        let response = app.answer(&ids[i], &state, turn % 3 == 1).await;
+        assert_eq!(
+            response.status,
+            StatusCode::OK,
+            "turn {turn}: {}",
+            response.text
+        );
+        let read = app.get(&format!("/v1/sessions/{}", ids[i])).await;
+        assert_eq!(response.json(), read.json(), "turn {turn}");
+        answered[i] += 1;
+        bodies[i] = response.json().clone();
+    }
+    for (i, body) in bodies.iter().enumerate() {
+        assert_eq!(body["answers"].as_array().unwrap().len(), answered[i]);
+        assert!(answered[i] >= 2, "session {i} took {} answers", answered[i]);
     }
 }
