@@ -138,34 +138,26 @@ async fn answer_once(
     // this request is dropped (timeout, client gone) while the answer waits
     // in the commit queue, the answer is still committed before any retry
     // reads the session, so the retry is a repeat (a no-op), never a
-    // second insert at the same position.
-    let store = state.store.clone();
+    // second insert at the same position. The task drops the kept row,
+    // now older than the store's, before it lets go of the lock: this
+    // request keeps the new one only if it is still there.
+    let (store, live, session) = (state.store.clone(), state.live.clone(), id.to_owned());
     let (guard, recorded) = tokio::spawn(async move {
         let recorded = store.record_answer(recorded).await;
+        live.forget_written(&session);
         (guard, recorded)
     })
     .await
     .map_err(Problem::internal)?;
     match recorded? {
         Recorded::Stored => {}
-        Recorded::Stale => {
-            state.live.forget_written(id);
-            return Ok(Attempt::Again(guard));
-        }
-        Recorded::Gone => {
-            state.live.forget_written(id);
-            return Err(Problem::not_found(format!("no session {id:?}")));
-        }
+        Recorded::Stale => return Ok(Attempt::Again(guard)),
+        Recorded::Gone => return Err(Problem::not_found(format!("no session {id:?}"))),
     }
     let warnings_now = warnings.as_ref().map_or(row.warnings.0.len(), Vec::len);
     state.live.planner_in_step(id, warnings_now);
-    drop(guard);
-    state.live.changed(id);
-    if let (Some(scenario), Status::Finished) = (&row.scenario_id, status) {
-        super::refit::refit_soon(state, scenario);
-        state.live.changed(scenario);
-    }
-    // The session lock was held, so the stored session is this one.
+    // The session lock is held, so the stored session is this one.
+    let scenario = row.scenario_id.clone();
     let mut row = row;
     let mut answers = answers;
     row.status = status;
@@ -183,6 +175,12 @@ async fn answer_once(
     });
     let body = body_of(state, &row, &answers);
     keep_session(state, row, answers);
+    drop(guard);
+    state.live.changed(id);
+    if let (Some(scenario), Status::Finished) = (&scenario, status) {
+        super::refit::refit_soon(state, scenario);
+        state.live.changed(scenario);
+    }
     Ok(Attempt::Answered(Box::new(body)))
 }
 
@@ -236,6 +234,17 @@ fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) 
         row.analysis = None;
     }
     state.live.keep_written(row, answers);
+}
+
+/// Keeps a session read under its session lock for its next answer, as
+/// an answer would (see [`kept_session`]): one that is not a scenario's
+/// (a scenario's deletion drops its sessions' kept rows without taking
+/// their locks) and whose planner is cached.
+pub(super) fn keep_read_session(state: &AppState, row: SessionRow, answers: Vec<AnswerRow>) {
+    let planner_cached = || state.live.planner(&row.id, row.warnings.0.len()).is_some();
+    if row.scenario_id.is_none() && row.status == Status::AwaitingAnswer && planner_cached() {
+        keep_session(state, row, answers);
+    }
 }
 
 /// What answering leads to.

@@ -64,6 +64,10 @@ impl PgStore {
         let pool = PgPoolOptions::new()
             .max_connections(16)
             .acquire_timeout(ACQUIRE_TIMEOUT)
+            // A ping per acquire is a round trip per query; a connection
+            // that a database restart dropped fails its next query
+            // instead, which is a 503 to retry, and is not used again.
+            .test_before_acquire(false)
             .connect_with(connect)
             .await?;
         // Migrations take an advisory lock: processes starting together

@@ -262,11 +262,12 @@ async fn answers_committed_together_are_each_checked_at_their_position() {
     }
 }
 
-/// A session's next answer starts from the row its last answer wrote
-/// while its planner is cached, and reads the session again once it is
-/// not: with room for one planner, two sessions answered in turns (twice
-/// in a row, then alternately) evict each other's planner. Every answer's
-/// body is what a read of the session gives.
+/// A session's next answer starts from the row its last answer (or a
+/// read) left while its planner is cached, and reads the session again
+/// once it is not: with room for one planner, two sessions answered in
+/// turns (twice in a row, then alternately) evict each other's planner.
+/// Every answer's body is what a read of the session gives, and a deleted
+/// session takes no answer although it was read just before.
 async fn answers_taking_turns_agree_with_the_store(store: Store) {
     let settings = Settings {
         planner_cache: 1,
@@ -304,4 +305,17 @@ async fn answers_taking_turns_agree_with_the_store(store: Store) {
         assert_eq!(body["answers"].as_array().unwrap().len(), answered[i]);
         assert!(answered[i] >= 2, "session {i} took {} answers", answered[i]);
     }
+
+    // A session read (and so kept for its next answer), then deleted,
+    // takes no answer.
+    let id = app.create(&grid()).await;
+    let body = app.wait_computed(&id).await;
+    let state = body["next_query"]["state"].as_str().unwrap().to_owned();
+    assert_eq!(app.get(&format!("/v1/sessions/{id}")).await.json(), &body);
+    assert_eq!(
+        app.delete(&format!("/v1/sessions/{id}")).await.status,
+        StatusCode::NO_CONTENT
+    );
+    let refused = app.answer(&id, &state, false).await;
+    assert_eq!(refused.status, StatusCode::NOT_FOUND, "{}", refused.text);
 }
