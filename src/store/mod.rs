@@ -14,6 +14,7 @@ mod group_commit;
 pub mod idempotency;
 pub mod migrations;
 mod postgres;
+mod prepared_insert;
 pub mod records;
 mod sqlite;
 

@@ -22,9 +22,11 @@ use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
 use super::group_commit::Queue;
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
+use super::prepared_insert::json_text;
+use super::prepared_insert::PreparedInsert;
 use super::records::{
-    json_text, Adoption, Change, Computed, FinishedRow, Inserted, Job, NewSession, PreparedInsert,
-    PriorRow, Recorded, RecordedAnswer, SessionCounts, StoredSession,
+    Adoption, Change, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, Recorded,
+    RecordedAnswer, SessionCounts, StoredSession,
 };
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;

@@ -5,8 +5,6 @@
 use sqlx::types::Json;
 use sqlx::FromRow;
 
-use super::idempotency::IdempotencyKey;
-use crate::clock::now_millis;
 use crate::views::results::ResultsView;
 use crate::views::scenario::StudyAnswer;
 use crate::views::status::{Progress, Status};
@@ -144,69 +142,6 @@ pub struct NewSession<'a> {
     pub name: Option<&'a str>,
     /// For a session of a scenario: where it starts.
     pub of_scenario: Option<ScenarioStart<'a>>,
-}
-
-/// A session to insert, owned and encoded, so that it can wait in a
-/// store's insert queue.
-#[derive(Debug)]
-pub(super) struct PreparedInsert {
-    pub(super) id: String,
-    pub(super) created_at: String,
-    pub(super) status: Status,
-    pub(super) request: String,
-    pub(super) options: String,
-    pub(super) warnings: String,
-    pub(super) expires_at: Option<i64>,
-    pub(super) kind: &'static str,
-    pub(super) name: Option<String>,
-    pub(super) scenario_id: Option<String>,
-    pub(super) prior_version: Option<i64>,
-    pub(super) step: Option<String>,
-    pub(super) finished_at: Option<String>,
-    pub(super) progress: Option<String>,
-    pub(super) capacity: i64,
-    /// The idempotency key and the body's hash.
-    pub(super) key: Option<(String, String)>,
-    /// When it was asked for, in milliseconds since the Unix epoch.
-    pub(super) now: i64,
-}
-
-pub(super) fn json_text<T: serde::Serialize + ?Sized>(value: &T) -> Result<String, sqlx::Error> {
-    serde_json::to_string(value).map_err(|e| sqlx::Error::Encode(Box::new(e)))
-}
-
-impl PreparedInsert {
-    pub(super) fn of(
-        new: &NewSession<'_>,
-        capacity: usize,
-        key: Option<&IdempotencyKey<'_>>,
-    ) -> Result<Self, sqlx::Error> {
-        let start = new.of_scenario.as_ref().and_then(|o| o.start.as_ref());
-        Ok(PreparedInsert {
-            id: new.id.to_owned(),
-            created_at: new.created_at.to_owned(),
-            status: start.map_or(Status::Queued, |s| s.status),
-            request: new.request.to_owned(),
-            options: json_text(new.options)?,
-            warnings: json_text(new.warnings)?,
-            expires_at: new.expires_at,
-            kind: new.kind,
-            name: new.name.map(str::to_owned),
-            scenario_id: new.of_scenario.as_ref().map(|o| o.scenario_id.to_owned()),
-            prior_version: start.map(|s| s.prior_version),
-            step: start.map(|s| json_text(s.step)).transpose()?,
-            finished_at: start
-                .filter(|s| s.status == Status::Finished)
-                .map(|_| new.created_at.to_owned()),
-            progress: start
-                .and_then(|s| s.progress)
-                .map(|p| json_text(&p))
-                .transpose()?,
-            capacity: i64::try_from(capacity).unwrap_or(i64::MAX),
-            key: key.map(|k| (k.key.to_owned(), k.body_hash.to_owned())),
-            now: now_millis(),
-        })
-    }
 }
 
 /// Where a session of a scenario starts.

@@ -13,9 +13,10 @@ use sqlx::SqlitePool;
 use super::group_commit::Queue;
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
+use super::prepared_insert::PreparedInsert;
 use super::records::{
-    Adoption, Computed, FinishedRow, Inserted, Job, NewSession, PreparedInsert, PriorRow,
-    RecordedAnswer, SessionCounts, StoredSession,
+    Adoption, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, RecordedAnswer,
+    SessionCounts, StoredSession,
 };
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
