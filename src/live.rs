@@ -1,8 +1,8 @@
 //! What is kept in memory for the sessions in use, in one bounded map:
 //! per-session answer locks, the progress of running computations, change
 //! notifications for waiters, a least-recently-used cache of planners, and
-//! the row each scenario session's last answer wrote. All of it can be
-//! rebuilt from the store.
+//! the row that each session's last answer or read in this process left,
+//! for its next answer. All of it can be rebuilt from the store.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
@@ -37,21 +37,97 @@ struct LiveMap {
     /// The sessions that follow a computing scenario (by its id): they
     /// change when it does.
     followers: HashMap<String, Vec<String>>,
-    /// Sessions awaiting an answer, as this process's last answer to each
-    /// wrote them: the next answer starts from it without reading the row
-    /// (its commit checks that no other process answered since). Kept
-    /// without what is kept elsewhere (a scenario version's results, a
-    /// cached planner's analysis); with when each was kept
-    /// ([`LiveMap::clock`]).
-    written: HashMap<String, (Written, u64)>,
+    /// Sessions awaiting an answer, as this process last wrote or read
+    /// each: the next answer starts from it without reading the row (its
+    /// commit checks that no other process answered since).
+    written: KeptRows,
 }
 
-/// A stored session and its answers.
-type Written = Box<(SessionRow, Vec<AnswerRow>)>;
+/// A stored session and its answers, kept for its next answer.
+#[derive(Debug, Clone)]
+pub struct KeptSession {
+    /// Its row.
+    pub row: SessionRow,
+    /// Its answers, in order.
+    pub answers: Vec<AnswerRow>,
+    /// Kept with its request and analysis, which restore its planner: it
+    /// serves without a cached planner. Otherwise it was kept without what
+    /// is kept elsewhere (a scenario version's results, a cached planner's
+    /// analysis), and a session that is not a scenario's serves only while
+    /// its planner is cached.
+    pub restorable: bool,
+}
+
+impl KeptSession {
+    /// What its request and analysis take, which only a restorable one
+    /// holds; the rest of a row is small.
+    fn bytes(&self) -> usize {
+        self.row.request.len() + self.row.analysis.as_ref().map_or(0, String::len)
+    }
+}
 
 /// Sessions whose rows [`LiveMap::written`] keeps at most; beyond, the
 /// older half is dropped.
 const WRITTEN_SESSIONS: usize = 8192;
+
+/// Bytes of requests and analyses that [`LiveMap::written`] keeps at most;
+/// beyond, the older half is dropped.
+const WRITTEN_BYTES: usize = 64 << 20;
+
+/// A larger session is not kept: it would take the room of many.
+const LARGEST_KEPT_BYTES: usize = WRITTEN_BYTES / 64;
+
+/// The kept rows, by session id, each with when it was kept
+/// ([`LiveMap::clock`]), and the bytes they take together.
+#[derive(Default)]
+struct KeptRows {
+    rows: HashMap<String, (Box<KeptSession>, u64)>,
+    bytes: usize,
+}
+
+impl KeptRows {
+    fn insert(&mut self, kept: KeptSession, at: u64) {
+        let bytes = kept.bytes();
+        if bytes > LARGEST_KEPT_BYTES {
+            self.remove(&kept.row.id);
+            return;
+        }
+        self.bytes += bytes;
+        if let Some((old, _)) = self.rows.insert(kept.row.id.clone(), (Box::new(kept), at)) {
+            self.bytes -= old.bytes();
+        }
+        if self.rows.len() > WRITTEN_SESSIONS || self.bytes > WRITTEN_BYTES {
+            // Amortized O(1): the older half goes at once.
+            let mut kept: Vec<u64> = self.rows.values().map(|(_, at)| *at).collect();
+            let half = kept.len() / 2;
+            let (_, median, _) = kept.select_nth_unstable(half);
+            let median = *median;
+            self.retain(|_, at| at >= median);
+        }
+    }
+
+    fn get(&self, id: &str) -> Option<&KeptSession> {
+        self.rows.get(id).map(|(kept, _)| &**kept)
+    }
+
+    fn remove(&mut self, id: &str) {
+        if let Some((old, _)) = self.rows.remove(id) {
+            self.bytes -= old.bytes();
+        }
+    }
+
+    fn retain(&mut self, keep: impl Fn(&KeptSession, u64) -> bool) {
+        let mut bytes = 0;
+        self.rows.retain(|_, (kept, at)| {
+            let keep = keep(kept, *at);
+            if keep {
+                bytes += kept.bytes();
+            }
+            keep
+        });
+        self.bytes = bytes;
+    }
+}
 
 /// What is kept for one session.
 struct LiveSession {
@@ -144,8 +220,11 @@ impl LiveMap {
             if let Some(session) = self.entries.get_mut(&victim) {
                 session.planner = None;
             }
-            // Its kept row is of no use without the planner.
-            self.written.remove(&victim);
+            // Its kept row is of no use without the planner, unless it can
+            // restore one.
+            if self.written.get(&victim).is_some_and(|k| !k.restorable) {
+                self.written.remove(&victim);
+            }
             self.planners -= 1;
             self.release(&victim);
         }
@@ -307,29 +386,19 @@ impl Live {
         }
     }
 
-    /// Keeps a session's `row` and `answers` as an answer just committed
-    /// them.
-    pub fn keep_written(&self, row: SessionRow, answers: Vec<AnswerRow>) {
+    /// Keeps a session as the store has it now, for its next answer.
+    pub fn keep_written(&self, kept: KeptSession) {
         let mut map = self.map();
         map.clock += 1;
         let now = map.clock;
-        map.written
-            .insert(row.id.clone(), (Box::new((row, answers)), now));
-        if map.written.len() > WRITTEN_SESSIONS {
-            // Amortized O(1): the older half goes at once.
-            let mut kept: Vec<u64> = map.written.values().map(|(_, at)| *at).collect();
-            let (_, median, _) = kept.select_nth_unstable(WRITTEN_SESSIONS / 2);
-            let median = *median;
-            map.written.retain(|_, (_, at)| *at >= median);
-        }
+        map.written.insert(kept, now);
     }
 
     /// The session as [`Live::keep_written`] kept it, unless it has expired.
-    pub fn written(&self, id: &str, now: i64) -> Option<(SessionRow, Vec<AnswerRow>)> {
+    pub fn written(&self, id: &str, now: i64) -> Option<KeptSession> {
         let map = self.map();
-        let (written, _) = map.written.get(id)?;
-        let (row, answers) = &**written;
-        (row.expires_at.is_none_or(|at| at > now)).then(|| (row.clone(), answers.clone()))
+        let kept = map.written.get(id)?;
+        (kept.row.expires_at.is_none_or(|at| at > now)).then(|| kept.clone())
     }
 
     /// Drops the kept row of a session that changed elsewhere.
@@ -339,8 +408,7 @@ impl Live {
 
     /// Drops the kept rows of a deleted scenario's sessions (deleted with it).
     pub fn forget_sessions_of(&self, scenario: &str) {
-        (self.map().written)
-            .retain(|_, (written, _)| written.0.scenario_id.as_deref() != Some(scenario));
+        (self.map().written).retain(|kept, _| kept.row.scenario_id.as_deref() != Some(scenario));
     }
 
     /// Forgets everything about a deleted session; a running computation
@@ -444,5 +512,66 @@ mod tests {
         live.computation_ended("running", Some((planner(), 0)));
         assert_eq!(live.len(), (0, 0));
         assert!(live.planner("running", 0).is_none() && !live.is_deleted("running"));
+    }
+
+    /// A session kept whole, with `bytes` of request.
+    fn whole(id: &str, bytes: usize) -> KeptSession {
+        KeptSession {
+            row: SessionRow {
+                id: id.to_owned(),
+                created_at: String::new(),
+                status: crate::views::status::Status::AwaitingAnswer,
+                request: "x".repeat(bytes),
+                options: sqlx::types::Json(serde_json::Value::Null),
+                warnings: sqlx::types::Json(Vec::new()),
+                progress: None,
+                analysis: None,
+                results: None,
+                step: None,
+                failure: None,
+                expires_at: None,
+                kind: String::new(),
+                scenario_id: None,
+                prior_version: None,
+                name: None,
+            },
+            answers: Vec::new(),
+            restorable: true,
+        }
+    }
+
+    #[test]
+    fn whole_rows_past_their_room_drop_the_oldest_half() {
+        let live = Live::new(4);
+        let size = LARGEST_KEPT_BYTES;
+        let fit = WRITTEN_BYTES / size;
+        for i in 0..=fit {
+            live.keep_written(whole(&format!("s{i}"), size));
+        }
+        let kept: Vec<usize> = (0..=fit)
+            .filter(|i| live.written(&format!("s{i}"), 0).is_some())
+            .collect();
+        let rows = fit + 1;
+        assert_eq!(
+            kept,
+            (rows / 2..rows).collect::<Vec<_>>(),
+            "the older half went"
+        );
+        let map = live.map();
+        assert_eq!(map.written.bytes, kept.len() * size);
+    }
+
+    #[test]
+    fn a_session_too_large_to_keep_is_not_kept_and_drops_its_older_row() {
+        let live = Live::new(4);
+        live.keep_written(whole("large", 10));
+        live.keep_written(whole("large", LARGEST_KEPT_BYTES + 1));
+        assert!(live.written("large", 0).is_none());
+        assert_eq!(live.map().written.bytes, 0);
+        live.keep_written(whole("large", 10));
+        live.keep_written(whole("large", 20));
+        live.forget_written("other");
+        assert_eq!(live.written("large", 0).unwrap().row.request.len(), 20);
+        assert_eq!(live.map().written.bytes, 20);
     }
 }

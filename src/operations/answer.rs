@@ -7,7 +7,7 @@ use super::planners::planner_of;
 use super::refusals::{refuse, Needs};
 use crate::blocking::run_blocking;
 use crate::clock::now_millis;
-use crate::live::SharedPlanner;
+use crate::live::{KeptSession, SharedPlanner};
 use crate::problem::Problem;
 use crate::request::AnswerInput;
 use crate::state::AppState;
@@ -37,10 +37,21 @@ pub async fn answer(
     // The guard is owned so that the commit below can keep it if this
     // request is dropped.
     let mut guard = state.live.session_lock(id).lock_owned().await;
+    let mut stale_read_at = None;
     loop {
         match answer_once(state, id, &input, guard).await? {
             Attempt::Answered(body) => return Ok(*body),
-            Attempt::Again(held) => guard = held,
+            Attempt::Again { held, read_at } => {
+                // Read from the store after a stale commit, the session has
+                // moved on, unless the store disagrees with itself.
+                if read_at.is_some() && read_at == stale_read_at {
+                    return Err(Problem::internal(format!(
+                        "session {id} is stored with another number of answers than it holds"
+                    )));
+                }
+                stale_read_at = read_at;
+                guard = held;
+            }
         }
     }
 }
@@ -49,7 +60,11 @@ pub async fn answer(
 enum Attempt {
     Answered(Box<SessionBody>),
     /// Another process answered meanwhile: the session lock, to try again.
-    Again(tokio::sync::OwnedMutexGuard<()>),
+    Again {
+        held: tokio::sync::OwnedMutexGuard<()>,
+        /// The position tried, when the session was read from the store.
+        read_at: Option<usize>,
+    },
 }
 
 async fn answer_once(
@@ -58,11 +73,11 @@ async fn answer_once(
     input: &AnswerInput,
     guard: tokio::sync::OwnedMutexGuard<()>,
 ) -> Result<Attempt, Problem> {
-    let (row, answers, kept_planner) = match kept_session(state, id).await? {
-        Some(kept) => kept,
+    let (row, answers, kept_planner, read) = match kept_session(state, id).await? {
+        Some((row, answers, planner)) => (row, answers, planner, false),
         None => {
             let (row, answers) = load(state, id).await?;
-            (row, answers, None)
+            (row, answers, None, true)
         }
     };
     refuse(Needs::Answers, row.status, row.failure.as_deref())?;
@@ -151,7 +166,12 @@ async fn answer_once(
     .map_err(Problem::internal)?;
     match recorded? {
         Recorded::Stored => {}
-        Recorded::Stale => return Ok(Attempt::Again(guard)),
+        Recorded::Stale => {
+            return Ok(Attempt::Again {
+                held: guard,
+                read_at: read.then_some(answers.len()),
+            })
+        }
         Recorded::Gone => return Err(Problem::not_found(format!("no session {id:?}"))),
     }
     let warnings_now = warnings.as_ref().map_or(row.warnings.0.len(), Vec::len);
@@ -184,22 +204,28 @@ async fn answer_once(
     Ok(Attempt::Answered(Box::new(body)))
 }
 
-/// A session as this process's last answer to it left it, unless expired.
-/// The session lock is held, and every write to such a session in this
-/// process (an answer, a deletion of it or its scenario) goes through it or
-/// drops what is kept. Another process (PostgreSQL) may have answered it
-/// since: then the answer's commit finds the session at another position,
-/// what was kept is dropped, and the answer is decided again on the stored
-/// session.
+/// A session as this process's last answer or read left it, unless
+/// expired. The session lock is held, and every write to such a session in
+/// this process (an answer, a deletion of it or its scenario) goes through
+/// it or drops what is kept. Another process (PostgreSQL) may have answered
+/// it since: then the answer's commit finds the session at another
+/// position, what was kept is dropped, and the answer is decided again on
+/// the stored session.
 ///
 /// A session of a scenario takes its version's results. Any other comes
-/// with its cached planner, as it was kept without what restores one: it
-/// is read from the store once its planner is no longer cached.
+/// with its cached planner, or, kept whole by a read, restores one; one
+/// kept without what restores a planner is read from the store once its
+/// planner is no longer cached.
 async fn kept_session(
     state: &AppState,
     id: &str,
 ) -> Result<Option<(SessionRow, Vec<AnswerRow>, Option<SharedPlanner>)>, Problem> {
-    let Some((mut row, answers)) = state.live.written(id, now_millis()) else {
+    let Some(KeptSession {
+        mut row,
+        answers,
+        restorable,
+    }) = state.live.written(id, now_millis())
+    else {
         return Ok(None);
     };
     if row.scenario_id.is_some() {
@@ -208,6 +234,7 @@ async fn kept_session(
     }
     match state.live.planner(id, row.warnings.0.len()) {
         Some(planner) => Ok(Some((row, answers, Some(planner)))),
+        None if restorable => Ok(Some((row, answers, None))),
         None => {
             state.live.forget_written(id);
             Ok(None)
@@ -233,17 +260,30 @@ fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) 
         row.request = String::new();
         row.analysis = None;
     }
-    state.live.keep_written(row, answers);
+    state.live.keep_written(KeptSession {
+        row,
+        answers,
+        restorable: false,
+    });
 }
 
 /// Keeps a session read under its session lock for its next answer, as
-/// an answer would (see [`kept_session`]): one that is not a scenario's
-/// (a scenario's deletion drops its sessions' kept rows without taking
-/// their locks) and whose planner is cached.
+/// an answer would (see [`kept_session`]), unless it is a scenario's (a
+/// scenario's deletion drops its sessions' kept rows without taking their
+/// locks): whole when its planner is not cached, so that the answer
+/// restores the planner without reading the session again.
 pub(super) fn keep_read_session(state: &AppState, row: SessionRow, answers: Vec<AnswerRow>) {
-    let planner_cached = || state.live.planner(&row.id, row.warnings.0.len()).is_some();
-    if row.scenario_id.is_none() && row.status == Status::AwaitingAnswer && planner_cached() {
+    if row.scenario_id.is_some() || row.status != Status::AwaitingAnswer {
+        return;
+    }
+    if state.live.planner(&row.id, row.warnings.0.len()).is_some() {
         keep_session(state, row, answers);
+    } else {
+        state.live.keep_written(KeptSession {
+            row,
+            answers,
+            restorable: true,
+        });
     }
 }
 

@@ -4,9 +4,10 @@
 //!   out, with `FOR UPDATE SKIP LOCKED`, and holds it under a lease (the
 //!   database's clock) that it renews while it computes; it stores the
 //!   result only while it still holds the lease.
-//! - An answer takes the session's row lock inside its transaction and is
-//!   stored only at the position it was decided for, so answers to one
-//!   session are applied one at a time across processes.
+//! - An answer takes the session's row lock in the statement that stores
+//!   it, and is stored only at the position it was decided for (the count
+//!   of answers in the session's row), so answers to one session are
+//!   applied one at a time across processes.
 //! - A trigger announces every change on the channel `implicit_goals`;
 //!   [`ChangeFeed`] listens, so waits in every process wake.
 //!
@@ -62,7 +63,13 @@ pub struct PgStore {
 impl PgStore {
     /// Connects to and migrates the database at `url`.
     pub async fn connect(url: &str, lease: Duration) -> Result<PgStore, sqlx::Error> {
-        let connect = PgConnectOptions::from_str(url)?.application_name("implicit-goals");
+        let connect = PgConnectOptions::from_str(url)?
+            .application_name("implicit-goals")
+            // Every statement here finds its rows by key, so one plan
+            // serves any parameters: without this, the append of a batch
+            // of answers is planned again at each execution, which costs
+            // more than running it.
+            .options([("plan_cache_mode", "force_generic_plan")]);
         let pool = PgPoolOptions::new()
             .max_connections(16)
             .acquire_timeout(ACQUIRE_TIMEOUT)
@@ -171,16 +178,21 @@ impl PgStore {
         .map(|r| r.rows_affected())
     }
 
+    /// Claims the oldest claimable session. Queued sessions and expired
+    /// leases are each found by a walk of the status index in queue order,
+    /// so that a claim takes the same time however many sessions are
+    /// stored (one condition with both would be a scan of the table).
     pub(super) async fn claim(&self) -> Result<Option<Job>, sqlx::Error> {
         sqlx::query_as::<_, Job>(
             "UPDATE sessions
              SET status = 'computing', attempts = attempts + 1, updated_at = $1,
                  lease_owner = $2, lease_until = clock_timestamp() + $3 * interval '1 millisecond'
-             WHERE seq = (SELECT seq FROM sessions
-                          WHERE (status = 'queued' AND scenario_id IS NULL)
-                             OR (status = 'computing' AND lease_until < clock_timestamp())
-                          ORDER BY seq LIMIT 1
-                          FOR UPDATE SKIP LOCKED)
+             WHERE seq = LEAST((SELECT seq FROM sessions
+                                WHERE status = 'queued' AND scenario_id IS NULL
+                                ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED),
+                               (SELECT seq FROM sessions
+                                WHERE status = 'computing' AND lease_until < clock_timestamp()
+                                ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED))
              RETURNING id, request, kind",
         )
         .bind(now_rfc3339())
@@ -275,11 +287,9 @@ impl PgStore {
     /// and stores the step it leads to; once this returns
     /// `Ok(Recorded::Stored)` the answer is durable.
     ///
-    /// Group-committed ([`Queue::commit`]): the sessions of a batch are
-    /// locked in id order, so that two processes' batches never wait on
-    /// each other in a cycle, and each answer is checked at its position
-    /// as if alone (a stale or gone one stores nothing and the others go
-    /// on).
+    /// Group-committed ([`Queue::commit`]): each answer of a batch is
+    /// checked at its position as if alone (a stale or gone one stores
+    /// nothing and the others go on).
     pub(super) async fn record_answer(
         &self,
         answer: RecordedAnswer,
@@ -293,50 +303,27 @@ impl PgStore {
             .await
     }
 
-    /// Stores `answers` in one transaction of three
-    /// statements whatever their number: the sessions' row locks, taken in
-    /// id order, then the answers appended (see [`append_round`]). Answers
-    /// to one session take one round each, in the order they came.
+    /// Stores `answers` in one statement whatever their number (see
+    /// [`append_round`]), which commits by itself. The session locks of
+    /// this process leave one answer per session in a batch; should one
+    /// hold several, they take a statement each, in the order they came,
+    /// in one transaction.
     async fn store_answers(
         &self,
         answers: &[Arc<RecordedAnswer>],
     ) -> Result<Vec<Recorded>, sqlx::Error> {
         let now = now_rfc3339();
-        let mut tx = self.pool.begin().await?;
-        // The row locks: whoever holds them is the only one appending to
-        // these sessions until its commit. The positions are checked by the
-        // statements that follow: a statement sees what was committed when
-        // it began, so a check in the locking statement would miss the
-        // answers committed by the holder it waited for.
-        let ids: Vec<&str> = answers.iter().map(|a| a.session.as_str()).collect();
-        let present: std::collections::HashSet<String> =
-            sqlx::query_scalar("SELECT id FROM sessions WHERE id = ANY($1) ORDER BY id FOR UPDATE")
-                .bind(&ids)
-                .fetch_all(&mut *tx)
-                .await?
-                .into_iter()
-                .collect();
+        let rounds = rounds_of(answers);
         let mut results = vec![Recorded::Gone; answers.len()];
-        let mut waiting: Vec<usize> = (0..answers.len())
-            .filter(|&i| present.contains(&answers[i].session))
-            .collect();
-        while !waiting.is_empty() {
-            let mut sessions = std::collections::HashSet::new();
-            let (round, later): (Vec<usize>, Vec<usize>) = waiting
-                .into_iter()
-                .partition(|&i| sessions.insert(answers[i].session.as_str()));
-            let round_answers: Vec<&RecordedAnswer> = round.iter().map(|&i| &*answers[i]).collect();
-            let stored = append_round(&mut tx, &round_answers, &now).await?;
-            for i in round {
-                results[i] = if stored.contains(&answers[i].session) {
-                    Recorded::Stored
-                } else {
-                    Recorded::Stale
-                };
+        if let [round] = &rounds[..] {
+            append_round(&self.pool, answers, round, &now, &mut results).await?;
+        } else {
+            let mut tx = self.pool.begin().await?;
+            for round in &rounds {
+                append_round(&mut *tx, answers, round, &now, &mut results).await?;
             }
-            waiting = later;
+            tx.commit().await?;
         }
-        tx.commit().await?;
         Ok(results)
     }
 
@@ -540,72 +527,136 @@ async fn insert_row(
     Ok(Inserted::New)
 }
 
-/// Appends `answers`, to distinct sessions locked by `tx`, in one
-/// statement: each is stored, with the step it leads to, only at the
-/// position it was decided for. The sessions it stored.
-async fn append_round(
-    tx: &mut sqlx::Transaction<'_, sqlx::Postgres>,
-    answers: &[&RecordedAnswer],
+/// The indices of `answers` in rounds of distinct sessions, each in the
+/// order they came, and within a round in session order: rows locked in
+/// the same order by two processes' statements do not wait on each other
+/// in a cycle. (If a plan locks them otherwise and they do, PostgreSQL
+/// ends one transaction, and its answers are committed one at a time.)
+fn rounds_of(answers: &[Arc<RecordedAnswer>]) -> Vec<Vec<usize>> {
+    let mut rounds: Vec<Vec<usize>> = Vec::new();
+    let mut sessions: Vec<std::collections::HashSet<&str>> = Vec::new();
+    for (i, answer) in answers.iter().enumerate() {
+        let free = sessions
+            .iter_mut()
+            .position(|s| !s.contains(answer.session.as_str()));
+        let round = free.unwrap_or_else(|| {
+            rounds.push(Vec::new());
+            sessions.push(Default::default());
+            rounds.len() - 1
+        });
+        sessions[round].insert(&answer.session);
+        rounds[round].push(i);
+    }
+    for round in &mut rounds {
+        round.sort_by(|&a, &b| answers[a].session.cmp(&answers[b].session));
+    }
+    rounds
+}
+
+/// Appends the answers of `round` (indices into `answers`, to distinct
+/// sessions) in one statement, and sets what each came to in `results`:
+/// each is stored, with the step it leads to, only where its session
+/// still has as many answers as its position.
+///
+/// The update takes each session's row lock; after waiting for another
+/// transaction that held one, it checks the count on the row that
+/// transaction committed, so an answer decided on an older session is
+/// [`Recorded::Stale`], never stored twice at one position. A session
+/// the statement does not see is [`Recorded::Gone`].
+async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
+    executor: E,
+    answers: &[Arc<RecordedAnswer>],
+    round: &[usize],
     now: &str,
-) -> Result<std::collections::HashSet<String>, sqlx::Error> {
-    let column = |f: fn(&RecordedAnswer) -> Option<String>| -> Vec<Option<String>> {
-        answers.iter().map(|a| f(a)).collect()
+    results: &mut [Recorded],
+) -> Result<(), sqlx::Error> {
+    let round_answers: Vec<&RecordedAnswer> = round.iter().map(|&i| &*answers[i]).collect();
+    let texts = |f: fn(&RecordedAnswer) -> &str| -> Vec<&str> {
+        round_answers.iter().map(|a| f(a)).collect()
     };
-    let steps = answers
+    let steps = round_answers
         .iter()
         .map(|a| json_text(&a.step))
         .collect::<Result<Vec<_>, _>>()?;
-    let warnings = answers
+    let warnings = round_answers
         .iter()
         .map(|a| a.warnings.as_ref().map(json_text).transpose())
         .collect::<Result<Vec<_>, _>>()?;
-    let stored: Vec<String> = sqlx::query_scalar(
+    let outcomes: Vec<(bool, bool)> = sqlx::query_as(
         "WITH given AS (
              SELECT * FROM unnest($1::text[], $2::bigint[], $3::text[], $4::boolean[],
                                   $5::boolean[], $6::text[], $7::text[], $8::text[],
-                                  $9::bigint[], $10::text[])
+                                  $9::bigint[], $10::text[]) WITH ORDINALITY
                  AS g(session_id, position, state, is_subgoal, asked, status, step,
-                      analysis, expires_at, warnings)
+                      analysis, expires_at, warnings, n)
          ),
-         fresh AS (
-             SELECT * FROM given
-             WHERE position = (SELECT COUNT(*) FROM answers
-                               WHERE answers.session_id = given.session_id)
+         stepped AS (
+             UPDATE sessions SET answer_count = given.position + 1,
+                    status = given.status, step = given.step::json,
+                    updated_at = $11, analysis = COALESCE(given.analysis, sessions.analysis),
+                    expires_at = given.expires_at,
+                    warnings = COALESCE(given.warnings::json, sessions.warnings),
+                    finished_at = CASE WHEN given.status = 'finished' THEN $11
+                                       ELSE sessions.finished_at END
+             FROM given
+             WHERE sessions.id = given.session_id AND sessions.answer_count = given.position
+             RETURNING sessions.id
          ),
          appended AS (
              INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked)
-             SELECT session_id, position, state, is_subgoal, $11, asked FROM fresh
-         ),
-         stepped AS (
-             UPDATE sessions SET status = fresh.status, step = fresh.step::json,
-                    updated_at = $11, analysis = COALESCE(fresh.analysis, sessions.analysis),
-                    expires_at = fresh.expires_at,
-                    warnings = COALESCE(fresh.warnings::json, sessions.warnings),
-                    finished_at = CASE WHEN fresh.status = 'finished' THEN $11
-                                       ELSE sessions.finished_at END
-             FROM fresh WHERE sessions.id = fresh.session_id
+             SELECT session_id, position, state, is_subgoal, $11, asked
+             FROM given JOIN stepped ON stepped.id = given.session_id
          )
-         SELECT session_id FROM fresh",
+         SELECT EXISTS (SELECT 1 FROM stepped WHERE stepped.id = given.session_id),
+                EXISTS (SELECT 1 FROM sessions WHERE sessions.id = given.session_id)
+         FROM given ORDER BY n",
     )
-    .bind(column(|a| Some(a.session.clone())))
+    .bind(texts(|a| &a.session))
     .bind(
-        answers
+        round_answers
             .iter()
             .map(|a| a.position as i64)
             .collect::<Vec<_>>(),
     )
-    .bind(column(|a| Some(a.state.clone())))
-    .bind(answers.iter().map(|a| a.is_subgoal).collect::<Vec<_>>())
-    .bind(answers.iter().map(|a| a.asked).collect::<Vec<_>>())
-    .bind(column(|a| Some(a.status.as_str().to_owned())))
+    .bind(texts(|a| &a.state))
+    .bind(
+        round_answers
+            .iter()
+            .map(|a| a.is_subgoal)
+            .collect::<Vec<_>>(),
+    )
+    .bind(round_answers.iter().map(|a| a.asked).collect::<Vec<_>>())
+    .bind(texts(|a| a.status.as_str()))
     .bind(steps)
-    .bind(column(|a| a.analysis.clone()))
-    .bind(answers.iter().map(|a| a.expires_at).collect::<Vec<_>>())
+    .bind(
+        round_answers
+            .iter()
+            .map(|a| a.analysis.as_deref())
+            .collect::<Vec<_>>(),
+    )
+    .bind(
+        round_answers
+            .iter()
+            .map(|a| a.expires_at)
+            .collect::<Vec<_>>(),
+    )
     .bind(warnings)
     .bind(now)
-    .fetch_all(&mut **tx)
+    .fetch_all(executor)
     .await?;
-    Ok(stored.into_iter().collect())
+    if outcomes.len() != round.len() {
+        return Err(sqlx::Error::Protocol(
+            "an append answered for another number of answers".into(),
+        ));
+    }
+    for (&i, (stored, present)) in round.iter().zip(outcomes) {
+        results[i] = match (stored, present) {
+            (true, _) => Recorded::Stored,
+            (false, true) => Recorded::Stale,
+            (false, false) => Recorded::Gone,
+        };
+    }
+    Ok(())
 }
 
 /// The changes committed by every process, from `LISTEN implicit_goals`.

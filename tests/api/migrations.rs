@@ -105,3 +105,48 @@ async fn a_changed_migration_is_still_refused(store: Store) {
         .to_string();
     assert!(error.contains("modified"), "{error}");
 }
+
+/// A PostgreSQL database whose answers were stored before each session's
+/// row counted them gets its counts from its answers: a session answered
+/// then takes its next answer at the next position, and a repeat of the
+/// earlier answer is still a no-op.
+#[tokio::test]
+async fn answers_stored_before_the_rows_counted_them_keep_their_positions() {
+    if !implicit_goals_testkit::postgres::available() {
+        return;
+    }
+    let app = spawn_app(Store::Postgres).await;
+    let database = app.database.clone();
+    let id = app.create(&museum()).await;
+    app.wait_computed(&id).await;
+    let first = app.answer(&id, "bridge", true).await;
+    assert_eq!(first.status, StatusCode::OK, "{}", first.text);
+    drop(app);
+    let counted = POSTGRES
+        .iter()
+        .find(|m| m.sql.contains("ADD COLUMN answer_count"))
+        .expect("the migration that counts answers");
+    let pool = sqlx::PgPool::connect(&database).await.unwrap();
+    sqlx::query("ALTER TABLE sessions DROP COLUMN answer_count")
+        .execute(&pool)
+        .await
+        .unwrap();
+    sqlx::query("DELETE FROM _sqlx_migrations WHERE version = $1")
+        .bind(counted.version)
+        .execute(&pool)
+        .await
+        .unwrap();
+    pool.close().await;
+
+    let reopened = reopen_app(Settings::default(), &database).await;
+    let again = reopened.answer(&id, "bridge", true).await;
+    assert_eq!(again.status, StatusCode::OK, "{}", again.text);
+    assert_eq!(again.json()["answers"], first.json()["answers"]);
+    let next = reopened.answer(&id, "centre", false).await;
+    assert_eq!(next.status, StatusCode::OK, "{}", next.text);
+    let answered: Vec<&str> = (next.json()["answers"].as_array().unwrap().iter())
+        .map(|a| a["state"].as_str().unwrap())
+        .collect();
+    assert_eq!(answered, ["bridge", "centre"]);
+    assert_eq!(reopened.count_rows("answers").await, 2);
+}
