@@ -7,6 +7,9 @@ use std::path::Path;
 
 fn main() {
     println!("cargo:rerun-if-changed=openapi.yaml");
+    // The migrations are embedded by `sqlx::migrate!`, which does not
+    // tell cargo to watch them.
+    println!("cargo:rerun-if-changed=migrations");
     let text = std::fs::read_to_string("openapi.yaml").expect("openapi.yaml is readable");
     let document: serde_json::Value =
         serde_yaml::from_str(&text).expect("openapi.yaml is valid YAML");

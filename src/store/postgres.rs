@@ -21,10 +21,9 @@ use std::time::Duration;
 use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
 
 use super::group_commit::Queue;
-use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
+use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
-use super::prepared_insert::json_text;
-use super::prepared_insert::PreparedInsert;
+use super::prepared_insert::{insert_row, json_text, InsertStatements, PreparedInsert};
 use super::records::{
     Adoption, Change, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, Recorded,
     RecordedAnswer, SessionCounts, StoredSession,
@@ -136,7 +135,7 @@ impl PgStore {
             .await?;
         let mut results = Vec::with_capacity(rows.len());
         for row in rows {
-            results.push(insert_row(&mut tx, row).await?);
+            results.push(insert_row::<sqlx::Postgres>(&mut *tx, row, &INSERT).await?);
         }
         tx.commit().await?;
         Ok(results)
@@ -453,79 +452,25 @@ impl PgStore {
     }
 }
 
-/// Inserts one prepared session inside `tx`, which holds the creation
-/// lock: what [`PgStore::insert`] answers for it.
-async fn insert_row(
-    tx: &mut sqlx::Transaction<'_, sqlx::Postgres>,
-    row: &PreparedInsert,
-) -> Result<Inserted, sqlx::Error> {
-    if let Some((key, body_hash)) = &row.key {
-        let key = IdempotencyKey { key, body_hash };
-        if let Some(known) = idempotency::known::<sqlx::Postgres>(&mut **tx, &key, row.now).await? {
-            return Ok(known);
-        }
-    }
-    let stored = sqlx::query(
-        "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
-                               expires_at, kind, name, scenario_id, prior_version,
-                               step, finished_at, progress)
-         SELECT $1, $2, $2, $3, $4, $5::json, $6::json, $7, $8, $9, $10, $11,
-                $12::json, $13, $16::json
-         WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
-                    ELSE (SELECT COUNT(*) FROM sessions
-                          WHERE expires_at IS NULL OR expires_at > $14) < $15 END",
-    )
-    .bind(&row.id)
-    .bind(&row.created_at)
-    .bind(row.status)
-    .bind(&row.request)
-    .bind(&row.options)
-    .bind(&row.warnings)
-    .bind(row.expires_at)
-    .bind(row.kind)
-    .bind(&row.name)
-    .bind(&row.scenario_id)
-    .bind(row.prior_version)
-    .bind(&row.step)
-    .bind(&row.finished_at)
-    .bind(row.now)
-    .bind(row.capacity)
-    .bind(&row.progress)
-    .execute(&mut **tx)
-    .await?
-    .rows_affected()
-        == 1;
-    if !stored {
-        return Ok(Inserted::Full);
-    }
-    if let Some(scenario) = &row.scenario_id {
-        // A scenario in use stays as long as a session of it would.
-        sqlx::query(
-            "UPDATE sessions SET expires_at = GREATEST(expires_at, $2)
-             WHERE id = $1 AND expires_at IS NOT NULL AND $2 IS NOT NULL",
-        )
-        .bind(scenario)
-        .bind(row.expires_at)
-        .execute(&mut **tx)
-        .await?;
-    }
-    if let Some((key, body_hash)) = &row.key {
-        sqlx::query(
-            "INSERT INTO idempotency_keys (key, body_hash, session_id, created_at)
-             VALUES ($1, $2, $3, $4)
-             ON CONFLICT (key) DO UPDATE
-             SET body_hash = EXCLUDED.body_hash, session_id = EXCLUDED.session_id,
-                 created_at = EXCLUDED.created_at",
-        )
-        .bind(key)
-        .bind(body_hash)
-        .bind(&row.id)
-        .bind(row.now)
-        .execute(&mut **tx)
-        .await?;
-    }
-    Ok(Inserted::New)
-}
+/// The statements of a session's insert.
+const INSERT: InsertStatements = InsertStatements {
+    session: "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
+                                    expires_at, kind, name, scenario_id, prior_version,
+                                    step, finished_at, progress)
+              SELECT $1, $2, $2, $3, $4, $5::json, $6::json, $7, $8, $9, $10, $11,
+                     $12::json, $13, $16::json
+              WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
+                         ELSE (SELECT COUNT(*) FROM sessions
+                               WHERE expires_at IS NULL OR expires_at > $14) < $15 END
+              RETURNING id",
+    extend_scenario: "UPDATE sessions SET expires_at = GREATEST(expires_at, $2)
+                      WHERE id = $1 AND expires_at IS NOT NULL AND $2 IS NOT NULL",
+    remember_key: "INSERT INTO idempotency_keys (key, body_hash, session_id, created_at)
+                   VALUES ($1, $2, $3, $4)
+                   ON CONFLICT (key) DO UPDATE
+                   SET body_hash = EXCLUDED.body_hash, session_id = EXCLUDED.session_id,
+                       created_at = EXCLUDED.created_at",
+};
 
 /// The indices of `answers` in rounds of distinct sessions, each in the
 /// order they came, and within a round in session order: rows locked in

@@ -1,8 +1,11 @@
 //! A new session as a store's insert queue holds it: owned, its JSON
-//! already encoded, so that it can wait for the next group commit.
+//! already encoded, so that it can wait for the next group commit; and its
+//! insert, one for both databases.
 
-use super::idempotency::IdempotencyKey;
-use super::records::NewSession;
+use sqlx::{Database, Encode, Executor, FromRow, IntoArguments, Type};
+
+use super::idempotency::{self, IdempotencyKey};
+use super::records::{Inserted, NewSession};
 use crate::clock::now_millis;
 use crate::views::status::Status;
 
@@ -68,4 +71,83 @@ impl PreparedInsert {
             now: now_millis(),
         })
     }
+}
+
+/// The statements of [`insert_row`] in one database's dialect.
+pub(super) struct InsertStatements {
+    /// Inserts the session unless unexpired sessions fill the store;
+    /// returns its id when it did.
+    pub(super) session: &'static str,
+    /// Moves the expiry of the session's scenario on to the session's, if
+    /// later.
+    pub(super) extend_scenario: &'static str,
+    /// Records the idempotency key, in place of an older use of it.
+    pub(super) remember_key: &'static str,
+}
+
+/// Inserts one prepared session on `connection`, inside the transaction of
+/// a batch of inserts (which, on PostgreSQL, holds the creation lock):
+/// what the store's insert answers for it.
+pub(super) async fn insert_row<DB>(
+    connection: &mut DB::Connection,
+    row: &PreparedInsert,
+    statements: &InsertStatements,
+) -> Result<Inserted, sqlx::Error>
+where
+    DB: Database,
+    for<'e> &'e mut DB::Connection: Executor<'e, Database = DB>,
+    for<'q> DB::Arguments<'q>: IntoArguments<'q, DB>,
+    for<'q> &'q str: Encode<'q, DB> + Type<DB>,
+    for<'q> Option<&'q str>: Encode<'q, DB> + Type<DB>,
+    for<'q> i64: Encode<'q, DB> + Type<DB>,
+    for<'q> Option<i64>: Encode<'q, DB> + Type<DB>,
+    for<'r> (String, String): FromRow<'r, DB::Row>,
+    for<'r> (String,): FromRow<'r, DB::Row>,
+{
+    if let Some((key, body_hash)) = &row.key {
+        let key = IdempotencyKey { key, body_hash };
+        if let Some(known) = idempotency::known::<DB>(&mut *connection, &key, row.now).await? {
+            return Ok(known);
+        }
+    }
+    let stored: Option<(String,)> = sqlx::query_as(statements.session)
+        .bind(row.id.as_str())
+        .bind(row.created_at.as_str())
+        .bind(row.status.as_str())
+        .bind(row.request.as_str())
+        .bind(row.options.as_str())
+        .bind(row.warnings.as_str())
+        .bind(row.expires_at)
+        .bind(row.kind)
+        .bind(row.name.as_deref())
+        .bind(row.scenario_id.as_deref())
+        .bind(row.prior_version)
+        .bind(row.step.as_deref())
+        .bind(row.finished_at.as_deref())
+        .bind(row.now)
+        .bind(row.capacity)
+        .bind(row.progress.as_deref())
+        .fetch_optional(&mut *connection)
+        .await?;
+    if stored.is_none() {
+        return Ok(Inserted::Full);
+    }
+    if let Some(scenario) = &row.scenario_id {
+        // A scenario in use stays as long as a session of it would.
+        sqlx::query(statements.extend_scenario)
+            .bind(scenario.as_str())
+            .bind(row.expires_at)
+            .execute(&mut *connection)
+            .await?;
+    }
+    if let Some((key, body_hash)) = &row.key {
+        sqlx::query(statements.remember_key)
+            .bind(key.as_str())
+            .bind(body_hash.as_str())
+            .bind(row.id.as_str())
+            .bind(row.now)
+            .execute(&mut *connection)
+            .await?;
+    }
+    Ok(Inserted::New)
 }

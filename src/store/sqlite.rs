@@ -11,9 +11,9 @@ use sqlx::types::Json;
 use sqlx::SqlitePool;
 
 use super::group_commit::Queue;
-use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
+use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
-use super::prepared_insert::PreparedInsert;
+use super::prepared_insert::{insert_row, InsertStatements, PreparedInsert};
 use super::records::{
     Adoption, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, RecordedAnswer,
     SessionCounts, StoredSession,
@@ -21,75 +21,21 @@ use super::records::{
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
 
-/// Inserts one prepared session inside `tx`: what [`SqliteStore::insert`]
-/// answers for it.
-async fn insert_row(
-    tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
-    row: &PreparedInsert,
-) -> Result<Inserted, sqlx::Error> {
-    if let Some((key, body_hash)) = &row.key {
-        let key = IdempotencyKey { key, body_hash };
-        if let Some(known) = idempotency::known::<sqlx::Sqlite>(&mut **tx, &key, row.now).await? {
-            return Ok(known);
-        }
-    }
-    let stored = sqlx::query(
-        "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
-                               expires_at, kind, name, scenario_id, prior_version,
-                               step, finished_at, progress)
-         SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $16
-         WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
-                    ELSE (SELECT COUNT(*) FROM sessions
-                          WHERE expires_at IS NULL OR expires_at > $14) < $15 END",
-    )
-    .bind(&row.id)
-    .bind(&row.created_at)
-    .bind(row.status)
-    .bind(&row.request)
-    .bind(&row.options)
-    .bind(&row.warnings)
-    .bind(row.expires_at)
-    .bind(row.kind)
-    .bind(&row.name)
-    .bind(&row.scenario_id)
-    .bind(row.prior_version)
-    .bind(&row.step)
-    .bind(&row.finished_at)
-    .bind(row.now)
-    .bind(row.capacity)
-    .bind(&row.progress)
-    .execute(&mut **tx)
-    .await?
-    .rows_affected()
-        == 1;
-    if !stored {
-        return Ok(Inserted::Full);
-    }
-    if let Some(scenario) = &row.scenario_id {
-        // A scenario in use stays as long as a session of it would.
-        sqlx::query(
-            "UPDATE sessions SET expires_at = MAX(expires_at, $2)
-             WHERE id = $1 AND expires_at IS NOT NULL",
-        )
-        .bind(scenario)
-        .bind(row.expires_at)
-        .execute(&mut **tx)
-        .await?;
-    }
-    if let Some((key, body_hash)) = &row.key {
-        sqlx::query(
-            "INSERT OR REPLACE INTO idempotency_keys (key, body_hash, session_id, created_at)
-             VALUES ($1, $2, $3, $4)",
-        )
-        .bind(key)
-        .bind(body_hash)
-        .bind(&row.id)
-        .bind(row.now)
-        .execute(&mut **tx)
-        .await?;
-    }
-    Ok(Inserted::New)
-}
+/// The statements of a session's insert.
+const INSERT: InsertStatements = InsertStatements {
+    session: "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
+                                    expires_at, kind, name, scenario_id, prior_version,
+                                    step, finished_at, progress)
+              SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $16
+              WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
+                         ELSE (SELECT COUNT(*) FROM sessions
+                               WHERE expires_at IS NULL OR expires_at > $14) < $15 END
+              RETURNING id",
+    extend_scenario: "UPDATE sessions SET expires_at = MAX(expires_at, $2)
+                      WHERE id = $1 AND expires_at IS NOT NULL",
+    remember_key: "INSERT OR REPLACE INTO idempotency_keys (key, body_hash, session_id, created_at)
+                   VALUES ($1, $2, $3, $4)",
+};
 
 /// The SQLite store.
 #[derive(Debug, Clone)]
@@ -178,7 +124,7 @@ impl SqliteStore {
         let mut tx = self.pool.begin().await?;
         let mut results = Vec::with_capacity(rows.len());
         for row in rows {
-            results.push(insert_row(&mut tx, row).await?);
+            results.push(insert_row::<sqlx::Sqlite>(&mut *tx, row, &INSERT).await?);
         }
         tx.commit().await?;
         Ok(results)

@@ -310,6 +310,15 @@ test("the grid: a question answered by choosing its cell, the policy arrows on t
   const svg = readFileSync(saved, "utf8");
   assert.match(svg, /^<svg [^>]*xmlns="http:\/\/www.w3.org\/2000\/svg"/);
   assert.equal((svg.match(/data-policy=/g) || []).length, drawn.length);
+  // The file carries the legend the page shows, every entry of it, below the drawing.
+  const shown = await page.$$eval("#legend .legend li", (items) => items.map((item) => item.textContent));
+  const filed = await page.evaluate((text) => {
+    const doc = new DOMParser().parseFromString(text, "image/svg+xml");
+    const key = doc.querySelector("[data-legend]");
+    return key ? [...key.querySelectorAll("text")].map((t) => [...t.querySelectorAll("tspan")].map((s) => s.textContent).join(" ")) : null;
+  }, svg);
+  assert.ok(shown.length > 0, "the page shows a legend");
+  assert.deepEqual(filed, shown, "the downloaded drawing carries the shown legend");
   // On a door every action moves the door's way, and so does its policy arrow, in every stage.
   const doors = { r0c2: [1, 0], r2c0: [0, 1] };
   let onDoors = 0;

@@ -716,7 +716,9 @@ function route() {
 }
 
 function downloadSvg() {
-  const svg = sessionFrame.standalone();
+  // The legend the page shows beside the drawing goes into the file.
+  const legend = [...$("legend").querySelectorAll(".legend li")].map((item) => [item.querySelector("svg"), item.textContent]);
+  const svg = sessionFrame.standalone(legend);
   if (!svg) return;
   const blob = new Blob([svg], { type: "image/svg+xml" });
   const link = document.createElement("a");

@@ -4,6 +4,7 @@
 // scaled down starts zoomed to a readable size, centred on its focus (the
 // open question, or the start), so nothing needs sideways scrolling.
 
+const SVG_NS = "http://www.w3.org/2000/svg";
 const READABLE = 0.8; // the smallest scale at which a drawing starts
 const LABELS_LEGIBLE = 0.45; // below this scale edge labels are hidden (not in downloads)
 const WHOLE_LEGIBLE = 0.5; // below this a drawing is not shown whole at first
@@ -335,16 +336,81 @@ export class Frame {
     });
   }
 
-  /** The whole drawing as a standalone SVG document (for "Download SVG"). */
-  standalone() {
+  /**
+   * The whole drawing as a standalone SVG document (for "Download SVG"),
+   * with `legend` ([[swatch svg, words]]) below it: a file read on its own
+   * says what its marks mean.
+   */
+  standalone(legend = []) {
     if (!this.svg) return null;
     const copy = this.svg.cloneNode(true);
     const { x, y, w, h } = this.bounds;
-    copy.setAttribute("viewBox", `${x} ${y} ${w} ${h}`);
-    copy.setAttribute("width", String(Math.ceil(w)));
-    copy.setAttribute("height", String(Math.ceil(h)));
+    const key = legendBlock(legend, x, y + h, w);
+    if (key.node) copy.appendChild(key.node);
+    const width = Math.max(w, key.w);
+    const height = h + key.h;
+    copy.setAttribute("viewBox", `${x} ${y} ${width} ${height}`);
+    copy.setAttribute("width", String(Math.ceil(width)));
+    copy.setAttribute("height", String(Math.ceil(height)));
     copy.removeAttribute("style");
     copy.removeAttribute("data-detail");
     return new XMLSerializer().serializeToString(copy);
   }
+}
+
+/** Characters in a legend line of a downloaded drawing before it wraps. */
+const LEGEND_LINE = 72;
+
+/**
+ * The legend as SVG, at (`x`, `top`) under a drawing `w` wide: a swatch
+ * and its words per entry, wrapped, scaled so that it spans the drawing's
+ * width however large (and stays legible however small) the drawing is.
+ * Its node (none without entries) and the width and height it takes.
+ */
+function legendBlock(entries, x, top, w) {
+  if (!entries.length) return { node: null, w: 0, h: 0 };
+  const scale = Math.max(1, w / 560);
+  const [font, line, pad, indent] = [13 * scale, 17 * scale, 12 * scale, 42 * scale];
+  const node = document.createElementNS(SVG_NS, "g");
+  node.setAttribute("data-legend", "");
+  let at = top + pad;
+  for (const [swatch, words] of entries) {
+    const mark = swatch.cloneNode(true);
+    mark.setAttribute("x", String(x + pad));
+    mark.setAttribute("y", String(at));
+    mark.setAttribute("width", String(34 * scale));
+    mark.setAttribute("height", String(22 * scale));
+    node.appendChild(mark);
+    const text = document.createElementNS(SVG_NS, "text");
+    text.setAttribute("font-family", "sans-serif");
+    text.setAttribute("font-size", String(font));
+    text.setAttribute("fill", "#222");
+    const lines = wrap(words, LEGEND_LINE);
+    lines.forEach((words, i) => {
+      const span = document.createElementNS(SVG_NS, "tspan");
+      span.setAttribute("x", String(x + pad + indent));
+      span.setAttribute("y", String(at + 15 * scale + i * line));
+      span.textContent = words;
+      text.appendChild(span);
+    });
+    node.appendChild(text);
+    at += Math.max(22 * scale, lines.length * line) + 6 * scale;
+  }
+  return { node, w: pad + indent + LEGEND_LINE * 7 * scale + pad, h: at - top + pad };
+}
+
+/** `words` in lines of at most `width` characters, broken at spaces. */
+function wrap(words, width) {
+  const lines = [];
+  let current = "";
+  for (const word of words.split(/\s+/).filter(Boolean)) {
+    if (current && current.length + 1 + word.length > width) {
+      lines.push(current);
+      current = word;
+    } else {
+      current = current ? `${current} ${word}` : word;
+    }
+  }
+  if (current) lines.push(current);
+  return lines;
 }
