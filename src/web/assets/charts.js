@@ -4,9 +4,9 @@
 // yes answers, and the outcomes. Every picture has a title and a summary in
 // words for screen readers; every text is set as text, never as markup.
 
+import { el } from "./draw.js";
 import { short } from "./words.js";
 
-const NS = "http://www.w3.org/2000/svg";
 const INK = "#1b1b1b";
 const MUTED = "#555";
 const GRID = "#e3e3e3";
@@ -19,13 +19,6 @@ const FONT = 13;
 export const WINDOW = 10;
 
 let pictures = 0; // ids of titles are unique per picture
-
-function el(name, attributes = {}, parent = null) {
-  const node = document.createElementNS(NS, name);
-  for (const [key, value] of Object.entries(attributes)) node.setAttribute(key, String(value));
-  if (parent) parent.appendChild(node);
-  return node;
-}
 
 function text(parent, x, y, words, attributes = {}) {
   const node = el("text", { x, y, "font-size": FONT, fill: INK, ...attributes }, parent);

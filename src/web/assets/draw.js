@@ -27,7 +27,8 @@ export const DRAW_LIMIT = 2500;
 
 let drawings = 0; // ids of patterns and markers are unique per drawing
 
-function el(name, attributes = {}, parent = null) {
+/** A new SVG element `name` with `attributes`, appended to `parent` if given. */
+export function el(name, attributes = {}, parent = null) {
   const node = document.createElementNS(NS, name);
   for (const [key, value] of Object.entries(attributes)) node.setAttribute(key, String(value));
   if (parent) parent.appendChild(node);

@@ -4,7 +4,8 @@
 // scaled down starts zoomed to a readable size, centred on its focus (the
 // open question, or the start), so nothing needs sideways scrolling.
 
-const SVG_NS = "http://www.w3.org/2000/svg";
+import { el } from "./draw.js";
+
 const READABLE = 0.8; // the smallest scale at which a drawing starts
 const LABELS_LEGIBLE = 0.45; // below this scale edge labels are hidden (not in downloads)
 const WHOLE_LEGIBLE = 0.5; // below this a drawing is not shown whole at first
@@ -371,29 +372,17 @@ function legendBlock(entries, x, top, w) {
   if (!entries.length) return { node: null, w: 0, h: 0 };
   const scale = Math.max(1, w / 560);
   const [font, line, pad, indent] = [13 * scale, 17 * scale, 12 * scale, 42 * scale];
-  const node = document.createElementNS(SVG_NS, "g");
-  node.setAttribute("data-legend", "");
+  const node = el("g", { "data-legend": "" });
   let at = top + pad;
   for (const [swatch, words] of entries) {
     const mark = swatch.cloneNode(true);
-    mark.setAttribute("x", String(x + pad));
-    mark.setAttribute("y", String(at));
-    mark.setAttribute("width", String(34 * scale));
-    mark.setAttribute("height", String(22 * scale));
+    for (const [key, value] of Object.entries({ x: x + pad, y: at, width: 34 * scale, height: 22 * scale })) mark.setAttribute(key, String(value));
     node.appendChild(mark);
-    const text = document.createElementNS(SVG_NS, "text");
-    text.setAttribute("font-family", "sans-serif");
-    text.setAttribute("font-size", String(font));
-    text.setAttribute("fill", "#222");
+    const text = el("text", { "font-family": "sans-serif", "font-size": font, fill: "#222" }, node);
     const lines = wrap(words, LEGEND_LINE);
     lines.forEach((words, i) => {
-      const span = document.createElementNS(SVG_NS, "tspan");
-      span.setAttribute("x", String(x + pad + indent));
-      span.setAttribute("y", String(at + 15 * scale + i * line));
-      span.textContent = words;
-      text.appendChild(span);
+      el("tspan", { x: x + pad + indent, y: at + 15 * scale + i * line }, text).textContent = words;
     });
-    node.appendChild(text);
     at += Math.max(22 * scale, lines.length * line) + 6 * scale;
   }
   return { node, w: pad + indent + LEGEND_LINE * 7 * scale + pad, h: at - top + pad };
