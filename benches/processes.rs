@@ -2,13 +2,16 @@
 //! one run so that they compare:
 //!
 //! - answers per second at 16 and 64 clients through one process on
-//!   SQLite and through one, two and three processes on one PostgreSQL
-//!   database;
+//!   SQLite, through one process on one PostgreSQL database over loopback
+//!   TCP, and through one, two and three processes on one over its Unix
+//!   socket (as processes on the database's own host reach it), the
+//!   one-process figures the median of three rounds in which the stores
+//!   take turns to go first;
 //! - sessions computed per second by one, two and three processes on one
 //!   PostgreSQL database, on a CPU-heavy mix (four-rooms 8x8, 10 models).
 //!
 //! `cargo bench --bench processes`. PostgreSQL is a throwaway cluster
-//! (fsync on, as deployed), or `TEST_DATABASE_URL`.
+//! (fsync on, as deployed), reached over TCP and over its socket.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -28,6 +31,8 @@ const BINARY: &str = env!("CARGO_BIN_EXE_implicit-goals");
 const ANSWERED_SESSIONS: usize = 1_000;
 /// Concurrent clients of the answers runs.
 const CLIENTS: [usize; 2] = [16, 64];
+/// Runs of each store through one process, for their median.
+const ROUNDS: usize = 3;
 /// Sessions computed in each computation run.
 const COMPUTED_SESSIONS: usize = 200;
 
@@ -42,6 +47,11 @@ fn four_rooms(seed: u64) -> Value {
         "robot": grid_json(&drawn.robot),
         "humans": drawn.humans.iter().map(grid_json).collect::<Vec<_>>(),
     })
+}
+
+fn median(mut rates: Vec<f64>) -> f64 {
+    rates.sort_by(f64::total_cmp);
+    rates[rates.len() / 2]
 }
 
 /// Creates `bodies` on `servers` in turn; their ids.
@@ -135,27 +145,48 @@ fn main() {
     let dir = tempfile::tempdir().unwrap();
     println!(
         "answers per second, {ANSWERED_SESSIONS} museum sessions answered until finished, \
-         each run on a fresh database:"
+         each run on a fresh database; through one process the median of {ROUNDS} rounds, \
+         the stores taking turns to go first:"
     );
-    println!("  clients  SQLite x1  PostgreSQL x1     x2     x3   (PostgreSQL x1 / SQLite)");
-    for (run, clients) in CLIENTS.into_iter().enumerate() {
-        let sqlite = format!(
-            "sqlite://{}",
-            dir.path().join(format!("bench{run}.db")).display()
-        );
-        let on_sqlite = answers_per_second(&sqlite, 1, clients);
-        let on_pg: Vec<f64> = (1..=3)
-            .map(|processes| {
-                let pg = postgres::fresh_database_blocking().unwrap();
-                answers_per_second(&pg, processes, clients)
-            })
+    println!(
+        "  clients  SQLite x1  PostgreSQL TCP x1  socket x1     x2     x3   \
+         (PostgreSQL x1 / SQLite: TCP, socket)"
+    );
+    let fresh_socket_database = || {
+        let tcp = postgres::fresh_database_blocking().unwrap();
+        cluster.socket_url(tcp.rsplit('/').next().expect("a database name"))
+    };
+    let mut sqlite_files = 0;
+    let mut fresh_sqlite_database = || {
+        sqlite_files += 1;
+        let file = dir.path().join(format!("bench{sqlite_files}.db"));
+        format!("sqlite://{}", file.display())
+    };
+    for clients in CLIENTS {
+        // SQLite, PostgreSQL over TCP, PostgreSQL over its socket.
+        let mut rates: [Vec<f64>; 3] = Default::default();
+        for round in 0..ROUNDS {
+            for turn in 0..3 {
+                let store = (round + turn) % 3;
+                let database = match store {
+                    0 => fresh_sqlite_database(),
+                    1 => postgres::fresh_database_blocking().unwrap(),
+                    _ => fresh_socket_database(),
+                };
+                rates[store].push(answers_per_second(&database, 1, clients));
+            }
+        }
+        let [on_sqlite, on_tcp, on_socket] = rates.map(median);
+        let more: Vec<f64> = (2..=3)
+            .map(|processes| answers_per_second(&fresh_socket_database(), processes, clients))
             .collect();
         println!(
-            "  {clients:7}  {on_sqlite:9.0}  {:13.0} {:6.0} {:6.0}   ({:.2}x)",
-            on_pg[0],
-            on_pg[1],
-            on_pg[2],
-            on_pg[0] / on_sqlite
+            "  {clients:7}  {on_sqlite:9.0}  {on_tcp:17.0}  {on_socket:9.0} {:6.0} {:6.0}   \
+             ({:.2}x, {:.2}x)",
+            more[0],
+            more[1],
+            on_tcp / on_sqlite,
+            on_socket / on_sqlite
         );
     }
 

@@ -158,9 +158,19 @@ impl Cluster {
         run(pg_ctl, "pg_ctl stop");
     }
 
-    /// The URL of database `name` on this server.
+    /// The URL of database `name` on this server, over loopback TCP.
     pub fn url(&self, name: &str) -> String {
         format!("postgres://postgres@127.0.0.1:{}/{name}", self.port)
+    }
+
+    /// The URL of database `name` on this server, over its Unix socket
+    /// (how a process on the database's own host reaches it).
+    pub fn socket_url(&self, name: &str) -> String {
+        format!(
+            "postgres://postgres@localhost:{}/{name}?host={}",
+            self.port,
+            self.dir.display()
+        )
     }
 
     /// Leaves the server running until this test process exits.
