@@ -171,6 +171,8 @@ fn a_killed_process_s_computation_is_taken_over_after_its_lease_and_a_live_one_s
 /// three while random processes are SIGKILLed and started again and, in
 /// the middle, PostgreSQL restarts: afterwards every acknowledged session
 /// and answer is there, on every process, and every computation finished.
+/// The second process reaches the database over its Unix socket, the
+/// others over TCP.
 #[test]
 fn nothing_acknowledged_is_lost_across_kills_and_a_database_restart() {
     const KILLS: usize = 4;
@@ -179,12 +181,17 @@ fn nothing_acknowledged_is_lost_across_kills_and_a_database_restart() {
         eprintln!("\n!!! SKIPPED: no PostgreSQL binaries to restart a server with !!!\n");
         return;
     };
-    let database = cluster.url("postgres");
+    let databases = [
+        cluster.url("postgres"),
+        cluster.socket_url("postgres"),
+        cluster.url("postgres"),
+    ];
     let args = ["--lease", "2"];
     let ports: Vec<u16> = (0..3).map(|_| free_port()).collect();
     let mut servers: Vec<Option<Server>> = ports
         .iter()
-        .map(|&port| Some(Server::start_on(BINARY, &database, port, &args)))
+        .zip(&databases)
+        .map(|(&port, database)| Some(Server::start_on(BINARY, database, port, &args)))
         .collect();
     let load = Load::start(6, &ports);
     for kill in 0..KILLS {
@@ -197,7 +204,12 @@ fn nothing_acknowledged_is_lost_across_kills_and_a_database_restart() {
             std::thread::sleep(Duration::from_millis(700));
             cluster.start_server();
         }
-        servers[victim] = Some(Server::start_on(BINARY, &database, ports[victim], &args));
+        servers[victim] = Some(Server::start_on(
+            BINARY,
+            &databases[victim],
+            ports[victim],
+            &args,
+        ));
     }
     std::thread::sleep(Duration::from_millis(1500));
     let acknowledged = load.stop();
