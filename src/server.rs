@@ -25,7 +25,9 @@ pub async fn serve(
 ) -> Result<(), ServeError> {
     let background = Background::start(&state);
     let app = crate::api::router(state.clone());
-    info!(addr = %listener.local_addr()?, "listening");
+    let addr = listener.local_addr()?;
+    // The page's address, for the person who just started the service.
+    info!(%addr, page = %format!("http://{addr}/"), "listening");
     let token = state.shutdown.clone();
     axum::serve(listener, app)
         .with_graceful_shutdown(async move {

@@ -475,6 +475,12 @@ fn json_logs_are_json_lines() {
     let _ = child.wait();
     let entry: Value = serde_json::from_str(&line).unwrap_or_else(|e| panic!("{e}: {line}"));
     assert_eq!(entry["fields"]["message"], "listening", "{entry}");
+    let addr = entry["fields"]["addr"].as_str().unwrap();
+    assert_eq!(
+        entry["fields"]["page"],
+        format!("http://{addr}/"),
+        "{entry}"
+    );
 }
 
 /// `analyze` and the service give the same body for the same request, an

@@ -466,16 +466,20 @@ test("a bad file gives an error as a sentence with its field; labels stay text",
   await page.click("#start");
   await page.waitForSelector("#errors:not([hidden])");
   const errors = await page.$$eval("#error-list li", (items) => items.map((i) => i.textContent));
-  assert.ok(errors.some((e) => e.startsWith("/robot/transitions/0/outcomes: ")), errors.join(" | "));
+  assert.ok(errors.some((e) => e.startsWith("/robot/transitions/0/outcomes (in robot.json): ")), errors.join(" | "));
+  assert.equal(await page.textContent("#errors-title"), "The request was refused");
   await page.screenshot({ path: join(shots, "bad-file.png"), fullPage: true });
   // A valid model whose label is markup: shown as those characters.
   let alerted = false;
   page.on("dialog", (dialog) => { alerted = true; dialog.dismiss(); });
   robot.transitions = [{ from: "a", action: "go", outcomes: { b: 1 } }, { from: "b", action: "go", outcomes: { c: 1 } }];
   await page.setInputFiles("#robot-file", { name: "robot.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(robot)) });
+  assert.equal(await page.isVisible("#errors"), false, "a new file clears the old refusal");
   await page.setInputFiles("#humans-file", { name: "humans.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify([{ transitions: robot.transitions }])) });
   await page.click("#start");
   await page.waitForSelector("#outcome-panel:not([hidden])");
+  // The robot's only route passes the one candidate: nothing to ask, and the page says why.
+  assert.match(await page.textContent("#outcome-detail"), /No question was needed: the route passes the one candidate/);
   assert.ok((await page.textContent("#candidates")).includes("<img src=x onerror=alert(1)>"));
   assert.ok((await page.textContent("#outcome")).includes("<img src=x onerror=alert(1)>"));
   assert.equal(await page.$$eval("img", (images) => images.length), 0);
@@ -613,6 +617,10 @@ test("a 360 px wide screen", async () => {
   const { page } = await open(base, { width: 360, height: 740 });
   await page.waitForSelector("#start-drawing svg");
   assert.ok(await page.evaluate(() => document.documentElement.scrollWidth) <= 360, "the start view fits");
+  await page.selectOption("#example", "files");
+  const files = await page.evaluate(() => document.documentElement.scrollWidth);
+  assert.ok(files <= 360, `with the file inputs the start view is ${files} px wide`);
+  await page.selectOption("#example", "museum");
   await page.click("#start");
   await page.waitForSelector("#question-panel:not([hidden])");
   const width = await page.evaluate(() => document.documentElement.scrollWidth);
@@ -665,18 +673,20 @@ test("keyboard only: tab to the answers and to a candidate on the drawing", asyn
   await page.screenshot({ path: join(shots, "keyboard.png"), fullPage: true });
 });
 
-test("model files dropped on the page start a session", async () => {
+test("model files dropped on the page start a session, whichever is dropped first", async () => {
   const base = await startService();
   const { page, problems } = await open(base);
   const { grid } = await (await fetch(`${base}/assets/examples.json`)).json();
+  // The humans' file first: the JSON array is taken as the human models all the same.
   const files = await page.evaluateHandle(([robot, humans]) => {
     const transfer = new DataTransfer();
-    transfer.items.add(new File([robot], "robot.json", { type: "application/json" }));
     transfer.items.add(new File([humans], "humans.json", { type: "application/json" }));
+    transfer.items.add(new File([robot], "robot.json", { type: "application/json" }));
     return transfer;
   }, [JSON.stringify(grid.robot), JSON.stringify(grid.humans)]);
   await page.dispatchEvent("body", "drop", { dataTransfer: files });
   await page.waitForFunction(() => document.querySelector("#drop-zone").textContent.startsWith("Dropped"));
+  assert.equal(await page.textContent("#drop-zone"), "Dropped: robot.json as the robot's model, humans.json as the human models.");
   assert.equal(await page.inputValue("#example"), "files");
   await page.waitForSelector("#start-drawing svg [data-door]");
   await page.click("#start");

@@ -33,6 +33,7 @@ let current = null; // {id, body, request, etag, questions}
 let stepIndex = 0;
 let pendingAction = null; // retried after a token is given
 let dropped = null; // files dropped on the page: [robot, humans]
+const fileNames = { robot: null, humans: null }; // where the models of "My own model files" came from
 let exampleModels = null;
 let startFrame = null;
 let sessionFrame = null;
@@ -70,13 +71,16 @@ function setFieldError(field, message) {
 function showErrors(error) {
   const list = $("error-list");
   list.replaceChildren();
+  // The service refused it, or the page could not send it at all.
+  $("errors-title").textContent = error instanceof ApiError ? "The request was refused"
+    : error instanceof TypeError ? "The service could not be reached" : "Nothing was sent";
   let sentences;
   if (error instanceof ApiError && error.errors.length) {
     // Errors about an option go to its field as well.
     sentences = error.errors.map((e) => {
       const field = /^\/options\/([a-z_]+)$/.exec(e.pointer || "")?.[1];
       if (field && setFieldError(field, sentence(e.message))) return `${FIELDS[field]}: ${e.message}`;
-      return `${e.pointer || "the body"}: ${e.message}`;
+      return `${e.pointer || "the body"}${fileOf(e.pointer)}: ${e.message}`;
     });
   } else {
     sentences = error instanceof ApiError ? error.sentences : [String(error.message || error)];
@@ -87,6 +91,13 @@ function showErrors(error) {
     list.appendChild(item);
   }
   show("errors", true);
+}
+
+/** " (in robot.json)" where a pointer lands in a model that came from a file. */
+function fileOf(pointer) {
+  const part = /^\/(robot|humans)(\/|$)/.exec(pointer || "")?.[1];
+  const name = part && $("example").value === "files" ? fileNames[part] : null;
+  return name ? ` (in ${name})` : "";
 }
 
 /** "the discount must be…" as a sentence: capital first, full stop last. */
@@ -170,6 +181,8 @@ async function models() {
   const example = $("example").value;
   if (example === "files") {
     if (dropped) return dropped;
+    fileNames.robot = $("robot-file").files[0]?.name ?? null;
+    fileNames.humans = $("humans-file").files[0]?.name ?? null;
     return [await readFile($("robot-file")), await readFile($("humans-file"))];
   }
   exampleModels ||= await examples();
@@ -375,6 +388,11 @@ function renderOutcome(body) {
     detail.push(outcome.subgoals.length
       ? `Whenever it gets there it has passed ${listOf(outcome.subgoals.map(labelOf))}: each place you said yes to or were not asked about.`
       : "No place had to be kept on the way.");
+    if (!(body.answers || []).length && (body.candidates || []).length) {
+      detail.push(body.candidates.length === 1
+        ? "No question was needed: the route passes the one candidate, so it keeps it whether you want it or not."
+        : "No question was needed: one route passes every candidate, so it keeps each whether you want it or not.");
+    }
   } else {
     const confirmed = outcome.confirmed.map(labelOf);
     const core = outcome.unachievable_core.map(labelOf);
@@ -757,7 +775,8 @@ function setUp() {
     resizing = setTimeout(() => { if (!$("scenario-panel").hidden) renderScenario(); }, 150);
   });
   $("example").addEventListener("change", renderStart);
-  $("robot-file").addEventListener("change", () => { dropped = null; renderStart(); });
+  $("robot-file").addEventListener("change", () => { dropped = null; clearErrors(); renderStart(); });
+  $("humans-file").addEventListener("change", () => { dropped = null; clearErrors(); });
   for (const field of Object.keys(FIELDS)) $(field).addEventListener("input", () => setFieldError(field, null));
   $("yes").addEventListener("click", () => reply(current.body.next_query.state, true));
   $("no").addEventListener("click", () => reply(current.body.next_query.state, false));
@@ -798,9 +817,14 @@ function setUp() {
     await guarded(async () => {
       const files = [...event.dataTransfer.files];
       if (files.length !== 2) throw new Error("drop two files: the robot's model, then the humans'");
-      dropped = await Promise.all(files.map(async (f) => parseJson(await f.text(), f.name)));
+      let read = await Promise.all(files.map(async (f) => ({ name: f.name, model: parseJson(await f.text(), f.name) })));
+      // The humans' file is the JSON array, whichever was dropped first.
+      if (Array.isArray(read[0].model) && !Array.isArray(read[1].model)) read = [read[1], read[0]];
+      if (!Array.isArray(read[1].model)) throw new Error(`neither ${read[0].name} nor ${read[1].name} is a JSON array of human models`);
+      dropped = read.map((r) => r.model);
+      [fileNames.robot, fileNames.humans] = read.map((r) => r.name);
       $("example").value = "files";
-      $("drop-zone").textContent = `Dropped ${files.map((f) => f.name).join(" and ")}.`;
+      $("drop-zone").textContent = `Dropped: ${read[0].name} as the robot's model, ${read[1].name} as the human models.`;
       await renderStart();
     });
   });

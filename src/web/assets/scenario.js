@@ -283,13 +283,17 @@ export async function download(csv) {
   }
 }
 
-/** Copies the address to share; says so, or selects it to copy by hand. */
+let copiedShown = null;
+
+/** Copies the address to share; says so for a few seconds, or selects it to copy by hand. */
 export async function copyShare() {
   const input = $("share-link");
   const said = $("share-copied");
+  clearTimeout(copiedShown);
   try {
     await navigator.clipboard.writeText(input.value);
     said.textContent = "Copied.";
+    copiedShown = setTimeout(() => { said.textContent = ""; }, 4000);
   } catch {
     // No clipboard for scripts here (an address that is not https): the address selected instead.
     input.focus();
