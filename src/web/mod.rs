@@ -52,6 +52,10 @@ fn asset(name: &str) -> Option<Asset> {
             "text/javascript; charset=utf-8",
             include_bytes!("assets/charts.js"),
         ),
+        "files.js" => (
+            "text/javascript; charset=utf-8",
+            include_bytes!("assets/files.js"),
+        ),
         "words.js" => (
             "text/javascript; charset=utf-8",
             include_bytes!("assets/words.js"),

@@ -24,6 +24,9 @@ async fn the_page_is_served_with_its_policy_and_tags(store: Store) {
         "/assets/draw.js",
         "/assets/scenario.js",
         "/assets/charts.js",
+        "/assets/frame.js",
+        "/assets/words.js",
+        "/assets/files.js",
         "/assets/style.css",
         "/assets/examples.json",
     ] {

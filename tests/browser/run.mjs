@@ -687,11 +687,57 @@ test("model files dropped on the page start a session, whichever is dropped firs
   await page.dispatchEvent("body", "drop", { dataTransfer: files });
   await page.waitForFunction(() => document.querySelector("#drop-zone").textContent.startsWith("Dropped"));
   assert.equal(await page.textContent("#drop-zone"), "Dropped: robot.json as the robot's model, humans.json as the human models.");
+  // The inputs hold the dropped files, as if picked.
+  assert.deepEqual(await page.$eval("#robot-file", (input) => [...input.files].map((f) => f.name)), ["robot.json"]);
+  assert.deepEqual(await page.$eval("#humans-file", (input) => [...input.files].map((f) => f.name)), ["humans.json"]);
   assert.equal(await page.inputValue("#example"), "files");
   await page.waitForSelector("#start-drawing svg [data-door]");
   await page.click("#start");
   await page.waitForSelector("#question-panel:not([hidden])");
   assert.ok((await page.$$("[data-candidate]")).length > 0, "the dropped grid is drawn");
+  assert.deepEqual(problems, []);
+});
+
+test("DRN files as Storm writes them, one per human model, and files picked into the wrong inputs start sessions", async () => {
+  const base = await startService();
+  const { page, problems } = await open(base);
+  await page.selectOption("#example", "files");
+  const drn = (name) => JSON.parse(readFileSync(join(repository, "examples", "drn", name), "utf8"));
+  const text = (name, content) => ({ name, mimeType: "text/plain", buffer: Buffer.from(content) });
+  await page.setInputFiles("#robot-file", text("robot.drn", drn("robot.json").drn));
+  await page.setInputFiles("#humans-file", drn("humans.json").map((h, i) => text(`human-${i + 1}.drn`, h.drn)));
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  assert.match(await page.textContent("#question"), /^Do you want the route to pass through x=\d & y=\d\?$/);
+
+  // The grid's files the wrong way round: the JSON array is still the humans'.
+  await page.click("#new-session");
+  await page.waitForSelector("#start-panel:not([hidden])");
+  await page.selectOption("#example", "files");
+  const { grid } = await (await fetch(`${base}/assets/examples.json`)).json();
+  const json = (name, value) => ({ name, mimeType: "application/json", buffer: Buffer.from(JSON.stringify(value)) });
+  await page.setInputFiles("#humans-file", []);
+  await page.setInputFiles("#robot-file", json("humans.json", grid.humans));
+  await page.waitForFunction(() => document.querySelector("#start-drawing").textContent.includes("humans.json: a JSON array, the form of the human models"));
+  await page.setInputFiles("#humans-file", json("robot.json", grid.robot));
+  await page.waitForSelector("#start-drawing svg [data-door]");
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  assert.match(await page.textContent("#question"), /row \d, column \d/);
+
+  // One file dropped alone is not guessed at.
+  await page.click("#new-session");
+  await page.waitForSelector("#start-panel:not([hidden])");
+  const one = await page.evaluateHandle((robot) => {
+    const transfer = new DataTransfer();
+    transfer.items.add(new File([robot], "robot.json", { type: "application/json" }));
+    return transfer;
+  }, JSON.stringify(grid.robot));
+  await page.dispatchEvent("body", "drop", { dataTransfer: one });
+  await page.waitForSelector("#errors:not([hidden])");
+  assert.equal(await page.textContent("#errors-title"), "Nothing was sent");
+  assert.deepEqual(await page.$$eval("#error-list li", (items) => items.map((i) => i.textContent)),
+    ["Drop the robot's model and the human models together: two files or more, in any order."]);
   assert.deepEqual(problems, []);
 });
 

@@ -8,6 +8,7 @@ import { ApiError, answer, createScenario, createSession, examples, joinScenario
 import { DRAW_LIMIT, draw, legend, stateCount, swatch } from "./draw.js";
 import { Frame } from "./frame.js";
 import { PHASES, listOf, quoter, routeSentence, short, valueSentence } from "./words.js";
+import { arrange, readModelFile } from "./files.js";
 import { SCENARIO_MODEL_KEY, copyShare, download, followScenario, leaveScenario, render as renderScenario, scenarioShown } from "./scenario.js";
 
 const $ = (id) => document.getElementById(id);
@@ -17,7 +18,7 @@ const MODEL_KEY = (id) => `implicit-goals:model:${id}`;
 const ABOUT = {
   museum: "A tourist goes from their hotel to the museum, and in their picture of the city every way there crosses the river bridge or the city centre, so they would never say that they want to see either. The robot also knows a metro that skips both, so before taking it, it asks whether the route should pass them.",
   grid: "A 5 by 5 grid with a block of walls in the middle, two one-way doors (the grey wedges) and moves that slip sideways one time in ten; the robot may go round either side to the goal. Each of the two human models believes in one route only, along the top and the right or along the left and the bottom, so every cell on it seems unavoidable, and the robot asks which of those cells you want to pass.",
-  files: "Your own models: the robot's model and a JSON array of human models, in any form the service reads (tabular, grid, gymnasium, Storm DRN or PRISM). A tabular or grid robot model is drawn here once chosen; models in other tools' forms are drawn when the session starts.",
+  files: "Your own models: the robot's model and the human models (a JSON array of them, or one file each), in any form the service reads: tabular or grid JSON, DRN files as Storm writes them, or the JSON forms for gymnasium and PRISM that docs/api.md describes. A tabular or grid robot model is drawn here once chosen; models in other tools' forms are drawn when the session starts.",
 };
 
 const FIELDS = {
@@ -32,8 +33,7 @@ let following = null; // the id of the session being followed
 let current = null; // {id, body, request, etag, questions}
 let stepIndex = 0;
 let pendingAction = null; // retried after a token is given
-let dropped = null; // files dropped on the page: [robot, humans]
-const fileNames = { robot: null, humans: null }; // where the models of "My own model files" came from
+const fileNames = { robot: null, humans: [] }; // the files the models of "My own model files" came from
 let exampleModels = null;
 let startFrame = null;
 let sessionFrame = null;
@@ -95,8 +95,11 @@ function showErrors(error) {
 
 /** " (in robot.json)" where a pointer lands in a model that came from a file. */
 function fileOf(pointer) {
-  const part = /^\/(robot|humans)(\/|$)/.exec(pointer || "")?.[1];
-  const name = part && $("example").value === "files" ? fileNames[part] : null;
+  if ($("example").value !== "files") return "";
+  const [, part, index] = /^\/(robot|humans)(?:\/(\d+))?(?:\/|$)/.exec(pointer || "") || [];
+  let name = null;
+  if (part === "robot") name = fileNames.robot;
+  else if (part === "humans") name = index === undefined ? [...new Set(fileNames.humans)].join(", ") : fileNames.humans[Number(index)];
   return name ? ` (in ${name})` : "";
 }
 
@@ -129,18 +132,12 @@ async function guarded(action) {
 
 // ------------------------------------------------------------ the start view
 
-async function readFile(input) {
-  const file = input.files[0];
-  if (!file) throw new Error(`${input.labels[0].textContent}: choose a file`);
-  return parseJson(await file.text(), file.name);
-}
-
-function parseJson(content, name) {
-  try {
-    return JSON.parse(content);
-  } catch (error) {
-    throw new Error(`${name}: not JSON (${error.message})`);
-  }
+/** The models in the two file inputs, each where it belongs (see `arrange`). */
+async function chosenFiles() {
+  const robotFile = $("robot-file").files[0];
+  const read = await Promise.all([...(robotFile ? [robotFile] : []), ...$("humans-file").files].map(readModelFile));
+  // Without a robot file there is no telling which model is the robot's.
+  return robotFile ? { ...arrange(read), read } : { robot: null, humans: [], read };
 }
 
 /** A number typed in a field, or an error sentence. */
@@ -180,10 +177,13 @@ function readOptions() {
 async function models() {
   const example = $("example").value;
   if (example === "files") {
-    if (dropped) return dropped;
-    fileNames.robot = $("robot-file").files[0]?.name ?? null;
-    fileNames.humans = $("humans-file").files[0]?.name ?? null;
-    return [await readFile($("robot-file")), await readFile($("humans-file"))];
+    const { robot, humans, read } = await chosenFiles();
+    if (!read.length) throw new Error("Choose the robot's model and the human models, or drop their files on the page.");
+    if (!robot) throw new Error($("robot-file").files[0] ? "Every file chosen holds a JSON array, the form of the human models: choose the robot's model too." : "Choose the robot's model too.");
+    if (!humans.length) throw new Error(`${robot.name} is the robot's model: choose the human models too.`);
+    fileNames.robot = robot.name;
+    fileNames.humans = humans.map((h) => h.name);
+    return [robot.model, humans.map((h) => h.model)];
   }
   exampleModels ||= await examples();
   const { robot, humans } = exampleModels[example];
@@ -218,6 +218,13 @@ async function start(event) {
   });
 }
 
+/** `files` as a FileList, to put into a file input. */
+function fileList(files) {
+  const transfer = new DataTransfer();
+  for (const file of files) transfer.items.add(file);
+  return transfer.files;
+}
+
 /** Whether the start form makes a scenario for many people rather than a session. */
 const forMany = () => $("audience-many").checked;
 
@@ -238,9 +245,11 @@ async function renderStart() {
   let note = null;
   try {
     if (example === "files") {
-      if (dropped) robot = dropped[0];
-      else if ($("robot-file").files[0]) robot = await readFile($("robot-file"));
-      if (!robot) note = "Choose or drop the model files to see the robot's model here.";
+      const chosen = await chosenFiles();
+      robot = chosen.robot?.model ?? null;
+      if (!robot) note = chosen.read.length && $("robot-file").files[0]
+        ? `${chosen.read.map((f) => f.name).join(" and ")}: a JSON array, the form of the human models; choose the robot's model too to see it here.`
+        : "Choose or drop the model files to see the robot's model here.";
     } else {
       exampleModels ||= await examples();
       robot = exampleModels[example].robot;
@@ -346,10 +355,11 @@ function stages(policy) {
       key = `v${[...rule.visited].sort().join("\u0000")}`;
       words = rule.visited.length ? `after passing ${listOf(rule.visited.map(labelOf))}` : "before passing any of the places to keep";
     }
-    if (!groups.has(key)) groups.set(key, { words, rules: [] });
+    if (!groups.has(key)) groups.set(key, { words, rules: [], passed: "progress" in rule ? rule.progress : rule.visited.length });
     groups.get(key).rules.push(rule);
   }
-  return [...groups.values()];
+  // The stages in the order a run meets them: fewer places passed first.
+  return [...groups.values()].sort((a, b) => a.passed - b.passed);
 }
 
 function quoted(label) {
@@ -396,9 +406,7 @@ function renderOutcome(body) {
   } else {
     const confirmed = outcome.confirmed.map(labelOf);
     const core = outcome.unachievable_core.map(labelOf);
-    said.push(core.length === 1
-      ? `No route of the robot can pass ${listOf(core)}, which you said yes to.`
-      : `No route of the robot can pass all of ${listOf(core)}, which you said yes to.`);
+    said.push(`No route of the robot can pass ${core.length === 1 ? "" : core.length === 2 ? "both " : "all of "}${listOf(core)}, which you said yes to.`);
     if (confirmed.length > core.length) detail.push(`You said yes to ${listOf(confirmed)}.`);
     if (policy) {
       const route = routeSentence(policy);
@@ -492,7 +500,8 @@ function render() {
     if (unachievable.has(c.state)) notes.push("no route of the robot can pass it");
     if (answers.has(c.state)) notes.push(answers.get(c.state) ? "you said yes" : "you said no");
     if (query && query.state === c.state) notes.push("asked now");
-    if (finished && !answers.has(c.state)) notes.push(kept.has(c.state) ? "not asked: kept, since it could be had together with the rest" : "not asked");
+    if (finished && !answers.has(c.state)) notes.push(!kept.has(c.state) ? "not asked"
+      : body.candidates.length === 1 ? "not asked: kept, since the route can pass it" : "not asked: kept, since it could be had together with the rest");
     name.textContent = c.label;
     item.appendChild(name);
     if (notes.length) {
@@ -758,6 +767,11 @@ const scenarioHooks = {
   },
 };
 
+/** Scrolls so that as much of the drawing as fits shows above the stage buttons just pressed. */
+function showStage() {
+  $("steps").scrollIntoView({ block: "end" });
+}
+
 function setUp() {
   startFrame = new Frame($("start-drawing"));
   sessionFrame = new Frame($("drawing"));
@@ -775,8 +789,10 @@ function setUp() {
     resizing = setTimeout(() => { if (!$("scenario-panel").hidden) renderScenario(); }, 150);
   });
   $("example").addEventListener("change", renderStart);
-  $("robot-file").addEventListener("change", () => { dropped = null; clearErrors(); renderStart(); });
-  $("humans-file").addEventListener("change", () => { dropped = null; clearErrors(); });
+  const dropHint = $("drop-zone").textContent;
+  for (const input of ["robot-file", "humans-file"]) {
+    $(input).addEventListener("change", () => { $("drop-zone").textContent = dropHint; clearErrors(); renderStart(); });
+  }
   for (const field of Object.keys(FIELDS)) $(field).addEventListener("input", () => setFieldError(field, null));
   $("yes").addEventListener("click", () => reply(current.body.next_query.state, true));
   $("no").addEventListener("click", () => reply(current.body.next_query.state, false));
@@ -786,8 +802,8 @@ function setUp() {
   $("choice").addEventListener("close", () => { choosing = null; });
   $("new-session").addEventListener("click", () => { location.hash = "#/"; });
   $("missing-new").addEventListener("click", () => { location.hash = "#/"; });
-  $("step-back").addEventListener("click", () => { stepIndex = Math.max(0, stepIndex - 1); render(); });
-  $("step-next").addEventListener("click", () => { stepIndex += 1; render(); });
+  $("step-back").addEventListener("click", () => { stepIndex = Math.max(0, stepIndex - 1); render(); showStage(); });
+  $("step-next").addEventListener("click", () => { stepIndex += 1; render(); showStage(); });
   $("download").addEventListener("click", downloadSvg);
   $("token-form").addEventListener("submit", (event) => {
     event.preventDefault();
@@ -816,15 +832,17 @@ function setUp() {
     event.preventDefault();
     await guarded(async () => {
       const files = [...event.dataTransfer.files];
-      if (files.length !== 2) throw new Error("drop two files: the robot's model, then the humans'");
-      let read = await Promise.all(files.map(async (f) => ({ name: f.name, model: parseJson(await f.text(), f.name) })));
-      // The humans' file is the JSON array, whichever was dropped first.
-      if (Array.isArray(read[0].model) && !Array.isArray(read[1].model)) read = [read[1], read[0]];
-      if (!Array.isArray(read[1].model)) throw new Error(`neither ${read[0].name} nor ${read[1].name} is a JSON array of human models`);
-      dropped = read.map((r) => r.model);
-      [fileNames.robot, fileNames.humans] = read.map((r) => r.name);
+      if (files.length < 2) throw new Error("Drop the robot's model and the human models together: two files or more, in any order.");
+      const read = await Promise.all(files.map(readModelFile));
+      const { robot } = arrange(read);
+      if (!robot) throw new Error(`Each of ${listOf(files.map((f) => f.name))} holds a JSON array, the form of the human models: drop the robot's model with them.`);
+      // The files go into the two inputs, so the page shows and reads them like picked ones.
+      const at = read.indexOf(robot);
+      const others = files.filter((_, index) => index !== at);
+      $("robot-file").files = fileList([files[at]]);
+      $("humans-file").files = fileList(others);
       $("example").value = "files";
-      $("drop-zone").textContent = `Dropped: ${read[0].name} as the robot's model, ${read[1].name} as the human models.`;
+      $("drop-zone").textContent = `Dropped: ${robot.name} as the robot's model, ${listOf(others.map((f) => f.name))} as the human models.`;
       await renderStart();
     });
   });
