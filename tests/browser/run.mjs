@@ -390,6 +390,10 @@ test("zoom and pan: buttons, Ctrl + wheel and drag move the view, never the page
   const base = await startService();
   const { page, problems } = await open(base, { width: 360, height: 740 });
   await startModel(page, "frozenlake");
+  // The lake's holes are states no action leaves: said so on the drawing.
+  const labels = await page.$$eval("#drawing text", (texts) => texts.map((t) => t.textContent));
+  for (const hole of ["5", "7", "11", "12"]) assert.ok(labels.includes(`${hole} (dead end)`), labels.join(" | "));
+  assert.ok(!labels.includes("6 (dead end)"));
   const view = () => page.getAttribute("#drawing svg", "viewBox").then((v) => v.split(" ").map(Number));
   const before = await view();
   await page.click("#drawing button[aria-label='Zoom in']");

@@ -417,8 +417,10 @@ function drawGraph(robot, view) {
   // Node sizes from their measured labels.
   const marked = (id) => view.candidates.has(id) || view.unachievable.has(id);
   const node = new Map();
+  // A state no action leaves (a hole in FrozenLake) ends every run that enters it.
+  const left = new Set((robot.transitions || []).map((t) => t.from));
   for (const s of states) {
-    const suffix = s.id === robot.start ? " (start)" : goals.has(s.id) ? " (goal)" : "";
+    const suffix = s.id === robot.start ? " (start)" : goals.has(s.id) ? " (goal)" : left.has(s.id) ? "" : " (dead end)";
     const badge = marked(s.id) ? 20 : 0;
     let label = s.label + suffix;
     const room = NODE_MAX - 24 - badge;
@@ -429,7 +431,7 @@ function drawGraph(robot, view) {
     }
     const w = Math.max(64, Math.ceil(measure(label, NODE_FONT)) + 24 + badge);
     // Candidates carry a frame around them: arrows end outside it.
-    node.set(s.id, { label, full: s.label, w, badge, pad: marked(s.id) || view.asked === s.id ? 11 : 2 });
+    node.set(s.id, { label, full: s.label + suffix, w, badge, pad: marked(s.id) || view.asked === s.id ? 11 : 2 });
   }
 
   // Edge kinds: between neighbouring columns, within a column, a self-loop,
@@ -745,7 +747,7 @@ export function legend(robot, view) {
   if (view.asked) entries.push(["asked", "the place the open question is about"]);
   if (view.unachievable.size) entries.push(["unachievable", "a candidate that no route of the robot can pass"]);
   if ([...view.answers.values()].includes(true)) entries.push(["yes", "you said yes: the route must pass it"]);
-  if ([...view.answers.values()].includes(false)) entries.push(["no", "you said no"]);
+  if ([...view.answers.values()].includes(false)) entries.push(["no", "you said no: the route need not pass it"]);
   if (view.route && view.route.length) entries.push(["route", "the route: the policy's most likely way from the start to the goal"]);
   if (view.rules.length) entries.push(["policy", grid ? "the policy: the move it makes in each cell" : "the policy: the action it takes in each state, with its chance in brackets"]);
   if (!grid) entries.push(["edge", "an action: where it leads, with its chance in brackets when it is not certain"]);
