@@ -394,6 +394,7 @@ test("zoom and pan: buttons, Ctrl + wheel and drag move the view, never the page
   const labels = await page.$$eval("#drawing text", (texts) => texts.map((t) => t.textContent));
   for (const hole of ["5", "7", "11", "12"]) assert.ok(labels.includes(`${hole} (dead end)`), labels.join(" | "));
   assert.ok(!labels.includes("6 (dead end)"));
+  assert.match(await page.textContent("#legend"), /\u201c\(dead end\)\u201d after a name: no action leaves that state/);
   const view = () => page.getAttribute("#drawing svg", "viewBox").then((v) => v.split(" ").map(Number));
   const before = await view();
   await page.click("#drawing button[aria-label='Zoom in']");
@@ -729,9 +730,17 @@ test("DRN files as Storm writes them, one per human model, and files picked into
   await page.waitForSelector("#question-panel:not([hidden])");
   assert.match(await page.textContent("#question"), /row \d, column \d/);
 
-  // One file dropped alone is not guessed at.
+  // One file dropped alone, after two that were taken, is not guessed at.
   await page.click("#new-session");
   await page.waitForSelector("#start-panel:not([hidden])");
+  const two = await page.evaluateHandle(([robot, humans]) => {
+    const transfer = new DataTransfer();
+    transfer.items.add(new File([robot], "robot.json", { type: "application/json" }));
+    transfer.items.add(new File([humans], "humans.json", { type: "application/json" }));
+    return transfer;
+  }, [JSON.stringify(grid.robot), JSON.stringify(grid.humans)]);
+  await page.dispatchEvent("body", "drop", { dataTransfer: two });
+  await page.waitForFunction(() => document.querySelector("#drop-zone").textContent.startsWith("Dropped"));
   const one = await page.evaluateHandle((robot) => {
     const transfer = new DataTransfer();
     transfer.items.add(new File([robot], "robot.json", { type: "application/json" }));
@@ -739,7 +748,8 @@ test("DRN files as Storm writes them, one per human model, and files picked into
   }, JSON.stringify(grid.robot));
   await page.dispatchEvent("body", "drop", { dataTransfer: one });
   await page.waitForSelector("#errors:not([hidden])");
-  assert.equal(await page.textContent("#errors-title"), "Nothing was sent");
+  assert.equal(await page.textContent("#errors-title"), "The dropped files were not taken");
+  assert.ok(!(await page.textContent("#drop-zone")).startsWith("Dropped"), "no claim of an earlier drop beside the refusal");
   assert.deepEqual(await page.$$eval("#error-list li", (items) => items.map((i) => i.textContent)),
     ["Drop the robot's model and the human models together: two files or more, in any order."]);
   assert.deepEqual(problems, []);

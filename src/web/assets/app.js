@@ -73,7 +73,7 @@ function showErrors(error) {
   list.replaceChildren();
   // The service refused it, or the page could not send it at all.
   $("errors-title").textContent = error instanceof ApiError ? "The request was refused"
-    : error instanceof TypeError ? "The service could not be reached" : "Nothing was sent";
+    : error instanceof TypeError ? "The service could not be reached" : error.title || "Nothing was sent";
   let sentences;
   if (error instanceof ApiError && error.errors.length) {
     // Errors about an option go to its field as well.
@@ -216,6 +216,20 @@ async function start(event) {
     store(MODEL_KEY(body.id), JSON.stringify(request));
     location.hash = `#/sessions/${body.id}`;
   });
+}
+
+/** Puts dropped files into the two inputs, where their forms say (see `arrange`), so the page shows and reads them like picked ones. */
+async function takeDropped(files) {
+  if (files.length < 2) throw new Error("Drop the robot's model and the human models together: two files or more, in any order.");
+  const read = await Promise.all(files.map(readModelFile));
+  const { robot } = arrange(read);
+  if (!robot) throw new Error(`Each of ${listOf(files.map((f) => f.name))} holds a JSON array, the form of the human models: drop the robot's model with them.`);
+  const at = read.indexOf(robot);
+  const others = files.filter((_, index) => index !== at);
+  $("robot-file").files = fileList([files[at]]);
+  $("humans-file").files = fileList(others);
+  $("example").value = "files";
+  $("drop-zone").textContent = `Dropped: ${robot.name} as the robot's model, ${listOf(others.map((f) => f.name))} as the human models.`;
 }
 
 /** `files` as a FileList, to put into a file input. */
@@ -395,10 +409,11 @@ function renderOutcome(body) {
   const detail = [];
   if (outcome.kind === "achievable") {
     said.push(routeSentence(outcome) || "A route honours every place you want.");
-    detail.push(outcome.subgoals.length
-      ? `Whenever it gets there it has passed ${listOf(outcome.subgoals.map(labelOf))}: each place you said yes to or were not asked about.`
-      : "No place had to be kept on the way.");
-    if (!(body.answers || []).length && (body.candidates || []).length) {
+    const asked = (body.answers || []).length > 0;
+    if (!outcome.subgoals.length) detail.push("No place had to be kept on the way.");
+    else if (asked) detail.push(`Whenever it gets there it has passed ${listOf(outcome.subgoals.map(labelOf))}: each place you said yes to or were not asked about.`);
+    else detail.push(`Whenever it gets there it has passed ${listOf(outcome.subgoals.map(labelOf))}.`);
+    if (!asked && (body.candidates || []).length) {
       detail.push(body.candidates.length === 1
         ? "No question was needed: the route passes the one candidate, so it keeps it whether you want it or not."
         : "No question was needed: one route passes every candidate, so it keeps each whether you want it or not.");
@@ -767,9 +782,15 @@ const scenarioHooks = {
   },
 };
 
-/** Scrolls so that as much of the drawing as fits shows above the stage buttons just pressed. */
+/**
+ * After a step, the stage's drawing in view: with the stage buttons below
+ * it where both fit on the screen, else the drawing's top at the screen's.
+ */
 function showStage() {
-  $("steps").scrollIntoView({ block: "end" });
+  const drawing = $("drawing").getBoundingClientRect();
+  const steps = $("steps").getBoundingClientRect();
+  if (steps.bottom - drawing.top <= innerHeight) $("steps").scrollIntoView({ block: "end" });
+  else $("drawing").scrollIntoView({ block: "start" });
 }
 
 function setUp() {
@@ -831,18 +852,14 @@ function setUp() {
   zone.addEventListener("drop", async (event) => {
     event.preventDefault();
     await guarded(async () => {
-      const files = [...event.dataTransfer.files];
-      if (files.length < 2) throw new Error("Drop the robot's model and the human models together: two files or more, in any order.");
-      const read = await Promise.all(files.map(readModelFile));
-      const { robot } = arrange(read);
-      if (!robot) throw new Error(`Each of ${listOf(files.map((f) => f.name))} holds a JSON array, the form of the human models: drop the robot's model with them.`);
-      // The files go into the two inputs, so the page shows and reads them like picked ones.
-      const at = read.indexOf(robot);
-      const others = files.filter((_, index) => index !== at);
-      $("robot-file").files = fileList([files[at]]);
-      $("humans-file").files = fileList(others);
-      $("example").value = "files";
-      $("drop-zone").textContent = `Dropped: ${robot.name} as the robot's model, ${listOf(others.map((f) => f.name))} as the human models.`;
+      try {
+        await takeDropped([...event.dataTransfer.files]);
+      } catch (error) {
+        // The inputs keep what they held; the zone no longer claims a drop.
+        $("drop-zone").textContent = dropHint;
+        error.title ||= "The dropped files were not taken";
+        throw error;
+      }
       await renderStart();
     });
   });

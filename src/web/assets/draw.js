@@ -228,6 +228,13 @@ function stateList(robot) {
   return robot.states.map((s) => (typeof s === "string" ? { id: s, label: s } : { id: s.id, label: s.label || s.id }));
 }
 
+/** The ids of a tabular model's dead ends: states, not goals, that no action leaves (a hole in FrozenLake). */
+function deadEnds(robot) {
+  const left = new Set((robot.transitions || []).map((t) => t.from));
+  const goals = new Set(robot.goals || []);
+  return new Set(stateList(robot).map((s) => s.id).filter((id) => !left.has(id) && !goals.has(id)));
+}
+
 /** A spatial index of boxes {x, y, w, h}: does a new one hit any? */
 class Boxes {
   constructor(size = 64) {
@@ -417,10 +424,9 @@ function drawGraph(robot, view) {
   // Node sizes from their measured labels.
   const marked = (id) => view.candidates.has(id) || view.unachievable.has(id);
   const node = new Map();
-  // A state no action leaves (a hole in FrozenLake) ends every run that enters it.
-  const left = new Set((robot.transitions || []).map((t) => t.from));
+  const ends = deadEnds(robot);
   for (const s of states) {
-    const suffix = s.id === robot.start ? " (start)" : goals.has(s.id) ? " (goal)" : left.has(s.id) ? "" : " (dead end)";
+    const suffix = s.id === robot.start ? " (start)" : goals.has(s.id) ? " (goal)" : ends.has(s.id) ? " (dead end)" : "";
     const badge = marked(s.id) ? 20 : 0;
     let label = s.label + suffix;
     const room = NODE_MAX - 24 - badge;
@@ -725,6 +731,7 @@ export function swatch(kind, grid = false) {
       el("path", { d: "M25 7.5 L32 11 L25 14.5 z", fill: "#777" }, svg);
     },
     door: () => el("polygon", { points: "27,11 9,2 9,20", fill: DOOR }, svg),
+    "dead-end": () => el("rect", { x: 3, y: 4, width: 28, height: 14, rx: 4, fill: "#fff", stroke: INK }, svg),
     wall: () => {
       el("rect", { x: 8, y: 2, width: 18, height: 18, fill: "#555" }, svg);
       el("path", { d: "M8 14 L14 20 M8 8 L20 20 M8 2 L26 20 M14 2 L26 14 M20 2 L26 8", stroke: "#222", "stroke-width": 2 }, svg);
@@ -751,6 +758,7 @@ export function legend(robot, view) {
   if (view.route && view.route.length) entries.push(["route", "the route: the policy's most likely way from the start to the goal"]);
   if (view.rules.length) entries.push(["policy", grid ? "the policy: the move it makes in each cell" : "the policy: the action it takes in each state, with its chance in brackets"]);
   if (!grid) entries.push(["edge", "an action: where it leads, with its chance in brackets when it is not certain"]);
+  if (!grid && Array.isArray(robot?.states) && deadEnds(robot).size) entries.push(["dead-end", "\u201c(dead end)\u201d after a name: no action leaves that state (a hole, say), so a run that enters it never reaches the goal"]);
   if (grid && /[<>^v]/.test(rows)) entries.push(["door", "a one-way door: every move on it goes the way the wedge points"]);
   if (grid && rows.includes("#")) entries.push(["wall", "a wall"]);
   if (grid && rows.includes("~")) entries.push(["puddle", "a puddle: moves slip more often there"]);
