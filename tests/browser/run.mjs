@@ -108,6 +108,16 @@ async function startModel(page, model) {
   await page.waitForSelector("#question-panel:not([hidden]), #outcome-panel:not([hidden])");
 }
 
+/** Drops JSON files ([name, value] pairs, in that order) on the page, as a person dragging them would. */
+async function drop(page, files) {
+  const transfer = await page.evaluateHandle((named) => {
+    const dropped = new DataTransfer();
+    for (const [name, content] of named) dropped.items.add(new File([content], name, { type: "application/json" }));
+    return dropped;
+  }, files.map(([name, value]) => [name, JSON.stringify(value)]));
+  await page.dispatchEvent("body", "drop", { dataTransfer: transfer });
+}
+
 const sessionId = (page) => page.evaluate(() => location.hash.split("/").pop());
 
 async function api(base, path, body) {
@@ -683,13 +693,7 @@ test("model files dropped on the page start a session, whichever is dropped firs
   const { page, problems } = await open(base);
   const { grid } = await (await fetch(`${base}/assets/examples.json`)).json();
   // The humans' file first: the JSON array is taken as the human models all the same.
-  const files = await page.evaluateHandle(([robot, humans]) => {
-    const transfer = new DataTransfer();
-    transfer.items.add(new File([humans], "humans.json", { type: "application/json" }));
-    transfer.items.add(new File([robot], "robot.json", { type: "application/json" }));
-    return transfer;
-  }, [JSON.stringify(grid.robot), JSON.stringify(grid.humans)]);
-  await page.dispatchEvent("body", "drop", { dataTransfer: files });
+  await drop(page, [["humans.json", grid.humans], ["robot.json", grid.robot]]);
   await page.waitForFunction(() => document.querySelector("#drop-zone").textContent.startsWith("Dropped"));
   assert.equal(await page.textContent("#drop-zone"), "Dropped: robot.json as the robot's model, humans.json as the human models.");
   // The inputs hold the dropped files, as if picked.
@@ -733,20 +737,9 @@ test("DRN files as Storm writes them, one per human model, and files picked into
   // One file dropped alone, after two that were taken, is not guessed at.
   await page.click("#new-session");
   await page.waitForSelector("#start-panel:not([hidden])");
-  const two = await page.evaluateHandle(([robot, humans]) => {
-    const transfer = new DataTransfer();
-    transfer.items.add(new File([robot], "robot.json", { type: "application/json" }));
-    transfer.items.add(new File([humans], "humans.json", { type: "application/json" }));
-    return transfer;
-  }, [JSON.stringify(grid.robot), JSON.stringify(grid.humans)]);
-  await page.dispatchEvent("body", "drop", { dataTransfer: two });
+  await drop(page, [["robot.json", grid.robot], ["humans.json", grid.humans]]);
   await page.waitForFunction(() => document.querySelector("#drop-zone").textContent.startsWith("Dropped"));
-  const one = await page.evaluateHandle((robot) => {
-    const transfer = new DataTransfer();
-    transfer.items.add(new File([robot], "robot.json", { type: "application/json" }));
-    return transfer;
-  }, JSON.stringify(grid.robot));
-  await page.dispatchEvent("body", "drop", { dataTransfer: one });
+  await drop(page, [["robot.json", grid.robot]]);
   await page.waitForSelector("#errors:not([hidden])");
   assert.equal(await page.textContent("#errors-title"), "The dropped files were not taken");
   assert.ok(!(await page.textContent("#drop-zone")).startsWith("Dropped"), "no claim of an earlier drop beside the refusal");
