@@ -631,7 +631,7 @@ paths:
       - name: name
         in: path
         required: true
-        description: '`app.js`, `api.js`, `draw.js`, `style.css` or `examples.json`.'
+        description: 'A script of the page (`app.js`, `api.js`, `draw.js`, `frame.js`, `files.js`, `scenario.js`, `charts.js`, `words.js`), `style.css` or `examples.json`.'
         schema: {type: string}
     get:
       operationId: asset

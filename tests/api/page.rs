@@ -17,19 +17,29 @@ async fn the_page_is_served_with_its_policy_and_tags(store: Store) {
         ..Settings::default()
     };
     let app = spawn_app_with(store, settings, false).await;
-    for path in [
-        "/",
-        "/assets/app.js",
-        "/assets/api.js",
-        "/assets/draw.js",
-        "/assets/scenario.js",
-        "/assets/charts.js",
-        "/assets/frame.js",
-        "/assets/words.js",
-        "/assets/files.js",
-        "/assets/style.css",
-        "/assets/examples.json",
-    ] {
+    // Every script and style sheet of the page, and each named where
+    // openapi.yaml describes `/assets/{name}`.
+    let openapi =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml")).unwrap();
+    let described = openapi
+        .lines()
+        .find(|line| line.contains("`examples.json`"))
+        .expect("the description of /assets/{name}");
+    let mut paths = vec!["/".to_owned(), "/assets/examples.json".to_owned()];
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/src/web/assets")).unwrap()
+    {
+        let name = entry.unwrap().file_name().into_string().unwrap();
+        if name.ends_with(".js") || name.ends_with(".css") {
+            assert!(
+                described.contains(&format!("`{name}`")),
+                "openapi.yaml leaves out {name}"
+            );
+            paths.push(format!("/assets/{name}"));
+        }
+    }
+    assert!(paths.len() > 8, "{paths:?}");
+    for path in &paths {
+        let path = path.as_str();
         let response = app.get(path).await;
         assert_eq!(response.status, StatusCode::OK, "{path}");
         let policy = response.headers["content-security-policy"]
