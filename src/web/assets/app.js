@@ -411,8 +411,7 @@ function renderOutcome(body) {
     said.push(routeSentence(outcome) || "A route honours every place you want.");
     const asked = (body.answers || []).length > 0;
     if (!outcome.subgoals.length) detail.push("No place had to be kept on the way.");
-    else if (asked) detail.push(`Whenever it gets there it has passed ${listOf(outcome.subgoals.map(labelOf))}: each place you said yes to or were not asked about.`);
-    else detail.push(`Whenever it gets there it has passed ${listOf(outcome.subgoals.map(labelOf))}.`);
+    else detail.push(`Whenever it gets there it has passed ${listOf(outcome.subgoals.map(labelOf))}${asked ? ": each place you said yes to or were not asked about" : ""}.`);
     if (!asked && (body.candidates || []).length) {
       detail.push(body.candidates.length === 1
         ? "No question was needed: the route passes the one candidate, so it keeps it whether you want it or not."
