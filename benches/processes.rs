@@ -5,7 +5,7 @@
 //!   SQLite, through one process on one PostgreSQL database over loopback
 //!   TCP, and through one, two and three processes on one over its Unix
 //!   socket (as processes on the database's own host reach it), the
-//!   one-process figures the median of three rounds in which the stores
+//!   one-process figures the median of five rounds in which the stores
 //!   take turns to go first;
 //! - sessions computed per second by one, two and three processes on one
 //!   PostgreSQL database, on a CPU-heavy mix (four-rooms 8x8, 10 models).
@@ -28,11 +28,11 @@ use serde_json::{json, Value};
 const BINARY: &str = env!("CARGO_BIN_EXE_implicit-goals");
 
 /// Sessions answered in each answers run.
-const ANSWERED_SESSIONS: usize = 1_000;
+const ANSWERED_SESSIONS: usize = 3_000;
 /// Concurrent clients of the answers runs.
 const CLIENTS: [usize; 2] = [16, 64];
 /// Runs of each store through one process, for their median.
-const ROUNDS: usize = 3;
+const ROUNDS: usize = 5;
 /// Sessions computed in each computation run.
 const COMPUTED_SESSIONS: usize = 200;
 

@@ -41,6 +41,16 @@ const CREATION_LOCK: i64 = 0x1d5e_5510;
 /// How long a request waits for a connection before it is a `503`.
 const ACQUIRE_TIMEOUT: Duration = Duration::from_secs(5);
 
+/// Connections a process keeps: one for its change feed, and twice its
+/// cores for queries (4 to 16). More statements at once than the cores
+/// can run only take turns on them, each turn a switch between the
+/// database's processes; on two cores, 16 query connections answered 7 %
+/// fewer answers per second than 4 (BENCHMARKS.md, "Several processes").
+fn connections() -> u32 {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    1 + u32::try_from(2 * cores).unwrap_or(u32::MAX).clamp(4, 16)
+}
+
 /// The PostgreSQL store.
 #[derive(Debug, Clone)]
 pub struct PgStore {
@@ -70,7 +80,7 @@ impl PgStore {
             // more than running it.
             .options([("plan_cache_mode", "force_generic_plan")]);
         let pool = PgPoolOptions::new()
-            .max_connections(16)
+            .max_connections(connections())
             .acquire_timeout(ACQUIRE_TIMEOUT)
             // A ping per acquire is a round trip per query; a connection
             // that a database restart dropped fails its next query
@@ -149,8 +159,9 @@ impl PgStore {
         sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at, kind, scenario_id, prior_version, name,
-                    COALESCE((SELECT json_agg(json_build_array(state, is_subgoal) ORDER BY position)
-                              FROM answers WHERE session_id = sessions.id)::text, '[]') AS answers
+                    CASE WHEN answer_count = 0 THEN '[]'
+                         ELSE (SELECT json_agg(json_build_array(state, is_subgoal) ORDER BY position)
+                               FROM answers WHERE session_id = sessions.id)::text END AS answers
              FROM sessions WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)",
         )
         .bind(id)
