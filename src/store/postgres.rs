@@ -44,7 +44,7 @@ const ACQUIRE_TIMEOUT: Duration = Duration::from_secs(5);
 /// Connections a process keeps: one for its change feed, and twice its
 /// cores for queries (4 to 16). More statements at once than the cores
 /// can run only take turns on them, each turn a switch between the
-/// database's processes; on two cores, 16 query connections answered 7 %
+/// database's processes; on two cores, 16 query connections answered 10 %
 /// fewer answers per second than 4 (BENCHMARKS.md, "Several processes").
 fn connections() -> u32 {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
