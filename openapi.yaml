@@ -34,7 +34,11 @@ paths:
         starts a session of it instead: no computation of its own, `201`
         once the scenario is computed (the session already awaits an
         answer), `202` while it computes (the session follows it), a `404`
-        at `/scenario` for an unknown one, a `409` for one that failed.
+        at `/scenario` for an unknown one, a `409` for one that failed. A
+        session of a scenario may be started with the scenario's join key;
+        any other, by the operator only. Every answer that creates or
+        resumes a session carries its `session_key`, the key that opens
+        that session alone; it is given nowhere else.
       parameters:
         - name: Idempotency-Key
           in: header
@@ -67,6 +71,15 @@ paths:
                     - {from: home, action: bus, outcomes: {square: 1.0}}
                     - {from: square, action: walk, outcomes: {museum: 1.0}}
       responses:
+        '200':
+          description: The participant joined this scenario before (the same `participant`) - their session, whatever its status, with a new `session_key`.
+          headers:
+            Location:
+              description: The session's URL.
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
         '201':
           description: A session of a computed scenario, ready at once.
           headers:
@@ -112,6 +125,7 @@ paths:
               parameters: {id: '$response.body#/id'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '413': {$ref: '#/components/responses/TooLarge'}
@@ -160,6 +174,7 @@ paths:
             Preference-Applied: {$ref: '#/components/headers/PreferenceApplied'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
@@ -171,6 +186,7 @@ paths:
           description: Deleted.
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
@@ -204,6 +220,7 @@ paths:
               schema: {$ref: '#/components/schemas/Session'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '500': {$ref: '#/components/responses/Internal'}
@@ -230,6 +247,7 @@ paths:
               schema: {$ref: '#/components/schemas/Session'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '413': {$ref: '#/components/responses/TooLarge'}
@@ -251,6 +269,7 @@ paths:
               schema: {$ref: '#/components/schemas/Outcome'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '500': {$ref: '#/components/responses/Internal'}
@@ -280,6 +299,7 @@ paths:
                     explanation: {type: string}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '409': {$ref: '#/components/responses/Conflict'}
         '500': {$ref: '#/components/responses/Internal'}
@@ -309,6 +329,7 @@ paths:
               schema: {$ref: '#/components/schemas/SessionRequest'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
@@ -349,6 +370,7 @@ paths:
                   data: {type: string}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
@@ -394,6 +416,7 @@ paths:
               parameters: {id: '$response.body#/id'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '413': {$ref: '#/components/responses/TooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/Invalid'}
@@ -437,6 +460,7 @@ paths:
             Preference-Applied: {$ref: '#/components/headers/PreferenceApplied'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
@@ -448,6 +472,7 @@ paths:
           description: Deleted.
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
@@ -488,6 +513,7 @@ paths:
               schema: {type: string}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
@@ -512,6 +538,7 @@ paths:
         '409': {$ref: '#/components/responses/Conflict'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
@@ -534,6 +561,7 @@ paths:
               schema: {$ref: '#/components/schemas/SessionRequest'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
@@ -569,6 +597,55 @@ paths:
                   data: {type: string}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/scenarios/{id}/join:
+    parameters:
+      - $ref: '#/components/parameters/ScenarioId'
+    get:
+      operationId: getJoinView
+      summary: What a participant sees of the scenario before joining it.
+      description: |
+        The scenario's name, status, intro and consent text, and whether it
+        takes joins now; nothing of its people. Open to its join key and
+        the operator.
+      responses:
+        '200':
+          description: The join view.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/JoinView'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/scenarios/{id}/join-key:
+    parameters:
+      - $ref: '#/components/parameters/ScenarioId'
+    post:
+      operationId: replaceJoinKey
+      summary: Replace the scenario's join key.
+      description: |
+        The old join key stops working at once (joins and the join view
+        with it are a 401); the sessions' own keys stay valid. The answer is
+        the scenario with its new `join_key` and `join_path`. The operator's.
+      responses:
+        '200':
+          description: The scenario with its new join key.
+          headers:
+            ETag:
+              description: The scenario body's tag.
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Scenario'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
@@ -663,7 +740,14 @@ components:
     bearer:
       type: http
       scheme: bearer
-      description: Only when the service runs with `--api-token`; `/healthz`, `/readyz` and `/openapi.yaml` never need it.
+      description: |
+        One key per request (docs/api.md, Keys): the operator's token
+        (`--api-token`: every route; without one the service listens on
+        loopback only and a request without a key is the operator's), a
+        scenario's join key (`GET /v1/scenarios/{id}/join` and joining it
+        with `POST /v1/sessions`), or a session key (that session's `GET`,
+        `/query`, `/questions`, `/policy`, `/events` and answers). `/healthz`,
+        `/readyz`, `/openapi.yaml`, the page and its assets never need one.
   headers:
     PreferenceApplied:
       description: '`wait=S`, when the request asked with `Prefer: wait=S` (at most 25).'
@@ -700,11 +784,16 @@ components:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
     Unauthorized:
-      description: 'The service was started with an API token and the request lacks `Authorization: Bearer <token>`.'
+      description: 'No key where the service has a token, or a key that opens nothing (not the token, not a current join key, not the key of a session that exists); `detail` says which keys open what.'
       headers:
         WWW-Authenticate:
           description: '`Bearer`'
           schema: {type: string}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Forbidden:
+      description: 'A join key or session key used for what it does not open: `type` ends in `:forbidden` and `detail` says what the key is for.'
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
@@ -961,6 +1050,16 @@ components:
           type: number
           exclusiveMinimum: 0
           default: 2
+        intro:
+          description: What a participant reads first, on the join view and the participant's page.
+          type: string
+          minLength: 1
+          maxLength: 4000
+        consent:
+          description: 'What a participant consents to; a join then needs `"consent": true`, and its time is recorded.'
+          type: string
+          minLength: 1
+          maxLength: 4000
     ScenarioSessionRequest:
       type: object
       additionalProperties: false
@@ -968,11 +1067,26 @@ components:
       properties:
         scenario: {type: string, pattern: '^[A-Za-z0-9_-]{1,64}$', description: A scenario's id.}
         name: {type: string, minLength: 1, maxLength: 128}
+        participant:
+          description: The participant's id (a recruitment platform's), unique in the scenario; joining again with it resumes the same session (`200`).
+          type: string
+          minLength: 1
+          maxLength: 128
+        attributes:
+          description: What the recruitment platform passed on, by name (1 to 64 characters each).
+          type: object
+          maxProperties: 16
+          propertyNames: {minLength: 1, maxLength: 64}
+          additionalProperties: {type: string, minLength: 1, maxLength: 256}
+        consent:
+          description: That the participant agreed to the scenario's consent text; required (`true`) when it has one.
+          type: boolean
     Scenario:
       type: object
       additionalProperties: false
       required: [id, name, status, progress, options, candidates, unachievable, maximal_sets,
-                 expected_cost, learn, prior, stats, created_at, expires_at, failure, warnings]
+                 expected_cost, learn, prior, stats, created_at, expires_at, failure, warnings,
+                 join_key, join_path]
       properties:
         id: {type: string}
         name: {type: [string, 'null']}
@@ -1009,6 +1123,29 @@ components:
         warnings:
           type: array
           items: {type: string}
+        join_key:
+          description: The key with which participants join it and see its join view; `null` for a scenario stored before scenarios had one (replace it to get one).
+          type: [string, 'null']
+        join_path:
+          description: The page's address for participants, `/#/join/{id}/{join_key}`; a recruitment platform may append its parameters.
+          type: [string, 'null']
+    JoinView:
+      type: object
+      additionalProperties: false
+      required: [id, name, status, intro, consent, accepting]
+      properties:
+        id: {type: string}
+        name: {type: [string, 'null']}
+        status: {type: string, enum: [queued, computing, awaiting_answer, finished, failed]}
+        intro:
+          description: What a participant reads first.
+          type: [string, 'null']
+        consent:
+          description: 'What a participant consents to; when set, a join needs `"consent": true`.'
+          type: [string, 'null']
+        accepting:
+          description: Whether a join would be taken now.
+          type: boolean
     Prior:
       type: object
       additionalProperties: false
@@ -1158,6 +1295,9 @@ components:
           description: The version of its scenario's prior it asks under, from its start to its end.
           type: [integer, 'null']
           minimum: 0
+        session_key:
+          description: 'The key that opens this session alone (`Authorization: Bearer <key>`), only in the answer that creates or resumes the session.'
+          type: string
     Progress:
       type: object
       additionalProperties: false

@@ -12,7 +12,8 @@
 //! `solve` ([`cli`]); the paper's experiment ([`experiment`]); what runs
 //! beside a face ([`runtime`]), the command line's flags ([`flags`]) and
 //! the two ways the service runs ([`server`]). Small helpers: [`clock`],
-//! [`blocking`], [`entity_tags`], [`examples`].
+//! [`blocking`], [`entity_tags`], [`examples`], and the participants'
+//! keys ([`keys`]).
 //!
 //! Imports run one way, up the rows that the README's Layout section draws;
 //! `tests/layers.rs` holds the modules to that drawing.
@@ -22,6 +23,7 @@ pub mod blocking;
 pub mod clock;
 pub mod entity_tags;
 pub mod examples;
+pub mod keys;
 
 pub mod request;
 pub mod views;

@@ -92,10 +92,24 @@ pub struct ScenarioSettings {
     pub refit_every: u32,
     /// `α`, the weight of the declared prior in a fit: finite, > 0.
     pub prior_strength: f64,
+    /// What a participant reads first, 1..=4,000 characters.
+    pub intro: Option<String>,
+    /// What a participant consents to before joining, 1..=4,000 characters.
+    pub consent: Option<String>,
 }
 
 /// The fields of [`ScenarioSettings`], as a scenario request names them.
-const SCENARIO_FIELDS: [&str; 4] = ["name", "learn", "refit_every", "prior_strength"];
+const SCENARIO_FIELDS: [&str; 6] = [
+    "name",
+    "learn",
+    "refit_every",
+    "prior_strength",
+    "intro",
+    "consent",
+];
+
+/// The longest `intro` and `consent` texts, in characters.
+pub const MAX_TEXT_CHARS: usize = 4000;
 
 /// Finished sessions between two fits unless a scenario says otherwise.
 pub const DEFAULT_REFIT_EVERY: u32 = 10;
@@ -134,6 +148,20 @@ pub fn parse_scenario_request(
             ("name", _) => errors.push(FieldError::new(
                 pointer,
                 "a name is a string of 1 to 128 characters",
+            )),
+            ("intro" | "consent", serde_json::Value::String(text))
+                if (1..=MAX_TEXT_CHARS).contains(&text.chars().count()) =>
+            {
+                let slot = if field == "intro" {
+                    &mut settings.intro
+                } else {
+                    &mut settings.consent
+                };
+                *slot = Some(text.clone());
+            }
+            ("intro" | "consent", _) => errors.push(FieldError::new(
+                pointer,
+                format!("{field} is a text of 1 to {MAX_TEXT_CHARS} characters"),
             )),
             ("learn", serde_json::Value::Bool(learn)) => settings.learn = *learn,
             ("learn", _) => errors.push(FieldError::new(pointer, "learn is true or false")),
@@ -178,6 +206,8 @@ pub fn stored_scenario_settings(text: &str) -> ScenarioSettings {
         learn: bool,
         refit_every: Option<u32>,
         prior_strength: Option<f64>,
+        intro: Option<String>,
+        consent: Option<String>,
     }
     let defaults = default_settings();
     match serde_json::from_str::<Stored>(text) {
@@ -186,6 +216,8 @@ pub fn stored_scenario_settings(text: &str) -> ScenarioSettings {
             learn: stored.learn,
             refit_every: stored.refit_every.unwrap_or(defaults.refit_every),
             prior_strength: stored.prior_strength.unwrap_or(defaults.prior_strength),
+            intro: stored.intro,
+            consent: stored.consent,
         },
         Err(_) => defaults,
     }
@@ -211,6 +243,8 @@ fn default_settings() -> ScenarioSettings {
         learn: false,
         refit_every: DEFAULT_REFIT_EVERY,
         prior_strength: DEFAULT_PRIOR_STRENGTH,
+        intro: None,
+        consent: None,
     }
 }
 
@@ -221,6 +255,74 @@ pub struct SessionOf {
     pub scenario: String,
     /// The session's name.
     pub name: Option<String>,
+    /// The participant's id, unique in the scenario.
+    pub participant: Option<String>,
+    /// What the recruitment platform passed on: at most 16 strings by name.
+    pub attributes: Option<serde_json::Map<String, serde_json::Value>>,
+    /// Whether the participant consented to the scenario's consent text.
+    pub consent: bool,
+}
+
+/// The fields a session of a scenario takes.
+const SESSION_OF_FIELDS: [&str; 5] = ["scenario", "name", "participant", "attributes", "consent"];
+
+/// Most attributes a participant brings.
+pub const MAX_ATTRIBUTES: usize = 16;
+
+/// A string of `min..=max` characters at `pointer`, or the error that says so.
+fn text_field(
+    value: &serde_json::Value,
+    pointer: &str,
+    what: &str,
+    max: usize,
+    errors: &mut Vec<FieldError>,
+) -> Option<String> {
+    match value {
+        serde_json::Value::String(text) if (1..=max).contains(&text.chars().count()) => {
+            Some(text.clone())
+        }
+        _ => {
+            errors.push(FieldError::new(
+                pointer,
+                format!("{what} is a string of 1 to {max} characters"),
+            ));
+            None
+        }
+    }
+}
+
+/// `attributes`: at most 16 names of 1 to 64 characters, each with a
+/// string of 1 to 256.
+fn attributes_field(
+    value: &serde_json::Value,
+    errors: &mut Vec<FieldError>,
+) -> Option<serde_json::Map<String, serde_json::Value>> {
+    let serde_json::Value::Object(map) = value else {
+        errors.push(FieldError::new(
+            "/attributes",
+            "attributes is an object of strings by name",
+        ));
+        return None;
+    };
+    if map.len() > MAX_ATTRIBUTES {
+        errors.push(FieldError::new(
+            "/attributes",
+            format!("at most {MAX_ATTRIBUTES} attributes, got {}", map.len()),
+        ));
+        return None;
+    }
+    let before = errors.len();
+    for (name, value) in map {
+        let pointer = pointer_join("/attributes", name);
+        if !(1..=64).contains(&name.chars().count()) {
+            errors.push(FieldError::new(
+                pointer.clone(),
+                "an attribute's name has 1 to 64 characters",
+            ));
+        }
+        text_field(value, &pointer, "an attribute", 256, errors);
+    }
+    (errors.len() == before).then(|| map.clone())
 }
 
 /// A session request that names a scenario, or none when the body names
@@ -253,29 +355,39 @@ pub fn session_of_scenario(bytes: &[u8]) -> Option<Result<SessionOf, RequestErro
             String::new()
         }
     };
-    let name = match object.get("name") {
-        None => None,
-        Some(serde_json::Value::String(name)) if (1..=128).contains(&name.chars().count()) => {
-            Some(name.clone())
-        }
+    let name = (object.get("name")).and_then(|v| text_field(v, "/name", "a name", 128, &mut errors));
+    let participant = (object.get("participant"))
+        .and_then(|v| text_field(v, "/participant", "a participant id", 128, &mut errors));
+    let attributes = (object.get("attributes")).and_then(|v| attributes_field(v, &mut errors));
+    let consent = match object.get("consent") {
+        None => false,
+        Some(serde_json::Value::Bool(given)) => *given,
         Some(_) => {
-            errors.push(FieldError::new(
-                "/name",
-                "a name is a string of 1 to 128 characters",
-            ));
-            None
+            errors.push(FieldError::new("/consent", "consent is true or false"));
+            false
         }
     };
     for key in object.keys() {
-        if !["scenario", "name", "robot", "humans", "options"].contains(&key.as_str()) {
+        let known = SESSION_OF_FIELDS.contains(&key.as_str())
+            || ["robot", "humans", "options"].contains(&key.as_str());
+        if !known {
             errors.push(FieldError::new(
                 pointer_join("", key),
-                format!("unknown field `{key}`, expected `scenario` or `name`"),
+                format!(
+                    "unknown field `{key}`, expected `scenario`, `name`, `participant`, \
+                     `attributes` or `consent`"
+                ),
             ));
         }
     }
     Some(if errors.is_empty() {
-        Ok(SessionOf { scenario, name })
+        Ok(SessionOf {
+            scenario,
+            name,
+            participant,
+            attributes,
+            consent,
+        })
     } else {
         Err(RequestError::Invalid(errors))
     })

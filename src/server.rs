@@ -13,7 +13,7 @@ use crate::mcp::Assistant;
 use crate::runtime::background::Background;
 use crate::runtime::logging::{init_logging, LogOutput};
 use crate::runtime::signals::shutdown_signal;
-use crate::runtime::startup::{prepare, ServeError};
+use crate::runtime::startup::{check_exposure, prepare, ServeError};
 use crate::state::AppState;
 
 /// Serves on `listener` until `shutdown` resolves, then lets in-flight
@@ -42,7 +42,9 @@ pub async fn serve(
 /// `implicit-goals serve`.
 pub async fn run(config: ServeConfig) -> Result<(), ServeError> {
     init_logging(config.service.log_format, LogOutput::Stdout);
-    let state = prepare(config.settings(), &config.service.database).await?;
+    let settings = config.settings();
+    check_exposure(config.addr, settings.api_token.as_deref())?;
+    let state = prepare(settings, &config.service.database).await?;
     let listener = TcpListener::bind(config.addr).await?;
     serve(state, listener, shutdown_signal()).await
 }

@@ -36,6 +36,8 @@ pub struct ScenarioHead {
     pub warnings: Vec<String>,
     /// Whether it learns its prior.
     pub learn: bool,
+    /// Whether a participant must consent to join it.
+    pub asks_consent: bool,
 }
 
 /// The version planners, least recently used dropped first.

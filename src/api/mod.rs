@@ -41,6 +41,8 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/v1/scenarios/{id}/prior"),
     ("get", "/v1/scenarios/{id}/request"),
     ("get", "/v1/scenarios/{id}/events"),
+    ("get", "/v1/scenarios/{id}/join"),
+    ("post", "/v1/scenarios/{id}/join-key"),
     ("get", "/healthz"),
     ("get", "/readyz"),
     ("get", "/openapi.yaml"),
@@ -88,9 +90,11 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/scenarios/{id}/prior", get(scenarios::prior))
         .route("/v1/scenarios/{id}/request", get(scenarios::request))
         .route("/v1/scenarios/{id}/events", get(events::scenario_events))
+        .route("/v1/scenarios/{id}/join", get(scenarios::join_view))
+        .route("/v1/scenarios/{id}/join-key", post(scenarios::replace_join_key))
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
-            auth::require_token,
+            auth::require_key,
         ))
         .layer(middleware::map_response(revalidate));
     let cors = auth::cors(&state.settings.cors_origins);
@@ -115,7 +119,7 @@ pub fn router(state: AppState) -> Router {
         .route_service("/mcp", crate::mcp::http_service(&state))
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
-            auth::require_token,
+            auth::require_operator,
         ))
         .layer(middleware::from_fn_with_state(
             state.clone(),

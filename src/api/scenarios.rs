@@ -14,7 +14,9 @@ use crate::entity_tags::none_match;
 use crate::operations::{self, check_id, is_computing, MAX_PAGE};
 use crate::problem::Problem;
 use crate::state::AppState;
-use crate::views::scenario::{study_csv_fields, PriorView, ScenarioBody, STUDY_CSV_HEADER};
+use crate::views::scenario::{
+    study_csv_fields, JoinView, PriorView, ScenarioBody, STUDY_CSV_HEADER,
+};
 
 fn location(id: &str) -> HeaderValue {
     HeaderValue::from_str(&format!("/v1/scenarios/{id}")).expect("ids are header-safe")
@@ -54,6 +56,35 @@ pub async fn get(
     })
     .await?;
     Ok(tagged(&wait, &request_headers, &now.tag, now.bytes))
+}
+
+/// `GET /v1/scenarios/{id}/join`: what a participant sees before joining.
+pub async fn join_view(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<JoinView>, Problem> {
+    check_id(&id)?;
+    Ok(Json(operations::join_view(&state, &id).await?))
+}
+
+/// `POST /v1/scenarios/{id}/join-key`: a new join key (the old one stops
+/// working); the scenario with it.
+pub async fn replace_join_key(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, Problem> {
+    check_id(&id)?;
+    let now = operations::replace_join_key(&state, &id).await?;
+    let mut headers = HeaderMap::new();
+    headers.insert(
+        header::ETAG,
+        HeaderValue::from_str(&now.tag).expect("a hex tag is a header value"),
+    );
+    headers.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/json"),
+    );
+    Ok((StatusCode::OK, headers, now.bytes).into_response())
 }
 
 /// `DELETE /v1/scenarios/{id}`: the scenario and all its sessions.

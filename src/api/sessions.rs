@@ -2,6 +2,7 @@
 //! [`crate::operations`] (headers, status codes, waits, entity tags).
 
 use axum::extract::{Path, State};
+use axum::Extension;
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -9,7 +10,7 @@ use axum::Json;
 use super::extract::{JsonBytes, Models};
 use super::wait::{requested_wait, Wait};
 use crate::entity_tags::none_match;
-use crate::operations::{self, check_id, hold, is_computing, NextQueryOr};
+use crate::operations::{self, check_id, hold, is_computing, Access, NextQueryOr};
 use crate::problem::Problem;
 use crate::request::{from_json, AnswerInput};
 use crate::state::AppState;
@@ -50,15 +51,24 @@ fn accepted(body: SessionBody) -> Response {
 }
 
 /// `POST /v1/sessions`: validate, store, queue; `202` with the session (a
-/// session of a computed scenario: `201`, ready at once). A repeat with the
-/// same `Idempotency-Key` and body gets the same session.
+/// session of a computed scenario: `201`, ready at once; a participant's
+/// again: `200`). A repeat with the same `Idempotency-Key` and body gets
+/// the same session.
 pub async fn create(
     State(state): State<AppState>,
+    Extension(access): Extension<Access>,
     request_headers: HeaderMap,
     JsonBytes(bytes): JsonBytes,
 ) -> Result<Response, Problem> {
     let key = idempotency_key(&request_headers)?;
-    let body = operations::create(&state, bytes.to_vec(), key).await?;
+    let created = operations::create(&state, bytes.to_vec(), key, &access).await?;
+    let body = created.body;
+    if created.rejoined {
+        // The participant's session from before: nothing was created.
+        let mut headers = HeaderMap::new();
+        headers.insert(header::LOCATION, location(&body.id));
+        return Ok((StatusCode::OK, headers, Json(body)).into_response());
+    }
     if body.scenario.is_some() && !is_computing(body.status) {
         // A session of a computed scenario is complete at once.
         let mut headers = HeaderMap::new();

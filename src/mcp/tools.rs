@@ -271,7 +271,11 @@ async fn dispatch(
     match name {
         "create_session" => {
             let bytes = session_request(args, state.settings.body_limit)?;
-            Ok(success(&operations::create(state, bytes, None).await?))
+            Ok(success(
+                &operations::create(state, bytes, None, &operations::Access::Operator)
+                    .await?
+                    .body,
+            ))
         }
         "next_question" => {
             let a: NextQuestionArgs = arguments(args)?;

@@ -11,19 +11,35 @@ use crate::problem::Problem;
 use crate::request::{parse_session_request, session_of_scenario};
 use crate::state::AppState;
 use crate::store::idempotency::IdempotencyKey;
-use crate::store::records::{Inserted, NewSession, KIND_SESSION};
+use super::access::{may_start, Access};
+use crate::keys::IssuedKey;
+use crate::store::records::{Inserted, Joined, KeyKind, NewKey, NewSession, KIND_SESSION};
 use crate::views::body::SessionBody;
 use crate::views::options::options_view;
 use crate::views::warnings::validation_warnings;
 
+/// A session as its creation left it.
+#[derive(Debug)]
+pub struct Created {
+    /// Its body, with the key that opens it.
+    pub body: SessionBody,
+    /// Whether the participant had joined before: the session is theirs
+    /// from then.
+    pub rejoined: bool,
+}
+
 /// Validates a session request (the JSON bytes of `POST /v1/sessions`),
-/// stores it and queues its computation; the session as created. With an
-/// idempotency key, a repeat of the same bytes gets the same session.
+/// stores it and queues its computation; the session as created, with a
+/// key that opens it alone. With an idempotency key, a repeat of the same
+/// bytes gets the same session (with a new key; the earlier ones stay
+/// valid). A session of its own models is the operator's to start; one of a
+/// scenario, also its join key holder's.
 pub async fn create(
     state: &AppState,
     bytes: Vec<u8>,
     idempotency_key: Option<&str>,
-) -> Result<SessionBody, Problem> {
+    access: &Access,
+) -> Result<Created, Problem> {
     let text = std::str::from_utf8(&bytes)
         .map_err(|_| Problem::bad_request("the body is not UTF-8"))?
         .to_owned();
@@ -34,14 +50,18 @@ pub async fn create(
         body_hash: &body_hash,
     });
     if let Some(of) = session_of_scenario(&bytes) {
-        return super::start::start(state, of?, &text, key).await;
+        let of = of?;
+        may_start(access, Some(&of.scenario))?;
+        return super::start::start(state, of, &text, key).await;
     }
+    may_start(access, None)?;
     let (request, task) = run_blocking(move || parse_session_request(&bytes, &limits))
         .await
         .map_err(Problem::internal)??;
     let mut id = uuid::Uuid::new_v4().to_string();
     let options = options_view(&task.options, request.options.as_ref());
     let warnings = validation_warnings(&task.warnings);
+    let session_key = IssuedKey::random();
     let new = NewSession {
         id: &id,
         created_at: &now_rfc3339(),
@@ -52,21 +72,46 @@ pub async fn create(
         kind: KIND_SESSION,
         name: None,
         of_scenario: None,
+        joined: Joined::default(),
+        secret: None,
+        key: Some(NewKey {
+            digest: &session_key.digest,
+            kind: KeyKind::Session,
+        }),
     };
     let inserted = state
         .store
         .insert(&new, state.settings.max_sessions, key.as_ref())
         .await?;
-    match inserted {
-        Inserted::New => state.wake.notify_one(),
-        Inserted::Repeat(existing) => id = existing,
+    let session_key = match inserted {
+        Inserted::New => {
+            state.wake.notify_one();
+            session_key
+        }
+        Inserted::Repeat(existing) | Inserted::Rejoined(existing) => {
+            id = existing;
+            another_key(state, &id).await?
+        }
         Inserted::KeyReused => return Err(key_reused("session")),
         Inserted::Full => return Err(full(state)),
-    }
+    };
     let (row, answers) = state
         .store
         .get_just_created(&id)
         .await?
         .ok_or_else(|| Problem::internal(format!("session {id} vanished after its insert")))?;
-    Ok(body_of(state, &row, &answers))
+    let mut body = body_of(state, &row, &answers);
+    body.session_key = Some(session_key.key);
+    Ok(Created {
+        body,
+        rejoined: false,
+    })
+}
+
+/// A new key for a session created before (its creation repeated, or its
+/// participant back): the keys given before stay valid.
+pub(super) async fn another_key(state: &AppState, id: &str) -> Result<IssuedKey, Problem> {
+    let key = IssuedKey::random();
+    state.store.add_key(&key.digest, KeyKind::Session, id).await?;
+    Ok(key)
 }

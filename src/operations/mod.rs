@@ -3,10 +3,12 @@
 //! the HTTP routes and the MCP tools call these and only add their own way
 //! of reading arguments and showing results.
 
+mod access;
 mod answer;
 mod create;
 mod delete;
 mod ids;
+mod join;
 mod load;
 mod planners;
 mod policy;
@@ -22,10 +24,12 @@ mod start;
 mod study;
 mod versions;
 
+pub use access::{may_start, permit, resolve, Access, Needs};
 pub use answer::answer;
-pub use create::create;
+pub use create::{create, Created};
 pub use delete::{delete, delete_scenario};
 pub use ids::{bad_id, check_id};
+pub use join::{join_view, replace_join_key};
 pub use policy::policy;
 pub use query::{next_query, no_query, questions, NextQueryOr};
 pub use read::{hold, is_computing, session, snapshot, Snapshot, MAX_WAIT_SECS};

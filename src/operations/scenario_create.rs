@@ -10,7 +10,8 @@ use crate::problem::Problem;
 use crate::request::parse_scenario_request;
 use crate::state::AppState;
 use crate::store::idempotency::IdempotencyKey;
-use crate::store::records::{Inserted, NewSession, KIND_SCENARIO};
+use crate::keys;
+use crate::store::records::{Inserted, Joined, KeyKind, NewKey, NewSession, KIND_SCENARIO};
 use crate::views::options::options_view;
 use crate::views::scenario::ScenarioBody;
 use crate::views::warnings::validation_warnings;
@@ -33,6 +34,8 @@ pub async fn create_scenario(
     let mut id = uuid::Uuid::new_v4().to_string();
     let options = options_view(&task.options, request.options.as_ref());
     let warnings = validation_warnings(&task.warnings);
+    let secret = keys::new_secret();
+    let join_key = keys::join_key(&secret, 0);
     let new = NewSession {
         id: &id,
         created_at: &now_rfc3339(),
@@ -43,6 +46,12 @@ pub async fn create_scenario(
         kind: KIND_SCENARIO,
         name: settings.name.as_deref(),
         of_scenario: None,
+        joined: Joined::default(),
+        secret: Some(&secret),
+        key: Some(NewKey {
+            digest: &join_key.digest,
+            kind: KeyKind::Join,
+        }),
     };
     let key = idempotency_key.map(|key| IdempotencyKey {
         key,
@@ -53,7 +62,7 @@ pub async fn create_scenario(
         .await?
     {
         Inserted::New => state.wake.notify_one(),
-        Inserted::Repeat(existing) => id = existing,
+        Inserted::Repeat(existing) | Inserted::Rejoined(existing) => id = existing,
         Inserted::KeyReused => return Err(key_reused("scenario")),
         Inserted::Full => return Err(full(state)),
     }

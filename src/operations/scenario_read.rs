@@ -14,7 +14,8 @@ use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::records::SessionRow;
-use crate::views::scenario::{stats_of, PriorView, ScenarioBody};
+use crate::keys;
+use crate::views::scenario::{join_path, stats_of, PriorView, ScenarioBody};
 use crate::views::status::Status;
 
 /// A scenario body as sent, with its entity tag.
@@ -65,9 +66,11 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
     let counts = state.store.session_counts(&row.id).await?;
     let finished = all_finished(state, &row.id).await?;
     let progress = (state.live.progress(&row.id)).or_else(|| row.stored_progress());
+    let join_key = (state.store.scenario_keys(&row.id).await?)
+        .and_then(|k| Some(keys::join_key(k.secret.as_deref()?, k.join_generation).key));
     let results = row.results.map(|r| r.0);
     Ok(ScenarioBody {
-        id: row.id,
+        id: row.id.clone(),
         name: row.name,
         status: row.status,
         progress,
@@ -83,6 +86,8 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
         expires_at: row.expires_at.map(rfc3339_of_millis),
         failure: row.failure,
         warnings: row.warnings.0,
+        join_path: join_key.as_deref().map(|key| join_path(&row.id, key)),
+        join_key,
     })
 }
 

@@ -25,12 +25,34 @@ pub enum ServeError {
         /// The database file.
         path: String,
     },
+    /// Asked to listen beyond this machine without a token.
+    #[error(
+        "refusing to listen on {addr} without an API token: anyone who can reach it could read \
+         and delete every session and study. Give a token with --api-token or \
+         IMPLICIT_GOALS_API_TOKEN (for example IMPLICIT_GOALS_API_TOKEN=$(openssl rand -hex 32)), \
+         or listen on a loopback address such as --addr 127.0.0.1:8080"
+    )]
+    Exposed {
+        /// The address asked for.
+        addr: std::net::SocketAddr,
+    },
     /// The MCP connection could not start.
     #[error("cannot start the MCP server: {0}")]
     Mcp(String),
     /// Listening or serving failed.
     #[error("cannot serve: {0}")]
     Io(#[from] std::io::Error),
+}
+
+/// Refuses an address beyond this machine unless the service has a token
+/// (as Redis's protected mode does): without one, whoever reaches the
+/// service is its operator.
+pub fn check_exposure(addr: std::net::SocketAddr, token: Option<&str>) -> Result<(), ServeError> {
+    if addr.ip().is_loopback() || token.is_some() {
+        Ok(())
+    } else {
+        Err(ServeError::Exposed { addr })
+    }
 }
 
 /// The file behind a `sqlite:` URL, if it names one.

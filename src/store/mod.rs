@@ -9,6 +9,7 @@
 //! SQLite's single writer with group commit, `VACUUM INTO`), and `Any`
 //! decodes neither JSON nor our status type.
 
+mod access;
 pub mod analysis;
 mod group_commit;
 pub mod idempotency;
@@ -25,8 +26,8 @@ use crate::views::status::Progress;
 use idempotency::IdempotencyKey;
 use postgres::PgStore;
 use records::{
-    Adoption, AnswerRow, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, Recorded,
-    RecordedAnswer, SessionCounts, SessionRow, StoredSession,
+    AccessRow, Adoption, AnswerRow, Computed, FinishedRow, Inserted, Job, KeyKind, NewSession,
+    PriorRow, Recorded, RecordedAnswer, ScenarioKeys, SessionCounts, SessionRow, StoredSession,
 };
 use sqlite::SqliteStore;
 
@@ -285,6 +286,46 @@ impl Store {
         match self {
             Store::Sqlite(s) => s.delete(id, kind).await,
             Store::Postgres(s) => s.delete(id, kind).await,
+        }
+    }
+
+    /// What the key whose SHA-256 is `digest` opens, if it is stored.
+    pub async fn access(&self, digest: &str) -> Result<Option<AccessRow>, sqlx::Error> {
+        match self {
+            Store::Sqlite(s) => s.access(digest).await,
+            Store::Postgres(s) => s.access(digest).await,
+        }
+    }
+
+    /// Stores another key that opens an existing session (one that resumes
+    /// it: the keys given before stay valid).
+    pub async fn add_key(
+        &self,
+        digest: &str,
+        kind: KeyKind,
+        session: &str,
+    ) -> Result<(), sqlx::Error> {
+        match self {
+            Store::Sqlite(s) => s.add_key(digest, kind, session).await,
+            Store::Postgres(s) => s.add_key(digest, kind, session).await,
+        }
+    }
+
+    /// A scenario's secret and the generation of its join key; none for no
+    /// scenario.
+    pub async fn scenario_keys(&self, id: &str) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+        match self {
+            Store::Sqlite(s) => s.scenario_keys(id).await,
+            Store::Postgres(s) => s.scenario_keys(id).await,
+        }
+    }
+
+    /// Replaces a scenario's join key by the next generation's (the old one
+    /// opens nothing from then on); none for no scenario.
+    pub async fn replace_join_key(&self, id: &str) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+        match self {
+            Store::Sqlite(s) => s.replace_join_key(id).await,
+            Store::Postgres(s) => s.replace_join_key(id).await,
         }
     }
 

@@ -24,9 +24,10 @@ use super::group_commit::Queue;
 use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
 use super::prepared_insert::{insert_row, json_text, InsertStatements, PreparedInsert};
+use super::access;
 use super::records::{
-    Adoption, Change, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, Recorded,
-    RecordedAnswer, SessionCounts, StoredSession,
+    AccessRow, Adoption, Change, Computed, FinishedRow, Inserted, Job, KeyKind, NewSession,
+    PriorRow, Recorded, RecordedAnswer, ScenarioKeys, SessionCounts, StoredSession,
 };
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
@@ -452,6 +453,44 @@ impl PgStore {
             .map(|r| r.rows_affected() > 0)
     }
 
+    pub(super) async fn access(&self, digest: &str) -> Result<Option<AccessRow>, sqlx::Error> {
+        access::lookup(&self.pool, digest).await
+    }
+
+    pub(super) async fn add_key(
+        &self,
+        digest: &str,
+        kind: KeyKind,
+        session: &str,
+    ) -> Result<(), sqlx::Error> {
+        let mut connection = self.pool.acquire().await?;
+        access::add_key::<sqlx::Postgres>(
+            &mut connection,
+            digest,
+            kind.as_str(),
+            session,
+            now_millis(),
+        )
+        .await
+    }
+
+    pub(super) async fn scenario_keys(
+        &self,
+        id: &str,
+    ) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+        access::scenario_keys(&self.pool, id).await
+    }
+
+    pub(super) async fn replace_join_key(
+        &self,
+        id: &str,
+    ) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+        let mut tx = self.pool.begin().await?;
+        let moved = access::replace_join_key::<sqlx::Postgres>(&mut tx, id, now_millis()).await?;
+        tx.commit().await?;
+        Ok(moved)
+    }
+
     pub(super) async fn changes(&self) -> Result<ChangeFeed, sqlx::Error> {
         let mut listener = PgListener::connect_with(&self.pool).await?;
         listener.listen(CHANNEL).await?;
@@ -467,9 +506,10 @@ impl PgStore {
 const INSERT: InsertStatements = InsertStatements {
     session: "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
                                     expires_at, kind, name, scenario_id, prior_version,
-                                    step, finished_at, progress)
+                                    step, finished_at, progress, participant, attributes,
+                                    consented_at, secret)
               SELECT $1, $2, $2, $3, $4, $5::json, $6::json, $7, $8, $9, $10, $11,
-                     $12::json, $13, $16::json
+                     $12::json, $13, $16::json, $17, $18, $19, $20
               WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
                          ELSE (SELECT COUNT(*) FROM sessions
                                WHERE expires_at IS NULL OR expires_at > $14) < $15 END

@@ -27,6 +27,12 @@ pub(super) struct PreparedInsert {
     pub(super) step: Option<String>,
     pub(super) finished_at: Option<String>,
     pub(super) progress: Option<String>,
+    pub(super) participant: Option<String>,
+    pub(super) attributes: Option<String>,
+    pub(super) consented_at: Option<String>,
+    pub(super) secret: Option<String>,
+    /// The digest of the key that opens it, and the key's kind.
+    pub(super) key_digest: Option<(String, &'static str)>,
     pub(super) capacity: i64,
     /// The idempotency key and the body's hash.
     pub(super) key: Option<(String, String)>,
@@ -66,6 +72,11 @@ impl PreparedInsert {
                 .and_then(|s| s.progress)
                 .map(|p| json_text(&p))
                 .transpose()?,
+            participant: new.joined.participant.map(str::to_owned),
+            attributes: new.joined.attributes.map(json_text).transpose()?,
+            consented_at: new.joined.consented_at.map(str::to_owned),
+            secret: new.secret.map(str::to_owned),
+            key_digest: new.key.map(|k| (k.digest.to_owned(), k.kind.as_str())),
             capacity: i64::try_from(capacity).unwrap_or(i64::MAX),
             key: key.map(|k| (k.key.to_owned(), k.body_hash.to_owned())),
             now: now_millis(),
@@ -110,6 +121,20 @@ where
             return Ok(known);
         }
     }
+    if let (Some(scenario), Some(participant)) = (&row.scenario_id, &row.participant) {
+        // The batch holds the creation lock (PostgreSQL) or the one writer
+        // (SQLite), and the unique index backs this up.
+        let joined: Option<(String,)> = sqlx::query_as(
+            "SELECT id FROM sessions WHERE scenario_id = $1 AND participant = $2",
+        )
+        .bind(scenario.as_str())
+        .bind(participant.as_str())
+        .fetch_optional(&mut *connection)
+        .await?;
+        if let Some((id,)) = joined {
+            return Ok(Inserted::Rejoined(id));
+        }
+    }
     let stored: Option<(String,)> = sqlx::query_as(statements.session)
         .bind(row.id.as_str())
         .bind(row.created_at.as_str())
@@ -127,6 +152,10 @@ where
         .bind(row.now)
         .bind(row.capacity)
         .bind(row.progress.as_deref())
+        .bind(row.participant.as_deref())
+        .bind(row.attributes.as_deref())
+        .bind(row.consented_at.as_deref())
+        .bind(row.secret.as_deref())
         .fetch_optional(&mut *connection)
         .await?;
     if stored.is_none() {
@@ -139,6 +168,9 @@ where
             .bind(row.expires_at)
             .execute(&mut *connection)
             .await?;
+    }
+    if let Some((digest, kind)) = &row.key_digest {
+        super::access::add_key::<DB>(&mut *connection, digest, kind, &row.id, row.now).await?;
     }
     if let Some((key, body_hash)) = &row.key {
         sqlx::query(statements.remember_key)

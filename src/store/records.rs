@@ -142,6 +142,77 @@ pub struct NewSession<'a> {
     pub name: Option<&'a str>,
     /// For a session of a scenario: where it starts.
     pub of_scenario: Option<ScenarioStart<'a>>,
+    /// Who joined a scenario, and what they brought.
+    pub joined: Joined<'a>,
+    /// A scenario's secret ([`crate::keys`]).
+    pub secret: Option<&'a str>,
+    /// The key that opens it: a session's session key, a scenario's first
+    /// join key.
+    pub key: Option<NewKey<'a>>,
+}
+
+/// Who joined a scenario in a session of it, and what they brought.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Joined<'a> {
+    /// The participant's id, unique in the scenario.
+    pub participant: Option<&'a str>,
+    /// What the recruitment platform passed on (a JSON object of strings).
+    pub attributes: Option<&'a serde_json::Value>,
+    /// RFC 3339: when they consented.
+    pub consented_at: Option<&'a str>,
+}
+
+/// A key to store with what it opens.
+#[derive(Debug, Clone, Copy)]
+pub struct NewKey<'a> {
+    /// The hex SHA-256 of the key.
+    pub digest: &'a str,
+    /// What it opens.
+    pub kind: KeyKind,
+}
+
+/// What a key opens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KeyKind {
+    /// A scenario's join view and joining it.
+    Join,
+    /// One session.
+    Session,
+}
+
+impl KeyKind {
+    /// Its name in the store.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            KeyKind::Join => "join",
+            KeyKind::Session => "session",
+        }
+    }
+}
+
+/// A stored key: what it opens.
+#[derive(Debug, Clone, FromRow)]
+pub struct AccessRow {
+    /// `join` or `session`.
+    pub kind: String,
+    /// The scenario (a join key) or the session (a session key).
+    pub session_id: String,
+}
+
+/// A scenario's secret and the generation of its join key.
+#[derive(Clone, FromRow)]
+pub struct ScenarioKeys {
+    /// None for a scenario stored before it had one.
+    pub secret: Option<String>,
+    /// Its join key's generation.
+    pub join_generation: i64,
+}
+
+impl std::fmt::Debug for ScenarioKeys {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The secret never goes into a log line.
+        write!(f, "ScenarioKeys(generation {})", self.join_generation)
+    }
 }
 
 /// Where a session of a scenario starts.
@@ -248,6 +319,8 @@ pub enum Inserted {
     New,
     /// The key was used for this session with the same body.
     Repeat(String),
+    /// The participant joined this session of the scenario before.
+    Rejoined(String),
     /// The key was used with another body.
     KeyReused,
     /// The store holds its maximum of sessions.

@@ -14,9 +14,10 @@ use super::group_commit::Queue;
 use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
 use super::prepared_insert::{insert_row, InsertStatements, PreparedInsert};
+use super::access;
 use super::records::{
-    Adoption, Computed, FinishedRow, Inserted, Job, NewSession, PriorRow, RecordedAnswer,
-    SessionCounts, StoredSession,
+    AccessRow, Adoption, Computed, FinishedRow, Inserted, Job, KeyKind, NewSession, PriorRow,
+    RecordedAnswer, ScenarioKeys, SessionCounts, StoredSession,
 };
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
@@ -25,8 +26,10 @@ use crate::views::status::Progress;
 const INSERT: InsertStatements = InsertStatements {
     session: "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
                                     expires_at, kind, name, scenario_id, prior_version,
-                                    step, finished_at, progress)
-              SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $16
+                                    step, finished_at, progress, participant, attributes,
+                                    consented_at, secret)
+              SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $16, $17, $18,
+                     $19, $20
               WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
                          ELSE (SELECT COUNT(*) FROM sessions
                                WHERE expires_at IS NULL OR expires_at > $14) < $15 END
@@ -426,6 +429,38 @@ impl SqliteStore {
             .execute(&self.pool)
             .await
             .map(|r| r.rows_affected() > 0)
+    }
+
+    /// What the key with `digest` opens.
+    pub async fn access(&self, digest: &str) -> Result<Option<AccessRow>, sqlx::Error> {
+        access::lookup(&self.pool, digest).await
+    }
+
+    /// Stores another key of an existing session.
+    pub async fn add_key(
+        &self,
+        digest: &str,
+        kind: KeyKind,
+        session: &str,
+    ) -> Result<(), sqlx::Error> {
+        let _writing = self.writes.lock().await;
+        let mut connection = self.pool.acquire().await?;
+        access::add_key::<sqlx::Sqlite>(&mut connection, digest, kind.as_str(), session, now_millis())
+            .await
+    }
+
+    /// A scenario's secret and join key generation.
+    pub async fn scenario_keys(&self, id: &str) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+        access::scenario_keys(&self.pool, id).await
+    }
+
+    /// Moves a scenario's join key on to its next generation.
+    pub async fn replace_join_key(&self, id: &str) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+        let _writing = self.writes.lock().await;
+        let mut tx = self.pool.begin().await?;
+        let moved = access::replace_join_key::<sqlx::Sqlite>(&mut tx, id, now_millis()).await?;
+        tx.commit().await?;
+        Ok(moved)
     }
 
     /// Writes a consistent copy of the database to `destination` while the

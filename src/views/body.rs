@@ -56,6 +56,10 @@ pub struct SessionBody {
     pub scenario: Option<String>,
     /// The version of the scenario's prior it asks under.
     pub prior_version: Option<i64>,
+    /// The key that opens this session alone: only in the response that
+    /// creates or resumes it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub session_key: Option<String>,
 }
 
 /// What a session body holds besides its computed results and step.
@@ -120,6 +124,7 @@ impl SessionBody {
             expires_at: record.expires_at,
             scenario: record.scenario,
             prior_version: record.prior_version,
+            session_key: None,
         }
     }
 }

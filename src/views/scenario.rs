@@ -48,6 +48,33 @@ pub struct ScenarioBody {
     pub failure: Option<String>,
     /// Validation and analysis warnings.
     pub warnings: Vec<String>,
+    /// The key that lets participants join (`null` for a scenario stored
+    /// before scenarios had one: replace it to get one).
+    pub join_key: Option<String>,
+    /// The page's address for participants: `/#/join/{id}/{join_key}`.
+    pub join_path: Option<String>,
+}
+
+/// What a participant may see of a scenario before joining it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JoinView {
+    /// Scenario id.
+    pub id: String,
+    /// The name it was given.
+    pub name: Option<String>,
+    /// Status, as a session's.
+    pub status: Status,
+    /// What a participant reads first.
+    pub intro: Option<String>,
+    /// What a participant consents to by joining.
+    pub consent: Option<String>,
+    /// Whether a join would be taken now.
+    pub accepting: bool,
+}
+
+/// The page's address at which a participant joins scenario `id`.
+pub fn join_path(id: &str, join_key: &str) -> String {
+    format!("/#/join/{id}/{join_key}")
 }
 
 /// One version of a scenario's prior.

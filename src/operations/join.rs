@@ -1,0 +1,36 @@
+//! What a participant sees of a scenario before joining it, and the
+//! operator's replacement of its join key.
+
+use super::scenario_read::{scenario_snapshot, ScenarioSnapshot};
+use super::scenario_row::load_scenario;
+use crate::problem::Problem;
+use crate::request::stored_scenario_settings;
+use crate::state::AppState;
+use crate::views::scenario::JoinView;
+use crate::views::status::Status;
+
+/// The join view of scenario `id`: its name, status, intro and consent
+/// text, and whether it takes joins now; nothing of its people.
+pub async fn join_view(state: &AppState, id: &str) -> Result<JoinView, Problem> {
+    let row = load_scenario(state, id).await?;
+    let settings = stored_scenario_settings(&row.request);
+    Ok(JoinView {
+        accepting: row.status != Status::Failed,
+        id: row.id,
+        name: row.name,
+        status: row.status,
+        intro: settings.intro,
+        consent: settings.consent,
+    })
+}
+
+/// Replaces scenario `id`'s join key: joins with the old one stop working,
+/// the sessions' keys stay valid. The scenario with its new key.
+pub async fn replace_join_key(state: &AppState, id: &str) -> Result<ScenarioSnapshot, Problem> {
+    load_scenario(state, id).await?;
+    if state.store.replace_join_key(id).await?.is_none() {
+        return Err(Problem::not_found(format!("no scenario {id:?}")));
+    }
+    state.live.changed(id);
+    scenario_snapshot(state, id, false).await
+}
