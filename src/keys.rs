@@ -114,7 +114,10 @@ mod tests {
         let (a, b) = (IssuedKey::random(), IssuedKey::random());
         assert_ne!(a.key, b.key);
         assert_eq!(URL_SAFE_NO_PAD.decode(&a.key).unwrap().len(), 32);
-        assert!(a.key.bytes().all(|c| c.is_ascii_alphanumeric() || c == b'-' || c == b'_'));
+        assert!(a
+            .key
+            .bytes()
+            .all(|c| c.is_ascii_alphanumeric() || c == b'-' || c == b'_'));
         assert_eq!(a.digest, digest(&a.key));
         assert_eq!(a.digest.len(), 64);
         assert!(!format!("{a:?}").contains(&a.key));
@@ -135,7 +138,13 @@ mod tests {
         assert_eq!(join_key(&secret, 0).key, join_key(&secret, 0).key);
         assert_ne!(join_key(&secret, 0).key, join_key(&secret, 1).key);
         assert_ne!(join_key(&secret, 0).key, join_key(&new_secret(), 0).key);
-        assert_eq!(URL_SAFE_NO_PAD.decode(join_key(&secret, 3).key).unwrap().len(), 32);
+        assert_eq!(
+            URL_SAFE_NO_PAD
+                .decode(join_key(&secret, 3).key)
+                .unwrap()
+                .len(),
+            32
+        );
     }
 
     #[test]

@@ -355,7 +355,8 @@ pub fn session_of_scenario(bytes: &[u8]) -> Option<Result<SessionOf, RequestErro
             String::new()
         }
     };
-    let name = (object.get("name")).and_then(|v| text_field(v, "/name", "a name", 128, &mut errors));
+    let name =
+        (object.get("name")).and_then(|v| text_field(v, "/name", "a name", 128, &mut errors));
     let participant = (object.get("participant"))
         .and_then(|v| text_field(v, "/participant", "a participant id", 128, &mut errors));
     let attributes = (object.get("attributes")).and_then(|v| attributes_field(v, &mut errors));

@@ -378,6 +378,47 @@ fn a_second_process_on_the_same_database_fails_at_start() {
     );
 }
 
+#[test]
+fn serve_beyond_loopback_needs_a_token() {
+    let dir = tempfile::tempdir().unwrap();
+    let database = dir.path().join("sessions.db");
+    let addr = format!("0.0.0.0:{}", free_port());
+    let serve = || {
+        let mut command = Command::new(BINARY);
+        command
+            .args(["serve", "--addr", &addr])
+            .arg("--database")
+            .arg(format!("sqlite://{}", database.display()))
+            .env_remove("IMPLICIT_GOALS_API_TOKEN")
+            .env_remove("IMPLICIT_GOALS_ADDR");
+        command
+    };
+    let refused = serve().output().unwrap();
+    assert!(!refused.status.success());
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains(&format!(
+            "refusing to listen on {addr} without an API token"
+        )) && stderr.contains("--api-token")
+            && stderr.contains("IMPLICIT_GOALS_API_TOKEN"),
+        "{stderr}"
+    );
+    assert!(!database.exists(), "it stops before it opens the database");
+    // With a token it listens there.
+    let mut child = serve()
+        .env("IMPLICIT_GOALS_API_TOKEN", "a-token-for-this-test")
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let listening = std::io::BufRead::lines(std::io::BufReader::new(stdout))
+        .map_while(Result::ok)
+        .any(|line| line.contains("listening"));
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(listening, "with a token, serve listens on {addr}");
+}
+
 /// Concurrent clients create sessions and answer while the server is
 /// SIGKILLed and restarted: afterwards every acknowledged session and
 /// answer is there, every computation finished, and SQLite's integrity

@@ -54,7 +54,11 @@ fn needs<'a>(method: &Method, template: &str, path: &'a str) -> Needs<'a> {
 /// Resolves the request's key and lets it through to its route only if
 /// the key opens it: `401` without a key where one is needed or with one
 /// that opens nothing, `403` with a key for something else.
-pub async fn require_key(State(state): State<AppState>, mut request: Request, next: Next) -> Response {
+pub async fn require_key(
+    State(state): State<AppState>,
+    mut request: Request,
+    next: Next,
+) -> Response {
     let access = match bearer(&request) {
         Ok(key) => resolve(&state, key).await,
         Err(problem) => Err(problem),
@@ -63,7 +67,10 @@ pub async fn require_key(State(state): State<AppState>, mut request: Request, ne
         .map(|p| p.as_str().to_owned())
         .unwrap_or_default();
     let checked = access.and_then(|access| {
-        permit(&access, needs(request.method(), &template, request.uri().path()))?;
+        permit(
+            &access,
+            needs(request.method(), &template, request.uri().path()),
+        )?;
         Ok(access)
     });
     match checked {
@@ -94,7 +101,10 @@ pub async fn require_operator(
 /// The access [`require_key`] found, for a handler that checks more.
 pub fn access_of(extensions: &axum::http::Extensions) -> Access {
     // Every `/v1` route runs behind `require_key`, which inserts it.
-    extensions.get::<Access>().cloned().unwrap_or(Access::Operator)
+    extensions
+        .get::<Access>()
+        .cloned()
+        .unwrap_or(Access::Operator)
 }
 
 /// CORS for the configured origins (none: no CORS headers at all).
@@ -133,7 +143,11 @@ mod tests {
             Needs::Operator
         ));
         assert!(matches!(
-            needs(&Method::GET, "/v1/scenarios/{id}/join", "/v1/scenarios/s1/join"),
+            needs(
+                &Method::GET,
+                "/v1/scenarios/{id}/join",
+                "/v1/scenarios/s1/join"
+            ),
             Needs::JoinView("s1")
         ));
         assert!(matches!(

@@ -91,7 +91,10 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/scenarios/{id}/request", get(scenarios::request))
         .route("/v1/scenarios/{id}/events", get(events::scenario_events))
         .route("/v1/scenarios/{id}/join", get(scenarios::join_view))
-        .route("/v1/scenarios/{id}/join-key", post(scenarios::replace_join_key))
+        .route(
+            "/v1/scenarios/{id}/join-key",
+            post(scenarios::replace_join_key),
+        )
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
             auth::require_key,

@@ -2,9 +2,9 @@
 //! [`crate::operations`] (headers, status codes, waits, entity tags).
 
 use axum::extract::{Path, State};
-use axum::Extension;
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
+use axum::Extension;
 use axum::Json;
 
 use super::extract::{JsonBytes, Models};

@@ -2,17 +2,17 @@
 //! scenario, start it from the scenario); a repeat with the same
 //! idempotency key and body gets the same session.
 
+use super::access::{may_start, Access};
 use super::load::body_of;
 use super::refusals::{full, key_reused};
 use crate::blocking::run_blocking;
 use crate::clock::now_rfc3339;
 use crate::entity_tags::entity_tag;
+use crate::keys::IssuedKey;
 use crate::problem::Problem;
 use crate::request::{parse_session_request, session_of_scenario};
 use crate::state::AppState;
 use crate::store::idempotency::IdempotencyKey;
-use super::access::{may_start, Access};
-use crate::keys::IssuedKey;
 use crate::store::records::{Inserted, Joined, KeyKind, NewKey, NewSession, KIND_SESSION};
 use crate::views::body::SessionBody;
 use crate::views::options::options_view;
@@ -112,6 +112,9 @@ pub async fn create(
 /// participant back): the keys given before stay valid.
 pub(super) async fn another_key(state: &AppState, id: &str) -> Result<IssuedKey, Problem> {
     let key = IssuedKey::random();
-    state.store.add_key(&key.digest, KeyKind::Session, id).await?;
+    state
+        .store
+        .add_key(&key.digest, KeyKind::Session, id)
+        .await?;
     Ok(key)
 }

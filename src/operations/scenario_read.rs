@@ -10,11 +10,11 @@ use super::study::all_finished;
 use super::versions::{current_version, prior_view, version_planner};
 use crate::clock::rfc3339_of_millis;
 use crate::entity_tags::entity_tag;
+use crate::keys;
 use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::records::SessionRow;
-use crate::keys;
 use crate::views::scenario::{join_path, stats_of, PriorView, ScenarioBody};
 use crate::views::status::Status;
 

@@ -9,14 +9,13 @@ use super::refusals::{full, key_reused};
 use super::scenario_row::load_scenario;
 use super::versions::{version_now, version_planner};
 use crate::clock::{now_rfc3339, rfc3339_of_millis};
+use crate::keys::IssuedKey;
 use crate::problem::Problem;
 use crate::request::{stored_scenario_settings, SessionOf};
 use crate::state::AppState;
 use crate::store::idempotency::IdempotencyKey;
-use crate::keys::IssuedKey;
 use crate::store::records::{
-    Inserted, Joined, KeyKind, NewKey, NewSession, ScenarioStart, SessionRow, Started,
-    KIND_SESSION,
+    Inserted, Joined, KeyKind, NewKey, NewSession, ScenarioStart, SessionRow, Started, KIND_SESSION,
 };
 use crate::versions::ScenarioHead;
 use crate::views::body::{SessionBody, SessionRecord};

@@ -20,11 +20,11 @@ use std::time::Duration;
 
 use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
 
+use super::access;
 use super::group_commit::Queue;
 use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
 use super::prepared_insert::{insert_row, json_text, InsertStatements, PreparedInsert};
-use super::access;
 use super::records::{
     AccessRow, Adoption, Change, Computed, FinishedRow, Inserted, Job, KeyKind, NewSession,
     PriorRow, Recorded, RecordedAnswer, ScenarioKeys, SessionCounts, StoredSession,

@@ -10,11 +10,11 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, S
 use sqlx::types::Json;
 use sqlx::SqlitePool;
 
+use super::access;
 use super::group_commit::Queue;
 use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
 use super::prepared_insert::{insert_row, InsertStatements, PreparedInsert};
-use super::access;
 use super::records::{
     AccessRow, Adoption, Computed, FinishedRow, Inserted, Job, KeyKind, NewSession, PriorRow,
     RecordedAnswer, ScenarioKeys, SessionCounts, StoredSession,
@@ -445,8 +445,14 @@ impl SqliteStore {
     ) -> Result<(), sqlx::Error> {
         let _writing = self.writes.lock().await;
         let mut connection = self.pool.acquire().await?;
-        access::add_key::<sqlx::Sqlite>(&mut connection, digest, kind.as_str(), session, now_millis())
-            .await
+        access::add_key::<sqlx::Sqlite>(
+            &mut connection,
+            digest,
+            kind.as_str(),
+            session,
+            now_millis(),
+        )
+        .await
     }
 
     /// A scenario's secret and join key generation.

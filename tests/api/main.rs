@@ -19,6 +19,7 @@ mod events;
 mod expiry;
 mod health;
 mod idempotency;
+mod keys;
 mod mcp;
 mod messages;
 mod migrations;

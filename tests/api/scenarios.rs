@@ -142,10 +142,24 @@ async fn computed_scenario(app: &TestApp, body: &Value) -> (String, Value) {
 }
 
 /// Starts a session of a computed scenario: `201`, already computed.
+/// A session of `scenario`, started: its body as a read gives it, without
+/// the key only its creation carries.
 async fn start(app: &TestApp, scenario: &str) -> Value {
     let response = post(app, "/v1/sessions", &json!({"scenario": scenario})).await;
     assert_eq!(response.status, StatusCode::CREATED, "{}", response.text);
-    response.json().clone()
+    without_key(response.json())
+}
+
+/// A created session's body without its `session_key` (after checking it
+/// has one).
+fn without_key(created: &Value) -> Value {
+    let mut body = created.clone();
+    let key = body.as_object_mut().unwrap().remove("session_key");
+    assert!(
+        key.is_some_and(|k| k.is_string()),
+        "no session_key in {created}"
+    );
+    body
 }
 
 /// A session, read.
@@ -253,6 +267,7 @@ fn comparable(body: &Value) -> serde_json::Map<String, Value> {
         "expires_at",
         "scenario",
         "prior_version",
+        "session_key",
     ] {
         map.remove(field);
     }
@@ -531,7 +546,7 @@ async fn sessions_of_a_computed_scenario_start_computed(store: Store) {
     )
     .await;
     assert_eq!(response.status, StatusCode::CREATED, "{}", response.text);
-    let started = response.json().clone();
+    let started = without_key(response.json());
     let session_id = id_of(&started);
     let before = get(&app, &format!("/v1/scenarios/{id}")).await;
     let tag = before.headers["etag"].to_str().unwrap().to_owned();
