@@ -3,9 +3,10 @@
 //! scenario's join key (its join view and joining it) and a session key
 //! (that session only). A key is looked up by its digest, never by a scan.
 
-use crate::keys;
+use crate::keys::{self, IssuedKey};
 use crate::problem::Problem;
 use crate::state::AppState;
+use crate::store::records::KeyKind;
 
 /// Who a request comes from, by the key it carries.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -99,4 +100,15 @@ fn refusal(access: &Access) -> Problem {
         )),
         Access::Operator => Problem::forbidden("the operator may do everything"),
     }
+}
+
+/// A new key for a session created before (its creation repeated, or its
+/// participant back): the keys given before stay valid.
+pub(super) async fn another_key(state: &AppState, id: &str) -> Result<IssuedKey, Problem> {
+    let key = IssuedKey::random();
+    state
+        .store
+        .add_key(&key.digest, KeyKind::Session, id)
+        .await?;
+    Ok(key)
 }

@@ -2,9 +2,10 @@
 //! scenario, start it from the scenario); a repeat with the same
 //! idempotency key and body gets the same session.
 
-use super::access::{may_start, Access};
+use super::access::{another_key, may_start, Access};
 use super::load::body_of;
 use super::refusals::{full, key_reused};
+use super::start::Created;
 use crate::blocking::run_blocking;
 use crate::clock::now_rfc3339;
 use crate::entity_tags::entity_tag;
@@ -14,19 +15,8 @@ use crate::request::{parse_session_request, session_of_scenario};
 use crate::state::AppState;
 use crate::store::idempotency::IdempotencyKey;
 use crate::store::records::{Inserted, Joined, KeyKind, NewKey, NewSession, KIND_SESSION};
-use crate::views::body::SessionBody;
 use crate::views::options::options_view;
 use crate::views::warnings::validation_warnings;
-
-/// A session as its creation left it.
-#[derive(Debug)]
-pub struct Created {
-    /// Its body, with the key that opens it.
-    pub body: SessionBody,
-    /// Whether the participant had joined before: the session is theirs
-    /// from then.
-    pub rejoined: bool,
-}
 
 /// Validates a session request (the JSON bytes of `POST /v1/sessions`),
 /// stores it and queues its computation; the session as created, with a
@@ -106,15 +96,4 @@ pub async fn create(
         body,
         rejoined: false,
     })
-}
-
-/// A new key for a session created before (its creation repeated, or its
-/// participant back): the keys given before stay valid.
-pub(super) async fn another_key(state: &AppState, id: &str) -> Result<IssuedKey, Problem> {
-    let key = IssuedKey::random();
-    state
-        .store
-        .add_key(&key.digest, KeyKind::Session, id)
-        .await?;
-    Ok(key)
 }

@@ -26,7 +26,7 @@ mod versions;
 
 pub use access::{may_start, permit, resolve, Access, Needs};
 pub use answer::answer;
-pub use create::{create, Created};
+pub use create::create;
 pub use delete::{delete, delete_scenario};
 pub use ids::{bad_id, check_id};
 pub use join::{join_view, replace_join_key};
@@ -37,4 +37,5 @@ pub use refit::{refit_if_due, refit_soon};
 pub use scenario_create::create_scenario;
 pub use scenario_read::{prior, scenario, scenario_snapshot, ScenarioSnapshot};
 pub use session_request::{scenario_request, session_request, ModelForms};
+pub use start::Created;
 pub use study::{study_page, StudyPage, MAX_PAGE};

@@ -2,7 +2,7 @@
 //! scenario is computed the session starts where the current version of
 //! its prior says, at once; while the scenario computes, it waits for it.
 
-use super::create::{another_key, Created};
+use super::access::another_key;
 use super::ids::check_id;
 use super::load::body_of;
 use super::refusals::{full, key_reused};
@@ -21,6 +21,16 @@ use crate::versions::ScenarioHead;
 use crate::views::body::{SessionBody, SessionRecord};
 use crate::views::status::Status;
 use implicit_goals_core::FieldError;
+
+/// A session as its creation left it.
+#[derive(Debug)]
+pub struct Created {
+    /// Its body, with the key that opens it.
+    pub body: SessionBody,
+    /// Whether the participant had joined before: the session is theirs
+    /// from then.
+    pub rejoined: bool,
+}
 
 /// Stores a session of `of.scenario` (the request's JSON `text`); the
 /// session as created, with a key that opens it alone. With an idempotency
