@@ -40,16 +40,6 @@ enum Key {
     OtherSession,
 }
 
-const KEYS: [Key; 7] = [
-    Key::None,
-    Key::Unknown,
-    Key::Operator,
-    Key::Join,
-    Key::OtherJoin,
-    Key::Own,
-    Key::OtherSession,
-];
-
 /// What a route gives a key: through to the handler (`Open`, whatever
 /// the handler then answers) or the status that refuses it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
