@@ -1238,15 +1238,23 @@ components:
       properties:
         state: {type: string, description: A candidate's id.}
         is_subgoal: {type: boolean}
+        response_ms:
+          description: The person's time from seeing the question to answering it, in milliseconds, as the client measured it; kept with the answer for the study data.
+          type: integer
+          minimum: 0
+          maximum: 86400000
     Session:
       type: object
       additionalProperties: false
       required: [id, status, created_at, progress, options, candidates, unachievable,
                  maximal_sets, expected_cost, answers, next_query, outcome, failure, warnings,
-                 expires_at, scenario, prior_version]
+                 expires_at, scenario, prior_version, completion]
       properties:
         id: {type: string}
-        status: {type: string, enum: [queued, computing, awaiting_answer, finished, failed]}
+        status:
+          description: '`abandoned`: a session of a scenario with no answer for its `abandon_after`; kept as study data, it takes no more answers.'
+          type: string
+          enum: [queued, computing, awaiting_answer, finished, failed, abandoned]
         created_at: {type: string, format: date-time}
         progress:
           oneOf:
@@ -1295,6 +1303,16 @@ components:
           description: The version of its scenario's prior it asks under, from its start to its end.
           type: [integer, 'null']
           minimum: 0
+        completion:
+          description: Where a finished session of a scenario with a `completion` sends its participant (the URL with `{participant}` and `{session}` put in); `null` before it finishes, or without one.
+          oneOf:
+            - type: object
+              additionalProperties: false
+              required: [url, code]
+              properties:
+                url: {type: [string, 'null']}
+                code: {type: [string, 'null']}
+            - {type: 'null'}
         session_key:
           description: 'The key that opens this session alone (`Authorization: Bearer <key>`), only in the answer that creates or resumes the session.'
           type: string

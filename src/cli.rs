@@ -145,6 +145,7 @@ fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> SessionBody {
         expires_at: None,
         scenario: None,
         prior_version: None,
+        completion: None,
     };
     SessionBody::assemble(record, Some(results_view(planner)), Some(step))
 }

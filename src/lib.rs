@@ -25,6 +25,7 @@ pub mod entity_tags;
 pub mod examples;
 pub mod keys;
 
+pub mod participation;
 pub mod request;
 pub mod views;
 
@@ -32,6 +33,7 @@ pub mod store;
 
 pub mod problem;
 
+pub mod join_limits;
 pub mod live;
 pub mod settings;
 pub mod state;

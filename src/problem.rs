@@ -16,6 +16,10 @@ use implicit_goals_core::FieldError;
 #[derive(Debug, Clone)]
 pub struct Problem {
     status: StatusCode,
+    /// The end of the `type` URI, where it is more than the status says.
+    kind: Option<&'static str>,
+    /// Seconds to wait before trying again (`Retry-After`).
+    retry_after: Option<u64>,
     detail: String,
     errors: Vec<FieldError>,
 }
@@ -25,8 +29,18 @@ impl Problem {
     pub fn new(status: StatusCode, detail: impl Into<String>) -> Self {
         Problem {
             status,
+            kind: None,
+            retry_after: None,
             detail: detail.into(),
             errors: Vec::new(),
+        }
+    }
+
+    /// An error of a kind of its own: its `type` ends in `kind`.
+    pub fn of_kind(status: StatusCode, kind: &'static str, detail: impl Into<String>) -> Self {
+        Problem {
+            kind: Some(kind),
+            ..Self::new(status, detail)
         }
     }
 
@@ -43,6 +57,15 @@ impl Problem {
     /// 403: a key used for what it does not open.
     pub fn forbidden(detail: impl Into<String>) -> Self {
         Self::new(StatusCode::FORBIDDEN, detail)
+    }
+
+    /// 429: over a rate; try again after `wait` (rounded up to a second).
+    pub fn too_many_requests(detail: impl Into<String>, wait: std::time::Duration) -> Self {
+        let seconds = wait.as_secs() + u64::from(wait.subsec_nanos() > 0);
+        Problem {
+            retry_after: Some(seconds.max(1)),
+            ..Self::new(StatusCode::TOO_MANY_REQUESTS, detail)
+        }
     }
 
     /// 404.
@@ -86,6 +109,8 @@ impl Problem {
         };
         Problem {
             status: StatusCode::UNPROCESSABLE_ENTITY,
+            kind: None,
+            retry_after: None,
             detail,
             errors,
         }
@@ -114,6 +139,11 @@ impl Problem {
     /// The sentence for the client.
     pub fn detail(&self) -> &str {
         &self.detail
+    }
+
+    /// The end of its `type` URI.
+    pub fn kind(&self) -> &'static str {
+        self.kind.unwrap_or_else(|| type_slug(self.status))
     }
 
     /// The fields at fault (validation only).
@@ -162,9 +192,9 @@ struct ProblemBody<'a> {
     errors: &'a [FieldError],
 }
 
-/// The problem type URI for a status: one per kind of failure.
-fn problem_type(status: StatusCode) -> String {
-    let slug = match status {
+/// The end of the problem type URI for a status: one per kind of failure.
+fn type_slug(status: StatusCode) -> &'static str {
+    match status {
         StatusCode::BAD_REQUEST => "malformed-request",
         StatusCode::UNAUTHORIZED => "unauthorized",
         StatusCode::FORBIDDEN => "forbidden",
@@ -175,17 +205,22 @@ fn problem_type(status: StatusCode) -> String {
         StatusCode::PAYLOAD_TOO_LARGE => "payload-too-large",
         StatusCode::UNSUPPORTED_MEDIA_TYPE => "unsupported-media-type",
         StatusCode::UNPROCESSABLE_ENTITY => "validation-error",
+        StatusCode::TOO_MANY_REQUESTS => "too-many-requests",
         StatusCode::SERVICE_UNAVAILABLE => "unavailable",
         _ if status.is_server_error() => "internal-error",
         _ => "error",
-    };
-    format!("urn:implicit-goals:problem:{slug}")
+    }
 }
 
 /// A problem response for `status`.
 pub fn problem_response(status: StatusCode, detail: &str, errors: &[FieldError]) -> Response {
+    typed_response(status, type_slug(status), detail, errors)
+}
+
+/// A problem response for `status` whose `type` ends in `kind`.
+fn typed_response(status: StatusCode, kind: &str, detail: &str, errors: &[FieldError]) -> Response {
     let body = ProblemBody {
-        kind: problem_type(status),
+        kind: format!("urn:implicit-goals:problem:{kind}"),
         title: status.canonical_reason().unwrap_or("Error"),
         status: status.as_u16(),
         detail,
@@ -213,7 +248,13 @@ pub fn problem_response(status: StatusCode, detail: &str, errors: &[FieldError])
 
 impl IntoResponse for Problem {
     fn into_response(self) -> Response {
-        problem_response(self.status(), self.detail(), self.errors())
+        let mut response = typed_response(self.status(), self.kind(), self.detail(), self.errors());
+        if let Some(seconds) = self.retry_after {
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(seconds));
+        }
+        response
     }
 }
 

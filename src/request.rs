@@ -10,6 +10,8 @@ use implicit_goals_core::shapes::ObjectOnly;
 use implicit_goals_core::SizeLimits;
 use implicit_goals_core::{FieldError, SessionRequest, Task};
 
+use crate::participation::{self, Participation};
+
 /// An answer to one candidate: the body of `POST …/answers`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -18,6 +20,27 @@ pub struct AnswerInput {
     pub state: String,
     /// Whether the user wants the route to pass through it.
     pub is_subgoal: bool,
+    /// The person's time from seeing the question to answering it, in
+    /// milliseconds, as the client measured it: 0..=86,400,000.
+    #[serde(default, deserialize_with = "response_time")]
+    pub response_ms: Option<i64>,
+}
+
+/// The longest response time an answer may report: a day.
+pub const MAX_RESPONSE_MS: u64 = 86_400_000;
+
+fn response_time<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Option<i64>, D::Error> {
+    let value = u64::deserialize(deserializer).map_err(|_| {
+        serde::de::Error::custom(format!(
+            "response_ms is an integer number of milliseconds from 0 to {MAX_RESPONSE_MS}"
+        ))
+    })?;
+    if value > MAX_RESPONSE_MS {
+        return Err(serde::de::Error::custom(format!(
+            "response_ms is at most {MAX_RESPONSE_MS} (a day), got {value}"
+        )));
+    }
+    Ok(Some(value as i64))
 }
 
 /// Why a body is not a valid request.
@@ -92,24 +115,13 @@ pub struct ScenarioSettings {
     pub refit_every: u32,
     /// `α`, the weight of the declared prior in a fit: finite, > 0.
     pub prior_strength: f64,
-    /// What a participant reads first, 1..=4,000 characters.
-    pub intro: Option<String>,
-    /// What a participant consents to before joining, 1..=4,000 characters.
-    pub consent: Option<String>,
+    /// How people take part in it.
+    pub participation: Participation,
 }
 
-/// The fields of [`ScenarioSettings`], as a scenario request names them.
-const SCENARIO_FIELDS: [&str; 6] = [
-    "name",
-    "learn",
-    "refit_every",
-    "prior_strength",
-    "intro",
-    "consent",
-];
-
-/// The longest `intro` and `consent` texts, in characters.
-pub const MAX_TEXT_CHARS: usize = 4000;
+/// The fields of [`ScenarioSettings`] but its [`Participation`], as a
+/// scenario request names them.
+const SCENARIO_FIELDS: [&str; 4] = ["name", "learn", "refit_every", "prior_strength"];
 
 /// Finished sessions between two fits unless a scenario says otherwise.
 pub const DEFAULT_REFIT_EVERY: u32 = 10;
@@ -133,8 +145,8 @@ pub fn parse_scenario_request(
     };
     let mut errors = Vec::new();
     let mut settings = default_settings();
-    let extras: Vec<(&str, serde_json::Value)> = SCENARIO_FIELDS
-        .iter()
+    let extras: Vec<(&str, serde_json::Value)> = (SCENARIO_FIELDS.iter())
+        .chain(participation::FIELDS.iter())
         .filter_map(|&field| object.remove(field).map(|value| (field, value)))
         .collect();
     for (field, value) in extras {
@@ -149,20 +161,9 @@ pub fn parse_scenario_request(
                 pointer,
                 "a name is a string of 1 to 128 characters",
             )),
-            ("intro" | "consent", serde_json::Value::String(text))
-                if (1..=MAX_TEXT_CHARS).contains(&text.chars().count()) =>
-            {
-                let slot = if field == "intro" {
-                    &mut settings.intro
-                } else {
-                    &mut settings.consent
-                };
-                *slot = Some(text.clone());
+            (field, value) if participation::FIELDS.contains(&field) => {
+                settings.participation.read(field, value, &mut errors)
             }
-            ("intro" | "consent", _) => errors.push(FieldError::new(
-                pointer,
-                format!("{field} is a text of 1 to {MAX_TEXT_CHARS} characters"),
-            )),
             ("learn", serde_json::Value::Bool(learn)) => settings.learn = *learn,
             ("learn", _) => errors.push(FieldError::new(pointer, "learn is true or false")),
             ("refit_every", value) => match value.as_u64() {
@@ -206,8 +207,8 @@ pub fn stored_scenario_settings(text: &str) -> ScenarioSettings {
         learn: bool,
         refit_every: Option<u32>,
         prior_strength: Option<f64>,
-        intro: Option<String>,
-        consent: Option<String>,
+        #[serde(flatten)]
+        participation: Participation,
     }
     let defaults = default_settings();
     match serde_json::from_str::<Stored>(text) {
@@ -216,8 +217,7 @@ pub fn stored_scenario_settings(text: &str) -> ScenarioSettings {
             learn: stored.learn,
             refit_every: stored.refit_every.unwrap_or(defaults.refit_every),
             prior_strength: stored.prior_strength.unwrap_or(defaults.prior_strength),
-            intro: stored.intro,
-            consent: stored.consent,
+            participation: stored.participation,
         },
         Err(_) => defaults,
     }
@@ -228,8 +228,8 @@ pub fn stored_scenario_settings(text: &str) -> ScenarioSettings {
 pub fn models_of_request(text: &str) -> String {
     match serde_json::from_str::<serde_json::Value>(text) {
         Ok(serde_json::Value::Object(mut object)) => {
-            for field in SCENARIO_FIELDS {
-                object.remove(field);
+            for field in SCENARIO_FIELDS.iter().chain(&participation::FIELDS) {
+                object.remove(*field);
             }
             serde_json::to_string(&object).expect("a JSON object serializes")
         }
@@ -243,8 +243,7 @@ fn default_settings() -> ScenarioSettings {
         learn: false,
         refit_every: DEFAULT_REFIT_EVERY,
         prior_strength: DEFAULT_PRIOR_STRENGTH,
-        intro: None,
-        consent: None,
+        participation: Participation::default(),
     }
 }
 

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
+use crate::join_limits::JoinLimits;
 use crate::live::Live;
 use crate::settings::Settings;
 use crate::store::Store;
@@ -23,6 +24,8 @@ pub struct AppState {
     pub live: Arc<Live>,
     /// The planners of scenario versions.
     pub versions: Arc<Versions>,
+    /// How fast each scenario's join key joins.
+    pub joins: Arc<JoinLimits>,
     /// Wakes the worker when a session is queued.
     pub wake: Arc<Notify>,
     /// Cancelled at shutdown.
@@ -39,6 +42,7 @@ impl AppState {
             versions: Arc::new(Versions::new(settings.planner_cache)),
             settings: Arc::new(settings),
             store,
+            joins: Arc::default(),
             wake: Arc::new(Notify::new()),
             shutdown: CancellationToken::new(),
             database_lock: None,

@@ -8,6 +8,7 @@ use std::collections::{HashMap, HashSet};
 use std::sync::{Arc, Mutex};
 
 use crate::live::SharedPlanner;
+use crate::participation::Participation;
 use crate::views::results::ResultsView;
 use crate::views::status::{Progress, Status};
 use crate::views::step::StepView;
@@ -36,8 +37,8 @@ pub struct ScenarioHead {
     pub warnings: Vec<String>,
     /// Whether it learns its prior.
     pub learn: bool,
-    /// Whether a participant must consent to join it.
-    pub asks_consent: bool,
+    /// How people take part in it.
+    pub participation: Participation,
 }
 
 /// The version planners, least recently used dropped first.

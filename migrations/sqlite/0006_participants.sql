@@ -10,6 +10,25 @@ ALTER TABLE sessions ADD COLUMN participant TEXT;
 ALTER TABLE sessions ADD COLUMN attributes TEXT;
 ALTER TABLE sessions ADD COLUMN consented_at TEXT;
 
+-- A session of a scenario is kept as study data: it never expires. With no
+-- answer for its scenario's abandon_after (milliseconds, copied from the
+-- scenario) it is abandoned: at abandons_at, moved on by every answer. A
+-- scenario expires only at the expires_at it sets, and takes no more joins
+-- once closed.
+ALTER TABLE sessions ADD COLUMN abandon_after INTEGER;
+ALTER TABLE sessions ADD COLUMN abandons_at INTEGER;
+ALTER TABLE sessions ADD COLUMN closed_at TEXT;
+
+UPDATE sessions SET expires_at = NULL WHERE kind = 'scenario' OR scenario_id IS NOT NULL;
+UPDATE sessions SET abandon_after = 86400000, abandons_at = CAST((julianday('now') - 2440587.5) * 86400000 AS INTEGER) + 86400000
+WHERE scenario_id IS NOT NULL AND status IN ('queued', 'awaiting_answer');
+
+-- When an answer's question was shown (the step before it: the session's
+-- creation or the previous answer; none for a volunteered answer), and the
+-- person's time to answer as their client measured it.
+ALTER TABLE answers ADD COLUMN asked_at TEXT;
+ALTER TABLE answers ADD COLUMN response_ms INTEGER;
+
 CREATE UNIQUE INDEX sessions_by_participant ON sessions (scenario_id, participant)
     WHERE participant IS NOT NULL;
 

@@ -32,6 +32,7 @@ fn event_of(body: &SessionBody) -> (&'static str, Value) {
         Status::AwaitingAnswer => ("query", serde_json::to_value(&body.next_query)),
         Status::Finished => ("outcome", serde_json::to_value(&body.outcome)),
         Status::Failed => ("failed", Ok(json!({"failure": body.failure}))),
+        Status::Abandoned => ("abandoned", Ok(json!({}))),
     };
     (name, data.expect("a body part serializes"))
 }
@@ -43,7 +44,7 @@ fn scenario_event_of(body: &ScenarioBody) -> (&'static str, Value) {
     let (name, data) = match body.status {
         Status::Queued | Status::Computing => ("progress", serde_json::to_value(body.progress)),
         Status::AwaitingAnswer | Status::Finished => ("scenario", serde_json::to_value(body)),
-        Status::Failed => ("failed", Ok(json!({"failure": body.failure}))),
+        Status::Failed | Status::Abandoned => ("failed", Ok(json!({"failure": body.failure}))),
     };
     (name, data.expect("a body part serializes"))
 }
@@ -119,7 +120,7 @@ impl Feed {
                 Err(_) => return None,
             };
             if self.last.as_ref() != Some(&(name, data.clone())) {
-                self.ended = matches!(name, "outcome" | "failed" | "expired");
+                self.ended = matches!(name, "outcome" | "failed" | "expired" | "abandoned");
                 let event = Event::default()
                     .event(name)
                     .id(self.next_id.to_string())

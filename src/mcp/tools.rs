@@ -292,6 +292,7 @@ async fn dispatch(
             let input = AnswerInput {
                 state: a.state,
                 is_subgoal: a.is_subgoal,
+                response_ms: None,
             };
             Ok(success(
                 &operations::answer(state, &a.session_id, input).await?,

@@ -91,7 +91,7 @@ async fn answer_once(
     }
     if let Some(previous) = answers.iter().find(|a| a.state == input.state) {
         if previous.is_subgoal == input.is_subgoal {
-            let body = body_of(state, &row, &answers);
+            let body = body_of(state, &row, &answers).await?;
             keep_session(state, row, answers);
             return Ok(Attempt::Answered(Box::new(body)));
         }
@@ -130,7 +130,17 @@ async fn answer_once(
         all.extend(new_warnings);
         all
     });
-    let expires_at = state.settings.expiry_from_now();
+    // A session of a scenario is study data: it does not expire with
+    // `--session-ttl`, and is after its scenario's time without an answer.
+    // abandoned only after its scenario's time without an answer; it goes
+    // at its scenario's expiry, if the scenario set one.
+    let (expires_at, abandons_at) = match row.abandon_after {
+        _ if row.scenario_id.is_none() => (state.settings.expiry_from_now(), None),
+        after => (
+            row.expires_at,
+            after.map(|after| now_millis().saturating_add(after)),
+        ),
+    };
     let asked = (row.step.as_ref())
         .and_then(|s| s.0.next_query.as_ref())
         .is_some_and(|q| q.state == input.state);
@@ -148,6 +158,8 @@ async fn answer_once(
         analysis: analysis.clone(),
         warnings: warnings.clone(),
         expires_at,
+        abandons_at,
+        response_ms: input.response_ms,
     };
     // The commit runs in its own task that holds the session's lock: if
     // this request is dropped (timeout, client gone) while the answer waits
@@ -183,6 +195,7 @@ async fn answer_once(
     row.status = status;
     row.step = Some(sqlx::types::Json(step));
     row.expires_at = expires_at;
+    row.abandons_at = abandons_at;
     if analysis.is_some() {
         row.analysis = analysis;
     }
@@ -193,7 +206,7 @@ async fn answer_once(
         state: input.state.clone(),
         is_subgoal: input.is_subgoal,
     });
-    let body = body_of(state, &row, &answers);
+    let body = body_of(state, &row, &answers).await?;
     keep_session(state, row, answers);
     drop(guard);
     state.live.changed(id);
@@ -228,6 +241,7 @@ async fn kept_session(
     else {
         return Ok(None);
     };
+    super::load::settle(&mut row, now_millis());
     if row.scenario_id.is_some() {
         with_version_results(state, &mut row).await?;
         return Ok(Some((row, answers, None)));

@@ -42,7 +42,7 @@ pub async fn create(
     if let Some(of) = session_of_scenario(&bytes) {
         let of = of?;
         may_start(access, Some(&of.scenario))?;
-        return super::start::start(state, of, &text, key).await;
+        return super::start::start(state, of, &text, key, access).await;
     }
     may_start(access, None)?;
     let (request, task) = run_blocking(move || parse_session_request(&bytes, &limits))
@@ -84,13 +84,18 @@ pub async fn create(
         }
         Inserted::KeyReused => return Err(key_reused("session")),
         Inserted::Full => return Err(full(state)),
+        Inserted::Closed | Inserted::ScenarioFull => {
+            return Err(Problem::internal(
+                "a session of its own models was refused as a join",
+            ))
+        }
     };
     let (row, answers) = state
         .store
         .get_just_created(&id)
         .await?
         .ok_or_else(|| Problem::internal(format!("session {id} vanished after its insert")))?;
-    let mut body = body_of(state, &row, &answers);
+    let mut body = body_of(state, &row, &answers).await?;
     body.session_key = Some(session_key.key);
     Ok(Created {
         body,

@@ -19,8 +19,8 @@ pub async fn join_view(state: &AppState, id: &str) -> Result<JoinView, Problem> 
         id: row.id,
         name: row.name,
         status: row.status,
-        intro: settings.intro,
-        consent: settings.consent,
+        intro: settings.participation.intro,
+        consent: settings.participation.consent,
     })
 }
 

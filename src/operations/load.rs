@@ -9,11 +9,13 @@ use sqlx::types::Json;
 
 use super::ids::check_id;
 use super::versions::version_planner;
-use crate::clock::rfc3339_of_millis;
+use crate::clock::{now_millis, rfc3339_of_millis};
+use crate::participation::completion_url;
 use crate::problem::Problem;
+use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::records::{Adoption, AnswerRow, SessionRow, Started};
-use crate::views::body::{Answer, SessionBody, SessionRecord};
+use crate::views::body::{Answer, CompletionView, SessionBody, SessionRecord};
 use crate::views::status::Status;
 
 /// The stored session and its answers; `404` for an unknown or expired one.
@@ -28,8 +30,18 @@ pub(super) async fn load(
     if let (Some(scenario), Status::Queued) = (row.scenario_id.clone(), row.status) {
         follow_scenario(state, &mut row, &scenario).await?;
     }
+    settle(&mut row, now_millis());
     with_version_results(state, &mut row).await?;
     Ok((row, answers))
+}
+
+/// A session of a scenario that waits for an answer past its time reads as
+/// `abandoned` (it is never stored so: the time it had is).
+pub(super) fn settle(row: &mut SessionRow, now: i64) {
+    let waiting = row.status == Status::AwaitingAnswer && row.scenario_id.is_some();
+    if waiting && row.abandons_at.is_some_and(|at| at <= now) {
+        row.status = Status::Abandoned;
+    }
 }
 
 /// Gives a computed session of a scenario its version's results.
@@ -65,7 +77,8 @@ async fn follow_scenario(
             row.status = source.status;
             row.progress = Some(Json(progress));
         }
-        Status::Failed => {
+        // A scenario's own row is never abandoned.
+        Status::Failed | Status::Abandoned => {
             let failure = source.failure.clone().unwrap_or_default();
             state
                 .store
@@ -101,9 +114,37 @@ async fn follow_scenario(
     Ok(())
 }
 
+/// Where a finished session of a scenario sends its participant: the
+/// scenario's completion, with the participant and the session put in.
+async fn completion(state: &AppState, row: &SessionRow) -> Result<Option<CompletionView>, Problem> {
+    let Some(scenario) = (row.status == Status::Finished)
+        .then_some(row.scenario_id.as_deref())
+        .flatten()
+    else {
+        return Ok(None);
+    };
+    let rules = match state.versions.head(scenario) {
+        Some(head) => head.participation.clone(),
+        None => {
+            let Some((source, _)) = state.store.get(scenario).await? else {
+                return Ok(None);
+            };
+            stored_scenario_settings(&source.request).participation
+        }
+    };
+    Ok(rules.completion.map(|c| CompletionView {
+        url: (c.url.as_deref()).map(|t| completion_url(t, row.participant.as_deref(), &row.id)),
+        code: c.code,
+    }))
+}
+
 /// The session body of a stored session, with the progress of a computation
 /// running here.
-pub(super) fn body_of(state: &AppState, row: &SessionRow, answers: &[AnswerRow]) -> SessionBody {
+pub(super) async fn body_of(
+    state: &AppState,
+    row: &SessionRow,
+    answers: &[AnswerRow],
+) -> Result<SessionBody, Problem> {
     let progress = state
         .live
         .progress(&row.id)
@@ -126,8 +167,9 @@ pub(super) fn body_of(state: &AppState, row: &SessionRow, answers: &[AnswerRow])
         expires_at: row.expires_at.map(rfc3339_of_millis),
         scenario: row.scenario_id.clone(),
         prior_version: row.prior_version,
+        completion: completion(state, row).await?,
     };
     let results = row.results.as_ref().map(|r| r.0.clone());
     let step = row.step.as_ref().map(|s| s.0.clone());
-    SessionBody::assemble(record, results, step)
+    Ok(SessionBody::assemble(record, results, step))
 }

@@ -36,7 +36,7 @@ pub async fn snapshot(state: &AppState, id: &str) -> Result<Snapshot, Problem> {
     let lock = state.live.session_lock(id);
     let quiet = lock.try_lock().ok();
     let (row, answers) = load(state, id).await?;
-    let body = body_of(state, &row, &answers);
+    let body = body_of(state, &row, &answers).await?;
     if quiet.is_some() {
         keep_read_session(state, row, answers);
     }

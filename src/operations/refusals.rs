@@ -25,6 +25,10 @@ pub(super) fn refuse(needs: Needs, status: Status, failure: Option<&str>) -> Res
     use Needs::*;
     let failed = || format!("the session failed: {}", failure.unwrap_or_default());
     let detail = match (needs, status) {
+        (_, Status::Abandoned) => "the session was abandoned: it had no answer for longer than \
+                                   its scenario allows; it is kept as study data and takes no \
+                                   more answers"
+            .to_owned(),
         (Candidates | Policy, Status::Queued | Status::Computing) => {
             "the session is still computing".to_owned()
         }

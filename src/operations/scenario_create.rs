@@ -42,7 +42,8 @@ pub async fn create_scenario(
         request: &text,
         options: &options,
         warnings: &warnings,
-        expires_at: state.settings.expiry_from_now(),
+        // A scenario is study data: it lives until its own expiry, if any.
+        expires_at: settings.participation.expires_at_millis(),
         kind: KIND_SCENARIO,
         name: settings.name.as_deref(),
         of_scenario: None,
@@ -65,6 +66,9 @@ pub async fn create_scenario(
         Inserted::Repeat(existing) | Inserted::Rejoined(existing) => id = existing,
         Inserted::KeyReused => return Err(key_reused("scenario")),
         Inserted::Full => return Err(full(state)),
+        Inserted::Closed | Inserted::ScenarioFull => {
+            return Err(Problem::internal("a scenario was refused as a join"))
+        }
     }
     Ok(scenario_snapshot(state, &id, true).await?.body)
 }

@@ -116,7 +116,7 @@ pub async fn prior(state: &AppState, id: &str, version: Option<i64>) -> Result<P
     let row = load_scenario(state, id).await?;
     match row.status {
         Status::AwaitingAnswer | Status::Finished => prior_view(state, &row, version).await,
-        Status::Failed => Err(Problem::conflict(format!(
+        Status::Failed | Status::Abandoned => Err(Problem::conflict(format!(
             "the scenario's computation failed: {}",
             row.failure.as_deref().unwrap_or("no reason was stored")
         ))),

@@ -1,15 +1,20 @@
 //! Starting a session of a scenario: no computation of its own. Once the
 //! scenario is computed the session starts where the current version of
 //! its prior says, at once; while the scenario computes, it waits for it.
+//! A join is taken only as the scenario's rules of taking part allow
+//! (consent, closing, its number of sessions, its rate).
 
-use super::access::another_key;
+use std::sync::Arc;
+
+use super::access::{another_key, Access};
 use super::ids::check_id;
 use super::load::body_of;
 use super::refusals::{full, key_reused};
 use super::scenario_row::load_scenario;
 use super::versions::{version_now, version_planner};
-use crate::clock::{now_rfc3339, rfc3339_of_millis};
+use crate::clock::{now_millis, now_rfc3339, rfc3339_of_millis};
 use crate::keys::IssuedKey;
+use crate::participation::Participation;
 use crate::problem::Problem;
 use crate::request::{stored_scenario_settings, SessionOf};
 use crate::state::AppState;
@@ -17,9 +22,10 @@ use crate::store::idempotency::IdempotencyKey;
 use crate::store::records::{
     Inserted, Joined, KeyKind, NewKey, NewSession, ScenarioStart, SessionRow, Started, KIND_SESSION,
 };
-use crate::versions::ScenarioHead;
+use crate::versions::{ScenarioHead, VersionPlanner};
 use crate::views::body::{SessionBody, SessionRecord};
 use crate::views::status::Status;
+use axum::http::StatusCode;
 use implicit_goals_core::FieldError;
 
 /// A session as its creation left it.
@@ -32,62 +38,162 @@ pub struct Created {
     pub rejoined: bool,
 }
 
+/// Where the scenario of a join is.
+enum Scenario {
+    /// Computed: sessions start at once.
+    Computed(Arc<ScenarioHead>),
+    /// Still computing: sessions wait for it.
+    Computing(SessionRow, Participation),
+}
+
 /// Stores a session of `of.scenario` (the request's JSON `text`); the
 /// session as created, with a key that opens it alone. With an idempotency
 /// key, a repeat of the same bytes gets the same session; a participant
 /// who joined before gets their session again.
 pub(super) async fn start(
     state: &AppState,
-    of: crate::request::SessionOf,
+    of: SessionOf,
     text: &str,
     key: Option<IdempotencyKey<'_>>,
+    access: &Access,
 ) -> Result<Created, Problem> {
-    let scenario = of.scenario.clone();
-    if check_id(&scenario).is_err() {
+    if check_id(&of.scenario).is_err() {
         return Err(Problem::invalid(vec![FieldError::new(
             "/scenario",
             "a scenario id has 1 to 64 characters from [A-Za-z0-9_-]",
         )]));
     }
-    let not_found = |problem: Problem| problem.at("/scenario", "no scenario has this id");
-    let head = match state.versions.head(&scenario) {
-        Some(head) => head,
-        None => {
-            let row = load_scenario(state, &scenario).await.map_err(not_found)?;
-            match row.status {
-                Status::Failed => {
-                    return Err(Problem::conflict(format!(
-                        "the scenario's computation failed: {}",
-                        row.failure.as_deref().unwrap_or("no reason was stored")
-                    )))
-                }
-                Status::Queued | Status::Computing => {
-                    let settings = stored_scenario_settings(&row.request);
-                    let consented_at = consent(&of, settings.consent.is_some())?;
-                    return wait_for(state, &row, &of, consented_at.as_deref(), text, key).await;
-                }
-                Status::AwaitingAnswer | Status::Finished => {
-                    let settings = stored_scenario_settings(&row.request);
-                    state.versions.keep_head(
-                        &scenario,
-                        ScenarioHead {
-                            options: row.options.0,
-                            warnings: row.warnings.0,
-                            learn: settings.learn,
-                            asks_consent: settings.consent.is_some(),
-                        },
-                    )
-                }
-            }
-        }
+    let scenario = find(state, &of.scenario).await?;
+    let rules = match &scenario {
+        Scenario::Computed(head) => &head.participation,
+        Scenario::Computing(_, rules) => rules,
     };
-    let consented_at = consent(&of, head.asks_consent)?;
-    let version = version_now(state, &scenario, head.learn).await?;
-    let planned = version_planner(state, &scenario, version).await?;
-    let id = uuid::Uuid::new_v4().to_string();
-    let created_at = now_rfc3339();
+    let consented_at = admit(state, access, &of, rules)?;
     let session_key = IssuedKey::random();
     let attributes = of.attributes.clone().map(serde_json::Value::Object);
+    let abandon_after = i64::try_from(rules.abandon_after_secs())
+        .unwrap_or(i64::MAX / 1000)
+        .saturating_mul(1000);
+    let joined = Joined {
+        abandon_after: Some(abandon_after),
+        max_sessions: rules.max_sessions.map(|n| n as i64),
+        participant: of.participant.as_deref(),
+        attributes: attributes.as_ref(),
+        consented_at: consented_at.as_deref(),
+    };
+    let created = match &scenario {
+        Scenario::Computed(head) => {
+            start_computed(state, head, &of, joined, &session_key, text, key).await?
+        }
+        Scenario::Computing(row, _) => {
+            wait_for(state, row, &of, joined, &session_key, text, key).await?
+        }
+    };
+    state.live.changed(&of.scenario);
+    Ok(created)
+}
+
+/// The scenario `id` as a join needs it: a `404` at `/scenario` when it
+/// is not there, a `409` when its computation failed.
+async fn find(state: &AppState, id: &str) -> Result<Scenario, Problem> {
+    if let Some(head) = state.versions.head(id) {
+        if !(head.participation.expires_at_millis()).is_some_and(|at| at <= now_millis()) {
+            return Ok(Scenario::Computed(head));
+        }
+        // Expired: the store no longer shows it.
+        state.versions.forget(id);
+    }
+    let row = load_scenario(state, id)
+        .await
+        .map_err(not_found_at_scenario)?;
+    let settings = stored_scenario_settings(&row.request);
+    match row.status {
+        Status::Failed | Status::Abandoned => Err(Problem::conflict(format!(
+            "the scenario's computation failed: {}",
+            row.failure.as_deref().unwrap_or("no reason was stored")
+        ))),
+        Status::Queued | Status::Computing => Ok(Scenario::Computing(row, settings.participation)),
+        Status::AwaitingAnswer | Status::Finished => {
+            Ok(Scenario::Computed(state.versions.keep_head(
+                id,
+                ScenarioHead {
+                    options: row.options.0,
+                    warnings: row.warnings.0,
+                    learn: settings.learn,
+                    participation: settings.participation,
+                },
+            )))
+        }
+    }
+}
+
+fn not_found_at_scenario(problem: Problem) -> Problem {
+    problem.at("/scenario", "no scenario has this id")
+}
+
+/// Whether the scenario's rules take this join now (its join key's rate,
+/// its closing time, its consent); when the participant consented.
+/// Closing by the operator and the number of sessions are checked where
+/// the session is stored, so that they hold across processes.
+fn admit(
+    state: &AppState,
+    access: &Access,
+    of: &SessionOf,
+    rules: &Participation,
+) -> Result<Option<String>, Problem> {
+    if matches!(access, Access::Join(_)) {
+        if let Err(wait) = state.joins.take(&of.scenario, rules.joins_per_minute()) {
+            return Err(Problem::too_many_requests(
+                format!(
+                    "this scenario takes at most {} joins a minute with its join key; try \
+                     again in a moment",
+                    rules.joins_per_minute()
+                ),
+                wait,
+            ));
+        }
+    }
+    if rules
+        .closes_at_millis()
+        .is_some_and(|at| now_millis() >= at)
+    {
+        return Err(closed());
+    }
+    if rules.consent.is_some() && !of.consent {
+        return Err(Problem::invalid(vec![FieldError::new(
+            "/consent",
+            "this scenario asks for consent: join with \"consent\": true once the participant \
+             has agreed to its consent text",
+        )]));
+    }
+    Ok(of.consent.then(now_rfc3339))
+}
+
+/// The `409` of a join to a closed scenario.
+fn closed() -> Problem {
+    Problem::of_kind(
+        StatusCode::CONFLICT,
+        "scenario-closed",
+        "this scenario is closed: it takes no more participants",
+    )
+}
+
+/// A session of a computed scenario: stored with its first step under
+/// the current version of the prior.
+async fn start_computed(
+    state: &AppState,
+    head: &ScenarioHead,
+    of: &SessionOf,
+    joined: Joined<'_>,
+    session_key: &IssuedKey,
+    text: &str,
+    key: Option<IdempotencyKey<'_>>,
+) -> Result<Created, Problem> {
+    let scenario = &of.scenario;
+    let version = version_now(state, scenario, head.learn).await?;
+    let planned = version_planner(state, scenario, version).await?;
+    let id = uuid::Uuid::new_v4().to_string();
+    let created_at = now_rfc3339();
     let start = Started {
         status: planned.status,
         prior_version: version,
@@ -100,18 +206,14 @@ pub(super) async fn start(
         request: text,
         options: &head.options,
         warnings: &head.warnings,
-        expires_at: state.settings.expiry_from_now(),
+        expires_at: head.participation.expires_at_millis(),
         kind: KIND_SESSION,
         name: of.name.as_deref(),
         of_scenario: Some(ScenarioStart {
-            scenario_id: &scenario,
+            scenario_id: scenario,
             start: Some(start),
         }),
-        joined: Joined {
-            participant: of.participant.as_deref(),
-            attributes: attributes.as_ref(),
-            consented_at: consented_at.as_deref(),
-        },
+        joined,
         secret: None,
         key: Some(NewKey {
             digest: &session_key.digest,
@@ -122,66 +224,73 @@ pub(super) async fn start(
         .store
         .insert(&new, state.settings.max_sessions, key.as_ref())
         .await;
-    let (mut body, session_key, rejoined) = match inserted {
-        Ok(Inserted::New) => {
-            // The session as stored, without reading it back.
-            let record = SessionRecord {
-                id: id.clone(),
-                status: planned.status,
-                created_at: created_at.clone(),
-                progress: planned.progress,
-                options: head.options.clone(),
-                answers: Vec::new(),
-                failure: None,
-                warnings: head.warnings.clone(),
-                expires_at: new.expires_at.map(rfc3339_of_millis),
-                scenario: Some(scenario.clone()),
-                prior_version: Some(version),
-            };
-            let results = Some(planned.results.clone());
-            let body = SessionBody::assemble(record, results, Some(planned.step.clone()));
-            (body, session_key, false)
-        }
-        Ok(Inserted::Repeat(existing)) => {
-            let key = another_key(state, &existing).await?;
-            let (row, answers) = super::load::load(state, &existing).await?;
-            (body_of(state, &row, &answers), key, false)
-        }
-        Ok(Inserted::Rejoined(existing)) => {
-            let key = another_key(state, &existing).await?;
-            let (row, answers) = super::load::load(state, &existing).await?;
-            (body_of(state, &row, &answers), key, true)
-        }
-        Ok(Inserted::KeyReused) => return Err(key_reused("session")),
-        Ok(Inserted::Full) => return Err(full(state)),
+    let inserted = match inserted {
         Err(e) if is_foreign_key_violation(&e) => {
-            // Deleted (or expired) since its head was kept.
-            state.versions.forget(&scenario);
-            return Err(not_found(Problem::not_found(format!(
+            // Deleted since its head was kept.
+            state.versions.forget(scenario);
+            return Err(not_found_at_scenario(Problem::not_found(format!(
                 "no scenario {scenario:?}"
             ))));
         }
-        Err(e) => return Err(e.into()),
+        other => other?,
     };
-    state.live.changed(&scenario);
-    if planned.status == Status::Finished && !rejoined {
-        super::refit::refit_soon(state, &scenario);
+    if inserted == Inserted::New {
+        if planned.status == Status::Finished {
+            super::refit::refit_soon(state, scenario);
+        }
+        let mut body = as_stored(&new, &planned, version);
+        body.session_key = Some(session_key.key.clone());
+        return Ok(Created {
+            body,
+            rejoined: false,
+        });
     }
-    body.session_key = Some(session_key.key);
-    Ok(Created { body, rejoined })
+    existing(state, inserted).await
 }
 
-/// When the participant consented: now, if they did; a `422` at
-/// `/consent` if the scenario asks for consent and they did not.
-fn consent(of: &SessionOf, asks: bool) -> Result<Option<String>, Problem> {
-    if asks && !of.consent {
-        return Err(Problem::invalid(vec![FieldError::new(
-            "/consent",
-            "this scenario asks for consent: join with \"consent\": true once the participant \
-             has agreed to its consent text",
-        )]));
-    }
-    Ok(of.consent.then(now_rfc3339))
+/// The body of a session just stored from `new`, without reading it back.
+fn as_stored(new: &NewSession<'_>, planned: &VersionPlanner, version: i64) -> SessionBody {
+    let record = SessionRecord {
+        id: new.id.to_owned(),
+        status: planned.status,
+        created_at: new.created_at.to_owned(),
+        progress: planned.progress,
+        options: new.options.clone(),
+        answers: Vec::new(),
+        failure: None,
+        warnings: new.warnings.to_vec(),
+        expires_at: new.expires_at.map(rfc3339_of_millis),
+        scenario: new.of_scenario.as_ref().map(|o| o.scenario_id.to_owned()),
+        prior_version: Some(version),
+        completion: None,
+    };
+    let results = Some(planned.results.clone());
+    SessionBody::assemble(record, results, Some(planned.step.clone()))
+}
+
+/// What a join that stored no new session answers: the session it names
+/// (with a new key), or the refusal.
+async fn existing(state: &AppState, inserted: Inserted) -> Result<Created, Problem> {
+    let (id, rejoined) = match inserted {
+        Inserted::Repeat(id) => (id, false),
+        Inserted::Rejoined(id) => (id, true),
+        Inserted::KeyReused => return Err(key_reused("session")),
+        Inserted::Full => return Err(full(state)),
+        Inserted::Closed => return Err(closed()),
+        Inserted::ScenarioFull => {
+            return Err(Problem::of_kind(
+                StatusCode::CONFLICT,
+                "scenario-full",
+                "this scenario has as many participants as it takes",
+            ))
+        }
+        Inserted::New => unreachable!("a new session is answered by its creator"),
+    };
+    let key = another_key(state, &id).await?;
+    let (row, answers) = super::load::load(state, &id).await?;
+    let mut body = body_of(state, &row, &answers).await?;
+    body.session_key = Some(key.key);
+    Ok(Created { body, rejoined })
 }
 
 /// A session of a scenario that is still computing: stored `queued`, it
@@ -190,58 +299,45 @@ async fn wait_for(
     state: &AppState,
     scenario: &SessionRow,
     of: &SessionOf,
-    consented_at: Option<&str>,
+    joined: Joined<'_>,
+    session_key: &IssuedKey,
     text: &str,
     key: Option<IdempotencyKey<'_>>,
 ) -> Result<Created, Problem> {
-    let mut id = uuid::Uuid::new_v4().to_string();
-    let session_key = IssuedKey::random();
-    let attributes = of.attributes.clone().map(serde_json::Value::Object);
+    let id = uuid::Uuid::new_v4().to_string();
     let new = NewSession {
         id: &id,
         created_at: &now_rfc3339(),
         request: text,
         options: &scenario.options.0,
         warnings: &scenario.warnings.0,
-        expires_at: state.settings.expiry_from_now(),
+        expires_at: scenario.expires_at,
         kind: KIND_SESSION,
         name: of.name.as_deref(),
         of_scenario: Some(ScenarioStart {
             scenario_id: &scenario.id,
             start: None,
         }),
-        joined: Joined {
-            participant: of.participant.as_deref(),
-            attributes: attributes.as_ref(),
-            consented_at,
-        },
+        joined,
         secret: None,
         key: Some(NewKey {
             digest: &session_key.digest,
             kind: KeyKind::Session,
         }),
     };
-    let (session_key, rejoined) = match (state.store)
+    let inserted = (state.store)
         .insert(&new, state.settings.max_sessions, key.as_ref())
-        .await?
-    {
-        Inserted::New => (session_key, false),
-        Inserted::Repeat(existing) => {
-            id = existing;
-            (another_key(state, &id).await?, false)
-        }
-        Inserted::Rejoined(existing) => {
-            id = existing;
-            (another_key(state, &id).await?, true)
-        }
-        Inserted::KeyReused => return Err(key_reused("session")),
-        Inserted::Full => return Err(full(state)),
-    };
-    state.live.changed(&scenario.id);
+        .await?;
+    if inserted != Inserted::New {
+        return existing(state, inserted).await;
+    }
     let (row, answers) = super::load::load(state, &id).await?;
-    let mut body = body_of(state, &row, &answers);
-    body.session_key = Some(session_key.key);
-    Ok(Created { body, rejoined })
+    let mut body = body_of(state, &row, &answers).await?;
+    body.session_key = Some(session_key.key.clone());
+    Ok(Created {
+        body,
+        rejoined: false,
+    })
 }
 
 /// Whether a write failed on a reference to a row that is gone.

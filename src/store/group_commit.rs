@@ -122,8 +122,9 @@ where
             }
         }
         Err(e) => {
-            for waiting in batch {
-                let _ = waiting.done.send(Err(sqlx::Error::Protocol(e.to_string())));
+            // A batch of one: its writer gets the error as it came.
+            if let Some(waiting) = batch.into_iter().next() {
+                let _ = waiting.done.send(Err(e));
             }
         }
     }

@@ -160,6 +160,7 @@ impl PgStore {
         sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at, kind, scenario_id, prior_version, name,
+                    participant, abandons_at, abandon_after, closed_at,
                     CASE WHEN answer_count = 0 THEN '[]'
                          ELSE (SELECT json_agg(json_build_array(state, is_subgoal) ORDER BY position)
                                FROM answers WHERE session_id = sessions.id)::text END AS answers
@@ -177,16 +178,13 @@ impl PgStore {
             .bind(now - IDEMPOTENCY_WINDOW_MS)
             .execute(&self.pool)
             .await?;
-        // A scenario goes only once none of its sessions is left.
-        sqlx::query(
-            "DELETE FROM sessions WHERE expires_at <= $1
-             AND NOT EXISTS (SELECT 1 FROM sessions AS s WHERE s.scenario_id = sessions.id
-                             AND (s.expires_at IS NULL OR s.expires_at > $1))",
-        )
-        .bind(now)
-        .execute(&self.pool)
-        .await
-        .map(|r| r.rows_affected())
+        // Sessions of scenarios never expire; a scenario expires only at
+        // the time it set, and takes its sessions with it.
+        sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
+            .bind(now)
+            .execute(&self.pool)
+            .await
+            .map(|r| r.rows_affected())
     }
 
     /// Claims the oldest claimable session. Queued sessions and expired
@@ -507,15 +505,13 @@ const INSERT: InsertStatements = InsertStatements {
     session: "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
                                     expires_at, kind, name, scenario_id, prior_version,
                                     step, finished_at, progress, participant, attributes,
-                                    consented_at, secret)
+                                    consented_at, secret, abandon_after, abandons_at)
               SELECT $1, $2, $2, $3, $4, $5::json, $6::json, $7, $8, $9, $10, $11,
-                     $12::json, $13, $16::json, $17, $18, $19, $20
+                     $12::json, $13, $16::json, $17, $18, $19, $20, $21, $22
               WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
                          ELSE (SELECT COUNT(*) FROM sessions
                                WHERE expires_at IS NULL OR expires_at > $14) < $15 END
               RETURNING id",
-    extend_scenario: "UPDATE sessions SET expires_at = GREATEST(expires_at, $2)
-                      WHERE id = $1 AND expires_at IS NOT NULL AND $2 IS NOT NULL",
     remember_key: "INSERT INTO idempotency_keys (key, body_hash, session_id, created_at)
                    VALUES ($1, $2, $3, $4)
                    ON CONFLICT (key) DO UPDATE
@@ -582,9 +578,16 @@ async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
         "WITH given AS (
              SELECT * FROM unnest($1::text[], $2::bigint[], $3::text[], $4::boolean[],
                                   $5::boolean[], $6::text[], $7::text[], $8::text[],
-                                  $9::bigint[], $10::text[]) WITH ORDINALITY
+                                  $9::bigint[], $10::text[], $12::bigint[], $13::bigint[])
+                 WITH ORDINALITY
                  AS g(session_id, position, state, is_subgoal, asked, status, step,
-                      analysis, expires_at, warnings, n)
+                      analysis, expires_at, warnings, abandons_at, response_ms, n)
+         ),
+         -- Read in the statement's snapshot, before the update: when the
+         -- session last changed, which is when an asked question was shown.
+         shown AS (
+             SELECT sessions.id, sessions.updated_at FROM sessions JOIN given
+             ON sessions.id = given.session_id
          ),
          stepped AS (
              UPDATE sessions SET answer_count = given.position + 1,
@@ -592,6 +595,7 @@ async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
                     updated_at = $11, analysis = COALESCE(given.analysis, sessions.analysis),
                     expires_at = given.expires_at,
                     warnings = COALESCE(given.warnings::json, sessions.warnings),
+                    abandons_at = given.abandons_at,
                     finished_at = CASE WHEN given.status = 'finished' THEN $11
                                        ELSE sessions.finished_at END
              FROM given
@@ -599,9 +603,12 @@ async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
              RETURNING sessions.id
          ),
          appended AS (
-             INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked)
-             SELECT session_id, position, state, is_subgoal, $11, asked
+             INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked,
+                                  asked_at, response_ms)
+             SELECT given.session_id, position, state, is_subgoal, $11, asked,
+                    CASE WHEN asked THEN shown.updated_at END, response_ms
              FROM given JOIN stepped ON stepped.id = given.session_id
+                  JOIN shown ON shown.id = given.session_id
          )
          SELECT EXISTS (SELECT 1 FROM stepped WHERE stepped.id = given.session_id),
                 EXISTS (SELECT 1 FROM sessions WHERE sessions.id = given.session_id)
@@ -638,6 +645,18 @@ async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
     )
     .bind(warnings)
     .bind(now)
+    .bind(
+        round_answers
+            .iter()
+            .map(|a| a.abandons_at)
+            .collect::<Vec<_>>(),
+    )
+    .bind(
+        round_answers
+            .iter()
+            .map(|a| a.response_ms)
+            .collect::<Vec<_>>(),
+    )
     .fetch_all(executor)
     .await?;
     if outcomes.len() != round.len() {

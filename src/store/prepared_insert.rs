@@ -31,6 +31,9 @@ pub(super) struct PreparedInsert {
     pub(super) attributes: Option<String>,
     pub(super) consented_at: Option<String>,
     pub(super) secret: Option<String>,
+    pub(super) abandon_after: Option<i64>,
+    pub(super) abandons_at: Option<i64>,
+    pub(super) max_sessions: Option<i64>,
     /// The digest of the key that opens it, and the key's kind.
     pub(super) key_digest: Option<(String, &'static str)>,
     pub(super) capacity: i64,
@@ -76,6 +79,9 @@ impl PreparedInsert {
             attributes: new.joined.attributes.map(json_text).transpose()?,
             consented_at: new.joined.consented_at.map(str::to_owned),
             secret: new.secret.map(str::to_owned),
+            abandon_after: new.joined.abandon_after,
+            abandons_at: (new.joined.abandon_after).map(|after| now_millis().saturating_add(after)),
+            max_sessions: new.joined.max_sessions,
             key_digest: new.key.map(|k| (k.digest.to_owned(), k.kind.as_str())),
             capacity: i64::try_from(capacity).unwrap_or(i64::MAX),
             key: key.map(|k| (k.key.to_owned(), k.body_hash.to_owned())),
@@ -89,9 +95,6 @@ pub(super) struct InsertStatements {
     /// Inserts the session unless unexpired sessions fill the store;
     /// returns its id when it did.
     pub(super) session: &'static str,
-    /// Moves the expiry of the session's scenario on to the session's, if
-    /// later.
-    pub(super) extend_scenario: &'static str,
     /// Records the idempotency key, in place of an older use of it.
     pub(super) remember_key: &'static str,
 }
@@ -114,6 +117,8 @@ where
     for<'q> Option<i64>: Encode<'q, DB> + Type<DB>,
     for<'r> (String, String): FromRow<'r, DB::Row>,
     for<'r> (String,): FromRow<'r, DB::Row>,
+    for<'r> (Option<String>,): FromRow<'r, DB::Row>,
+    for<'r> (i64,): FromRow<'r, DB::Row>,
 {
     if let Some((key, body_hash)) = &row.key {
         let key = IdempotencyKey { key, body_hash };
@@ -132,6 +137,11 @@ where
                 .await?;
         if let Some((id,)) = joined {
             return Ok(Inserted::Rejoined(id));
+        }
+    }
+    if let Some(scenario) = &row.scenario_id {
+        if let Some(refused) = refusal::<DB>(&mut *connection, scenario, row.max_sessions).await? {
+            return Ok(refused);
         }
     }
     let stored: Option<(String,)> = sqlx::query_as(statements.session)
@@ -155,18 +165,12 @@ where
         .bind(row.attributes.as_deref())
         .bind(row.consented_at.as_deref())
         .bind(row.secret.as_deref())
+        .bind(row.abandon_after)
+        .bind(row.abandons_at)
         .fetch_optional(&mut *connection)
         .await?;
     if stored.is_none() {
         return Ok(Inserted::Full);
-    }
-    if let Some(scenario) = &row.scenario_id {
-        // A scenario in use stays as long as a session of it would.
-        sqlx::query(statements.extend_scenario)
-            .bind(scenario.as_str())
-            .bind(row.expires_at)
-            .execute(&mut *connection)
-            .await?;
     }
     if let Some((digest, kind)) = &row.key_digest {
         super::access::add_key::<DB>(&mut *connection, digest, kind, &row.id, row.now).await?;
@@ -181,4 +185,38 @@ where
             .await?;
     }
     Ok(Inserted::New)
+}
+
+/// Why a join to `scenario` is refused, inside the batch's transaction
+/// (which holds the creation lock on PostgreSQL, the one writer on SQLite):
+/// the scenario was closed, or holds `max_sessions` sessions already.
+async fn refusal<DB>(
+    connection: &mut DB::Connection,
+    scenario: &str,
+    max_sessions: Option<i64>,
+) -> Result<Option<Inserted>, sqlx::Error>
+where
+    DB: Database,
+    for<'e> &'e mut DB::Connection: Executor<'e, Database = DB>,
+    for<'q> DB::Arguments<'q>: IntoArguments<'q, DB>,
+    for<'q> &'q str: Encode<'q, DB> + Type<DB>,
+    for<'r> (Option<String>,): FromRow<'r, DB::Row>,
+    for<'r> (i64,): FromRow<'r, DB::Row>,
+{
+    let closed: Option<(Option<String>,)> =
+        sqlx::query_as("SELECT closed_at FROM sessions WHERE id = $1")
+            .bind(scenario)
+            .fetch_optional(&mut *connection)
+            .await?;
+    if closed.is_some_and(|(at,)| at.is_some()) {
+        return Ok(Some(Inserted::Closed));
+    }
+    let Some(max) = max_sessions else {
+        return Ok(None);
+    };
+    let (count,): (i64,) = sqlx::query_as("SELECT COUNT(*) FROM sessions WHERE scenario_id = $1")
+        .bind(scenario)
+        .fetch_one(&mut *connection)
+        .await?;
+    Ok((count >= max).then_some(Inserted::ScenarioFull))
 }

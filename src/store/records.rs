@@ -45,6 +45,15 @@ pub struct SessionRow {
     pub prior_version: Option<i64>,
     /// The name it was given.
     pub name: Option<String>,
+    /// Who joined a scenario in it.
+    pub participant: Option<String>,
+    /// When a session of a scenario counts as abandoned unless answered
+    /// (milliseconds since the Unix epoch).
+    pub abandons_at: Option<i64>,
+    /// Milliseconds without an answer after which it is abandoned.
+    pub abandon_after: Option<i64>,
+    /// RFC 3339: when a scenario was closed to joins.
+    pub closed_at: Option<String>,
 }
 
 /// What a row of the sessions table is.
@@ -151,9 +160,14 @@ pub struct NewSession<'a> {
     pub key: Option<NewKey<'a>>,
 }
 
-/// Who joined a scenario in a session of it, and what they brought.
+/// Who joined a scenario in a session of it, what they brought, and the
+/// scenario's rules that bind the join.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Joined<'a> {
+    /// Milliseconds without an answer after which the session is abandoned.
+    pub abandon_after: Option<i64>,
+    /// Most sessions the scenario takes (a join past them stores nothing).
+    pub max_sessions: Option<i64>,
     /// The participant's id, unique in the scenario.
     pub participant: Option<&'a str>,
     /// What the recruitment platform passed on (a JSON object of strings).
@@ -321,6 +335,10 @@ pub enum Inserted {
     Repeat(String),
     /// The participant joined this session of the scenario before.
     Rejoined(String),
+    /// The scenario was closed: it takes no more joins.
+    Closed,
+    /// The scenario has as many sessions as it takes.
+    ScenarioFull,
     /// The key was used with another body.
     KeyReused,
     /// The store holds its maximum of sessions.
@@ -350,6 +368,10 @@ pub struct RecordedAnswer {
     pub warnings: Option<Vec<String>>,
     /// The session's new expiry.
     pub expires_at: Option<i64>,
+    /// When a session of a scenario is abandoned unless answered again.
+    pub abandons_at: Option<i64>,
+    /// The person's time to answer, as their client measured it.
+    pub response_ms: Option<i64>,
 }
 
 /// What [`super::Store::record_answer`] did.

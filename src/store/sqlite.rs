@@ -27,15 +27,13 @@ const INSERT: InsertStatements = InsertStatements {
     session: "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
                                     expires_at, kind, name, scenario_id, prior_version,
                                     step, finished_at, progress, participant, attributes,
-                                    consented_at, secret)
+                                    consented_at, secret, abandon_after, abandons_at)
               SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $16, $17, $18,
-                     $19, $20
+                     $19, $20, $21, $22
               WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
                          ELSE (SELECT COUNT(*) FROM sessions
                                WHERE expires_at IS NULL OR expires_at > $14) < $15 END
               RETURNING id",
-    extend_scenario: "UPDATE sessions SET expires_at = MAX(expires_at, $2)
-                      WHERE id = $1 AND expires_at IS NOT NULL",
     remember_key: "INSERT OR REPLACE INTO idempotency_keys (key, body_hash, session_id, created_at)
                    VALUES ($1, $2, $3, $4)",
 };
@@ -142,6 +140,7 @@ impl SqliteStore {
         sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at, kind, scenario_id, prior_version, name,
+                    participant, abandons_at, abandon_after, closed_at,
                     (SELECT json_group_array(
                         json_array(state, json(CASE WHEN is_subgoal THEN 'true' ELSE 'false' END))
                         ORDER BY position)
@@ -162,16 +161,13 @@ impl SqliteStore {
             .bind(now - IDEMPOTENCY_WINDOW_MS)
             .execute(&self.pool)
             .await?;
-        // A scenario goes only once none of its sessions is left.
-        sqlx::query(
-            "DELETE FROM sessions WHERE expires_at <= $1
-             AND NOT EXISTS (SELECT 1 FROM sessions AS s WHERE s.scenario_id = sessions.id
-                             AND (s.expires_at IS NULL OR s.expires_at > $1))",
-        )
-        .bind(now)
-        .execute(&self.pool)
-        .await
-        .map(|r| r.rows_affected())
+        // Sessions of scenarios never expire; a scenario expires only at
+        // the time it set, and takes its sessions with it.
+        sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
+            .bind(now)
+            .execute(&self.pool)
+            .await
+            .map(|r| r.rows_affected())
     }
 
     /// Puts sessions a crashed or stopped process was computing back in the queue.
@@ -278,9 +274,13 @@ impl SqliteStore {
         let now = now_rfc3339();
         let mut tx = self.pool.begin().await?;
         for answer in answers {
+            // An asked question was shown when the session last changed:
+            // its start, or the answer before.
             sqlx::query(
-                "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked)
-                 VALUES ($1, $2, $3, $4, $5, $6)",
+                "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked,
+                                      asked_at, response_ms)
+                 VALUES ($1, $2, $3, $4, $5, $6,
+                         CASE WHEN $6 THEN (SELECT updated_at FROM sessions WHERE id = $1) END, $7)",
             )
             .bind(&answer.session)
             .bind(answer.position as i64)
@@ -288,12 +288,13 @@ impl SqliteStore {
             .bind(answer.is_subgoal)
             .bind(&now)
             .bind(answer.asked)
+            .bind(answer.response_ms)
             .execute(&mut *tx)
             .await?;
             sqlx::query(
                 "UPDATE sessions SET status = $2, step = $3, updated_at = $4,
                         analysis = COALESCE($5, analysis), expires_at = $6,
-                        warnings = COALESCE($7, warnings),
+                        warnings = COALESCE($7, warnings), abandons_at = $8,
                         finished_at = CASE WHEN $2 = 'finished' THEN $4 ELSE finished_at END
                  WHERE id = $1",
             )
@@ -304,6 +305,7 @@ impl SqliteStore {
             .bind(&answer.analysis)
             .bind(answer.expires_at)
             .bind(answer.warnings.as_ref().map(Json))
+            .bind(answer.abandons_at)
             .execute(&mut *tx)
             .await?;
         }

@@ -18,6 +18,16 @@ pub struct Answer {
     pub is_subgoal: bool,
 }
 
+/// Where a finished session of a scenario sends its participant.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CompletionView {
+    /// The scenario's URL template with the participant and the session
+    /// put in (URL-encoded), or none.
+    pub url: Option<String>,
+    /// The scenario's completion code, or none.
+    pub code: Option<String>,
+}
+
 /// The session body, every field always present.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SessionBody {
@@ -56,6 +66,9 @@ pub struct SessionBody {
     pub scenario: Option<String>,
     /// The version of the scenario's prior it asks under.
     pub prior_version: Option<i64>,
+    /// Where a finished session of a scenario with a completion sends its
+    /// participant (`null` before it finishes, or without one).
+    pub completion: Option<CompletionView>,
     /// The key that opens this session alone: only in the response that
     /// creates or resumes it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -87,6 +100,8 @@ pub struct SessionRecord {
     pub scenario: Option<String>,
     /// The version of the scenario's prior it asks under.
     pub prior_version: Option<i64>,
+    /// Where it sends its participant once finished.
+    pub completion: Option<CompletionView>,
 }
 
 impl SessionBody {
@@ -124,6 +139,7 @@ impl SessionBody {
             expires_at: record.expires_at,
             scenario: record.scenario,
             prior_version: record.prior_version,
+            completion: record.completion,
             session_key: None,
         }
     }

@@ -18,6 +18,10 @@ pub enum Status {
     Finished,
     /// The computation failed; see `failure`.
     Failed,
+    /// A session of a scenario that had no answer for the scenario's
+    /// `abandon_after`: kept as study data, it takes no more answers.
+    /// Never stored: a session awaiting an answer past its time is read so.
+    Abandoned,
 }
 
 impl Status {
@@ -29,6 +33,7 @@ impl Status {
             Status::AwaitingAnswer => "awaiting_answer",
             Status::Finished => "finished",
             Status::Failed => "failed",
+            Status::Abandoned => "abandoned",
         }
     }
 

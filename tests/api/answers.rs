@@ -193,6 +193,8 @@ async fn answers_committed_together_are_each_checked_at_their_position() {
         analysis: None,
         warnings: None,
         expires_at: None,
+        abandons_at: None,
+        response_ms: None,
     };
     let commit_together = |answers: Vec<RecordedAnswer>| {
         let store = app.state.store.clone();

@@ -39,7 +39,7 @@ on_both_stores!(
     without_learning_the_prior_stays_declared,
     deleting_a_session_removes_it_from_the_study,
     deleting_a_scenario_deletes_its_sessions,
-    an_untouched_scenario_expires,
+    a_scenario_expires_only_when_it_says,
     answers_after_a_deletion_or_expiry_are_refused,
     bad_scenario_requests_point_at_the_field,
     idempotent_sessions_of_a_scenario,
@@ -430,7 +430,10 @@ async fn a_scenario_is_computed_once_and_read_like_a_session(store: Store) {
     assert_eq!(queued["stats"]["sessions"], 0);
     assert_eq!(queued["stats"]["finished"], 0);
     assert!(queued["created_at"].is_string(), "{queued}");
-    assert!(queued["expires_at"].is_string(), "{queued}");
+    assert!(
+        queued["expires_at"].is_null(),
+        "a scenario never expires unless it says: {queued}"
+    );
 
     // Held while it computes, answered once it is computed.
     let waiting = async { get(&app, &format!("/v1/scenarios/{id}?wait=5")).await };
@@ -1406,26 +1409,58 @@ async fn deleting_a_scenario_deletes_its_sessions(store: Store) {
     scenario(&app, &other).await;
 }
 
-async fn an_untouched_scenario_expires(store: Store) {
+/// Study data outlives `--session-ttl`: a scenario and its sessions,
+/// finished or not, never expire with it. A scenario expires only at the
+/// `expires_at` it sets, and its sessions go with it.
+async fn a_scenario_expires_only_when_it_says(store: Store) {
     let settings = Settings {
-        session_ttl: Some(Duration::from_millis(2000)),
+        session_ttl: Some(Duration::from_millis(1000)),
         ..Settings::default()
     };
     let app = spawn_app_with(store, settings, false).await;
-    let (id, read) = computed_scenario(&app, &museum()).await;
+    let (kept, read) = computed_scenario(&app, &museum()).await;
+    assert!(read["expires_at"].is_null(), "{read}");
+    let mut finished = start(&app, &kept).await;
+    assert!(finished["expires_at"].is_null(), "{finished}");
+    while finished["status"] == "awaiting_answer" {
+        let state = next_state(&finished);
+        finished = answer(&app, &id_of(&finished), &state, true).await;
+    }
+    assert!(finished["expires_at"].is_null(), "{finished}");
+    let unfinished = start(&app, &kept).await;
+    let own = app.create(&museum()).await;
+    let at = time::OffsetDateTime::now_utc() + time::Duration::milliseconds(1500);
+    let mut expiring = museum();
+    expiring["expires_at"] = json!(at
+        .format(&time::format_description::well_known::Rfc3339)
+        .unwrap());
+    let (id, read) = computed_scenario(&app, &expiring).await;
     let expires = time::OffsetDateTime::parse(
         read["expires_at"].as_str().expect("an expiry"),
         &time::format_description::well_known::Rfc3339,
     )
     .unwrap();
-    let now = time::OffsetDateTime::now_utc();
-    assert!(expires > now, "{read}");
-    assert!(expires < now + time::Duration::seconds(3), "{read}");
-    tokio::time::sleep(Duration::from_millis(2600)).await;
+    assert!(
+        (expires - at).abs() < time::Duration::milliseconds(1),
+        "{read}"
+    );
+    let doomed = start(&app, &id).await;
+    tokio::time::sleep(Duration::from_millis(2200)).await;
+    app.state.store.evict_expired().await.unwrap();
     let gone = get(&app, &format!("/v1/scenarios/{id}")).await;
     assert_eq!(gone.status, StatusCode::NOT_FOUND, "{}", gone.text);
     let new = post(&app, "/v1/sessions", &json!({"scenario": id})).await;
     assert_eq!(new.status, StatusCode::NOT_FOUND, "{}", new.text);
+    let doomed = get(&app, &format!("/v1/sessions/{}", id_of(&doomed))).await;
+    assert_eq!(doomed.status, StatusCode::NOT_FOUND, "{}", doomed.text);
+    // Past the session lifetime, the plain session is gone and the study's stay.
+    let own = get(&app, &format!("/v1/sessions/{own}")).await;
+    assert_eq!(own.status, StatusCode::NOT_FOUND, "{}", own.text);
+    assert_eq!(scenario(&app, &kept).await["stats"]["finished"], 1);
+    for session in [&finished, &unfinished] {
+        let read = get(&app, &format!("/v1/sessions/{}", id_of(session))).await;
+        assert_eq!(read.status, StatusCode::OK, "{}", read.text);
+    }
 }
 
 /// Models with `n` candidates the robot cannot honour: every session asks
@@ -1545,11 +1580,17 @@ async fn answers_after_a_deletion_or_expiry_are_refused(store: Store) {
     );
     refused(answer_next(answered).await, "session deleted");
 
-    // Expired: untouched past its lifetime after an answer.
+    // Its scenario expired: at the time the scenario set, with its sessions.
+    let mut expiring = models.clone();
+    let at = time::OffsetDateTime::now_utc() + time::Duration::milliseconds(2500);
+    expiring["expires_at"] = json!(at
+        .format(&time::format_description::well_known::Rfc3339)
+        .unwrap());
+    let (scenario_id, _) = computed_scenario(&app, &expiring).await;
     let first = start(&app, &scenario_id).await;
     let answered = answer_next(first).await.json().clone();
-    tokio::time::sleep(Duration::from_millis(3400)).await;
-    refused(answer_next(answered).await, "session expired");
+    tokio::time::sleep(Duration::from_millis(3000)).await;
+    refused(answer_next(answered).await, "scenario expired");
 }
 
 async fn bad_scenario_requests_point_at_the_field(store: Store) {
