@@ -131,6 +131,7 @@ paths:
         '413': {$ref: '#/components/responses/TooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/Invalid'}
+        '429': {$ref: '#/components/responses/TooManyJoins'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
   /v1/sessions/{id}:
@@ -481,13 +482,23 @@ paths:
       - $ref: '#/components/parameters/ScenarioId'
     get:
       operationId: getScenarioSessions
-      summary: The study data, the scenario's finished sessions, oldest first.
+      summary: The study data, the scenario's sessions, oldest first.
       description: |
-        NDJSON (one `StudyRow` per line), or CSV with `Accept: text/csv`
-        (columns `id`, `created_at`, `finished_at`, `prior_version`,
-        `answers`, `questions`, `outcome_kind`, `subgoals`, the lists as
-        JSON). A full page carries `Link: <...>; rel="next"`, the URL of
-        the next page.
+        The finished and abandoned sessions (with `?status=all` also those
+        in progress), as NDJSON (one `StudyRow` per line), or CSV with
+        `Accept: text/csv` (columns `id`, `created_at`, `finished_at`,
+        `prior_version`, `answers`, `questions`, `outcome_kind`,
+        `subgoals`, `participant`, `attributes`, `condition`, `status`,
+        `consented_at`, `completion_code`; lists and objects as JSON). With
+        `?shape=answers`, one `StudyAnswerRow` per answer instead (CSV
+        columns `session`, `participant`, `condition`, `position`, `state`,
+        `label`, `answer`, `asked`, `asked_at`, `answered_at`,
+        `response_ms`, `replaced_at`): the tidy form R and pandas read.
+        `?participants=pseudonymised` replaces each participant id by the
+        hex HMAC-SHA-256 of it under a secret the scenario keeps,
+        `?participants=omit` leaves the field (and the CSV column) out. A
+        full page carries `Link: <...>; rel="next"`, the URL of the next
+        page with the same choices.
       parameters:
         - name: after
           in: query
@@ -499,6 +510,21 @@ paths:
           required: false
           description: Sessions per page, 1 to 1000 (the default); anything else is a 400.
           schema: {type: integer, minimum: 1, maximum: 1000, default: 1000}
+        - name: status
+          in: query
+          required: false
+          description: 'Absent: finished and abandoned sessions; `all`: every session, those in progress too; `finished`: finished ones only.'
+          schema: {type: string, enum: [all, finished]}
+        - name: participants
+          in: query
+          required: false
+          description: 'Absent: participant ids as given; `pseudonymised`: as HMAC-SHA-256 under the scenario''s secret (hex); `omit`: left out.'
+          schema: {type: string, enum: [pseudonymised, omit]}
+        - name: shape
+          in: query
+          required: false
+          description: 'Absent or `sessions`: a row per session; `answers`: a row per answer.'
+          schema: {type: string, enum: [sessions, answers]}
       responses:
         '200':
           description: One page.
@@ -508,7 +534,10 @@ paths:
               schema: {type: string}
           content:
             application/x-ndjson:
-              schema: {$ref: '#/components/schemas/StudyRow'}
+              schema:
+                oneOf:
+                  - {$ref: '#/components/schemas/StudyRow'}
+                  - {$ref: '#/components/schemas/StudyAnswerRow'}
             text/csv:
               schema: {type: string}
         '400': {$ref: '#/components/responses/Malformed'}
@@ -617,6 +646,33 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/JoinView'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/scenarios/{id}/close:
+    parameters:
+      - $ref: '#/components/parameters/ScenarioId'
+    post:
+      operationId: closeScenario
+      summary: Close the scenario to joins.
+      description: |
+        Joins committed after the close are a `409` of type
+        `…:scenario-closed`; a participant who joined before still gets
+        their session again. Its sessions keep their answers and take new
+        ones. The answer is the scenario, with `closed_at`. The operator's.
+      responses:
+        '200':
+          description: The scenario, closed.
+          headers:
+            ETag:
+              description: The scenario body's tag.
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Scenario'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
@@ -788,6 +844,15 @@ components:
       headers:
         WWW-Authenticate:
           description: '`Bearer`'
+          schema: {type: string}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    TooManyJoins:
+      description: More joins with a scenario's join key than its `joins_per_minute`; `Retry-After` says when to try again.
+      headers:
+        Retry-After:
+          description: Seconds to wait.
           schema: {type: string}
       content:
         application/problem+json:
@@ -1060,6 +1125,48 @@ components:
           type: string
           minLength: 1
           maxLength: 4000
+        abandon_after:
+          description: Seconds without an answer after which a session of it is `abandoned` (kept as data, no more answers).
+          type: integer
+          minimum: 1
+          maximum: 315360000
+          default: 86400
+        completion:
+          description: 'Where a finished session sends its participant: a URL template taking `{participant}` and `{session}` (URL-encoded on substitution), a code, or both.'
+          type: object
+          additionalProperties: false
+          minProperties: 1
+          properties:
+            url: {type: string, maxLength: 2000, pattern: '^[Hh][Tt][Tt][Pp][Ss]?://\S+$'}
+            code: {type: string, minLength: 1, maxLength: 64}
+        max_sessions:
+          description: Most sessions it takes; joins past them are a `409` of type `…:scenario-full`.
+          type: integer
+          minimum: 1
+          maximum: 1000000000
+        closes_at:
+          description: When it stops taking joins (a `409` of type `…:scenario-closed` after).
+          type: string
+          format: date-time
+        joins_per_minute:
+          description: Joins a minute with its join key, in each process; past them a `429` with `Retry-After`.
+          type: integer
+          minimum: 1
+          maximum: 1000000
+          default: 600
+        expires_at:
+          description: When it is deleted, with all its sessions; without it, it is kept until the operator deletes it.
+          type: string
+          format: date-time
+        record_parameters:
+          description: Names of the recruitment platform's parameters that the participant's page records in `attributes`, besides the ones it always records.
+          type: array
+          maxItems: 16
+          items: {type: string, minLength: 1, maxLength: 64}
+        show_drawing:
+          description: Whether the participant's page draws the task.
+          type: boolean
+          default: false
     ScenarioSessionRequest:
       type: object
       additionalProperties: false
@@ -1086,7 +1193,7 @@ components:
       additionalProperties: false
       required: [id, name, status, progress, options, candidates, unachievable, maximal_sets,
                  expected_cost, learn, prior, stats, created_at, expires_at, failure, warnings,
-                 join_key, join_path]
+                 join_key, join_path, closed_at]
       properties:
         id: {type: string}
         name: {type: [string, 'null']}
@@ -1129,6 +1236,10 @@ components:
         join_path:
           description: The page's address for participants, `/#/join/{id}/{join_key}`; a recruitment platform may append its parameters.
           type: [string, 'null']
+        closed_at:
+          description: When the operator closed it to joins (`POST /v1/scenarios/{id}/close`).
+          type: [string, 'null']
+          format: date-time
     JoinView:
       type: object
       additionalProperties: false
@@ -1209,7 +1320,7 @@ components:
       type: object
       additionalProperties: false
       required: [id, created_at, finished_at, prior_version, answers, questions, outcome_kind,
-                 subgoals]
+                 subgoals, attributes, condition, status, consented_at, completion_code]
       properties:
         id: {type: string}
         created_at: {type: string, format: date-time}
@@ -1220,17 +1331,54 @@ components:
           items:
             type: object
             additionalProperties: false
-            required: [state, is_subgoal, answered_at, asked]
+            required: [state, is_subgoal, answered_at, asked, asked_at, response_ms]
             properties:
               state: {type: string}
               is_subgoal: {type: boolean}
               answered_at: {type: string, format: date-time}
               asked: {type: boolean, description: 'Asked (`true`) or volunteered.'}
+              asked_at:
+                description: When the question was shown (the session's start, or the answer before); `null` for a volunteered answer.
+                type: [string, 'null']
+                format: date-time
+              response_ms:
+                description: The person's time to answer, as their client measured and sent it.
+                type: [integer, 'null']
+                minimum: 0
         questions: {type: integer, minimum: 0}
         outcome_kind: {type: [string, 'null'], enum: [achievable, infeasible, null]}
         subgoals:
           type: array
           items: {type: string}
+        participant:
+          description: The participant's id as given, or pseudonymised (`?participants=pseudonymised`); absent with `?participants=omit`; `null` for a join without one.
+          type: [string, 'null']
+        attributes:
+          description: What the recruitment platform passed on.
+          type: [object, 'null']
+          additionalProperties: {type: string}
+        condition: {type: string, description: The condition the session was assigned (`default` in a scenario without conditions).}
+        status: {type: string, enum: [queued, computing, awaiting_answer, finished, failed, abandoned]}
+        consented_at: {type: [string, 'null'], format: date-time}
+        completion_code: {type: [string, 'null'], description: The scenario's completion code, for a finished session.}
+    StudyAnswerRow:
+      type: object
+      additionalProperties: false
+      required: [session, condition, position, state, label, answer, asked, asked_at, answered_at,
+                 response_ms, replaced_at]
+      properties:
+        session: {type: string}
+        participant: {type: [string, 'null'], description: As in StudyRow.}
+        condition: {type: string}
+        position: {type: integer, minimum: 0, description: The answer's place among the session's answers, from 0.}
+        state: {type: string}
+        label: {type: string}
+        answer: {type: string, enum: ['yes', 'no', not_sure]}
+        asked: {type: boolean}
+        asked_at: {type: [string, 'null'], format: date-time}
+        answered_at: {type: string, format: date-time}
+        response_ms: {type: [integer, 'null'], minimum: 0}
+        replaced_at: {type: [string, 'null'], format: date-time, description: When another answer replaced it; `null` while it stands.}
     AnswerRequest:
       type: object
       additionalProperties: false

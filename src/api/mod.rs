@@ -43,6 +43,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/v1/scenarios/{id}/events"),
     ("get", "/v1/scenarios/{id}/join"),
     ("post", "/v1/scenarios/{id}/join-key"),
+    ("post", "/v1/scenarios/{id}/close"),
     ("get", "/healthz"),
     ("get", "/readyz"),
     ("get", "/openapi.yaml"),
@@ -95,6 +96,7 @@ pub fn router(state: AppState) -> Router {
             "/v1/scenarios/{id}/join-key",
             post(scenarios::replace_join_key),
         )
+        .route("/v1/scenarios/{id}/close", post(scenarios::close))
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
             auth::require_key,

@@ -11,11 +11,14 @@ use super::extract::{query_param, JsonBytes, Models};
 use super::sessions::{idempotency_key, tagged};
 use super::wait::requested_wait;
 use crate::entity_tags::none_match;
+use crate::operations::Participants;
 use crate::operations::{self, check_id, is_computing, MAX_PAGE};
 use crate::problem::Problem;
 use crate::state::AppState;
-use crate::views::scenario::{
-    study_csv_fields, JoinView, PriorView, ScenarioBody, STUDY_CSV_HEADER,
+use crate::store::records::StudyStatuses;
+use crate::views::scenario::{JoinView, PriorView, ScenarioBody};
+use crate::views::study::{
+    answer_csv_fields, answer_csv_header, answer_rows, session_csv_fields, session_csv_header,
 };
 
 fn location(id: &str) -> HeaderValue {
@@ -74,7 +77,24 @@ pub async fn replace_join_key(
     Path(id): Path<String>,
 ) -> Result<Response, Problem> {
     check_id(&id)?;
-    let now = operations::replace_join_key(&state, &id).await?;
+    Ok(scenario_response(
+        operations::replace_join_key(&state, &id).await?,
+    ))
+}
+
+/// `POST /v1/scenarios/{id}/close`: no more joins; the scenario.
+pub async fn close(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, Problem> {
+    check_id(&id)?;
+    Ok(scenario_response(
+        operations::close_scenario(&state, &id).await?,
+    ))
+}
+
+/// A `200` with a scenario body and its `ETag`.
+fn scenario_response(now: operations::ScenarioSnapshot) -> Response {
     let mut headers = HeaderMap::new();
     headers.insert(
         header::ETAG,
@@ -84,7 +104,7 @@ pub async fn replace_join_key(
         header::CONTENT_TYPE,
         HeaderValue::from_static("application/json"),
     );
-    Ok((StatusCode::OK, headers, now.bytes).into_response())
+    (StatusCode::OK, headers, now.bytes).into_response()
 }
 
 /// `DELETE /v1/scenarios/{id}`: the scenario and all its sessions.
@@ -149,9 +169,38 @@ fn wants_csv(headers: &HeaderMap) -> bool {
         })
 }
 
-/// `GET /v1/scenarios/{id}/sessions`: the finished sessions, oldest first,
-/// as NDJSON (or CSV with `Accept: text/csv`), in pages of `limit` (at most
-/// 1,000) after the cursor `after`, the next page in `Link`.
+/// Rows as NDJSON: one JSON object a line.
+fn ndjson<T: serde::Serialize>(rows: &[T]) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    for row in rows {
+        serde_json::to_writer(&mut bytes, row).expect("a row serializes");
+        bytes.push(b'\n');
+    }
+    bytes
+}
+
+/// A query string parameter that takes one of `choices` (absent: the first).
+fn choice<T: Copy>(uri: &Uri, name: &str, choices: &[(&str, T)]) -> Result<T, Problem> {
+    let Some(given) = query_param(uri, name)? else {
+        return Ok(choices[0].1);
+    };
+    (choices.iter().find(|(word, _)| *word == given))
+        .map(|(_, value)| *value)
+        .ok_or_else(|| {
+            let words: Vec<String> = choices[1..].iter().map(|(w, _)| format!("{w:?}")).collect();
+            Problem::bad_request(format!(
+                "{name} must be {} (or absent), got {given:?}",
+                words.join(" or ")
+            ))
+        })
+}
+
+/// `GET /v1/scenarios/{id}/sessions`: the study data, oldest first, as
+/// NDJSON (or CSV with `Accept: text/csv`), by session or by answer
+/// (`?shape=answers`), of the finished and abandoned sessions (or all,
+/// `?status=all`), with participant ids as given, pseudonymised or left
+/// out (`?participants=`), in pages of `limit` (at most 1,000) after the
+/// cursor `after`, the next page in `Link`.
 pub async fn sessions(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -169,15 +218,60 @@ pub async fn sessions(
                 ))
             })?,
     };
+    let statuses = choice(
+        &uri,
+        "status",
+        &[
+            ("", StudyStatuses::Ended),
+            ("all", StudyStatuses::All),
+            ("finished", StudyStatuses::Finished),
+        ],
+    )?;
+    let participants = choice(
+        &uri,
+        "participants",
+        &[
+            ("", Participants::AsGiven),
+            ("pseudonymised", Participants::Pseudonymised),
+            ("omit", Participants::Omit),
+        ],
+    )?;
+    let by_answer = choice(
+        &uri,
+        "shape",
+        &[("", false), ("sessions", false), ("answers", true)],
+    )?;
     let after = query_param(&uri, "after")?;
-    let page = operations::study_page(&state, &id, after.as_deref(), limit).await?;
+    let page = operations::study_page(&state, &id, after.as_deref(), limit, statuses, participants)
+        .await?;
+    let with_participant = participants != Participants::Omit;
+    let label = |state: &str| {
+        (page.labels.iter())
+            .find(|(id, _)| id == state)
+            .map_or_else(|| state.to_owned(), |(_, label)| label.clone())
+    };
+    let answers: Vec<_> = if by_answer {
+        page.rows
+            .iter()
+            .flat_map(|row| answer_rows(row, label))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let csv = wants_csv(&request_headers);
     let (content_type, body) = if csv {
         let mut writer = csv::Writer::from_writer(Vec::new());
         let write = |writer: &mut csv::Writer<Vec<u8>>| -> Result<(), csv::Error> {
-            writer.write_record(STUDY_CSV_HEADER)?;
-            for row in &page.rows {
-                writer.write_record(study_csv_fields(row))?;
+            if by_answer {
+                writer.write_record(answer_csv_header(with_participant))?;
+                for row in &answers {
+                    writer.write_record(answer_csv_fields(row))?;
+                }
+            } else {
+                writer.write_record(session_csv_header(with_participant))?;
+                for row in &page.rows {
+                    writer.write_record(session_csv_fields(row))?;
+                }
             }
             writer.flush()?;
             Ok(())
@@ -186,22 +280,31 @@ pub async fn sessions(
         let bytes = writer.into_inner().map_err(Problem::internal)?;
         ("text/csv; charset=utf-8", bytes)
     } else {
-        let mut bytes = Vec::new();
-        for row in &page.rows {
-            serde_json::to_writer(&mut bytes, row).expect("a row serializes");
-            bytes.push(b'\n');
-        }
+        let bytes = if by_answer {
+            ndjson(&answers)
+        } else {
+            ndjson(&page.rows)
+        };
         ("application/x-ndjson", bytes)
     };
     let mut headers = HeaderMap::new();
     headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(content_type));
     headers.insert(header::VARY, HeaderValue::from_static("accept"));
     if let Some(next) = page.next {
-        let link =
-            format!("</v1/scenarios/{id}/sessions?after={next}&limit={limit}>; rel=\"next\"");
+        // The next page keeps this one's choices.
+        let mut query: Vec<String> = vec![format!("after={next}"), format!("limit={limit}")];
+        for name in ["status", "participants", "shape"] {
+            if let Some(value) = query_param(&uri, name)? {
+                query.push(format!("{name}={value}"));
+            }
+        }
+        let link = format!(
+            "</v1/scenarios/{id}/sessions?{}>; rel=\"next\"",
+            query.join("&")
+        );
         headers.insert(
             header::LINK,
-            HeaderValue::from_str(&link).expect("ids and cursors are header-safe"),
+            HeaderValue::from_str(&link).expect("ids, cursors and the choices are header-safe"),
         );
     }
     Ok((StatusCode::OK, headers, body).into_response())

@@ -1,11 +1,14 @@
 //! What a participant sees of a scenario before joining it, and the
-//! operator's replacement of its join key.
+//! operator's replacement of its join key and closing of it.
 
 use super::scenario_read::{scenario_snapshot, ScenarioSnapshot};
 use super::scenario_row::load_scenario;
+use crate::clock::now_millis;
+use crate::participation::Participation;
 use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
+use crate::store::records::SessionRow;
 use crate::views::scenario::JoinView;
 use crate::views::status::Status;
 
@@ -15,7 +18,7 @@ pub async fn join_view(state: &AppState, id: &str) -> Result<JoinView, Problem> 
     let row = load_scenario(state, id).await?;
     let settings = stored_scenario_settings(&row.request);
     Ok(JoinView {
-        accepting: row.status != Status::Failed,
+        accepting: accepting(state, &row, &settings.participation).await?,
         id: row.id,
         name: row.name,
         status: row.status,
@@ -29,6 +32,37 @@ pub async fn join_view(state: &AppState, id: &str) -> Result<JoinView, Problem> 
 pub async fn replace_join_key(state: &AppState, id: &str) -> Result<ScenarioSnapshot, Problem> {
     load_scenario(state, id).await?;
     if state.store.replace_join_key(id).await?.is_none() {
+        return Err(Problem::not_found(format!("no scenario {id:?}")));
+    }
+    state.live.changed(id);
+    scenario_snapshot(state, id, false).await
+}
+
+/// Whether scenario `row` takes a join now: computed or computing, not
+/// closed, before its closing time, below its number of sessions.
+pub(super) async fn accepting(
+    state: &AppState,
+    row: &SessionRow,
+    rules: &Participation,
+) -> Result<bool, Problem> {
+    let open = row.status != Status::Failed
+        && row.closed_at.is_none()
+        && !rules
+            .closes_at_millis()
+            .is_some_and(|at| at <= now_millis());
+    if !open {
+        return Ok(false);
+    }
+    Ok(match rules.max_sessions {
+        Some(max) => state.store.session_counts(&row.id).await?.sessions < max as i64,
+        None => true,
+    })
+}
+
+/// Closes scenario `id` to joins; the scenario.
+pub async fn close_scenario(state: &AppState, id: &str) -> Result<ScenarioSnapshot, Problem> {
+    load_scenario(state, id).await?;
+    if !state.store.close_scenario(id).await? {
         return Err(Problem::not_found(format!("no scenario {id:?}")));
     }
     state.live.changed(id);

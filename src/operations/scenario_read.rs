@@ -88,6 +88,7 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
         warnings: row.warnings.0,
         join_path: join_key.as_deref().map(|key| join_path(&row.id, key)),
         join_key,
+        closed_at: row.closed_at,
     })
 }
 

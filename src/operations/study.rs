@@ -1,11 +1,15 @@
-//! The study data of a scenario: its finished sessions, oldest first, in
-//! pages with a cursor.
+//! The study data of a scenario: its sessions, oldest first, in pages with
+//! a cursor; participant ids as given, pseudonymised or left out.
 
 use super::scenario_row::load_scenario;
+use crate::clock::now_millis;
+use crate::keys;
 use crate::problem::Problem;
+use crate::request::stored_scenario_settings;
 use crate::state::AppState;
-use crate::store::records::FinishedRow;
-use crate::views::scenario::{study_row, StudyRow};
+use crate::store::records::{StudyRecord, StudyStatuses};
+use crate::views::status::Status;
+use crate::views::study::{outcome_summary, StudyRow};
 
 /// The most sessions a page holds.
 pub const MAX_PAGE: i64 = 1000;
@@ -13,23 +17,43 @@ pub const MAX_PAGE: i64 = 1000;
 /// Rows read from the store at a time when all of them are needed.
 const BATCH: i64 = 5000;
 
+/// The condition of a scenario's sessions: a scenario without conditions
+/// has one.
+pub const DEFAULT_CONDITION: &str = "default";
+
+/// How participant ids are published.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Participants {
+    /// As the participants gave them.
+    AsGiven,
+    /// As the hex HMAC-SHA-256 of each under the scenario's secret.
+    Pseudonymised,
+    /// Not at all.
+    Omit,
+}
+
 /// One page of study data.
 pub struct StudyPage {
     /// Its sessions, oldest first.
     pub rows: Vec<StudyRow>,
     /// The cursor of the next page, when this one is full.
     pub next: Option<String>,
+    /// Each candidate's label, by id, for rows by answer.
+    pub labels: Vec<(String, String)>,
 }
 
-/// The finished sessions of scenario `id` after `after` (a cursor from an
-/// earlier page; none: from the first), at most `limit` (1..=1000).
+/// The sessions of scenario `id` of `statuses` after `after` (a cursor
+/// from an earlier page; none: from the first), at most `limit`
+/// (1..=1000), with participant ids as `participants` says.
 pub async fn study_page(
     state: &AppState,
     id: &str,
     after: Option<&str>,
     limit: i64,
+    statuses: StudyStatuses,
+    participants: Participants,
 ) -> Result<StudyPage, Problem> {
-    load_scenario(state, id).await?;
+    let scenario = load_scenario(state, id).await?;
     let after = match after {
         None => 0,
         Some(cursor) => (cursor.parse::<i64>().ok().filter(|&c| c >= 0)).ok_or_else(|| {
@@ -38,26 +62,50 @@ pub async fn study_page(
             ))
         })?,
     };
-    let found = state.store.finished_sessions(id, after, limit).await?;
+    let secret = match participants {
+        Participants::Pseudonymised => (state.store.scenario_keys(id).await?)
+            .and_then(|k| k.secret)
+            // A scenario stored before it had a secret publishes no ids.
+            .map_or(Publish::Omit, Publish::Pseudonyms),
+        Participants::AsGiven => Publish::AsGiven,
+        Participants::Omit => Publish::Omit,
+    };
+    let code = stored_scenario_settings(&scenario.request)
+        .participation
+        .completion
+        .and_then(|c| c.code);
+    let found = state
+        .store
+        .study_sessions(id, statuses, after, limit)
+        .await?;
     let next = (found.len() as i64 == limit)
         .then(|| found.last().map(|row| row.seq.to_string()))
         .flatten();
-    let rows = found.into_iter().map(row_of).collect::<Result<_, _>>()?;
-    Ok(StudyPage { rows, next })
+    let rows = (found.into_iter())
+        .map(|row| row_of(row, &secret, code.as_deref()))
+        .collect::<Result<_, _>>()?;
+    let labels = (scenario.results.iter())
+        .flat_map(|r| r.0.candidates.iter())
+        .map(|c| (c.state.clone(), c.label.clone()))
+        .collect();
+    Ok(StudyPage { rows, next, labels })
 }
 
-/// Every finished session of scenario `id`, oldest first.
+/// Every finished session of scenario `id`, oldest first (for stats and
+/// fits: without participant ids).
 pub(super) async fn all_finished(state: &AppState, id: &str) -> Result<Vec<StudyRow>, Problem> {
     let mut rows = Vec::new();
     let mut after = 0;
     loop {
-        let batch = state.store.finished_sessions(id, after, BATCH).await?;
+        let batch = (state.store)
+            .study_sessions(id, StudyStatuses::Finished, after, BATCH)
+            .await?;
         let full = batch.len() as i64 == BATCH;
         if let Some(last) = batch.last() {
             after = last.seq;
         }
         for row in batch {
-            rows.push(row_of(row)?);
+            rows.push(row_of(row, &Publish::Omit, None)?);
         }
         if !full {
             return Ok(rows);
@@ -65,14 +113,48 @@ pub(super) async fn all_finished(state: &AppState, id: &str) -> Result<Vec<Study
     }
 }
 
-fn row_of(row: FinishedRow) -> Result<StudyRow, Problem> {
+/// How a page publishes participant ids.
+enum Publish {
+    AsGiven,
+    Pseudonyms(String),
+    Omit,
+}
+
+fn row_of(row: StudyRecord, publish: &Publish, code: Option<&str>) -> Result<StudyRow, Problem> {
     let answers = row.timed_answers()?;
-    Ok(study_row(
-        row.id,
-        row.created_at,
-        row.finished_at,
-        row.prior_version,
+    let (outcome_kind, subgoals) = outcome_summary(row.step.as_ref().map(|s| &s.0));
+    let abandoned = row.status == Status::AwaitingAnswer
+        && row.abandons_at.is_some_and(|at| at <= now_millis());
+    let status = if abandoned {
+        Status::Abandoned
+    } else {
+        row.status
+    };
+    let participant = match publish {
+        Publish::AsGiven => Some(row.participant),
+        Publish::Pseudonyms(secret) => Some(row.participant.map(|p| keys::pseudonym(secret, &p))),
+        Publish::Omit => None,
+    };
+    let attributes = (row.attributes.as_deref())
+        .map(serde_json::from_str)
+        .transpose()
+        .map_err(Problem::internal)?;
+    Ok(StudyRow {
+        id: row.id,
+        created_at: row.created_at,
+        finished_at: row.finished_at,
+        prior_version: row.prior_version,
+        questions: answers.iter().filter(|a| a.asked).count(),
         answers,
-        row.step.as_ref().map(|s| &s.0),
-    ))
+        outcome_kind,
+        subgoals,
+        participant,
+        attributes,
+        condition: DEFAULT_CONDITION.to_owned(),
+        completion_code: code
+            .filter(|_| status == Status::Finished)
+            .map(str::to_owned),
+        status,
+        consented_at: row.consented_at,
+    })
 }

@@ -11,6 +11,7 @@
 
 mod access;
 pub mod analysis;
+mod closing;
 mod group_commit;
 pub mod idempotency;
 pub mod migrations;
@@ -26,8 +27,9 @@ use crate::views::status::Progress;
 use idempotency::IdempotencyKey;
 use postgres::PgStore;
 use records::{
-    AccessRow, Adoption, AnswerRow, Computed, FinishedRow, Inserted, Job, KeyKind, NewSession,
-    PriorRow, Recorded, RecordedAnswer, ScenarioKeys, SessionCounts, SessionRow, StoredSession,
+    AccessRow, Adoption, AnswerRow, Computed, Inserted, Job, KeyKind, NewSession, PriorRow,
+    Recorded, RecordedAnswer, ScenarioKeys, SessionCounts, SessionRow, StoredSession, StudyRecord,
+    StudyStatuses,
 };
 use sqlite::SqliteStore;
 
@@ -234,17 +236,18 @@ impl Store {
         }
     }
 
-    /// Up to `limit` finished sessions of a scenario after the cursor
-    /// `after` (a row's `seq`; 0 for the first page), oldest first.
-    pub async fn finished_sessions(
+    /// Up to `limit` sessions of a scenario of `statuses` after the
+    /// cursor `after` (a row's `seq`; 0 for the first page), oldest first.
+    pub async fn study_sessions(
         &self,
         scenario: &str,
+        statuses: StudyStatuses,
         after: i64,
         limit: i64,
-    ) -> Result<Vec<FinishedRow>, sqlx::Error> {
+    ) -> Result<Vec<StudyRecord>, sqlx::Error> {
         match self {
-            Store::Sqlite(s) => s.finished_sessions(scenario, after, limit).await,
-            Store::Postgres(s) => s.finished_sessions(scenario, after, limit).await,
+            Store::Sqlite(s) => s.study_sessions(scenario, statuses, after, limit).await,
+            Store::Postgres(s) => s.study_sessions(scenario, statuses, after, limit).await,
         }
     }
 
@@ -308,6 +311,15 @@ impl Store {
         match self {
             Store::Sqlite(s) => s.add_key(digest, kind, session).await,
             Store::Postgres(s) => s.add_key(digest, kind, session).await,
+        }
+    }
+
+    /// Closes a scenario to joins (the ones under way when it commits are
+    /// taken, none after); whether it exists.
+    pub async fn close_scenario(&self, id: &str) -> Result<bool, sqlx::Error> {
+        match self {
+            Store::Sqlite(s) => s.close_scenario(id).await,
+            Store::Postgres(s) => s.close_scenario(id).await,
         }
     }
 

@@ -21,13 +21,14 @@ use std::time::Duration;
 use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
 
 use super::access;
+use super::closing;
 use super::group_commit::Queue;
 use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
 use super::prepared_insert::{insert_row, json_text, InsertStatements, PreparedInsert};
 use super::records::{
-    AccessRow, Adoption, Change, Computed, FinishedRow, Inserted, Job, KeyKind, NewSession,
-    PriorRow, Recorded, RecordedAnswer, ScenarioKeys, SessionCounts, StoredSession,
+    AccessRow, Adoption, Change, Computed, Inserted, Job, KeyKind, NewSession, PriorRow, Recorded,
+    RecordedAnswer, ScenarioKeys, SessionCounts, StoredSession, StudyRecord, StudyStatuses,
 };
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
@@ -370,24 +371,33 @@ impl PgStore {
             .map(|r| r.rows_affected() == 1)
     }
 
-    pub(super) async fn finished_sessions(
+    pub(super) async fn study_sessions(
         &self,
         scenario: &str,
+        statuses: StudyStatuses,
         after: i64,
         limit: i64,
-    ) -> Result<Vec<FinishedRow>, sqlx::Error> {
-        sqlx::query_as::<_, FinishedRow>(
-            "SELECT seq, id, created_at, finished_at, prior_version, name, step,
+    ) -> Result<Vec<StudyRecord>, sqlx::Error> {
+        sqlx::query_as::<_, StudyRecord>(
+            "SELECT seq, id, status, created_at, finished_at, prior_version, name, step,
+                    participant, attributes, consented_at, abandons_at,
                     COALESCE((SELECT json_agg(json_build_array(state, is_subgoal, answered_at,
-                                                               asked) ORDER BY position)
+                                                               asked, asked_at, response_ms)
+                                              ORDER BY position)
                               FROM answers WHERE session_id = sessions.id)::text, '[]') AS answers
              FROM sessions
-             WHERE scenario_id = $1 AND status = 'finished' AND seq > $2
+             WHERE scenario_id = $1 AND seq > $2
+               AND CASE $4::bigint WHEN 0 THEN status = 'finished'
+                           WHEN 1 THEN status = 'finished'
+                                OR (status = 'awaiting_answer' AND abandons_at <= $5)
+                           ELSE TRUE END
              ORDER BY seq LIMIT $3",
         )
         .bind(scenario)
         .bind(after)
         .bind(limit)
+        .bind(statuses.code())
+        .bind(now_millis())
         .fetch_all(&self.pool)
         .await
     }
@@ -470,6 +480,10 @@ impl PgStore {
             now_millis(),
         )
         .await
+    }
+
+    pub(super) async fn close_scenario(&self, id: &str) -> Result<bool, sqlx::Error> {
+        closing::close(&self.pool, id, &now_rfc3339()).await
     }
 
     pub(super) async fn scenario_keys(

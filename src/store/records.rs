@@ -6,9 +6,9 @@ use sqlx::types::Json;
 use sqlx::FromRow;
 
 use crate::views::results::ResultsView;
-use crate::views::scenario::StudyAnswer;
 use crate::views::status::{Progress, Status};
 use crate::views::step::StepView;
+use crate::views::study::StudyAnswer;
 
 /// A stored session.
 #[derive(Debug, Clone, FromRow)]
@@ -267,13 +267,37 @@ pub enum Adoption<'a> {
     Failed(&'a str),
 }
 
-/// A finished session of a scenario, for study data, stats and fits.
+/// Which sessions of a scenario study data holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StudyStatuses {
+    /// Finished ones only (stats and fits).
+    Finished,
+    /// Finished and abandoned ones: what the study has of its people.
+    Ended,
+    /// Every one, those in progress too.
+    All,
+}
+
+impl StudyStatuses {
+    /// Its number in the store's query.
+    pub fn code(self) -> i64 {
+        match self {
+            StudyStatuses::Finished => 0,
+            StudyStatuses::Ended => 1,
+            StudyStatuses::All => 2,
+        }
+    }
+}
+
+/// A session of a scenario, for study data, stats and fits.
 #[derive(Debug, Clone, FromRow)]
-pub struct FinishedRow {
+pub struct StudyRecord {
     /// Its place in the sessions table (the cursor of the study data).
     pub seq: i64,
     /// Public id.
     pub id: String,
+    /// Its stored status.
+    pub status: Status,
     /// RFC 3339.
     pub created_at: String,
     /// RFC 3339.
@@ -284,24 +308,44 @@ pub struct FinishedRow {
     pub name: Option<String>,
     /// The step view (its outcome).
     pub step: Option<Json<StepView>>,
+    /// Who joined in it.
+    pub participant: Option<String>,
+    /// What they brought (a JSON object of strings, as text).
+    pub attributes: Option<String>,
+    /// RFC 3339: when they consented.
+    pub consented_at: Option<String>,
+    /// When it is abandoned unless answered (milliseconds since the epoch).
+    pub abandons_at: Option<i64>,
     /// Its answers in order, as a JSON array of
-    /// `[state, is_subgoal, answered_at, asked]`.
+    /// `[state, is_subgoal, answered_at, asked, asked_at, response_ms]`.
     pub answers: String,
 }
 
-impl FinishedRow {
+impl StudyRecord {
     /// Its answers in order.
     pub fn timed_answers(&self) -> Result<Vec<StudyAnswer>, sqlx::Error> {
-        let raw: Vec<(String, bool, String, Option<bool>)> =
+        type Stored = (
+            String,
+            bool,
+            String,
+            Option<bool>,
+            Option<String>,
+            Option<i64>,
+        );
+        let raw: Vec<Stored> =
             serde_json::from_str(&self.answers).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
         Ok(raw
             .into_iter()
-            .map(|(state, is_subgoal, answered_at, asked)| StudyAnswer {
-                state,
-                is_subgoal,
-                answered_at,
-                asked: asked.unwrap_or(true),
-            })
+            .map(
+                |(state, is_subgoal, answered_at, asked, asked_at, response_ms)| StudyAnswer {
+                    state,
+                    is_subgoal,
+                    answered_at,
+                    asked: asked.unwrap_or(true),
+                    asked_at,
+                    response_ms,
+                },
+            )
             .collect())
     }
 }

@@ -11,13 +11,14 @@ use sqlx::types::Json;
 use sqlx::SqlitePool;
 
 use super::access;
+use super::closing;
 use super::group_commit::Queue;
 use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::migrations;
 use super::prepared_insert::{insert_row, InsertStatements, PreparedInsert};
 use super::records::{
-    AccessRow, Adoption, Computed, FinishedRow, Inserted, Job, KeyKind, NewSession, PriorRow,
-    RecordedAnswer, ScenarioKeys, SessionCounts, StoredSession,
+    AccessRow, Adoption, Computed, Inserted, Job, KeyKind, NewSession, PriorRow, RecordedAnswer,
+    ScenarioKeys, SessionCounts, StoredSession, StudyRecord, StudyStatuses,
 };
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
@@ -345,30 +346,39 @@ impl SqliteStore {
             .map(|r| r.rows_affected() == 1)
     }
 
-    /// Up to `limit` finished sessions of a scenario after `after` (a
+    /// Up to `limit` sessions of a scenario of `statuses` after `after` (a
     /// `seq`), oldest first.
-    pub async fn finished_sessions(
+    pub async fn study_sessions(
         &self,
         scenario: &str,
+        statuses: StudyStatuses,
         after: i64,
         limit: i64,
-    ) -> Result<Vec<FinishedRow>, sqlx::Error> {
-        sqlx::query_as::<_, FinishedRow>(
-            "SELECT seq, id, created_at, finished_at, prior_version, name, step,
+    ) -> Result<Vec<StudyRecord>, sqlx::Error> {
+        sqlx::query_as::<_, StudyRecord>(
+            "SELECT seq, id, status, created_at, finished_at, prior_version, name, step,
+                    participant, attributes, consented_at, abandons_at,
                     (SELECT json_group_array(json_array(
                         state, json(CASE WHEN is_subgoal THEN 'true' ELSE 'false' END),
                         answered_at,
                         CASE WHEN asked IS NULL THEN NULL
-                             WHEN asked THEN json('true') ELSE json('false') END)
+                             WHEN asked THEN json('true') ELSE json('false') END,
+                        asked_at, response_ms)
                         ORDER BY position)
                      FROM answers WHERE session_id = sessions.id) AS answers
              FROM sessions
-             WHERE scenario_id = $1 AND status = 'finished' AND seq > $2
+             WHERE scenario_id = $1 AND seq > $2
+               AND CASE $4 WHEN 0 THEN status = 'finished'
+                           WHEN 1 THEN status = 'finished'
+                                OR (status = 'awaiting_answer' AND abandons_at <= $5)
+                           ELSE 1 END
              ORDER BY seq LIMIT $3",
         )
         .bind(scenario)
         .bind(after)
         .bind(limit)
+        .bind(statuses.code())
+        .bind(now_millis())
         .fetch_all(&self.pool)
         .await
     }
@@ -455,6 +465,12 @@ impl SqliteStore {
             now_millis(),
         )
         .await
+    }
+
+    /// Closes a scenario to joins; whether it exists.
+    pub async fn close_scenario(&self, id: &str) -> Result<bool, sqlx::Error> {
+        let _writing = self.writes.lock().await;
+        closing::close(&self.pool, id, &now_rfc3339()).await
     }
 
     /// A scenario's secret and join key generation.

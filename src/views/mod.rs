@@ -1,6 +1,6 @@
 //! The bodies the service answers with, rendered from the planning core's
 //! results: the session body and each of its parts, the questions, the
-//! policies, the options echo and the words of warnings.
+//! policies, the options echo, the words of warnings and the study data.
 
 pub mod body;
 pub mod options;
@@ -10,4 +10,5 @@ pub mod results;
 pub mod scenario;
 pub mod status;
 pub mod step;
+pub mod study;
 pub mod warnings;

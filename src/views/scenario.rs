@@ -1,16 +1,14 @@
-//! What a scenario shows (docs/api.md, Scenarios): its body, the versions
-//! of its prior, the stats of its finished sessions and the rows of its
-//! study data.
+//! What a scenario shows (docs/api.md, Scenarios): its body, its join
+//! view, the versions of its prior and the stats of its finished sessions.
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use super::policy::OutcomeView;
 use super::results::{CandidateView, ExpectedCost, MaximalSetView};
 use super::status::{Progress, Status};
-use super::step::StepView;
+use super::study::StudyRow;
 use implicit_goals_core::learning::Mixture;
 
 /// The scenario body, every field always present (`null` until known).
@@ -53,6 +51,8 @@ pub struct ScenarioBody {
     pub join_key: Option<String>,
     /// The page's address for participants: `/#/join/{id}/{join_key}`.
     pub join_path: Option<String>,
+    /// RFC 3339: when the operator closed it to joins.
+    pub closed_at: Option<String>,
 }
 
 /// What a participant may see of a scenario before joining it.
@@ -197,73 +197,6 @@ pub struct OutcomeCounts {
     pub infeasible: i64,
 }
 
-/// One finished session of the study data.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StudyRow {
-    /// Session id.
-    pub id: String,
-    /// RFC 3339.
-    pub created_at: String,
-    /// RFC 3339.
-    pub finished_at: Option<String>,
-    /// The version of the prior it was asked under.
-    pub prior_version: Option<i64>,
-    /// Its answers in order, with the time each arrived.
-    pub answers: Vec<StudyAnswer>,
-    /// The answers that were asked, not volunteered.
-    pub questions: usize,
-    /// `achievable` or `infeasible`.
-    pub outcome_kind: Option<String>,
-    /// The subgoals its policy honours (of the best effort, when
-    /// infeasible; none without one).
-    pub subgoals: Vec<String>,
-}
-
-/// One answer of the study data.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct StudyAnswer {
-    /// Candidate id.
-    pub state: String,
-    /// The answer.
-    pub is_subgoal: bool,
-    /// RFC 3339: when it arrived.
-    pub answered_at: String,
-    /// Whether it answered the question asked (`false`: volunteered).
-    pub asked: bool,
-}
-
-/// The study row of a finished session.
-pub fn study_row(
-    id: String,
-    created_at: String,
-    finished_at: Option<String>,
-    prior_version: Option<i64>,
-    answers: Vec<StudyAnswer>,
-    step: Option<&StepView>,
-) -> StudyRow {
-    let outcome = step.and_then(|s| s.outcome.as_ref());
-    let (outcome_kind, subgoals) = match outcome {
-        Some(OutcomeView::Achievable { subgoals, .. }) => (Some("achievable"), subgoals.clone()),
-        Some(OutcomeView::Infeasible { best_effort, .. }) => (
-            Some("infeasible"),
-            best_effort
-                .as_ref()
-                .map_or_else(Vec::new, |b| b.subgoals.clone()),
-        ),
-        None => (None, Vec::new()),
-    };
-    StudyRow {
-        id,
-        created_at,
-        finished_at,
-        prior_version,
-        questions: answers.iter().filter(|a| a.asked).count(),
-        answers,
-        outcome_kind: outcome_kind.map(str::to_owned),
-        subgoals,
-    }
-}
-
 /// The stats of a scenario with `sessions` sessions whose finished ones
 /// are `rows`, over candidates `ids`.
 pub fn stats_of(sessions: i64, rows: &[StudyRow], ids: &[String]) -> StatsView {
@@ -309,31 +242,4 @@ pub fn stats_of(sessions: i64, rows: &[StudyRow], ids: &[String]) -> StatsView {
         candidates,
         outcomes,
     }
-}
-
-/// The CSV header of the study data.
-pub const STUDY_CSV_HEADER: [&str; 8] = [
-    "id",
-    "created_at",
-    "finished_at",
-    "prior_version",
-    "answers",
-    "questions",
-    "outcome_kind",
-    "subgoals",
-];
-
-/// A study row as CSV fields: `answers` and `subgoals` as JSON arrays
-/// (state ids may hold any character).
-pub fn study_csv_fields(row: &StudyRow) -> [String; 8] {
-    [
-        row.id.clone(),
-        row.created_at.clone(),
-        row.finished_at.clone().unwrap_or_default(),
-        row.prior_version.map(|v| v.to_string()).unwrap_or_default(),
-        serde_json::to_string(&row.answers).expect("answers serialize"),
-        row.questions.to_string(),
-        row.outcome_kind.clone().unwrap_or_default(),
-        serde_json::to_string(&row.subgoals).expect("ids serialize"),
-    ]
 }

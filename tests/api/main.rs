@@ -29,5 +29,6 @@ mod questions;
 mod scenarios;
 mod sessions;
 mod soak;
+mod study;
 mod validation;
 mod waiting;

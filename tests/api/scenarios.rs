@@ -964,7 +964,13 @@ async fn the_study_data_as_csv(store: Store) {
             "answers",
             "questions",
             "outcome_kind",
-            "subgoals"
+            "subgoals",
+            "participant",
+            "attributes",
+            "condition",
+            "status",
+            "consented_at",
+            "completion_code",
         ]
     );
     let records: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
