@@ -764,7 +764,7 @@ paths:
       - name: name
         in: path
         required: true
-        description: 'A script of the page (`app.js`, `api.js`, `draw.js`, `frame.js`, `files.js`, `scenario.js`, `charts.js`, `words.js`), `style.css` or `examples.json`.'
+        description: 'A script of the page (`app.js`, `api.js`, `draw.js`, `frame.js`, `files.js`, `scenario.js`, `participant.js`, `charts.js`, `words.js`), `style.css` or `examples.json`.'
         schema: {type: string}
     get:
       operationId: asset
@@ -1159,14 +1159,10 @@ components:
           type: string
           format: date-time
         record_parameters:
-          description: Names of the recruitment platform's parameters that the participant's page records in `attributes`, besides the ones it always records.
+          description: 'Names of the recruitment platform''s parameters that a join''s `parameters` keep in `attributes`, besides the ones always kept: `STUDY_ID`, `SESSION_ID`, `assignmentId`, `hitId`.'
           type: array
-          maxItems: 16
+          maxItems: 12
           items: {type: string, minLength: 1, maxLength: 64}
-        show_drawing:
-          description: Whether the participant's page draws the task.
-          type: boolean
-          default: false
     ScenarioSessionRequest:
       type: object
       additionalProperties: false
@@ -1188,6 +1184,12 @@ components:
         consent:
           description: That the participant agreed to the scenario's consent text; required (`true`) when it has one.
           type: boolean
+        parameters:
+          description: 'The recruitment platform''s parameters as the page found them in its address: the platform''s own (`STUDY_ID`, `SESSION_ID`, `assignmentId`, `hitId`) and the scenario''s `record_parameters` are kept in `attributes` (the join''s own `attributes` over them), the others dropped.'
+          type: object
+          maxProperties: 64
+          propertyNames: {minLength: 1, maxLength: 64}
+          additionalProperties: {type: string, minLength: 1, maxLength: 256}
     Scenario:
       type: object
       additionalProperties: false

@@ -24,8 +24,13 @@ const MAX_ABANDON_AFTER_SECS: u64 = 10 * 365 * 86_400;
 /// Joins per minute with one join key, unless a scenario says otherwise.
 pub const DEFAULT_JOINS_PER_MINUTE: u32 = 600;
 
-/// Most names in `record_parameters`.
-pub const MAX_RECORDED: usize = 16;
+/// Most names in `record_parameters`: with the platforms' own four, a
+/// session's attributes stay within their 16.
+pub const MAX_RECORDED: usize = 12;
+
+/// The recruitment platforms' parameters that are always recorded:
+/// Prolific's study and session, MTurk's assignment and HIT.
+pub const PLATFORM_PARAMETERS: [&str; 4] = ["STUDY_ID", "SESSION_ID", "assignmentId", "hitId"];
 
 /// A scenario's rules of taking part, as its request gave them (absent
 /// fields take their defaults when read).
@@ -49,8 +54,6 @@ pub struct Participation {
     pub expires_at: Option<String>,
     /// Names of the recruitment platform's parameters the page records.
     pub record_parameters: Option<Vec<String>>,
-    /// Whether the participant's page draws the task.
-    pub show_drawing: Option<bool>,
 }
 
 /// Where a finished session sends its participant: a URL template (with
@@ -67,7 +70,7 @@ pub struct Completion {
 }
 
 /// The fields of a scenario request that [`Participation`] reads.
-pub const FIELDS: [&str; 10] = [
+pub const FIELDS: [&str; 9] = [
     "intro",
     "consent",
     "abandon_after",
@@ -77,7 +80,6 @@ pub const FIELDS: [&str; 10] = [
     "joins_per_minute",
     "expires_at",
     "record_parameters",
-    "show_drawing",
 ];
 
 /// Milliseconds since the Unix epoch of an RFC 3339 time.
@@ -189,16 +191,12 @@ impl Participation {
                 Some(n) => self.joins_per_minute = Some(n as u32),
                 None => wrong("joins_per_minute is an integer from 1 to 1000000".into()),
             },
-            "record_parameters" => match parameters(value) {
+            _ => match parameters(value) {
                 Some(names) => self.record_parameters = Some(names),
                 None => wrong(format!(
                     "record_parameters is a list of at most {MAX_RECORDED} names of 1 to 64 \
                      characters"
                 )),
-            },
-            _ => match value.as_bool() {
-                Some(show) => self.show_drawing = Some(show),
-                None => wrong("show_drawing is true or false".into()),
             },
         }
     }
@@ -221,6 +219,31 @@ impl Participation {
     /// When it is deleted, in milliseconds since the Unix epoch.
     pub fn expires_at_millis(&self) -> Option<i64> {
         self.expires_at.as_deref().and_then(millis_of)
+    }
+
+    /// The attributes of a join: of the platform `parameters` found in the
+    /// page's address, those every platform passes on and those the
+    /// scenario records, with the join's own `attributes` over them.
+    pub fn attributes_of(
+        &self,
+        parameters: Option<&serde_json::Map<String, Value>>,
+        attributes: Option<&serde_json::Map<String, Value>>,
+    ) -> Option<serde_json::Map<String, Value>> {
+        let recorded = |name: &str| {
+            PLATFORM_PARAMETERS.contains(&name)
+                || (self.record_parameters.iter().flatten()).any(|n| n == name)
+        };
+        let mut kept: serde_json::Map<String, Value> = (parameters.into_iter().flatten())
+            .filter(|(name, _)| recorded(name))
+            .map(|(name, value)| (name.clone(), value.clone()))
+            .collect();
+        kept.extend(
+            attributes
+                .into_iter()
+                .flatten()
+                .map(|(n, v)| (n.clone(), v.clone())),
+        );
+        (!kept.is_empty() || attributes.is_some()).then_some(kept)
     }
 }
 

@@ -260,10 +260,24 @@ pub struct SessionOf {
     pub attributes: Option<serde_json::Map<String, serde_json::Value>>,
     /// Whether the participant consented to the scenario's consent text.
     pub consent: bool,
+    /// The recruitment platform's parameters as the page found them in its
+    /// address: the service keeps the platform's own and the scenario's
+    /// `record_parameters` in the attributes.
+    pub parameters: Option<serde_json::Map<String, serde_json::Value>>,
 }
 
 /// The fields a session of a scenario takes.
-const SESSION_OF_FIELDS: [&str; 5] = ["scenario", "name", "participant", "attributes", "consent"];
+const SESSION_OF_FIELDS: [&str; 6] = [
+    "scenario",
+    "name",
+    "participant",
+    "attributes",
+    "consent",
+    "parameters",
+];
+
+/// Most parameters a join passes on from its address.
+const MAX_PARAMETERS: usize = 64;
 
 /// Most attributes a participant brings.
 pub const MAX_ATTRIBUTES: usize = 16;
@@ -290,36 +304,39 @@ fn text_field(
     }
 }
 
-/// `attributes`: at most 16 names of 1 to 64 characters, each with a
-/// string of 1 to 256.
-fn attributes_field(
+/// `attributes` (at most 16) or `parameters` (at most 64): names of 1 to
+/// 64 characters, each with a string of 1 to 256.
+fn strings_field(
+    field: &str,
+    most: usize,
     value: &serde_json::Value,
     errors: &mut Vec<FieldError>,
 ) -> Option<serde_json::Map<String, serde_json::Value>> {
+    let at = format!("/{field}");
     let serde_json::Value::Object(map) = value else {
         errors.push(FieldError::new(
-            "/attributes",
-            "attributes is an object of strings by name",
+            at,
+            format!("{field} is an object of strings by name"),
         ));
         return None;
     };
-    if map.len() > MAX_ATTRIBUTES {
+    if map.len() > most {
         errors.push(FieldError::new(
-            "/attributes",
-            format!("at most {MAX_ATTRIBUTES} attributes, got {}", map.len()),
+            at,
+            format!("{field} has at most {most} names, got {}", map.len()),
         ));
         return None;
     }
     let before = errors.len();
     for (name, value) in map {
-        let pointer = pointer_join("/attributes", name);
+        let pointer = pointer_join(&at, name);
         if !(1..=64).contains(&name.chars().count()) {
             errors.push(FieldError::new(
                 pointer.clone(),
-                "an attribute's name has 1 to 64 characters",
+                "a name has 1 to 64 characters",
             ));
         }
-        text_field(value, &pointer, "an attribute", 256, errors);
+        text_field(value, &pointer, "a value", 256, errors);
     }
     (errors.len() == before).then(|| map.clone())
 }
@@ -358,7 +375,10 @@ pub fn session_of_scenario(bytes: &[u8]) -> Option<Result<SessionOf, RequestErro
         (object.get("name")).and_then(|v| text_field(v, "/name", "a name", 128, &mut errors));
     let participant = (object.get("participant"))
         .and_then(|v| text_field(v, "/participant", "a participant id", 128, &mut errors));
-    let attributes = (object.get("attributes")).and_then(|v| attributes_field(v, &mut errors));
+    let attributes = (object.get("attributes"))
+        .and_then(|v| strings_field("attributes", MAX_ATTRIBUTES, v, &mut errors));
+    let parameters = (object.get("parameters"))
+        .and_then(|v| strings_field("parameters", MAX_PARAMETERS, v, &mut errors));
     let consent = match object.get("consent") {
         None => false,
         Some(serde_json::Value::Bool(given)) => *given,
@@ -375,7 +395,7 @@ pub fn session_of_scenario(bytes: &[u8]) -> Option<Result<SessionOf, RequestErro
                 pointer_join("", key),
                 format!(
                     "unknown field `{key}`, expected `scenario`, `name`, `participant`, \
-                     `attributes` or `consent`"
+                     `attributes`, `consent` or `parameters`"
                 ),
             ));
         }
@@ -387,6 +407,7 @@ pub fn session_of_scenario(bytes: &[u8]) -> Option<Result<SessionOf, RequestErro
             participant,
             attributes,
             consent,
+            parameters,
         })
     } else {
         Err(RequestError::Invalid(errors))

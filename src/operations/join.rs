@@ -47,9 +47,7 @@ pub(super) async fn accepting(
 ) -> Result<bool, Problem> {
     let open = row.status != Status::Failed
         && row.closed_at.is_none()
-        && !rules
-            .closes_at_millis()
-            .is_some_and(|at| at <= now_millis());
+        && rules.closes_at_millis().is_none_or(|at| at > now_millis());
     if !open {
         return Ok(false);
     }

@@ -43,7 +43,7 @@ enum Scenario {
     /// Computed: sessions start at once.
     Computed(Arc<ScenarioHead>),
     /// Still computing: sessions wait for it.
-    Computing(SessionRow, Participation),
+    Computing(Box<(SessionRow, Participation)>),
 }
 
 /// Stores a session of `of.scenario` (the request's JSON `text`); the
@@ -66,11 +66,12 @@ pub(super) async fn start(
     let scenario = find(state, &of.scenario).await?;
     let rules = match &scenario {
         Scenario::Computed(head) => &head.participation,
-        Scenario::Computing(_, rules) => rules,
+        Scenario::Computing(waiting) => &waiting.1,
     };
     let consented_at = admit(state, access, &of, rules)?;
     let session_key = IssuedKey::random();
-    let attributes = of.attributes.clone().map(serde_json::Value::Object);
+    let attributes = (rules.attributes_of(of.parameters.as_ref(), of.attributes.as_ref()))
+        .map(serde_json::Value::Object);
     let abandon_after = i64::try_from(rules.abandon_after_secs())
         .unwrap_or(i64::MAX / 1000)
         .saturating_mul(1000);
@@ -85,8 +86,8 @@ pub(super) async fn start(
         Scenario::Computed(head) => {
             start_computed(state, head, &of, joined, &session_key, text, key).await?
         }
-        Scenario::Computing(row, _) => {
-            wait_for(state, row, &of, joined, &session_key, text, key).await?
+        Scenario::Computing(waiting) => {
+            wait_for(state, &waiting.0, &of, joined, &session_key, text, key).await?
         }
     };
     state.live.changed(&of.scenario);
@@ -97,7 +98,7 @@ pub(super) async fn start(
 /// is not there, a `409` when its computation failed.
 async fn find(state: &AppState, id: &str) -> Result<Scenario, Problem> {
     if let Some(head) = state.versions.head(id) {
-        if !(head.participation.expires_at_millis()).is_some_and(|at| at <= now_millis()) {
+        if (head.participation.expires_at_millis()).is_none_or(|at| at > now_millis()) {
             return Ok(Scenario::Computed(head));
         }
         // Expired: the store no longer shows it.
@@ -112,7 +113,9 @@ async fn find(state: &AppState, id: &str) -> Result<Scenario, Problem> {
             "the scenario's computation failed: {}",
             row.failure.as_deref().unwrap_or("no reason was stored")
         ))),
-        Status::Queued | Status::Computing => Ok(Scenario::Computing(row, settings.participation)),
+        Status::Queued | Status::Computing => {
+            Ok(Scenario::Computing(Box::new((row, settings.participation))))
+        }
         Status::AwaitingAnswer | Status::Finished => {
             Ok(Scenario::Computed(state.versions.keep_head(
                 id,

@@ -44,6 +44,10 @@ fn asset(name: &str) -> Option<Asset> {
             "text/javascript; charset=utf-8",
             include_bytes!("assets/frame.js"),
         ),
+        "participant.js" => (
+            "text/javascript; charset=utf-8",
+            include_bytes!("assets/participant.js"),
+        ),
         "scenario.js" => (
             "text/javascript; charset=utf-8",
             include_bytes!("assets/scenario.js"),

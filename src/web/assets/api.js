@@ -22,6 +22,7 @@ export class ApiError extends Error {
       : [(problem && problem.detail) || `the service answered ${status}`];
     super(sentences.join("; "));
     this.status = status;
+    this.type = (problem && problem.type) || null;
     this.sentences = sentences;
     this.errors = errors;
   }
@@ -35,9 +36,13 @@ export function setToken(value) {
   sessionStorage.setItem(TOKEN_KEY, value);
 }
 
-async function call(method, path, { body, headers = {} } = {}) {
+/**
+ * One request. `key`: a join key or a session key, sent instead of the
+ * operator's token (a participant has no token).
+ */
+async function call(method, path, { body, headers = {}, key = null } = {}) {
   const all = { ...headers };
-  const saved = token();
+  const saved = key || token();
   if (saved) all.authorization = `Bearer ${saved}`;
   if (body !== undefined) all["content-type"] = "application/json";
   const response = await fetch(path, {
@@ -62,8 +67,8 @@ export async function createSession(request) {
 }
 
 /** The session as it is now, never held: {body, etag}. The first read of a session. */
-export async function readSession(id) {
-  const response = await call("GET", sessionPath(id));
+export async function readSession(id, key = null) {
+  const response = await call("GET", sessionPath(id), { key });
   return { body: await response.json(), etag: response.headers.get("etag") };
 }
 
@@ -71,16 +76,21 @@ export async function readSession(id) {
  * The session once it differs from `etag`, the tag this page was given
  * (or after 25 s, then `body` is null): {body, etag}.
  */
-export async function nextChange(id, etag) {
+export async function nextChange(id, etag, key = null) {
   const headers = etag ? { "if-none-match": etag } : {};
-  const response = await call("GET", `${sessionPath(id)}?wait=25`, { headers });
+  const response = await call("GET", `${sessionPath(id)}?wait=25`, { headers, key });
   if (response.status === 304) return { body: null, etag };
   return { body: await response.json(), etag: response.headers.get("etag") };
 }
 
-/** Answers about a candidate; the session after it. */
-export async function answer(id, state, isSubgoal) {
-  return (await call("POST", `${sessionPath(id)}/answers`, { body: { state, is_subgoal: isSubgoal } })).json();
+/**
+ * Answers about a candidate; the session after it. `responseMs`: the
+ * person's time from seeing the question to answering, when measured.
+ */
+export async function answer(id, state, isSubgoal, { key = null, responseMs = null } = {}) {
+  const body = { state, is_subgoal: isSubgoal };
+  if (Number.isInteger(responseMs) && responseMs >= 0 && responseMs <= 86400000) body.response_ms = responseMs;
+  return (await call("POST", `${sessionPath(id)}/answers`, { body, key })).json();
 }
 
 /**
@@ -130,6 +140,19 @@ export async function scenarioRequest(id, models = "as_posted") {
 /** Starts a session of the scenario; its body. */
 export async function joinScenario(id) {
   return (await call("POST", "/v1/sessions", { body: { scenario: id } })).json();
+}
+
+/** What a participant sees of a scenario before joining, with its join key. */
+export async function joinView(id, key) {
+  return (await call("GET", `${scenarioPath(id)}/join`, { key })).json();
+}
+
+/**
+ * Joins a scenario with its join key: `fields` are `participant`,
+ * `parameters` and `consent`. The session's body, with its `session_key`.
+ */
+export async function join(id, key, fields) {
+  return (await call("POST", "/v1/sessions", { body: { scenario: id, ...fields }, key })).json();
 }
 
 /** The `rel="next"` address of a `Link` header, or null. */

@@ -3,13 +3,15 @@
 // the drawing. Routes: `#/` (start), `#/sessions/{id}` (a session; its
 // models are kept for this tab so a reload draws it again),
 // `#/scenarios/{id}` (a scenario and its answers so far) and
-// `#/scenarios/{id}/new` (starts a session of it and shows that session).
+// `#/scenarios/{id}/new` (starts a session of it and shows that session),
+// and `#/join/{id}/{join_key}` (the participant's page: participant.js).
 import { ApiError, answer, createScenario, createSession, examples, joinScenario, nextChange, questions, readSession, sessionRequest, setToken } from "./api.js";
 import { DRAW_LIMIT, draw, legend, stateCount, swatch } from "./draw.js";
 import { Frame } from "./frame.js";
 import { PHASES, listOf, quoter, routeSentence, short, valueSentence } from "./words.js";
 import { arrange, readModelFile } from "./files.js";
 import { SCENARIO_MODEL_KEY, copyShare, download, followScenario, leaveScenario, render as renderScenario, scenarioShown } from "./scenario.js";
+import { joinAddress, leaveParticipant, openParticipant, setUpParticipant } from "./participant.js";
 
 const $ = (id) => document.getElementById(id);
 const MODEL_KEY = (id) => `implicit-goals:model:${id}`;
@@ -683,6 +685,17 @@ function showMissing(words) {
   show("missing-panel", true);
 }
 
+/** A join address that is not one: said in plain words, on the participant's page. */
+function showMissingParticipant() {
+  for (const part of ["p-intro", "p-question", "p-end"]) show(part, false);
+  show("p-notice", true);
+  show("p-retry", false);
+  $("p-title").textContent = "This link does not work";
+  const words = document.createElement("p");
+  words.textContent = "The link you opened is not complete. Please copy the whole link again, or ask whoever sent it to you for a new one.";
+  $("p-notice-text").replaceChildren(words);
+}
+
 /** Starts a session of scenario `id` and shows it, in place of the `/new` address. */
 async function join(id) {
   if (joining === id) return;
@@ -716,6 +729,26 @@ async function join(id) {
 }
 
 function route() {
+  const joining = joinAddress(location.hash, location.search);
+  if (joining || /^#\/join(\/|$)/.test(location.hash)) {
+    following = null;
+    current = null;
+    leaveScenario();
+    resetSession();
+    clearErrors();
+    closeChoice();
+    for (const panel of ["start-panel", "session-panel", "scenario-panel", "missing-panel", "token-panel"]) show(panel, false);
+    show("participant-panel", true);
+    if (joining) openParticipant(joining);
+    else {
+      leaveParticipant();
+      document.body.classList.add("participant");
+      showMissingParticipant();
+    }
+    return;
+  }
+  leaveParticipant();
+  show("participant-panel", false);
   const match = /^#\/sessions\/([A-Za-z0-9_-]{1,64})$/.exec(location.hash);
   const scenario = /^#\/scenarios\/([A-Za-z0-9_-]{1,64})(\/new)?$/.exec(location.hash);
   clearErrors();
@@ -862,6 +895,7 @@ function setUp() {
       await renderStart();
     });
   });
+  setUpParticipant();
   window.addEventListener("hashchange", route);
   route();
 }

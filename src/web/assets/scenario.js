@@ -1,6 +1,6 @@
 // The scenario view, `#/scenarios/{id}`: one task computed once, from which
 // many people's sessions start. It shows the task drawn, the address to
-// share (`#/scenarios/{id}/new`), the answers so far as pictures, the prior
+// share with participants (its join path), the answers so far as pictures, the prior
 // new sessions start from, and the study data to download. It follows the
 // scenario with held reads (`?wait=` with `If-None-Match`), never polling.
 
@@ -19,9 +19,14 @@ function show(id, visible) {
   $(id).hidden = !visible;
 }
 
-/** The absolute address that starts a new session of scenario `id`. */
-export function shareAddress(id) {
-  return `${location.origin}${location.pathname}#/scenarios/${encodeURIComponent(id)}/new`;
+/**
+ * The absolute address for the scenario's participants: its join path (the
+ * participant's page, with the join key), or for a scenario stored before
+ * join keys the page that starts a session of it.
+ */
+export function shareAddress(body) {
+  if (body.join_path) return `${location.origin}${location.pathname}${body.join_path.replace(/^\//, "")}`;
+  return `${location.origin}${location.pathname}#/scenarios/${encodeURIComponent(body.id)}/new`;
 }
 
 function scenarioStatus(body) {
@@ -123,7 +128,7 @@ export function render() {
   const open = ready(body);
   show("share", open);
   if (open) {
-    $("share-link").value = shareAddress(id);
+    $("share-link").value = shareAddress(body);
     $("share-open").href = `#/scenarios/${encodeURIComponent(id)}/new`;
   }
   const candidates = body.candidates || [];

@@ -68,7 +68,7 @@ export function routeSentence(policy) {
   else if (middle.length <= LONGEST_ROUTE_SAID) way = `From ${start}, the route passes ${middle.join(", then ")}, and reaches ${goal}`;
   else way = `From ${start}, the route passes ${middle.length} places (listed and drawn below) and reaches ${goal}`;
   if (typeof p !== "number") return `${way}.`;
-  if (p <= 0) return `${way}, but the policy never gets there.`;
+  if (p <= 0) return `${way}, but it never gets there.`;
   const steps = stepsText(policy.expected_steps);
   return `${way} with probability ${chance(p)}${steps ? ` ${steps}` : ""}.`;
 }

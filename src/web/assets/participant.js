@@ -1,0 +1,271 @@
+// The participant's page, `#/join/{id}/{join_key}`: for a person who knows
+// nothing of the method. The scenario's intro and consent, then one
+// question at a time, then the route in words and where to go next. A
+// recruitment platform's parameters may come before the `#` or after the
+// address (Prolific appends them to the fragment); the participant's id is
+// the first of `participant`, `PROLIFIC_PID` and `workerId`. Without one,
+// the key of the session is kept in this browser for the scenario, so that
+// opening the link again comes back to it.
+//
+// Every word shown here is plain: no term of the method, and the service's
+// own error sentences are never shown, only what a person can do.
+
+import { ApiError, answer, join, joinView, nextChange, readSession } from "./api.js";
+import { routeSentence } from "./words.js";
+
+const $ = (id) => document.getElementById(id);
+const SAVED = (scenario) => `implicit-goals:joined:${scenario}`;
+const ID_PARAMETERS = ["participant", "PROLIFIC_PID", "workerId"];
+
+let current = null; // {scenario, key, participant, parameters, view, session, sessionKey, body, etag, shownAt}
+let generation = 0; // bumped when the participant's page is left or opened again
+
+function show(id, visible) {
+  $(id).hidden = !visible;
+}
+
+/** The join address's parts: the scenario, its key and the platform's parameters (both sides of the `#`). */
+export function joinAddress(hash, search) {
+  const match = /^#\/join\/([A-Za-z0-9_-]{1,64})\/([A-Za-z0-9_-]{16,128})(?:[?&](.*))?$/.exec(hash);
+  if (!match) return null;
+  const parameters = new Map();
+  for (const query of [search.replace(/^\?/, ""), match[3] || ""]) {
+    for (const [name, value] of new URLSearchParams(query)) {
+      if (name && value) parameters.set(name, value);
+    }
+  }
+  const participant = ID_PARAMETERS.map((name) => parameters.get(name)).find((v) => v && v.length <= 128) || null;
+  const passed = {};
+  for (const [name, value] of parameters) {
+    if (ID_PARAMETERS.includes(name) || name.length > 64 || value.length > 256) continue;
+    if (Object.keys(passed).length < 64) passed[name] = value;
+  }
+  return { scenario: match[1], key: match[2], participant, parameters: passed };
+}
+
+/** Leaves the participant's page (another address was opened). */
+export function leaveParticipant() {
+  generation += 1;
+  current = null;
+  document.body.classList.remove("participant");
+}
+
+/** One screen of the page: its heading and its sentences; the others hidden. */
+function screen(name, title, sentences = []) {
+  for (const part of ["p-intro", "p-question", "p-end", "p-notice"]) show(part, part === name);
+  if (title !== null) $("p-title").textContent = title;
+  if (name === "p-notice") {
+    const list = $("p-notice-text");
+    list.replaceChildren(...sentences.map((words) => Object.assign(document.createElement("p"), { textContent: words })));
+  }
+}
+
+function notice(title, ...sentences) {
+  screen("p-notice", title, sentences);
+  show("p-retry", false);
+}
+
+/** What went wrong, in words a participant can act on. */
+function trouble(error, retry) {
+  if (error instanceof ApiError) {
+    if (error.status === 401) return notice("This link does not work", "The link you opened is not valid any more. Please ask whoever sent it to you for a new one.");
+    if (error.status === 403) return notice("This link does not work", "The link you opened cannot be used for this. Please ask whoever sent it to you for a new one.");
+    if (error.status === 404) return notice("This study is over", "There is nothing to answer here any more. Thank you for your interest.");
+    if (error.status === 409 && /scenario-full/.test(error.type || "")) return notice("This study is full", "It has all the answers it needs. Thank you for your interest.");
+    if (error.status === 409 && /scenario-closed/.test(error.type || "")) return notice("This study is closed", "It takes no more answers. Thank you for your interest.");
+    if (error.status === 409) return notice("Something went wrong", "This study cannot go on right now. Please let whoever sent you the link know.");
+    if (error.status === 429) {
+      notice("Many people are starting at once", "Please wait a moment, then try again.");
+      show("p-retry", true);
+      $("p-retry").onclick = retry;
+      return undefined;
+    }
+  }
+  notice("Something went wrong", "The page could not reach the study. Please check your connection, then try again.");
+  show("p-retry", true);
+  $("p-retry").onclick = retry;
+  return undefined;
+}
+
+function saved(scenario) {
+  try {
+    return JSON.parse(localStorage.getItem(SAVED(scenario)) || "null");
+  } catch {
+    return null;
+  }
+}
+
+function save(scenario, session, key) {
+  try {
+    localStorage.setItem(SAVED(scenario), JSON.stringify({ session, key }));
+  } catch { /* private mode: the link starts afresh when opened again */ }
+}
+
+/** Opens the participant's page for the join address `address` (see `joinAddress`). */
+export async function openParticipant(address) {
+  const mine = ++generation;
+  document.body.classList.add("participant");
+  current = { ...address, view: null, session: null, sessionKey: null, body: null, etag: null, shownAt: 0 };
+  screen("p-notice", "Opening the study\u2026", []);
+  show("p-retry", false);
+  try {
+    const view = await joinView(address.scenario, address.key);
+    if (mine !== generation) return;
+    current.view = view;
+    $("p-title").textContent = view.name || "A short study";
+    if (!address.participant) {
+      const before = saved(address.scenario);
+      if (before && await resume(mine, before)) return;
+      if (mine !== generation) return;
+    }
+    if (view.status === "failed") return notice("Something went wrong", "This study cannot go on right now. Please let whoever sent you the link know.");
+    if (!view.accepting && !address.participant) return notice("This study is closed", "It takes no more answers. Thank you for your interest.");
+    if (view.intro || view.consent) return introduce(mine, view);
+    await begin(mine, false);
+  } catch (error) {
+    if (mine === generation) trouble(error, () => openParticipant(address));
+  }
+}
+
+/** Comes back to a session this browser joined; whether it could. */
+async function resume(mine, before) {
+  try {
+    const { body, etag } = await readSession(before.session, before.key);
+    if (mine !== generation) return true;
+    Object.assign(current, { session: before.session, sessionKey: before.key, body, etag });
+    await follow(mine);
+    return true;
+  } catch (error) {
+    if (error instanceof ApiError && [401, 403, 404].includes(error.status)) return false;
+    throw error;
+  }
+}
+
+function introduce(mine, view) {
+  screen("p-intro", null);
+  $("p-intro-text").textContent = view.intro || "";
+  show("p-intro-text", Boolean(view.intro));
+  show("p-consent", Boolean(view.consent));
+  $("p-consent-text").textContent = view.consent || "";
+  $("p-agree").checked = false;
+  $("p-start").disabled = Boolean(view.consent);
+  $("p-agree").onchange = () => { $("p-start").disabled = !$("p-agree").checked; };
+  $("p-start").onclick = async () => {
+    $("p-start").disabled = true;
+    try {
+      await begin(mine, Boolean(view.consent));
+    } catch (error) {
+      if (mine === generation) trouble(error, () => openParticipant(current));
+    }
+  };
+  $(view.consent ? "p-agree" : "p-start").focus();
+}
+
+/** Joins (or, with the same participant id, comes back) and follows the session. */
+async function begin(mine, consent) {
+  const fields = {};
+  if (current.participant) fields.participant = current.participant;
+  if (Object.keys(current.parameters).length) fields.parameters = current.parameters;
+  if (consent) fields.consent = true;
+  screen("p-notice", null, ["Getting your first question ready\u2026"]);
+  const body = await join(current.scenario, current.key, fields);
+  if (mine !== generation) return;
+  Object.assign(current, { session: body.id, sessionKey: body.session_key, body, etag: null });
+  save(current.scenario, body.id, body.session_key);
+  await follow(mine);
+}
+
+/** Shows the session as it is, and waits for it while it is being prepared. */
+async function follow(mine) {
+  for (;;) {
+    if (mine !== generation) return;
+    const body = current.body;
+    if (body.status !== "queued" && body.status !== "computing") return render();
+    screen("p-notice", null, ["Getting your first question ready\u2026"]);
+    const next = await nextChange(current.session, current.etag, current.sessionKey);
+    if (next.body) Object.assign(current, { body: next.body, etag: next.etag });
+  }
+}
+
+/** "Question 2, about 1 more to go". */
+function progressWords(query) {
+  const number = query.asked_so_far + 1;
+  const more = Math.max(0, Math.round(query.expected_remaining_cost - 1));
+  if (current.body.options?.cost != null && current.body.options.cost !== 1) return `Question ${number}`;
+  if (more === 0) return `Question ${number}, probably the last`;
+  return `Question ${number}, about ${more} more to go`;
+}
+
+function render() {
+  const body = current.body;
+  if (body.status === "awaiting_answer" && body.next_query) {
+    screen("p-question", null);
+    const query = body.next_query;
+    $("p-progress").textContent = progressWords(query);
+    $("p-question-text").textContent = query.question;
+    $("p-why").textContent = query.explanation;
+    for (const button of ["p-yes", "p-no"]) $(button).disabled = false;
+    current.shownAt = performance.now();
+    return;
+  }
+  if (body.status === "finished") return finish(body);
+  if (body.status === "abandoned") return notice("This link has expired", "Too much time passed since the last answer, so this study cannot go on here. Thank you for your time.");
+  return notice("Something went wrong", "This study cannot go on right now. Please let whoever sent you the link know.");
+}
+
+/** The end: thanks, the route in words, and where to go next. */
+function finish(body) {
+  screen("p-end", null);
+  const outcome = body.outcome;
+  const route = outcome?.kind === "achievable" ? outcome : outcome?.best_effort;
+  const said = routeSentence(route);
+  const words = [];
+  if (outcome?.kind === "infeasible") words.push("No route can pass every place you said yes to.");
+  if (said) words.push(outcome?.kind === "infeasible" ? `The closest one: ${said.charAt(0).toLowerCase()}${said.slice(1)}` : said);
+  $("p-route").textContent = words.join(" ");
+  show("p-route", words.length > 0);
+  const completion = body.completion;
+  show("p-code-line", Boolean(completion?.code));
+  $("p-code").textContent = completion?.code || "";
+  show("p-done", Boolean(completion?.url));
+  if (completion?.url) $("p-done").href = completion.url;
+  show("p-close", !completion?.url);
+  $("p-end-title").focus();
+}
+
+async function reply(isSubgoal) {
+  const body = current?.body;
+  const query = body?.next_query;
+  if (!query || body.status !== "awaiting_answer") return;
+  for (const button of ["p-yes", "p-no"]) $(button).disabled = true;
+  const mine = generation;
+  const responseMs = Math.round(performance.now() - current.shownAt);
+  try {
+    const after = await answer(current.session, query.state, isSubgoal, { key: current.sessionKey, responseMs });
+    if (mine !== generation) return;
+    current.body = after;
+    render();
+    if (after.next_query) $("p-question-text").focus();
+  } catch (error) {
+    if (mine !== generation) return;
+    if (error instanceof ApiError && error.status === 409) {
+      // Answered meanwhile (another tab): show the session as it is now.
+      const { body: now, etag } = await readSession(current.session, current.sessionKey);
+      Object.assign(current, { body: now, etag });
+      render();
+      return;
+    }
+    trouble(error, () => { render(); });
+  }
+}
+
+/** Wires the participant's controls once. */
+export function setUpParticipant() {
+  $("p-yes").addEventListener("click", () => reply(true));
+  $("p-no").addEventListener("click", () => reply(false));
+  document.addEventListener("keydown", (event) => {
+    if (!current || $("p-question").hidden || event.ctrlKey || event.metaKey || event.altKey) return;
+    if (event.key === "y") reply(true);
+    if (event.key === "n") reply(false);
+  });
+}
