@@ -29,7 +29,8 @@ pub struct AnswerInput {
 /// The longest response time an answer may report: a day.
 pub const MAX_RESPONSE_MS: u64 = 86_400_000;
 
-fn response_time<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Option<i64>, D::Error> {
+/// Reads `response_ms`: an integer from 0 to [`MAX_RESPONSE_MS`].
+pub fn response_time<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Option<i64>, D::Error> {
     let value = u64::deserialize(deserializer).map_err(|_| {
         serde::de::Error::custom(format!(
             "response_ms is an integer number of milliseconds from 0 to {MAX_RESPONSE_MS}"

@@ -15,7 +15,7 @@ use super::schemas::{component, object, session_id, with_definitions};
 use crate::examples::{example, EXAMPLES};
 use crate::operations::{self, NextQueryOr, MAX_WAIT_SECS};
 use crate::problem::Problem;
-use crate::request::{from_json, AnswerInput};
+use crate::request::{from_json, AnswerInput, MAX_RESPONSE_MS};
 use crate::state::AppState;
 use implicit_goals_core::FieldError;
 
@@ -93,6 +93,25 @@ fn build() -> Vec<Tool> {
                         "type": "string",
                         "description": "A scenario's id instead of models, example and options.",
                     },
+                    "participant": {
+                        "type": "string",
+                        "minLength": 1,
+                        "maxLength": 128,
+                        "description": "With `scenario`: the user's id in it; the same id comes \
+                                        back to the same session.",
+                    },
+                    "attributes": {
+                        "type": "object",
+                        "maxProperties": 16,
+                        "additionalProperties": {"type": "string", "minLength": 1, "maxLength": 256},
+                        "description": "With `scenario`: what to keep with the user's session \
+                                        (a recruitment platform's study id, say).",
+                    },
+                    "consent": {
+                        "type": "boolean",
+                        "description": "With `scenario`: that the user agreed to its consent \
+                                        text (needed when it has one).",
+                    },
                 }),
                 &[],
             )),
@@ -128,6 +147,12 @@ fn build() -> Vec<Tool> {
                     "is_subgoal": {
                         "type": "boolean",
                         "description": "Whether the user wants the route to pass through it.",
+                    },
+                    "response_ms": {
+                        "type": "integer",
+                        "minimum": 0,
+                        "maximum": MAX_RESPONSE_MS,
+                        "description": "The user's time to answer, in milliseconds, if measured.",
                     },
                 }),
                 &["session_id", "state", "is_subgoal"],
@@ -171,6 +196,8 @@ struct AnswerArgs {
     session_id: String,
     state: String,
     is_subgoal: bool,
+    #[serde(default, deserialize_with = "crate::request::response_time")]
+    response_ms: Option<i64>,
 }
 
 /// The arguments of a call as `T`, with errors that point at the argument.
@@ -292,7 +319,7 @@ async fn dispatch(
             let input = AnswerInput {
                 state: a.state,
                 is_subgoal: a.is_subgoal,
-                response_ms: None,
+                response_ms: a.response_ms,
             };
             Ok(success(
                 &operations::answer(state, &a.session_id, input).await?,

@@ -63,6 +63,13 @@ pub(super) async fn start(
             "a scenario id has 1 to 64 characters from [A-Za-z0-9_-]",
         )]));
     }
+    if let Some(participant) = &of.participant {
+        // A participant who joined before comes back, whatever the rules
+        // say of new joins now.
+        if let Some(id) = state.store.joined(&of.scenario, participant).await? {
+            return existing(state, Inserted::Rejoined(id)).await;
+        }
+    }
     let scenario = find(state, &of.scenario).await?;
     let rules = match &scenario {
         Scenario::Computed(head) => &head.participation,

@@ -11,9 +11,9 @@
 
 mod access;
 pub mod analysis;
-mod closing;
 mod group_commit;
 pub mod idempotency;
+mod joins;
 pub mod migrations;
 mod postgres;
 mod prepared_insert;
@@ -311,6 +311,18 @@ impl Store {
         match self {
             Store::Sqlite(s) => s.add_key(digest, kind, session).await,
             Store::Postgres(s) => s.add_key(digest, kind, session).await,
+        }
+    }
+
+    /// The session `participant` joined `scenario` in, if any.
+    pub async fn joined(
+        &self,
+        scenario: &str,
+        participant: &str,
+    ) -> Result<Option<String>, sqlx::Error> {
+        match self {
+            Store::Sqlite(s) => s.joined(scenario, participant).await,
+            Store::Postgres(s) => s.joined(scenario, participant).await,
         }
     }
 

@@ -21,9 +21,9 @@ use std::time::Duration;
 use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
 
 use super::access;
-use super::closing;
 use super::group_commit::Queue;
 use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
+use super::joins;
 use super::migrations;
 use super::prepared_insert::{insert_row, json_text, InsertStatements, PreparedInsert};
 use super::records::{
@@ -482,8 +482,16 @@ impl PgStore {
         .await
     }
 
+    pub(super) async fn joined(
+        &self,
+        scenario: &str,
+        participant: &str,
+    ) -> Result<Option<String>, sqlx::Error> {
+        joins::joined(&self.pool, scenario, participant).await
+    }
+
     pub(super) async fn close_scenario(&self, id: &str) -> Result<bool, sqlx::Error> {
-        closing::close(&self.pool, id, &now_rfc3339()).await
+        joins::close(&self.pool, id, &now_rfc3339()).await
     }
 
     pub(super) async fn scenario_keys(

@@ -11,9 +11,9 @@ use sqlx::types::Json;
 use sqlx::SqlitePool;
 
 use super::access;
-use super::closing;
 use super::group_commit::Queue;
 use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
+use super::joins;
 use super::migrations;
 use super::prepared_insert::{insert_row, InsertStatements, PreparedInsert};
 use super::records::{
@@ -467,10 +467,19 @@ impl SqliteStore {
         .await
     }
 
+    /// The session a participant joined a scenario in.
+    pub async fn joined(
+        &self,
+        scenario: &str,
+        participant: &str,
+    ) -> Result<Option<String>, sqlx::Error> {
+        joins::joined(&self.pool, scenario, participant).await
+    }
+
     /// Closes a scenario to joins; whether it exists.
     pub async fn close_scenario(&self, id: &str) -> Result<bool, sqlx::Error> {
         let _writing = self.writes.lock().await;
-        closing::close(&self.pool, id, &now_rfc3339()).await
+        joins::close(&self.pool, id, &now_rfc3339()).await
     }
 
     /// A scenario's secret and join key generation.

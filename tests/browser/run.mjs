@@ -843,8 +843,9 @@ test("a scenario: made on the page, shared, answered by two people, its answers 
   assert.equal(scenario.name, "The museum, for the class");
   assert.equal(scenario.learn, true);
   assert.equal(await page.textContent("#scenario-title"), "Scenario: The museum, for the class");
-  // The address to share is absolute, and the copy button copies it.
-  const share = `${base}/#/scenarios/${id}/new`;
+  // The address to share is absolute: the participants' page with the join key; the copy button copies it.
+  const share = `${base}${scenario.join_path}`;
+  assert.match(share, new RegExp(`/#/join/${id}/[A-Za-z0-9_-]{43}$`));
   assert.equal(await page.inputValue("#share-link"), share);
   await page.click("#share-copy");
   await page.waitForFunction(() => document.querySelector("#share-copied").textContent === "Copied.");
@@ -862,38 +863,38 @@ test("a scenario: made on the page, shared, answered by two people, its answers 
   }
   await page.screenshot({ path: join(shots, "scenario-empty.png"), fullPage: true });
 
-  // Two people open the shared address: a session each, at its first question.
+  // Two people open the shared address: a page each, at its first question.
   const sessions = [];
-  for (const [person, button] of [[0, "#yes"], [1, "#no"]]) {
+  for (const [person, button] of [[0, "#p-yes"], [1, "#p-no"]]) {
     const { page: other, problems: theirs } = await open(base);
     await other.goto(share);
-    await other.waitForSelector("#question-panel:not([hidden])");
-    await other.waitForURL(/#\/sessions\/[A-Za-z0-9_-]+$/);
-    const session = await sessionId(other);
-    assert.match(await other.textContent("#question"), /^Do you want the route to pass through .+\?$/);
-    assert.ok((await other.$$("#drawing [data-mark=asked]")).length === 1, "the question is drawn");
+    await other.waitForSelector("#p-question:not([hidden])");
+    assert.match(await other.textContent("#p-question-text"), /^Do you want the route to pass through .+\?$/);
+    const saved = await other.evaluate((key) => JSON.parse(localStorage.getItem(key)), `implicit-goals:joined:${id}`);
+    const session = saved.session;
     const body = await api(base, `/v1/sessions/${session}`);
     assert.equal(body.scenario, id);
     if (person === 0) {
-      // A reload shows the same session; Back leaves it, and neither starts another.
+      // A reload comes back to the same session, at the same question.
+      const question = await other.textContent("#p-question-text");
       await other.reload();
-      await other.waitForSelector("#question-panel:not([hidden])");
-      assert.equal(await sessionId(other), session);
+      await other.waitForSelector("#p-question:not([hidden])");
+      assert.equal(await other.textContent("#p-question-text"), question);
       await other.screenshot({ path: join(shots, "scenario-session.png"), fullPage: true });
     }
-    await answerAll(other, false, button);
-    assert.match(await other.textContent("#outcome"), /^(From|No route)/);
-    if (person === 1) {
-      await other.goBack();
-      await other.waitForSelector("#start-panel:not([hidden])");
-      assert.ok(!other.url().includes("/new"), other.url());
+    for (let asked = 0; asked < 20 && await other.isVisible("#p-question"); asked++) {
+      const question = await other.textContent("#p-question-text");
+      await other.click(button);
+      await other.waitForFunction((q) => document.querySelector("#p-question").hidden || document.querySelector("#p-question-text").textContent !== q, question);
     }
+    await other.waitForSelector("#p-end:not([hidden])");
+    assert.match(await other.textContent("#p-route"), /^(From|No route)/);
     assert.deepEqual(theirs, []);
     sessions.push(session);
     await other.context().close();
   }
   assert.notEqual(sessions[0], sessions[1]);
-  assert.equal((await api(base, `/v1/scenarios/${id}`)).stats.sessions, 2, "a reload or Back started no session");
+  assert.equal((await api(base, `/v1/scenarios/${id}`)).stats.sessions, 2, "a reload started no session");
 
   // The scenario page, still open, follows: two finished sessions pictured.
   await page.waitForSelector('#chart-questions svg[data-sessions="2"]', { timeout: 30000 });
@@ -937,7 +938,7 @@ test("a scenario: made on the page, shared, answered by two people, its answers 
   await narrow.screenshot({ path: join(shots, "start-scenario-narrow.png"), fullPage: true });
   // A person on a phone opens the shared address.
   await narrow.goto(share);
-  await narrow.waitForSelector("#question-panel:not([hidden])");
+  await narrow.waitForSelector("#p-question:not([hidden])");
   assert.ok(await narrow.evaluate(() => document.documentElement.scrollWidth) <= 360);
   await narrow.screenshot({ path: join(shots, "scenario-session-narrow.png"), fullPage: true });
   assert.deepEqual(narrowProblems, []);
@@ -982,6 +983,88 @@ test("a scenario made with the API is shown and shared; one that is not there sa
   await page.goto(`${base}/#/scenarios/not-there`);
   await page.waitForFunction(() => /There is no scenario not-there/.test(document.querySelector("#missing-text").textContent) && !document.querySelector("#missing-panel").hidden);
   for (const other of ["#session-panel", "#start-panel", "#scenario-panel"]) assert.equal(await page.isVisible(other), false, other);
+});
+
+/** The words a participant's page must never show. */
+const JARGON = /\b(policy|policies|candidates?|values?|stages?|discount|priors?|bottlenecks?|models?|sessions?)\b/i;
+
+/** Whether the question and its buttons are on screen without scrolling. */
+async function questionInView(page) {
+  return page.evaluate(() => {
+    const inView = (node) => {
+      const box = node.getBoundingClientRect();
+      return box.top >= 0 && box.bottom <= innerHeight && box.left >= 0 && box.right <= innerWidth;
+    };
+    return scrollY === 0 && ["#p-question-text", "#p-yes", "#p-no"].every((s) => inView(document.querySelector(s)));
+  });
+}
+
+test("a participant from a Prolific link on a phone: plain words, the question in view, back to Prolific; their id and timing in the data", async () => {
+  const base = await startService(["--api-token", "s3cret"]);
+  const examples = await api(base, "/assets/examples.json");
+  const completion = "https://app.prolific.com/submissions/complete?cc=C1AB2";
+  const body = { ...examples.museum, name: "Getting to the museum", intro: "How would you walk to the museum? It takes two minutes.",
+    consent: "Your answers are kept for this study and published without your Prolific ID.", completion: { url: completion, code: "C1AB2" } };
+  const created = await (await fetch(`${base}/v1/scenarios`, { method: "POST", headers: { "content-type": "application/json", authorization: "Bearer s3cret" }, body: JSON.stringify(body) })).json();
+  // Prolific appends its parameters after the `#` of a link that has one.
+  const link = `${base}${created.join_path}?PROLIFIC_PID=5f1a2b&STUDY_ID=study-1&SESSION_ID=visit-9`;
+  const { page, problems } = await open(base, { width: 390, height: 844 });
+  await page.goto(link);
+  await page.waitForSelector("#p-intro:not([hidden])");
+  const words = () => page.evaluate(() => document.body.innerText);
+  assert.doesNotMatch(await words(), JARGON, "the intro speaks plain words");
+  assert.equal(await page.isVisible("#token-panel"), false, "a participant is never asked for a token");
+  assert.equal(await page.isVisible("#new-session"), false);
+  assert.match(await words(), /published without your Prolific ID/);
+  assert.equal(await page.isDisabled("#p-start"), true, "no start before consent");
+  await page.screenshot({ path: join(shots, "participant-intro-390.png") });
+  await page.check("#p-agree");
+  await page.click("#p-start");
+  let asked = 0;
+  for (; asked < 20; asked++) {
+    await page.waitForSelector("#p-question:not([hidden]), #p-end:not([hidden])");
+    if (await page.isVisible("#p-end")) break;
+    assert.ok(await questionInView(page), "the question and its buttons are on screen without scrolling");
+    assert.doesNotMatch(await words(), JARGON, await words());
+    assert.match(await page.textContent("#p-progress"), /^Question \d+(, about \d+ more to go|, probably the last)$/);
+    if (asked === 0) await page.screenshot({ path: join(shots, "participant-question-390.png") });
+    const question = await page.textContent("#p-question-text");
+    await page.waitForTimeout(150);
+    await page.click(asked % 2 ? "#p-yes" : "#p-no");
+    await page.waitForFunction((q) => document.querySelector("#p-question").hidden || document.querySelector("#p-question-text").textContent !== q, question);
+  }
+  await page.waitForSelector("#p-end:not([hidden])");
+  assert.equal(await page.textContent("#p-end-title"), "Thank you");
+  assert.equal(await page.textContent("#p-code"), "C1AB2");
+  assert.equal(await page.getAttribute("#p-done", "href"), completion);
+  assert.match(await page.textContent("#p-route"), /^(From|No route)/);
+  assert.doesNotMatch(await words(), JARGON, await words());
+  assert.ok(await page.evaluate(() => document.documentElement.scrollWidth) <= 390);
+  await page.screenshot({ path: join(shots, "participant-end-390.png") });
+  // The study data has the participant's id, the platform's parameters and each answer's timing.
+  const rows = await (await fetch(`${base}/v1/scenarios/${created.id}/sessions`, { headers: { authorization: "Bearer s3cret" } })).text();
+  const [row] = rows.split("\n").filter((l) => l.trim()).map((l) => JSON.parse(l));
+  assert.equal(row.participant, "5f1a2b");
+  assert.deepEqual(row.attributes, { STUDY_ID: "study-1", SESSION_ID: "visit-9" });
+  assert.equal(row.answers.length, asked);
+  assert.ok(row.answers.every((a) => Number.isInteger(a.response_ms) && a.response_ms >= 100 && a.asked_at), JSON.stringify(row.answers));
+  assert.ok(row.consented_at, "the consent is recorded");
+  // The same link on another device (the id before the `#` this time) comes back to the same session.
+  const { page: again, problems: againProblems } = await open(base, { width: 390, height: 844 });
+  await again.goto(`${base}/?PROLIFIC_PID=5f1a2b${created.join_path.slice(1)}`);
+  await again.waitForSelector("#p-intro:not([hidden])");
+  await again.check("#p-agree");
+  await again.click("#p-start");
+  await again.waitForSelector("#p-end:not([hidden])");
+  assert.equal(await again.textContent("#p-code"), "C1AB2");
+  const listed = await (await fetch(`${base}/v1/scenarios/${created.id}/sessions?status=all`, { headers: { authorization: "Bearer s3cret" } })).text();
+  assert.equal(listed.split("\n").filter((l) => l.trim()).length, 1, "one participant, one session");
+  // A link cut short says so in plain words.
+  await again.goto(`${base}/#/join/${created.id}`);
+  await again.waitForFunction(() => /This link does not work/.test(document.querySelector("#p-title").textContent));
+  assert.doesNotMatch(await again.evaluate(() => document.body.innerText), JARGON);
+  assert.deepEqual(againProblems, []);
+  assert.deepEqual(problems, []);
 });
 
 test("a scenario behind an API token: the page asks for it, then shows the scenario", async () => {

@@ -3,9 +3,9 @@
 // question at a time, then the route in words and where to go next. A
 // recruitment platform's parameters may come before the `#` or after the
 // address (Prolific appends them to the fragment); the participant's id is
-// the first of `participant`, `PROLIFIC_PID` and `workerId`. Without one,
-// the key of the session is kept in this browser for the scenario, so that
-// opening the link again comes back to it.
+// the first of `participant`, `PROLIFIC_PID` and `workerId`. The key of the
+// session is kept in this browser for the scenario, so that opening the
+// link again comes back to it; elsewhere the same participant id does.
 //
 // Every word shown here is plain: no term of the method, and the service's
 // own error sentences are never shown, only what a person can do.
@@ -95,9 +95,9 @@ function saved(scenario) {
   }
 }
 
-function save(scenario, session, key) {
+function save(scenario, session, key, participant) {
   try {
-    localStorage.setItem(SAVED(scenario), JSON.stringify({ session, key }));
+    localStorage.setItem(SAVED(scenario), JSON.stringify({ session, key, participant }));
   } catch { /* private mode: the link starts afresh when opened again */ }
 }
 
@@ -113,11 +113,10 @@ export async function openParticipant(address) {
     if (mine !== generation) return;
     current.view = view;
     $("p-title").textContent = view.name || "A short study";
-    if (!address.participant) {
-      const before = saved(address.scenario);
-      if (before && await resume(mine, before)) return;
-      if (mine !== generation) return;
-    }
+    // This browser's session of the scenario, for the same person.
+    const before = saved(address.scenario);
+    if (before && (before.participant ?? null) === address.participant && await resume(mine, before)) return;
+    if (mine !== generation) return;
     if (view.status === "failed") return notice("Something went wrong", "This study cannot go on right now. Please let whoever sent you the link know.");
     if (!view.accepting && !address.participant) return notice("This study is closed", "It takes no more answers. Thank you for your interest.");
     if (view.intro || view.consent) return introduce(mine, view);
@@ -171,7 +170,7 @@ async function begin(mine, consent) {
   const body = await join(current.scenario, current.key, fields);
   if (mine !== generation) return;
   Object.assign(current, { session: body.id, sessionKey: body.session_key, body, etag: null });
-  save(current.scenario, body.id, body.session_key);
+  save(current.scenario, body.id, body.session_key, current.participant);
   await follow(mine);
 }
 
@@ -218,7 +217,8 @@ function finish(body) {
   screen("p-end", null);
   const outcome = body.outcome;
   const route = outcome?.kind === "achievable" ? outcome : outcome?.best_effort;
-  const said = routeSentence(route);
+  // The places in order; how likely and how long are for the researcher.
+  const said = route?.route ? routeSentence({ route: route.route }) : null;
   const words = [];
   if (outcome?.kind === "infeasible") words.push("No route can pass every place you said yes to.");
   if (said) words.push(outcome?.kind === "infeasible" ? `The closest one: ${said.charAt(0).toLowerCase()}${said.slice(1)}` : said);
