@@ -34,8 +34,13 @@ paths:
         starts a session of it instead: no computation of its own, `201`
         once the scenario is computed (the session already awaits an
         answer), `202` while it computes (the session follows it), a `404`
-        at `/scenario` for an unknown one, a `409` for one that failed. A
-        session of a scenario may be started with the scenario's join key;
+        at `/scenario` for an unknown one, a `409` for one that failed, for
+        a closed one (`type` `…:scenario-closed`) and for a full one
+        (`…:scenario-full`), a `422` at `/consent` without consent where
+        the scenario asks for it, a `429` past its joins a minute. A
+        participant who joined before (the same `participant`) gets their
+        session again: `200`. A session of a scenario may be started with
+        the scenario's join key;
         any other, by the operator only. Every answer that creates or
         resumes a session carries its `session_key`, the key that opens
         that session alone; it is given nowhere else.
@@ -383,10 +388,11 @@ paths:
         Validated like a session request (a `422` at the field), plus the
         scenario's own fields. Computed once in the background by the same
         pipeline as a session, with a session's statuses, progress, waits,
-        entity tags, events and expiry; then any number of sessions start
-        from it (`POST /v1/sessions` with `{"scenario": id}`). A scenario
-        in use (a session started from it) lives at least as long as a
-        session would.
+        entity tags and events; then any number of sessions start from it
+        (`POST /v1/sessions` with `{"scenario": id}`, or its join key).
+        The answer carries its `join_key` and `join_path`. A scenario and
+        its sessions are study data: `--session-ttl` never deletes them;
+        only the operator's `DELETE` or its own `expires_at` does.
       parameters:
         - name: Idempotency-Key
           in: header
