@@ -308,3 +308,56 @@ fn concurrent_answers_on_two_processes_are_applied_one_at_a_time() {
         assert!(stored.len() >= 2, "{session}");
     }
 }
+
+#[test]
+fn a_participant_joining_on_two_processes_at_once_gets_one_session() {
+    let Some(database) = postgres::fresh_database_blocking() else {
+        return;
+    };
+    let servers = [
+        Server::start_on(BINARY, &database, free_port(), &[]),
+        Server::start_on(BINARY, &database, free_port(), &[]),
+    ];
+    let (status, created) = servers[0].request("POST", "/v1/scenarios", Some(&museum()));
+    assert_eq!(status, 202, "{created}");
+    let id = created["id"].as_str().unwrap().to_owned();
+    let key = created["join_key"].as_str().unwrap().to_owned();
+    let (_, computed) = servers[1].request("GET", &format!("/v1/scenarios/{id}?wait=25"), None);
+    assert_eq!(computed["status"], "awaiting_answer", "{computed}");
+    let ports = [servers[0].port, servers[1].port];
+    for n in 0..10 {
+        let participant = format!("PROLIFIC-{n}");
+        let barrier = std::sync::Arc::new(std::sync::Barrier::new(2));
+        let joins: Vec<_> = ports
+            .into_iter()
+            .map(|port| {
+                let (barrier, key) = (barrier.clone(), key.clone());
+                let body = json!({"scenario": id, "participant": participant});
+                std::thread::spawn(move || {
+                    barrier.wait();
+                    let bearer = format!("Bearer {key}");
+                    let (status, _, body) = Server::client(port)
+                        .try_exchange(
+                            "POST",
+                            "/v1/sessions",
+                            Some(&body),
+                            &[("Authorization", &bearer)],
+                        )
+                        .unwrap();
+                    (status, body)
+                })
+            })
+            .collect();
+        let mut answers: Vec<(u16, Value)> = joins.into_iter().map(|j| j.join().unwrap()).collect();
+        answers.sort_by_key(|(status, _)| *status);
+        let statuses: Vec<u16> = answers.iter().map(|(s, _)| *s).collect();
+        assert_eq!(statuses, [200, 201], "{participant}: {answers:?}");
+        assert_eq!(
+            answers[0].1["id"], answers[1].1["id"],
+            "{participant}: one session"
+        );
+        assert_ne!(answers[0].1["session_key"], answers[1].1["session_key"]);
+    }
+    let (_, scenario) = servers[0].request("GET", &format!("/v1/scenarios/{id}"), None);
+    assert_eq!(scenario["stats"]["sessions"], 10, "{scenario}");
+}
