@@ -1,9 +1,12 @@
 -- wrk script: every request creates a session of the computed scenario
--- SCENARIO (the session's first question is in the 201).
+-- SCENARIO (the session's first question is in the 201); with JOIN_KEY, as
+-- a participant would, with the scenario's join key.
 local body = '{"scenario": "' .. os.getenv("SCENARIO") .. '"}'
+local headers = {["Content-Type"] = "application/json"}
+if os.getenv("JOIN_KEY") then headers["Authorization"] = "Bearer " .. os.getenv("JOIN_KEY") end
 
 function request()
-  return wrk.format("POST", "/v1/sessions", {["Content-Type"] = "application/json"}, body)
+  return wrk.format("POST", "/v1/sessions", headers, body)
 end
 
 -- Counts the responses that were not 201.

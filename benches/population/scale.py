@@ -1,7 +1,8 @@
 """Scale of a computed scenario through HTTP, against release `serve`
 processes on a fresh database of each store: session creations per second
 and committed answers per second (both from wrk, at each connection
-count), and the time and server CPU from POST to the first question for a
+count), each as the operator and as participants (joins with the join key,
+answers with each session's key, the same run), and the time and server CPU from POST to the first question for a
 session of a computed scenario against a session computed from scratch on
 the same models.
 
@@ -202,8 +203,11 @@ def run(store, processes):
         # asks about each of them, so "no" answers keep it open.
         model = json.loads(subprocess.run([sys.executable, f"{here}/../http/model.py", str(CANDIDATES)],
                                           capture_output=True, text=True, check=True).stdout)
-        scenario = computed_scenario(client, model, False)["id"]
-        result["creations"], result["answers"] = [], []
+        # Joins are not held to a rate here: the bench measures the service.
+        computed = computed_scenario(client, {**model, "joins_per_minute": 1000000}, False)
+        scenario, join_key = computed["id"], computed["join_key"]
+        for what in ("creations", "joins", "answers", "keyed_answers"):
+            result[what] = []
 
         def measure(script, envs, connections):
             time.sleep(1)
@@ -224,25 +228,31 @@ def run(store, processes):
             return row
 
         for connections in connection_counts:
-            stored = count("sessions")
-            row = measure(f"{here}/create.lua", [{"SCENARIO": scenario}] * processes, connections)
-            row["created"] = count("sessions") - stored
-            row["per_s"] = round(row["created"] / seconds)
-            row["stored_before"] = stored
-            result["creations"].append(row)
+            # As the operator, then with the join key: the same scenario.
+            for what, env in (("creations", {"SCENARIO": scenario}),
+                              ("joins", {"SCENARIO": scenario, "JOIN_KEY": join_key})):
+                stored = count("sessions")
+                row = measure(f"{here}/create.lua", [env] * processes, connections)
+                row["created"] = count("sessions") - stored
+                row["per_s"] = round(row["created"] / seconds)
+                row["stored_before"] = stored
+                result[what].append(row)
 
-            # Fresh sessions for each answer run: every run answers c0, c1, ...
-            ids = [client.call("POST", "/v1/sessions", {"scenario": scenario})["id"] for _ in range(ANSWER_SESSIONS)]
-            envs = []
-            for i in range(processes):
-                with open(f"{work}/ids{i}", "w") as f:
-                    f.write("\n".join(ids[i::processes]) + "\n")
-                envs.append({"SESSIONS": f"{work}/ids{i}", "CANDIDATES": str(CANDIDATES), "THREADS": "2"})
-            before = count("answers")
-            row = measure(f"{here}/../http/answers.lua", envs, connections)
-            row["committed"] = count("answers") - before
-            row["per_s"] = round(row["committed"] / seconds)
-            result["answers"].append(row)
+            # Fresh sessions for each answer run: every run answers c0, c1,
+            # ... (with each session's key: as its participant).
+            for what, keyed in (("answers", False), ("keyed_answers", True)):
+                joined = [client.call("POST", "/v1/sessions", {"scenario": scenario}) for _ in range(ANSWER_SESSIONS)]
+                lines = [f"{s['id']} {s['session_key']}" if keyed else s["id"] for s in joined]
+                envs = []
+                for i in range(processes):
+                    with open(f"{work}/ids{i}", "w") as f:
+                        f.write("\n".join(lines[i::processes]) + "\n")
+                    envs.append({"SESSIONS": f"{work}/ids{i}", "CANDIDATES": str(CANDIDATES), "THREADS": "2"})
+                before = count("answers")
+                row = measure(f"{here}/../http/answers.lua", envs, connections)
+                row["committed"] = count("answers") - before
+                row["per_s"] = round(row["committed"] / seconds)
+                result[what].append(row)
             sequential_creation(first)
 
         # Anything the servers logged above INFO.
@@ -278,7 +288,13 @@ summary = {}
 base = next((r for r in results if r["store"] == "sqlite"), None)
 for r in results:
     key = f"{r['store']}x{r['processes']}"
-    summary[key] = {what: {row["connections"]: row["per_s"] for row in r[what]} for what in ("creations", "answers")}
+    summary[key] = {what: {row["connections"]: row["per_s"] for row in r[what]}
+                    for what in ("creations", "joins", "answers", "keyed_answers")}
+    # Keys against no key, same run: what a participant's key costs.
+    summary[key]["keyed_ratio"] = {
+        what: {row["connections"]: round(row["per_s"] / b["per_s"], 2) if b["per_s"] else None
+               for row, b in zip(r[keyed], r[what])}
+        for what, keyed in (("creations", "joins"), ("answers", "keyed_answers"))}
     if base and r is not base:
         summary[key]["ratio_to_sqlite"] = {
             what: {row["connections"]: round(row["per_s"] / b["per_s"], 2) if b["per_s"] else None
