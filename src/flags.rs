@@ -27,7 +27,8 @@ pub struct ServeConfig {
     /// The service's own options.
     #[command(flatten)]
     pub service: ServiceConfig,
-    /// Require `Authorization: Bearer <token>` on every `/v1` route.
+    /// The operator's token (`Authorization: Bearer <token>`): every route.
+    /// Without one, the service listens on loopback addresses only.
     #[arg(long, env = "IMPLICIT_GOALS_API_TOKEN", hide_env_values = true)]
     pub api_token: Option<String>,
     /// Origins allowed to call the API from a browser (comma-separated).
@@ -79,7 +80,8 @@ pub struct ServiceConfig {
     #[arg(long, env = "IMPLICIT_GOALS_PLANNER_CACHE", default_value_t = DEFAULT_PLANNER_CACHE)]
     pub planner_cache: usize,
     /// Seconds a session lives after its creation or its last answer
-    /// (0: forever); expired sessions are deleted.
+    /// (0: forever); expired sessions are deleted. Scenarios and their
+    /// sessions are study data: they never expire so.
     #[arg(long, env = "IMPLICIT_GOALS_SESSION_TTL", default_value_t = DEFAULT_SESSION_TTL_SECS)]
     pub session_ttl: u64,
     /// Most unexpired sessions stored at once; creating more is a 503.

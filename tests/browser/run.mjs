@@ -941,6 +941,15 @@ test("a scenario: made on the page, shared, answered by two people, its answers 
   await narrow.waitForSelector("#p-question:not([hidden])");
   assert.ok(await narrow.evaluate(() => document.documentElement.scrollWidth) <= 360);
   await narrow.screenshot({ path: join(shots, "scenario-session-narrow.png"), fullPage: true });
+  // Closed on its page: a new person is told so, in plain words.
+  await page.click("#share-close");
+  await page.waitForSelector("#share-closed:not([hidden])");
+  assert.match(await page.textContent("#share-closed"), /^Closed to new participants on /);
+  assert.equal(await page.isVisible("#share-close"), false);
+  const { page: late } = await open(base, { width: 390, height: 844 });
+  await late.goto(share);
+  await late.waitForFunction(() => document.querySelector("#p-title").textContent === "This study is closed");
+  await late.context().close();
   assert.deepEqual(narrowProblems, []);
   assert.deepEqual(problems, []);
 });

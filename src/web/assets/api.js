@@ -142,6 +142,11 @@ export async function joinScenario(id) {
   return (await call("POST", "/v1/sessions", { body: { scenario: id } })).json();
 }
 
+/** Closes the scenario to new participants; its body. */
+export async function closeScenario(id) {
+  return (await call("POST", `${scenarioPath(id)}/close`)).json();
+}
+
 /** What a participant sees of a scenario before joining, with its join key. */
 export async function joinView(id, key) {
   return (await call("GET", `${scenarioPath(id)}/join`, { key })).json();

@@ -10,7 +10,7 @@ import { DRAW_LIMIT, draw, legend, stateCount, swatch } from "./draw.js";
 import { Frame } from "./frame.js";
 import { PHASES, listOf, quoter, routeSentence, short, valueSentence } from "./words.js";
 import { arrange, readModelFile } from "./files.js";
-import { SCENARIO_MODEL_KEY, copyShare, download, followScenario, leaveScenario, render as renderScenario, scenarioShown } from "./scenario.js";
+import { SCENARIO_MODEL_KEY, closeShown, copyShare, download, followScenario, leaveScenario, render as renderScenario, scenarioShown } from "./scenario.js";
 import { joinAddress, leaveParticipant, openParticipant, setUpParticipant } from "./participant.js";
 
 const $ = (id) => document.getElementById(id);
@@ -833,6 +833,7 @@ function setUp() {
   for (const radio of ["audience-me", "audience-many"]) $(radio).addEventListener("change", renderAudience);
   renderAudience();
   $("share-copy").addEventListener("click", copyShare);
+  $("share-close").addEventListener("click", () => guarded(closeShown));
   $("download-ndjson").addEventListener("click", () => guarded(() => download(false)));
   $("download-csv").addEventListener("click", () => guarded(() => download(true)));
   $("scenario-new").addEventListener("click", () => { location.hash = "#/"; });

@@ -4,7 +4,7 @@
 // new sessions start from, and the study data to download. It follows the
 // scenario with held reads (`?wait=` with `If-None-Match`), never polling.
 
-import { ApiError, readScenario, scenarioRequest, studyPages, studyRows } from "./api.js";
+import { ApiError, closeScenario, readScenario, scenarioRequest, studyPages, studyRows } from "./api.js";
 import { candidatesChart, outcomesChart, probabilityBar, questionsChart, questionsLegend, swatch } from "./charts.js";
 import { PHASES, chance, short } from "./words.js";
 
@@ -129,6 +129,11 @@ export function render() {
   show("share", open);
   if (open) {
     $("share-link").value = shareAddress(body);
+    $("share-closed").textContent = body.closed_at
+      ? `Closed to new participants on ${new Date(body.closed_at).toLocaleString("en-GB", { dateStyle: "medium", timeStyle: "short" })}; those who joined before can still finish.`
+      : "";
+    show("share-closed", Boolean(body.closed_at));
+    show("share-close", !body.closed_at);
     $("share-open").href = `#/scenarios/${encodeURIComponent(id)}/new`;
   }
   const candidates = body.candidates || [];
@@ -291,6 +296,13 @@ export async function download(csv) {
 let copiedShown = null;
 
 /** Copies the address to share; says so for a few seconds, or selects it to copy by hand. */
+/** Closes the scenario shown to new participants. */
+export async function closeShown() {
+  if (!shown) return;
+  shown.body = await closeScenario(shown.id);
+  render();
+}
+
 export async function copyShare() {
   const input = $("share-link");
   const said = $("share-copied");
