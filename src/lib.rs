@@ -34,6 +34,7 @@ pub mod store;
 pub mod problem;
 
 pub mod join_limits;
+pub mod key_cache;
 pub mod live;
 pub mod settings;
 pub mod state;

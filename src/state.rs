@@ -8,6 +8,7 @@ use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
 use crate::join_limits::JoinLimits;
+use crate::key_cache::KeyCache;
 use crate::live::Live;
 use crate::settings::Settings;
 use crate::store::Store;
@@ -26,6 +27,8 @@ pub struct AppState {
     pub versions: Arc<Versions>,
     /// How fast each scenario's join key joins.
     pub joins: Arc<JoinLimits>,
+    /// The keys looked up lately.
+    pub keys: Arc<KeyCache>,
     /// Wakes the worker when a session is queued.
     pub wake: Arc<Notify>,
     /// Cancelled at shutdown.
@@ -43,6 +46,7 @@ impl AppState {
             settings: Arc::new(settings),
             store,
             joins: Arc::default(),
+            keys: Arc::default(),
             wake: Arc::new(Notify::new()),
             shutdown: CancellationToken::new(),
             database_lock: None,

@@ -1,8 +1,10 @@
 //! Who may do what (docs/api.md, Keys): the operator (the `--api-token`,
 //! or anyone on a loopback address when the service has none), a
 //! scenario's join key (its join view and joining it) and a session key
-//! (that session only). A key is looked up by its digest, never by a scan.
+//! (that session only). A key is looked up by its digest, never by a scan,
+//! and kept for the next request ([`crate::key_cache`]).
 
+use crate::key_cache::Opens;
 use crate::keys::{self, IssuedKey};
 use crate::problem::Problem;
 use crate::state::AppState;
@@ -52,11 +54,26 @@ pub async fn resolve(state: &AppState, bearer: Option<&str>) -> Result<Access, P
     if token.is_some_and(|token| keys::is_token(given, token)) {
         return Ok(Access::Operator);
     }
-    let found = state.store.access(&keys::digest(given)).await?;
-    match found {
-        Some(row) if row.kind == "join" => Ok(Access::Join(row.session_id)),
-        Some(row) if row.kind == "session" => Ok(Access::Session(row.session_id)),
-        _ => Err(Problem::unauthorized(
+    let digest = keys::digest(given);
+    let opens = match state.keys.get(&digest) {
+        Some(opens) => Some(opens),
+        None => {
+            let found = state.store.access(&digest).await?;
+            let opens = found.and_then(|row| match row.kind.as_str() {
+                "join" => Some(Opens::Join(row.session_id)),
+                "session" => Some(Opens::Session(row.session_id)),
+                _ => None,
+            });
+            if let Some(opens) = &opens {
+                state.keys.keep(&digest, opens.clone());
+            }
+            opens
+        }
+    };
+    match opens {
+        Some(Opens::Join(scenario)) => Ok(Access::Join(scenario)),
+        Some(Opens::Session(session)) => Ok(Access::Session(session)),
+        None => Err(Problem::unauthorized(
             "this key opens nothing here: it is not the operator's token, nor a scenario's \
              current join key (a replaced one stops working), nor the key of a session that \
              still exists",

@@ -27,5 +27,6 @@ pub async fn delete_scenario(state: &AppState, id: &str) -> Result<(), Problem> 
     state.live.forget(id);
     state.live.forget_sessions_of(id);
     state.versions.forget(id);
+    state.keys.forget_joins(id);
     Ok(())
 }

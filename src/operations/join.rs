@@ -31,7 +31,11 @@ pub async fn join_view(state: &AppState, id: &str) -> Result<JoinView, Problem> 
 /// the sessions' keys stay valid. The scenario with its new key.
 pub async fn replace_join_key(state: &AppState, id: &str) -> Result<ScenarioSnapshot, Problem> {
     load_scenario(state, id).await?;
-    if state.store.replace_join_key(id).await?.is_none() {
+    let replaced = state.store.replace_join_key(id).await?;
+    // Forgotten after the store's change too, in case a request read the
+    // old key in between.
+    state.keys.forget_joins(id);
+    if replaced.is_none() {
         return Err(Problem::not_found(format!("no scenario {id:?}")));
     }
     state.live.changed(id);

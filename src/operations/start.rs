@@ -294,7 +294,11 @@ async fn existing(state: &AppState, inserted: Inserted) -> Result<Created, Probl
                 "this scenario has as many participants as it takes",
             ))
         }
-        Inserted::New => unreachable!("a new session is answered by its creator"),
+        Inserted::New => {
+            return Err(Problem::internal(
+                "a new session was taken for one stored before",
+            ))
+        }
     };
     let key = another_key(state, &id).await?;
     let (row, answers) = super::load::load(state, &id).await?;
