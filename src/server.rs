@@ -26,8 +26,13 @@ pub async fn serve(
     let background = Background::start(&state);
     let app = crate::api::router(state.clone());
     let addr = listener.local_addr()?;
-    // The page's address, for the person who just started the service.
-    info!(%addr, page = %format!("http://{addr}/"), "listening");
+    // The page's address, for the person who just started the service: on
+    // all addresses, this machine's own.
+    let page = match addr.ip().is_unspecified() {
+        true => std::net::SocketAddr::from((std::net::Ipv4Addr::LOCALHOST, addr.port())),
+        false => addr,
+    };
+    info!(%addr, page = %format!("http://{page}/"), "listening");
     let token = state.shutdown.clone();
     axum::serve(listener, app)
         .with_graceful_shutdown(async move {

@@ -888,7 +888,7 @@ test("a scenario: made on the page, shared, answered by two people, its answers 
       await other.waitForFunction((q) => document.querySelector("#p-question").hidden || document.querySelector("#p-question-text").textContent !== q, question);
     }
     await other.waitForSelector("#p-end:not([hidden])");
-    assert.match(await other.textContent("#p-route"), /^(From|No route)/);
+    assert.match(await other.textContent("#p-route"), /^(From|The places you said yes to cannot all be passed)/);
     assert.deepEqual(theirs, []);
     sessions.push(session);
     await other.context().close();
@@ -1046,7 +1046,7 @@ test("a participant from a Prolific link on a phone: plain words, the question i
   assert.equal(await page.textContent("#p-end-title"), "Thank you");
   assert.equal(await page.textContent("#p-code"), "C1AB2");
   assert.equal(await page.getAttribute("#p-done", "href"), completion);
-  assert.match(await page.textContent("#p-route"), /^(From|No route)/);
+  assert.match(await page.textContent("#p-route"), /^(From|The places you said yes to cannot all be passed)/);
   assert.doesNotMatch(await words(), JARGON, await words());
   assert.ok(await page.evaluate(() => document.documentElement.scrollWidth) <= 390);
   await page.screenshot({ path: join(shots, "participant-end-390.png") });

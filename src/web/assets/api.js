@@ -170,12 +170,14 @@ function nextLink(header) {
 }
 
 /**
- * The scenario's finished sessions, oldest first, every page followed:
- * the text of each page, as NDJSON or (`csv`) as CSV.
+ * The scenario's finished and abandoned sessions, oldest first, every page
+ * followed: the text of each page, as NDJSON or (`csv`) as CSV; with
+ * `participants` (`pseudonymised`, `omit`) and `shape` (`answers`).
  */
-export async function studyPages(id, csv = false) {
+export async function studyPages(id, csv = false, { participants = null, shape = null } = {}) {
   const pages = [];
-  let path = `${scenarioPath(id)}/sessions?limit=1000`;
+  const choices = [participants && `participants=${participants}`, shape && `shape=${shape}`].filter(Boolean);
+  let path = `${scenarioPath(id)}/sessions?limit=1000${choices.map((c) => `&${c}`).join("")}`;
   for (let guard = 0; path && guard < 10000; guard++) {
     const response = await call("GET", path, { headers: { accept: csv ? "text/csv" : "application/x-ndjson" } });
     pages.push(await response.text());

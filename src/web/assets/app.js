@@ -836,6 +836,7 @@ function setUp() {
   $("share-close").addEventListener("click", () => guarded(closeShown));
   $("download-ndjson").addEventListener("click", () => guarded(() => download(false)));
   $("download-csv").addEventListener("click", () => guarded(() => download(true)));
+  $("download-answers").addEventListener("click", () => guarded(() => download(true, "answers")));
   $("scenario-new").addEventListener("click", () => { location.hash = "#/"; });
   let resizing = null;
   window.addEventListener("resize", () => {

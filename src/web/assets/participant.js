@@ -48,6 +48,7 @@ export function leaveParticipant() {
   generation += 1;
   current = null;
   document.body.classList.remove("participant");
+  document.title = "implicit-goals";
 }
 
 /** One screen of the page: its heading and its sentences; the others hidden. */
@@ -113,12 +114,16 @@ export async function openParticipant(address) {
     if (mine !== generation) return;
     current.view = view;
     $("p-title").textContent = view.name || "A short study";
+    document.title = view.name || "A short study";
     // This browser's session of the scenario, for the same person.
     const before = saved(address.scenario);
     if (before && (before.participant ?? null) === address.participant && await resume(mine, before)) return;
     if (mine !== generation) return;
     if (view.status === "failed") return notice("Something went wrong", "This study cannot go on right now. Please let whoever sent you the link know.");
     if (!view.accepting && !address.participant) return notice("This study is closed", "It takes no more answers. Thank you for your interest.");
+    // Closed or full: a participant who joined before still comes back, and
+    // anyone else is told so before any intro.
+    if (!view.accepting) return await begin(mine, false);
     if (view.intro || view.consent) return introduce(mine, view);
     await begin(mine, false);
   } catch (error) {
@@ -220,8 +225,8 @@ function finish(body) {
   // The places in order; how likely and how long are for the researcher.
   const said = route?.route ? routeSentence({ route: route.route }) : null;
   const words = [];
-  if (outcome?.kind === "infeasible") words.push("No route can pass every place you said yes to.");
-  if (said) words.push(outcome?.kind === "infeasible" ? `The closest one: ${said.charAt(0).toLowerCase()}${said.slice(1)}` : said);
+  if (outcome?.kind === "infeasible") words.push("The places you said yes to cannot all be passed on one route, so the route keeps as many of them as it can.");
+  if (said) words.push(said);
   $("p-route").textContent = words.join(" ");
   show("p-route", words.length > 0);
   const completion = body.completion;

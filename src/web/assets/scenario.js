@@ -30,6 +30,7 @@ export function shareAddress(body) {
 }
 
 function scenarioStatus(body) {
+  if (body.closed_at && ready(body)) return "Closed to new participants: those who joined before can still finish";
   const progress = body.progress;
   const doing = progress ? `: ${PHASES[progress.phase] || progress.phase} (step ${progress.done} of ${progress.total})` : "";
   return {
@@ -165,7 +166,7 @@ function renderResults(body) {
   const mean = stats.questions?.mean;
   const sd = stats.questions?.sd;
   const counts = [`${started} ${started === 1 ? "session" : "sessions"} started, ${finished} finished.`];
-  if (finished && mean != null) counts.push(`They asked ${short(mean)} ${mean === 1 ? "question" : "questions"} on average${sd != null && finished > 1 ? ` (standard deviation ${short(sd)})` : ""}.`);
+  if (finished && mean != null) counts.push(`They asked ${short(mean)} ${mean === 1 ? "question" : "questions"} on average${sd != null && finished > 1 ? ` (standard deviation ${short(sd)}, dividing by the number of sessions)` : ""}.`);
   const expectedCost = body.expected_cost;
   if (expectedCost?.strategy != null) {
     const perQuestion = body.options?.cost;
@@ -279,17 +280,24 @@ function save(text, name, type) {
 }
 
 /** Downloads every finished session of the scenario shown, as NDJSON or CSV. */
-export async function download(csv) {
+/**
+ * Saves the study data: as CSV or NDJSON, by session or (`shape`
+ * "answers") by answer, with the participant ids as the page's choice says.
+ */
+export async function download(csv, shape = null) {
   if (!shown) return;
   const id = shown.id;
-  const pages = await studyPages(id, csv);
+  const chosen = $("download-ids").value;
+  const participants = chosen === "as_given" ? null : chosen;
+  const pages = await studyPages(id, csv, { participants, shape });
+  const name = `scenario-${id}-${shape === "answers" ? "answers" : "sessions"}`;
   if (csv) {
     // Every page opens with the header: kept once.
     const [firstPage = "", ...rest] = pages;
     const text = firstPage + rest.map((page) => page.slice(page.indexOf("\n") + 1)).join("");
-    save(text, `scenario-${id}-sessions.csv`, "text/csv");
+    save(text, `${name}.csv`, "text/csv");
   } else {
-    save(pages.join(""), `scenario-${id}-sessions.ndjson`, "application/x-ndjson");
+    save(pages.join(""), `${name}.ndjson`, "application/x-ndjson");
   }
 }
 
