@@ -483,6 +483,86 @@ fn backup_copies_a_live_database() {
     assert_eq!(session, computed);
 }
 
+/// Keys and the token never reach the log, even at its most verbose: a
+/// whole study's requests with them, and refused ones, leave none of them
+/// in what the service wrote.
+#[test]
+fn keys_and_the_token_are_never_logged() {
+    let dir = tempfile::tempdir().unwrap();
+    let port = free_port();
+    let log = dir.path().join("serve.log");
+    let token = "the-operator-token-0123456789";
+    let mut child = Command::new(BINARY)
+        .args([
+            "serve",
+            "--addr",
+            &format!("127.0.0.1:{port}"),
+            "--api-token",
+            token,
+        ])
+        .args(["--log-format", "json"])
+        .arg("--database")
+        .arg(format!(
+            "sqlite://{}",
+            dir.path().join("db.sqlite").display()
+        ))
+        .env("RUST_LOG", "trace")
+        .stdout(std::fs::File::create(&log).unwrap())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let client = Server::client(port);
+    let call = |method: &str, path: &str, body: Option<&Value>, key: &str| {
+        let bearer = format!("Bearer {key}");
+        for _ in 0..100 {
+            if let Ok((status, _, body)) =
+                client.try_exchange(method, path, body, &[("Authorization", &bearer)])
+            {
+                return (status, body);
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        panic!("the server did not answer");
+    };
+    let (status, scenario) = call("POST", "/v1/scenarios", Some(&museum()), token);
+    assert_eq!(status, 202, "{scenario}");
+    let id = scenario["id"].as_str().unwrap().to_owned();
+    let join_key = scenario["join_key"].as_str().unwrap().to_owned();
+    call("GET", &format!("/v1/scenarios/{id}?wait=25"), None, token);
+    let join = json!({"scenario": id, "participant": "PID-1"});
+    let (status, joined) = call("POST", "/v1/sessions", Some(&join), &join_key);
+    assert_eq!(status, 201, "{joined}");
+    let session = joined["id"].as_str().unwrap().to_owned();
+    let session_key = joined["session_key"].as_str().unwrap().to_owned();
+    let state = joined["next_query"]["state"].clone();
+    let answer = json!({"state": state, "is_subgoal": false, "response_ms": 900});
+    let path = format!("/v1/sessions/{session}/answers");
+    assert_eq!(call("POST", &path, Some(&answer), &session_key).0, 200);
+    // Refused ones too: a key for something else, and one that opens nothing.
+    let study = format!("/v1/scenarios/{id}/sessions");
+    assert_eq!(call("GET", &study, None, &session_key).0, 403);
+    assert_eq!(
+        call("GET", &study, None, "not-a-key-at-all-0123456789").0,
+        401
+    );
+    let (status, replaced) = call("POST", &format!("/v1/scenarios/{id}/join-key"), None, token);
+    assert_eq!(status, 200);
+    let new_key = replaced["join_key"].as_str().unwrap().to_owned();
+    let _ = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    let _ = child.wait();
+    let written = std::fs::read_to_string(&log).unwrap();
+    assert!(
+        written.lines().count() > 10,
+        "the log is verbose: {written}"
+    );
+    assert!(written.contains(&session), "the requests are in the log");
+    for secret in [token, &join_key, &session_key, &new_key] {
+        assert!(!written.contains(secret), "a secret is in the log");
+    }
+}
+
 #[test]
 fn json_logs_are_json_lines() {
     let dir = tempfile::tempdir().unwrap();

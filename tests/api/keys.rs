@@ -393,14 +393,35 @@ async fn a_participant_who_joins_again_gets_the_same_session(store: Store) {
         1
     );
     // Neither key is stored as given: only their digests are.
-    if store == Store::Sqlite {
+    let text = if store == Store::Sqlite {
         let path = app.database.trim_start_matches("sqlite://").to_owned();
         let mut bytes = std::fs::read(&path).unwrap();
         bytes.extend(std::fs::read(format!("{path}-wal")).unwrap_or_default());
-        let text = String::from_utf8_lossy(&bytes);
-        for key in [&join_key, &first_key, &second_key] {
-            assert!(!text.contains(key.as_str()), "a key is stored as given");
+        String::from_utf8_lossy(&bytes).into_owned()
+    } else {
+        // Every row of every table, as text.
+        let pool = sqlx::PgPool::connect(&app.database).await.unwrap();
+        let mut text = String::new();
+        for table in [
+            "sessions",
+            "answers",
+            "access_keys",
+            "idempotency_keys",
+            "scenario_priors",
+        ] {
+            let rows: Option<String> =
+                sqlx::query_scalar(&format!("SELECT string_agg(t::text, ' ') FROM {table} t"))
+                    .fetch_one(&pool)
+                    .await
+                    .unwrap();
+            text.push_str(&rows.unwrap_or_default());
         }
+        pool.close().await;
+        text
+    };
+    assert!(text.contains("PROLIFIC-5f1a"), "the store was read");
+    for key in [&join_key, &first_key, &second_key] {
+        assert!(!text.contains(key.as_str()), "a key is stored as given");
     }
 }
 
