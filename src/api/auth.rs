@@ -63,13 +63,11 @@ pub async fn require_key(
         Ok(key) => resolve(&state, key).await,
         Err(problem) => Err(problem),
     };
-    let template = (request.extensions().get::<MatchedPath>())
-        .map(|p| p.as_str().to_owned())
-        .unwrap_or_default();
+    let template = (request.extensions().get::<MatchedPath>()).map_or("", MatchedPath::as_str);
     let checked = access.and_then(|access| {
         permit(
             &access,
-            needs(request.method(), &template, request.uri().path()),
+            needs(request.method(), template, request.uri().path()),
         )?;
         Ok(access)
     });

@@ -129,13 +129,9 @@ where
     if let (Some(scenario), Some(participant)) = (&row.scenario_id, &row.participant) {
         // The batch holds the creation lock (PostgreSQL) or the one writer
         // (SQLite), and the unique index backs this up.
-        let joined: Option<(String,)> =
-            sqlx::query_as("SELECT id FROM sessions WHERE scenario_id = $1 AND participant = $2")
-                .bind(scenario.as_str())
-                .bind(participant.as_str())
-                .fetch_optional(&mut *connection)
-                .await?;
-        if let Some((id,)) = joined {
+        if let Some(id) =
+            super::joins::joined::<DB, _>(&mut *connection, scenario, participant).await?
+        {
             return Ok(Inserted::Rejoined(id));
         }
     }
