@@ -321,7 +321,10 @@ paths:
         another tab) draw its models. With `models=tabular`, each model
         posted in another tool's form (`gymnasium`, `drn`, `prism`) comes
         in the tabular form the service read it into (a human model without
-        `states`: it has the robot's).
+        `states`: it has the robot's). The session's own key may read it
+        only when its scenario sets `show_drawing`, and then gets the
+        robot's model alone (`{"robot": …}`); otherwise it is the
+        operator's.
       parameters:
         - name: models
           in: query
@@ -329,10 +332,13 @@ paths:
           schema: {type: string, enum: [as_posted, tabular], default: as_posted}
       responses:
         '200':
-          description: The request.
+          description: The request, or for the session's key the robot's model alone.
           content:
             application/json:
-              schema: {$ref: '#/components/schemas/SessionRequest'}
+              schema:
+                oneOf:
+                  - {$ref: '#/components/schemas/SessionRequest'}
+                  - {$ref: '#/components/schemas/DrawnTask'}
         '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
@@ -913,6 +919,13 @@ components:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
   schemas:
+    DrawnTask:
+      description: What a participant's page draws of a scenario that shows the drawing.
+      type: object
+      additionalProperties: false
+      required: [robot]
+      properties:
+        robot: {$ref: '#/components/schemas/Model'}
     SessionRequest:
       type: object
       additionalProperties: false
@@ -1169,6 +1182,10 @@ components:
           type: array
           maxItems: 12
           items: {type: string, minLength: 1, maxLength: 64}
+        show_drawing:
+          description: Whether the participant's page draws the task (the robot's model) beside each question; its sessions' keys may then read the robot's model at `GET /v1/sessions/{id}/request`.
+          type: boolean
+          default: false
     ScenarioSessionRequest:
       type: object
       additionalProperties: false
@@ -1469,6 +1486,10 @@ components:
                 url: {type: [string, 'null']}
                 code: {type: [string, 'null']}
             - {type: 'null'}
+        show_drawing:
+          description: '`true` in a session of a scenario whose participants see the drawing; absent otherwise.'
+          type: boolean
+          enum: [true]
         session_key:
           description: 'The key that opens this session alone (`Authorization: Bearer <key>`), only in the answer that creates or resumes the session.'
           type: string

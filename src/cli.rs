@@ -146,6 +146,7 @@ fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> SessionBody {
         scenario: None,
         prior_version: None,
         completion: None,
+        show_drawing: false,
     };
     SessionBody::assemble(record, Some(results_view(planner)), Some(step))
 }

@@ -55,6 +55,8 @@ pub struct Participation {
     pub expires_at: Option<String>,
     /// Names of the recruitment platform's parameters the page records.
     pub record_parameters: Option<Vec<String>>,
+    /// Whether the participant's page draws the task (the robot's model).
+    pub show_drawing: Option<bool>,
 }
 
 /// Where a finished session sends its participant: a URL template (with
@@ -71,7 +73,7 @@ pub struct Completion {
 }
 
 /// The fields of a scenario request that [`Participation`] reads.
-pub const FIELDS: [&str; 9] = [
+pub const FIELDS: [&str; 10] = [
     "intro",
     "consent",
     "abandon_after",
@@ -81,6 +83,7 @@ pub const FIELDS: [&str; 9] = [
     "joins_per_minute",
     "expires_at",
     "record_parameters",
+    "show_drawing",
 ];
 
 /// Milliseconds since the Unix epoch of an RFC 3339 time.
@@ -192,6 +195,10 @@ impl Participation {
                 Some(n) => self.joins_per_minute = Some(n as u32),
                 None => wrong("joins_per_minute is an integer from 1 to 1000000".into()),
             },
+            "show_drawing" => match value.as_bool() {
+                Some(shown) => self.show_drawing = Some(shown),
+                None => wrong("show_drawing is true or false".into()),
+            },
             _ => match parameters(value) {
                 Some(names) => self.record_parameters = Some(names),
                 None => wrong(format!(
@@ -205,6 +212,11 @@ impl Participation {
     /// Seconds without an answer after which a session is abandoned.
     pub fn abandon_after_secs(&self) -> u64 {
         self.abandon_after.unwrap_or(DEFAULT_ABANDON_AFTER_SECS)
+    }
+
+    /// Whether the participant's page draws the task.
+    pub fn shows_drawing(&self) -> bool {
+        self.show_drawing.unwrap_or(false)
     }
 
     /// Joins per minute with one join key.
@@ -298,6 +310,7 @@ mod tests {
         rules.read("completion", &json!({}), &mut errors);
         rules.read("completion", &json!({"url": "ftp://x"}), &mut errors);
         rules.read("record_parameters", &json!(["a", ""]), &mut errors);
+        rules.read("show_drawing", &json!("yes"), &mut errors);
         let pointers: Vec<&str> = errors.iter().map(|e| e.pointer.as_str()).collect();
         assert_eq!(
             pointers,
@@ -306,7 +319,8 @@ mod tests {
                 "/closes_at",
                 "/completion",
                 "/completion/url",
-                "/record_parameters"
+                "/record_parameters",
+                "/show_drawing"
             ]
         );
         rules.read("closes_at", &json!("2027-01-31T18:00:00Z"), &mut errors);

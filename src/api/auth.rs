@@ -46,6 +46,7 @@ fn needs<'a>(method: &Method, template: &str, path: &'a str) -> Needs<'a> {
             Needs::Session(id)
         }
         "/v1/sessions/{id}/answers" if method == Method::POST => Needs::Session(id),
+        "/v1/sessions/{id}/request" if reading => Needs::Drawing(id),
         "/v1/scenarios/{id}/join" if reading => Needs::JoinView(id),
         _ => Needs::Operator,
     }

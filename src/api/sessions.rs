@@ -163,8 +163,9 @@ pub async fn session_request(
     State(state): State<AppState>,
     Path(id): Path<String>,
     Models(forms): Models,
+    Extension(access): Extension<Access>,
 ) -> Result<Response, Problem> {
-    let text = operations::session_request(&state, &id, forms).await?;
+    let text = operations::session_request(&state, &access, &id, forms).await?;
     Ok((
         [(
             header::CONTENT_TYPE,

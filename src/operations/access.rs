@@ -30,6 +30,10 @@ pub enum Needs<'a> {
     Session(&'a str),
     /// This scenario's join key (or the operator): its join view.
     JoinView(&'a str),
+    /// This session's key (or the operator), to draw its task: the
+    /// operation then checks that its scenario shows the drawing
+    /// ([`may_draw`]).
+    Drawing(&'a str),
     /// Any join key (or the operator): creating a session, whose body
     /// names the scenario ([`may_start`] checks it).
     Join,
@@ -86,7 +90,7 @@ pub async fn resolve(state: &AppState, bearer: Option<&str>) -> Result<Access, P
 pub fn permit(access: &Access, needs: Needs<'_>) -> Result<(), Problem> {
     match (access, needs) {
         (Access::Operator, _) => Ok(()),
-        (Access::Session(own), Needs::Session(id)) if own == id => Ok(()),
+        (Access::Session(own), Needs::Session(id) | Needs::Drawing(id)) if own == id => Ok(()),
         (Access::Join(own), Needs::JoinView(id)) if own == id => Ok(()),
         (Access::Join(_), Needs::Join) => Ok(()),
         (other, _) => Err(refusal(other)),
@@ -103,6 +107,16 @@ pub fn may_start(access: &Access, scenario: Option<&str>) -> Result<(), Problem>
     }
 }
 
+/// `Ok` when `access` may read the models of a session of a scenario
+/// whose rules say `shows_drawing`: the operator always, its session key
+/// only when the scenario draws the task for its participants.
+pub fn may_draw(access: &Access, shows_drawing: bool) -> Result<(), Problem> {
+    match access {
+        Access::Session(_) if !shows_drawing => Err(refusal(access)),
+        _ => Ok(()),
+    }
+}
+
 /// The `403` of a key used for what it does not open.
 fn refusal(access: &Access) -> Problem {
     match access {
@@ -113,7 +127,8 @@ fn refusal(access: &Access) -> Problem {
         )),
         Access::Session(id) => Problem::forbidden(format!(
             "this is the key of session {id}: it opens that session only (its GET, /query, \
-             /questions, /policy, /events and answers)"
+             /questions, /policy, /events and answers, and /request when its scenario shows \
+             the drawing)"
         )),
         Access::Operator => Problem::forbidden("the operator may do everything"),
     }

@@ -10,7 +10,7 @@ use sqlx::types::Json;
 use super::ids::check_id;
 use super::versions::version_planner;
 use crate::clock::{now_millis, rfc3339_of_millis};
-use crate::participation::completion_url;
+use crate::participation::{completion_url, Participation};
 use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
@@ -114,28 +114,31 @@ async fn follow_scenario(
     Ok(())
 }
 
-/// Where a finished session of a scenario sends its participant: the
-/// scenario's completion, with the participant and the session put in.
-async fn completion(state: &AppState, row: &SessionRow) -> Result<Option<CompletionView>, Problem> {
-    let Some(scenario) = (row.status == Status::Finished)
-        .then_some(row.scenario_id.as_deref())
-        .flatten()
-    else {
+/// The rules of taking part in the scenario of `row`, if it has one.
+async fn rules_of(state: &AppState, row: &SessionRow) -> Result<Option<Participation>, Problem> {
+    let Some(scenario) = row.scenario_id.as_deref() else {
         return Ok(None);
     };
-    let rules = match state.versions.head(scenario) {
-        Some(head) => head.participation.clone(),
-        None => {
-            let Some((source, _)) = state.store.get(scenario).await? else {
-                return Ok(None);
-            };
-            stored_scenario_settings(&source.request).participation
-        }
-    };
-    Ok(rules.completion.map(|c| CompletionView {
-        url: (c.url.as_deref()).map(|t| completion_url(t, row.participant.as_deref(), &row.id)),
-        code: c.code,
-    }))
+    Ok(match state.versions.head(scenario) {
+        Some(head) => Some(head.participation.clone()),
+        None => (state.store.get(scenario).await?)
+            .map(|(source, _)| stored_scenario_settings(&source.request).participation),
+    })
+}
+
+/// Where a finished session of a scenario sends its participant: the
+/// scenario's completion, with the participant and the session put in.
+pub(super) fn completion(
+    rules: Option<&Participation>,
+    status: Status,
+    participant: Option<&str>,
+    session: &str,
+) -> Option<CompletionView> {
+    let completion = (rules?.completion.as_ref()).filter(|_| status == Status::Finished)?;
+    Some(CompletionView {
+        url: (completion.url.as_deref()).map(|t| completion_url(t, participant, session)),
+        code: completion.code.clone(),
+    })
 }
 
 /// The session body of a stored session, with the progress of a computation
@@ -149,6 +152,7 @@ pub(super) async fn body_of(
         .live
         .progress(&row.id)
         .or_else(|| row.stored_progress());
+    let rules = rules_of(state, row).await?;
     let record = SessionRecord {
         id: row.id.clone(),
         status: row.status,
@@ -167,7 +171,13 @@ pub(super) async fn body_of(
         expires_at: row.expires_at.map(rfc3339_of_millis),
         scenario: row.scenario_id.clone(),
         prior_version: row.prior_version,
-        completion: completion(state, row).await?,
+        completion: completion(
+            rules.as_ref(),
+            row.status,
+            row.participant.as_deref(),
+            &row.id,
+        ),
+        show_drawing: rules.is_some_and(|r| r.shows_drawing()),
     };
     let results = row.results.as_ref().map(|r| r.0.clone());
     let step = row.step.as_ref().map(|s| s.0.clone());

@@ -3,24 +3,44 @@
 
 use serde::Deserialize;
 
+use super::access::{may_draw, Access};
 use super::load::load;
 use super::scenario_row::load_scenario;
 use crate::blocking::run_blocking;
 use crate::problem::Problem;
+use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 
-/// The request as it was posted (its JSON text).
+/// The request as it was posted (its JSON text). A participant (the
+/// session's key) may read it only when the scenario shows the drawing,
+/// and then gets the robot's model alone: what the page draws, and
+/// nothing of the study's design.
 pub async fn session_request(
     state: &AppState,
+    access: &Access,
     id: &str,
     forms: ModelForms,
 ) -> Result<String, Problem> {
     let (row, _) = load(state, id).await?;
-    match &row.scenario_id {
-        // A session of a scenario draws the scenario's models.
-        Some(scenario) => scenario_request(state, scenario, forms).await,
-        None => models_request(row.request, forms).await,
+    let Some(scenario) = &row.scenario_id else {
+        may_draw(access, false)?;
+        return models_request(row.request, forms).await;
+    };
+    // A session of a scenario draws the scenario's models.
+    let scenario = load_scenario(state, scenario).await?;
+    let rules = stored_scenario_settings(&scenario.request).participation;
+    may_draw(access, rules.shows_drawing())?;
+    let text = models_request(scenario.request, forms).await?;
+    match access {
+        Access::Session(_) => Ok(robot_only(&text)),
+        _ => Ok(text),
     }
+}
+
+/// `{"robot": …}` of a request's text.
+fn robot_only(text: &str) -> String {
+    let request: serde_json::Value = serde_json::from_str(text).unwrap_or_default();
+    serde_json::json!({ "robot": request["robot"] }).to_string()
 }
 
 /// The scenario's request: its models and options as posted (or with

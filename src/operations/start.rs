@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use super::access::{another_key, Access};
 use super::ids::check_id;
-use super::load::body_of;
+use super::load::{body_of, completion};
 use super::refusals::{full, key_reused};
 use super::scenario_row::load_scenario;
 use super::versions::{version_now, version_planner};
@@ -248,7 +248,7 @@ async fn start_computed(
         if planned.status == Status::Finished {
             super::refit::refit_soon(state, scenario);
         }
-        let mut body = as_stored(&new, &planned, version);
+        let mut body = as_stored(&new, &planned, version, &head.participation);
         body.session_key = Some(session_key.key.clone());
         return Ok(Created {
             body,
@@ -259,7 +259,12 @@ async fn start_computed(
 }
 
 /// The body of a session just stored from `new`, without reading it back.
-fn as_stored(new: &NewSession<'_>, planned: &VersionPlanner, version: i64) -> SessionBody {
+fn as_stored(
+    new: &NewSession<'_>,
+    planned: &VersionPlanner,
+    version: i64,
+    rules: &Participation,
+) -> SessionBody {
     let record = SessionRecord {
         id: new.id.to_owned(),
         status: planned.status,
@@ -272,7 +277,8 @@ fn as_stored(new: &NewSession<'_>, planned: &VersionPlanner, version: i64) -> Se
         expires_at: new.expires_at.map(rfc3339_of_millis),
         scenario: new.of_scenario.as_ref().map(|o| o.scenario_id.to_owned()),
         prior_version: Some(version),
-        completion: None,
+        completion: completion(Some(rules), planned.status, new.joined.participant, new.id),
+        show_drawing: rules.shows_drawing(),
     };
     let results = Some(planned.results.clone());
     SessionBody::assemble(record, results, Some(planned.step.clone()))

@@ -28,7 +28,8 @@ pub struct CompletionView {
     pub code: Option<String>,
 }
 
-/// The session body, every field always present.
+/// The session body, every field always present but `show_drawing` and
+/// `session_key`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SessionBody {
     /// Session id.
@@ -69,6 +70,10 @@ pub struct SessionBody {
     /// Where a finished session of a scenario with a completion sends its
     /// participant (`null` before it finishes, or without one).
     pub completion: Option<CompletionView>,
+    /// `true` in a session of a scenario whose participants see the
+    /// drawing; absent otherwise.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub show_drawing: bool,
     /// The key that opens this session alone: only in the response that
     /// creates or resumes it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -102,6 +107,8 @@ pub struct SessionRecord {
     pub prior_version: Option<i64>,
     /// Where it sends its participant once finished.
     pub completion: Option<CompletionView>,
+    /// Whether its participant sees the drawing.
+    pub show_drawing: bool,
 }
 
 impl SessionBody {
@@ -140,6 +147,7 @@ impl SessionBody {
             scenario: record.scenario,
             prior_version: record.prior_version,
             completion: record.completion,
+            show_drawing: record.show_drawing,
             session_key: None,
         }
     }

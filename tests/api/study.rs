@@ -20,6 +20,8 @@ on_both_stores!(
     joins_past_the_rate_are_told_when_to_come_back,
     an_idle_session_is_abandoned_and_kept,
     a_finished_session_sends_its_participant_on,
+    a_session_finished_when_it_starts_is_sent_on_at_once,
+    a_participant_draws_the_task_only_when_the_scenario_shows_it,
     the_study_data_holds_every_participant_and_their_timing,
 );
 
@@ -298,6 +300,87 @@ async fn a_finished_session_sends_its_participant_on(store: Store) {
     .await;
     assert_eq!(bad.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", bad.text);
     assert_eq!(bad.json()["errors"][0]["pointer"], "/completion/url");
+}
+
+async fn a_session_finished_when_it_starts_is_sent_on_at_once(store: Store) {
+    let app = app(store).await;
+    // The robot's own model as the one human model: no place is
+    // unavoidable, so no question is asked.
+    let mut body = museum();
+    body["humans"] = json!([body["robot"].clone()]);
+    body["completion"] = json!({"code": "NOQ1"});
+    let created = call(
+        &app,
+        Method::POST,
+        "/v1/scenarios",
+        TOKEN,
+        Some(&body),
+        None,
+    )
+    .await;
+    assert_eq!(created.status, StatusCode::ACCEPTED, "{}", created.text);
+    while let implicit_goals::runtime::worker::RunOnce::Computed(_) =
+        implicit_goals::runtime::worker::run_once(&app.state)
+            .await
+            .unwrap()
+    {}
+    let id = created.json()["id"].as_str().unwrap();
+    let key = created.json()["join_key"].as_str().unwrap();
+    let joined = join(&app, id, key, json!({})).await;
+    assert_eq!(joined.status, StatusCode::CREATED, "{}", joined.text);
+    assert_eq!(joined.json()["status"], "finished");
+    assert_eq!(
+        joined.json()["completion"],
+        json!({"url": null, "code": "NOQ1"})
+    );
+}
+
+async fn a_participant_draws_the_task_only_when_the_scenario_shows_it(store: Store) {
+    let app = app(store).await;
+    let (id, key) = scenario(&app, json!({"show_drawing": true})).await;
+    let own = join(&app, &id, &key, json!({})).await;
+    let other = join(&app, &id, &key, json!({})).await;
+    assert_eq!(own.json()["show_drawing"], true);
+    let session = own.json()["id"].as_str().unwrap();
+    let own_key = own.json()["session_key"].as_str().unwrap();
+    let other_key = other.json()["session_key"].as_str().unwrap();
+    let path = format!("/v1/sessions/{session}/request?models=tabular");
+    let drawn = call(&app, Method::GET, &path, own_key, None, None).await;
+    assert_eq!(drawn.status, StatusCode::OK, "{}", drawn.text);
+    // The robot's model, and nothing of the study's design.
+    assert_eq!(drawn.json(), &json!({"robot": museum()["robot"]}));
+    let operator = call(&app, Method::GET, &path, TOKEN, None, None).await;
+    assert_eq!(operator.json()["humans"], museum()["humans"]);
+    let others = call(&app, Method::GET, &path, other_key, None, None).await;
+    assert_eq!(others.status, StatusCode::FORBIDDEN, "{}", others.text);
+
+    let (plain, plain_key) = scenario(&app, json!({"show_drawing": false})).await;
+    let joined = join(&app, &plain, &plain_key, json!({})).await;
+    assert!(
+        joined.json().get("show_drawing").is_none(),
+        "{}",
+        joined.text
+    );
+    let session = joined.json()["id"].as_str().unwrap();
+    let key = joined.json()["session_key"].as_str().unwrap();
+    let path = format!("/v1/sessions/{session}/request");
+    let refused = call(&app, Method::GET, &path, key, None, None).await;
+    assert_eq!(refused.status, StatusCode::FORBIDDEN, "{}", refused.text);
+    assert_eq!(kind(&refused), "urn:implicit-goals:problem:forbidden");
+
+    let mut body = museum();
+    body["show_drawing"] = json!("yes");
+    let bad = call(
+        &app,
+        Method::POST,
+        "/v1/scenarios",
+        TOKEN,
+        Some(&body),
+        None,
+    )
+    .await;
+    assert_eq!(bad.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", bad.text);
+    assert_eq!(bad.json()["errors"][0]["pointer"], "/show_drawing");
 }
 
 async fn the_study_data_holds_every_participant_and_their_timing(store: Store) {

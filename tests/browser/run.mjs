@@ -1076,6 +1076,50 @@ test("a participant from a Prolific link on a phone: plain words, the question i
   assert.deepEqual(problems, []);
 });
 
+for (const example of ["museum", "grid"]) {
+  test(`a participant shown the ${example} on a phone: the whole drawing in the screen's width, the asked place marked, the route drawn at the end`, async () => {
+    const base = await startService(["--api-token", "s3cret"]);
+    const examples = await api(base, "/assets/examples.json");
+    const body = { ...examples[example], name: "Which way?", show_drawing: true };
+    const created = await (await fetch(`${base}/v1/scenarios`, { method: "POST", headers: { "content-type": "application/json", authorization: "Bearer s3cret" }, body: JSON.stringify(body) })).json();
+    const { page, problems } = await open(base, { width: 390, height: 844 });
+    await page.goto(`${base}${created.join_path}`);
+    const words = () => page.evaluate(() => `${document.body.innerText}\n${document.querySelector("#p-drawing").textContent}`);
+    const fits = () => page.evaluate(() => {
+      const box = document.querySelector("#p-map svg").getBoundingClientRect();
+      return box.width > 100 && box.left >= 0 && box.right <= innerWidth && document.documentElement.scrollWidth <= innerWidth;
+    });
+    for (let asked = 0; asked < 30; asked++) {
+      await page.waitForSelector("#p-question:not([hidden]), #p-end:not([hidden])");
+      if (await page.isVisible("#p-end")) break;
+      await page.waitForSelector("#p-drawing:not([hidden])");
+      assert.ok(await questionInView(page), "the question and its buttons come before the drawing");
+      assert.ok(await fits(), "the whole drawing fits the width");
+      const marked = await page.evaluate(() => document.querySelector("#p-map [data-mark=asked]")?.closest("[data-state]")?.getAttribute("data-state"));
+      const [row] = (await (await fetch(`${base}/v1/scenarios/${created.id}/sessions?status=all`, { headers: { authorization: "Bearer s3cret" } })).text()).split("\n").filter((l) => l.trim()).map((l) => JSON.parse(l));
+      const session = await (await fetch(`${base}/v1/sessions/${row.id}`, { headers: { authorization: "Bearer s3cret" } })).json();
+      assert.equal(marked, session.next_query.state, "the place asked about is marked");
+      assert.doesNotMatch(await words(), JARGON, await words());
+      if (asked === 0) await page.screenshot({ path: join(shots, `participant-drawing-${example}-390.png`), fullPage: true });
+      const question = await page.textContent("#p-question-text");
+      await page.click("#p-no");
+      await page.waitForFunction((q) => document.querySelector("#p-question").hidden || document.querySelector("#p-question-text").textContent !== q, question);
+    }
+    await page.waitForSelector("#p-end:not([hidden])");
+    await page.waitForSelector("#p-drawing:not([hidden])");
+    assert.ok(await fits(), "the whole route fits the width");
+    assert.ok(await page.evaluate(() => document.querySelectorAll("#p-map [data-route]").length > 0), "the route is drawn");
+    assert.doesNotMatch(await words(), JARGON, await words());
+    await page.screenshot({ path: join(shots, `participant-drawing-${example}-end-390.png`), fullPage: true });
+    // Without show_drawing the page draws nothing and asks for no model.
+    const plain = await (await fetch(`${base}/v1/scenarios`, { method: "POST", headers: { "content-type": "application/json", authorization: "Bearer s3cret" }, body: JSON.stringify({ ...examples[example], name: "Which way?" }) })).json();
+    await page.goto(`${base}${plain.join_path}`);
+    await page.waitForSelector("#p-question:not([hidden])");
+    assert.equal(await page.isVisible("#p-drawing"), false);
+    assert.deepEqual(problems, []);
+  });
+}
+
 test("a scenario behind an API token: the page asks for it, then shows the scenario", async () => {
   const base = await startService(["--api-token", "s3cret"]);
   const examples = await api(base, "/assets/examples.json");

@@ -96,9 +96,11 @@ export async function answer(id, state, isSubgoal, { key = null, responseMs = nu
 /**
  * The request a session was created with (its models and options); with
  * `models` "tabular", models from other tools as the service read them.
+ * With the session's `key` (a scenario that shows its drawing), the
+ * robot's model alone.
  */
-export async function sessionRequest(id, models = "as_posted") {
-  return (await call("GET", `${sessionPath(id)}/request?models=${models}`)).json();
+export async function sessionRequest(id, models = "as_posted", key = null) {
+  return (await call("GET", `${sessionPath(id)}/request?models=${models}`, { key })).json();
 }
 
 /** Every candidate's question and explanation, once computed. */

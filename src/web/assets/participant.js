@@ -10,14 +10,15 @@
 // Every word shown here is plain: no term of the method, and the service's
 // own error sentences are never shown, only what a person can do.
 
-import { ApiError, answer, join, joinView, nextChange, readSession } from "./api.js";
+import { ApiError, answer, join, joinView, nextChange, readSession, sessionRequest } from "./api.js";
+import { draw, legend, swatch } from "./draw.js";
 import { routeSentence } from "./words.js";
 
 const $ = (id) => document.getElementById(id);
 const SAVED = (scenario) => `implicit-goals:joined:${scenario}`;
 const ID_PARAMETERS = ["participant", "PROLIFIC_PID", "workerId"];
 
-let current = null; // {scenario, key, participant, parameters, view, session, sessionKey, body, etag, shownAt}
+let current = null; // {scenario, key, participant, parameters, view, session, sessionKey, body, etag, shownAt, robot}
 let generation = 0; // bumped when the participant's page is left or opened again
 
 function show(id, visible) {
@@ -54,6 +55,7 @@ export function leaveParticipant() {
 /** One screen of the page: its heading and its sentences; the others hidden. */
 function screen(name, title, sentences = []) {
   for (const part of ["p-intro", "p-question", "p-end", "p-notice"]) show(part, part === name);
+  show("p-drawing", false);
   if (title !== null) $("p-title").textContent = title;
   if (name === "p-notice") {
     const list = $("p-notice-text");
@@ -106,7 +108,7 @@ function save(scenario, session, key, participant) {
 export async function openParticipant(address) {
   const mine = ++generation;
   document.body.classList.add("participant");
-  current = { ...address, view: null, session: null, sessionKey: null, body: null, etag: null, shownAt: 0 };
+  current = { ...address, view: null, session: null, sessionKey: null, body: null, etag: null, shownAt: 0, robot: null };
   screen("p-notice", "Opening the study\u2026", []);
   show("p-retry", false);
   try {
@@ -184,11 +186,69 @@ async function follow(mine) {
   for (;;) {
     if (mine !== generation) return;
     const body = current.body;
-    if (body.status !== "queued" && body.status !== "computing") return render();
+    if (body.status !== "queued" && body.status !== "computing") {
+      await fetchTask(mine);
+      if (mine === generation) render();
+      return;
+    }
     screen("p-notice", null, ["Getting your first question ready\u2026"]);
     const next = await nextChange(current.session, current.etag, current.sessionKey);
     if (next.body) Object.assign(current, { body: next.body, etag: next.etag });
   }
+}
+
+/** The task to draw, when the scenario shows it (without it, words only). */
+async function fetchTask(mine) {
+  if (!current.body.show_drawing || current.robot) return;
+  try {
+    const { robot } = await sessionRequest(current.session, "tabular", current.sessionKey);
+    if (mine === generation) current.robot = robot;
+  } catch { /* the questions do not need it */ }
+}
+
+/** What each mark on the drawing means, in a participant's words. */
+const MARKS = {
+  asked: "the place this question is about",
+  candidate: "a place you may be asked about",
+  yes: "you said yes: the route must pass it",
+  no: "you said no",
+  route: "the route",
+  edge: "a way from one place to another",
+  "dead-end": "\u201c(dead end)\u201d after a name: there is no way on from there",
+  door: "a one-way door: every move on it goes the way the wedge points",
+  wall: "a wall",
+  puddle: "a puddle: moves slip more often there",
+};
+
+/** Draws the task under the question or the route (`ended`), the whole of it in the width of the screen. */
+function showTask(body, ended) {
+  const robot = current.robot;
+  const answers = new Map((body.answers || []).map((a) => [a.state, a.is_subgoal]));
+  const outcome = body.outcome;
+  const route = ended ? (outcome?.kind === "achievable" ? outcome : outcome?.best_effort)?.route : null;
+  const view = {
+    candidates: new Set(ended ? [] : (body.candidates || []).map((c) => c.state)),
+    unachievable: new Set(),
+    answers,
+    asked: ended ? null : body.next_query?.state ?? null,
+    route: Array.isArray(route) ? route.map((r) => r.state) : null,
+    rules: [],
+    onChoose: null,
+  };
+  const drawn = robot ? draw(robot, view) : null;
+  if (!drawn) return;
+  const svg = drawn.svg;
+  for (const name of ["width", "height"]) svg.removeAttribute(name);
+  svg.setAttribute("aria-label", "A map of the places on the way");
+  svg.querySelector("title").textContent = "A map of the places on the way";
+  $("p-map").replaceChildren(svg);
+  const items = legend(robot, view).filter(([kind]) => MARKS[kind]).map(([kind]) => {
+    const item = document.createElement("li");
+    item.append(swatch(kind, Boolean(robot.grid)), document.createTextNode(MARKS[kind]));
+    return item;
+  });
+  $("p-legend").replaceChildren(...items);
+  show("p-drawing", true);
 }
 
 /** "Question 2, about 1 more to go". */
@@ -209,6 +269,7 @@ function render() {
     $("p-question-text").textContent = query.question;
     $("p-why").textContent = query.explanation;
     for (const button of ["p-yes", "p-no"]) $(button).disabled = false;
+    showTask(body, false);
     current.shownAt = performance.now();
     return;
   }
@@ -235,6 +296,7 @@ function finish(body) {
   show("p-done", Boolean(completion?.url));
   if (completion?.url) $("p-done").href = completion.url;
   show("p-close", !completion?.url);
+  showTask(body, true);
   $("p-end-title").focus();
 }
 
