@@ -36,6 +36,7 @@ pub mod problem;
 pub mod join_limits;
 pub mod key_cache;
 pub mod live;
+pub mod lru;
 pub mod settings;
 pub mod state;
 pub mod versions;

@@ -106,7 +106,7 @@ impl Feed {
             // Subscribed before reading, so a change in between still wakes.
             let mut changes = match self.changes.take() {
                 Some(changes) => changes,
-                None => self.state.live.watch(&self.id),
+                None => self.state.live.changes.watch(&self.id),
             };
             changes.borrow_and_update();
             let now = match self.first.take() {

@@ -36,7 +36,7 @@ pub async fn answer(
     check_id(id)?;
     // The guard is owned so that the commit below can keep it if this
     // request is dropped.
-    let mut guard = state.live.session_lock(id).lock_owned().await;
+    let mut guard = state.live.locks.of(id).lock_owned().await;
     let mut stale_read_at = None;
     loop {
         match answer_once(state, id, &input, guard).await? {
@@ -171,7 +171,7 @@ async fn answer_once(
     let (store, live, session) = (state.store.clone(), state.live.clone(), id.to_owned());
     let (guard, recorded) = tokio::spawn(async move {
         let recorded = store.record_answer(recorded).await;
-        live.forget_written(&session);
+        live.kept.forget(&session);
         (guard, recorded)
     })
     .await
@@ -209,10 +209,10 @@ async fn answer_once(
     let body = body_of(state, &row, &answers).await?;
     keep_session(state, row, answers);
     drop(guard);
-    state.live.changed(id);
+    state.live.changes.changed(id);
     if let (Some(scenario), Status::Finished) = (&scenario, status) {
         super::refit::refit_soon(state, scenario);
-        state.live.changed(scenario);
+        state.live.changes.changed(scenario);
     }
     Ok(Attempt::Answered(Box::new(body)))
 }
@@ -237,7 +237,7 @@ async fn kept_session(
         mut row,
         answers,
         restorable,
-    }) = state.live.written(id, now_millis())
+    }) = state.live.kept.get(id, now_millis())
     else {
         return Ok(None);
     };
@@ -250,7 +250,7 @@ async fn kept_session(
         Some(planner) => Ok(Some((row, answers, Some(planner)))),
         None if restorable => Ok(Some((row, answers, None))),
         None => {
-            state.live.forget_written(id);
+            state.live.kept.forget(id);
             Ok(None)
         }
     }
@@ -265,7 +265,7 @@ fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) 
     if row.status != Status::AwaitingAnswer {
         // A finished session is read from the store, never from an older
         // kept row.
-        state.live.forget_written(&row.id);
+        state.live.kept.forget(&row.id);
         return;
     }
     if row.scenario_id.is_some() {
@@ -274,7 +274,7 @@ fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) 
         row.request = String::new();
         row.analysis = None;
     }
-    state.live.keep_written(KeptSession {
+    state.live.kept.keep(KeptSession {
         row,
         answers,
         restorable: false,
@@ -293,7 +293,7 @@ pub(super) fn keep_read_session(state: &AppState, row: SessionRow, answers: Vec<
     if state.live.planner(&row.id, row.warnings.0.len()).is_some() {
         keep_session(state, row, answers);
     } else {
-        state.live.keep_written(KeptSession {
+        state.live.kept.keep(KeptSession {
             row,
             answers,
             restorable: true,

@@ -8,7 +8,7 @@ use crate::store::records::{KIND_SCENARIO, KIND_SESSION};
 /// Deletes a session.
 pub async fn delete(state: &AppState, id: &str) -> Result<(), Problem> {
     check_id(id)?;
-    let lock = state.live.session_lock(id);
+    let lock = state.live.locks.of(id);
     let _guard = lock.lock().await;
     if !state.store.delete(id, KIND_SESSION).await? {
         return Err(Problem::not_found(format!("no session {id:?}")));
@@ -25,7 +25,7 @@ pub async fn delete_scenario(state: &AppState, id: &str) -> Result<(), Problem> 
         return Err(Problem::not_found(format!("no scenario {id:?}")));
     }
     state.live.forget(id);
-    state.live.forget_sessions_of(id);
+    state.live.kept.forget_sessions_of(id);
     state.versions.forget(id);
     state.keys.forget_joins(id);
     Ok(())

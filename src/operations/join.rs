@@ -38,7 +38,7 @@ pub async fn replace_join_key(state: &AppState, id: &str) -> Result<ScenarioSnap
     if replaced.is_none() {
         return Err(Problem::not_found(format!("no scenario {id:?}")));
     }
-    state.live.changed(id);
+    state.live.changes.changed(id);
     scenario_snapshot(state, id, false).await
 }
 
@@ -67,6 +67,6 @@ pub async fn close_scenario(state: &AppState, id: &str) -> Result<ScenarioSnapsh
     if !state.store.close_scenario(id).await? {
         return Err(Problem::not_found(format!("no scenario {id:?}")));
     }
-    state.live.changed(id);
+    state.live.changes.changed(id);
     scenario_snapshot(state, id, false).await
 }

@@ -67,13 +67,14 @@ async fn follow_scenario(
     row: &mut SessionRow,
     scenario: &str,
 ) -> Result<(), Problem> {
-    state.live.follow(&row.id, scenario);
+    state.live.changes.follow(&row.id, scenario);
     let Some((source, _)) = state.store.get(scenario).await? else {
         return Err(Problem::not_found(format!("no session {:?}", row.id)));
     };
     match source.status {
         Status::Queued | Status::Computing => {
-            let progress = (state.live.progress(scenario)).or_else(|| source.stored_progress());
+            let progress =
+                (state.live.computations.progress(scenario)).or_else(|| source.stored_progress());
             row.status = source.status;
             row.progress = Some(Json(progress));
         }
@@ -148,8 +149,7 @@ pub(super) async fn body_of(
     row: &SessionRow,
     answers: &[AnswerRow],
 ) -> Result<SessionBody, Problem> {
-    let progress = state
-        .live
+    let progress = (state.live.computations)
         .progress(&row.id)
         .or_else(|| row.stored_progress());
     let rules = rules_of(state, row).await?;

@@ -33,7 +33,7 @@ pub struct Snapshot {
 /// ([`keep_read_session`]): a client typically reads a session and then
 /// answers it.
 pub async fn snapshot(state: &AppState, id: &str) -> Result<Snapshot, Problem> {
-    let lock = state.live.session_lock(id);
+    let lock = state.live.locks.of(id);
     let quiet = lock.try_lock().ok();
     let (row, answers) = load(state, id).await?;
     let body = body_of(state, &row, &answers).await?;
@@ -76,7 +76,7 @@ where
     let deadline = tokio::time::Instant::now() + wait;
     loop {
         // Subscribed before reading, so a change in between still wakes.
-        let mut changes = state.live.watch(id);
+        let mut changes = state.live.changes.watch(id);
         let now = take().await?;
         if settled(&now) || tokio::time::Instant::now() >= deadline {
             return Ok(now);

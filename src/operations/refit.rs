@@ -84,6 +84,6 @@ pub async fn refit_if_due(state: &AppState, scenario: &str) -> Result<bool, Stri
         stored = stored_now,
         "fitted the scenario's prior"
     );
-    state.live.changed(scenario);
+    state.live.changes.changed(scenario);
     Ok(stored_now)
 }

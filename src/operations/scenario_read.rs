@@ -65,7 +65,7 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
         .collect();
     let counts = state.store.session_counts(&row.id).await?;
     let finished = all_finished(state, &row.id).await?;
-    let progress = (state.live.progress(&row.id)).or_else(|| row.stored_progress());
+    let progress = (state.live.computations.progress(&row.id)).or_else(|| row.stored_progress());
     let join_key = (state.store.scenario_keys(&row.id).await?)
         .and_then(|k| Some(keys::join_key(k.secret.as_deref()?, k.join_generation).key));
     let results = row.results.map(|r| r.0);

@@ -75,7 +75,7 @@ pub(super) async fn start(
         Scenario::Computed(head) => &head.participation,
         Scenario::Computing(waiting) => &waiting.1,
     };
-    let consented_at = admit(state, access, &of, rules)?;
+    let consented_at = admit(state, access, &of, rules).await?;
     let session_key = IssuedKey::random();
     let attributes = (rules.attributes_of(of.parameters.as_ref(), of.attributes.as_ref()))
         .map(serde_json::Value::Object);
@@ -97,7 +97,7 @@ pub(super) async fn start(
             wait_for(state, &waiting.0, &of, joined, &session_key, text, key).await?
         }
     };
-    state.live.changed(&of.scenario);
+    state.live.changes.changed(&of.scenario);
     Ok(created)
 }
 
@@ -145,7 +145,7 @@ fn not_found_at_scenario(problem: Problem) -> Problem {
 /// its closing time, its consent); when the participant consented.
 /// Closing by the operator and the number of sessions are checked where
 /// the session is stored, so that they hold across processes.
-fn admit(
+async fn admit(
     state: &AppState,
     access: &Access,
     of: &SessionOf,
@@ -170,6 +170,17 @@ fn admit(
         return Err(closed());
     }
     if rules.consent.is_some() && !of.consent {
+        // A join refused anyway is told why: a page that cannot know
+        // whether its participant joined before tries without consent.
+        let row = load_scenario(state, &of.scenario).await?;
+        if row.closed_at.is_some() {
+            return Err(closed());
+        }
+        if let Some(max) = rules.max_sessions {
+            if state.store.session_counts(&of.scenario).await?.sessions >= max as i64 {
+                return Err(scenario_full());
+            }
+        }
         return Err(Problem::invalid(vec![FieldError::new(
             "/consent",
             "this scenario asks for consent: join with \"consent\": true once the participant \
@@ -177,6 +188,15 @@ fn admit(
         )]));
     }
     Ok(of.consent.then(now_rfc3339))
+}
+
+/// The `409` of a join to a full scenario.
+fn scenario_full() -> Problem {
+    Problem::of_kind(
+        StatusCode::CONFLICT,
+        "scenario-full",
+        "this scenario has as many participants as it takes",
+    )
 }
 
 /// The `409` of a join to a closed scenario.
@@ -293,13 +313,7 @@ async fn existing(state: &AppState, inserted: Inserted) -> Result<Created, Probl
         Inserted::KeyReused => return Err(key_reused("session")),
         Inserted::Full => return Err(full(state)),
         Inserted::Closed => return Err(closed()),
-        Inserted::ScenarioFull => {
-            return Err(Problem::of_kind(
-                StatusCode::CONFLICT,
-                "scenario-full",
-                "this scenario has as many participants as it takes",
-            ))
-        }
+        Inserted::ScenarioFull => return Err(scenario_full()),
         Inserted::New => {
             return Err(Problem::internal(
                 "a new session was taken for one stored before",

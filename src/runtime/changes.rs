@@ -34,17 +34,17 @@ pub async fn run(state: AppState) {
             Change::Changed(id) => {
                 // A scenario's join key may have been replaced there.
                 state.keys.forget_joins(&id);
-                state.live.changed(&id);
+                state.live.changes.changed(&id);
             }
             Change::Queued(id) => {
-                state.live.changed(&id);
+                state.live.changes.changed(&id);
                 state.wake.notify_one();
             }
             Change::Missed => {
                 // Whatever happened meanwhile, every waiter reads again,
                 // and every join key is looked up again.
                 state.keys.forget_all_joins();
-                state.live.changed_all();
+                state.live.changes.changed_all();
                 state.wake.notify_one();
             }
         }

@@ -108,7 +108,7 @@ async fn compute(state: &AppState, job: Job) {
     if let Some(heartbeat) = heartbeat {
         heartbeat.abort();
     }
-    let progress = state.live.progress(&id);
+    let progress = state.live.computations.progress(&id);
     let mut kept = None;
     let stored = match outcome {
         _ if lease_lost.load(Ordering::Relaxed) => {
@@ -182,7 +182,7 @@ async fn renew_lease(state: AppState, id: String, lost: Arc<AtomicBool>) {
     let mut stored_progress = None;
     loop {
         tokio::time::sleep(tick).await;
-        let progress = state.live.progress(&id);
+        let progress = state.live.computations.progress(&id);
         let moved = progress != stored_progress;
         if !moved && renewed.elapsed() < renew_every {
             continue;
@@ -219,7 +219,7 @@ fn analyse(
         if state.shutdown.is_cancelled() {
             return Err(Stopped("the service is shutting down".into()));
         }
-        if state.live.is_deleted(id) {
+        if state.live.computations.is_deleted(id) {
             return Err(Stopped("the session was deleted".into()));
         }
         if lease_lost.load(Ordering::Relaxed) {
@@ -241,7 +241,7 @@ fn analyse(
     let step = planner.step(&[], Some(deadline))?;
     let warnings = session_warnings(&validation_warnings, &planner.analysis().warnings);
     let status = Status::after(&step);
-    let progress = state.live.progress(id);
+    let progress = state.live.computations.progress(id);
     let computed = Computed {
         status,
         progress,

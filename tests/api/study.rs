@@ -17,6 +17,7 @@ use crate::harness::{on_both_stores, spawn_app_with, Store, TestApp, TestRespons
 
 on_both_stores!(
     a_closed_or_full_scenario_refuses_joins_but_not_its_participants,
+    a_join_refused_anyway_says_so_before_asking_for_consent,
     joins_past_the_rate_are_told_when_to_come_back,
     an_idle_session_is_abandoned_and_kept,
     a_finished_session_sends_its_participant_on,
@@ -156,6 +157,29 @@ async fn a_closed_or_full_scenario_refuses_joins_but_not_its_participants(store:
     let late = join(&app, &over, &key, json!({})).await;
     assert_eq!(late.status, StatusCode::CONFLICT, "{}", late.text);
     assert_eq!(kind(&late), "urn:implicit-goals:problem:scenario-closed");
+}
+
+async fn a_join_refused_anyway_says_so_before_asking_for_consent(store: Store) {
+    let app = app(store).await;
+    let consent = json!({"consent": "I agree.", "max_sessions": 1});
+    let (full, key) = scenario(&app, consent.clone()).await;
+    let first = join(&app, &full, &key, json!({"consent": true})).await;
+    assert_eq!(first.status, StatusCode::CREATED, "{}", first.text);
+    let late = join(&app, &full, &key, json!({"participant": "late"})).await;
+    assert_eq!(late.status, StatusCode::CONFLICT, "{}", late.text);
+    assert_eq!(kind(&late), "urn:implicit-goals:problem:scenario-full");
+
+    let (closing, key) = scenario(&app, consent).await;
+    let path = format!("/v1/scenarios/{closing}/close");
+    call(&app, Method::POST, &path, TOKEN, None, None).await;
+    let late = join(&app, &closing, &key, json!({"participant": "late"})).await;
+    assert_eq!(late.status, StatusCode::CONFLICT, "{}", late.text);
+    assert_eq!(kind(&late), "urn:implicit-goals:problem:scenario-closed");
+
+    let (open, key) = scenario(&app, json!({"consent": "I agree."})).await;
+    let unconsented = join(&app, &open, &key, json!({"participant": "p"})).await;
+    assert_eq!(unconsented.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(unconsented.json()["errors"][0]["pointer"], "/consent");
 }
 
 async fn joins_past_the_rate_are_told_when_to_come_back(store: Store) {

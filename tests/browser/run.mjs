@@ -1076,6 +1076,36 @@ test("a participant from a Prolific link on a phone: plain words, the question i
   assert.deepEqual(problems, []);
 });
 
+test("a participant's double tap answers one question, and a closed study says so to a returning platform link", async () => {
+  const base = await startService(["--api-token", "s3cret"]);
+  const examples = await api(base, "/assets/examples.json");
+  const operator = { "content-type": "application/json", authorization: "Bearer s3cret" };
+  const body = { ...examples.museum, name: "Which way?", consent: "I agree to take part." };
+  const created = await (await fetch(`${base}/v1/scenarios`, { method: "POST", headers: operator, body: JSON.stringify(body) })).json();
+  const { page, problems } = await open(base, { width: 390, height: 844 });
+  await page.goto(`${base}${created.join_path}?PROLIFIC_PID=tapper`);
+  await page.check("#p-agree");
+  await page.click("#p-start");
+  await page.waitForSelector("#p-question:not([hidden])");
+  const box = await page.locator("#p-yes").boundingBox();
+  const question = await page.textContent("#p-question-text");
+  await page.waitForTimeout(600);
+  // Two taps 150 ms apart where Yes is, as a hurried thumb gives them.
+  await page.mouse.click(box.x + box.width / 2, box.y + box.height / 2);
+  await page.waitForTimeout(150);
+  await page.mouse.click(box.x + box.width / 2, box.y + box.height / 2);
+  await page.waitForTimeout(1000);
+  const rows = (await (await fetch(`${base}/v1/scenarios/${created.id}/sessions?status=all`, { headers: operator })).text()).split("\n").filter((l) => l.trim()).map((l) => JSON.parse(l));
+  assert.equal(rows[0].answers.length, 1, `${question}: ${JSON.stringify(rows[0].answers)}`);
+  // Closed: a new participant from the platform is told so, in the study's words.
+  await fetch(`${base}/v1/scenarios/${created.id}/close`, { method: "POST", headers: operator });
+  const { page: late, problems: lateProblems } = await open(base, { width: 390, height: 844 });
+  await late.goto(`${base}${created.join_path}?PROLIFIC_PID=late-comer`);
+  await late.waitForFunction(() => /This study is closed/.test(document.querySelector("#p-title").textContent));
+  assert.deepEqual(problems, []);
+  assert.deepEqual(lateProblems.filter((p) => !/409/.test(p)), []);
+});
+
 for (const example of ["museum", "grid"]) {
   test(`a participant shown the ${example} on a phone: the whole drawing in the screen's width, the asked place marked, the route drawn at the end`, async () => {
     const base = await startService(["--api-token", "s3cret"]);

@@ -729,6 +729,7 @@ async function join(id) {
 }
 
 function route() {
+  document.body.classList.remove("booting");
   const joining = joinAddress(location.hash, location.search);
   if (joining || /^#\/join(\/|$)/.test(location.hash)) {
     following = null;

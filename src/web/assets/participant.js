@@ -17,6 +17,7 @@ import { routeSentence } from "./words.js";
 const $ = (id) => document.getElementById(id);
 const SAVED = (scenario) => `implicit-goals:joined:${scenario}`;
 const ID_PARAMETERS = ["participant", "PROLIFIC_PID", "workerId"];
+const SETTLE_MS = 500; // a new question takes no answer sooner
 
 let current = null; // {scenario, key, participant, parameters, view, session, sessionKey, body, etag, shownAt, robot}
 let generation = 0; // bumped when the participant's page is left or opened again
@@ -52,11 +53,11 @@ export function leaveParticipant() {
   document.title = "implicit-goals";
 }
 
-/** One screen of the page: its heading and its sentences; the others hidden. */
+/** One screen of the page: its heading (the study's name unless given) and its sentences; the others hidden. */
 function screen(name, title, sentences = []) {
   for (const part of ["p-intro", "p-question", "p-end", "p-notice"]) show(part, part === name);
   show("p-drawing", false);
-  if (title !== null) $("p-title").textContent = title;
+  $("p-title").textContent = title ?? (current?.view?.name || "A short study");
   if (name === "p-notice") {
     const list = $("p-notice-text");
     list.replaceChildren(...sentences.map((words) => Object.assign(document.createElement("p"), { textContent: words })));
@@ -115,7 +116,6 @@ export async function openParticipant(address) {
     const view = await joinView(address.scenario, address.key);
     if (mine !== generation) return;
     current.view = view;
-    $("p-title").textContent = view.name || "A short study";
     document.title = view.name || "A short study";
     // This browser's session of the scenario, for the same person.
     const before = saved(address.scenario);
@@ -268,9 +268,16 @@ function render() {
     $("p-progress").textContent = progressWords(query);
     $("p-question-text").textContent = query.question;
     $("p-why").textContent = query.explanation;
-    for (const button of ["p-yes", "p-no"]) $(button).disabled = false;
     showTask(body, false);
     current.shownAt = performance.now();
+    // A second tap meant for the question just answered must not answer
+    // this one, which appears under the same finger: the buttons wait.
+    for (const button of ["p-yes", "p-no"]) $(button).disabled = true;
+    const shown = current.shownAt;
+    setTimeout(() => {
+      if (current?.shownAt !== shown) return;
+      for (const button of ["p-yes", "p-no"]) $(button).disabled = false;
+    }, SETTLE_MS);
     return;
   }
   if (body.status === "finished") return finish(body);
@@ -303,7 +310,7 @@ function finish(body) {
 async function reply(isSubgoal) {
   const body = current?.body;
   const query = body?.next_query;
-  if (!query || body.status !== "awaiting_answer") return;
+  if (!query || body.status !== "awaiting_answer" || $("p-yes").disabled) return;
   for (const button of ["p-yes", "p-no"]) $(button).disabled = true;
   const mine = generation;
   const responseMs = Math.round(performance.now() - current.shownAt);
