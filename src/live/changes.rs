@@ -102,7 +102,7 @@ impl Changes {
     }
 
     /// Counters kept.
-    pub fn len(&self) -> usize {
+    pub fn count(&self) -> usize {
         self.map().counters.len()
     }
 }
@@ -133,6 +133,6 @@ mod tests {
         for i in 0..20_000 {
             drop(changes.watch(&format!("session {i}")));
         }
-        assert!(changes.len() <= UNWATCHED_KEPT + 1, "{}", changes.len());
+        assert!(changes.count() <= UNWATCHED_KEPT + 1, "{}", changes.count());
     }
 }

@@ -58,7 +58,7 @@ impl Computations {
     }
 
     /// Computations running here.
-    pub fn len(&self) -> usize {
+    pub fn count(&self) -> usize {
         self.running().len()
     }
 }

@@ -99,7 +99,7 @@ impl KeptRows {
     }
 
     /// Rows kept, and the bytes they take.
-    pub fn len(&self) -> (usize, usize) {
+    pub fn size(&self) -> (usize, usize) {
         let rows = self.rows();
         (rows.len(), rows.weight())
     }

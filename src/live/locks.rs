@@ -62,7 +62,7 @@ impl SessionLocks {
     }
 
     /// Locks kept.
-    pub fn len(&self) -> usize {
+    pub fn count(&self) -> usize {
         self.locks.lock().expect("session locks").by_session.len()
     }
 }
@@ -79,7 +79,7 @@ mod tests {
         for i in 0..20_000 {
             drop(locks.of(&format!("session {i}")));
         }
-        assert!(locks.len() <= UNHELD_KEPT + 1, "{} locks", locks.len());
+        assert!(locks.count() <= UNHELD_KEPT + 1, "{} locks", locks.count());
         // The held lock survived every sweep: the same mutex is handed out.
         assert!(Arc::ptr_eq(&held, &locks.of("held")));
         drop(guard);

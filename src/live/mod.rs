@@ -224,7 +224,7 @@ mod tests {
             .filter(|i| live.kept.get(&format!("s{i}"), 0).is_some())
             .collect();
         assert_eq!(kept, (1..=fit).collect::<Vec<_>>(), "the first went");
-        assert_eq!(live.kept.len(), (fit, fit * size));
+        assert_eq!(live.kept.size(), (fit, fit * size));
     }
 
     #[test]
@@ -233,12 +233,12 @@ mod tests {
         live.kept.keep(whole("large", 10));
         live.kept.keep(whole("large", LARGEST_KEPT_BYTES + 1));
         assert!(live.kept.get("large", 0).is_none());
-        assert_eq!(live.kept.len(), (0, 0));
+        assert_eq!(live.kept.size(), (0, 0));
         live.kept.keep(whole("large", 10));
         live.kept.keep(whole("large", 20));
         live.kept.forget("other");
         assert_eq!(live.kept.get("large", 0).unwrap().row.request.len(), 20);
-        assert_eq!(live.kept.len(), (1, 20));
+        assert_eq!(live.kept.size(), (1, 20));
     }
 
     #[test]

@@ -67,7 +67,7 @@ impl Planners {
     }
 
     /// Planners kept.
-    pub fn len(&self) -> usize {
+    pub fn count(&self) -> usize {
         self.kept().len()
     }
 }
