@@ -115,9 +115,11 @@ impl Live {
     /// What is held in memory: session locks, change counters, running
     /// computations and kept rows together, and the planners.
     pub fn len(&self) -> (usize, usize) {
-        let held =
-            self.locks.len() + self.changes.len() + self.computations.len() + self.kept.len().0;
-        (held, self.planners.len())
+        let held = self.locks.count()
+            + self.changes.count()
+            + self.computations.count()
+            + self.kept.size().0;
+        (held, self.planners.count())
     }
 }
 
