@@ -13,7 +13,7 @@ use hashlink::LinkedHashMap;
 pub struct Lru<K, V> {
     map: LinkedHashMap<K, V>,
     entries: usize,
-    weight: usize,
+    most_weight: usize,
     weigh: fn(&V) -> usize,
     total: usize,
 }
@@ -30,7 +30,7 @@ impl<K: Hash + Eq, V> Lru<K, V> {
         Lru {
             map: LinkedHashMap::new(),
             entries: entries.max(1),
-            weight,
+            most_weight: weight,
             weigh,
             total: 0,
         }
@@ -63,11 +63,11 @@ impl<K: Hash + Eq, V> Lru<K, V> {
             drop(old);
         }
         let weight = (self.weigh)(&value);
-        if weight > self.weight {
+        if weight > self.most_weight {
             dropped.push((key, value));
             return dropped;
         }
-        while self.map.len() >= self.entries || self.total + weight > self.weight {
+        while self.map.len() >= self.entries || self.total + weight > self.most_weight {
             match self.pop_oldest() {
                 Some(oldest) => dropped.push(oldest),
                 None => break,

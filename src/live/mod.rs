@@ -162,11 +162,11 @@ mod tests {
         let live = Live::new(4);
         live.keep_planner("idle", planner(), 0);
         let _lock = live.locks.of("idle");
-        let mut watching = live.changes.watch("idle");
+        let watching = live.changes.watch("idle");
         live.forget("idle");
         assert!(watching.has_changed().is_err(), "its watchers see the end");
         live.computation_started("running");
-        let mut running = live.changes.watch("running");
+        let running = live.changes.watch("running");
         live.set_progress(
             "running",
             crate::views::status::Progress {
