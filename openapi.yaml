@@ -530,8 +530,8 @@ paths:
         - name: participants
           in: query
           required: false
-          description: 'Absent: participant ids as given; `pseudonymised`: as HMAC-SHA-256 under the scenario''s secret (hex); `omit`: left out.'
-          schema: {type: string, enum: [pseudonymised, omit]}
+          description: 'Absent or `as_given`: participant ids as given; `pseudonymised`: as HMAC-SHA-256 under the scenario''s secret (hex); `omit`: left out.'
+          schema: {type: string, enum: [as_given, pseudonymised, omit]}
         - name: shape
           in: query
           required: false
@@ -1262,7 +1262,7 @@ components:
           description: The page's address for participants, `/#/join/{id}/{join_key}`; a recruitment platform may append its parameters.
           type: [string, 'null']
         closed_at:
-          description: When the operator closed it to joins (`POST /v1/scenarios/{id}/close`).
+          description: When it closed to joins (`POST /v1/scenarios/{id}/close`, or its `closes_at` once passed).
           type: [string, 'null']
           format: date-time
     JoinView:

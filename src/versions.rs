@@ -4,10 +4,11 @@
 //! start a new session of that version takes. All of it can be rebuilt
 //! from the store.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 use std::sync::{Arc, Mutex};
 
 use crate::live::SharedPlanner;
+use crate::lru::Lru;
 use crate::participation::Participation;
 use crate::views::results::ResultsView;
 use crate::views::status::{Progress, Status};
@@ -44,25 +45,30 @@ pub struct ScenarioHead {
 /// The version planners, least recently used dropped first.
 pub struct Versions {
     map: Mutex<VersionMap>,
-    capacity: usize,
 }
 
-#[derive(Default)]
 struct VersionMap {
-    entries: HashMap<(String, i64), (Arc<VersionPlanner>, u64)>,
-    clock: u64,
+    planners: Lru<(String, i64), Arc<VersionPlanner>>,
     /// Scenarios whose fit runs in this process.
     fitting: HashSet<String>,
     /// The heads of computed scenarios.
-    heads: HashMap<String, Arc<ScenarioHead>>,
+    heads: Lru<String, Arc<ScenarioHead>>,
 }
+
+/// Heads kept per planner kept: a head is small, and a scenario's
+/// sessions need it whichever version they ask under.
+const HEADS_PER_PLANNER: usize = 16;
 
 impl Versions {
     /// At most `capacity` planners.
     pub fn new(capacity: usize) -> Self {
+        let capacity = capacity.max(1);
         Versions {
-            map: Mutex::default(),
-            capacity: capacity.max(1),
+            map: Mutex::new(VersionMap {
+                planners: Lru::new(capacity),
+                fitting: HashSet::new(),
+                heads: Lru::new(HEADS_PER_PLANNER * capacity),
+            }),
         }
     }
 
@@ -72,12 +78,8 @@ impl Versions {
 
     /// The planner of a scenario's version, if kept.
     pub fn get(&self, scenario: &str, version: i64) -> Option<Arc<VersionPlanner>> {
-        let mut map = self.map();
-        map.clock += 1;
-        let now = map.clock;
-        let (planner, used) = map.entries.get_mut(&(scenario.to_owned(), version))?;
-        *used = now;
-        Some(planner.clone())
+        let key = (scenario.to_owned(), version);
+        self.map().planners.get(&key).cloned()
     }
 
     /// Keeps a version's planner, unless one is kept already (another
@@ -89,31 +91,19 @@ impl Versions {
         planner: VersionPlanner,
     ) -> Arc<VersionPlanner> {
         let mut map = self.map();
-        map.clock += 1;
-        let now = map.clock;
         let key = (scenario.to_owned(), version);
-        if let Some((kept, used)) = map.entries.get_mut(&key) {
-            *used = now;
+        if let Some(kept) = map.planners.get(&key) {
             return kept.clone();
         }
-        while map.entries.len() >= self.capacity {
-            let oldest = (map.entries.iter())
-                .min_by_key(|(_, (_, used))| *used)
-                .map(|(key, _)| key.clone());
-            match oldest {
-                Some(oldest) => map.entries.remove(&oldest),
-                None => break,
-            };
-        }
         let planner = Arc::new(planner);
-        map.entries.insert(key, (planner.clone(), now));
+        map.planners.insert(key, planner.clone());
         planner
     }
 
     /// Drops every planner of a deleted scenario.
     pub fn forget(&self, scenario: &str) {
         let mut map = self.map();
-        map.entries.retain(|(s, _), _| s != scenario);
+        map.planners.retain(|(s, _), _| s != scenario);
         map.heads.remove(scenario);
     }
 
@@ -122,15 +112,10 @@ impl Versions {
         self.map().heads.get(scenario).cloned()
     }
 
-    /// Keeps the head of a computed scenario (forgetting every head kept
-    /// when there are many: they are read again from the store).
+    /// Keeps the head of a computed scenario.
     pub fn keep_head(&self, scenario: &str, head: ScenarioHead) -> Arc<ScenarioHead> {
-        let mut map = self.map();
-        if map.heads.len() >= 16 * self.capacity {
-            map.heads.clear();
-        }
         let head = Arc::new(head);
-        map.heads.insert(scenario.to_owned(), head.clone());
+        self.map().heads.insert(scenario.to_owned(), head.clone());
         head
     }
 
@@ -150,7 +135,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_full_cache_drops_the_least_recently_used_version() {
+    fn a_scenario_fits_once_at_a_time() {
         let versions = Versions::new(2);
         assert!(versions.start_fit("s") && !versions.start_fit("s"));
         versions.end_fit("s");

@@ -232,6 +232,7 @@ pub async fn sessions(
         "participants",
         &[
             ("", Participants::AsGiven),
+            ("as_given", Participants::AsGiven),
             ("pseudonymised", Participants::Pseudonymised),
             ("omit", Participants::Omit),
         ],

@@ -8,9 +8,10 @@ use super::read::hold_for;
 use super::scenario_row::load_scenario;
 use super::study::all_finished;
 use super::versions::{current_version, prior_view, version_planner};
-use crate::clock::rfc3339_of_millis;
+use crate::clock::{now_millis, rfc3339_of_millis};
 use crate::entity_tags::entity_tag;
 use crate::keys;
+use crate::participation::Participation;
 use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
@@ -88,8 +89,16 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
         warnings: row.warnings.0,
         join_path: join_key.as_deref().map(|key| join_path(&row.id, key)),
         join_key,
-        closed_at: row.closed_at,
+        closed_at: row
+            .closed_at
+            .or_else(|| passed_closing(&settings.participation)),
     })
+}
+
+/// A scenario's `closes_at`, once it has passed: it closed then.
+fn passed_closing(rules: &Participation) -> Option<String> {
+    let at = rules.closes_at_millis()?;
+    (at <= now_millis()).then(|| rfc3339_of_millis(at))
 }
 
 /// The scenario, held up to `wait` while it computes, or while

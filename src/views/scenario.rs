@@ -51,7 +51,8 @@ pub struct ScenarioBody {
     pub join_key: Option<String>,
     /// The page's address for participants: `/#/join/{id}/{join_key}`.
     pub join_path: Option<String>,
-    /// RFC 3339: when the operator closed it to joins.
+    /// RFC 3339: when it closed to joins (the operator's close, or its
+    /// `closes_at` once passed).
     pub closed_at: Option<String>,
 }
 

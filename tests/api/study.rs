@@ -157,6 +157,25 @@ async fn a_closed_or_full_scenario_refuses_joins_but_not_its_participants(store:
     let late = join(&app, &over, &key, json!({})).await;
     assert_eq!(late.status, StatusCode::CONFLICT, "{}", late.text);
     assert_eq!(kind(&late), "urn:implicit-goals:problem:scenario-closed");
+    let body = call(
+        &app,
+        Method::GET,
+        &format!("/v1/scenarios/{over}"),
+        TOKEN,
+        None,
+        None,
+    )
+    .await;
+    let closed_at = body.json()["closed_at"]
+        .as_str()
+        .unwrap_or_default()
+        .to_owned();
+    assert_eq!(
+        implicit_goals::participation::millis_of(&closed_at),
+        implicit_goals::participation::millis_of(&past),
+        "a passed closes_at is when it closed: {}",
+        body.text
+    );
 }
 
 async fn a_join_refused_anyway_says_so_before_asking_for_consent(store: Store) {
@@ -485,6 +504,10 @@ async fn the_study_data_holds_every_participant_and_their_timing(store: Store) {
     assert_eq!(masked, again, "pseudonyms are stable");
     let omitted = study(&app, &id, "?participants=omit").await;
     assert!(omitted[0].get("participant").is_none(), "{}", omitted[0]);
+    assert_eq!(
+        study(&app, &id, "?participants=as_given&status=all").await,
+        study(&app, &id, "?status=all").await
+    );
 
     let by_answer = study(&app, &id, "?shape=answers").await;
     assert_eq!(by_answer.len(), answers.len());
