@@ -941,6 +941,11 @@ test("a scenario: made on the page, shared, answered by two people, its answers 
   await narrow.waitForSelector("#p-question:not([hidden])");
   assert.ok(await narrow.evaluate(() => document.documentElement.scrollWidth) <= 360);
   await narrow.screenshot({ path: join(shots, "scenario-session-narrow.png"), fullPage: true });
+  // The one in progress comes with the others when asked for.
+  await page.check("#download-all");
+  const everyone = await downloaded(page, "#download-ndjson");
+  const statuses = everyone.text.split("\n").filter((l) => l.trim()).map((l) => JSON.parse(l).status).sort();
+  assert.deepEqual(statuses, ["awaiting_answer", "finished", "finished"]);
   // Closed on its page: a new person is told so, in plain words.
   await page.click("#share-close");
   await page.waitForSelector("#share-closed:not([hidden])");

@@ -174,11 +174,12 @@ function nextLink(header) {
 /**
  * The scenario's finished and abandoned sessions, oldest first, every page
  * followed: the text of each page, as NDJSON or (`csv`) as CSV; with
- * `participants` (`pseudonymised`, `omit`) and `shape` (`answers`).
+ * `participants` (`pseudonymised`, `omit`), `shape` (`answers`) and
+ * `status` (`all`: the sessions in progress too).
  */
-export async function studyPages(id, csv = false, { participants = null, shape = null } = {}) {
+export async function studyPages(id, csv = false, { participants = null, shape = null, status = null } = {}) {
   const pages = [];
-  const choices = [participants && `participants=${participants}`, shape && `shape=${shape}`].filter(Boolean);
+  const choices = [participants && `participants=${participants}`, shape && `shape=${shape}`, status && `status=${status}`].filter(Boolean);
   let path = `${scenarioPath(id)}/sessions?limit=1000${choices.map((c) => `&${c}`).join("")}`;
   for (let guard = 0; path && guard < 10000; guard++) {
     const response = await call("GET", path, { headers: { accept: csv ? "text/csv" : "application/x-ndjson" } });

@@ -279,17 +279,18 @@ function save(text, name, type) {
   setTimeout(() => URL.revokeObjectURL(link.href), 1000);
 }
 
-/** Downloads every finished session of the scenario shown, as NDJSON or CSV. */
 /**
  * Saves the study data: as CSV or NDJSON, by session or (`shape`
- * "answers") by answer, with the participant ids as the page's choice says.
+ * "answers") by answer, with the participant ids and the sessions in
+ * progress as the page's choices say.
  */
 export async function download(csv, shape = null) {
   if (!shown) return;
   const id = shown.id;
   const chosen = $("download-ids").value;
   const participants = chosen === "as_given" ? null : chosen;
-  const pages = await studyPages(id, csv, { participants, shape });
+  const status = $("download-all").checked ? "all" : null;
+  const pages = await studyPages(id, csv, { participants, shape, status });
   const name = `scenario-${id}-${shape === "answers" ? "answers" : "sessions"}`;
   if (csv) {
     // Every page opens with the header: kept once.
