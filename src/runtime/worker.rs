@@ -46,13 +46,21 @@ pub async fn run_once(state: &AppState) -> Result<RunOnce, sqlx::Error> {
     Ok(match state.store.claim().await? {
         Some(job) => {
             let id = job.id.clone();
-            compute(state, job)
-                .instrument(tracing::info_span!("compute", session = %id))
-                .await;
+            let span = span_of(&job);
+            compute(state, job).instrument(span).await;
             RunOnce::Computed(id)
         }
         None => RunOnce::NothingQueued,
     })
+}
+
+/// The log span of a computation, named by what it computes.
+fn span_of(job: &Job) -> tracing::Span {
+    if job.kind == KIND_SCENARIO {
+        tracing::info_span!("compute", scenario = %job.id)
+    } else {
+        tracing::info_span!("compute", session = %job.id)
+    }
 }
 
 /// Runs until shutdown, then waits for the computations in flight to store
@@ -65,7 +73,7 @@ pub async fn run(state: AppState) {
             match state.store.claim().await {
                 Ok(Some(job)) => {
                     let state = state.clone();
-                    let span = tracing::info_span!("compute", session = %job.id);
+                    let span = span_of(&job);
                     running.spawn(
                         async move {
                             compute(&state, job).await;

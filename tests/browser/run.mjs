@@ -1102,6 +1102,16 @@ test("a participant's double tap answers one question, and a closed study says s
   await page.waitForTimeout(1000);
   const rows = (await (await fetch(`${base}/v1/scenarios/${created.id}/sessions?status=all`, { headers: operator })).text()).split("\n").filter((l) => l.trim()).map((l) => JSON.parse(l));
   assert.equal(rows[0].answers.length, 1, `${question}: ${JSON.stringify(rows[0].answers)}`);
+  // Yes to every place: they cannot all be had, and the end says which one is left out.
+  for (let asked = 0; asked < 10 && !(await page.isVisible("#p-end")); asked++) {
+    await page.waitForSelector("#p-question:not([hidden]), #p-end:not([hidden])");
+    if (await page.isVisible("#p-end")) break;
+    const shown = await page.textContent("#p-question-text");
+    await page.click("#p-yes");
+    await page.waitForFunction((q) => document.querySelector("#p-question").hidden || document.querySelector("#p-question-text").textContent !== q, shown);
+  }
+  await page.waitForSelector("#p-end:not([hidden])");
+  assert.match(await page.textContent("#p-route"), /cannot all be passed on one route, so the route keeps as many of them as it can\. It leaves out the (river bridge|city centre)\. From /);
   // Closed: a new participant from the platform is told so, in the study's words.
   await fetch(`${base}/v1/scenarios/${created.id}/close`, { method: "POST", headers: operator });
   const { page: late, problems: lateProblems } = await open(base, { width: 390, height: 844 });

@@ -12,7 +12,7 @@
 
 import { ApiError, answer, join, joinView, nextChange, readSession, sessionRequest } from "./api.js";
 import { draw, legend, swatch } from "./draw.js";
-import { routeSentence } from "./words.js";
+import { listOf, routeSentence } from "./words.js";
 
 const $ = (id) => document.getElementById(id);
 const SAVED = (scenario) => `implicit-goals:joined:${scenario}`;
@@ -293,7 +293,13 @@ function finish(body) {
   // The places in order; how likely and how long are for the researcher.
   const said = route?.route ? routeSentence({ route: route.route }) : null;
   const words = [];
-  if (outcome?.kind === "infeasible") words.push("The places you said yes to cannot all be passed on one route, so the route keeps as many of them as it can.");
+  if (outcome?.kind === "infeasible") {
+    words.push("The places you said yes to cannot all be passed on one route, so the route keeps as many of them as it can.");
+    const label = (state) => (body.candidates || []).find((c) => c.state === state)?.label ?? state;
+    const kept = new Set(route?.subgoals || []);
+    const left = (outcome.confirmed || []).filter((state) => !kept.has(state)).map(label);
+    if (left.length) words.push(`It leaves out ${listOf(left)}.`);
+  }
   if (said) words.push(said);
   $("p-route").textContent = words.join(" ");
   show("p-route", words.length > 0);
