@@ -162,7 +162,7 @@ fn maximal_sets_of_8x8_with_10_models(bencher: Bencher, domain: Domain) {
 fn optimal_strategy(bencher: Bencher, n: usize) {
     let model = conflict_family(n, 0.3, 7);
     bencher.bench(|| {
-        QuerySolver::new(StrategyKind::Optimal, Tier::Exact, usize::MAX)
+        QuerySolver::independent(StrategyKind::Optimal, Tier::Exact, usize::MAX, &model)
             .expected_cost(&model, CandidateSet::EMPTY, CandidateSet::EMPTY)
             .expect("unbounded")
     });

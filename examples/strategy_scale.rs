@@ -21,7 +21,8 @@ fn main() {
     };
     let model = conflict_family(n, density, 7);
     let started = Instant::now();
-    let mut solver = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, usize::MAX);
+    let mut solver =
+        QuerySolver::independent(StrategyKind::Optimal, Tier::Exact, usize::MAX, &model);
     let none = CandidateSet::EMPTY;
     let cost = solver.expected_cost(&model, none, none).expect("no budget");
     println!(

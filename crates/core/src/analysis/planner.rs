@@ -18,7 +18,7 @@ use crate::maximal::maximal_sets;
 use crate::sets::{CandidateIndex, CandidateSet, MAX_CANDIDATES};
 use crate::strategy::queries::{QueryModel, TIE};
 use crate::strategy::query_all::query_all_cost;
-use crate::strategy::{Decision, MixtureSolver, Tier};
+use crate::strategy::{Decision, QuerySolver, Tier};
 use crate::validate::options::Prior;
 use crate::validate::task::Task;
 
@@ -42,7 +42,7 @@ pub struct Planner {
     /// What the strategy believes of the person: the declared prior, or a
     /// learned mixture ([`Planner::use_prior`]).
     prior: Mixture,
-    solver: MixtureSolver,
+    solver: QuerySolver,
     values: FxHashMap<CandidateSet, f64>,
 }
 
@@ -152,11 +152,10 @@ impl Planner {
                     Some(LookaheadReason::Candidates { open, allowed }),
                 );
             } else {
-                planner.solver = MixtureSolver::new(
+                planner.solver = planner.solver(
                     StrategyKind::Optimal,
                     Tier::Exact,
                     full_search_budget(budget),
-                    planner.prior.clone(),
                 );
             }
             planner.strategy_cost()?
@@ -213,7 +212,7 @@ impl Planner {
             values.insert(m.members, m.value);
         }
         let prior = Mixture::independent(&queries.prior);
-        let solver = MixtureSolver::new(
+        let solver = QuerySolver::new(
             options.strategy,
             analysis.tier,
             budget.knowledge_states,
@@ -272,7 +271,7 @@ impl Planner {
     /// restored planners too), with the warning that says so.
     fn escalate_to(&mut self, tier: Tier, reason: Option<LookaheadReason>) {
         let limit = self.budget.knowledge_states;
-        self.solver = MixtureSolver::new(StrategyKind::Optimal, tier, limit, self.prior.clone());
+        self.solver = self.solver(StrategyKind::Optimal, tier, limit);
         if self.analysis.tier >= tier {
             return;
         }
@@ -283,6 +282,12 @@ impl Planner {
                 knowledge_states: full_search_budget(self.budget),
             },
         });
+    }
+
+    /// A solver of `kind` at `tier` under the prior the strategy uses, with
+    /// a budget of `limit` knowledge states.
+    fn solver(&self, kind: StrategyKind, tier: Tier, limit: usize) -> QuerySolver {
+        QuerySolver::new(kind, tier, limit, self.prior.clone())
     }
 
     /// The task.
@@ -322,15 +327,13 @@ impl Planner {
         let limit = self.budget.knowledge_states;
         self.prior = mixture;
         let (kind, tier) = (self.task.options.strategy, self.analysis.tier);
-        self.solver = MixtureSolver::new(kind, tier, limit, self.prior.clone());
+        self.solver = self.solver(kind, tier, limit);
         let none = CandidateSet::EMPTY;
-        let query_all = MixtureSolver::new(
-            StrategyKind::QueryAll,
-            Tier::Exact,
-            limit,
-            self.prior.clone(),
-        )
-        .expected_cost(&self.queries, none, none)?;
+        let query_all = (self.solver(StrategyKind::QueryAll, Tier::Exact, limit)).expected_cost(
+            &self.queries,
+            none,
+            none,
+        )?;
         let strategy = if kind == StrategyKind::QueryAll {
             query_all
         } else {
@@ -350,7 +353,7 @@ impl Planner {
     ) -> Result<usize, PlanError> {
         let limit = self.budget.knowledge_states;
         let mut solver = if kind == self.task.options.strategy {
-            let placeholder = MixtureSolver::new(
+            let placeholder = QuerySolver::new(
                 StrategyKind::QueryAll,
                 Tier::Exact,
                 limit,
@@ -358,7 +361,7 @@ impl Planner {
             );
             std::mem::replace(&mut self.solver, placeholder)
         } else {
-            MixtureSolver::new(kind, Tier::Exact, limit, self.prior.clone())
+            self.solver(kind, Tier::Exact, limit)
         };
         let (mut known, mut denied, mut asked) = (CandidateSet::EMPTY, CandidateSet::EMPTY, 0);
         let result = loop {

@@ -4,7 +4,7 @@
 //!
 //! Pure functions over candidate indices; the query strategy reads a
 //! [`Mixture`] through its posterior predictive
-//! (`strategy::MixtureSolver`).
+//! (`strategy::QuerySolver`).
 
 pub mod fit;
 pub mod mixture;

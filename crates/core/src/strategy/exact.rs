@@ -1,20 +1,31 @@
-//! The exact strategy: the expected-cost recursion and its tie-breaks.
+//! The exact strategy under a belief: the expected-cost recursion and its
+//! tie-breaks.
 //!
-//! `Q(K,N) = min_q c(q) + p(q) Q(K+q, N) + (1-p(q)) Q(K, N+q)`, `Q = 0`
-//! where finished. `W(K,N)` is the expected value of the final policy
-//! under the chosen queries (the value of `K ∪ U` when achievable, 0 when
-//! infeasible). The chosen query has the least cost; among costs within
-//! [`TIE`] of it the highest `W`; among those (within [`TIE`]) the first
-//! candidate. `W` is only computed where costs tie, so most finished sets
-//! never need their value. Costs come from the family memo ([`super::memo`]);
-//! `W` depends on `K ∪ U` itself and is memoized per `(K, N)`, only where
+//! `Q(K,N) = min_q c(q) + p Q(K+q, N) + (1-p) Q(K, N+q)`, `p = p(q | K, N)`,
+//! `Q = 0` where finished. `W(K,N)` is the expected value of the final
+//! policy under the chosen queries (the value of `K ∪ U` when achievable, 0
+//! when infeasible). The chosen query has the least cost; among costs
+//! within [`TIE`] of it the highest `W`; among those (within [`TIE`]) the
+//! first candidate. `W` is only computed where costs tie, so most finished
+//! sets never need their value, and is memoized per `(K, N)`, only where
 //! asked for.
+//!
+//! Costs come from the memo the belief needs. With one class (an
+//! independent prior) `p` never reads the answers, so `Q` depends on the
+//! compatible family alone ([`super::memo`]), a candidate in every
+//! compatible maximal set is no question, and the reduced tier's
+//! `B0`-first reduction holds under uniform costs and priors. Under a
+//! mixture of more, every answer moves the class weights, so costs are
+//! memoized per knowledge state ([`super::state_memo`]) and every unknown
+//! candidate is a question.
 
 use rustc_hash::FxHashMap;
 
 use super::frame::{Frame, Status};
 use super::memo::Memo;
 use super::queries::{QueryModel, StrategyTooLarge, TIE};
+use super::state_memo::StateMemo;
+use crate::learning::Mixture;
 use crate::sets::{CandidateIndex, CandidateSet};
 
 /// The choice and tie-break value at one knowledge state, once asked for.
@@ -26,78 +37,127 @@ struct Choice {
     value: f64,
 }
 
+/// Where the costs are memoized.
+enum Costs {
+    /// Per compatible family: one class.
+    Families(Memo),
+    /// Per knowledge state: a mixture of more.
+    States(StateMemo),
+}
+
 /// The memoized exact search, full or reduced (see [`super::Tier`]).
-pub struct ExactSearch {
-    memo: Memo,
+///
+/// With one class, the `model` passed to it must carry the class's `θ` as
+/// its prior (the family memo reads it there); under a mixture its prior is
+/// not read.
+pub(super) struct ExactSearch {
+    costs: Costs,
     choices: FxHashMap<(CandidateSet, CandidateSet), Choice>,
     limit: usize,
     reduced: bool,
 }
 
 impl ExactSearch {
-    /// A search with a budget of `limit` memoized knowledge states; with
-    /// `reduced`, the `B0`-first reduction.
-    pub fn new(limit: usize, reduced: bool) -> Self {
+    /// A search under `belief` with a budget of `limit` memoized knowledge
+    /// states; with `reduced` and one class, the `B0`-first reduction.
+    pub(super) fn new(limit: usize, reduced: bool, belief: &Mixture) -> Self {
+        let independent = belief.classes() == 1;
         ExactSearch {
-            memo: Memo::default(),
+            costs: if independent {
+                Costs::Families(Memo::default())
+            } else {
+                Costs::States(StateMemo::default())
+            },
             choices: FxHashMap::default(),
             limit,
-            reduced,
+            reduced: reduced && independent,
         }
-    }
-
-    /// Whether this search uses the `B0`-first reduction.
-    pub fn is_reduced(&self) -> bool {
-        self.reduced
     }
 
     /// Memoized cost entries so far.
-    pub fn memo_len(&self) -> usize {
-        self.memo.len()
+    pub(super) fn memo_len(&self) -> usize {
+        match &self.costs {
+            Costs::Families(memo) => memo.len(),
+            Costs::States(memo) => memo.memo_len(),
+        }
     }
 
     /// `Q(K, N)`.
-    pub fn cost(
+    pub(super) fn cost(
         &mut self,
         model: &QueryModel,
+        belief: &Mixture,
         known: CandidateSet,
         denied: CandidateSet,
     ) -> Result<f64, StrategyTooLarge> {
-        let b0_first = self.reduced && model.is_uniform();
-        self.memo.cost(model, known, denied, self.limit, b0_first)
+        match &mut self.costs {
+            Costs::Families(memo) => {
+                let b0_first = self.reduced && model.is_uniform();
+                memo.cost(model, known, denied, self.limit, b0_first)
+            }
+            Costs::States(memo) => memo.cost(model, belief, known, denied, self.limit),
+        }
     }
 
-    /// The candidates worth asking at `(K, N)`. Given `K` only the maximal
-    /// sets that contain it matter; an unknown candidate in all of them
-    /// changes no status whatever the answer, so asking it only adds cost
-    /// and it is left out. With the reduction and uniform costs and priors,
-    /// the first unknown candidate in none of them is asked alone.
+    /// The candidates worth comparing at `(K, N)`. Under a mixture, every
+    /// unknown one. With one class only the maximal sets that contain `K`
+    /// matter; an unknown candidate in all of them changes no status
+    /// whatever the answer, so asking it only adds `c(q)` to `Q(K, N)`: it
+    /// competes only where that is within the tie (then on the final
+    /// value, as in the full recursion), and not at all with the
+    /// reduction, which asks the first unknown candidate in none of them
+    /// alone under uniform costs and priors.
     fn options(&self, model: &QueryModel, frame: &Frame) -> CandidateSet {
+        if matches!(self.costs, Costs::States(_)) {
+            return frame.unknown;
+        }
         let excluded = frame.unknown.difference(frame.inside_any);
         if self.reduced && !excluded.is_empty() && model.is_uniform() {
-            excluded.lowest()
-        } else {
-            frame.unknown.difference(frame.inside_all)
+            return excluded.lowest();
         }
+        let worth = frame.unknown.difference(frame.inside_all);
+        if self.reduced {
+            return worth;
+        }
+        let free = frame.unknown.intersection(frame.inside_all);
+        worth.union(free.intersection(model.cost_within_tie()))
+    }
+
+    /// Whether `q` ties with an earlier near-best `p` for certain: with one
+    /// class, candidates in no compatible maximal set never enter a final
+    /// set, so two of them with the same cost and prior have the same `W`,
+    /// and the first in state order wins their tie.
+    fn shadowed(
+        &self,
+        model: &QueryModel,
+        frame: &Frame,
+        near_best: &[CandidateIndex],
+        q: CandidateIndex,
+    ) -> bool {
+        let excluded = frame.unknown.difference(frame.inside_any);
+        matches!(self.costs, Costs::Families(_))
+            && excluded.contains(q)
+            && (near_best.iter()).any(|&p| excluded.contains(p) && model.interchangeable(p, q))
     }
 
     fn ask_cost(
         &mut self,
         model: &QueryModel,
-        known: CandidateSet,
-        denied: CandidateSet,
+        belief: &Mixture,
+        (known, denied): (CandidateSet, CandidateSet),
         q: CandidateIndex,
+        p: f64,
     ) -> Result<f64, StrategyTooLarge> {
-        let p = model.prior[q];
-        let yes = self.cost(model, known.with(q), denied)?;
-        let no = self.cost(model, known, denied.with(q))?;
+        let yes = self.cost(model, belief, known.with(q), denied)?;
+        let no = self.cost(model, belief, known, denied.with(q))?;
         Ok(model.cost[q] + p * yes + (1.0 - p) * no)
     }
 
     /// The query chosen at an open knowledge state.
-    pub fn choice<E: From<StrategyTooLarge>>(
+    pub(super) fn choice<E: From<StrategyTooLarge>>(
         &mut self,
         model: &QueryModel,
+        belief: &Mixture,
         known: CandidateSet,
         denied: CandidateSet,
         value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
@@ -108,33 +168,19 @@ impl ExactSearch {
         if self.choices.len() >= self.limit {
             return Err(StrategyTooLarge { limit: self.limit }.into());
         }
-        let best = self.cost(model, known, denied)?;
+        let best = self.cost(model, belief, known, denied)?;
         let frame = Frame::of(model, known, denied);
-        let mut options = self.options(model, &frame);
-        if !self.reduced {
-            // Asking a candidate in every compatible maximal set costs
-            // `c(q) + Q(K, N)` (neither answer changes the canonical state),
-            // so where `c(q)` is within the tie it ties with the best
-            // question and competes on the final value, as in the full
-            // recursion.
-            let free = frame.unknown.intersection(frame.inside_all);
-            options = options.union(free.intersection(model.cost_within_tie()));
-        }
+        let options = self.options(model, &frame);
+        let weights = belief.class_weights(known, denied);
         let query = if options.len() == 1 {
             options.first().expect("one option")
         } else {
-            // Candidates in no compatible maximal set never enter a final
-            // set, so two of them with the same cost and prior have the
-            // same `W`, and the first in state order wins their tie: only
-            // the first of each such class needs its `W`.
-            let excluded = frame.unknown.difference(frame.inside_any);
             let mut near_best: Vec<CandidateIndex> = Vec::new();
             for q in options {
-                let shadowed = excluded.contains(q)
-                    && near_best
-                        .iter()
-                        .any(|&p| excluded.contains(p) && model.interchangeable(p, q));
-                if !shadowed && self.ask_cost(model, known, denied, q)? <= best + TIE {
+                let p = belief.predictive_with(&weights, q);
+                if !self.shadowed(model, &frame, &near_best, q)
+                    && self.ask_cost(model, belief, (known, denied), q, p)? <= best + TIE
+                {
                     near_best.push(q);
                 }
             }
@@ -143,23 +189,19 @@ impl ExactSearch {
             } else {
                 let mut values = Vec::with_capacity(near_best.len());
                 for &q in &near_best {
-                    values.push(self.ask_value(model, known, denied, q, value_of)?);
+                    let p = belief.predictive_with(&weights, q);
+                    values.push(self.ask_value(model, belief, (known, denied), q, p, value_of)?);
                 }
                 let top = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let first = values
-                    .iter()
+                let first = (values.iter())
                     .position(|&v| v >= top - TIE)
                     .expect("a maximum exists");
                 near_best[first]
             }
         };
-        self.choices.insert(
-            (known, denied),
-            Choice {
-                query,
-                value: f64::NAN,
-            },
-        );
+        let value = f64::NAN;
+        self.choices
+            .insert((known, denied), Choice { query, value });
         Ok(query)
     }
 
@@ -167,8 +209,8 @@ impl ExactSearch {
     fn final_value<E: From<StrategyTooLarge>>(
         &mut self,
         model: &QueryModel,
-        known: CandidateSet,
-        denied: CandidateSet,
+        belief: &Mixture,
+        (known, denied): (CandidateSet, CandidateSet),
         value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
     ) -> Result<f64, E> {
         match Frame::of(model, known, denied).status {
@@ -176,12 +218,13 @@ impl ExactSearch {
             Status::Infeasible => return Ok(0.0),
             Status::Open => {}
         }
-        let q = self.choice(model, known, denied, value_of)?;
+        let q = self.choice(model, belief, known, denied, value_of)?;
         let choice = self.choices[&(known, denied)];
         if !choice.value.is_nan() {
             return Ok(choice.value);
         }
-        let value = self.ask_value(model, known, denied, q, value_of)?;
+        let p = belief.predictive(q, known, denied);
+        let value = self.ask_value(model, belief, (known, denied), q, p, value_of)?;
         if let Some(choice) = self.choices.get_mut(&(known, denied)) {
             choice.value = value;
         }
@@ -191,14 +234,14 @@ impl ExactSearch {
     fn ask_value<E: From<StrategyTooLarge>>(
         &mut self,
         model: &QueryModel,
-        known: CandidateSet,
-        denied: CandidateSet,
+        belief: &Mixture,
+        (known, denied): (CandidateSet, CandidateSet),
         q: CandidateIndex,
+        p: f64,
         value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
     ) -> Result<f64, E> {
-        let p = model.prior[q];
-        let yes = self.final_value(model, known.with(q), denied, value_of)?;
-        let no = self.final_value(model, known, denied.with(q), value_of)?;
+        let yes = self.final_value(model, belief, (known.with(q), denied), value_of)?;
+        let no = self.final_value(model, belief, (known, denied.with(q)), value_of)?;
         Ok(p * yes + (1.0 - p) * no)
     }
 }

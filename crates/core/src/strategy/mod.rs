@@ -4,30 +4,32 @@
 //! sets, so no product model is built here; only the values of finished
 //! sets (for the tie-break) are asked of the caller.
 //!
-//! One module per solver: [`exact`] (the recursion with its tie-breaks, on
-//! the family memo of [`memo`]), [`lookahead`] (the declared approximation)
+//! Every strategy runs under a belief about the person's answers, `p(q |
+//! K, N)`: a learned [`Mixture`], of which an independent prior is the one
+//! class. One module per strategy, each written once for every belief:
+//! [`exact`] (the recursion with its tie-breaks, on the memo the belief
+//! needs: [`memo`] by compatible family for one class, [`state_memo`] by
+//! knowledge state for more), [`lookahead`] (the declared approximation)
 //! and [`query_all`] (the baseline), over the inputs of [`queries`] and
 //! what the maximal sets say of a knowledge state ([`frame`]).
-//! [`QuerySolver`] is one of them; which one answers an optimal strategy is
-//! its [`Tier`]. [`MixtureSolver`] runs the same strategies with `p(q)` the
-//! posterior predictive of a learned [`Mixture`] (`conditional`).
+//! [`QuerySolver`] is the one solver; which search answers an optimal
+//! strategy is its [`Tier`].
 
-mod conditional;
 mod exact;
 mod frame;
 mod lookahead;
 mod memo;
 pub mod queries;
 pub mod query_all;
+mod state_memo;
 
 use crate::input::StrategyKind;
 use crate::learning::Mixture;
 use crate::sets::{CandidateIndex, CandidateSet};
-use conditional::ConditionalSearch;
 use exact::ExactSearch;
 use frame::{Frame, Status};
 use queries::{QueryModel, StrategyTooLarge};
-use query_all::query_all_cost;
+use query_all::in_order_cost;
 
 /// What the strategy says at a knowledge state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,48 +62,60 @@ pub enum Tier {
     Lookahead,
 }
 
-/// The solver behind a session's strategy.
-pub enum QuerySolver {
-    /// `query_all`: the unknown candidates in state order.
-    QueryAll,
-    /// `optimal` by exact search, full or reduced.
-    Exact(ExactSearch),
-    /// `optimal` approximated by one step of lookahead on `query_all`.
-    Lookahead,
+/// The solver behind a session's strategy: `query_all`, or `optimal` at a
+/// tier, under a belief.
+///
+/// With one class the belief's `θ` is the independent prior, and the solver
+/// reads the model with that prior (whatever the model's own says), so a
+/// session under a declared prior and one under a learned one-class prior
+/// ask alike, bit for bit. The solver keeps memos for one model: pass the
+/// same `model` to every call.
+pub struct QuerySolver {
+    kind: StrategyKind,
+    tier: Tier,
+    belief: Mixture,
+    search: Option<ExactSearch>,
+    /// The model with the one class's `θ` as its prior, once seen.
+    own: Option<QueryModel>,
 }
 
 impl QuerySolver {
-    /// The solver of `kind` at `tier` (ignored for `query_all`), with a
-    /// budget of `limit` memoized knowledge states.
-    pub fn new(kind: StrategyKind, tier: Tier, limit: usize) -> Self {
-        match (kind, tier) {
-            (StrategyKind::QueryAll, _) => QuerySolver::QueryAll,
-            (StrategyKind::Optimal, Tier::Exact) => {
-                QuerySolver::Exact(ExactSearch::new(limit, false))
-            }
-            (StrategyKind::Optimal, Tier::Reduced) => {
-                QuerySolver::Exact(ExactSearch::new(limit, true))
-            }
-            (StrategyKind::Optimal, Tier::Lookahead) => QuerySolver::Lookahead,
+    /// The solver of `kind` at `tier` (ignored for `query_all`) under
+    /// `belief`, with a budget of `limit` memoized knowledge states.
+    pub fn new(kind: StrategyKind, tier: Tier, limit: usize, belief: Mixture) -> Self {
+        let search = (kind == StrategyKind::Optimal && tier != Tier::Lookahead)
+            .then(|| ExactSearch::new(limit, tier == Tier::Reduced, &belief));
+        QuerySolver {
+            kind,
+            tier,
+            belief,
+            search,
+            own: None,
         }
+    }
+
+    /// The solver of `kind` at `tier` under the model's own, independent
+    /// prior.
+    pub fn independent(kind: StrategyKind, tier: Tier, limit: usize, model: &QueryModel) -> Self {
+        QuerySolver::new(kind, tier, limit, Mixture::independent(&model.prior))
+    }
+
+    /// The belief it asks under.
+    pub fn mixture(&self) -> &Mixture {
+        &self.belief
     }
 
     /// The tier of an optimal strategy (`query_all` counts as exact).
     pub fn tier(&self) -> Tier {
-        match self {
-            QuerySolver::QueryAll => Tier::Exact,
-            QuerySolver::Exact(search) if search.is_reduced() => Tier::Reduced,
-            QuerySolver::Exact(_) => Tier::Exact,
-            QuerySolver::Lookahead => Tier::Lookahead,
+        match self.kind {
+            StrategyKind::QueryAll => Tier::Exact,
+            StrategyKind::Optimal => self.tier,
         }
     }
 
     /// Memoized cost entries so far.
     pub fn memo_len(&self) -> usize {
-        match self {
-            QuerySolver::Exact(search) => search.memo_len(),
-            QuerySolver::QueryAll | QuerySolver::Lookahead => 0,
-        }
+        self.search.as_ref().map_or(0, ExactSearch::memo_len)
     }
 
     /// The decision at `(known, denied)`.
@@ -111,7 +125,8 @@ impl QuerySolver {
     ///
     /// # Complexity
     /// Exact: O(R · |U| · |maximal|) for the `R` distinct cost keys
-    /// reachable from `(K, N)`, at most 3^|U|. See the other solvers' modules.
+    /// reachable from `(K, N)`, at most 3^|U|. See the other strategies'
+    /// modules.
     pub fn decide<E>(
         &mut self,
         model: &QueryModel,
@@ -122,21 +137,23 @@ impl QuerySolver {
     where
         E: From<StrategyTooLarge>,
     {
+        let model = read(&mut self.own, &self.belief, model);
         let frame = Frame::of(model, known, denied);
         Ok(match frame.status {
             Status::Achievable(set) => Decision::Achievable(set),
             Status::Infeasible => Decision::Infeasible,
             Status::Open => {
-                let (candidate, expected_cost) = match self {
-                    QuerySolver::QueryAll => (
+                let belief = &self.belief;
+                let (candidate, expected_cost) = match &mut self.search {
+                    Some(search) => (
+                        search.choice(model, belief, known, denied, value_of)?,
+                        search.cost(model, belief, known, denied)?,
+                    ),
+                    None if self.kind == StrategyKind::QueryAll => (
                         frame.unknown.first().expect("an open state has unknowns"),
-                        query_all_cost(model, known, denied),
+                        in_order_cost(model, belief, known, denied, false),
                     ),
-                    QuerySolver::Lookahead => lookahead::choice(model, &frame, known, denied),
-                    QuerySolver::Exact(search) => (
-                        search.choice(model, known, denied, value_of)?,
-                        search.cost(model, known, denied)?,
-                    ),
+                    None => lookahead::choice(model, belief, &frame, known, denied),
                 };
                 Decision::Ask {
                     candidate,
@@ -153,168 +170,36 @@ impl QuerySolver {
         known: CandidateSet,
         denied: CandidateSet,
     ) -> Result<f64, StrategyTooLarge> {
-        match self {
-            QuerySolver::QueryAll => Ok(query_all_cost(model, known, denied)),
-            QuerySolver::Lookahead => {
+        let model = read(&mut self.own, &self.belief, model);
+        let belief = &self.belief;
+        match &mut self.search {
+            Some(search) => search.cost(model, belief, known, denied),
+            None if self.kind == StrategyKind::QueryAll => {
+                Ok(in_order_cost(model, belief, known, denied, false))
+            }
+            None => {
                 let frame = Frame::of(model, known, denied);
                 Ok(match frame.status {
-                    Status::Open => lookahead::choice(model, &frame, known, denied).1,
+                    Status::Open => lookahead::choice(model, belief, &frame, known, denied).1,
                     _ => 0.0,
                 })
             }
-            QuerySolver::Exact(search) => search.cost(model, known, denied),
         }
     }
 }
 
-/// The strategy of [`QuerySolver`] with `p(q)` replaced by the posterior
-/// predictive `p(q | K, N)` of a mixture.
-///
-/// With one class the predictive is `θ[0][q]` whatever the answers, so this
-/// is [`QuerySolver`] itself on the model with that prior: the same
-/// questions and the same expected costs, bit for bit. With more, every
-/// solver reads the conditional probabilities (`conditional`): the exact
-/// and reduced tiers run the full search, since the reduced search's
-/// `B0`-first reduction needs independent, equal priors, and `query_all`
-/// and the lookahead take their expectations under the mixture.
-///
-/// The solver keeps memos for one model: pass the same `model` (whose
-/// `prior` it ignores) to every call.
-pub struct MixtureSolver {
-    mixture: Mixture,
-    inner: Conditional,
-}
-
-enum Conditional {
-    /// One class: today's solver, and the model with its prior once seen.
-    Independent(QuerySolver, Option<QueryModel>),
-    /// `query_all` under the mixture.
-    QueryAll,
-    /// The full search under the mixture, at tier `Exact` or `Reduced`.
-    Exact(ConditionalSearch, Tier),
-    /// The lookahead under the mixture.
-    Lookahead,
-}
-
-impl MixtureSolver {
-    /// The solver of `kind` at `tier` under `mixture`, with a budget of
-    /// `limit` memoized knowledge states.
-    pub fn new(kind: StrategyKind, tier: Tier, limit: usize, mixture: Mixture) -> Self {
-        let inner = if mixture.classes() == 1 {
-            Conditional::Independent(QuerySolver::new(kind, tier, limit), None)
-        } else {
-            match (kind, tier) {
-                (StrategyKind::QueryAll, _) => Conditional::QueryAll,
-                (StrategyKind::Optimal, Tier::Lookahead) => Conditional::Lookahead,
-                (StrategyKind::Optimal, tier) => {
-                    Conditional::Exact(ConditionalSearch::new(limit), tier)
-                }
-            }
-        };
-        MixtureSolver { mixture, inner }
+/// The model the strategies read: with one class, `model` with the
+/// class's `θ` as its prior (made once, in `own`).
+fn read<'a>(
+    own: &'a mut Option<QueryModel>,
+    belief: &Mixture,
+    model: &'a QueryModel,
+) -> &'a QueryModel {
+    if belief.classes() > 1 {
+        return model;
     }
-
-    /// The mixture.
-    pub fn mixture(&self) -> &Mixture {
-        &self.mixture
-    }
-
-    /// The tier of an optimal strategy (`query_all` counts as exact).
-    pub fn tier(&self) -> Tier {
-        match &self.inner {
-            Conditional::Independent(solver, _) => solver.tier(),
-            Conditional::QueryAll => Tier::Exact,
-            Conditional::Exact(_, tier) => *tier,
-            Conditional::Lookahead => Tier::Lookahead,
-        }
-    }
-
-    /// Memoized cost entries so far.
-    pub fn memo_len(&self) -> usize {
-        match &self.inner {
-            Conditional::Independent(solver, _) => solver.memo_len(),
-            Conditional::Exact(search, _) => search.memo_len(),
-            Conditional::QueryAll | Conditional::Lookahead => 0,
-        }
-    }
-
-    /// The decision at `(known, denied)`, as [`QuerySolver::decide`].
-    pub fn decide<E>(
-        &mut self,
-        model: &QueryModel,
-        known: CandidateSet,
-        denied: CandidateSet,
-        value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
-    ) -> Result<Decision, E>
-    where
-        E: From<StrategyTooLarge>,
-    {
-        let mixture = &self.mixture;
-        if let Conditional::Independent(solver, own) = &mut self.inner {
-            let own = own.get_or_insert_with(|| with_prior(model, mixture));
-            return solver.decide(own, known, denied, value_of);
-        }
-        let frame = Frame::of(model, known, denied);
-        Ok(match frame.status {
-            Status::Achievable(set) => Decision::Achievable(set),
-            Status::Infeasible => Decision::Infeasible,
-            Status::Open => {
-                let (candidate, expected_cost) = match &mut self.inner {
-                    Conditional::Independent(..) => unreachable!("answered above"),
-                    Conditional::QueryAll => (
-                        frame.unknown.first().expect("an open state has unknowns"),
-                        conditional::in_order_cost(model, mixture, known, denied, false),
-                    ),
-                    Conditional::Lookahead => {
-                        conditional::lookahead_choice(model, mixture, &frame, known, denied)
-                    }
-                    Conditional::Exact(search, _) => (
-                        search.choice(model, mixture, known, denied, value_of)?,
-                        search.cost(model, mixture, known, denied)?,
-                    ),
-                };
-                Decision::Ask {
-                    candidate,
-                    expected_cost,
-                }
-            }
-        })
-    }
-
-    /// `Q(K, N)` under this strategy and the mixture; needs no values.
-    pub fn expected_cost(
-        &mut self,
-        model: &QueryModel,
-        known: CandidateSet,
-        denied: CandidateSet,
-    ) -> Result<f64, StrategyTooLarge> {
-        let mixture = &self.mixture;
-        match &mut self.inner {
-            Conditional::Independent(solver, own) => {
-                let own = own.get_or_insert_with(|| with_prior(model, mixture));
-                solver.expected_cost(own, known, denied)
-            }
-            Conditional::QueryAll => Ok(conditional::in_order_cost(
-                model, mixture, known, denied, false,
-            )),
-            Conditional::Lookahead => {
-                let frame = Frame::of(model, known, denied);
-                Ok(match frame.status {
-                    Status::Open => {
-                        conditional::lookahead_choice(model, mixture, &frame, known, denied).1
-                    }
-                    _ => 0.0,
-                })
-            }
-            Conditional::Exact(search, _) => search.cost(model, mixture, known, denied),
-        }
-    }
-}
-
-/// `model` with `p(q)` the one class's `θ`.
-fn with_prior(model: &QueryModel, mixture: &Mixture) -> QueryModel {
-    QueryModel {
-        prior: mixture.theta[0].clone(),
+    own.get_or_insert_with(|| QueryModel {
+        prior: belief.theta[0].clone(),
         ..model.clone()
-    }
+    })
 }

@@ -1,34 +1,48 @@
 //! The `query_all` baseline: ask the unknown candidates in state order
-//! until finished, and its exact expected cost.
+//! until finished, and its exact expected cost under a belief (an
+//! independent prior, or a learned mixture's posterior predictive).
 
 use rustc_hash::FxHashMap;
 
 use super::queries::QueryModel;
+use crate::learning::Mixture;
 use crate::sets::CandidateSet;
 
-/// `Q(K, N)` of `query_all`, which asks the unknown candidates in state
-/// order. What decides when it stops is only which maximal sets are still
-/// compatible with the confirmed candidates, so a forward pass over (place
-/// in the order, compatible family) with the probability of each family
-/// gives the exact expectation without walking the decision tree.
-///
-/// # Complexity
-/// O(|U| · F · |maximal|) for the `F` distinct compatible families that
-/// arise (at most |U| + 1 per step in practice).
+/// `Q(K, N)` of `query_all` under the independent prior of `model`.
 pub fn query_all_cost(model: &QueryModel, known: CandidateSet, denied: CandidateSet) -> f64 {
-    in_order_cost(model, known, denied, false)
+    in_order_cost(
+        model,
+        &Mixture::independent(&model.prior),
+        known,
+        denied,
+        false,
+    )
 }
 
-/// The expected cost of asking in state order until finished; with
-/// `skip_useless`, a question that no answer can make matter (its
-/// candidate is in every maximal set compatible with the confirmed ones) is
-/// skipped.
+/// The expected cost of asking in state order until finished, under
+/// `belief`; with `skip_useless`, a question that no answer can make
+/// matter (its candidate is in every maximal set compatible with the
+/// confirmed ones) is skipped.
+///
+/// What decides when it stops is only which maximal sets are still
+/// compatible with the confirmed candidates, so a forward pass over (place
+/// in the order, compatible family) gives the exact expectation without
+/// walking the decision tree. Each family carries its probability per
+/// class (`π[c]` times its answers' factors, rescaled by the class weights
+/// at the start), which is linear, so paths that meet add. Families are
+/// kept in order of first appearance, so the sums are deterministic.
+///
+/// # Complexity
+/// O(|U| · F · (|maximal| + C)) for the `F` distinct compatible families
+/// that arise (at most |U| + 1 per step in practice) and `C` classes.
 pub(super) fn in_order_cost(
     model: &QueryModel,
+    belief: &Mixture,
     known: CandidateSet,
     denied: CandidateSet,
     skip_useless: bool,
 ) -> f64 {
+    let classes = belief.classes();
     let words = model.maximal.len().div_ceil(64).max(1);
     let contains = |family: &[u64], j: usize| family[j / 64] & (1 << (j % 64)) != 0;
     let mut compatible = vec![0u64; words];
@@ -37,42 +51,86 @@ pub(super) fn in_order_cost(
             compatible[j / 64] |= 1 << (j % 64);
         }
     }
-    let mut alive: FxHashMap<Vec<u64>, f64> = FxHashMap::default();
-    alive.insert(compatible, 1.0);
+    let (mut families, mut masses) = (vec![compatible], belief.class_weights(known, denied));
     let mut rest = model.all().difference(known.union(denied));
     let mut expected = 0.0;
     while let Some(q) = rest.first() {
-        // Drop the families that are finished before asking the next one.
-        alive.retain(|family, _| {
-            let feasible = family.iter().any(|&w| w != 0);
-            let done = (0..model.maximal.len())
-                .any(|j| contains(family, j) && rest.is_subset(model.maximal[j]));
-            feasible && !done
-        });
-        if alive.is_empty() {
+        // The families that are not finished before asking the next one.
+        let open: Vec<usize> = (0..families.len())
+            .filter(|&at| {
+                let family = &families[at];
+                let feasible = family.iter().any(|&w| w != 0);
+                let done = (0..model.maximal.len())
+                    .any(|j| contains(family, j) && rest.is_subset(model.maximal[j]));
+                feasible && !done
+            })
+            .collect();
+        if open.is_empty() {
             break;
         }
         rest.remove(q);
-        let p = model.prior[q];
-        let mut next: FxHashMap<Vec<u64>, f64> = FxHashMap::default();
-        for (family, mass) in alive {
+        let mut next = Families::new(classes);
+        for at in open {
+            let family = std::mem::take(&mut families[at]);
+            let mass = &masses[at * classes..(at + 1) * classes];
             let useless = (0..model.maximal.len())
                 .all(|j| !contains(&family, j) || model.maximal[j].contains(q));
             if skip_useless && useless {
-                *next.entry(family).or_default() += mass;
+                next.add(family, mass, |_| 1.0);
                 continue;
             }
-            expected += mass * model.cost[q];
+            expected += mass.iter().sum::<f64>() * model.cost[q];
             let mut yes = family.clone();
             for (j, &m) in model.maximal.iter().enumerate() {
                 if !m.contains(q) {
                     yes[j / 64] &= !(1 << (j % 64));
                 }
             }
-            *next.entry(yes).or_default() += p * mass;
-            *next.entry(family).or_default() += (1.0 - p) * mass;
+            next.add(yes, mass, |c| belief.theta[c][q]);
+            next.add(family, mass, |c| 1.0 - belief.theta[c][q]);
         }
-        alive = next;
+        (families, masses) = next.in_order();
     }
     expected
+}
+
+/// Compatible families with their probability per class, `classes` each
+/// in one flat list, by the order in which they first appeared.
+struct Families {
+    classes: usize,
+    slots: FxHashMap<Vec<u64>, usize>,
+    masses: Vec<f64>,
+}
+
+impl Families {
+    fn new(classes: usize) -> Self {
+        Families {
+            classes,
+            slots: FxHashMap::default(),
+            masses: Vec::new(),
+        }
+    }
+
+    /// Adds `mass`, each class's share scaled by `factor(class)`, to `family`.
+    fn add(&mut self, family: Vec<u64>, mass: &[f64], factor: impl Fn(usize) -> f64) {
+        let fresh = self.slots.len();
+        let at = *self.slots.entry(family).or_insert(fresh);
+        if at == fresh {
+            self.masses.extend(std::iter::repeat_n(0.0, self.classes));
+        }
+        let masses = &mut self.masses[at * self.classes..(at + 1) * self.classes];
+        for (c, m) in masses.iter_mut().enumerate() {
+            *m += mass[c] * factor(c);
+        }
+    }
+
+    /// The families and their masses, in order of first appearance.
+    fn in_order(self) -> (Vec<Vec<u64>>, Vec<f64>) {
+        let mut slots: Vec<(Vec<u64>, usize)> = self.slots.into_iter().collect();
+        slots.sort_unstable_by_key(|&(_, at)| at);
+        (
+            slots.into_iter().map(|(family, _)| family).collect(),
+            self.masses,
+        )
+    }
 }

@@ -6,7 +6,7 @@
 use implicit_goals_core::learning::{fit, fit_classes, Mixture};
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::queries::{QueryModel, StrategyTooLarge};
-use implicit_goals_core::strategy::{Decision, MixtureSolver, QuerySolver, Tier};
+use implicit_goals_core::strategy::{Decision, QuerySolver, Tier};
 use implicit_goals_core::StrategyKind;
 use proptest::prelude::*;
 
@@ -147,9 +147,9 @@ proptest! {
     fn the_strategy_under_a_mixture_matches_the_plain_recursion(((n, maximal, values, cost, prior), mixture) in family_and_mixture()) {
         let model = QueryModel { num_candidates: n, cost, prior, maximal: maximal.iter().map(|&m| bits(m)).collect() };
         let mut value_of = |set: CandidateSet| -> Result<f64, StrategyTooLarge> { Ok(values[set.bits() as usize]) };
-        let mut exact = MixtureSolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000, mixture.clone());
-        let mut reduced = MixtureSolver::new(StrategyKind::Optimal, Tier::Reduced, 1_000_000, mixture.clone());
-        let mut query_all = MixtureSolver::new(StrategyKind::QueryAll, Tier::Exact, 1_000_000, mixture.clone());
+        let mut exact = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000, mixture.clone());
+        let mut reduced = QuerySolver::new(StrategyKind::Optimal, Tier::Reduced, 1_000_000, mixture.clone());
+        let mut query_all = QuerySolver::new(StrategyKind::QueryAll, Tier::Exact, 1_000_000, mixture.clone());
         for (mut known, mut denied) in states(n) {
             let (k, d) = (mask(&known), mask(&denied));
             let brute = brute_cost(&model, &mixture, &mut known, &mut denied, false);
@@ -191,8 +191,8 @@ proptest! {
             (StrategyKind::QueryAll, Tier::Exact),
         ][kind];
         let mut value_of = |set: CandidateSet| -> Result<f64, StrategyTooLarge> { Ok(values[set.bits() as usize]) };
-        let mut today = QuerySolver::new(kind, tier, 1_000_000);
-        let mut mixed = MixtureSolver::new(kind, tier, 1_000_000, Mixture::independent(&prior));
+        let mut today = QuerySolver::independent(kind, tier, 1_000_000, &model);
+        let mut mixed = QuerySolver::new(kind, tier, 1_000_000, Mixture::independent(&prior));
         // The model's own prior is ignored: the mixture's is used.
         let other = QueryModel { prior: vec![0.5; n], ..model.clone() };
         for (known, denied) in states(n) {
@@ -218,8 +218,8 @@ proptest! {
     fn agreeing_classes_cost_what_one_class_costs((n, maximal, _values, cost, prior) in set_family(), classes in 2..=4usize) {
         let model = QueryModel { num_candidates: n, cost, prior: prior.clone(), maximal: maximal.iter().map(|&m| bits(m)).collect() };
         let mixture = Mixture { weights: vec![1.0 / classes as f64; classes], theta: vec![prior; classes] };
-        let mut today = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000);
-        let mut mixed = MixtureSolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000, mixture);
+        let mut today = QuerySolver::independent(StrategyKind::Optimal, Tier::Exact, 1_000_000, &model);
+        let mut mixed = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000, mixture);
         for (known, denied) in states(n) {
             let (k, d) = (mask(&known), mask(&denied));
             let a = today.expected_cost(&model, k, d).unwrap();
@@ -239,9 +239,9 @@ proptest! {
     fn the_lookahead_under_a_mixture_is_bounded(((n, maximal, values, cost, prior), mixture) in family_and_mixture()) {
         let model = QueryModel { num_candidates: n, cost, prior, maximal: maximal.iter().map(|&m| bits(m)).collect() };
         let mut value_of = |set: CandidateSet| -> Result<f64, StrategyTooLarge> { Ok(values[set.bits() as usize]) };
-        let mut lookahead = MixtureSolver::new(StrategyKind::Optimal, Tier::Lookahead, 0, mixture.clone());
-        let mut exact = MixtureSolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000, mixture.clone());
-        let mut query_all = MixtureSolver::new(StrategyKind::QueryAll, Tier::Exact, 0, mixture.clone());
+        let mut lookahead = QuerySolver::new(StrategyKind::Optimal, Tier::Lookahead, 0, mixture.clone());
+        let mut exact = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000, mixture.clone());
+        let mut query_all = QuerySolver::new(StrategyKind::QueryAll, Tier::Exact, 0, mixture.clone());
         prop_assert_eq!(lookahead.tier(), Tier::Lookahead);
         for (known, denied) in states(n) {
             let (k, d) = (mask(&known), mask(&denied));
@@ -324,7 +324,7 @@ fn simulate(
     seed: u64,
 ) -> (Vec<(CandidateSet, CandidateSet)>, Vec<usize>) {
     let mut rng = Rng(seed);
-    let mut solver = MixtureSolver::new(
+    let mut solver = QuerySolver::new(
         StrategyKind::Optimal,
         Tier::Exact,
         10_000_000,

@@ -556,8 +556,8 @@ proptest! {
         let value = |set: &[usize]| values[to_mask(set) as usize];
         let brute = BruteStrategy { n, cost, prior, achievable: &achievable, value: &value, query_all };
         let kind = if query_all { StrategyKind::QueryAll } else { StrategyKind::Optimal };
-        let mut solver = QuerySolver::new(kind, Tier::Exact, 1_000_000);
-        let mut reduced = QuerySolver::new(kind, Tier::Reduced, 1_000_000);
+        let mut solver = QuerySolver::independent(kind, Tier::Exact, 1_000_000, &model);
+        let mut reduced = QuerySolver::independent(kind, Tier::Reduced, 1_000_000, &model);
         let mut value_of = |set: CandidateSet| -> Result<f64, StrategyTooLarge> { Ok(values[set.bits() as usize]) };
         // Every (K, N) with K and N disjoint.
         for code in 0..3usize.pow(n as u32) {
@@ -767,8 +767,8 @@ proptest! {
         let maximal = maximal.into_iter().map(bits).collect();
         let model = QueryModel { num_candidates: 10, cost, prior: vec![0.5; 10], maximal };
         let mut memo = std::collections::HashMap::new();
-        let mut solver = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 10_000_000);
-        let mut reduced = QuerySolver::new(StrategyKind::Optimal, Tier::Reduced, 10_000_000);
+        let mut solver = QuerySolver::independent(StrategyKind::Optimal, Tier::Exact, 10_000_000, &model);
+        let mut reduced = QuerySolver::independent(StrategyKind::Optimal, Tier::Reduced, 10_000_000, &model);
         for (known, denied) in std::iter::once((0, 0)).chain(states.into_iter().map(|(k, d)| (k, d & !k))) {
             let plain = plain_cost(&model, known, denied, &mut memo);
             let fast = solver.expected_cost(&model, bits(known), bits(denied)).unwrap();
@@ -802,8 +802,8 @@ proptest! {
                 _ => 0.0,
             }
         }
-        let mut lookahead = QuerySolver::new(StrategyKind::Optimal, Tier::Lookahead, 0);
-        let mut optimal = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000);
+        let mut lookahead = QuerySolver::independent(StrategyKind::Optimal, Tier::Lookahead, 0, &model);
+        let mut optimal = QuerySolver::independent(StrategyKind::Optimal, Tier::Exact, 1_000_000, &model);
         for code in 0..3usize.pow(n as u32) {
             let (mut known, mut denied, mut c) = (CandidateSet::EMPTY, CandidateSet::EMPTY, code);
             for i in 0..n {
@@ -865,7 +865,7 @@ fn ties_between_interchangeable_unachievable_candidates_stay_small() {
         prior: vec![0.5; 40],
         maximal: vec![CandidateSet::EMPTY],
     };
-    let mut solver = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 10_000);
+    let mut solver = QuerySolver::independent(StrategyKind::Optimal, Tier::Exact, 10_000, &model);
     let mut value_of = |_| -> Result<f64, StrategyTooLarge> { Ok(0.5) };
     let none = CandidateSet::EMPTY;
     let decision = solver.decide(&model, none, none, &mut value_of).unwrap();
