@@ -10,7 +10,7 @@ use axum::Json;
 use super::extract::{JsonBytes, Models};
 use super::wait::{requested_wait, Wait};
 use crate::entity_tags::none_match;
-use crate::operations::{self, check_id, hold, is_computing, Access, NextQueryOr};
+use crate::operations::{self, check_id, hold, is_computing, Access, NextQueryOr, SessionId};
 use crate::problem::Problem;
 use crate::request::{from_json, AnswerInput};
 use crate::state::AppState;
@@ -199,7 +199,7 @@ pub async fn answer(
     Path(id): Path<String>,
     JsonBytes(bytes): JsonBytes,
 ) -> Result<Json<SessionBody>, Problem> {
-    check_id(&id)?;
+    let id = SessionId::parse(&id)?;
     let input: AnswerInput = from_json(&bytes)?;
     Ok(Json(operations::answer(&state, &id, input).await?))
 }

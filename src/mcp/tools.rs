@@ -316,14 +316,13 @@ async fn dispatch(
         }
         "answer" => {
             let a: AnswerArgs = arguments(args)?;
+            let id = operations::SessionId::parse(&a.session_id)?;
             let input = AnswerInput {
                 state: a.state,
                 is_subgoal: a.is_subgoal,
                 response_ms: a.response_ms,
             };
-            Ok(success(
-                &operations::answer(state, &a.session_id, input).await?,
-            ))
+            Ok(success(&operations::answer(state, &id, input).await?))
         }
         "get_session" => {
             let a: SessionArgs = arguments(args)?;

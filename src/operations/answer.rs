@@ -1,8 +1,8 @@
 //! Answering a question: the answer is committed with the step it leads
 //! to, one at a time per session, across processes.
 
-use super::ids::check_id;
-use super::load::{body_of, load, with_version_results};
+use super::ids::SessionId;
+use super::load::{body_of, load_session, with_version_results};
 use super::planners::planner_of;
 use super::refusals::{refuse, Needs};
 use crate::blocking::run_blocking;
@@ -18,25 +18,31 @@ use crate::views::status::Status;
 use crate::views::step::{step_view, StepView};
 use crate::views::warnings::warning_text;
 use implicit_goals_core::{FieldError, PlanError, Planner};
+use tokio::sync::OwnedMutexGuard;
 
 /// Commits an answer and takes the next step; the session after it.
 /// Answers to one session are applied one at a time, whichever face
 /// brought them; repeating an answer is a no-op.
 ///
-/// In this process a lock per session serializes them. Across processes
+/// An answer is a pipeline: what it needs is loaded once
+/// ([`AnswerContext`]), [`decide`]d on without the store (a repeat, a
+/// refusal or a new answer), stepped by the planner into the session's
+/// [`RecordedAnswer`] transition, committed, then published (the kept row,
+/// the change, a refit).
+///
+/// In this process a lock per session serializes answers. Across processes
 /// (PostgreSQL), an answer is committed only at the position it was
 /// decided for, under the session's row lock; when another process
 /// answered first, the session is read again and the answer decided again
 /// (a repeat, a conflict or the next step), as if it had come later.
 pub async fn answer(
     state: &AppState,
-    id: &str,
+    id: &SessionId,
     input: AnswerInput,
 ) -> Result<SessionBody, Problem> {
-    check_id(id)?;
     // The guard is owned so that the commit below can keep it if this
     // request is dropped.
-    let mut guard = state.live.locks.of(id).lock_owned().await;
+    let mut guard = state.live.locks.of(id.as_str()).lock_owned().await;
     let mut stale_read_at = None;
     loop {
         match answer_once(state, id, &input, guard).await? {
@@ -61,28 +67,63 @@ enum Attempt {
     Answered(Box<SessionBody>),
     /// Another process answered meanwhile: the session lock, to try again.
     Again {
-        held: tokio::sync::OwnedMutexGuard<()>,
+        held: OwnedMutexGuard<()>,
         /// The position tried, when the session was read from the store.
         read_at: Option<usize>,
     },
 }
 
-async fn answer_once(
-    state: &AppState,
-    id: &str,
+/// What an answer needs, loaded once: the session as this process kept it
+/// or as the store has it, and its planner when one is cached.
+struct AnswerContext {
+    row: SessionRow,
+    answers: Vec<AnswerRow>,
+    planner: Option<SharedPlanner>,
+    /// Read from the store (not kept here).
+    read: bool,
+}
+
+impl AnswerContext {
+    async fn load(state: &AppState, id: &SessionId) -> Result<Self, Problem> {
+        Ok(match kept_session(state, id.as_str()).await? {
+            Some((row, answers, planner)) => AnswerContext {
+                row,
+                answers,
+                planner,
+                read: false,
+            },
+            None => {
+                let (row, answers) = load_session(state, id).await?;
+                AnswerContext {
+                    row,
+                    answers,
+                    planner: None,
+                    read: true,
+                }
+            }
+        })
+    }
+}
+
+/// What an answer to a session comes to, before any planning.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Decided {
+    /// The same answer again: nothing changes.
+    Repeat,
+    /// A new answer; `asked`: to the open question (not volunteered).
+    New { asked: bool },
+}
+
+/// Decides on `input` from the session alone: a refusal when the session
+/// takes no answer or already has the other one, a repeat, or a new answer.
+fn decide(
+    row: &SessionRow,
+    answers: &[AnswerRow],
     input: &AnswerInput,
-    guard: tokio::sync::OwnedMutexGuard<()>,
-) -> Result<Attempt, Problem> {
-    let (row, answers, kept_planner, read) = match kept_session(state, id).await? {
-        Some((row, answers, planner)) => (row, answers, planner, false),
-        None => {
-            let (row, answers) = load(state, id).await?;
-            (row, answers, None, true)
-        }
-    };
+) -> Result<Decided, Problem> {
     refuse(Needs::Answers, row.status, row.failure.as_deref())?;
     let results = (row.results.as_ref())
-        .ok_or_else(|| Problem::internal(format!("session {id} has no results")))?;
+        .ok_or_else(|| Problem::internal(format!("session {} has no results", row.id)))?;
     if !results.candidates.iter().any(|c| c.state == input.state) {
         return Err(Problem::invalid(vec![FieldError::new(
             "/state",
@@ -91,9 +132,7 @@ async fn answer_once(
     }
     if let Some(previous) = answers.iter().find(|a| a.state == input.state) {
         if previous.is_subgoal == input.is_subgoal {
-            let body = body_of(state, &row, &answers).await?;
-            keep_session(state, row, answers);
-            return Ok(Attempt::Answered(Box::new(body)));
+            return Ok(Decided::Repeat);
         }
         return Err(Problem::conflict(format!(
             "{:?} was already answered with is_subgoal = {}",
@@ -101,12 +140,55 @@ async fn answer_once(
         )));
     }
     refuse(Needs::NewAnswer, row.status, row.failure.as_deref())?;
-    let planner = match kept_planner {
-        Some(planner) => planner,
-        None => planner_of(state, &row).await?,
+    let asked = (row.step.as_ref())
+        .and_then(|s| s.0.next_query.as_ref())
+        .is_some_and(|q| q.state == input.state);
+    Ok(Decided::New { asked })
+}
+
+async fn answer_once(
+    state: &AppState,
+    id: &SessionId,
+    input: &AnswerInput,
+    guard: OwnedMutexGuard<()>,
+) -> Result<Attempt, Problem> {
+    let context = AnswerContext::load(state, id).await?;
+    let asked = match decide(&context.row, &context.answers, input)? {
+        Decided::Repeat => {
+            let body = body_of(state, &context.row, &context.answers).await?;
+            keep_session(state, context.row, context.answers);
+            return Ok(Attempt::Answered(Box::new(body)));
+        }
+        Decided::New { asked } => asked,
     };
-    let mut all: Vec<(String, bool)> = answers
-        .iter()
+    let transition = transition(state, &context, input, asked).await?;
+    let guard = match commit(state, &transition, guard).await? {
+        (Recorded::Stored, guard) => guard,
+        (Recorded::Stale, held) => {
+            let read_at = context.read.then_some(context.answers.len());
+            return Ok(Attempt::Again { held, read_at });
+        }
+        (Recorded::Gone, _) => return Err(Problem::not_found(format!("no session {id}"))),
+    };
+    publish(state, context, transition, guard)
+        .await
+        .map(|body| Attempt::Answered(Box::new(body)))
+}
+
+/// The session's transition on a new answer: the planner's next step, with
+/// the session's new times.
+async fn transition(
+    state: &AppState,
+    context: &AnswerContext,
+    input: &AnswerInput,
+    asked: bool,
+) -> Result<RecordedAnswer, Problem> {
+    let row = &context.row;
+    let planner = match &context.planner {
+        Some(planner) => planner.clone(),
+        None => planner_of(state, row).await?,
+    };
+    let mut all: Vec<(String, bool)> = (context.answers.iter())
         .map(|a| (a.state.clone(), a.is_subgoal))
         .collect();
     all.push((input.state.clone(), input.is_subgoal));
@@ -119,21 +201,15 @@ async fn answer_once(
     })
     .await
     .map_err(Problem::internal)??;
-    let Stepped {
-        status,
-        step,
-        analysis,
-        new_warnings,
-    } = stepped;
-    let warnings = (!new_warnings.is_empty()).then(|| {
+    let warnings = (!stepped.new_warnings.is_empty()).then(|| {
         let mut all = row.warnings.0.clone();
-        all.extend(new_warnings);
+        all.extend(stepped.new_warnings);
         all
     });
     // A session of a scenario is study data: it does not expire with
-    // `--session-ttl`, and is after its scenario's time without an answer.
-    // abandoned only after its scenario's time without an answer; it goes
-    // at its scenario's expiry, if the scenario set one.
+    // `--session-ttl`, and is abandoned only after its scenario's time
+    // without an answer; it goes at its scenario's expiry, if the scenario
+    // set one.
     let (expires_at, abandons_at) = match row.abandon_after {
         _ if row.scenario_id.is_none() => (state.settings.expiry_from_now(), None),
         after => (
@@ -141,80 +217,78 @@ async fn answer_once(
             after.map(|after| now_millis().saturating_add(after)),
         ),
     };
-    let asked = (row.step.as_ref())
-        .and_then(|s| s.0.next_query.as_ref())
-        .is_some_and(|q| q.state == input.state);
-    // A scenario's sessions share their version's planner, whose tier the
-    // scenario's analysis does not record: a restored one reaches it again.
-    let analysis = analysis.filter(|_| row.scenario_id.is_none());
-    let recorded = RecordedAnswer {
-        session: id.to_owned(),
-        position: answers.len(),
+    Ok(RecordedAnswer {
+        session: row.id.clone(),
+        position: context.answers.len(),
         state: input.state.clone(),
         is_subgoal: input.is_subgoal,
         asked,
-        status,
-        step: step.clone(),
-        analysis: analysis.clone(),
-        warnings: warnings.clone(),
+        status: stepped.status,
+        step: stepped.step,
+        // A scenario's sessions share their version's planner, whose tier
+        // the scenario's analysis does not record: a restored one reaches
+        // it again.
+        analysis: stepped.analysis.filter(|_| row.scenario_id.is_none()),
+        warnings,
         expires_at,
         abandons_at,
         response_ms: input.response_ms,
-    };
-    // The commit runs in its own task that holds the session's lock: if
-    // this request is dropped (timeout, client gone) while the answer waits
-    // in the commit queue, the answer is still committed before any retry
-    // reads the session, so the retry is a repeat (a no-op), never a
-    // second insert at the same position. The task drops the kept row,
-    // now older than the store's, before it lets go of the lock: this
-    // request keeps the new one only if it is still there.
-    let (store, live, session) = (state.store.clone(), state.live.clone(), id.to_owned());
-    let (guard, recorded) = tokio::spawn(async move {
-        let recorded = store.record_answer(recorded).await;
-        live.kept.forget(&session);
-        (guard, recorded)
+    })
+}
+
+/// Commits the transition; what the store did, and the session lock back.
+///
+/// The commit runs in its own task that holds the session's lock: if this
+/// request is dropped (timeout, client gone) while the answer waits in the
+/// commit queue, the answer is still committed before any retry reads the
+/// session, so the retry is a repeat (a no-op), never a second insert at
+/// the same position. The task drops the kept row, now older than the
+/// store's, before it lets go of the lock: this request keeps the new one
+/// only if it is still there.
+async fn commit(
+    state: &AppState,
+    transition: &RecordedAnswer,
+    guard: OwnedMutexGuard<()>,
+) -> Result<(Recorded, OwnedMutexGuard<()>), Problem> {
+    let (store, live, recorded) = (state.store.clone(), state.live.clone(), transition.clone());
+    let (guard, stored) = tokio::spawn(async move {
+        let stored = store.record_answer(recorded.clone()).await;
+        live.kept.forget(&recorded.session);
+        (guard, stored)
     })
     .await
     .map_err(Problem::internal)?;
-    match recorded? {
-        Recorded::Stored => {}
-        Recorded::Stale => {
-            return Ok(Attempt::Again {
-                held: guard,
-                read_at: read.then_some(answers.len()),
-            })
-        }
-        Recorded::Gone => return Err(Problem::not_found(format!("no session {id:?}"))),
-    }
-    let warnings_now = warnings.as_ref().map_or(row.warnings.0.len(), Vec::len);
-    state.live.planner_in_step(id, warnings_now);
+    Ok((stored?, guard))
+}
+
+/// After the commit: the session as it now is, kept for its next answer;
+/// then, with the lock released, whoever waits is told, and a finished
+/// session of a scenario may refit its prior.
+async fn publish(
+    state: &AppState,
+    context: AnswerContext,
+    transition: RecordedAnswer,
+    guard: OwnedMutexGuard<()>,
+) -> Result<SessionBody, Problem> {
+    let AnswerContext {
+        mut row,
+        mut answers,
+        ..
+    } = context;
+    let id = row.id.clone();
     // The session lock is held, so the stored session is this one.
+    transition.apply(&mut row, &mut answers);
+    state.live.planner_in_step(&id, row.warnings.0.len());
     let scenario = row.scenario_id.clone();
-    let mut row = row;
-    let mut answers = answers;
-    row.status = status;
-    row.step = Some(sqlx::types::Json(step));
-    row.expires_at = expires_at;
-    row.abandons_at = abandons_at;
-    if analysis.is_some() {
-        row.analysis = analysis;
-    }
-    if let Some(warnings) = warnings {
-        row.warnings = sqlx::types::Json(warnings);
-    }
-    answers.push(AnswerRow {
-        state: input.state.clone(),
-        is_subgoal: input.is_subgoal,
-    });
     let body = body_of(state, &row, &answers).await?;
     keep_session(state, row, answers);
     drop(guard);
-    state.live.changes.changed(id);
-    if let (Some(scenario), Status::Finished) = (&scenario, status) {
+    state.live.changes.changed(&id);
+    if let (Some(scenario), Status::Finished) = (&scenario, transition.status) {
         super::refit::refit_soon(state, scenario);
         state.live.changes.changed(scenario);
     }
-    Ok(Attempt::Answered(Box::new(body)))
+    Ok(body)
 }
 
 /// A session as this process's last answer or read left it, unless
@@ -353,4 +427,142 @@ fn next_step(
         analysis,
         new_warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::views::results::{CandidateView, ExpectedCost, ResultsView};
+    use crate::views::step::NextQuery;
+    use sqlx::types::Json;
+
+    /// A session of candidates `a` and `b` asking about `a`, with `answers`.
+    fn session(status: Status, answers: &[(&str, bool)]) -> (SessionRow, Vec<AnswerRow>) {
+        let candidate = |state: &str| CandidateView {
+            state: state.into(),
+            label: state.into(),
+            bottleneck_in: vec![0],
+        };
+        let asking = NextQuery {
+            state: "a".into(),
+            label: "a".into(),
+            bottleneck_in: vec![0],
+            expected_remaining_cost: 1.0,
+            asked_so_far: answers.len(),
+            question: String::new(),
+            explanation: String::new(),
+        };
+        let row = SessionRow {
+            id: "s".into(),
+            created_at: String::new(),
+            status,
+            request: String::new(),
+            options: Json(serde_json::Value::Null),
+            warnings: Json(Vec::new()),
+            progress: None,
+            analysis: None,
+            results: Some(Json(ResultsView {
+                candidates: vec![candidate("a"), candidate("b")],
+                unachievable: Vec::new(),
+                maximal_sets: Vec::new(),
+                expected_cost: ExpectedCost {
+                    strategy: 1.0,
+                    query_all: 2.0,
+                },
+            })),
+            step: Some(Json(StepView {
+                next_query: (status == Status::AwaitingAnswer).then_some(asking),
+                outcome: None,
+            })),
+            failure: None,
+            expires_at: None,
+            kind: String::new(),
+            scenario_id: None,
+            prior_version: None,
+            name: None,
+            participant: None,
+            abandons_at: None,
+            abandon_after: None,
+            closed_at: None,
+        };
+        let answers = (answers.iter())
+            .map(|&(state, is_subgoal)| AnswerRow {
+                state: state.into(),
+                is_subgoal,
+            })
+            .collect();
+        (row, answers)
+    }
+
+    fn input(state: &str, is_subgoal: bool) -> AnswerInput {
+        AnswerInput {
+            state: state.into(),
+            is_subgoal,
+            response_ms: None,
+        }
+    }
+
+    #[test]
+    fn an_answer_is_decided_from_the_session_alone() {
+        let (row, answers) = session(Status::AwaitingAnswer, &[]);
+        let decided = |i: &AnswerInput| decide(&row, &answers, i);
+        assert_eq!(
+            decided(&input("a", true)).unwrap(),
+            Decided::New { asked: true }
+        );
+        assert_eq!(
+            decided(&input("b", false)).unwrap(),
+            Decided::New { asked: false }
+        );
+        let not_one = decided(&input("c", true)).unwrap_err();
+        assert_eq!(not_one.status().as_u16(), 422);
+
+        let (row, answers) = session(Status::AwaitingAnswer, &[("b", true)]);
+        assert_eq!(
+            decide(&row, &answers, &input("b", true)).unwrap(),
+            Decided::Repeat
+        );
+        let changed = decide(&row, &answers, &input("b", false)).unwrap_err();
+        assert_eq!(changed.status().as_u16(), 409);
+
+        // A finished session repeats what it has and takes nothing new.
+        let (row, answers) = session(Status::Finished, &[("a", true)]);
+        assert_eq!(
+            decide(&row, &answers, &input("a", true)).unwrap(),
+            Decided::Repeat
+        );
+        let late = decide(&row, &answers, &input("b", true)).unwrap_err();
+        assert_eq!(late.status().as_u16(), 409);
+    }
+
+    #[test]
+    fn a_transition_applied_in_memory_is_the_stored_session() {
+        let (mut row, mut answers) = session(Status::AwaitingAnswer, &[]);
+        let step = StepView {
+            next_query: None,
+            outcome: None,
+        };
+        let transition = RecordedAnswer {
+            session: "s".into(),
+            position: 0,
+            state: "a".into(),
+            is_subgoal: true,
+            asked: true,
+            status: Status::Finished,
+            step: step.clone(),
+            analysis: Some("{}".into()),
+            warnings: Some(vec!["a warning".into()]),
+            expires_at: Some(7),
+            abandons_at: Some(9),
+            response_ms: Some(1200),
+        };
+        transition.apply(&mut row, &mut answers);
+        assert_eq!(row.status, Status::Finished);
+        assert_eq!(row.step.as_ref().map(|s| &s.0), Some(&step));
+        assert_eq!((row.expires_at, row.abandons_at), (Some(7), Some(9)));
+        assert_eq!(row.analysis.as_deref(), Some("{}"));
+        assert_eq!(row.warnings.0, ["a warning"]);
+        assert_eq!(answers.len(), 1);
+        assert!(answers[0].state == "a" && answers[0].is_subgoal);
+    }
 }

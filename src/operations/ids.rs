@@ -23,6 +23,30 @@ pub fn check_id(id: &str) -> Result<(), Problem> {
     Err(bad_id(&got))
 }
 
+/// An id that may name a session or a scenario: checked once, where a
+/// request comes in.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SessionId(String);
+
+impl SessionId {
+    /// `id`, or the `400` for what cannot name a session.
+    pub fn parse(id: &str) -> Result<Self, Problem> {
+        check_id(id)?;
+        Ok(SessionId(id.to_owned()))
+    }
+
+    /// The id.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl std::fmt::Display for SessionId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:?}", self.0)
+    }
+}
+
 /// The 400 for a session id that is not one; `got` says what came.
 pub fn bad_id(got: &str) -> Problem {
     Problem::bad_request(format!(

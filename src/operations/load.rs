@@ -7,7 +7,7 @@
 
 use sqlx::types::Json;
 
-use super::ids::check_id;
+use super::ids::SessionId;
 use super::versions::version_planner;
 use crate::clock::{now_millis, rfc3339_of_millis};
 use crate::participation::{completion_url, Participation};
@@ -18,12 +18,22 @@ use crate::store::records::{Adoption, AnswerRow, SessionRow, Started};
 use crate::views::body::{Answer, CompletionView, SessionBody, SessionRecord};
 use crate::views::status::Status;
 
-/// The stored session and its answers; `404` for an unknown or expired one.
+/// The stored session and its answers; `400` for what cannot be an id,
+/// `404` for an unknown or expired one.
 pub(super) async fn load(
     state: &AppState,
     id: &str,
 ) -> Result<(SessionRow, Vec<AnswerRow>), Problem> {
-    check_id(id)?;
+    load_session(state, &SessionId::parse(id)?).await
+}
+
+/// The stored session `id` and its answers; `404` for an unknown or
+/// expired one.
+pub(super) async fn load_session(
+    state: &AppState,
+    id: &SessionId,
+) -> Result<(SessionRow, Vec<AnswerRow>), Problem> {
+    let id = id.as_str();
     let (mut row, answers) = (state.store.get(id).await?)
         .filter(|(row, _)| !row.is_scenario())
         .ok_or_else(|| Problem::not_found(format!("no session {id:?}")))?;

@@ -418,6 +418,27 @@ pub struct RecordedAnswer {
     pub response_ms: Option<i64>,
 }
 
+impl RecordedAnswer {
+    /// Its effect on the session as read before it: what the stores write
+    /// for it, applied to the row in memory.
+    pub fn apply(&self, row: &mut SessionRow, answers: &mut Vec<AnswerRow>) {
+        row.status = self.status;
+        row.step = Some(sqlx::types::Json(self.step.clone()));
+        row.expires_at = self.expires_at;
+        row.abandons_at = self.abandons_at;
+        if let Some(analysis) = &self.analysis {
+            row.analysis = Some(analysis.clone());
+        }
+        if let Some(warnings) = &self.warnings {
+            row.warnings = sqlx::types::Json(warnings.clone());
+        }
+        answers.push(AnswerRow {
+            state: self.state.clone(),
+            is_subgoal: self.is_subgoal,
+        });
+    }
+}
+
 /// What [`super::Store::record_answer`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Recorded {
