@@ -3,9 +3,16 @@
 # command: everything after these first lines is the README's walk-through
 # blocks, and tests/process.rs checks that the two agree and runs them
 # against the real binary. Start the service first (`cargo run --release`,
-# listening on localhost:8080), then run `examples/walkthrough.sh`.
+# listening on localhost:8080), then run `examples/walkthrough.sh`; for a
+# service elsewhere, give its address: `IMPLICIT_GOALS_ADDR=127.0.0.1:9000
+# examples/walkthrough.sh` (the variable `serve` itself reads).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+# Every curl below names localhost:8080, as the README does; this one sends
+# it to the address given instead.
+address=${IMPLICIT_GOALS_ADDR:-localhost:8080}
+curl() { command curl "${@//localhost:8080/$address}"; }
 
 body=$(printf '{"robot": %s, "humans": %s}' "$(cat examples/museum/robot.json)" "$(cat examples/museum/humans.json)")
 

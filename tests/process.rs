@@ -209,6 +209,22 @@ fn the_readme_walkthrough_works() {
     };
     let created = json_line(r#"{"id":"#);
     assert_eq!(created["status"], "queued", "{created}");
+    // The script itself, aimed at this server by the variable it reads.
+    let script = Command::new("bash")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/walkthrough.sh"
+        ))
+        .env("IMPLICIT_GOALS_ADDR", format!("127.0.0.1:{}", server.port))
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&script.stdout);
+    assert!(
+        script.status.success(),
+        "{said}\n{}",
+        String::from_utf8_lossy(&script.stderr)
+    );
+    assert!(said.contains(r#""kind":"achievable""#), "{said}");
     let query = json_line(r#"{"state":"#);
     assert_eq!(query["state"], "centre", "the README's first question");
     assert_eq!(

@@ -855,7 +855,7 @@ test("a scenario: made on the page, shared, answered by two people, its answers 
   assert.equal((await page.$$("#scenario-drawing [data-mark=candidate]")).length, scenario.candidates.length);
   assert.equal(await page.getAttribute("#chart-questions svg", "data-sessions"), "0");
   const expected = scenario.expected_cost;
-  assert.equal(await page.textContent("#scenario-counts"), `0 sessions started, 0 finished. Expected: ${expected.strategy} questions a session, against ${expected.query_all} when asking about every candidate.`);
+  assert.equal(await page.textContent("#scenario-counts"), `0 sessions started, 0 finished. Expected: ${expected.strategy} questions a session, against ${expected.query_all} questions when asking about every candidate.`);
   assert.equal(await page.$$eval("#prior-table tbody tr", (rows) => rows.length), scenario.candidates.length);
   for (const svg of await page.$$(".chart-host svg")) {
     assert.equal(await svg.getAttribute("role"), "img");
@@ -941,7 +941,10 @@ test("a scenario: made on the page, shared, answered by two people, its answers 
   await narrow.waitForSelector("#p-question:not([hidden])");
   assert.ok(await narrow.evaluate(() => document.documentElement.scrollWidth) <= 360);
   await narrow.screenshot({ path: join(shots, "scenario-session-narrow.png"), fullPage: true });
-  // The one in progress comes with the others when asked for.
+  // The one in progress comes with the others unless left out.
+  await page.uncheck("#download-all");
+  const ended = await downloaded(page, "#download-ndjson");
+  assert.equal(ended.text.split("\n").filter((l) => l.trim()).length, 2, "the finished ones");
   await page.check("#download-all");
   const everyone = await downloaded(page, "#download-ndjson");
   const statuses = everyone.text.split("\n").filter((l) => l.trim()).map((l) => JSON.parse(l).status).sort();
@@ -997,6 +1000,12 @@ test("a scenario made with the API is shown and shared; one that is not there sa
   await page.goto(`${base}/#/scenarios/not-there`);
   await page.waitForFunction(() => /There is no scenario not-there/.test(document.querySelector("#missing-text").textContent) && !document.querySelector("#missing-panel").hidden);
   for (const other of ["#session-panel", "#start-panel", "#scenario-panel"]) assert.equal(await page.isVisible(other), false, other);
+  // An expected number of questions, said as a person would.
+  const said = await page.evaluate(async () => {
+    const { questionsWord } = await import("/assets/words.js");
+    return [1, 1.0000001, 0.5, 2.5].map(questionsWord);
+  });
+  assert.deepEqual(said, ["1 question", "1 question", "0.5 questions", "2.5 questions"]);
 });
 
 /** The words a participant's page must never show. */
@@ -1121,6 +1130,28 @@ test("a participant's double tap answers one question, and a closed study says s
   assert.deepEqual(lateProblems.filter((p) => !/409/.test(p)), []);
 });
 
+test("a participant's answer lost to the network is sent again by Try again", async () => {
+  const base = await startService(["--api-token", "s3cret"]);
+  const examples = await api(base, "/assets/examples.json");
+  const operator = { "content-type": "application/json", authorization: "Bearer s3cret" };
+  const created = await (await fetch(`${base}/v1/scenarios`, { method: "POST", headers: operator, body: JSON.stringify({ ...examples.museum, name: "Which way?" }) })).json();
+  const { page, problems } = await open(base, { width: 390, height: 844 });
+  await page.goto(`${base}${created.join_path}`);
+  await page.waitForSelector("#p-question:not([hidden])");
+  const first = await page.textContent("#p-question-text");
+  await page.context().setOffline(true);
+  await page.click("#p-no");
+  await page.waitForSelector("#p-retry:not([hidden])");
+  assert.equal(await page.textContent("#p-title"), "Something went wrong");
+  await page.context().setOffline(false);
+  await page.click("#p-retry");
+  await page.waitForFunction((q) => !document.querySelector("#p-end").hidden || (!document.querySelector("#p-question").hidden && document.querySelector("#p-question-text").textContent !== q), first);
+  assert.equal(await page.textContent("#p-title"), "Which way?", "the study's name again");
+  const rows = (await (await fetch(`${base}/v1/scenarios/${created.id}/sessions?status=all`, { headers: operator })).text()).split("\n").filter((l) => l.trim()).map((l) => JSON.parse(l));
+  assert.deepEqual(rows[0].answers.map((a) => a.is_subgoal), [false], "the answer tapped offline, sent once");
+  assert.deepEqual(problems.filter((p) => !/ERR_INTERNET_DISCONNECTED|Failed to fetch/.test(p)), []);
+});
+
 for (const example of ["museum", "grid"]) {
   test(`a participant shown the ${example} on a phone: the whole drawing in the screen's width, the asked place marked, the route drawn at the end`, async () => {
     const base = await startService(["--api-token", "s3cret"]);
@@ -1154,6 +1185,7 @@ for (const example of ["museum", "grid"]) {
     await page.waitForSelector("#p-drawing:not([hidden])");
     assert.ok(await fits(), "the whole route fits the width");
     assert.ok(await page.evaluate(() => document.querySelectorAll("#p-map [data-route]").length > 0), "the route is drawn");
+    if (example === "grid") assert.match(await page.textContent("#p-route"), /^From the start at “row 0, column 0”, the route passes .+ and reaches the goal at “row 4, column 4”[ .]/);
     assert.doesNotMatch(await words(), JARGON, await words());
     await page.screenshot({ path: join(shots, `participant-drawing-${example}-end-390.png`), fullPage: true });
     // Without show_drawing the page draws nothing and asks for no model.

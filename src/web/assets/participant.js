@@ -18,6 +18,7 @@ const $ = (id) => document.getElementById(id);
 const SAVED = (scenario) => `implicit-goals:joined:${scenario}`;
 const ID_PARAMETERS = ["participant", "PROLIFIC_PID", "workerId"];
 const SETTLE_MS = 500; // a new question takes no answer sooner
+const RETURN = "If you came here from a site such as Prolific, go back to it and follow its instructions for a study you cannot do.";
 
 let current = null; // {scenario, key, participant, parameters, view, session, sessionKey, body, etag, shownAt, robot}
 let generation = 0; // bumped when the participant's page is left or opened again
@@ -72,11 +73,11 @@ function notice(title, ...sentences) {
 /** What went wrong, in words a participant can act on. */
 function trouble(error, retry) {
   if (error instanceof ApiError) {
-    if (error.status === 401) return notice("This link does not work", "The link you opened is not valid any more. Please ask whoever sent it to you for a new one.");
+    if (error.status === 401) return notice("This link does not work", "Please check that you opened the whole link you were given. If you did, it is not valid any more: ask whoever sent it to you for a new one.");
     if (error.status === 403) return notice("This link does not work", "The link you opened cannot be used for this. Please ask whoever sent it to you for a new one.");
-    if (error.status === 404) return notice("This study is over", "There is nothing to answer here any more. Thank you for your interest.");
-    if (error.status === 409 && /scenario-full/.test(error.type || "")) return notice("This study is full", "It has all the answers it needs. Thank you for your interest.");
-    if (error.status === 409 && /scenario-closed/.test(error.type || "")) return notice("This study is closed", "It takes no more answers. Thank you for your interest.");
+    if (error.status === 404) return notice("This study is over", "There is nothing to answer here any more. Thank you for your interest.", RETURN);
+    if (error.status === 409 && /scenario-full/.test(error.type || "")) return notice("This study is full", "It has all the answers it needs. Thank you for your interest.", RETURN);
+    if (error.status === 409 && /scenario-closed/.test(error.type || "")) return notice("This study is closed", "It takes no more answers. Thank you for your interest.", RETURN);
     if (error.status === 409) return notice("Something went wrong", "This study cannot go on right now. Please let whoever sent you the link know.");
     if (error.status === 429) {
       notice("Many people are starting at once", "Please wait a moment, then try again.");
@@ -122,7 +123,7 @@ export async function openParticipant(address) {
     if (before && (before.participant ?? null) === address.participant && await resume(mine, before)) return;
     if (mine !== generation) return;
     if (view.status === "failed") return notice("Something went wrong", "This study cannot go on right now. Please let whoever sent you the link know.");
-    if (!view.accepting && !address.participant) return notice("This study is closed", "It takes no more answers. Thank you for your interest.");
+    if (!view.accepting && !address.participant) return notice("This study is closed", "It takes no more answers. Thank you for your interest.", RETURN);
     // Closed or full: a participant who joined before still comes back, and
     // anyone else is told so before any intro.
     if (!view.accepting) return await begin(mine, false);
@@ -213,7 +214,7 @@ const MARKS = {
   yes: "you said yes: the route must pass it",
   no: "you said no",
   route: "the route",
-  edge: "a way from one place to another",
+  edge: "a way from one place to another, with its chance in brackets when it is not certain",
   "dead-end": "\u201c(dead end)\u201d after a name: there is no way on from there",
   door: "a one-way door: every move on it goes the way the wedge points",
   wall: "a wall",
@@ -281,7 +282,7 @@ function render() {
     return;
   }
   if (body.status === "finished") return finish(body);
-  if (body.status === "abandoned") return notice("This link has expired", "Too much time passed since the last answer, so this study cannot go on here. Thank you for your time.");
+  if (body.status === "abandoned") return notice("This link has expired", "Too much time passed since the last answer, so this study cannot go on here. Thank you for your time.", RETURN);
   return notice("Something went wrong", "This study cannot go on right now. Please let whoever sent you the link know.");
 }
 
@@ -335,7 +336,13 @@ async function reply(isSubgoal) {
       render();
       return;
     }
-    trouble(error, () => { render(); });
+    // Try again sends the same answer, measured as before.
+    trouble(error, () => {
+      render();
+      current.shownAt -= responseMs;
+      for (const button of ["p-yes", "p-no"]) $(button).disabled = false;
+      reply(isSubgoal);
+    });
   }
 }
 

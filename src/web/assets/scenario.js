@@ -6,7 +6,7 @@
 
 import { ApiError, closeScenario, readScenario, scenarioRequest, studyPages, studyRows } from "./api.js";
 import { candidatesChart, outcomesChart, probabilityBar, questionsChart, questionsLegend, swatch } from "./charts.js";
-import { PHASES, chance, short } from "./words.js";
+import { PHASES, chance, questionsWord, short } from "./words.js";
 
 const $ = (id) => document.getElementById(id);
 export const SCENARIO_MODEL_KEY = (id) => `implicit-goals:scenario-model:${id}`;
@@ -171,7 +171,7 @@ function renderResults(body) {
   if (expectedCost?.strategy != null) {
     const perQuestion = body.options?.cost;
     counts.push(perQuestion == null || perQuestion === 1
-      ? `Expected: ${short(expectedCost.strategy)} questions a session${expectedCost.query_all != null ? `, against ${short(expectedCost.query_all)} when asking about every candidate` : ""}.`
+      ? `Expected: ${questionsWord(expectedCost.strategy)} a session${expectedCost.query_all != null ? `, against ${questionsWord(expectedCost.query_all)} when asking about every candidate` : ""}.`
       : `Expected cost of the questions: ${short(expectedCost.strategy)} a session${expectedCost.query_all != null ? `, against ${short(expectedCost.query_all)} when asking about every candidate` : ""}.`);
   }
   $("scenario-counts").textContent = counts.join(" ");

@@ -44,6 +44,12 @@ export function stepsText(expected) {
   return `in about ${about} steps`;
 }
 
+/** "1 question", "0.5 questions", "2 questions": an expected number of them. */
+export function questionsWord(expected) {
+  const said = short(expected);
+  return `${said} ${Number(said) === 1 ? "question" : "questions"}`;
+}
+
 const LONGEST_ROUTE_SAID = 12;
 
 /**
@@ -57,8 +63,11 @@ export function routeSentence(policy) {
   if (!route || route.length === 0) return null;
   const labels = route.map((step) => step.label ?? step.state);
   const q = quoter(labels);
-  const start = q(labels[0]);
-  const goal = q(labels[labels.length - 1]);
+  // A cell's coordinates or a bare number say nothing of what the place is:
+  // the route's ends are then named for what they are.
+  const bare = labels.every((label) => /^(\d+|row \d+, column \d+)$/.test(label));
+  const start = bare ? `the start at ${q(labels[0])}` : q(labels[0]);
+  const goal = bare ? `the goal at ${q(labels[labels.length - 1])}` : q(labels[labels.length - 1]);
   const middle = labels.slice(1, -1).map(q);
   const p = policy.reach_probability;
   let way;
