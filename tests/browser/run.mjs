@@ -268,6 +268,19 @@ test("the outcome is said in words first, its route in order, and the route draw
   assert.match(await page.textContent("#step-label"), /^Stage 2 of \d+: after passing .+\.$/);
   assert.deepEqual(await places(), before);
   await page.screenshot({ path: join(shots, "museum-route.png"), fullPage: true });
+  // On a phone too the outcome opens with the whole route in view.
+  const { page: phone, problems: phoneProblems } = await open(base, { width: 390, height: 844 });
+  await phone.selectOption("#example", "museum");
+  await phone.click("#start");
+  await answerAll(phone, false, "#no");
+  const route = (await api(base, `/v1/sessions/${await sessionId(phone)}/policy`)).route ?? [];
+  const frame = await phone.locator("#drawing svg").boundingBox();
+  for (const step of route) {
+    const box = await phone.locator(`#drawing [data-state="${step.state}"]:not([data-badge])`).first().boundingBox();
+    assert.ok(box && box.x >= frame.x - 1 && box.x + box.width <= frame.x + frame.width + 1, `${step.state} is in view: ${JSON.stringify(box)} in ${JSON.stringify(frame)}`);
+  }
+  await phone.screenshot({ path: join(shots, "museum-route-390.png"), fullPage: true });
+  assert.deepEqual(phoneProblems, []);
   assert.deepEqual(problems, []);
 });
 
@@ -359,9 +372,15 @@ test("a candidate chosen on the drawing: Cancel and Escape record nothing, No re
   const chosen = await page.getAttribute("[data-candidate]", "data-candidate");
   await page.click(`[data-candidate="${chosen}"]`);
   await page.waitForSelector("#choice[open]");
+  // The chosen cell is ringed, and stays in view above the dialog.
+  const ringed = await page.$$eval("#drawing [data-chosen]", (nodes) => nodes.map((n) => n.closest("[data-candidate]").getAttribute("data-candidate")));
+  assert.deepEqual(ringed, [chosen]);
+  const [cell, dialog] = await Promise.all([page.locator(`[data-candidate="${chosen}"]`).boundingBox(), page.locator("#choice").boundingBox()]);
+  assert.ok(cell.y + cell.height <= dialog.y || cell.y >= dialog.y + dialog.height, `the cell (${cell.y}) is not under the dialog (${dialog.y})`);
   await page.screenshot({ path: join(shots, "choice.png") });
   await page.click("#choice-cancel");
   await page.waitForSelector("#choice:not([open])", { state: "attached" });
+  assert.equal(await page.$("#drawing [data-chosen]"), null, "no ring once cancelled");
   await page.click(`[data-candidate="${chosen}"]`);
   await page.waitForSelector("#choice[open]");
   await page.keyboard.press("Escape");
@@ -642,6 +661,13 @@ test("a 360 px wide screen", async () => {
   assert.ok(width <= 360, `the page is ${width} px wide`);
   assert.ok(await page.isVisible("#yes"));
   await page.screenshot({ path: join(shots, "narrow.png"), fullPage: true });
+  // On a touch screen the drawing's hint names no wheel.
+  const phone = await (await browser.newContext({ viewport: { width: 390, height: 844 }, hasTouch: true, isMobile: true })).newPage();
+  await phone.goto(`${base}/`);
+  await phone.waitForSelector("#start-drawing svg");
+  const hints = await phone.$$eval(".hint", (nodes) => nodes.map((n) => n.textContent).filter((t) => /^Drag to move/.test(t)));
+  assert.ok(hints.length > 0 && hints.every((t) => /pinch or use \+ and \u2212 to zoom/.test(t) && !/wheel/.test(t)), hints.join(" | "));
+  await phone.context().close();
 });
 
 test("keyboard only: tab to the answers and to a candidate on the drawing", async () => {
@@ -729,6 +755,17 @@ test("DRN files as Storm writes them, one per human model, and files picked into
   await page.setInputFiles("#robot-file", json("humans.json", grid.humans));
   await page.waitForFunction(() => document.querySelector("#start-drawing").textContent.includes("humans.json: a JSON array, the form of the human models"));
   await page.setInputFiles("#humans-file", json("robot.json", grid.robot));
+  await page.waitForSelector("#start-drawing svg [data-door]");
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  assert.match(await page.textContent("#question"), /row \d, column \d/);
+
+  // Both picked into the human models' input: the one that is not an array is the robot's.
+  await page.click("#new-session");
+  await page.waitForSelector("#start-panel:not([hidden])");
+  await page.selectOption("#example", "files");
+  await page.setInputFiles("#robot-file", []);
+  await page.setInputFiles("#humans-file", [json("robot.json", grid.robot), json("humans.json", grid.humans)]);
   await page.waitForSelector("#start-drawing svg [data-door]");
   await page.click("#start");
   await page.waitForSelector("#question-panel:not([hidden])");

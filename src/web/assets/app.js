@@ -138,8 +138,10 @@ async function guarded(action) {
 async function chosenFiles() {
   const robotFile = $("robot-file").files[0];
   const read = await Promise.all([...(robotFile ? [robotFile] : []), ...$("humans-file").files].map(readModelFile));
-  // Without a robot file there is no telling which model is the robot's.
-  return robotFile ? { ...arrange(read), read } : { robot: null, humans: [], read };
+  // Without a robot file, the robot's model is the one file that is not a
+  // JSON array, when there is exactly one; otherwise there is no telling.
+  const single = read.length > 1 && read.filter((f) => !Array.isArray(f.model)).length === 1;
+  return robotFile || single ? { ...arrange(read), read } : { robot: null, humans: [], read };
 }
 
 /** A number typed in a field, or an error sentence. */
@@ -286,7 +288,7 @@ function showDrawing(frame, legendNode, robot, view, key, note = null, caption =
   const drawn = robot && !note ? draw(robot, view) : null;
   if (drawn) {
     // A whole view too wide for the frame starts at the route's start.
-    frame.show(drawn.svg, { ...drawn, whole, lead: whole && !view.asked && Boolean(view.route?.length) }, key);
+    frame.show(drawn.svg, { ...drawn, whole, route: whole ? view.route : null, lead: whole && !view.asked && Boolean(view.route?.length) }, key);
     if (caption) {
       const lead = document.createElement("p");
       lead.textContent = caption;
@@ -574,14 +576,27 @@ function openChoice(state) {
   choosing = state;
   $("choice-question").textContent = words?.question || `Do you want the route to pass through ${label}?`;
   $("choice-explanation").textContent = words?.explanation || "";
+  markChosen(state);
   if (!dialog.open) dialog.showModal();
   $("choice-cancel").focus();
 }
 
 function closeChoice() {
   choosing = null;
+  markChosen(null);
   const dialog = $("choice");
   if (dialog.open) dialog.close();
+}
+
+/** Rings the place chosen on the drawing (and fades the open question's ring) while its dialog is open. */
+function markChosen(state) {
+  const svg = $("drawing").querySelector("svg");
+  if (!svg) return;
+  for (const node of svg.querySelectorAll("[data-chosen]")) node.removeAttribute("data-chosen");
+  svg.classList.toggle("choosing", state != null);
+  if (state == null) return;
+  const group = [...svg.querySelectorAll("[data-candidate]")].find((g) => g.getAttribute("data-candidate") === state);
+  group?.querySelector("[data-mark=candidate]")?.setAttribute("data-chosen", "");
 }
 
 function chosen(isSubgoal) {

@@ -41,6 +41,25 @@ function stateBoxes(svg) {
   return boxes;
 }
 
+/** The padded box of the states of `route` (ids) and the route between them, or null. */
+function routeBounds(svg, route) {
+  if (!Array.isArray(route) || route.length === 0) return null;
+  const ids = new Set(route);
+  let box = null;
+  const nodes = [...svg.querySelectorAll("[data-state]:not([data-badge])")].filter((g) => ids.has(g.getAttribute("data-state")));
+  for (const node of [...nodes, ...svg.querySelectorAll("[data-route]")]) {
+    try {
+      const b = node.getBBox();
+      if (!(b.width > 0 || b.height > 0)) continue;
+      box = box ? {
+        x0: Math.min(box.x0, b.x), y0: Math.min(box.y0, b.y),
+        x1: Math.max(box.x1, b.x + b.width), y1: Math.max(box.y1, b.y + b.height),
+      } : { x0: b.x, y0: b.y, x1: b.x + b.width, y1: b.y + b.height };
+    } catch { /* not rendered */ }
+  }
+  return box && { x: box.x0 - PAD, y: box.y0 - PAD, w: box.x1 - box.x0 + 2 * PAD, h: box.y1 - box.y0 + 2 * PAD };
+}
+
 function button(parent, label, text) {
   const node = document.createElement("button");
   node.type = "button";
@@ -112,9 +131,12 @@ export class Frame {
     this.viewport.classList.add("pannable");
     this.bounds = contentBounds(svg, meta);
     this.boxes = stateBoxes(svg);
+    this.routeBox = meta.whole ? routeBounds(svg, meta.route) : null;
     if (!same) {
       this.scale = null; // chosen by layout
-      this.centre = meta.focus ? { ...meta.focus } : { x: this.bounds.x + this.bounds.w / 2, y: this.bounds.y + this.bounds.h / 2 };
+      const box = this.routeBox;
+      this.centre = box ? { x: box.x + box.w / 2, y: box.y + box.h / 2 }
+        : meta.focus ? { ...meta.focus } : { x: this.bounds.x + this.bounds.w / 2, y: this.bounds.y + this.bounds.h / 2 };
       this.height = null;
       this.fresh = true;
     }
@@ -139,8 +161,11 @@ export class Frame {
     const { h: height } = this.bounds;
     const { fitWidth } = this.scales();
     if (this.scale == null) {
-      // The whole width where its words stay legible, else a readable part.
-      this.scale = this.meta.whole && fitWidth >= WHOLE_LEGIBLE ? fitWidth : Math.max(fitWidth, READABLE);
+      // The whole width where its words stay legible, else a readable part;
+      // an outcome shows its whole route however small (zoom brings it close).
+      const route = this.routeBox && Math.min(LARGEST_FIT, this.width() / this.routeBox.w);
+      this.scale = route && fitWidth < WHOLE_LEGIBLE ? route
+        : this.meta.whole && fitWidth >= WHOLE_LEGIBLE ? fitWidth : Math.max(fitWidth, READABLE);
     }
     if (this.height == null) {
       const most = Math.max(240, Math.round(window.innerHeight * 0.7));
@@ -164,6 +189,7 @@ export class Frame {
     const viewW = this.width() / this.scale;
     if (viewW >= this.bounds.w - 0.5) return;
     const focus = this.meta.focus;
+    if (this.routeBox) return; // the whole route is in view, centred
     const holding = (p) => (b) => p && p.x >= b.x && p.x <= b.x + b.width && p.y >= b.y && p.y <= b.y + b.height;
     const own = focus ? this.boxes.find(holding(focus)) : null;
     if (this.meta.lead && own) {
@@ -209,7 +235,10 @@ export class Frame {
     const low = this.scale < LABELS_LEGIBLE;
     if (low) this.svg.setAttribute("data-detail", "low");
     else this.svg.removeAttribute("data-detail");
-    this.hint.textContent = `Drag to move; Ctrl + wheel or pinch to zoom.${low ? " Zoom in to read the actions." : ""}`;
+    // A touch screen has no wheel to hold Ctrl over.
+    const touch = matchMedia("(pointer: coarse)").matches;
+    const zoom = touch ? "pinch or use + and \u2212 to zoom" : "Ctrl + wheel or pinch to zoom";
+    this.hint.textContent = `Drag to move; ${zoom}.${low ? " Zoom in to read the actions." : ""}`;
     const moves = viewW < width - 0.5 || viewH < height - 0.5;
     this.svg.style.touchAction = moves ? "none" : "pan-y";
     this.svg.style.cursor = moves ? "grab" : "";
