@@ -869,16 +869,27 @@ test("a scenario: made on the page, shared, answered by two people, its answers 
   assert.equal(await page.isVisible("#learn"), false, "learning belongs to a scenario");
   await page.check("#audience-many");
   await page.fill("#scenario-name", "The museum, for the class");
+  assert.equal(await page.isVisible("#refit-every"), false, "how often to fit belongs to learning");
   await page.check("#learn");
+  assert.equal(await page.inputValue("#refit-every"), "10", "the default, said");
   assert.equal((await page.textContent("#start")).trim(), "Create the scenario");
   await page.screenshot({ path: join(shots, "start-scenario.png"), fullPage: true });
+  // A wrong number is an error at its field, and nothing is sent.
+  await page.fill("#refit-every", "0");
   await page.click("#start");
+  await page.waitForSelector("#refit-every-error:not([hidden])");
+  assert.match(await page.textContent("#refit-every-error"), /^Give a whole number of finished sessions from 1 to 10000 \(for example 10\); 0 is not one\.$/);
+  await page.fill("#refit-every", "3");
+  const sent = page.waitForRequest((r) => r.method() === "POST" && new URL(r.url()).pathname === "/v1/scenarios");
+  await page.click("#start");
+  const posted = JSON.parse((await sent).postData());
   await page.waitForURL(/#\/scenarios\/[A-Za-z0-9_-]+$/);
   const id = await sessionId(page);
   await page.waitForSelector("#share:not([hidden])");
   const scenario = await api(base, `/v1/scenarios/${id}`);
   assert.equal(scenario.name, "The museum, for the class");
   assert.equal(scenario.learn, true);
+  assert.equal(posted.refit_every, 3, JSON.stringify(posted));
   assert.equal(await page.textContent("#scenario-title"), "Scenario: The museum, for the class");
   // The address to share is absolute: the participants' page with the join key; the copy button copies it.
   const share = `${base}${scenario.join_path}`;

@@ -194,10 +194,21 @@ async function models() {
   return [robot, humans];
 }
 
+/** The scenario's `refit_every` as typed, or its error sentence. */
+function readRefit() {
+  const typed = $("refit-every").value.trim();
+  const value = Number(typed);
+  return /^\d+$/.test(typed) && value >= 1 && value <= 10000
+    ? { value }
+    : { error: `Give a whole number of finished sessions from 1 to 10000 (for example 10)${typed ? `; ${typed} is not one` : ""}.` };
+}
+
 async function start(event) {
   event.preventDefault();
   clearFieldErrors();
   const { options, errors } = readOptions();
+  const refit = forMany() && $("learn").checked ? readRefit() : null;
+  if (refit?.error) errors["refit-every"] = refit.error;
   const wrong = Object.keys(errors);
   if (wrong.length) {
     // Nothing is sent while an option is wrong.
@@ -211,7 +222,8 @@ async function start(event) {
     const request = { robot, humans, options };
     if (forMany()) {
       const name = $("scenario-name").value.trim();
-      const body = await createScenario({ ...request, learn: $("learn").checked, ...(name ? { name } : {}) });
+      const learning = refit ? { learn: true, refit_every: refit.value } : { learn: false };
+      const body = await createScenario({ ...request, ...learning, ...(name ? { name } : {}) });
       store(SCENARIO_MODEL_KEY(body.id), JSON.stringify(request));
       location.hash = `#/scenarios/${body.id}`;
       return;
@@ -249,6 +261,7 @@ const forMany = () => $("audience-many").checked;
 function renderAudience() {
   const many = forMany();
   show("scenario-fields", many);
+  show("refit-field", many && $("learn").checked);
   $("start").textContent = many ? "Create the scenario" : "Start";
 }
 
@@ -846,7 +859,7 @@ function setUp() {
   sessionFrame = new Frame($("drawing"));
   scenarioFrame = new Frame($("scenario-drawing"));
   $("start-form").addEventListener("submit", start);
-  for (const radio of ["audience-me", "audience-many"]) $(radio).addEventListener("change", renderAudience);
+  for (const control of ["audience-me", "audience-many", "learn"]) $(control).addEventListener("change", renderAudience);
   renderAudience();
   $("share-copy").addEventListener("click", copyShare);
   $("share-close").addEventListener("click", () => guarded(closeShown));
