@@ -651,6 +651,13 @@ test("a 360 px wide screen", async () => {
   const { page } = await open(base, { width: 360, height: 740 });
   await page.waitForSelector("#start-drawing svg");
   assert.ok(await page.evaluate(() => document.documentElement.scrollWidth) <= 360, "the start view fits");
+  // The whole task at first, every place of it in view.
+  const outside = await page.evaluate(() => {
+    const frame = document.querySelector("#start-drawing svg").getBoundingClientRect();
+    return [...document.querySelectorAll("#start-drawing [data-state]")].map((g) => [g.getAttribute("data-state"), g.getBoundingClientRect()])
+      .filter(([, b]) => b.left < frame.left - 1 || b.right > frame.right + 1).map(([state]) => state);
+  });
+  assert.deepEqual(outside, [], "every place of the start view is in view");
   await page.selectOption("#example", "files");
   const files = await page.evaluate(() => document.documentElement.scrollWidth);
   assert.ok(files <= 360, `with the file inputs the start view is ${files} px wide`);

@@ -300,8 +300,9 @@ function showDrawing(frame, legendNode, robot, view, key, note = null, caption =
   legendNode.replaceChildren();
   const drawn = robot && !note ? draw(robot, view) : null;
   if (drawn) {
-    // A whole view too wide for the frame starts at the route's start.
-    frame.show(drawn.svg, { ...drawn, whole, route: whole ? view.route : null, lead: whole && !view.asked && Boolean(view.route?.length) }, key);
+    // The start view shows the whole task first; an outcome its whole route.
+    const overview = frame === startFrame;
+    frame.show(drawn.svg, { ...drawn, whole, overview, route: whole ? view.route : null, lead: whole && !view.asked && Boolean(view.route?.length) }, key);
     if (caption) {
       const lead = document.createElement("p");
       lead.textContent = caption;

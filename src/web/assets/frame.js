@@ -119,7 +119,8 @@ export class Frame {
    * drawing should its size have changed); `meta.focus`
    * ({x, y} or null) is brought into view when it is outside it. With
    * `meta.whole`, a new view starts with the whole width in view where its
-   * words stay legible.
+   * words stay legible (its route whole, given `meta.route`); with
+   * `meta.overview`, the whole drawing however small.
    */
   show(svg, meta, key) {
     const same = key != null && key === this.key && this.meta;
@@ -164,7 +165,8 @@ export class Frame {
       // The whole width where its words stay legible, else a readable part;
       // an outcome shows its whole route however small (zoom brings it close).
       const route = this.routeBox && Math.min(LARGEST_FIT, this.width() / this.routeBox.w);
-      this.scale = route && fitWidth < WHOLE_LEGIBLE ? route
+      this.scale = this.meta.overview ? fitWidth
+        : route && fitWidth < WHOLE_LEGIBLE ? route
         : this.meta.whole && fitWidth >= WHOLE_LEGIBLE ? fitWidth : Math.max(fitWidth, READABLE);
     }
     if (this.height == null) {
