@@ -188,26 +188,8 @@ mod tests {
     fn whole(id: &str, bytes: usize) -> KeptSession {
         KeptSession {
             row: SessionRow {
-                id: id.to_owned(),
-                created_at: String::new(),
-                status: crate::views::status::Status::AwaitingAnswer,
                 request: "x".repeat(bytes),
-                options: sqlx::types::Json(serde_json::Value::Null),
-                warnings: sqlx::types::Json(Vec::new()),
-                progress: None,
-                analysis: None,
-                results: None,
-                step: None,
-                failure: None,
-                expires_at: None,
-                kind: String::new(),
-                scenario_id: None,
-                prior_version: None,
-                name: None,
-                participant: None,
-                abandons_at: None,
-                abandon_after: None,
-                closed_at: None,
+                ..SessionRow::blank(id)
             },
             answers: Vec::new(),
             restorable: true,

@@ -453,14 +453,7 @@ mod tests {
             explanation: String::new(),
         };
         let row = SessionRow {
-            id: "s".into(),
-            created_at: String::new(),
             status,
-            request: String::new(),
-            options: Json(serde_json::Value::Null),
-            warnings: Json(Vec::new()),
-            progress: None,
-            analysis: None,
             results: Some(Json(ResultsView {
                 candidates: vec![candidate("a"), candidate("b")],
                 unachievable: Vec::new(),
@@ -474,16 +467,7 @@ mod tests {
                 next_query: (status == Status::AwaitingAnswer).then_some(asking),
                 outcome: None,
             })),
-            failure: None,
-            expires_at: None,
-            kind: String::new(),
-            scenario_id: None,
-            prior_version: None,
-            name: None,
-            participant: None,
-            abandons_at: None,
-            abandon_after: None,
-            closed_at: None,
+            ..SessionRow::blank("s")
         };
         let answers = (answers.iter())
             .map(|&(state, is_subgoal)| AnswerRow {

@@ -56,6 +56,36 @@ pub struct SessionRow {
     pub closed_at: Option<String>,
 }
 
+#[cfg(test)]
+impl SessionRow {
+    /// A session `id` awaiting an answer, with nothing else stored: what
+    /// unit tests fill in.
+    pub fn blank(id: &str) -> Self {
+        SessionRow {
+            id: id.to_owned(),
+            created_at: String::new(),
+            status: Status::AwaitingAnswer,
+            request: String::new(),
+            options: sqlx::types::Json(serde_json::Value::Null),
+            warnings: sqlx::types::Json(Vec::new()),
+            progress: None,
+            analysis: None,
+            results: None,
+            step: None,
+            failure: None,
+            expires_at: None,
+            kind: String::new(),
+            scenario_id: None,
+            prior_version: None,
+            name: None,
+            participant: None,
+            abandons_at: None,
+            abandon_after: None,
+            closed_at: None,
+        }
+    }
+}
+
 /// What a row of the sessions table is.
 pub const KIND_SESSION: &str = "session";
 /// A scenario's row.
