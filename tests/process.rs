@@ -64,26 +64,30 @@ fn sigkill_during_a_computation_computes_it_after_restart() {
     let database = dir.path().join("sessions.db");
     let port = free_port();
     let server = Server::start(BINARY, &database, port);
-    let (status, created) = server.request("POST", "/v1/sessions", Some(&heavy(9)));
-    assert_eq!(status, 202);
-    let id = created["id"].as_str().unwrap().to_owned();
-    let deadline = Instant::now() + Duration::from_secs(20);
-    let mut seen_computing = false;
-    while Instant::now() < deadline {
-        let (_, session) = server.request("GET", &format!("/v1/sessions/{id}"), None);
-        if session["status"] == "computing" {
-            seen_computing = true;
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(20));
+    // A queue of computations, so that one is running whenever the
+    // process is killed, however fast each is on this machine.
+    let ids: Vec<String> = (0..24)
+        .map(|_| {
+            let (status, created) = server.request("POST", "/v1/sessions", Some(&heavy(20)));
+            assert_eq!(status, 202);
+            created["id"].as_str().unwrap().to_owned()
+        })
+        .collect();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let mut running = None;
+    while running.is_none() && Instant::now() < deadline {
+        running = ids.iter().find(|id| {
+            let (_, session) = server.request("GET", &format!("/v1/sessions/{id}"), None);
+            session["status"] == "computing"
+        });
     }
-    assert!(seen_computing, "the computation was never seen running");
+    let id = running.expect("a computation was seen running").clone();
     server.kill();
 
     let server = Server::start(BINARY, &database, port);
     let session = server.wait_computed(&id, Duration::from_secs(300));
     assert_eq!(session["status"], "finished", "{session}");
-    assert_eq!(session["candidates"].as_array().unwrap().len(), 15);
+    assert_eq!(session["candidates"].as_array().unwrap().len(), 37);
     assert_eq!(session["outcome"]["kind"], "achievable");
 }
 

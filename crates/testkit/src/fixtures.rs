@@ -27,7 +27,8 @@ pub fn grid() -> Value {
 
 /// An open n x n grid whose one human model believes in a single route
 /// along the top row and the right column: 2n - 3 jointly achievable
-/// candidates, a few seconds of product search at n = 9.
+/// candidates, a product search that grows with n (a tenth of a second at
+/// n = 20 on 2 cores).
 pub fn heavy(n: usize) -> Value {
     let mut robot = vec![vec!['.'; n]; n];
     robot[0][0] = 'S';
