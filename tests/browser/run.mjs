@@ -503,6 +503,15 @@ test("a bad file gives an error as a sentence with its field; labels stay text",
   assert.ok(errors.some((e) => e.startsWith("/robot/transitions/0/outcomes (in robot.json): ")), errors.join(" | "));
   assert.equal(await page.textContent("#errors-title"), "The request was refused");
   await page.screenshot({ path: join(shots, "bad-file.png"), fullPage: true });
+  // On a phone, where Start is far below it, the refusal is brought into view.
+  const { page: phone } = await open(base, { width: 390, height: 844 });
+  await phone.selectOption("#example", "files");
+  await phone.setInputFiles("#robot-file", { name: "robot.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(robot)) });
+  await phone.setInputFiles("#humans-file", { name: "humans.json", mimeType: "application/json", buffer: Buffer.from("[{}]") });
+  await phone.click("#start");
+  await phone.waitForSelector("#errors:not([hidden])");
+  await phone.waitForFunction(() => { const b = document.querySelector("#errors").getBoundingClientRect(); return b.top >= 0 && b.top < innerHeight; });
+  await phone.context().close();
   // A valid model whose label is markup: shown as those characters.
   let alerted = false;
   page.on("dialog", (dialog) => { alerted = true; dialog.dismiss(); });
@@ -1048,6 +1057,13 @@ test("a scenario made with the API is shown and shared; one that is not there sa
   await page.waitForSelector("#question-panel:not([hidden])");
   assert.match(page.url(), /#\/sessions\/[A-Za-z0-9_-]+$/);
   assert.equal((await api(base, `/v1/sessions/${await sessionId(page)}`)).scenario, created.id);
+  // A question answered on this page carries the time it took to the study data.
+  await page.waitForTimeout(300);
+  const question = await page.textContent("#question");
+  await page.click("#no");
+  await page.waitForFunction((q) => document.querySelector("#question").textContent !== q || !document.querySelector("#outcome-panel").hidden, question);
+  const [row] = (await (await fetch(`${base}/v1/scenarios/${created.id}/sessions?status=all`)).text()).split("\n").filter((l) => l.trim()).map((l) => JSON.parse(l));
+  assert.ok(Number.isInteger(row.answers[0].response_ms) && row.answers[0].response_ms >= 300, JSON.stringify(row.answers));
   assert.deepEqual(problems, []);
   await page.goto(`${base}/#/scenarios/not-there/new`);
   await page.waitForSelector("#missing-panel:not([hidden])");

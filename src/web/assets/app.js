@@ -93,6 +93,9 @@ function showErrors(error) {
     list.appendChild(item);
   }
   show("errors", true);
+  // Where it came from may be far down the page (Start, on a phone).
+  $("errors").scrollIntoView({ block: "start" });
+  $("errors").focus({ preventScroll: true });
 }
 
 /** " (in robot.json)" where a pointer lands in a model that came from a file. */
@@ -476,6 +479,7 @@ function render() {
   const query = body.next_query;
   show("question-panel", Boolean(query));
   if (query) {
+    if (current.shown?.state !== query.state) current.shown = { state: query.state, at: performance.now() };
     $("question").textContent = query.question;
     $("explanation").textContent = query.explanation;
     const cost = request?.options?.cost;
@@ -513,6 +517,8 @@ function render() {
   }
   if (choosing && (body.status !== "awaiting_answer" || (body.answers || []).some((a) => a.state === choosing))) closeChoice();
 
+  // A session that failed or is still computing has no candidates to speak of.
+  show("candidates-part", Array.isArray(body.candidates));
   const finished = body.status === "finished";
   const what = "In at least one way you might see the task, every route to the goal passes each of them, so you might take it for granted.";
   $("candidates-hint").textContent = finished
@@ -622,7 +628,10 @@ function chosen(isSubgoal) {
 async function reply(state, isSubgoal) {
   if (!current) return;
   await guarded(async () => {
-    current.body = await answer(current.id, state, isSubgoal);
+    // The time to answer the question shown; none for a place chosen unasked.
+    const shown = current.shown?.state === state ? current.shown : null;
+    const responseMs = shown ? Math.round(performance.now() - shown.at) : null;
+    current.body = await answer(current.id, state, isSubgoal, { responseMs });
     render();
     // Where the answer came from may be gone: keyboard focus goes on to
     // the next question, or to the outcome.
