@@ -378,6 +378,18 @@ test("a candidate chosen on the drawing: Cancel and Escape record nothing, No re
   const [cell, dialog] = await Promise.all([page.locator(`[data-candidate="${chosen}"]`).boundingBox(), page.locator("#choice").boundingBox()]);
   assert.ok(cell.y + cell.height <= dialog.y || cell.y >= dialog.y + dialog.height, `the cell (${cell.y}) is not under the dialog (${dialog.y})`);
   await page.screenshot({ path: join(shots, "choice.png") });
+  // On a phone too: the chosen place above the short sheet of the dialog.
+  const { page: phone } = await open(base, { width: 390, height: 844 });
+  await phone.goto(`${base}/#/sessions/${id}`);
+  await phone.waitForSelector(`[data-candidate="${chosen}"]`);
+  await phone.locator(`[data-candidate="${chosen}"]`).scrollIntoViewIfNeeded();
+  await phone.click(`[data-candidate="${chosen}"]`);
+  await phone.waitForSelector("#choice[open]");
+  const [small, sheet] = await Promise.all([phone.locator(`[data-candidate="${chosen}"]`).boundingBox(), phone.locator("#choice").boundingBox()]);
+  assert.ok(small.y + small.height <= sheet.y, `the place (${small.y + small.height}) is above the dialog (${sheet.y})`);
+  await phone.screenshot({ path: join(shots, "choice-390.png") });
+  await phone.keyboard.press("Escape");
+  await phone.context().close();
   await page.click("#choice-cancel");
   await page.waitForSelector("#choice:not([open])", { state: "attached" });
   assert.equal(await page.$("#drawing [data-chosen]"), null, "no ring once cancelled");

@@ -599,6 +599,11 @@ function openChoice(state) {
   markChosen(state);
   if (!dialog.open) dialog.showModal();
   $("choice-cancel").focus();
+  // The place chosen stays in view above the dialog, which opens low.
+  const ring = $("drawing").querySelector("[data-chosen]");
+  const room = dialog.getBoundingClientRect().top;
+  const box = ring?.getBoundingClientRect();
+  if (box && box.bottom > room - 8) window.scrollBy({ top: box.bottom - room + 24 });
 }
 
 function closeChoice() {
