@@ -63,10 +63,9 @@ pub async fn resolve(state: &AppState, bearer: Option<&str>) -> Result<Access, P
         Some(opens) => Some(opens),
         None => {
             let found = state.store.access(&digest).await?;
-            let opens = found.and_then(|row| match row.kind.as_str() {
-                "join" => Some(Opens::Join(row.session_id)),
-                "session" => Some(Opens::Session(row.session_id)),
-                _ => None,
+            let opens = found.map(|row| match row.kind {
+                KeyKind::Join => Opens::Join(row.session_id),
+                KeyKind::Session => Opens::Session(row.session_id),
             });
             if let Some(opens) = &opens {
                 state.keys.keep(&digest, opens.clone());

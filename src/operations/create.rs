@@ -14,7 +14,7 @@ use crate::problem::Problem;
 use crate::request::{parse_session_request, session_of_scenario};
 use crate::state::AppState;
 use crate::store::idempotency::IdempotencyKey;
-use crate::store::records::{Inserted, Joined, KeyKind, NewKey, NewSession, KIND_SESSION};
+use crate::store::records::{Inserted, Joined, KeyKind, NewKey, NewSession, RowKind};
 use crate::views::options::options_view;
 use crate::views::warnings::validation_warnings;
 
@@ -59,7 +59,7 @@ pub async fn create(
         options: &options,
         warnings: &warnings,
         expires_at: state.settings.expiry_from_now(),
-        kind: KIND_SESSION,
+        kind: RowKind::Session,
         name: None,
         of_scenario: None,
         joined: Joined::default(),

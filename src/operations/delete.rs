@@ -3,14 +3,14 @@
 use super::ids::check_id;
 use crate::problem::Problem;
 use crate::state::AppState;
-use crate::store::records::{KIND_SCENARIO, KIND_SESSION};
+use crate::store::records::RowKind;
 
 /// Deletes a session.
 pub async fn delete(state: &AppState, id: &str) -> Result<(), Problem> {
     check_id(id)?;
     let lock = state.live.locks.of(id);
     let _guard = lock.lock().await;
-    if !state.store.delete(id, KIND_SESSION).await? {
+    if !state.store.delete(id, RowKind::Session).await? {
         return Err(Problem::not_found(format!("no session {id:?}")));
     }
     state.live.forget(id);
@@ -21,7 +21,7 @@ pub async fn delete(state: &AppState, id: &str) -> Result<(), Problem> {
 /// computation of it stops and stores nothing.
 pub async fn delete_scenario(state: &AppState, id: &str) -> Result<(), Problem> {
     check_id(id)?;
-    if !state.store.delete(id, KIND_SCENARIO).await? {
+    if !state.store.delete(id, RowKind::Scenario).await? {
         return Err(Problem::not_found(format!("no scenario {id:?}")));
     }
     state.live.forget(id);

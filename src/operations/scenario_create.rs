@@ -11,7 +11,7 @@ use crate::problem::Problem;
 use crate::request::parse_scenario_request;
 use crate::state::AppState;
 use crate::store::idempotency::IdempotencyKey;
-use crate::store::records::{Inserted, Joined, KeyKind, NewKey, NewSession, KIND_SCENARIO};
+use crate::store::records::{Inserted, Joined, KeyKind, NewKey, NewSession, RowKind};
 use crate::views::options::options_view;
 use crate::views::scenario::ScenarioBody;
 use crate::views::warnings::validation_warnings;
@@ -44,7 +44,7 @@ pub async fn create_scenario(
         warnings: &warnings,
         // A scenario is study data: it lives until its own expiry, if any.
         expires_at: settings.participation.expires_at_millis(),
-        kind: KIND_SCENARIO,
+        kind: RowKind::Scenario,
         name: settings.name.as_deref(),
         of_scenario: None,
         joined: Joined::default(),

@@ -20,7 +20,7 @@ use crate::request::{stored_scenario_settings, SessionOf};
 use crate::state::AppState;
 use crate::store::idempotency::IdempotencyKey;
 use crate::store::records::{
-    Inserted, Joined, KeyKind, NewKey, NewSession, ScenarioStart, SessionRow, Started, KIND_SESSION,
+    Inserted, Joined, KeyKind, NewKey, NewSession, RowKind, ScenarioStart, SessionRow, Started,
 };
 use crate::versions::{ScenarioHead, VersionPlanner};
 use crate::views::body::{SessionBody, SessionRecord};
@@ -237,7 +237,7 @@ async fn start_computed(
         options: &head.options,
         warnings: &head.warnings,
         expires_at: head.participation.expires_at_millis(),
-        kind: KIND_SESSION,
+        kind: RowKind::Session,
         name: of.name.as_deref(),
         of_scenario: Some(ScenarioStart {
             scenario_id: scenario,
@@ -346,7 +346,7 @@ async fn wait_for(
         options: &scenario.options.0,
         warnings: &scenario.warnings.0,
         expires_at: scenario.expires_at,
-        kind: KIND_SESSION,
+        kind: RowKind::Session,
         name: of.name.as_deref(),
         of_scenario: Some(ScenarioStart {
             scenario_id: &scenario.id,

@@ -20,7 +20,7 @@ use crate::request::parse_stored_request;
 use crate::state::AppState;
 use crate::store::analysis::analysis_to_json;
 use crate::store::is_transient;
-use crate::store::records::{Computed, Job, KIND_SCENARIO};
+use crate::store::records::{Computed, Job, RowKind};
 use crate::views::results::results_view;
 use crate::views::status::{Progress, Status};
 use crate::views::step::step_view;
@@ -56,7 +56,7 @@ pub async fn run_once(state: &AppState) -> Result<RunOnce, sqlx::Error> {
 
 /// The log span of a computation, named by what it computes.
 fn span_of(job: &Job) -> tracing::Span {
-    if job.kind == KIND_SCENARIO {
+    if job.kind == RowKind::Scenario {
         tracing::info_span!("compute", scenario = %job.id)
     } else {
         tracing::info_span!("compute", session = %job.id)
@@ -218,7 +218,7 @@ fn analyse(
     lease_lost: &AtomicBool,
 ) -> Result<(Planner, Computed), PlanError> {
     let id = job.id.as_str();
-    let (_, task) = parse_stored_request(&job.request, job.kind == KIND_SCENARIO)
+    let (_, task) = parse_stored_request(&job.request, job.kind == RowKind::Scenario)
         .map_err(|e| PlanError::Internal(format!("the stored request does not validate: {e:?}")))?;
     let deadline = Instant::now() + state.settings.computation_timeout;
     let budget_secs = state.settings.computation_timeout.as_secs_f64();

@@ -3,14 +3,17 @@
 //! or PostgreSQL (any number of processes, README "Several processes"). The sessions table
 //! doubles as the job queue.
 //!
-//! Two implementations behind one enum rather than one over `sqlx::Any`:
-//! the guarantees differ in SQL that `Any` cannot express (PostgreSQL's
-//! `FOR UPDATE SKIP LOCKED`, row locks, `LISTEN`/`NOTIFY`, `json` columns;
-//! SQLite's single writer with group commit, `VACUUM INTO`), and `Any`
-//! decodes neither JSON nor our status type.
+//! The statements both databases run alike are written once, generic over
+//! sqlx's `Database` ([`tables`], the insert, the keys and joins); the two
+//! backends behind one enum keep what really differs, in SQL that
+//! `sqlx::Any` could not express: PostgreSQL's `FOR UPDATE SKIP LOCKED`
+//! claims and leases, its one-statement answer append and `LISTEN`/`NOTIFY`;
+//! SQLite's single writer with group commit and `VACUUM INTO`; and the JSON
+//! aggregates that gather a session's answers.
 
 mod access;
 pub mod analysis;
+mod columns;
 mod group_commit;
 pub mod idempotency;
 mod joins;
@@ -19,6 +22,7 @@ mod postgres;
 mod prepared_insert;
 pub mod records;
 mod sqlite;
+mod tables;
 
 use std::time::Duration;
 
@@ -28,8 +32,8 @@ use idempotency::IdempotencyKey;
 use postgres::PgStore;
 use records::{
     AccessRow, Adoption, AnswerRow, Computed, Inserted, Job, KeyKind, NewSession, PriorRow,
-    Recorded, RecordedAnswer, ScenarioKeys, SessionCounts, SessionRow, StoredSession, StudyRecord,
-    StudyStatuses,
+    Recorded, RecordedAnswer, RowKind, ScenarioKeys, SessionCounts, SessionRow, StoredSession,
+    StudyRecord, StudyStatuses,
 };
 use sqlite::SqliteStore;
 
@@ -81,6 +85,22 @@ pub fn is_postgres_url(url: &str) -> bool {
     url.starts_with("postgres://") || url.starts_with("postgresql://")
 }
 
+/// Runs `$call` on the store's [`tables::Tables`], whichever its database.
+macro_rules! shared {
+    ($store:expr, $tables:ident => $call:expr) => {
+        match $store {
+            Store::Sqlite(s) => {
+                let $tables = &s.tables;
+                $call
+            }
+            Store::Postgres(s) => {
+                let $tables = &s.tables;
+                $call
+            }
+        }
+    };
+}
+
 impl Store {
     /// Opens (creating if missing) and migrates the database at `url`.
     pub async fn connect(url: &str, options: StoreOptions) -> Result<Store, sqlx::Error> {
@@ -98,10 +118,7 @@ impl Store {
 
     /// Checks that the database answers.
     pub async fn ping(&self) -> Result<(), sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.ping().await,
-            Store::Postgres(s) => s.ping().await,
-        }
+        shared!(self, t => t.ping().await)
     }
 
     /// Stores a new queued session unless `capacity` unexpired sessions
@@ -150,10 +167,7 @@ impl Store {
 
     /// Deletes every expired session and its answers; how many.
     pub async fn evict_expired(&self) -> Result<u64, sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.evict_expired().await,
-            Store::Postgres(s) => s.evict_expired().await,
-        }
+        shared!(self, t => t.evict_expired().await)
     }
 
     /// At start: puts the computations a stopped or killed process left
@@ -230,10 +244,7 @@ impl Store {
     /// A waiting session of a scenario takes what its scenario's
     /// computation came to; whether it was still waiting.
     pub async fn adopt(&self, id: &str, adoption: &Adoption<'_>) -> Result<bool, sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.adopt(id, adoption).await,
-            Store::Postgres(s) => s.adopt(id, adoption).await,
-        }
+        shared!(self, t => t.adopt(id, adoption).await)
     }
 
     /// Up to `limit` sessions of a scenario of `statuses` after the
@@ -253,10 +264,7 @@ impl Store {
 
     /// How many sessions a scenario has, and how many of them finished.
     pub async fn session_counts(&self, scenario: &str) -> Result<SessionCounts, sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.session_counts(scenario).await,
-            Store::Postgres(s) => s.session_counts(scenario).await,
-        }
+        shared!(self, t => t.session_counts(scenario).await)
     }
 
     /// A stored version (from 1) of a scenario's learned prior; with no
@@ -266,38 +274,25 @@ impl Store {
         scenario: &str,
         version: Option<i64>,
     ) -> Result<Option<PriorRow>, sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.prior(scenario, version).await,
-            Store::Postgres(s) => s.prior(scenario, version).await,
-        }
+        shared!(self, t => t.prior(scenario, version).await)
     }
 
     /// Stores a new version of a scenario's prior unless it exists (the
     /// same fit, stored by another process) or the scenario is gone;
     /// whether it was stored.
     pub async fn insert_prior(&self, scenario: &str, row: &PriorRow) -> Result<bool, sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.insert_prior(scenario, row).await,
-            Store::Postgres(s) => s.insert_prior(scenario, row).await,
-        }
+        shared!(self, t => t.insert_prior(scenario, row).await)
     }
 
     /// Deletes a session and its answers (a scenario: with its sessions
-    /// and priors) of `kind` ([`records::KIND_SESSION`] or
-    /// [`records::KIND_SCENARIO`]); whether it existed.
-    pub async fn delete(&self, id: &str, kind: &str) -> Result<bool, sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.delete(id, kind).await,
-            Store::Postgres(s) => s.delete(id, kind).await,
-        }
+    /// and priors) of `kind`; whether it existed.
+    pub async fn delete(&self, id: &str, kind: RowKind) -> Result<bool, sqlx::Error> {
+        shared!(self, t => t.delete(id, kind).await)
     }
 
     /// What the key whose SHA-256 is `digest` opens, if it is stored.
     pub async fn access(&self, digest: &str) -> Result<Option<AccessRow>, sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.access(digest).await,
-            Store::Postgres(s) => s.access(digest).await,
-        }
+        shared!(self, t => t.access(digest).await)
     }
 
     /// Stores another key that opens an existing session (one that resumes
@@ -308,10 +303,7 @@ impl Store {
         kind: KeyKind,
         session: &str,
     ) -> Result<(), sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.add_key(digest, kind, session).await,
-            Store::Postgres(s) => s.add_key(digest, kind, session).await,
-        }
+        shared!(self, t => t.add_key(digest, kind, session).await)
     }
 
     /// The session `participant` joined `scenario` in, if any.
@@ -320,37 +312,25 @@ impl Store {
         scenario: &str,
         participant: &str,
     ) -> Result<Option<String>, sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.joined(scenario, participant).await,
-            Store::Postgres(s) => s.joined(scenario, participant).await,
-        }
+        shared!(self, t => t.joined(scenario, participant).await)
     }
 
     /// Closes a scenario to joins (the ones under way when it commits are
     /// taken, none after); whether it exists.
     pub async fn close_scenario(&self, id: &str) -> Result<bool, sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.close_scenario(id).await,
-            Store::Postgres(s) => s.close_scenario(id).await,
-        }
+        shared!(self, t => t.close_scenario(id).await)
     }
 
     /// A scenario's secret and the generation of its join key; none for no
     /// scenario.
     pub async fn scenario_keys(&self, id: &str) -> Result<Option<ScenarioKeys>, sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.scenario_keys(id).await,
-            Store::Postgres(s) => s.scenario_keys(id).await,
-        }
+        shared!(self, t => t.scenario_keys(id).await)
     }
 
     /// Replaces a scenario's join key by the next generation's (the old one
     /// opens nothing from then on); none for no scenario.
     pub async fn replace_join_key(&self, id: &str) -> Result<Option<ScenarioKeys>, sqlx::Error> {
-        match self {
-            Store::Sqlite(s) => s.replace_join_key(id).await,
-            Store::Postgres(s) => s.replace_join_key(id).await,
-        }
+        shared!(self, t => t.replace_join_key(id).await)
     }
 
     /// Writes a consistent copy of the database to `destination` while the

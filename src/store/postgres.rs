@@ -20,25 +20,25 @@ use std::time::Duration;
 
 use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
 
-use super::access;
 use super::group_commit::Queue;
-use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
-use super::joins;
+use super::idempotency::IdempotencyKey;
 use super::migrations;
-use super::prepared_insert::{insert_row, json_text, InsertStatements, PreparedInsert};
+use super::prepared_insert::{json_text, PreparedInsert};
 use super::records::{
-    AccessRow, Adoption, Change, Computed, Inserted, Job, KeyKind, NewSession, PriorRow, Recorded,
-    RecordedAnswer, ScenarioKeys, SessionCounts, StoredSession, StudyRecord, StudyStatuses,
+    Change, Computed, Inserted, Job, NewSession, Recorded, RecordedAnswer, StoredSession,
+    StudyRecord, StudyStatuses,
 };
+use super::tables::Tables;
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
 
 /// The channel the trigger of migration 0001 announces changes on.
 const CHANNEL: &str = "implicit_goals";
 
-/// The advisory lock that serializes session creation across processes,
-/// so that the capacity check and idempotency keys hold exactly.
-const CREATION_LOCK: i64 = 0x1d5e_5510;
+/// Takes the advisory lock (0x1d5e5510) that serializes session creation
+/// across processes, so that the capacity check and idempotency keys hold
+/// exactly.
+const CREATION_LOCK: &str = "SELECT pg_advisory_xact_lock(492721424)";
 
 /// How long a request waits for a connection before it is a `503`.
 const ACQUIRE_TIMEOUT: Duration = Duration::from_secs(5);
@@ -57,6 +57,8 @@ fn connections() -> u32 {
 #[derive(Debug, Clone)]
 pub struct PgStore {
     pool: PgPool,
+    /// The statements both databases share, on this pool.
+    pub(super) tables: Tables<sqlx::Postgres>,
     /// This process, as the owner of its leases.
     owner: String,
     /// Milliseconds a lease lasts without renewal.
@@ -100,6 +102,7 @@ impl PgStore {
         )
         .await?;
         Ok(PgStore {
+            tables: Tables::new(pool.clone(), None, Some(CREATION_LOCK)),
             pool,
             owner: uuid::Uuid::new_v4().to_string(),
             lease_ms: i64::try_from(lease.as_millis()).unwrap_or(i64::MAX).max(1),
@@ -108,13 +111,6 @@ impl PgStore {
             committing_inserts: Default::default(),
             inserts: Queue::new("an insert"),
         })
-    }
-
-    pub(super) async fn ping(&self) -> Result<(), sqlx::Error> {
-        sqlx::query("SELECT 1")
-            .execute(&self.pool)
-            .await
-            .map(|_| ())
     }
 
     /// Group-committed ([`Queue::commit`]): one transaction takes the
@@ -127,30 +123,13 @@ impl PgStore {
         key: Option<&IdempotencyKey<'_>>,
     ) -> Result<Inserted, sqlx::Error> {
         let row = PreparedInsert::of(new, capacity, key)?;
-        let store = self.clone();
+        let tables = self.tables.clone();
         self.inserts
             .commit(row, &self.committing_inserts, move |rows| {
-                let store = store.clone();
-                async move { store.insert_rows(&rows).await }
+                let tables = tables.clone();
+                async move { tables.insert_rows(&rows).await }
             })
             .await
-    }
-
-    async fn insert_rows(
-        &self,
-        rows: &[Arc<PreparedInsert>],
-    ) -> Result<Vec<Inserted>, sqlx::Error> {
-        let mut tx = self.pool.begin().await?;
-        sqlx::query("SELECT pg_advisory_xact_lock($1)")
-            .bind(CREATION_LOCK)
-            .execute(&mut *tx)
-            .await?;
-        let mut results = Vec::with_capacity(rows.len());
-        for row in rows {
-            results.push(insert_row::<sqlx::Postgres>(&mut *tx, row, &INSERT).await?);
-        }
-        tx.commit().await?;
-        Ok(results)
     }
 
     pub(super) async fn fetch(
@@ -171,21 +150,6 @@ impl PgStore {
         .bind(now)
         .fetch_optional(&self.pool)
         .await
-    }
-
-    pub(super) async fn evict_expired(&self) -> Result<u64, sqlx::Error> {
-        let now = now_millis();
-        sqlx::query("DELETE FROM idempotency_keys WHERE created_at <= $1")
-            .bind(now - IDEMPOTENCY_WINDOW_MS)
-            .execute(&self.pool)
-            .await?;
-        // Sessions of scenarios never expire; a scenario expires only at
-        // the time it set, and takes its sessions with it.
-        sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
-            .bind(now)
-            .execute(&self.pool)
-            .await
-            .map(|r| r.rows_affected())
     }
 
     /// Claims the oldest claimable session. Queued sessions and expired
@@ -337,40 +301,6 @@ impl PgStore {
         Ok(results)
     }
 
-    pub(super) async fn adopt(
-        &self,
-        id: &str,
-        adoption: &Adoption<'_>,
-    ) -> Result<bool, sqlx::Error> {
-        let now = now_rfc3339();
-        let query = match adoption {
-            Adoption::Computed { start, warnings } => sqlx::query(
-                "UPDATE sessions SET status = $2, prior_version = $3,
-                        step = $4::json, warnings = $5::json, updated_at = $6, progress = $7::json,
-                        finished_at = CASE WHEN $2 = 'finished' THEN $6 END
-                 WHERE id = $1 AND status = 'queued'",
-            )
-            .bind(id)
-            .bind(start.status)
-            .bind(start.prior_version)
-            .bind(json_text(start.step)?)
-            .bind(json_text(warnings)?)
-            .bind(now)
-            .bind(start.progress.map(|p| json_text(&p)).transpose()?),
-            Adoption::Failed(reason) => sqlx::query(
-                "UPDATE sessions SET status = 'failed', failure = $2, updated_at = $3
-                 WHERE id = $1 AND status = 'queued'",
-            )
-            .bind(id)
-            .bind(*reason)
-            .bind(now),
-        };
-        query
-            .execute(&self.pool)
-            .await
-            .map(|r| r.rows_affected() == 1)
-    }
-
     pub(super) async fn study_sessions(
         &self,
         scenario: &str,
@@ -402,115 +332,6 @@ impl PgStore {
         .await
     }
 
-    pub(super) async fn session_counts(
-        &self,
-        scenario: &str,
-    ) -> Result<SessionCounts, sqlx::Error> {
-        sqlx::query_as::<_, SessionCounts>(
-            "SELECT COUNT(*) AS sessions,
-                    COUNT(*) FILTER (WHERE status = 'finished') AS finished
-             FROM sessions WHERE scenario_id = $1",
-        )
-        .bind(scenario)
-        .fetch_one(&self.pool)
-        .await
-    }
-
-    pub(super) async fn prior(
-        &self,
-        scenario: &str,
-        version: Option<i64>,
-    ) -> Result<Option<PriorRow>, sqlx::Error> {
-        sqlx::query_as::<_, PriorRow>(
-            "SELECT version, sessions_used, prior FROM scenario_priors
-             WHERE scenario_id = $1 AND ($2::bigint IS NULL OR version = $2)
-             ORDER BY version DESC LIMIT 1",
-        )
-        .bind(scenario)
-        .bind(version)
-        .fetch_optional(&self.pool)
-        .await
-    }
-
-    pub(super) async fn insert_prior(
-        &self,
-        scenario: &str,
-        row: &PriorRow,
-    ) -> Result<bool, sqlx::Error> {
-        sqlx::query(
-            "INSERT INTO scenario_priors (scenario_id, version, sessions_used, prior, created_at)
-             SELECT $1, $2, $3, $4, $5 WHERE EXISTS (SELECT 1 FROM sessions WHERE id = $1)
-             ON CONFLICT DO NOTHING",
-        )
-        .bind(scenario)
-        .bind(row.version)
-        .bind(row.sessions_used)
-        .bind(&row.prior)
-        .bind(now_rfc3339())
-        .execute(&self.pool)
-        .await
-        .map(|r| r.rows_affected() == 1)
-    }
-
-    pub(super) async fn delete(&self, id: &str, kind: &str) -> Result<bool, sqlx::Error> {
-        sqlx::query("DELETE FROM sessions WHERE id = $1 AND kind = $2")
-            .bind(id)
-            .bind(kind)
-            .execute(&self.pool)
-            .await
-            .map(|r| r.rows_affected() > 0)
-    }
-
-    pub(super) async fn access(&self, digest: &str) -> Result<Option<AccessRow>, sqlx::Error> {
-        access::lookup(&self.pool, digest).await
-    }
-
-    pub(super) async fn add_key(
-        &self,
-        digest: &str,
-        kind: KeyKind,
-        session: &str,
-    ) -> Result<(), sqlx::Error> {
-        let mut connection = self.pool.acquire().await?;
-        access::add_key::<sqlx::Postgres>(
-            &mut connection,
-            digest,
-            kind.as_str(),
-            session,
-            now_millis(),
-        )
-        .await
-    }
-
-    pub(super) async fn joined(
-        &self,
-        scenario: &str,
-        participant: &str,
-    ) -> Result<Option<String>, sqlx::Error> {
-        joins::joined(&self.pool, scenario, participant).await
-    }
-
-    pub(super) async fn close_scenario(&self, id: &str) -> Result<bool, sqlx::Error> {
-        joins::close(&self.pool, id, &now_rfc3339()).await
-    }
-
-    pub(super) async fn scenario_keys(
-        &self,
-        id: &str,
-    ) -> Result<Option<ScenarioKeys>, sqlx::Error> {
-        access::scenario_keys(&self.pool, id).await
-    }
-
-    pub(super) async fn replace_join_key(
-        &self,
-        id: &str,
-    ) -> Result<Option<ScenarioKeys>, sqlx::Error> {
-        let mut tx = self.pool.begin().await?;
-        let moved = access::replace_join_key::<sqlx::Postgres>(&mut tx, id, now_millis()).await?;
-        tx.commit().await?;
-        Ok(moved)
-    }
-
     pub(super) async fn changes(&self) -> Result<ChangeFeed, sqlx::Error> {
         let mut listener = PgListener::connect_with(&self.pool).await?;
         listener.listen(CHANNEL).await?;
@@ -521,25 +342,6 @@ impl PgStore {
         self.pool.close().await;
     }
 }
-
-/// The statements of a session's insert.
-const INSERT: InsertStatements = InsertStatements {
-    session: "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
-                                    expires_at, kind, name, scenario_id, prior_version,
-                                    step, finished_at, progress, participant, attributes,
-                                    consented_at, secret, abandon_after, abandons_at)
-              SELECT $1, $2, $2, $3, $4, $5::json, $6::json, $7, $8, $9, $10, $11,
-                     $12::json, $13, $16::json, $17, $18, $19, $20, $21, $22
-              WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
-                         ELSE (SELECT COUNT(*) FROM sessions
-                               WHERE expires_at IS NULL OR expires_at > $14) < $15 END
-              RETURNING id",
-    remember_key: "INSERT INTO idempotency_keys (key, body_hash, session_id, created_at)
-                   VALUES ($1, $2, $3, $4)
-                   ON CONFLICT (key) DO UPDATE
-                   SET body_hash = EXCLUDED.body_hash, session_id = EXCLUDED.session_id,
-                       created_at = EXCLUDED.created_at",
-};
 
 /// The indices of `answers` in rounds of distinct sessions, each in the
 /// order they came, and within a round in session order: rows locked in

@@ -4,8 +4,9 @@
 
 use sqlx::{Database, Encode, Executor, FromRow, IntoArguments, Type};
 
+use super::columns::JsonText;
 use super::idempotency::{self, IdempotencyKey};
-use super::records::{Inserted, NewSession};
+use super::records::{Inserted, NewSession, RowKind};
 use crate::clock::now_millis;
 use crate::views::status::Status;
 
@@ -20,7 +21,7 @@ pub(super) struct PreparedInsert {
     pub(super) options: String,
     pub(super) warnings: String,
     pub(super) expires_at: Option<i64>,
-    pub(super) kind: &'static str,
+    pub(super) kind: RowKind,
     pub(super) name: Option<String>,
     pub(super) scenario_id: Option<String>,
     pub(super) prior_version: Option<i64>,
@@ -90,14 +91,27 @@ impl PreparedInsert {
     }
 }
 
-/// The statements of [`insert_row`] in one database's dialect.
-pub(super) struct InsertStatements {
-    /// Inserts the session unless unexpired sessions fill the store;
-    /// returns its id when it did.
-    pub(super) session: &'static str,
-    /// Records the idempotency key, in place of an older use of it.
-    pub(super) remember_key: &'static str,
-}
+/// A session's insert: stored unless `capacity` unexpired sessions are
+/// (the row count answers first, so that a store far from full counts
+/// nothing).
+const INSERT_SESSION: &str =
+    "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
+                          expires_at, kind, name, scenario_id, prior_version,
+                          step, finished_at, progress, participant, attributes,
+                          consented_at, secret, abandon_after, abandons_at)
+    SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $16, $17, $18,
+           $19, $20, $21, $22
+    WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
+               ELSE (SELECT COUNT(*) FROM sessions
+                     WHERE expires_at IS NULL OR expires_at > $14) < $15 END
+    RETURNING id";
+
+/// Remembers an idempotency key for its window.
+const REMEMBER_KEY: &str = "INSERT INTO idempotency_keys (key, body_hash, session_id, created_at)
+    VALUES ($1, $2, $3, $4)
+    ON CONFLICT (key) DO UPDATE
+    SET body_hash = excluded.body_hash, session_id = excluded.session_id,
+        created_at = excluded.created_at";
 
 /// Inserts one prepared session on `connection`, inside the transaction of
 /// a batch of inserts (which, on PostgreSQL, holds the creation lock):
@@ -105,7 +119,6 @@ pub(super) struct InsertStatements {
 pub(super) async fn insert_row<DB>(
     connection: &mut DB::Connection,
     row: &PreparedInsert,
-    statements: &InsertStatements,
 ) -> Result<Inserted, sqlx::Error>
 where
     DB: Database,
@@ -115,6 +128,9 @@ where
     for<'q> Option<&'q str>: Encode<'q, DB> + Type<DB>,
     for<'q> i64: Encode<'q, DB> + Type<DB>,
     for<'q> Option<i64>: Encode<'q, DB> + Type<DB>,
+    for<'q> JsonText<'q>: Encode<'q, DB> + Type<DB>,
+    for<'q> Option<JsonText<'q>>: Encode<'q, DB> + Type<DB>,
+    for<'q> RowKind: Encode<'q, DB> + Type<DB>,
     for<'r> (String, String): FromRow<'r, DB::Row>,
     for<'r> (String,): FromRow<'r, DB::Row>,
     for<'r> (Option<String>,): FromRow<'r, DB::Row>,
@@ -140,23 +156,23 @@ where
             return Ok(refused);
         }
     }
-    let stored: Option<(String,)> = sqlx::query_as(statements.session)
+    let stored: Option<(String,)> = sqlx::query_as(INSERT_SESSION)
         .bind(row.id.as_str())
         .bind(row.created_at.as_str())
         .bind(row.status.as_str())
         .bind(row.request.as_str())
-        .bind(row.options.as_str())
-        .bind(row.warnings.as_str())
+        .bind(JsonText(&row.options))
+        .bind(JsonText(&row.warnings))
         .bind(row.expires_at)
         .bind(row.kind)
         .bind(row.name.as_deref())
         .bind(row.scenario_id.as_deref())
         .bind(row.prior_version)
-        .bind(row.step.as_deref())
+        .bind(row.step.as_deref().map(JsonText))
         .bind(row.finished_at.as_deref())
         .bind(row.now)
         .bind(row.capacity)
-        .bind(row.progress.as_deref())
+        .bind(row.progress.as_deref().map(JsonText))
         .bind(row.participant.as_deref())
         .bind(row.attributes.as_deref())
         .bind(row.consented_at.as_deref())
@@ -172,7 +188,7 @@ where
         super::access::add_key::<DB>(&mut *connection, digest, kind, &row.id, row.now).await?;
     }
     if let Some((key, body_hash)) = &row.key {
-        sqlx::query(statements.remember_key)
+        sqlx::query(REMEMBER_KEY)
             .bind(key.as_str())
             .bind(body_hash.as_str())
             .bind(row.id.as_str())

@@ -5,6 +5,8 @@
 use sqlx::types::Json;
 use sqlx::FromRow;
 
+use super::columns::{stored_by_name, Named};
+
 use crate::views::results::ResultsView;
 use crate::views::status::{Progress, Status};
 use crate::views::step::StepView;
@@ -37,8 +39,8 @@ pub struct SessionRow {
     pub failure: Option<String>,
     /// When it expires, in milliseconds since the Unix epoch (none: never).
     pub expires_at: Option<i64>,
-    /// `session` or `scenario`.
-    pub kind: String,
+    /// A session's or a scenario's.
+    pub kind: RowKind,
     /// The scenario a session was started from.
     pub scenario_id: Option<String>,
     /// The version of its scenario's prior a session asks under.
@@ -74,7 +76,7 @@ impl SessionRow {
             step: None,
             failure: None,
             expires_at: None,
-            kind: String::new(),
+            kind: RowKind::Session,
             scenario_id: None,
             prior_version: None,
             name: None,
@@ -87,14 +89,35 @@ impl SessionRow {
 }
 
 /// What a row of the sessions table is.
-pub const KIND_SESSION: &str = "session";
-/// A scenario's row.
-pub const KIND_SCENARIO: &str = "scenario";
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RowKind {
+    /// A session, on its own or of a scenario.
+    Session,
+    /// A scenario.
+    Scenario,
+}
+
+impl Named for RowKind {
+    const WHAT: &'static str = "row kind";
+
+    fn name(&self) -> &'static str {
+        match self {
+            RowKind::Session => "session",
+            RowKind::Scenario => "scenario",
+        }
+    }
+
+    fn from_name(name: &str) -> Option<Self> {
+        [RowKind::Session, RowKind::Scenario]
+            .into_iter()
+            .find(|kind| kind.name() == name)
+    }
+}
 
 impl SessionRow {
     /// Whether the row is a scenario's.
     pub fn is_scenario(&self) -> bool {
-        self.kind == KIND_SCENARIO
+        self.kind == RowKind::Scenario
     }
 
     /// The last stored progress.
@@ -139,8 +162,8 @@ pub struct Job {
     pub id: String,
     /// The request body.
     pub request: String,
-    /// [`KIND_SESSION`] or [`KIND_SCENARIO`].
-    pub kind: String,
+    /// A session's or a scenario's.
+    pub kind: RowKind,
 }
 
 /// What a finished computation stores.
@@ -175,8 +198,8 @@ pub struct NewSession<'a> {
     pub warnings: &'a [String],
     /// Milliseconds since the Unix epoch; none: never expires.
     pub expires_at: Option<i64>,
-    /// [`KIND_SESSION`] or [`KIND_SCENARIO`].
-    pub kind: &'static str,
+    /// A session or a scenario.
+    pub kind: RowKind,
     /// The given name.
     pub name: Option<&'a str>,
     /// For a session of a scenario: where it starts.
@@ -234,11 +257,25 @@ impl KeyKind {
     }
 }
 
+impl Named for KeyKind {
+    const WHAT: &'static str = "key kind";
+
+    fn name(&self) -> &'static str {
+        self.as_str()
+    }
+
+    fn from_name(name: &str) -> Option<Self> {
+        [KeyKind::Join, KeyKind::Session]
+            .into_iter()
+            .find(|kind| kind.as_str() == name)
+    }
+}
+
 /// A stored key: what it opens.
 #[derive(Debug, Clone, FromRow)]
 pub struct AccessRow {
-    /// `join` or `session`.
-    pub kind: String,
+    /// What it opens.
+    pub kind: KeyKind,
     /// The scenario (a join key) or the session (a session key).
     pub session_id: String,
 }
@@ -493,40 +530,16 @@ pub enum Change {
     Missed,
 }
 
-/// Status is stored as its name (text) in both databases.
-impl<DB: sqlx::Database> sqlx::Type<DB> for Status
-where
-    str: sqlx::Type<DB>,
-{
-    fn type_info() -> DB::TypeInfo {
-        <str as sqlx::Type<DB>>::type_info()
+impl Named for Status {
+    const WHAT: &'static str = "session status";
+
+    fn name(&self) -> &'static str {
+        self.as_str()
     }
 
-    fn compatible(ty: &DB::TypeInfo) -> bool {
-        <str as sqlx::Type<DB>>::compatible(ty)
+    fn from_name(name: &str) -> Option<Self> {
+        Status::from_name(name)
     }
 }
 
-impl<'q, DB: sqlx::Database> sqlx::Encode<'q, DB> for Status
-where
-    &'q str: sqlx::Encode<'q, DB>,
-{
-    fn encode_by_ref(
-        &self,
-        buf: &mut <DB as sqlx::Database>::ArgumentBuffer<'q>,
-    ) -> Result<sqlx::encode::IsNull, sqlx::error::BoxDynError> {
-        <&str as sqlx::Encode<'q, DB>>::encode(self.as_str(), buf)
-    }
-}
-
-impl<'r, DB: sqlx::Database> sqlx::Decode<'r, DB> for Status
-where
-    &'r str: sqlx::Decode<'r, DB>,
-{
-    fn decode(
-        value: <DB as sqlx::Database>::ValueRef<'r>,
-    ) -> Result<Self, sqlx::error::BoxDynError> {
-        let name = <&str as sqlx::Decode<'r, DB>>::decode(value)?;
-        Status::from_name(name).ok_or_else(|| format!("unknown session status {name:?}").into())
-    }
-}
+stored_by_name!(Status, RowKind, KeyKind);

@@ -10,43 +10,27 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, S
 use sqlx::types::Json;
 use sqlx::SqlitePool;
 
-use super::access;
 use super::group_commit::Queue;
-use super::idempotency::{IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
-use super::joins;
+use super::idempotency::IdempotencyKey;
 use super::migrations;
-use super::prepared_insert::{insert_row, InsertStatements, PreparedInsert};
+use super::prepared_insert::PreparedInsert;
 use super::records::{
-    AccessRow, Adoption, Computed, Inserted, Job, KeyKind, NewSession, PriorRow, RecordedAnswer,
-    ScenarioKeys, SessionCounts, StoredSession, StudyRecord, StudyStatuses,
+    Computed, Inserted, Job, NewSession, RecordedAnswer, StoredSession, StudyRecord, StudyStatuses,
 };
+use super::tables::Tables;
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
-
-/// The statements of a session's insert.
-const INSERT: InsertStatements = InsertStatements {
-    session: "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
-                                    expires_at, kind, name, scenario_id, prior_version,
-                                    step, finished_at, progress, participant, attributes,
-                                    consented_at, secret, abandon_after, abandons_at)
-              SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $16, $17, $18,
-                     $19, $20, $21, $22
-              WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
-                         ELSE (SELECT COUNT(*) FROM sessions
-                               WHERE expires_at IS NULL OR expires_at > $14) < $15 END
-              RETURNING id",
-    remember_key: "INSERT OR REPLACE INTO idempotency_keys (key, body_hash, session_id, created_at)
-                   VALUES ($1, $2, $3, $4)",
-};
 
 /// The SQLite store.
 #[derive(Debug, Clone)]
 pub struct SqliteStore {
     pool: SqlitePool,
+    /// The statements both databases share, on this pool.
+    pub(super) tables: Tables<sqlx::Sqlite>,
     /// Held by every write: SQLite takes one writer at a time, and waiting
     /// here is a queue, where waiting in SQLite's busy handler is sleeping
     /// and retrying.
-    writes: std::sync::Arc<tokio::sync::Mutex<()>>,
+    writes: Arc<tokio::sync::Mutex<()>>,
     /// Answers waiting for the next group commit.
     answers: Queue<RecordedAnswer, ()>,
     /// Sessions waiting for the next group commit of inserts.
@@ -79,20 +63,14 @@ impl SqliteStore {
             "SELECT EXISTS (SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = '_sqlx_migrations')",
         )
         .await?;
+        let writes = Arc::new(tokio::sync::Mutex::new(()));
         Ok(SqliteStore {
+            tables: Tables::new(pool.clone(), Some(writes.clone()), None),
             pool,
-            writes: Default::default(),
+            writes,
             answers: Queue::new("an answer"),
             inserts: Queue::new("an insert"),
         })
-    }
-
-    /// Checks that the database answers.
-    pub async fn ping(&self) -> Result<(), sqlx::Error> {
-        sqlx::query("SELECT 1")
-            .execute(&self.pool)
-            .await
-            .map(|_| ())
     }
 
     /// Stores a new session unless `capacity` unexpired sessions are
@@ -110,26 +88,13 @@ impl SqliteStore {
         key: Option<&IdempotencyKey<'_>>,
     ) -> Result<Inserted, sqlx::Error> {
         let row = PreparedInsert::of(new, capacity, key)?;
-        let store = self.clone();
+        let tables = self.tables.clone();
         self.inserts
             .commit(row, &self.writes, move |rows| {
-                let store = store.clone();
-                async move { store.insert_rows(&rows).await }
+                let tables = tables.clone();
+                async move { tables.insert_rows(&rows).await }
             })
             .await
-    }
-
-    async fn insert_rows(
-        &self,
-        rows: &[Arc<PreparedInsert>],
-    ) -> Result<Vec<Inserted>, sqlx::Error> {
-        let mut tx = self.pool.begin().await?;
-        let mut results = Vec::with_capacity(rows.len());
-        for row in rows {
-            results.push(insert_row::<sqlx::Sqlite>(&mut *tx, row, &INSERT).await?);
-        }
-        tx.commit().await?;
-        Ok(results)
     }
 
     /// The session unless it expired by `now` (milliseconds).
@@ -152,23 +117,6 @@ impl SqliteStore {
         .bind(now)
         .fetch_optional(&self.pool)
         .await
-    }
-
-    /// Deletes every expired session and its answers; how many.
-    pub async fn evict_expired(&self) -> Result<u64, sqlx::Error> {
-        let _writing = self.writes.lock().await;
-        let now = now_millis();
-        sqlx::query("DELETE FROM idempotency_keys WHERE created_at <= $1")
-            .bind(now - IDEMPOTENCY_WINDOW_MS)
-            .execute(&self.pool)
-            .await?;
-        // Sessions of scenarios never expire; a scenario expires only at
-        // the time it set, and takes its sessions with it.
-        sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
-            .bind(now)
-            .execute(&self.pool)
-            .await
-            .map(|r| r.rows_affected())
     }
 
     /// Puts sessions a crashed or stopped process was computing back in the queue.
@@ -313,39 +261,6 @@ impl SqliteStore {
         tx.commit().await
     }
 
-    /// A waiting session of a scenario takes what its scenario's
-    /// computation came to; whether it was still waiting.
-    pub async fn adopt(&self, id: &str, adoption: &Adoption<'_>) -> Result<bool, sqlx::Error> {
-        let _writing = self.writes.lock().await;
-        let now = now_rfc3339();
-        let query = match adoption {
-            Adoption::Computed { start, warnings } => sqlx::query(
-                "UPDATE sessions SET status = $2, prior_version = $3, step = $4,
-                        warnings = $5, updated_at = $6, progress = $7,
-                        finished_at = CASE WHEN $2 = 'finished' THEN $6 END
-                 WHERE id = $1 AND status = 'queued'",
-            )
-            .bind(id)
-            .bind(start.status)
-            .bind(start.prior_version)
-            .bind(Json(start.step))
-            .bind(Json(warnings))
-            .bind(now)
-            .bind(start.progress.map(Json)),
-            Adoption::Failed(reason) => sqlx::query(
-                "UPDATE sessions SET status = 'failed', failure = $2, updated_at = $3
-                 WHERE id = $1 AND status = 'queued'",
-            )
-            .bind(id)
-            .bind(*reason)
-            .bind(now),
-        };
-        query
-            .execute(&self.pool)
-            .await
-            .map(|r| r.rows_affected() == 1)
-    }
-
     /// Up to `limit` sessions of a scenario of `statuses` after `after` (a
     /// `seq`), oldest first.
     pub async fn study_sessions(
@@ -381,119 +296,6 @@ impl SqliteStore {
         .bind(now_millis())
         .fetch_all(&self.pool)
         .await
-    }
-
-    /// How many sessions a scenario has, and how many finished.
-    pub async fn session_counts(&self, scenario: &str) -> Result<SessionCounts, sqlx::Error> {
-        sqlx::query_as::<_, SessionCounts>(
-            "SELECT COUNT(*) AS sessions,
-                    COALESCE(SUM(CASE WHEN status = 'finished' THEN 1 ELSE 0 END), 0) AS finished
-             FROM sessions WHERE scenario_id = $1",
-        )
-        .bind(scenario)
-        .fetch_one(&self.pool)
-        .await
-    }
-
-    /// A stored version of a scenario's prior; with no version, the latest.
-    pub async fn prior(
-        &self,
-        scenario: &str,
-        version: Option<i64>,
-    ) -> Result<Option<PriorRow>, sqlx::Error> {
-        sqlx::query_as::<_, PriorRow>(
-            "SELECT version, sessions_used, prior FROM scenario_priors
-             WHERE scenario_id = $1 AND ($2 IS NULL OR version = $2)
-             ORDER BY version DESC LIMIT 1",
-        )
-        .bind(scenario)
-        .bind(version)
-        .fetch_optional(&self.pool)
-        .await
-    }
-
-    /// Stores a new version of a scenario's prior unless that version
-    /// exists already (another fit of the same sessions stored it); whether
-    /// it was stored.
-    pub async fn insert_prior(&self, scenario: &str, row: &PriorRow) -> Result<bool, sqlx::Error> {
-        let _writing = self.writes.lock().await;
-        sqlx::query(
-            "INSERT INTO scenario_priors (scenario_id, version, sessions_used, prior, created_at)
-             SELECT $1, $2, $3, $4, $5 WHERE EXISTS (SELECT 1 FROM sessions WHERE id = $1)
-             ON CONFLICT DO NOTHING",
-        )
-        .bind(scenario)
-        .bind(row.version)
-        .bind(row.sessions_used)
-        .bind(&row.prior)
-        .bind(now_rfc3339())
-        .execute(&self.pool)
-        .await
-        .map(|r| r.rows_affected() == 1)
-    }
-
-    /// Deletes a session and its answers; whether it existed.
-    pub async fn delete(&self, id: &str, kind: &str) -> Result<bool, sqlx::Error> {
-        let _writing = self.writes.lock().await;
-        sqlx::query("DELETE FROM sessions WHERE id = $1 AND kind = $2")
-            .bind(id)
-            .bind(kind)
-            .execute(&self.pool)
-            .await
-            .map(|r| r.rows_affected() > 0)
-    }
-
-    /// What the key with `digest` opens.
-    pub async fn access(&self, digest: &str) -> Result<Option<AccessRow>, sqlx::Error> {
-        access::lookup(&self.pool, digest).await
-    }
-
-    /// Stores another key of an existing session.
-    pub async fn add_key(
-        &self,
-        digest: &str,
-        kind: KeyKind,
-        session: &str,
-    ) -> Result<(), sqlx::Error> {
-        let _writing = self.writes.lock().await;
-        let mut connection = self.pool.acquire().await?;
-        access::add_key::<sqlx::Sqlite>(
-            &mut connection,
-            digest,
-            kind.as_str(),
-            session,
-            now_millis(),
-        )
-        .await
-    }
-
-    /// The session a participant joined a scenario in.
-    pub async fn joined(
-        &self,
-        scenario: &str,
-        participant: &str,
-    ) -> Result<Option<String>, sqlx::Error> {
-        joins::joined(&self.pool, scenario, participant).await
-    }
-
-    /// Closes a scenario to joins; whether it exists.
-    pub async fn close_scenario(&self, id: &str) -> Result<bool, sqlx::Error> {
-        let _writing = self.writes.lock().await;
-        joins::close(&self.pool, id, &now_rfc3339()).await
-    }
-
-    /// A scenario's secret and join key generation.
-    pub async fn scenario_keys(&self, id: &str) -> Result<Option<ScenarioKeys>, sqlx::Error> {
-        access::scenario_keys(&self.pool, id).await
-    }
-
-    /// Moves a scenario's join key on to its next generation.
-    pub async fn replace_join_key(&self, id: &str) -> Result<Option<ScenarioKeys>, sqlx::Error> {
-        let _writing = self.writes.lock().await;
-        let mut tx = self.pool.begin().await?;
-        let moved = access::replace_join_key::<sqlx::Sqlite>(&mut tx, id, now_millis()).await?;
-        tx.commit().await?;
-        Ok(moved)
     }
 
     /// Writes a consistent copy of the database to `destination` while the

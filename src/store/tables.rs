@@ -1,0 +1,311 @@
+//! The statements both databases run alike, written once over sqlx's
+//! `Database`. The backends keep only what really differs: claims and
+//! leases, the answer append, the reads that gather a session's answers
+//! (each database has its own JSON aggregate), the change feed and backups.
+
+use std::sync::Arc;
+
+use sqlx::{Database, Encode, Executor, FromRow, IntoArguments, Pool, Type};
+use tokio::sync::{Mutex, MutexGuard};
+
+use super::access;
+use super::columns::{JsonText, RowsAffected};
+use super::idempotency::IDEMPOTENCY_WINDOW_MS;
+use super::joins;
+use super::prepared_insert::{insert_row, json_text, PreparedInsert};
+use super::records::{
+    AccessRow, Adoption, Inserted, KeyKind, PriorRow, RowKind, ScenarioKeys, SessionCounts,
+};
+use crate::clock::{now_millis, now_rfc3339};
+use crate::views::status::Status;
+
+/// The shared statements on one database's pool.
+pub(super) struct Tables<DB: Database> {
+    pool: Pool<DB>,
+    /// SQLite's one writer: every write waits here, a queue, rather than
+    /// in SQLite's busy handler, which sleeps and retries. None on
+    /// PostgreSQL, whose row locks order writes.
+    writes: Option<Arc<Mutex<()>>>,
+    /// What a batch of new sessions runs first in its transaction:
+    /// PostgreSQL's creation lock, so that the capacity check and the
+    /// idempotency keys hold across processes.
+    creation_lock: Option<&'static str>,
+}
+
+impl<DB: Database> Clone for Tables<DB> {
+    fn clone(&self) -> Self {
+        Tables {
+            pool: self.pool.clone(),
+            writes: self.writes.clone(),
+            creation_lock: self.creation_lock,
+        }
+    }
+}
+
+impl<DB: Database> std::fmt::Debug for Tables<DB> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Tables").finish_non_exhaustive()
+    }
+}
+
+impl<DB> Tables<DB>
+where
+    DB: Database,
+    for<'c> &'c mut DB::Connection: Executor<'c, Database = DB>,
+    for<'q> DB::Arguments<'q>: IntoArguments<'q, DB>,
+    for<'q> &'q str: Encode<'q, DB> + Type<DB>,
+    for<'q> Option<&'q str>: Encode<'q, DB> + Type<DB>,
+    for<'q> i64: Encode<'q, DB> + Type<DB>,
+    for<'q> Option<i64>: Encode<'q, DB> + Type<DB>,
+    for<'q> JsonText<'q>: Encode<'q, DB> + Type<DB>,
+    for<'q> Option<JsonText<'q>>: Encode<'q, DB> + Type<DB>,
+    DB::QueryResult: RowsAffected,
+    for<'q> Status: Encode<'q, DB> + Type<DB>,
+    for<'q> RowKind: Encode<'q, DB> + Type<DB>,
+    for<'r> (String,): FromRow<'r, DB::Row>,
+    for<'r> (String, String): FromRow<'r, DB::Row>,
+    for<'r> (Option<String>,): FromRow<'r, DB::Row>,
+    for<'r> (i64,): FromRow<'r, DB::Row>,
+    for<'r> SessionCounts: FromRow<'r, DB::Row>,
+    for<'r> PriorRow: FromRow<'r, DB::Row>,
+    for<'r> AccessRow: FromRow<'r, DB::Row>,
+    for<'r> ScenarioKeys: FromRow<'r, DB::Row>,
+{
+    /// The statements on `pool`; `writes` is SQLite's one writer, and
+    /// `creation_lock` PostgreSQL's statement that serializes creations.
+    pub(super) fn new(
+        pool: Pool<DB>,
+        writes: Option<Arc<Mutex<()>>>,
+        creation_lock: Option<&'static str>,
+    ) -> Self {
+        Tables {
+            pool,
+            writes,
+            creation_lock,
+        }
+    }
+
+    /// Waits for the turn to write, where the database takes one writer.
+    async fn writing(&self) -> Option<MutexGuard<'_, ()>> {
+        match &self.writes {
+            Some(writes) => Some(writes.lock().await),
+            None => None,
+        }
+    }
+
+    /// Checks that the database answers.
+    pub(super) async fn ping(&self) -> Result<(), sqlx::Error> {
+        sqlx::query("SELECT 1")
+            .execute(&self.pool)
+            .await
+            .map(|_| ())
+    }
+
+    /// Stores a batch of new sessions in one transaction, each checked in
+    /// turn ([`insert_row`]): what each insert did.
+    pub(super) async fn insert_rows(
+        &self,
+        rows: &[Arc<PreparedInsert>],
+    ) -> Result<Vec<Inserted>, sqlx::Error> {
+        let mut tx = self.pool.begin().await?;
+        if let Some(lock) = self.creation_lock {
+            sqlx::query(lock).execute(&mut *tx).await?;
+        }
+        let mut results = Vec::with_capacity(rows.len());
+        for row in rows {
+            results.push(insert_row::<DB>(&mut tx, row).await?);
+        }
+        tx.commit().await?;
+        Ok(results)
+    }
+
+    /// Deletes every expired session and its answers, and the idempotency
+    /// keys past their window; how many sessions.
+    pub(super) async fn evict_expired(&self) -> Result<u64, sqlx::Error> {
+        let _writing = self.writing().await;
+        let now = now_millis();
+        sqlx::query("DELETE FROM idempotency_keys WHERE created_at <= $1")
+            .bind(now - IDEMPOTENCY_WINDOW_MS)
+            .execute(&self.pool)
+            .await?;
+        // Sessions of scenarios never expire; a scenario expires only at
+        // the time it set, and takes its sessions with it.
+        sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
+            .bind(now)
+            .execute(&self.pool)
+            .await
+            .map(|r| r.rows_affected())
+    }
+
+    /// A waiting session of a scenario takes what its scenario's
+    /// computation came to; whether it was still waiting.
+    pub(super) async fn adopt(
+        &self,
+        id: &str,
+        adoption: &Adoption<'_>,
+    ) -> Result<bool, sqlx::Error> {
+        let _writing = self.writing().await;
+        let now = now_rfc3339();
+        let adopted = match adoption {
+            Adoption::Computed { start, warnings } => {
+                let step = json_text(start.step)?;
+                let warnings = json_text(warnings)?;
+                let progress = start.progress.map(|p| json_text(&p)).transpose()?;
+                sqlx::query(
+                    "UPDATE sessions SET status = $2, prior_version = $3, step = $4,
+                            warnings = $5, updated_at = $6, progress = $7,
+                            finished_at = CASE WHEN $2 = 'finished' THEN $6 END
+                     WHERE id = $1 AND status = 'queued'",
+                )
+                .bind(id)
+                .bind(start.status)
+                .bind(start.prior_version)
+                .bind(JsonText(&step))
+                .bind(JsonText(&warnings))
+                .bind(now.as_str())
+                .bind(progress.as_deref().map(JsonText))
+                .execute(&self.pool)
+                .await?
+            }
+            Adoption::Failed(reason) => {
+                sqlx::query(
+                    "UPDATE sessions SET status = 'failed', failure = $2, updated_at = $3
+                     WHERE id = $1 AND status = 'queued'",
+                )
+                .bind(id)
+                .bind(*reason)
+                .bind(now.as_str())
+                .execute(&self.pool)
+                .await?
+            }
+        };
+        Ok(adopted.rows_affected() == 1)
+    }
+
+    /// How many sessions a scenario has, and how many finished.
+    pub(super) async fn session_counts(
+        &self,
+        scenario: &str,
+    ) -> Result<SessionCounts, sqlx::Error> {
+        sqlx::query_as(
+            "SELECT COUNT(*) AS sessions,
+                    COALESCE(SUM(CASE WHEN status = 'finished' THEN 1 ELSE 0 END), 0) AS finished
+             FROM sessions WHERE scenario_id = $1",
+        )
+        .bind(scenario)
+        .fetch_one(&self.pool)
+        .await
+    }
+
+    /// A stored version of a scenario's prior; with no version, the latest.
+    pub(super) async fn prior(
+        &self,
+        scenario: &str,
+        version: Option<i64>,
+    ) -> Result<Option<PriorRow>, sqlx::Error> {
+        sqlx::query_as(
+            "SELECT version, sessions_used, prior FROM scenario_priors
+             WHERE scenario_id = $1 AND ($2 IS NULL OR version = $2)
+             ORDER BY version DESC LIMIT 1",
+        )
+        .bind(scenario)
+        .bind(version)
+        .fetch_optional(&self.pool)
+        .await
+    }
+
+    /// Stores a new version of a scenario's prior unless that version
+    /// exists already (another fit of the same sessions stored it) or the
+    /// scenario is gone; whether it was stored.
+    pub(super) async fn insert_prior(
+        &self,
+        scenario: &str,
+        row: &PriorRow,
+    ) -> Result<bool, sqlx::Error> {
+        let _writing = self.writing().await;
+        sqlx::query(
+            "INSERT INTO scenario_priors (scenario_id, version, sessions_used, prior, created_at)
+             SELECT $1, $2, $3, $4, $5 WHERE EXISTS (SELECT 1 FROM sessions WHERE id = $1)
+             ON CONFLICT DO NOTHING",
+        )
+        .bind(scenario)
+        .bind(row.version)
+        .bind(row.sessions_used)
+        .bind(row.prior.as_str())
+        .bind(now_rfc3339().as_str())
+        .execute(&self.pool)
+        .await
+        .map(|r| r.rows_affected() == 1)
+    }
+
+    /// Deletes a row of `kind` with its answers (a scenario: with its
+    /// sessions and priors); whether it existed.
+    pub(super) async fn delete(&self, id: &str, kind: RowKind) -> Result<bool, sqlx::Error> {
+        let _writing = self.writing().await;
+        sqlx::query("DELETE FROM sessions WHERE id = $1 AND kind = $2")
+            .bind(id)
+            .bind(kind)
+            .execute(&self.pool)
+            .await
+            .map(|r| r.rows_affected() > 0)
+    }
+
+    /// What the key with `digest` opens.
+    pub(super) async fn access(&self, digest: &str) -> Result<Option<AccessRow>, sqlx::Error> {
+        access::lookup(&self.pool, digest).await
+    }
+
+    /// Stores another key of an existing session.
+    pub(super) async fn add_key(
+        &self,
+        digest: &str,
+        kind: KeyKind,
+        session: &str,
+    ) -> Result<(), sqlx::Error> {
+        let _writing = self.writing().await;
+        let mut connection = self.pool.acquire().await?;
+        access::add_key::<DB>(
+            &mut connection,
+            digest,
+            kind.as_str(),
+            session,
+            now_millis(),
+        )
+        .await
+    }
+
+    /// The session a participant joined a scenario in.
+    pub(super) async fn joined(
+        &self,
+        scenario: &str,
+        participant: &str,
+    ) -> Result<Option<String>, sqlx::Error> {
+        joins::joined(&self.pool, scenario, participant).await
+    }
+
+    /// Closes a scenario to joins; whether it exists.
+    pub(super) async fn close_scenario(&self, id: &str) -> Result<bool, sqlx::Error> {
+        let _writing = self.writing().await;
+        joins::close(&self.pool, id, &now_rfc3339()).await
+    }
+
+    /// A scenario's secret and join key generation.
+    pub(super) async fn scenario_keys(
+        &self,
+        id: &str,
+    ) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+        access::scenario_keys(&self.pool, id).await
+    }
+
+    /// Moves a scenario's join key on to its next generation.
+    pub(super) async fn replace_join_key(
+        &self,
+        id: &str,
+    ) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+        let _writing = self.writing().await;
+        let mut tx = self.pool.begin().await?;
+        let moved = access::replace_join_key::<DB>(&mut tx, id, now_millis()).await?;
+        tx.commit().await?;
+        Ok(moved)
+    }
+}
