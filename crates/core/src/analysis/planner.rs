@@ -1,6 +1,6 @@
 //! A session's planner: the analysis of a task and, for any set of
 //! answers, the next question or the outcome with its checked policy; the
-//! one place a session changes tier.
+//! one rule for a session's tier ([`TierChoice::of`]).
 
 use rustc_hash::FxHashMap;
 
@@ -29,6 +29,62 @@ const FULL_SEARCH_SHARE: usize = 10;
 /// The knowledge states of the full search at analysis time.
 fn full_search_budget(budget: Budget) -> usize {
     (budget.knowledge_states / FULL_SEARCH_SHARE).max(1)
+}
+
+/// What moves a session's strategy search to a tier.
+#[derive(Debug, Clone, Copy)]
+enum TierEvent {
+    /// The analysis starts its search, with `open` candidates to branch on.
+    Start { open: usize },
+    /// A search at this tier grew past its budget.
+    TooLarge(Tier),
+}
+
+/// A tier with the knowledge states its search may hold, and why it is
+/// the lookahead when it is.
+#[derive(Debug, Clone, Copy)]
+struct TierChoice {
+    tier: Tier,
+    limit: usize,
+    reason: Option<LookaheadReason>,
+}
+
+impl TierChoice {
+    /// The one rule for a session's tier: the exact search (with a share
+    /// of the budget, so that the reduction has room) unless too many
+    /// candidates are open; then down a tier each time a search is too
+    /// large: exact, reduced, lookahead.
+    fn of(event: TierEvent, budget: Budget) -> TierChoice {
+        let limit = budget.knowledge_states;
+        match event {
+            TierEvent::Start { open } if open > budget.exact_candidates => {
+                let allowed = budget.exact_candidates;
+                let reason = LookaheadReason::Candidates { open, allowed };
+                TierChoice {
+                    tier: Tier::Lookahead,
+                    limit,
+                    reason: Some(reason),
+                }
+            }
+            TierEvent::Start { .. } => TierChoice {
+                tier: Tier::Exact,
+                limit: full_search_budget(budget),
+                reason: None,
+            },
+            TierEvent::TooLarge(Tier::Exact) => TierChoice {
+                tier: Tier::Reduced,
+                limit,
+                reason: None,
+            },
+            TierEvent::TooLarge(Tier::Reduced | Tier::Lookahead) => TierChoice {
+                tier: Tier::Lookahead,
+                limit,
+                reason: Some(LookaheadReason::Budget {
+                    knowledge_states: limit,
+                }),
+            },
+        }
+    }
 }
 
 /// A session's planner: the task, its analysis and the caches that make
@@ -145,19 +201,7 @@ impl Planner {
             query_all_cost
         } else {
             let open = planner.open_candidates();
-            if open > budget.exact_candidates {
-                let allowed = budget.exact_candidates;
-                planner.escalate_to(
-                    Tier::Lookahead,
-                    Some(LookaheadReason::Candidates { open, allowed }),
-                );
-            } else {
-                planner.solver = planner.solver(
-                    StrategyKind::Optimal,
-                    Tier::Exact,
-                    full_search_budget(budget),
-                );
-            }
+            planner.move_to(TierChoice::of(TierEvent::Start { open }, budget));
             planner.strategy_cost()?
         };
         monitor(Phase::Strategy, 2, 2)?;
@@ -257,28 +301,27 @@ impl Planner {
 
     /// The next tier after a search grew past its budget.
     fn escalate(&mut self) {
-        match self.solver.tier() {
-            Tier::Exact => self.escalate_to(Tier::Reduced, None),
-            Tier::Reduced | Tier::Lookahead => {
-                let knowledge_states = self.budget.knowledge_states;
-                let reason = LookaheadReason::Budget { knowledge_states };
-                self.escalate_to(Tier::Lookahead, Some(reason));
-            }
-        }
+        let event = TierEvent::TooLarge(self.solver.tier());
+        self.move_to(TierChoice::of(event, self.budget));
     }
 
-    /// The one place a session changes tier (for good: later steps and
-    /// restored planners too), with the warning that says so.
-    fn escalate_to(&mut self, tier: Tier, reason: Option<LookaheadReason>) {
-        let limit = self.budget.knowledge_states;
+    /// Searches at the tier chosen; a session that moves down a tier does
+    /// so for good (later steps and restored planners too), with the
+    /// warning that says so.
+    fn move_to(&mut self, choice: TierChoice) {
+        let TierChoice {
+            tier,
+            limit,
+            reason,
+        } = choice;
         self.solver = self.solver(StrategyKind::Optimal, tier, limit);
         if self.analysis.tier >= tier {
             return;
         }
         self.analysis.tier = tier;
-        self.analysis.warnings.push(match (tier, reason) {
-            (Tier::Lookahead, Some(reason)) => Warning::ApproximateStrategy(reason),
-            _ => Warning::ReducedStrategy {
+        self.analysis.warnings.push(match reason {
+            Some(reason) => Warning::ApproximateStrategy(reason),
+            None => Warning::ReducedStrategy {
                 knowledge_states: full_search_budget(self.budget),
             },
         });
