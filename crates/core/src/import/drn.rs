@@ -45,6 +45,23 @@ fn skip_brackets(rest: &str) -> Option<&str> {
     }
 }
 
+/// The text's lines, trimmed and numbered from 1, remembering the number
+/// of the last one read (where an error about the end points).
+struct Numbered<'a> {
+    lines: std::str::Lines<'a>,
+    last: usize,
+}
+
+impl<'a> Iterator for Numbered<'a> {
+    type Item = (usize, &'a str);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let line = self.lines.next()?;
+        self.last += 1;
+        Some((self.last, line.trim()))
+    }
+}
+
 /// Reads a DRN text within `limits`; errors name `at` and the line.
 pub fn read(
     text: &str,
@@ -53,133 +70,118 @@ pub fn read(
     limits: &SizeLimits,
     errors: &mut Vec<FieldError>,
 ) -> Option<Tabular> {
-    let fail = |errors: &mut Vec<FieldError>, line: usize, message: String| {
-        errors.push(Place::at(at, line).error(message));
-        None
-    };
-    if text.len() > limits.import_bytes {
-        errors.push(FieldError::new(
-            at,
-            format!(
+    let tabular = || -> Result<Tabular, FieldError> {
+        if text.len() > limits.import_bytes {
+            let message = format!(
                 "at most {} bytes of text, got {}",
                 limits.import_bytes,
                 text.len()
-            ),
-        ));
-        return None;
-    }
+            );
+            return Err(FieldError::new(at, message));
+        }
+        let mut lines = Numbered {
+            lines: text.lines(),
+            last: 0,
+        };
+        let header = read_header(&mut lines, limits).map_err(|(n, m)| error_at(at, n, m))?;
+        let states =
+            read_states(&mut lines, &header, limits).map_err(|(n, m)| error_at(at, n, m))?;
+        assemble(&states, header.is_dtmc == Some(true), goal_label, at)
+    };
+    tabular().map_err(|e| errors.push(e)).ok()
+}
+
+/// An error at `line` of the text at `at`.
+fn error_at(at: &str, line: usize, message: impl std::fmt::Display) -> FieldError {
+    Place::at(at, line).error(message)
+}
+
+/// A line's number and what is wrong there.
+type LineError = (usize, String);
+
+/// The directives up to `@model`: the type, and the declared counts
+/// within `limits`. Other directives (`@parameters`, `@reward_models`,
+/// `@placeholders`) and their values are skipped.
+fn read_header(lines: &mut Numbered<'_>, limits: &SizeLimits) -> Result<Header, LineError> {
     let mut header = Header::default();
-    let mut in_model = false;
     let mut expecting: Option<&str> = None;
-    let mut states: Vec<State> = Vec::new();
-    let mut choices = 0usize;
-    let mut last_line = 0;
-    for (i, raw) in text.lines().enumerate() {
-        let n = i + 1;
-        last_line = n;
-        let line = raw.trim();
-        if !in_model {
-            if line.is_empty() || line.starts_with("//") {
-                continue;
-            }
-            if let Some(directive) = expecting.take() {
-                if !line.starts_with('@') {
-                    let Ok(count) = line.parse::<usize>() else {
-                        return fail(
-                            errors,
-                            n,
-                            format!("expected the number after {directive}, got {line:?}"),
-                        );
-                    };
-                    if directive == "@nr_states" {
-                        if count > limits.states {
-                            return fail(
-                                errors,
-                                n,
-                                format!("at most {} states, the model has {count}", limits.states),
-                            );
-                        }
-                        header.states = Some(count);
-                    } else if count > limits.transitions {
-                        return fail(
-                            errors,
-                            n,
-                            format!(
-                                "at most {} choices, the model has {count}",
-                                limits.transitions
-                            ),
-                        );
-                    }
-                    continue;
-                }
-            }
-            if let Some(kind) = line.strip_prefix("@type:") {
-                header.is_dtmc = match kind.trim() {
-                    "MDP" => Some(false),
-                    "DTMC" => Some(true),
-                    other => {
-                        return fail(
-                            errors,
-                            n,
-                            format!("expected @type MDP or DTMC, got {other:?}"),
-                        )
-                    }
-                };
-            } else if let Some(kind) = line.strip_prefix("@value_type:") {
-                if !matches!(kind.trim(), "double" | "rational") {
-                    return fail(
-                        errors,
-                        n,
-                        format!(
-                            "expected @value_type double or rational, got {:?}",
-                            kind.trim()
-                        ),
-                    );
-                }
-            } else if line == "@nr_states" || line == "@nr_choices" {
-                expecting = Some(if line == "@nr_states" {
-                    "@nr_states"
-                } else {
-                    "@nr_choices"
-                });
-            } else if line == "@model" {
-                if header.is_dtmc.is_none() {
-                    return fail(errors, n, "expected @type before @model".into());
-                }
-                in_model = true;
-            }
-            // Other directives (@parameters, @reward_models, @placeholders)
-            // and their values are ignored.
+    for (n, line) in lines.by_ref() {
+        if line.is_empty() || line.starts_with("//") {
             continue;
         }
+        if let Some(directive) = expecting.take() {
+            if !line.starts_with('@') {
+                let Ok(count) = line.parse::<usize>() else {
+                    return Err((
+                        n,
+                        format!("expected the number after {directive}, got {line:?}"),
+                    ));
+                };
+                if directive == "@nr_states" {
+                    if count > limits.states {
+                        let message =
+                            format!("at most {} states, the model has {count}", limits.states);
+                        return Err((n, message));
+                    }
+                    header.states = Some(count);
+                } else if count > limits.transitions {
+                    let message = format!(
+                        "at most {} choices, the model has {count}",
+                        limits.transitions
+                    );
+                    return Err((n, message));
+                }
+                continue;
+            }
+        }
+        if let Some(kind) = line.strip_prefix("@type:") {
+            header.is_dtmc = match kind.trim() {
+                "MDP" => Some(false),
+                "DTMC" => Some(true),
+                other => return Err((n, format!("expected @type MDP or DTMC, got {other:?}"))),
+            };
+        } else if let Some(kind) = line.strip_prefix("@value_type:") {
+            if !matches!(kind.trim(), "double" | "rational") {
+                let message = format!(
+                    "expected @value_type double or rational, got {:?}",
+                    kind.trim()
+                );
+                return Err((n, message));
+            }
+        } else if line == "@nr_states" || line == "@nr_choices" {
+            expecting = Some(if line == "@nr_states" {
+                "@nr_states"
+            } else {
+                "@nr_choices"
+            });
+        } else if line == "@model" {
+            if header.is_dtmc.is_none() {
+                return Err((n, "expected @type before @model".into()));
+            }
+            return Ok(header);
+        }
+    }
+    Err((
+        lines.last.max(1),
+        "expected `@model` and the states after it".into(),
+    ))
+}
+
+/// The states after `@model`, each with its labels, valuation and choices,
+/// as many as the header declared.
+fn read_states(
+    lines: &mut Numbered<'_>,
+    header: &Header,
+    limits: &SizeLimits,
+) -> Result<Vec<State>, LineError> {
+    let mut states: Vec<State> = Vec::new();
+    let mut choices = 0usize;
+    for (n, line) in lines.by_ref() {
         if line.is_empty() {
             continue;
         }
         if let Some(rest) = line.strip_prefix("state ") {
-            let mut tokens = rest.trim_start().splitn(2, char::is_whitespace);
-            let index = tokens.next().and_then(|t| t.parse::<usize>().ok());
-            if index != Some(states.len()) {
-                return fail(errors, n, format!("expected `state {}`", states.len()));
-            }
-            if states.len() == limits.states || header.states.is_some_and(|s| states.len() >= s) {
-                return fail(
-                    errors,
-                    n,
-                    format!(
-                        "more states than the {} declared or allowed",
-                        header.states.unwrap_or(limits.states)
-                    ),
-                );
-            }
-            let Some(labels) = skip_brackets(tokens.next().unwrap_or("")) else {
-                return fail(errors, n, "expected `]` after the state's rewards".into());
-            };
-            states.push(State {
-                labels: labels.split_whitespace().map(str::to_owned).collect(),
-                valuation: None,
-                line: n,
-                choices: Vec::new(),
-            });
+            states.push(state_line(rest, n, states.len(), header, limits)?);
         } else if let Some(comment) = line.strip_prefix("//") {
             // A valuation follows its state line directly.
             if let Some(state) = states
@@ -192,11 +194,11 @@ pub fn read(
             }
         } else if let Some(rest) = line.strip_prefix("action") {
             let Some(state) = states.last_mut() else {
-                return fail(errors, n, "expected a `state` line before an action".into());
+                return Err((n, "expected a `state` line before an action".into()));
             };
             choices += 1;
             if choices > limits.transitions {
-                return fail(errors, n, format!("at most {} choices", limits.transitions));
+                return Err((n, format!("at most {} choices", limits.transitions)));
             }
             let rest = rest.trim();
             let name = match rest.find('[') {
@@ -211,75 +213,98 @@ pub fn read(
             state.choices.push((name, n, Vec::new()));
         } else {
             let Some((_, _, targets)) = states.last_mut().and_then(|s| s.choices.last_mut()) else {
-                return fail(
-                    errors,
-                    n,
-                    format!("expected `state`, `action` or `target : probability`, got {line:?}"),
-                );
+                let message =
+                    format!("expected `state`, `action` or `target : probability`, got {line:?}");
+                return Err((n, message));
             };
-            let parsed = line
-                .split_once(':')
-                .and_then(|(t, p)| Some((t.trim().parse::<usize>().ok()?, probability(p)?)));
-            let Some((target, p)) = parsed else {
-                return fail(
-                    errors,
-                    n,
-                    format!("expected `target : probability`, got {line:?}"),
-                );
-            };
-            if targets.len() == limits.outcomes {
-                return fail(
-                    errors,
-                    n,
-                    format!("at most {} outcomes per choice", limits.outcomes),
-                );
-            }
-            targets.push((target, p));
+            targets.push(target_line(line, targets.len(), limits).map_err(|m| (n, m))?);
         }
     }
-    if !in_model {
-        return fail(
-            errors,
-            last_line.max(1),
-            "expected `@model` and the states after it".into(),
-        );
-    }
+    let last = lines.last;
     if let Some(declared) = header.states.filter(|&d| d != states.len()) {
-        return fail(
-            errors,
-            last_line,
-            format!(
-                "@nr_states says {declared} states, the model has {}",
-                states.len()
-            ),
+        let message = format!(
+            "@nr_states says {declared} states, the model has {}",
+            states.len()
         );
+        return Err((last, message));
     }
     if states.is_empty() {
-        return fail(errors, last_line, "expected at least one `state`".into());
+        return Err((last, "expected at least one `state`".into()));
     }
-    let is_dtmc = header.is_dtmc == Some(true);
+    Ok(states)
+}
+
+/// `state <index> [rewards] labels…`, the `index`-th state, at line `n`.
+fn state_line(
+    rest: &str,
+    n: usize,
+    index: usize,
+    header: &Header,
+    limits: &SizeLimits,
+) -> Result<State, LineError> {
+    let mut tokens = rest.trim_start().splitn(2, char::is_whitespace);
+    if tokens.next().and_then(|t| t.parse::<usize>().ok()) != Some(index) {
+        return Err((n, format!("expected `state {index}`")));
+    }
+    if index == limits.states || header.states.is_some_and(|s| index >= s) {
+        let message = format!(
+            "more states than the {} declared or allowed",
+            header.states.unwrap_or(limits.states)
+        );
+        return Err((n, message));
+    }
+    let Some(labels) = skip_brackets(tokens.next().unwrap_or("")) else {
+        return Err((n, "expected `]` after the state's rewards".into()));
+    };
+    Ok(State {
+        labels: labels.split_whitespace().map(str::to_owned).collect(),
+        valuation: None,
+        line: n,
+        choices: Vec::new(),
+    })
+}
+
+/// `target : probability`, the outcome after `outcomes` others of its choice.
+fn target_line(line: &str, outcomes: usize, limits: &SizeLimits) -> Result<(usize, f64), String> {
+    let parsed = line
+        .split_once(':')
+        .and_then(|(t, p)| Some((t.trim().parse::<usize>().ok()?, probability(p)?)));
+    let Some(outcome) = parsed else {
+        return Err(format!("expected `target : probability`, got {line:?}"));
+    };
+    if outcomes == limits.outcomes {
+        return Err(format!("at most {} outcomes per choice", limits.outcomes));
+    }
+    Ok(outcome)
+}
+
+/// The tabular model: states with their descriptions (their labels but
+/// `init` and `deadlock`), the one start, the goals (absorbing: Storm
+/// gives every state a choice) and the other states' choices.
+fn assemble(
+    states: &[State],
+    is_dtmc: bool,
+    goal_label: &str,
+    at: &str,
+) -> Result<Tabular, FieldError> {
     let ids: Vec<String> = states
         .iter()
         .enumerate()
         .map(|(i, s)| s.valuation.clone().unwrap_or_else(|| format!("s{i}")))
         .collect();
     let mut start = None;
-    let mut goals = Vec::new();
     let mut tabular = Tabular::default();
-    for (i, state) in states.iter().enumerate() {
+    for (state, id) in states.iter().zip(&ids) {
         if state.labels.iter().any(|l| l == "init") {
             if start.is_some() {
-                return fail(
-                    errors,
-                    state.line,
-                    "a second `init` state: the model needs one start".into(),
-                );
+                let message = "a second `init` state: the model needs one start";
+                return Err(error_at(at, state.line, message));
             }
-            start = Some(ids[i].clone());
+            start = Some(id.clone());
         }
         let is_goal = state.labels.iter().any(|l| l == goal_label);
         if is_goal {
-            goals.push(ids[i].clone());
+            tabular.goals.push(id.clone());
         }
         let description: Vec<&str> = state
             .labels
@@ -289,36 +314,33 @@ pub fn read(
             .collect();
         tabular.states.push((
             StateObject {
-                id: ids[i].clone(),
+                id: id.clone(),
                 label: None,
                 description: (!description.is_empty()).then(|| description.join(" ")),
             },
             Place::at(at, state.line),
         ));
         if is_goal {
-            continue; // Storm gives every state a choice; goals are absorbing.
+            continue;
         }
         if is_dtmc && state.choices.len() > 1 {
-            return fail(
-                errors,
+            return Err(error_at(
+                at,
                 state.choices[1].1,
-                "a DTMC state has one choice".into(),
-            );
+                "a DTMC state has one choice",
+            ));
         }
         for (name, line, targets) in &state.choices {
             let mut outcomes = Vec::with_capacity(targets.len());
             for &(target, p) in targets {
-                let Some(id) = ids.get(target) else {
-                    return fail(
-                        errors,
-                        *line,
-                        format!(
-                            "the choice goes to state {target}, but the model has {} states",
-                            ids.len()
-                        ),
+                let Some(target_id) = ids.get(target) else {
+                    let message = format!(
+                        "the choice goes to state {target}, but the model has {} states",
+                        ids.len()
                     );
+                    return Err(error_at(at, *line, message));
                 };
-                add_outcome(&mut outcomes, id, p);
+                add_outcome(&mut outcomes, target_id, p);
             }
             let action = if is_dtmc {
                 DTMC_ACTION.to_owned()
@@ -327,7 +349,7 @@ pub fn read(
             };
             tabular.transitions.push((
                 TransitionInput {
-                    from: ids[i].clone(),
+                    from: id.clone(),
                     action,
                     outcomes: Outcomes(outcomes),
                 },
@@ -336,17 +358,12 @@ pub fn read(
         }
     }
     let Some(start) = start else {
-        errors.push(FieldError::new(at, "no state is labelled `init`"));
-        return None;
+        return Err(FieldError::new(at, "no state is labelled `init`"));
     };
-    if goals.is_empty() {
-        errors.push(FieldError::new(
-            at,
-            format!("no state carries the goal label {goal_label:?}"),
-        ));
-        return None;
+    if tabular.goals.is_empty() {
+        let message = format!("no state carries the goal label {goal_label:?}");
+        return Err(FieldError::new(at, message));
     }
     tabular.start = start;
-    tabular.goals = goals;
-    Some(tabular)
+    Ok(tabular)
 }
