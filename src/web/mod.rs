@@ -16,6 +16,23 @@ pub const CONTENT_SECURITY_POLICY: &str = "default-src 'none'; script-src 'self'
      style-src 'self'; img-src 'self' data: blob:; connect-src 'self'; base-uri 'none'; \
      form-action 'none'; frame-ancestors 'none'";
 
+/// The page's JavaScript modules.
+const SCRIPTS: &[(&str, &[u8])] = &[
+    ("app.js", include_bytes!("assets/app.js")),
+    ("api.js", include_bytes!("assets/api.js")),
+    ("draw.js", include_bytes!("assets/draw.js")),
+    ("frame.js", include_bytes!("assets/frame.js")),
+    ("participant.js", include_bytes!("assets/participant.js")),
+    ("scenario.js", include_bytes!("assets/scenario.js")),
+    ("charts.js", include_bytes!("assets/charts.js")),
+    ("files.js", include_bytes!("assets/files.js")),
+    ("words.js", include_bytes!("assets/words.js")),
+    ("dom.js", include_bytes!("assets/dom.js")),
+    ("palette.js", include_bytes!("assets/palette.js")),
+    ("grid.js", include_bytes!("assets/grid.js")),
+    ("graph.js", include_bytes!("assets/graph.js")),
+];
+
 /// One embedded file.
 struct Asset {
     content_type: &'static str,
@@ -23,46 +40,14 @@ struct Asset {
 }
 
 fn asset(name: &str) -> Option<Asset> {
+    if let Some((_, body)) = SCRIPTS.iter().find(|(script, _)| *script == name) {
+        let content_type = "text/javascript; charset=utf-8";
+        return Some(Asset { content_type, body });
+    }
     let (content_type, body): (&str, &[u8]) = match name {
         "index.html" => (
             "text/html; charset=utf-8",
             include_bytes!("assets/index.html"),
-        ),
-        "app.js" => (
-            "text/javascript; charset=utf-8",
-            include_bytes!("assets/app.js"),
-        ),
-        "api.js" => (
-            "text/javascript; charset=utf-8",
-            include_bytes!("assets/api.js"),
-        ),
-        "draw.js" => (
-            "text/javascript; charset=utf-8",
-            include_bytes!("assets/draw.js"),
-        ),
-        "frame.js" => (
-            "text/javascript; charset=utf-8",
-            include_bytes!("assets/frame.js"),
-        ),
-        "participant.js" => (
-            "text/javascript; charset=utf-8",
-            include_bytes!("assets/participant.js"),
-        ),
-        "scenario.js" => (
-            "text/javascript; charset=utf-8",
-            include_bytes!("assets/scenario.js"),
-        ),
-        "charts.js" => (
-            "text/javascript; charset=utf-8",
-            include_bytes!("assets/charts.js"),
-        ),
-        "files.js" => (
-            "text/javascript; charset=utf-8",
-            include_bytes!("assets/files.js"),
-        ),
-        "words.js" => (
-            "text/javascript; charset=utf-8",
-            include_bytes!("assets/words.js"),
         ),
         "style.css" => (
             "text/css; charset=utf-8",

@@ -12,8 +12,8 @@ import { PHASES, listOf, quoter, routeSentence, short, valueSentence } from "./w
 import { arrange, readModelFile } from "./files.js";
 import { SCENARIO_MODEL_KEY, closeShown, copyShare, download, followScenario, leaveScenario, render as renderScenario, scenarioShown } from "./scenario.js";
 import { joinAddress, leaveParticipant, openParticipant, setUpParticipant } from "./participant.js";
+import { $, show } from "./dom.js";
 
-const $ = (id) => document.getElementById(id);
 const MODEL_KEY = (id) => `implicit-goals:model:${id}`;
 
 /** What each bundled example is, in two sentences. */
@@ -42,10 +42,6 @@ let sessionFrame = null;
 let scenarioFrame = null;
 let joining = null; // the scenario a session is being started from
 let choosing = null; // the candidate the in-page choice is about
-
-function show(id, visible) {
-  $(id).hidden = !visible;
-}
 
 function store(key, value) {
   try {

@@ -4,15 +4,9 @@
 // yes answers, and the outcomes. Every picture has a title and a summary in
 // words for screen readers; every text is set as text, never as markup.
 
-import { el } from "./draw.js";
+import { CANDIDATE as ORANGE, GRID_LINE as GRID, INK, MUTED, PALE, POLICY as BLUE, el, text as drawnText } from "./palette.js";
 import { short } from "./words.js";
 
-const INK = "#1b1b1b";
-const MUTED = "#555";
-const GRID = "#e3e3e3";
-const BLUE = "#0b5cad";
-const ORANGE = "#b35900";
-const PALE = "#eef2f6";
 const FONT = 13;
 
 /** Sessions in the trailing window of the moving mean. */
@@ -20,10 +14,9 @@ export const WINDOW = 10;
 
 let pictures = 0; // ids of titles are unique per picture
 
+/** A text in the picture's font (its root's), 13 px. */
 function text(parent, x, y, words, attributes = {}) {
-  const node = el("text", { x, y, "font-size": FONT, fill: INK, ...attributes }, parent);
-  node.textContent = words;
-  return node;
+  return drawnText(parent, x, y, words, { "font-family": "inherit", "font-size": FONT, ...attributes });
 }
 
 /** An SVG picture `width` wide: role img, named by its title, described by `summary`. */

@@ -4,7 +4,7 @@
 // scaled down starts zoomed to a readable size, centred on its focus (the
 // open question, or the start), so nothing needs sideways scrolling.
 
-import { el } from "./draw.js";
+import { el } from "./palette.js";
 
 const READABLE = 0.8; // the smallest scale at which a drawing starts
 const LABELS_LEGIBLE = 0.45; // below this scale edge labels are hidden (not in downloads)

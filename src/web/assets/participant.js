@@ -13,8 +13,8 @@
 import { ApiError, answer, join, joinView, nextChange, readSession, sessionRequest } from "./api.js";
 import { draw, legend, swatch } from "./draw.js";
 import { listOf, routeSentence } from "./words.js";
+import { $, show } from "./dom.js";
 
-const $ = (id) => document.getElementById(id);
 const SAVED = (scenario) => `implicit-goals:joined:${scenario}`;
 const ID_PARAMETERS = ["participant", "PROLIFIC_PID", "workerId"];
 const SETTLE_MS = 500; // a new question takes no answer sooner
@@ -22,10 +22,6 @@ const RETURN = "If you came here from a site such as Prolific, go back to it and
 
 let current = null; // {scenario, key, participant, parameters, view, session, sessionKey, body, etag, shownAt, robot}
 let generation = 0; // bumped when the participant's page is left or opened again
-
-function show(id, visible) {
-  $(id).hidden = !visible;
-}
 
 /** The join address's parts: the scenario, its key and the platform's parameters (both sides of the `#`). */
 export function joinAddress(hash, search) {

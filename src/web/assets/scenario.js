@@ -7,17 +7,13 @@
 import { ApiError, closeScenario, readScenario, scenarioRequest, studyPages, studyRows } from "./api.js";
 import { candidatesChart, outcomesChart, probabilityBar, questionsChart, questionsLegend, swatch } from "./charts.js";
 import { PHASES, chance, questionsWord, short } from "./words.js";
+import { $, show } from "./dom.js";
 
-const $ = (id) => document.getElementById(id);
 export const SCENARIO_MODEL_KEY = (id) => `implicit-goals:scenario-model:${id}`;
 
 let following = null; // the id of the scenario being followed
 let shown = null; // {id, body, request, rows, rowsFor}
 let hooks = null;
-
-function show(id, visible) {
-  $(id).hidden = !visible;
-}
 
 /**
  * The absolute address for the scenario's participants: its join path (the
