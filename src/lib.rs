@@ -39,7 +39,6 @@ pub mod live;
 pub mod lru;
 pub mod settings;
 pub mod state;
-pub mod versions;
 
 pub mod operations;
 

@@ -9,10 +9,10 @@ use tokio_util::sync::CancellationToken;
 
 use crate::join_limits::JoinLimits;
 use crate::key_cache::KeyCache;
+use crate::live::versions::Versions;
 use crate::live::Live;
 use crate::settings::Settings;
 use crate::store::Store;
-use crate::versions::Versions;
 
 /// Everything a handler or worker needs.
 #[derive(Clone)]

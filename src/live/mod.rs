@@ -2,7 +2,8 @@
 //! that serialize a session's answers ([`locks`]), the counters whoever
 //! waits for a change watches ([`changes`]), the computations running here
 //! ([`computations`]), the planners of sessions in use ([`planners`]) and
-//! the rows their last answer left ([`kept`]). Each has its own lock; what
+//! of scenario versions ([`versions`]), and the rows their last answer
+//! left ([`kept`]). Each has its own lock; what
 //! concerns several of them (a computation's end, a deletion) is here. All
 //! of it can be rebuilt from the store.
 
@@ -11,6 +12,7 @@ pub mod computations;
 pub mod kept;
 pub mod locks;
 pub mod planners;
+pub mod versions;
 
 use implicit_goals_core::Planner;
 

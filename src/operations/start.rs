@@ -14,6 +14,7 @@ use super::scenario_row::load_scenario;
 use super::versions::{version_now, version_planner};
 use crate::clock::{now_millis, now_rfc3339, rfc3339_of_millis};
 use crate::keys::IssuedKey;
+use crate::live::versions::{ScenarioHead, VersionPlanner};
 use crate::participation::Participation;
 use crate::problem::Problem;
 use crate::request::{stored_scenario_settings, SessionOf};
@@ -22,7 +23,6 @@ use crate::store::idempotency::IdempotencyKey;
 use crate::store::records::{
     Inserted, Joined, KeyKind, NewKey, NewSession, RowKind, ScenarioStart, SessionRow, Started,
 };
-use crate::versions::{ScenarioHead, VersionPlanner};
 use crate::views::body::{SessionBody, SessionRecord};
 use crate::views::status::Status;
 use axum::http::StatusCode;

@@ -6,12 +6,12 @@ use std::sync::{Arc, Mutex};
 
 use super::scenario_row::load_scenario;
 use crate::blocking::run_blocking;
+use crate::live::versions::VersionPlanner;
 use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::analysis::restore_planner;
 use crate::store::records::{PriorRow, SessionRow};
-use crate::versions::VersionPlanner;
 use crate::views::results::results_view;
 use crate::views::scenario::{class_views, mixture_of, PriorView, StoredPrior};
 use crate::views::status::Status;

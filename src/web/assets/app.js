@@ -31,17 +31,20 @@ const FIELDS = {
   cost: "Cost of one question",
 };
 
-let following = null; // the id of the session being followed
-let current = null; // {id, body, request, etag, questions}
-let stepIndex = 0;
-let pendingAction = null; // retried after a token is given
-const fileNames = { robot: null, humans: [] }; // the files the models of "My own model files" came from
-let exampleModels = null;
-let startFrame = null;
-let sessionFrame = null;
-let scenarioFrame = null;
-let joining = null; // the scenario a session is being started from
-let choosing = null; // the candidate the in-page choice is about
+/** What the page holds between events: one object, so that what changes is found in one place. */
+const page = {
+  following: null, // the id of the session being followed
+  current: null, // {id, body, request, etag, questions, shown}
+  stepIndex: 0, // the stage of the policy shown
+  pendingAction: null, // retried after a token is given
+  fileNames: { robot: null, humans: [] }, // the files the models of "My own model files" came from
+  exampleModels: null,
+  startFrame: null,
+  sessionFrame: null,
+  scenarioFrame: null,
+  joining: null, // the scenario a session is being started from
+  choosing: null, // the candidate the in-page choice is about
+};
 
 function store(key, value) {
   try {
@@ -99,8 +102,8 @@ function fileOf(pointer) {
   if ($("example").value !== "files") return "";
   const [, part, index] = /^\/(robot|humans)(?:\/(\d+))?(?:\/|$)/.exec(pointer || "") || [];
   let name = null;
-  if (part === "robot") name = fileNames.robot;
-  else if (part === "humans") name = index === undefined ? [...new Set(fileNames.humans)].join(", ") : fileNames.humans[Number(index)];
+  if (part === "robot") name = page.fileNames.robot;
+  else if (part === "humans") name = index === undefined ? [...new Set(page.fileNames.humans)].join(", ") : page.fileNames.humans[Number(index)];
   return name ? ` (in ${name})` : "";
 }
 
@@ -122,7 +125,7 @@ async function guarded(action) {
     await action();
   } catch (error) {
     if (error instanceof ApiError && error.status === 401) {
-      pendingAction = action;
+      page.pendingAction = action;
       show("token-panel", true);
       $("token-input").focus();
     } else {
@@ -184,12 +187,12 @@ async function models() {
     if (!read.length) throw new Error("Choose the robot's model and the human models, or drop their files on the page.");
     if (!robot) throw new Error($("robot-file").files[0] ? "Every file chosen holds a JSON array, the form of the human models: choose the robot's model too." : "Choose the robot's model too.");
     if (!humans.length) throw new Error(`${robot.name} is the robot's model: choose the human models too.`);
-    fileNames.robot = robot.name;
-    fileNames.humans = humans.map((h) => h.name);
+    page.fileNames.robot = robot.name;
+    page.fileNames.humans = humans.map((h) => h.name);
     return [robot.model, humans.map((h) => h.model)];
   }
-  exampleModels ||= await examples();
-  const { robot, humans } = exampleModels[example];
+  page.exampleModels ||= await examples();
+  const { robot, humans } = page.exampleModels[example];
   return [robot, humans];
 }
 
@@ -281,14 +284,14 @@ async function renderStart() {
         ? `${chosen.read.map((f) => f.name).join(" and ")}: a JSON array, the form of the human models; choose the robot's model too to see it here.`
         : "Choose or drop the model files to see the robot's model here.";
     } else {
-      exampleModels ||= await examples();
-      robot = exampleModels[example].robot;
+      page.exampleModels ||= await examples();
+      robot = page.exampleModels[example].robot;
     }
   } catch (error) {
     note = String(error.message || error);
   }
   if (example !== $("example").value) return; // chosen again meanwhile
-  showDrawing(startFrame, $("start-legend"), robot, EMPTY_VIEW(), `start:${example}:${Math.random()}`, note, "The robot's model, as the robot sees the task.");
+  showDrawing(page.startFrame, $("start-legend"), robot, EMPTY_VIEW(), `start:${example}:${Math.random()}`, note, "The robot's model, as the robot sees the task.");
 }
 
 /**
@@ -300,7 +303,7 @@ function showDrawing(frame, legendNode, robot, view, key, note = null, caption =
   const drawn = robot && !note ? draw(robot, view) : null;
   if (drawn) {
     // The start view shows the whole task first; an outcome its whole route.
-    const overview = frame === startFrame;
+    const overview = frame === page.startFrame;
     frame.show(drawn.svg, { ...drawn, whole, overview, route: whole ? view.route : null, lead: whole && !view.asked && Boolean(view.route?.length) }, key);
     if (caption) {
       const lead = document.createElement("p");
@@ -321,9 +324,9 @@ function showDrawing(frame, legendNode, robot, view, key, note = null, caption =
   box.className = "not-drawn";
   const words = document.createElement("p");
   if (note) words.textContent = note;
-  else if (!robot) words.textContent = frame === sessionFrame ? "The models of this session could not be read, so there is no drawing." : "The models could not be read, so there is no drawing.";
+  else if (!robot) words.textContent = frame === page.sessionFrame ? "The models of this session could not be read, so there is no drawing." : "The models could not be read, so there is no drawing.";
   else if (stateCount(robot) > DRAW_LIMIT) words.textContent = `This model has ${stateCount(robot).toLocaleString("en")} states: too many to draw usefully, so its candidates and, once known, its route are listed instead.`;
-  else if (frame === startFrame) words.textContent = "This robot model is in another tool's form; the service reads it when the session starts, and it is drawn then.";
+  else if (frame === page.startFrame) words.textContent = "This robot model is in another tool's form; the service reads it when the session starts, and it is drawn then.";
   else words.textContent = "This model came in another tool's form and could not be read back for drawing; the candidates are listed below.";
   box.appendChild(words);
   if (view.route && view.route.length) {
@@ -346,14 +349,14 @@ function showDrawing(frame, legendNode, robot, view, key, note = null, caption =
 
 /** A state's label, from wherever the session names it. */
 function labelOf(state) {
-  const body = current?.body;
+  const body = page.current?.body;
   const candidate = body?.candidates?.find((c) => c.state === state);
   if (candidate) return candidate.label;
   for (const outcome of [body?.outcome, body?.outcome?.best_effort]) {
     const step = outcome?.route?.find?.((r) => r.state === state);
     if (step) return step.label ?? state;
   }
-  const robot = current?.request?.robot;
+  const robot = page.current?.request?.robot;
   if (Array.isArray(robot?.states)) {
     const found = robot.states.find((s) => (typeof s === "string" ? s : s.id) === state);
     if (found && typeof found === "object" && found.label) return found.label;
@@ -400,7 +403,7 @@ function quoted(label) {
 function goalWords(policy) {
   const route = policy?.route;
   if (Array.isArray(route) && route.length) return quoted(route[route.length - 1].label ?? route[route.length - 1].state);
-  const robot = current?.request?.robot;
+  const robot = page.current?.request?.robot;
   if (Array.isArray(robot?.goals) && robot.goals.length === 1) return quoted(labelOf(robot.goals[0]));
   return "the goal";
 }
@@ -421,7 +424,7 @@ function sessionStatus(body) {
 function renderOutcome(body) {
   const outcome = body.outcome;
   const policy = shownPolicy(outcome);
-  const discount = body.options?.discount ?? current.request?.options?.discount;
+  const discount = body.options?.discount ?? page.current.request?.options?.discount;
   const said = [];
   const detail = [];
   if (outcome.kind === "achievable") {
@@ -456,63 +459,92 @@ function renderOutcome(body) {
 /** Forgets everything shown of a session: its outcome, stages, route, questions and any open choice. */
 function resetSession() {
   closeChoice();
-  stepIndex = 0;
+  page.stepIndex = 0;
   for (const id of ["question-panel", "outcome-panel", "policy-steps", "steps", "candidates-none", "download"]) show(id, false);
   for (const id of ["question", "explanation", "remaining", "outcome", "outcome-detail", "outcome-value", "step-label", "status"]) $(id).textContent = "";
   $("candidates").replaceChildren();
   $("legend").replaceChildren();
-  sessionFrame?.showElement(document.createElement("div"));
+  page.sessionFrame?.showElement(document.createElement("div"));
 }
 
+/** Shows the session followed: its status, the open question, the outcome with its stages, the candidates and the drawing. */
 function render() {
-  if (!current) return;
-  const { body, request } = current;
+  if (!page.current) return;
+  const { body, request } = page.current;
   show("start-panel", false);
   show("session-panel", true);
   $("status").textContent = sessionStatus(body);
   if (!body) return;
-
   const query = body.next_query;
-  show("question-panel", Boolean(query));
-  if (query) {
-    if (current.shown?.state !== query.state) current.shown = { state: query.state, at: performance.now() };
-    $("question").textContent = query.question;
-    $("explanation").textContent = query.explanation;
-    const cost = request?.options?.cost;
-    const remaining = short(query.expected_remaining_cost);
-    // Answers given count, whether asked or volunteered.
-    const given = (body.answers || []).length;
-    const so = `${given} ${given === 1 ? "answer" : "answers"} so far`;
-    $("remaining").textContent = cost == null || cost === 1
-      ? `About ${remaining} more ${Number(remaining) === 1 ? "question" : "questions"} expected (${so}).`
-      : `Expected cost of the questions still to come: ${remaining}, at ${short(cost)} a question (${so}).`;
-  }
+  renderQuestion(query, body, request);
+  const { rules, route } = renderStages(body);
+  if (page.choosing && (body.status !== "awaiting_answer" || (body.answers || []).some((a) => a.state === page.choosing))) closeChoice();
+  renderCandidates(body, query);
+  const view = {
+    candidates: new Set((body.candidates || []).map((c) => c.state)),
+    unachievable: new Set(body.unachievable || []),
+    answers: answersOf(body),
+    asked: query ? query.state : null,
+    route,
+    rules,
+    onChoose: body.status === "awaiting_answer" ? openChoice : null,
+  };
+  // A new view for the outcome: the whole model, so the whole route shows.
+  const outcome = Boolean(body.outcome);
+  const drawn = showDrawing(page.sessionFrame, $("legend"), request?.robot || null, view, `${page.current.id}:${outcome ? "outcome" : "questions"}`, null, "", outcome);
+  show("download", drawn);
+  // The stages of the policy are shown on the drawing; without one, only the route is listed.
+  if (!drawn) show("policy-steps", false);
+}
 
+/** The session's answers: Map state -> is a subgoal. */
+function answersOf(body) {
+  return new Map((body.answers || []).map((a) => [a.state, a.is_subgoal]));
+}
+
+/** The open question, its reason, and how many more are expected (or what they cost). */
+function renderQuestion(query, body, request) {
+  show("question-panel", Boolean(query));
+  if (!query) return;
+  const current = page.current;
+  if (current.shown?.state !== query.state) current.shown = { state: query.state, at: performance.now() };
+  $("question").textContent = query.question;
+  $("explanation").textContent = query.explanation;
+  const cost = request?.options?.cost;
+  const remaining = short(query.expected_remaining_cost);
+  // Answers given count, whether asked or volunteered.
+  const given = (body.answers || []).length;
+  const so = `${given} ${given === 1 ? "answer" : "answers"} so far`;
+  $("remaining").textContent = cost == null || cost === 1
+    ? `About ${remaining} more ${Number(remaining) === 1 ? "question" : "questions"} expected (${so}).`
+    : `Expected cost of the questions still to come: ${remaining}, at ${short(cost)} a question (${so}).`;
+}
+
+/** The outcome and the stage of its policy shown: {rules of that stage, route as state ids or null}. */
+function renderStages(body) {
   const outcome = body.outcome;
   show("outcome-panel", Boolean(outcome));
   // The stages of a policy belong to a finished session only.
   show("policy-steps", false);
-  let rules = [];
-  let route = null;
-  if (outcome) {
-    renderOutcome(body);
-    const policy = shownPolicy(outcome);
-    route = Array.isArray(policy?.route) ? policy.route.map((r) => r.state) : null;
-    const all = stages(policy);
-    stepIndex = Math.min(stepIndex, Math.max(0, all.length - 1));
-    show("policy-steps", all.length > 0);
-    show("steps", all.length > 1);
-    if (all.length) {
-      $("step-label").textContent = all.length > 1
-        ? `Stage ${stepIndex + 1} of ${all.length}: ${all[stepIndex].words}.`
-        : "";
-      $("step-back").disabled = stepIndex === 0;
-      $("step-next").disabled = stepIndex >= all.length - 1;
-      rules = all[stepIndex].rules;
-    }
-  }
-  if (choosing && (body.status !== "awaiting_answer" || (body.answers || []).some((a) => a.state === choosing))) closeChoice();
+  if (!outcome) return { rules: [], route: null };
+  renderOutcome(body);
+  const policy = shownPolicy(outcome);
+  const route = Array.isArray(policy?.route) ? policy.route.map((r) => r.state) : null;
+  const all = stages(policy);
+  page.stepIndex = Math.min(page.stepIndex, Math.max(0, all.length - 1));
+  show("policy-steps", all.length > 0);
+  show("steps", all.length > 1);
+  if (!all.length) return { rules: [], route };
+  $("step-label").textContent = all.length > 1
+    ? `Stage ${page.stepIndex + 1} of ${all.length}: ${all[page.stepIndex].words}.`
+    : "";
+  $("step-back").disabled = page.stepIndex === 0;
+  $("step-next").disabled = page.stepIndex >= all.length - 1;
+  return { rules: all[page.stepIndex].rules, route };
+}
 
+/** The list of candidates, each with what is known of it, Yes and No while it may be answered, and why it is one. */
+function renderCandidates(body, query) {
   // A session that failed or is still computing has no candidates to speak of.
   show("candidates-part", Array.isArray(body.candidates));
   const finished = body.status === "finished";
@@ -520,66 +552,56 @@ function render() {
   $("candidates-hint").textContent = finished
     ? "The session is finished; these are the places that were candidates."
     : `${what} While questions remain, you may answer about any of them, here or on the drawing.`;
-  const kept = new Set(finished ? shownPolicy(outcome)?.subgoals || [] : []);
-  const list = $("candidates");
-  list.replaceChildren();
+  const kept = new Set(finished ? shownPolicy(body.outcome)?.subgoals || [] : []);
   const unachievable = new Set(body.unachievable || []);
-  const answers = new Map((body.answers || []).map((a) => [a.state, a.is_subgoal]));
+  const answers = answersOf(body);
   show("candidates-none", (body.candidates || []).length === 0 && body.status !== "queued" && body.status !== "computing");
-  for (const c of body.candidates || []) {
-    const item = document.createElement("li");
-    const name = document.createElement("span");
-    const words = current.questions?.get(c.state);
+  const notesOf = (c) => {
     const notes = [];
     if (unachievable.has(c.state)) notes.push("no route of the robot can pass it");
     if (answers.has(c.state)) notes.push(answers.get(c.state) ? "you said yes" : "you said no");
     if (query && query.state === c.state) notes.push("asked now");
     if (finished && !answers.has(c.state)) notes.push(!kept.has(c.state) ? "not asked"
       : body.candidates.length === 1 ? "not asked: kept, since the route can pass it" : "not asked: kept, since it could be had together with the rest");
-    name.textContent = c.label;
-    item.appendChild(name);
-    if (notes.length) {
-      const note = document.createElement("span");
-      note.className = "note";
-      note.textContent = `(${notes.join("; ")})`;
-      item.appendChild(note);
-    }
-    if (body.status === "awaiting_answer" && !answers.has(c.state)) {
-      const buttons = document.createElement("span");
-      buttons.className = "buttons";
-      for (const [word, value] of [["Yes", true], ["No", false]]) {
-        const button = document.createElement("button");
-        button.type = "button";
-        button.textContent = word;
-        button.setAttribute("aria-label", `${word} to ${c.label}`);
-        button.addEventListener("click", () => reply(c.state, value));
-        buttons.appendChild(button);
-      }
-      item.appendChild(buttons);
-    }
-    if (words) {
-      const why = document.createElement("span");
-      why.className = "why";
-      why.textContent = words.explanation;
-      item.appendChild(why);
-    }
-    list.appendChild(item);
-  }
-
-  const view = {
-    candidates: new Set((body.candidates || []).map((c) => c.state)),
-    unachievable,
-    answers,
-    asked: query ? query.state : null,
-    route,
-    rules,
-    onChoose: body.status === "awaiting_answer" ? openChoice : null,
+    return notes;
   };
-  // A new view for the outcome: the whole model, so the whole route shows.
-  const drawn = showDrawing(sessionFrame, $("legend"), request?.robot || null, view, `${current.id}:${outcome ? "outcome" : "questions"}`, null, "", Boolean(outcome));
-  show("download", drawn);
-  // The stages of the policy are shown on the drawing; without one, only the route is listed.
-  if (!drawn) show("policy-steps", false);
+  const open = (c) => body.status === "awaiting_answer" && !answers.has(c.state);
+  $("candidates").replaceChildren(...(body.candidates || []).map((c) => candidateItem(c, notesOf(c), open(c))));
+}
+
+/** One candidate of the list: its name, its notes, Yes and No when `answerable`, and why it is one. */
+function candidateItem(c, notes, answerable) {
+  const item = document.createElement("li");
+  const name = document.createElement("span");
+  name.textContent = c.label;
+  item.appendChild(name);
+  if (notes.length) {
+    const note = document.createElement("span");
+    note.className = "note";
+    note.textContent = `(${notes.join("; ")})`;
+    item.appendChild(note);
+  }
+  if (answerable) {
+    const buttons = document.createElement("span");
+    buttons.className = "buttons";
+    for (const [word, value] of [["Yes", true], ["No", false]]) {
+      const button = document.createElement("button");
+      button.type = "button";
+      button.textContent = word;
+      button.setAttribute("aria-label", `${word} to ${c.label}`);
+      button.addEventListener("click", () => reply(c.state, value));
+      buttons.appendChild(button);
+    }
+    item.appendChild(buttons);
+  }
+  const words = page.current.questions?.get(c.state);
+  if (words) {
+    const why = document.createElement("span");
+    why.className = "why";
+    why.textContent = words.explanation;
+    item.appendChild(why);
+  }
+  return item;
 }
 
 // ------------------------------------------------------------ answering
@@ -587,9 +609,9 @@ function render() {
 /** A candidate chosen on the drawing: Yes, No or Cancel, in the page. */
 function openChoice(state) {
   const dialog = $("choice");
-  const words = current?.questions?.get(state);
+  const words = page.current?.questions?.get(state);
   const label = labelOf(state);
-  choosing = state;
+  page.choosing = state;
   $("choice-question").textContent = words?.question || `Do you want the route to pass through ${label}?`;
   $("choice-explanation").textContent = words?.explanation || "";
   markChosen(state);
@@ -603,7 +625,7 @@ function openChoice(state) {
 }
 
 function closeChoice() {
-  choosing = null;
+  page.choosing = null;
   markChosen(null);
   const dialog = $("choice");
   if (dialog.open) dialog.close();
@@ -614,54 +636,54 @@ function markChosen(state) {
   const svg = $("drawing").querySelector("svg");
   if (!svg) return;
   for (const node of svg.querySelectorAll("[data-chosen]")) node.removeAttribute("data-chosen");
-  svg.classList.toggle("choosing", state != null);
+  svg.classList.toggle("page.choosing", state != null);
   if (state == null) return;
   const group = [...svg.querySelectorAll("[data-candidate]")].find((g) => g.getAttribute("data-candidate") === state);
   group?.querySelector("[data-mark=candidate]")?.setAttribute("data-chosen", "");
 }
 
 function chosen(isSubgoal) {
-  const state = choosing;
+  const state = page.choosing;
   closeChoice();
   if (state != null) reply(state, isSubgoal);
 }
 
 async function reply(state, isSubgoal) {
-  if (!current) return;
+  if (!page.current) return;
   await guarded(async () => {
     // The time to answer the question shown; none for a place chosen unasked.
-    const shown = current.shown?.state === state ? current.shown : null;
+    const shown = page.current.shown?.state === state ? page.current.shown : null;
     const responseMs = shown ? Math.round(performance.now() - shown.at) : null;
-    current.body = await answer(current.id, state, isSubgoal, { responseMs });
+    page.current.body = await answer(page.current.id, state, isSubgoal, { responseMs });
     render();
     // Where the answer came from may be gone: keyboard focus goes on to
     // the next question, or to the outcome.
     const lost = !document.activeElement || document.activeElement === document.body;
-    if (lost) (current.body.next_query ? $("yes") : $("outcome")).focus();
+    if (lost) (page.current.body.next_query ? $("yes") : $("outcome")).focus();
   });
 }
 
-// ------------------------------------------------------------ following a session
+// ------------------------------------------------------------ page.following a session
 
 const drawable = (request) => Boolean(request?.robot && (request.robot.grid || Array.isArray(request.robot.states)));
 
 async function loadQuestions(id) {
   const words = await questions(id);
-  if (current?.id === id) current.questions = new Map(words.map((w) => [w.state, w]));
+  if (page.current?.id === id) page.current.questions = new Map(words.map((w) => [w.state, w]));
 }
 
 async function follow(id) {
-  following = id;
+  page.following = id;
   resetSession();
   const stored = sessionStorage.getItem(MODEL_KEY(id));
-  current = { id, body: null, request: stored ? JSON.parse(stored) : null, etag: null, questions: null };
+  page.current = { id, body: null, request: stored ? JSON.parse(stored) : null, etag: null, questions: null };
   render();
   // A session from another tab or a shared address, or models from
   // another tool: fetch them in a form the drawing reads, while the
   // session itself is read.
-  const models = drawable(current.request) ? null : sessionRequest(id, "tabular").then((request) => {
-    if (current?.id !== id) return;
-    current.request = request;
+  const models = drawable(page.current.request) ? null : sessionRequest(id, "tabular").then((request) => {
+    if (page.current?.id !== id) return;
+    page.current.request = request;
     store(MODEL_KEY(id), JSON.stringify(request));
   }).catch((error) => {
     // A session that is not there is said once, by the read below.
@@ -669,21 +691,21 @@ async function follow(id) {
   });
   let first = true;
   let failures = 0;
-  while (following === id) {
+  while (page.following === id) {
     try {
       // The first read is never held: it shows the session as it is now.
-      const { body, etag } = first ? await readSession(id) : await nextChange(id, current.etag);
+      const { body, etag } = first ? await readSession(id) : await nextChange(id, page.current.etag);
       first = false;
       failures = 0;
-      if (following !== id) return;
+      if (page.following !== id) return;
       if (body) {
-        current.body = body;
-        current.etag = etag;
+        page.current.body = body;
+        page.current.etag = etag;
         const work = [];
         if (models) work.push(models);
-        if (!current.questions && (body.status === "awaiting_answer" || body.status === "finished")) work.push(loadQuestions(id).catch(() => {}));
+        if (!page.current.questions && (body.status === "awaiting_answer" || body.status === "finished")) work.push(loadQuestions(id).catch(() => {}));
         await Promise.all(work);
-        if (following !== id) return;
+        if (page.following !== id) return;
         render();
         // Only this page's answers change a finished session now.
         if (body.status === "finished" || body.status === "failed") return;
@@ -691,9 +713,9 @@ async function follow(id) {
     } catch (error) {
       if (error instanceof ApiError) {
         if (error.status === 404) {
-          if (following === id) showMissing(`There is no session ${id}: it may have expired or been deleted.`);
+          if (page.following === id) showMissing(`There is no session ${id}: it may have expired or been deleted.`);
         } else if (error.status === 401) {
-          pendingAction = () => follow(id);
+          page.pendingAction = () => follow(id);
           show("token-panel", true);
           $("token-input").focus();
         } else {
@@ -712,8 +734,8 @@ async function follow(id) {
 
 /** Says why an address shows no session, with nothing else of the session view. */
 function showMissing(words) {
-  following = null;
-  current = null;
+  page.following = null;
+  page.current = null;
   leaveScenario();
   resetSession();
   clearErrors();
@@ -737,10 +759,10 @@ function showMissingParticipant() {
 
 /** Starts a session of scenario `id` and shows it, in place of the `/new` address. */
 async function join(id) {
-  if (joining === id) return;
-  joining = id;
-  following = null;
-  current = null;
+  if (page.joining === id) return;
+  page.joining = id;
+  page.following = null;
+  page.current = null;
   resetSession();
   show("start-panel", false);
   show("session-panel", true);
@@ -764,22 +786,22 @@ async function join(id) {
     history.replaceState(null, "", `#/sessions/${body.id}`);
     route();
   });
-  joining = null;
+  page.joining = null;
 }
 
 function route() {
   document.body.classList.remove("booting");
-  const joining = joinAddress(location.hash, location.search);
-  if (joining || /^#\/join(\/|$)/.test(location.hash)) {
-    following = null;
-    current = null;
+  const link = joinAddress(location.hash, location.search);
+  if (link || /^#\/join(\/|$)/.test(location.hash)) {
+    page.following = null;
+    page.current = null;
     leaveScenario();
     resetSession();
     clearErrors();
     closeChoice();
     for (const panel of ["start-panel", "session-panel", "scenario-panel", "missing-panel", "token-panel"]) show(panel, false);
     show("participant-panel", true);
-    if (joining) openParticipant(joining);
+    if (link) openParticipant(link);
     else {
       leaveParticipant();
       document.body.classList.add("participant");
@@ -799,8 +821,8 @@ function route() {
     show("scenario-panel", false);
   }
   if (scenario) {
-    following = null;
-    current = null;
+    page.following = null;
+    page.current = null;
     resetSession();
     show("start-panel", false);
     if (scenario[2]) {
@@ -818,10 +840,10 @@ function route() {
     try { typed = decodeURIComponent(typed); } catch { /* shown as typed */ }
     showMissing(`The address ${location.hash} is not a session address: a session id is 1 to 64 letters, digits, \u201c-\u201d or \u201c_\u201d${typed ? `, and \u201c${typed}\u201d is not one` : ""}.`);
   } else if (match) {
-    if (following !== match[1]) follow(match[1]);
+    if (page.following !== match[1]) follow(match[1]);
   } else {
-    following = null;
-    current = null;
+    page.following = null;
+    page.current = null;
     resetSession();
     show("session-panel", false);
     show("start-panel", true);
@@ -832,23 +854,23 @@ function route() {
 function downloadSvg() {
   // The legend the page shows beside the drawing goes into the file.
   const legend = [...$("legend").querySelectorAll(".legend li")].map((item) => [item.querySelector("svg"), item.textContent]);
-  const svg = sessionFrame.standalone(legend);
+  const svg = page.sessionFrame.standalone(legend);
   if (!svg) return;
   const blob = new Blob([svg], { type: "image/svg+xml" });
   const link = document.createElement("a");
   link.href = URL.createObjectURL(blob);
-  link.download = current ? `session-${current.id}.svg` : "model.svg";
+  link.download = page.current ? `session-${page.current.id}.svg` : "model.svg";
   link.click();
   URL.revokeObjectURL(link.href);
 }
 
 const scenarioHooks = {
   showDrawing: (...args) => showDrawing(...args),
-  get frame() { return scenarioFrame; },
+  get frame() { return page.scenarioFrame; },
   showErrors,
   showMissing,
   askToken(retry) {
-    pendingAction = retry;
+    page.pendingAction = retry;
     show("token-panel", true);
     $("token-input").focus();
   },
@@ -866,9 +888,9 @@ function showStage() {
 }
 
 function setUp() {
-  startFrame = new Frame($("start-drawing"));
-  sessionFrame = new Frame($("drawing"));
-  scenarioFrame = new Frame($("scenario-drawing"));
+  page.startFrame = new Frame($("start-drawing"));
+  page.sessionFrame = new Frame($("drawing"));
+  page.scenarioFrame = new Frame($("scenario-drawing"));
   $("start-form").addEventListener("submit", start);
   for (const control of ["audience-me", "audience-many", "learn"]) $(control).addEventListener("change", renderAudience);
   renderAudience();
@@ -889,23 +911,23 @@ function setUp() {
     $(input).addEventListener("change", () => { $("drop-zone").textContent = dropHint; clearErrors(); renderStart(); });
   }
   for (const field of Object.keys(FIELDS)) $(field).addEventListener("input", () => setFieldError(field, null));
-  $("yes").addEventListener("click", () => reply(current.body.next_query.state, true));
-  $("no").addEventListener("click", () => reply(current.body.next_query.state, false));
+  $("yes").addEventListener("click", () => reply(page.current.body.next_query.state, true));
+  $("no").addEventListener("click", () => reply(page.current.body.next_query.state, false));
   $("choice-yes").addEventListener("click", () => chosen(true));
   $("choice-no").addEventListener("click", () => chosen(false));
   $("choice-cancel").addEventListener("click", closeChoice);
-  $("choice").addEventListener("close", () => { choosing = null; });
+  $("choice").addEventListener("close", () => { page.choosing = null; });
   $("new-session").addEventListener("click", () => { location.hash = "#/"; });
   $("missing-new").addEventListener("click", () => { location.hash = "#/"; });
-  $("step-back").addEventListener("click", () => { stepIndex = Math.max(0, stepIndex - 1); render(); showStage(); });
-  $("step-next").addEventListener("click", () => { stepIndex += 1; render(); showStage(); });
+  $("step-back").addEventListener("click", () => { page.stepIndex = Math.max(0, page.stepIndex - 1); render(); showStage(); });
+  $("step-next").addEventListener("click", () => { page.stepIndex += 1; render(); showStage(); });
   $("download").addEventListener("click", downloadSvg);
   $("token-form").addEventListener("submit", (event) => {
     event.preventDefault();
     setToken($("token-input").value);
     show("token-panel", false);
-    const action = pendingAction;
-    pendingAction = null;
+    const action = page.pendingAction;
+    page.pendingAction = null;
     if (action) guarded(action);
   });
   document.addEventListener("keydown", (event) => {
@@ -915,7 +937,7 @@ function setUp() {
       if (event.key === "n") { event.preventDefault(); chosen(false); }
       return;
     }
-    const query = current?.body?.next_query;
+    const query = page.current?.body?.next_query;
     const typing = ["INPUT", "SELECT", "TEXTAREA"].includes(document.activeElement?.tagName);
     if (!query || typing || $("session-panel").hidden) return;
     if (event.key === "y") reply(query.state, true);
