@@ -10,6 +10,7 @@ use tracing::{info, warn, Instrument};
 
 use super::versions::{finished_answers, scenario_planning_inputs};
 use crate::blocking::run_blocking;
+use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::records::PriorRow;
@@ -27,7 +28,7 @@ pub fn refit_soon(state: &AppState, scenario: &str) {
     tokio::spawn(
         async move {
             while let Ok(true) = refit_if_due(&state, &scenario).await.inspect_err(|e| {
-                warn!(error = %e, "cannot fit the scenario's prior");
+                warn!(error = e.detail(), "cannot fit the scenario's prior");
             }) {}
             state.versions.end_fit(&scenario);
         }
@@ -37,26 +38,22 @@ pub fn refit_soon(state: &AppState, scenario: &str) {
 
 /// Fits and stores the next version if `refit_every` sessions finished
 /// since the latest; whether one was stored.
-pub async fn refit_if_due(state: &AppState, scenario: &str) -> Result<bool, String> {
-    let Some((row, _)) = state.store.get(scenario).await.map_err(|e| e.to_string())? else {
+pub async fn refit_if_due(state: &AppState, scenario: &str) -> Result<bool, Problem> {
+    let Some((row, _)) = state.store.get(scenario).await? else {
         return Ok(false);
     };
     let settings = stored_scenario_settings(&row.request);
     if !settings.learn {
         return Ok(false);
     }
-    let latest = (state.store.prior(scenario, None).await).map_err(|e| e.to_string())?;
+    let latest = state.store.prior(scenario, None).await?;
     let (version, used) = latest.map_or((0, 0), |p| (p.version, p.sessions_used));
-    let counts = (state.store.session_counts(scenario).await).map_err(|e| e.to_string())?;
+    let counts = state.store.session_counts(scenario).await?;
     if counts.finished - used < i64::from(settings.refit_every) {
         return Ok(false);
     }
-    let (ids, declared) = scenario_planning_inputs(state, scenario)
-        .await
-        .map_err(|p| p.detail().to_owned())?;
-    let sessions = finished_answers(state, scenario, &ids)
-        .await
-        .map_err(|p| p.detail().to_owned())?;
+    let (ids, declared) = scenario_planning_inputs(state, scenario).await?;
+    let sessions = finished_answers(state, scenario, &ids).await?;
     let strength = settings.prior_strength;
     let started = std::time::Instant::now();
     let (stored, n) = run_blocking(move || {
@@ -69,13 +66,13 @@ pub async fn refit_if_due(state: &AppState, scenario: &str) -> Result<bool, Stri
         (stored, sessions.len())
     })
     .await
-    .map_err(|e| e.to_string())?;
+    .map_err(|_| Problem::internal("the fit of a prior stopped"))?;
     let row = PriorRow {
         version: version + 1,
         sessions_used: n as i64,
         prior: serde_json::to_string(&stored).expect("a prior serializes"),
     };
-    let stored_now = (state.store.insert_prior(scenario, &row).await).map_err(|e| e.to_string())?;
+    let stored_now = state.store.insert_prior(scenario, &row).await?;
     info!(
         version = row.version,
         sessions = n,

@@ -301,7 +301,7 @@ fn solve_transient(chain: &Chain, open: &[bool], constant: &[f64], to_good: &[u3
         component.extend(members.iter().map(|&v| inner[v as usize]));
         // Nearest to Good first, so values flow outward within a sweep.
         component.sort_by_key(|&v| (to_good[v as usize], v));
-        solve_component(chain, &component, constant, &solved, &mut slot, z);
+        solve_chain_component(chain, &component, constant, &solved, &mut slot, z);
         for &v in &component {
             solved[v as usize] = true;
         }
@@ -309,7 +309,7 @@ fn solve_transient(chain: &Chain, open: &[bool], constant: &[f64], to_good: &[u3
 }
 
 /// One component, every state it leads to outside it already in `z`.
-fn solve_component(
+fn solve_chain_component(
     chain: &Chain,
     component: &[u32],
     constant: &[f64],

@@ -21,7 +21,7 @@
 
 use rustc_hash::FxHashMap;
 
-use super::frame::{Frame, Status};
+use super::frame::{Frame, Standing};
 use super::memo::Memo;
 use super::queries::{QueryModel, StrategyTooLarge, TIE};
 use super::state_memo::StateMemo;
@@ -213,10 +213,10 @@ impl ExactSearch {
         (known, denied): (CandidateSet, CandidateSet),
         value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
     ) -> Result<f64, E> {
-        match Frame::of(model, known, denied).status {
-            Status::Achievable(set) => return value_of(set),
-            Status::Infeasible => return Ok(0.0),
-            Status::Open => {}
+        match Frame::of(model, known, denied).standing {
+            Standing::Achievable(set) => return value_of(set),
+            Standing::Infeasible => return Ok(0.0),
+            Standing::Open => {}
         }
         let q = self.choice(model, belief, known, denied, value_of)?;
         let choice = self.choices[&(known, denied)];

@@ -6,7 +6,7 @@ use super::queries::QueryModel;
 use crate::sets::CandidateSet;
 
 /// Where a knowledge state stands before any search.
-pub(super) enum Status {
+pub(super) enum Standing {
     /// Done: `K ∪ U`, this set, is achievable.
     Achievable(CandidateSet),
     /// Done: `K` is not achievable.
@@ -17,7 +17,7 @@ pub(super) enum Status {
 
 /// What the maximal sets say about a knowledge state, from one pass.
 pub(super) struct Frame {
-    pub(super) status: Status,
+    pub(super) standing: Standing,
     /// `∩F`: candidates in every maximal set compatible with `K`.
     pub(super) inside_all: CandidateSet,
     /// `∪F`.
@@ -38,15 +38,15 @@ impl Frame {
             inside_any = inside_any.union(m);
             done |= rest.is_subset(m);
         }
-        let status = if done {
-            Status::Achievable(rest)
+        let standing = if done {
+            Standing::Achievable(rest)
         } else if !compatible {
-            Status::Infeasible
+            Standing::Infeasible
         } else {
-            Status::Open
+            Standing::Open
         };
         Frame {
-            status,
+            standing,
             inside_all,
             inside_any,
             unknown: all.difference(known.union(denied)),

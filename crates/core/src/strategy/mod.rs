@@ -27,7 +27,7 @@ use crate::input::StrategyKind;
 use crate::learning::Mixture;
 use crate::sets::{CandidateIndex, CandidateSet};
 use exact::ExactSearch;
-use frame::{Frame, Status};
+use frame::{Frame, Standing};
 use queries::{QueryModel, StrategyTooLarge};
 use query_all::in_order_cost;
 
@@ -139,10 +139,10 @@ impl QuerySolver {
     {
         let model = read(&mut self.own, &self.belief, model);
         let frame = Frame::of(model, known, denied);
-        Ok(match frame.status {
-            Status::Achievable(set) => Decision::Achievable(set),
-            Status::Infeasible => Decision::Infeasible,
-            Status::Open => {
+        Ok(match frame.standing {
+            Standing::Achievable(set) => Decision::Achievable(set),
+            Standing::Infeasible => Decision::Infeasible,
+            Standing::Open => {
                 let belief = &self.belief;
                 let (candidate, expected_cost) = match &mut self.search {
                     Some(search) => (
@@ -179,8 +179,8 @@ impl QuerySolver {
             }
             None => {
                 let frame = Frame::of(model, known, denied);
-                Ok(match frame.status {
-                    Status::Open => lookahead::choice(model, belief, &frame, known, denied).1,
+                Ok(match frame.standing {
+                    Standing::Open => lookahead::choice(model, belief, &frame, known, denied).1,
                     _ => 0.0,
                 })
             }

@@ -20,7 +20,7 @@
 
 use rustc_hash::FxHashMap;
 
-use super::frame::{Frame, Status};
+use super::frame::{Frame, Standing};
 use super::queries::{QueryModel, StrategyTooLarge};
 use crate::learning::Mixture;
 use crate::sets::{CandidateIndex, CandidateSet};
@@ -94,7 +94,7 @@ impl StateMemo {
         limit: usize,
     ) -> Result<f64, StrategyTooLarge> {
         let frame = Frame::of(model, known, denied);
-        if !matches!(frame.status, Status::Open) {
+        if !matches!(frame.standing, Standing::Open) {
             return Ok(0.0);
         }
         let key = self.canonical(model, mixture, known, denied);
