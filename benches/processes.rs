@@ -12,6 +12,11 @@
 //!
 //! `cargo bench --bench processes`. PostgreSQL is a throwaway cluster
 //! (fsync on, as deployed), reached over TCP and over its socket.
+//!
+//! With `BASELINE_BINARY=path/to/implicit-goals` it is instead a same-run
+//! A/B: answers per second at 16 clients through one process of this build
+//! and of that one, on SQLite and on PostgreSQL's socket, the builds taking
+//! turns to go first, with the median of each and their ratio.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -72,8 +77,13 @@ fn create(servers: &[Server], bodies: &[Value]) -> Vec<String> {
 /// processes on `database`, answer computed museum sessions (always "no")
 /// until every one is finished.
 fn answers_per_second(database: &str, processes: usize, clients: usize) -> f64 {
+    answers_per_second_of(BINARY, database, processes, clients)
+}
+
+/// [`answers_per_second`] through `binary`.
+fn answers_per_second_of(binary: &str, database: &str, processes: usize, clients: usize) -> f64 {
     let servers: Vec<Server> = (0..processes)
-        .map(|_| Server::start_on(BINARY, database, free_port(), &[]))
+        .map(|_| Server::start_on(binary, database, free_port(), &[]))
         .collect();
     let bodies = vec![museum(); ANSWERED_SESSIONS];
     let ids = create(&servers, &bodies);
@@ -133,6 +143,34 @@ fn sessions_per_second(processes: usize, bodies: &[Value]) -> f64 {
     ids.len() as f64 / started.elapsed().as_secs_f64()
 }
 
+/// Answers per second of this build against `baseline`'s, same run.
+fn compare(baseline: &str, cluster: &postgres::Cluster, dir: &std::path::Path) {
+    const CLIENTS: usize = 16;
+    println!(
+        "answers per second, {ANSWERED_SESSIONS} museum sessions answered until finished by          {CLIENTS} clients through one process, the median of {ROUNDS} rounds, the builds          taking turns to go first:"
+    );
+    println!("  store        baseline      this   this / baseline");
+    for store in ["SQLite", "PostgreSQL"] {
+        let mut rates: [Vec<f64>; 2] = Default::default();
+        for round in 0..ROUNDS {
+            for turn in 0..2 {
+                let build = (round + turn) % 2;
+                let database = if store == "SQLite" {
+                    let file = dir.join(format!("ab-{round}-{build}.db"));
+                    format!("sqlite://{}", file.display())
+                } else {
+                    let tcp = postgres::fresh_database_blocking().unwrap();
+                    cluster.socket_url(tcp.rsplit('/').next().expect("a database name"))
+                };
+                let binary = if build == 0 { baseline } else { BINARY };
+                rates[build].push(answers_per_second_of(binary, &database, 1, CLIENTS));
+            }
+        }
+        let [before, after] = rates.map(median);
+        println!("  {store:10} {before:10.0} {after:9.0}   {:.2}x", after / before);
+    }
+}
+
 fn main() {
     if std::env::args().any(|a| a == "--list") {
         return; // `cargo bench -- --list` and `cargo test --benches` ask for names
@@ -143,6 +181,10 @@ fn main() {
     };
     std::env::set_var("TEST_DATABASE_URL", cluster.url("postgres"));
     let dir = tempfile::tempdir().unwrap();
+    if let Ok(baseline) = std::env::var("BASELINE_BINARY") {
+        compare(&baseline, &cluster, dir.path());
+        return;
+    }
     println!(
         "answers per second, {ANSWERED_SESSIONS} museum sessions answered until finished, \
          each run on a fresh database; through one process the median of {ROUNDS} rounds, \
