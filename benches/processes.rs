@@ -147,7 +147,9 @@ fn sessions_per_second(processes: usize, bodies: &[Value]) -> f64 {
 fn compare(baseline: &str, cluster: &postgres::Cluster, dir: &std::path::Path) {
     const CLIENTS: usize = 16;
     println!(
-        "answers per second, {ANSWERED_SESSIONS} museum sessions answered until finished by          {CLIENTS} clients through one process, the median of {ROUNDS} rounds, the builds          taking turns to go first:"
+        "answers per second, {ANSWERED_SESSIONS} museum sessions answered until finished by \
+         {CLIENTS} clients through one process, the median of {ROUNDS} rounds, the builds \
+         taking turns to go first:"
     );
     println!("  store        baseline      this   this / baseline");
     for store in ["SQLite", "PostgreSQL"] {
@@ -167,7 +169,10 @@ fn compare(baseline: &str, cluster: &postgres::Cluster, dir: &std::path::Path) {
             }
         }
         let [before, after] = rates.map(median);
-        println!("  {store:10} {before:10.0} {after:9.0}   {:.2}x", after / before);
+        println!(
+            "  {store:10} {before:10.0} {after:9.0}   {:.2}x",
+            after / before
+        );
     }
 }
 

@@ -81,11 +81,11 @@ impl Live {
 
     /// Keeps a planner for later answers, in step with a session that has
     /// `warnings` warnings; a session whose planner goes to make room
-    /// keeps its row only if that row can restore one.
+    /// loses its kept row, which cannot restore one.
     pub fn keep_planner(&self, id: &str, planner: Planner, warnings: usize) -> SharedPlanner {
         let (shared, dropped) = self.planners.keep(id, planner, warnings);
         for id in dropped {
-            self.kept.forget_unrestorable(&id);
+            self.kept.forget(&id);
         }
         shared
     }
@@ -120,14 +120,13 @@ impl Live {
         let held = self.locks.count()
             + self.changes.count()
             + self.computations.count()
-            + self.kept.size().0;
+            + self.kept.count();
         (held, self.planners.count())
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::kept::{KEPT_BYTES, LARGEST_KEPT_BYTES};
     use super::*;
     use crate::request::parse_session_request;
     use crate::store::records::SessionRow;
@@ -186,61 +185,29 @@ mod tests {
         assert!(live.planner("running", 0).is_none() && !live.computations.is_deleted("running"));
     }
 
-    /// A session kept whole, with `bytes` of request.
-    fn whole(id: &str, bytes: usize) -> KeptSession {
+    /// A session kept as an answer keeps it.
+    fn kept(id: &str) -> KeptSession {
         KeptSession {
-            row: SessionRow {
-                request: "x".repeat(bytes),
-                ..SessionRow::blank(id)
-            },
+            row: SessionRow::blank(id),
             answers: Vec::new(),
-            restorable: true,
         }
     }
 
     #[test]
-    fn whole_rows_past_their_room_drop_the_least_recently_kept() {
-        let live = Live::new(4);
-        let size = LARGEST_KEPT_BYTES;
-        let fit = KEPT_BYTES / size;
-        for i in 0..=fit {
-            live.kept.keep(whole(&format!("s{i}"), size));
-        }
-        let kept: Vec<usize> = (0..=fit)
-            .filter(|i| live.kept.get(&format!("s{i}"), 0).is_some())
-            .collect();
-        assert_eq!(kept, (1..=fit).collect::<Vec<_>>(), "the first went");
-        assert_eq!(live.kept.size(), (fit, fit * size));
-    }
-
-    #[test]
-    fn a_session_too_large_to_keep_is_not_kept_and_drops_its_older_row() {
-        let live = Live::new(4);
-        live.kept.keep(whole("large", 10));
-        live.kept.keep(whole("large", LARGEST_KEPT_BYTES + 1));
-        assert!(live.kept.get("large", 0).is_none());
-        assert_eq!(live.kept.size(), (0, 0));
-        live.kept.keep(whole("large", 10));
-        live.kept.keep(whole("large", 20));
-        live.kept.forget("other");
-        assert_eq!(live.kept.get("large", 0).unwrap().row.request.len(), 20);
-        assert_eq!(live.kept.size(), (1, 20));
-    }
-
-    #[test]
-    fn a_dropped_planner_takes_its_unrestorable_row_with_it() {
+    fn a_dropped_planner_takes_its_row_with_it() {
         let live = Live::new(1);
         live.keep_planner("a", planner(), 0);
-        let mut light = whole("a", 0);
-        light.restorable = false;
-        live.kept.keep(light);
-        live.kept.keep(whole("b", 10));
+        live.kept.keep(kept("a"));
+        live.kept.keep(kept("b"));
         live.keep_planner("b", planner(), 0);
-        live.keep_planner("c", planner(), 0);
         assert!(
             live.kept.get("a", 0).is_none(),
-            "a's row cannot restore a planner"
+            "a's row cannot restore its planner"
         );
-        assert!(live.kept.get("b", 0).is_some(), "b's row can");
+        assert!(
+            live.kept.get("b", 0).is_some(),
+            "b's planner was not dropped"
+        );
+        assert_eq!(live.len().0, 1);
     }
 }

@@ -300,19 +300,13 @@ async fn publish(
 /// the stored session.
 ///
 /// A session of a scenario takes its version's results. Any other comes
-/// with its cached planner, or, kept whole by a read, restores one; one
-/// kept without what restores a planner is read from the store once its
-/// planner is no longer cached.
+/// with its cached planner; once that is no longer cached, the session is
+/// read from the store (what was kept cannot restore one).
 async fn kept_session(
     state: &AppState,
     id: &str,
 ) -> Result<Option<(SessionRow, Vec<AnswerRow>, Option<SharedPlanner>)>, Problem> {
-    let Some(KeptSession {
-        mut row,
-        answers,
-        restorable,
-    }) = state.live.kept.get(id, now_millis())
-    else {
+    let Some(KeptSession { mut row, answers }) = state.live.kept.get(id, now_millis()) else {
         return Ok(None);
     };
     super::load::settle(&mut row, now_millis());
@@ -322,7 +316,6 @@ async fn kept_session(
     }
     match state.live.planner(id, row.warnings.0.len()) {
         Some(planner) => Ok(Some((row, answers, Some(planner)))),
-        None if restorable => Ok(Some((row, answers, None))),
         None => {
             state.live.kept.forget(id);
             Ok(None)
@@ -348,31 +341,7 @@ fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) 
         row.request = String::new();
         row.analysis = None;
     }
-    state.live.kept.keep(KeptSession {
-        row,
-        answers,
-        restorable: false,
-    });
-}
-
-/// Keeps a session read under its session lock for its next answer, as
-/// an answer would (see [`kept_session`]), unless it is a scenario's (a
-/// scenario's deletion drops its sessions' kept rows without taking their
-/// locks): whole when its planner is not cached, so that the answer
-/// restores the planner without reading the session again.
-pub(super) fn keep_read_session(state: &AppState, row: SessionRow, answers: Vec<AnswerRow>) {
-    if row.scenario_id.is_some() || row.status != Status::AwaitingAnswer {
-        return;
-    }
-    if state.live.planner(&row.id, row.warnings.0.len()).is_some() {
-        keep_session(state, row, answers);
-    } else {
-        state.live.kept.keep(KeptSession {
-            row,
-            answers,
-            restorable: true,
-        });
-    }
+    state.live.kept.keep(KeptSession { row, answers });
 }
 
 /// What answering leads to.

@@ -4,7 +4,6 @@
 
 use std::time::Duration;
 
-use super::answer::keep_read_session;
 use super::ids::check_id;
 use super::load::{body_of, load};
 use crate::entity_tags::entity_tag;
@@ -27,20 +26,9 @@ pub struct Snapshot {
 }
 
 /// The session now.
-///
-/// Read while no answer to it is under way in this process, a session
-/// that is not a scenario's is kept for its next answer
-/// ([`keep_read_session`]): a client typically reads a session and then
-/// answers it.
 pub async fn snapshot(state: &AppState, id: &str) -> Result<Snapshot, Problem> {
-    let lock = state.live.locks.of(id);
-    let quiet = lock.try_lock().ok();
     let (row, answers) = load(state, id).await?;
     let body = body_of(state, &row, &answers).await?;
-    if quiet.is_some() {
-        keep_read_session(state, row, answers);
-    }
-    drop(quiet);
     let bytes = serde_json::to_vec(&body).expect("the body serializes");
     let tag = entity_tag(&bytes);
     Ok(Snapshot { body, bytes, tag })
