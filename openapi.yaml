@@ -776,7 +776,7 @@ paths:
       - name: name
         in: path
         required: true
-        description: 'A script of the page (`app.js`, `api.js`, `draw.js`, `frame.js`, `files.js`, `scenario.js`, `participant.js`, `charts.js`, `words.js`, `dom.js`, `palette.js`, `grid.js`, `graph.js`), `style.css` or `examples.json`.'
+        description: 'A script of the page (`app.js`, `api.js`, `draw.js`, `frame.js`, `files.js`, `scenario.js`, `participant.js`, `charts.js`, `words.js`, `dom.js`, `palette.js`, `grid.js`, `graph.js`, `state.js`, `form_errors.js`, `session_view.js`, `start.js`), `style.css` or `examples.json`.'
         schema: {type: string}
     get:
       operationId: asset

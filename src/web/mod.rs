@@ -31,6 +31,10 @@ const SCRIPTS: &[(&str, &[u8])] = &[
     ("palette.js", include_bytes!("assets/palette.js")),
     ("grid.js", include_bytes!("assets/grid.js")),
     ("graph.js", include_bytes!("assets/graph.js")),
+    ("state.js", include_bytes!("assets/state.js")),
+    ("form_errors.js", include_bytes!("assets/form_errors.js")),
+    ("session_view.js", include_bytes!("assets/session_view.js")),
+    ("start.js", include_bytes!("assets/start.js")),
 ];
 
 /// One embedded file.

@@ -1,6 +1,9 @@
 // The web page (docs/api.md, The web page) end to end in Debian's chromium, headless,
 // against the real binary: `node tests/browser/run.mjs target/debug/implicit-goals`.
-// Each test saves a screenshot under target/browser/.
+// Each test saves a screenshot under target/browser/. One file, because
+// one chromium (seconds to start) serves every test, each in a context of
+// its own; the tests follow the page's parts in order (start, session,
+// drawing, scenario, participant).
 import { test, after } from "node:test";
 import assert from "node:assert/strict";
 import { spawn } from "node:child_process";
