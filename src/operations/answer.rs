@@ -1,8 +1,9 @@
 //! Answering a question: the answer is committed with the step it leads
 //! to, one at a time per session, across processes.
 
+use super::body::body_of;
 use super::ids::SessionId;
-use super::load::{body_of, load_session, with_version_results};
+use super::load::{load_session, with_version_results};
 use super::planners::planner_of;
 use super::refusals::{refuse, Needs};
 use crate::blocking::run_blocking;

@@ -3,7 +3,7 @@
 //! idempotency key and body gets the same session.
 
 use super::access::{another_key, may_start, Access};
-use super::load::body_of;
+use super::body::body_of;
 use super::refusals::{full, key_reused};
 use super::start::Created;
 use crate::blocking::run_blocking;

@@ -1,6 +1,5 @@
-//! Reading a stored session for an operation: its row and answers, and
-//! its body.
-//! A session of a scenario that still waits for its scenario's computation
+//! Reading a stored session for an operation: its row and answers (its
+//! body is `body.rs`'s). A session of a scenario that still waits for its scenario's computation
 //! shows the scenario's status, and takes the scenario's start once it
 //! exists. A scenario's sessions do not store their results: they are
 //! their version's, from the version's planner.
@@ -9,13 +8,10 @@ use sqlx::types::Json;
 
 use super::ids::SessionId;
 use super::versions::version_planner;
-use crate::clock::{now_millis, rfc3339_of_millis};
-use crate::participation::{completion_url, Participation};
+use crate::clock::now_millis;
 use crate::problem::Problem;
-use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::records::{Adoption, AnswerRow, SessionRow, Started};
-use crate::views::body::{Answer, CompletionView, SessionBody, SessionRecord};
 use crate::views::status::Status;
 
 /// The stored session and its answers; `400` for what cannot be an id,
@@ -123,73 +119,4 @@ async fn follow_scenario(
         }
     }
     Ok(())
-}
-
-/// The rules of taking part in the scenario of `row`, if it has one.
-async fn rules_of(state: &AppState, row: &SessionRow) -> Result<Option<Participation>, Problem> {
-    let Some(scenario) = row.scenario_id.as_deref() else {
-        return Ok(None);
-    };
-    Ok(match state.versions.head(scenario) {
-        Some(head) => Some(head.participation.clone()),
-        None => (state.store.get(scenario).await?)
-            .map(|(source, _)| stored_scenario_settings(&source.request).participation),
-    })
-}
-
-/// Where a finished session of a scenario sends its participant: the
-/// scenario's completion, with the participant and the session put in.
-pub(super) fn completion(
-    rules: Option<&Participation>,
-    status: Status,
-    participant: Option<&str>,
-    session: &str,
-) -> Option<CompletionView> {
-    let completion = (rules?.completion.as_ref()).filter(|_| status == Status::Finished)?;
-    Some(CompletionView {
-        url: (completion.url.as_deref()).map(|t| completion_url(t, participant, session)),
-        code: completion.code.clone(),
-    })
-}
-
-/// The session body of a stored session, with the progress of a computation
-/// running here.
-pub(super) async fn body_of(
-    state: &AppState,
-    row: &SessionRow,
-    answers: &[AnswerRow],
-) -> Result<SessionBody, Problem> {
-    let progress = (state.live.computations)
-        .progress(&row.id)
-        .or_else(|| row.stored_progress());
-    let rules = rules_of(state, row).await?;
-    let record = SessionRecord {
-        id: row.id.clone(),
-        status: row.status,
-        created_at: row.created_at.clone(),
-        progress,
-        options: row.options.0.clone(),
-        answers: answers
-            .iter()
-            .map(|a| Answer {
-                state: a.state.clone(),
-                is_subgoal: a.is_subgoal,
-            })
-            .collect(),
-        failure: row.failure.clone(),
-        warnings: row.warnings.0.clone(),
-        expires_at: row.expires_at.map(rfc3339_of_millis),
-        scenario: row.scenario_id.clone(),
-        prior_version: row.prior_version,
-        completion: completion(
-            rules.as_ref(),
-            row.status,
-            row.participant.as_deref(),
-            &row.id,
-        ),
-        show_drawing: rules.is_some_and(|r| r.shows_drawing()),
-    };
-    let results = row.results.as_ref().map(|r| r.0.clone());
-    let step = row.step.as_ref().map(|s| s.0.clone());
-    Ok(SessionBody::assemble(record, results, step))
 }

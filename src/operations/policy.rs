@@ -1,6 +1,7 @@
 //! The outcome of a finished session.
 
-use super::load::{body_of, load};
+use super::body::body_of;
+use super::load::load;
 use super::refusals::{refuse, Needs};
 use crate::problem::Problem;
 use crate::state::AppState;

@@ -4,8 +4,9 @@
 
 use std::time::Duration;
 
+use super::body::body_of;
 use super::ids::check_id;
-use super::load::{body_of, load};
+use super::load::load;
 use crate::entity_tags::entity_tag;
 use crate::problem::Problem;
 use crate::state::AppState;

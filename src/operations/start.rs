@@ -7,8 +7,8 @@
 use std::sync::Arc;
 
 use super::access::{another_key, Access};
+use super::body::{body_of, completion};
 use super::ids::check_id;
-use super::load::{body_of, completion};
 use super::refusals::{full, key_reused};
 use super::scenario_row::load_scenario;
 use super::versions::{version_now, version_planner};
