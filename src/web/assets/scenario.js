@@ -6,7 +6,7 @@
 
 import { ApiError, closeScenario, readScenario, scenarioRequest, studyPages, studyRows } from "./api.js";
 import { candidatesChart, outcomesChart, probabilityBar, questionsChart, questionsLegend, swatch } from "./charts.js";
-import { PHASES, chance, questionsWord, short } from "./words.js";
+import { chance, progressWords, questionsWord, short } from "./words.js";
 import { $, show } from "./dom.js";
 
 export const SCENARIO_MODEL_KEY = (id) => `implicit-goals:scenario-model:${id}`;
@@ -27,8 +27,7 @@ export function shareAddress(body) {
 
 function scenarioStatus(body) {
   if (body.closed_at && ready(body)) return "Closed to new participants: those who joined before can still finish";
-  const progress = body.progress;
-  const doing = progress ? `: ${PHASES[progress.phase] || progress.phase} (step ${progress.done} of ${progress.total})` : "";
+  const doing = progressWords(body.progress);
   return {
     queued: "Waiting for a worker to start computing it",
     computing: `Computing${doing}`,

@@ -5,7 +5,7 @@
 import { DRAW_LIMIT, draw, legend, stateCount, swatch } from "./draw.js";
 import { $, show } from "./dom.js";
 import { page } from "./state.js";
-import { PHASES, listOf, quoter, routeSentence, valueSentence } from "./words.js";
+import { listOf, progressWords, quoter, routeSentence, valueSentence } from "./words.js";
 
 /**
  * Draws `robot` in `frame` with its legend, or says why it is not drawn.
@@ -121,8 +121,7 @@ function goalWords(policy) {
 
 export function sessionStatus(body) {
   if (!body) return "Loading the session\u2026";
-  const progress = body.progress;
-  const doing = progress ? `: ${PHASES[progress.phase] || progress.phase} (step ${progress.done} of ${progress.total})` : "";
+  const doing = progressWords(body.progress);
   return {
     queued: "Waiting for a worker to start",
     computing: `Computing${doing}`,

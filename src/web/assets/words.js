@@ -100,3 +100,8 @@ export const PHASES = {
   achievability: "checking which of those places the robot can pass together",
   strategy: "planning the fewest questions to ask you",
 };
+
+/** How far a computation has come, to follow "Computing": ": {phase} (step 1 of 2)", or nothing before its first report. */
+export function progressWords(progress) {
+  return progress ? `: ${PHASES[progress.phase] || progress.phase} (step ${progress.done} of ${progress.total})` : "";
+}
