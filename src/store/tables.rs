@@ -10,14 +10,36 @@ use tokio::sync::{Mutex, MutexGuard};
 
 use super::access;
 use super::columns::{JsonText, RowsAffected};
-use super::idempotency::IDEMPOTENCY_WINDOW_MS;
+use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::joins;
-use super::prepared_insert::{insert_row, json_text, PreparedInsert};
+use super::prepared_insert::{json_text, PreparedInsert};
 use super::records::{
     AccessRow, Adoption, Inserted, KeyKind, PriorRow, RowKind, ScenarioKeys, SessionCounts,
 };
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Status;
+
+/// A session's insert: stored unless `capacity` unexpired sessions are
+/// (the row count answers first, so that a store far from full counts
+/// nothing).
+const INSERT_SESSION: &str =
+    "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
+                          expires_at, kind, name, scenario_id, prior_version,
+                          step, finished_at, progress, participant, attributes,
+                          consented_at, secret, abandon_after, abandons_at)
+    SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $16, $17, $18,
+           $19, $20, $21, $22
+    WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
+               ELSE (SELECT COUNT(*) FROM sessions
+                     WHERE expires_at IS NULL OR expires_at > $14) < $15 END
+    RETURNING id";
+
+/// Remembers an idempotency key for its window.
+const REMEMBER_KEY: &str = "INSERT INTO idempotency_keys (key, body_hash, session_id, created_at)
+    VALUES ($1, $2, $3, $4)
+    ON CONFLICT (key) DO UPDATE
+    SET body_hash = excluded.body_hash, session_id = excluded.session_id,
+        created_at = excluded.created_at";
 
 /// The shared statements on one database's pool.
 pub(super) struct Tables<DB: Database> {
@@ -102,7 +124,7 @@ where
     }
 
     /// Stores a batch of new sessions in one transaction, each checked in
-    /// turn ([`insert_row`]): what each insert did.
+    /// turn ([`Tables::insert_row`]): what each insert did.
     pub(super) async fn insert_rows(
         &self,
         rows: &[Arc<PreparedInsert>],
@@ -113,7 +135,7 @@ where
         }
         let mut results = Vec::with_capacity(rows.len());
         for row in rows {
-            results.push(insert_row::<DB>(&mut tx, row).await?);
+            results.push(Self::insert_row(&mut tx, row).await?);
         }
         tx.commit().await?;
         Ok(results)
@@ -307,5 +329,104 @@ where
         let moved = access::replace_join_key::<DB>(&mut tx, id, now_millis()).await?;
         tx.commit().await?;
         Ok(moved)
+    }
+
+    /// Inserts one prepared session on `connection`, inside the transaction of
+    /// a batch of inserts (which, on PostgreSQL, holds the creation lock):
+    /// what the store's insert answers for it.
+    async fn insert_row(
+        connection: &mut DB::Connection,
+        row: &PreparedInsert,
+    ) -> Result<Inserted, sqlx::Error> {
+        if let Some((key, body_hash)) = &row.key {
+            let key = IdempotencyKey { key, body_hash };
+            if let Some(known) = idempotency::known::<DB>(&mut *connection, &key, row.now).await? {
+                return Ok(known);
+            }
+        }
+        if let (Some(scenario), Some(participant)) = (&row.scenario_id, &row.participant) {
+            // The batch holds the creation lock (PostgreSQL) or the one writer
+            // (SQLite), and the unique index backs this up.
+            if let Some(id) =
+                joins::joined::<DB, _>(&mut *connection, scenario, participant).await?
+            {
+                return Ok(Inserted::Rejoined(id));
+            }
+        }
+        if let Some(scenario) = &row.scenario_id {
+            if let Some(refused) =
+                Self::refusal(&mut *connection, scenario, row.max_sessions).await?
+            {
+                return Ok(refused);
+            }
+        }
+        let stored: Option<(String,)> = sqlx::query_as(INSERT_SESSION)
+            .bind(row.id.as_str())
+            .bind(row.created_at.as_str())
+            .bind(row.status.as_str())
+            .bind(row.request.as_str())
+            .bind(JsonText(&row.options))
+            .bind(JsonText(&row.warnings))
+            .bind(row.expires_at)
+            .bind(row.kind)
+            .bind(row.name.as_deref())
+            .bind(row.scenario_id.as_deref())
+            .bind(row.prior_version)
+            .bind(row.step.as_deref().map(JsonText))
+            .bind(row.finished_at.as_deref())
+            .bind(row.now)
+            .bind(row.capacity)
+            .bind(row.progress.as_deref().map(JsonText))
+            .bind(row.participant.as_deref())
+            .bind(row.attributes.as_deref())
+            .bind(row.consented_at.as_deref())
+            .bind(row.secret.as_deref())
+            .bind(row.abandon_after)
+            .bind(row.abandons_at)
+            .fetch_optional(&mut *connection)
+            .await?;
+        if stored.is_none() {
+            return Ok(Inserted::Full);
+        }
+        if let Some((digest, kind)) = &row.key_digest {
+            super::access::add_key::<DB>(&mut *connection, digest, kind, &row.id, row.now).await?;
+        }
+        if let Some((key, body_hash)) = &row.key {
+            sqlx::query(REMEMBER_KEY)
+                .bind(key.as_str())
+                .bind(body_hash.as_str())
+                .bind(row.id.as_str())
+                .bind(row.now)
+                .execute(&mut *connection)
+                .await?;
+        }
+        Ok(Inserted::New)
+    }
+
+    /// Why a join to `scenario` is refused, inside the batch's transaction
+    /// (which holds the creation lock on PostgreSQL, the one writer on SQLite):
+    /// the scenario was closed, or holds `max_sessions` sessions already.
+    async fn refusal(
+        connection: &mut DB::Connection,
+        scenario: &str,
+        max_sessions: Option<i64>,
+    ) -> Result<Option<Inserted>, sqlx::Error> {
+        let closed: Option<(Option<String>,)> =
+            sqlx::query_as("SELECT closed_at FROM sessions WHERE id = $1")
+                .bind(scenario)
+                .fetch_optional(&mut *connection)
+                .await?;
+        if closed.is_some_and(|(at,)| at.is_some()) {
+            return Ok(Some(Inserted::Closed));
+        }
+        let Some(max) = max_sessions else {
+            return Ok(None);
+        };
+        let (count,): (i64,) =
+            sqlx::query_as("SELECT COUNT(*) FROM sessions WHERE scenario_id = $1")
+                .bind(scenario)
+                .fetch_one(&mut *connection)
+                .await?;
+        Ok((count >= max).then_some(Inserted::ScenarioFull))
     }
 }
