@@ -11,12 +11,13 @@ use serde_json::{json, Value};
 use crate::clock::now_rfc3339;
 use crate::request::{parse_session_request, RequestError};
 use crate::views::body::{Answer, SessionBody, SessionRecord};
+use crate::views::lexicon::Lexicon;
 use crate::views::options::options_view;
-use crate::views::results::results_view;
+use crate::views::question::candidate_question;
 use crate::views::status::{Progress, Status};
 use crate::views::step::step_view;
 use crate::views::warnings::session_warnings;
-use implicit_goals_core::{Budget, Planner, Step};
+use implicit_goals_core::{Budget, PlanError, Planner, Step};
 
 /// A CLI failure, printed to stderr with exit code 2.
 #[derive(Debug, thiserror::Error)]
@@ -128,10 +129,12 @@ fn shape_hint(robot: &Value, humans: &Value) -> Option<&'static str> {
     }
 }
 
-fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> SessionBody {
+fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> Result<SessionBody, CliError> {
     let planner = &loaded.planner;
     let status = Status::after(step);
-    let step = step_view(planner, step, answers.len());
+    let words = Lexicon::of(planner);
+    let step = step_view(&words, step, answers.len())
+        .ok_or_else(|| PlanError::Internal("a step names what its task lacks".into()))?;
     let task = planner.task();
     let record = SessionRecord {
         id: uuid::Uuid::new_v4().to_string(),
@@ -148,7 +151,11 @@ fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> SessionBody {
         completion: None,
         show_drawing: false,
     };
-    SessionBody::assemble(record, Some(results_view(planner)), Some(step))
+    Ok(SessionBody::assemble(
+        record,
+        Some(words.results().clone()),
+        Some(step),
+    ))
 }
 
 /// `analyze`: the session body before the first answer.
@@ -160,7 +167,7 @@ pub fn analyze(
 ) -> Result<SessionBody, CliError> {
     let mut loaded = load(robot, humans, options, budget)?;
     let step = loaded.planner.step(&[], None)?;
-    Ok(body(&loaded, &[], &step))
+    body(&loaded, &[], &step)
 }
 
 /// What `solve` prints: the finished session's body and the states asked
@@ -210,7 +217,7 @@ pub fn solve(
         let step = loaded.planner.step(&answers, None)?;
         let Step::Ask { candidate, .. } = step else {
             return Ok(Solved {
-                body: body(&loaded, &answer_views, &step),
+                body: body(&loaded, &answer_views, &step)?,
                 queries,
             });
         };
@@ -220,10 +227,8 @@ pub fn solve(
         let yes = match &truth {
             Some(truth) => truth.contains(&info.id),
             None => {
-                let query = step_view(planner, &step, answers.len())
-                    .next_query
-                    .expect("a question is open");
-                ask_person(&query.question, &query.explanation)?
+                let words = candidate_question(&Lexicon::of(planner), candidate);
+                ask_person(&words.question, &words.explanation)?
             }
         };
         queries.push(info.id.clone());

@@ -49,3 +49,22 @@ pub fn examples_json() -> &'static str {
         format!("{{{}}}", entries.join(", "))
     })
 }
+
+/// The planner of example `name`, computed under `budget`: what unit tests
+/// render from.
+#[cfg(test)]
+pub fn example_planner(
+    name: &str,
+    budget: implicit_goals_core::Budget,
+) -> implicit_goals_core::Planner {
+    let example = example(name).expect("a bundled example");
+    let body = format!(
+        r#"{{"robot": {}, "humans": {}}}"#,
+        example.robot, example.humans
+    );
+    let limits = implicit_goals_core::SizeLimits::default();
+    let (_, task) = crate::request::parse_session_request(body.as_bytes(), &limits)
+        .expect("a bundled example is valid");
+    implicit_goals_core::Planner::analyze(task, budget, &mut |_, _, _| Ok(()))
+        .expect("a bundled example computes")
+}

@@ -276,7 +276,7 @@ fn backup(database: &str, destination: &std::path::Path) -> ExitCode {
         let store = Store::connect(database, options).await?;
         store.backup(&destination.to_string_lossy()).await?;
         store.close().await;
-        Ok::<(), sqlx::Error>(())
+        Ok::<(), implicit_goals::store::StoreError>(())
     };
     let result = tokio::runtime::Runtime::new().map(|runtime| runtime.block_on(copy));
     match result {

@@ -9,7 +9,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 
 use crate::request::RequestError;
-use crate::store::is_transient;
+use crate::store::StoreError;
 use implicit_goals_core::FieldError;
 
 /// An error of one operation, for the client.
@@ -152,12 +152,12 @@ impl Problem {
     }
 }
 
-impl From<sqlx::Error> for Problem {
+impl From<StoreError> for Problem {
     /// A database that cannot be reached for a moment (no connection in
     /// time, a dropped or closed connection, a server restarting) is a 503
     /// to retry; anything else is a 500.
-    fn from(e: sqlx::Error) -> Self {
-        if is_transient(&e) {
+    fn from(e: StoreError) -> Self {
+        if e.is_transient() {
             tracing::warn!(error = %e, "the database is unavailable");
             Problem::unavailable("the database is unavailable for a moment; retry shortly")
         } else {
@@ -270,13 +270,19 @@ mod tests {
             sqlx::Error::Io(std::io::Error::from(std::io::ErrorKind::ConnectionReset)),
         ] {
             assert_eq!(
-                Problem::from(transient).status(),
+                Problem::from(StoreError::from(transient)).status(),
                 StatusCode::SERVICE_UNAVAILABLE
             );
         }
-        assert_eq!(
-            Problem::from(sqlx::Error::RowNotFound).status(),
-            StatusCode::INTERNAL_SERVER_ERROR
-        );
+        for fault in [
+            StoreError::from(sqlx::Error::RowNotFound),
+            StoreError::Miscounted("a commit answered for another number of writes"),
+            StoreError::Abandoned("an answer"),
+        ] {
+            assert_eq!(
+                Problem::from(fault).status(),
+                StatusCode::INTERNAL_SERVER_ERROR
+            );
+        }
     }
 }

@@ -22,7 +22,7 @@ use kept::KeptRows;
 pub use kept::KeptSession;
 use locks::SessionLocks;
 use planners::Planners;
-pub use planners::SharedPlanner;
+pub use planners::{SessionPlanner, SharedPlanner};
 
 /// In-memory state of the sessions in use; all of it can be rebuilt from
 /// the store.
@@ -82,7 +82,7 @@ impl Live {
     /// Keeps a planner for later answers, in step with a session that has
     /// `warnings` warnings; a session whose planner goes to make room
     /// loses its kept row, which cannot restore one.
-    pub fn keep_planner(&self, id: &str, planner: Planner, warnings: usize) -> SharedPlanner {
+    pub fn keep_planner(&self, id: &str, planner: Planner, warnings: usize) -> SessionPlanner {
         let (shared, dropped) = self.planners.keep(id, planner, warnings);
         for id in dropped {
             self.kept.forget(&id);
@@ -92,7 +92,7 @@ impl Live {
 
     /// The cached planner of a session whose stored row has `warnings`
     /// warnings, unless it is out of step with it.
-    pub fn planner(&self, id: &str, warnings: usize) -> Option<SharedPlanner> {
+    pub fn planner(&self, id: &str, warnings: usize) -> Option<SessionPlanner> {
         self.planners.get(id, warnings)
     }
 
@@ -128,19 +128,10 @@ impl Live {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::request::parse_session_request;
     use crate::store::records::SessionRow;
-    use implicit_goals_core::Budget;
 
     fn planner() -> Planner {
-        let body = format!(
-            r#"{{"robot": {}, "humans": {}}}"#,
-            include_str!("../../examples/museum/robot.json"),
-            include_str!("../../examples/museum/humans.json")
-        );
-        let limits = implicit_goals_core::SizeLimits::default();
-        let (_, task) = parse_session_request(body.as_bytes(), &limits).unwrap();
-        Planner::analyze(task, Budget::default(), &mut |_, _, _| Ok(())).unwrap()
+        crate::examples::example_planner("museum", Default::default())
     }
 
     #[test]

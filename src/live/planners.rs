@@ -7,14 +7,35 @@
 use std::sync::{Arc, Mutex};
 
 use crate::lru::Lru;
+use crate::views::lexicon::Lexicon;
 use implicit_goals_core::Planner;
 
 /// A planner shared between requests of one session.
 pub type SharedPlanner = Arc<Mutex<Planner>>;
 
+/// A session's planner, and its words, which reads take without the
+/// planner's lock.
+#[derive(Clone)]
+pub struct SessionPlanner {
+    /// The planner.
+    pub planner: SharedPlanner,
+    /// Its session's words.
+    pub words: Arc<Lexicon>,
+}
+
+impl SessionPlanner {
+    /// `planner`, to share, with its words.
+    pub fn new(planner: Planner) -> Self {
+        SessionPlanner {
+            words: Arc::new(Lexicon::of(&planner)),
+            planner: Arc::new(Mutex::new(planner)),
+        }
+    }
+}
+
 /// At most a given number of planners.
 pub struct Planners {
-    kept: Mutex<Lru<String, (SharedPlanner, usize)>>,
+    kept: Mutex<Lru<String, (SessionPlanner, usize)>>,
 }
 
 impl Planners {
@@ -25,7 +46,7 @@ impl Planners {
         }
     }
 
-    fn kept(&self) -> std::sync::MutexGuard<'_, Lru<String, (SharedPlanner, usize)>> {
+    fn kept(&self) -> std::sync::MutexGuard<'_, Lru<String, (SessionPlanner, usize)>> {
         self.kept.lock().expect("planners")
     }
 
@@ -36,8 +57,8 @@ impl Planners {
         id: &str,
         planner: Planner,
         warnings: usize,
-    ) -> (SharedPlanner, Vec<String>) {
-        let shared = Arc::new(Mutex::new(planner));
+    ) -> (SessionPlanner, Vec<String>) {
+        let shared = SessionPlanner::new(planner);
         let dropped = self
             .kept()
             .insert(id.to_owned(), (shared.clone(), warnings));
@@ -46,7 +67,7 @@ impl Planners {
 
     /// The planner of a session whose stored row has `warnings` warnings,
     /// unless it is out of step with it.
-    pub fn get(&self, id: &str, warnings: usize) -> Option<SharedPlanner> {
+    pub fn get(&self, id: &str, warnings: usize) -> Option<SessionPlanner> {
         match self.kept().get(id) {
             Some((planner, seen)) if *seen == warnings => Some(planner.clone()),
             _ => None,

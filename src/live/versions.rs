@@ -7,24 +7,24 @@
 use std::collections::HashSet;
 use std::sync::{Arc, Mutex};
 
-use crate::live::SharedPlanner;
+use crate::live::SessionPlanner;
 use crate::lru::Lru;
 use crate::participation::Participation;
-use crate::views::results::ResultsView;
+use crate::store::steps::StoredStep;
 use crate::views::status::{Progress, Status};
 use crate::views::step::StepView;
 
 /// A scenario version's planner and the start of its sessions.
 pub struct VersionPlanner {
     /// The planner, restored from the scenario's analysis, under the
-    /// version's prior.
-    pub planner: SharedPlanner,
+    /// version's prior, with its words (the results under the version).
+    pub planner: SessionPlanner,
     /// `awaiting_answer` or `finished`.
     pub status: Status,
-    /// The results under the version.
-    pub results: ResultsView,
-    /// The first step under it.
-    pub step: StepView,
+    /// The first step under it, as its sessions store it.
+    pub step: StoredStep,
+    /// The first step in words.
+    pub step_view: StepView,
     /// The scenario computation's last progress.
     pub progress: Option<Progress>,
 }

@@ -3,20 +3,22 @@
 
 use super::body::body_of;
 use super::ids::SessionId;
-use super::load::{load_session, with_version_results};
+use super::load::load_session;
 use super::planners::planner_of;
 use super::refusals::{refuse, Needs};
+use super::words::asking;
 use crate::blocking::run_blocking;
 use crate::clock::now_millis;
-use crate::live::{KeptSession, SharedPlanner};
+use crate::live::{KeptSession, SessionPlanner};
 use crate::problem::Problem;
 use crate::request::AnswerInput;
 use crate::state::AppState;
 use crate::store::analysis::analysis_to_json;
 use crate::store::records::{AnswerRow, Recorded, RecordedAnswer, SessionRow};
+use crate::store::steps::StepRecord;
 use crate::views::body::SessionBody;
+use crate::views::lexicon::Lexicon;
 use crate::views::status::Status;
-use crate::views::step::{step_view, StepView};
 use crate::views::warnings::warning_text;
 use implicit_goals_core::{FieldError, PlanError, Planner};
 use tokio::sync::OwnedMutexGuard;
@@ -75,34 +77,39 @@ enum Attempt {
 }
 
 /// What an answer needs, loaded once: the session as this process kept it
-/// or as the store has it, and its planner when one is cached.
+/// or as the store has it, and, once computed, its planner and words.
 struct AnswerContext {
     row: SessionRow,
     answers: Vec<AnswerRow>,
-    planner: Option<SharedPlanner>,
+    planner: Option<SessionPlanner>,
     /// Read from the store (not kept here).
     read: bool,
 }
 
 impl AnswerContext {
     async fn load(state: &AppState, id: &SessionId) -> Result<Self, Problem> {
-        Ok(match kept_session(state, id.as_str()).await? {
-            Some((row, answers, planner)) => AnswerContext {
-                row,
-                answers,
-                planner,
-                read: false,
-            },
+        let (row, answers, planner, read) = match kept_session(state, id.as_str()).await? {
+            Some((row, answers, planner)) => (row, answers, Some(planner), false),
             None => {
                 let (row, answers) = load_session(state, id).await?;
-                AnswerContext {
-                    row,
-                    answers,
-                    planner: None,
-                    read: true,
-                }
+                (row, answers, None, true)
             }
+        };
+        let computed = row.step.is_some();
+        let planner = match planner {
+            None if computed => Some(planner_of(state, &row).await?),
+            kept => kept,
+        };
+        Ok(AnswerContext {
+            row,
+            answers,
+            planner,
+            read,
         })
+    }
+
+    fn words(&self) -> Option<&Lexicon> {
+        self.planner.as_ref().map(|p| &*p.words)
     }
 }
 
@@ -120,12 +127,14 @@ enum Decided {
 fn decide(
     row: &SessionRow,
     answers: &[AnswerRow],
+    words: Option<&Lexicon>,
     input: &AnswerInput,
 ) -> Result<Decided, Problem> {
     refuse(Needs::Answers, row.status, row.failure.as_deref())?;
-    let results = (row.results.as_ref())
-        .ok_or_else(|| Problem::internal(format!("session {} has no results", row.id)))?;
-    if !results.candidates.iter().any(|c| c.state == input.state) {
+    let (Some(words), Some(step)) = (words, &row.step) else {
+        return Err(Problem::internal(format!("session {} has no step", row.id)));
+    };
+    if !words.candidate_ids().any(|c| c == input.state) {
         return Err(Problem::invalid(vec![FieldError::new(
             "/state",
             format!("{:?} is not a candidate of this session", input.state),
@@ -141,9 +150,7 @@ fn decide(
         )));
     }
     refuse(Needs::NewAnswer, row.status, row.failure.as_deref())?;
-    let asked = (row.step.as_ref())
-        .and_then(|s| s.0.next_query.as_ref())
-        .is_some_and(|q| q.state == input.state);
+    let asked = asking(&step.0, words).is_some_and(|state| state == input.state);
     Ok(Decided::New { asked })
 }
 
@@ -154,9 +161,10 @@ async fn answer_once(
     guard: OwnedMutexGuard<()>,
 ) -> Result<Attempt, Problem> {
     let context = AnswerContext::load(state, id).await?;
-    let asked = match decide(&context.row, &context.answers, input)? {
+    let asked = match decide(&context.row, &context.answers, context.words(), input)? {
         Decided::Repeat => {
-            let body = body_of(state, &context.row, &context.answers).await?;
+            let words = context.planner.as_ref().map(|p| p.words.clone());
+            let body = body_of(state, &context.row, &context.answers, words).await?;
             keep_session(state, context.row, context.answers);
             return Ok(Attempt::Answered(Box::new(body)));
         }
@@ -185,10 +193,9 @@ async fn transition(
     asked: bool,
 ) -> Result<RecordedAnswer, Problem> {
     let row = &context.row;
-    let planner = match &context.planner {
-        Some(planner) => planner.clone(),
-        None => planner_of(state, row).await?,
-    };
+    let planner = (context.planner.as_ref())
+        .map(|p| p.planner.clone())
+        .ok_or_else(|| Problem::internal(format!("session {} has no planner", row.id)))?;
     let mut all: Vec<(String, bool)> = (context.answers.iter())
         .map(|a| (a.state.clone(), a.is_subgoal))
         .collect();
@@ -274,6 +281,7 @@ async fn publish(
     let AnswerContext {
         mut row,
         mut answers,
+        planner,
         ..
     } = context;
     let id = row.id.clone();
@@ -281,7 +289,7 @@ async fn publish(
     transition.apply(&mut row, &mut answers);
     state.live.planner_in_step(&id, row.warnings.0.len());
     let scenario = row.scenario_id.clone();
-    let body = body_of(state, &row, &answers).await?;
+    let body = body_of(state, &row, &answers, planner.map(|p| p.words)).await?;
     keep_session(state, row, answers);
     drop(guard);
     state.live.changes.changed(&id);
@@ -300,23 +308,23 @@ async fn publish(
 /// position, what was kept is dropped, and the answer is decided again on
 /// the stored session.
 ///
-/// A session of a scenario takes its version's results. Any other comes
+/// A session of a scenario takes its version's planner. Any other comes
 /// with its cached planner; once that is no longer cached, the session is
 /// read from the store (what was kept cannot restore one).
 async fn kept_session(
     state: &AppState,
     id: &str,
-) -> Result<Option<(SessionRow, Vec<AnswerRow>, Option<SharedPlanner>)>, Problem> {
+) -> Result<Option<(SessionRow, Vec<AnswerRow>, SessionPlanner)>, Problem> {
     let Some(KeptSession { mut row, answers }) = state.live.kept.get(id, now_millis()) else {
         return Ok(None);
     };
     super::load::settle(&mut row, now_millis());
     if row.scenario_id.is_some() {
-        with_version_results(state, &mut row).await?;
-        return Ok(Some((row, answers, None)));
+        let planner = planner_of(state, &row).await?;
+        return Ok(Some((row, answers, planner)));
     }
     match state.live.planner(id, row.warnings.0.len()) {
-        Some(planner) => Ok(Some((row, answers, Some(planner)))),
+        Some(planner) => Ok(Some((row, answers, planner))),
         None => {
             state.live.kept.forget(id);
             Ok(None)
@@ -325,10 +333,8 @@ async fn kept_session(
 }
 
 /// Keeps a session that awaits an answer for its next one (see
-/// [`kept_session`]), without what is kept elsewhere: a scenario's
-/// session without its results (its version's), any other without its
-/// request and analysis (its cached planner's), so that kept rows are
-/// small.
+/// [`kept_session`]), without what is kept elsewhere: without its
+/// request and analysis (its planner's), so that kept rows are small.
 fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) {
     if row.status != Status::AwaitingAnswer {
         // A finished session is read from the store, never from an older
@@ -336,19 +342,16 @@ fn keep_session(state: &AppState, mut row: SessionRow, answers: Vec<AnswerRow>) 
         state.live.kept.forget(&row.id);
         return;
     }
-    if row.scenario_id.is_some() {
-        row.results = None;
-    } else {
-        row.request = String::new();
-        row.analysis = None;
-    }
+    row.request = String::new();
+    row.analysis = None;
+    row.results = None;
     state.live.kept.keep(KeptSession { row, answers });
 }
 
 /// What answering leads to.
 struct Stepped {
     status: Status,
-    step: StepView,
+    step: StepRecord,
     /// The analysis to store when taking the step moved the planner to
     /// another strategy tier (so a restart resumes the same way).
     analysis: Option<String>,
@@ -393,7 +396,7 @@ fn next_step(
         .collect();
     Ok(Stepped {
         status,
-        step: step_view(planner, &step, answers.len()),
+        step: StepRecord::of(&step, answers.len()),
         analysis,
         new_warnings,
     })
@@ -402,41 +405,30 @@ fn next_step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::views::results::{CandidateView, ExpectedCost, ResultsView};
-    use crate::views::step::NextQuery;
+    use crate::store::steps::StoredStep;
     use sqlx::types::Json;
 
-    /// A session of candidates `a` and `b` asking about `a`, with `answers`.
+    /// The museum's words and the ids of its first two candidates.
+    fn museum() -> (Lexicon, String, String) {
+        let words = Lexicon::of(&crate::examples::example_planner(
+            "museum",
+            Default::default(),
+        ));
+        let ids: Vec<String> = words.candidate_ids().map(str::to_owned).collect();
+        assert!(ids.len() >= 2, "the museum has two candidates to ask about");
+        (words, ids[0].clone(), ids[1].clone())
+    }
+
+    /// A museum session asking about its first candidate, with `answers`.
     fn session(status: Status, answers: &[(&str, bool)]) -> (SessionRow, Vec<AnswerRow>) {
-        let candidate = |state: &str| CandidateView {
-            state: state.into(),
-            label: state.into(),
-            bottleneck_in: vec![0],
-        };
-        let asking = NextQuery {
-            state: "a".into(),
-            label: "a".into(),
-            bottleneck_in: vec![0],
+        let asking = StepRecord::Ask {
+            candidate: 0,
             expected_remaining_cost: 1.0,
             asked_so_far: answers.len(),
-            question: String::new(),
-            explanation: String::new(),
         };
         let row = SessionRow {
             status,
-            results: Some(Json(ResultsView {
-                candidates: vec![candidate("a"), candidate("b")],
-                unachievable: Vec::new(),
-                maximal_sets: Vec::new(),
-                expected_cost: ExpectedCost {
-                    strategy: 1.0,
-                    query_all: 2.0,
-                },
-            })),
-            step: Some(Json(StepView {
-                next_query: (status == Status::AwaitingAnswer).then_some(asking),
-                outcome: None,
-            })),
+            step: Some(Json(StoredStep::Record(asking))),
             ..SessionRow::blank("s")
         };
         let answers = (answers.iter())
@@ -458,43 +450,41 @@ mod tests {
 
     #[test]
     fn an_answer_is_decided_from_the_session_alone() {
+        let (words, a, b) = museum();
         let (row, answers) = session(Status::AwaitingAnswer, &[]);
-        let decided = |i: &AnswerInput| decide(&row, &answers, i);
+        let decided = |i: &AnswerInput| decide(&row, &answers, Some(&words), i);
         assert_eq!(
-            decided(&input("a", true)).unwrap(),
+            decided(&input(&a, true)).unwrap(),
             Decided::New { asked: true }
         );
         assert_eq!(
-            decided(&input("b", false)).unwrap(),
+            decided(&input(&b, false)).unwrap(),
             Decided::New { asked: false }
         );
-        let not_one = decided(&input("c", true)).unwrap_err();
+        let not_one = decided(&input("no such state", true)).unwrap_err();
         assert_eq!(not_one.status().as_u16(), 422);
 
-        let (row, answers) = session(Status::AwaitingAnswer, &[("b", true)]);
-        assert_eq!(
-            decide(&row, &answers, &input("b", true)).unwrap(),
-            Decided::Repeat
-        );
-        let changed = decide(&row, &answers, &input("b", false)).unwrap_err();
+        let (row, answers) = session(Status::AwaitingAnswer, &[(&b, true)]);
+        let decided = |i: &AnswerInput| decide(&row, &answers, Some(&words), i);
+        assert_eq!(decided(&input(&b, true)).unwrap(), Decided::Repeat);
+        let changed = decided(&input(&b, false)).unwrap_err();
         assert_eq!(changed.status().as_u16(), 409);
 
         // A finished session repeats what it has and takes nothing new.
-        let (row, answers) = session(Status::Finished, &[("a", true)]);
-        assert_eq!(
-            decide(&row, &answers, &input("a", true)).unwrap(),
-            Decided::Repeat
-        );
-        let late = decide(&row, &answers, &input("b", true)).unwrap_err();
+        let (row, answers) = session(Status::Finished, &[(&a, true)]);
+        let decided = |i: &AnswerInput| decide(&row, &answers, Some(&words), i);
+        assert_eq!(decided(&input(&a, true)).unwrap(), Decided::Repeat);
+        let late = decided(&input(&b, true)).unwrap_err();
         assert_eq!(late.status().as_u16(), 409);
     }
 
     #[test]
     fn a_transition_applied_in_memory_is_the_stored_session() {
         let (mut row, mut answers) = session(Status::AwaitingAnswer, &[]);
-        let step = StepView {
-            next_query: None,
-            outcome: None,
+        let step = StepRecord::Infeasible {
+            confirmed: vec![1],
+            unachievable_core: vec![1],
+            best_effort: None,
         };
         let transition = RecordedAnswer {
             session: "s".into(),
@@ -512,7 +502,10 @@ mod tests {
         };
         transition.apply(&mut row, &mut answers);
         assert_eq!(row.status, Status::Finished);
-        assert_eq!(row.step.as_ref().map(|s| &s.0), Some(&step));
+        assert_eq!(
+            row.step.as_ref().map(|s| &s.0),
+            Some(&StoredStep::Record(step))
+        );
         assert_eq!((row.expires_at, row.abandons_at), (Some(7), Some(9)));
         assert_eq!(row.analysis.as_deref(), Some("{}"));
         assert_eq!(row.warnings.0, ["a warning"]);

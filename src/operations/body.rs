@@ -1,8 +1,12 @@
 //! A session's body from its stored row and answers, with the progress of
-//! a computation running here and, for a scenario's session, what its
-//! scenario's rules add (the completion, the drawing).
+//! a computation running here, its results and step in its words, and, for
+//! a scenario's session, what its scenario's rules add (the completion, the
+//! drawing).
 
 use std::sync::Arc;
+
+use super::planners::planner_of;
+use super::words::step_in_words;
 
 use crate::clock::rfc3339_of_millis;
 use crate::live::versions::ScenarioHead;
@@ -11,8 +15,12 @@ use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::records::{AnswerRow, SessionRow};
+use crate::store::steps::StoredStep;
 use crate::views::body::{Answer, CompletionView, SessionBody, SessionRecord};
+use crate::views::lexicon::Lexicon;
+use crate::views::results::ResultsView;
 use crate::views::status::Status;
+use crate::views::step::StepView;
 
 /// The rules of taking part in a scenario: its computed head's, shared
 /// (not copied on each read), or read from the stored scenario.
@@ -61,11 +69,12 @@ pub(super) fn completion(
 }
 
 /// The session body of a stored session, with the progress of a computation
-/// running here.
+/// running here; `words` are its lexicon, when the caller has it.
 pub(super) async fn body_of(
     state: &AppState,
     row: &SessionRow,
     answers: &[AnswerRow],
+    words: Option<Arc<Lexicon>>,
 ) -> Result<SessionBody, Problem> {
     let progress = (state.live.computations)
         .progress(&row.id)
@@ -93,7 +102,39 @@ pub(super) async fn body_of(
         completion: completion(rules, row.status, row.participant.as_deref(), &row.id),
         show_drawing: rules.is_some_and(|r| r.shows_drawing()),
     };
-    let results = row.results.as_ref().map(|r| r.0.clone());
-    let step = row.step.as_ref().map(|s| s.0.clone());
+    let (results, step) = in_words(state, row, words).await?;
     Ok(SessionBody::assemble(record, results, step))
+}
+
+/// The session's results and step in words. A session of a scenario shows
+/// its version's results while it asks and once finished; any other shows
+/// its own once computed.
+async fn in_words(
+    state: &AppState,
+    row: &SessionRow,
+    words: Option<Arc<Lexicon>>,
+) -> Result<(Option<ResultsView>, Option<StepView>), Problem> {
+    let stored = row.step.as_ref().map(|s| &s.0);
+    let shows_version = row.scenario_id.is_some()
+        && row.prior_version.is_some()
+        && matches!(row.status, Status::AwaitingAnswer | Status::Finished);
+    let recorded = matches!(stored, Some(StoredStep::Record(_)));
+    let words = match words {
+        Some(words) => Some(words),
+        None if recorded || shows_version => Some(planner_of(state, row).await?.words),
+        None => None,
+    };
+    let step = (stored.map(|s| step_in_words(s, words.as_deref()))).transpose()?;
+    let from_words = if row.scenario_id.is_some() {
+        shows_version
+    } else {
+        recorded
+    };
+    let results = match words {
+        Some(words) if from_words => Some(words.results().clone()),
+        // A row written before records holds its results in words.
+        _ if row.scenario_id.is_none() => row.results.as_ref().map(|r| r.0.clone()),
+        _ => None,
+    };
+    Ok((results, step))
 }

@@ -95,7 +95,7 @@ pub async fn create(
         .get_just_created(&id)
         .await?
         .ok_or_else(|| Problem::internal(format!("session {id} vanished after its insert")))?;
-    let mut body = body_of(state, &row, &answers).await?;
+    let mut body = body_of(state, &row, &answers, None).await?;
     body.session_key = Some(session_key.key);
     Ok(Created {
         body,

@@ -1,13 +1,11 @@
 //! Reading a stored session for an operation: its row and answers (its
-//! body is `body.rs`'s). A session of a scenario that still waits for its scenario's computation
-//! shows the scenario's status, and takes the scenario's start once it
-//! exists. A scenario's sessions do not store their results: they are
-//! their version's, from the version's planner.
+//! body is `body.rs`'s). A session of a scenario that still waits for its
+//! scenario's computation shows the scenario's status, and takes the
+//! scenario's start once it exists.
 
 use sqlx::types::Json;
 
 use super::ids::SessionId;
-use super::versions::version_planner;
 use crate::clock::now_millis;
 use crate::problem::Problem;
 use crate::state::AppState;
@@ -37,7 +35,6 @@ pub(super) async fn load_session(
         follow_scenario(state, &mut row, &scenario).await?;
     }
     settle(&mut row, now_millis());
-    with_version_results(state, &mut row).await?;
     Ok((row, answers))
 }
 
@@ -48,21 +45,6 @@ pub(super) fn settle(row: &mut SessionRow, now: i64) {
     if waiting && row.abandons_at.is_some_and(|at| at <= now) {
         row.status = Status::Abandoned;
     }
-}
-
-/// Gives a computed session of a scenario its version's results.
-pub(super) async fn with_version_results(
-    state: &AppState,
-    row: &mut SessionRow,
-) -> Result<(), Problem> {
-    let computed = matches!(row.status, Status::AwaitingAnswer | Status::Finished);
-    if let (Some(scenario), Some(version), None, true) =
-        (&row.scenario_id, row.prior_version, &row.results, computed)
-    {
-        let kept = version_planner(state, scenario, version).await?;
-        row.results = Some(Json(kept.results.clone()));
-    }
-    Ok(())
 }
 
 /// A waiting session of `scenario`: while the scenario computes, its status

@@ -24,6 +24,7 @@ mod session_request;
 mod start;
 mod study;
 mod versions;
+mod words;
 
 pub use access::{may_start, permit, resolve, Access, Needs};
 pub use answer::answer;

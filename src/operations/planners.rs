@@ -1,9 +1,10 @@
-//! A session's planner: the cached one, one restored from the store, or,
-//! for a session of a scenario, its scenario version's shared one.
+//! A session's planner and words: the cached ones, ones restored from the
+//! store, or, for a session of a scenario, its scenario version's shared
+//! ones.
 
 use super::versions::version_planner;
 use crate::blocking::run_blocking;
-use crate::live::SharedPlanner;
+use crate::live::SessionPlanner;
 use crate::problem::Problem;
 use crate::state::AppState;
 use crate::store::analysis::restore_planner;
@@ -14,7 +15,7 @@ use crate::store::records::SessionRow;
 pub(super) async fn planner_of(
     state: &AppState,
     row: &SessionRow,
-) -> Result<SharedPlanner, Problem> {
+) -> Result<SessionPlanner, Problem> {
     if let Some(scenario) = &row.scenario_id {
         let version = row.prior_version.unwrap_or(0);
         return Ok(version_planner(state, scenario, version)

@@ -10,7 +10,7 @@ use crate::views::policy::OutcomeView;
 /// The outcome once finished; `409` before.
 pub async fn policy(state: &AppState, id: &str) -> Result<OutcomeView, Problem> {
     let (row, answers) = load(state, id).await?;
-    let body = body_of(state, &row, &answers).await?;
+    let body = body_of(state, &row, &answers, None).await?;
     refuse(Needs::Policy, body.status, body.failure.as_deref())?;
     body.outcome
         .ok_or_else(|| Problem::internal(format!("session {id} is finished without an outcome")))

@@ -6,7 +6,6 @@ use super::load::load;
 use super::planners::planner_of;
 use super::read::session;
 use super::refusals::{refuse, Needs};
-use crate::blocking::run_blocking;
 use crate::problem::Problem;
 use crate::state::AppState;
 use crate::views::body::SessionBody;
@@ -51,13 +50,6 @@ pub fn no_query(body: &SessionBody) -> Problem {
 pub async fn questions(state: &AppState, id: &str) -> Result<Vec<CandidateQuestion>, Problem> {
     let (row, _) = load(state, id).await?;
     refuse(Needs::Candidates, row.status, row.failure.as_deref())?;
-    let planner = planner_of(state, &row).await?;
-    run_blocking(move || {
-        let planner = planner
-            .lock()
-            .map_err(|_| Problem::internal("a planner lock was poisoned"))?;
-        Ok::<_, Problem>(candidate_questions(&planner))
-    })
-    .await
-    .map_err(Problem::internal)?
+    let words = planner_of(state, &row).await?.words;
+    Ok(candidate_questions(&words))
 }

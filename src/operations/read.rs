@@ -29,7 +29,7 @@ pub struct Snapshot {
 /// The session now.
 pub async fn snapshot(state: &AppState, id: &str) -> Result<Snapshot, Problem> {
     let (row, answers) = load(state, id).await?;
-    let body = body_of(state, &row, &answers).await?;
+    let body = body_of(state, &row, &answers, None).await?;
     let bytes = serde_json::to_vec(&body).expect("the body serializes");
     let tag = entity_tag(&bytes);
     Ok(Snapshot { body, bytes, tag })

@@ -8,7 +8,8 @@
 
 use tracing::{info, warn, Instrument};
 
-use super::versions::{finished_answers, scenario_planning_inputs};
+use super::study::finished_answers;
+use super::versions::scenario_planning_inputs;
 use crate::blocking::run_blocking;
 use crate::problem::Problem;
 use crate::request::stored_scenario_settings;

@@ -57,19 +57,33 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
         let version = current_version(state, &row).await?;
         let planned = version_planner(state, &row.id, version).await?;
         let prior = prior_view(state, &row, Some(version)).await?;
-        (Some(prior), Some(planned.results.expected_cost))
+        (
+            Some(prior),
+            Some(planned.planner.words.results().expected_cost),
+        )
     } else {
         (None, None)
     };
-    let ids: Vec<String> = (row.results.iter())
-        .flat_map(|r| r.0.candidates.iter().map(|c| c.state.clone()))
+    // The candidates and sets of every version are the declared one's.
+    let results = match computed {
+        true => Some(
+            version_planner(state, &row.id, 0)
+                .await?
+                .planner
+                .words
+                .results()
+                .clone(),
+        ),
+        false => None,
+    };
+    let ids: Vec<String> = (results.iter())
+        .flat_map(|r| r.candidates.iter().map(|c| c.state.clone()))
         .collect();
     let counts = state.store.session_counts(&row.id).await?;
     let finished = all_finished(state, &row.id).await?;
     let progress = (state.live.computations.progress(&row.id)).or_else(|| row.stored_progress());
     let join_key = (state.store.scenario_keys(&row.id).await?)
         .and_then(|k| Some(keys::join_key(k.secret.as_deref()?, k.join_generation).key));
-    let results = row.results.map(|r| r.0);
     Ok(ScenarioBody {
         id: row.id.clone(),
         name: row.name,

@@ -255,7 +255,7 @@ async fn start_computed(
         .insert(&new, state.settings.max_sessions, key.as_ref())
         .await;
     let inserted = match inserted {
-        Err(e) if is_foreign_key_violation(&e) => {
+        Err(e) if e.is_foreign_key_violation() => {
             // Deleted since its head was kept.
             state.versions.forget(scenario);
             return Err(not_found_at_scenario(Problem::not_found(format!(
@@ -300,8 +300,8 @@ fn as_stored(
         completion: completion(Some(rules), planned.status, new.joined.participant, new.id),
         show_drawing: rules.shows_drawing(),
     };
-    let results = Some(planned.results.clone());
-    SessionBody::assemble(record, results, Some(planned.step.clone()))
+    let results = Some(planned.planner.words.results().clone());
+    SessionBody::assemble(record, results, Some(planned.step_view.clone()))
 }
 
 /// What a join that stored no new session answers: the session it names
@@ -322,7 +322,7 @@ async fn existing(state: &AppState, inserted: Inserted) -> Result<Created, Probl
     };
     let key = another_key(state, &id).await?;
     let (row, answers) = super::load::load(state, &id).await?;
-    let mut body = body_of(state, &row, &answers).await?;
+    let mut body = body_of(state, &row, &answers, None).await?;
     body.session_key = Some(key.key);
     Ok(Created { body, rejoined })
 }
@@ -366,21 +366,10 @@ async fn wait_for(
         return existing(state, inserted).await;
     }
     let (row, answers) = super::load::load(state, &id).await?;
-    let mut body = body_of(state, &row, &answers).await?;
+    let mut body = body_of(state, &row, &answers, None).await?;
     body.session_key = Some(session_key.key.clone());
     Ok(Created {
         body,
         rejoined: false,
     })
-}
-
-/// Whether a write failed on a reference to a row that is gone.
-fn is_foreign_key_violation(error: &sqlx::Error) -> bool {
-    match error {
-        // PostgreSQL's SQLSTATE, SQLite's extended result code.
-        sqlx::Error::Database(e) => e
-            .code()
-            .is_some_and(|code| code == "23503" || code == "787"),
-        _ => false,
-    }
 }

@@ -1,15 +1,21 @@
 //! The study data of a scenario: its sessions, oldest first, in pages with
 //! a cursor; participant ids as given, pseudonymised or left out.
 
+use std::sync::Arc;
+
 use super::scenario_row::load_scenario;
+use super::versions::version_planner;
+use super::words::ending;
 use crate::clock::now_millis;
 use crate::keys;
 use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::records::{StudyRecord, StudyStatuses};
+use crate::views::lexicon::Lexicon;
 use crate::views::status::Status;
-use crate::views::study::{outcome_summary, StudyRow};
+use crate::views::study::StudyRow;
+use implicit_goals_core::sets::CandidateSet;
 
 /// The most sessions a page holds.
 pub const MAX_PAGE: i64 = 1000;
@@ -81,14 +87,25 @@ pub async fn study_page(
     let next = (found.len() as i64 == limit)
         .then(|| found.last().map(|row| row.seq.to_string()))
         .flatten();
+    let computed = matches!(scenario.status, Status::AwaitingAnswer | Status::Finished);
+    let words = match computed {
+        true => Some(scenario_words(state, id).await?),
+        false => None,
+    };
     let rows = (found.into_iter())
-        .map(|row| row_of(row, &secret, code.as_deref()))
+        .map(|row| row_of(row, &secret, code.as_deref(), words.as_deref()))
         .collect::<Result<_, _>>()?;
-    let labels = (scenario.results.iter())
-        .flat_map(|r| r.0.candidates.iter())
+    let labels = (words.iter())
+        .flat_map(|w| w.results().candidates.iter())
         .map(|c| (c.state.clone(), c.label.clone()))
         .collect();
     Ok(StudyPage { rows, next, labels })
+}
+
+/// The words of scenario `id`'s sessions: every version's are its declared
+/// one's (the same task and candidates).
+async fn scenario_words(state: &AppState, id: &str) -> Result<Arc<Lexicon>, Problem> {
+    Ok(version_planner(state, id, 0).await?.planner.words.clone())
 }
 
 /// Every finished session of scenario `id`, oldest first (for stats and
@@ -104,13 +121,44 @@ pub(super) async fn all_finished(state: &AppState, id: &str) -> Result<Vec<Study
         if let Some(last) = batch.last() {
             after = last.seq;
         }
+        // A finished session's scenario is computed.
+        let words = match batch.is_empty() {
+            true => None,
+            false => Some(scenario_words(state, id).await?),
+        };
         for row in batch {
-            rows.push(row_of(row, &Publish::Omit, None)?);
+            rows.push(row_of(row, &Publish::Omit, None, words.as_deref())?);
         }
         if !full {
             return Ok(rows);
         }
     }
+}
+
+/// The answers of every finished session of scenario `id`, oldest first,
+/// each as (confirmed, denied) over candidates `ids`.
+pub(super) async fn finished_answers(
+    state: &AppState,
+    id: &str,
+    ids: &[String],
+) -> Result<Vec<(CandidateSet, CandidateSet)>, Problem> {
+    let rows = all_finished(state, id).await?;
+    Ok(rows
+        .iter()
+        .map(|row| {
+            let (mut known, mut denied) = (CandidateSet::EMPTY, CandidateSet::EMPTY);
+            for answer in &row.answers {
+                if let Some(i) = ids.iter().position(|id| *id == answer.state) {
+                    if answer.is_subgoal {
+                        known.insert(i);
+                    } else {
+                        denied.insert(i);
+                    }
+                }
+            }
+            (known, denied)
+        })
+        .collect())
 }
 
 /// How a page publishes participant ids.
@@ -120,9 +168,14 @@ enum Publish {
     Omit,
 }
 
-fn row_of(row: StudyRecord, publish: &Publish, code: Option<&str>) -> Result<StudyRow, Problem> {
+fn row_of(
+    row: StudyRecord,
+    publish: &Publish,
+    code: Option<&str>,
+    words: Option<&Lexicon>,
+) -> Result<StudyRow, Problem> {
     let answers = row.timed_answers()?;
-    let (outcome_kind, subgoals) = outcome_summary(row.step.as_ref().map(|s| &s.0));
+    let (outcome_kind, subgoals) = ending(row.step.as_ref().map(|s| &s.0), words)?;
     let abandoned = row.status == Status::AwaitingAnswer
         && row.abandons_at.is_some_and(|at| at <= now_millis());
     let status = if abandoned {

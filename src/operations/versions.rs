@@ -2,22 +2,22 @@
 //! version's planner (one per process, shared by its sessions), and each
 //! version as the API shows it.
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use super::scenario_row::load_scenario;
+use super::words::step_in_words;
 use crate::blocking::run_blocking;
 use crate::live::versions::VersionPlanner;
+use crate::live::SessionPlanner;
 use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::analysis::restore_planner;
 use crate::store::records::{PriorRow, SessionRow};
-use crate::views::results::results_view;
+use crate::store::steps::{StepRecord, StoredStep};
 use crate::views::scenario::{class_views, mixture_of, PriorView, StoredPrior};
 use crate::views::status::Status;
-use crate::views::step::step_view;
 use implicit_goals_core::learning::Mixture;
-use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::Budget;
 
 /// The version a session of `scenario` created now takes: the latest fit
@@ -76,15 +76,15 @@ fn build(
 ) -> Result<VersionPlanner, Problem> {
     let mut planner = restore_planner(&row, budget).map_err(Problem::internal)?;
     let progress = row.stored_progress();
-    let (status, results, step) = match prior {
+    let (status, step) = match prior {
         None => {
-            let (Some(results), Some(step)) = (row.results, row.step) else {
+            let Some(step) = row.step else {
                 return Err(Problem::internal(format!(
-                    "scenario {} has no results",
+                    "scenario {} has no step",
                     row.id
                 )));
             };
-            (row.status, results.0, step.0)
+            (row.status, step.0)
         }
         Some(prior) => {
             let stored: StoredPrior =
@@ -98,16 +98,17 @@ fn build(
                 .map_err(|e| Problem::unavailable(e.to_string()))?;
             (
                 Status::after(&step),
-                results_view(&planner),
-                step_view(&planner, &step, 0),
+                StoredStep::Record(StepRecord::of(&step, 0)),
             )
         }
     };
+    let planner = SessionPlanner::new(planner);
+    let step_view = step_in_words(&step, Some(&planner.words))?;
     Ok(VersionPlanner {
-        planner: Arc::new(Mutex::new(planner)),
+        planner,
         status,
-        results,
         step,
+        step_view,
         progress,
     })
 }
@@ -133,8 +134,7 @@ pub(super) async fn prior_view(
     };
     if version == 0 {
         let declared = version_planner(state, &scenario.id, 0).await?;
-        let planner = declared
-            .planner
+        let planner = (declared.planner.planner)
             .lock()
             .map_err(|_| Problem::internal("a planner lock was poisoned"))?;
         let mixture = Mixture::independent(planner.declared_prior());
@@ -172,35 +172,8 @@ pub(super) async fn scenario_planning_inputs(
     id: &str,
 ) -> Result<(Vec<String>, Vec<f64>), Problem> {
     let declared = version_planner(state, id, 0).await?;
-    let planner = declared
-        .planner
+    let planner = (declared.planner.planner)
         .lock()
         .map_err(|_| Problem::internal("a planner lock was poisoned"))?;
     Ok((candidate_ids(&planner), planner.declared_prior().to_vec()))
-}
-
-/// The answers of every finished session of scenario `id`, oldest first,
-/// each as (confirmed, denied) over candidates `ids`.
-pub(super) async fn finished_answers(
-    state: &AppState,
-    id: &str,
-    ids: &[String],
-) -> Result<Vec<(CandidateSet, CandidateSet)>, Problem> {
-    let rows = super::study::all_finished(state, id).await?;
-    Ok(rows
-        .iter()
-        .map(|row| {
-            let (mut known, mut denied) = (CandidateSet::EMPTY, CandidateSet::EMPTY);
-            for answer in &row.answers {
-                if let Some(i) = ids.iter().position(|id| *id == answer.state) {
-                    if answer.is_subgoal {
-                        known.insert(i);
-                    } else {
-                        denied.insert(i);
-                    }
-                }
-            }
-            (known, denied)
-        })
-        .collect())
 }

@@ -17,7 +17,7 @@ pub enum ServeError {
         /// Its URL.
         url: String,
         /// Why.
-        source: sqlx::Error,
+        source: crate::store::StoreError,
     },
     /// Another process serves this database.
     #[error("the database {path} is in use by another implicit-goals process (lock file {path}.lock); stop it first")]

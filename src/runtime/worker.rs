@@ -19,11 +19,10 @@ use crate::blocking::run_blocking;
 use crate::request::parse_stored_request;
 use crate::state::AppState;
 use crate::store::analysis::analysis_to_json;
-use crate::store::is_transient;
 use crate::store::records::{Computed, Job, RowKind};
-use crate::views::results::results_view;
+use crate::store::steps::StepRecord;
+use crate::store::StoreError;
 use crate::views::status::{Progress, Status};
-use crate::views::step::step_view;
 use crate::views::warnings::session_warnings;
 use implicit_goals_core::{Budget, PlanError, Planner, Stopped};
 
@@ -42,7 +41,7 @@ pub enum RunOnce {
 /// Claims one queued session and computes it, here and now: the step the
 /// background loop repeats, for tests and tools that want a computation
 /// finished before they go on.
-pub async fn run_once(state: &AppState) -> Result<RunOnce, sqlx::Error> {
+pub async fn run_once(state: &AppState) -> Result<RunOnce, StoreError> {
     Ok(match state.store.claim().await? {
         Some(job) => {
             let id = job.id.clone();
@@ -163,15 +162,15 @@ async fn compute(state: &AppState, job: Job) {
 /// Stores a result, riding out a moment's unavailability of the database
 /// (a restart, a dropped connection) for up to one lease: what took long
 /// to compute is not thrown away for a blip.
-async fn persist<F, Fut>(state: &AppState, write: F) -> Result<bool, sqlx::Error>
+async fn persist<F, Fut>(state: &AppState, write: F) -> Result<bool, StoreError>
 where
     F: Fn() -> Fut,
-    Fut: std::future::Future<Output = Result<bool, sqlx::Error>>,
+    Fut: std::future::Future<Output = Result<bool, StoreError>>,
 {
     let give_up = Instant::now() + state.settings.lease;
     loop {
         match write().await {
-            Err(e) if is_transient(&e) && Instant::now() < give_up => {
+            Err(e) if e.is_transient() && Instant::now() < give_up => {
                 warn!(error = %e, "the database is unavailable; storing the result again shortly");
                 tokio::time::sleep(Duration::from_millis(250)).await;
             }
@@ -254,8 +253,7 @@ fn analyse(
         status,
         progress,
         analysis: analysis_to_json(planner.analysis()),
-        results: results_view(&planner),
-        step: step_view(&planner, &step, 0),
+        step: StepRecord::of(&step, 0),
         warnings,
     };
     Ok((planner, computed))

@@ -1,6 +1,7 @@
 //! The keys that open a scenario's join or one session, by their digests,
 //! and a scenario's secret: the same statements on both databases.
 
+use super::error::StoreError;
 use sqlx::{Database, Encode, Executor, FromRow, IntoArguments, Type};
 
 use super::records::{AccessRow, ScenarioKeys};
@@ -14,7 +15,7 @@ pub(super) async fn add_key<DB>(
     kind: &str,
     session_id: &str,
     now: i64,
-) -> Result<(), sqlx::Error>
+) -> Result<(), StoreError>
 where
     DB: Database,
     for<'e> &'e mut DB::Connection: Executor<'e, Database = DB>,
@@ -31,6 +32,7 @@ where
     .bind(now)
     .execute(&mut *connection)
     .await
+    .map_err(StoreError::from)
     .map(|_| ())
 }
 
@@ -38,7 +40,7 @@ where
 pub(super) async fn lookup<'e, DB, E>(
     executor: E,
     digest: &str,
-) -> Result<Option<AccessRow>, sqlx::Error>
+) -> Result<Option<AccessRow>, StoreError>
 where
     DB: Database,
     E: Executor<'e, Database = DB>,
@@ -50,13 +52,14 @@ where
         .bind(digest)
         .fetch_optional(executor)
         .await
+        .map_err(StoreError::from)
 }
 
 /// A scenario's secret and join key generation; none for no scenario.
 pub(super) async fn scenario_keys<'e, DB, E>(
     executor: E,
     scenario: &str,
-) -> Result<Option<ScenarioKeys>, sqlx::Error>
+) -> Result<Option<ScenarioKeys>, StoreError>
 where
     DB: Database,
     E: Executor<'e, Database = DB>,
@@ -70,6 +73,7 @@ where
     .bind(scenario)
     .fetch_optional(executor)
     .await
+    .map_err(StoreError::from)
 }
 
 /// Moves a scenario's join key on to its next generation, inside the
@@ -80,7 +84,7 @@ pub(super) async fn replace_join_key<DB>(
     connection: &mut DB::Connection,
     scenario: &str,
     now: i64,
-) -> Result<Option<ScenarioKeys>, sqlx::Error>
+) -> Result<Option<ScenarioKeys>, StoreError>
 where
     DB: Database,
     for<'e> &'e mut DB::Connection: Executor<'e, Database = DB>,

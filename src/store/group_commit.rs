@@ -4,6 +4,7 @@
 //! write is acknowledged only once the transaction that holds it has
 //! committed, whoever committed it.
 
+use super::error::StoreError;
 use std::future::Future;
 use std::sync::{Arc, Mutex};
 
@@ -20,7 +21,7 @@ pub(super) struct Queue<W, R> {
 
 struct Waiting<W, R> {
     write: Arc<W>,
-    done: oneshot::Sender<Result<R, sqlx::Error>>,
+    done: oneshot::Sender<Result<R, StoreError>>,
 }
 
 impl<W, R> Clone for Queue<W, R> {
@@ -65,10 +66,10 @@ where
         write: W,
         lock: &Arc<tokio::sync::Mutex<()>>,
         commit: C,
-    ) -> Result<R, sqlx::Error>
+    ) -> Result<R, StoreError>
     where
         C: Fn(Vec<Arc<W>>) -> F + Send + 'static,
-        F: Future<Output = Result<Vec<R>, sqlx::Error>> + Send,
+        F: Future<Output = Result<Vec<R>, StoreError>> + Send,
     {
         let (done, committed) = oneshot::channel();
         self.waiting
@@ -92,14 +93,14 @@ where
         });
         committed
             .await
-            .map_err(|_| sqlx::Error::Protocol(format!("{}'s commit was abandoned", self.what)))?
+            .map_err(|_| StoreError::Abandoned(self.what))?
     }
 }
 
 async fn commit_batch<W, R, C, F>(batch: Vec<Waiting<W, R>>, commit: C)
 where
     C: Fn(Vec<Arc<W>>) -> F,
-    F: Future<Output = Result<Vec<R>, sqlx::Error>>,
+    F: Future<Output = Result<Vec<R>, StoreError>>,
 {
     let writes = batch.iter().map(|w| w.write.clone()).collect();
     match commit(writes).await {
@@ -130,8 +131,8 @@ where
     }
 }
 
-fn miscounted() -> sqlx::Error {
-    sqlx::Error::Protocol("a commit answered for another number of writes".into())
+fn miscounted() -> StoreError {
+    StoreError::Miscounted("a commit answered for another number of writes")
 }
 
 #[cfg(test)]
@@ -142,12 +143,12 @@ mod tests {
     /// answers each write doubled; the batches it was given.
     fn doubling(
         batches: Arc<Mutex<Vec<Vec<u32>>>>,
-    ) -> impl Fn(Vec<Arc<u32>>) -> std::future::Ready<Result<Vec<u32>, sqlx::Error>> + Send {
+    ) -> impl Fn(Vec<Arc<u32>>) -> std::future::Ready<Result<Vec<u32>, StoreError>> + Send {
         move |writes: Vec<Arc<u32>>| {
             let writes: Vec<u32> = writes.iter().map(|w| **w).collect();
             batches.lock().unwrap().push(writes.clone());
             std::future::ready(if writes.contains(&13) {
-                Err(sqlx::Error::Protocol("13 is refused".into()))
+                Err(StoreError::Miscounted("13 is refused"))
             } else {
                 Ok(writes.iter().map(|w| 2 * w).collect())
             })
@@ -231,8 +232,8 @@ mod tests {
     }
 
     async fn results_of(
-        writes: Vec<tokio::task::JoinHandle<Result<u32, sqlx::Error>>>,
-    ) -> Vec<Result<u32, sqlx::Error>> {
+        writes: Vec<tokio::task::JoinHandle<Result<u32, StoreError>>>,
+    ) -> Vec<Result<u32, StoreError>> {
         let mut results = Vec::new();
         for write in writes {
             results.push(write.await.unwrap());

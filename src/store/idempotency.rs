@@ -2,6 +2,7 @@
 //! session the key made; the same key with another body is refused. One
 //! lookup for both databases.
 
+use super::error::StoreError;
 use sqlx::{Database, Encode, Executor, FromRow, IntoArguments, Type};
 
 use super::records::Inserted;
@@ -26,7 +27,7 @@ pub(super) async fn known<DB>(
     connection: &mut DB::Connection,
     key: &IdempotencyKey<'_>,
     now: i64,
-) -> Result<Option<Inserted>, sqlx::Error>
+) -> Result<Option<Inserted>, StoreError>
 where
     DB: Database,
     for<'e> &'e mut DB::Connection: Executor<'e, Database = DB>,

@@ -1,11 +1,12 @@
 //! What joins need of the store, the same statements on both databases:
 //! closing a scenario to them, and the session a participant joined before.
 
+use super::error::StoreError;
 use sqlx::{Database, Encode, Executor, FromRow, IntoArguments, Type};
 
 /// Marks scenario `id` closed at `now` (RFC 3339) unless it was already;
 /// whether it exists.
-pub(super) async fn close<'e, DB, E>(executor: E, id: &str, now: &str) -> Result<bool, sqlx::Error>
+pub(super) async fn close<'e, DB, E>(executor: E, id: &str, now: &str) -> Result<bool, StoreError>
 where
     DB: Database,
     E: Executor<'e, Database = DB>,
@@ -31,7 +32,7 @@ pub(super) async fn joined<'e, DB, E>(
     executor: E,
     scenario: &str,
     participant: &str,
-) -> Result<Option<String>, sqlx::Error>
+) -> Result<Option<String>, StoreError>
 where
     DB: Database,
     E: Executor<'e, Database = DB>,

@@ -14,6 +14,7 @@
 mod access;
 pub mod analysis;
 mod columns;
+mod error;
 mod group_commit;
 pub mod idempotency;
 mod joins;
@@ -22,6 +23,7 @@ mod postgres;
 mod prepared_insert;
 pub mod records;
 mod sqlite;
+pub mod steps;
 mod tables;
 
 use std::time::Duration;
@@ -37,28 +39,7 @@ use records::{
 };
 use sqlite::SqliteStore;
 
-/// Whether an error is a moment's unavailability of the database (no
-/// connection in time, a dropped connection, a server shutting down or
-/// starting, a conflict to retry) rather than a fault.
-pub fn is_transient(error: &sqlx::Error) -> bool {
-    match error {
-        sqlx::Error::PoolTimedOut
-        | sqlx::Error::PoolClosed
-        | sqlx::Error::Io(_)
-        | sqlx::Error::WorkerCrashed => true,
-        sqlx::Error::Database(e) => e.code().is_some_and(|code| {
-            // PostgreSQL's SQLSTATE: connection exceptions (class 08),
-            // admin/crash shutdown and "cannot connect now" (57P01..03),
-            // too many connections, serialization failures and deadlocks.
-            code.starts_with("08")
-                || matches!(
-                    &*code,
-                    "57P01" | "57P02" | "57P03" | "53300" | "40001" | "40P01"
-                )
-        }),
-        _ => false,
-    }
-}
+pub use error::StoreError;
 
 /// What backs up a PostgreSQL database instead of `VACUUM INTO`.
 pub const PG_BACKUP: &str = "this command copies SQLite databases; back up PostgreSQL with \
@@ -103,7 +84,7 @@ macro_rules! shared {
 
 impl Store {
     /// Opens (creating if missing) and migrates the database at `url`.
-    pub async fn connect(url: &str, options: StoreOptions) -> Result<Store, sqlx::Error> {
+    pub async fn connect(url: &str, options: StoreOptions) -> Result<Store, StoreError> {
         Ok(if is_postgres_url(url) {
             Store::Postgres(PgStore::connect(url, options.lease).await?)
         } else {
@@ -117,7 +98,7 @@ impl Store {
     }
 
     /// Checks that the database answers.
-    pub async fn ping(&self) -> Result<(), sqlx::Error> {
+    pub async fn ping(&self) -> Result<(), StoreError> {
         shared!(self, t => t.ping().await)
     }
 
@@ -131,7 +112,7 @@ impl Store {
         new: &NewSession<'_>,
         capacity: usize,
         key: Option<&IdempotencyKey<'_>>,
-    ) -> Result<Inserted, sqlx::Error> {
+    ) -> Result<Inserted, StoreError> {
         match self {
             Store::Sqlite(s) => s.insert(new, capacity, key).await,
             Store::Postgres(s) => s.insert(new, capacity, key).await,
@@ -140,7 +121,7 @@ impl Store {
 
     /// A session by id with its answers in the order received (one query),
     /// unless it has expired.
-    pub async fn get(&self, id: &str) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, sqlx::Error> {
+    pub async fn get(&self, id: &str) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, StoreError> {
         self.fetch(id, now_millis()).await
     }
 
@@ -149,7 +130,7 @@ impl Store {
     pub async fn get_just_created(
         &self,
         id: &str,
-    ) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, sqlx::Error> {
+    ) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, StoreError> {
         self.fetch(id, i64::MIN).await
     }
 
@@ -157,7 +138,7 @@ impl Store {
         &self,
         id: &str,
         now: i64,
-    ) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, sqlx::Error> {
+    ) -> Result<Option<(SessionRow, Vec<AnswerRow>)>, StoreError> {
         let found = match self {
             Store::Sqlite(s) => s.fetch(id, now).await?,
             Store::Postgres(s) => s.fetch(id, now).await?,
@@ -166,7 +147,7 @@ impl Store {
     }
 
     /// Deletes every expired session and its answers; how many.
-    pub async fn evict_expired(&self) -> Result<u64, sqlx::Error> {
+    pub async fn evict_expired(&self) -> Result<u64, StoreError> {
         shared!(self, t => t.evict_expired().await)
     }
 
@@ -175,7 +156,7 @@ impl Store {
     /// file guarantees that no other process computes. On PostgreSQL other
     /// processes may hold live computations, so nothing is taken over: a
     /// dead process's computations come back when their leases run out.
-    pub async fn requeue_interrupted(&self) -> Result<u64, sqlx::Error> {
+    pub async fn requeue_interrupted(&self) -> Result<u64, StoreError> {
         match self {
             Store::Sqlite(s) => s.requeue_interrupted().await,
             Store::Postgres(_) => Ok(0),
@@ -184,7 +165,7 @@ impl Store {
 
     /// Claims the oldest queued session (on PostgreSQL, or one whose lease
     /// ran out), atomically.
-    pub async fn claim(&self) -> Result<Option<Job>, sqlx::Error> {
+    pub async fn claim(&self) -> Result<Option<Job>, StoreError> {
         match self {
             Store::Sqlite(s) => s.claim().await,
             Store::Postgres(s) => s.claim().await,
@@ -194,7 +175,7 @@ impl Store {
     /// Renews this process's lease on a computation, storing its progress
     /// when given; whether the lease is still this process's (false: the
     /// session was deleted, or another process took it over).
-    pub async fn renew(&self, id: &str, progress: Option<Progress>) -> Result<bool, sqlx::Error> {
+    pub async fn renew(&self, id: &str, progress: Option<Progress>) -> Result<bool, StoreError> {
         match self {
             Store::Sqlite(_) => Ok(true),
             Store::Postgres(s) => s.renew(id, progress).await,
@@ -202,7 +183,7 @@ impl Store {
     }
 
     /// Puts one session back in the queue (its computation was interrupted).
-    pub async fn requeue(&self, id: &str) -> Result<(), sqlx::Error> {
+    pub async fn requeue(&self, id: &str) -> Result<(), StoreError> {
         match self {
             Store::Sqlite(s) => s.requeue(id).await,
             Store::Postgres(s) => s.requeue(id).await,
@@ -211,7 +192,7 @@ impl Store {
 
     /// Stores a finished computation; whether it was stored (false: the
     /// computation is no longer this process's).
-    pub async fn complete(&self, id: &str, computed: &Computed) -> Result<bool, sqlx::Error> {
+    pub async fn complete(&self, id: &str, computed: &Computed) -> Result<bool, StoreError> {
         match self {
             Store::Sqlite(s) => s.complete(id, computed).await,
             Store::Postgres(s) => s.complete(id, computed).await,
@@ -224,7 +205,7 @@ impl Store {
         id: &str,
         reason: &str,
         progress: Option<Progress>,
-    ) -> Result<bool, sqlx::Error> {
+    ) -> Result<bool, StoreError> {
         match self {
             Store::Sqlite(s) => s.fail(id, reason, progress).await,
             Store::Postgres(s) => s.fail(id, reason, progress).await,
@@ -234,7 +215,7 @@ impl Store {
     /// Appends an answer at its position and stores the step it leads to:
     /// once this returns `Ok(Recorded::Stored)`, the answer is durable.
     /// Answers to one session are applied one at a time, across processes.
-    pub async fn record_answer(&self, answer: RecordedAnswer) -> Result<Recorded, sqlx::Error> {
+    pub async fn record_answer(&self, answer: RecordedAnswer) -> Result<Recorded, StoreError> {
         match self {
             Store::Sqlite(s) => s.record_answer(answer).await.map(|()| Recorded::Stored),
             Store::Postgres(s) => s.record_answer(answer).await,
@@ -243,7 +224,7 @@ impl Store {
 
     /// A waiting session of a scenario takes what its scenario's
     /// computation came to; whether it was still waiting.
-    pub async fn adopt(&self, id: &str, adoption: &Adoption<'_>) -> Result<bool, sqlx::Error> {
+    pub async fn adopt(&self, id: &str, adoption: &Adoption<'_>) -> Result<bool, StoreError> {
         shared!(self, t => t.adopt(id, adoption).await)
     }
 
@@ -255,7 +236,7 @@ impl Store {
         statuses: StudyStatuses,
         after: i64,
         limit: i64,
-    ) -> Result<Vec<StudyRecord>, sqlx::Error> {
+    ) -> Result<Vec<StudyRecord>, StoreError> {
         match self {
             Store::Sqlite(s) => s.study_sessions(scenario, statuses, after, limit).await,
             Store::Postgres(s) => s.study_sessions(scenario, statuses, after, limit).await,
@@ -263,7 +244,7 @@ impl Store {
     }
 
     /// How many sessions a scenario has, and how many of them finished.
-    pub async fn session_counts(&self, scenario: &str) -> Result<SessionCounts, sqlx::Error> {
+    pub async fn session_counts(&self, scenario: &str) -> Result<SessionCounts, StoreError> {
         shared!(self, t => t.session_counts(scenario).await)
     }
 
@@ -273,25 +254,25 @@ impl Store {
         &self,
         scenario: &str,
         version: Option<i64>,
-    ) -> Result<Option<PriorRow>, sqlx::Error> {
+    ) -> Result<Option<PriorRow>, StoreError> {
         shared!(self, t => t.prior(scenario, version).await)
     }
 
     /// Stores a new version of a scenario's prior unless it exists (the
     /// same fit, stored by another process) or the scenario is gone;
     /// whether it was stored.
-    pub async fn insert_prior(&self, scenario: &str, row: &PriorRow) -> Result<bool, sqlx::Error> {
+    pub async fn insert_prior(&self, scenario: &str, row: &PriorRow) -> Result<bool, StoreError> {
         shared!(self, t => t.insert_prior(scenario, row).await)
     }
 
     /// Deletes a session and its answers (a scenario: with its sessions
     /// and priors) of `kind`; whether it existed.
-    pub async fn delete(&self, id: &str, kind: RowKind) -> Result<bool, sqlx::Error> {
+    pub async fn delete(&self, id: &str, kind: RowKind) -> Result<bool, StoreError> {
         shared!(self, t => t.delete(id, kind).await)
     }
 
     /// What the key whose SHA-256 is `digest` opens, if it is stored.
-    pub async fn access(&self, digest: &str) -> Result<Option<AccessRow>, sqlx::Error> {
+    pub async fn access(&self, digest: &str) -> Result<Option<AccessRow>, StoreError> {
         shared!(self, t => t.access(digest).await)
     }
 
@@ -302,7 +283,7 @@ impl Store {
         digest: &str,
         kind: KeyKind,
         session: &str,
-    ) -> Result<(), sqlx::Error> {
+    ) -> Result<(), StoreError> {
         shared!(self, t => t.add_key(digest, kind, session).await)
     }
 
@@ -311,41 +292,43 @@ impl Store {
         &self,
         scenario: &str,
         participant: &str,
-    ) -> Result<Option<String>, sqlx::Error> {
+    ) -> Result<Option<String>, StoreError> {
         shared!(self, t => t.joined(scenario, participant).await)
     }
 
     /// Closes a scenario to joins (the ones under way when it commits are
     /// taken, none after); whether it exists.
-    pub async fn close_scenario(&self, id: &str) -> Result<bool, sqlx::Error> {
+    pub async fn close_scenario(&self, id: &str) -> Result<bool, StoreError> {
         shared!(self, t => t.close_scenario(id).await)
     }
 
     /// A scenario's secret and the generation of its join key; none for no
     /// scenario.
-    pub async fn scenario_keys(&self, id: &str) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+    pub async fn scenario_keys(&self, id: &str) -> Result<Option<ScenarioKeys>, StoreError> {
         shared!(self, t => t.scenario_keys(id).await)
     }
 
     /// Replaces a scenario's join key by the next generation's (the old one
     /// opens nothing from then on); none for no scenario.
-    pub async fn replace_join_key(&self, id: &str) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+    pub async fn replace_join_key(&self, id: &str) -> Result<Option<ScenarioKeys>, StoreError> {
         shared!(self, t => t.replace_join_key(id).await)
     }
 
     /// Writes a consistent copy of the database to `destination` while the
     /// service keeps running (SQLite's `VACUUM INTO`; the file must not
     /// exist). PostgreSQL has its own tool for that: `pg_dump`.
-    pub async fn backup(&self, destination: &str) -> Result<(), sqlx::Error> {
+    pub async fn backup(&self, destination: &str) -> Result<(), StoreError> {
         match self {
             Store::Sqlite(s) => s.backup(destination).await,
-            Store::Postgres(_) => Err(sqlx::Error::Configuration(PG_BACKUP.into())),
+            Store::Postgres(_) => Err(StoreError::Database(sqlx::Error::Configuration(
+                PG_BACKUP.into(),
+            ))),
         }
     }
 
     /// The changes other processes make, as they are committed: PostgreSQL
     /// only (one process on SQLite sees its own changes).
-    pub async fn changes(&self) -> Result<Option<postgres::ChangeFeed>, sqlx::Error> {
+    pub async fn changes(&self) -> Result<Option<postgres::ChangeFeed>, StoreError> {
         match self {
             Store::Sqlite(_) => Ok(None),
             Store::Postgres(s) => s.changes().await.map(Some),

@@ -14,6 +14,7 @@
 //! JSON columns are `json` and written from text (`$n::json`): `jsonb`
 //! would reorder the keys of the bodies we give back.
 
+use super::error::StoreError;
 use std::str::FromStr;
 use std::sync::Arc;
 use std::time::Duration;
@@ -75,7 +76,7 @@ pub struct PgStore {
 
 impl PgStore {
     /// Connects to and migrates the database at `url`.
-    pub async fn connect(url: &str, lease: Duration) -> Result<PgStore, sqlx::Error> {
+    pub async fn connect(url: &str, lease: Duration) -> Result<PgStore, StoreError> {
         let connect = PgConnectOptions::from_str(url)?
             .application_name("implicit-goals")
             // Every statement here finds its rows by key, so one plan
@@ -121,7 +122,7 @@ impl PgStore {
         new: &NewSession<'_>,
         capacity: usize,
         key: Option<&IdempotencyKey<'_>>,
-    ) -> Result<Inserted, sqlx::Error> {
+    ) -> Result<Inserted, StoreError> {
         let row = PreparedInsert::of(new, capacity, key)?;
         let tables = self.tables.clone();
         self.inserts
@@ -136,7 +137,7 @@ impl PgStore {
         &self,
         id: &str,
         now: i64,
-    ) -> Result<Option<StoredSession>, sqlx::Error> {
+    ) -> Result<Option<StoredSession>, StoreError> {
         sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at, kind, scenario_id, prior_version, name,
@@ -150,13 +151,14 @@ impl PgStore {
         .bind(now)
         .fetch_optional(&self.pool)
         .await
+        .map_err(StoreError::from)
     }
 
     /// Claims the oldest claimable session. Queued sessions and expired
     /// leases are each found by a walk of the status index in queue order,
     /// so that a claim takes the same time however many sessions are
     /// stored (one condition with both would be a scan of the table).
-    pub(super) async fn claim(&self) -> Result<Option<Job>, sqlx::Error> {
+    pub(super) async fn claim(&self) -> Result<Option<Job>, StoreError> {
         sqlx::query_as::<_, Job>(
             "UPDATE sessions
              SET status = 'computing', attempts = attempts + 1, updated_at = $1,
@@ -174,13 +176,14 @@ impl PgStore {
         .bind(self.lease_ms)
         .fetch_optional(&self.pool)
         .await
+        .map_err(StoreError::from)
     }
 
     pub(super) async fn renew(
         &self,
         id: &str,
         progress: Option<Progress>,
-    ) -> Result<bool, sqlx::Error> {
+    ) -> Result<bool, StoreError> {
         sqlx::query(
             "UPDATE sessions
              SET lease_until = clock_timestamp() + $3 * interval '1 millisecond',
@@ -193,10 +196,11 @@ impl PgStore {
         .bind(progress.map(|p| json_text(&p)).transpose()?)
         .execute(&self.pool)
         .await
+        .map_err(StoreError::from)
         .map(|r| r.rows_affected() == 1)
     }
 
-    pub(super) async fn requeue(&self, id: &str) -> Result<(), sqlx::Error> {
+    pub(super) async fn requeue(&self, id: &str) -> Result<(), StoreError> {
         sqlx::query(
             "UPDATE sessions SET status = 'queued', updated_at = $3, lease_owner = NULL,
                     lease_until = NULL
@@ -207,17 +211,14 @@ impl PgStore {
         .bind(now_rfc3339())
         .execute(&self.pool)
         .await
+        .map_err(StoreError::from)
         .map(|_| ())
     }
 
-    pub(super) async fn complete(
-        &self,
-        id: &str,
-        computed: &Computed,
-    ) -> Result<bool, sqlx::Error> {
+    pub(super) async fn complete(&self, id: &str, computed: &Computed) -> Result<bool, StoreError> {
         sqlx::query(
             "UPDATE sessions SET status = $3, progress = $4::json, analysis = $5,
-                    results = $6::json, step = $7::json, warnings = $8::json, updated_at = $9,
+                    step = $6::json, warnings = $7::json, updated_at = $8,
                     lease_owner = NULL, lease_until = NULL
              WHERE id = $1 AND status = 'computing' AND lease_owner = $2",
         )
@@ -226,12 +227,12 @@ impl PgStore {
         .bind(computed.status)
         .bind(json_text(&computed.progress)?)
         .bind(&computed.analysis)
-        .bind(json_text(&computed.results)?)
         .bind(json_text(&computed.step)?)
         .bind(json_text(&computed.warnings)?)
         .bind(now_rfc3339())
         .execute(&self.pool)
         .await
+        .map_err(StoreError::from)
         .map(|r| r.rows_affected() == 1)
     }
 
@@ -240,7 +241,7 @@ impl PgStore {
         id: &str,
         reason: &str,
         progress: Option<Progress>,
-    ) -> Result<bool, sqlx::Error> {
+    ) -> Result<bool, StoreError> {
         sqlx::query(
             "UPDATE sessions SET status = 'failed', failure = $3,
                     progress = COALESCE($4::json, progress), updated_at = $5,
@@ -254,6 +255,7 @@ impl PgStore {
         .bind(now_rfc3339())
         .execute(&self.pool)
         .await
+        .map_err(StoreError::from)
         .map(|r| r.rows_affected() == 1)
     }
 
@@ -267,7 +269,7 @@ impl PgStore {
     pub(super) async fn record_answer(
         &self,
         answer: RecordedAnswer,
-    ) -> Result<Recorded, sqlx::Error> {
+    ) -> Result<Recorded, StoreError> {
         let store = self.clone();
         self.answers
             .commit(answer, &self.committing_answers, move |answers| {
@@ -285,7 +287,7 @@ impl PgStore {
     async fn store_answers(
         &self,
         answers: &[Arc<RecordedAnswer>],
-    ) -> Result<Vec<Recorded>, sqlx::Error> {
+    ) -> Result<Vec<Recorded>, StoreError> {
         let now = now_rfc3339();
         let rounds = rounds_of(answers);
         let mut results = vec![Recorded::Gone; answers.len()];
@@ -307,7 +309,7 @@ impl PgStore {
         statuses: StudyStatuses,
         after: i64,
         limit: i64,
-    ) -> Result<Vec<StudyRecord>, sqlx::Error> {
+    ) -> Result<Vec<StudyRecord>, StoreError> {
         sqlx::query_as::<_, StudyRecord>(
             "SELECT seq, id, status, created_at, finished_at, prior_version, name, step,
                     participant, attributes, consented_at, abandons_at,
@@ -330,9 +332,10 @@ impl PgStore {
         .bind(now_millis())
         .fetch_all(&self.pool)
         .await
+        .map_err(StoreError::from)
     }
 
-    pub(super) async fn changes(&self) -> Result<ChangeFeed, sqlx::Error> {
+    pub(super) async fn changes(&self) -> Result<ChangeFeed, StoreError> {
         let mut listener = PgListener::connect_with(&self.pool).await?;
         listener.listen(CHANNEL).await?;
         Ok(ChangeFeed { listener })
@@ -385,7 +388,7 @@ async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
     round: &[usize],
     now: &str,
     results: &mut [Recorded],
-) -> Result<(), sqlx::Error> {
+) -> Result<(), StoreError> {
     let round_answers: Vec<&RecordedAnswer> = round.iter().map(|&i| &*answers[i]).collect();
     let texts = |f: fn(&RecordedAnswer) -> &str| -> Vec<&str> {
         round_answers.iter().map(|a| f(a)).collect()
@@ -484,8 +487,8 @@ async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
     .fetch_all(executor)
     .await?;
     if outcomes.len() != round.len() {
-        return Err(sqlx::Error::Protocol(
-            "an append answered for another number of answers".into(),
+        return Err(StoreError::Miscounted(
+            "an append answered for another number of answers",
         ));
     }
     for (&i, (stored, present)) in round.iter().zip(outcomes) {

@@ -2,6 +2,7 @@
 //! already encoded, so that it can wait for the next group commit (the
 //! insert itself is [`super::tables`]'s).
 
+use super::error::StoreError;
 use super::idempotency::IdempotencyKey;
 use super::records::{NewSession, RowKind};
 use crate::clock::now_millis;
@@ -42,8 +43,8 @@ pub(super) struct PreparedInsert {
 }
 
 /// A value's JSON text, to bind to a JSON column.
-pub(super) fn json_text<T: serde::Serialize + ?Sized>(value: &T) -> Result<String, sqlx::Error> {
-    serde_json::to_string(value).map_err(|e| sqlx::Error::Encode(Box::new(e)))
+pub(super) fn json_text<T: serde::Serialize + ?Sized>(value: &T) -> Result<String, StoreError> {
+    Ok(serde_json::to_string(value)?)
 }
 
 impl PreparedInsert {
@@ -51,7 +52,7 @@ impl PreparedInsert {
         new: &NewSession<'_>,
         capacity: usize,
         key: Option<&IdempotencyKey<'_>>,
-    ) -> Result<Self, sqlx::Error> {
+    ) -> Result<Self, StoreError> {
         let start = new.of_scenario.as_ref().and_then(|o| o.start.as_ref());
         Ok(PreparedInsert {
             id: new.id.to_owned(),

@@ -2,14 +2,15 @@
 //! computation and of an answer, what an insert or an answer did, the
 //! changes the database announces, and how a status is stored.
 
+use super::error::StoreError;
 use sqlx::types::Json;
 use sqlx::FromRow;
 
 use super::columns::{stored_by_name, Named};
+use super::steps::{StepRecord, StoredStep};
 
 use crate::views::results::ResultsView;
 use crate::views::status::{Progress, Status};
-use crate::views::step::StepView;
 use crate::views::study::StudyAnswer;
 
 /// A stored session.
@@ -31,10 +32,12 @@ pub struct SessionRow {
     pub progress: Option<Json<Option<Progress>>>,
     /// The planner's analysis, in [`super::analysis`]'s format.
     pub analysis: Option<String>,
-    /// The results view.
+    /// The results in words, as rows written before steps were stored as
+    /// records hold them; none in the rows written now (the results are
+    /// rendered from the session's analysis).
     pub results: Option<Json<ResultsView>>,
-    /// The step view.
-    pub step: Option<Json<StepView>>,
+    /// The current step.
+    pub step: Option<Json<StoredStep>>,
     /// Why it failed.
     pub failure: Option<String>,
     /// When it expires, in milliseconds since the Unix epoch (none: never).
@@ -135,9 +138,8 @@ pub(super) struct StoredSession {
 }
 
 impl StoredSession {
-    pub(super) fn into_parts(self) -> Result<(SessionRow, Vec<AnswerRow>), sqlx::Error> {
-        let answers: Vec<(String, bool)> =
-            serde_json::from_str(&self.answers).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
+    pub(super) fn into_parts(self) -> Result<(SessionRow, Vec<AnswerRow>), StoreError> {
+        let answers: Vec<(String, bool)> = serde_json::from_str(&self.answers)?;
         let answers = answers
             .into_iter()
             .map(|(state, is_subgoal)| AnswerRow { state, is_subgoal })
@@ -175,10 +177,8 @@ pub struct Computed {
     pub progress: Option<Progress>,
     /// Analysis, in [`super::analysis`]'s format.
     pub analysis: String,
-    /// Results view.
-    pub results: ResultsView,
-    /// Step view.
-    pub step: StepView,
+    /// The first step.
+    pub step: StepRecord,
     /// Warnings, in words.
     pub warnings: Vec<String>,
 }
@@ -315,7 +315,7 @@ pub struct Started<'a> {
     /// version's, not stored with the session.
     pub prior_version: i64,
     /// The first step under it.
-    pub step: &'a StepView,
+    pub step: &'a StoredStep,
     /// The scenario computation's last progress.
     pub progress: Option<Progress>,
 }
@@ -373,8 +373,8 @@ pub struct StudyRecord {
     pub prior_version: Option<i64>,
     /// Its given name.
     pub name: Option<String>,
-    /// The step view (its outcome).
-    pub step: Option<Json<StepView>>,
+    /// Its step (its outcome, once finished).
+    pub step: Option<Json<StoredStep>>,
     /// Who joined in it.
     pub participant: Option<String>,
     /// What they brought (a JSON object of strings, as text).
@@ -390,7 +390,7 @@ pub struct StudyRecord {
 
 impl StudyRecord {
     /// Its answers in order.
-    pub fn timed_answers(&self) -> Result<Vec<StudyAnswer>, sqlx::Error> {
+    pub fn timed_answers(&self) -> Result<Vec<StudyAnswer>, StoreError> {
         type Stored = (
             String,
             bool,
@@ -399,8 +399,7 @@ impl StudyRecord {
             Option<String>,
             Option<i64>,
         );
-        let raw: Vec<Stored> =
-            serde_json::from_str(&self.answers).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
+        let raw: Vec<Stored> = serde_json::from_str(&self.answers)?;
         Ok(raw
             .into_iter()
             .map(
@@ -471,8 +470,8 @@ pub struct RecordedAnswer {
     pub asked: bool,
     /// The session's status after it.
     pub status: Status,
-    /// The step view after it.
-    pub step: StepView,
+    /// The step after it.
+    pub step: StepRecord,
     /// The analysis, when taking the step changed it.
     pub analysis: Option<String>,
     /// All of the session's warnings, when taking the step added one.
@@ -490,7 +489,7 @@ impl RecordedAnswer {
     /// for it, applied to the row in memory.
     pub fn apply(&self, row: &mut SessionRow, answers: &mut Vec<AnswerRow>) {
         row.status = self.status;
-        row.step = Some(sqlx::types::Json(self.step.clone()));
+        row.step = Some(sqlx::types::Json(StoredStep::Record(self.step.clone())));
         row.expires_at = self.expires_at;
         row.abandons_at = self.abandons_at;
         if let Some(analysis) = &self.analysis {

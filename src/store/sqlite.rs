@@ -2,6 +2,7 @@
 //! file sees to that): a worker claims the oldest queued session with one
 //! `UPDATE … RETURNING`, and answers are group-committed.
 
+use super::error::StoreError;
 use std::str::FromStr;
 use std::sync::Arc;
 use std::time::Duration;
@@ -39,7 +40,7 @@ pub struct SqliteStore {
 
 impl SqliteStore {
     /// Opens (creating if missing) and migrates the database at `url`.
-    pub async fn connect(url: &str) -> Result<SqliteStore, sqlx::Error> {
+    pub async fn connect(url: &str) -> Result<SqliteStore, StoreError> {
         let options = SqliteConnectOptions::from_str(url)?
             .create_if_missing(true)
             .journal_mode(SqliteJournalMode::Wal)
@@ -86,7 +87,7 @@ impl SqliteStore {
         new: &NewSession<'_>,
         capacity: usize,
         key: Option<&IdempotencyKey<'_>>,
-    ) -> Result<Inserted, sqlx::Error> {
+    ) -> Result<Inserted, StoreError> {
         let row = PreparedInsert::of(new, capacity, key)?;
         let tables = self.tables.clone();
         self.inserts
@@ -102,7 +103,7 @@ impl SqliteStore {
         &self,
         id: &str,
         now: i64,
-    ) -> Result<Option<StoredSession>, sqlx::Error> {
+    ) -> Result<Option<StoredSession>, StoreError> {
         sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at, kind, scenario_id, prior_version, name,
@@ -117,10 +118,11 @@ impl SqliteStore {
         .bind(now)
         .fetch_optional(&self.pool)
         .await
+        .map_err(StoreError::from)
     }
 
     /// Puts sessions a crashed or stopped process was computing back in the queue.
-    pub async fn requeue_interrupted(&self) -> Result<u64, sqlx::Error> {
+    pub async fn requeue_interrupted(&self) -> Result<u64, StoreError> {
         let _writing = self.writes.lock().await;
         sqlx::query(
             "UPDATE sessions SET status = 'queued', updated_at = $1 WHERE status = 'computing'",
@@ -128,11 +130,12 @@ impl SqliteStore {
         .bind(now_rfc3339())
         .execute(&self.pool)
         .await
+        .map_err(StoreError::from)
         .map(|r| r.rows_affected())
     }
 
     /// Claims the oldest queued session, atomically.
-    pub async fn claim(&self) -> Result<Option<Job>, sqlx::Error> {
+    pub async fn claim(&self) -> Result<Option<Job>, StoreError> {
         let _writing = self.writes.lock().await;
         sqlx::query_as::<_, Job>(
             "UPDATE sessions SET status = 'computing', attempts = attempts + 1, updated_at = $1
@@ -143,10 +146,11 @@ impl SqliteStore {
         .bind(now_rfc3339())
         .fetch_optional(&self.pool)
         .await
+        .map_err(StoreError::from)
     }
 
     /// Puts one session back in the queue (its computation was interrupted).
-    pub async fn requeue(&self, id: &str) -> Result<(), sqlx::Error> {
+    pub async fn requeue(&self, id: &str) -> Result<(), StoreError> {
         let _writing = self.writes.lock().await;
         sqlx::query(
             "UPDATE sessions SET status = 'queued', updated_at = $2 WHERE id = $1 AND status = 'computing'",
@@ -155,27 +159,28 @@ impl SqliteStore {
         .bind(now_rfc3339())
         .execute(&self.pool)
         .await
+        .map_err(StoreError::from)
         .map(|_| ())
     }
 
     /// Stores a finished computation.
-    pub async fn complete(&self, id: &str, computed: &Computed) -> Result<bool, sqlx::Error> {
+    pub async fn complete(&self, id: &str, computed: &Computed) -> Result<bool, StoreError> {
         let _writing = self.writes.lock().await;
         sqlx::query(
-            "UPDATE sessions SET status = $2, progress = $3, analysis = $4, results = $5,
-                    step = $6, warnings = $7, updated_at = $8
+            "UPDATE sessions SET status = $2, progress = $3, analysis = $4, step = $5,
+                    warnings = $6, updated_at = $7
              WHERE id = $1 AND status = 'computing'",
         )
         .bind(id)
         .bind(computed.status)
         .bind(Json(&computed.progress))
         .bind(&computed.analysis)
-        .bind(Json(&computed.results))
         .bind(Json(&computed.step))
         .bind(Json(&computed.warnings))
         .bind(now_rfc3339())
         .execute(&self.pool)
         .await
+        .map_err(StoreError::from)
         .map(|r| r.rows_affected() == 1)
     }
 
@@ -185,7 +190,7 @@ impl SqliteStore {
         id: &str,
         reason: &str,
         progress: Option<Progress>,
-    ) -> Result<bool, sqlx::Error> {
+    ) -> Result<bool, StoreError> {
         let _writing = self.writes.lock().await;
         sqlx::query(
             "UPDATE sessions SET status = 'failed', failure = $2, progress = COALESCE($3, progress),
@@ -198,6 +203,7 @@ impl SqliteStore {
         .bind(now_rfc3339())
         .execute(&self.pool)
         .await
+        .map_err(StoreError::from)
         .map(|r| r.rows_affected() == 1)
     }
 
@@ -206,7 +212,7 @@ impl SqliteStore {
     /// returns `Ok`, the answer is durable.
     ///
     /// Group-committed ([`Queue::commit`]) under the one write lock.
-    pub async fn record_answer(&self, answer: RecordedAnswer) -> Result<(), sqlx::Error> {
+    pub async fn record_answer(&self, answer: RecordedAnswer) -> Result<(), StoreError> {
         let store = self.clone();
         self.answers
             .commit(answer, &self.writes, move |answers| {
@@ -219,7 +225,7 @@ impl SqliteStore {
             .await
     }
 
-    async fn insert_answers(&self, answers: &[Arc<RecordedAnswer>]) -> Result<(), sqlx::Error> {
+    async fn insert_answers(&self, answers: &[Arc<RecordedAnswer>]) -> Result<(), StoreError> {
         let now = now_rfc3339();
         let mut tx = self.pool.begin().await?;
         for answer in answers {
@@ -258,7 +264,7 @@ impl SqliteStore {
             .execute(&mut *tx)
             .await?;
         }
-        tx.commit().await
+        Ok(tx.commit().await?)
     }
 
     /// Up to `limit` sessions of a scenario of `statuses` after `after` (a
@@ -269,7 +275,7 @@ impl SqliteStore {
         statuses: StudyStatuses,
         after: i64,
         limit: i64,
-    ) -> Result<Vec<StudyRecord>, sqlx::Error> {
+    ) -> Result<Vec<StudyRecord>, StoreError> {
         sqlx::query_as::<_, StudyRecord>(
             "SELECT seq, id, status, created_at, finished_at, prior_version, name, step,
                     participant, attributes, consented_at, abandons_at,
@@ -296,15 +302,17 @@ impl SqliteStore {
         .bind(now_millis())
         .fetch_all(&self.pool)
         .await
+        .map_err(StoreError::from)
     }
 
     /// Writes a consistent copy of the database to `destination` while the
     /// service keeps running (SQLite's `VACUUM INTO`). The file must not exist.
-    pub async fn backup(&self, destination: &str) -> Result<(), sqlx::Error> {
+    pub async fn backup(&self, destination: &str) -> Result<(), StoreError> {
         sqlx::query("VACUUM INTO $1")
             .bind(destination)
             .execute(&self.pool)
             .await
+            .map_err(StoreError::from)
             .map(|_| ())
     }
 

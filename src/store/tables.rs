@@ -3,6 +3,7 @@
 //! leases, the answer append, the reads that gather a session's answers
 //! (each database has its own JSON aggregate), the change feed and backups.
 
+use super::error::StoreError;
 use std::sync::Arc;
 
 use sqlx::{Database, Encode, Executor, FromRow, IntoArguments, Pool, Type};
@@ -116,10 +117,11 @@ where
     }
 
     /// Checks that the database answers.
-    pub(super) async fn ping(&self) -> Result<(), sqlx::Error> {
+    pub(super) async fn ping(&self) -> Result<(), StoreError> {
         sqlx::query("SELECT 1")
             .execute(&self.pool)
             .await
+            .map_err(StoreError::from)
             .map(|_| ())
     }
 
@@ -128,7 +130,7 @@ where
     pub(super) async fn insert_rows(
         &self,
         rows: &[Arc<PreparedInsert>],
-    ) -> Result<Vec<Inserted>, sqlx::Error> {
+    ) -> Result<Vec<Inserted>, StoreError> {
         let mut tx = self.pool.begin().await?;
         if let Some(lock) = self.creation_lock {
             sqlx::query(lock).execute(&mut *tx).await?;
@@ -143,7 +145,7 @@ where
 
     /// Deletes every expired session and its answers, and the idempotency
     /// keys past their window; how many sessions.
-    pub(super) async fn evict_expired(&self) -> Result<u64, sqlx::Error> {
+    pub(super) async fn evict_expired(&self) -> Result<u64, StoreError> {
         let _writing = self.writing().await;
         let now = now_millis();
         sqlx::query("DELETE FROM idempotency_keys WHERE created_at <= $1")
@@ -156,6 +158,7 @@ where
             .bind(now)
             .execute(&self.pool)
             .await
+            .map_err(StoreError::from)
             .map(|r| r.rows_affected())
     }
 
@@ -165,7 +168,7 @@ where
         &self,
         id: &str,
         adoption: &Adoption<'_>,
-    ) -> Result<bool, sqlx::Error> {
+    ) -> Result<bool, StoreError> {
         let _writing = self.writing().await;
         let now = now_rfc3339();
         let adopted = match adoption {
@@ -205,10 +208,7 @@ where
     }
 
     /// How many sessions a scenario has, and how many finished.
-    pub(super) async fn session_counts(
-        &self,
-        scenario: &str,
-    ) -> Result<SessionCounts, sqlx::Error> {
+    pub(super) async fn session_counts(&self, scenario: &str) -> Result<SessionCounts, StoreError> {
         sqlx::query_as(
             "SELECT COUNT(*) AS sessions,
                     COALESCE(SUM(CASE WHEN status = 'finished' THEN 1 ELSE 0 END), 0) AS finished
@@ -217,6 +217,7 @@ where
         .bind(scenario)
         .fetch_one(&self.pool)
         .await
+        .map_err(StoreError::from)
     }
 
     /// A stored version of a scenario's prior; with no version, the latest.
@@ -224,7 +225,7 @@ where
         &self,
         scenario: &str,
         version: Option<i64>,
-    ) -> Result<Option<PriorRow>, sqlx::Error> {
+    ) -> Result<Option<PriorRow>, StoreError> {
         sqlx::query_as(
             "SELECT version, sessions_used, prior FROM scenario_priors
              WHERE scenario_id = $1 AND ($2 IS NULL OR version = $2)
@@ -234,6 +235,7 @@ where
         .bind(version)
         .fetch_optional(&self.pool)
         .await
+        .map_err(StoreError::from)
     }
 
     /// Stores a new version of a scenario's prior unless that version
@@ -243,7 +245,7 @@ where
         &self,
         scenario: &str,
         row: &PriorRow,
-    ) -> Result<bool, sqlx::Error> {
+    ) -> Result<bool, StoreError> {
         let _writing = self.writing().await;
         sqlx::query(
             "INSERT INTO scenario_priors (scenario_id, version, sessions_used, prior, created_at)
@@ -257,23 +259,25 @@ where
         .bind(now_rfc3339().as_str())
         .execute(&self.pool)
         .await
+        .map_err(StoreError::from)
         .map(|r| r.rows_affected() == 1)
     }
 
     /// Deletes a row of `kind` with its answers (a scenario: with its
     /// sessions and priors); whether it existed.
-    pub(super) async fn delete(&self, id: &str, kind: RowKind) -> Result<bool, sqlx::Error> {
+    pub(super) async fn delete(&self, id: &str, kind: RowKind) -> Result<bool, StoreError> {
         let _writing = self.writing().await;
         sqlx::query("DELETE FROM sessions WHERE id = $1 AND kind = $2")
             .bind(id)
             .bind(kind)
             .execute(&self.pool)
             .await
+            .map_err(StoreError::from)
             .map(|r| r.rows_affected() > 0)
     }
 
     /// What the key with `digest` opens.
-    pub(super) async fn access(&self, digest: &str) -> Result<Option<AccessRow>, sqlx::Error> {
+    pub(super) async fn access(&self, digest: &str) -> Result<Option<AccessRow>, StoreError> {
         access::lookup(&self.pool, digest).await
     }
 
@@ -283,7 +287,7 @@ where
         digest: &str,
         kind: KeyKind,
         session: &str,
-    ) -> Result<(), sqlx::Error> {
+    ) -> Result<(), StoreError> {
         let _writing = self.writing().await;
         let mut connection = self.pool.acquire().await?;
         access::add_key::<DB>(
@@ -301,21 +305,18 @@ where
         &self,
         scenario: &str,
         participant: &str,
-    ) -> Result<Option<String>, sqlx::Error> {
+    ) -> Result<Option<String>, StoreError> {
         joins::joined(&self.pool, scenario, participant).await
     }
 
     /// Closes a scenario to joins; whether it exists.
-    pub(super) async fn close_scenario(&self, id: &str) -> Result<bool, sqlx::Error> {
+    pub(super) async fn close_scenario(&self, id: &str) -> Result<bool, StoreError> {
         let _writing = self.writing().await;
         joins::close(&self.pool, id, &now_rfc3339()).await
     }
 
     /// A scenario's secret and join key generation.
-    pub(super) async fn scenario_keys(
-        &self,
-        id: &str,
-    ) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+    pub(super) async fn scenario_keys(&self, id: &str) -> Result<Option<ScenarioKeys>, StoreError> {
         access::scenario_keys(&self.pool, id).await
     }
 
@@ -323,7 +324,7 @@ where
     pub(super) async fn replace_join_key(
         &self,
         id: &str,
-    ) -> Result<Option<ScenarioKeys>, sqlx::Error> {
+    ) -> Result<Option<ScenarioKeys>, StoreError> {
         let _writing = self.writing().await;
         let mut tx = self.pool.begin().await?;
         let moved = access::replace_join_key::<DB>(&mut tx, id, now_millis()).await?;
@@ -337,7 +338,7 @@ where
     async fn insert_row(
         connection: &mut DB::Connection,
         row: &PreparedInsert,
-    ) -> Result<Inserted, sqlx::Error> {
+    ) -> Result<Inserted, StoreError> {
         if let Some((key, body_hash)) = &row.key {
             let key = IdempotencyKey { key, body_hash };
             if let Some(known) = idempotency::known::<DB>(&mut *connection, &key, row.now).await? {
@@ -410,7 +411,7 @@ where
         connection: &mut DB::Connection,
         scenario: &str,
         max_sessions: Option<i64>,
-    ) -> Result<Option<Inserted>, sqlx::Error> {
+    ) -> Result<Option<Inserted>, StoreError> {
         let closed: Option<(Option<String>,)> =
             sqlx::query_as("SELECT closed_at FROM sessions WHERE id = $1")
                 .bind(scenario)

@@ -1,8 +1,10 @@
 //! The bodies the service answers with, rendered from the planning core's
-//! results: the session body and each of its parts, the questions, the
-//! policies, the options echo, the words of warnings and the study data.
+//! results through a session's [`lexicon`]: the session body and each of
+//! its parts, the questions, the policies, the options echo, the words of
+//! warnings and the study data.
 
 pub mod body;
+pub mod lexicon;
 pub mod options;
 pub mod policy;
 pub mod question;

@@ -6,7 +6,9 @@ use serde::{Deserialize, Serialize};
 
 use implicit_goals_core::analysis::outcome::{Outcome, PolicyFor};
 use implicit_goals_core::product::Memory;
-use implicit_goals_core::{Planner, Task};
+use implicit_goals_core::Task;
+
+use super::lexicon::Lexicon;
 
 use super::results::exact;
 
@@ -115,9 +117,9 @@ fn ids(task: &Task, states: &[u32]) -> Vec<String> {
         .collect()
 }
 
-fn plan_view(planner: &Planner, plan: &PolicyFor) -> PlanView {
-    let task = planner.task();
-    let candidates = &planner.analysis().candidates;
+fn plan_view(words: &Lexicon, plan: &PolicyFor) -> PlanView {
+    let task = words.task();
+    let candidates = &words.analysis().candidates;
     let id = |s: u32| task.states[s as usize].id.clone();
     let rules = plan
         .rules
@@ -159,11 +161,11 @@ fn plan_view(planner: &Planner, plan: &PolicyFor) -> PlanView {
 }
 
 /// The outcome as the body shows it.
-pub fn outcome_view(planner: &Planner, outcome: &Outcome) -> OutcomeView {
-    let task = planner.task();
+pub(super) fn outcome_view(words: &Lexicon, outcome: &Outcome) -> OutcomeView {
+    let task = words.task();
     match outcome {
         Outcome::Achievable(plan) => {
-            let plan = plan_view(planner, plan);
+            let plan = plan_view(words, plan);
             OutcomeView::Achievable {
                 subgoals: plan.subgoals,
                 value: plan.value,
@@ -181,7 +183,7 @@ pub fn outcome_view(planner: &Planner, outcome: &Outcome) -> OutcomeView {
         } => OutcomeView::Infeasible {
             confirmed: ids(task, confirmed),
             unachievable_core: ids(task, unachievable_core),
-            best_effort: best_effort.as_ref().map(|p| plan_view(planner, p)),
+            best_effort: best_effort.as_ref().map(|p| plan_view(words, p)),
         },
     }
 }

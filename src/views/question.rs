@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use implicit_goals_core::Planner;
+use super::lexicon::Lexicon;
 
 /// A candidate in the words a person is asked about it (docs/api.md, Questions).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -20,8 +20,8 @@ pub struct CandidateQuestion {
 
 /// The question and explanation of candidate `candidate`: the same words
 /// as in `next_query` when it is asked.
-pub fn candidate_question(planner: &Planner, candidate: usize) -> CandidateQuestion {
-    let (task, analysis) = (planner.task(), planner.analysis());
+pub fn candidate_question(words: &Lexicon, candidate: usize) -> CandidateQuestion {
+    let (task, analysis) = (words.task(), words.analysis());
     let state = analysis.candidates[candidate] as usize;
     let label = task.states[state].display_label();
     let models = &analysis.bottleneck_in[candidate];
@@ -34,9 +34,9 @@ pub fn candidate_question(planner: &Planner, candidate: usize) -> CandidateQuest
 }
 
 /// Every candidate's question and explanation, in candidate order.
-pub fn candidate_questions(planner: &Planner) -> Vec<CandidateQuestion> {
-    (0..planner.analysis().candidates.len())
-        .map(|i| candidate_question(planner, i))
+pub fn candidate_questions(words: &Lexicon) -> Vec<CandidateQuestion> {
+    (0..words.analysis().candidates.len())
+        .map(|i| candidate_question(words, i))
         .collect()
 }
 

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use implicit_goals_core::sets::CandidateSet;
-use implicit_goals_core::Planner;
+use implicit_goals_core::{Analysis, Task};
 
 /// One entry of `candidates`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -58,10 +58,9 @@ pub struct ResultsView {
     pub expected_cost: ExpectedCost,
 }
 
-/// Renders the analysis part of the body.
-pub fn results_view(planner: &Planner) -> ResultsView {
-    let task = planner.task();
-    let analysis = planner.analysis();
+/// Renders the analysis part of the body (once per planner: see
+/// [`super::lexicon::Lexicon::results`]).
+pub(super) fn results_view(task: &Task, analysis: &Analysis) -> ResultsView {
     let candidates = analysis
         .candidates
         .iter()

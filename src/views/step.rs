@@ -2,7 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use implicit_goals_core::{Planner, Step};
+use implicit_goals_core::Step;
+
+use super::lexicon::Lexicon;
 
 use super::policy::{outcome_view, OutcomeView};
 use super::question::candidate_question;
@@ -37,30 +39,36 @@ pub struct StepView {
     pub outcome: Option<OutcomeView>,
 }
 
-/// Renders a step after `asked_so_far` answers.
-pub fn step_view(planner: &Planner, step: &Step, asked_so_far: usize) -> StepView {
+/// `step` after `asked_so_far` answers in words; `None` when it names a
+/// candidate, state or action the session does not have (a stored step
+/// that is not this session's).
+pub fn step_view(words: &Lexicon, step: &Step, asked_so_far: usize) -> Option<StepView> {
+    words.fits(step).then(|| render(words, step, asked_so_far))
+}
+
+fn render(words: &Lexicon, step: &Step, asked_so_far: usize) -> StepView {
     match step {
         Step::Ask {
             candidate,
             expected_remaining_cost,
         } => {
-            let words = candidate_question(planner, *candidate);
+            let question = candidate_question(words, *candidate);
             StepView {
                 next_query: Some(NextQuery {
-                    state: words.state,
-                    label: words.label,
-                    bottleneck_in: planner.analysis().bottleneck_in[*candidate].clone(),
+                    state: question.state,
+                    label: question.label,
+                    bottleneck_in: words.analysis().bottleneck_in[*candidate].clone(),
                     expected_remaining_cost: *expected_remaining_cost,
                     asked_so_far,
-                    question: words.question,
-                    explanation: words.explanation,
+                    question: question.question,
+                    explanation: question.explanation,
                 }),
                 outcome: None,
             }
         }
         Step::Finished(outcome) => StepView {
             next_query: None,
-            outcome: Some(outcome_view(planner, outcome)),
+            outcome: Some(outcome_view(words, outcome)),
         },
     }
 }

@@ -7,8 +7,8 @@ use std::time::Duration;
 use axum::http::StatusCode;
 use implicit_goals::settings::Settings;
 use implicit_goals::store::records::{Recorded, RecordedAnswer};
+use implicit_goals::store::steps::StepRecord;
 use implicit_goals::views::status::Status;
-use implicit_goals::views::step::StepView;
 use implicit_goals_testkit::fixtures::{grid, museum};
 use serde_json::json;
 
@@ -186,9 +186,10 @@ async fn answers_committed_together_are_each_checked_at_their_position() {
         is_subgoal: false,
         asked: false,
         status: Status::AwaitingAnswer,
-        step: StepView {
-            next_query: None,
-            outcome: None,
+        step: StepRecord::Ask {
+            candidate: 0,
+            expected_remaining_cost: 1.0,
+            asked_so_far: position + 1,
         },
         analysis: None,
         warnings: None,

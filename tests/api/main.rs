@@ -33,6 +33,7 @@ mod scenario_support;
 mod scenarios;
 mod sessions;
 mod soak;
+mod stored_steps;
 mod study;
 mod validation;
 mod waiting;

@@ -5,6 +5,7 @@
 use axum::http::StatusCode;
 use implicit_goals::request::parse_session_request;
 use implicit_goals::settings::Settings;
+use implicit_goals::views::lexicon::Lexicon;
 use implicit_goals::views::step::step_view;
 use implicit_goals_core::{Budget, Planner, Step};
 use implicit_goals_testkit::fixtures::{grid, museum};
@@ -43,7 +44,7 @@ fn reference_outcome(body: &Value, truth: &[&str]) -> (Vec<String>, Value) {
                 asked.push(id);
             }
             Step::Finished(_) => {
-                let view = step_view(&planner, &step, answers.len());
+                let view = step_view(&Lexicon::of(&planner), &step, answers.len()).unwrap();
                 return (asked, serde_json::to_value(view.outcome).unwrap());
             }
         }

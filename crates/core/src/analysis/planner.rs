@@ -2,6 +2,8 @@
 //! answers, the next question or the outcome with its checked policy; the
 //! one rule for a session's tier ([`TierChoice::of`]).
 
+use std::sync::Arc;
+
 use rustc_hash::FxHashMap;
 
 use super::errors::PlanError;
@@ -91,7 +93,9 @@ impl TierChoice {
 /// later steps cheap.
 pub struct Planner {
     budget: Budget,
-    task: Task,
+    /// Shared, so that what renders a session's words keeps it without
+    /// the planner's lock.
+    task: Arc<Task>,
     analysis: Analysis,
     oracle: Oracle,
     queries: QueryModel,
@@ -266,7 +270,7 @@ impl Planner {
             prior,
             solver,
             budget,
-            task,
+            task: Arc::new(task),
             analysis,
             oracle,
             queries,
@@ -336,6 +340,11 @@ impl Planner {
     /// The task.
     pub fn task(&self) -> &Task {
         &self.task
+    }
+
+    /// The task, shared.
+    pub fn shared_task(&self) -> Arc<Task> {
+        Arc::clone(&self.task)
     }
 
     /// The analysis.
