@@ -15,7 +15,7 @@ use futures_util::stream::{self, Stream};
 use serde_json::{json, Value};
 use tokio::sync::watch;
 
-use crate::operations::{scenario_snapshot, snapshot};
+use crate::operations::{scenario_snapshot, snapshot, SessionId};
 use crate::problem::Problem;
 use crate::state::AppState;
 use crate::views::body::SessionBody;
@@ -60,7 +60,7 @@ enum Source {
 type Announced = ((&'static str, Value), Option<String>);
 
 /// The current event of `id`.
-async fn current(state: &AppState, source: Source, id: &str) -> Result<Announced, Problem> {
+async fn current(state: &AppState, source: Source, id: &SessionId) -> Result<Announced, Problem> {
     Ok(match source {
         Source::Session => {
             let now = snapshot(state, id).await?;
@@ -76,7 +76,7 @@ async fn current(state: &AppState, source: Source, id: &str) -> Result<Announced
 /// The stream's state between events.
 struct Feed {
     state: AppState,
-    id: String,
+    id: SessionId,
     /// The next event's id.
     next_id: u64,
     /// The last event sent, not to send it twice.
@@ -106,7 +106,7 @@ impl Feed {
             // Subscribed before reading, so a change in between still wakes.
             let mut changes = match self.changes.take() {
                 Some(changes) => changes,
-                None => self.state.live.changes.watch(&self.id),
+                None => self.state.live.changes.watch(self.id.as_str()),
             };
             changes.borrow_and_update();
             let now = match self.first.take() {
@@ -168,7 +168,7 @@ async fn stream_of(
     id: String,
     headers: &HeaderMap,
 ) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, Problem> {
-    crate::operations::check_id(&id)?;
+    let id = SessionId::parse(&id)?;
     let first = current(&state, source, &id).await?;
     let resumed = headers
         .get("last-event-id")

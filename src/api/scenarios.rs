@@ -12,7 +12,7 @@ use super::sessions::{idempotency_key, tagged};
 use super::wait::requested_wait;
 use crate::entity_tags::none_match;
 use crate::operations::Participants;
-use crate::operations::{self, check_id, is_computing, MAX_PAGE};
+use crate::operations::{self, is_computing, SessionId, MAX_PAGE};
 use crate::problem::Problem;
 use crate::state::AppState;
 use crate::store::records::StudyStatuses;
@@ -47,7 +47,7 @@ pub async fn get(
     uri: Uri,
     request_headers: HeaderMap,
 ) -> Result<Response, Problem> {
-    check_id(&id)?;
+    let id = SessionId::parse(&id)?;
     let wait = requested_wait(uri.query(), &request_headers)?;
     let conditional = request_headers.contains_key(header::IF_NONE_MATCH);
     let now = operations::scenario(&state, &id, wait.duration, |now| {
@@ -66,7 +66,7 @@ pub async fn join_view(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Json<JoinView>, Problem> {
-    check_id(&id)?;
+    let id = SessionId::parse(&id)?;
     Ok(Json(operations::join_view(&state, &id).await?))
 }
 
@@ -76,7 +76,7 @@ pub async fn replace_join_key(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Response, Problem> {
-    check_id(&id)?;
+    let id = SessionId::parse(&id)?;
     Ok(scenario_response(
         operations::replace_join_key(&state, &id).await?,
     ))
@@ -87,7 +87,7 @@ pub async fn close(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Response, Problem> {
-    check_id(&id)?;
+    let id = SessionId::parse(&id)?;
     Ok(scenario_response(
         operations::close_scenario(&state, &id).await?,
     ))
@@ -112,6 +112,7 @@ pub async fn delete(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<StatusCode, Problem> {
+    let id = SessionId::parse(&id)?;
     operations::delete_scenario(&state, &id).await?;
     Ok(StatusCode::NO_CONTENT)
 }
@@ -123,7 +124,7 @@ pub async fn prior(
     Path(id): Path<String>,
     uri: Uri,
 ) -> Result<Json<PriorView>, Problem> {
-    check_id(&id)?;
+    let id = SessionId::parse(&id)?;
     let version = match query_param(&uri, "version")? {
         None => None,
         Some(text) => Some(
@@ -147,6 +148,7 @@ pub async fn request(
     Path(id): Path<String>,
     Models(forms): Models,
 ) -> Result<Response, Problem> {
+    let id = SessionId::parse(&id)?;
     let text = operations::scenario_request(&state, &id, forms).await?;
     Ok((
         [(
@@ -207,7 +209,7 @@ pub async fn sessions(
     uri: Uri,
     request_headers: HeaderMap,
 ) -> Result<Response, Problem> {
-    check_id(&id)?;
+    let id = SessionId::parse(&id)?;
     let limit = match query_param(&uri, "limit")? {
         None => MAX_PAGE,
         Some(text) => (text.parse::<i64>().ok())
@@ -300,7 +302,8 @@ pub async fn sessions(
             }
         }
         let link = format!(
-            "</v1/scenarios/{id}/sessions?{}>; rel=\"next\"",
+            "</v1/scenarios/{}/sessions?{}>; rel=\"next\"",
+            id.as_str(),
             query.join("&")
         );
         headers.insert(

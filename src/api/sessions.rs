@@ -10,7 +10,7 @@ use axum::Json;
 use super::extract::{JsonBytes, Models};
 use super::wait::{requested_wait, Wait};
 use crate::entity_tags::none_match;
-use crate::operations::{self, check_id, hold, is_computing, Access, NextQueryOr, SessionId};
+use crate::operations::{self, hold, is_computing, Access, NextQueryOr, SessionId};
 use crate::problem::Problem;
 use crate::request::{from_json, AnswerInput};
 use crate::state::AppState;
@@ -88,7 +88,7 @@ pub async fn get(
     uri: Uri,
     request_headers: HeaderMap,
 ) -> Result<Response, Problem> {
-    check_id(&id)?;
+    let id = SessionId::parse(&id)?;
     let wait = requested_wait(uri.query(), &request_headers)?;
     let conditional = request_headers.contains_key(header::IF_NONE_MATCH);
     let now = hold(&state, &id, wait.duration, |now| {
@@ -133,7 +133,7 @@ pub async fn query(
     uri: Uri,
     request_headers: HeaderMap,
 ) -> Result<Response, Problem> {
-    check_id(&id)?;
+    let id = SessionId::parse(&id)?;
     let wait = requested_wait(uri.query(), &request_headers)?;
     let response = match operations::next_query(&state, &id, wait.duration).await {
         Ok(NextQueryOr::Query(query)) => Json(query).into_response(),
@@ -151,6 +151,7 @@ pub async fn questions(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Json<Vec<CandidateQuestion>>, Problem> {
+    let id = SessionId::parse(&id)?;
     Ok(Json(operations::questions(&state, &id).await?))
 }
 
@@ -165,6 +166,7 @@ pub async fn session_request(
     Models(forms): Models,
     Extension(access): Extension<Access>,
 ) -> Result<Response, Problem> {
+    let id = SessionId::parse(&id)?;
     let text = operations::session_request(&state, &access, &id, forms).await?;
     Ok((
         [(
@@ -181,6 +183,7 @@ pub async fn policy(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Response, Problem> {
+    let id = SessionId::parse(&id)?;
     Ok(Json(operations::policy(&state, &id).await?).into_response())
 }
 
@@ -189,6 +192,7 @@ pub async fn delete(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<StatusCode, Problem> {
+    let id = SessionId::parse(&id)?;
     operations::delete(&state, &id).await?;
     Ok(StatusCode::NO_CONTENT)
 }

@@ -308,7 +308,13 @@ async fn dispatch(
             let a: NextQuestionArgs = arguments(args)?;
             let wait = wait_of(a.wait)?;
             Ok(
-                match operations::next_query(state, &a.session_id, wait).await? {
+                match operations::next_query(
+                    state,
+                    &operations::SessionId::parse(&a.session_id)?,
+                    wait,
+                )
+                .await?
+                {
                     NextQueryOr::Query(query) => success(&query),
                     NextQueryOr::Session(body) => success(&body),
                 },
@@ -327,12 +333,18 @@ async fn dispatch(
         "get_session" => {
             let a: SessionArgs = arguments(args)?;
             Ok(success(
-                &operations::session(state, &a.session_id, Duration::ZERO).await?,
+                &operations::session(
+                    state,
+                    &operations::SessionId::parse(&a.session_id)?,
+                    Duration::ZERO,
+                )
+                .await?,
             ))
         }
         "get_policy" => {
             let a: SessionArgs = arguments(args)?;
-            Ok(success(&operations::policy(state, &a.session_id).await?))
+            let id = operations::SessionId::parse(&a.session_id)?;
+            Ok(success(&operations::policy(state, &id).await?))
         }
         other => Err(Problem::not_found(format!(
             "no tool {other:?}; the tools are create_session, next_question, answer, \

@@ -3,7 +3,7 @@
 
 use super::body::body_of;
 use super::ids::SessionId;
-use super::load::load_session;
+use super::load::load;
 use super::planners::planner_of;
 use super::refusals::{refuse, Needs};
 use super::words::asking;
@@ -55,7 +55,8 @@ pub async fn answer(
                 // moved on, unless the store disagrees with itself.
                 if read_at.is_some() && read_at == stale_read_at {
                     return Err(Problem::internal(format!(
-                        "session {id} is stored with another number of answers than it holds"
+                        "session {:?} is stored with another number of answers than it holds",
+                        id.as_str()
                     )));
                 }
                 stale_read_at = read_at;
@@ -91,7 +92,7 @@ impl AnswerContext {
         let (row, answers, planner, read) = match kept_session(state, id.as_str()).await? {
             Some((row, answers, planner)) => (row, answers, Some(planner), false),
             None => {
-                let (row, answers) = load_session(state, id).await?;
+                let (row, answers) = load(state, id).await?;
                 (row, answers, None, true)
             }
         };
@@ -177,7 +178,9 @@ async fn answer_once(
             let read_at = context.read.then_some(context.answers.len());
             return Ok(Attempt::Again { held, read_at });
         }
-        (Recorded::Gone, _) => return Err(Problem::not_found(format!("no session {id}"))),
+        (Recorded::Gone, _) => {
+            return Err(Problem::not_found(format!("no session {:?}", id.as_str())))
+        }
     };
     publish(state, context, transition, guard)
         .await

@@ -6,7 +6,7 @@ use crate::problem::Problem;
 const MAX_ID_LEN: usize = 64;
 
 /// Rejects ids that cannot name a session (400); unknown ones are 404 later.
-pub fn check_id(id: &str) -> Result<(), Problem> {
+pub(super) fn check_id(id: &str) -> Result<(), Problem> {
     let well_formed = !id.is_empty()
         && id.len() <= MAX_ID_LEN
         && id
@@ -38,12 +38,6 @@ impl SessionId {
     /// The id.
     pub fn as_str(&self) -> &str {
         &self.0
-    }
-}
-
-impl std::fmt::Display for SessionId {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{:?}", self.0)
     }
 }
 

@@ -1,6 +1,7 @@
 //! What a participant sees of a scenario before joining it, and the
 //! operator's replacement of its join key and closing of it.
 
+use super::ids::SessionId;
 use super::scenario_read::{scenario_snapshot, ScenarioSnapshot};
 use super::scenario_row::load_scenario;
 use crate::clock::now_millis;
@@ -14,7 +15,8 @@ use crate::views::status::Status;
 
 /// The join view of scenario `id`: its name, status, intro and consent
 /// text, and whether it takes joins now; nothing of its people.
-pub async fn join_view(state: &AppState, id: &str) -> Result<JoinView, Problem> {
+pub async fn join_view(state: &AppState, id: &SessionId) -> Result<JoinView, Problem> {
+    let id = id.as_str();
     let row = load_scenario(state, id).await?;
     let settings = stored_scenario_settings(&row.request);
     Ok(JoinView {
@@ -29,7 +31,11 @@ pub async fn join_view(state: &AppState, id: &str) -> Result<JoinView, Problem> 
 
 /// Replaces scenario `id`'s join key: joins with the old one stop working,
 /// the sessions' keys stay valid. The scenario with its new key.
-pub async fn replace_join_key(state: &AppState, id: &str) -> Result<ScenarioSnapshot, Problem> {
+pub async fn replace_join_key(
+    state: &AppState,
+    scenario: &SessionId,
+) -> Result<ScenarioSnapshot, Problem> {
+    let id = scenario.as_str();
     load_scenario(state, id).await?;
     let replaced = state.store.replace_join_key(id).await?;
     // Forgotten after the store's change too, in case a request read the
@@ -39,7 +45,7 @@ pub async fn replace_join_key(state: &AppState, id: &str) -> Result<ScenarioSnap
         return Err(Problem::not_found(format!("no scenario {id:?}")));
     }
     state.live.changes.changed(id);
-    scenario_snapshot(state, id, false).await
+    scenario_snapshot(state, scenario, false).await
 }
 
 /// Whether scenario `row` takes a join now: computed or computing, not
@@ -62,11 +68,15 @@ pub(super) async fn accepting(
 }
 
 /// Closes scenario `id` to joins; the scenario.
-pub async fn close_scenario(state: &AppState, id: &str) -> Result<ScenarioSnapshot, Problem> {
+pub async fn close_scenario(
+    state: &AppState,
+    scenario: &SessionId,
+) -> Result<ScenarioSnapshot, Problem> {
+    let id = scenario.as_str();
     load_scenario(state, id).await?;
     if !state.store.close_scenario(id).await? {
         return Err(Problem::not_found(format!("no scenario {id:?}")));
     }
     state.live.changes.changed(id);
-    scenario_snapshot(state, id, false).await
+    scenario_snapshot(state, scenario, false).await
 }

@@ -12,18 +12,9 @@ use crate::state::AppState;
 use crate::store::records::{Adoption, AnswerRow, SessionRow, Started};
 use crate::views::status::Status;
 
-/// The stored session and its answers; `400` for what cannot be an id,
-/// `404` for an unknown or expired one.
-pub(super) async fn load(
-    state: &AppState,
-    id: &str,
-) -> Result<(SessionRow, Vec<AnswerRow>), Problem> {
-    load_session(state, &SessionId::parse(id)?).await
-}
-
 /// The stored session `id` and its answers; `404` for an unknown or
 /// expired one.
-pub(super) async fn load_session(
+pub(super) async fn load(
     state: &AppState,
     id: &SessionId,
 ) -> Result<(SessionRow, Vec<AnswerRow>), Problem> {

@@ -30,7 +30,7 @@ pub use access::{may_start, permit, resolve, Access, Needs};
 pub use answer::answer;
 pub use create::create;
 pub use delete::{delete, delete_scenario};
-pub use ids::{bad_id, check_id, SessionId};
+pub use ids::{bad_id, SessionId};
 pub use join::{close_scenario, join_view, replace_join_key};
 pub use policy::policy;
 pub use query::{next_query, no_query, questions, NextQueryOr};

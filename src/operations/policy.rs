@@ -1,6 +1,7 @@
 //! The outcome of a finished session.
 
 use super::body::body_of;
+use super::ids::SessionId;
 use super::load::load;
 use super::refusals::{refuse, Needs};
 use crate::problem::Problem;
@@ -8,8 +9,9 @@ use crate::state::AppState;
 use crate::views::policy::OutcomeView;
 
 /// The outcome once finished; `409` before.
-pub async fn policy(state: &AppState, id: &str) -> Result<OutcomeView, Problem> {
+pub async fn policy(state: &AppState, id: &SessionId) -> Result<OutcomeView, Problem> {
     let (row, answers) = load(state, id).await?;
+    let id = id.as_str();
     let body = body_of(state, &row, &answers, None).await?;
     refuse(Needs::Policy, body.status, body.failure.as_deref())?;
     body.outcome

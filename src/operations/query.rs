@@ -1,5 +1,6 @@
 //! The next query and the questions of every candidate.
 
+use super::ids::SessionId;
 use std::time::Duration;
 
 use super::load::load;
@@ -24,7 +25,7 @@ pub enum NextQueryOr {
 /// The next query, held up to `wait` while the session computes.
 pub async fn next_query(
     state: &AppState,
-    id: &str,
+    id: &SessionId,
     wait: Duration,
 ) -> Result<NextQueryOr, Problem> {
     let mut body = session(state, id, wait).await?;
@@ -34,7 +35,12 @@ pub async fn next_query(
     body.next_query
         .take()
         .map(NextQueryOr::Query)
-        .ok_or_else(|| Problem::internal(format!("session {id} awaits an answer without a query")))
+        .ok_or_else(|| {
+            Problem::internal(format!(
+                "session {} awaits an answer without a query",
+                id.as_str()
+            ))
+        })
 }
 
 /// Why a finished or failed session has no query (a `409`).
@@ -47,7 +53,10 @@ pub fn no_query(body: &SessionBody) -> Problem {
 
 /// Every candidate with the question and explanation a person would be
 /// asked (docs/api.md, Questions); `409` until computed.
-pub async fn questions(state: &AppState, id: &str) -> Result<Vec<CandidateQuestion>, Problem> {
+pub async fn questions(
+    state: &AppState,
+    id: &SessionId,
+) -> Result<Vec<CandidateQuestion>, Problem> {
     let (row, _) = load(state, id).await?;
     refuse(Needs::Candidates, row.status, row.failure.as_deref())?;
     let words = planner_of(state, &row).await?.words;

@@ -2,10 +2,10 @@
 //! tag, and the hold that waits for the session's changes (docs/api.md,
 //! Waiting).
 
+use super::ids::SessionId;
 use std::time::Duration;
 
 use super::body::body_of;
-use super::ids::check_id;
 use super::load::load;
 use crate::entity_tags::entity_tag;
 use crate::problem::Problem;
@@ -27,7 +27,7 @@ pub struct Snapshot {
 }
 
 /// The session now.
-pub async fn snapshot(state: &AppState, id: &str) -> Result<Snapshot, Problem> {
+pub async fn snapshot(state: &AppState, id: &SessionId) -> Result<Snapshot, Problem> {
     let (row, answers) = load(state, id).await?;
     let body = body_of(state, &row, &answers, None).await?;
     let bytes = serde_json::to_vec(&body).expect("the body serializes");
@@ -39,11 +39,11 @@ pub async fn snapshot(state: &AppState, id: &str) -> Result<Snapshot, Problem> {
 /// service shuts down). Woken by the session's changes, never by polling.
 pub async fn hold(
     state: &AppState,
-    id: &str,
+    id: &SessionId,
     wait: Duration,
     settled: impl Fn(&Snapshot) -> bool,
 ) -> Result<Snapshot, Problem> {
-    hold_for(state, id, wait, || snapshot(state, id), settled).await
+    hold_for(state, id.as_str(), wait, || snapshot(state, id), settled).await
 }
 
 /// What `take` reads of the session or scenario `id` once `settled` holds
@@ -86,8 +86,11 @@ pub fn is_computing(status: Status) -> bool {
 }
 
 /// The session, held up to `wait` while it computes.
-pub async fn session(state: &AppState, id: &str, wait: Duration) -> Result<SessionBody, Problem> {
-    check_id(id)?;
+pub async fn session(
+    state: &AppState,
+    id: &SessionId,
+    wait: Duration,
+) -> Result<SessionBody, Problem> {
     let now = hold(state, id, wait, |now| !is_computing(now.body.status)).await?;
     Ok(now.body)
 }

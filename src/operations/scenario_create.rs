@@ -1,6 +1,7 @@
 //! Creating a scenario: validated like a session, stored and queued; the
 //! worker computes it once, as it computes a session.
 
+use super::ids::SessionId;
 use super::refusals::{full, key_reused};
 use super::scenario_read::scenario_snapshot;
 use crate::blocking::run_blocking;
@@ -70,5 +71,7 @@ pub async fn create_scenario(
             return Err(Problem::internal("a scenario was refused as a join"))
         }
     }
-    Ok(scenario_snapshot(state, &id, true).await?.body)
+    Ok(scenario_snapshot(state, &SessionId::parse(&id)?, true)
+        .await?
+        .body)
 }

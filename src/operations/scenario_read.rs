@@ -1,9 +1,9 @@
 //! Reading a scenario: its body (with the current prior and the stats of
 //! its sessions) now or once it settles, and a version of its prior.
 
+use super::ids::SessionId;
 use std::time::Duration;
 
-use super::ids::check_id;
 use super::read::hold_for;
 use super::scenario_row::load_scenario;
 use super::study::all_finished;
@@ -33,9 +33,10 @@ pub struct ScenarioSnapshot {
 /// `202` of its creation carries its body whatever its lifetime).
 pub async fn scenario_snapshot(
     state: &AppState,
-    id: &str,
+    id: &SessionId,
     just_created: bool,
 ) -> Result<ScenarioSnapshot, Problem> {
+    let id = id.as_str();
     let row = if just_created {
         (state.store.get_just_created(id).await?)
             .map(|(row, _)| row)
@@ -119,14 +120,13 @@ fn passed_closing(rules: &Participation) -> Option<String> {
 /// `unchanged` holds of it.
 pub async fn scenario(
     state: &AppState,
-    id: &str,
+    id: &SessionId,
     wait: Duration,
     settled: impl Fn(&ScenarioSnapshot) -> bool,
 ) -> Result<ScenarioSnapshot, Problem> {
-    check_id(id)?;
     hold_for(
         state,
-        id,
+        id.as_str(),
         wait,
         || scenario_snapshot(state, id, false),
         settled,
@@ -136,7 +136,12 @@ pub async fn scenario(
 
 /// A version of the scenario's prior (none: the current one); `409` until
 /// the scenario is computed.
-pub async fn prior(state: &AppState, id: &str, version: Option<i64>) -> Result<PriorView, Problem> {
+pub async fn prior(
+    state: &AppState,
+    id: &SessionId,
+    version: Option<i64>,
+) -> Result<PriorView, Problem> {
+    let id = id.as_str();
     let row = load_scenario(state, id).await?;
     match row.status {
         Status::AwaitingAnswer | Status::Finished => prior_view(state, &row, version).await,

@@ -1,6 +1,7 @@
 //! The request of a session or a scenario, as posted or with imported
 //! models in the tabular form they were read into.
 
+use super::ids::SessionId;
 use serde::Deserialize;
 
 use super::access::{may_draw, Access};
@@ -18,7 +19,7 @@ use crate::state::AppState;
 pub async fn session_request(
     state: &AppState,
     access: &Access,
-    id: &str,
+    id: &SessionId,
     forms: ModelForms,
 ) -> Result<String, Problem> {
     let (row, _) = load(state, id).await?;
@@ -47,10 +48,10 @@ fn robot_only(text: &str) -> String {
 /// imported models in tabular form), without the scenario's own fields.
 pub async fn scenario_request(
     state: &AppState,
-    id: &str,
+    id: &SessionId,
     forms: ModelForms,
 ) -> Result<String, Problem> {
-    let row = load_scenario(state, id).await?;
+    let row = load_scenario(state, id.as_str()).await?;
     models_request(row.request, forms).await
 }
 

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use super::access::{another_key, Access};
 use super::body::{body_of, completion};
-use super::ids::check_id;
+use super::ids::{check_id, SessionId};
 use super::refusals::{full, key_reused};
 use super::scenario_row::load_scenario;
 use super::versions::{version_now, version_planner};
@@ -321,7 +321,7 @@ async fn existing(state: &AppState, inserted: Inserted) -> Result<Created, Probl
         }
     };
     let key = another_key(state, &id).await?;
-    let (row, answers) = super::load::load(state, &id).await?;
+    let (row, answers) = super::load::load(state, &SessionId::parse(&id)?).await?;
     let mut body = body_of(state, &row, &answers, None).await?;
     body.session_key = Some(key.key);
     Ok(Created { body, rejoined })
@@ -365,7 +365,7 @@ async fn wait_for(
     if inserted != Inserted::New {
         return existing(state, inserted).await;
     }
-    let (row, answers) = super::load::load(state, &id).await?;
+    let (row, answers) = super::load::load(state, &SessionId::parse(&id)?).await?;
     let mut body = body_of(state, &row, &answers, None).await?;
     body.session_key = Some(session_key.key.clone());
     Ok(Created {

@@ -1,6 +1,7 @@
 //! The study data of a scenario: its sessions, oldest first, in pages with
 //! a cursor; participant ids as given, pseudonymised or left out.
 
+use super::ids::SessionId;
 use std::sync::Arc;
 
 use super::scenario_row::load_scenario;
@@ -53,12 +54,13 @@ pub struct StudyPage {
 /// (1..=1000), with participant ids as `participants` says.
 pub async fn study_page(
     state: &AppState,
-    id: &str,
+    id: &SessionId,
     after: Option<&str>,
     limit: i64,
     statuses: StudyStatuses,
     participants: Participants,
 ) -> Result<StudyPage, Problem> {
+    let id = id.as_str();
     let scenario = load_scenario(state, id).await?;
     let after = match after {
         None => 0,
