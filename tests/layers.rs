@@ -1,5 +1,6 @@
 //! Imports run one way: in each crate, no module uses an item of a module
-//! that uses it back, directly or through others. A module is a file; a
+//! that uses it back, directly or through others. One file: the reader of
+//! imports and the checks over what it read are one idea. A module is a file; a
 //! parent's `mod.rs` counts as a module of its own, so a child reaching up
 //! into its parent with `super::` while the parent uses the child is a
 //! cycle too. Unit tests (`#[cfg(test)] mod …`) are left out: they sit above

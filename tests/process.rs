@@ -1,5 +1,6 @@
 //! The real binary: SIGKILL and restart on the same database lose nothing
-//! that was acknowledged; SIGTERM shuts down cleanly.
+//! that was acknowledged; SIGTERM shuts down cleanly. One file: every test
+//! starts, kills and restarts the binary with the same few helpers.
 
 use std::io::Read;
 use std::process::{Command, Stdio};

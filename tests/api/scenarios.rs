@@ -9,7 +9,7 @@
 //! that a gap in `openapi.yaml` cannot hide it; whether the scenario
 //! routes' responses fit `openapi.yaml` is a test of its own
 //! (`scenario_responses_fit_the_openapi_document`), through the checking
-//! harness.
+//! harness. One file: each test here is a scenario behaving as a session.
 
 use std::collections::{BTreeSet, HashMap};
 use std::time::Duration;

@@ -7,6 +7,7 @@
 //! one sweep), until the error bound `delta · γ / (1 − γ)` is below
 //! [`VALUE_ERROR`], and by policy iteration with an exact linear solve where
 //! sweeps converge too slowly (discounts near 1 with tiny probabilities).
+//! One file: the three solves share the component order and the bound.
 
 use super::budget::{check_deadline, BudgetExceeded, CLOCK_EVERY};
 use super::components::{strongly_connected_components, Components};

@@ -2,6 +2,7 @@
 //! `(K, N)` with the posterior predictive, the one-class mixture against
 //! today's strategy, and the fit of the mixture: deterministic, monotone,
 //! recovering planted classes, and choosing one class where there is one.
+//! One file: the mixture's generators serve every property here.
 
 use implicit_goals_core::learning::{fit, fit_classes, Mixture};
 use implicit_goals_core::sets::CandidateSet;

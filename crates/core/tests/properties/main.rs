@@ -1,7 +1,9 @@
 //! The planning core against slow, obviously-correct implementations on
 //! random small models (`brute`), long horizons (`horizons`) and long
 //! corridors with chokepoints (`corridors`). Request parsing and validation
-//! errors are tested with the service (`tests/input`).
+//! errors are tested with the service (`tests/input`). The random models and
+//! the properties over the planner that use them share this file; each
+//! slow implementation with machinery of its own has a module.
 
 mod bottleneck_pass;
 mod brute;
