@@ -1307,7 +1307,7 @@ components:
     ScenarioStats:
       type: object
       additionalProperties: false
-      required: [sessions, finished, questions, candidates, outcomes]
+      required: [sessions, finished, questions, candidates, outcomes, conditions, comparison]
       properties:
         sessions: {type: integer, minimum: 0}
         finished: {type: integer, minimum: 0}
@@ -1341,6 +1341,75 @@ components:
           properties:
             achievable: {type: integer, minimum: 0}
             infeasible: {type: integer, minimum: 0}
+        conditions:
+          description: >-
+            Each condition's figures, in the scenario's order (one, `default`,
+            in a scenario without conditions), from its finished sessions.
+          type: array
+          items: {$ref: '#/components/schemas/ConditionStats'}
+        comparison:
+          description: Each condition after the first against the first.
+          type: array
+          items: {$ref: '#/components/schemas/ConditionComparison'}
+    ConditionStats:
+      type: object
+      additionalProperties: false
+      required: [name, sessions, finished, abandoned, questions, response_ms, outcomes]
+      properties:
+        name: {type: string}
+        sessions: {type: integer, minimum: 0}
+        finished: {type: integer, minimum: 0}
+        abandoned: {type: integer, minimum: 0}
+        questions:
+          description: >-
+            Questions asked per finished session: the mean from one session,
+            the standard deviation (dividing by n - 1) and the 95% interval of
+            the mean (Student's t on n - 1 degrees of freedom) from two.
+          type: object
+          additionalProperties: false
+          required: [mean, sd, ci95]
+          properties:
+            mean: {type: [number, 'null']}
+            sd: {type: [number, 'null']}
+            ci95: {$ref: '#/components/schemas/Interval'}
+        response_ms:
+          description: The median time to answer a question asked, as the clients measured it.
+          type: object
+          additionalProperties: false
+          required: [median]
+          properties:
+            median: {type: [number, 'null'], minimum: 0}
+        outcomes:
+          type: object
+          additionalProperties: false
+          required: [achievable, infeasible]
+          properties:
+            achievable: {type: integer, minimum: 0}
+            infeasible: {type: integer, minimum: 0}
+    ConditionComparison:
+      type: object
+      additionalProperties: false
+      required: [condition, against, difference, ci95, df]
+      properties:
+        condition: {type: string}
+        against: {type: string, description: The first condition's name.}
+        difference:
+          type: [number, 'null']
+          description: Its mean questions minus the first's (one finished session each on).
+        ci95:
+          description: Welch's 95% interval of the difference (two finished sessions each on).
+          $ref: '#/components/schemas/Interval'
+        df:
+          type: [number, 'null']
+          description: >-
+            The Welch-Satterthwaite degrees of freedom (two finished sessions
+            each on; `null` while neither condition's questions vary).
+    Interval:
+      description: '`[low, high]`, or `null` until there are enough sessions.'
+      type: [array, 'null']
+      items: {type: number}
+      minItems: 2
+      maxItems: 2
     StudyRow:
       type: object
       additionalProperties: false

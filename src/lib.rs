@@ -23,6 +23,7 @@ pub mod blocking;
 pub mod clock;
 pub mod entity_tags;
 pub mod examples;
+pub mod intervals;
 pub mod keys;
 
 pub mod participation;

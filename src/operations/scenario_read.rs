@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use super::read::hold_for;
 use super::scenario_row::load_scenario;
-use super::study::all_finished;
+use super::study::{all_finished, DEFAULT_CONDITION};
 use super::versions::{current_version, prior_view, version_planner};
 use crate::clock::{now_millis, rfc3339_of_millis};
 use crate::entity_tags::entity_tag;
@@ -16,6 +16,7 @@ use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::records::SessionRow;
+use crate::views::conditions::ConditionCounts;
 use crate::views::scenario::{join_path, stats_of, PriorView, ScenarioBody};
 use crate::views::status::Status;
 
@@ -97,7 +98,17 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
         expected_cost,
         learn: settings.learn,
         prior,
-        stats: stats_of(counts.sessions, &finished, &ids),
+        stats: stats_of(
+            &[(
+                DEFAULT_CONDITION.to_owned(),
+                ConditionCounts {
+                    sessions: counts.sessions,
+                    abandoned: counts.abandoned,
+                },
+            )],
+            &finished,
+            &ids,
+        ),
         created_at: row.created_at,
         expires_at: row.expires_at.map(rfc3339_of_millis),
         failure: row.failure,

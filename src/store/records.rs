@@ -434,6 +434,8 @@ pub struct SessionCounts {
     pub sessions: i64,
     /// Its finished sessions.
     pub finished: i64,
+    /// Its abandoned sessions: without an answer past their time.
+    pub abandoned: i64,
 }
 
 /// What [`super::Store::insert`] did.

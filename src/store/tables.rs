@@ -211,10 +211,14 @@ where
     pub(super) async fn session_counts(&self, scenario: &str) -> Result<SessionCounts, StoreError> {
         sqlx::query_as(
             "SELECT COUNT(*) AS sessions,
-                    COALESCE(SUM(CASE WHEN status = 'finished' THEN 1 ELSE 0 END), 0) AS finished
+                    COALESCE(SUM(CASE WHEN status = 'finished' THEN 1 ELSE 0 END), 0) AS finished,
+                    COALESCE(SUM(CASE WHEN status = 'abandoned'
+                                        OR (status = 'awaiting_answer' AND abandons_at <= $2)
+                                      THEN 1 ELSE 0 END), 0) AS abandoned
              FROM sessions WHERE scenario_id = $1",
         )
         .bind(scenario)
+        .bind(now_millis())
         .fetch_one(&self.pool)
         .await
         .map_err(StoreError::from)

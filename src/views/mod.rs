@@ -4,6 +4,7 @@
 //! warnings and the study data.
 
 pub mod body;
+pub mod conditions;
 pub mod lexicon;
 pub mod options;
 pub mod policy;

@@ -6,6 +6,9 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use super::conditions::{
+    conditions_of, outcomes_of, Comparison, ConditionCounts, ConditionStats, OutcomeCounts,
+};
 use super::results::{CandidateView, ExpectedCost, MaximalSetView};
 use super::status::{Progress, Status};
 use super::study::StudyRow;
@@ -161,6 +164,10 @@ pub struct StatsView {
     pub candidates: Vec<CandidateStats>,
     /// Finished sessions by outcome kind.
     pub outcomes: OutcomeCounts,
+    /// Each condition's figures, in the scenario's order.
+    pub conditions: Vec<ConditionStats>,
+    /// Each condition after the first against the first.
+    pub comparison: Vec<Comparison>,
 }
 
 /// Questions per finished session.
@@ -189,18 +196,14 @@ pub struct CandidateStats {
     pub denied: i64,
 }
 
-/// Finished sessions by outcome kind.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct OutcomeCounts {
-    /// With a policy for every true implicit subgoal.
-    pub achievable: i64,
-    /// With no such policy.
-    pub infeasible: i64,
-}
-
-/// The stats of a scenario with `sessions` sessions whose finished ones
-/// are `rows`, over candidates `ids`.
-pub fn stats_of(sessions: i64, rows: &[StudyRow], ids: &[String]) -> StatsView {
+/// The stats of a scenario whose conditions have `conditions` sessions
+/// and whose finished ones are `rows`, over candidates `ids`.
+pub fn stats_of(
+    conditions: &[(String, ConditionCounts)],
+    rows: &[StudyRow],
+    ids: &[String],
+) -> StatsView {
+    let sessions = conditions.iter().map(|(_, c)| c.sessions).sum();
     let mut candidates: Vec<CandidateStats> = ids
         .iter()
         .map(|state| CandidateStats {
@@ -210,15 +213,10 @@ pub fn stats_of(sessions: i64, rows: &[StudyRow], ids: &[String]) -> StatsView {
             denied: 0,
         })
         .collect();
-    let mut outcomes = OutcomeCounts::default();
+    let outcomes = outcomes_of(rows);
     let mut counts = BTreeMap::new();
     for row in rows {
         *counts.entry(row.questions).or_insert(0) += 1;
-        match row.outcome_kind.as_deref() {
-            Some("achievable") => outcomes.achievable += 1,
-            Some("infeasible") => outcomes.infeasible += 1,
-            _ => {}
-        }
         for answer in &row.answers {
             if let Some(c) = candidates.iter_mut().find(|c| c.state == answer.state) {
                 c.asked += i64::from(answer.asked);
@@ -236,11 +234,14 @@ pub fn stats_of(sessions: i64, rows: &[StudyRow], ids: &[String]) -> StatsView {
         let squares: f64 = rows.iter().map(|r| (r.questions as f64 - m).powi(2)).sum();
         (squares / n).sqrt()
     });
+    let (conditions, comparison) = conditions_of(conditions, rows);
     StatsView {
         sessions,
         finished: rows.len() as i64,
         questions: QuestionStats { mean, sd, counts },
         candidates,
         outcomes,
+        conditions,
+        comparison,
     }
 }

@@ -377,5 +377,52 @@ async fn the_stats_are_a_recount_of_the_study_data(store: Store) {
         assert_eq!(stats["questions"]["counts"], expected["counts"], "{stats}");
         assert_eq!(stats["candidates"], expected["candidates"], "{stats}");
         assert_eq!(stats["outcomes"], expected["outcomes"], "{stats}");
+        assert_one_condition_reported(&stats, &expected, sent.len());
     }
+}
+
+/// A scenario without conditions reports one, `default`: its figures are
+/// the whole study's, with the sample standard deviation and Student's t
+/// interval (whose quantile `tests/intervals.rs` holds to scipy's), and
+/// nothing to compare.
+fn assert_one_condition_reported(stats: &Value, expected: &Value, finished: usize) {
+    let conditions = stats["conditions"].as_array().unwrap();
+    assert_eq!(conditions.len(), 1, "{stats}");
+    let default = &conditions[0];
+    assert_eq!(default["name"], "default");
+    assert_eq!(default["sessions"], stats["sessions"]);
+    assert_eq!(
+        (default["finished"].as_u64(), default["abandoned"].as_u64()),
+        (Some(finished as u64), Some(0))
+    );
+    assert_eq!(default["outcomes"], expected["outcomes"]);
+    assert_eq!(
+        default["response_ms"]["median"],
+        Value::Null,
+        "no client sent a time"
+    );
+    let n = finished as f64;
+    let (mean, population_sd) = (
+        expected["mean"].as_f64().unwrap(),
+        expected["sd"].as_f64().unwrap(),
+    );
+    let sd = population_sd * (n / (n - 1.0)).sqrt();
+    let figures = &default["questions"];
+    assert!(
+        (figures["mean"].as_f64().unwrap() - mean).abs() < 1e-9,
+        "{figures}"
+    );
+    assert!(
+        (figures["sd"].as_f64().unwrap() - sd).abs() < 1e-9,
+        "{figures}"
+    );
+    let (low, high) = (
+        figures["ci95"][0].as_f64().unwrap(),
+        figures["ci95"][1].as_f64().unwrap(),
+    );
+    assert!(((low + high) / 2.0 - mean).abs() < 1e-9, "{figures}");
+    // t(0.975) lies between the normal's 1.96 and one degree's 12.71.
+    let t = (high - mean) / (sd / n.sqrt());
+    assert!((1.959..12.71).contains(&t), "{figures}: t = {t}");
+    assert_eq!(stats["comparison"], serde_json::json!([]));
 }
