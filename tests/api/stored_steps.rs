@@ -22,47 +22,46 @@ on_both_stores!(
     rows_holding_words_read_and_answer_as_they_did,
 );
 
+/// Runs `$run` on a pool of whichever database `$database` names, with
+/// `$sql` the statement as each database says it (PostgreSQL's first).
+macro_rules! on_database {
+    ($database:expr, $sql:expr, |$query:ident| $run:expr) => {{
+        let (postgres, sqlite): (&str, &str) = $sql;
+        if is_postgres_url($database) {
+            let pool = sqlx::PgPool::connect($database).await.unwrap();
+            let $query = sqlx::query_scalar(postgres);
+            let out = $run.fetch_optional(&pool).await.unwrap();
+            pool.close().await;
+            out
+        } else {
+            let pool = sqlx::SqlitePool::connect($database).await.unwrap();
+            let $query = sqlx::query_scalar(sqlite);
+            let out = $run.fetch_optional(&pool).await.unwrap();
+            pool.close().await;
+            out
+        }
+    }};
+}
+
 /// The stored step of session `id`, as JSON.
 async fn stored_step(database: &str, id: &str) -> Value {
     let query = "SELECT CAST(step AS TEXT) FROM sessions WHERE id = $1";
-    let text: Option<String> = if is_postgres_url(database) {
-        let db = sqlx::PgPool::connect(database).await.unwrap();
-        let text = sqlx::query_scalar(query).bind(id).fetch_one(&db).await;
-        db.close().await;
-        text.unwrap()
-    } else {
-        let db = sqlx::SqlitePool::connect(database).await.unwrap();
-        let text = sqlx::query_scalar(query).bind(id).fetch_one(&db).await;
-        db.close().await;
-        text.unwrap()
-    };
-    serde_json::from_str(&text.expect("a stored step")).unwrap()
+    let text: Option<Option<String>> = on_database!(database, (query, query), |q| q.bind(id));
+    serde_json::from_str(&text.flatten().expect("a stored step")).unwrap()
 }
 
 /// Sets the stored step and results of session `id` (JSON texts).
 async fn store_words(database: &str, id: &str, step: &Value, results: Option<&Value>) {
+    let sql = (
+        "UPDATE sessions SET step = $2::json, results = $3::json WHERE id = $1 RETURNING id",
+        "UPDATE sessions SET step = $2, results = $3 WHERE id = $1 RETURNING id",
+    );
     let results = results.map(Value::to_string);
-    if is_postgres_url(database) {
-        let db = sqlx::PgPool::connect(database).await.unwrap();
-        sqlx::query("UPDATE sessions SET step = $2::json, results = $3::json WHERE id = $1")
-            .bind(id)
-            .bind(step.to_string())
-            .bind(results)
-            .execute(&db)
-            .await
-            .unwrap();
-        db.close().await;
-    } else {
-        let db = sqlx::SqlitePool::connect(database).await.unwrap();
-        sqlx::query("UPDATE sessions SET step = $2, results = $3 WHERE id = $1")
-            .bind(id)
-            .bind(step.to_string())
-            .bind(results)
-            .execute(&db)
-            .await
-            .unwrap();
-        db.close().await;
-    }
+    let updated: Option<String> = on_database!(database, sql, |q| q
+        .bind(id)
+        .bind(step.to_string())
+        .bind(results.clone()));
+    assert_eq!(updated.as_deref(), Some(id));
 }
 
 /// What a stored record must never hold: any of the words a body shows.
