@@ -2,6 +2,7 @@ openapi: 3.1.0
 info:
   title: implicit-goals
   version: 0.1.0
+  license: {name: MIT, identifier: MIT}
   summary: Finds what a user wanted but never said, and plans a policy that honours it.
   description: |
     Post a robot model and possible human models; the service finds every
@@ -19,6 +20,15 @@ info:
     route, so it has no entry under `paths`.
 servers:
   - url: http://127.0.0.1:8080
+tags:
+  - name: sessions
+    description: One person's task, from the models posted to the policy.
+  - name: scenarios
+    description: One task computed once and put to many people, with its study data.
+  - name: service
+    description: Whether the service runs, and this description.
+  - name: page
+    description: The web page and its assets.
 security:
   - {}
   - bearer: []
@@ -26,6 +36,7 @@ paths:
   /v1/sessions:
     post:
       operationId: createSession
+      tags: [sessions]
       summary: Validate models, store the session and start computing it.
       description: |
         With `Idempotency-Key`, a repeat of the same body with the same key
@@ -144,6 +155,7 @@ paths:
       - $ref: '#/components/parameters/SessionId'
     get:
       operationId: getSession
+      tags: [sessions]
       summary: The session, with whatever is known so far.
       description: |
         With a wait, the request is held while the session is queued or
@@ -186,7 +198,9 @@ paths:
         '503': {$ref: '#/components/responses/Unavailable'}
     delete:
       operationId: deleteSession
+      tags: [sessions]
       summary: Delete the session and its answers.
+      description: 'Deletes the session, its answers and its keys at once; a computation of it stops and stores nothing.'
       responses:
         '204':
           description: Deleted.
@@ -201,6 +215,7 @@ paths:
       - $ref: '#/components/parameters/SessionId'
     get:
       operationId: getQuery
+      tags: [sessions]
       summary: The next question to put to the user.
       description: With a wait, the request is held while the session is queued or computing.
       parameters:
@@ -236,6 +251,7 @@ paths:
       - $ref: '#/components/parameters/SessionId'
     post:
       operationId: postAnswer
+      tags: [sessions]
       summary: Answer a question about any candidate not yet answered.
       description: |
         The answer is committed before the `200`. Repeating an answer is a
@@ -266,7 +282,9 @@ paths:
       - $ref: '#/components/parameters/SessionId'
     get:
       operationId: getPolicy
+      tags: [sessions]
       summary: The outcome with its policy, once finished.
+      description: 'Once finished, the session''s `outcome` alone: the policy''s rules, its route and its chances; a `409` before.'
       responses:
         '200':
           description: The outcome.
@@ -285,6 +303,7 @@ paths:
       - $ref: '#/components/parameters/SessionId'
     get:
       operationId: getQuestions
+      tags: [sessions]
       summary: Every candidate with the question and explanation it is asked with.
       description: The words `next_query` has when that candidate is asked, for front ends that show them all.
       responses:
@@ -315,6 +334,7 @@ paths:
       - $ref: '#/components/parameters/SessionId'
     get:
       operationId: getRequest
+      tags: [sessions]
       summary: The request body as it was posted (the models and options).
       description: |
         Lets a client that did not create the session (the web page in
@@ -350,6 +370,7 @@ paths:
       - $ref: '#/components/parameters/SessionId'
     get:
       operationId: getEvents
+      tags: [sessions]
       summary: The session's changes as Server-Sent Events.
       description: |
         On connect one event with the session's current state, then one per
@@ -389,6 +410,7 @@ paths:
   /v1/scenarios:
     post:
       operationId: createScenario
+      tags: [scenarios]
       summary: Validate a task once, store it and compute it once, for many people.
       description: |
         Validated like a session request (a `422` at the field), plus the
@@ -440,6 +462,7 @@ paths:
       - $ref: '#/components/parameters/ScenarioId'
     get:
       operationId: getScenario
+      tags: [scenarios]
       summary: The scenario, its current prior and the stats of its sessions.
       description: |
         With a wait, held while the scenario is queued or computing, or,
@@ -479,7 +502,9 @@ paths:
         '503': {$ref: '#/components/responses/Unavailable'}
     delete:
       operationId: deleteScenario
+      tags: [scenarios]
       summary: Delete the scenario, all its sessions and the versions of its prior.
+      description: 'Deletes the scenario, every session of it with their answers and keys, and every version of its prior; a computation of it stops and stores nothing.'
       responses:
         '204':
           description: Deleted.
@@ -494,6 +519,7 @@ paths:
       - $ref: '#/components/parameters/ScenarioId'
     get:
       operationId: getScenarioSessions
+      tags: [scenarios]
       summary: The study data, the scenario's sessions, oldest first.
       description: |
         The finished and abandoned sessions (with `?status=all` also those
@@ -563,7 +589,9 @@ paths:
       - $ref: '#/components/parameters/ScenarioId'
     get:
       operationId: getScenarioPrior
+      tags: [scenarios]
       summary: A version of the scenario's prior (by default the current one).
+      description: 'The classes of a learned version, or version 0 (the declared prior) as one class; a version that does not exist is a `404`, a scenario still computing a `409`.'
       parameters:
         - name: version
           in: query
@@ -588,7 +616,9 @@ paths:
       - $ref: '#/components/parameters/ScenarioId'
     get:
       operationId: getScenarioRequest
+      tags: [scenarios]
       summary: The scenario's models and options as posted, to draw them.
+      description: 'The scenario''s request without its own fields, for a page to draw its models; with `?models=tabular`, imported models in the tabular form they were read into.'
       parameters:
         - name: models
           in: query
@@ -611,6 +641,7 @@ paths:
       - $ref: '#/components/parameters/ScenarioId'
     get:
       operationId: getScenarioEvents
+      tags: [scenarios]
       summary: The scenario's changes as Server-Sent Events.
       description: |
         As a session's stream: `progress` while it computes, then
@@ -647,6 +678,7 @@ paths:
       - $ref: '#/components/parameters/ScenarioId'
     get:
       operationId: getJoinView
+      tags: [scenarios]
       summary: What a participant sees of the scenario before joining it.
       description: |
         The scenario's name, status, intro and consent text, and whether it
@@ -669,6 +701,7 @@ paths:
       - $ref: '#/components/parameters/ScenarioId'
     post:
       operationId: closeScenario
+      tags: [scenarios]
       summary: Close the scenario to joins.
       description: |
         Joins committed after the close are a `409` of type
@@ -696,6 +729,7 @@ paths:
       - $ref: '#/components/parameters/ScenarioId'
     post:
       operationId: replaceJoinKey
+      tags: [scenarios]
       summary: Replace the scenario's join key.
       description: |
         The old join key stops working at once (joins and the join view
@@ -720,7 +754,9 @@ paths:
   /healthz:
     get:
       operationId: healthz
+      tags: [service]
       summary: Liveness.
+      description: 'Answers while the process runs, whatever the database does.'
       responses:
         '200':
           description: The process answers.
@@ -730,7 +766,9 @@ paths:
   /readyz:
     get:
       operationId: readyz
+      tags: [service]
       summary: Readiness; checks the database.
+      description: 'Answers `200` when the database answers, else `503`: what a load balancer asks before it sends requests.'
       responses:
         '200':
           description: The database answers.
@@ -741,7 +779,9 @@ paths:
   /openapi.yaml:
     get:
       operationId: openapi
+      tags: [service]
       summary: This document.
+      description: 'This description of the API, as the service holds it.'
       responses:
         '200':
           description: The OpenAPI description.
@@ -751,6 +791,7 @@ paths:
   /:
     get:
       operationId: page
+      tags: [page]
       summary: The web page for a person.
       description: Cacheable with its `ETag`; a Content-Security-Policy allows nothing from elsewhere.
       parameters:
@@ -780,7 +821,9 @@ paths:
         schema: {type: string}
     get:
       operationId: asset
+      tags: [page]
       summary: A script, style sheet or the bundled examples of the page.
+      description: 'One of the page''s modules, its style sheet or the bundled examples, embedded in the binary; cacheable with its `ETag`.'
       parameters:
         - name: If-None-Match
           in: header
@@ -1002,6 +1045,7 @@ components:
                 type: array
                 minItems: 4
                 maxItems: 4
+                items: {not: {}}
                 prefixItems:
                   - {type: number}
                   - {type: integer, minimum: 0}
@@ -1454,7 +1498,7 @@ components:
         condition: {type: string, description: The condition the session was assigned (`default` in a scenario without conditions).}
         status: {type: string, enum: [queued, computing, awaiting_answer, finished, failed, abandoned]}
         consented_at: {type: [string, 'null'], format: date-time}
-        completion_code: {type: [string, 'null'], description: The scenario's completion code, for a finished session.}
+        completion_code: {type: [string, 'null'], description: "The scenario's completion code, for a finished session."}
     StudyAnswerRow:
       type: object
       additionalProperties: false
@@ -1464,7 +1508,7 @@ components:
         session: {type: string}
         participant: {type: [string, 'null'], description: As in StudyRow.}
         condition: {type: string}
-        position: {type: integer, minimum: 0, description: The answer's place among the session's answers, from 0.}
+        position: {type: integer, minimum: 0, description: "The answer's place among the session's answers, from 0."}
         state: {type: string}
         label: {type: string}
         answer: {type: string, enum: ['yes', 'no', not_sure]}
@@ -1576,7 +1620,7 @@ components:
       required: [state, label, bottleneck_in]
       properties:
         state: {type: string}
-        label: {type: string, description: The state's label, or its id where it has none.}
+        label: {type: string, description: "The state's label, or its id where it has none."}
         bottleneck_in:
           type: array
           description: Indices of the human models in which it is a bottleneck.
@@ -1774,3 +1818,4 @@ components:
             errors:
               type: array
               minItems: 1
+              items: {$ref: '#/components/schemas/FieldError'}
