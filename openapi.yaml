@@ -597,7 +597,7 @@ paths:
           in: query
           required: false
           description: 0 (the declared prior), 1, ... (the fits); anything else is a 400, a version that does not exist a 404.
-          schema: {type: integer, minimum: 0}
+          schema: {type: integer, minimum: 0, maximum: 9223372036854775807}
       responses:
         '200':
           description: The version.
