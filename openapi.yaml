@@ -990,9 +990,25 @@ components:
         explicit files), with `goal_label` for the last two. A human model
         in a tool's form may lack some of the robot's states, never add
         one. A file that does not parse is a 422 pointing at the field, its
-        message starting with `line N:`.
+        message starting with `line N:`. A model has exactly one form.
       type: object
       additionalProperties: false
+      oneOf:
+        - title: tabular
+          required: [transitions]
+          properties: {grid: false, gymnasium: false, drn: false, prism: false, goal_label: false}
+        - title: grid
+          required: [grid]
+          properties: {states: false, start: false, goals: false, transitions: false, gymnasium: false, drn: false, prism: false, goal_label: false}
+        - title: gymnasium
+          required: [gymnasium]
+          properties: {states: false, start: false, goals: false, transitions: false, grid: false, drn: false, prism: false, goal_label: false}
+        - title: drn
+          required: [drn]
+          properties: {states: false, start: false, goals: false, transitions: false, grid: false, gymnasium: false, prism: false}
+        - title: prism
+          required: [prism]
+          properties: {states: false, start: false, goals: false, transitions: false, grid: false, gymnasium: false, drn: false}
       properties:
         states:
           type: array

@@ -55,3 +55,55 @@ async fn the_router_and_openapi_yaml_have_the_same_routes(store: Store) {
         }
     }
 }
+
+/// A model has one form in `openapi.yaml` as in the service: a robot in
+/// one form is valid to both, and one that mixes two is invalid to both
+/// (the service's `422` points at the field of the second form).
+#[tokio::test]
+async fn a_model_has_one_form_in_the_description_as_in_the_service() {
+    use implicit_goals_testkit::fixtures::{grid, museum};
+    use serde_json::json;
+
+    let app = spawn_app(Store::Sqlite).await;
+    let tabular = museum();
+    let gridded = grid();
+    let drn = json!("@type: MDP\n");
+    let mixed = [
+        (
+            "grid",
+            json!({"grid": gridded["robot"]["grid"], "states": tabular["robot"]["states"]}),
+        ),
+        (
+            "transitions",
+            json!({"transitions": tabular["robot"]["transitions"], "grid": gridded["robot"]["grid"]}),
+        ),
+        (
+            "drn",
+            json!({"drn": drn, "transitions": tabular["robot"]["transitions"]}),
+        ),
+        (
+            "goal_label",
+            json!({"grid": gridded["robot"]["grid"], "goal_label": "goal"}),
+        ),
+    ];
+    for (body, valid) in [(&tabular, true), (&gridded, true)] {
+        assert_eq!(
+            crate::conformance::validate("#/components/schemas/Model", &body["robot"]).is_ok(),
+            valid
+        );
+    }
+    for (what, robot) in mixed {
+        assert!(
+            crate::conformance::validate("#/components/schemas/Model", &robot).is_err(),
+            "the description lets a model with {what} have two forms: {robot}"
+        );
+        let body = json!({"robot": robot, "humans": tabular["humans"]});
+        let refused = app.post("/v1/sessions", &body).await;
+        assert_eq!(
+            refused.status,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "{what}: {}",
+            refused.text
+        );
+    }
+}
