@@ -107,3 +107,27 @@ async fn a_model_has_one_form_in_the_description_as_in_the_service() {
         );
     }
 }
+
+/// Every operation says what it is for, at a glance and in full, and under
+/// which tag (what generated clients and rendered documents group by).
+#[test]
+fn every_operation_has_a_summary_a_description_and_a_tag() {
+    let tags: Vec<&str> = (spec()["tags"].as_array().unwrap().iter())
+        .map(|t| t["name"].as_str().unwrap())
+        .collect();
+    for (path, item) in spec()["paths"].as_object().unwrap() {
+        let operations = (item.as_object().unwrap().iter())
+            .filter(|(key, _)| ["get", "post", "put", "patch", "delete"].contains(&key.as_str()));
+        for (method, operation) in operations {
+            let what = format!("{method} {path}");
+            for field in ["summary", "description"] {
+                let text = operation[field].as_str().unwrap_or_default();
+                assert!(!text.trim().is_empty(), "{what} has no {field}");
+            }
+            let tagged = operation["tags"].as_array().map_or(0, Vec::len);
+            assert_eq!(tagged, 1, "{what} has {tagged} tags");
+            let tag = operation["tags"][0].as_str().unwrap();
+            assert!(tags.contains(&tag), "{what}: tag {tag} is not declared");
+        }
+    }
+}
