@@ -994,21 +994,21 @@ components:
       type: object
       additionalProperties: false
       oneOf:
-        - title: tabular
+        - title: TabularModel
           required: [transitions]
-          properties: {grid: false, gymnasium: false, drn: false, prism: false, goal_label: false}
-        - title: grid
+          properties: {grid: {not: {}}, gymnasium: {not: {}}, drn: {not: {}}, prism: {not: {}}, goal_label: {not: {}}}
+        - title: GridModel
           required: [grid]
-          properties: {states: false, start: false, goals: false, transitions: false, gymnasium: false, drn: false, prism: false, goal_label: false}
-        - title: gymnasium
+          properties: {states: {not: {}}, start: {not: {}}, goals: {not: {}}, transitions: {not: {}}, gymnasium: {not: {}}, drn: {not: {}}, prism: {not: {}}, goal_label: {not: {}}}
+        - title: GymnasiumModel
           required: [gymnasium]
-          properties: {states: false, start: false, goals: false, transitions: false, grid: false, drn: false, prism: false, goal_label: false}
-        - title: drn
+          properties: {states: {not: {}}, start: {not: {}}, goals: {not: {}}, transitions: {not: {}}, grid: {not: {}}, drn: {not: {}}, prism: {not: {}}, goal_label: {not: {}}}
+        - title: DrnModel
           required: [drn]
-          properties: {states: false, start: false, goals: false, transitions: false, grid: false, gymnasium: false, prism: false}
-        - title: prism
+          properties: {states: {not: {}}, start: {not: {}}, goals: {not: {}}, transitions: {not: {}}, grid: {not: {}}, gymnasium: {not: {}}, prism: {not: {}}}
+        - title: PrismModel
           required: [prism]
-          properties: {states: false, start: false, goals: false, transitions: false, grid: false, gymnasium: false, drn: false}
+          properties: {states: {not: {}}, start: {not: {}}, goals: {not: {}}, transitions: {not: {}}, grid: {not: {}}, gymnasium: {not: {}}, drn: {not: {}}}
       properties:
         states:
           type: array
