@@ -148,6 +148,7 @@ fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> Result<SessionBody,
         expires_at: None,
         scenario: None,
         prior_version: None,
+        condition: None,
         completion: None,
         show_drawing: false,
     };

@@ -75,6 +75,12 @@ fn mac(secret: &str, message: &[u8]) -> [u8; 32] {
     mac.finalize().into_bytes().into()
 }
 
+/// The seed of block `block`'s order of conditions in a scenario with
+/// `secret`: drawn anew for each block, the same on every process.
+pub fn block_seed(secret: &str, block: u64) -> [u8; 32] {
+    mac(secret, format!("condition-block/{block}").as_bytes())
+}
+
 /// The join key of generation `generation` of a scenario with `secret`.
 pub fn join_key(secret: &str, generation: i64) -> IssuedKey {
     let bytes = mac(secret, format!("join-key/{generation}").as_bytes());

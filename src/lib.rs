@@ -21,6 +21,7 @@
 
 pub mod blocking;
 pub mod clock;
+pub mod conditions;
 pub mod entity_tags;
 pub mod examples;
 pub mod intervals;

@@ -10,6 +10,7 @@ use implicit_goals_core::shapes::ObjectOnly;
 use implicit_goals_core::SizeLimits;
 use implicit_goals_core::{FieldError, SessionRequest, Task};
 
+use crate::conditions::{self, Conditions};
 use crate::participation::{self, Participation};
 
 /// An answer to one candidate: the body of `POST …/answers`.
@@ -118,10 +119,12 @@ pub struct ScenarioSettings {
     pub prior_strength: f64,
     /// How people take part in it.
     pub participation: Participation,
+    /// The conditions its sessions are assigned to.
+    pub conditions: Conditions,
 }
 
-/// The fields of [`ScenarioSettings`] but its [`Participation`], as a
-/// scenario request names them.
+/// The fields of [`ScenarioSettings`] but its [`Participation`] and
+/// [`Conditions`], as a scenario request names them.
 const SCENARIO_FIELDS: [&str; 4] = ["name", "learn", "refit_every", "prior_strength"];
 
 /// Finished sessions between two fits unless a scenario says otherwise.
@@ -148,6 +151,7 @@ pub fn parse_scenario_request(
     let mut settings = default_settings();
     let extras: Vec<(&str, serde_json::Value)> = (SCENARIO_FIELDS.iter())
         .chain(participation::FIELDS.iter())
+        .chain(conditions::FIELDS.iter())
         .filter_map(|&field| object.remove(field).map(|value| (field, value)))
         .collect();
     for (field, value) in extras {
@@ -164,6 +168,9 @@ pub fn parse_scenario_request(
             )),
             (field, value) if participation::FIELDS.contains(&field) => {
                 settings.participation.read(field, value, &mut errors)
+            }
+            (field, value) if conditions::FIELDS.contains(&field) => {
+                settings.conditions.read(field, value, &mut errors)
             }
             ("learn", serde_json::Value::Bool(learn)) => settings.learn = *learn,
             ("learn", _) => errors.push(FieldError::new(pointer, "learn is true or false")),
@@ -187,6 +194,9 @@ pub fn parse_scenario_request(
     }
     let rest = serde_json::to_vec(&object).expect("a JSON object serializes");
     let parsed = parse_session_request(&rest, limits);
+    if parsed.is_ok() {
+        check_conditions(&object, &settings.conditions, limits, &mut errors);
+    }
     match parsed {
         Ok((request, task)) if errors.is_empty() => Ok((settings, request, task)),
         Ok(_) => Err(RequestError::Invalid(errors)),
@@ -195,6 +205,48 @@ pub fn parse_scenario_request(
             Err(RequestError::Invalid(errors))
         }
         Err(syntax) => Err(syntax),
+    }
+}
+
+/// Checks each condition's options as the scenario's models take them
+/// (priors and costs name their states), with errors at the condition.
+fn check_conditions(
+    request: &serde_json::Map<String, serde_json::Value>,
+    conditions: &Conditions,
+    limits: &SizeLimits,
+    errors: &mut Vec<FieldError>,
+) {
+    for (i, condition) in conditions.named.iter().enumerate() {
+        let merged = conditions::with_condition(request.clone(), condition);
+        let bytes = serde_json::to_vec(&merged).expect("a JSON object serializes");
+        if let Err(RequestError::Invalid(found)) = parse_session_request(&bytes, limits) {
+            // Only the condition's own options can be wrong here: the rest
+            // passed as the scenario's.
+            let own = found.into_iter().filter(|e| {
+                let field = e.pointer.strip_prefix("/options/").unwrap_or("");
+                let name = field.split('/').next().unwrap_or("");
+                condition.options.contains_key(name)
+            });
+            errors.extend(own.map(|e| {
+                FieldError::new(format!("/conditions/{i}{}", e.pointer), e.message)
+            }));
+        }
+    }
+}
+
+/// The session request of condition `index` of a stored scenario request:
+/// its models, with the condition's options over the scenario's.
+pub fn condition_request(text: &str, conditions: &Conditions, index: usize) -> String {
+    let models = models_of_request(text);
+    let Some(condition) = conditions.condition(index) else {
+        return models;
+    };
+    match serde_json::from_str::<serde_json::Value>(&models) {
+        Ok(serde_json::Value::Object(object)) => {
+            let merged = conditions::with_condition(object, condition);
+            serde_json::to_string(&merged).expect("a JSON object serializes")
+        }
+        _ => models,
     }
 }
 
@@ -210,6 +262,8 @@ pub fn stored_scenario_settings(text: &str) -> ScenarioSettings {
         prior_strength: Option<f64>,
         #[serde(flatten)]
         participation: Participation,
+        #[serde(flatten)]
+        conditions: Conditions,
     }
     let defaults = default_settings();
     match serde_json::from_str::<Stored>(text) {
@@ -219,6 +273,7 @@ pub fn stored_scenario_settings(text: &str) -> ScenarioSettings {
             refit_every: stored.refit_every.unwrap_or(defaults.refit_every),
             prior_strength: stored.prior_strength.unwrap_or(defaults.prior_strength),
             participation: stored.participation,
+            conditions: stored.conditions,
         },
         Err(_) => defaults,
     }
@@ -229,7 +284,10 @@ pub fn stored_scenario_settings(text: &str) -> ScenarioSettings {
 pub fn models_of_request(text: &str) -> String {
     match serde_json::from_str::<serde_json::Value>(text) {
         Ok(serde_json::Value::Object(mut object)) => {
-            for field in SCENARIO_FIELDS.iter().chain(&participation::FIELDS) {
+            let fields = (SCENARIO_FIELDS.iter())
+                .chain(&participation::FIELDS)
+                .chain(&conditions::FIELDS);
+            for field in fields {
                 object.remove(*field);
             }
             serde_json::to_string(&object).expect("a JSON object serializes")
@@ -245,6 +303,7 @@ fn default_settings() -> ScenarioSettings {
         refit_every: DEFAULT_REFIT_EVERY,
         prior_strength: DEFAULT_PRIOR_STRENGTH,
         participation: Participation::default(),
+        conditions: Conditions::default(),
     }
 }
 

@@ -117,8 +117,8 @@ pub async fn delete(
     Ok(StatusCode::NO_CONTENT)
 }
 
-/// `GET /v1/scenarios/{id}/prior?version=n`: a version of its prior (by
-/// default the current one).
+/// `GET /v1/scenarios/{id}/prior?version=n&condition=name`: a version of
+/// a condition's prior (by default the current version of the first).
 pub async fn prior(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -138,7 +138,10 @@ pub async fn prior(
                 })?,
         ),
     };
-    Ok(Json(operations::prior(&state, &id, version).await?))
+    let condition = query_param(&uri, "condition")?;
+    Ok(Json(
+        operations::prior(&state, &id, condition.as_deref(), version).await?,
+    ))
 }
 
 /// `GET /v1/scenarios/{id}/request`: the scenario's models and options as

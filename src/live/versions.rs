@@ -1,5 +1,6 @@
-//! The planners of scenario versions, kept in memory: one per scenario and
-//! version of its prior, shared by every session of that version, so that
+//! The planners of scenario versions, kept in memory: one per scenario,
+//! condition and version of its prior, shared by every session of that
+//! version, so that
 //! its strategy memo is computed once for all of them. Each comes with the
 //! start a new session of that version takes. All of it can be rebuilt
 //! from the store.
@@ -7,9 +8,11 @@
 use std::collections::HashSet;
 use std::sync::{Arc, Mutex};
 
+use crate::conditions::Conditions;
 use crate::live::SessionPlanner;
 use crate::lru::Lru;
 use crate::participation::Participation;
+use crate::store::records::Assignment;
 use crate::store::steps::StoredStep;
 use crate::views::status::{Progress, Status};
 use crate::views::step::StepView;
@@ -25,6 +28,8 @@ pub struct VersionPlanner {
     pub step: StoredStep,
     /// The first step in words.
     pub step_view: StepView,
+    /// The options echo of its condition.
+    pub options: serde_json::Value,
     /// The scenario computation's last progress.
     pub progress: Option<Progress>,
 }
@@ -40,6 +45,12 @@ pub struct ScenarioHead {
     pub learn: bool,
     /// How people take part in it.
     pub participation: Participation,
+    /// Its conditions.
+    pub conditions: Conditions,
+    /// Their names, in its order.
+    pub names: Vec<String>,
+    /// How its joins are assigned to them (none with one condition).
+    pub assignment: Option<Assignment>,
 }
 
 /// The version planners, least recently used dropped first.
@@ -48,12 +59,15 @@ pub struct Versions {
 }
 
 struct VersionMap {
-    planners: Lru<(String, i64), Arc<VersionPlanner>>,
+    planners: Lru<VersionKey, Arc<VersionPlanner>>,
     /// Scenarios whose fit runs in this process.
     fitting: HashSet<String>,
     /// The heads of computed scenarios.
     heads: Lru<String, Arc<ScenarioHead>>,
 }
+
+/// A scenario, one of its conditions, and a version of its prior.
+type VersionKey = (String, String, i64);
 
 /// Heads kept per planner kept: a head is small, and a scenario's
 /// sessions need it whichever version they ask under.
@@ -76,9 +90,9 @@ impl Versions {
         self.map.lock().expect("the version planners")
     }
 
-    /// The planner of a scenario's version, if kept.
-    pub fn get(&self, scenario: &str, version: i64) -> Option<Arc<VersionPlanner>> {
-        let key = (scenario.to_owned(), version);
+    /// The planner of a version of a scenario's condition, if kept.
+    pub fn get(&self, scenario: &str, condition: &str, version: i64) -> Option<Arc<VersionPlanner>> {
+        let key = (scenario.to_owned(), condition.to_owned(), version);
         self.map().planners.get(&key).cloned()
     }
 
@@ -87,11 +101,12 @@ impl Versions {
     pub fn keep(
         &self,
         scenario: &str,
+        condition: &str,
         version: i64,
         planner: VersionPlanner,
     ) -> Arc<VersionPlanner> {
         let mut map = self.map();
-        let key = (scenario.to_owned(), version);
+        let key = (scenario.to_owned(), condition.to_owned(), version);
         if let Some(kept) = map.planners.get(&key) {
             return kept.clone();
         }
@@ -103,7 +118,7 @@ impl Versions {
     /// Drops every planner of a deleted scenario.
     pub fn forget(&self, scenario: &str) {
         let mut map = self.map();
-        map.planners.retain(|(s, _), _| s != scenario);
+        map.planners.retain(|(s, _, _), _| s != scenario);
         map.heads.remove(scenario);
     }
 
@@ -140,6 +155,6 @@ mod tests {
         assert!(versions.start_fit("s") && !versions.start_fit("s"));
         versions.end_fit("s");
         assert!(versions.start_fit("s"));
-        assert!(versions.get("s", 0).is_none());
+        assert!(versions.get("s", "default", 0).is_none());
     }
 }

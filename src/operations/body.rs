@@ -99,6 +99,7 @@ pub(super) async fn body_of(
         expires_at: row.expires_at.map(rfc3339_of_millis),
         scenario: row.scenario_id.clone(),
         prior_version: row.prior_version,
+        condition: (row.scenario_id.as_ref()).map(|_| super::load::condition_of(row).to_owned()),
         completion: completion(rules, row.status, row.participant.as_deref(), &row.id),
         show_drawing: rules.is_some_and(|r| r.shows_drawing()),
     };

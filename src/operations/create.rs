@@ -74,7 +74,7 @@ pub async fn create(
         .insert(&new, state.settings.max_sessions, key.as_ref())
         .await?;
     let session_key = match inserted {
-        Inserted::New => {
+        Inserted::New { .. } => {
             state.wake.notify_one();
             session_key
         }

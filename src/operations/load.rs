@@ -6,7 +6,9 @@
 use sqlx::types::Json;
 
 use super::ids::SessionId;
+use super::versions::version_planner;
 use crate::clock::now_millis;
+use crate::conditions::DEFAULT_CONDITION;
 use crate::problem::Problem;
 use crate::state::AppState;
 use crate::store::records::{Adoption, AnswerRow, SessionRow, Started};
@@ -27,6 +29,12 @@ pub(super) async fn load(
     }
     settle(&mut row, now_millis());
     Ok((row, answers))
+}
+
+/// The condition of a session of a scenario: rows stored before conditions
+/// are in the default one.
+pub(super) fn condition_of(row: &SessionRow) -> &str {
+    row.condition.as_deref().unwrap_or(DEFAULT_CONDITION)
 }
 
 /// A session of a scenario that waits for an answer past its time reads as
@@ -68,15 +76,12 @@ async fn follow_scenario(
             row.failure = Some(failure);
         }
         Status::AwaitingAnswer | Status::Finished => {
-            let Some(step) = &source.step else {
-                return Err(Problem::internal(format!(
-                    "scenario {scenario} is computed but has no step"
-                )));
-            };
+            let planned = version_planner(state, scenario, condition_of(row), 0).await?;
             let start = Started {
-                status: source.status,
+                status: planned.status,
+                options: &planned.options,
                 prior_version: 0,
-                step: &step.0,
+                step: &planned.step,
                 progress: source.stored_progress(),
             };
             let warnings = &source.warnings.0;
@@ -84,10 +89,11 @@ async fn follow_scenario(
                 .store
                 .adopt(&row.id, &Adoption::Computed { start, warnings })
                 .await?;
-            row.status = source.status;
+            row.status = planned.status;
+            row.options = Json(planned.options.clone());
             row.progress = Some(Json(source.stored_progress()));
             row.prior_version = Some(0);
-            row.step = Some(step.clone());
+            row.step = Some(Json(planned.step.clone()));
             row.warnings = source.warnings.clone();
         }
     }

@@ -2,6 +2,7 @@
 //! store, or, for a session of a scenario, its scenario version's shared
 //! ones.
 
+use super::load::condition_of;
 use super::versions::version_planner;
 use crate::blocking::run_blocking;
 use crate::live::SessionPlanner;
@@ -18,7 +19,7 @@ pub(super) async fn planner_of(
 ) -> Result<SessionPlanner, Problem> {
     if let Some(scenario) = &row.scenario_id {
         let version = row.prior_version.unwrap_or(0);
-        return Ok(version_planner(state, scenario, version)
+        return Ok(version_planner(state, scenario, condition_of(row), version)
             .await?
             .planner
             .clone());

@@ -1,7 +1,9 @@
 //! Learning a scenario's prior from its people (docs/method.md, Learning
 //! from the people who answered): once `refit_every` more of its sessions
-//! have finished since the latest version, a new version is fitted on the
-//! answers of all its finished sessions and stored, in the background,
+//! have finished since a learning condition's latest version, a new
+//! version of that condition's prior is fitted on the answers of all the
+//! scenario's finished sessions, of every condition (they are answers of
+//! the same people), and stored, in the background,
 //! never on a request's path. The fit is deterministic, so every process
 //! that fits the same sessions stores the same version; the first to store
 //! it wins and the others' are dropped.
@@ -12,7 +14,7 @@ use super::study::finished_answers;
 use super::versions::scenario_planning_inputs;
 use crate::blocking::run_blocking;
 use crate::problem::Problem;
-use crate::request::stored_scenario_settings;
+use crate::request::{stored_scenario_settings, ScenarioSettings};
 use crate::state::AppState;
 use crate::store::records::PriorRow;
 use crate::views::scenario::{class_views, StoredPrior};
@@ -37,23 +39,36 @@ pub fn refit_soon(state: &AppState, scenario: &str) {
     );
 }
 
-/// Fits and stores the next version if `refit_every` sessions finished
-/// since the latest; whether one was stored.
+/// Fits and stores the next version of each learning condition's prior
+/// for which `refit_every` sessions finished since its latest; whether one
+/// was stored.
 pub async fn refit_if_due(state: &AppState, scenario: &str) -> Result<bool, Problem> {
     let Some((row, _)) = state.store.get(scenario).await? else {
         return Ok(false);
     };
     let settings = stored_scenario_settings(&row.request);
-    if !settings.learn {
-        return Ok(false);
+    let mut stored = false;
+    for (i, name) in settings.conditions.names().iter().enumerate() {
+        if settings.conditions.learns(i, settings.learn) {
+            stored |= refit_condition_if_due(state, scenario, name, &settings).await?;
+        }
     }
-    let latest = state.store.prior(scenario, None).await?;
+    Ok(stored)
+}
+
+async fn refit_condition_if_due(
+    state: &AppState,
+    scenario: &str,
+    condition: &str,
+    settings: &ScenarioSettings,
+) -> Result<bool, Problem> {
+    let latest = state.store.prior(scenario, condition, None).await?;
     let (version, used) = latest.map_or((0, 0), |p| (p.version, p.sessions_used));
     let counts = state.store.session_counts(scenario).await?;
     if counts.finished - used < i64::from(settings.refit_every) {
         return Ok(false);
     }
-    let (ids, declared) = scenario_planning_inputs(state, scenario).await?;
+    let (ids, declared) = scenario_planning_inputs(state, scenario, condition).await?;
     let sessions = finished_answers(state, scenario, &ids).await?;
     let strength = settings.prior_strength;
     let started = std::time::Instant::now();
@@ -73,8 +88,9 @@ pub async fn refit_if_due(state: &AppState, scenario: &str) -> Result<bool, Prob
         sessions_used: n as i64,
         prior: serde_json::to_string(&stored).expect("a prior serializes"),
     };
-    let stored_now = state.store.insert_prior(scenario, &row).await?;
+    let stored_now = state.store.insert_prior(scenario, condition, &row).await?;
     info!(
+        condition,
         version = row.version,
         sessions = n,
         classes = stored.classes.len(),

@@ -63,7 +63,7 @@ pub async fn create_scenario(
         .insert(&new, state.settings.max_sessions, key.as_ref())
         .await?
     {
-        Inserted::New => state.wake.notify_one(),
+        Inserted::New { .. } => state.wake.notify_one(),
         Inserted::Repeat(existing) | Inserted::Rejoined(existing) => id = existing,
         Inserted::KeyReused => return Err(key_reused("scenario")),
         Inserted::Full => return Err(full(state)),

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use super::read::hold_for;
 use super::scenario_row::load_scenario;
-use super::study::{all_finished, DEFAULT_CONDITION};
+use super::study::all_finished;
 use super::versions::{current_version, prior_view, version_planner};
 use crate::clock::{now_millis, rfc3339_of_millis};
 use crate::entity_tags::entity_tag;
@@ -17,7 +17,7 @@ use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::records::SessionRow;
 use crate::views::conditions::ConditionCounts;
-use crate::views::scenario::{join_path, stats_of, PriorView, ScenarioBody};
+use crate::views::scenario::{join_path, stats_of, ConditionView, PriorView, ScenarioBody};
 use crate::views::status::Status;
 
 /// A scenario body as sent, with its entity tag.
@@ -55,21 +55,38 @@ pub async fn scenario_snapshot(
 async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody, Problem> {
     let settings = stored_scenario_settings(&row.request);
     let computed = matches!(row.status, Status::AwaitingAnswer | Status::Finished);
-    let (prior, expected_cost) = if computed {
-        let version = current_version(state, &row).await?;
-        let planned = version_planner(state, &row.id, version).await?;
-        let prior = prior_view(state, &row, Some(version)).await?;
-        (
-            Some(prior),
-            Some(planned.planner.words.results().expected_cost),
-        )
-    } else {
-        (None, None)
+    let names = settings.conditions.names();
+    let mut conditions = Vec::with_capacity(names.len());
+    for (i, name) in names.iter().enumerate() {
+        let learn = settings.conditions.learns(i, settings.learn);
+        let mut view = ConditionView {
+            name: name.clone(),
+            learn,
+            options: None,
+            prior_version: None,
+            expected_cost: None,
+        };
+        if computed {
+            let version = current_version(state, &row, name).await?;
+            let planned = version_planner(state, &row.id, name, version).await?;
+            view.options = Some(planned.options.clone());
+            view.prior_version = Some(version);
+            view.expected_cost = Some(planned.planner.words.results().expected_cost);
+        }
+        conditions.push(view);
+    }
+    // The scenario's prior and costs are its first condition's.
+    let first = &conditions[0];
+    let prior = match first.prior_version {
+        Some(version) => Some(prior_view(state, &row, &first.name, Some(version)).await?),
+        None => None,
     };
-    // The candidates and sets of every version are the declared one's.
+    let expected_cost = first.expected_cost;
+    // The candidates and sets of every condition and version are the
+    // scenario's.
     let results = match computed {
         true => Some(
-            version_planner(state, &row.id, 0)
+            version_planner(state, &row.id, &first.name, 0)
                 .await?
                 .planner
                 .words
@@ -81,7 +98,18 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
     let ids: Vec<String> = (results.iter())
         .flat_map(|r| r.candidates.iter().map(|c| c.state.clone()))
         .collect();
-    let counts = state.store.session_counts(&row.id).await?;
+    let counts = state.store.condition_counts(&row.id).await?;
+    let counted = (names.iter())
+        .map(|name| {
+            let found = counts.iter().find(|c| c.condition.as_deref() == Some(name));
+            let counts = found.map(|c| c.counts).unwrap_or_default();
+            let counts = ConditionCounts {
+                sessions: counts.sessions,
+                abandoned: counts.abandoned,
+            };
+            (name.clone(), counts)
+        })
+        .collect::<Vec<_>>();
     let finished = all_finished(state, &row.id).await?;
     let progress = (state.live.computations.progress(&row.id)).or_else(|| row.stored_progress());
     let join_key = (state.store.scenario_keys(&row.id).await?)
@@ -98,17 +126,9 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
         expected_cost,
         learn: settings.learn,
         prior,
-        stats: stats_of(
-            &[(
-                DEFAULT_CONDITION.to_owned(),
-                ConditionCounts {
-                    sessions: counts.sessions,
-                    abandoned: counts.abandoned,
-                },
-            )],
-            &finished,
-            &ids,
-        ),
+        stats: stats_of(&counted, &finished, &ids),
+        conditions,
+        replace_abandoned: settings.conditions.replace_abandoned,
         created_at: row.created_at,
         expires_at: row.expires_at.map(rfc3339_of_millis),
         failure: row.failure,
@@ -145,17 +165,33 @@ pub async fn scenario(
     .await
 }
 
-/// A version of the scenario's prior (none: the current one); `409` until
-/// the scenario is computed.
+/// A version of the prior of the scenario's condition (none: the current
+/// version; no condition: the first); `404` for a condition it lacks,
+/// `409` until the scenario is computed.
 pub async fn prior(
     state: &AppState,
     id: &SessionId,
+    condition: Option<&str>,
     version: Option<i64>,
 ) -> Result<PriorView, Problem> {
     let id = id.as_str();
     let row = load_scenario(state, id).await?;
+    let names = stored_scenario_settings(&row.request).conditions.names();
+    let condition = match condition {
+        None => names[0].as_str(),
+        Some(name) if names.iter().any(|n| n == name) => name,
+        Some(name) => {
+            return Err(Problem::not_found(format!(
+                "scenario {id:?} has no condition {name:?}; it has {}",
+                names.join(", ")
+            ))
+            .at("/condition", "no such condition"))
+        }
+    };
     match row.status {
-        Status::AwaitingAnswer | Status::Finished => prior_view(state, &row, version).await,
+        Status::AwaitingAnswer | Status::Finished => {
+            prior_view(state, &row, condition, version).await
+        }
         Status::Failed | Status::Abandoned => Err(Problem::conflict(format!(
             "the scenario's computation failed: {}",
             row.failure.as_deref().unwrap_or("no reason was stored")

@@ -15,13 +15,15 @@ use super::versions::{version_now, version_planner};
 use crate::clock::{now_millis, now_rfc3339, rfc3339_of_millis};
 use crate::keys::IssuedKey;
 use crate::live::versions::{ScenarioHead, VersionPlanner};
+use crate::conditions::BlockOrder;
 use crate::participation::Participation;
 use crate::problem::Problem;
 use crate::request::{stored_scenario_settings, SessionOf};
 use crate::state::AppState;
 use crate::store::idempotency::IdempotencyKey;
 use crate::store::records::{
-    Inserted, Joined, KeyKind, NewKey, NewSession, RowKind, ScenarioStart, SessionRow, Started,
+    Assignment, Inserted, Joined, KeyKind, NewKey, NewSession, RowKind, ScenarioStart, SessionRow,
+    Started,
 };
 use crate::views::body::{SessionBody, SessionRecord};
 use crate::views::status::Status;
@@ -42,8 +44,8 @@ pub struct Created {
 enum Scenario {
     /// Computed: sessions start at once.
     Computed(Arc<ScenarioHead>),
-    /// Still computing: sessions wait for it.
-    Computing(Box<(SessionRow, Participation)>),
+    /// Still computing: sessions wait for it, each in its condition.
+    Computing(Box<(SessionRow, ScenarioHead)>),
 }
 
 /// Stores a session of `of.scenario` (the request's JSON `text`); the
@@ -73,7 +75,7 @@ pub(super) async fn start(
     let scenario = find(state, &of.scenario).await?;
     let rules = match &scenario {
         Scenario::Computed(head) => &head.participation,
-        Scenario::Computing(waiting) => &waiting.1,
+        Scenario::Computing(waiting) => &waiting.1.participation,
     };
     let consented_at = admit(state, access, &of, rules).await?;
     let session_key = IssuedKey::random();
@@ -94,7 +96,8 @@ pub(super) async fn start(
             start_computed(state, head, &of, joined, &session_key, text, key).await?
         }
         Scenario::Computing(waiting) => {
-            wait_for(state, &waiting.0, &of, joined, &session_key, text, key).await?
+            let (row, head) = &**waiting;
+            wait_for(state, row, head, &of, joined, &session_key, text, key).await?
         }
     };
     state.live.changes.changed(&of.scenario);
@@ -114,26 +117,39 @@ async fn find(state: &AppState, id: &str) -> Result<Scenario, Problem> {
     let row = load_scenario(state, id)
         .await
         .map_err(not_found_at_scenario)?;
-    let settings = stored_scenario_settings(&row.request);
-    match row.status {
-        Status::Failed | Status::Abandoned => Err(Problem::conflict(format!(
+    if let Status::Failed | Status::Abandoned = row.status {
+        return Err(Problem::conflict(format!(
             "the scenario's computation failed: {}",
             row.failure.as_deref().unwrap_or("no reason was stored")
-        ))),
-        Status::Queued | Status::Computing => {
-            Ok(Scenario::Computing(Box::new((row, settings.participation))))
+        )));
+    }
+    let settings = stored_scenario_settings(&row.request);
+    let assignment = match settings.conditions.count() {
+        1 => None,
+        k => {
+            let keys = state.store.scenario_keys(id).await?;
+            // Scenarios stored before they had a secret had no conditions.
+            let secret = keys.and_then(|k| k.secret).unwrap_or_else(|| id.to_owned());
+            Some(Assignment {
+                order: BlockOrder::new(&secret, k),
+                replace_abandoned: settings.conditions.replace_abandoned,
+            })
         }
+    };
+    let head = ScenarioHead {
+        options: row.options.0.clone(),
+        warnings: row.warnings.0.clone(),
+        learn: settings.learn,
+        participation: settings.participation,
+        names: settings.conditions.names(),
+        conditions: settings.conditions,
+        assignment,
+    };
+    match row.status {
         Status::AwaitingAnswer | Status::Finished => {
-            Ok(Scenario::Computed(state.versions.keep_head(
-                id,
-                ScenarioHead {
-                    options: row.options.0,
-                    warnings: row.warnings.0,
-                    learn: settings.learn,
-                    participation: settings.participation,
-                },
-            )))
+            Ok(Scenario::Computed(state.versions.keep_head(id, head)))
         }
+        _ => Ok(Scenario::Computing(Box::new((row, head)))),
     }
 }
 
@@ -220,16 +236,23 @@ async fn start_computed(
     key: Option<IdempotencyKey<'_>>,
 ) -> Result<Created, Problem> {
     let scenario = &of.scenario;
-    let version = version_now(state, scenario, head.learn).await?;
-    let planned = version_planner(state, scenario, version).await?;
+    let mut planned = Vec::with_capacity(head.names.len());
+    for (i, name) in head.names.iter().enumerate() {
+        let learns = head.conditions.learns(i, head.learn);
+        let version = version_now(state, scenario, name, learns).await?;
+        planned.push((version, version_planner(state, scenario, name, version).await?));
+    }
     let id = uuid::Uuid::new_v4().to_string();
     let created_at = now_rfc3339();
-    let start = Started {
-        status: planned.status,
-        prior_version: version,
-        step: &planned.step,
-        progress: planned.progress,
-    };
+    let starts = (planned.iter())
+        .map(|(version, planner)| Started {
+            status: planner.status,
+            options: &planner.options,
+            prior_version: *version,
+            step: &planner.step,
+            progress: planner.progress,
+        })
+        .collect();
     let new = NewSession {
         id: &id,
         created_at: &created_at,
@@ -241,7 +264,9 @@ async fn start_computed(
         name: of.name.as_deref(),
         of_scenario: Some(ScenarioStart {
             scenario_id: scenario,
-            start: Some(start),
+            conditions: &head.names,
+            starts: Some(starts),
+            assignment: head.assignment.clone(),
         }),
         joined,
         secret: None,
@@ -264,11 +289,21 @@ async fn start_computed(
         }
         other => other?,
     };
-    if inserted == Inserted::New {
+    if let Inserted::New { condition } = inserted {
+        let (Some((version, planned)), Some(name)) =
+            (planned.get(condition), head.names.get(condition))
+        else {
+            return Err(Problem::internal("a join was assigned to no condition"));
+        };
         if planned.status == Status::Finished {
             super::refit::refit_soon(state, scenario);
         }
-        let mut body = as_stored(&new, &planned, version, &head.participation);
+        let start = Start {
+            planned,
+            version: *version,
+            condition: name,
+        };
+        let mut body = as_stored(&new, &start, &head.participation);
         body.session_key = Some(session_key.key.clone());
         return Ok(Created {
             body,
@@ -278,25 +313,34 @@ async fn start_computed(
     existing(state, inserted).await
 }
 
-/// The body of a session just stored from `new`, without reading it back.
-fn as_stored(
-    new: &NewSession<'_>,
-    planned: &VersionPlanner,
+/// Where a new session started: its condition, the version of its prior,
+/// and that version's planner.
+struct Start<'a> {
+    planned: &'a VersionPlanner,
     version: i64,
-    rules: &Participation,
-) -> SessionBody {
+    condition: &'a str,
+}
+
+/// The body of a session just stored from `new`, without reading it back.
+fn as_stored(new: &NewSession<'_>, start: &Start<'_>, rules: &Participation) -> SessionBody {
+    let Start {
+        planned,
+        version,
+        condition,
+    } = *start;
     let record = SessionRecord {
         id: new.id.to_owned(),
         status: planned.status,
         created_at: new.created_at.to_owned(),
         progress: planned.progress,
-        options: new.options.clone(),
+        options: planned.options.clone(),
         answers: Vec::new(),
         failure: None,
         warnings: new.warnings.to_vec(),
         expires_at: new.expires_at.map(rfc3339_of_millis),
         scenario: new.of_scenario.as_ref().map(|o| o.scenario_id.to_owned()),
         prior_version: Some(version),
+        condition: Some(condition.to_owned()),
         completion: completion(Some(rules), planned.status, new.joined.participant, new.id),
         show_drawing: rules.shows_drawing(),
     };
@@ -314,7 +358,7 @@ async fn existing(state: &AppState, inserted: Inserted) -> Result<Created, Probl
         Inserted::Full => return Err(full(state)),
         Inserted::Closed => return Err(closed()),
         Inserted::ScenarioFull => return Err(scenario_full()),
-        Inserted::New => {
+        Inserted::New { .. } => {
             return Err(Problem::internal(
                 "a new session was taken for one stored before",
             ))
@@ -329,9 +373,11 @@ async fn existing(state: &AppState, inserted: Inserted) -> Result<Created, Probl
 
 /// A session of a scenario that is still computing: stored `queued`, it
 /// follows the scenario until the scenario's computation ends.
+#[allow(clippy::too_many_arguments)]
 async fn wait_for(
     state: &AppState,
     scenario: &SessionRow,
+    head: &ScenarioHead,
     of: &SessionOf,
     joined: Joined<'_>,
     session_key: &IssuedKey,
@@ -350,7 +396,9 @@ async fn wait_for(
         name: of.name.as_deref(),
         of_scenario: Some(ScenarioStart {
             scenario_id: &scenario.id,
-            start: None,
+            conditions: &head.names,
+            starts: None,
+            assignment: head.assignment.clone(),
         }),
         joined,
         secret: None,
@@ -362,7 +410,7 @@ async fn wait_for(
     let inserted = (state.store)
         .insert(&new, state.settings.max_sessions, key.as_ref())
         .await?;
-    if inserted != Inserted::New {
+    if !matches!(inserted, Inserted::New { .. }) {
         return existing(state, inserted).await;
     }
     let (row, answers) = super::load::load(state, &SessionId::parse(&id)?).await?;

@@ -8,6 +8,7 @@ use super::scenario_row::load_scenario;
 use super::versions::version_planner;
 use super::words::ending;
 use crate::clock::now_millis;
+use crate::conditions::DEFAULT_CONDITION;
 use crate::keys;
 use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
@@ -23,10 +24,6 @@ pub const MAX_PAGE: i64 = 1000;
 
 /// Rows read from the store at a time when all of them are needed.
 const BATCH: i64 = 5000;
-
-/// The condition of a scenario's sessions: a scenario without conditions
-/// has one.
-pub const DEFAULT_CONDITION: &str = "default";
 
 /// How participant ids are published.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -104,10 +101,15 @@ pub async fn study_page(
     Ok(StudyPage { rows, next, labels })
 }
 
-/// The words of scenario `id`'s sessions: every version's are its declared
-/// one's (the same task and candidates).
+/// The words of scenario `id`'s sessions: every condition's and version's
+/// are its first condition's declared one's (the same task and candidates).
 async fn scenario_words(state: &AppState, id: &str) -> Result<Arc<Lexicon>, Problem> {
-    Ok(version_planner(state, id, 0).await?.planner.words.clone())
+    let row = load_scenario(state, id).await?;
+    let first = stored_scenario_settings(&row.request).conditions.names();
+    Ok((version_planner(state, id, &first[0], 0).await?)
+        .planner
+        .words
+        .clone())
 }
 
 /// Every finished session of scenario `id`, oldest first (for stats and
@@ -205,7 +207,7 @@ fn row_of(
         subgoals,
         participant,
         attributes,
-        condition: DEFAULT_CONDITION.to_owned(),
+        condition: row.condition.unwrap_or_else(|| DEFAULT_CONDITION.to_owned()),
         completion_code: code
             .filter(|_| status == Status::Finished)
             .map(str::to_owned),

@@ -1,6 +1,7 @@
-//! The versions of a scenario's prior: which one a new session takes, each
-//! version's planner (one per process, shared by its sessions), and each
-//! version as the API shows it.
+//! The versions of the prior of each condition of a scenario: which one a
+//! new session takes, each version's planner (one per process, shared by
+//! its sessions), and each version as the API shows it. A condition's
+//! planner is the scenario's analysis under the condition's options.
 
 use std::sync::Arc;
 
@@ -10,74 +11,118 @@ use crate::blocking::run_blocking;
 use crate::live::versions::VersionPlanner;
 use crate::live::SessionPlanner;
 use crate::problem::Problem;
-use crate::request::stored_scenario_settings;
+use crate::request::{condition_request, parse_session_request, stored_scenario_settings};
+use crate::views::options::options_view;
 use crate::state::AppState;
-use crate::store::analysis::restore_planner;
+use crate::store::analysis::{restore_planner, restore_with_task};
 use crate::store::records::{PriorRow, SessionRow};
 use crate::store::steps::{StepRecord, StoredStep};
 use crate::views::scenario::{class_views, mixture_of, PriorView, StoredPrior};
 use crate::views::status::Status;
 use implicit_goals_core::learning::Mixture;
-use implicit_goals_core::Budget;
+use implicit_goals_core::{Budget, Planner, SizeLimits};
 
-/// The version a session of `scenario` created now takes: the latest fit
-/// of a scenario that learns, else the declared prior (0).
+/// The version a session of condition `condition` of `scenario` created
+/// now takes: the latest fit of a condition that learns, else the declared
+/// prior (0).
 pub(super) async fn current_version(
     state: &AppState,
     scenario: &SessionRow,
+    condition: &str,
 ) -> Result<i64, Problem> {
-    let learn = stored_scenario_settings(&scenario.request).learn;
-    version_now(state, &scenario.id, learn).await
+    let settings = stored_scenario_settings(&scenario.request);
+    let index = settings.conditions.position(condition).unwrap_or(0);
+    let learns = settings.conditions.learns(index, settings.learn);
+    version_now(state, &scenario.id, condition, learns).await
 }
 
-/// The version a session of scenario `id` (which learns, or not) created
-/// now takes.
-pub(super) async fn version_now(state: &AppState, id: &str, learn: bool) -> Result<i64, Problem> {
-    if !learn {
+/// The version a session of condition `condition` (which learns, or not)
+/// of scenario `id` created now takes.
+pub(super) async fn version_now(
+    state: &AppState,
+    id: &str,
+    condition: &str,
+    learns: bool,
+) -> Result<i64, Problem> {
+    if !learns {
         return Ok(0);
     }
-    Ok((state.store.prior(id, None).await?).map_or(0, |row| row.version))
+    Ok((state.store.prior(id, condition, None).await?).map_or(0, |row| row.version))
 }
 
-/// The planner of a scenario's version, built once per process: restored
-/// from the scenario's analysis (no bottleneck, achievability or value
-/// computation), under the version's prior.
+/// The planner of a version of a scenario's condition, built once per
+/// process: restored from the scenario's analysis (no bottleneck,
+/// achievability or value computation), under the condition's options and
+/// the version's prior.
 pub(super) async fn version_planner(
     state: &AppState,
     scenario: &str,
+    condition: &str,
     version: i64,
 ) -> Result<Arc<VersionPlanner>, Problem> {
-    if let Some(kept) = state.versions.get(scenario, version) {
+    if let Some(kept) = state.versions.get(scenario, condition, version) {
         return Ok(kept);
     }
     let row = load_scenario(state, scenario).await?;
     let prior = match version {
         0 => None,
         _ => Some(
-            (state.store.prior(scenario, Some(version)).await?).ok_or_else(|| {
+            (state.store.prior(scenario, condition, Some(version)).await?).ok_or_else(|| {
                 Problem::internal(format!(
-                    "scenario {scenario} has no prior version {version}"
+                    "condition {condition:?} of scenario {scenario} has no prior version {version}"
                 ))
             })?,
         ),
     };
     let (budget, timeout) = (state.settings.budget, state.settings.request_timeout);
-    let built = run_blocking(move || build(row, prior, budget, timeout))
+    let name = condition.to_owned();
+    let built = run_blocking(move || build(row, &name, prior, budget, timeout))
         .await
         .map_err(Problem::internal)??;
-    Ok(state.versions.keep(scenario, version, built))
+    Ok(state.versions.keep(scenario, condition, version, built))
+}
+
+/// The planner of a scenario's condition, with its options echo: the
+/// scenario's own for the default condition, else the scenario's analysis
+/// under the condition's options, its expected costs recomputed under them
+/// (and then whether the condition was named is true).
+fn condition_planner(
+    row: &SessionRow,
+    condition: &str,
+    budget: Budget,
+) -> Result<(Planner, serde_json::Value, bool), Problem> {
+    let settings = stored_scenario_settings(&row.request);
+    let index = (settings.conditions.position(condition)).ok_or_else(|| {
+        Problem::internal(format!(
+            "scenario {} has no condition {condition:?}",
+            row.id
+        ))
+    })?;
+    if settings.conditions.condition(index).is_none() {
+        let planner = restore_planner(row, budget).map_err(Problem::internal)?;
+        return Ok((planner, row.options.0.clone(), false));
+    }
+    let text = condition_request(&row.request, &settings.conditions, index);
+    let (request, task) = parse_session_request(text.as_bytes(), &SizeLimits::NONE)
+        .map_err(|e| Problem::internal(format!("a stored condition no longer validates: {e:?}")))?;
+    let options = options_view(&task.options, request.options.as_ref());
+    let mut planner = restore_with_task(row, task, budget).map_err(Problem::internal)?;
+    let declared = Mixture::independent(planner.declared_prior());
+    planner.use_prior(declared).map_err(Problem::internal)?;
+    Ok((planner, options, true))
 }
 
 fn build(
     row: SessionRow,
+    condition: &str,
     prior: Option<PriorRow>,
     budget: Budget,
     timeout: std::time::Duration,
 ) -> Result<VersionPlanner, Problem> {
-    let mut planner = restore_planner(&row, budget).map_err(Problem::internal)?;
+    let (mut planner, options, named) = condition_planner(&row, condition, budget)?;
     let progress = row.stored_progress();
     let (status, step) = match prior {
-        None => {
+        None if !named => {
             let Some(step) = row.step else {
                 return Err(Problem::internal(format!(
                     "scenario {} has no step",
@@ -86,12 +131,14 @@ fn build(
             };
             (row.status, step.0)
         }
-        Some(prior) => {
-            let stored: StoredPrior =
-                serde_json::from_str(&prior.prior).map_err(Problem::internal)?;
-            let ids = candidate_ids(&planner);
-            let mixture = mixture_of(&stored.classes, &ids).map_err(Problem::internal)?;
-            planner.use_prior(mixture).map_err(Problem::internal)?;
+        prior => {
+            if let Some(prior) = prior {
+                let stored: StoredPrior =
+                    serde_json::from_str(&prior.prior).map_err(Problem::internal)?;
+                let ids = candidate_ids(&planner);
+                let mixture = mixture_of(&stored.classes, &ids).map_err(Problem::internal)?;
+                planner.use_prior(mixture).map_err(Problem::internal)?;
+            }
             let deadline = std::time::Instant::now() + timeout;
             let step = planner
                 .step(&[], Some(deadline))
@@ -110,6 +157,7 @@ fn build(
         step,
         step_view,
         progress,
+        options,
     })
 }
 
@@ -121,19 +169,20 @@ pub(super) fn candidate_ids(planner: &implicit_goals_core::Planner) -> Vec<Strin
         .collect()
 }
 
-/// A version of a computed scenario's prior (none: the current one);
-/// `404` for a version that does not exist.
+/// A version of the prior of a computed scenario's condition (none: the
+/// current one); `404` for a version that does not exist.
 pub(super) async fn prior_view(
     state: &AppState,
     scenario: &SessionRow,
+    condition: &str,
     version: Option<i64>,
 ) -> Result<PriorView, Problem> {
     let version = match version {
         Some(v) => v,
-        None => current_version(state, scenario).await?,
+        None => current_version(state, scenario, condition).await?,
     };
     if version == 0 {
-        let declared = version_planner(state, &scenario.id, 0).await?;
+        let declared = version_planner(state, &scenario.id, condition, 0).await?;
         let planner = (declared.planner.planner)
             .lock()
             .map_err(|_| Problem::internal("a planner lock was poisoned"))?;
@@ -146,7 +195,7 @@ pub(super) async fn prior_view(
             bic: None,
         });
     }
-    let row = (state.store.prior(&scenario.id, Some(version)).await?)
+    let row = (state.store.prior(&scenario.id, condition, Some(version)).await?)
         .filter(|_| version > 0)
         .ok_or_else(|| {
             Problem::not_found(format!(
@@ -165,13 +214,15 @@ pub(super) async fn prior_view(
     })
 }
 
-/// What a fit of scenario `id` needs of its planning: the candidates' ids
-/// and their declared priors, in candidate order.
+/// What a fit of condition `condition` of scenario `id` needs of its
+/// planning: the candidates' ids and their declared priors, in candidate
+/// order.
 pub(super) async fn scenario_planning_inputs(
     state: &AppState,
     id: &str,
+    condition: &str,
 ) -> Result<(Vec<String>, Vec<f64>), Problem> {
-    let declared = version_planner(state, id, 0).await?;
+    let declared = version_planner(state, id, condition, 0).await?;
     let planner = (declared.planner.planner)
         .lock()
         .map_err(|_| Problem::internal("a planner lock was poisoned"))?;

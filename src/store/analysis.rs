@@ -122,6 +122,21 @@ pub fn restore_planner(row: &SessionRow, budget: Budget) -> Result<Planner, Rest
     };
     let (_, task) = parse_stored_request(&row.request, row.is_scenario())
         .map_err(|e| fail(format!("the stored request no longer validates: {e:?}")))?;
+    restore_with_task(row, task, budget)
+}
+
+/// Rebuilds a planner for `task` from a stored, computed session's
+/// analysis: a scenario's condition is its models under other options,
+/// which the analysis does not depend on.
+pub fn restore_with_task(
+    row: &SessionRow,
+    task: implicit_goals_core::Task,
+    budget: Budget,
+) -> Result<Planner, RestoreError> {
+    let fail = |reason: String| RestoreError {
+        id: row.id.clone(),
+        reason,
+    };
     let analysis = row
         .analysis
         .as_deref()

@@ -33,7 +33,7 @@ use crate::views::status::Progress;
 use idempotency::IdempotencyKey;
 use postgres::PgStore;
 use records::{
-    AccessRow, Adoption, AnswerRow, Computed, Inserted, Job, KeyKind, NewSession, PriorRow,
+    AccessRow, Adoption, AnswerRow, Computed, ConditionCountRow, Inserted, Job, KeyKind, NewSession, PriorRow,
     Recorded, RecordedAnswer, RowKind, ScenarioKeys, SessionCounts, SessionRow, StoredSession,
     StudyRecord, StudyStatuses,
 };
@@ -248,21 +248,37 @@ impl Store {
         shared!(self, t => t.session_counts(scenario).await)
     }
 
-    /// A stored version (from 1) of a scenario's learned prior; with no
-    /// version, the latest (none: only the declared prior exists).
+    /// The counts of [`Store::session_counts`] for each condition of a
+    /// scenario that has sessions.
+    pub async fn condition_counts(
+        &self,
+        scenario: &str,
+    ) -> Result<Vec<ConditionCountRow>, StoreError> {
+        shared!(self, t => t.condition_counts(scenario).await)
+    }
+
+    /// A stored version (from 1) of the learned prior of a scenario's
+    /// condition; with no version, the latest (none: only the declared
+    /// prior exists).
     pub async fn prior(
         &self,
         scenario: &str,
+        condition: &str,
         version: Option<i64>,
     ) -> Result<Option<PriorRow>, StoreError> {
-        shared!(self, t => t.prior(scenario, version).await)
+        shared!(self, t => t.prior(scenario, condition, version).await)
     }
 
-    /// Stores a new version of a scenario's prior unless it exists (the
-    /// same fit, stored by another process) or the scenario is gone;
-    /// whether it was stored.
-    pub async fn insert_prior(&self, scenario: &str, row: &PriorRow) -> Result<bool, StoreError> {
-        shared!(self, t => t.insert_prior(scenario, row).await)
+    /// Stores a new version of the prior of a scenario's condition unless
+    /// it exists (the same fit, stored by another process) or the scenario
+    /// is gone; whether it was stored.
+    pub async fn insert_prior(
+        &self,
+        scenario: &str,
+        condition: &str,
+        row: &PriorRow,
+    ) -> Result<bool, StoreError> {
+        shared!(self, t => t.insert_prior(scenario, condition, row).await)
     }
 
     /// Deletes a session and its answers (a scenario: with its sessions

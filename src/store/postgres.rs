@@ -141,7 +141,7 @@ impl PgStore {
         sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at, kind, scenario_id, prior_version, name,
-                    participant, abandons_at, abandon_after, closed_at,
+                    participant, abandons_at, abandon_after, closed_at, condition,
                     CASE WHEN answer_count = 0 THEN '[]'
                          ELSE (SELECT json_agg(json_build_array(state, is_subgoal) ORDER BY position)
                                FROM answers WHERE session_id = sessions.id)::text END AS answers
@@ -311,7 +311,7 @@ impl PgStore {
         limit: i64,
     ) -> Result<Vec<StudyRecord>, StoreError> {
         sqlx::query_as::<_, StudyRecord>(
-            "SELECT seq, id, status, created_at, finished_at, prior_version, name, step,
+            "SELECT seq, id, status, created_at, finished_at, prior_version, name, condition, step,
                     participant, attributes, consented_at, abandons_at,
                     COALESCE((SELECT json_agg(json_build_array(state, is_subgoal, answered_at,
                                                                asked, asked_at, response_ms)

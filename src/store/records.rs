@@ -9,6 +9,7 @@ use sqlx::FromRow;
 use super::columns::{stored_by_name, Named};
 use super::steps::{StepRecord, StoredStep};
 
+use crate::conditions::BlockOrder;
 use crate::views::results::ResultsView;
 use crate::views::status::{Progress, Status};
 use crate::views::study::StudyAnswer;
@@ -59,6 +60,9 @@ pub struct SessionRow {
     pub abandon_after: Option<i64>,
     /// RFC 3339: when a scenario was closed to joins.
     pub closed_at: Option<String>,
+    /// The condition of its scenario a session is in (none in rows stored
+    /// before conditions: the default one).
+    pub condition: Option<String>,
 }
 
 #[cfg(test)]
@@ -85,6 +89,7 @@ impl SessionRow {
             name: None,
             participant: None,
             abandons_at: None,
+            condition: None,
             abandon_after: None,
             closed_at: None,
         }
@@ -301,9 +306,23 @@ impl std::fmt::Debug for ScenarioKeys {
 pub struct ScenarioStart<'a> {
     /// The scenario.
     pub scenario_id: &'a str,
-    /// Its computed start, or none while the scenario computes (the
-    /// session is stored `queued` and takes the start later, [`Adoption`]).
-    pub start: Option<Started<'a>>,
+    /// Its conditions' names, in the scenario's order.
+    pub conditions: &'a [String],
+    /// Each condition's computed start, in the same order, or none while
+    /// the scenario computes (the session is stored `queued` and takes its
+    /// condition's start later, [`Adoption`]).
+    pub starts: Option<Vec<Started<'a>>>,
+    /// How joins are assigned to conditions: none for a scenario of one.
+    pub assignment: Option<Assignment>,
+}
+
+/// How the store assigns a join to a condition.
+#[derive(Debug, Clone)]
+pub struct Assignment {
+    /// The scenario's permuted blocks.
+    pub order: BlockOrder,
+    /// Whether a join after an abandoned session takes its condition first.
+    pub replace_abandoned: bool,
 }
 
 /// A computed start: what a session of a computed scenario holds at once.
@@ -311,6 +330,8 @@ pub struct ScenarioStart<'a> {
 pub struct Started<'a> {
     /// `awaiting_answer` or `finished`.
     pub status: Status,
+    /// The options echo of its condition.
+    pub options: &'a serde_json::Value,
     /// The version of the scenario's prior; the results under it are the
     /// version's, not stored with the session.
     pub prior_version: i64,
@@ -373,6 +394,8 @@ pub struct StudyRecord {
     pub prior_version: Option<i64>,
     /// Its given name.
     pub name: Option<String>,
+    /// Its condition (none in rows stored before conditions).
+    pub condition: Option<String>,
     /// Its step (its outcome, once finished).
     pub step: Option<Json<StoredStep>>,
     /// Who joined in it.
@@ -421,10 +444,20 @@ impl StudyRecord {
 pub struct PriorRow {
     /// From 1.
     pub version: i64,
-    /// How many finished sessions it was fitted on.
+    /// How many finished sessions (of every condition) it was fitted on.
     pub sessions_used: i64,
     /// `{"classes", "log_likelihood", "bic"}` (JSON text).
     pub prior: String,
+}
+
+/// How many sessions of one condition of a scenario there are.
+#[derive(Debug, Clone, Default, PartialEq, Eq, FromRow)]
+pub struct ConditionCountRow {
+    /// The condition (none in rows stored before conditions).
+    pub condition: Option<String>,
+    /// Its sessions.
+    #[sqlx(flatten)]
+    pub counts: SessionCounts,
 }
 
 /// How many sessions a scenario has, and how many of them finished.
@@ -441,8 +474,12 @@ pub struct SessionCounts {
 /// What [`super::Store::insert`] did.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Inserted {
-    /// Stored the new session.
-    New,
+    /// Stored the new session, in its scenario's condition `condition` (0
+    /// for a session of no scenario).
+    New {
+        /// The condition's place in its scenario's list.
+        condition: usize,
+    },
     /// The key was used for this session with the same body.
     Repeat(String),
     /// The participant joined this session of the scenario before.

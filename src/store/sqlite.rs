@@ -107,7 +107,7 @@ impl SqliteStore {
         sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at, kind, scenario_id, prior_version, name,
-                    participant, abandons_at, abandon_after, closed_at,
+                    participant, abandons_at, abandon_after, closed_at, condition,
                     (SELECT json_group_array(
                         json_array(state, json(CASE WHEN is_subgoal THEN 'true' ELSE 'false' END))
                         ORDER BY position)
@@ -277,7 +277,7 @@ impl SqliteStore {
         limit: i64,
     ) -> Result<Vec<StudyRecord>, StoreError> {
         sqlx::query_as::<_, StudyRecord>(
-            "SELECT seq, id, status, created_at, finished_at, prior_version, name, step,
+            "SELECT seq, id, status, created_at, finished_at, prior_version, name, condition, step,
                     participant, attributes, consented_at, abandons_at,
                     (SELECT json_group_array(json_array(
                         state, json(CASE WHEN is_subgoal THEN 'true' ELSE 'false' END),

@@ -13,9 +13,9 @@ use super::access;
 use super::columns::{JsonText, RowsAffected};
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::joins;
-use super::prepared_insert::{json_text, PreparedInsert};
+use super::prepared_insert::{json_text, PreparedInsert, PreparedStart};
 use super::records::{
-    AccessRow, Adoption, Inserted, KeyKind, PriorRow, RowKind, ScenarioKeys, SessionCounts,
+    AccessRow, Adoption, Assignment, ConditionCountRow, Inserted, KeyKind, PriorRow, RowKind, ScenarioKeys, SessionCounts,
 };
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Status;
@@ -27,9 +27,9 @@ const INSERT_SESSION: &str =
     "INSERT INTO sessions (id, created_at, updated_at, status, request, options, warnings,
                           expires_at, kind, name, scenario_id, prior_version,
                           step, finished_at, progress, participant, attributes,
-                          consented_at, secret, abandon_after, abandons_at)
+                          consented_at, secret, abandon_after, abandons_at, condition)
     SELECT $1, $2, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $16, $17, $18,
-           $19, $20, $21, $22
+           $19, $20, $21, $22, $23
     WHERE CASE WHEN (SELECT n FROM row_counts WHERE name = 'sessions') < $15 THEN TRUE
                ELSE (SELECT COUNT(*) FROM sessions
                      WHERE expires_at IS NULL OR expires_at > $14) < $15 END
@@ -41,6 +41,25 @@ const REMEMBER_KEY: &str = "INSERT INTO idempotency_keys (key, body_hash, sessio
     ON CONFLICT (key) DO UPDATE
     SET body_hash = excluded.body_hash, session_id = excluded.session_id,
         created_at = excluded.created_at";
+
+/// Where a join goes in its scenario's assignment.
+enum Place {
+    /// Its scenario has one condition.
+    Only,
+    /// The next place of the permuted blocks.
+    Next { condition: usize },
+    /// The place of an abandoned session, in its condition.
+    Replacing { session: String, condition: usize },
+}
+
+impl Place {
+    fn condition(&self) -> usize {
+        match self {
+            Place::Only => 0,
+            Place::Next { condition } | Place::Replacing { condition, .. } => *condition,
+        }
+    }
+}
 
 /// The shared statements on one database's pool.
 pub(super) struct Tables<DB: Database> {
@@ -87,9 +106,11 @@ where
     for<'q> RowKind: Encode<'q, DB> + Type<DB>,
     for<'r> (String,): FromRow<'r, DB::Row>,
     for<'r> (String, String): FromRow<'r, DB::Row>,
+    for<'r> (String, Option<String>): FromRow<'r, DB::Row>,
     for<'r> (Option<String>,): FromRow<'r, DB::Row>,
     for<'r> (i64,): FromRow<'r, DB::Row>,
     for<'r> SessionCounts: FromRow<'r, DB::Row>,
+    for<'r> ConditionCountRow: FromRow<'r, DB::Row>,
     for<'r> PriorRow: FromRow<'r, DB::Row>,
     for<'r> AccessRow: FromRow<'r, DB::Row>,
     for<'r> ScenarioKeys: FromRow<'r, DB::Row>,
@@ -176,10 +197,11 @@ where
                 let step = json_text(start.step)?;
                 let warnings = json_text(warnings)?;
                 let progress = start.progress.map(|p| json_text(&p)).transpose()?;
+                let options = json_text(start.options)?;
                 sqlx::query(
                     "UPDATE sessions SET status = $2, prior_version = $3, step = $4,
                             warnings = $5, updated_at = $6, progress = $7,
-                            finished_at = CASE WHEN $2 = 'finished' THEN $6 END
+                            finished_at = CASE WHEN $2 = 'finished' THEN $6 END, options = $8
                      WHERE id = $1 AND status = 'queued'",
                 )
                 .bind(id)
@@ -189,6 +211,7 @@ where
                 .bind(JsonText(&warnings))
                 .bind(now.as_str())
                 .bind(progress.as_deref().map(JsonText))
+                .bind(JsonText(&options))
                 .execute(&self.pool)
                 .await?
             }
@@ -224,19 +247,41 @@ where
         .map_err(StoreError::from)
     }
 
-    /// A stored version of a scenario's prior; with no version, the latest.
+    /// [`Tables::session_counts`] by condition.
+    pub(super) async fn condition_counts(
+        &self,
+        scenario: &str,
+    ) -> Result<Vec<ConditionCountRow>, StoreError> {
+        sqlx::query_as(
+            "SELECT COALESCE(condition, 'default') AS condition, COUNT(*) AS sessions,
+                    COALESCE(SUM(CASE WHEN status = 'finished' THEN 1 ELSE 0 END), 0) AS finished,
+                    COALESCE(SUM(CASE WHEN status = 'abandoned'
+                                        OR (status = 'awaiting_answer' AND abandons_at <= $2)
+                                      THEN 1 ELSE 0 END), 0) AS abandoned
+             FROM sessions WHERE scenario_id = $1 GROUP BY COALESCE(condition, 'default')",
+        )
+        .bind(scenario)
+        .bind(now_millis())
+        .fetch_all(&self.pool)
+        .await
+        .map_err(StoreError::from)
+    }
+
+    /// A stored version of a condition's prior; with no version, the latest.
     pub(super) async fn prior(
         &self,
         scenario: &str,
+        condition: &str,
         version: Option<i64>,
     ) -> Result<Option<PriorRow>, StoreError> {
         sqlx::query_as(
             "SELECT version, sessions_used, prior FROM scenario_priors
-             WHERE scenario_id = $1 AND ($2 IS NULL OR version = $2)
+             WHERE scenario_id = $1 AND condition = $3 AND ($2 IS NULL OR version = $2)
              ORDER BY version DESC LIMIT 1",
         )
         .bind(scenario)
         .bind(version)
+        .bind(condition)
         .fetch_optional(&self.pool)
         .await
         .map_err(StoreError::from)
@@ -248,12 +293,14 @@ where
     pub(super) async fn insert_prior(
         &self,
         scenario: &str,
+        condition: &str,
         row: &PriorRow,
     ) -> Result<bool, StoreError> {
         let _writing = self.writing().await;
         sqlx::query(
-            "INSERT INTO scenario_priors (scenario_id, version, sessions_used, prior, created_at)
-             SELECT $1, $2, $3, $4, $5 WHERE EXISTS (SELECT 1 FROM sessions WHERE id = $1)
+            "INSERT INTO scenario_priors
+                 (scenario_id, version, sessions_used, prior, created_at, condition)
+             SELECT $1, $2, $3, $4, $5, $6 WHERE EXISTS (SELECT 1 FROM sessions WHERE id = $1)
              ON CONFLICT DO NOTHING",
         )
         .bind(scenario)
@@ -261,6 +308,7 @@ where
         .bind(row.sessions_used)
         .bind(row.prior.as_str())
         .bind(now_rfc3339().as_str())
+        .bind(condition)
         .execute(&self.pool)
         .await
         .map_err(StoreError::from)
@@ -365,33 +413,49 @@ where
                 return Ok(refused);
             }
         }
+        let place = match (&row.scenario_id, &row.assignment) {
+            (Some(scenario), Some(assignment)) => {
+                Self::assign(&mut *connection, scenario, assignment, &row.starts, row.now).await?
+            }
+            _ => Place::Only,
+        };
+        let condition = place.condition();
+        let Some(start) = row.starts.get(condition) else {
+            return Err(StoreError::Miscounted(
+                "a join was assigned to a condition its scenario lacks",
+            ));
+        };
         let stored: Option<(String,)> = sqlx::query_as(INSERT_SESSION)
             .bind(row.id.as_str())
             .bind(row.created_at.as_str())
-            .bind(row.status.as_str())
+            .bind(start.status.as_str())
             .bind(row.request.as_str())
-            .bind(JsonText(&row.options))
+            .bind(JsonText(&start.options))
             .bind(JsonText(&row.warnings))
             .bind(row.expires_at)
             .bind(row.kind)
             .bind(row.name.as_deref())
             .bind(row.scenario_id.as_deref())
-            .bind(row.prior_version)
-            .bind(row.step.as_deref().map(JsonText))
-            .bind(row.finished_at.as_deref())
+            .bind(start.prior_version)
+            .bind(start.step.as_deref().map(JsonText))
+            .bind(start.finished_at.as_deref())
             .bind(row.now)
             .bind(row.capacity)
-            .bind(row.progress.as_deref().map(JsonText))
+            .bind(start.progress.as_deref().map(JsonText))
             .bind(row.participant.as_deref())
             .bind(row.attributes.as_deref())
             .bind(row.consented_at.as_deref())
             .bind(row.secret.as_deref())
             .bind(row.abandon_after)
             .bind(row.abandons_at)
+            .bind(start.condition.as_deref())
             .fetch_optional(&mut *connection)
             .await?;
         if stored.is_none() {
             return Ok(Inserted::Full);
+        }
+        if let Some(scenario) = &row.scenario_id {
+            Self::take_place(&mut *connection, scenario, &row.id, &place).await?;
         }
         if let Some((digest, kind)) = &row.key_digest {
             super::access::add_key::<DB>(&mut *connection, digest, kind, &row.id, row.now).await?;
@@ -405,7 +469,72 @@ where
                 .execute(&mut *connection)
                 .await?;
         }
-        Ok(Inserted::New)
+        Ok(Inserted::New { condition })
+    }
+
+    /// The place of a join in scenario `scenario`'s assignment, inside the
+    /// batch's transaction (which holds the creation lock on PostgreSQL,
+    /// the one writer on SQLite, so that joins take places in the order
+    /// they commit): an abandoned session's condition first when the
+    /// scenario replaces them, else the next place in its permuted blocks.
+    async fn assign(
+        connection: &mut DB::Connection,
+        scenario: &str,
+        assignment: &Assignment,
+        starts: &[PreparedStart],
+        now: i64,
+    ) -> Result<Place, StoreError> {
+        if assignment.replace_abandoned {
+            let abandoned: Option<(String, Option<String>)> = sqlx::query_as(
+                "SELECT id, condition FROM sessions
+                 WHERE scenario_id = $1 AND replaced_by IS NULL
+                   AND (status = 'abandoned' OR (status = 'awaiting_answer' AND abandons_at <= $2))
+                 ORDER BY abandons_at, seq LIMIT 1",
+            )
+            .bind(scenario)
+            .bind(now)
+            .fetch_optional(&mut *connection)
+            .await?;
+            if let Some((session, condition)) = abandoned {
+                let condition = (starts.iter())
+                    .position(|s| s.condition == condition)
+                    .unwrap_or(0);
+                return Ok(Place::Replacing { session, condition });
+            }
+        }
+        let (joins,): (i64,) = sqlx::query_as("SELECT joins FROM sessions WHERE id = $1")
+            .bind(scenario)
+            .fetch_one(&mut *connection)
+            .await?;
+        let condition = assignment.order.condition_of(joins.max(0) as u64);
+        Ok(Place::Next { condition })
+    }
+
+    /// Records that a stored join took `place`.
+    async fn take_place(
+        connection: &mut DB::Connection,
+        scenario: &str,
+        session: &str,
+        place: &Place,
+    ) -> Result<(), StoreError> {
+        match place {
+            Place::Only => Ok(()),
+            Place::Next { .. } => {
+                sqlx::query("UPDATE sessions SET joins = joins + 1 WHERE id = $1")
+                    .bind(scenario)
+                    .execute(&mut *connection)
+                    .await?;
+                Ok(())
+            }
+            Place::Replacing { session: old, .. } => {
+                sqlx::query("UPDATE sessions SET replaced_by = $2 WHERE id = $1")
+                    .bind(old.as_str())
+                    .bind(session)
+                    .execute(&mut *connection)
+                    .await?;
+                Ok(())
+            }
+        }
     }
 
     /// Why a join to `scenario` is refused, inside the batch's transaction

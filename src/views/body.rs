@@ -67,6 +67,9 @@ pub struct SessionBody {
     pub scenario: Option<String>,
     /// The version of the scenario's prior it asks under.
     pub prior_version: Option<i64>,
+    /// The scenario's condition it is in (`null` for a session of no
+    /// scenario).
+    pub condition: Option<String>,
     /// Where a finished session of a scenario with a completion sends its
     /// participant (`null` before it finishes, or without one).
     pub completion: Option<CompletionView>,
@@ -105,6 +108,8 @@ pub struct SessionRecord {
     pub scenario: Option<String>,
     /// The version of the scenario's prior it asks under.
     pub prior_version: Option<i64>,
+    /// The scenario's condition it is in.
+    pub condition: Option<String>,
     /// Where it sends its participant once finished.
     pub completion: Option<CompletionView>,
     /// Whether its participant sees the drawing.
@@ -146,6 +151,7 @@ impl SessionBody {
             expires_at: record.expires_at,
             scenario: record.scenario,
             prior_version: record.prior_version,
+            condition: record.condition,
             completion: record.completion,
             show_drawing: record.show_drawing,
             session_key: None,

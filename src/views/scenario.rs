@@ -41,6 +41,10 @@ pub struct ScenarioBody {
     pub prior: Option<PriorView>,
     /// Its sessions so far.
     pub stats: StatsView,
+    /// Its conditions, in its order: one, `default`, unless it names them.
+    pub conditions: Vec<ConditionView>,
+    /// Whether a join after an abandoned session takes its condition first.
+    pub replace_abandoned: bool,
     /// RFC 3339.
     pub created_at: String,
     /// RFC 3339: when it will be deleted unless a session of it is started.
@@ -57,6 +61,22 @@ pub struct ScenarioBody {
     /// RFC 3339: when it closed to joins (the operator's close, or its
     /// `closes_at` once passed).
     pub closed_at: Option<String>,
+}
+
+/// One condition of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConditionView {
+    /// Its name.
+    pub name: String,
+    /// Whether it learns its prior.
+    pub learn: bool,
+    /// Its options, the scenario's with its own over them (once computed).
+    pub options: Option<Value>,
+    /// The version of its prior a session joining now takes (once
+    /// computed).
+    pub prior_version: Option<i64>,
+    /// Its expected costs under that version (once computed).
+    pub expected_cost: Option<ExpectedCost>,
 }
 
 /// What a participant may see of a scenario before joining it.
