@@ -598,6 +598,11 @@ paths:
           required: false
           description: 0 (the declared prior), 1, ... (the fits); anything else is a 400, a version that does not exist a 404.
           schema: {type: integer, minimum: 0, maximum: 9223372036854775807}
+        - name: condition
+          in: query
+          required: false
+          description: The condition whose prior (each has its own versions); by default the scenario's first. A condition the scenario lacks is a 404.
+          schema: {type: string, minLength: 1, maxLength: 64}
       responses:
         '200':
           description: The version.
@@ -1246,6 +1251,59 @@ components:
           description: Whether the participant's page draws the task (the robot's model) beside each question; its sessions' keys may then read the robot's model at `GET /v1/sessions/{id}/request`.
           type: boolean
           default: false
+        conditions:
+          description: 'The conditions a study compares: each join is assigned one, in permuted blocks of as many joins as there are conditions. The analysis is shared; each condition plans under its own options (set over the scenario''s) and has its own versions of the prior. Without it the scenario has one condition, `default`.'
+          type: array
+          minItems: 2
+          maxItems: 8
+          items: {$ref: '#/components/schemas/Condition'}
+        replace_abandoned:
+          description: Whether the next join after a session is abandoned goes to that session's condition first (it takes no place in the blocks).
+          type: boolean
+          default: false
+    Condition:
+      type: object
+      additionalProperties: false
+      required: [name]
+      properties:
+        name:
+          description: Unique in the scenario.
+          type: string
+          minLength: 1
+          maxLength: 64
+        options:
+          description: The options it sets over the scenario's; the others are the scenario's, since the shared analysis depends on them.
+          type: object
+          additionalProperties: false
+          properties:
+            strategy: {$ref: '#/components/schemas/Options/properties/strategy'}
+            prior: {$ref: '#/components/schemas/Options/properties/prior'}
+            priors: {$ref: '#/components/schemas/Options/properties/priors'}
+            cost: {$ref: '#/components/schemas/Options/properties/cost'}
+            costs: {$ref: '#/components/schemas/Options/properties/costs'}
+        learn:
+          description: Whether it learns its prior from the finished sessions of every condition; by default as the scenario's `learn`.
+          type: boolean
+    ScenarioCondition:
+      type: object
+      additionalProperties: false
+      required: [name, learn, options, prior_version, expected_cost]
+      properties:
+        name: {type: string}
+        learn: {type: boolean}
+        options:
+          description: The scenario's options with the condition's over them, once computed.
+          oneOf:
+            - {$ref: '#/components/schemas/ResolvedOptions'}
+            - {type: 'null'}
+        prior_version:
+          description: The version of its prior a session joining now takes, once computed.
+          type: [integer, 'null']
+        expected_cost:
+          description: Its expected costs under that version, once computed.
+          oneOf:
+            - {$ref: '#/components/schemas/ExpectedCost'}
+            - {type: 'null'}
     ScenarioSessionRequest:
       type: object
       additionalProperties: false
@@ -1277,8 +1335,8 @@ components:
       type: object
       additionalProperties: false
       required: [id, name, status, progress, options, candidates, unachievable, maximal_sets,
-                 expected_cost, learn, prior, stats, created_at, expires_at, failure, warnings,
-                 join_key, join_path, closed_at]
+                 expected_cost, learn, prior, stats, conditions, replace_abandoned, created_at,
+                 expires_at, failure, warnings, join_key, join_path, closed_at]
       properties:
         id: {type: string}
         name: {type: [string, 'null']}
@@ -1298,17 +1356,23 @@ components:
           type: [array, 'null']
           items: {$ref: '#/components/schemas/MaximalSet'}
         expected_cost:
-          description: Under the current version of the prior.
+          description: Under the current version of the prior of its first condition.
           oneOf:
             - {$ref: '#/components/schemas/ExpectedCost'}
             - {type: 'null'}
         learn: {type: boolean}
         prior:
-          description: The current version, once computed.
+          description: The current version of its first condition's prior, once computed.
           oneOf:
             - {$ref: '#/components/schemas/Prior'}
             - {type: 'null'}
         stats: {$ref: '#/components/schemas/ScenarioStats'}
+        conditions:
+          description: Its conditions in its order; one, `default`, unless it names them.
+          type: array
+          minItems: 1
+          items: {$ref: '#/components/schemas/ScenarioCondition'}
+        replace_abandoned: {type: boolean}
         created_at: {type: string, format: date-time}
         expires_at: {type: [string, 'null'], format: date-time}
         failure: {type: [string, 'null']}
@@ -1550,7 +1614,7 @@ components:
       additionalProperties: false
       required: [id, status, created_at, progress, options, candidates, unachievable,
                  maximal_sets, expected_cost, answers, next_query, outcome, failure, warnings,
-                 expires_at, scenario, prior_version, completion]
+                 expires_at, scenario, prior_version, condition, completion]
       properties:
         id: {type: string}
         status:
@@ -1602,9 +1666,12 @@ components:
           description: The scenario the session was started from; `null` for a session of its own models.
           type: [string, 'null']
         prior_version:
-          description: The version of its scenario's prior it asks under, from its start to its end.
+          description: The version of its condition's prior it asks under, from its start to its end.
           type: [integer, 'null']
           minimum: 0
+        condition:
+          description: The condition of its scenario it was assigned (`default` in a scenario without conditions); `null` for a session of no scenario.
+          type: [string, 'null']
         completion:
           description: Where a finished session of a scenario with a `completion` sends its participant (the URL with `{participant}` and `{session}` put in); `null` before it finishes, or without one.
           oneOf:

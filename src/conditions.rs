@@ -155,7 +155,10 @@ fn read_condition(at: &str, value: &Value, errors: &mut Vec<FieldError>) -> Opti
         None => None,
         Some(Value::Bool(learn)) => Some(*learn),
         Some(_) => {
-            errors.push(FieldError::new(format!("{at}/learn"), "learn is true or false"));
+            errors.push(FieldError::new(
+                format!("{at}/learn"),
+                "learn is true or false",
+            ));
             None
         }
     };
@@ -200,7 +203,10 @@ fn read_condition(at: &str, value: &Value, errors: &mut Vec<FieldError>) -> Opti
 
 /// A session request's JSON object with `condition`'s options set over its
 /// own.
-pub fn with_condition(mut request: Map<String, Value>, condition: &Condition) -> Map<String, Value> {
+pub fn with_condition(
+    mut request: Map<String, Value>,
+    condition: &Condition,
+) -> Map<String, Value> {
     let options = request
         .entry("options")
         .or_insert_with(|| Value::Object(Map::new()));

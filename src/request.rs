@@ -227,9 +227,9 @@ fn check_conditions(
                 let name = field.split('/').next().unwrap_or("");
                 condition.options.contains_key(name)
             });
-            errors.extend(own.map(|e| {
-                FieldError::new(format!("/conditions/{i}{}", e.pointer), e.message)
-            }));
+            errors.extend(
+                own.map(|e| FieldError::new(format!("/conditions/{i}{}", e.pointer), e.message)),
+            );
         }
     }
 }

@@ -91,7 +91,12 @@ impl Versions {
     }
 
     /// The planner of a version of a scenario's condition, if kept.
-    pub fn get(&self, scenario: &str, condition: &str, version: i64) -> Option<Arc<VersionPlanner>> {
+    pub fn get(
+        &self,
+        scenario: &str,
+        condition: &str,
+        version: i64,
+    ) -> Option<Arc<VersionPlanner>> {
         let key = (scenario.to_owned(), condition.to_owned(), version);
         self.map().planners.get(&key).cloned()
     }

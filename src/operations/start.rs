@@ -13,9 +13,9 @@ use super::refusals::{full, key_reused};
 use super::scenario_row::load_scenario;
 use super::versions::{version_now, version_planner};
 use crate::clock::{now_millis, now_rfc3339, rfc3339_of_millis};
+use crate::conditions::BlockOrder;
 use crate::keys::IssuedKey;
 use crate::live::versions::{ScenarioHead, VersionPlanner};
-use crate::conditions::BlockOrder;
 use crate::participation::Participation;
 use crate::problem::Problem;
 use crate::request::{stored_scenario_settings, SessionOf};
@@ -240,7 +240,10 @@ async fn start_computed(
     for (i, name) in head.names.iter().enumerate() {
         let learns = head.conditions.learns(i, head.learn);
         let version = version_now(state, scenario, name, learns).await?;
-        planned.push((version, version_planner(state, scenario, name, version).await?));
+        planned.push((
+            version,
+            version_planner(state, scenario, name, version).await?,
+        ));
     }
     let id = uuid::Uuid::new_v4().to_string();
     let created_at = now_rfc3339();

@@ -207,7 +207,9 @@ fn row_of(
         subgoals,
         participant,
         attributes,
-        condition: row.condition.unwrap_or_else(|| DEFAULT_CONDITION.to_owned()),
+        condition: row
+            .condition
+            .unwrap_or_else(|| DEFAULT_CONDITION.to_owned()),
         completion_code: code
             .filter(|_| status == Status::Finished)
             .map(str::to_owned),

@@ -12,11 +12,11 @@ use crate::live::versions::VersionPlanner;
 use crate::live::SessionPlanner;
 use crate::problem::Problem;
 use crate::request::{condition_request, parse_session_request, stored_scenario_settings};
-use crate::views::options::options_view;
 use crate::state::AppState;
 use crate::store::analysis::{restore_planner, restore_with_task};
 use crate::store::records::{PriorRow, SessionRow};
 use crate::store::steps::{StepRecord, StoredStep};
+use crate::views::options::options_view;
 use crate::views::scenario::{class_views, mixture_of, PriorView, StoredPrior};
 use crate::views::status::Status;
 use implicit_goals_core::learning::Mixture;
@@ -67,11 +67,15 @@ pub(super) async fn version_planner(
     let prior = match version {
         0 => None,
         _ => Some(
-            (state.store.prior(scenario, condition, Some(version)).await?).ok_or_else(|| {
-                Problem::internal(format!(
+            (state
+                .store
+                .prior(scenario, condition, Some(version))
+                .await?)
+                .ok_or_else(|| {
+                    Problem::internal(format!(
                     "condition {condition:?} of scenario {scenario} has no prior version {version}"
                 ))
-            })?,
+                })?,
         ),
     };
     let (budget, timeout) = (state.settings.budget, state.settings.request_timeout);
@@ -195,7 +199,10 @@ pub(super) async fn prior_view(
             bic: None,
         });
     }
-    let row = (state.store.prior(&scenario.id, condition, Some(version)).await?)
+    let row = (state
+        .store
+        .prior(&scenario.id, condition, Some(version))
+        .await?)
         .filter(|_| version > 0)
         .ok_or_else(|| {
             Problem::not_found(format!(

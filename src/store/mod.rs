@@ -33,9 +33,9 @@ use crate::views::status::Progress;
 use idempotency::IdempotencyKey;
 use postgres::PgStore;
 use records::{
-    AccessRow, Adoption, AnswerRow, Computed, ConditionCountRow, Inserted, Job, KeyKind, NewSession, PriorRow,
-    Recorded, RecordedAnswer, RowKind, ScenarioKeys, SessionCounts, SessionRow, StoredSession,
-    StudyRecord, StudyStatuses,
+    AccessRow, Adoption, AnswerRow, Computed, ConditionCountRow, Inserted, Job, KeyKind,
+    NewSession, PriorRow, Recorded, RecordedAnswer, RowKind, ScenarioKeys, SessionCounts,
+    SessionRow, StoredSession, StudyRecord, StudyStatuses,
 };
 use sqlite::SqliteStore;
 

@@ -15,7 +15,8 @@ use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::joins;
 use super::prepared_insert::{json_text, PreparedInsert, PreparedStart};
 use super::records::{
-    AccessRow, Adoption, Assignment, ConditionCountRow, Inserted, KeyKind, PriorRow, RowKind, ScenarioKeys, SessionCounts,
+    AccessRow, Adoption, Assignment, ConditionCountRow, Inserted, KeyKind, PriorRow, RowKind,
+    ScenarioKeys, SessionCounts,
 };
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Status;

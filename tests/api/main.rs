@@ -13,6 +13,7 @@ mod harness;
 mod answers;
 mod auth;
 mod budgets;
+mod conditions;
 mod cors;
 mod etags;
 mod events;

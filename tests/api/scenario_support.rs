@@ -235,6 +235,7 @@ pub(crate) fn comparable(body: &Value) -> serde_json::Map<String, Value> {
         "expires_at",
         "scenario",
         "prior_version",
+        "condition",
         "session_key",
     ] {
         map.remove(field);
