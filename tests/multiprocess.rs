@@ -361,3 +361,86 @@ fn a_participant_joining_on_two_processes_at_once_gets_one_session() {
     let (_, scenario) = servers[0].request("GET", &format!("/v1/scenarios/{id}"), None);
     assert_eq!(scenario["stats"]["sessions"], 10, "{scenario}");
 }
+
+/// Two processes taking joins of one scenario at once assign them from one
+/// count in the database: in the order the joins committed, every block of
+/// k assigns each condition once.
+#[test]
+fn two_processes_joining_at_once_assign_balanced_blocks() {
+    let Some(database) = postgres::fresh_database_blocking() else {
+        return;
+    };
+    let servers: Vec<Server> = (0..2)
+        .map(|_| Server::start_on(BINARY, &database, free_port(), &[]))
+        .collect();
+    let mut body = museum();
+    body["conditions"] = json!([
+        {"name": "declared"},
+        {"name": "asks_all", "options": {"strategy": "query_all"}},
+        {"name": "sure", "options": {"priors": {"bridge": 0.9}}},
+    ]);
+    let (status, created) = servers[0].request("POST", "/v1/scenarios", Some(&body));
+    assert_eq!(status, 202, "{created}");
+    let id = created["id"].as_str().unwrap().to_owned();
+    let (status, computed) =
+        servers[1].request("GET", &format!("/v1/scenarios/{id}?wait=25"), None);
+    assert_eq!(
+        (status, &computed["status"]),
+        (200, &json!("awaiting_answer"))
+    );
+    let joiners: Vec<_> = (servers.iter())
+        .flat_map(|server| [server.port, server.port])
+        .map(|port| {
+            let id = id.clone();
+            std::thread::spawn(move || {
+                let client = Server::client(port);
+                (0..15)
+                    .map(|_| {
+                        let (status, joined) =
+                            client.request("POST", "/v1/sessions", Some(&json!({"scenario": id})));
+                        assert_eq!(status, 201, "{joined}");
+                        let text = |field: &str| joined[field].as_str().unwrap().to_owned();
+                        (text("id"), text("condition"))
+                    })
+                    .collect::<Vec<_>>()
+            })
+        })
+        .collect();
+    let mut answered: Vec<(String, String)> = joiners
+        .into_iter()
+        .flat_map(|joiner| joiner.join().unwrap())
+        .collect();
+    let in_commit_order: Vec<(String, String)> = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap()
+        .block_on(async {
+            let pool = sqlx::PgPool::connect(&database).await.unwrap();
+            let rows = sqlx::query_as(
+                "SELECT id, condition FROM sessions WHERE scenario_id = $1 ORDER BY seq",
+            )
+            .bind(&id)
+            .fetch_all(&pool)
+            .await
+            .unwrap();
+            pool.close().await;
+            rows
+        });
+    assert_eq!(in_commit_order.len(), 60);
+    for (block, chunk) in in_commit_order.chunks(3).enumerate() {
+        let mut sorted: Vec<&str> = chunk.iter().map(|(_, c)| c.as_str()).collect();
+        sorted.sort();
+        assert_eq!(sorted, ["asks_all", "declared", "sure"], "block {block}");
+    }
+    let mut stored = in_commit_order.clone();
+    stored.sort();
+    answered.sort();
+    assert_eq!(
+        answered, stored,
+        "the joins were told the conditions they were stored in"
+    );
+    let (_, read) = servers[0].request("GET", &format!("/v1/scenarios/{id}"), None);
+    for condition in read["stats"]["conditions"].as_array().unwrap() {
+        assert_eq!(condition["sessions"], 20, "{read}");
+    }
+}

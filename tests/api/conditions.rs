@@ -26,6 +26,7 @@ on_both_stores!(
     an_abandoned_place_goes_to_the_next_join,
     each_learning_condition_fits_on_every_conditions_sessions,
     the_figures_are_recomputed_from_the_export,
+    a_condition_is_checked_at_its_pointer,
 );
 
 /// Museum with three conditions: the declared prior, asking everything,
@@ -352,4 +353,69 @@ async fn the_figures_are_recomputed_from_the_export(store: Store) {
         String::from_utf8_lossy(&out.stderr)
     );
     eprintln!("{}", String::from_utf8_lossy(&out.stdout).trim());
+}
+
+async fn a_condition_is_checked_at_its_pointer(store: Store) {
+    let app = spawn_app(store).await;
+    let long = "n".repeat(65);
+    let nine: Vec<Value> = (0..9).map(|i| json!({"name": format!("c{i}")})).collect();
+    let cases = [
+        (json!([{"name": "only"}]), "/conditions"),
+        (json!(nine), "/conditions"),
+        (json!({"name": "a"}), "/conditions"),
+        (json!([{"name": "a"}, {"name": "a"}]), "/conditions/1/name"),
+        (json!([{"name": ""}, {"name": "b"}]), "/conditions/0/name"),
+        (json!([{"name": long}, {"name": "b"}]), "/conditions/0/name"),
+        (json!([{"name": "a"}, 3]), "/conditions/1"),
+        (
+            json!([{"name": "a", "options": {"discount": 0.5}}, {"name": "b"}]),
+            "/conditions/0/options/discount",
+        ),
+        (
+            json!([{"name": "a"}, {"name": "b", "options": {"strategy": "sometimes"}}]),
+            "/conditions/1/options/strategy",
+        ),
+        (
+            json!([{"name": "a"}, {"name": "b", "options": {"priors": {"bridge": 1.5}}}]),
+            "/conditions/1/options/priors/bridge",
+        ),
+        (
+            json!([{"name": "a", "learn": "yes"}, {"name": "b"}]),
+            "/conditions/0/learn",
+        ),
+        (
+            json!([{"name": "a", "colour": 1}, {"name": "b"}]),
+            "/conditions/0/colour",
+        ),
+    ];
+    for (conditions, pointer) in cases {
+        let mut body = museum();
+        body["conditions"] = conditions.clone();
+        let response = post(&app, "/v1/scenarios", &body).await;
+        assert_eq!(
+            response.status,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "{conditions}: {}",
+            response.text
+        );
+        assert!(response
+            .content_type
+            .starts_with("application/problem+json"));
+        let pointers: Vec<&str> = (response.json()["errors"].as_array().unwrap().iter())
+            .map(|e| e["pointer"].as_str().unwrap())
+            .collect();
+        assert_eq!(pointers, [pointer], "{conditions}: {}", response.text);
+    }
+    let mut body = museum();
+    body["replace_abandoned"] = json!(1);
+    let response = post(&app, "/v1/scenarios", &body).await;
+    assert_eq!(response.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(
+        response.json()["errors"][0]["pointer"],
+        "/replace_abandoned"
+    );
+    // A session of a scenario with conditions is as a participant's: a
+    // session request with models has none.
+    let fresh = fresh_session(&app, &museum()).await;
+    assert_eq!(fresh["condition"], Value::Null);
 }
