@@ -1041,6 +1041,79 @@ test("a scenario: made on the page, shared, answered by two people, its answers 
   assert.deepEqual(problems, []);
 });
 
+test("a study of three conditions: each join given one in turn, the conditions side by side, the comparison in a sentence; a participant never sees theirs", async () => {
+  const base = await startService();
+  const examples = await api(base, "/assets/examples.json");
+  const conditions = [
+    { name: "declared" },
+    { name: "asks_all", options: { strategy: "query_all" } },
+    { name: "sure", options: { priors: { bridge: 0.95 } } },
+  ];
+  const created = await api(base, "/v1/scenarios", { ...examples.museum, name: "Three ways to ask", conditions });
+  const { page, problems } = await open(base);
+  await page.goto(`${base}/#/scenarios/${created.id}`);
+  await page.waitForSelector("#share:not([hidden])");
+  const ready = await api(base, `/v1/scenarios/${created.id}`);
+  // A participant from the shared address: one condition, never named on their page.
+  const { page: phone, problems: theirs } = await open(base, { width: 390, height: 844 });
+  await phone.goto(`${base}${ready.join_path}`);
+  await phone.waitForSelector("#p-question:not([hidden])");
+  const joined = await phone.evaluate((key) => JSON.parse(localStorage.getItem(key)), `implicit-goals:joined:${created.id}`);
+  const their = (await api(base, `/v1/sessions/${joined.session}`)).condition;
+  assert.ok(conditions.some((c) => c.name === their), their);
+  for (let asked = 0; asked < 20 && await phone.isVisible("#p-question"); asked++) {
+    const question = await phone.textContent("#p-question-text");
+    await phone.click("#p-yes");
+    await phone.waitForFunction((q) => document.querySelector("#p-question").hidden || document.querySelector("#p-question-text").textContent !== q, question);
+  }
+  await phone.waitForSelector("#p-end:not([hidden])");
+  const words = (await phone.evaluate(() => document.body.innerText)).toLowerCase();
+  for (const name of ["condition", ...conditions.map((c) => c.name)]) assert.ok(!words.includes(name.toLowerCase()), `the participant's page says ${name}`);
+  await phone.screenshot({ path: join(shots, "conditions-participant.png"), fullPage: true });
+  assert.deepEqual(theirs, []);
+  await phone.context().close();
+  // Eleven more, through the API: four blocks of three, every condition four times.
+  for (let i = 0; i < 11; i++) {
+    let body = await api(base, "/v1/sessions", { scenario: created.id });
+    for (let q = 0; q < 20 && body.status === "awaiting_answer"; q++) {
+      body = await api(base, `/v1/sessions/${body.id}/answers`, { state: body.next_query.state, is_subgoal: (i + q) % 3 === 0, response_ms: 800 + 150 * i });
+    }
+  }
+  const after = await api(base, `/v1/scenarios/${created.id}`);
+  assert.deepEqual(after.stats.conditions.map((c) => c.sessions), [4, 4, 4]);
+  await page.waitForFunction(() => document.querySelectorAll("#conditions-table tbody tr").length === 3
+    && [...document.querySelectorAll("#conditions-table tbody tr td:nth-child(3)")].every((cell) => cell.textContent === "4"), null, { timeout: 30000 });
+  assert.equal(await page.isVisible("#conditions-section"), true);
+  const rows = await page.$$eval("#conditions-table tbody tr", (trs) => trs.map((tr) => [...tr.children].map((cell) => cell.textContent)));
+  assert.deepEqual(rows.map((r) => r[0]), ["declared", "asks_all", "sure"]);
+  // The sentence a researcher pastes, with the figures of the scenario's body.
+  const sentences = await page.$$eval("#comparison-sentences li", (items) => items.map((li) => li.textContent));
+  assert.equal(sentences.length, 2);
+  after.stats.comparison.forEach((entry, i) => {
+    const sentence = sentences[i];
+    assert.match(sentence, new RegExp(`^${entry.condition} asked (as many questions per person as declared|[0-9.]+ (fewer|more) questions? per person than declared) \\(95% interval -?[0-9.]+ to -?[0-9.]+; 4 and 4 people\\)\\.$`), sentence);
+    if (entry.difference !== 0) {
+      const said = Number(sentence.match(/asked ([0-9.]+)/)[1]);
+      assert.ok(Math.abs(said - Math.abs(entry.difference)) <= 0.05 + 1e-9, `${sentence} for ${entry.difference}`);
+      assert.ok(sentence.includes(entry.difference < 0 ? "fewer" : "more"), sentence);
+    }
+  });
+  // The pictures: a mean with its interval a condition, times and outcomes.
+  assert.equal((await page.$$("#chart-condition-questions [data-part=mean]")).length, 3);
+  assert.equal((await page.$$("#chart-condition-questions [data-part=interval]")).length, after.stats.conditions.filter((c) => c.questions.ci95).length);
+  assert.equal((await page.$$("#chart-condition-times [data-part=median]")).length, 3);
+  const outcomes = await page.$eval("#chart-condition-outcomes svg desc", (d) => d.textContent);
+  for (const c of after.stats.conditions) assert.ok(outcomes.includes(`${c.name}: ${c.outcomes.achievable} achievable, ${c.outcomes.infeasible} infeasible`), outcomes);
+  assert.deepEqual(await overflow(page), []);
+  await page.screenshot({ path: join(shots, "conditions.png"), fullPage: true });
+  await page.setViewportSize({ width: 390, height: 844 });
+  await page.waitForTimeout(300);
+  assert.deepEqual(await overflow(page), []);
+  await page.screenshot({ path: join(shots, "conditions-390.png"), fullPage: true });
+  await page.locator("#conditions-section").screenshot({ path: join(shots, "conditions-section-390.png") });
+  assert.deepEqual(problems, []);
+});
+
 test("a scenario made with the API is shown and shared; one that is not there says so", async () => {
   const base = await startService();
   const examples = await api(base, "/assets/examples.json");

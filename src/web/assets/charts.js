@@ -206,3 +206,93 @@ export function probabilityBar(p) {
   el("rect", { x: 0, y: 1, width: Math.max(0, Math.min(1, p)) * 60, height: 10, fill: BLUE }, svg);
   return svg;
 }
+
+/**
+ * One row a condition: its name, a bar `draw(group, condition, barTop,
+ * barW)` fills, and beside the bar the words `said(condition)` gives
+ * ([words, muted]), the bars as wide as the widest words leave room for.
+ */
+function conditionRows(conditions, width, title, summary, said, draw) {
+  const rowH = 44;
+  const height = Math.max(1, conditions.length) * rowH + 8;
+  const svg = picture(width, height, title, summary);
+  const widest = Math.max(0, ...conditions.map((c) => textWidth(said(c)[0])));
+  const barW = Math.max(60, width - Math.min(widest + 8, width * 0.6));
+  conditions.forEach((condition, i) => {
+    const top = i * rowH + 4;
+    const group = el("g", { "data-condition": condition.name }, svg);
+    const label = text(group, 0, top + 14, fit(condition.name, width), { "font-weight": 600 });
+    if (label.textContent !== condition.name) el("title", {}, label).textContent = condition.name;
+    const barTop = top + 21;
+    el("rect", { x: 0, y: barTop, width: barW, height: 14, fill: PALE }, group);
+    draw(group, condition, barTop, barW);
+    const [words, muted] = said(condition);
+    // A pixel to spare: the widest words fit exactly, give or take rounding.
+    text(group, barW + 8, barTop + 12, fit(words, width - barW - 7), muted ? { fill: MUTED } : {});
+  });
+  return svg;
+}
+
+/**
+ * Questions per finished session of each condition: its mean as a dot on
+ * a shared axis, with the 95% interval of the mean drawn across it.
+ * `conditions`: the scenario's `stats.conditions`.
+ */
+export function conditionQuestionsChart(conditions, width) {
+  const top = Math.max(1, ...conditions.flatMap((c) => [c.questions?.mean ?? 0, c.questions?.ci95?.[1] ?? 0]));
+  const summary = conditions.map((c) => {
+    const q = c.questions || {};
+    if (q.mean == null) return `${c.name}: no finished session yet`;
+    return `${c.name}: ${short(q.mean)} questions on average${q.ci95 ? ` (95% interval ${short(q.ci95[0])} to ${short(q.ci95[1])})` : ""}, ${c.finished} finished`;
+  }).join("; ");
+  const said = (c) => {
+    const q = c.questions || {};
+    if (q.mean == null) return ["none finished yet", true];
+    return [q.ci95 ? `${short(q.mean)} (${short(q.ci95[0])} to ${short(q.ci95[1])})` : `${short(q.mean)} (one person)`, false];
+  };
+  return conditionRows(conditions, width, "Questions per person in each condition, with the 95% interval of the mean", summary, said, (group, condition, barTop, barW) => {
+    const q = condition.questions || {};
+    if (q.mean == null) return;
+    const x = (v) => (Math.max(0, v) / top) * barW;
+    if (q.ci95) {
+      const [low, high] = q.ci95;
+      el("line", { x1: x(low), x2: x(high), y1: barTop + 7, y2: barTop + 7, stroke: INK, "stroke-width": 2, "data-part": "interval" }, group);
+      for (const end of [low, high]) el("line", { x1: x(end), x2: x(end), y1: barTop + 2, y2: barTop + 12, stroke: INK, "stroke-width": 2 }, group);
+    }
+    el("circle", { cx: x(q.mean), cy: barTop + 7, r: 5, fill: BLUE, "data-part": "mean" }, group);
+  });
+}
+
+/** The median time to answer a question in each condition, as bars. */
+export function conditionTimesChart(conditions, width) {
+  const seconds = (c) => (c.response_ms?.median == null ? null : c.response_ms.median / 1000);
+  const top = Math.max(0.001, ...conditions.map((c) => seconds(c) ?? 0));
+  const summary = conditions.map((c) => (seconds(c) == null ? `${c.name}: no timed answer yet` : `${c.name}: ${short(seconds(c))} seconds`)).join("; ");
+  const said = (c) => (seconds(c) == null ? ["no timed answer yet", true] : [`${short(seconds(c))} s`, false]);
+  return conditionRows(conditions, width, "The median time to answer a question in each condition", summary, said, (group, condition, barTop, barW) => {
+    const s = seconds(condition);
+    if (s != null) el("rect", { x: 0, y: barTop, width: (s / top) * barW, height: 14, fill: BLUE, "data-part": "median" }, group);
+  });
+}
+
+/** Each condition's finished sessions by outcome: achievable (blue) and infeasible (orange). */
+export function conditionOutcomesChart(conditions, width) {
+  const counts = (c) => [c.outcomes?.achievable ?? 0, c.outcomes?.infeasible ?? 0];
+  const summary = conditions.map((c) => {
+    const [yes, no] = counts(c);
+    return yes + no ? `${c.name}: ${yes} achievable, ${no} infeasible` : `${c.name}: none finished yet`;
+  }).join("; ");
+  const said = (c) => {
+    const [achievable, infeasible] = counts(c);
+    const total = achievable + infeasible;
+    return total ? [`${percent(achievable, total)} achievable (${achievable} of ${total})`, false] : ["none finished yet", true];
+  };
+  return conditionRows(conditions, width, "Outcomes of the finished sessions in each condition", summary, said, (group, condition, barTop, barW) => {
+    const [achievable, infeasible] = counts(condition);
+    const total = achievable + infeasible;
+    if (!total) return;
+    const yesW = (achievable / total) * barW;
+    if (achievable) el("rect", { x: 0, y: barTop, width: yesW, height: 14, fill: BLUE, "data-part": "achievable" }, group);
+    if (infeasible) el("rect", { x: yesW, y: barTop, width: barW - yesW, height: 14, fill: ORANGE, "data-part": "infeasible" }, group);
+  });
+}

@@ -5,8 +5,8 @@
 // scenario with held reads (`?wait=` with `If-None-Match`), never polling.
 
 import { ApiError, closeScenario, readScenario, scenarioRequest, studyPages, studyRows } from "./api.js";
-import { candidatesChart, outcomesChart, probabilityBar, questionsChart, questionsLegend, swatch } from "./charts.js";
-import { chance, progressWords, questionsWord, short } from "./words.js";
+import { candidatesChart, conditionOutcomesChart, conditionQuestionsChart, conditionTimesChart, outcomesChart, probabilityBar, questionsChart, questionsLegend, swatch } from "./charts.js";
+import { chance, comparisonSentence, progressWords, questionsWord, short } from "./words.js";
 import { $, show } from "./dom.js";
 
 export const SCENARIO_MODEL_KEY = (id) => `implicit-goals:scenario-model:${id}`;
@@ -190,7 +190,51 @@ function renderResults(body) {
   const outcomesHost = $("chart-outcomes");
   outcomesHost.replaceChildren(outcomesChart(stats.outcomes, width(outcomesHost)));
 
+  renderConditions(body);
   renderPrior(body, labels);
+}
+
+/** The conditions side by side, with each against the first in a sentence; hidden for a scenario of one. */
+function renderConditions(body) {
+  const conditions = body.stats?.conditions || [];
+  const several = conditions.length > 1;
+  show("conditions-section", several);
+  if (!several) return;
+  const finished = new Map(conditions.map((c) => [c.name, c.finished]));
+  const sentences = $("comparison-sentences");
+  sentences.replaceChildren(...(body.stats.comparison || []).map((entry) => {
+    const item = document.createElement("li");
+    item.textContent = comparisonSentence(entry, finished);
+    return item;
+  }));
+  const expected = new Map((body.conditions || []).map((c) => [c.name, c]));
+  const rows = conditions.map((c) => {
+    const row = document.createElement("tr");
+    const name = document.createElement("th");
+    name.scope = "row";
+    name.textContent = c.name;
+    const q = c.questions || {};
+    const cost = expected.get(c.name)?.expected_cost?.strategy;
+    const perQuestion = expected.get(c.name)?.options?.cost;
+    const cells = [
+      String(c.sessions),
+      String(c.finished),
+      String(c.abandoned),
+      q.mean == null ? "—" : q.ci95 ? `${short(q.mean)} (${short(q.ci95[0])} to ${short(q.ci95[1])})` : `${short(q.mean)} (one person)`,
+      cost == null ? "—" : perQuestion == null || perQuestion === 1 ? short(cost) : `cost ${short(cost)}`,
+      c.response_ms?.median == null ? "—" : `${short(c.response_ms.median / 1000)} s`,
+    ];
+    row.append(name, ...cells.map((words) => {
+      const cell = document.createElement("td");
+      cell.textContent = words;
+      return cell;
+    }));
+    return row;
+  });
+  $("conditions-table").tBodies[0].replaceChildren(...rows);
+  for (const [host, chart] of [["chart-condition-questions", conditionQuestionsChart], ["chart-condition-times", conditionTimesChart], ["chart-condition-outcomes", conditionOutcomesChart]]) {
+    $(host).replaceChildren(chart(conditions, width($(host))));
+  }
 }
 
 function fillLegend(list, entries) {

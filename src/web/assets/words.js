@@ -105,3 +105,28 @@ export const PHASES = {
 export function progressWords(progress) {
   return progress ? `: ${PHASES[progress.phase] || progress.phase} (step ${progress.done} of ${progress.total})` : "";
 }
+
+/** A difference of means as a researcher writes it: one decimal, two figures below 0.1. */
+function figure(x) {
+  if (x === 0) return "0";
+  return Math.abs(x) >= 0.1 ? x.toFixed(1) : String(Number(x.toPrecision(2)));
+}
+
+/**
+ * A condition against the first, in one sentence a researcher can paste:
+ * "learned asked 1.2 fewer questions per person than declared (95%
+ * interval 0.8 to 1.6; 100 and 98 people)". `entry`: one of
+ * `stats.comparison`; `finished`: the finished sessions by condition name.
+ */
+export function comparisonSentence(entry, finished) {
+  const { condition, against, difference, ci95 } = entry;
+  const people = `${finished.get(condition) ?? 0} and ${finished.get(against) ?? 0} ${finished.get(against) === 1 ? "person" : "people"}`;
+  if (difference == null) return `${condition} and ${against} cannot be compared until each has a finished session (${people} so far).`;
+  const fewer = difference < 0;
+  const size = Math.abs(difference);
+  // The interval of the decrease, for "fewer": the difference's, negated.
+  const interval = ci95 && (fewer ? [-ci95[1], -ci95[0]] : ci95);
+  const said = interval ? `95% interval ${figure(interval[0])} to ${figure(interval[1])}; ${people}` : `no interval until each has two finished sessions; ${people}`;
+  if (difference === 0) return `${condition} asked as many questions per person as ${against} (${said}).`;
+  return `${condition} asked ${figure(size)} ${fewer ? "fewer" : "more"} ${size === 1 ? "question" : "questions"} per person than ${against} (${said}).`;
+}
