@@ -243,6 +243,16 @@ async def scenario_session(client, base):
     text = await error(client, "create_session", {"scenario": missing})
     status, problem = http("POST", f"{base}/v1/sessions", {"scenario": missing}, TOKEN)
     check(status == 404 and problem["detail"] == text, f"{problem} vs {text}")
+    # A scenario with conditions: create_session joins as a participant
+    # does, in the scenario's permuted blocks.
+    conditions = [{"name": "declared"}, {"name": "asks_all", "options": {"strategy": "query_all"}}]
+    status, study = http("POST", f"{base}/v1/scenarios",
+                         {"robot": robot, "humans": humans, "conditions": conditions}, TOKEN)
+    check(status == 202, f"scenario: {status} {study}")
+    http("GET", f"{base}/v1/scenarios/{study['id']}?wait=25", token=TOKEN)
+    for block in range(3):
+        given = [(await ok(client, "create_session", {"scenario": study["id"]}))["condition"] for _ in range(2)]
+        check(sorted(given) == ["asks_all", "declared"], f"block {block}: {given}")
 
 
 def free_port():
