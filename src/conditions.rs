@@ -25,7 +25,7 @@ pub const FIELDS: [&str; 2] = ["conditions", "replace_abandoned"];
 pub const CONDITION_OPTIONS: [&str; 5] = ["strategy", "prior", "priors", "cost", "costs"];
 
 /// The fewest and most conditions a scenario names.
-pub const CONDITIONS_RANGE: std::ops::RangeInclusive<usize> = 2..=8;
+const CONDITIONS_RANGE: std::ops::RangeInclusive<usize> = 2..=8;
 
 /// One condition as its scenario's request names it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -245,11 +245,6 @@ impl BlockOrder {
             secret: secret.to_owned(),
             conditions: conditions.max(1),
         }
-    }
-
-    /// How many conditions it assigns.
-    pub fn conditions(&self) -> usize {
-        self.conditions
     }
 
     /// The condition of join `join` (0 for the first).

@@ -64,6 +64,7 @@ def main():
     ap.add_argument("--people", type=int, default=300)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--populations", default="typed")
+    ap.add_argument("--studies", default="two,three", help="of: two, three")
     args = ap.parse_args()
     work = tempfile.mkdtemp()
     port = free_port()
@@ -78,7 +79,8 @@ def main():
             candidates = [c["state"] for c in probe["candidates"]]
             for kind in args.populations.split(","):
                 people, _ = population(kind, candidates, args.people, args.seed, name)
-                for study, conditions in STUDIES.items():
+                for study in args.studies.split(","):
+                    conditions = STUDIES[study]
                     read, seconds = run_study(client, models, conditions, people)
                     stats = read["stats"]
                     result = {"domain": name, "population": kind, "study": study, "people": args.people,

@@ -5,8 +5,10 @@
 //! start a new session of that version takes. All of it can be rebuilt
 //! from the store.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::sync::{Arc, Mutex};
+
+use tokio::sync::watch;
 
 use crate::conditions::Conditions;
 use crate::live::SessionPlanner;
@@ -60,6 +62,8 @@ pub struct Versions {
 
 struct VersionMap {
     planners: Lru<VersionKey, Arc<VersionPlanner>>,
+    /// The planners being built, each announcing its end.
+    building: HashMap<VersionKey, watch::Receiver<bool>>,
     /// Scenarios whose fit runs in this process.
     fitting: HashSet<String>,
     /// The heads of computed scenarios.
@@ -68,6 +72,22 @@ struct VersionMap {
 
 /// A scenario, one of its conditions, and a version of its prior.
 type VersionKey = (String, String, i64);
+
+/// What a request finds of a version's planner.
+pub enum Finding {
+    /// It is kept.
+    Kept(Arc<VersionPlanner>),
+    /// Another request builds it: this says when it is done.
+    Building(watch::Receiver<bool>),
+    /// Nobody builds it: the caller does, and ends with [`Versions::built`].
+    Build(BuildTicket),
+}
+
+/// The one build under way of a version's planner.
+pub struct BuildTicket {
+    key: VersionKey,
+    sender: watch::Sender<bool>,
+}
 
 /// Heads kept per planner kept: a head is small, and a scenario's
 /// sessions need it whichever version they ask under.
@@ -80,6 +100,7 @@ impl Versions {
         Versions {
             map: Mutex::new(VersionMap {
                 planners: Lru::new(capacity),
+                building: HashMap::new(),
                 fitting: HashSet::new(),
                 heads: Lru::new(HEADS_PER_PLANNER * capacity),
             }),
@@ -118,6 +139,45 @@ impl Versions {
         let planner = Arc::new(planner);
         map.planners.insert(key, planner.clone());
         planner
+    }
+
+    /// The planner of a version of a scenario's condition if kept; else
+    /// the build under way to wait for; else the ticket to build it (one
+    /// build at a time per version, so that requests that retry while a
+    /// long build runs do not start more).
+    pub fn find(&self, scenario: &str, condition: &str, version: i64) -> Finding {
+        let mut map = self.map();
+        let key = (scenario.to_owned(), condition.to_owned(), version);
+        if let Some(kept) = map.planners.get(&key) {
+            return Finding::Kept(kept.clone());
+        }
+        if let Some(building) = map.building.get(&key) {
+            // A build whose ticket was dropped unfinished (it panicked)
+            // is built again.
+            if building.has_changed().is_ok() {
+                return Finding::Building(building.clone());
+            }
+        }
+        let (sender, receiver) = watch::channel(false);
+        map.building.insert(key.clone(), receiver);
+        Finding::Build(BuildTicket { key, sender })
+    }
+
+    /// Ends the build of `ticket`: keeps its planner (unless one is kept
+    /// already), and wakes those waiting for it.
+    pub fn built(
+        &self,
+        ticket: BuildTicket,
+        planner: Option<VersionPlanner>,
+    ) -> Option<Arc<VersionPlanner>> {
+        let BuildTicket { key, sender } = ticket;
+        let kept = planner.map(|planner| {
+            let (scenario, condition, version) = &key;
+            self.keep(scenario, condition, *version, planner)
+        });
+        self.map().building.remove(&key);
+        sender.send_replace(true);
+        kept
     }
 
     /// Drops every planner of a deleted scenario.
@@ -161,5 +221,28 @@ mod tests {
         versions.end_fit("s");
         assert!(versions.start_fit("s"));
         assert!(versions.get("s", "default", 0).is_none());
+    }
+
+    #[test]
+    fn a_version_is_built_once_at_a_time() {
+        let versions = Versions::new(2);
+        let Finding::Build(ticket) = versions.find("s", "a", 1) else {
+            panic!("nothing is built yet");
+        };
+        let Finding::Building(mut done) = versions.find("s", "a", 1) else {
+            panic!("a second request builds it again");
+        };
+        assert!(matches!(versions.find("s", "b", 1), Finding::Build(_)));
+        assert!(!*done.borrow_and_update());
+        // A failed build keeps nothing, wakes its waiters, and the next
+        // request builds it again.
+        assert!(versions.built(ticket, None).is_none());
+        assert!(*done.borrow());
+        let Finding::Build(dropped) = versions.find("s", "a", 1) else {
+            panic!("a failed build is not built again");
+        };
+        // A build that ended without a word (it panicked) is built again.
+        drop(dropped);
+        assert!(matches!(versions.find("s", "a", 1), Finding::Build(_)));
     }
 }

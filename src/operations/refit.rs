@@ -11,7 +11,7 @@
 use tracing::{info, warn, Instrument};
 
 use super::study::finished_answers;
-use super::versions::scenario_planning_inputs;
+use super::versions::{prepare_planner, scenario_planning_inputs};
 use crate::blocking::run_blocking;
 use crate::problem::Problem;
 use crate::request::{stored_scenario_settings, ScenarioSettings};
@@ -88,6 +88,9 @@ async fn refit_condition_if_due(
         sessions_used: n as i64,
         prior: serde_json::to_string(&stored).expect("a prior serializes"),
     };
+    // Its planner first, so that no join in this process waits for it
+    // (under a prior of many classes planning can take a minute).
+    prepare_planner(state, scenario, condition, &row).await?;
     let stored_now = state.store.insert_prior(scenario, condition, &row).await?;
     info!(
         condition,

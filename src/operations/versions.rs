@@ -8,7 +8,7 @@ use std::sync::Arc;
 use super::scenario_row::load_scenario;
 use super::words::step_in_words;
 use crate::blocking::run_blocking;
-use crate::live::versions::VersionPlanner;
+use crate::live::versions::{Finding, VersionPlanner};
 use crate::live::SessionPlanner;
 use crate::problem::Problem;
 use crate::request::{condition_request, parse_session_request, stored_scenario_settings};
@@ -60,9 +60,78 @@ pub(super) async fn version_planner(
     condition: &str,
     version: i64,
 ) -> Result<Arc<VersionPlanner>, Problem> {
-    if let Some(kept) = state.versions.get(scenario, condition, version) {
-        return Ok(kept);
+    // A build ends with its planner kept, or failed: then the next caller
+    // builds it again and hears why.
+    for _ in 0..2 {
+        match state.versions.find(scenario, condition, version) {
+            Finding::Kept(kept) => return Ok(kept),
+            Finding::Building(mut done) => {
+                let _ = done.wait_for(|&done| done).await;
+            }
+            Finding::Build(ticket) => {
+                // Spawned, so that a request that stops waiting (its
+                // timeout) leaves the build to finish for the next one.
+                let (state, scenario, condition) =
+                    (state.clone(), scenario.to_owned(), condition.to_owned());
+                return tokio::spawn(async move {
+                    let built = build_planner(&state, &scenario, &condition, version).await;
+                    let (planner, failure) = match built {
+                        Ok(planner) => (Some(planner), None),
+                        Err(problem) => (None, Some(problem)),
+                    };
+                    let kept = state.versions.built(ticket, planner);
+                    kept.ok_or_else(|| failure.unwrap_or_else(|| Problem::internal("no planner")))
+                })
+                .await
+                .map_err(Problem::internal)?;
+            }
+        }
     }
+    Err(Problem::unavailable(format!(
+        "the planner of condition {condition:?} of scenario {scenario} could not be built; \
+         try again"
+    )))
+}
+
+/// Builds and keeps the planner of version `prior` (not stored yet) of a
+/// scenario's condition, unless it is kept or being built.
+pub(super) async fn prepare_planner(
+    state: &AppState,
+    scenario: &str,
+    condition: &str,
+    prior: &PriorRow,
+) -> Result<(), Problem> {
+    let Finding::Build(ticket) = state.versions.find(scenario, condition, prior.version) else {
+        return Ok(());
+    };
+    let built = async {
+        let row = load_scenario(state, scenario).await?;
+        let (budget, timeout) = (state.settings.budget, state.settings.request_timeout);
+        let (name, prior) = (condition.to_owned(), prior.clone());
+        run_blocking(move || build(row, &name, Some(prior), budget, timeout))
+            .await
+            .map_err(Problem::internal)?
+    }
+    .await;
+    match built {
+        Ok(planner) => {
+            state.versions.built(ticket, Some(planner));
+            Ok(())
+        }
+        Err(problem) => {
+            state.versions.built(ticket, None);
+            Err(problem)
+        }
+    }
+}
+
+/// Builds the planner of a version of a scenario's condition.
+async fn build_planner(
+    state: &AppState,
+    scenario: &str,
+    condition: &str,
+    version: i64,
+) -> Result<VersionPlanner, Problem> {
     let row = load_scenario(state, scenario).await?;
     let prior = match version {
         0 => None,
@@ -80,10 +149,9 @@ pub(super) async fn version_planner(
     };
     let (budget, timeout) = (state.settings.budget, state.settings.request_timeout);
     let name = condition.to_owned();
-    let built = run_blocking(move || build(row, &name, prior, budget, timeout))
+    run_blocking(move || build(row, &name, prior, budget, timeout))
         .await
-        .map_err(Problem::internal)??;
-    Ok(state.versions.keep(scenario, condition, version, built))
+        .map_err(Problem::internal)?
 }
 
 /// The planner of a scenario's condition, with its options echo: the

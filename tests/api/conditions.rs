@@ -15,6 +15,7 @@ use axum::http::{Method, StatusCode};
 use implicit_goals_testkit::fixtures::{grid, museum};
 use serde_json::{json, Value};
 
+use crate::events::Events;
 use crate::harness::{on_both_stores, spawn_app, Store};
 
 use crate::scenario_support::*;
@@ -27,6 +28,7 @@ on_both_stores!(
     each_learning_condition_fits_on_every_conditions_sessions,
     the_figures_are_recomputed_from_the_export,
     a_condition_is_checked_at_its_pointer,
+    the_scenarios_events_carry_each_conditions_figures,
 );
 
 /// Museum with three conditions: the declared prior, asking everything,
@@ -418,4 +420,27 @@ async fn a_condition_is_checked_at_its_pointer(store: Store) {
     // session request with models has none.
     let fresh = fresh_session(&app, &museum()).await;
     assert_eq!(fresh["condition"], Value::Null);
+}
+
+async fn the_scenarios_events_carry_each_conditions_figures(store: Store) {
+    let app = spawn_app(store).await;
+    let (id, _) = computed_scenario(&app, &three_conditions()).await;
+    let mut events = Events::at(&app, &format!("/v1/scenarios/{id}/events"), None).await;
+    let (name, _, first) = events.next().await.expect("an event");
+    assert_eq!(name, "scenario");
+    let sessions = |body: &Value| -> Vec<i64> {
+        (body["stats"]["conditions"].as_array().unwrap().iter())
+            .map(|c| c["sessions"].as_i64().unwrap())
+            .collect()
+    };
+    assert_eq!(sessions(&first), [0, 0, 0]);
+    let joined = start(&app, &id).await;
+    let position = names(&first)
+        .iter()
+        .position(|n| *n == condition_of(&joined));
+    let (name, _, next) = events.next().await.expect("an event after a join");
+    assert_eq!(name, "scenario");
+    let mut expected = vec![0, 0, 0];
+    expected[position.unwrap()] = 1;
+    assert_eq!(sessions(&next), expected, "{next}");
 }

@@ -22,14 +22,19 @@ on_both_stores!(
 );
 
 /// An open event stream, read event by event.
-struct Events {
+pub(crate) struct Events {
     body: Body,
     buffer: String,
 }
 
 impl Events {
     async fn open(app: &TestApp, id: &str, last_event_id: Option<&str>) -> Events {
-        let mut request = Request::builder().uri(format!("/v1/sessions/{id}/events"));
+        Events::at(app, &format!("/v1/sessions/{id}/events"), last_event_id).await
+    }
+
+    /// The stream at `path`.
+    pub(crate) async fn at(app: &TestApp, path: &str, last_event_id: Option<&str>) -> Events {
+        let mut request = Request::builder().uri(path);
         if let Some(last) = last_event_id {
             request = request.header("last-event-id", last);
         }
@@ -46,7 +51,7 @@ impl Events {
     }
 
     /// The next event as (name, id, data), `None` once the stream ended.
-    async fn next(&mut self) -> Option<(String, u64, Value)> {
+    pub(crate) async fn next(&mut self) -> Option<(String, u64, Value)> {
         loop {
             if let Some(end) = self.buffer.find("\n\n") {
                 let block: String = self.buffer.drain(..end + 2).collect();
