@@ -111,17 +111,6 @@ impl Versions {
         self.map.lock().expect("the version planners")
     }
 
-    /// The planner of a version of a scenario's condition, if kept.
-    pub fn get(
-        &self,
-        scenario: &str,
-        condition: &str,
-        version: i64,
-    ) -> Option<Arc<VersionPlanner>> {
-        let key = (scenario.to_owned(), condition.to_owned(), version);
-        self.map().planners.get(&key).cloned()
-    }
-
     /// Keeps a version's planner, unless one is kept already (another
     /// request built it meanwhile): the one kept.
     pub fn keep(
@@ -220,7 +209,7 @@ mod tests {
         assert!(versions.start_fit("s") && !versions.start_fit("s"));
         versions.end_fit("s");
         assert!(versions.start_fit("s"));
-        assert!(versions.get("s", "default", 0).is_none());
+        assert!(matches!(versions.find("s", "default", 0), Finding::Build(_)));
     }
 
     #[test]
