@@ -9,7 +9,7 @@ use rand_chacha::ChaCha20Rng;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
-use implicit_goals_core::fields::pointer_join;
+use implicit_goals_core::fields::{pointer_join, FieldWarning};
 use implicit_goals_core::FieldError;
 
 use crate::keys;
@@ -23,6 +23,9 @@ pub const FIELDS: [&str; 2] = ["conditions", "replace_abandoned"];
 /// The options a condition may set: the rest are the scenario's, since
 /// the analysis all conditions share depends on them.
 pub const CONDITION_OPTIONS: [&str; 5] = ["strategy", "prior", "priors", "cost", "costs"];
+
+/// The options only a scenario sets.
+const SCENARIO_OPTIONS: [&str; 2] = ["achievement", "discount"];
 
 /// The fewest and most conditions a scenario names.
 const CONDITIONS_RANGE: std::ops::RangeInclusive<usize> = 2..=8;
@@ -91,6 +94,31 @@ impl Conditions {
     /// default condition.
     pub fn condition(&self, index: usize) -> Option<&Condition> {
         self.named.get(index)
+    }
+
+    /// Conditions that set the same options and learn alike, in a scenario
+    /// that learns or not: each after the first of its kind, at its
+    /// pointer. Their sessions are asked alike, so they differ by chance.
+    pub fn alike(&self, scenario_learns: bool) -> Vec<FieldWarning> {
+        let mut warnings = Vec::new();
+        for (i, condition) in self.named.iter().enumerate() {
+            let same = |other: &(usize, &Condition)| {
+                other.1.options == condition.options
+                    && self.learns(other.0, scenario_learns) == self.learns(i, scenario_learns)
+            };
+            if let Some((_, first)) = self.named.iter().enumerate().take(i).find(same) {
+                warnings.push(FieldWarning::new(
+                    format!("/conditions/{i}"),
+                    format!(
+                        "conditions {:?} and {:?} set the same options and learn alike: their \
+                         sessions are asked alike, so the study would compare them by chance \
+                         alone",
+                        first.name, condition.name
+                    ),
+                ));
+            }
+        }
+        warnings
     }
 
     /// Whether condition `index` learns, in a scenario that does or not.
@@ -166,15 +194,25 @@ fn read_condition(at: &str, value: &Value, errors: &mut Vec<FieldError>) -> Opti
         None => Map::new(),
         Some(Value::Object(options)) => {
             for key in options.keys() {
-                if !CONDITION_OPTIONS.contains(&key.as_str()) {
-                    errors.push(FieldError::new(
-                        pointer_join(&format!("{at}/options"), key),
-                        format!(
-                            "a condition sets only strategy, prior, priors, cost and costs; \
-                             {key} is the scenario's, the same for every condition"
-                        ),
-                    ));
+                if CONDITION_OPTIONS.contains(&key.as_str()) {
+                    continue;
                 }
+                let message = if SCENARIO_OPTIONS.contains(&key.as_str()) {
+                    format!(
+                        "a condition sets only strategy, prior, priors, cost and costs; \
+                         {key} is the scenario's, the same for every condition: set it in \
+                         the scenario's options"
+                    )
+                } else {
+                    format!(
+                        "unknown option `{key}`: a condition sets only strategy, prior, \
+                         priors, cost and costs"
+                    )
+                };
+                errors.push(FieldError::new(
+                    pointer_join(&format!("{at}/options"), key),
+                    message,
+                ));
             }
             options.clone()
         }
@@ -312,5 +350,38 @@ mod tests {
         errors.clear();
         read_conditions(&serde_json::json!([{"name": "a"}]), &mut errors);
         assert_eq!(errors[0].pointer, "/conditions");
+        errors.clear();
+        let value = serde_json::json!([{"name": "a", "options": {"strategey": "query_all"}}, {"name": "b"}]);
+        read_conditions(&value, &mut errors);
+        assert!(
+            errors[0].message.starts_with("unknown option `strategey`"),
+            "{errors:?}"
+        );
+    }
+
+    #[test]
+    fn conditions_alike_are_told() {
+        let mut errors = Vec::new();
+        let value = serde_json::json!([
+            {"name": "a"},
+            {"name": "b", "learn": true},
+            {"name": "c", "options": {"prior": 0.3}},
+            {"name": "d", "learn": false},
+            {"name": "e", "options": {"prior": 0.3}, "learn": true},
+        ]);
+        let conditions = Conditions {
+            named: read_conditions(&value, &mut errors).unwrap(),
+            replace_abandoned: false,
+        };
+        let pointers = |learns| -> Vec<String> {
+            conditions
+                .alike(learns)
+                .into_iter()
+                .map(|w| w.pointer)
+                .collect()
+        };
+        // d is a; in a scenario that learns, b is a and e is c.
+        assert_eq!(pointers(false), ["/conditions/3"]);
+        assert_eq!(pointers(true), ["/conditions/1", "/conditions/4"]);
     }
 }

@@ -4,10 +4,8 @@
 //! 200 values, n = 2, unequal variances, samples that do not vary, and
 //! values from 1e-9 to 1e6.
 
-use std::path::PathBuf;
-use std::process::Command;
-
 use implicit_goals::intervals::{summary, welch, Summary};
+use implicit_goals_testkit::scipy;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
@@ -51,12 +49,6 @@ fn cases() -> Vec<(Vec<f64>, Vec<f64>)> {
     cases
 }
 
-fn python() -> Option<PathBuf> {
-    let from_env = std::env::var_os("STATS_PYTHON").map(PathBuf::from);
-    let venv = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/stats-venv/bin/python");
-    from_env.or_else(|| venv.exists().then_some(venv))
-}
-
 #[test]
 fn the_figures_are_scipys() {
     let cases: Vec<Value> = cases()
@@ -75,28 +67,8 @@ fn the_figures_are_scipys() {
             })
         })
         .collect();
-    let Some(python) = python() else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "no scipy venv: .ci/run makes target/stats-venv"
-        );
-        eprintln!("SKIPPED: no scipy venv (make it with .ci/run, or set STATS_PYTHON)");
-        return;
-    };
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("figures.json");
     std::fs::write(&file, serde_json::to_vec(&cases).unwrap()).unwrap();
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/stats/check.py");
-    let out = Command::new(python)
-        .arg(script)
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    eprintln!("{}", String::from_utf8_lossy(&out.stdout).trim());
+    scipy::check("check.py", &[&file]);
 }

@@ -209,7 +209,10 @@ mod tests {
         assert!(versions.start_fit("s") && !versions.start_fit("s"));
         versions.end_fit("s");
         assert!(versions.start_fit("s"));
-        assert!(matches!(versions.find("s", "default", 0), Finding::Build(_)));
+        assert!(matches!(
+            versions.find("s", "default", 0),
+            Finding::Build(_)
+        ));
     }
 
     #[test]

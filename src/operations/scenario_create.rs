@@ -34,7 +34,9 @@ pub async fn create_scenario(
         .map_err(Problem::internal)??;
     let mut id = uuid::Uuid::new_v4().to_string();
     let options = options_view(&task.options, request.options.as_ref());
-    let warnings = validation_warnings(&task.warnings);
+    let mut validation = task.warnings.clone();
+    validation.extend(settings.conditions.alike(settings.learn));
+    let warnings = validation_warnings(&validation);
     let secret = keys::new_secret();
     let join_key = keys::join_key(&secret, 0);
     let new = NewSession {

@@ -7,12 +7,11 @@
 //! the CSV export.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
-use std::process::Command;
 use std::time::Duration;
 
 use axum::http::{Method, StatusCode};
 use implicit_goals_testkit::fixtures::{grid, museum};
+use implicit_goals_testkit::scipy;
 use serde_json::{json, Value};
 
 use crate::events::Events;
@@ -277,12 +276,6 @@ async fn each_learning_condition_fits_on_every_conditions_sessions(store: Store)
     }
 }
 
-fn python() -> Option<PathBuf> {
-    let from_env = std::env::var_os("STATS_PYTHON").map(PathBuf::from);
-    let venv = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/stats-venv/bin/python");
-    from_env.or_else(|| venv.exists().then_some(venv))
-}
-
 async fn the_figures_are_recomputed_from_the_export(store: Store) {
     let app = spawn_app(store).await;
     let (id, _) = computed_scenario(&app, &three_conditions()).await;
@@ -325,14 +318,6 @@ async fn the_figures_are_recomputed_from_the_export(store: Store) {
     .await;
     assert_eq!(answers.status, StatusCode::OK, "{}", answers.text);
     let read = scenario(&app, &id).await;
-    let Some(python) = python() else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "no scipy venv: .ci/run makes target/stats-venv"
-        );
-        eprintln!("SKIPPED: no scipy venv (make it with .ci/run, or set STATS_PYTHON)");
-        return;
-    };
     let dir = tempfile::tempdir().unwrap();
     let (sessions, by_answer, body) = (
         dir.path().join("sessions.csv"),
@@ -342,19 +327,7 @@ async fn the_figures_are_recomputed_from_the_export(store: Store) {
     std::fs::write(&sessions, &export.body).unwrap();
     std::fs::write(&by_answer, &answers.body).unwrap();
     std::fs::write(&body, serde_json::to_vec(&read).unwrap()).unwrap();
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/stats/check_export.py");
-    let out = Command::new(python)
-        .arg(script)
-        .args([&sessions, &by_answer, &body])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    eprintln!("{}", String::from_utf8_lossy(&out.stdout).trim());
+    scipy::check("check_export.py", &[&sessions, &by_answer, &body]);
 }
 
 async fn a_condition_is_checked_at_its_pointer(store: Store) {
@@ -416,8 +389,19 @@ async fn a_condition_is_checked_at_its_pointer(store: Store) {
         response.json()["errors"][0]["pointer"],
         "/replace_abandoned"
     );
-    // A session of a scenario with conditions is as a participant's: a
-    // session request with models has none.
+    // Conditions that would be asked alike are taken, with a warning.
+    let mut body = museum();
+    body["conditions"] = json!([{"name": "a"}, {"name": "b", "options": {}}]);
+    let id = create_scenario(&app, &body).await;
+    let warnings = scenario(&app, &id).await["warnings"].clone();
+    assert!(
+        (warnings.as_array().unwrap().iter()).any(|w| w
+            .as_str()
+            .unwrap()
+            .starts_with("/conditions/1: conditions \"a\" and \"b\"")),
+        "{warnings}"
+    );
+    // A session of its own models is in no condition.
     let fresh = fresh_session(&app, &museum()).await;
     assert_eq!(fresh["condition"], Value::Null);
 }

@@ -72,4 +72,5 @@ def main():
     print(f"{compared} figures recomputed with scipy {scipy.__version__}: the same")
 
 
-main()
+if __name__ == "__main__":
+    main()

@@ -20,14 +20,7 @@ import numpy as np
 import scipy
 from scipy import stats
 
-
-def close(ours, theirs, what):
-    if ours is None or theirs is None:
-        if ours is not theirs:
-            sys.exit(f"{what}: ours {ours}, scipy {theirs}")
-        return
-    if not math.isclose(ours, theirs, rel_tol=1e-9, abs_tol=1e-12):
-        sys.exit(f"{what}: ours {ours!r}, scipy {theirs!r}")
+from check import close
 
 
 def interval(x):

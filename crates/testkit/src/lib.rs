@@ -1,6 +1,7 @@
 //! What the tests and benches of `implicit-goals` share: the real binary as
-//! a server ([`server`]), throwaway PostgreSQL databases ([`postgres`]) and
-//! the example request bodies ([`fixtures`]).
+//! a server ([`server`]), throwaway PostgreSQL databases ([`postgres`]),
+//! the example request bodies ([`fixtures`]) and the scipy checks
+//! ([`scipy`]).
 //!
 //! The kit does not link the service: a test names the binary it starts
 //! with `env!("CARGO_BIN_EXE_implicit-goals")`, which cargo sets only for
@@ -8,6 +9,7 @@
 
 pub mod fixtures;
 pub mod postgres;
+pub mod scipy;
 pub mod server;
 
 /// A TCP port on 127.0.0.1 that was free a moment ago.
