@@ -781,6 +781,22 @@ paths:
             application/json:
               schema: {$ref: '#/components/schemas/Health'}
         '503': {$ref: '#/components/responses/Unavailable'}
+  /metrics:
+    get:
+      operationId: metrics
+      tags: [service]
+      summary: The service's metrics, in Prometheus's text format (the operator's).
+      description: 'Requests by method, route template (`unmatched` for a path no route matches) and status, with their durations; sessions and scenarios stored by status; computations running and the time of each phase; answers committed; group-commit batch sizes; planner cache hits and misses; refits; store errors. Behind the operator''s token when one is set; a join or session key is a `403`.'
+      responses:
+        '200':
+          description: The metrics.
+          content:
+            text/plain:
+              schema: {type: string}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
   /openapi.yaml:
     get:
       operationId: openapi

@@ -26,6 +26,7 @@ pub mod entity_tags;
 pub mod examples;
 pub mod intervals;
 pub mod keys;
+pub mod measures;
 
 pub mod participation;
 pub mod request;

@@ -157,6 +157,7 @@ impl From<StoreError> for Problem {
     /// time, a dropped or closed connection, a server restarting) is a 503
     /// to retry; anything else is a 500.
     fn from(e: StoreError) -> Self {
+        crate::measures::store_error(e.is_transient());
         if e.is_transient() {
             tracing::warn!(error = %e, "the database is unavailable");
             Problem::unavailable("the database is unavailable for a moment; retry shortly")

@@ -4,6 +4,7 @@ pub mod auth;
 pub mod error;
 pub mod events;
 pub mod extract;
+pub mod metrics;
 pub mod scenarios;
 pub mod sessions;
 pub mod wait;
@@ -46,6 +47,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("post", "/v1/scenarios/{id}/close"),
     ("get", "/healthz"),
     ("get", "/readyz"),
+    ("get", "/metrics"),
     ("get", "/openapi.yaml"),
     ("get", "/"),
     ("get", "/assets/{name}"),
@@ -61,6 +63,8 @@ pub const OUTSIDE_OPENAPI: &[(&str, &str, &str)] = &[(
 
 /// The application router with all its layers.
 pub fn router(state: AppState) -> Router {
+    // Counting starts with the service, not at the first scrape.
+    crate::measures::handle();
     let request_id = HeaderName::from_static("x-request-id");
     let trace = TraceLayer::new_for_http().make_span_with(|request: &axum::http::Request<_>| {
         let id = request
@@ -97,6 +101,7 @@ pub fn router(state: AppState) -> Router {
             post(scenarios::replace_join_key),
         )
         .route("/v1/scenarios/{id}/close", post(scenarios::close))
+        .route("/metrics", get(metrics::metrics))
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
             auth::require_key,
@@ -111,6 +116,7 @@ pub fn router(state: AppState) -> Router {
         .route("/", get(crate::web::page))
         .route("/assets/{name}", get(crate::web::assets))
         .fallback(not_found)
+        .layer(middleware::from_fn(metrics::record))
         .layer(DefaultBodyLimit::max(state.settings.body_limit))
         .layer(middleware::from_fn_with_state(
             state.clone(),

@@ -288,6 +288,7 @@ async fn publish(
         ..
     } = context;
     let id = row.id.clone();
+    crate::measures::answer_committed();
     // The session lock is held, so the stored session is this one.
     transition.apply(&mut row, &mut answers);
     state.live.planner_in_step(&id, row.warnings.0.len());

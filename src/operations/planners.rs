@@ -25,7 +25,9 @@ pub(super) async fn planner_of(
             .clone());
     }
     let warnings = row.warnings.0.len();
-    if let Some(planner) = state.live.planner(&row.id, warnings) {
+    let cached = state.live.planner(&row.id, warnings);
+    crate::measures::planner_lookup(cached.is_some());
+    if let Some(planner) = cached {
         return Ok(planner);
     }
     let (stored, budget) = (row.clone(), state.settings.budget);

@@ -92,6 +92,7 @@ async fn refit_condition_if_due(
     // (under a prior of many classes planning can take a minute).
     prepare_planner(state, scenario, condition, &row).await?;
     let stored_now = state.store.insert_prior(scenario, condition, &row).await?;
+    crate::measures::refit();
     info!(
         condition,
         version = row.version,

@@ -24,7 +24,7 @@ use crate::store::steps::StepRecord;
 use crate::store::StoreError;
 use crate::views::status::{Progress, Status};
 use crate::views::warnings::session_warnings;
-use implicit_goals_core::{Budget, PlanError, Planner, Stopped};
+use implicit_goals_core::{Budget, Phase, PlanError, Planner, Stopped};
 
 /// How often the worker looks for queued sessions without being woken.
 const POLL_INTERVAL: Duration = Duration::from_secs(2);
@@ -221,7 +221,9 @@ fn analyse(
         .map_err(|e| PlanError::Internal(format!("the stored request does not validate: {e:?}")))?;
     let deadline = Instant::now() + state.settings.computation_timeout;
     let budget_secs = state.settings.computation_timeout.as_secs_f64();
+    let mut phases = PhaseClock::default();
     let mut monitor = |phase, done, total| {
+        phases.reached(phase);
         state.live.set_progress(id, Progress { phase, done, total });
         if state.shutdown.is_cancelled() {
             return Err(Stopped("the service is shutting down".into()));
@@ -244,7 +246,9 @@ fn analyse(
         deadline: Some(deadline),
         ..state.settings.budget
     };
-    let mut planner = Planner::analyze(task, budget, &mut monitor)?;
+    let analysed = Planner::analyze(task, budget, &mut monitor);
+    phases.ended();
+    let mut planner = analysed?;
     let step = planner.step(&[], Some(deadline))?;
     let warnings = session_warnings(&validation_warnings, &planner.analysis().warnings);
     let status = Status::after(&step);
@@ -257,4 +261,36 @@ fn analyse(
         warnings,
     };
     Ok((planner, computed))
+}
+
+/// The time a computation spends in each phase, for the operator's metrics.
+#[derive(Default)]
+struct PhaseClock {
+    current: Option<(Phase, Instant)>,
+}
+
+impl PhaseClock {
+    /// The computation reports `phase`: the previous one, if another, ended.
+    fn reached(&mut self, phase: Phase) {
+        if self.current.is_some_and(|(now, _)| now == phase) {
+            return;
+        }
+        self.ended();
+        self.current = Some((phase, Instant::now()));
+    }
+
+    /// The phase it was in ended.
+    fn ended(&mut self) {
+        if let Some((phase, since)) = self.current.take() {
+            crate::measures::phase(phase_name(phase), since.elapsed());
+        }
+    }
+}
+
+fn phase_name(phase: Phase) -> &'static str {
+    match phase {
+        Phase::Bottlenecks => "bottlenecks",
+        Phase::Achievability => "achievability",
+        Phase::Strategy => "strategy",
+    }
 }

@@ -79,7 +79,7 @@ where
                 write: Arc::new(write),
                 done,
             });
-        let (waiting, lock) = (self.waiting.clone(), lock.clone());
+        let (waiting, lock, what) = (self.waiting.clone(), lock.clone(), self.what);
         tokio::spawn(async move {
             let _committing = lock.lock().await;
             let batch = std::mem::take(
@@ -88,6 +88,7 @@ where
                     .expect("a commit queue's lock is never poisoned"),
             );
             if !batch.is_empty() {
+                crate::measures::batch(what, batch.len());
                 commit_batch(batch, commit).await;
             }
         });

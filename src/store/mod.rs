@@ -29,7 +29,7 @@ mod tables;
 use std::time::Duration;
 
 use crate::clock::now_millis;
-use crate::views::status::Progress;
+use crate::views::status::{Progress, Status};
 use idempotency::IdempotencyKey;
 use postgres::PgStore;
 use records::{
@@ -241,6 +241,11 @@ impl Store {
             Store::Sqlite(s) => s.study_sessions(scenario, statuses, after, limit).await,
             Store::Postgres(s) => s.study_sessions(scenario, statuses, after, limit).await,
         }
+    }
+
+    /// How many rows each status has, sessions and scenarios together.
+    pub async fn status_counts(&self) -> Result<Vec<(Status, i64)>, StoreError> {
+        shared!(self, t => t.status_counts().await)
     }
 
     /// How many sessions a scenario has, and how many of them finished.

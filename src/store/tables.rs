@@ -110,6 +110,7 @@ where
     for<'r> (String, Option<String>): FromRow<'r, DB::Row>,
     for<'r> (Option<String>,): FromRow<'r, DB::Row>,
     for<'r> (i64,): FromRow<'r, DB::Row>,
+    for<'r> (Status, i64): FromRow<'r, DB::Row>,
     for<'r> SessionCounts: FromRow<'r, DB::Row>,
     for<'r> ConditionCountRow: FromRow<'r, DB::Row>,
     for<'r> PriorRow: FromRow<'r, DB::Row>,
@@ -266,6 +267,14 @@ where
         .fetch_all(&self.pool)
         .await
         .map_err(StoreError::from)
+    }
+
+    /// How many rows each status has, sessions and scenarios together.
+    pub(super) async fn status_counts(&self) -> Result<Vec<(Status, i64)>, StoreError> {
+        sqlx::query_as("SELECT status, COUNT(*) FROM sessions GROUP BY status")
+            .fetch_all(&self.pool)
+            .await
+            .map_err(StoreError::from)
     }
 
     /// A stored version of a condition's prior; with no version, the latest.

@@ -210,7 +210,7 @@ async fn every_route_answers_each_kind_of_key_as_its_table_says(store: Store) {
     let routes: Vec<(&str, &str)> = ROUTES
         .iter()
         .copied()
-        .filter(|(_, template)| template.starts_with("/v1/"))
+        .filter(|(_, template)| template.starts_with("/v1/") || *template == "/metrics")
         .collect();
     assert!(routes.len() >= 18, "{routes:?}");
     let mut failures = Vec::new();

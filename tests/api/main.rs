@@ -24,6 +24,7 @@ mod keys;
 mod learning;
 mod mcp;
 mod messages;
+mod metrics;
 mod migrations;
 mod openapi;
 mod page;
