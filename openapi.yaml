@@ -1151,22 +1151,27 @@ components:
           type: string
           enum: [possible, almost_sure]
         discount: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-        strategy:
-          type: string
-          enum: [optimal, query_all]
-        prior:
-          oneOf:
-            - {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-            - {type: string, const: frequency}
-        priors:
-          type: object
-          description: Per state id, a probability in (0, 1).
-          additionalProperties: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-        cost: {type: number, exclusiveMinimum: 0}
-        costs:
-          type: object
-          description: Per state id, a cost > 0.
-          additionalProperties: {type: number, exclusiveMinimum: 0}
+        strategy: {$ref: '#/components/schemas/Strategy'}
+        prior: {$ref: '#/components/schemas/PriorOption'}
+        priors: {$ref: '#/components/schemas/Priors'}
+        cost: {$ref: '#/components/schemas/Cost'}
+        costs: {$ref: '#/components/schemas/Costs'}
+    Strategy:
+      type: string
+      enum: [optimal, query_all]
+    PriorOption:
+      oneOf:
+        - {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+        - {type: string, const: frequency}
+    Priors:
+      type: object
+      description: Per state id, a probability in (0, 1).
+      additionalProperties: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+    Cost: {type: number, exclusiveMinimum: 0}
+    Costs:
+      type: object
+      description: Per state id, a cost > 0.
+      additionalProperties: {type: number, exclusiveMinimum: 0}
     ResolvedOptions:
       description: The three main options, resolved; prior, priors, cost and costs where the request gave them.
       type: object
@@ -1292,11 +1297,11 @@ components:
           type: object
           additionalProperties: false
           properties:
-            strategy: {$ref: '#/components/schemas/Options/properties/strategy'}
-            prior: {$ref: '#/components/schemas/Options/properties/prior'}
-            priors: {$ref: '#/components/schemas/Options/properties/priors'}
-            cost: {$ref: '#/components/schemas/Options/properties/cost'}
-            costs: {$ref: '#/components/schemas/Options/properties/costs'}
+            strategy: {$ref: '#/components/schemas/Strategy'}
+            prior: {$ref: '#/components/schemas/PriorOption'}
+            priors: {$ref: '#/components/schemas/Priors'}
+            cost: {$ref: '#/components/schemas/Cost'}
+            costs: {$ref: '#/components/schemas/Costs'}
         learn:
           description: Whether it learns its prior from the finished sessions of every condition; by default as the scenario's `learn`.
           type: boolean
