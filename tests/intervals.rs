@@ -2,9 +2,10 @@
 //! t and Welch intervals) against scipy's, recomputed from the same
 //! samples by `tests/stats/check.py` in its pinned venv: samples of 0 to
 //! 200 values, n = 2, unequal variances, samples that do not vary, and
-//! values from 1e-9 to 1e6.
+//! values from 1e-9 to 1e6; whole-number samples from their exact sums, as
+//! the store keeps questions per session.
 
-use implicit_goals::intervals::{summary, welch, Summary};
+use implicit_goals::intervals::{summary, welch, Moments, Summary};
 use implicit_goals_testkit::scipy;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -19,6 +20,17 @@ fn sample(rng: &mut ChaCha8Rng, n: usize, centre: f64, spread: f64) -> Vec<f64> 
     (0..n)
         .map(|_| centre + spread * (rng.gen::<f64>() - 0.5))
         .collect()
+}
+
+/// The moments of `values`: from their exact sums when they are whole
+/// numbers (as the store keeps questions per session), else in two passes.
+fn moments(values: &[f64]) -> Moments {
+    if values.iter().all(|v| v.fract() == 0.0 && v.abs() < 1e6) {
+        let sum = values.iter().map(|&v| v as i64).sum();
+        let squares = values.iter().map(|&v| (v as i64) * (v as i64)).sum();
+        return Moments::of_sums(values.len() as u64, sum, squares);
+    }
+    Moments::of(values)
 }
 
 fn cases() -> Vec<(Vec<f64>, Vec<f64>)> {
@@ -54,14 +66,15 @@ fn the_figures_are_scipys() {
     let cases: Vec<Value> = cases()
         .into_iter()
         .map(|(first, second)| {
-            let difference = welch(&first, &second)
+            let (a, b) = (moments(&first), moments(&second));
+            let difference = welch(&a, &b)
                 .map(|w| json!({"difference": w.difference, "ci95": w.ci95, "df": w.df}));
             json!({
                 "first": first,
                 "second": second,
                 "figures": {
-                    "first": figures(summary(&first)),
-                    "second": figures(summary(&second)),
+                    "first": figures(summary(&a)),
+                    "second": figures(summary(&b)),
                     "welch": difference,
                 },
             })

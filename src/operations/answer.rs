@@ -244,6 +244,7 @@ async fn transition(
         expires_at,
         abandons_at,
         response_ms: input.response_ms,
+        of_scenario: row.scenario_id.is_some(),
     })
 }
 
@@ -503,6 +504,7 @@ mod tests {
             expires_at: Some(7),
             abandons_at: Some(9),
             response_ms: Some(1200),
+            of_scenario: false,
         };
         transition.apply(&mut row, &mut answers);
         assert_eq!(row.status, Status::Finished);

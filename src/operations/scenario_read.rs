@@ -6,7 +6,6 @@ use std::time::Duration;
 
 use super::read::hold_for;
 use super::scenario_row::load_scenario;
-use super::study::all_finished;
 use super::versions::{current_version, prior_view, version_planner};
 use crate::clock::{now_millis, rfc3339_of_millis};
 use crate::entity_tags::entity_tag;
@@ -16,7 +15,6 @@ use crate::problem::Problem;
 use crate::request::stored_scenario_settings;
 use crate::state::AppState;
 use crate::store::records::SessionRow;
-use crate::views::conditions::ConditionCounts;
 use crate::views::scenario::{join_path, stats_of, ConditionView, PriorView, ScenarioBody};
 use crate::views::status::Status;
 
@@ -98,19 +96,7 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
     let ids: Vec<String> = (results.iter())
         .flat_map(|r| r.candidates.iter().map(|c| c.state.clone()))
         .collect();
-    let counts = state.store.condition_counts(&row.id).await?;
-    let counted = (names.iter())
-        .map(|name| {
-            let found = counts.iter().find(|c| c.condition.as_deref() == Some(name));
-            let counts = found.map(|c| c.counts).unwrap_or_default();
-            let counts = ConditionCounts {
-                sessions: counts.sessions,
-                abandoned: counts.abandoned,
-            };
-            (name.clone(), counts)
-        })
-        .collect::<Vec<_>>();
-    let finished = all_finished(state, &row.id).await?;
+    let tallies = state.store.tallies(&row.id).await?;
     let progress = (state.live.computations.progress(&row.id)).or_else(|| row.stored_progress());
     let join_key = (state.store.scenario_keys(&row.id).await?)
         .and_then(|k| Some(keys::join_key(k.secret.as_deref()?, k.join_generation).key));
@@ -126,7 +112,7 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
         expected_cost,
         learn: settings.learn,
         prior,
-        stats: stats_of(&counted, &finished, &ids),
+        stats: stats_of(&names, &tallies, &ids),
         conditions,
         replace_abandoned: settings.conditions.replace_abandoned,
         created_at: row.created_at,

@@ -25,6 +25,7 @@ pub mod records;
 mod sqlite;
 pub mod steps;
 mod tables;
+pub mod tallies;
 
 use std::time::Duration;
 
@@ -33,7 +34,7 @@ use crate::views::status::{Progress, Status};
 use idempotency::IdempotencyKey;
 use postgres::PgStore;
 use records::{
-    AccessRow, Adoption, AnswerRow, Computed, ConditionCountRow, Inserted, Job, KeyKind,
+    AccessRow, Adoption, AnswerRow, Computed, Inserted, Job, KeyKind,
     NewSession, PriorRow, Recorded, RecordedAnswer, RowKind, ScenarioKeys, SessionCounts,
     SessionRow, StoredSession, StudyRecord, StudyStatuses,
 };
@@ -217,7 +218,7 @@ impl Store {
     /// Answers to one session are applied one at a time, across processes.
     pub async fn record_answer(&self, answer: RecordedAnswer) -> Result<Recorded, StoreError> {
         match self {
-            Store::Sqlite(s) => s.record_answer(answer).await.map(|()| Recorded::Stored),
+            Store::Sqlite(s) => s.record_answer(answer).await,
             Store::Postgres(s) => s.record_answer(answer).await,
         }
     }
@@ -253,13 +254,10 @@ impl Store {
         shared!(self, t => t.session_counts(scenario).await)
     }
 
-    /// The counts of [`Store::session_counts`] for each condition of a
-    /// scenario that has sessions.
-    pub async fn condition_counts(
-        &self,
-        scenario: &str,
-    ) -> Result<Vec<ConditionCountRow>, StoreError> {
-        shared!(self, t => t.condition_counts(scenario).await)
+    /// A scenario's tallies, by condition, read in one snapshot: what its
+    /// stats are made of.
+    pub async fn tallies(&self, scenario: &str) -> Result<tallies::Tallies, StoreError> {
+        shared!(self, t => t.tallies(scenario).await)
     }
 
     /// A stored version (from 1) of the learned prior of a scenario's

@@ -29,17 +29,13 @@ use super::records::{
     Change, Computed, Inserted, Job, NewSession, Recorded, RecordedAnswer, StoredSession,
     StudyRecord, StudyStatuses,
 };
-use super::tables::Tables;
+use super::tables::{Tables, POSTGRES_DIALECT};
+use super::tallies;
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
 
 /// The channel the trigger of migration 0001 announces changes on.
 const CHANNEL: &str = "implicit_goals";
-
-/// Takes the advisory lock (0x1d5e5510) that serializes session creation
-/// across processes, so that the capacity check and idempotency keys hold
-/// exactly.
-const CREATION_LOCK: &str = "SELECT pg_advisory_xact_lock(492721424)";
 
 /// How long a request waits for a connection before it is a `503`.
 const ACQUIRE_TIMEOUT: Duration = Duration::from_secs(5);
@@ -103,7 +99,7 @@ impl PgStore {
         )
         .await?;
         Ok(PgStore {
-            tables: Tables::new(pool.clone(), None, Some(CREATION_LOCK)),
+            tables: Tables::new(pool.clone(), None, POSTGRES_DIALECT),
             pool,
             owner: uuid::Uuid::new_v4().to_string(),
             lease_ms: i64::try_from(lease.as_millis()).unwrap_or(i64::MAX).max(1),
@@ -291,15 +287,21 @@ impl PgStore {
         let now = now_rfc3339();
         let rounds = rounds_of(answers);
         let mut results = vec![Recorded::Gone; answers.len()];
-        if let [round] = &rounds[..] {
+        let tallied = answers.iter().any(|a| a.tallied_finish().is_some());
+        if let ([round], false) = (&rounds[..], tallied) {
             append_round(&self.pool, answers, round, &now, &mut results).await?;
-        } else {
-            let mut tx = self.pool.begin().await?;
-            for round in &rounds {
-                append_round(&mut *tx, answers, round, &now, &mut results).await?;
-            }
-            tx.commit().await?;
+            return Ok(results);
         }
+        let mut tx = self.pool.begin().await?;
+        for round in &rounds {
+            append_round(&mut *tx, answers, round, &now, &mut results).await?;
+        }
+        for (answer, result) in answers.iter().zip(&results) {
+            if let (Some(kind), Recorded::Stored) = (answer.tallied_finish(), result) {
+                tallies::count_finish::<sqlx::Postgres>(&mut tx, &answer.session, 1, kind).await?;
+            }
+        }
+        tx.commit().await?;
         Ok(results)
     }
 
@@ -320,7 +322,7 @@ impl PgStore {
              FROM sessions
              WHERE scenario_id = $1 AND seq > $2
                AND CASE $4::bigint WHEN 0 THEN status = 'finished'
-                           WHEN 1 THEN status = 'finished'
+                           WHEN 1 THEN status IN ('finished', 'abandoned')
                                 OR (status = 'awaiting_answer' AND abandons_at <= $5)
                            ELSE TRUE END
              ORDER BY seq LIMIT $3",
@@ -379,9 +381,10 @@ fn rounds_of(answers: &[Arc<RecordedAnswer>]) -> Vec<Vec<usize>> {
 ///
 /// The update takes each session's row lock; after waiting for another
 /// transaction that held one, it checks the count on the row that
-/// transaction committed, so an answer decided on an older session is
-/// [`Recorded::Stale`], never stored twice at one position. A session
-/// the statement does not see is [`Recorded::Gone`].
+/// transaction committed, so an answer decided on an older session (or
+/// one the sweep has marked abandoned since) is [`Recorded::Stale`], never
+/// stored twice at one position. A session the statement does not see is
+/// [`Recorded::Gone`].
 async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
     executor: E,
     answers: &[Arc<RecordedAnswer>],
@@ -427,6 +430,7 @@ async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
                                        ELSE sessions.finished_at END
              FROM given
              WHERE sessions.id = given.session_id AND sessions.answer_count = given.position
+               AND sessions.status <> 'abandoned'
              RETURNING sessions.id
          ),
          appended AS (

@@ -51,6 +51,8 @@ pub(super) struct PreparedStart {
     pub(super) step: Option<String>,
     pub(super) finished_at: Option<String>,
     pub(super) progress: Option<String>,
+    /// How a session that starts finished ended, for its tallies.
+    pub(super) outcome_kind: Option<&'static str>,
 }
 
 impl PreparedStart {
@@ -73,6 +75,9 @@ impl PreparedStart {
                 .and_then(|s| s.progress)
                 .map(|p| json_text(&p))
                 .transpose()?,
+            outcome_kind: start
+                .filter(|s| s.status == Status::Finished)
+                .and_then(|s| super::tallies::outcome_kind(s.step)),
         })
     }
 }

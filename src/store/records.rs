@@ -450,16 +450,6 @@ pub struct PriorRow {
     pub prior: String,
 }
 
-/// How many sessions of one condition of a scenario there are.
-#[derive(Debug, Clone, Default, PartialEq, Eq, FromRow)]
-pub struct ConditionCountRow {
-    /// The condition (none in rows stored before conditions).
-    pub condition: Option<String>,
-    /// Its sessions.
-    #[sqlx(flatten)]
-    pub counts: SessionCounts,
-}
-
 /// How many sessions a scenario has, and how many of them finished.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, FromRow)]
 pub struct SessionCounts {
@@ -521,9 +511,19 @@ pub struct RecordedAnswer {
     pub abandons_at: Option<i64>,
     /// The person's time to answer, as their client measured it.
     pub response_ms: Option<i64>,
+    /// Whether the session is a scenario's, whose finish is tallied.
+    pub of_scenario: bool,
 }
 
 impl RecordedAnswer {
+    /// The outcome kind of the finish it brings, when its scenario tallies
+    /// it.
+    pub(super) fn tallied_finish(&self) -> Option<&'static str> {
+        (self.of_scenario && self.status == Status::Finished)
+            .then(|| self.step.ending().map(|(kind, _)| kind))
+            .flatten()
+    }
+
     /// Its effect on the session as read before it: what the stores write
     /// for it, applied to the row in memory.
     pub fn apply(&self, row: &mut SessionRow, answers: &mut Vec<AnswerRow>) {

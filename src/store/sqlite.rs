@@ -9,18 +9,20 @@ use std::time::Duration;
 
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
 use sqlx::types::Json;
-use sqlx::SqlitePool;
+use sqlx::{Sqlite, SqlitePool};
 
 use super::group_commit::Queue;
 use super::idempotency::IdempotencyKey;
 use super::migrations;
 use super::prepared_insert::PreparedInsert;
 use super::records::{
-    Computed, Inserted, Job, NewSession, RecordedAnswer, StoredSession, StudyRecord, StudyStatuses,
+    Computed, Inserted, Job, NewSession, Recorded, RecordedAnswer, StoredSession, StudyRecord,
+    StudyStatuses,
 };
-use super::tables::Tables;
+use super::tables::{Tables, SQLITE_DIALECT};
+use super::tallies;
 use crate::clock::{now_millis, now_rfc3339};
-use crate::views::status::Progress;
+use crate::views::status::{Progress, Status};
 
 /// The SQLite store.
 #[derive(Debug, Clone)]
@@ -33,7 +35,7 @@ pub struct SqliteStore {
     /// and retrying.
     writes: Arc<tokio::sync::Mutex<()>>,
     /// Answers waiting for the next group commit.
-    answers: Queue<RecordedAnswer, ()>,
+    answers: Queue<RecordedAnswer, Recorded>,
     /// Sessions waiting for the next group commit of inserts.
     inserts: Queue<PreparedInsert, Inserted>,
 }
@@ -66,7 +68,7 @@ impl SqliteStore {
         .await?;
         let writes = Arc::new(tokio::sync::Mutex::new(()));
         Ok(SqliteStore {
-            tables: Tables::new(pool.clone(), Some(writes.clone()), None),
+            tables: Tables::new(pool.clone(), Some(writes.clone()), SQLITE_DIALECT),
             pool,
             writes,
             answers: Queue::new("an answer"),
@@ -212,30 +214,49 @@ impl SqliteStore {
     /// returns `Ok`, the answer is durable.
     ///
     /// Group-committed ([`Queue::commit`]) under the one write lock.
-    pub async fn record_answer(&self, answer: RecordedAnswer) -> Result<(), StoreError> {
+    pub async fn record_answer(&self, answer: RecordedAnswer) -> Result<Recorded, StoreError> {
         let store = self.clone();
         self.answers
             .commit(answer, &self.writes, move |answers| {
                 let store = store.clone();
-                async move {
-                    store.insert_answers(&answers).await?;
-                    Ok(vec![(); answers.len()])
-                }
+                async move { store.insert_answers(&answers).await }
             })
             .await
     }
 
-    async fn insert_answers(&self, answers: &[Arc<RecordedAnswer>]) -> Result<(), StoreError> {
+    /// Stores each answer whose session still takes answers (the sweep
+    /// may have marked it abandoned since it was read), with its step and,
+    /// for a scenario's session it finishes, its tallies.
+    async fn insert_answers(
+        &self,
+        answers: &[Arc<RecordedAnswer>],
+    ) -> Result<Vec<Recorded>, StoreError> {
         let now = now_rfc3339();
         let mut tx = self.pool.begin().await?;
+        let mut results = Vec::with_capacity(answers.len());
         for answer in answers {
             // An asked question was shown when the session last changed:
             // its start, or the answer before.
+            let shown: Option<(String, Status)> =
+                sqlx::query_as("SELECT updated_at, status FROM sessions WHERE id = $1")
+                    .bind(&answer.session)
+                    .fetch_optional(&mut *tx)
+                    .await?;
+            let shown_at = match shown {
+                None => {
+                    results.push(Recorded::Gone);
+                    continue;
+                }
+                Some((_, Status::Abandoned)) => {
+                    results.push(Recorded::Stale);
+                    continue;
+                }
+                Some((updated_at, _)) => updated_at,
+            };
             sqlx::query(
                 "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked,
                                       asked_at, response_ms)
-                 VALUES ($1, $2, $3, $4, $5, $6,
-                         CASE WHEN $6 THEN (SELECT updated_at FROM sessions WHERE id = $1) END, $7)",
+                 VALUES ($1, $2, $3, $4, $5, $6, CASE WHEN $6 THEN $7 END, $8)",
             )
             .bind(&answer.session)
             .bind(answer.position as i64)
@@ -243,6 +264,7 @@ impl SqliteStore {
             .bind(answer.is_subgoal)
             .bind(&now)
             .bind(answer.asked)
+            .bind(&shown_at)
             .bind(answer.response_ms)
             .execute(&mut *tx)
             .await?;
@@ -263,8 +285,13 @@ impl SqliteStore {
             .bind(answer.abandons_at)
             .execute(&mut *tx)
             .await?;
+            if let Some(kind) = answer.tallied_finish() {
+                tallies::count_finish::<Sqlite>(&mut tx, &answer.session, 1, kind).await?;
+            }
+            results.push(Recorded::Stored);
         }
-        Ok(tx.commit().await?)
+        tx.commit().await?;
+        Ok(results)
     }
 
     /// Up to `limit` sessions of a scenario of `statuses` after `after` (a
@@ -290,7 +317,7 @@ impl SqliteStore {
              FROM sessions
              WHERE scenario_id = $1 AND seq > $2
                AND CASE $4 WHEN 0 THEN status = 'finished'
-                           WHEN 1 THEN status = 'finished'
+                           WHEN 1 THEN status IN ('finished', 'abandoned')
                                 OR (status = 'awaiting_answer' AND abandons_at <= $5)
                            ELSE 1 END
              ORDER BY seq LIMIT $3",

@@ -14,11 +14,15 @@ use super::columns::{JsonText, RowsAffected};
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::joins;
 use super::prepared_insert::{json_text, PreparedInsert, PreparedStart};
+use super::tallies::{
+    self, CandidateTally, ConditionTally, DeletedRow, QuestionTally, Tallies,
+};
 use super::records::{
-    AccessRow, Adoption, Assignment, ConditionCountRow, Inserted, KeyKind, PriorRow, RowKind,
+    AccessRow, Adoption, Assignment, Inserted, KeyKind, PriorRow, RowKind,
     ScenarioKeys, SessionCounts,
 };
 use crate::clock::{now_millis, now_rfc3339};
+use crate::conditions::DEFAULT_CONDITION;
 use crate::views::status::Status;
 
 /// A session's insert: stored unless `capacity` unexpired sessions are
@@ -69,18 +73,51 @@ pub(super) struct Tables<DB: Database> {
     /// in SQLite's busy handler, which sleeps and retries. None on
     /// PostgreSQL, whose row locks order writes.
     writes: Option<Arc<Mutex<()>>>,
+    /// The statements whose text differs between the databases.
+    statements: Dialect,
+}
+
+/// The few statements whose text differs between the databases.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Dialect {
     /// What a batch of new sessions runs first in its transaction:
     /// PostgreSQL's creation lock, so that the capacity check and the
     /// idempotency keys hold across processes.
-    creation_lock: Option<&'static str>,
+    pub(super) creation_lock: Option<&'static str>,
+    /// Reads what a session about to be deleted had tallied (`$1` its id,
+    /// `$2` its kind), locking its row where rows lock, so that a finish
+    /// committing meanwhile is either seen or refused.
+    pub(super) deleted_row: &'static str,
+    /// What a read of several statements runs first to see one snapshot
+    /// (SQLite's transactions do already).
+    pub(super) read_snapshot: Option<&'static str>,
 }
+
+const DELETED_ROW: &str = "SELECT scenario_id, condition, status, step FROM sessions
+     WHERE id = $1 AND kind = $2";
+
+/// SQLite's: its one writer orders every write.
+pub(super) const SQLITE_DIALECT: Dialect = Dialect {
+    creation_lock: None,
+    deleted_row: DELETED_ROW,
+    read_snapshot: None,
+};
+
+/// PostgreSQL's.
+pub(super) const POSTGRES_DIALECT: Dialect = Dialect {
+    // The advisory lock 0x1d5e5510.
+    creation_lock: Some("SELECT pg_advisory_xact_lock(492721424)"),
+    deleted_row: "SELECT scenario_id, condition, status, step FROM sessions
+         WHERE id = $1 AND kind = $2 FOR UPDATE",
+    read_snapshot: Some("SET TRANSACTION ISOLATION LEVEL REPEATABLE READ, READ ONLY"),
+};
 
 impl<DB: Database> Clone for Tables<DB> {
     fn clone(&self) -> Self {
         Tables {
             pool: self.pool.clone(),
             writes: self.writes.clone(),
-            creation_lock: self.creation_lock,
+            statements: self.statements,
         }
     }
 }
@@ -112,22 +149,27 @@ where
     for<'r> (i64,): FromRow<'r, DB::Row>,
     for<'r> (Status, i64): FromRow<'r, DB::Row>,
     for<'r> SessionCounts: FromRow<'r, DB::Row>,
-    for<'r> ConditionCountRow: FromRow<'r, DB::Row>,
     for<'r> PriorRow: FromRow<'r, DB::Row>,
     for<'r> AccessRow: FromRow<'r, DB::Row>,
     for<'r> ScenarioKeys: FromRow<'r, DB::Row>,
+    for<'r> DeletedRow: FromRow<'r, DB::Row>,
+    for<'r> ConditionTally: FromRow<'r, DB::Row>,
+    for<'r> CandidateTally: FromRow<'r, DB::Row>,
+    for<'r> QuestionTally: FromRow<'r, DB::Row>,
+    for<'r> (String, i64): FromRow<'r, DB::Row>,
+    for<'r> (i64, i64): FromRow<'r, DB::Row>,
 {
-    /// The statements on `pool`; `writes` is SQLite's one writer, and
-    /// `creation_lock` PostgreSQL's statement that serializes creations.
+    /// The statements on `pool`, in `statements`' dialect; `writes` is
+    /// SQLite's one writer.
     pub(super) fn new(
         pool: Pool<DB>,
         writes: Option<Arc<Mutex<()>>>,
-        creation_lock: Option<&'static str>,
+        statements: Dialect,
     ) -> Self {
         Tables {
             pool,
             writes,
-            creation_lock,
+            statements,
         }
     }
 
@@ -155,7 +197,7 @@ where
         rows: &[Arc<PreparedInsert>],
     ) -> Result<Vec<Inserted>, StoreError> {
         let mut tx = self.pool.begin().await?;
-        if let Some(lock) = self.creation_lock {
+        if let Some(lock) = self.statements.creation_lock {
             sqlx::query(lock).execute(&mut *tx).await?;
         }
         let mut results = Vec::with_capacity(rows.len());
@@ -175,6 +217,7 @@ where
             .bind(now - IDEMPOTENCY_WINDOW_MS)
             .execute(&self.pool)
             .await?;
+        self.mark_abandoned(now).await?;
         // Sessions of scenarios never expire; a scenario expires only at
         // the time it set, and takes its sessions with it.
         sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
@@ -183,6 +226,30 @@ where
             .await
             .map_err(StoreError::from)
             .map(|r| r.rows_affected())
+    }
+
+    /// Marks abandoned the sessions past their time to answer at `now`,
+    /// and tallies them, in one transaction.
+    async fn mark_abandoned(&self, now: i64) -> Result<(), StoreError> {
+        let mut tx = self.pool.begin().await?;
+        let marked: Vec<(String, Option<String>)> = sqlx::query_as(
+            "UPDATE sessions SET status = 'abandoned'
+             WHERE status = 'awaiting_answer' AND abandons_at <= $1 AND scenario_id IS NOT NULL
+             RETURNING scenario_id, condition",
+        )
+        .bind(now)
+        .fetch_all(&mut *tx)
+        .await?;
+        let mut counts: std::collections::BTreeMap<(String, String), i64> = Default::default();
+        for (scenario, condition) in marked {
+            let condition = condition.unwrap_or_else(|| DEFAULT_CONDITION.to_owned());
+            *counts.entry((scenario, condition)).or_default() += 1;
+        }
+        for ((scenario, condition), count) in counts {
+            tallies::count_abandoned::<DB>(&mut *tx, &scenario, &condition, count).await?;
+        }
+        tx.commit().await?;
+        Ok(())
     }
 
     /// A waiting session of a scenario takes what its scenario's
@@ -194,13 +261,14 @@ where
     ) -> Result<bool, StoreError> {
         let _writing = self.writing().await;
         let now = now_rfc3339();
+        let mut tx = self.pool.begin().await?;
         let adopted = match adoption {
             Adoption::Computed { start, warnings } => {
                 let step = json_text(start.step)?;
                 let warnings = json_text(warnings)?;
                 let progress = start.progress.map(|p| json_text(&p)).transpose()?;
                 let options = json_text(start.options)?;
-                sqlx::query(
+                let adopted = sqlx::query(
                     "UPDATE sessions SET status = $2, prior_version = $3, step = $4,
                             warnings = $5, updated_at = $6, progress = $7,
                             finished_at = CASE WHEN $2 = 'finished' THEN $6 END, options = $8
@@ -214,8 +282,16 @@ where
                 .bind(now.as_str())
                 .bind(progress.as_deref().map(JsonText))
                 .bind(JsonText(&options))
-                .execute(&self.pool)
-                .await?
+                .execute(&mut *tx)
+                .await?;
+                let finished = start.status == Status::Finished;
+                match tallies::outcome_kind(start.step).filter(|_| finished) {
+                    Some(kind) if adopted.rows_affected() == 1 => {
+                        tallies::count_finish::<DB>(&mut *tx, id, 1, kind).await?
+                    }
+                    _ => {}
+                }
+                adopted
             }
             Adoption::Failed(reason) => {
                 sqlx::query(
@@ -225,46 +301,29 @@ where
                 .bind(id)
                 .bind(*reason)
                 .bind(now.as_str())
-                .execute(&self.pool)
+                .execute(&mut *tx)
                 .await?
             }
         };
+        tx.commit().await?;
         Ok(adopted.rows_affected() == 1)
     }
 
-    /// How many sessions a scenario has, and how many finished.
+    /// How many sessions a scenario has, how many finished and how many
+    /// were abandoned, from its tallies.
     pub(super) async fn session_counts(&self, scenario: &str) -> Result<SessionCounts, StoreError> {
         sqlx::query_as(
-            "SELECT COUNT(*) AS sessions,
-                    COALESCE(SUM(CASE WHEN status = 'finished' THEN 1 ELSE 0 END), 0) AS finished,
-                    COALESCE(SUM(CASE WHEN status = 'abandoned'
-                                        OR (status = 'awaiting_answer' AND abandons_at <= $2)
-                                      THEN 1 ELSE 0 END), 0) AS abandoned
-             FROM sessions WHERE scenario_id = $1",
+            "SELECT CAST(COALESCE(SUM(sessions), 0) AS BIGINT) AS sessions,
+                    CAST(COALESCE(SUM(finished), 0) AS BIGINT) AS finished,
+                    CAST(COALESCE(SUM(abandoned), 0) AS BIGINT)
+                    + (SELECT COUNT(*) FROM sessions
+                       WHERE scenario_id = $1 AND status = 'awaiting_answer'
+                         AND abandons_at <= $2) AS abandoned
+             FROM scenario_tallies WHERE scenario_id = $1",
         )
         .bind(scenario)
         .bind(now_millis())
         .fetch_one(&self.pool)
-        .await
-        .map_err(StoreError::from)
-    }
-
-    /// [`Tables::session_counts`] by condition.
-    pub(super) async fn condition_counts(
-        &self,
-        scenario: &str,
-    ) -> Result<Vec<ConditionCountRow>, StoreError> {
-        sqlx::query_as(
-            "SELECT COALESCE(condition, 'default') AS condition, COUNT(*) AS sessions,
-                    COALESCE(SUM(CASE WHEN status = 'finished' THEN 1 ELSE 0 END), 0) AS finished,
-                    COALESCE(SUM(CASE WHEN status = 'abandoned'
-                                        OR (status = 'awaiting_answer' AND abandons_at <= $2)
-                                      THEN 1 ELSE 0 END), 0) AS abandoned
-             FROM sessions WHERE scenario_id = $1 GROUP BY COALESCE(condition, 'default')",
-        )
-        .bind(scenario)
-        .bind(now_millis())
-        .fetch_all(&self.pool)
         .await
         .map_err(StoreError::from)
     }
@@ -329,13 +388,33 @@ where
     /// sessions and priors); whether it existed.
     pub(super) async fn delete(&self, id: &str, kind: RowKind) -> Result<bool, StoreError> {
         let _writing = self.writing().await;
-        sqlx::query("DELETE FROM sessions WHERE id = $1 AND kind = $2")
+        let mut tx = self.pool.begin().await?;
+        let found: Option<DeletedRow> = sqlx::query_as(self.statements.deleted_row)
             .bind(id)
             .bind(kind)
-            .execute(&self.pool)
-            .await
-            .map_err(StoreError::from)
-            .map(|r| r.rows_affected() > 0)
+            .fetch_optional(&mut *tx)
+            .await?;
+        if let Some(row) = &found {
+            tallies::uncount::<DB>(&mut *tx, id, row).await?;
+        }
+        let deleted = sqlx::query("DELETE FROM sessions WHERE id = $1 AND kind = $2")
+            .bind(id)
+            .bind(kind)
+            .execute(&mut *tx)
+            .await?;
+        tx.commit().await?;
+        Ok(deleted.rows_affected() > 0)
+    }
+
+    /// Scenario `scenario`'s tallies, in one snapshot.
+    pub(super) async fn tallies(&self, scenario: &str) -> Result<Tallies, StoreError> {
+        let mut tx = self.pool.begin().await?;
+        if let Some(snapshot) = self.statements.read_snapshot {
+            sqlx::query(snapshot).execute(&mut *tx).await?;
+        }
+        let tallies = tallies::read::<DB>(&mut *tx, scenario, now_millis()).await?;
+        tx.commit().await?;
+        Ok(tallies)
     }
 
     /// What the key with `digest` opens.
@@ -466,6 +545,11 @@ where
         }
         if let Some(scenario) = &row.scenario_id {
             Self::take_place(&mut *connection, scenario, &row.id, &place).await?;
+            let name = start.condition.as_deref().unwrap_or(DEFAULT_CONDITION);
+            tallies::count_join::<DB>(&mut *connection, scenario, name).await?;
+            if let Some(kind) = start.outcome_kind {
+                tallies::count_finish::<DB>(&mut *connection, &row.id, 1, kind).await?;
+            }
         }
         if let Some((digest, kind)) = &row.key_digest {
             super::access::add_key::<DB>(&mut *connection, digest, kind, &row.id, row.now).await?;
@@ -566,11 +650,13 @@ where
         let Some(max) = max_sessions else {
             return Ok(None);
         };
-        let (count,): (i64,) =
-            sqlx::query_as("SELECT COUNT(*) FROM sessions WHERE scenario_id = $1")
-                .bind(scenario)
-                .fetch_one(&mut *connection)
-                .await?;
+        let (count,): (i64,) = sqlx::query_as(
+            "SELECT CAST(COALESCE(SUM(sessions), 0) AS BIGINT) FROM scenario_tallies
+             WHERE scenario_id = $1",
+        )
+        .bind(scenario)
+        .fetch_one(&mut *connection)
+        .await?;
         Ok((count >= max).then_some(Inserted::ScenarioFull))
     }
 }

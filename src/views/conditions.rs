@@ -1,11 +1,11 @@
 //! The figures of each condition of a scenario, side by side, and each
 //! condition against the first (docs/api.md, Conditions): what a
-//! researcher reports, from the finished sessions.
+//! researcher reports, from the tallies of the finished sessions.
 
 use serde::{Deserialize, Serialize};
 
-use super::study::StudyRow;
-use crate::intervals::{median, summary, welch};
+use crate::intervals::{summary, welch, Moments};
+use crate::store::tallies::{ConditionTally, Tallies};
 
 /// One condition's figures.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -71,50 +71,34 @@ pub struct OutcomeCounts {
     pub infeasible: i64,
 }
 
-/// The outcomes of finished sessions `rows`.
-pub fn outcomes_of<'a>(rows: impl IntoIterator<Item = &'a StudyRow>) -> OutcomeCounts {
-    let mut outcomes = OutcomeCounts::default();
-    for row in rows {
-        match row.outcome_kind.as_deref() {
-            Some("achievable") => outcomes.achievable += 1,
-            Some("infeasible") => outcomes.infeasible += 1,
-            _ => {}
-        }
-    }
-    outcomes
+/// The questions of a condition's finished sessions, as moments.
+fn questions_of(tally: &ConditionTally) -> Moments {
+    Moments::of_sums(
+        tally.finished.max(0) as u64,
+        tally.questions,
+        tally.question_squares,
+    )
 }
 
-/// How many sessions a condition has.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct ConditionCounts {
-    /// All of them.
-    pub sessions: i64,
-    /// The abandoned ones.
-    pub abandoned: i64,
-}
-
-/// The figures of conditions `names` (with their counts) over the finished
-/// sessions `rows`, and each condition after the first against it.
-pub fn conditions_of(
-    names: &[(String, ConditionCounts)],
-    rows: &[StudyRow],
-) -> (Vec<ConditionStats>, Vec<Comparison>) {
-    let questions_of = |name: &str| -> Vec<f64> {
-        (rows.iter())
-            .filter(|r| r.condition == name)
-            .map(|r| r.questions as f64)
-            .collect()
+/// The figures of conditions `names` from the scenario's `tallies`, and
+/// each condition after the first against it.
+pub fn conditions_of(names: &[String], tallies: &Tallies) -> (Vec<ConditionStats>, Vec<Comparison>) {
+    let tally_of = |name: &str| -> ConditionTally {
+        (tallies.conditions.iter())
+            .find(|t| t.condition == name)
+            .cloned()
+            .unwrap_or_default()
     };
     let stats = (names.iter())
-        .map(|(name, counts)| condition_stats(name, *counts, rows))
+        .map(|name| condition_stats(name, &tally_of(name), tallies))
         .collect();
-    let Some((first, _)) = names.first() else {
+    let Some(first) = names.first() else {
         return (stats, Vec::new());
     };
-    let baseline = questions_of(first);
+    let baseline = questions_of(&tally_of(first));
     let comparison = (names.iter().skip(1))
-        .map(|(name, _)| {
-            let these = questions_of(name);
+        .map(|name| {
+            let these = questions_of(&tally_of(name));
             let (a, b) = (summary(&baseline).mean, summary(&these).mean);
             let welch = welch(&baseline, &these);
             Comparison {
@@ -129,29 +113,25 @@ pub fn conditions_of(
     (stats, comparison)
 }
 
-fn condition_stats(name: &str, counts: ConditionCounts, rows: &[StudyRow]) -> ConditionStats {
-    let finished: Vec<&StudyRow> = rows.iter().filter(|r| r.condition == name).collect();
-    let questions: Vec<f64> = finished.iter().map(|r| r.questions as f64).collect();
-    let mut times: Vec<f64> = (finished.iter())
-        .flat_map(|r| r.answers.iter())
-        .filter(|a| a.asked)
-        .filter_map(|a| a.response_ms.map(|ms| ms as f64))
-        .collect();
-    let outcomes = outcomes_of(finished.iter().copied());
-    let figures = summary(&questions);
+fn condition_stats(name: &str, tally: &ConditionTally, tallies: &Tallies) -> ConditionStats {
+    let figures = summary(&questions_of(tally));
+    let median = (tallies.medians.iter())
+        .find(|(condition, _)| condition == name)
+        .map(|(_, median)| *median);
     ConditionStats {
         name: name.to_owned(),
-        sessions: counts.sessions,
-        finished: finished.len() as i64,
-        abandoned: counts.abandoned,
+        sessions: tally.sessions,
+        finished: tally.finished,
+        abandoned: tally.abandoned,
         questions: QuestionFigures {
             mean: figures.mean,
             sd: figures.sd,
             ci95: figures.ci95,
         },
-        response_ms: ResponseFigures {
-            median: median(&mut times),
+        response_ms: ResponseFigures { median },
+        outcomes: OutcomeCounts {
+            achievable: tally.achievable,
+            infeasible: tally.infeasible,
         },
-        outcomes,
     }
 }

@@ -6,12 +6,11 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use super::conditions::{
-    conditions_of, outcomes_of, Comparison, ConditionCounts, ConditionStats, OutcomeCounts,
-};
+use super::conditions::{conditions_of, Comparison, ConditionStats, OutcomeCounts};
 use super::results::{CandidateView, ExpectedCost, MaximalSetView};
 use super::status::{Progress, Status};
-use super::study::StudyRow;
+use crate::intervals::Moments;
+use crate::store::tallies::{ConditionTally, Tallies};
 use implicit_goals_core::learning::Mixture;
 
 /// The scenario body, every field always present (`null` until known).
@@ -216,51 +215,56 @@ pub struct CandidateStats {
     pub denied: i64,
 }
 
-/// The stats of a scenario whose conditions have `conditions` sessions
-/// and whose finished ones are `rows`, over candidates `ids`.
-pub fn stats_of(
-    conditions: &[(String, ConditionCounts)],
-    rows: &[StudyRow],
-    ids: &[String],
-) -> StatsView {
-    let sessions = conditions.iter().map(|(_, c)| c.sessions).sum();
-    let mut candidates: Vec<CandidateStats> = ids
-        .iter()
-        .map(|state| CandidateStats {
-            state: state.clone(),
-            asked: 0,
-            confirmed: 0,
-            denied: 0,
+/// The stats of a scenario with conditions `names` from its `tallies`,
+/// over candidates `ids`.
+pub fn stats_of(names: &[String], tallies: &Tallies, ids: &[String]) -> StatsView {
+    let kept = &tallies.conditions;
+    let total = |f: fn(&ConditionTally) -> i64| kept.iter().map(f).sum::<i64>();
+    let finished = total(|t| t.finished);
+    let mut counts = BTreeMap::new();
+    for tally in &tallies.questions {
+        *counts.entry(tally.questions.max(0) as usize).or_insert(0) += tally.sessions;
+    }
+    let candidates = (ids.iter())
+        .map(|state| {
+            let of = tallies.candidates.iter().filter(|c| c.state == *state);
+            let mut stats = CandidateStats {
+                state: state.clone(),
+                asked: 0,
+                confirmed: 0,
+                denied: 0,
+            };
+            for tally in of {
+                stats.asked += tally.asked;
+                stats.confirmed += tally.confirmed;
+                stats.denied += tally.denied;
+            }
+            stats
         })
         .collect();
-    let outcomes = outcomes_of(rows);
-    let mut counts = BTreeMap::new();
-    for row in rows {
-        *counts.entry(row.questions).or_insert(0) += 1;
-        for answer in &row.answers {
-            if let Some(c) = candidates.iter_mut().find(|c| c.state == answer.state) {
-                c.asked += i64::from(answer.asked);
-                if answer.is_subgoal {
-                    c.confirmed += 1;
-                } else {
-                    c.denied += 1;
-                }
-            }
-        }
-    }
-    let n = rows.len() as f64;
-    let mean = (!rows.is_empty()).then(|| rows.iter().map(|r| r.questions as f64).sum::<f64>() / n);
-    let sd = mean.map(|m| {
-        let squares: f64 = rows.iter().map(|r| (r.questions as f64 - m).powi(2)).sum();
-        (squares / n).sqrt()
-    });
-    let (conditions, comparison) = conditions_of(conditions, rows);
+    // Over every finished session, dividing by their number.
+    let all = Moments::of_sums(
+        finished.max(0) as u64,
+        total(|t| t.questions),
+        total(|t| t.question_squares),
+    );
+    let (mean, sd) = match all.n {
+        0 => (None, None),
+        n => (
+            Some(all.mean),
+            Some((all.squared_deviations / n as f64).sqrt()),
+        ),
+    };
+    let (conditions, comparison) = conditions_of(names, tallies);
     StatsView {
-        sessions,
-        finished: rows.len() as i64,
+        sessions: total(|t| t.sessions),
+        finished,
         questions: QuestionStats { mean, sd, counts },
         candidates,
-        outcomes,
+        outcomes: OutcomeCounts {
+            achievable: total(|t| t.achievable),
+            infeasible: total(|t| t.infeasible),
+        },
         conditions,
         comparison,
     }
