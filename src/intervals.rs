@@ -160,7 +160,9 @@ mod tests {
         for n in [0usize, 1, 2, 3, 10, 1000, 100_000] {
             let values: Vec<i64> = (0..n)
                 .map(|_| {
-                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
                     (seed >> 59) as i64
                 })
                 .collect();

@@ -2,13 +2,14 @@
 //! any process answers for any session, waits wake across processes, a
 //! killed process's computation is taken over once its lease runs out
 //! (and a live one's never is), and nothing acknowledged is lost under
-//! load while processes are killed and PostgreSQL restarts.
+//! load while processes are killed and PostgreSQL restarts; and the stats
+//! two processes keep of one scenario are a recount of its sessions.
 
 use std::time::{Duration, Instant};
 
 use implicit_goals_testkit::fixtures::museum;
 use implicit_goals_testkit::server::{Load, Server};
-use implicit_goals_testkit::{free_port, postgres};
+use implicit_goals_testkit::{free_port, postgres, recount};
 use serde_json::{json, Value};
 
 /// The binary under test.
@@ -443,4 +444,84 @@ fn two_processes_joining_at_once_assign_balanced_blocks() {
     for condition in read["stats"]["conditions"].as_array().unwrap() {
         assert_eq!(condition["sessions"], 20, "{read}");
     }
+}
+
+#[test]
+fn two_processes_keep_one_scenarios_stats_as_a_recount_would() {
+    let Some(database) = postgres::fresh_database_blocking() else {
+        return;
+    };
+    let servers: Vec<Server> = (0..2)
+        .map(|_| Server::start_on(BINARY, &database, free_port(), &[]))
+        .collect();
+    let mut body = museum();
+    body["conditions"] = json!([
+        {"name": "declared"},
+        {"name": "asks_all", "options": {"strategy": "query_all"}},
+    ]);
+    body["abandon_after"] = json!(1);
+    let (status, created) = servers[0].request("POST", "/v1/scenarios", Some(&body));
+    assert_eq!(status, 202, "{created}");
+    let id = created["id"].as_str().unwrap().to_owned();
+    let computed = servers[1].wait_computed(&id, Duration::from_secs(30));
+    let ids: Vec<String> = (computed["candidates"].as_array().unwrap().iter())
+        .map(|c| c["state"].as_str().unwrap().to_owned())
+        .collect();
+    // Two people at a time on each process: they join, answer, leave or
+    // are deleted through the other process.
+    let ports: Vec<u16> = servers.iter().map(|s| s.port).collect();
+    let people: Vec<_> = (0..4)
+        .map(|thread| {
+            let (id, here, there) = (id.clone(), ports[thread % 2], ports[1 - thread % 2]);
+            std::thread::spawn(move || {
+                let (client, other) = (Server::client(here), Server::client(there));
+                for person in 0..12u64 {
+                    let (status, mut now) =
+                        client.request("POST", "/v1/sessions", Some(&json!({"scenario": id})));
+                    assert_eq!(status, 201, "{now}");
+                    let session = now["id"].as_str().unwrap().to_owned();
+                    let (seed, leaves) = (thread as u64 * 100 + person, person % 4 == 3);
+                    let mut i = 0;
+                    while now["status"] == "awaiting_answer" && !(leaves && i == 1) {
+                        let state = now["next_query"]["state"].as_str().unwrap();
+                        let answer = json!({"state": state, "is_subgoal": (seed >> i) & 1 == 1,
+                                            "response_ms": (seed * 37 + i * 11) % 5000});
+                        let path = format!("/v1/sessions/{session}/answers");
+                        let (status, next) = client.request("POST", &path, Some(&answer));
+                        assert_eq!(status, 200, "{next}");
+                        now = next;
+                        i += 1;
+                    }
+                    if person % 5 == 4 {
+                        let path = format!("/v1/sessions/{session}");
+                        assert_eq!(other.request("DELETE", &path, None).0, 204);
+                    }
+                }
+            })
+        })
+        .collect();
+    for person in people {
+        person.join().unwrap();
+    }
+    std::thread::sleep(Duration::from_millis(1100));
+    let (status, read) = servers[0].request("GET", &format!("/v1/scenarios/{id}"), None);
+    assert_eq!(status, 200, "{read}");
+    let (status, export) =
+        servers[1].text(&format!("/v1/scenarios/{id}/sessions?status=all&limit=1000"));
+    assert_eq!(status, 200, "{export}");
+    let rows: Vec<Value> = (export.lines())
+        .filter(|l| !l.is_empty())
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert!(rows.len() >= 30, "{} sessions", rows.len());
+    let names = ["declared".to_owned(), "asks_all".to_owned()];
+    let recounted = recount::stats(&rows, &names, &ids);
+    let mut differences = Vec::new();
+    recount::differences(&read["stats"], &recounted, "stats", &mut differences);
+    assert!(
+        differences.is_empty(),
+        "{}\nkept {}\nrecounted {recounted}",
+        differences.join("\n"),
+        read["stats"]
+    );
 }

@@ -9,7 +9,7 @@ CREATE TABLE scenario_tallies (
     condition        TEXT    NOT NULL,
     sessions         BIGINT  NOT NULL DEFAULT 0,
     finished         BIGINT  NOT NULL DEFAULT 0,
-    abandoned        BIGINT  NOT NULL DEFAULT 0,  -- marked so (later ones are counted on reading)
+    abandoned        BIGINT  NOT NULL DEFAULT 0,  -- counted by the sweep
     questions        BIGINT  NOT NULL DEFAULT 0,  -- their sum over the finished sessions
     question_squares BIGINT  NOT NULL DEFAULT 0,  -- the sum of their squares
     achievable       BIGINT  NOT NULL DEFAULT 0,
@@ -57,12 +57,16 @@ CREATE TABLE response_time_buckets (
     PRIMARY KEY (scenario_id, condition, bucket)
 );
 
--- The sessions past their time to answer that are not yet marked
--- abandoned, and the abandoned ones a join may take the place of.
+-- A session past its time to answer is abandoned; the sweep counts it in
+-- its scenario's tallies soon after, and notes when. The ones it has not
+-- counted yet are counted on reading, from their index; the abandoned ones
+-- no join has taken the place of have theirs.
+ALTER TABLE sessions ADD COLUMN abandon_counted_at BIGINT;
 CREATE INDEX sessions_abandoning ON sessions (scenario_id, abandons_at)
-    WHERE status = 'awaiting_answer' AND abandons_at IS NOT NULL;
+    WHERE status = 'awaiting_answer' AND abandons_at IS NOT NULL
+      AND abandon_counted_at IS NULL;
 CREATE INDEX sessions_abandoned ON sessions (scenario_id, abandons_at, seq)
-    WHERE status = 'abandoned' AND replaced_by IS NULL;
+    WHERE status = 'awaiting_answer' AND abandons_at IS NOT NULL AND replaced_by IS NULL;
 
 -- The tallies of the sessions stored before.
 CREATE TEMPORARY TABLE asked_counts AS
@@ -73,7 +77,7 @@ INSERT INTO scenario_tallies (scenario_id, condition, sessions, finished, abando
                               question_squares, achievable, infeasible, response_times)
 SELECT s.scenario_id, COALESCE(s.condition, 'default'), COUNT(*),
        SUM(CASE WHEN s.status = 'finished' THEN 1 ELSE 0 END),
-       SUM(CASE WHEN s.status = 'abandoned' THEN 1 ELSE 0 END),
+       0,
        SUM(CASE WHEN s.status = 'finished' THEN COALESCE(q.n, 0) ELSE 0 END),
        SUM(CASE WHEN s.status = 'finished' THEN COALESCE(q.n, 0) * COALESCE(q.n, 0) ELSE 0 END),
        SUM(CASE WHEN s.status = 'finished'

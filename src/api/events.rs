@@ -3,10 +3,13 @@
 //! Server-Sent Events. One event with the current state on connect, then
 //! one per change, each woken by the session's change notifications (never
 //! by polling the store); the stream ends after `outcome`, `failed` or
-//! `expired`, or when the service shuts down.
+//! `expired`, or when the service shuts down. A scenario's changes are
+//! coalesced, a few events a second at most, and its followers share
+//! each read.
 
 use std::convert::Infallible;
-use std::time::Duration;
+use std::sync::{Arc, LazyLock};
+use std::time::{Duration, Instant};
 
 use axum::extract::{Path, State};
 use axum::http::{HeaderMap, StatusCode};
@@ -15,6 +18,7 @@ use futures_util::stream::{self, Stream};
 use serde_json::{json, Value};
 use tokio::sync::watch;
 
+use crate::live::latest::Announced;
 use crate::operations::{scenario_snapshot, snapshot, SessionId};
 use crate::problem::Problem;
 use crate::state::AppState;
@@ -56,19 +60,47 @@ enum Source {
     Scenario,
 }
 
-/// An event to send, with the expiry of what it announces.
-type Announced = ((&'static str, Value), Option<String>);
+/// The time between the ticks at which a scenario's followers read it
+/// after an event: the changes in between are sent as one, the state
+/// after them, however many followers and changes there are.
+const SCENARIO_EVENT_GAP: Duration = Duration::from_millis(250);
 
-/// The current event of `id`.
-async fn current(state: &AppState, source: Source, id: &SessionId) -> Result<Announced, Problem> {
+/// The first tick after `instant`: ticks are [`SCENARIO_EVENT_GAP`] apart
+/// from the process's first, so every follower of a scenario reads it at
+/// the same moments, and shares each read.
+fn tick_after(instant: Instant) -> Instant {
+    static FIRST: LazyLock<Instant> = LazyLock::new(Instant::now);
+    let gap = SCENARIO_EVENT_GAP.as_nanos();
+    let ticks = instant.saturating_duration_since(*FIRST).as_nanos() / gap + 1;
+    *FIRST + Duration::from_nanos((ticks * gap) as u64)
+}
+
+/// The current event of `id`. A scenario's is shared by its followers
+/// woken by the same change: `counter` at `count`, taken before reading.
+async fn current(
+    state: &AppState,
+    source: Source,
+    id: &SessionId,
+    counter: Option<(&watch::Receiver<u64>, u64)>,
+) -> Result<Arc<Announced>, Problem> {
     Ok(match source {
         Source::Session => {
             let now = snapshot(state, id).await?;
-            (event_of(&now.body), now.body.expires_at)
+            let (name, data) = event_of(&now.body);
+            Arc::new((name, Arc::from(data.to_string()), now.body.expires_at))
         }
         Source::Scenario => {
+            let latest = &state.live.latest_events;
+            if let Some(event) = counter.and_then(|(c, n)| latest.get(id.as_str(), c, n)) {
+                return Ok(event);
+            }
             let now = scenario_snapshot(state, id, false).await?;
-            (scenario_event_of(&now.body), now.body.expires_at)
+            let (name, data) = scenario_event_of(&now.body);
+            let event = Arc::new((name, Arc::from(data.to_string()), now.body.expires_at));
+            if let Some((counter, count)) = counter {
+                latest.put(id.as_str(), counter, count, event.clone());
+            }
+            event
         }
     })
 }
@@ -80,11 +112,13 @@ struct Feed {
     /// The next event's id.
     next_id: u64,
     /// The last event sent, not to send it twice.
-    last: Option<(&'static str, Value)>,
+    last: Option<(&'static str, Arc<str>)>,
     source: Source,
     /// The event read before the stream began (a 404 came as a problem).
-    first: Option<Announced>,
+    first: Option<Arc<Announced>>,
     changes: Option<watch::Receiver<u64>>,
+    /// When the last event was sent.
+    sent_at: Option<Instant>,
     ended: bool,
 }
 
@@ -108,14 +142,22 @@ impl Feed {
                 Some(changes) => changes,
                 None => self.state.live.changes.watch(self.id.as_str()),
             };
-            changes.borrow_and_update();
+            // A scenario's changes until the next tick after an event are
+            // read as one.
+            if let (Source::Scenario, Some(sent_at)) = (self.source, self.sent_at) {
+                tokio::select! {
+                    _ = tokio::time::sleep_until(tick_after(sent_at).into()) => {}
+                    _ = self.state.shutdown.cancelled() => return None,
+                }
+            }
+            let count = *changes.borrow_and_update();
             let now = match self.first.take() {
                 Some(first) => Ok(first),
-                None => current(&self.state, self.source, &self.id).await,
+                None => current(&self.state, self.source, &self.id, Some((&changes, count))).await,
             };
             let (name, data, expires_at) = match now {
-                Ok(((name, data), expires_at)) => (name, data, expires_at),
-                Err(e) if e.status() == StatusCode::NOT_FOUND => ("expired", json!({}), None),
+                Ok(event) => event.as_ref().clone(),
+                Err(e) if e.status() == StatusCode::NOT_FOUND => ("expired", Arc::from("{}"), None),
                 // The store failed: end here; the client reconnects.
                 Err(_) => return None,
             };
@@ -124,10 +166,11 @@ impl Feed {
                 let event = Event::default()
                     .event(name)
                     .id(self.next_id.to_string())
-                    .data(data.to_string());
+                    .data(&*data);
                 self.next_id += 1;
                 self.last = Some((name, data));
                 self.changes = Some(changes);
+                self.sent_at = Some(Instant::now());
                 return Some((Ok(event), self));
             }
             let expiry = expires_at.as_deref().and_then(until);
@@ -169,7 +212,7 @@ async fn stream_of(
     headers: &HeaderMap,
 ) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, Problem> {
     let id = SessionId::parse(&id)?;
-    let first = current(&state, source, &id).await?;
+    let first = current(&state, source, &id, None).await?;
     let resumed = headers
         .get("last-event-id")
         .and_then(|value| value.to_str().ok())
@@ -182,6 +225,7 @@ async fn stream_of(
         source,
         first: Some(first),
         changes: None,
+        sent_at: None,
         ended: false,
     };
     let stream = stream::unfold(feed, Feed::next);

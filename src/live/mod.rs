@@ -2,14 +2,16 @@
 //! that serialize a session's answers ([`locks`]), the counters whoever
 //! waits for a change watches ([`changes`]), the computations running here
 //! ([`computations`]), the planners of sessions in use ([`planners`]) and
-//! of scenario versions ([`versions`]), and the rows their last answer
-//! left ([`kept`]). Each has its own lock; what
+//! of scenario versions ([`versions`]), the rows their last answer
+//! left ([`kept`]) and the latest events of followed scenarios
+//! ([`latest`]). Each has its own lock; what
 //! concerns several of them (a computation's end, a deletion) is here. All
 //! of it can be rebuilt from the store.
 
 pub mod changes;
 pub mod computations;
 pub mod kept;
+pub mod latest;
 pub mod locks;
 pub mod planners;
 pub mod versions;
@@ -37,6 +39,8 @@ pub struct Live {
     planners: Planners,
     /// The rows of sessions awaiting an answer.
     pub kept: KeptRows,
+    /// The latest event of each followed scenario.
+    pub latest_events: latest::LatestEvents,
 }
 
 impl Live {
@@ -48,6 +52,7 @@ impl Live {
             computations: Computations::default(),
             planners: Planners::new(planner_capacity),
             kept: KeptRows::default(),
+            latest_events: latest::LatestEvents::default(),
         }
     }
 

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use super::read::hold_for;
 use super::scenario_row::load_scenario;
-use super::versions::{current_version, prior_view, version_planner};
+use super::versions::{prior_view, version_now, version_planner};
 use crate::clock::{now_millis, rfc3339_of_millis};
 use crate::entity_tags::entity_tag;
 use crate::keys;
@@ -65,7 +65,7 @@ async fn scenario_body(state: &AppState, row: SessionRow) -> Result<ScenarioBody
             expected_cost: None,
         };
         if computed {
-            let version = current_version(state, &row, name).await?;
+            let version = version_now(state, &row.id, name, learn).await?;
             let planned = version_planner(state, &row.id, name, version).await?;
             view.options = Some(planned.options.clone());
             view.prior_version = Some(version);

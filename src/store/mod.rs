@@ -34,9 +34,9 @@ use crate::views::status::{Progress, Status};
 use idempotency::IdempotencyKey;
 use postgres::PgStore;
 use records::{
-    AccessRow, Adoption, AnswerRow, Computed, Inserted, Job, KeyKind,
-    NewSession, PriorRow, Recorded, RecordedAnswer, RowKind, ScenarioKeys, SessionCounts,
-    SessionRow, StoredSession, StudyRecord, StudyStatuses,
+    AccessRow, Adoption, AnswerRow, Computed, Inserted, Job, KeyKind, NewSession, PriorRow,
+    Recorded, RecordedAnswer, RowKind, ScenarioKeys, SessionCounts, SessionRow, StoredSession,
+    StudyRecord, StudyStatuses,
 };
 use sqlite::SqliteStore;
 

@@ -322,7 +322,7 @@ impl PgStore {
              FROM sessions
              WHERE scenario_id = $1 AND seq > $2
                AND CASE $4::bigint WHEN 0 THEN status = 'finished'
-                           WHEN 1 THEN status IN ('finished', 'abandoned')
+                           WHEN 1 THEN status = 'finished'
                                 OR (status = 'awaiting_answer' AND abandons_at <= $5)
                            ELSE TRUE END
              ORDER BY seq LIMIT $3",
@@ -430,7 +430,7 @@ async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
                                        ELSE sessions.finished_at END
              FROM given
              WHERE sessions.id = given.session_id AND sessions.answer_count = given.position
-               AND sessions.status <> 'abandoned'
+               AND sessions.abandon_counted_at IS NULL
              RETURNING sessions.id
          ),
          appended AS (

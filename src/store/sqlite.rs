@@ -22,7 +22,7 @@ use super::records::{
 use super::tables::{Tables, SQLITE_DIALECT};
 use super::tallies;
 use crate::clock::{now_millis, now_rfc3339};
-use crate::views::status::{Progress, Status};
+use crate::views::status::Progress;
 
 /// The SQLite store.
 #[derive(Debug, Clone)]
@@ -237,8 +237,8 @@ impl SqliteStore {
         for answer in answers {
             // An asked question was shown when the session last changed:
             // its start, or the answer before.
-            let shown: Option<(String, Status)> =
-                sqlx::query_as("SELECT updated_at, status FROM sessions WHERE id = $1")
+            let shown: Option<(String, Option<i64>)> =
+                sqlx::query_as("SELECT updated_at, abandon_counted_at FROM sessions WHERE id = $1")
                     .bind(&answer.session)
                     .fetch_optional(&mut *tx)
                     .await?;
@@ -247,7 +247,7 @@ impl SqliteStore {
                     results.push(Recorded::Gone);
                     continue;
                 }
-                Some((_, Status::Abandoned)) => {
+                Some((_, Some(_))) => {
                     results.push(Recorded::Stale);
                     continue;
                 }
@@ -317,7 +317,7 @@ impl SqliteStore {
              FROM sessions
              WHERE scenario_id = $1 AND seq > $2
                AND CASE $4 WHEN 0 THEN status = 'finished'
-                           WHEN 1 THEN status IN ('finished', 'abandoned')
+                           WHEN 1 THEN status = 'finished'
                                 OR (status = 'awaiting_answer' AND abandons_at <= $5)
                            ELSE 1 END
              ORDER BY seq LIMIT $3",

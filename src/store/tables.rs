@@ -14,13 +14,11 @@ use super::columns::{JsonText, RowsAffected};
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::joins;
 use super::prepared_insert::{json_text, PreparedInsert, PreparedStart};
-use super::tallies::{
-    self, CandidateTally, ConditionTally, DeletedRow, QuestionTally, Tallies,
-};
 use super::records::{
-    AccessRow, Adoption, Assignment, Inserted, KeyKind, PriorRow, RowKind,
-    ScenarioKeys, SessionCounts,
+    AccessRow, Adoption, Assignment, Inserted, KeyKind, PriorRow, RowKind, ScenarioKeys,
+    SessionCounts,
 };
+use super::tallies::{self, CandidateTally, ConditionTally, DeletedRow, QuestionTally, Tallies};
 use crate::clock::{now_millis, now_rfc3339};
 use crate::conditions::DEFAULT_CONDITION;
 use crate::views::status::Status;
@@ -93,8 +91,8 @@ pub(super) struct Dialect {
     pub(super) read_snapshot: Option<&'static str>,
 }
 
-const DELETED_ROW: &str = "SELECT scenario_id, condition, status, step FROM sessions
-     WHERE id = $1 AND kind = $2";
+const DELETED_ROW: &str = "SELECT scenario_id, condition, status, step, abandon_counted_at
+     FROM sessions WHERE id = $1 AND kind = $2";
 
 /// SQLite's: its one writer orders every write.
 pub(super) const SQLITE_DIALECT: Dialect = Dialect {
@@ -107,8 +105,8 @@ pub(super) const SQLITE_DIALECT: Dialect = Dialect {
 pub(super) const POSTGRES_DIALECT: Dialect = Dialect {
     // The advisory lock 0x1d5e5510.
     creation_lock: Some("SELECT pg_advisory_xact_lock(492721424)"),
-    deleted_row: "SELECT scenario_id, condition, status, step FROM sessions
-         WHERE id = $1 AND kind = $2 FOR UPDATE",
+    deleted_row: "SELECT scenario_id, condition, status, step, abandon_counted_at
+         FROM sessions WHERE id = $1 AND kind = $2 FOR UPDATE",
     read_snapshot: Some("SET TRANSACTION ISOLATION LEVEL REPEATABLE READ, READ ONLY"),
 };
 
@@ -161,11 +159,7 @@ where
 {
     /// The statements on `pool`, in `statements`' dialect; `writes` is
     /// SQLite's one writer.
-    pub(super) fn new(
-        pool: Pool<DB>,
-        writes: Option<Arc<Mutex<()>>>,
-        statements: Dialect,
-    ) -> Self {
+    pub(super) fn new(pool: Pool<DB>, writes: Option<Arc<Mutex<()>>>, statements: Dialect) -> Self {
         Tables {
             pool,
             writes,
@@ -228,13 +222,14 @@ where
             .map(|r| r.rows_affected())
     }
 
-    /// Marks abandoned the sessions past their time to answer at `now`,
-    /// and tallies them, in one transaction.
+    /// Tallies as abandoned the sessions past their time to answer at
+    /// `now`, marking each as counted, in one transaction.
     async fn mark_abandoned(&self, now: i64) -> Result<(), StoreError> {
         let mut tx = self.pool.begin().await?;
         let marked: Vec<(String, Option<String>)> = sqlx::query_as(
-            "UPDATE sessions SET status = 'abandoned'
-             WHERE status = 'awaiting_answer' AND abandons_at <= $1 AND scenario_id IS NOT NULL
+            "UPDATE sessions SET abandon_counted_at = $1
+             WHERE status = 'awaiting_answer' AND abandons_at <= $1
+               AND abandon_counted_at IS NULL AND scenario_id IS NOT NULL
              RETURNING scenario_id, condition",
         )
         .bind(now)
@@ -318,7 +313,7 @@ where
                     CAST(COALESCE(SUM(abandoned), 0) AS BIGINT)
                     + (SELECT COUNT(*) FROM sessions
                        WHERE scenario_id = $1 AND status = 'awaiting_answer'
-                         AND abandons_at <= $2) AS abandoned
+                         AND abandons_at <= $2 AND abandon_counted_at IS NULL) AS abandoned
              FROM scenario_tallies WHERE scenario_id = $1",
         )
         .bind(scenario)
@@ -582,7 +577,8 @@ where
             let abandoned: Option<(String, Option<String>)> = sqlx::query_as(
                 "SELECT id, condition FROM sessions
                  WHERE scenario_id = $1 AND replaced_by IS NULL
-                   AND (status = 'abandoned' OR (status = 'awaiting_answer' AND abandons_at <= $2))
+                   AND status = 'awaiting_answer' AND abandons_at IS NOT NULL
+                   AND abandons_at <= $2
                  ORDER BY abandons_at, seq LIMIT 1",
             )
             .bind(scenario)

@@ -212,6 +212,8 @@ pub struct DeletedRow {
     pub status: crate::views::status::Status,
     /// Its step, for a finished session's outcome.
     pub step: Option<sqlx::types::Json<StoredStep>>,
+    /// When the sweep counted it abandoned.
+    pub abandon_counted_at: Option<i64>,
 }
 
 /// Takes away what the session `row` (about to be deleted, with its
@@ -239,7 +241,7 @@ where
             let kind = (row.step.as_ref()).and_then(|step| outcome_kind(&step.0));
             count_finish::<DB>(connection, id, -1, kind.unwrap_or("")).await
         }
-        Status::Abandoned => {
+        _ if row.abandon_counted_at.is_some() => {
             move_count::<DB>(connection, "abandoned", scenario, condition, -1).await
         }
         _ => Ok(()),
@@ -255,7 +257,8 @@ pub struct ConditionTally {
     pub sessions: i64,
     /// Its finished sessions.
     pub finished: i64,
-    /// Its sessions marked abandoned.
+    /// Its abandoned sessions (with those past their time the sweep has
+    /// not counted yet, once read).
     pub abandoned: i64,
     /// The sum of the questions of its finished sessions.
     pub questions: i64,
@@ -328,6 +331,7 @@ where
     for<'r> QuestionTally: FromRow<'r, DB::Row>,
     for<'r> (String, i64): FromRow<'r, DB::Row>,
     for<'r> (i64, i64): FromRow<'r, DB::Row>,
+    for<'r> (i64,): FromRow<'r, DB::Row>,
 {
     let mut conditions: Vec<ConditionTally> = sqlx::query_as(
         "SELECT condition, sessions, finished, abandoned, questions, question_squares,
@@ -337,11 +341,12 @@ where
     .bind(scenario)
     .fetch_all(&mut *connection)
     .await?;
-    // The sweep marks sessions abandoned a little after their time; until
+    // The sweep counts sessions abandoned a little after their time; until
     // then they are counted here, from their index.
     let pending: Vec<(String, i64)> = sqlx::query_as(
         "SELECT COALESCE(condition, 'default'), COUNT(*) FROM sessions
          WHERE scenario_id = $1 AND status = 'awaiting_answer' AND abandons_at <= $2
+           AND abandon_counted_at IS NULL
          GROUP BY COALESCE(condition, 'default')",
     )
     .bind(scenario)
@@ -398,73 +403,49 @@ where
     for<'q> &'q str: Encode<'q, DB> + Type<DB>,
     for<'q> i64: Encode<'q, DB> + Type<DB>,
     for<'r> (i64, i64): FromRow<'r, DB::Row>,
+    for<'r> (i64,): FromRow<'r, DB::Row>,
 {
-    let buckets: Vec<(i64, i64)> = sqlx::query_as(
-        "SELECT bucket, n FROM response_time_buckets
-         WHERE scenario_id = $1 AND condition = $2 AND n <> 0 ORDER BY bucket",
-    )
-    .bind(scenario)
-    .bind(condition)
-    .fetch_all(&mut *connection)
-    .await?;
     // The middle ranks, from 1.
     let (low, high) = ((count + 1) / 2, count / 2 + 1);
     let mut values = Vec::with_capacity(2);
     for rank in [low, high] {
-        let Some((bucket, before)) = bucket_of(&buckets, rank) else {
+        // The bucket that reaches the rank, with how many come before it;
+        // then the value in it that does. The database sums the counts
+        // in order and gives back one row each time.
+        let bucket: Option<(i64, i64)> = sqlx::query_as(
+            "SELECT bucket, CAST(reached - n AS BIGINT) FROM (
+                 SELECT bucket, n, SUM(n) OVER (ORDER BY bucket) AS reached
+                 FROM response_time_buckets
+                 WHERE scenario_id = $1 AND condition = $2 AND n <> 0) AS counted
+             WHERE reached >= $3 ORDER BY bucket LIMIT 1",
+        )
+        .bind(scenario)
+        .bind(condition)
+        .bind(rank)
+        .fetch_optional(&mut *connection)
+        .await?;
+        let Some((bucket, before)) = bucket else {
             return Ok(None);
         };
-        let times: Vec<(i64, i64)> = sqlx::query_as(
-            "SELECT ms, n FROM response_time_tallies
-             WHERE scenario_id = $1 AND condition = $2 AND ms >= $3 AND ms < $4 AND n <> 0
-             ORDER BY ms",
+        let value: Option<(i64,)> = sqlx::query_as(
+            "SELECT ms FROM (
+                 SELECT ms, SUM(n) OVER (ORDER BY ms) AS reached FROM response_time_tallies
+                 WHERE scenario_id = $1 AND condition = $2 AND ms >= $3 AND ms < $4
+                   AND n <> 0) AS counted
+             WHERE reached >= $5 ORDER BY ms LIMIT 1",
         )
         .bind(scenario)
         .bind(condition)
         .bind(bucket * BUCKET_MS)
         .bind((bucket + 1) * BUCKET_MS)
-        .fetch_all(&mut *connection)
+        .bind(rank - before)
+        .fetch_optional(&mut *connection)
         .await?;
-        match bucket_of(&times, rank - before) {
-            Some((ms, _)) => values.push(ms as f64),
+        match value {
+            Some((ms,)) => values.push(ms as f64),
             None => return Ok(None),
         }
     }
     Ok(Some((values[0] + values[1]) / 2.0))
 }
 
-/// The entry of `counted` (value, count) in ascending values that holds
-/// `rank` (from 1), with how many come before it.
-fn bucket_of(counted: &[(i64, i64)], rank: i64) -> Option<(i64, i64)> {
-    let mut before = 0;
-    for &(value, n) in counted {
-        if rank <= before + n {
-            return Some((value, before));
-        }
-        before += n;
-    }
-    None
-}
-
-#[cfg(test)]
-mod tests {
-    use super::bucket_of;
-
-    #[test]
-    fn a_rank_falls_in_the_entry_that_reaches_it() {
-        let counted = [(3, 2), (5, 1), (9, 3)];
-        let found: Vec<_> = (1..=7).map(|rank| bucket_of(&counted, rank)).collect();
-        assert_eq!(
-            found,
-            [
-                Some((3, 0)),
-                Some((3, 0)),
-                Some((5, 2)),
-                Some((9, 3)),
-                Some((9, 3)),
-                Some((9, 3)),
-                None
-            ]
-        );
-    }
-}

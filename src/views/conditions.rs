@@ -82,7 +82,10 @@ fn questions_of(tally: &ConditionTally) -> Moments {
 
 /// The figures of conditions `names` from the scenario's `tallies`, and
 /// each condition after the first against it.
-pub fn conditions_of(names: &[String], tallies: &Tallies) -> (Vec<ConditionStats>, Vec<Comparison>) {
+pub fn conditions_of(
+    names: &[String],
+    tallies: &Tallies,
+) -> (Vec<ConditionStats>, Vec<Comparison>) {
     let tally_of = |name: &str| -> ConditionTally {
         (tallies.conditions.iter())
             .find(|t| t.condition == name)

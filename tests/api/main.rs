@@ -37,5 +37,6 @@ mod sessions;
 mod soak;
 mod stored_steps;
 mod study;
+mod tallies;
 mod validation;
 mod waiting;

@@ -1,7 +1,8 @@
 //! What the tests and benches of `implicit-goals` share: the real binary as
 //! a server ([`server`]), throwaway PostgreSQL databases ([`postgres`]),
-//! the example request bodies ([`fixtures`]) and the scipy checks
-//! ([`scipy`]).
+//! the example request bodies ([`fixtures`]), the scipy checks
+//! ([`scipy`]) and a scenario's stats recounted from its sessions
+//! ([`recount`]).
 //!
 //! The kit does not link the service: a test names the binary it starts
 //! with `env!("CARGO_BIN_EXE_implicit-goals")`, which cargo sets only for
@@ -9,6 +10,7 @@
 
 pub mod fixtures;
 pub mod postgres;
+pub mod recount;
 pub mod scipy;
 pub mod server;
 

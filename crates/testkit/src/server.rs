@@ -53,6 +53,37 @@ impl Server {
         panic!("the server did not come up");
     }
 
+    /// A GET whose body is not JSON: its status and its text (a chunked
+    /// body decoded).
+    pub fn text(&self, path: &str) -> (u16, String) {
+        let mut stream = TcpStream::connect(("127.0.0.1", self.port)).expect("the server answers");
+        write!(
+            stream,
+            "GET {path} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n"
+        )
+        .unwrap();
+        let mut response = Vec::new();
+        stream.read_to_end(&mut response).unwrap();
+        let text = String::from_utf8_lossy(&response).into_owned();
+        let status = (text.split_whitespace().nth(1))
+            .and_then(|s| s.parse().ok())
+            .expect("a status line");
+        let (head, mut body) = text.split_once("\r\n\r\n").unwrap_or((&text, ""));
+        if Self::header(head, "transfer-encoding") != Some("chunked") {
+            return (status, body.to_owned());
+        }
+        let mut decoded = String::new();
+        while let Some((size, rest)) = body.split_once("\r\n") {
+            let size = usize::from_str_radix(size.trim(), 16).unwrap_or(0);
+            if size == 0 {
+                break;
+            }
+            decoded.push_str(&rest[..size]);
+            body = rest[size..].trim_start_matches("\r\n");
+        }
+        (status, decoded)
+    }
+
     pub fn try_request(
         &self,
         method: &str,

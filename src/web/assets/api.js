@@ -189,11 +189,33 @@ export async function studyPages(id, csv = false, { participants = null, shape =
   return pages;
 }
 
-/** The scenario's finished sessions, oldest first, as objects. */
-export async function studyRows(id) {
-  const rows = [];
-  for (const text of await studyPages(id)) {
-    for (const line of text.split("\n")) if (line.trim()) rows.push(JSON.parse(line));
+/**
+ * The scenario's finished sessions, oldest first, as objects, read again
+ * from where `known` (what an earlier call returned) left off: its full
+ * pages are kept and only the pages after them are read. A session that
+ * finished inside a kept page since is missed until `again` reads every
+ * page anew.
+ */
+export async function studyRows(id, known = null, again = false) {
+  const first = `${scenarioPath(id)}/sessions?limit=1000&status=finished`;
+  const kept = known && !again ? known : { settled: [], resume: first };
+  const settled = [...kept.settled];
+  let tail = [];
+  let resume = kept.resume;
+  let path = resume;
+  for (let guard = 0; path && guard < 10000; guard++) {
+    const response = await call("GET", path, { headers: { accept: "application/x-ndjson" } });
+    const rows = (await response.text()).split("\n").filter((line) => line.trim()).map((line) => JSON.parse(line));
+    const next = nextLink(response.headers.get("link"));
+    if (next) {
+      settled.push(...rows);
+      resume = next;
+    } else {
+      tail = rows;
+    }
+    path = next;
   }
+  return { settled, resume, rows: settled.concat(tail) };
+}
   return rows;
 }

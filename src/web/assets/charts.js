@@ -74,9 +74,12 @@ export function movingMean(values, window = WINDOW) {
 export function questionsChart(counts, width, expected = null) {
   const n = counts.length;
   const means = movingMean(counts);
+  // A loop, not a spread: a study may have more sessions than a call takes arguments.
+  const least = counts.reduce((a, b) => Math.min(a, b), Infinity);
+  const most = counts.reduce((a, b) => Math.max(a, b), 0);
   const last = n ? means[n - 1] : null;
   const summary = n
-    ? `${n} finished ${n === 1 ? "session" : "sessions"}; questions per session from ${Math.min(...counts)} to ${Math.max(...counts)}; the mean of the last ${Math.min(n, WINDOW)} is ${short(last)}${expected == null ? "" : `; expected ${short(expected)}`}.`
+    ? `${n} finished ${n === 1 ? "session" : "sessions"}; questions per session from ${least} to ${most}; the mean of the last ${Math.min(n, WINDOW)} is ${short(last)}${expected == null ? "" : `; expected ${short(expected)}`}.`
     : "No session has finished yet.";
   const height = 220;
   const svg = picture(width, height, `Questions per session, in order of arrival, with the mean of the last ${WINDOW}`, summary);
@@ -88,7 +91,7 @@ export function questionsChart(counts, width, expected = null) {
   const bottom = 44;
   const plotW = Math.max(40, width - left - right);
   const plotH = height - top - bottom;
-  const yTicks = ticks(Math.max(1, ...counts, expected ?? 0), 4);
+  const yTicks = ticks(Math.max(1, most, expected ?? 0), 4);
   const yMax = yTicks[yTicks.length - 1];
   const x = (i) => left + inset + (n <= 1 ? (plotW - 2 * inset) / 2 : (i / (n - 1)) * (plotW - 2 * inset));
   const y = (v) => top + plotH - (v / yMax) * plotH;
@@ -107,12 +110,27 @@ export function questionsChart(counts, width, expected = null) {
     el("line", { x1: left, x2: left + plotW, y1: y(expected), y2: y(expected), stroke: ORANGE, "stroke-width": 1.5, "stroke-dasharray": "6 4", "data-line": "expected" }, svg);
   }
   const dots = el("g", { "data-layer": "sessions" }, svg);
-  counts.forEach((count, i) => {
-    const dot = el("circle", { cx: x(i), cy: y(count), r: n > 200 ? 2.5 : 4.5, fill: BLUE, "fill-opacity": 0.7, "data-session": i + 1 }, dots);
-    el("title", {}, dot).textContent = `Session ${i + 1}: ${count} ${count === 1 ? "question" : "questions"}`;
-  });
+  const columns = Math.max(1, Math.floor(plotW - 2 * inset));
+  if (n <= columns) {
+    counts.forEach((count, i) => {
+      const dot = el("circle", { cx: x(i), cy: y(count), r: n > 200 ? 2.5 : 4.5, fill: BLUE, "fill-opacity": 0.7, "data-session": i + 1 }, dots);
+      el("title", {}, dot).textContent = `Session ${i + 1}: ${count} ${count === 1 ? "question" : "questions"}`;
+    });
+  } else {
+    // More sessions than pixels: one column of dots per pixel, a dot for
+    // each number of questions its sessions were asked.
+    for (let c = 0; c < columns; c++) {
+      const from = Math.floor((c * n) / columns);
+      const to = Math.floor(((c + 1) * n) / columns);
+      for (const count of new Set(counts.slice(from, to))) {
+        el("circle", { cx: x((from + to - 1) / 2), cy: y(count), r: 1.5, fill: BLUE, "fill-opacity": 0.7 }, dots);
+      }
+    }
+  }
   if (n > 1) {
-    el("polyline", { points: means.map((m, i) => `${x(i)},${y(m)}`).join(" "), fill: "none", stroke: INK, "stroke-width": 2, "data-line": "mean" }, svg);
+    const step = Math.max(1, Math.floor(n / columns));
+    const shown = means.map((m, i) => [m, i]).filter(([, i]) => i % step === 0 || i === n - 1);
+    el("polyline", { points: shown.map(([m, i]) => `${x(i)},${y(m)}`).join(" "), fill: "none", stroke: INK, "stroke-width": 2, "data-line": "mean" }, svg);
   }
   return svg;
 }

@@ -12,7 +12,7 @@ import { $, show } from "./dom.js";
 export const SCENARIO_MODEL_KEY = (id) => `implicit-goals:scenario-model:${id}`;
 
 let following = null; // the id of the scenario being followed
-let shown = null; // {id, body, request, rows, rowsFor}
+let shown = null; // {id, body, request, rows, rowsFor, study, readAllAt}
 let hooks = null;
 
 /**
@@ -55,7 +55,7 @@ export async function followScenario(id, given) {
   following = id;
   let stored = null;
   try { stored = JSON.parse(sessionStorage.getItem(SCENARIO_MODEL_KEY(id)) || "null"); } catch { /* read again */ }
-  shown = { id, body: null, request: stored, rows: null, rowsFor: null, etag: null };
+  shown = { id, body: null, request: stored, rows: null, rowsFor: null, study: null, readAllAt: 0, etag: null };
   for (const slot of ["scenario-counts", "scenario-status", "share-copied", "prior-about"]) $(slot).textContent = "";
   $("scenario-title").textContent = "Scenario";
   $("scenario-status").textContent = "Loading the scenario\u2026";
@@ -86,7 +86,12 @@ export async function followScenario(id, given) {
       shown.body = body;
       shown.etag = etag;
       if (ready(body) && shown.rowsFor !== body.stats?.finished) {
-        shown.rows = await studyRows(id);
+        // Only the pages after the full ones read before, but every page
+        // again now and then: sessions finish out of the order they joined.
+        const again = Date.now() - shown.readAllAt > 60000;
+        shown.study = await studyRows(id, shown.study, again);
+        if (again) shown.readAllAt = Date.now();
+        shown.rows = shown.study.rows;
         shown.rowsFor = body.stats?.finished;
       }
       if (!drawn || ready(body)) {
