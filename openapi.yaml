@@ -652,7 +652,8 @@ paths:
         As a session's stream: `progress` while it computes, then
         `scenario` (data: the scenario body) once computed and on every
         change of its stats or prior, `failed` or `expired` (then the
-        stream ends).
+        stream ends). Changes are coalesced: at most four `scenario`
+        events a second, each the body after every change before it.
       parameters:
         - name: Last-Event-ID
           in: header

@@ -39,7 +39,7 @@ CREATE TABLE candidate_tallies (
 );
 
 -- The response times of the questions the finished sessions were asked,
--- each millisecond value with its count, and the counts of 1024 ms wide
+-- each millisecond value with its count, and the counts of 256 ms wide
 -- buckets: the median is found in the buckets, then in one bucket's
 -- values, exactly.
 CREATE TABLE response_time_tallies (
@@ -116,7 +116,7 @@ WHERE s.scenario_id IS NOT NULL AND s.status = 'finished'
 GROUP BY s.scenario_id, COALESCE(s.condition, 'default'), a.response_ms;
 
 INSERT INTO response_time_buckets (scenario_id, condition, bucket, n)
-SELECT scenario_id, condition, ms / 1024, SUM(n)
-FROM response_time_tallies GROUP BY scenario_id, condition, ms / 1024;
+SELECT scenario_id, condition, ms / 256, SUM(n)
+FROM response_time_tallies GROUP BY scenario_id, condition, ms / 256;
 
 DROP TABLE asked_counts;

@@ -90,17 +90,18 @@ async fn current(
             Arc::new((name, Arc::from(data.to_string()), now.body.expires_at))
         }
         Source::Scenario => {
-            let latest = &state.live.latest_events;
-            if let Some(event) = counter.and_then(|(c, n)| latest.get(id.as_str(), c, n)) {
-                return Ok(event);
+            let read = async {
+                let now = scenario_snapshot(state, id, false).await?;
+                let (name, data) = scenario_event_of(&now.body);
+                Ok::<_, Problem>(Arc::new((name, Arc::from(data.to_string()), now.body.expires_at)))
+            };
+            match counter {
+                Some((counter, count)) => {
+                    let latest = &state.live.latest_events;
+                    latest.get_or_read(id.as_str(), counter, count, read).await?
+                }
+                None => read.await?,
             }
-            let now = scenario_snapshot(state, id, false).await?;
-            let (name, data) = scenario_event_of(&now.body);
-            let event = Arc::new((name, Arc::from(data.to_string()), now.body.expires_at));
-            if let Some((counter, count)) = counter {
-                latest.put(id.as_str(), counter, count, event.clone());
-            }
-            event
         }
     })
 }

@@ -1,9 +1,11 @@
 //! The latest event of each scenario someone follows, shared by its
-//! followers: every follower wakes on the same change, and the first to
-//! read the scenario after it reads it for all of them. An event is
-//! reused only by a follower of the same change counter at the same count,
-//! so a follower never gets an event older than the change that woke it.
+//! followers: they all wake on the same tick, and one of them reads the
+//! scenario for all (the others wait for that read rather than reading it
+//! too). An event is reused only by a follower of the same change counter
+//! at the same count, so a follower never gets an event older than the
+//! change that woke it.
 
+use std::future::Future;
 use std::sync::{Arc, Mutex};
 
 use tokio::sync::watch;
@@ -26,9 +28,12 @@ struct Latest {
     event: Arc<Announced>,
 }
 
+/// One scenario's latest event, behind the lock its reader holds.
+type Slot = Arc<tokio::sync::Mutex<Option<Latest>>>;
+
 /// The latest events, by scenario id.
 pub struct LatestEvents {
-    map: Mutex<Lru<String, Latest>>,
+    map: Mutex<Lru<String, Slot>>,
 }
 
 impl Default for LatestEvents {
@@ -40,43 +45,74 @@ impl Default for LatestEvents {
 }
 
 impl LatestEvents {
-    /// The event of scenario `id` read when `counter` stood at `count`.
-    pub fn get(&self, id: &str, counter: &watch::Receiver<u64>, count: u64) -> Option<Arc<Announced>> {
-        let mut map = self.map.lock().expect("latest events");
-        let latest = map.get(id)?;
-        (latest.count == count && latest.counter.same_channel(counter))
-            .then(|| latest.event.clone())
-    }
-
-    /// Keeps `event`, read of scenario `id` when `counter` stood at `count`.
-    pub fn put(&self, id: &str, counter: &watch::Receiver<u64>, count: u64, event: Arc<Announced>) {
-        let latest = Latest {
+    /// The event of scenario `id` as of `counter` at `count`: the one kept,
+    /// or `read`'s, which then is kept. Followers that ask at once wait
+    /// for one read.
+    pub async fn get_or_read<E, F>(
+        &self,
+        id: &str,
+        counter: &watch::Receiver<u64>,
+        count: u64,
+        read: F,
+    ) -> Result<Arc<Announced>, E>
+    where
+        F: Future<Output = Result<Arc<Announced>, E>>,
+    {
+        let slot = {
+            let mut map = self.map.lock().expect("latest events");
+            match map.get(id) {
+                Some(slot) => slot.clone(),
+                None => {
+                    let slot = Slot::default();
+                    map.insert(id.to_owned(), slot.clone());
+                    slot
+                }
+            }
+        };
+        let mut latest = slot.lock().await;
+        if let Some(kept) = latest.as_ref() {
+            if kept.count == count && kept.counter.same_channel(counter) {
+                return Ok(kept.event.clone());
+            }
+        }
+        let event = read.await?;
+        *latest = Some(Latest {
             counter: counter.clone(),
             count,
-            event,
-        };
-        self.map
-            .lock()
-            .expect("latest events")
-            .insert(id.to_owned(), latest);
+            event: event.clone(),
+        });
+        Ok(event)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
 
-    #[test]
-    fn an_event_is_reused_at_its_count_on_its_counter_only() {
+    fn event(n: usize) -> Arc<Announced> {
+        Arc::new(("scenario", Arc::from(format!("{{\"n\": {n}}}")), None))
+    }
+
+    #[tokio::test]
+    async fn an_event_is_read_once_per_count_on_its_counter() {
         let latest = LatestEvents::default();
-        let (sender, counter) = watch::channel(0u64);
-        let event = Arc::new(("scenario", Arc::from(r#"{"n": 1}"#), None));
-        latest.put("s", &counter, 3, event.clone());
-        assert_eq!(latest.get("s", &counter, 3), Some(event));
-        assert_eq!(latest.get("s", &counter, 4), None, "a later change");
-        let (_, another) = watch::channel(0u64);
-        assert_eq!(latest.get("s", &another, 3), None, "a counter made anew");
-        assert_eq!(latest.get("t", &counter, 3), None);
-        drop(sender);
+        let reads = AtomicUsize::new(0);
+        let read = || async {
+            let n = reads.fetch_add(1, Ordering::SeqCst);
+            Ok::<_, ()>(event(n))
+        };
+        let (_sender, counter) = watch::channel(0u64);
+        let (a, b) = tokio::join!(
+            latest.get_or_read("s", &counter, 3, read()),
+            latest.get_or_read("s", &counter, 3, read()),
+        );
+        assert_eq!((a.unwrap(), b.unwrap()), (event(0), event(0)));
+        assert_eq!(reads.load(Ordering::SeqCst), 1, "followers at once share a read");
+        let later = latest.get_or_read("s", &counter, 4, read()).await;
+        assert_eq!(later.unwrap(), event(1), "a later change is read anew");
+        let (_other, anew) = watch::channel(0u64);
+        let made_anew = latest.get_or_read("s", &anew, 4, read()).await;
+        assert_eq!(made_anew.unwrap(), event(2), "so is a counter made anew");
     }
 }

@@ -20,7 +20,7 @@ use crate::views::policy::OutcomeView;
 
 /// The width of the buckets the median is first looked for in, in
 /// milliseconds.
-pub const BUCKET_MS: i64 = 1024;
+pub const BUCKET_MS: i64 = 256;
 
 /// Which of a session's answers were asked (answers stored before that was
 /// recorded were all asked).
@@ -331,7 +331,6 @@ where
     for<'r> QuestionTally: FromRow<'r, DB::Row>,
     for<'r> (String, i64): FromRow<'r, DB::Row>,
     for<'r> (i64, i64): FromRow<'r, DB::Row>,
-    for<'r> (i64,): FromRow<'r, DB::Row>,
 {
     let mut conditions: Vec<ConditionTally> = sqlx::query_as(
         "SELECT condition, sessions, finished, abandoned, questions, question_squares,
@@ -403,36 +402,39 @@ where
     for<'q> &'q str: Encode<'q, DB> + Type<DB>,
     for<'q> i64: Encode<'q, DB> + Type<DB>,
     for<'r> (i64, i64): FromRow<'r, DB::Row>,
-    for<'r> (i64,): FromRow<'r, DB::Row>,
 {
-    // The middle ranks, from 1.
-    let (low, high) = ((count + 1) / 2, count / 2 + 1);
+    // The middle ranks, from 1: the buckets that hold them, with how many
+    // values come before each; then the values in those buckets. The
+    // database sums the counts in order, and an entry holds a rank when
+    // the sum reaches it there and not before.
+    let ranks = [(count + 1) / 2, count / 2 + 1];
+    let buckets: Vec<(i64, i64)> = sqlx::query_as(
+        "SELECT bucket, CAST(reached - n AS BIGINT) FROM (
+             SELECT bucket, n, SUM(n) OVER (ORDER BY bucket) AS reached
+             FROM response_time_buckets
+             WHERE scenario_id = $1 AND condition = $2 AND n <> 0) AS counted
+         WHERE (reached >= $3 AND reached - n < $3) OR (reached >= $4 AND reached - n < $4)",
+    )
+    .bind(scenario)
+    .bind(condition)
+    .bind(ranks[0])
+    .bind(ranks[1])
+    .fetch_all(&mut *connection)
+    .await?;
     let mut values = Vec::with_capacity(2);
-    for rank in [low, high] {
-        // The bucket that reaches the rank, with how many come before it;
-        // then the value in it that does. The database sums the counts
-        // in order and gives back one row each time.
-        let bucket: Option<(i64, i64)> = sqlx::query_as(
-            "SELECT bucket, CAST(reached - n AS BIGINT) FROM (
-                 SELECT bucket, n, SUM(n) OVER (ORDER BY bucket) AS reached
-                 FROM response_time_buckets
-                 WHERE scenario_id = $1 AND condition = $2 AND n <> 0) AS counted
-             WHERE reached >= $3 ORDER BY bucket LIMIT 1",
-        )
-        .bind(scenario)
-        .bind(condition)
-        .bind(rank)
-        .fetch_optional(&mut *connection)
-        .await?;
-        let Some((bucket, before)) = bucket else {
+    for rank in ranks {
+        // Of the buckets returned, the one that holds this rank is the
+        // last to begin before it.
+        let held = (buckets.iter()).filter(|&&(_, before)| before < rank);
+        let Some(&(bucket, before)) = held.max_by_key(|&&(_, before)| before) else {
             return Ok(None);
         };
-        let value: Option<(i64,)> = sqlx::query_as(
-            "SELECT ms FROM (
-                 SELECT ms, SUM(n) OVER (ORDER BY ms) AS reached FROM response_time_tallies
+        let value: Option<(i64, i64)> = sqlx::query_as(
+            "SELECT ms, n FROM (
+                 SELECT ms, n, SUM(n) OVER (ORDER BY ms) AS reached FROM response_time_tallies
                  WHERE scenario_id = $1 AND condition = $2 AND ms >= $3 AND ms < $4
                    AND n <> 0) AS counted
-             WHERE reached >= $5 ORDER BY ms LIMIT 1",
+             WHERE reached >= $5 AND reached - n < $5",
         )
         .bind(scenario)
         .bind(condition)
@@ -442,10 +444,9 @@ where
         .fetch_optional(&mut *connection)
         .await?;
         match value {
-            Some((ms,)) => values.push(ms as f64),
+            Some((ms, _)) => values.push(ms as f64),
             None => return Ok(None),
         }
     }
     Ok(Some((values[0] + values[1]) / 2.0))
 }
-
