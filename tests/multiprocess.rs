@@ -459,11 +459,13 @@ fn two_processes_keep_one_scenarios_stats_as_a_recount_would() {
         {"name": "declared"},
         {"name": "asks_all", "options": {"strategy": "query_all"}},
     ]);
-    body["abandon_after"] = json!(1);
+    body["abandon_after"] = json!(3);
     let (status, created) = servers[0].request("POST", "/v1/scenarios", Some(&body));
     assert_eq!(status, 202, "{created}");
     let id = created["id"].as_str().unwrap().to_owned();
-    let computed = servers[1].wait_computed(&id, Duration::from_secs(30));
+    let (status, computed) =
+        servers[1].request("GET", &format!("/v1/scenarios/{id}?wait=25"), None);
+    assert_eq!(status, 200, "{computed}");
     let ids: Vec<String> = (computed["candidates"].as_array().unwrap().iter())
         .map(|c| c["state"].as_str().unwrap().to_owned())
         .collect();
@@ -503,11 +505,12 @@ fn two_processes_keep_one_scenarios_stats_as_a_recount_would() {
     for person in people {
         person.join().unwrap();
     }
-    std::thread::sleep(Duration::from_millis(1100));
+    std::thread::sleep(Duration::from_millis(3100));
     let (status, read) = servers[0].request("GET", &format!("/v1/scenarios/{id}"), None);
     assert_eq!(status, 200, "{read}");
-    let (status, export) =
-        servers[1].text(&format!("/v1/scenarios/{id}/sessions?status=all&limit=1000"));
+    let (status, export) = servers[1].text(&format!(
+        "/v1/scenarios/{id}/sessions?status=all&limit=1000"
+    ));
     assert_eq!(status, 200, "{export}");
     let rows: Vec<Value> = (export.lines())
         .filter(|l| !l.is_empty())

@@ -14,7 +14,7 @@ probability 1/2, fixed per person. The people answer one after another;
 with learn: true, person i starts once the prior's version i // 10 is
 stored, so every run asks the same questions.
 """
-import argparse, http.client, shutil, json, math, os, random, subprocess, sys, tempfile, time
+import argparse, http.client, shutil, json, math, os, random, sys, tempfile, time
 
 from oracle import Oracle
 
@@ -46,20 +46,8 @@ class Client:
 
 
 def start_server(binary, work, port):
-    server = subprocess.Popen(
-        [binary, "serve", "--addr", f"127.0.0.1:{port}", "--database", f"sqlite://{work}/s.db",
-         "--max-sessions", "1000000"],
-        stdout=open(f"{work}/log", "w"), stderr=subprocess.STDOUT)
-    for _ in range(200):
-        try:
-            c = http.client.HTTPConnection("127.0.0.1", port, timeout=1)
-            c.request("GET", "/readyz")
-            if c.getresponse().status == 200:
-                return server
-        except OSError:
-            pass
-        time.sleep(0.05)
-    raise RuntimeError("the server did not start")
+    import servers  # it imports this module's free_port
+    return servers.start_server(binary, f"{work}/log", f"sqlite://{work}/s.db", port)
 
 
 def free_port():

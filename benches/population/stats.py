@@ -27,7 +27,8 @@ binary = sys.argv[1]
 sizes = [int(s) for s in sys.argv[2].split(",")]
 stores = sys.argv[3].split(",")
 period = float(sys.argv[4]) if len(sys.argv) > 4 else 5.0
-CLIENTS, FOLLOWERS, PERIODS = 8, 10, 4
+CLIENTS, FOLLOWERS = 8, 10
+PERIODS = int(os.environ.get("PERIODS", "4"))
 root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 
 
@@ -93,7 +94,7 @@ class Follower(threading.Thread):
 
 def followed(pool, port, scenario, seed):
     """Joins and answers per second, alternately with no follower and with
-    ten, `PERIODS` periods each."""
+    ten, `PERIODS` periods each (the environment's PERIODS, 4 unless set)."""
     rates = {"none": [], "ten": []}
     events = []
     for i in range(2 * PERIODS):
@@ -114,7 +115,8 @@ def followed(pool, port, scenario, seed):
             f.stop = True
     none, ten = statistics.mean(rates["none"]), statistics.mean(rates["ten"])
     return {"requests_per_s": {"no_followers": round(none), "ten_followers": round(ten)},
-            "ratio": round(ten / none, 3), "events_per_s_per_follower": round(statistics.mean(events), 2)}
+            "ratio": round(ten / none, 3), "events_per_s_per_follower": round(statistics.mean(events), 2),
+            "periods": {kind: [round(r) for r in rs] for kind, rs in rates.items()}}
 
 
 def resident_kib(pid):

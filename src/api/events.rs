@@ -93,12 +93,18 @@ async fn current(
             let read = async {
                 let now = scenario_snapshot(state, id, false).await?;
                 let (name, data) = scenario_event_of(&now.body);
-                Ok::<_, Problem>(Arc::new((name, Arc::from(data.to_string()), now.body.expires_at)))
+                Ok::<_, Problem>(Arc::new((
+                    name,
+                    Arc::from(data.to_string()),
+                    now.body.expires_at,
+                )))
             };
             match counter {
                 Some((counter, count)) => {
                     let latest = &state.live.latest_events;
-                    latest.get_or_read(id.as_str(), counter, count, read).await?
+                    latest
+                        .get_or_read(id.as_str(), counter, count, read)
+                        .await?
                 }
                 None => read.await?,
             }

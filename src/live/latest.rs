@@ -108,7 +108,11 @@ mod tests {
             latest.get_or_read("s", &counter, 3, read()),
         );
         assert_eq!((a.unwrap(), b.unwrap()), (event(0), event(0)));
-        assert_eq!(reads.load(Ordering::SeqCst), 1, "followers at once share a read");
+        assert_eq!(
+            reads.load(Ordering::SeqCst),
+            1,
+            "followers at once share a read"
+        );
         let later = latest.get_or_read("s", &counter, 4, read()).await;
         assert_eq!(later.unwrap(), event(1), "a later change is read anew");
         let (_other, anew) = watch::channel(0u64);

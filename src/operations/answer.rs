@@ -9,12 +9,13 @@ use super::refusals::{refuse, Needs};
 use super::words::asking;
 use crate::blocking::run_blocking;
 use crate::clock::now_millis;
+use crate::conditions::DEFAULT_CONDITION;
 use crate::live::{KeptSession, SessionPlanner};
 use crate::problem::Problem;
 use crate::request::AnswerInput;
 use crate::state::AppState;
 use crate::store::analysis::analysis_to_json;
-use crate::store::records::{AnswerRow, Recorded, RecordedAnswer, SessionRow};
+use crate::store::records::{AnswerRow, Recorded, RecordedAnswer, SessionRow, TallyKey};
 use crate::store::steps::StepRecord;
 use crate::views::body::SessionBody;
 use crate::views::lexicon::Lexicon;
@@ -244,7 +245,10 @@ async fn transition(
         expires_at,
         abandons_at,
         response_ms: input.response_ms,
-        of_scenario: row.scenario_id.is_some(),
+        tallied_in: row.scenario_id.as_ref().map(|scenario| TallyKey {
+            scenario: scenario.clone(),
+            condition: (row.condition.clone()).unwrap_or_else(|| DEFAULT_CONDITION.to_owned()),
+        }),
     })
 }
 
@@ -504,7 +508,7 @@ mod tests {
             expires_at: Some(7),
             abandons_at: Some(9),
             response_ms: Some(1200),
-            of_scenario: false,
+            tallied_in: None,
         };
         transition.apply(&mut row, &mut answers);
         assert_eq!(row.status, Status::Finished);

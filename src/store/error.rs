@@ -51,6 +51,17 @@ impl StoreError {
         }
     }
 
+    /// Whether the database ended the transaction as a deadlock or a
+    /// serialization failure, undoing all of it: it may simply run again.
+    pub fn is_conflict(&self) -> bool {
+        match self {
+            StoreError::Database(sqlx::Error::Database(e)) => e
+                .code()
+                .is_some_and(|code| matches!(&*code, "40001" | "40P01")),
+            _ => false,
+        }
+    }
+
     /// Whether a write failed on a reference to a row that is gone.
     pub fn is_foreign_key_violation(&self) -> bool {
         match self {
@@ -61,4 +72,21 @@ impl StoreError {
             _ => false,
         }
     }
+}
+
+/// Runs `transaction` again, a few times, while the database ends it as a
+/// conflict ([`StoreError::is_conflict`]): transactions that move the same
+/// tallies may meet in a cycle of waits, and PostgreSQL then undoes one.
+pub(super) async fn retrying_conflicts<T, F, Fut>(mut transaction: F) -> Result<T, StoreError>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Result<T, StoreError>>,
+{
+    for _ in 0..4 {
+        match transaction().await {
+            Err(e) if e.is_conflict() => continue,
+            done => return done,
+        }
+    }
+    transaction().await
 }

@@ -14,7 +14,7 @@
 //! JSON columns are `json` and written from text (`$n::json`): `jsonb`
 //! would reorder the keys of the bodies we give back.
 
-use super::error::StoreError;
+use super::error::{retrying_conflicts, StoreError};
 use std::str::FromStr;
 use std::sync::Arc;
 use std::time::Duration;
@@ -27,7 +27,7 @@ use super::migrations;
 use super::prepared_insert::{json_text, PreparedInsert};
 use super::records::{
     Change, Computed, Inserted, Job, NewSession, Recorded, RecordedAnswer, StoredSession,
-    StudyRecord, StudyStatuses,
+    StudyRecord, StudyStatuses, TallyKey,
 };
 use super::tables::{Tables, POSTGRES_DIALECT};
 use super::tallies;
@@ -124,7 +124,7 @@ impl PgStore {
         self.inserts
             .commit(row, &self.committing_inserts, move |rows| {
                 let tables = tables.clone();
-                async move { tables.insert_rows(&rows).await }
+                async move { retrying_conflicts(|| tables.insert_rows(&rows)).await }
             })
             .await
     }
@@ -270,7 +270,7 @@ impl PgStore {
         self.answers
             .commit(answer, &self.committing_answers, move |answers| {
                 let store = store.clone();
-                async move { store.store_answers(&answers).await }
+                async move { retrying_conflicts(|| store.store_answers(&answers)).await }
             })
             .await
     }
@@ -296,10 +296,19 @@ impl PgStore {
         for round in &rounds {
             append_round(&mut *tx, answers, round, &now, &mut results).await?;
         }
-        for (answer, result) in answers.iter().zip(&results) {
-            if let (Some(kind), Recorded::Stored) = (answer.tallied_finish(), result) {
-                tallies::count_finish::<sqlx::Postgres>(&mut tx, &answer.session, 1, kind).await?;
-            }
+        // In the order of their tallies' rows, which every transaction
+        // takes in that order: two that finish sessions of two conditions
+        // do not wait on each other in a cycle.
+        let mut finishes: Vec<(&TallyKey, &str, &str)> = (answers.iter().zip(&results))
+            .filter(|(_, result)| **result == Recorded::Stored)
+            .filter_map(|(a, _)| {
+                a.tallied_finish()
+                    .map(|(key, kind)| (key, a.session.as_str(), kind))
+            })
+            .collect();
+        finishes.sort();
+        for (_, session, kind) in finishes {
+            tallies::count_finish::<sqlx::Postgres>(&mut tx, session, 1, kind).await?;
         }
         tx.commit().await?;
         Ok(results)

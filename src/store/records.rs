@@ -511,17 +511,28 @@ pub struct RecordedAnswer {
     pub abandons_at: Option<i64>,
     /// The person's time to answer, as their client measured it.
     pub response_ms: Option<i64>,
-    /// Whether the session is a scenario's, whose finish is tallied.
-    pub of_scenario: bool,
+    /// The scenario and condition whose tallies the session's finish
+    /// moves (none for a session of its own).
+    pub tallied_in: Option<TallyKey>,
+}
+
+/// A scenario's condition, whose tallies a session counts in.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub struct TallyKey {
+    /// The scenario.
+    pub scenario: String,
+    /// The condition's name.
+    pub condition: String,
 }
 
 impl RecordedAnswer {
-    /// The outcome kind of the finish it brings, when its scenario tallies
-    /// it.
-    pub(super) fn tallied_finish(&self) -> Option<&'static str> {
-        (self.of_scenario && self.status == Status::Finished)
-            .then(|| self.step.ending().map(|(kind, _)| kind))
-            .flatten()
+    /// Where the finish it brings is tallied, with its outcome kind.
+    pub(super) fn tallied_finish(&self) -> Option<(&TallyKey, &'static str)> {
+        let key = self.tallied_in.as_ref()?;
+        let kind = (self.status == Status::Finished)
+            .then(|| self.step.ending())??
+            .0;
+        Some((key, kind))
     }
 
     /// Its effect on the session as read before it: what the stores write

@@ -285,7 +285,7 @@ impl SqliteStore {
             .bind(answer.abandons_at)
             .execute(&mut *tx)
             .await?;
-            if let Some(kind) = answer.tallied_finish() {
+            if let Some((_, kind)) = answer.tallied_finish() {
                 tallies::count_finish::<Sqlite>(&mut tx, &answer.session, 1, kind).await?;
             }
             results.push(Recorded::Stored);

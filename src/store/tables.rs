@@ -3,7 +3,7 @@
 //! leases, the answer append, the reads that gather a session's answers
 //! (each database has its own JSON aggregate), the change feed and backups.
 
-use super::error::StoreError;
+use super::error::{retrying_conflicts, StoreError};
 use std::sync::Arc;
 
 use sqlx::{Database, Encode, Executor, FromRow, IntoArguments, Pool, Type};
@@ -16,7 +16,7 @@ use super::joins;
 use super::prepared_insert::{json_text, PreparedInsert, PreparedStart};
 use super::records::{
     AccessRow, Adoption, Assignment, Inserted, KeyKind, PriorRow, RowKind, ScenarioKeys,
-    SessionCounts,
+    SessionCounts, TallyKey,
 };
 use super::tallies::{self, CandidateTally, ConditionTally, DeletedRow, QuestionTally, Tallies};
 use crate::clock::{now_millis, now_rfc3339};
@@ -89,6 +89,10 @@ pub(super) struct Dialect {
     /// What a read of several statements runs first to see one snapshot
     /// (SQLite's transactions do already).
     pub(super) read_snapshot: Option<&'static str>,
+    /// Locks a scenario's tallies (`$1`) before a batch of joins touches
+    /// anything else, so that a transaction holding them (a deletion) never
+    /// waits for the batch while the batch waits for them.
+    pub(super) lock_tallies: Option<&'static str>,
 }
 
 const DELETED_ROW: &str = "SELECT scenario_id, condition, status, step, abandon_counted_at
@@ -99,6 +103,7 @@ pub(super) const SQLITE_DIALECT: Dialect = Dialect {
     creation_lock: None,
     deleted_row: DELETED_ROW,
     read_snapshot: None,
+    lock_tallies: None,
 };
 
 /// PostgreSQL's.
@@ -108,6 +113,9 @@ pub(super) const POSTGRES_DIALECT: Dialect = Dialect {
     deleted_row: "SELECT scenario_id, condition, status, step, abandon_counted_at
          FROM sessions WHERE id = $1 AND kind = $2 FOR UPDATE",
     read_snapshot: Some("SET TRANSACTION ISOLATION LEVEL REPEATABLE READ, READ ONLY"),
+    lock_tallies: Some(
+        "SELECT condition FROM scenario_tallies WHERE scenario_id = $1 ORDER BY condition FOR UPDATE",
+    ),
 };
 
 impl<DB: Database> Clone for Tables<DB> {
@@ -194,9 +202,30 @@ where
         if let Some(lock) = self.statements.creation_lock {
             sqlx::query(lock).execute(&mut *tx).await?;
         }
+        if let Some(lock) = self.statements.lock_tallies {
+            let mut scenarios: Vec<&str> = (rows.iter())
+                .filter_map(|r| r.scenario_id.as_deref())
+                .collect();
+            scenarios.sort_unstable();
+            scenarios.dedup();
+            for scenario in scenarios {
+                sqlx::query(lock).bind(scenario).execute(&mut *tx).await?;
+            }
+        }
         let mut results = Vec::with_capacity(rows.len());
+        let mut joined = Vec::new();
         for row in rows {
-            results.push(Self::insert_row(&mut tx, row).await?);
+            results.push(Self::insert_row(&mut tx, row, &mut joined).await?);
+        }
+        // In the order of their tallies' rows, as every transaction takes
+        // them: two batches of two conditions do not wait on each other in
+        // a cycle.
+        joined.sort();
+        for (key, session, finished) in &joined {
+            tallies::count_join::<DB>(&mut tx, &key.scenario, &key.condition).await?;
+            if let Some(kind) = finished {
+                tallies::count_finish::<DB>(&mut tx, session, 1, kind).await?;
+            }
         }
         tx.commit().await?;
         Ok(results)
@@ -211,7 +240,7 @@ where
             .bind(now - IDEMPOTENCY_WINDOW_MS)
             .execute(&self.pool)
             .await?;
-        self.mark_abandoned(now).await?;
+        retrying_conflicts(|| self.mark_abandoned(now)).await?;
         // Sessions of scenarios never expire; a scenario expires only at
         // the time it set, and takes its sessions with it.
         sqlx::query("DELETE FROM sessions WHERE expires_at <= $1")
@@ -383,6 +412,10 @@ where
     /// sessions and priors); whether it existed.
     pub(super) async fn delete(&self, id: &str, kind: RowKind) -> Result<bool, StoreError> {
         let _writing = self.writing().await;
+        retrying_conflicts(|| self.delete_once(id, kind)).await
+    }
+
+    async fn delete_once(&self, id: &str, kind: RowKind) -> Result<bool, StoreError> {
         let mut tx = self.pool.begin().await?;
         let found: Option<DeletedRow> = sqlx::query_as(self.statements.deleted_row)
             .bind(id)
@@ -471,9 +504,12 @@ where
     /// Inserts one prepared session on `connection`, inside the transaction of
     /// a batch of inserts (which, on PostgreSQL, holds the creation lock):
     /// what the store's insert answers for it.
+    /// Stores one new session, and notes in `joined` what its scenario's
+    /// tallies count of it (the caller counts them after the batch).
     async fn insert_row(
         connection: &mut DB::Connection,
         row: &PreparedInsert,
+        joined: &mut Vec<(TallyKey, String, Option<&'static str>)>,
     ) -> Result<Inserted, StoreError> {
         if let Some((key, body_hash)) = &row.key {
             let key = IdempotencyKey { key, body_hash };
@@ -491,8 +527,13 @@ where
             }
         }
         if let Some(scenario) = &row.scenario_id {
+            // This batch's joins are tallied once it is done.
+            let pending = joined
+                .iter()
+                .filter(|(k, ..)| k.scenario == *scenario)
+                .count();
             if let Some(refused) =
-                Self::refusal(&mut *connection, scenario, row.max_sessions).await?
+                Self::refusal(&mut *connection, scenario, row.max_sessions, pending as i64).await?
             {
                 return Ok(refused);
             }
@@ -540,11 +581,12 @@ where
         }
         if let Some(scenario) = &row.scenario_id {
             Self::take_place(&mut *connection, scenario, &row.id, &place).await?;
-            let name = start.condition.as_deref().unwrap_or(DEFAULT_CONDITION);
-            tallies::count_join::<DB>(&mut *connection, scenario, name).await?;
-            if let Some(kind) = start.outcome_kind {
-                tallies::count_finish::<DB>(&mut *connection, &row.id, 1, kind).await?;
-            }
+            let key = TallyKey {
+                scenario: scenario.clone(),
+                condition: (start.condition.clone())
+                    .unwrap_or_else(|| DEFAULT_CONDITION.to_owned()),
+            };
+            joined.push((key, row.id.clone(), start.outcome_kind));
         }
         if let Some((digest, kind)) = &row.key_digest {
             super::access::add_key::<DB>(&mut *connection, digest, kind, &row.id, row.now).await?;
@@ -629,11 +671,13 @@ where
 
     /// Why a join to `scenario` is refused, inside the batch's transaction
     /// (which holds the creation lock on PostgreSQL, the one writer on SQLite):
-    /// the scenario was closed, or holds `max_sessions` sessions already.
+    /// the scenario was closed, or holds `max_sessions` sessions already
+    /// (its tallied ones and the batch's `pending` ones).
     async fn refusal(
         connection: &mut DB::Connection,
         scenario: &str,
         max_sessions: Option<i64>,
+        pending: i64,
     ) -> Result<Option<Inserted>, StoreError> {
         let closed: Option<(Option<String>,)> =
             sqlx::query_as("SELECT closed_at FROM sessions WHERE id = $1")
@@ -653,6 +697,6 @@ where
         .bind(scenario)
         .fetch_one(&mut *connection)
         .await?;
-        Ok((count >= max).then_some(Inserted::ScenarioFull))
+        Ok((count + pending >= max).then_some(Inserted::ScenarioFull))
     }
 }

@@ -196,7 +196,7 @@ async fn answers_committed_together_are_each_checked_at_their_position() {
         expires_at: None,
         abandons_at: None,
         response_ms: None,
-        of_scenario: false,
+        tallied_in: None,
     };
     let commit_together = |answers: Vec<RecordedAnswer>| {
         let store = app.state.store.clone();

@@ -72,8 +72,8 @@ fn welch(a: &[f64], b: &[f64]) -> Value {
     if va + vb == 0.0 {
         return json!({"difference": d, "ci95": [d, d], "df": null});
     }
-    let df = (va + vb).powi(2)
-        / (va * va / (a.len() as f64 - 1.0) + vb * vb / (b.len() as f64 - 1.0));
+    let df =
+        (va + vb).powi(2) / (va * va / (a.len() as f64 - 1.0) + vb * vb / (b.len() as f64 - 1.0));
     let half = t_975(df) * (va + vb).sqrt();
     json!({"difference": d, "ci95": [d - half, d + half], "df": df})
 }
@@ -173,4 +173,3 @@ pub fn stats(rows: &[Value], names: &[String], ids: &[String]) -> Value {
         "comparison": comparison,
     })
 }
-
