@@ -4,8 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::tallies::{ConditionTally, Tallies};
 use crate::intervals::{summary, welch, Moments};
-use crate::store::tallies::{ConditionTally, Tallies};
 
 /// One condition's figures.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

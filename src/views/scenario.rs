@@ -9,8 +9,8 @@ use serde_json::Value;
 use super::conditions::{conditions_of, Comparison, ConditionStats, OutcomeCounts};
 use super::results::{CandidateView, ExpectedCost, MaximalSetView};
 use super::status::{Progress, Status};
+use super::tallies::{ConditionTally, Tallies};
 use crate::intervals::Moments;
-use crate::store::tallies::{ConditionTally, Tallies};
 use implicit_goals_core::learning::Mixture;
 
 /// The scenario body, every field always present (`null` until known).
