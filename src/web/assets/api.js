@@ -217,5 +217,3 @@ export async function studyRows(id, known = null, again = false) {
   }
   return { settled, resume, rows: settled.concat(tail) };
 }
-  return rows;
-}
