@@ -1157,6 +1157,12 @@ components:
         priors: {$ref: '#/components/schemas/Priors'}
         cost: {$ref: '#/components/schemas/Cost'}
         costs: {$ref: '#/components/schemas/Costs'}
+        not_sure_rate: {$ref: '#/components/schemas/NotSureRate'}
+    NotSureRate:
+      type: number
+      minimum: 0
+      exclusiveMaximum: 1
+      description: The chance that a person answers "not sure" to a question, which the strategy plans for; default 0.
     Strategy:
       type: string
       enum: [optimal, query_all]
@@ -1174,7 +1180,7 @@ components:
       description: Per state id, a cost > 0.
       additionalProperties: {type: number, exclusiveMinimum: 0}
     ResolvedOptions:
-      description: The three main options, resolved; prior, priors, cost and costs where the request gave them.
+      description: The three main options, resolved; prior, priors, cost, costs and not_sure_rate where the request gave them.
       type: object
       additionalProperties: false
       required: [achievement, discount, strategy]
@@ -1193,6 +1199,7 @@ components:
         costs:
           type: object
           additionalProperties: {type: number}
+        not_sure_rate: {type: number}
     ScenarioRequest:
       type: object
       additionalProperties: false
@@ -1571,10 +1578,12 @@ components:
           items:
             type: object
             additionalProperties: false
-            required: [state, is_subgoal, answered_at, asked, asked_at, response_ms]
+            required: [state, answered_at, asked, asked_at, response_ms, replaced_at]
+            description: An answer as it was given, with `is_subgoal` or with `not_sure`.
             properties:
               state: {type: string}
               is_subgoal: {type: boolean}
+              not_sure: {type: boolean, const: true}
               answered_at: {type: string, format: date-time}
               asked: {type: boolean, description: 'Asked (`true`) or volunteered.'}
               asked_at:
@@ -1585,7 +1594,11 @@ components:
                 description: The person's time to answer, as their client measured and sent it.
                 type: [integer, 'null']
                 minimum: 0
-        questions: {type: integer, minimum: 0}
+              replaced_at:
+                description: When a change replaced or withdrew it; `null` while it stands.
+                type: [string, 'null']
+                format: date-time
+        questions: {type: integer, minimum: 0, description: The current answers that were asked.}
         outcome_kind: {type: [string, 'null'], enum: [achievable, infeasible, null]}
         subgoals:
           type: array
@@ -1622,10 +1635,18 @@ components:
     AnswerRequest:
       type: object
       additionalProperties: false
-      required: [state, is_subgoal]
+      description: A sure answer (`is_subgoal`) or `not_sure`, exactly one of the two.
+      required: [state]
+      oneOf:
+        - required: [is_subgoal]
+        - required: [not_sure]
       properties:
         state: {type: string, description: A candidate's id.}
         is_subgoal: {type: boolean}
+        not_sure:
+          type: boolean
+          const: true
+          description: The person does not know; the candidate is not asked again.
         response_ms:
           description: The person's time from seeing the question to answering it, in milliseconds, as the client measured it; kept with the answer for the study data.
           type: integer
@@ -1755,10 +1776,15 @@ components:
     Answer:
       type: object
       additionalProperties: false
-      required: [state, is_subgoal]
+      description: A current answer, in the form it was given.
+      required: [state]
+      oneOf:
+        - required: [is_subgoal]
+        - required: [not_sure]
       properties:
         state: {type: string}
         is_subgoal: {type: boolean}
+        not_sure: {type: boolean, const: true}
     NextQuery:
       type: object
       additionalProperties: false
@@ -1852,7 +1878,8 @@ components:
       oneOf:
         - type: object
           additionalProperties: false
-          required: [kind, subgoals, value, value_exact, reach_probability, expected_steps, route, policy]
+          required: [kind, subgoals, value, value_exact, reach_probability, expected_steps, route,
+                     left_out, honour_probability, policy]
           properties:
             kind: {type: string, const: achievable}
             subgoals:
@@ -1873,10 +1900,19 @@ components:
               type: array
               items: {$ref: '#/components/schemas/RouteStop'}
               description: The states of the policy's most probable path from the start to the goal (ties to the fewer steps, then the first in state order), in visiting order, each consecutive repeat once.
+            left_out:
+              type: array
+              items: {type: string}
+              description: The candidates answered "not sure" that the policy cannot honour with the rest, in state order; empty unless nothing was left to ask.
+            honour_probability:
+              type: number
+              minimum: 0
+              maximum: 1
+              description: The chance that none of the left-out candidates is wanted (1 when none is left out).
             policy: {$ref: '#/components/schemas/Policy'}
         - type: object
           additionalProperties: false
-          required: [kind, confirmed, unachievable_core, best_effort]
+          required: [kind, confirmed, unachievable_core, best_effort, left_out, honour_probability]
           properties:
             kind: {type: string, const: infeasible}
             confirmed:
@@ -1889,6 +1925,11 @@ components:
               oneOf:
                 - {$ref: '#/components/schemas/Plan'}
                 - {type: 'null'}
+            left_out:
+              type: array
+              maxItems: 0
+              items: {type: string}
+            honour_probability: {type: number, const: 0}
     Health:
       type: object
       additionalProperties: false

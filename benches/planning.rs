@@ -9,6 +9,7 @@ use implicit_goals_core::achievability::Oracle;
 use implicit_goals_core::bottlenecks::{bottlenecks, candidates, model_groups};
 use implicit_goals_core::maximal::maximal_sets;
 use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::strategy::knowledge::Knowledge;
 use implicit_goals_core::strategy::{QuerySolver, Tier};
 use implicit_goals_core::{
     Achievement, Budget, Planner, SessionRequest, SizeLimits, StrategyKind, Task,
@@ -163,7 +164,10 @@ fn optimal_strategy(bencher: Bencher, n: usize) {
     let model = conflict_family(n, 0.3, 7);
     bencher.bench(|| {
         QuerySolver::independent(StrategyKind::Optimal, Tier::Exact, usize::MAX, &model)
-            .expected_cost(&model, CandidateSet::EMPTY, CandidateSet::EMPTY)
+            .expected_cost(
+                &model,
+                Knowledge::of(CandidateSet::EMPTY, CandidateSet::EMPTY),
+            )
             .expect("unbounded")
     });
 }

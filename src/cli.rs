@@ -10,13 +10,14 @@ use serde_json::{json, Value};
 
 use crate::clock::now_rfc3339;
 use crate::request::{parse_session_request, RequestError};
-use crate::views::body::{Answer, SessionBody, SessionRecord};
+use crate::views::body::{Answer as AnswerView, SessionBody, SessionRecord};
 use crate::views::lexicon::Lexicon;
 use crate::views::options::options_view;
 use crate::views::question::candidate_question;
 use crate::views::status::{Progress, Status};
 use crate::views::step::step_view;
 use crate::views::warnings::session_warnings;
+use implicit_goals_core::strategy::knowledge::Answer;
 use implicit_goals_core::{Budget, PlanError, Planner, Step};
 
 /// A CLI failure, printed to stderr with exit code 2.
@@ -129,7 +130,7 @@ fn shape_hint(robot: &Value, humans: &Value) -> Option<&'static str> {
     }
 }
 
-fn body(loaded: &Loaded, answers: &[Answer], step: &Step) -> Result<SessionBody, CliError> {
+fn body(loaded: &Loaded, answers: &[AnswerView], step: &Step) -> Result<SessionBody, CliError> {
     let planner = &loaded.planner;
     let status = Status::after(step);
     let words = Lexicon::of(planner);
@@ -211,7 +212,7 @@ pub fn solve(
     } else if !std::io::stdin().is_terminal() {
         return Err(CliError::NoTerminal);
     }
-    let mut answers: Vec<(usize, bool)> = Vec::new();
+    let mut answers: Vec<(usize, Answer)> = Vec::new();
     let mut answer_views = Vec::new();
     let mut queries = Vec::new();
     loop {
@@ -225,36 +226,34 @@ pub fn solve(
         let planner = &loaded.planner;
         let state = planner.analysis().candidates[candidate] as usize;
         let info = planner.task().states[state].clone();
-        let yes = match &truth {
-            Some(truth) => truth.contains(&info.id),
+        let answer = match &truth {
+            Some(truth) => Answer::from(truth.contains(&info.id)),
             None => {
                 let words = candidate_question(&Lexicon::of(planner), candidate);
                 ask_person(&words.question, &words.explanation)?
             }
         };
         queries.push(info.id.clone());
-        answers.push((candidate, yes));
-        answer_views.push(Answer {
-            state: info.id,
-            is_subgoal: yes,
-        });
+        answers.push((candidate, answer));
+        answer_views.push(AnswerView::of(&info.id, answer));
     }
 }
 
-fn ask_person(question: &str, explanation: &str) -> Result<bool, CliError> {
+fn ask_person(question: &str, explanation: &str) -> Result<Answer, CliError> {
     let stdin = std::io::stdin();
     let mut stderr = std::io::stderr();
     loop {
-        write!(stderr, "{explanation}\n{question} [y/n] ")?;
+        write!(stderr, "{explanation}\n{question} [y/n/?] ")?;
         stderr.flush()?;
         let mut line = String::new();
         if stdin.lock().read_line(&mut line)? == 0 {
             return Err(CliError::NoTerminal);
         }
         match line.trim().to_ascii_lowercase().as_str() {
-            "y" | "yes" => return Ok(true),
-            "n" | "no" => return Ok(false),
-            _ => writeln!(stderr, "Please answer y or n.")?,
+            "y" | "yes" => return Ok(Answer::Yes),
+            "n" | "no" => return Ok(Answer::No),
+            "?" | "not sure" => return Ok(Answer::NotSure),
+            _ => writeln!(stderr, "Please answer y, n, or ? when you are not sure.")?,
         }
     }
 }

@@ -22,7 +22,14 @@ pub const FIELDS: [&str; 2] = ["conditions", "replace_abandoned"];
 
 /// The options a condition may set: the rest are the scenario's, since
 /// the analysis all conditions share depends on them.
-pub const CONDITION_OPTIONS: [&str; 5] = ["strategy", "prior", "priors", "cost", "costs"];
+pub const CONDITION_OPTIONS: [&str; 6] = [
+    "strategy",
+    "prior",
+    "priors",
+    "cost",
+    "costs",
+    "not_sure_rate",
+];
 
 /// The options only a scenario sets.
 const SCENARIO_OPTIONS: [&str; 2] = ["achievement", "discount"];

@@ -86,7 +86,7 @@ enum Command {
     /// Asks the questions on the terminal, then prints the finished session; no server.
     ///
     /// Without --subgoals, each question is written to standard error with
-    /// the reason it is asked, and read back as y or n from standard input,
+    /// the reason it is asked, and read back as y, n or ? (not sure) from standard input,
     /// until the session is finished. Standard input must then be a
     /// terminal: otherwise (a pipe, a file, /dev/null) `solve` asks nothing
     /// and stops with exit status 2, saying to pass --subgoals. With

@@ -6,25 +6,71 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Deserializer, Serialize};
 
 use implicit_goals_core::fields::pointer_join;
-use implicit_goals_core::shapes::ObjectOnly;
+use implicit_goals_core::shapes::{present, ObjectOnly};
+use implicit_goals_core::strategy::knowledge::Answer;
 use implicit_goals_core::SizeLimits;
 use implicit_goals_core::{FieldError, SessionRequest, Task};
 
 use crate::conditions::{self, Conditions};
 use crate::participation::{self, Participation};
 
-/// An answer to one candidate: the body of `POST …/answers`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// An answer to one candidate: the body of `POST …/answers`, read by
+/// [`read_answer`].
+#[derive(Debug, Clone)]
 pub struct AnswerInput {
     /// The candidate's state id.
     pub state: String,
-    /// Whether the user wants the route to pass through it.
-    pub is_subgoal: bool,
+    /// Yes, no or not sure.
+    pub answer: Answer,
     /// The person's time from seeing the question to answering it, in
     /// milliseconds, as the client measured it: 0..=86,400,000.
-    #[serde(default, deserialize_with = "response_time")]
     pub response_ms: Option<i64>,
+}
+
+/// The body of `POST …/answers` as posted.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AnswerBody {
+    state: String,
+    #[serde(default, deserialize_with = "present")]
+    is_subgoal: Option<bool>,
+    #[serde(default, deserialize_with = "present")]
+    not_sure: Option<bool>,
+    #[serde(default, deserialize_with = "response_time")]
+    response_ms: Option<i64>,
+}
+
+/// Reads the body of `POST …/answers`.
+pub fn read_answer(bytes: &[u8]) -> Result<AnswerInput, RequestError> {
+    let body: AnswerBody = from_json(bytes)?;
+    let answer =
+        answer_of(body.is_subgoal, body.not_sure).map_err(|e| RequestError::Invalid(vec![e]))?;
+    Ok(AnswerInput {
+        state: body.state,
+        answer,
+        response_ms: body.response_ms,
+    })
+}
+
+/// The answer that `is_subgoal` or `not_sure` gives: exactly one of them,
+/// and `not_sure` only ever `true`.
+pub fn answer_of(is_subgoal: Option<bool>, not_sure: Option<bool>) -> Result<Answer, FieldError> {
+    match (is_subgoal, not_sure) {
+        (Some(yes), None) => Ok(Answer::from(yes)),
+        (None, Some(true)) => Ok(Answer::NotSure),
+        (None, Some(false)) => Err(FieldError::new(
+            "/not_sure",
+            "not_sure is only ever true; a sure answer is is_subgoal: true or false",
+        )),
+        (Some(_), Some(_)) => Err(FieldError::new(
+            "/not_sure",
+            "an answer is is_subgoal or not_sure: true, not both",
+        )),
+        (None, None) => Err(FieldError::new(
+            "/is_subgoal",
+            "an answer needs is_subgoal (true or false) or not_sure: true",
+        )),
+    }
 }
 
 /// The longest response time an answer may report: a day.

@@ -12,7 +12,7 @@ use super::wait::{requested_wait, Wait};
 use crate::entity_tags::none_match;
 use crate::operations::{self, hold, is_computing, Access, NextQueryOr, SessionId};
 use crate::problem::Problem;
-use crate::request::{from_json, AnswerInput};
+use crate::request::read_answer;
 use crate::state::AppState;
 use crate::views::body::SessionBody;
 use crate::views::question::CandidateQuestion;
@@ -204,6 +204,6 @@ pub async fn answer(
     JsonBytes(bytes): JsonBytes,
 ) -> Result<Json<SessionBody>, Problem> {
     let id = SessionId::parse(&id)?;
-    let input: AnswerInput = from_json(&bytes)?;
+    let input = read_answer(&bytes)?;
     Ok(Json(operations::answer(&state, &id, input).await?))
 }

@@ -15,7 +15,7 @@ use super::schemas::{component, object, session_id, with_definitions};
 use crate::examples::{example, EXAMPLES};
 use crate::operations::{self, NextQueryOr, MAX_WAIT_SECS};
 use crate::problem::Problem;
-use crate::request::{from_json, AnswerInput, MAX_RESPONSE_MS};
+use crate::request::{from_json, read_answer, MAX_RESPONSE_MS};
 use crate::state::AppState;
 use implicit_goals_core::FieldError;
 
@@ -43,7 +43,8 @@ calling again and again. When there is no question, the session itself comes bac
 
 const ANSWER: &str = "Record the user's answer to the question about `state` (a candidate of \
 the session, normally the `state` of the question `next_question` gave): `is_subgoal` true if \
-the user wants the route to pass through it, false if not. Returns the updated session: its \
+the user wants the route to pass through it, false if not; or `not_sure` true, instead, if the \
+user does not know (that question is not asked again). Returns the updated session: its \
 `next_query` is the next question to ask, or `status` is \"finished\" and `outcome` holds the \
 plan. Giving the same answer again changes nothing; a different answer to a state already \
 answered is an error, as is a state that is not a candidate.";
@@ -146,7 +147,12 @@ fn build() -> Vec<Tool> {
                     "state": {"type": "string", "description": "The candidate's state id."},
                     "is_subgoal": {
                         "type": "boolean",
-                        "description": "Whether the user wants the route to pass through it.",
+                        "description": "Whether the user wants the route to pass through it (leave out for not sure).",
+                    },
+                    "not_sure": {
+                        "type": "boolean",
+                        "const": true,
+                        "description": "true when the user does not know (instead of is_subgoal).",
                     },
                     "response_ms": {
                         "type": "integer",
@@ -155,7 +161,7 @@ fn build() -> Vec<Tool> {
                         "description": "The user's time to answer, in milliseconds, if measured.",
                     },
                 }),
-                &["session_id", "state", "is_subgoal"],
+                &["session_id", "state"],
             )),
         )
         .with_raw_output_schema(session_output()),
@@ -188,16 +194,6 @@ struct NextQuestionArgs {
     session_id: String,
     #[serde(default)]
     wait: Option<f64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct AnswerArgs {
-    session_id: String,
-    state: String,
-    is_subgoal: bool,
-    #[serde(default, deserialize_with = "crate::request::response_time")]
-    response_ms: Option<i64>,
 }
 
 /// The arguments of a call as `T`, with errors that point at the argument.
@@ -321,13 +317,13 @@ async fn dispatch(
             )
         }
         "answer" => {
-            let a: AnswerArgs = arguments(args)?;
+            // The arguments besides the session are the answer's body.
+            let mut body = args.clone();
+            let session = Map::from_iter(body.remove_entry("session_id"));
+            let a: SessionArgs = arguments(&session)?;
             let id = operations::SessionId::parse(&a.session_id)?;
-            let input = AnswerInput {
-                state: a.state,
-                is_subgoal: a.is_subgoal,
-                response_ms: a.response_ms,
-            };
+            let bytes = serde_json::to_vec(&body).expect("a JSON object serializes");
+            let input = read_answer(&bytes)?;
             Ok(success(&operations::answer(state, &id, input).await?))
         }
         "get_session" => {

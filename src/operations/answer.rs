@@ -21,6 +21,7 @@ use crate::views::body::SessionBody;
 use crate::views::lexicon::Lexicon;
 use crate::views::status::Status;
 use crate::views::warnings::warning_text;
+use implicit_goals_core::strategy::knowledge::Answer;
 use implicit_goals_core::{FieldError, PlanError, Planner};
 use tokio::sync::OwnedMutexGuard;
 
@@ -143,17 +144,27 @@ fn decide(
         )]));
     }
     if let Some(previous) = answers.iter().find(|a| a.state == input.state) {
-        if previous.is_subgoal == input.is_subgoal {
+        if previous.answer == input.answer {
             return Ok(Decided::Repeat);
         }
         return Err(Problem::conflict(format!(
-            "{:?} was already answered with is_subgoal = {}",
-            input.state, previous.is_subgoal
+            "{:?} was already answered {}",
+            input.state,
+            answer_words(previous.answer)
         )));
     }
     refuse(Needs::NewAnswer, row.status, row.failure.as_deref())?;
     let asked = asking(&step.0, words).is_some_and(|state| state == input.state);
     Ok(Decided::New { asked })
+}
+
+/// An answer as the field that gave it: `with is_subgoal = true`, or
+/// `not sure`.
+fn answer_words(answer: Answer) -> String {
+    match answer.is_subgoal() {
+        Some(yes) => format!("with is_subgoal = {yes}"),
+        None => "not sure".to_owned(),
+    }
 }
 
 async fn answer_once(
@@ -200,10 +211,10 @@ async fn transition(
     let planner = (context.planner.as_ref())
         .map(|p| p.planner.clone())
         .ok_or_else(|| Problem::internal(format!("session {} has no planner", row.id)))?;
-    let mut all: Vec<(String, bool)> = (context.answers.iter())
-        .map(|a| (a.state.clone(), a.is_subgoal))
+    let mut all: Vec<(String, Answer)> = (context.answers.iter())
+        .map(|a| (a.state.clone(), a.answer))
         .collect();
-    all.push((input.state.clone(), input.is_subgoal));
+    all.push((input.state.clone(), input.answer));
     let deadline = std::time::Instant::now() + state.settings.request_timeout;
     let stepped = run_blocking(move || {
         let mut planner = planner
@@ -233,7 +244,7 @@ async fn transition(
         session: row.id.clone(),
         position: context.answers.len(),
         state: input.state.clone(),
-        is_subgoal: input.is_subgoal,
+        answer: input.answer,
         asked,
         status: stepped.status,
         step: stepped.step,
@@ -371,13 +382,13 @@ struct Stepped {
 /// The step after `answers`.
 fn next_step(
     planner: &mut Planner,
-    answers: &[(String, bool)],
+    answers: &[(String, Answer)],
     deadline: std::time::Instant,
 ) -> Result<Stepped, Problem> {
     let (tier_before, warnings_before) =
         (planner.analysis().tier, planner.analysis().warnings.len());
     let mut indexed = Vec::with_capacity(answers.len());
-    for (state, is_subgoal) in answers {
+    for (state, answer) in answers {
         let candidate = planner
             .task()
             .index
@@ -386,7 +397,7 @@ fn next_step(
             .ok_or_else(|| {
                 Problem::internal(format!("stored answer for non-candidate {state:?}"))
             })?;
-        indexed.push((candidate, *is_subgoal));
+        indexed.push((candidate, *answer));
     }
     let step = planner
         .step(&indexed, Some(deadline))
@@ -443,7 +454,7 @@ mod tests {
         let answers = (answers.iter())
             .map(|&(state, is_subgoal)| AnswerRow {
                 state: state.into(),
-                is_subgoal,
+                answer: Answer::from(is_subgoal),
             })
             .collect();
         (row, answers)
@@ -452,7 +463,7 @@ mod tests {
     fn input(state: &str, is_subgoal: bool) -> AnswerInput {
         AnswerInput {
             state: state.into(),
-            is_subgoal,
+            answer: Answer::from(is_subgoal),
             response_ms: None,
         }
     }
@@ -499,7 +510,7 @@ mod tests {
             session: "s".into(),
             position: 0,
             state: "a".into(),
-            is_subgoal: true,
+            answer: Answer::Yes,
             asked: true,
             status: Status::Finished,
             step: step.clone(),
@@ -520,6 +531,6 @@ mod tests {
         assert_eq!(row.analysis.as_deref(), Some("{}"));
         assert_eq!(row.warnings.0, ["a warning"]);
         assert_eq!(answers.len(), 1);
-        assert!(answers[0].state == "a" && answers[0].is_subgoal);
+        assert!(answers[0].state == "a" && answers[0].answer == Answer::Yes);
     }
 }

@@ -89,10 +89,7 @@ pub(super) async fn body_of(
         options: row.options.0.clone(),
         answers: answers
             .iter()
-            .map(|a| Answer {
-                state: a.state.clone(),
-                is_subgoal: a.is_subgoal,
-            })
+            .map(|a| Answer::of(&a.state, a.answer))
             .collect(),
         failure: row.failure.clone(),
         warnings: row.warnings.0.clone(),

@@ -18,6 +18,7 @@ use crate::views::lexicon::Lexicon;
 use crate::views::status::Status;
 use crate::views::study::StudyRow;
 use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::strategy::knowledge::Answer;
 
 /// The most sessions a page holds.
 pub const MAX_PAGE: i64 = 1000;
@@ -151,12 +152,13 @@ pub(super) async fn finished_answers(
         .iter()
         .map(|row| {
             let (mut known, mut denied) = (CandidateSet::EMPTY, CandidateSet::EMPTY);
-            for answer in &row.answers {
-                if let Some(i) = ids.iter().position(|id| *id == answer.state) {
-                    if answer.is_subgoal {
-                        known.insert(i);
-                    } else {
-                        denied.insert(i);
+            for answer in row.answers.iter().filter(|a| a.replaced_at.is_none()) {
+                if let Some(i) = ids.iter().position(|id| *id == answer.given.state) {
+                    // Learning reads only sure answers.
+                    match answer.given.answer() {
+                        Answer::Yes => known.insert(i),
+                        Answer::No => denied.insert(i),
+                        Answer::NotSure => {}
                     }
                 }
             }
@@ -201,7 +203,9 @@ fn row_of(
         created_at: row.created_at,
         finished_at: row.finished_at,
         prior_version: row.prior_version,
-        questions: answers.iter().filter(|a| a.asked).count(),
+        questions: (answers.iter())
+            .filter(|a| a.asked && a.replaced_at.is_none())
+            .count(),
         answers,
         outcome_kind,
         subgoals,

@@ -140,7 +140,9 @@ impl PgStore {
                     participant, abandons_at, abandon_after, closed_at, condition,
                     CASE WHEN answer_count = 0 THEN '[]'
                          ELSE (SELECT json_agg(json_build_array(state, is_subgoal) ORDER BY position)
-                               FROM answers WHERE session_id = sessions.id)::text END AS answers
+                               FROM answers
+                               WHERE session_id = sessions.id AND replaced_at IS NULL)::text
+                    END AS answers
              FROM sessions WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)",
         )
         .bind(id)
@@ -325,7 +327,8 @@ impl PgStore {
             "SELECT seq, id, status, created_at, finished_at, prior_version, name, condition, step,
                     participant, attributes, consented_at, abandons_at,
                     COALESCE((SELECT json_agg(json_build_array(state, is_subgoal, answered_at,
-                                                               asked, asked_at, response_ms)
+                                                               asked, asked_at, response_ms,
+                                                               replaced_at)
                                               ORDER BY position)
                               FROM answers WHERE session_id = sessions.id)::text, '[]') AS answers
              FROM sessions
@@ -465,7 +468,7 @@ async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
     .bind(
         round_answers
             .iter()
-            .map(|a| a.is_subgoal)
+            .map(|a| a.answer.is_subgoal())
             .collect::<Vec<_>>(),
     )
     .bind(round_answers.iter().map(|a| a.asked).collect::<Vec<_>>())

@@ -10,9 +10,11 @@ use super::columns::{stored_by_name, Named};
 use super::steps::{StepRecord, StoredStep};
 
 use crate::conditions::BlockOrder;
+use crate::views::body::Answer as Given;
 use crate::views::results::ResultsView;
 use crate::views::status::{Progress, Status};
 use crate::views::study::StudyAnswer;
+use implicit_goals_core::strategy::knowledge::Answer;
 
 /// A stored session.
 #[derive(Debug, Clone, FromRow)]
@@ -134,7 +136,8 @@ impl SessionRow {
     }
 }
 
-/// A session row with its answers as a JSON array of `[state, bool]`.
+/// A session row with its answers as a JSON array of `[state, is_subgoal]`
+/// (`null`: not sure).
 #[derive(FromRow)]
 pub(super) struct StoredSession {
     #[sqlx(flatten)]
@@ -144,22 +147,25 @@ pub(super) struct StoredSession {
 
 impl StoredSession {
     pub(super) fn into_parts(self) -> Result<(SessionRow, Vec<AnswerRow>), StoreError> {
-        let answers: Vec<(String, bool)> = serde_json::from_str(&self.answers)?;
+        let answers: Vec<(String, Option<bool>)> = serde_json::from_str(&self.answers)?;
         let answers = answers
             .into_iter()
-            .map(|(state, is_subgoal)| AnswerRow { state, is_subgoal })
+            .map(|(state, is_subgoal)| AnswerRow {
+                state,
+                answer: Answer::of_is_subgoal(is_subgoal),
+            })
             .collect();
         Ok((self.row, answers))
     }
 }
 
 /// A stored answer.
-#[derive(Debug, Clone, FromRow)]
+#[derive(Debug, Clone)]
 pub struct AnswerRow {
     /// Candidate id.
     pub state: String,
     /// The answer.
-    pub is_subgoal: bool,
+    pub answer: Answer,
 }
 
 /// A claimed job.
@@ -407,7 +413,8 @@ pub struct StudyRecord {
     /// When it is abandoned unless answered (milliseconds since the epoch).
     pub abandons_at: Option<i64>,
     /// Its answers in order, as a JSON array of
-    /// `[state, is_subgoal, answered_at, asked, asked_at, response_ms]`.
+    /// `[state, is_subgoal, answered_at, asked, asked_at, response_ms,
+    /// replaced_at]`.
     pub answers: String,
 }
 
@@ -416,23 +423,26 @@ impl StudyRecord {
     pub fn timed_answers(&self) -> Result<Vec<StudyAnswer>, StoreError> {
         type Stored = (
             String,
-            bool,
+            Option<bool>,
             String,
             Option<bool>,
             Option<String>,
             Option<i64>,
+            Option<String>,
         );
         let raw: Vec<Stored> = serde_json::from_str(&self.answers)?;
         Ok(raw
             .into_iter()
             .map(
-                |(state, is_subgoal, answered_at, asked, asked_at, response_ms)| StudyAnswer {
-                    state,
-                    is_subgoal,
-                    answered_at,
-                    asked: asked.unwrap_or(true),
-                    asked_at,
-                    response_ms,
+                |(state, is_subgoal, answered_at, asked, asked_at, response_ms, replaced_at)| {
+                    StudyAnswer {
+                        given: Given::of(&state, Answer::of_is_subgoal(is_subgoal)),
+                        answered_at,
+                        asked: asked.unwrap_or(true),
+                        asked_at,
+                        response_ms,
+                        replaced_at,
+                    }
                 },
             )
             .collect())
@@ -494,7 +504,7 @@ pub struct RecordedAnswer {
     /// Candidate id.
     pub state: String,
     /// The answer.
-    pub is_subgoal: bool,
+    pub answer: Answer,
     /// Whether it answered the question asked (not volunteered).
     pub asked: bool,
     /// The session's status after it.
@@ -550,7 +560,7 @@ impl RecordedAnswer {
         }
         answers.push(AnswerRow {
             state: self.state.clone(),
-            is_subgoal: self.is_subgoal,
+            answer: self.answer,
         });
     }
 }

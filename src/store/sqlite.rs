@@ -24,6 +24,14 @@ use super::tallies;
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
 
+/// An answer's `is_subgoal` as JSON text: `true`, `false`, or `null` for
+/// "not sure".
+macro_rules! answer_json {
+    () => {
+        "CASE is_subgoal WHEN 1 THEN 'true' WHEN 0 THEN 'false' ELSE 'null' END"
+    };
+}
+
 /// The SQLite store.
 #[derive(Debug, Clone)]
 pub struct SqliteStore {
@@ -106,16 +114,17 @@ impl SqliteStore {
         id: &str,
         now: i64,
     ) -> Result<Option<StoredSession>, StoreError> {
-        sqlx::query_as::<_, StoredSession>(
+        sqlx::query_as::<_, StoredSession>(concat!(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at, kind, scenario_id, prior_version, name,
                     participant, abandons_at, abandon_after, closed_at, condition,
-                    (SELECT json_group_array(
-                        json_array(state, json(CASE WHEN is_subgoal THEN 'true' ELSE 'false' END))
-                        ORDER BY position)
-                     FROM answers WHERE session_id = sessions.id) AS answers
-             FROM sessions WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)",
-        )
+                    (SELECT json_group_array(json_array(state, json(",
+            answer_json!(),
+            ")) ORDER BY position)
+                     FROM answers WHERE session_id = sessions.id AND replaced_at IS NULL)
+                    AS answers
+             FROM sessions WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)"
+        ))
         .bind(id)
         .bind(now)
         .fetch_optional(&self.pool)
@@ -261,7 +270,7 @@ impl SqliteStore {
             .bind(&answer.session)
             .bind(answer.position as i64)
             .bind(&answer.state)
-            .bind(answer.is_subgoal)
+            .bind(answer.answer.is_subgoal())
             .bind(&now)
             .bind(answer.asked)
             .bind(&shown_at)
@@ -303,15 +312,17 @@ impl SqliteStore {
         after: i64,
         limit: i64,
     ) -> Result<Vec<StudyRecord>, StoreError> {
-        sqlx::query_as::<_, StudyRecord>(
+        sqlx::query_as::<_, StudyRecord>(concat!(
             "SELECT seq, id, status, created_at, finished_at, prior_version, name, condition, step,
                     participant, attributes, consented_at, abandons_at,
                     (SELECT json_group_array(json_array(
-                        state, json(CASE WHEN is_subgoal THEN 'true' ELSE 'false' END),
+                        state, json(",
+            answer_json!(),
+            "),
                         answered_at,
                         CASE WHEN asked IS NULL THEN NULL
                              WHEN asked THEN json('true') ELSE json('false') END,
-                        asked_at, response_ms)
+                        asked_at, response_ms, replaced_at)
                         ORDER BY position)
                      FROM answers WHERE session_id = sessions.id) AS answers
              FROM sessions
@@ -320,8 +331,8 @@ impl SqliteStore {
                            WHEN 1 THEN status = 'finished'
                                 OR (status = 'awaiting_answer' AND abandons_at <= $5)
                            ELSE 1 END
-             ORDER BY seq LIMIT $3",
-        )
+             ORDER BY seq LIMIT $3"
+        ))
         .bind(scenario)
         .bind(after)
         .bind(limit)

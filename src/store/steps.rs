@@ -38,10 +38,16 @@ pub enum StepRecord {
         /// The answers it comes after.
         asked_so_far: usize,
     },
-    /// Finished: a policy honours `K ∪ U`.
+    /// Finished: a policy honours `K ∪ U ∪ S`, or what is kept of it.
     Achievable {
         /// The policy.
         plan: PlanRecord,
+        /// The "not sure" candidates it leaves out (states).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        left_out: Vec<u32>,
+        /// The chance that none of them is wanted.
+        #[serde(default = "certain")]
+        honour_probability: f64,
     },
     /// Finished: what the user confirmed is not achievable.
     Infeasible {
@@ -52,6 +58,11 @@ pub enum StepRecord {
         /// The best policy among the maximal achievable subsets of `K`.
         best_effort: Option<PlanRecord>,
     },
+}
+
+/// The honour probability of a record stored before there was one.
+fn certain() -> f64 {
+    1.0
 }
 
 /// A policy with what it honours and how it behaves.
@@ -86,8 +97,14 @@ impl StepRecord {
                 expected_remaining_cost: *expected_remaining_cost,
                 asked_so_far,
             },
-            Step::Finished(Outcome::Achievable(plan)) => StepRecord::Achievable {
+            Step::Finished(Outcome::Achievable {
+                plan,
+                left_out,
+                honour_probability,
+            }) => StepRecord::Achievable {
                 plan: PlanRecord::of(plan),
+                left_out: left_out.clone(),
+                honour_probability: *honour_probability,
             },
             Step::Finished(Outcome::Infeasible {
                 confirmed,
@@ -115,9 +132,18 @@ impl StepRecord {
                 },
                 *asked_so_far,
             ),
-            StepRecord::Achievable { plan } => {
-                (Step::Finished(Outcome::Achievable(plan.policy())), 0)
-            }
+            StepRecord::Achievable {
+                plan,
+                left_out,
+                honour_probability,
+            } => (
+                Step::Finished(Outcome::Achievable {
+                    plan: plan.policy(),
+                    left_out: left_out.clone(),
+                    honour_probability: *honour_probability,
+                }),
+                0,
+            ),
             StepRecord::Infeasible {
                 confirmed,
                 unachievable_core,
@@ -146,7 +172,7 @@ impl StepRecord {
     pub fn ending(&self) -> Option<(&'static str, &[u32])> {
         match self {
             StepRecord::Ask { .. } => None,
-            StepRecord::Achievable { plan } => Some(("achievable", &plan.subgoals)),
+            StepRecord::Achievable { plan, .. } => Some(("achievable", &plan.subgoals)),
             StepRecord::Infeasible { best_effort, .. } => Some((
                 "infeasible",
                 best_effort.as_ref().map_or(&[][..], |p| &p.subgoals),
@@ -217,7 +243,7 @@ mod tests {
                 let Step::Ask { candidate, .. } = step else {
                     break;
                 };
-                answers.push((candidate, truth.contains(candidate)));
+                answers.push((candidate, truth.contains(candidate).into()));
             }
         }
         steps
@@ -245,10 +271,12 @@ mod tests {
                             assert_eq!(at, answers);
                             asked += 1;
                         }
-                        Step::Finished(Outcome::Achievable(plan)) if plan.order.is_some() => {
+                        Step::Finished(Outcome::Achievable { plan, .. })
+                            if plan.order.is_some() =>
+                        {
                             ordered += 1
                         }
-                        Step::Finished(Outcome::Achievable(_)) => exact += 1,
+                        Step::Finished(Outcome::Achievable { .. }) => exact += 1,
                         Step::Finished(Outcome::Infeasible { .. }) => infeasible += 1,
                     }
                 }

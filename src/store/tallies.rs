@@ -24,8 +24,8 @@ pub use crate::views::tallies::{CandidateTally, ConditionTally, QuestionTally, T
 pub const BUCKET_MS: i64 = 256;
 
 /// Which of a session's answers were asked (answers stored before that was
-/// recorded were all asked).
-const ASKED: &str = "(a.asked IS NULL OR a.asked)";
+/// recorded were all asked), of its current ones.
+const ASKED: &str = "(a.asked IS NULL OR a.asked) AND a.replaced_at IS NULL";
 
 /// The statements that add a finished session's figures, with `$1` the
 /// session and `$2` the sign (`1` to add, `-1` to take away); the first
@@ -66,9 +66,9 @@ static FINISH_STATEMENTS: LazyLock<[String; 5]> = LazyLock::new(|| {
              SELECT s.scenario_id, COALESCE(s.condition, 'default'), a.state,
                     $2 * SUM(CASE WHEN {ASKED} THEN 1 ELSE 0 END),
                     $2 * SUM(CASE WHEN a.is_subgoal THEN 1 ELSE 0 END),
-                    $2 * SUM(CASE WHEN a.is_subgoal THEN 0 ELSE 1 END)
+                    $2 * SUM(CASE WHEN NOT a.is_subgoal THEN 1 ELSE 0 END)
              FROM answers a JOIN sessions s ON s.id = a.session_id
-             WHERE a.session_id = $1 AND s.scenario_id IS NOT NULL
+             WHERE a.session_id = $1 AND s.scenario_id IS NOT NULL AND a.replaced_at IS NULL
              GROUP BY s.scenario_id, s.condition, a.state
              ON CONFLICT (scenario_id, condition, state) DO UPDATE SET
                  asked = candidate_tallies.asked + excluded.asked,

@@ -4,18 +4,41 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use implicit_goals_core::strategy::knowledge::Answer as CoreAnswer;
+
 use super::policy::OutcomeView;
 use super::results::{CandidateView, ExpectedCost, MaximalSetView, ResultsView};
 use super::status::{Progress, Status};
 use super::step::{NextQuery, StepView};
 
-/// One entry of `answers`.
+/// One entry of `answers`, in the form it was given: `{"state",
+/// "is_subgoal"}` or `{"state", "not_sure": true}`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Answer {
     /// Candidate id.
     pub state: String,
-    /// The user's answer.
-    pub is_subgoal: bool,
+    /// A sure answer.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub is_subgoal: Option<bool>,
+    /// `true` for "not sure".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub not_sure: Option<bool>,
+}
+
+impl Answer {
+    /// The answer it gives.
+    pub fn answer(&self) -> CoreAnswer {
+        CoreAnswer::of_is_subgoal(self.is_subgoal)
+    }
+
+    /// The entry of `answer` about `state`.
+    pub fn of(state: &str, answer: CoreAnswer) -> Answer {
+        Answer {
+            state: state.to_owned(),
+            is_subgoal: answer.is_subgoal(),
+            not_sure: (answer == CoreAnswer::NotSure).then_some(true),
+        }
+    }
 }
 
 /// Where a finished session of a scenario sends its participant.

@@ -82,7 +82,9 @@ impl Lexicon {
         };
         match step {
             Step::Ask { candidate, .. } => *candidate < candidates,
-            Step::Finished(Outcome::Achievable(p)) => plan(p),
+            Step::Finished(Outcome::Achievable {
+                plan: p, left_out, ..
+            }) => plan(p) && left_out.iter().all(state),
             Step::Finished(Outcome::Infeasible {
                 confirmed,
                 unachievable_core,

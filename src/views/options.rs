@@ -6,8 +6,8 @@ use implicit_goals_core::input::OptionsInput;
 use implicit_goals_core::validate::options::{Options, Prior};
 
 /// The session's `options` (docs/api.md, Options): the three every session shows, with
-/// defaults filled in, and `prior`, `priors`, `cost`, `costs` only where the
-/// request gave them.
+/// defaults filled in, and `prior`, `priors`, `cost`, `costs`,
+/// `not_sure_rate` only where the request gave them.
 pub fn options_view(options: &Options, given: Option<&OptionsInput>) -> Value {
     fn by_id(entries: &[(String, u32, f64)]) -> Value {
         Value::Object(
@@ -39,6 +39,9 @@ pub fn options_view(options: &Options, given: Option<&OptionsInput>) -> Value {
     }
     if gave(|o| o.costs.is_some()) {
         view.insert("costs".into(), by_id(&options.costs));
+    }
+    if gave(|o| o.not_sure_rate.is_some()) {
+        view.insert("not_sure_rate".into(), Value::from(options.not_sure_rate));
     }
     Value::Object(view)
 }

@@ -96,6 +96,12 @@ pub enum OutcomeView {
         expected_steps: Option<f64>,
         /// The states of its most probable path from the start to the goal.
         route: Vec<RouteStop>,
+        /// The "not sure" candidates it leaves out, in state order.
+        #[serde(default)]
+        left_out: Vec<String>,
+        /// The chance that none of them is wanted.
+        #[serde(default = "certain")]
+        honour_probability: f64,
         /// Its policy.
         policy: PolicyView,
     },
@@ -107,7 +113,18 @@ pub enum OutcomeView {
         unachievable_core: Vec<String>,
         /// Best effort among maximal achievable subsets of `K`.
         best_effort: Option<PlanView>,
+        /// Always empty.
+        #[serde(default)]
+        left_out: Vec<String>,
+        /// Always 0: nothing honours what the user confirmed.
+        #[serde(default)]
+        honour_probability: f64,
     },
+}
+
+/// The honour probability of an outcome stored before there was one.
+fn certain() -> f64 {
+    1.0
 }
 
 fn ids(task: &Task, states: &[u32]) -> Vec<String> {
@@ -164,7 +181,11 @@ fn plan_view(words: &Lexicon, plan: &PolicyFor) -> PlanView {
 pub(super) fn outcome_view(words: &Lexicon, outcome: &Outcome) -> OutcomeView {
     let task = words.task();
     match outcome {
-        Outcome::Achievable(plan) => {
+        Outcome::Achievable {
+            plan,
+            left_out,
+            honour_probability,
+        } => {
             let plan = plan_view(words, plan);
             OutcomeView::Achievable {
                 subgoals: plan.subgoals,
@@ -173,6 +194,8 @@ pub(super) fn outcome_view(words: &Lexicon, outcome: &Outcome) -> OutcomeView {
                 reach_probability: plan.reach_probability,
                 expected_steps: plan.expected_steps,
                 route: plan.route,
+                left_out: ids(task, left_out),
+                honour_probability: *honour_probability,
                 policy: plan.policy,
             }
         }
@@ -184,6 +207,8 @@ pub(super) fn outcome_view(words: &Lexicon, outcome: &Outcome) -> OutcomeView {
             confirmed: ids(task, confirmed),
             unachievable_core: ids(task, unachievable_core),
             best_effort: best_effort.as_ref().map(|p| plan_view(words, p)),
+            left_out: Vec::new(),
+            honour_probability: 0.0,
         },
     }
 }

@@ -3,6 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use implicit_goals_core::strategy::knowledge::Answer;
+
+use super::body::Answer as Given;
 use super::policy::OutcomeView;
 use super::status::Status;
 use super::step::StepView;
@@ -18,9 +21,10 @@ pub struct StudyRow {
     pub finished_at: Option<String>,
     /// The version of the prior it was asked under.
     pub prior_version: Option<i64>,
-    /// Its answers in order, with the time each arrived.
+    /// Its answers in order, with the time each arrived: every answer
+    /// given, those a change replaced with `replaced_at`.
     pub answers: Vec<StudyAnswer>,
-    /// The answers that were asked, not volunteered.
+    /// The current answers that were asked, not volunteered.
     pub questions: usize,
     /// `achievable` or `infeasible`.
     pub outcome_kind: Option<String>,
@@ -46,10 +50,9 @@ pub struct StudyRow {
 /// One answer of the study data.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct StudyAnswer {
-    /// Candidate id.
-    pub state: String,
-    /// The answer.
-    pub is_subgoal: bool,
+    /// The candidate and the answer, in the form it was given.
+    #[serde(flatten)]
+    pub given: Given,
     /// RFC 3339: when it arrived.
     pub answered_at: String,
     /// Whether it answered the question asked (`false`: volunteered).
@@ -58,6 +61,8 @@ pub struct StudyAnswer {
     pub asked_at: Option<String>,
     /// The person's time to answer, as their client measured it.
     pub response_ms: Option<i64>,
+    /// RFC 3339: when a change replaced or withdrew it (none: it stands).
+    pub replaced_at: Option<String>,
 }
 
 /// A session's outcome kind and the subgoals its policy honours.
@@ -167,14 +172,19 @@ pub fn answer_rows(row: &StudyRow, label: impl Fn(&str) -> String) -> Vec<Answer
             participant: row.participant.clone(),
             condition: row.condition.clone(),
             position,
-            state: answer.state.clone(),
-            label: label(&answer.state),
-            answer: if answer.is_subgoal { "yes" } else { "no" }.to_owned(),
+            state: answer.given.state.clone(),
+            label: label(&answer.given.state),
+            answer: match answer.given.answer() {
+                Answer::Yes => "yes",
+                Answer::No => "no",
+                Answer::NotSure => "not_sure",
+            }
+            .to_owned(),
             asked: answer.asked,
             asked_at: answer.asked_at.clone(),
             answered_at: answer.answered_at.clone(),
             response_ms: answer.response_ms,
-            replaced_at: None,
+            replaced_at: answer.replaced_at.clone(),
         })
         .collect()
 }

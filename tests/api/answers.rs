@@ -183,7 +183,7 @@ async fn answers_committed_together_are_each_checked_at_their_position() {
         session: session.to_owned(),
         position,
         state: state.to_owned(),
-        is_subgoal: false,
+        answer: implicit_goals_core::strategy::knowledge::Answer::No,
         asked: false,
         status: Status::AwaitingAnswer,
         step: StepRecord::Ask {

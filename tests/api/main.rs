@@ -26,6 +26,7 @@ mod mcp;
 mod messages;
 mod metrics;
 mod migrations;
+mod not_sure;
 mod openapi;
 mod page;
 mod questions;

@@ -40,7 +40,7 @@ fn reference_outcome(body: &Value, truth: &[&str]) -> (Vec<String>, Value) {
                 let id = planner.task().states[planner.analysis().candidates[candidate] as usize]
                     .id
                     .clone();
-                answers.push((candidate, truth.contains(&id.as_str())));
+                answers.push((candidate, truth.contains(&id.as_str()).into()));
                 asked.push(id);
             }
             Step::Finished(_) => {

@@ -174,7 +174,7 @@ fn exercise(bytes: &[u8]) {
                 for _ in 0..4 {
                     match planner.step(&answers, None) {
                         Ok(implicit_goals_core::Step::Ask { candidate, .. }) => {
-                            answers.push((candidate, answers.len() % 2 == 0))
+                            answers.push((candidate, (answers.len() % 2 == 0).into()))
                         }
                         _ => break,
                     }

@@ -370,6 +370,13 @@ pub struct OptionsInput {
         skip_serializing_if = "Option::is_none"
     )]
     pub costs: Option<IdMap>,
+    /// The chance that a person answers "not sure", in [0, 1), default 0.
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub not_sure_rate: Option<f64>,
 }
 
 /// A JSON object from state ids to numbers, in its JSON order.

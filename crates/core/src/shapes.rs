@@ -85,7 +85,7 @@ impl<'de, T: Deserialize<'de>> Visitor<'de> for ObjectOnly<T> {
 /// An optional field that holds a value when it is there: `null` is no way
 /// of leaving a field out (an absent field takes its default), so it is an
 /// error at its pointer rather than a default in disguise.
-pub(crate) fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+pub fn present<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
     deserializer: D,
 ) -> Result<Option<T>, D::Error> {
     match Option::<T>::deserialize(deserializer)? {

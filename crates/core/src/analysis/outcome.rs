@@ -24,8 +24,16 @@ pub struct PolicyFor {
 /// How a session ends.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
-    /// `K ∪ U` is achievable.
-    Achievable(PolicyFor),
+    /// `K ∪ U ∪ S` is achievable, or, with nothing left to ask, the kept
+    /// part of `K ∪ S`.
+    Achievable {
+        /// The policy.
+        plan: PolicyFor,
+        /// The "not sure" candidates it leaves out (states, in state order).
+        left_out: Vec<u32>,
+        /// The chance that none of them is wanted (1 when none is).
+        honour_probability: f64,
+    },
     /// `K` is not achievable.
     Infeasible {
         /// `K`, in state order.
@@ -44,7 +52,7 @@ pub enum Step {
     Ask {
         /// Its index in the candidates.
         candidate: CandidateIndex,
-        /// `Q(K, N)`.
+        /// `Q(K, N, S)`.
         expected_remaining_cost: f64,
     },
     /// Finished.

@@ -18,8 +18,9 @@ use crate::input::StrategyKind;
 use crate::learning::Mixture;
 use crate::maximal::maximal_sets;
 use crate::sets::{CandidateIndex, CandidateSet, MAX_CANDIDATES};
+use crate::strategy::knowledge::{Answer, Knowledge};
+use crate::strategy::left_out::Kept;
 use crate::strategy::queries::{QueryModel, TIE};
-use crate::strategy::query_all::query_all_cost;
 use crate::strategy::{Decision, QuerySolver, Tier};
 use crate::validate::options::Prior;
 use crate::validate::task::Task;
@@ -198,8 +199,7 @@ impl Planner {
         };
         let mut planner = Planner::restore_with(task, analysis, oracle, budget);
         monitor(Phase::Strategy, 0, 2)?;
-        let none = CandidateSet::EMPTY;
-        let query_all_cost = query_all_cost(&planner.queries, none, none);
+        let query_all_cost = planner.query_all_cost()?;
         monitor(Phase::Strategy, 1, 2)?;
         let strategy_cost = if planner.task.options.strategy == StrategyKind::QueryAll {
             query_all_cost
@@ -265,7 +265,8 @@ impl Planner {
             analysis.tier,
             budget.knowledge_states,
             prior.clone(),
-        );
+        )
+        .with_not_sure_rate(options.not_sure_rate);
         Planner {
             prior,
             solver,
@@ -291,12 +292,18 @@ impl Planner {
         covered.difference(common).len()
     }
 
-    /// `Q({}, {})` of the current solver, moving down a tier while a
+    /// `Q({}, {}, {})` of `query_all` under the prior the strategy uses.
+    fn query_all_cost(&self) -> Result<f64, PlanError> {
+        let limit = self.budget.knowledge_states;
+        let mut solver = self.solver(StrategyKind::QueryAll, Tier::Exact, limit);
+        Ok(solver.expected_cost(&self.queries, Knowledge::NONE)?)
+    }
+
+    /// `Q({}, {}, {})` of the current solver, moving down a tier while a
     /// search is too large.
     fn strategy_cost(&mut self) -> Result<f64, PlanError> {
-        let none = CandidateSet::EMPTY;
         loop {
-            match self.solver.expected_cost(&self.queries, none, none) {
+            match self.solver.expected_cost(&self.queries, Knowledge::NONE) {
                 Err(_) => self.escalate(),
                 Ok(cost) => return Ok(cost),
             }
@@ -335,6 +342,7 @@ impl Planner {
     /// a budget of `limit` knowledge states.
     fn solver(&self, kind: StrategyKind, tier: Tier, limit: usize) -> QuerySolver {
         QuerySolver::new(kind, tier, limit, self.prior.clone())
+            .with_not_sure_rate(self.task.options.not_sure_rate)
     }
 
     /// The task.
@@ -380,12 +388,7 @@ impl Planner {
         self.prior = mixture;
         let (kind, tier) = (self.task.options.strategy, self.analysis.tier);
         self.solver = self.solver(kind, tier, limit);
-        let none = CandidateSet::EMPTY;
-        let query_all = (self.solver(StrategyKind::QueryAll, Tier::Exact, limit)).expected_cost(
-            &self.queries,
-            none,
-            none,
-        )?;
+        let query_all = self.query_all_cost()?;
         let strategy = if kind == StrategyKind::QueryAll {
             query_all
         } else {
@@ -419,7 +422,8 @@ impl Planner {
         let result = loop {
             let (oracle, values) = (&self.oracle, &mut self.values);
             let mut value_of = |set| set_value(oracle, values, set);
-            match solver.decide(&self.queries, known, denied, &mut value_of) {
+            let knowledge = Knowledge::of(known, denied);
+            match solver.decide(&self.queries, knowledge, &mut value_of) {
                 Ok(Decision::Ask { candidate, .. }) => {
                     asked += 1;
                     if truth.contains(candidate) {
@@ -443,12 +447,12 @@ impl Planner {
         self.analysis.candidates.iter().position(|&s| s == state)
     }
 
-    /// The next step after `answers` (candidate index, is a subgoal), in
-    /// any order. Finished outcomes come with checked policies. Product
+    /// The next step after `answers` (candidate index, answer), in any
+    /// order. Finished outcomes come with checked policies. Product
     /// computations of this step fail after `deadline`.
     pub fn step(
         &mut self,
-        answers: &[(CandidateIndex, bool)],
+        answers: &[(CandidateIndex, Answer)],
         deadline: Option<std::time::Instant>,
     ) -> Result<Step, PlanError> {
         self.oracle.set_deadline(deadline);
@@ -459,23 +463,13 @@ impl Planner {
 
     fn step_within_deadline(
         &mut self,
-        answers: &[(CandidateIndex, bool)],
+        answers: &[(CandidateIndex, Answer)],
     ) -> Result<Step, PlanError> {
-        let (mut known, mut denied) = (CandidateSet::EMPTY, CandidateSet::EMPTY);
-        for &(i, yes) in answers {
-            if yes {
-                known.insert(i);
-            } else {
-                denied.insert(i);
-            }
-        }
+        let knowledge = Knowledge::after(answers);
         let decision = loop {
             let (oracle, values) = (&self.oracle, &mut self.values);
             let mut value_of = |set| set_value(oracle, values, set);
-            match self
-                .solver
-                .decide(&self.queries, known, denied, &mut value_of)
-            {
+            match self.solver.decide(&self.queries, knowledge, &mut value_of) {
                 Err(PlanError::StrategyTooLarge(_)) if self.solver.tier() != Tier::Lookahead => {
                     self.escalate();
                 }
@@ -490,8 +484,21 @@ impl Planner {
                 candidate,
                 expected_remaining_cost: expected_cost,
             },
-            Decision::Achievable(set) => Step::Finished(Outcome::Achievable(self.policy_for(set)?)),
-            Decision::Infeasible => Step::Finished(self.infeasible(known)?),
+            Decision::Achievable(set) => Step::Finished(Outcome::Achievable {
+                plan: self.policy_for(set)?,
+                left_out: Vec::new(),
+                honour_probability: 1.0,
+            }),
+            Decision::LeftOut(Kept {
+                set,
+                honour_probability,
+                ..
+            }) => Step::Finished(Outcome::Achievable {
+                plan: self.policy_for(set)?,
+                left_out: self.states_of(knowledge.unsure.difference(set)),
+                honour_probability,
+            }),
+            Decision::Infeasible => Step::Finished(self.infeasible(knowledge.known)?),
         })
     }
 

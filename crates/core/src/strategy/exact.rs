@@ -215,7 +215,8 @@ impl ExactSearch {
     ) -> Result<f64, E> {
         match Frame::of(model, known, denied).standing {
             Standing::Achievable(set) => return value_of(set),
-            Standing::Infeasible => return Ok(0.0),
+            // Without "not sure" answers nothing is left out.
+            Standing::Infeasible | Standing::LeftOut => return Ok(0.0),
             Standing::Open => {}
         }
         let q = self.choice(model, belief, known, denied, value_of)?;

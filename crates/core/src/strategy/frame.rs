@@ -1,7 +1,8 @@
-//! What the maximal sets say about one knowledge state `(K, N)`, from one
+//! What the maximal sets say about one query state `(K, N, S)`, from one
 //! pass over them: done or open, and which unknowns every (or some)
 //! compatible maximal set holds.
 
+use super::knowledge::Knowledge;
 use super::queries::QueryModel;
 use crate::sets::CandidateSet;
 
@@ -11,6 +12,9 @@ pub(super) enum Standing {
     Achievable(CandidateSet),
     /// Done: `K` is not achievable.
     Infeasible,
+    /// Done: nothing is unknown, and `K ∪ S` is not achievable, so some
+    /// "not sure" candidates are left out.
+    LeftOut,
     /// Some question is still worth asking.
     Open,
 }
@@ -28,6 +32,14 @@ pub(super) struct Frame {
 
 impl Frame {
     pub(super) fn of(model: &QueryModel, known: CandidateSet, denied: CandidateSet) -> Frame {
+        Frame::at(model, Knowledge::of(known, denied))
+    }
+
+    /// `K ∪ U ∪ S` is everything not denied, so "not sure" answers change
+    /// when a state is done only through `U`: a state with nothing left to
+    /// ask is done.
+    pub(super) fn at(model: &QueryModel, knowledge: Knowledge) -> Frame {
+        let Knowledge { known, denied, .. } = knowledge;
         let all = model.all();
         let rest = all.difference(denied);
         let (mut inside_all, mut inside_any, mut compatible) = (all, CandidateSet::EMPTY, false);
@@ -38,10 +50,13 @@ impl Frame {
             inside_any = inside_any.union(m);
             done |= rest.is_subset(m);
         }
+        let unknown = knowledge.unknown(all);
         let standing = if done {
             Standing::Achievable(rest)
         } else if !compatible {
             Standing::Infeasible
+        } else if unknown.is_empty() {
+            Standing::LeftOut
         } else {
             Standing::Open
         };
@@ -49,7 +64,7 @@ impl Frame {
             standing,
             inside_all,
             inside_any,
-            unknown: all.difference(known.union(denied)),
+            unknown,
         }
     }
 }

@@ -1,5 +1,6 @@
-//! The query strategy (docs/method.md): which candidate to ask about at a knowledge
-//! state `(K, N)` (confirmed, denied) and the expected cost of asking so.
+//! The query strategy (docs/method.md): which candidate to ask about at a query
+//! state `(K, N, S)` (confirmed, denied, not sure; [`knowledge`]) and the
+//! expected cost of asking so.
 //! Achievability of a set is a subset test against the maximal achievable
 //! sets, so no product model is built here; only the values of finished
 //! sets (for the tie-break) are asked of the caller.
@@ -9,27 +10,35 @@
 //! class. One module per strategy, each written once for every belief:
 //! [`exact`] (the recursion with its tie-breaks, on the memo the belief
 //! needs: [`memo`] by compatible family for one class, [`state_memo`] by
-//! knowledge state for more), [`lookahead`] (the declared approximation)
-//! and [`query_all`] (the baseline), over the inputs of [`queries`] and
-//! what the maximal sets say of a knowledge state ([`frame`]).
+//! knowledge state for more), [`unsure`] (the recursion once "not sure" is
+//! possible or said, and what a state with nothing left to ask keeps:
+//! [`left_out`]), [`lookahead`] (the declared approximation) and
+//! [`query_all`] (the baseline), over the inputs of [`queries`] and what
+//! the maximal sets say of a query state ([`frame`]).
 //! [`QuerySolver`] is the one solver; which search answers an optimal
 //! strategy is its [`Tier`].
 
 mod exact;
 mod frame;
+pub mod knowledge;
+pub mod left_out;
 mod lookahead;
 mod memo;
 pub mod queries;
 pub mod query_all;
 mod state_memo;
+mod unsure;
 
 use crate::input::StrategyKind;
 use crate::learning::Mixture;
 use crate::sets::{CandidateIndex, CandidateSet};
 use exact::ExactSearch;
 use frame::{Frame, Standing};
+use knowledge::Knowledge;
+use left_out::{kept, Kept};
 use queries::{QueryModel, StrategyTooLarge};
 use query_all::in_order_cost;
+use unsure::UnsureSearch;
 
 /// What the strategy says at a knowledge state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,7 +47,10 @@ pub enum Decision {
     Achievable(CandidateSet),
     /// `K` is not achievable: done, infeasible.
     Infeasible,
-    /// Ask `candidate`; `expected_cost` is `Q(K, N)`.
+    /// Nothing is left to ask and `K ∪ S` is not achievable: done, with
+    /// the kept set.
+    LeftOut(Kept),
+    /// Ask `candidate`; `expected_cost` is `Q(K, N, S)`.
     Ask {
         /// The candidate to ask about.
         candidate: CandidateIndex,
@@ -73,8 +85,13 @@ pub enum Tier {
 pub struct QuerySolver {
     kind: StrategyKind,
     tier: Tier,
+    limit: usize,
     belief: Mixture,
     search: Option<ExactSearch>,
+    /// The rate of "not sure" answers, `r`.
+    not_sure_rate: f64,
+    /// The search over `(K, N, S)`, once a state needs it.
+    unsure: Option<UnsureSearch>,
     /// The model with the one class's `θ` as its prior, once seen.
     own: Option<QueryModel>,
 }
@@ -88,10 +105,24 @@ impl QuerySolver {
         QuerySolver {
             kind,
             tier,
+            limit,
             belief,
             search,
+            not_sure_rate: 0.0,
+            unsure: None,
             own: None,
         }
+    }
+
+    /// The solver with "not sure" answered at `rate`, in [0, 1).
+    pub fn with_not_sure_rate(mut self, rate: f64) -> Self {
+        self.not_sure_rate = rate;
+        self
+    }
+
+    /// Whether `knowledge` is outside the plain recursion over `(K, N)`.
+    fn needs_unsure(&self, knowledge: Knowledge) -> bool {
+        self.not_sure_rate > 0.0 || !knowledge.unsure.is_empty()
     }
 
     /// The solver of `kind` at `tier` under the model's own, independent
@@ -115,45 +146,59 @@ impl QuerySolver {
 
     /// Memoized cost entries so far.
     pub fn memo_len(&self) -> usize {
-        self.search.as_ref().map_or(0, ExactSearch::memo_len)
+        let plain = self.search.as_ref().map_or(0, ExactSearch::memo_len);
+        plain + self.unsure.as_ref().map_or(0, UnsureSearch::memo_len)
     }
 
-    /// The decision at `(known, denied)`.
+    /// The decision at `knowledge`.
     ///
     /// `value_of(set)` gives the value of an achievable set; it is called
-    /// only to break ties between queries of equal cost.
+    /// to break ties between queries of equal cost and to choose what a
+    /// state with "not sure" candidates left out keeps.
     ///
     /// # Complexity
     /// Exact: O(R · |U| · |maximal|) for the `R` distinct cost keys
-    /// reachable from `(K, N)`, at most 3^|U|. See the other strategies'
-    /// modules.
+    /// reachable from the state, at most 3^|U| (4^|U| with "not sure"
+    /// answers). See the other strategies' modules.
     pub fn decide<E>(
         &mut self,
         model: &QueryModel,
-        known: CandidateSet,
-        denied: CandidateSet,
+        knowledge: Knowledge,
         value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
     ) -> Result<Decision, E>
     where
         E: From<StrategyTooLarge>,
     {
+        let unsure = self.needs_unsure(knowledge);
         let model = read(&mut self.own, &self.belief, model);
-        let frame = Frame::of(model, known, denied);
+        let frame = Frame::at(model, knowledge);
+        let Knowledge { known, denied, .. } = knowledge;
+        let rate = self.not_sure_rate;
+        let belief = &self.belief;
         Ok(match frame.standing {
             Standing::Achievable(set) => Decision::Achievable(set),
             Standing::Infeasible => Decision::Infeasible,
+            Standing::LeftOut => Decision::LeftOut(kept(model, belief, knowledge, value_of)?),
             Standing::Open => {
-                let belief = &self.belief;
                 let (candidate, expected_cost) = match &mut self.search {
+                    Some(_) if unsure => {
+                        let limit = self.limit;
+                        let search =
+                            (self.unsure).get_or_insert_with(|| UnsureSearch::new(rate, limit));
+                        (
+                            search.choice(model, belief, knowledge, value_of)?,
+                            search.cost(model, belief, knowledge)?,
+                        )
+                    }
                     Some(search) => (
                         search.choice(model, belief, known, denied, value_of)?,
                         search.cost(model, belief, known, denied)?,
                     ),
                     None if self.kind == StrategyKind::QueryAll => (
                         frame.unknown.first().expect("an open state has unknowns"),
-                        in_order_cost(model, belief, known, denied, false),
+                        in_order_cost(model, belief, knowledge, rate, false),
                     ),
-                    None => lookahead::choice(model, belief, &frame, known, denied),
+                    None => lookahead::choice(model, belief, &frame, knowledge, rate),
                 };
                 Decision::Ask {
                     candidate,
@@ -163,24 +208,28 @@ impl QuerySolver {
         })
     }
 
-    /// `Q(K, N)` under this strategy; needs no values.
+    /// `Q(K, N, S)` under this strategy; needs no values.
     pub fn expected_cost(
         &mut self,
         model: &QueryModel,
-        known: CandidateSet,
-        denied: CandidateSet,
+        knowledge: Knowledge,
     ) -> Result<f64, StrategyTooLarge> {
+        let unsure = self.needs_unsure(knowledge);
         let model = read(&mut self.own, &self.belief, model);
-        let belief = &self.belief;
+        let (rate, limit, belief) = (self.not_sure_rate, self.limit, &self.belief);
         match &mut self.search {
-            Some(search) => search.cost(model, belief, known, denied),
+            Some(_) if unsure => (self
+                .unsure
+                .get_or_insert_with(|| UnsureSearch::new(rate, limit)))
+            .cost(model, belief, knowledge),
+            Some(search) => search.cost(model, belief, knowledge.known, knowledge.denied),
             None if self.kind == StrategyKind::QueryAll => {
-                Ok(in_order_cost(model, belief, known, denied, false))
+                Ok(in_order_cost(model, belief, knowledge, rate, false))
             }
             None => {
-                let frame = Frame::of(model, known, denied);
+                let frame = Frame::at(model, knowledge);
                 Ok(match frame.standing {
-                    Standing::Open => lookahead::choice(model, belief, &frame, known, denied).1,
+                    Standing::Open => lookahead::choice(model, belief, &frame, knowledge, rate).1,
                     _ => 0.0,
                 })
             }

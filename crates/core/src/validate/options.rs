@@ -39,6 +39,8 @@ pub struct Options {
     pub cost: f64,
     /// Per-state costs: (id, state index, cost), in request order.
     pub costs: Vec<(String, u32, f64)>,
+    /// The chance that a person answers "not sure", in [0, 1).
+    pub not_sure_rate: f64,
 }
 
 impl Default for Options {
@@ -51,6 +53,7 @@ impl Default for Options {
             priors: Vec::new(),
             cost: DEFAULT_COST,
             costs: Vec::new(),
+            not_sure_rate: 0.0,
         }
     }
 }
@@ -110,6 +113,16 @@ pub fn resolve_options(
             errors.push(FieldError::new(
                 "/options/cost",
                 format!("the cost must be > 0, got {c}"),
+            ));
+        }
+    }
+    if let Some(r) = input.not_sure_rate {
+        if (0.0..1.0).contains(&r) {
+            options.not_sure_rate = r;
+        } else {
+            errors.push(FieldError::new(
+                "/options/not_sure_rate",
+                format!("the rate of \"not sure\" answers must be in [0, 1), got {r}"),
             ));
         }
     }

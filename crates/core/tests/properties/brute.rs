@@ -569,3 +569,138 @@ impl BruteStrategy<'_> {
         (pick.1, pick.2, Some(pick.0))
     }
 }
+
+/// What a person said about one candidate, for [`BruteUnsure`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Said {
+    Nothing,
+    Yes,
+    No,
+    NotSure,
+}
+
+/// A finished state's policy set and its honour probability, or the
+/// question asked: what [`BruteUnsure::solve`] gives besides `Q` and `W`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BruteStep {
+    Achievable(Vec<usize>),
+    Infeasible,
+    LeftOut { kept: Vec<usize>, honour: f64 },
+    Ask(usize),
+}
+
+/// The recursion over `(K, N, S)` with "not sure" at `rate`, from the
+/// definitions: every unknown candidate is a question, every answer a
+/// branch, every subset of the "not sure" ones a possible kept set.
+pub struct BruteUnsure<'a> {
+    pub n: usize,
+    pub cost: Vec<f64>,
+    pub prior: Vec<f64>,
+    pub rate: f64,
+    pub achievable: &'a dyn Fn(&[usize]) -> bool,
+    pub value: &'a dyn Fn(&[usize]) -> f64,
+    pub query_all: bool,
+    pub memo: std::cell::RefCell<HashMap<Vec<Said>, (f64, f64, BruteStep)>>,
+}
+
+impl BruteUnsure<'_> {
+    fn with(&self, said: &[Said], i: usize, what: Said) -> Vec<Said> {
+        let mut next = said.to_vec();
+        next[i] = what;
+        next
+    }
+
+    /// `(Q, W, step)` at a state.
+    pub fn solve(&self, said: &[Said]) -> (f64, f64, BruteStep) {
+        if let Some(known) = self.memo.borrow().get(said) {
+            return known.clone();
+        }
+        let solved = self.solve_fresh(said);
+        self.memo.borrow_mut().insert(said.to_vec(), solved.clone());
+        solved
+    }
+
+    fn solve_fresh(&self, said: &[Said]) -> (f64, f64, BruteStep) {
+        let which = |w: &dyn Fn(Said) -> bool| -> Vec<usize> {
+            (0..self.n).filter(|&i| w(said[i])).collect()
+        };
+        let not_denied = which(&|s| s != Said::No);
+        let known = which(&|s| s == Said::Yes);
+        let unsure = which(&|s| s == Said::NotSure);
+        let unknown = which(&|s| s == Said::Nothing);
+        if (self.achievable)(&not_denied) {
+            return (
+                0.0,
+                (self.value)(&not_denied),
+                BruteStep::Achievable(not_denied),
+            );
+        }
+        if !(self.achievable)(&known) {
+            return (0.0, 0.0, BruteStep::Infeasible);
+        }
+        if unknown.is_empty() {
+            let (kept, honour) = self.kept(&known, &unsure);
+            return (
+                0.0,
+                (self.value)(&kept) * honour,
+                BruteStep::LeftOut { kept, honour },
+            );
+        }
+        let mut options = Vec::new();
+        for &q in &unknown {
+            let p = self.prior[q];
+            let (qy, wy, _) = self.solve(&self.with(said, q, Said::Yes));
+            let (qn, wn, _) = self.solve(&self.with(said, q, Said::No));
+            let (qs, ws, _) = self.solve(&self.with(said, q, Said::NotSure));
+            let r = self.rate;
+            options.push((
+                q,
+                self.cost[q] + (1.0 - r) * (p * qy + (1.0 - p) * qn) + r * qs,
+                (1.0 - r) * (p * wy + (1.0 - p) * wn) + r * ws,
+            ));
+            if self.query_all {
+                break;
+            }
+        }
+        let min_cost = options.iter().map(|o| o.1).fold(f64::INFINITY, f64::min);
+        let close: Vec<_> = options.iter().filter(|o| o.1 <= min_cost + 1e-9).collect();
+        let max_value = close.iter().map(|o| o.2).fold(f64::NEG_INFINITY, f64::max);
+        let pick = close.iter().find(|o| o.2 >= max_value - 1e-9).unwrap();
+        // `Q` is the least cost; the tie-break may pick a question up to the
+        // tie above it.
+        (min_cost, pick.2, BruteStep::Ask(pick.0))
+    }
+
+    /// Of every achievable `K ∪ T`, `T ⊆ S`: the highest chance that nothing
+    /// left out is wanted, then the higher value, then the first list.
+    fn kept(&self, known: &[usize], unsure: &[usize]) -> (Vec<usize>, f64) {
+        let mut sets = Vec::new();
+        for mask in 0u64..(1 << unsure.len()) {
+            let mut set: Vec<usize> = known.to_vec();
+            set.extend(
+                (0..unsure.len())
+                    .filter(|&i| mask & (1 << i) != 0)
+                    .map(|i| unsure[i]),
+            );
+            set.sort_unstable();
+            if (self.achievable)(&set) {
+                let honour: f64 = unsure
+                    .iter()
+                    .filter(|q| !set.contains(q))
+                    .map(|&q| 1.0 - self.prior[q])
+                    .product();
+                sets.push((set, honour));
+            }
+        }
+        let best = sets.iter().map(|s| s.1).fold(0.0, f64::max);
+        let mut tied: Vec<_> = sets.into_iter().filter(|s| s.1 >= best - 1e-9).collect();
+        tied.sort_by(|a, b| a.0.cmp(&b.0));
+        let top = tied
+            .iter()
+            .map(|s| (self.value)(&s.0))
+            .fold(f64::NEG_INFINITY, f64::max);
+        tied.into_iter()
+            .find(|s| (self.value)(&s.0) >= top - 1e-9)
+            .unwrap()
+    }
+}

@@ -5,6 +5,7 @@
 //! columns.
 
 use implicit_goals_core::analysis::outcome::PolicyFor;
+use implicit_goals_core::strategy::knowledge::Answer;
 use implicit_goals_core::{Budget, Outcome, Planner, SessionRequest, SizeLimits, Step, Task};
 use serde_json::{json, Value};
 
@@ -53,8 +54,8 @@ fn plan(request: Value) -> (Vec<u32>, PolicyFor) {
     let mut answers = Vec::new();
     loop {
         match planner.step(&answers, None).unwrap() {
-            Step::Ask { candidate, .. } => answers.push((candidate, true)),
-            Step::Finished(Outcome::Achievable(plan)) => return (candidates, plan),
+            Step::Ask { candidate, .. } => answers.push((candidate, Answer::Yes)),
+            Step::Finished(Outcome::Achievable { plan, .. }) => return (candidates, plan),
             Step::Finished(other) => panic!("not achievable: {other:?}"),
         }
     }

@@ -3,6 +3,7 @@
 //! valid.
 
 use implicit_goals_core::analysis::outcome::PolicyFor;
+use implicit_goals_core::strategy::knowledge::Answer;
 use implicit_goals_core::{
     Budget, Outcome, PlanError, Planner, SessionRequest, SizeLimits, Step, Task,
 };
@@ -24,8 +25,8 @@ fn session_plan(request: Value) -> Result<PolicyFor, PlanError> {
     let mut answers = Vec::new();
     loop {
         match planner.step(&answers, None)? {
-            Step::Ask { candidate, .. } => answers.push((candidate, true)),
-            Step::Finished(Outcome::Achievable(plan)) => return Ok(plan),
+            Step::Ask { candidate, .. } => answers.push((candidate, Answer::Yes)),
+            Step::Finished(Outcome::Achievable { plan, .. }) => return Ok(plan),
             Step::Finished(other) => panic!("not achievable: {other:?}"),
         }
     }

@@ -6,6 +6,7 @@
 
 use implicit_goals_core::learning::{fit, fit_classes, Mixture};
 use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::strategy::knowledge::{Answer, Knowledge};
 use implicit_goals_core::strategy::queries::{QueryModel, StrategyTooLarge};
 use implicit_goals_core::strategy::{Decision, QuerySolver, Tier};
 use implicit_goals_core::StrategyKind;
@@ -157,7 +158,7 @@ proptest! {
             let in_order = brute_cost(&model, &mixture, &mut known, &mut denied, true);
             let tolerance = 1e-9 * brute.abs().max(1.0);
             for solver in [&mut exact, &mut reduced] {
-                match solver.decide(&model, k, d, &mut value_of).unwrap() {
+                match solver.decide(&model, Knowledge::of(k, d), &mut value_of).unwrap() {
                     Decision::Ask { candidate, expected_cost } => {
                         prop_assert!((expected_cost - brute).abs() <= tolerance, "cost {} vs {}", expected_cost, brute);
                         let q = candidate;
@@ -175,7 +176,7 @@ proptest! {
                     _ => prop_assert_eq!(brute, 0.0),
                 }
             }
-            let all = query_all.expected_cost(&model, k, d).unwrap();
+            let all = query_all.expected_cost(&model, Knowledge::of(k, d)).unwrap();
             prop_assert!((all - in_order).abs() <= 1e-9 * in_order.abs().max(1.0), "query_all {} vs {}", all, in_order);
         }
     }
@@ -198,8 +199,8 @@ proptest! {
         let other = QueryModel { prior: vec![0.5; n], ..model.clone() };
         for (known, denied) in states(n) {
             let (k, d) = (mask(&known), mask(&denied));
-            let a = today.decide(&model, k, d, &mut value_of).unwrap();
-            let b = mixed.decide(&other, k, d, &mut value_of).unwrap();
+            let a = today.decide(&model, Knowledge::of(k, d), &mut value_of).unwrap();
+            let b = mixed.decide(&other, Knowledge::of(k, d), &mut value_of).unwrap();
             match (a, b) {
                 (Decision::Ask { candidate: qa, expected_cost: ca }, Decision::Ask { candidate: qb, expected_cost: cb }) => {
                     prop_assert_eq!(qa, qb);
@@ -207,7 +208,7 @@ proptest! {
                 }
                 (a, b) => prop_assert_eq!(a, b),
             }
-            prop_assert_eq!(today.expected_cost(&model, k, d).unwrap().to_bits(), mixed.expected_cost(&other, k, d).unwrap().to_bits());
+            prop_assert_eq!(today.expected_cost(&model, Knowledge::of(k, d)).unwrap().to_bits(), mixed.expected_cost(&other, Knowledge::of(k, d)).unwrap().to_bits());
         }
         prop_assert_eq!(today.tier(), mixed.tier());
     }
@@ -223,8 +224,8 @@ proptest! {
         let mut mixed = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000, mixture);
         for (known, denied) in states(n) {
             let (k, d) = (mask(&known), mask(&denied));
-            let a = today.expected_cost(&model, k, d).unwrap();
-            let b = mixed.expected_cost(&model, k, d).unwrap();
+            let a = today.expected_cost(&model, Knowledge::of(k, d)).unwrap();
+            let b = mixed.expected_cost(&model, Knowledge::of(k, d)).unwrap();
             prop_assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "{} vs {}", a, b);
         }
     }
@@ -246,16 +247,16 @@ proptest! {
         prop_assert_eq!(lookahead.tier(), Tier::Lookahead);
         for (known, denied) in states(n) {
             let (k, d) = (mask(&known), mask(&denied));
-            let best = exact.expected_cost(&model, k, d).unwrap();
-            let all = query_all.expected_cost(&model, k, d).unwrap();
+            let best = exact.expected_cost(&model, Knowledge::of(k, d)).unwrap();
+            let all = query_all.expected_cost(&model, Knowledge::of(k, d)).unwrap();
             let tolerance = 1e-9 * all.abs().max(1.0);
-            match lookahead.decide(&model, k, d, &mut value_of).unwrap() {
+            match lookahead.decide(&model, Knowledge::of(k, d), &mut value_of).unwrap() {
                 Decision::Ask { candidate, expected_cost } => {
                     prop_assert!(!known[candidate] && !denied[candidate]);
                     prop_assert!(best <= expected_cost + tolerance, "{} below the optimum {}", expected_cost, best);
                     prop_assert!(expected_cost <= all + tolerance, "{} above query_all {}", expected_cost, all);
                 }
-                other => prop_assert_eq!(other, exact.decide(&model, k, d, &mut value_of).unwrap()),
+                other => prop_assert_eq!(other, exact.decide(&model, Knowledge::of(k, d), &mut value_of).unwrap()),
             }
         }
     }
@@ -346,8 +347,9 @@ fn simulate(
                 .map(|q| rng.next() < truth.theta[class][q])
                 .collect();
             let (mut known, mut denied) = (CandidateSet::EMPTY, CandidateSet::EMPTY);
-            while let Decision::Ask { candidate, .. } =
-                solver.decide(model, known, denied, &mut value_of).unwrap()
+            while let Decision::Ask { candidate, .. } = solver
+                .decide(model, Knowledge::of(known, denied), &mut value_of)
+                .unwrap()
             {
                 if wants[candidate] {
                     known.insert(candidate);
@@ -575,15 +577,15 @@ fn museum_planner() -> implicit_goals_core::Planner {
 
 /// Every answer list over `n` candidates, each candidate unanswered, yes or
 /// no, in index order.
-fn answer_lists(n: usize) -> Vec<Vec<(usize, bool)>> {
+fn answer_lists(n: usize) -> Vec<Vec<(usize, Answer)>> {
     (0..3usize.pow(n as u32))
         .map(|code| {
             let mut code = code;
             let mut answers = Vec::new();
             for q in 0..n {
                 match code % 3 {
-                    1 => answers.push((q, true)),
-                    2 => answers.push((q, false)),
+                    1 => answers.push((q, Answer::Yes)),
+                    2 => answers.push((q, Answer::No)),
                     _ => {}
                 }
                 code /= 3;
@@ -653,8 +655,8 @@ fn a_planner_under_a_mixture_has_the_recursions_costs() {
     );
     for answers in answer_lists(n) {
         let (mut known, mut denied) = (vec![false; n], vec![false; n]);
-        for &(q, yes) in &answers {
-            if yes {
+        for &(q, answer) in &answers {
+            if answer == Answer::Yes {
                 known[q] = true;
             } else {
                 denied[q] = true;

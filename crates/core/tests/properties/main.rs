@@ -19,6 +19,7 @@ use implicit_goals_core::analysis::warnings::{LookaheadReason, Warning};
 use implicit_goals_core::input::{ModelInput, OptionsInput, Outcomes, StateInput, TransitionInput};
 use implicit_goals_core::product::{Memory, Rule};
 use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::strategy::knowledge::{Answer, Knowledge};
 use implicit_goals_core::strategy::Tier;
 use implicit_goals_core::{
     Achievement, Budget, Outcome, Planner, SessionRequest, Step, StrategyKind, Task,
@@ -472,23 +473,23 @@ proptest! {
         let mut planner = Planner::analyze(valid_task!(&robot, &humans, mode), Budget::default(), &mut |_, _, _| Ok(())).unwrap();
         let n = planner.analysis().candidates.len();
         let truth = |i: usize| truth_bits & (1 << i) != 0;
-        let mut answers: Vec<(usize, bool)> = Vec::new();
+        let mut answers: Vec<(usize, Answer)> = Vec::new();
         if shuffle && n > 0 {
             // Answer the last candidate first, out of the asked order.
-            answers.push((n - 1, truth(n - 1)));
+            answers.push((n - 1, truth(n - 1).into()));
         }
         let outcome = loop {
             match planner.step(&answers, None).unwrap() {
                 Step::Ask { candidate, .. } => {
                     prop_assert!(!answers.iter().any(|(c, _)| *c == candidate), "asked twice");
-                    answers.push((candidate, truth(candidate)));
+                    answers.push((candidate, truth(candidate).into()));
                 }
                 Step::Finished(outcome) => break outcome,
             }
         };
         let true_states: Vec<u32> = (0..n).filter(|&i| truth(i)).map(|i| planner.analysis().candidates[i]).collect();
         match outcome {
-            Outcome::Achievable(plan) => {
+            Outcome::Achievable { plan, .. } => {
                 for s in &true_states {
                     prop_assert!(plan.subgoals.contains(s));
                 }
@@ -572,12 +573,12 @@ proptest! {
             let k = (0..n).filter(|&i| known[i]).fold(0u64, |m, i| m | (1 << i));
             let d = (0..n).filter(|&i| denied[i]).fold(0u64, |m, i| m | (1 << i));
             let (k, d) = (bits(k), bits(d));
-            match solver.decide(&model, k, d, &mut value_of).unwrap() {
+            match solver.decide(&model, Knowledge::of(k, d), &mut value_of).unwrap() {
                 Decision::Ask { candidate, expected_cost } => {
                     prop_assert!((expected_cost - cost).abs() < 1e-9, "cost {} vs {}", expected_cost, cost);
                     prop_assert_eq!(Some(candidate), choice, "at K={:?} N={:?}", k, d);
                     // The reduced search: the same cost, and an optimal question.
-                    match reduced.decide(&model, k, d, &mut value_of).unwrap() {
+                    match reduced.decide(&model, Knowledge::of(k, d), &mut value_of).unwrap() {
                         Decision::Ask { candidate, expected_cost } => {
                             prop_assert!((expected_cost - cost).abs() < 1e-9);
                             let q = candidate;
@@ -599,6 +600,72 @@ proptest! {
                 Decision::Infeasible => {
                     prop_assert_eq!(choice, None);
                     prop_assert!(!model.achievable(k));
+                }
+                Decision::LeftOut(kept) => prop_assert!(false, "nothing is left out without \"not sure\": {:?}", kept),
+            }
+        }
+    }
+}
+
+/// Rates of "not sure" answers at the edges: none, tiny, middling, and
+/// nearly every answer.
+fn not_sure_rate() -> impl Strategy<Value = f64> {
+    prop_oneof![2 => Just(0.0), 1 => 1e-12f64..1e-6, 2 => 0.05f64..0.6, 1 => 0.9f64..0.999_999]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// At every query state `(K, N, S)`, with any rate of "not sure"
+    /// answers, every strategy decides as the plain recursion over every
+    /// answer does: the same expected cost, the same question (tie-breaks
+    /// included), and at a state with nothing left to ask the same kept set
+    /// and honour probability.
+    #[test]
+    fn not_sure_decisions_match_the_plain_recursion((n, maximal, values, cost, prior) in set_family(), rate in not_sure_rate(), query_all in any::<bool>()) {
+        use brute::{BruteStep, BruteUnsure, Said};
+        use implicit_goals_core::strategy::queries::{QueryModel, StrategyTooLarge};
+        use implicit_goals_core::strategy::{Decision, QuerySolver};
+        use implicit_goals_core::StrategyKind;
+        let model = QueryModel { num_candidates: n, cost: cost.clone(), prior: prior.clone(), maximal: maximal.iter().map(|&m| bits(m)).collect() };
+        let to_mask = |set: &[usize]| set.iter().fold(0u64, |m, &i| m | (1 << i));
+        let achievable = |set: &[usize]| { let m = to_mask(set); maximal.iter().any(|&x| m & !x == 0) };
+        let value = |set: &[usize]| values[to_mask(set) as usize];
+        let brute = BruteUnsure { n, cost, prior, rate, achievable: &achievable, value: &value, query_all, memo: Default::default() };
+        let kind = if query_all { StrategyKind::QueryAll } else { StrategyKind::Optimal };
+        let solvers = [Tier::Exact, Tier::Reduced].map(|tier| QuerySolver::independent(kind, tier, 1_000_000, &model).with_not_sure_rate(rate));
+        let mut value_of = |set: CandidateSet| -> Result<f64, StrategyTooLarge> { Ok(values[set.bits() as usize]) };
+        for (mut solver, tier) in solvers.into_iter().zip([Tier::Exact, Tier::Reduced]) {
+            for code in 0..4usize.pow(n as u32) {
+                let (mut said, mut knowledge, mut c) = (vec![Said::Nothing; n], Knowledge::NONE, code);
+                for (i, s) in said.iter_mut().enumerate() {
+                    let answer = match c % 4 { 1 => Some(Answer::Yes), 2 => Some(Answer::No), 3 => Some(Answer::NotSure), _ => None };
+                    if let Some(answer) = answer {
+                        knowledge = knowledge.with(i, answer);
+                        *s = [Said::Yes, Said::No, Said::NotSure][c % 4 - 1];
+                    }
+                    c /= 4;
+                }
+                let (cost, _, step) = brute.solve(&said);
+                let decided = solver.decide(&model, knowledge, &mut value_of).unwrap();
+                let as_set = |v: &[usize]| bits(to_mask(v));
+                match (decided, step) {
+                    (Decision::Ask { candidate, expected_cost }, BruteStep::Ask(q)) => {
+                        prop_assert!((expected_cost - cost).abs() < 1e-9, "cost {} vs {} at {:?}", expected_cost, cost, said);
+                        // The reduced tier's ties may fall otherwise where it
+                        // runs, without "not sure" answers possible or given.
+                        let reduced = tier == Tier::Reduced && rate == 0.0 && knowledge.unsure.is_empty();
+                        if !reduced || query_all {
+                            prop_assert_eq!(candidate, q, "at {:?}", said);
+                        }
+                    }
+                    (Decision::Achievable(set), BruteStep::Achievable(brute)) => prop_assert_eq!(set, as_set(&brute)),
+                    (Decision::Infeasible, BruteStep::Infeasible) => {}
+                    (Decision::LeftOut(kept), BruteStep::LeftOut { kept: brute, honour }) => {
+                        prop_assert_eq!(kept.set, as_set(&brute), "at {:?}", said);
+                        prop_assert!((kept.honour_probability - honour).abs() < 1e-12);
+                    }
+                    (decided, brute) => prop_assert!(false, "{:?} where the recursion gives {:?} at {:?}", decided, brute, said),
                 }
             }
         }
@@ -773,9 +840,9 @@ proptest! {
         let mut reduced = QuerySolver::independent(StrategyKind::Optimal, Tier::Reduced, 10_000_000, &model);
         for (known, denied) in std::iter::once((0, 0)).chain(states.into_iter().map(|(k, d)| (k, d & !k))) {
             let plain = plain_cost(&model, known, denied, &mut memo);
-            let fast = solver.expected_cost(&model, bits(known), bits(denied)).unwrap();
+            let fast = solver.expected_cost(&model, Knowledge::of(bits(known), bits(denied))).unwrap();
             prop_assert!((fast - plain).abs() < 1e-9, "{} sets, K={:b} N={:b}: {} vs {}", model.maximal.len(), known, denied, fast, plain);
-            let fast = reduced.expected_cost(&model, bits(known), bits(denied)).unwrap();
+            let fast = reduced.expected_cost(&model, Knowledge::of(bits(known), bits(denied))).unwrap();
             prop_assert!((fast - plain).abs() < 1e-9, "reduced, {} sets: {} vs {}", model.maximal.len(), fast, plain);
         }
     }
@@ -796,7 +863,7 @@ proptest! {
         let model = QueryModel { num_candidates: n, cost, prior, maximal };
         fn true_cost(solver: &mut QuerySolver, model: &QueryModel, known: CandidateSet, denied: CandidateSet) -> f64 {
             let mut no_values = |_| -> Result<f64, StrategyTooLarge> { Ok(0.0) };
-            match solver.decide(model, known, denied, &mut no_values).unwrap() {
+            match solver.decide(model, Knowledge::of(known, denied), &mut no_values).unwrap() {
                 Decision::Ask { candidate: q, .. } => {
                     let p = model.prior[q];
                     model.cost[q] + p * true_cost(solver, model, known.with(q), denied) + (1.0 - p) * true_cost(solver, model, known, denied.with(q))
@@ -812,9 +879,9 @@ proptest! {
                 match c % 3 { 1 => known.insert(i), 2 => denied.insert(i), _ => {} }
                 c /= 3;
             }
-            let best = optimal.expected_cost(&model, known, denied).unwrap();
+            let best = optimal.expected_cost(&model, Knowledge::of(known, denied)).unwrap();
             let actual = true_cost(&mut lookahead, &model, known, denied);
-            let estimate = lookahead.expected_cost(&model, known, denied).unwrap();
+            let estimate = lookahead.expected_cost(&model, Knowledge::of(known, denied)).unwrap();
             let baseline = query_all_cost(&model, known, denied);
             prop_assert!(best <= actual + 1e-9, "below the optimum: {} < {}", actual, best);
             prop_assert!(actual <= estimate + 1e-9, "estimate {} under the true cost {}", estimate, actual);
@@ -870,7 +937,9 @@ fn ties_between_interchangeable_unachievable_candidates_stay_small() {
     let mut solver = QuerySolver::independent(StrategyKind::Optimal, Tier::Exact, 10_000, &model);
     let mut value_of = |_| -> Result<f64, StrategyTooLarge> { Ok(0.5) };
     let none = CandidateSet::EMPTY;
-    let decision = solver.decide(&model, none, none, &mut value_of).unwrap();
+    let decision = solver
+        .decide(&model, Knowledge::of(none, none), &mut value_of)
+        .unwrap();
     // Each question ends the session with probability 1/2 ("yes" makes it infeasible).
     let expected = (0..40).map(|k| 0.5f64.powi(k)).sum::<f64>();
     match decision {
@@ -886,7 +955,8 @@ fn ties_between_interchangeable_unachievable_candidates_stay_small() {
         }
         other => panic!("{other:?}"),
     }
-    let decision = (solver.decide(&model, none, bits(0b1011), &mut value_of)).unwrap();
+    let decision =
+        (solver.decide(&model, Knowledge::of(none, bits(0b1011)), &mut value_of)).unwrap();
     assert!(
         matches!(decision, Decision::Ask { candidate: 2, .. }),
         "{decision:?}"
