@@ -255,7 +255,8 @@ paths:
       summary: Answer a question about any candidate not yet answered.
       description: |
         The answer is committed before the `200`. Repeating an answer is a
-        no-op; contradicting one is a `409`.
+        no-op; contradicting one is a `409` whose detail names the `PUT`
+        that changes it.
       requestBody:
         required: true
         content:
@@ -275,6 +276,73 @@ paths:
         '413': {$ref: '#/components/responses/TooLarge'}
         '415': {$ref: '#/components/responses/UnsupportedMediaType'}
         '422': {$ref: '#/components/responses/Invalid'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/sessions/{id}/answers/{state}:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+      - name: state
+        in: path
+        required: true
+        description: A candidate's id.
+        schema: {type: string}
+    put:
+      operationId: changeAnswer
+      tags: [sessions]
+      summary: Set the answer about a candidate, replacing any before.
+      description: |
+        For a person who misclicked or changed their mind. The session goes
+        on from its answers as they are now: a finished session that the
+        change reopens awaits an answer again. The replaced answer stays in
+        the study data with `replaced_at`. Setting the answer a candidate
+        already has is a no-op. With `If-Match`, the change is made only
+        if the session's `ETag` is still that one (`412` otherwise).
+      parameters:
+        - $ref: '#/components/parameters/IfMatch'
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/AnswerChange'}
+      responses:
+        '200':
+          description: The session after the change.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
+        '400': {$ref: '#/components/responses/Malformed'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '412': {$ref: '#/components/responses/Stale'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/UnsupportedMediaType'}
+        '422': {$ref: '#/components/responses/Invalid'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+    delete:
+      operationId: withdrawAnswer
+      tags: [sessions]
+      summary: Withdraw the answer about a candidate, which is unknown again.
+      description: |
+        The withdrawn answer stays in the study data with `replaced_at`;
+        the session goes on without it, a finished session that it
+        reopens awaiting an answer again. Withdrawing where there is no
+        answer is a no-op. With `If-Match`, as for `PUT`.
+      parameters:
+        - $ref: '#/components/parameters/IfMatch'
+      responses:
+        '200':
+          description: The session after the change.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '412': {$ref: '#/components/responses/Stale'}
         '500': {$ref: '#/components/responses/Internal'}
         '503': {$ref: '#/components/responses/Unavailable'}
   /v1/sessions/{id}/policy:
@@ -898,6 +966,12 @@ components:
       required: false
       description: '`wait=S` (RFC 7240) means the same as `?wait=S`; a longer wait is cut to 25 s.'
       schema: {type: string}
+    IfMatch:
+      name: If-Match
+      in: header
+      required: false
+      description: The session's `ETag` as last read; the change is made only if it is still that.
+      schema: {type: string}
     SessionId:
       name: id
       in: path
@@ -941,6 +1015,11 @@ components:
           schema: {$ref: '#/components/schemas/Problem'}
     NotFound:
       description: No such session or route.
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Stale:
+      description: The session changed since the `ETag` that `If-Match` names.
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
@@ -1632,6 +1711,21 @@ components:
         answered_at: {type: string, format: date-time}
         response_ms: {type: [integer, 'null'], minimum: 0}
         replaced_at: {type: [string, 'null'], format: date-time, description: When another answer replaced it; `null` while it stands.}
+    AnswerChange:
+      type: object
+      additionalProperties: false
+      description: A sure answer (`is_subgoal`) or `not_sure`, exactly one of the two.
+      oneOf:
+        - required: [is_subgoal]
+        - required: [not_sure]
+      properties:
+        is_subgoal: {type: boolean}
+        not_sure: {type: boolean, const: true}
+        response_ms:
+          description: The person's time to give the new answer, in milliseconds, as the client measured it.
+          type: integer
+          minimum: 0
+          maximum: 86400000
     AnswerRequest:
       type: object
       additionalProperties: false

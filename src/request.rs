@@ -14,17 +14,41 @@ use implicit_goals_core::{FieldError, SessionRequest, Task};
 use crate::conditions::{self, Conditions};
 use crate::participation::{self, Participation};
 
-/// An answer to one candidate: the body of `POST …/answers`, read by
-/// [`read_answer`].
+/// What an answer does to the answers about its candidate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AnswerChange {
+    /// The first answer about it (`POST …/answers`).
+    Add(Answer),
+    /// The answer about it, replacing any before (`PUT …/answers/{state}`).
+    Set(Answer),
+    /// Withdraws the answer about it (`DELETE …/answers/{state}`).
+    Withdraw,
+}
+
+impl AnswerChange {
+    /// The answer it gives, unless it withdraws one.
+    pub fn given(self) -> Option<Answer> {
+        match self {
+            AnswerChange::Add(answer) | AnswerChange::Set(answer) => Some(answer),
+            AnswerChange::Withdraw => None,
+        }
+    }
+}
+
+/// An answer to one candidate, or a change to one: the body of `POST
+/// …/answers` ([`read_answer`]) or of `PUT …/answers/{state}`
+/// ([`read_change`]), or a `DELETE` of that path.
 #[derive(Debug, Clone)]
 pub struct AnswerInput {
     /// The candidate's state id.
     pub state: String,
-    /// Yes, no or not sure.
-    pub answer: Answer,
+    /// What it does.
+    pub change: AnswerChange,
     /// The person's time from seeing the question to answering it, in
     /// milliseconds, as the client measured it: 0..=86,400,000.
     pub response_ms: Option<i64>,
+    /// The entity tag a change was made against (`If-Match`).
+    pub if_match: Option<String>,
 }
 
 /// The body of `POST …/answers` as posted.
@@ -40,16 +64,45 @@ struct AnswerBody {
     response_ms: Option<i64>,
 }
 
+/// The body of `PUT …/answers/{state}`: an answer without its candidate,
+/// which the path names.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChangeBody {
+    #[serde(default, deserialize_with = "present")]
+    is_subgoal: Option<bool>,
+    #[serde(default, deserialize_with = "present")]
+    not_sure: Option<bool>,
+    #[serde(default, deserialize_with = "response_time")]
+    response_ms: Option<i64>,
+}
+
 /// Reads the body of `POST …/answers`.
 pub fn read_answer(bytes: &[u8]) -> Result<AnswerInput, RequestError> {
     let body: AnswerBody = from_json(bytes)?;
-    let answer =
-        answer_of(body.is_subgoal, body.not_sure).map_err(|e| RequestError::Invalid(vec![e]))?;
+    let answer = answer_of(body.is_subgoal, body.not_sure).map_err(invalid)?;
     Ok(AnswerInput {
         state: body.state,
-        answer,
+        change: AnswerChange::Add(answer),
         response_ms: body.response_ms,
+        if_match: None,
     })
+}
+
+/// Reads the body of `PUT …/answers/{state}`.
+pub fn read_change(state: &str, bytes: &[u8]) -> Result<AnswerInput, RequestError> {
+    let body: ChangeBody = from_json(bytes)?;
+    let answer = answer_of(body.is_subgoal, body.not_sure).map_err(invalid)?;
+    Ok(AnswerInput {
+        state: state.to_owned(),
+        change: AnswerChange::Set(answer),
+        response_ms: body.response_ms,
+        if_match: None,
+    })
+}
+
+fn invalid(error: FieldError) -> RequestError {
+    RequestError::Invalid(vec![error])
 }
 
 /// The answer that `is_subgoal` or `not_sure` gives: exactly one of them,

@@ -24,3 +24,8 @@ DROP TABLE answers;
 ALTER TABLE answers_history RENAME TO answers;
 
 CREATE UNIQUE INDEX answers_current ON answers (session_id, state) WHERE replaced_at IS NULL;
+
+-- Every change to a session's answers (given, changed, withdrawn) counts:
+-- it is the position of the session's next answer.
+ALTER TABLE sessions ADD COLUMN answer_count INTEGER NOT NULL DEFAULT 0;
+UPDATE sessions SET answer_count = (SELECT COUNT(*) FROM answers WHERE session_id = sessions.id);

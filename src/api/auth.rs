@@ -46,6 +46,11 @@ fn needs<'a>(method: &Method, template: &str, path: &'a str) -> Needs<'a> {
             Needs::Session(id)
         }
         "/v1/sessions/{id}/answers" if method == Method::POST => Needs::Session(id),
+        "/v1/sessions/{id}/answers/{state}"
+            if method == Method::PUT || method == Method::DELETE =>
+        {
+            Needs::Session(id)
+        }
         "/v1/sessions/{id}/request" if reading => Needs::Drawing(id),
         "/v1/scenarios/{id}/join" if reading => Needs::JoinView(id),
         _ => Needs::Operator,

@@ -12,7 +12,7 @@ pub mod wait;
 use axum::extract::{DefaultBodyLimit, State};
 use axum::http::{header, HeaderName, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
-use axum::routing::{get, post};
+use axum::routing::{get, post, put};
 use axum::{middleware, Json, Router};
 use serde_json::json;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
@@ -31,6 +31,8 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("delete", "/v1/sessions/{id}"),
     ("get", "/v1/sessions/{id}/query"),
     ("post", "/v1/sessions/{id}/answers"),
+    ("put", "/v1/sessions/{id}/answers/{state}"),
+    ("delete", "/v1/sessions/{id}/answers/{state}"),
     ("get", "/v1/sessions/{id}/policy"),
     ("get", "/v1/sessions/{id}/events"),
     ("get", "/v1/sessions/{id}/request"),
@@ -82,6 +84,10 @@ pub fn router(state: AppState) -> Router {
         )
         .route("/v1/sessions/{id}/query", get(sessions::query))
         .route("/v1/sessions/{id}/answers", post(sessions::answer))
+        .route(
+            "/v1/sessions/{id}/answers/{state}",
+            put(sessions::change_answer).delete(sessions::withdraw_answer),
+        )
         .route("/v1/sessions/{id}/policy", get(sessions::policy))
         .route("/v1/sessions/{id}/events", get(events::events))
         .route("/v1/sessions/{id}/request", get(sessions::session_request))

@@ -9,10 +9,10 @@ use axum::Json;
 
 use super::extract::{JsonBytes, Models};
 use super::wait::{requested_wait, Wait};
-use crate::entity_tags::none_match;
+use crate::entity_tags::{if_match, none_match};
 use crate::operations::{self, hold, is_computing, Access, NextQueryOr, SessionId};
 use crate::problem::Problem;
-use crate::request::read_answer;
+use crate::request::{read_answer, read_change, AnswerChange, AnswerInput};
 use crate::state::AppState;
 use crate::views::body::SessionBody;
 use crate::views::question::CandidateQuestion;
@@ -205,5 +205,38 @@ pub async fn answer(
 ) -> Result<Json<SessionBody>, Problem> {
     let id = SessionId::parse(&id)?;
     let input = read_answer(&bytes)?;
+    Ok(Json(operations::answer(&state, &id, input).await?))
+}
+
+/// `PUT /v1/sessions/{id}/answers/{state}`: set the answer about a
+/// candidate, replacing any before; `If-Match` honoured.
+pub async fn change_answer(
+    State(state): State<AppState>,
+    Path((id, candidate)): Path<(String, String)>,
+    headers: HeaderMap,
+    JsonBytes(bytes): JsonBytes,
+) -> Result<Json<SessionBody>, Problem> {
+    let id = SessionId::parse(&id)?;
+    let input = AnswerInput {
+        if_match: if_match(&headers),
+        ..read_change(&candidate, &bytes)?
+    };
+    Ok(Json(operations::answer(&state, &id, input).await?))
+}
+
+/// `DELETE /v1/sessions/{id}/answers/{state}`: withdraw the answer about a
+/// candidate (unknown again); `If-Match` honoured.
+pub async fn withdraw_answer(
+    State(state): State<AppState>,
+    Path((id, candidate)): Path<(String, String)>,
+    headers: HeaderMap,
+) -> Result<Json<SessionBody>, Problem> {
+    let id = SessionId::parse(&id)?;
+    let input = AnswerInput {
+        state: candidate,
+        change: AnswerChange::Withdraw,
+        response_ms: None,
+        if_match: if_match(&headers),
+    };
     Ok(Json(operations::answer(&state, &id, input).await?))
 }

@@ -84,6 +84,13 @@ pub fn object(properties: Value, required: &[&str]) -> Value {
     })
 }
 
+/// `schema` with exactly one of `fields` required.
+pub fn one_of(mut schema: Value, fields: &[&str]) -> Value {
+    let choices: Vec<Value> = fields.iter().map(|f| json!({"required": [f]})).collect();
+    schema["oneOf"] = Value::Array(choices);
+    schema
+}
+
 /// The `session_id` argument.
 pub fn session_id() -> Value {
     json!({

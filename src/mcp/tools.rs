@@ -11,11 +11,13 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
-use super::schemas::{component, object, session_id, with_definitions};
+use super::schemas::{component, object, one_of, session_id, with_definitions};
 use crate::examples::{example, EXAMPLES};
 use crate::operations::{self, NextQueryOr, MAX_WAIT_SECS};
 use crate::problem::Problem;
-use crate::request::{from_json, read_answer, MAX_RESPONSE_MS};
+use crate::request::{
+    from_json, read_answer, read_change, AnswerChange, AnswerInput, MAX_RESPONSE_MS,
+};
 use crate::state::AppState;
 use implicit_goals_core::FieldError;
 
@@ -40,6 +42,12 @@ no. Give `wait` (seconds, 0 to 25) to be held until the computation is done inst
 calling again and again. When there is no question, the session itself comes back: `status` \
 \"queued\" or \"computing\" (call again with `wait`), \"finished\" (call `get_policy`), or \
 \"failed\" (`failure` says why; tell the user).";
+
+const CHANGE_ANSWER: &str = "Change the user's answer about `state` when they misspoke or \
+changed their mind: `is_subgoal` or `not_sure` for the new answer, or `withdraw` true to take it \
+back (the state can be asked about again). A finished session may be reopened by the change: its \
+`status` is then \"awaiting_answer\" and `next_query` the next question. The replaced answer \
+stays in the session's history. Returns the updated session.";
 
 const ANSWER: &str = "Record the user's answer to the question about `state` (a candidate of \
 the session, normally the `state` of the question `next_question` gave): `is_subgoal` true if \
@@ -141,7 +149,7 @@ fn build() -> Vec<Tool> {
         Tool::new(
             "answer",
             ANSWER,
-            with_definitions(object(
+            with_definitions(one_of(object(
                 json!({
                     "session_id": session_id(),
                     "state": {"type": "string", "description": "The candidate's state id."},
@@ -162,7 +170,33 @@ fn build() -> Vec<Tool> {
                     },
                 }),
                 &["session_id", "state"],
-            )),
+            ), &["is_subgoal", "not_sure"])),
+        )
+        .with_raw_output_schema(session_output()),
+        Tool::new(
+            "change_answer",
+            CHANGE_ANSWER,
+            with_definitions(one_of(object(
+                json!({
+                    "session_id": session_id(),
+                    "state": {"type": "string", "description": "The candidate's state id."},
+                    "is_subgoal": {
+                        "type": "boolean",
+                        "description": "The user's new answer: whether the route should pass through it.",
+                    },
+                    "not_sure": {
+                        "type": "boolean",
+                        "const": true,
+                        "description": "true when the user now says they do not know.",
+                    },
+                    "withdraw": {
+                        "type": "boolean",
+                        "const": true,
+                        "description": "true to take the answer back: the state is unknown again.",
+                    },
+                }),
+                &["session_id", "state"],
+            ), &["is_subgoal", "not_sure", "withdraw"])),
         )
         .with_raw_output_schema(session_output()),
         Tool::new(
@@ -194,6 +228,16 @@ struct NextQuestionArgs {
     session_id: String,
     #[serde(default)]
     wait: Option<f64>,
+}
+
+/// The session a call names, and its other arguments.
+fn session_and_rest(
+    arguments_given: &Map<String, Value>,
+) -> Result<(operations::SessionId, Map<String, Value>), Problem> {
+    let mut rest = arguments_given.clone();
+    let session = Map::from_iter(rest.remove_entry("session_id"));
+    let a: SessionArgs = arguments(&session)?;
+    Ok((operations::SessionId::parse(&a.session_id)?, rest))
 }
 
 /// The arguments of a call as `T`, with errors that point at the argument.
@@ -318,12 +362,36 @@ async fn dispatch(
         }
         "answer" => {
             // The arguments besides the session are the answer's body.
-            let mut body = args.clone();
-            let session = Map::from_iter(body.remove_entry("session_id"));
-            let a: SessionArgs = arguments(&session)?;
-            let id = operations::SessionId::parse(&a.session_id)?;
+            let (id, body) = session_and_rest(args)?;
             let bytes = serde_json::to_vec(&body).expect("a JSON object serializes");
             let input = read_answer(&bytes)?;
+            Ok(success(&operations::answer(state, &id, input).await?))
+        }
+        "change_answer" => {
+            // The arguments besides the session and the state are the
+            // `PUT`'s body, or `withdraw` for the `DELETE`.
+            let (id, mut body) = session_and_rest(args)?;
+            let Some(Value::String(candidate)) = body.remove("state") else {
+                return Err(Problem::invalid(vec![FieldError::new(
+                    "/state",
+                    "state is the candidate's id, a string",
+                )]));
+            };
+            let input = match body.remove("withdraw") {
+                None => read_change(&candidate, &serde_json::to_vec(&body).expect("JSON"))?,
+                Some(Value::Bool(true)) if body.is_empty() => AnswerInput {
+                    state: candidate,
+                    change: AnswerChange::Withdraw,
+                    response_ms: None,
+                    if_match: None,
+                },
+                Some(_) => {
+                    return Err(Problem::invalid(vec![FieldError::new(
+                        "/withdraw",
+                        "withdraw is only ever true, and given alone",
+                    )]))
+                }
+            };
             Ok(success(&operations::answer(state, &id, input).await?))
         }
         "get_session" => {

@@ -10,9 +10,10 @@ use super::words::asking;
 use crate::blocking::run_blocking;
 use crate::clock::now_millis;
 use crate::conditions::DEFAULT_CONDITION;
+use crate::entity_tags::{entity_tag, matches};
 use crate::live::{KeptSession, SessionPlanner};
 use crate::problem::Problem;
-use crate::request::AnswerInput;
+use crate::request::{AnswerChange, AnswerInput};
 use crate::state::AppState;
 use crate::store::analysis::analysis_to_json;
 use crate::store::records::{AnswerRow, Recorded, RecordedAnswer, SessionRow, TallyKey};
@@ -126,7 +127,9 @@ enum Decided {
 }
 
 /// Decides on `input` from the session alone: a refusal when the session
-/// takes no answer or already has the other one, a repeat, or a new answer.
+/// takes no answer or (to a new answer) already has the other one, a
+/// repeat, or a new answer or change. A change may reopen a finished
+/// session; a new answer may not.
 fn decide(
     row: &SessionRow,
     answers: &[AnswerRow],
@@ -138,24 +141,56 @@ fn decide(
         return Err(Problem::internal(format!("session {} has no step", row.id)));
     };
     if !words.candidate_ids().any(|c| c == input.state) {
-        return Err(Problem::invalid(vec![FieldError::new(
-            "/state",
-            format!("{:?} is not a candidate of this session", input.state),
-        )]));
+        let not_one = format!("{:?} is not a candidate of this session", input.state);
+        return Err(match input.change {
+            AnswerChange::Add(_) => Problem::invalid(vec![FieldError::new("/state", not_one)]),
+            _ => Problem::not_found(not_one),
+        });
     }
-    if let Some(previous) = answers.iter().find(|a| a.state == input.state) {
-        if previous.answer == input.answer {
-            return Ok(Decided::Repeat);
+    let previous = answers.iter().find(|a| a.state == input.state);
+    let asked = || asking(&step.0, words).is_some_and(|state| state == input.state);
+    match (input.change, previous) {
+        (AnswerChange::Add(answer), Some(previous)) if previous.answer == answer => {
+            Ok(Decided::Repeat)
         }
-        return Err(Problem::conflict(format!(
-            "{:?} was already answered {}",
+        (AnswerChange::Add(_), Some(previous)) => Err(Problem::conflict(format!(
+            "{:?} was already answered {}; to change the answer, PUT /v1/sessions/{}/answers/{}",
             input.state,
-            answer_words(previous.answer)
-        )));
+            answer_words(previous.answer),
+            row.id,
+            input.state
+        ))),
+        (AnswerChange::Add(_), None) => {
+            refuse(Needs::NewAnswer, row.status, row.failure.as_deref())?;
+            Ok(Decided::New { asked: asked() })
+        }
+        (AnswerChange::Set(answer), Some(previous)) if previous.answer == answer => {
+            Ok(Decided::Repeat)
+        }
+        (AnswerChange::Withdraw, None) => Ok(Decided::Repeat),
+        (AnswerChange::Set(_), None) => Ok(Decided::New { asked: asked() }),
+        (AnswerChange::Set(_) | AnswerChange::Withdraw, Some(_)) => {
+            Ok(Decided::New { asked: false })
+        }
     }
-    refuse(Needs::NewAnswer, row.status, row.failure.as_deref())?;
-    let asked = asking(&step.0, words).is_some_and(|state| state == input.state);
-    Ok(Decided::New { asked })
+}
+
+/// The `412` of a change made against a session as it no longer is.
+async fn check_tag(
+    state: &AppState,
+    context: &AnswerContext,
+    expected: &str,
+) -> Result<(), Problem> {
+    let words = context.planner.as_ref().map(|p| p.words.clone());
+    let body = body_of(state, &context.row, &context.answers, words).await?;
+    let tag = entity_tag(&serde_json::to_vec(&body).expect("the body serializes"));
+    if matches(expected, &tag) {
+        return Ok(());
+    }
+    Err(Problem::precondition_failed(format!(
+        "the session changed since {expected} (If-Match): it is {tag} now; read it again and \
+         decide on what it is now"
+    )))
 }
 
 /// An answer as the field that gave it: `with is_subgoal = true`, or
@@ -174,6 +209,9 @@ async fn answer_once(
     guard: OwnedMutexGuard<()>,
 ) -> Result<Attempt, Problem> {
     let context = AnswerContext::load(state, id).await?;
+    if let Some(expected) = &input.if_match {
+        check_tag(state, &context, expected).await?;
+    }
     let asked = match decide(&context.row, &context.answers, context.words(), input)? {
         Decided::Repeat => {
             let words = context.planner.as_ref().map(|p| p.words.clone());
@@ -187,7 +225,7 @@ async fn answer_once(
     let guard = match commit(state, &transition, guard).await? {
         (Recorded::Stored, guard) => guard,
         (Recorded::Stale, held) => {
-            let read_at = context.read.then_some(context.answers.len());
+            let read_at = context.read.then_some(context.row.answer_count as usize);
             return Ok(Attempt::Again { held, read_at });
         }
         (Recorded::Gone, _) => {
@@ -212,9 +250,10 @@ async fn transition(
         .map(|p| p.planner.clone())
         .ok_or_else(|| Problem::internal(format!("session {} has no planner", row.id)))?;
     let mut all: Vec<(String, Answer)> = (context.answers.iter())
+        .filter(|a| a.state != input.state)
         .map(|a| (a.state.clone(), a.answer))
         .collect();
-    all.push((input.state.clone(), input.answer));
+    all.extend(input.change.given().map(|a| (input.state.clone(), a)));
     let deadline = std::time::Instant::now() + state.settings.request_timeout;
     let stepped = run_blocking(move || {
         let mut planner = planner
@@ -242,9 +281,9 @@ async fn transition(
     };
     Ok(RecordedAnswer {
         session: row.id.clone(),
-        position: context.answers.len(),
+        position: row.answer_count as usize,
         state: input.state.clone(),
-        answer: input.answer,
+        change: input.change,
         asked,
         status: stepped.status,
         step: stepped.step,
@@ -463,8 +502,9 @@ mod tests {
     fn input(state: &str, is_subgoal: bool) -> AnswerInput {
         AnswerInput {
             state: state.into(),
-            answer: Answer::from(is_subgoal),
+            change: AnswerChange::Add(Answer::from(is_subgoal)),
             response_ms: None,
+            if_match: None,
         }
     }
 
@@ -510,7 +550,7 @@ mod tests {
             session: "s".into(),
             position: 0,
             state: "a".into(),
-            answer: Answer::Yes,
+            change: AnswerChange::Add(Answer::Yes),
             asked: true,
             status: Status::Finished,
             step: step.clone(),

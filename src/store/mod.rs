@@ -13,6 +13,7 @@
 
 mod access;
 pub mod analysis;
+mod answer_changes;
 mod columns;
 mod error;
 mod group_commit;
@@ -30,6 +31,7 @@ pub mod tallies;
 use std::time::Duration;
 
 use crate::clock::now_millis;
+use crate::request::AnswerChange;
 use crate::views::status::{Progress, Status};
 use idempotency::IdempotencyKey;
 use postgres::PgStore;
@@ -213,10 +215,15 @@ impl Store {
         }
     }
 
-    /// Appends an answer at its position and stores the step it leads to:
-    /// once this returns `Ok(Recorded::Stored)`, the answer is durable.
-    /// Answers to one session are applied one at a time, across processes.
+    /// Appends an answer at its position, or changes one, and stores the
+    /// step it leads to: once this returns `Ok(Recorded::Stored)`, the
+    /// answer is durable. Answers to one session are applied one at a
+    /// time, across processes. New answers are group-committed; changes,
+    /// which are rare, take a transaction each.
     pub async fn record_answer(&self, answer: RecordedAnswer) -> Result<Recorded, StoreError> {
+        if !matches!(answer.change, AnswerChange::Add(_)) {
+            return shared!(self, t => t.record_change(&answer).await);
+        }
         match self {
             Store::Sqlite(s) => s.record_answer(answer).await,
             Store::Postgres(s) => s.record_answer(answer).await,

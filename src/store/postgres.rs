@@ -33,6 +33,7 @@ use super::tables::{Tables, POSTGRES_DIALECT};
 use super::tallies;
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
+use implicit_goals_core::strategy::knowledge::Answer;
 
 /// The channel the trigger of migration 0001 announces changes on.
 const CHANNEL: &str = "implicit_goals";
@@ -137,7 +138,7 @@ impl PgStore {
         sqlx::query_as::<_, StoredSession>(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at, kind, scenario_id, prior_version, name,
-                    participant, abandons_at, abandon_after, closed_at, condition,
+                    participant, abandons_at, abandon_after, closed_at, condition, answer_count,
                     CASE WHEN answer_count = 0 THEN '[]'
                          ELSE (SELECT json_agg(json_build_array(state, is_subgoal) ORDER BY position)
                                FROM answers
@@ -468,7 +469,7 @@ async fn append_round<'e, E: sqlx::PgExecutor<'e>>(
     .bind(
         round_answers
             .iter()
-            .map(|a| a.answer.is_subgoal())
+            .map(|a| a.change.given().and_then(Answer::is_subgoal))
             .collect::<Vec<_>>(),
     )
     .bind(round_answers.iter().map(|a| a.asked).collect::<Vec<_>>())

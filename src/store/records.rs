@@ -10,6 +10,7 @@ use super::columns::{stored_by_name, Named};
 use super::steps::{StepRecord, StoredStep};
 
 use crate::conditions::BlockOrder;
+use crate::request::AnswerChange;
 use crate::views::body::Answer as Given;
 use crate::views::results::ResultsView;
 use crate::views::status::{Progress, Status};
@@ -65,6 +66,11 @@ pub struct SessionRow {
     /// The condition of its scenario a session is in (none in rows stored
     /// before conditions: the default one).
     pub condition: Option<String>,
+    /// How many changes its answers have had (answers given, changed or
+    /// withdrawn): the position of its next answer, and on PostgreSQL the
+    /// count an answer is committed against. Read where answers are.
+    #[sqlx(default)]
+    pub answer_count: i64,
 }
 
 #[cfg(test)]
@@ -94,6 +100,7 @@ impl SessionRow {
             condition: None,
             abandon_after: None,
             closed_at: None,
+            answer_count: 0,
         }
     }
 }
@@ -499,12 +506,12 @@ pub enum Inserted {
 pub struct RecordedAnswer {
     /// The session.
     pub session: String,
-    /// Its place among the session's answers.
+    /// The session's count of changes to its answers before it.
     pub position: usize,
     /// Candidate id.
     pub state: String,
-    /// The answer.
-    pub answer: Answer,
+    /// What it does to the answers about the candidate.
+    pub change: AnswerChange,
     /// Whether it answered the question asked (not volunteered).
     pub asked: bool,
     /// The session's status after it.
@@ -558,10 +565,16 @@ impl RecordedAnswer {
         if let Some(warnings) = &self.warnings {
             row.warnings = sqlx::types::Json(warnings.clone());
         }
-        answers.push(AnswerRow {
-            state: self.state.clone(),
-            answer: self.answer,
-        });
+        row.answer_count += 1;
+        if !matches!(self.change, AnswerChange::Add(_)) {
+            answers.retain(|a| a.state != self.state);
+        }
+        if let Some(answer) = self.change.given() {
+            answers.push(AnswerRow {
+                state: self.state.clone(),
+                answer,
+            });
+        }
     }
 }
 

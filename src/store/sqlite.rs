@@ -23,6 +23,7 @@ use super::tables::{Tables, SQLITE_DIALECT};
 use super::tallies;
 use crate::clock::{now_millis, now_rfc3339};
 use crate::views::status::Progress;
+use implicit_goals_core::strategy::knowledge::Answer;
 
 /// An answer's `is_subgoal` as JSON text: `true`, `false`, or `null` for
 /// "not sure".
@@ -117,7 +118,7 @@ impl SqliteStore {
         sqlx::query_as::<_, StoredSession>(concat!(
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at, kind, scenario_id, prior_version, name,
-                    participant, abandons_at, abandon_after, closed_at, condition,
+                    participant, abandons_at, abandon_after, closed_at, condition, answer_count,
                     (SELECT json_group_array(json_array(state, json(",
             answer_json!(),
             ")) ORDER BY position)
@@ -262,15 +263,17 @@ impl SqliteStore {
                 }
                 Some((updated_at, _)) => updated_at,
             };
+            // One writer: the next position is the one after the last.
             sqlx::query(
                 "INSERT INTO answers (session_id, position, state, is_subgoal, answered_at, asked,
                                       asked_at, response_ms)
-                 VALUES ($1, $2, $3, $4, $5, $6, CASE WHEN $6 THEN $7 END, $8)",
+                 VALUES ($1, (SELECT COALESCE(MAX(position) + 1, 0) FROM answers
+                              WHERE session_id = $1),
+                         $2, $3, $4, $5, CASE WHEN $5 THEN $6 END, $7)",
             )
             .bind(&answer.session)
-            .bind(answer.position as i64)
             .bind(&answer.state)
-            .bind(answer.answer.is_subgoal())
+            .bind(answer.change.given().and_then(Answer::is_subgoal))
             .bind(&now)
             .bind(answer.asked)
             .bind(&shown_at)
@@ -279,6 +282,7 @@ impl SqliteStore {
             .await?;
             sqlx::query(
                 "UPDATE sessions SET status = $2, step = $3, updated_at = $4,
+                        answer_count = answer_count + 1,
                         analysis = COALESCE($5, analysis), expires_at = $6,
                         warnings = COALESCE($7, warnings), abandons_at = $8,
                         finished_at = CASE WHEN $2 = 'finished' THEN $4 ELSE finished_at END

@@ -10,13 +10,14 @@ use sqlx::{Database, Encode, Executor, FromRow, IntoArguments, Pool, Type};
 use tokio::sync::{Mutex, MutexGuard};
 
 use super::access;
+use super::answer_changes::{self, ChangedSession};
 use super::columns::{JsonText, RowsAffected};
 use super::idempotency::{self, IdempotencyKey, IDEMPOTENCY_WINDOW_MS};
 use super::joins;
 use super::prepared_insert::{json_text, PreparedInsert, PreparedStart};
 use super::records::{
-    AccessRow, Adoption, Assignment, Inserted, KeyKind, PriorRow, RowKind, ScenarioKeys,
-    SessionCounts, TallyKey,
+    AccessRow, Adoption, Assignment, Inserted, KeyKind, PriorRow, Recorded, RecordedAnswer,
+    RowKind, ScenarioKeys, SessionCounts, TallyKey,
 };
 use super::tallies::{self, CandidateTally, ConditionTally, DeletedRow, QuestionTally, Tallies};
 use crate::clock::{now_millis, now_rfc3339};
@@ -93,7 +94,14 @@ pub(super) struct Dialect {
     /// anything else, so that a transaction holding them (a deletion) never
     /// waits for the batch while the batch waits for them.
     pub(super) lock_tallies: Option<&'static str>,
+    /// Reads the session whose answer changes (`$1`), locking its row where
+    /// rows lock.
+    pub(super) changed_row: &'static str,
 }
+
+const CHANGED_ROW: &str =
+    "SELECT status, step, abandon_counted_at, answer_count, updated_at, scenario_id
+     FROM sessions WHERE id = $1 AND kind = 'session'";
 
 const DELETED_ROW: &str = "SELECT scenario_id, condition, status, step, abandon_counted_at
      FROM sessions WHERE id = $1 AND kind = $2";
@@ -104,6 +112,7 @@ pub(super) const SQLITE_DIALECT: Dialect = Dialect {
     deleted_row: DELETED_ROW,
     read_snapshot: None,
     lock_tallies: None,
+    changed_row: CHANGED_ROW,
 };
 
 /// PostgreSQL's.
@@ -116,6 +125,8 @@ pub(super) const POSTGRES_DIALECT: Dialect = Dialect {
     lock_tallies: Some(
         "SELECT condition FROM scenario_tallies WHERE scenario_id = $1 ORDER BY condition FOR UPDATE",
     ),
+    changed_row: "SELECT status, step, abandon_counted_at, answer_count, updated_at, scenario_id
+         FROM sessions WHERE id = $1 AND kind = 'session' FOR UPDATE",
 };
 
 impl<DB: Database> Clone for Tables<DB> {
@@ -164,6 +175,10 @@ where
     for<'r> QuestionTally: FromRow<'r, DB::Row>,
     for<'r> (String, i64): FromRow<'r, DB::Row>,
     for<'r> (i64, i64): FromRow<'r, DB::Row>,
+    for<'q> bool: Encode<'q, DB> + Type<DB>,
+    for<'q> Option<bool>: Encode<'q, DB> + Type<DB>,
+    for<'r> ChangedSession: FromRow<'r, DB::Row>,
+    for<'r> (Option<bool>, Option<String>): FromRow<'r, DB::Row>,
 {
     /// The statements on `pool`, in `statements`' dialect; `writes` is
     /// SQLite's one writer.
@@ -432,6 +447,25 @@ where
             .await?;
         tx.commit().await?;
         Ok(deleted.rows_affected() > 0)
+    }
+
+    /// Records a change to an answer ([`answer_changes::record`]), in one
+    /// transaction that runs again where PostgreSQL ends it as a conflict.
+    pub(super) async fn record_change(
+        &self,
+        change: &RecordedAnswer,
+    ) -> Result<Recorded, StoreError> {
+        let _writing = self.writing().await;
+        retrying_conflicts(|| async {
+            let now = now_rfc3339();
+            let mut tx = self.pool.begin().await?;
+            let recorded =
+                answer_changes::record::<DB>(&mut tx, self.statements.changed_row, change, &now)
+                    .await?;
+            tx.commit().await?;
+            Ok(recorded)
+        })
+        .await
     }
 
     /// Scenario `scenario`'s tallies, in one snapshot.

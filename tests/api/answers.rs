@@ -183,7 +183,9 @@ async fn answers_committed_together_are_each_checked_at_their_position() {
         session: session.to_owned(),
         position,
         state: state.to_owned(),
-        answer: implicit_goals_core::strategy::knowledge::Answer::No,
+        change: implicit_goals::request::AnswerChange::Add(
+            implicit_goals_core::strategy::knowledge::Answer::No,
+        ),
         asked: false,
         status: Status::AwaitingAnswer,
         step: StepRecord::Ask {

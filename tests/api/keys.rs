@@ -57,7 +57,9 @@ fn opened_by(method: &str, template: &str) -> &'static [Key] {
         | ("get", "/v1/sessions/{id}/questions")
         | ("get", "/v1/sessions/{id}/policy")
         | ("get", "/v1/sessions/{id}/events")
-        | ("post", "/v1/sessions/{id}/answers") => &[Key::Own],
+        | ("post", "/v1/sessions/{id}/answers")
+        | ("put", "/v1/sessions/{id}/answers/{state}")
+        | ("delete", "/v1/sessions/{id}/answers/{state}") => &[Key::Own],
         ("get", "/v1/scenarios/{id}/join") => &[Key::Join],
         _ => &[],
     }
@@ -176,7 +178,9 @@ fn request_for(method: &str, template: &str, world: &World) -> (Method, String, 
         .replace(
             "/v1/scenarios/{id}",
             &format!("/v1/scenarios/{}", world.scenario),
-        );
+        )
+        // Not a candidate: a 404 from the handler, nothing changed.
+        .replace("{state}", "nowhere");
     let body = match (method, template) {
         ("post", "/v1/sessions") => Some(json!({"scenario": world.scenario})),
         ("post", "/v1/sessions/{id}/answers") => {
@@ -184,6 +188,7 @@ fn request_for(method: &str, template: &str, world: &World) -> (Method, String, 
             Some(json!({"state": "nowhere", "is_subgoal": true}))
         }
         ("post", "/v1/scenarios") => Some(json!({"robot": {}, "humans": []})),
+        ("put", _) => Some(json!({"is_subgoal": true})),
         ("post", _) => Some(json!({})),
         _ => None,
     };

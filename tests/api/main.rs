@@ -13,6 +13,7 @@ mod harness;
 mod answers;
 mod auth;
 mod budgets;
+mod changes;
 mod conditions;
 mod cors;
 mod etags;

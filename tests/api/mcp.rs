@@ -147,6 +147,11 @@ async fn the_tools_take_and_give_what_the_api_does(store: Store) {
     let answer = compile(&tool("answer")["inputSchema"]);
     assert!(answer.is_valid(&json!({"session_id": id, "state": "r0c1", "is_subgoal": true})));
     assert!(!answer.is_valid(&json!({"session_id": id, "state": "r0c1"})));
+    assert!(answer.is_valid(&json!({"session_id": id, "state": "r0c1", "not_sure": true})));
+    let change = compile(&tool("change_answer")["inputSchema"]);
+    assert!(change.is_valid(&json!({"session_id": id, "state": "r0c1", "withdraw": true})));
+    let both = json!({"session_id": id, "state": "r0c1", "withdraw": true, "is_subgoal": true});
+    assert!(!change.is_valid(&both));
 
     // An unknown tool is a tool error too, in words.
     let unknown = rpc(&app, "tools/call", json!({"name": "fly", "arguments": {}})).await;

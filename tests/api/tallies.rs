@@ -8,7 +8,7 @@
 
 use std::time::Duration;
 
-use axum::http::StatusCode;
+use axum::http::{Method, StatusCode};
 use implicit_goals::settings::Settings;
 use implicit_goals_testkit::fixtures::museum;
 use implicit_goals_testkit::recount;
@@ -69,9 +69,13 @@ async fn assert_kept_is_recounted(app: &TestApp, id: &str, context: &str) -> Val
     read["stats"].clone()
 }
 
-/// An answer with a time drawn from the edges as well as the middle.
-fn timed(rng: &mut ChaCha8Rng, state: &str, yes: bool) -> Value {
-    let mut body = json!({"state": state, "is_subgoal": yes});
+/// An answer with a time drawn from the edges as well as the middle; with
+/// `unsure`, now and then "not sure".
+fn timed(rng: &mut ChaCha8Rng, state: &str, unsure: bool) -> Value {
+    let mut body = match unsure && rng.gen_bool(0.15) {
+        true => json!({"state": state, "not_sure": true}),
+        false => json!({"state": state, "is_subgoal": rng.gen_bool(0.5)}),
+    };
     match rng.gen_range(0..6) {
         0 => {}
         1 => body["response_ms"] = json!(0),
@@ -83,7 +87,14 @@ fn timed(rng: &mut ChaCha8Rng, state: &str, yes: bool) -> Value {
 
 /// Answers session `id` until it is finished or `most` answers were
 /// given, now and then volunteering an answer about a candidate not asked.
-async fn answer_some(app: &TestApp, rng: &mut ChaCha8Rng, id: &str, ids: &[String], most: usize) {
+async fn answer_some(
+    app: &TestApp,
+    rng: &mut ChaCha8Rng,
+    id: &str,
+    ids: &[String],
+    most: usize,
+    unsure: bool,
+) {
     for _ in 0..most {
         let now = session(app, id).await;
         if now["status"] != "awaiting_answer" {
@@ -98,16 +109,44 @@ async fn answer_some(app: &TestApp, rng: &mut ChaCha8Rng, id: &str, ids: &[Strin
             Some(other) if rng.gen_bool(0.2) => other.clone(),
             _ => asked,
         };
-        let yes = rng.gen_bool(0.5);
-        let body = timed(rng, &state, yes);
+        let body = timed(rng, &state, unsure);
         let response = post(app, &format!("/v1/sessions/{id}/answers"), &body).await;
         assert_eq!(response.status, StatusCode::OK, "{}", response.text);
     }
 }
 
+/// Changes or withdraws one of session `id`'s answers, if it has one; a
+/// session abandoned meanwhile refuses it.
+async fn change_one(app: &TestApp, rng: &mut ChaCha8Rng, id: &str) {
+    let now = session(app, id).await;
+    let answers = now["answers"].as_array().unwrap();
+    if answers.is_empty() {
+        return;
+    }
+    let state = answers[rng.gen_range(0..answers.len())]["state"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    let path = format!("/v1/sessions/{id}/answers/{state}");
+    let response = match rng.gen_range(0..3) {
+        0 => call(app, Method::DELETE, &path, &[], None).await,
+        _ => {
+            let mut body = timed(rng, &state, true);
+            body.as_object_mut().unwrap().remove("state");
+            call(app, Method::PUT, &path, &[], Some(&body)).await
+        }
+    };
+    assert!(
+        [StatusCode::OK, StatusCode::CONFLICT].contains(&response.status),
+        "{}",
+        response.text
+    );
+}
+
 /// Rounds of random joins, answers, abandonments and deletions on a
-/// scenario of `app`; its id and the ids of its sessions.
-async fn random_rounds(app: &TestApp, seed: u64, rounds: usize) -> String {
+/// scenario of `app`, and with `changes` "not sure" answers and changed
+/// and withdrawn ones; its id.
+async fn random_rounds(app: &TestApp, seed: u64, rounds: usize, changes: bool) -> String {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (id, read) = computed_scenario(app, &two_conditions()).await;
     let ids = candidate_ids(&read);
@@ -118,13 +157,20 @@ async fn random_rounds(app: &TestApp, seed: u64, rounds: usize) -> String {
             let session = id_of(&started);
             match rng.gen_range(0..4) {
                 // Finished.
-                0 | 1 => answer_some(app, &mut rng, &session, &ids, 100).await,
+                0 | 1 => answer_some(app, &mut rng, &session, &ids, 100, changes).await,
                 // Part answered, then left.
-                2 => answer_some(app, &mut rng, &session, &ids, 1).await,
+                2 => answer_some(app, &mut rng, &session, &ids, 1, changes).await,
                 // Left at once.
                 _ => {}
             }
             sessions.push(session);
+        }
+        for _ in 0..rng.gen_range(0..4).min(sessions.len()) * usize::from(changes) {
+            let changed = sessions[rng.gen_range(0..sessions.len())].clone();
+            change_one(app, &mut rng, &changed).await;
+            if rng.gen_bool(0.5) {
+                answer_some(app, &mut rng, &changed, &ids, 100, changes).await;
+            }
         }
         for _ in 0..rng.gen_range(0..3) {
             if sessions.is_empty() {
@@ -148,7 +194,7 @@ async fn random_rounds(app: &TestApp, seed: u64, rounds: usize) -> String {
 
 async fn the_kept_stats_are_a_recount_of_the_sessions(store: Store) {
     let app = spawn_app(store).await;
-    let id = random_rounds(&app, 11, 4).await;
+    let id = random_rounds(&app, 11, 4, true).await;
     let stats = assert_kept_is_recounted(&app, &id, "at the end").await;
     // The rounds reached what they were meant to.
     let conditions = stats["conditions"].as_array().unwrap();
@@ -165,7 +211,8 @@ async fn the_kept_stats_are_a_recount_of_the_sessions(store: Store) {
 
 async fn the_migration_tallies_the_sessions_stored_before(store: Store) {
     let mut app = spawn_app(store).await;
-    let id = random_rounds(&app, 12, 2).await;
+    // Without the kinds of answers the schema before them could not hold.
+    let id = random_rounds(&app, 12, 2, false).await;
     let kept = assert_kept_is_recounted(&app, &id, "as kept").await;
     app.state.store.evict_expired().await.unwrap();
     let dir = app.take_dir();

@@ -27,7 +27,7 @@ from mcp.shared._httpx_utils import create_mcp_http_client
 
 BINARY = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else "target/debug/implicit-goals")
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "..", "examples")
-TOOLS = {"create_session", "next_question", "answer", "get_session", "get_policy"}
+TOOLS = {"create_session", "next_question", "answer", "change_answer", "get_session", "get_policy"}
 TOKEN = "mcp-test-token"
 
 
@@ -316,6 +316,21 @@ async def over_http(database):
             again = await ok(client, "answer", {"session_id": open_id, "state": step["state"],
                                                 "is_subgoal": True})
             check(again["answers"] == [{"state": step["state"], "is_subgoal": True}], again["answers"])
+            # A change of mind over MCP is the session HTTP serves.
+            changed = await ok(client, "change_answer", {"session_id": open_id, "state": step["state"],
+                                                         "not_sure": True})
+            check(changed["answers"] == [{"state": step["state"], "not_sure": True}], changed["answers"])
+            status, body = http("GET", f"{base}/v1/sessions/{open_id}", token=TOKEN)
+            check(status == 200 and body == changed, "HTTP shows the change made over MCP")
+            withdrawn = await ok(client, "change_answer", {"session_id": open_id, "state": step["state"],
+                                                           "withdraw": True})
+            check(withdrawn["answers"] == [], withdrawn["answers"])
+            unsure = await ok(client, "answer", {"session_id": open_id, "state": step["state"],
+                                                 "not_sure": True})
+            check(unsure["answers"] == [{"state": step["state"], "not_sure": True}], unsure["answers"])
+            text = await error(client, "change_answer", {"session_id": open_id, "state": step["state"],
+                                                         "withdraw": False})
+            check(text.startswith("/withdraw: "), text)
             await scenario_session(client, base)
         print("streamable HTTP: token, body limit, whole session, errors, both faces agree, "
               "scenarios: ok")

@@ -93,9 +93,17 @@ fn median(mut values: Vec<f64>) -> Option<f64> {
 /// over candidates `ids`.
 pub fn stats(rows: &[Value], names: &[String], ids: &[String]) -> Value {
     let finished: Vec<&Value> = rows.iter().filter(|r| r["status"] == "finished").collect();
+    // The current answers: a changed or withdrawn one stays in the data
+    // with `replaced_at`.
+    let current = |r: &Value| -> Vec<Value> {
+        (r["answers"].as_array().unwrap().iter())
+            .filter(|a| a["replaced_at"].is_null())
+            .cloned()
+            .collect()
+    };
     let questions = |of: &[&Value]| -> Vec<f64> {
         of.iter()
-            .map(|r| r["questions"].as_f64().unwrap())
+            .map(|r| current(r).iter().filter(|a| a["asked"] == true).count() as f64)
             .collect()
     };
     let outcomes = |of: &[&Value]| {
@@ -112,8 +120,8 @@ pub fn stats(rows: &[Value], names: &[String], ids: &[String]) -> Value {
     }
     let candidates: Vec<Value> = (ids.iter())
         .map(|id| {
-            let answers: Vec<&Value> = (finished.iter())
-                .flat_map(|r| r["answers"].as_array().unwrap())
+            let answers: Vec<Value> = (finished.iter())
+                .flat_map(|r| current(r))
                 .filter(|a| a["state"] == id.as_str())
                 .collect();
             let count = |f: &dyn Fn(&Value) -> bool| answers.iter().filter(|a| f(a)).count();
@@ -134,7 +142,7 @@ pub fn stats(rows: &[Value], names: &[String], ids: &[String]) -> Value {
         .map(|name| {
             let these = of(name);
             let times: Vec<f64> = (these.iter())
-                .flat_map(|r| r["answers"].as_array().unwrap())
+                .flat_map(|r| current(r))
                 .filter(|a| a["asked"] == true)
                 .filter_map(|a| a["response_ms"].as_f64())
                 .collect();
