@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use implicit_goals::experiment::domains::conflict_family;
-use implicit_goals_core::sets::CandidateSet;
+use implicit_goals_core::strategy::knowledge::Knowledge;
 use implicit_goals_core::strategy::{QuerySolver, Tier};
 use implicit_goals_core::StrategyKind;
 
@@ -23,8 +23,9 @@ fn main() {
     let started = Instant::now();
     let mut solver =
         QuerySolver::independent(StrategyKind::Optimal, Tier::Exact, usize::MAX, &model);
-    let none = CandidateSet::EMPTY;
-    let cost = solver.expected_cost(&model, none, none).expect("no budget");
+    let cost = solver
+        .expected_cost(&model, Knowledge::NONE)
+        .expect("no budget");
     println!(
         "candidates {n}, density {density}: {} maximal sets, expected cost {cost:.6}, {} memo entries, {:.3} s",
         model.maximal.len(),

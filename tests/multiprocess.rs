@@ -310,6 +310,80 @@ fn concurrent_answers_on_two_processes_are_applied_one_at_a_time() {
     }
 }
 
+/// A change of mind on one process is what the others serve and build on,
+/// and two changes racing on two processes are applied one at a time.
+#[test]
+fn a_change_on_one_process_is_seen_by_the_others() {
+    let Some(database) = postgres::fresh_database_blocking() else {
+        return;
+    };
+    let servers = [
+        Server::start_on(BINARY, &database, free_port(), &[]),
+        Server::start_on(BINARY, &database, free_port(), &[]),
+    ];
+    let (_, created) = servers[0].request("POST", "/v1/sessions", Some(&museum()));
+    let id = created["id"].as_str().unwrap().to_owned();
+    servers[0].wait_computed(&id, Duration::from_secs(30));
+    let answers = format!("/v1/sessions/{id}/answers");
+    let (status, _) = servers[0].request(
+        "POST",
+        &answers,
+        Some(&json!({"state": "bridge", "is_subgoal": true})),
+    );
+    assert_eq!(status, 200);
+    let (status, changed) = servers[1].request(
+        "PUT",
+        &format!("{answers}/bridge"),
+        Some(&json!({"not_sure": true})),
+    );
+    assert_eq!(status, 200, "{changed}");
+    // The first process kept the session as its answer left it; its next
+    // answer builds on the change.
+    let (status, next) = servers[0].request(
+        "POST",
+        &answers,
+        Some(&json!({"state": "street", "is_subgoal": true})),
+    );
+    assert_eq!(status, 200, "{next}");
+    assert_eq!(
+        next["answers"],
+        json!([{"state": "bridge", "not_sure": true}, {"state": "street", "is_subgoal": true}])
+    );
+    let (_, read) = servers[1].request("GET", &session_path(&id), None);
+    assert_eq!(read, next);
+
+    for round in 0..6 {
+        let barrier = std::sync::Arc::new(std::sync::Barrier::new(2));
+        let racers: Vec<_> = [(servers[0].port, true), (servers[1].port, false)]
+            .into_iter()
+            .map(|(port, yes)| {
+                let (barrier, path) = (barrier.clone(), format!("{answers}/centre"));
+                std::thread::spawn(move || {
+                    barrier.wait();
+                    Server::client(port).request("PUT", &path, Some(&json!({"is_subgoal": yes})))
+                })
+            })
+            .collect();
+        let results: Vec<(u16, Value)> = racers.into_iter().map(|r| r.join().unwrap()).collect();
+        assert!(
+            results.iter().all(|(status, _)| *status == 200),
+            "round {round}: {results:?}"
+        );
+        // The last one applied stands, on both processes.
+        let (_, first) = servers[0].request("GET", &session_path(&id), None);
+        let (_, second) = servers[1].request("GET", &session_path(&id), None);
+        assert_eq!(first, second, "round {round}");
+        let centre: Vec<&Value> = (first["answers"].as_array().unwrap().iter())
+            .filter(|a| a["state"] == "centre")
+            .collect();
+        assert_eq!(centre.len(), 1, "round {round}: {first}");
+        assert!(
+            results.iter().any(|(_, body)| body == &first),
+            "round {round}: the session is what one of the changes left"
+        );
+    }
+}
+
 #[test]
 fn a_participant_joining_on_two_processes_at_once_gets_one_session() {
     let Some(database) = postgres::fresh_database_blocking() else {

@@ -139,10 +139,13 @@ impl PgStore {
             "SELECT id, created_at, status, request, options, warnings, progress, analysis,
                     results, step, failure, expires_at, kind, scenario_id, prior_version, name,
                     participant, abandons_at, abandon_after, closed_at, condition, answer_count,
+                    -- Every answer may have been withdrawn: no row is no answer.
                     CASE WHEN answer_count = 0 THEN '[]'
-                         ELSE (SELECT json_agg(json_build_array(state, is_subgoal) ORDER BY position)
-                               FROM answers
-                               WHERE session_id = sessions.id AND replaced_at IS NULL)::text
+                         ELSE COALESCE((SELECT json_agg(json_build_array(state, is_subgoal)
+                                                        ORDER BY position)
+                                        FROM answers
+                                        WHERE session_id = sessions.id AND replaced_at IS NULL)::text,
+                                       '[]')
                     END AS answers
              FROM sessions WHERE id = $1 AND (expires_at IS NULL OR expires_at > $2)",
         )

@@ -95,6 +95,15 @@ async fn a_change_reopens_a_finished_session(store: Store) {
     assert_eq!(again.status, StatusCode::OK);
     assert_eq!(again.json(), withdrawn.json());
 
+    // Every answer taken back: none left.
+    let none = withdraw(&app, &id, "bridge").await;
+    assert_eq!(none.json()["answers"], json!([]));
+    assert_eq!(
+        app.get(&format!("/v1/sessions/{id}")).await.json(),
+        none.json()
+    );
+    put(&app, &id, "bridge", &json!({"not_sure": true})).await;
+
     // Not a candidate: no such answer to change.
     let nowhere = put(&app, &id, "hotel", &json!({"is_subgoal": true})).await;
     assert_eq!(nowhere.status, StatusCode::NOT_FOUND);

@@ -430,6 +430,58 @@ for (const width of [1440, 360]) {
   });
 }
 
+for (const width of [1440, 390]) {
+  test(`not sure, undo and change on the museum at ${width} px`, async () => {
+    const base = await startService();
+    const { page, problems } = await open(base, { width, height: 900 });
+    await page.selectOption("#example", "museum");
+    await page.click("#start");
+    await page.waitForSelector("#question-panel:not([hidden])");
+    const id = await sessionId(page);
+    const first = await page.textContent("#question");
+    assert.equal(await page.getByRole("button", { name: "Not sure", exact: true }).getAttribute("aria-keyshortcuts"), "s");
+    await page.click("#not-sure");
+    await page.waitForSelector("#undo-line:not([hidden])");
+    assert.match(await page.textContent("#undo-text"), /^You said not sure about .+\.$/);
+    assert.equal((await page.$$("[data-mark=not-sure]")).length, 1, "the answer is marked on the drawing");
+    assert.match(await page.textContent("#legend"), /you said not sure/);
+    assert.match(await page.textContent("#candidates"), /you said not sure/);
+    await page.screenshot({ path: join(shots, `museum-not-sure-${width}.png`), fullPage: true });
+    // Undo takes it back: the same question again, nothing answered.
+    await page.click("#undo");
+    await page.waitForFunction((q) => document.querySelector("#question").textContent === q && document.querySelector("#undo-line").hidden, first);
+    assert.deepEqual((await api(base, `/v1/sessions/${id}`)).answers, []);
+    // Not sure by its key, then yes to the rest.
+    await page.keyboard.press("s");
+    await page.waitForFunction((q) => document.querySelector("#question").textContent !== q, first);
+    await answerAll(page, false);
+    const before = await api(base, `/v1/sessions/${id}`);
+    const unsure = before.answers.find((a) => a.not_sure);
+    assert.ok(unsure, JSON.stringify(before.answers));
+    // Change beside the answered place: yes to it now.
+    const label = before.candidates.find((c) => c.state === unsure.state).label;
+    await page.getByRole("button", { name: `Change your answer about ${label}` }).click();
+    await page.waitForSelector("#choice[open]");
+    assert.match(await page.textContent("#choice-explanation"), /^Before, you said not sure\./);
+    assert.equal(await page.isVisible("#choice-withdraw"), true);
+    await page.screenshot({ path: join(shots, `museum-change-${width}.png`) });
+    await page.click("#choice-yes");
+    await page.waitForFunction(() => /You said yes about/.test(document.querySelector("#undo-text").textContent));
+    const after = await api(base, `/v1/sessions/${id}`);
+    assert.deepEqual(after.answers.find((a) => a.state === unsure.state), { state: unsure.state, is_subgoal: true });
+    assert.match(await page.textContent("#candidates"), new RegExp(`${label}\\(you said yes`));
+    // Take it back from the dialog: unknown again, and the session goes on from there.
+    await page.getByRole("button", { name: `Change your answer about ${label}` }).click();
+    await page.click("#choice-withdraw");
+    await page.waitForFunction(() => /You took back your answer about/.test(document.querySelector("#undo-text").textContent));
+    const withdrawn = await api(base, `/v1/sessions/${id}`);
+    assert.ok(!withdrawn.answers.some((a) => a.state === unsure.state), JSON.stringify(withdrawn.answers));
+    assert.equal(await page.isVisible("#outcome-panel"), withdrawn.status === "finished");
+    await page.screenshot({ path: join(shots, `museum-changed-${width}.png`), fullPage: true });
+    assert.deepEqual(problems, []);
+  });
+}
+
 test("zoom and pan: buttons, Ctrl + wheel and drag move the view, never the page", async () => {
   const base = await startService();
   const { page, problems } = await open(base, { width: 360, height: 740 });
@@ -735,6 +787,8 @@ test("keyboard only: tab to the answers and to a candidate on the drawing", asyn
     await page.focus(`[data-candidate="${chosen}"]`);
     await page.keyboard.press("Enter");
     await page.waitForSelector("#choice[open]");
+    await page.keyboard.press("Shift+Tab");
+    assert.equal(await page.evaluate(() => document.activeElement.id), "choice-not-sure");
     await page.keyboard.press("Shift+Tab");
     assert.equal(await page.evaluate(() => document.activeElement.id), "choice-no");
     await page.keyboard.press("Enter");
@@ -1177,7 +1231,7 @@ async function questionInView(page) {
       const box = node.getBoundingClientRect();
       return box.top >= 0 && box.bottom <= innerHeight && box.left >= 0 && box.right <= innerWidth;
     };
-    return scrollY === 0 && ["#p-question-text", "#p-yes", "#p-no"].every((s) => inView(document.querySelector(s)));
+    return scrollY === 0 && ["#p-question-text", "#p-yes", "#p-no", "#p-not-sure"].every((s) => inView(document.querySelector(s)));
   });
 }
 
@@ -1246,6 +1300,56 @@ test("a participant from a Prolific link on a phone: plain words, the question i
   await again.waitForFunction(() => /This link does not work/.test(document.querySelector("#p-title").textContent));
   assert.doesNotMatch(await again.evaluate(() => document.body.innerText), JARGON);
   assert.deepEqual(againProblems, []);
+  assert.deepEqual(problems, []);
+});
+
+test("a participant on a phone says not sure, undoes it, and changes an answer at the end", async () => {
+  const base = await startService();
+  const examples = await api(base, "/assets/examples.json");
+  const created = await api(base, "/v1/scenarios", { ...examples.museum, name: "Which way?", intro: "Two minutes about a walk to the museum." });
+  const { page, problems } = await open(base, { width: 390, height: 844 });
+  await page.goto(`${base}${created.join_path}?PROLIFIC_PID=ponderer`);
+  await page.click("#p-start");
+  await page.waitForSelector("#p-question:not([hidden])");
+  const words = () => page.evaluate(() => document.body.innerText);
+  assert.ok(await questionInView(page), "Not sure is on screen with the question");
+  assert.equal(await page.isVisible("#p-undo-line"), false, "nothing to undo yet");
+  const first = await page.textContent("#p-question-text");
+  await page.waitForTimeout(600);
+  await page.click("#p-not-sure");
+  await page.waitForFunction((q) => document.querySelector("#p-question").hidden || document.querySelector("#p-question-text").textContent !== q, first);
+  await page.waitForSelector("#p-undo-line:not([hidden])");
+  assert.doesNotMatch(await words(), JARGON, await words());
+  await page.screenshot({ path: join(shots, "participant-not-sure-390.png") });
+  await page.waitForTimeout(600);
+  await page.click("#p-undo");
+  await page.waitForFunction((q) => document.querySelector("#p-question-text").textContent === q, first);
+  assert.equal(await page.isVisible("#p-undo-line"), false);
+  for (let asked = 0; asked < 10; asked++) {
+    await page.waitForSelector("#p-question:not([hidden]), #p-end:not([hidden])");
+    if (await page.isVisible("#p-end")) break;
+    const shown = await page.textContent("#p-question-text");
+    await page.waitForTimeout(600);
+    await page.click(asked === 0 ? "#p-not-sure" : "#p-no");
+    await page.waitForFunction((q) => document.querySelector("#p-question").hidden || document.querySelector("#p-question-text").textContent !== q, shown);
+  }
+  await page.waitForSelector("#p-end:not([hidden])");
+  assert.match(await page.textContent("#p-answers"), /: not sure Change/);
+  assert.equal(await page.isVisible("#p-end-undo"), true);
+  assert.doesNotMatch(await words(), JARGON, await words());
+  await page.screenshot({ path: join(shots, "participant-answers-390.png"), fullPage: true });
+  // Change the answer that was not sure: the question again, then the end.
+  await page.locator("#p-answers button").first().click();
+  await page.waitForSelector("#p-question:not([hidden])");
+  assert.equal(await page.textContent("#p-progress"), "Your answer again");
+  assert.equal(await page.textContent("#p-question-text"), first);
+  await page.waitForTimeout(600);
+  await page.click("#p-yes");
+  await page.waitForFunction(() => document.querySelector("#p-progress").textContent !== "Your answer again" || !document.querySelector("#p-end").hidden);
+  const rows = (await (await fetch(`${base}/v1/scenarios/${created.id}/sessions?status=all`)).text()).split("\n").filter((l) => l.trim()).map((l) => JSON.parse(l));
+  const history = rows[0].answers;
+  assert.equal(history.filter((a) => a.replaced_at).length, 2, JSON.stringify(history));
+  assert.ok(history.some((a) => a.not_sure && a.replaced_at), "the not-sure answer is kept with its replacement time");
   assert.deepEqual(problems, []);
 });
 

@@ -3,6 +3,7 @@
 //! analysis and a few steps: errors are fine, panics are not.
 
 use implicit_goals::request::{parse_session_request, RequestError};
+use implicit_goals_core::strategy::knowledge::Answer;
 use implicit_goals_core::{Budget, Planner};
 use proptest::prelude::*;
 use serde_json::{Map, Value};
@@ -32,6 +33,7 @@ const KEYS: &[&str] = &[
     "priors",
     "cost",
     "costs",
+    "not_sure_rate",
     "a",
     "b",
     "S",
@@ -136,9 +138,10 @@ fn realistic() -> impl Strategy<Value = Value> {
         ]),
         prop::option::of(Just(serde_json::json!({"r0c1": 0.2, "r1c0": 0.9}))),
         prop::option::of(Just(serde_json::json!({"r1c1": 3.0}))),
+        prop::option::of(prop::sample::select(vec![0.0, 1e-9, 0.3, 0.99])),
     );
     (grid.clone(), prop::collection::vec(grid, 1..4), 0.0f64..0.4, options).prop_map(
-        |(robot, humans, slip, (achievement, discount, strategy, prior, priors, costs))| {
+        |(robot, humans, slip, (achievement, discount, strategy, prior, priors, costs, unsure))| {
             let mut options = Map::new();
             let mut put = |k: &str, v: Option<Value>| {
                 if let Some(v) = v {
@@ -151,6 +154,7 @@ fn realistic() -> impl Strategy<Value = Value> {
             put("prior", prior);
             put("priors", priors);
             put("costs", costs);
+            put("not_sure_rate", unsure.map(|r| serde_json::json!(r)));
             serde_json::json!({
                 "robot": {"grid": {"rows": robot, "slip": slip}},
                 "humans": humans.into_iter().map(|rows| serde_json::json!({"grid": {"rows": rows}})).collect::<Vec<_>>(),
@@ -174,7 +178,9 @@ fn exercise(bytes: &[u8]) {
                 for _ in 0..4 {
                     match planner.step(&answers, None) {
                         Ok(implicit_goals_core::Step::Ask { candidate, .. }) => {
-                            answers.push((candidate, (answers.len() % 2 == 0).into()))
+                            let answer =
+                                [Answer::Yes, Answer::No, Answer::NotSure][answers.len() % 3];
+                            answers.push((candidate, answer))
                         }
                         _ => break,
                     }

@@ -84,13 +84,36 @@ export async function nextChange(id, etag, key = null) {
 }
 
 /**
- * Answers about a candidate; the session after it. `responseMs`: the
- * person's time from seeing the question to answering, when measured.
+ * Answers about a candidate (`value`: true, false or NOT_SURE); the
+ * session after it. `responseMs`: the person's time from seeing the
+ * question to answering, when measured.
  */
-export async function answer(id, state, isSubgoal, { key = null, responseMs = null } = {}) {
-  const body = { state, is_subgoal: isSubgoal };
+export async function answer(id, state, value, { key = null, responseMs = null } = {}) {
+  const body = { state, ...given(value) };
   if (Number.isInteger(responseMs) && responseMs >= 0 && responseMs <= 86400000) body.response_ms = responseMs;
   return (await call("POST", `${sessionPath(id)}/answers`, { body, key })).json();
+}
+
+/** An answer's value: `true`, `false`, or this. */
+export const NOT_SURE = "not_sure";
+
+/** The fields of an answer of `value`. */
+const given = (value) => (value === NOT_SURE ? { not_sure: true } : { is_subgoal: value });
+
+/** The value of an entry of a session's `answers`. */
+export const valueOf = (entry) => (entry.not_sure ? NOT_SURE : entry.is_subgoal);
+
+/** Sets the answer about `state` to `value`, replacing the one before; the session after. */
+export async function changeAnswer(id, state, value, { key = null, responseMs = null } = {}) {
+  const path = `${sessionPath(id)}/answers/${encodeURIComponent(state)}`;
+  const body = given(value);
+  if (Number.isInteger(responseMs) && responseMs >= 0 && responseMs <= 86400000) body.response_ms = responseMs;
+  return (await call("PUT", path, { body, key })).json();
+}
+
+/** Takes back the answer about `state`, which is unknown again; the session after. */
+export async function withdrawAnswer(id, state, { key = null } = {}) {
+  return (await call("DELETE", `${sessionPath(id)}/answers/${encodeURIComponent(state)}`, { key })).json();
 }
 
 /**
@@ -104,8 +127,8 @@ export async function sessionRequest(id, models = "as_posted", key = null) {
 }
 
 /** Every candidate's question and explanation, once computed. */
-export async function questions(id) {
-  return (await call("GET", `${sessionPath(id)}/questions`)).json();
+export async function questions(id, key = null) {
+  return (await call("GET", `${sessionPath(id)}/questions`, { key })).json();
 }
 
 /** The bundled examples: {museum: {robot, humans}, grid: {...}}. */

@@ -5,7 +5,7 @@
 // `#/scenarios/{id}` (a scenario and its answers so far) and
 // `#/scenarios/{id}/new` (starts a session of it and shows that session),
 // and `#/join/{id}/{join_key}` (the participant's page: participant.js).
-import { ApiError, answer, joinScenario, nextChange, questions, readSession, sessionRequest, setToken } from "./api.js";
+import { ApiError, NOT_SURE, answer, changeAnswer, joinScenario, nextChange, questions, readSession, sessionRequest, setToken, valueOf, withdrawAnswer } from "./api.js";
 import { Frame } from "./frame.js";
 import { short } from "./words.js";
 import { SCENARIO_MODEL_KEY, closeShown, copyShare, download, followScenario, leaveScenario, render as renderScenario, scenarioShown } from "./scenario.js";
@@ -22,7 +22,7 @@ import { renderAudience, renderStart, start, takeDropped } from "./start.js";
 function resetSession() {
   closeChoice();
   page.stepIndex = 0;
-  for (const id of ["question-panel", "outcome-panel", "policy-steps", "steps", "candidates-none", "download"]) show(id, false);
+  for (const id of ["question-panel", "outcome-panel", "policy-steps", "steps", "candidates-none", "download", "undo-line"]) show(id, false);
   for (const id of ["question", "explanation", "remaining", "outcome", "outcome-detail", "outcome-value", "step-label", "status"]) $(id).textContent = "";
   $("candidates").replaceChildren();
   $("legend").replaceChildren();
@@ -40,7 +40,7 @@ function render() {
   const query = body.next_query;
   renderQuestion(query, body, request);
   const { rules, route } = renderStages(body);
-  if (page.choosing && (body.status !== "awaiting_answer" || (body.answers || []).some((a) => a.state === page.choosing))) closeChoice();
+  if (page.choosing && !answerable(body)) closeChoice();
   renderCandidates(body, query);
   const view = {
     candidates: new Set((body.candidates || []).map((c) => c.state)),
@@ -59,9 +59,18 @@ function render() {
   if (!drawn) show("policy-steps", false);
 }
 
-/** The session's answers: Map state -> is a subgoal. */
+/** The session's answers: Map state -> true, false or NOT_SURE. */
 function answersOf(body) {
-  return new Map((body.answers || []).map((a) => [a.state, a.is_subgoal]));
+  return new Map((body.answers || []).map((a) => [a.state, valueOf(a)]));
+}
+
+/** Whether a session takes answers and changes to them: awaiting one, or finished (a change may reopen it). */
+const answerable = (body) => body?.status === "awaiting_answer" || body?.status === "finished";
+
+/** What the person said, in words. */
+function said(value) {
+  if (value === NOT_SURE) return "you said not sure";
+  return value ? "you said yes" : "you said no";
 }
 
 /** The open question, its reason, and how many more are expected (or what they cost). */
@@ -112,7 +121,7 @@ function renderCandidates(body, query) {
   const finished = body.status === "finished";
   const what = "In at least one way you might see the task, every route to the goal passes each of them, so you might take it for granted.";
   $("candidates-hint").textContent = finished
-    ? "The session is finished; these are the places that were candidates."
+    ? "The session is finished; these are the places that were candidates. Change gives an answer again: the session goes on from the answers as they are then, and may ask more."
     : `${what} While questions remain, you may answer about any of them, here or on the drawing.`;
   const kept = new Set(finished ? shownPolicy(body.outcome)?.subgoals || [] : []);
   const unachievable = new Set(body.unachievable || []);
@@ -121,18 +130,20 @@ function renderCandidates(body, query) {
   const notesOf = (c) => {
     const notes = [];
     if (unachievable.has(c.state)) notes.push("no route of the robot can pass it");
-    if (answers.has(c.state)) notes.push(answers.get(c.state) ? "you said yes" : "you said no");
+    if (answers.has(c.state)) notes.push(said(answers.get(c.state)));
+    if (finished && (body.outcome.left_out || []).includes(c.state)) notes.push("left out: the route cannot pass it as well as the places you said yes to");
     if (query && query.state === c.state) notes.push("asked now");
     if (finished && !answers.has(c.state)) notes.push(!kept.has(c.state) ? "not asked"
       : body.candidates.length === 1 ? "not asked: kept, since the route can pass it" : "not asked: kept, since it could be had together with the rest");
     return notes;
   };
   const open = (c) => body.status === "awaiting_answer" && !answers.has(c.state);
-  $("candidates").replaceChildren(...(body.candidates || []).map((c) => candidateItem(c, notesOf(c), open(c))));
+  const changeable = (c) => answerable(body) && answers.has(c.state);
+  $("candidates").replaceChildren(...(body.candidates || []).map((c) => candidateItem(c, notesOf(c), open(c), changeable(c))));
 }
 
-/** One candidate of the list: its name, its notes, Yes and No when `answerable`, and why it is one. */
-function candidateItem(c, notes, answerable) {
+/** One candidate of the list: its name, its notes, Yes, No and Not sure when `open`, Change when `changeable`, and why it is one. */
+function candidateItem(c, notes, open, changeable) {
   const item = document.createElement("li");
   const name = document.createElement("span");
   name.textContent = c.label;
@@ -143,19 +154,23 @@ function candidateItem(c, notes, answerable) {
     note.textContent = `(${notes.join("; ")})`;
     item.appendChild(note);
   }
-  if (answerable) {
-    const buttons = document.createElement("span");
-    buttons.className = "buttons";
-    for (const [word, value] of [["Yes", true], ["No", false]]) {
-      const button = document.createElement("button");
-      button.type = "button";
-      button.textContent = word;
-      button.setAttribute("aria-label", `${word} to ${c.label}`);
-      button.addEventListener("click", () => reply(c.state, value));
-      buttons.appendChild(button);
+  const buttons = document.createElement("span");
+  buttons.className = "buttons";
+  const button = (word, label, action) => {
+    const b = document.createElement("button");
+    b.type = "button";
+    b.textContent = word;
+    b.setAttribute("aria-label", label);
+    b.addEventListener("click", action);
+    buttons.appendChild(b);
+  };
+  if (open) {
+    for (const [word, value] of [["Yes", true], ["No", false], ["Not sure", NOT_SURE]]) {
+      button(word, `${word} to ${c.label}`, () => reply(c.state, value));
     }
-    item.appendChild(buttons);
   }
+  if (changeable) button("Change", `Change your answer about ${c.label}`, () => openChoice(c.state));
+  if (buttons.childElementCount) item.appendChild(buttons);
   const words = page.current.questions?.get(c.state);
   if (words) {
     const why = document.createElement("span");
@@ -168,14 +183,17 @@ function candidateItem(c, notes, answerable) {
 
 // ------------------------------------------------------------ answering
 
-/** A candidate chosen on the drawing: Yes, No or Cancel, in the page. */
+/** A candidate chosen on the drawing, or its answer to change: Yes, No, Not sure, Take back or Cancel, in the page. */
 function openChoice(state) {
   const dialog = $("choice");
   const words = page.current?.questions?.get(state);
   const label = labelOf(state);
+  const before = answersOf(page.current?.body || {}).get(state);
   page.choosing = state;
   $("choice-question").textContent = words?.question || `Do you want the route to pass through ${label}?`;
-  $("choice-explanation").textContent = words?.explanation || "";
+  const answered = before === undefined ? "" : `Before, ${said(before)}. `;
+  $("choice-explanation").textContent = `${answered}${words?.explanation || ""}`;
+  show("choice-withdraw", before !== undefined);
   markChosen(state);
   if (!dialog.open) dialog.showModal();
   $("choice-cancel").focus();
@@ -204,24 +222,74 @@ function markChosen(state) {
   group?.querySelector("[data-mark=candidate]")?.setAttribute("data-chosen", "");
 }
 
-function chosen(isSubgoal) {
+function chosen(value) {
   const state = page.choosing;
   closeChoice();
-  if (state != null) reply(state, isSubgoal);
+  if (state != null) reply(state, value);
 }
 
-async function reply(state, isSubgoal) {
+/** Takes back the answer about the candidate whose dialog is open. */
+function takeBack() {
+  const state = page.choosing;
+  closeChoice();
+  if (state != null) applyChange(state, undefined);
+}
+
+/** Answers about `state` (`value`: true, false or NOT_SURE), or changes the answer it has. */
+async function reply(state, value) {
   if (!page.current) return;
+  const before = answersOf(page.current.body).get(state);
+  if (before !== undefined) return applyChange(state, value);
   await guarded(async () => {
     // The time to answer the question shown; none for a place chosen unasked.
     const shown = page.current.shown?.state === state ? page.current.shown : null;
     const responseMs = shown ? Math.round(performance.now() - shown.at) : null;
-    page.current.body = await answer(page.current.id, state, isSubgoal, { responseMs });
+    page.current.body = await answer(page.current.id, state, value, { responseMs });
+    offerUndo(state, before, value);
     render();
     // Where the answer came from may be gone: keyboard focus goes on to
     // the next question, or to the outcome.
     const lost = !document.activeElement || document.activeElement === document.body;
     if (lost) (page.current.body.next_query ? $("yes") : $("outcome")).focus();
+  });
+}
+
+/** Sets the answer about `state` to `value` (undefined: takes it back), offering to undo it. */
+async function applyChange(state, value) {
+  const current = page.current;
+  if (!current) return;
+  const before = answersOf(current.body).get(state);
+  await guarded(async () => {
+    current.body = value === undefined
+      ? await withdrawAnswer(current.id, state)
+      : await changeAnswer(current.id, state, value);
+    offerUndo(state, before, value);
+    render();
+  });
+}
+
+/** The line that offers to undo the answer just given about `state`, which was `before`. */
+function offerUndo(state, before, value) {
+  page.current.undo = { state, before };
+  const label = labelOf(state);
+  $("undo-text").textContent = value === undefined
+    ? `You took back your answer about ${label}.`
+    : `${said(value).replace(/^you/, "You")} about ${label}.`;
+  show("undo-line", true);
+}
+
+/** Undoes the last answer or change: the answer before it again, or none. */
+async function undo() {
+  const last = page.current?.undo;
+  if (!last) return;
+  show("undo-line", false);
+  page.current.undo = null;
+  await guarded(async () => {
+    page.current.body = last.before === undefined
+      ? await withdrawAnswer(page.current.id, last.state)
+      : await changeAnswer(page.current.id, last.state, last.before);
+    render();
+    $("status").focus?.();
   });
 }
 
@@ -475,8 +543,12 @@ function setUp() {
   for (const field of Object.keys(FIELDS)) $(field).addEventListener("input", () => setFieldError(field, null));
   $("yes").addEventListener("click", () => reply(page.current.body.next_query.state, true));
   $("no").addEventListener("click", () => reply(page.current.body.next_query.state, false));
+  $("not-sure").addEventListener("click", () => reply(page.current.body.next_query.state, NOT_SURE));
+  $("undo").addEventListener("click", undo);
   $("choice-yes").addEventListener("click", () => chosen(true));
   $("choice-no").addEventListener("click", () => chosen(false));
+  $("choice-not-sure").addEventListener("click", () => chosen(NOT_SURE));
+  $("choice-withdraw").addEventListener("click", takeBack);
   $("choice-cancel").addEventListener("click", closeChoice);
   $("choice").addEventListener("close", () => { page.choosing = null; });
   $("new-session").addEventListener("click", () => { location.hash = "#/"; });
@@ -497,6 +569,7 @@ function setUp() {
     if ($("choice").open) {
       if (event.key === "y") { event.preventDefault(); chosen(true); }
       if (event.key === "n") { event.preventDefault(); chosen(false); }
+      if (event.key === "s") { event.preventDefault(); chosen(NOT_SURE); }
       return;
     }
     const query = page.current?.body?.next_query;
@@ -504,6 +577,7 @@ function setUp() {
     if (!query || typing || $("session-panel").hidden) return;
     if (event.key === "y") reply(query.state, true);
     if (event.key === "n") reply(query.state, false);
+    if (event.key === "s") reply(query.state, NOT_SURE);
   });
   const zone = document.body;
   zone.addEventListener("dragover", (event) => event.preventDefault());

@@ -13,7 +13,8 @@
 
 import { deadEnds, drawGraph } from "./graph.js";
 import { drawGrid } from "./grid.js";
-import { CANDIDATE, DOOR, EDGE, INK, POLICY, ROUTE, el } from "./palette.js";
+import { NOT_SURE } from "./api.js";
+import { CANDIDATE, DOOR, EDGE, INK, POLICY, ROUTE, el, notSureMark } from "./palette.js";
 
 /** Models with more states than this are listed, not drawn. */
 export const DRAW_LIMIT = 2500;
@@ -53,6 +54,7 @@ export function swatch(kind, grid = false) {
     unachievable: () => el("path", { d: "M12 6 L22 16 M22 6 L12 16", stroke: CANDIDATE, "stroke-width": 3 }, svg),
     yes: () => el("rect", { x: 12, y: 6, width: 10, height: 10, fill: CANDIDATE }, svg),
     no: () => el("circle", { cx: 17, cy: 11, r: 5, fill: "none", stroke: CANDIDATE, "stroke-width": 2 }, svg),
+    "not-sure": () => el("path", { d: notSureMark(17, 11), fill: "none", stroke: CANDIDATE, "stroke-width": 2 }, svg),
     route: () => el("path", { d: "M3 11 L31 11", stroke: ROUTE, "stroke-width": 8, "stroke-linecap": "round" }, svg),
     policy: () => {
       el("path", { d: "M4 11 L25 11", stroke: POLICY, "stroke-width": 3 }, svg);
@@ -87,6 +89,7 @@ export function legend(robot, view) {
   if (view.unachievable.size) entries.push(["unachievable", "a candidate that no route of the robot can pass"]);
   if ([...view.answers.values()].includes(true)) entries.push(["yes", "you said yes: the route must pass it"]);
   if ([...view.answers.values()].includes(false)) entries.push(["no", "you said no: the route need not pass it"]);
+  if ([...view.answers.values()].includes(NOT_SURE)) entries.push(["not-sure", "you said not sure: you are not asked again, and the route passes it where it can"]);
   if (view.route && view.route.length) entries.push(["route", "the route: the policy's most likely way from the start to the goal"]);
   if (view.rules.length) entries.push(["policy", grid ? "the policy: the move it makes in each cell" : "the policy: the action it takes in each state, with its chance in brackets"]);
   if (!grid) entries.push(["edge", "an action: where it leads, with its chance in brackets when it is not certain"]);

@@ -6,7 +6,8 @@
 // edges → columns → order → nodes → sizes → routes → labels → painting.
 
 import { choosable } from "./dom.js";
-import { CANDIDATE, EDGE, INK, POLICY, ROUTE, ROUTE_FILL, el, haloText, measure, svgRoot, text } from "./palette.js";
+import { NOT_SURE } from "./api.js";
+import { CANDIDATE, EDGE, INK, POLICY, ROUTE, ROUTE_FILL, el, haloText, measure, notSureMark, svgRoot, text } from "./palette.js";
 import { short } from "./words.js";
 
 const NODE_H = 34;
@@ -530,4 +531,5 @@ function graphMarks(group, x0, y0, n, state, view) {
   const answered = view.answers.get(state);
   if (answered === true) el("rect", { x: bx - 5, y: by - 5, width: 10, height: 10, fill: CANDIDATE, "data-mark": "yes" }, group);
   if (answered === false) el("circle", { cx: bx, cy: by, r: 5, fill: "none", stroke: CANDIDATE, "stroke-width": 2, "data-mark": "no" }, group);
+  if (answered === NOT_SURE) el("path", { d: notSureMark(bx, by), fill: "none", stroke: CANDIDATE, "stroke-width": 2, "data-mark": "not-sure" }, group);
 }

@@ -3,7 +3,8 @@
 // policy's moves on top.
 
 import { choosable } from "./dom.js";
-import { CANDIDATE, DOOR, INK, MUTED, POLICY, ROUTE, ROUTE_FILL, el, svgRoot, text } from "./palette.js";
+import { NOT_SURE } from "./api.js";
+import { CANDIDATE, DOOR, INK, MUTED, POLICY, ROUTE, ROUTE_FILL, el, notSureMark, svgRoot, text } from "./palette.js";
 
 const DOORS = { ">": [1, 0], "<": [-1, 0], "^": [0, -1], v: [0, 1] };
 const MOVES = { N: [0, -1], E: [1, 0], S: [0, 1], W: [-1, 0] };
@@ -97,6 +98,9 @@ function gridBadges(svg, centres, view) {
     if (answered === true) el("rect", { x: x - 5, y: y - 5, width: 10, height: 10, fill: CANDIDATE, stroke: "#fff", "stroke-width": 1.5, "data-mark": "yes" }, group);
     if (answered === false) {
       el("circle", { cx: x, cy: y, r: 5, fill: "#fff", stroke: CANDIDATE, "stroke-width": 2, "data-mark": "no" }, group);
+    }
+    if (answered === NOT_SURE) {
+      el("path", { d: notSureMark(x, y), fill: "#fff", stroke: CANDIDATE, "stroke-width": 2, "data-mark": "not-sure" }, group);
     }
   }
 }

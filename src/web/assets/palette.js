@@ -24,6 +24,11 @@ export function el(name, attributes = {}, parent = null) {
   return node;
 }
 
+/** The "you said not sure" mark: a diamond's outline centred on (x, y). */
+export function notSureMark(x, y) {
+  return `M${x} ${y - 6} L${x + 6} ${y} L${x} ${y + 6} L${x - 6} ${y} Z`;
+}
+
 /** A text `content` at (x, y): 12 px sans-serif ink unless `attributes` say otherwise. */
 export function text(parent, x, y, content, attributes = {}) {
   const node = el("text", { x, y, "font-family": "sans-serif", "font-size": 12, fill: INK, ...attributes }, parent);

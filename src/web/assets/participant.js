@@ -10,7 +10,7 @@
 // Every word shown here is plain: no term of the method, and the service's
 // own error sentences are never shown, only what a person can do.
 
-import { ApiError, answer, join, joinView, nextChange, readSession, sessionRequest } from "./api.js";
+import { ApiError, NOT_SURE, answer, changeAnswer, join, joinView, nextChange, questions, readSession, sessionRequest, valueOf, withdrawAnswer } from "./api.js";
 import { draw, legend, swatch } from "./draw.js";
 import { listOf, routeSentence } from "./words.js";
 import { $, show } from "./dom.js";
@@ -18,9 +18,11 @@ import { $, show } from "./dom.js";
 const SAVED = (scenario) => `implicit-goals:joined:${scenario}`;
 const ID_PARAMETERS = ["participant", "PROLIFIC_PID", "workerId"];
 const SETTLE_MS = 500; // a new question takes no answer sooner
+const ANSWER_BUTTONS = ["p-yes", "p-no", "p-not-sure"];
+const SAID = new Map([[true, "yes"], [false, "no"], [NOT_SURE, "not sure"]]);
 const RETURN = "If you came here from a site such as Prolific, go back to it and follow its instructions for a study you cannot do.";
 
-let current = null; // {scenario, key, participant, parameters, view, session, sessionKey, body, etag, shownAt, robot}
+let current = null; // {scenario, key, participant, parameters, view, session, sessionKey, body, etag, shownAt, robot, changing, undo}
 let generation = 0; // bumped when the participant's page is left or opened again
 
 /** The join address's parts: the scenario, its key and the platform's parameters (both sides of the `#`). */
@@ -220,7 +222,7 @@ const MARKS = {
 /** Draws the task under the question or the route (`ended`), the whole of it in the width of the screen. */
 function showTask(body, ended) {
   const robot = current.robot;
-  const answers = new Map((body.answers || []).map((a) => [a.state, a.is_subgoal]));
+  const answers = new Map((body.answers || []).map((a) => [a.state, valueOf(a)]));
   const outcome = body.outcome;
   const route = ended ? (outcome?.kind === "achievable" ? outcome : outcome?.best_effort)?.route : null;
   const view = {
@@ -259,21 +261,22 @@ function progressWords(query) {
 
 function render() {
   const body = current.body;
-  if (body.status === "awaiting_answer" && body.next_query) {
+  const asking = current.changing || (body.status === "awaiting_answer" ? body.next_query : null);
+  if (asking) {
     screen("p-question", null);
-    const query = body.next_query;
-    $("p-progress").textContent = progressWords(query);
-    $("p-question-text").textContent = query.question;
-    $("p-why").textContent = query.explanation;
+    $("p-progress").textContent = current.changing ? "Your answer again" : progressWords(asking);
+    $("p-question-text").textContent = asking.question;
+    $("p-why").textContent = asking.explanation;
+    show("p-undo-line", Boolean(current.undo) && !current.changing);
     showTask(body, false);
     current.shownAt = performance.now();
     // A second tap meant for the question just answered must not answer
     // this one, which appears under the same finger: the buttons wait.
-    for (const button of ["p-yes", "p-no"]) $(button).disabled = true;
+    for (const button of ANSWER_BUTTONS) $(button).disabled = true;
     const shown = current.shownAt;
     setTimeout(() => {
       if (current?.shownAt !== shown) return;
-      for (const button of ["p-yes", "p-no"]) $(button).disabled = false;
+      for (const button of ANSWER_BUTTONS) $(button).disabled = false;
     }, SETTLE_MS);
     return;
   }
@@ -297,6 +300,11 @@ function finish(body) {
     const left = (outcome.confirmed || []).filter((state) => !kept.has(state)).map(label);
     if (left.length) words.push(`It leaves out ${listOf(left)}.`);
   }
+  const unsure = outcome?.kind === "achievable" ? outcome.left_out || [] : [];
+  if (unsure.length) {
+    const label = (state) => (body.candidates || []).find((c) => c.state === state)?.label ?? state;
+    words.push(`It does not pass ${listOf(unsure.map(label))}, which you were not sure about: no route passes ${unsure.length === 1 ? "it" : "them"} as well as the places you said yes to.`);
+  }
   if (said) words.push(said);
   $("p-route").textContent = words.join(" ");
   show("p-route", words.length > 0);
@@ -306,21 +314,85 @@ function finish(body) {
   show("p-done", Boolean(completion?.url));
   if (completion?.url) $("p-done").href = completion.url;
   show("p-close", !completion?.url);
+  showAnswers(body);
   showTask(body, true);
   $("p-end-title").focus();
 }
 
-async function reply(isSubgoal) {
-  const body = current?.body;
-  const query = body?.next_query;
-  if (!query || body.status !== "awaiting_answer" || $("p-yes").disabled) return;
-  for (const button of ["p-yes", "p-no"]) $(button).disabled = true;
+/** The answers given, each with Change, and Undo for the last. */
+function showAnswers(body) {
+  const label = (state) => (body.candidates || []).find((c) => c.state === state)?.label ?? state;
+  const items = (body.answers || []).map((a) => {
+    const item = document.createElement("li");
+    item.append(document.createTextNode(`${label(a.state)}: ${SAID.get(valueOf(a))} `));
+    const change = document.createElement("button");
+    change.type = "button";
+    change.textContent = "Change";
+    change.setAttribute("aria-label", `Change your answer about ${label(a.state)}`);
+    change.addEventListener("click", () => askAgain(a.state));
+    item.appendChild(change);
+    return item;
+  });
+  $("p-answers").replaceChildren(...items);
+  show("p-answers-part", items.length > 0);
+  show("p-end-undo-line", Boolean(current.undo));
+}
+
+/** Asks the question about `state` again, for a new answer. */
+async function askAgain(state) {
   const mine = generation;
-  const responseMs = Math.round(performance.now() - current.shownAt);
   try {
-    const after = await answer(current.session, query.state, isSubgoal, { key: current.sessionKey, responseMs });
+    const words = (await questions(current.session, current.sessionKey)).find((q) => q.state === state);
+    if (mine !== generation || !words) return;
+    current.changing = { state, question: words.question, explanation: words.explanation };
+    render();
+    $("p-question-text").focus();
+  } catch (error) {
+    if (mine !== generation) return;
+    trouble(error, () => askAgain(state));
+  }
+}
+
+/** Takes back the last answer or change: the answer before it again, or none. */
+async function undo() {
+  const last = current?.undo;
+  if (!last) return;
+  const mine = generation;
+  current.undo = null;
+  try {
+    const key = { key: current.sessionKey };
+    const after = last.before === undefined
+      ? await withdrawAnswer(current.session, last.state, key)
+      : await changeAnswer(current.session, last.state, last.before, key);
     if (mine !== generation) return;
     current.body = after;
+    render();
+    $("p-question-text").focus();
+  } catch (error) {
+    if (mine !== generation) return;
+    current.undo = last;
+    trouble(error, () => { render(); undo(); });
+  }
+}
+
+async function reply(value) {
+  const body = current?.body;
+  const changing = current?.changing;
+  const query = changing || body?.next_query;
+  if (!query || (!changing && body.status !== "awaiting_answer") || $("p-yes").disabled) return;
+  for (const button of ANSWER_BUTTONS) $(button).disabled = true;
+  const mine = generation;
+  const responseMs = Math.round(performance.now() - current.shownAt);
+  const before = (body.answers || []).find((a) => a.state === query.state);
+  try {
+    const options = { key: current.sessionKey, responseMs };
+    const after = before
+      ? await changeAnswer(current.session, query.state, value, options)
+      : await answer(current.session, query.state, value, options);
+    if (mine !== generation) return;
+    current.body = after;
+    current.changing = null;
+    current.undo = { state: query.state, before: before ? valueOf(before) : undefined };
     render();
     if (after.next_query) $("p-question-text").focus();
   } catch (error) {
@@ -336,8 +408,8 @@ async function reply(isSubgoal) {
     trouble(error, () => {
       render();
       current.shownAt -= responseMs;
-      for (const button of ["p-yes", "p-no"]) $(button).disabled = false;
-      reply(isSubgoal);
+      for (const button of ANSWER_BUTTONS) $(button).disabled = false;
+      reply(value);
     });
   }
 }
@@ -346,9 +418,13 @@ async function reply(isSubgoal) {
 export function setUpParticipant() {
   $("p-yes").addEventListener("click", () => reply(true));
   $("p-no").addEventListener("click", () => reply(false));
+  $("p-not-sure").addEventListener("click", () => reply(NOT_SURE));
+  $("p-undo").addEventListener("click", undo);
+  $("p-end-undo").addEventListener("click", undo);
   document.addEventListener("keydown", (event) => {
     if (!current || $("p-question").hidden || event.ctrlKey || event.metaKey || event.altKey) return;
     if (event.key === "y") reply(true);
     if (event.key === "n") reply(false);
+    if (event.key === "s") reply(NOT_SURE);
   });
 }

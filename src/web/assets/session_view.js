@@ -142,6 +142,11 @@ export function renderOutcome(body) {
     const asked = (body.answers || []).length > 0;
     if (!outcome.subgoals.length) detail.push("No place had to be kept on the way.");
     else detail.push(`Whenever it gets there it has passed ${listOf(outcome.subgoals.map(labelOf))}${asked ? ": each place you said yes to or were not asked about" : ""}.`);
+    const left = outcome.left_out || [];
+    if (left.length) {
+      const chance = Math.round(100 * outcome.honour_probability);
+      detail.push(`It leaves out ${listOf(left.map(labelOf))}, which you were not sure of: no route passes ${left.length === 1 ? "it" : "them"} as well as the places you said yes to. The chance that you want none of ${left.length === 1 ? "it" : "them"} is about ${chance}%.`);
+    }
     if (!asked && (body.candidates || []).length) {
       detail.push(body.candidates.length === 1
         ? "No question was needed: the route passes the one candidate, so it keeps it whether you want it or not."
