@@ -338,6 +338,7 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Session'}
+        '400': {$ref: '#/components/responses/Malformed'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
@@ -1712,35 +1713,56 @@ components:
         response_ms: {type: [integer, 'null'], minimum: 0}
         replaced_at: {type: [string, 'null'], format: date-time, description: When another answer replaced it; `null` while it stands.}
     AnswerChange:
+      description: A sure answer or "not sure", for the candidate the path names.
+      oneOf:
+        - $ref: '#/components/schemas/SureChange'
+        - $ref: '#/components/schemas/NotSureChange'
+    SureChange:
       type: object
       additionalProperties: false
-      description: A sure answer (`is_subgoal`) or `not_sure`, exactly one of the two.
-      oneOf:
-        - required: [is_subgoal]
-        - required: [not_sure]
+      required: [is_subgoal]
       properties:
-        is_subgoal: {type: boolean}
-        not_sure: {type: boolean, const: true}
+        is_subgoal: {type: boolean, description: Whether the person wants the route to pass through it.}
         response_ms:
-          description: The person's time to give the new answer, in milliseconds, as the client measured it.
+          description: The person's time from seeing the question to answering it, in milliseconds, as the client measured it; kept with the answer for the study data.
+          type: integer
+          minimum: 0
+          maximum: 86400000
+    NotSureChange:
+      type: object
+      additionalProperties: false
+      required: [not_sure]
+      properties:
+        not_sure: {type: boolean, const: true, description: The person does not know; the candidate is not asked again.}
+        response_ms:
+          description: The person's time from seeing the question to answering it, in milliseconds, as the client measured it; kept with the answer for the study data.
           type: integer
           minimum: 0
           maximum: 86400000
     AnswerRequest:
+      description: A sure answer (`is_subgoal`) or "not sure" (`not_sure`), exactly one of the two.
+      oneOf:
+        - $ref: '#/components/schemas/SureAnswerRequest'
+        - $ref: '#/components/schemas/NotSureAnswerRequest'
+    SureAnswerRequest:
       type: object
       additionalProperties: false
-      description: A sure answer (`is_subgoal`) or `not_sure`, exactly one of the two.
-      required: [state]
-      oneOf:
-        - required: [is_subgoal]
-        - required: [not_sure]
+      required: [state, is_subgoal]
       properties:
         state: {type: string, description: A candidate's id.}
-        is_subgoal: {type: boolean}
-        not_sure:
-          type: boolean
-          const: true
-          description: The person does not know; the candidate is not asked again.
+        is_subgoal: {type: boolean, description: Whether the person wants the route to pass through it.}
+        response_ms:
+          description: The person's time from seeing the question to answering it, in milliseconds, as the client measured it; kept with the answer for the study data.
+          type: integer
+          minimum: 0
+          maximum: 86400000
+    NotSureAnswerRequest:
+      type: object
+      additionalProperties: false
+      required: [state, not_sure]
+      properties:
+        state: {type: string, description: A candidate's id.}
+        not_sure: {type: boolean, const: true, description: The person does not know; the candidate is not asked again.}
         response_ms:
           description: The person's time from seeing the question to answering it, in milliseconds, as the client measured it; kept with the answer for the study data.
           type: integer
@@ -1868,16 +1890,23 @@ components:
         strategy: {type: number}
         query_all: {type: number}
     Answer:
+      description: A current answer, in the form it was given.
+      oneOf:
+        - $ref: '#/components/schemas/SureAnswer'
+        - $ref: '#/components/schemas/NotSureAnswer'
+    SureAnswer:
       type: object
       additionalProperties: false
-      description: A current answer, in the form it was given.
-      required: [state]
-      oneOf:
-        - required: [is_subgoal]
-        - required: [not_sure]
+      required: [state, is_subgoal]
       properties:
         state: {type: string}
         is_subgoal: {type: boolean}
+    NotSureAnswer:
+      type: object
+      additionalProperties: false
+      required: [state, not_sure]
+      properties:
+        state: {type: string}
         not_sure: {type: boolean, const: true}
     NextQuery:
       type: object

@@ -18,15 +18,25 @@ import time
 
 from python import Client
 from python.api.scenarios import create_scenario, get_scenario
-from python.api.sessions import create_session, get_policy, get_query, get_session, post_answer
+from python.api.sessions import (
+    change_answer,
+    create_session,
+    get_policy,
+    get_query,
+    get_session,
+    post_answer,
+    withdraw_answer,
+)
 from python.models import (
-    AnswerRequest,
     NextQuery,
+    NotSureAnswerRequest,
     Scenario,
     ScenarioRequest,
     ScenarioSessionRequest,
     Session,
     SessionRequest,
+    SureAnswerRequest,
+    SureChange,
     ValidationProblem,
 )
 
@@ -55,11 +65,25 @@ def expect(value, kind, what):
 
 def answered(client, session, truth):
     """Answers `session` from its questions until it finishes; its body."""
+    first = True
     while True:
         query = get_query.sync(client=client, id=session.id)
         if not isinstance(query, NextQuery):
             break
-        answer = AnswerRequest(state=query.state, is_subgoal=query.state in truth)
+        if first:
+            # Not sure at first, taken back, then not sure again and changed:
+            # every form of answer and change, parsed into its models.
+            unsure = NotSureAnswerRequest(state=query.state, not_sure=True)
+            body = expect(post_answer.sync(client=client, id=session.id, body=unsure), Session, "not sure")
+            if body.answers[-1].to_dict() != {"state": query.state, "not_sure": True}:
+                sys.exit(f"not sure was recorded as {body.answers[-1].to_dict()}")
+            expect(withdraw_answer.sync(client=client, id=session.id, state=query.state), Session, "a withdrawal")
+            expect(post_answer.sync(client=client, id=session.id, body=unsure), Session, "not sure again")
+            change = SureChange(is_subgoal=query.state in truth)
+            expect(change_answer.sync(client=client, id=session.id, state=query.state, body=change), Session, "a change")
+            first = False
+            continue
+        answer = SureAnswerRequest(state=query.state, is_subgoal=query.state in truth)
         expect(post_answer.sync(client=client, id=session.id, body=answer), Session, "an answer")
     body = expect(get_session.sync(client=client, id=session.id), Session, "the session")
     if str(body.status) != "finished":

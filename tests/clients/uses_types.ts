@@ -25,6 +25,18 @@ export function answer(state: string, yes: boolean): Schemas["AnswerRequest"] {
   return { state, is_subgoal: yes };
 }
 
+/** A person who does not know. */
+export function notSure(state: string): Schemas["AnswerRequest"] {
+  return { state, not_sure: true };
+}
+
+/** What a session's answers say of `state`: yes, no, not sure, or nothing yet. */
+export function said(session: Schemas["Session"], state: string): boolean | "not sure" | null {
+  const entry = session.answers.find((a) => a.state === state);
+  if (!entry) return null;
+  return "not_sure" in entry ? "not sure" : entry.is_subgoal;
+}
+
 /** Where a 422 points, for the form to show beside its field. */
 export function fieldsAtFault(problem: Schemas["ValidationProblem"]): string[] {
   return problem.errors.map((error: Schemas["FieldError"]) => `${error.pointer}: ${error.message}`);
