@@ -462,11 +462,11 @@ for (const width of [1440, 390]) {
     const label = before.candidates.find((c) => c.state === unsure.state).label;
     await page.getByRole("button", { name: `Change your answer about ${label}` }).click();
     await page.waitForSelector("#choice[open]");
-    assert.match(await page.textContent("#choice-explanation"), /^Before, you said not sure\./);
+    assert.equal(await page.textContent("#choice-before"), "Before, you said not sure.");
     assert.equal(await page.isVisible("#choice-withdraw"), true);
     await page.screenshot({ path: join(shots, `museum-change-${width}.png`) });
     await page.click("#choice-yes");
-    await page.waitForFunction(() => /You said yes about/.test(document.querySelector("#undo-text").textContent));
+    await page.waitForFunction(() => /You changed your answer about .+ to yes\./.test(document.querySelector("#undo-text").textContent));
     const after = await api(base, `/v1/sessions/${id}`);
     assert.deepEqual(after.answers.find((a) => a.state === unsure.state), { state: unsure.state, is_subgoal: true });
     assert.match(await page.textContent("#candidates"), new RegExp(`${label}\\(you said yes`));
@@ -1341,11 +1341,16 @@ test("a participant on a phone says not sure, undoes it, and changes an answer a
   // Change the answer that was not sure: the question again, then the end.
   await page.locator("#p-answers button").first().click();
   await page.waitForSelector("#p-question:not([hidden])");
-  assert.equal(await page.textContent("#p-progress"), "Your answer again");
+  assert.equal(await page.textContent("#p-progress"), "Change your answer (you said not sure)");
   assert.equal(await page.textContent("#p-question-text"), first);
+  // Keep my answer goes back with nothing changed; Change again, then Yes.
+  await page.click("#p-keep");
+  await page.waitForSelector("#p-end:not([hidden])");
+  await page.locator("#p-answers button").first().click();
+  await page.waitForSelector("#p-question:not([hidden])");
   await page.waitForTimeout(600);
   await page.click("#p-yes");
-  await page.waitForFunction(() => document.querySelector("#p-progress").textContent !== "Your answer again" || !document.querySelector("#p-end").hidden);
+  await page.waitForFunction(() => !/^Change your answer/.test(document.querySelector("#p-progress").textContent) || !document.querySelector("#p-end").hidden);
   const rows = (await (await fetch(`${base}/v1/scenarios/${created.id}/sessions?status=all`)).text()).split("\n").filter((l) => l.trim()).map((l) => JSON.parse(l));
   const history = rows[0].answers;
   assert.equal(history.filter((a) => a.replaced_at).length, 2, JSON.stringify(history));

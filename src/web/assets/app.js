@@ -131,7 +131,7 @@ function renderCandidates(body, query) {
     const notes = [];
     if (unachievable.has(c.state)) notes.push("no route of the robot can pass it");
     if (answers.has(c.state)) notes.push(said(answers.get(c.state)));
-    if (finished && (body.outcome.left_out || []).includes(c.state)) notes.push("left out: the route cannot pass it as well as the places you said yes to");
+    if (finished && (body.outcome.left_out || []).includes(c.state)) notes.push("left out: no route passes it together with the places the route keeps");
     if (query && query.state === c.state) notes.push("asked now");
     if (finished && !answers.has(c.state)) notes.push(!kept.has(c.state) ? "not asked"
       : body.candidates.length === 1 ? "not asked: kept, since the route can pass it" : "not asked: kept, since it could be had together with the rest");
@@ -191,8 +191,9 @@ function openChoice(state) {
   const before = answersOf(page.current?.body || {}).get(state);
   page.choosing = state;
   $("choice-question").textContent = words?.question || `Do you want the route to pass through ${label}?`;
-  const answered = before === undefined ? "" : `Before, ${said(before)}. `;
-  $("choice-explanation").textContent = `${answered}${words?.explanation || ""}`;
+  $("choice-before").textContent = before === undefined ? "" : `Before, ${said(before)}.`;
+  show("choice-before", before !== undefined);
+  $("choice-explanation").textContent = words?.explanation || "";
   show("choice-withdraw", before !== undefined);
   markChosen(state);
   if (!dialog.open) dialog.showModal();
@@ -272,9 +273,11 @@ async function applyChange(state, value) {
 function offerUndo(state, before, value) {
   page.current.undo = { state, before };
   const label = labelOf(state);
-  $("undo-text").textContent = value === undefined
-    ? `You took back your answer about ${label}.`
-    : `${said(value).replace(/^you/, "You")} about ${label}.`;
+  const answer = value === NOT_SURE ? "not sure" : value ? "yes" : "no";
+  let words = `${said(value).replace(/^you/, "You")} about ${label}.`;
+  if (value === undefined) words = `You took back your answer about ${label}.`;
+  else if (before !== undefined) words = `You changed your answer about ${label} to ${answer}.`;
+  $("undo-text").textContent = words;
   show("undo-line", true);
 }
 

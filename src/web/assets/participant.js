@@ -264,7 +264,10 @@ function render() {
   const asking = current.changing || (body.status === "awaiting_answer" ? body.next_query : null);
   if (asking) {
     screen("p-question", null);
-    $("p-progress").textContent = current.changing ? "Your answer again" : progressWords(asking);
+    $("p-progress").textContent = current.changing
+      ? `Change your answer (you said ${SAID.get(current.changing.before)})`
+      : progressWords(asking);
+    show("p-keep-line", Boolean(current.changing));
     $("p-question-text").textContent = asking.question;
     $("p-why").textContent = asking.explanation;
     show("p-undo-line", Boolean(current.undo) && !current.changing);
@@ -303,7 +306,7 @@ function finish(body) {
   const unsure = outcome?.kind === "achievable" ? outcome.left_out || [] : [];
   if (unsure.length) {
     const label = (state) => (body.candidates || []).find((c) => c.state === state)?.label ?? state;
-    words.push(`It does not pass ${listOf(unsure.map(label))}, which you were not sure about: no route passes ${unsure.length === 1 ? "it" : "them"} as well as the places you said yes to.`);
+    words.push(`It does not pass ${listOf(unsure.map(label))}, which you were not sure about: no route passes ${unsure.length === 1 ? "it" : "them"} together with the places it does pass.`);
   }
   if (said) words.push(said);
   $("p-route").textContent = words.join(" ");
@@ -344,7 +347,8 @@ async function askAgain(state) {
   try {
     const words = (await questions(current.session, current.sessionKey)).find((q) => q.state === state);
     if (mine !== generation || !words) return;
-    current.changing = { state, question: words.question, explanation: words.explanation };
+    const before = (current.body.answers || []).find((a) => a.state === state);
+    current.changing = { state, before: before ? valueOf(before) : undefined, question: words.question, explanation: words.explanation };
     render();
     $("p-question-text").focus();
   } catch (error) {
@@ -421,6 +425,11 @@ export function setUpParticipant() {
   $("p-not-sure").addEventListener("click", () => reply(NOT_SURE));
   $("p-undo").addEventListener("click", undo);
   $("p-end-undo").addEventListener("click", undo);
+  $("p-keep").addEventListener("click", () => {
+    if (!current?.changing) return;
+    current.changing = null;
+    render();
+  });
   document.addEventListener("keydown", (event) => {
     if (!current || $("p-question").hidden || event.ctrlKey || event.metaKey || event.altKey) return;
     if (event.key === "y") reply(true);

@@ -140,12 +140,16 @@ export function renderOutcome(body) {
   if (outcome.kind === "achievable") {
     said.push(routeSentence(outcome) || "A route honours every place you want.");
     const asked = (body.answers || []).length > 0;
+    const unsure = (body.answers || []).some((a) => a.not_sure);
+    const kinds = unsure ? "each place you said yes to, were not sure of, or were not asked about" : "each place you said yes to or were not asked about";
     if (!outcome.subgoals.length) detail.push("No place had to be kept on the way.");
-    else detail.push(`Whenever it gets there it has passed ${listOf(outcome.subgoals.map(labelOf))}${asked ? ": each place you said yes to or were not asked about" : ""}.`);
+    else detail.push(`Whenever it gets there it has passed ${listOf(outcome.subgoals.map(labelOf))}${asked ? `: ${kinds}` : ""}.`);
     const left = outcome.left_out || [];
     if (left.length) {
       const chance = Math.round(100 * outcome.honour_probability);
-      detail.push(`It leaves out ${listOf(left.map(labelOf))}, which you were not sure of: no route passes ${left.length === 1 ? "it" : "them"} as well as the places you said yes to. The chance that you want none of ${left.length === 1 ? "it" : "them"} is about ${chance}%.`);
+      const one = left.length === 1;
+      detail.push(`It leaves out ${listOf(left.map(labelOf))}, which you were not sure of: no route passes ${one ? "it" : "them"} together with the places it keeps.`);
+      detail.push(one ? `The chance that you do not want it is about ${chance}%.` : `The chance that you want none of them is about ${chance}%.`);
     }
     if (!asked && (body.candidates || []).length) {
       detail.push(body.candidates.length === 1
