@@ -92,6 +92,54 @@ fn instance() -> impl Strategy<Value = (Tiny, Vec<Tiny>)> {
         })
 }
 
+/// A robot model over 5..=6 states and 1..=3 human models that are each
+/// one path from the start to the goal through a few of the states between:
+/// every state a path passes is a bottleneck of it, so there are several
+/// candidates, which the robot may or may not pass together.
+fn chain_instance() -> impl Strategy<Value = (Tiny, Vec<Tiny>)> {
+    (5usize..=6)
+        .prop_flat_map(|n| {
+            let mut goal = vec![false; n];
+            goal[n - 1] = true;
+            let path = prop::collection::vec(1..n - 1, 1..4);
+            (
+                tiny_model(n, goal.clone()),
+                prop::collection::vec(path, 1..=3),
+                Just(goal),
+            )
+        })
+        .prop_map(|(robot, paths, goal)| {
+            let humans = paths.iter().map(|path| chain(&goal, path)).collect();
+            (robot, humans)
+        })
+        .prop_filter("the robot reaches the goal", |(robot, _)| {
+            robot.goal_reachable_avoiding(None)
+        })
+}
+
+/// The model that walks from the start through `visits` (first visits, in
+/// order) to the goal, the last state.
+fn chain(goal: &[bool], visits: &[usize]) -> Tiny {
+    let n = goal.len();
+    let mut order = vec![0];
+    for &v in visits {
+        if !order.contains(&v) {
+            order.push(v);
+        }
+    }
+    order.push(n - 1);
+    let mut actions = vec![Vec::new(); n];
+    for step in order.windows(2) {
+        actions[step[0]] = vec![vec![(step[1], 1.0)]];
+    }
+    Tiny {
+        n,
+        start: 0,
+        goal: goal.to_vec(),
+        actions,
+    }
+}
+
 fn id(s: usize) -> String {
     format!("s{s}")
 }
@@ -667,6 +715,76 @@ proptest! {
                     }
                     (decided, brute) => prop_assert!(false, "{:?} where the recursion gives {:?} at {:?}", decided, brute, said),
                 }
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// Whole sessions with "not sure" planned for and given: at every
+    /// answer list, the planner's step is the recursion over every answer
+    /// on the values of the exhaustive product search (the question and
+    /// its expected cost; the outcome, its kept set and its honour
+    /// probability), and the analysis's expected costs are its costs.
+    #[test]
+    fn sessions_with_not_sure_answers_follow_the_recursion_on_the_product((robot, humans) in chain_instance(), rate in not_sure_rate()) {
+        use brute::{BruteStep, BruteUnsure, Said};
+        let mut task = valid_task!(&robot, &humans, Achievement::Possible);
+        task.options.not_sure_rate = rate;
+        let mut planner = Planner::analyze(task, Budget::default(), &mut |_, _, _| Ok(())).unwrap();
+        let analysis = planner.analysis().clone();
+        let cands: Vec<usize> = analysis.candidates.iter().map(|&s| s as usize).collect();
+        let n = cands.len();
+        let mut truth: HashMap<u64, (bool, f64)> = HashMap::new();
+        for mask in 0u64..(1 << n) {
+            let set: Vec<usize> = (0..n).filter(|&i| mask & (1 << i) != 0).map(|i| cands[i]).collect();
+            let Some(e) = exhaustive(&robot, &set, false, 0.95, MAX_POLICIES) else {
+                return Ok(());
+            };
+            truth.insert(mask, (e.achievable, e.value));
+        }
+        let to_mask = |set: &[usize]| set.iter().fold(0u64, |m, &i| m | (1 << i));
+        let achievable = |set: &[usize]| truth[&to_mask(set)].0;
+        let value = |set: &[usize]| truth[&to_mask(set)].1;
+        let brute = |query_all| BruteUnsure {
+            n, cost: vec![1.0; n], prior: vec![0.5; n], rate,
+            achievable: &achievable, value: &value, query_all, memo: Default::default(),
+        };
+        let (optimal, all) = (brute(false), brute(true));
+        let start = vec![Said::Nothing; n];
+        prop_assert!((analysis.expected_cost_strategy - optimal.solve(&start).0).abs() < 1e-9);
+        prop_assert!((analysis.expected_cost_query_all - all.solve(&start).0).abs() < 1e-9);
+        for code in 0..4usize.pow(n as u32) {
+            let (mut said, mut answers, mut c) = (vec![Said::Nothing; n], Vec::new(), code);
+            for (i, s) in said.iter_mut().enumerate() {
+                if c % 4 != 0 {
+                    answers.push((i, [Answer::Yes, Answer::No, Answer::NotSure][c % 4 - 1]));
+                    *s = [Said::Yes, Said::No, Said::NotSure][c % 4 - 1];
+                }
+                c /= 4;
+            }
+            let (cost, _, expected) = optimal.solve(&said);
+            let states = |members: &[usize]| members.iter().map(|&i| cands[i] as u32).collect::<Vec<u32>>();
+            match (planner.step(&answers, None).unwrap(), expected) {
+                (Step::Ask { candidate, expected_remaining_cost }, BruteStep::Ask(q)) => {
+                    prop_assert_eq!(candidate, q, "at {:?}", said);
+                    prop_assert!((expected_remaining_cost - cost).abs() < 1e-9);
+                }
+                (Step::Finished(Outcome::Achievable { plan, left_out, honour_probability }), BruteStep::Achievable(set)) => {
+                    prop_assert_eq!(plan.subgoals, states(&set));
+                    prop_assert!(left_out.is_empty() && honour_probability == 1.0);
+                }
+                (Step::Finished(Outcome::Achievable { plan, left_out, honour_probability }), BruteStep::LeftOut { kept, honour }) => {
+                    prop_assert_eq!(&plan.subgoals, &states(&kept), "at {:?}", said);
+                    let unsure: Vec<usize> = (0..n).filter(|&i| said[i] == Said::NotSure && !kept.contains(&i)).collect();
+                    prop_assert_eq!(left_out, states(&unsure));
+                    prop_assert!((honour_probability - honour).abs() < 1e-12);
+                    prop_assert!((plan.value - value(&kept)).abs() < 1e-6);
+                }
+                (Step::Finished(Outcome::Infeasible { .. }), BruteStep::Infeasible) => {}
+                (step, expected) => prop_assert!(false, "{:?} where the recursion gives {:?} at {:?}", step, expected, said),
             }
         }
     }
