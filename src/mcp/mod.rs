@@ -21,9 +21,10 @@ use crate::state::AppState;
 
 const INSTRUCTIONS: &str = "This server finds out what a user wants but never said. Create a \
 session from the agent's model of the task and the ways the user might see it, then ask the \
-user each question `next_question` gives, in its own words, and record each yes or no with \
-`answer`, until the session is finished; `get_policy` then gives a plan that honours every \
-place the user wants passed, or says which of them cannot all be honoured.";
+user each question `next_question` gives, in its own words, and record each yes, no or not sure \
+with `answer`, until the session is finished; `get_policy` then gives a plan that honours every \
+place the user wants passed, or says which of them cannot all be honoured. When the user takes an \
+answer back or changes it, `change_answer` records that, and the session goes on from there.";
 
 /// The MCP server over the service's state: one per connection, cheap to
 /// make.
