@@ -45,6 +45,7 @@ curl -s "localhost:8080/v1/sessions/$id/policy"; echo
 #    "route":[{"state":"hotel","label":"your hotel"},{"state":"street","label":"the main street"},
 #             {"state":"bridge","label":"the river bridge"},{"state":"square","label":"the museum square"},
 #             {"state":"museum","label":"the museum"}],
+#    "left_out":[],"honour_probability":1.0,
 #    "policy":{"order":null,"rules":[{"state":"hotel","visited":[],"action":"walk"},…]}}
 
 curl -sN "localhost:8080/v1/sessions/$id/events"
