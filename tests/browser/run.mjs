@@ -1437,6 +1437,8 @@ for (const example of ["museum", "grid"]) {
       await page.waitForSelector("#p-question:not([hidden]), #p-end:not([hidden])");
       if (await page.isVisible("#p-end")) break;
       await page.waitForSelector("#p-drawing:not([hidden])");
+      // As a person sees it once the question has settled: its buttons take answers.
+      await page.waitForSelector("#p-yes:not([disabled])");
       assert.ok(await questionInView(page), "the question and its buttons come before the drawing");
       assert.ok(await fits(), "the whole drawing fits the width");
       const marked = await page.evaluate(() => document.querySelector("#p-map [data-mark=asked]")?.closest("[data-state]")?.getAttribute("data-state"));
