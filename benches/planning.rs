@@ -10,7 +10,7 @@ use implicit_goals_core::bottlenecks::{bottlenecks, candidates, model_groups};
 use implicit_goals_core::maximal::maximal_sets;
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::knowledge::Knowledge;
-use implicit_goals_core::strategy::{QuerySolver, Tier};
+use implicit_goals_core::strategy::{no_values, QuerySolver, Tier};
 use implicit_goals_core::{
     Achievement, Budget, Planner, SessionRequest, SizeLimits, StrategyKind, Task,
 };
@@ -167,6 +167,7 @@ fn optimal_strategy(bencher: Bencher, n: usize) {
             .expected_cost(
                 &model,
                 Knowledge::of(CandidateSet::EMPTY, CandidateSet::EMPTY),
+                &mut no_values,
             )
             .expect("unbounded")
     });

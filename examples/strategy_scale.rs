@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use implicit_goals::experiment::domains::conflict_family;
 use implicit_goals_core::strategy::knowledge::Knowledge;
-use implicit_goals_core::strategy::{QuerySolver, Tier};
+use implicit_goals_core::strategy::{no_values, QuerySolver, Tier};
 use implicit_goals_core::StrategyKind;
 
 fn main() {
@@ -24,7 +24,7 @@ fn main() {
     let mut solver =
         QuerySolver::independent(StrategyKind::Optimal, Tier::Exact, usize::MAX, &model);
     let cost = solver
-        .expected_cost(&model, Knowledge::NONE)
+        .expected_cost(&model, Knowledge::NONE, &mut no_values)
         .expect("no budget");
     println!(
         "candidates {n}, density {density}: {} maximal sets, expected cost {cost:.6}, {} memo entries, {:.3} s",

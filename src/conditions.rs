@@ -22,13 +22,14 @@ pub const FIELDS: [&str; 2] = ["conditions", "replace_abandoned"];
 
 /// The options a condition may set: the rest are the scenario's, since
 /// the analysis all conditions share depends on them.
-pub const CONDITION_OPTIONS: [&str; 6] = [
+pub const CONDITION_OPTIONS: [&str; 7] = [
     "strategy",
     "prior",
     "priors",
     "cost",
     "costs",
     "not_sure_rate",
+    "question_price",
 ];
 
 /// The options only a scenario sets.

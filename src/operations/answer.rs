@@ -484,6 +484,7 @@ mod tests {
             candidate: 0,
             expected_remaining_cost: 1.0,
             asked_so_far: answers.len(),
+            steps_a_no_saves: None,
         };
         let row = SessionRow {
             status,

@@ -26,6 +26,9 @@ struct StoredAnalysis {
     maximal_sets: Vec<StoredMaximalSet>,
     expected_cost_strategy: f64,
     expected_cost_query_all: f64,
+    /// Absent in rows written before it existed (then unknown).
+    #[serde(default)]
+    expected_value: Option<f64>,
     #[serde(default)]
     reduced_strategy: bool,
     #[serde(default)]
@@ -64,6 +67,7 @@ pub fn analysis_to_json(analysis: &Analysis) -> String {
             .collect(),
         expected_cost_strategy: analysis.expected_cost_strategy,
         expected_cost_query_all: analysis.expected_cost_query_all,
+        expected_value: analysis.expected_value,
         reduced_strategy: analysis.tier == Tier::Reduced,
         approximate_strategy: analysis.tier == Tier::Lookahead,
     };
@@ -98,6 +102,7 @@ pub fn analysis_from_json(json: &str) -> Result<Analysis, serde_json::Error> {
             .collect(),
         expected_cost_strategy: stored.expected_cost_strategy,
         expected_cost_query_all: stored.expected_cost_query_all,
+        expected_value: stored.expected_value,
         warnings: Vec::new(),
         tier,
     })
@@ -177,6 +182,7 @@ mod tests {
                 maximal_sets: vec![],
                 expected_cost_strategy: 0.0,
                 expected_cost_query_all: 0.0,
+                expected_value: Some(0.5),
                 warnings: vec![],
                 tier,
             };

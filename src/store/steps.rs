@@ -37,6 +37,9 @@ pub enum StepRecord {
         expected_remaining_cost: f64,
         /// The answers it comes after.
         asked_so_far: usize,
+        /// Asked for its price: the expected steps a "no" saves.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        steps_a_no_saves: Option<f64>,
     },
     /// Finished: a policy honours `K ∪ U ∪ S`, or what is kept of it.
     Achievable {
@@ -92,10 +95,12 @@ impl StepRecord {
             Step::Ask {
                 candidate,
                 expected_remaining_cost,
+                steps_a_no_saves,
             } => StepRecord::Ask {
                 candidate: *candidate,
                 expected_remaining_cost: *expected_remaining_cost,
                 asked_so_far,
+                steps_a_no_saves: *steps_a_no_saves,
             },
             Step::Finished(Outcome::Achievable {
                 plan,
@@ -125,10 +130,12 @@ impl StepRecord {
                 candidate,
                 expected_remaining_cost,
                 asked_so_far,
+                steps_a_no_saves,
             } => (
                 Step::Ask {
                     candidate: *candidate,
                     expected_remaining_cost: *expected_remaining_cost,
+                    steps_a_no_saves: *steps_a_no_saves,
                 },
                 *asked_so_far,
             ),

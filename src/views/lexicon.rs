@@ -113,6 +113,7 @@ mod tests {
         let ask = |candidate| Step::Ask {
             candidate,
             expected_remaining_cost: 1.0,
+            steps_a_no_saves: None,
         };
         assert!(step_view(&words, &ask(n - 1), 0).is_some());
         assert!(step_view(&words, &ask(n), 0).is_none());

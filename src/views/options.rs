@@ -7,7 +7,8 @@ use implicit_goals_core::validate::options::{Options, Prior};
 
 /// The session's `options` (docs/api.md, Options): the three every session shows, with
 /// defaults filled in, and `prior`, `priors`, `cost`, `costs`,
-/// `not_sure_rate` only where the request gave them.
+/// `not_sure_rate` only where the request gave them, and `question_price`
+/// where it is set.
 pub fn options_view(options: &Options, given: Option<&OptionsInput>) -> Value {
     fn by_id(entries: &[(String, u32, f64)]) -> Value {
         Value::Object(
@@ -42,6 +43,9 @@ pub fn options_view(options: &Options, given: Option<&OptionsInput>) -> Value {
     }
     if gave(|o| o.not_sure_rate.is_some()) {
         view.insert("not_sure_rate".into(), Value::from(options.not_sure_rate));
+    }
+    if let Some(price) = options.question_price {
+        view.insert("question_price".into(), Value::from(price));
     }
     Value::Object(view)
 }

@@ -43,6 +43,10 @@ pub struct ExpectedCost {
     pub strategy: f64,
     /// `Q({}, {})` of `query_all`.
     pub query_all: f64,
+    /// The expected final value under the session's strategy; `null` where
+    /// unknown (its tree too large to walk, or a row stored before it).
+    #[serde(default)]
+    pub value: Option<f64>,
 }
 
 /// What is known once the computation is done, before any answer.
@@ -91,6 +95,7 @@ pub(super) fn results_view(task: &Task, analysis: &Analysis) -> ResultsView {
         expected_cost: ExpectedCost {
             strategy: analysis.expected_cost_strategy,
             query_all: analysis.expected_cost_query_all,
+            value: analysis.expected_value,
         },
     }
 }

@@ -51,8 +51,13 @@ fn render(words: &Lexicon, step: &Step, asked_so_far: usize) -> StepView {
         Step::Ask {
             candidate,
             expected_remaining_cost,
+            steps_a_no_saves,
         } => {
             let question = candidate_question(words, *candidate);
+            let explanation = match steps_a_no_saves {
+                Some(steps) => format!("{} {}", question.explanation, priced_reason(*steps)),
+                None => question.explanation,
+            };
             StepView {
                 next_query: Some(NextQuery {
                     state: question.state,
@@ -61,7 +66,7 @@ fn render(words: &Lexicon, step: &Step, asked_so_far: usize) -> StepView {
                     expected_remaining_cost: *expected_remaining_cost,
                     asked_so_far,
                     question: question.question,
-                    explanation: question.explanation,
+                    explanation,
                 }),
                 outcome: None,
             }
@@ -70,5 +75,16 @@ fn render(words: &Lexicon, step: &Step, asked_so_far: usize) -> StepView {
             next_query: None,
             outcome: Some(outcome_view(words, outcome)),
         },
+    }
+}
+
+/// Why a question the rule would not ask is worth its price: what a "no"
+/// saves in expected steps, or, where it saves less than a tenth of one,
+/// that the route can then be surer.
+fn priced_reason(steps: f64) -> String {
+    if steps >= 0.05 {
+        format!("If you say no, the route can be about {steps:.1} steps shorter on average.")
+    } else {
+        "If you say no, the route can be surer to reach the goal.".to_owned()
     }
 }

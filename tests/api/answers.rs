@@ -192,6 +192,7 @@ async fn answers_committed_together_are_each_checked_at_their_position() {
             candidate: 0,
             expected_remaining_cost: 1.0,
             asked_so_far: position + 1,
+            steps_a_no_saves: None,
         },
         analysis: None,
         warnings: None,

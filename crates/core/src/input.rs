@@ -377,6 +377,11 @@ pub struct OptionsInput {
         skip_serializing_if = "Option::is_none"
     )]
     pub not_sure_rate: Option<f64>,
+    /// The price of a unit of question cost in units of value, `>= 0`;
+    /// absent or `null`: the rule that stops once every possible subgoal
+    /// can be honoured.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub question_price: Option<f64>,
 }
 
 /// A JSON object from state ids to numbers, in its JSON order.

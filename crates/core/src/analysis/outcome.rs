@@ -54,6 +54,10 @@ pub enum Step {
         candidate: CandidateIndex,
         /// `Q(K, N, S)`.
         expected_remaining_cost: f64,
+        /// Where the rule would have finished and the question is asked
+        /// for its price: how many fewer expected steps the route takes
+        /// after a "no".
+        steps_a_no_saves: Option<f64>,
     },
     /// Finished.
     Finished(Outcome),

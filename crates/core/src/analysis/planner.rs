@@ -194,6 +194,7 @@ impl Planner {
             maximal_sets: maximal,
             expected_cost_strategy: 0.0,
             expected_cost_query_all: 0.0,
+            expected_value: None,
             warnings,
             tier: Tier::Exact,
         };
@@ -201,16 +202,15 @@ impl Planner {
         monitor(Phase::Strategy, 0, 2)?;
         let query_all_cost = planner.query_all_cost()?;
         monitor(Phase::Strategy, 1, 2)?;
-        let strategy_cost = if planner.task.options.strategy == StrategyKind::QueryAll {
-            query_all_cost
-        } else {
+        if planner.task.options.strategy == StrategyKind::Optimal {
             let open = planner.open_candidates();
             planner.move_to(TierChoice::of(TierEvent::Start { open }, budget));
-            planner.strategy_cost()?
-        };
+        }
+        let (strategy_cost, expected_value) = planner.strategy_expectations()?;
         monitor(Phase::Strategy, 2, 2)?;
         planner.analysis.expected_cost_query_all = query_all_cost;
         planner.analysis.expected_cost_strategy = strategy_cost;
+        planner.analysis.expected_value = expected_value;
         // The deadline was the analysis's; each step brings its own.
         planner.oracle.set_deadline(None);
         Ok(planner)
@@ -266,7 +266,8 @@ impl Planner {
             budget.knowledge_states,
             prior.clone(),
         )
-        .with_not_sure_rate(options.not_sure_rate);
+        .with_not_sure_rate(options.not_sure_rate)
+        .with_question_price(options.question_price);
         Planner {
             prior,
             solver,
@@ -293,19 +294,34 @@ impl Planner {
     }
 
     /// `Q({}, {}, {})` of `query_all` under the prior the strategy uses.
-    fn query_all_cost(&self) -> Result<f64, PlanError> {
+    fn query_all_cost(&mut self) -> Result<f64, PlanError> {
         let limit = self.budget.knowledge_states;
         let mut solver = self.solver(StrategyKind::QueryAll, Tier::Exact, limit);
-        Ok(solver.expected_cost(&self.queries, Knowledge::NONE)?)
+        let (oracle, values) = (&self.oracle, &mut self.values);
+        let mut value_of = |set| set_value(oracle, values, set);
+        solver.expected_cost(&self.queries, Knowledge::NONE, &mut value_of)
     }
 
-    /// `Q({}, {}, {})` of the current solver, moving down a tier while a
+    /// The expected cost of the questions and the expected final value
+    /// from the start under the current solver, moving down a tier while a
     /// search is too large.
-    fn strategy_cost(&mut self) -> Result<f64, PlanError> {
+    fn strategy_expectations(&mut self) -> Result<(f64, Option<f64>), PlanError> {
         loop {
-            match self.solver.expected_cost(&self.queries, Knowledge::NONE) {
-                Err(_) => self.escalate(),
-                Ok(cost) => return Ok(cost),
+            let (oracle, values) = (&self.oracle, &mut self.values);
+            let mut value_of = |set| set_value(oracle, values, set);
+            let (queries, start) = (&self.queries, Knowledge::NONE);
+            let expectations =
+                (self.solver.expected_cost(queries, start, &mut value_of)).and_then(|cost| {
+                    Ok((
+                        cost,
+                        self.solver.expected_value(queries, start, &mut value_of)?,
+                    ))
+                });
+            match expectations {
+                Err(PlanError::StrategyTooLarge(_)) if self.solver.tier() != Tier::Lookahead => {
+                    self.escalate()
+                }
+                other => return other,
             }
         }
     }
@@ -343,6 +359,7 @@ impl Planner {
     fn solver(&self, kind: StrategyKind, tier: Tier, limit: usize) -> QuerySolver {
         QuerySolver::new(kind, tier, limit, self.prior.clone())
             .with_not_sure_rate(self.task.options.not_sure_rate)
+            .with_question_price(self.task.options.question_price)
     }
 
     /// The task.
@@ -389,13 +406,10 @@ impl Planner {
         let (kind, tier) = (self.task.options.strategy, self.analysis.tier);
         self.solver = self.solver(kind, tier, limit);
         let query_all = self.query_all_cost()?;
-        let strategy = if kind == StrategyKind::QueryAll {
-            query_all
-        } else {
-            self.strategy_cost()?
-        };
+        let (strategy, value) = self.strategy_expectations()?;
         self.analysis.expected_cost_query_all = query_all;
         self.analysis.expected_cost_strategy = strategy;
+        self.analysis.expected_value = value;
         Ok(())
     }
 
@@ -480,9 +494,14 @@ impl Planner {
             Decision::Ask {
                 candidate,
                 expected_cost,
+                beyond,
             } => Step::Ask {
                 candidate,
                 expected_remaining_cost: expected_cost,
+                steps_a_no_saves: match beyond {
+                    Some(set) => self.steps_saved(set, candidate)?,
+                    None => None,
+                },
             },
             Decision::Achievable(set) => Step::Finished(Outcome::Achievable {
                 plan: self.policy_for(set)?,
@@ -500,6 +519,14 @@ impl Planner {
             }),
             Decision::Infeasible => Step::Finished(self.infeasible(knowledge.known)?),
         })
+    }
+
+    /// How many fewer expected steps the policy for `set` without `q` takes
+    /// than the one for `set`; `None` where either never reaches the goal.
+    fn steps_saved(&self, set: CandidateSet, q: CandidateIndex) -> Result<Option<f64>, PlanError> {
+        let with = self.policy_for(set)?.behaviour.expected_steps;
+        let without = self.policy_for(set.without(q))?.behaviour.expected_steps;
+        Ok(with.zip(without).map(|(with, without)| with - without))
     }
 
     fn states_of(&self, set: CandidateSet) -> Vec<u32> {

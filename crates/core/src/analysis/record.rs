@@ -38,6 +38,10 @@ pub struct Analysis {
     pub expected_cost_strategy: f64,
     /// `Q({}, {})` of `query_all`.
     pub expected_cost_query_all: f64,
+    /// The expected final value under the session's strategy (the final
+    /// policy's value times its honour probability, 0 where infeasible);
+    /// `None` where its tree is too large to walk.
+    pub expected_value: Option<f64>,
     /// Warnings found while analysing and answering, in order.
     pub warnings: Vec<Warning>,
     /// How the optimal strategy is searched (see [`Tier`]); `query_all`

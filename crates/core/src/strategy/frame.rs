@@ -7,6 +7,7 @@ use super::queries::QueryModel;
 use crate::sets::CandidateSet;
 
 /// Where a knowledge state stands before any search.
+#[derive(Clone, Copy)]
 pub(super) enum Standing {
     /// Done: `K ∪ U`, this set, is achievable.
     Achievable(CandidateSet),

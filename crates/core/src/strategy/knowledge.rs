@@ -64,6 +64,21 @@ impl Knowledge {
         next
     }
 
+    /// The states an answer about `q` leads to, with their chances: yes
+    /// and no share `1 − rate` by `p`; "not sure" only where `rate` is
+    /// above 0.
+    pub fn branches(self, q: CandidateIndex, p: f64, rate: f64) -> Vec<(Knowledge, f64)> {
+        let sure = 1.0 - rate;
+        let mut next = vec![
+            (self.with(q, Answer::Yes), sure * p),
+            (self.with(q, Answer::No), sure * (1.0 - p)),
+        ];
+        if rate > 0.0 {
+            next.push((self.with(q, Answer::NotSure), rate));
+        }
+        next
+    }
+
     /// `U` among `all`.
     pub fn unknown(&self, all: CandidateSet) -> CandidateSet {
         all.difference(self.known.union(self.denied).union(self.unsure))

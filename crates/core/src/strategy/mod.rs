@@ -24,10 +24,13 @@ pub mod knowledge;
 pub mod left_out;
 mod lookahead;
 mod memo;
+mod priced;
 pub mod queries;
 pub mod query_all;
 mod state_memo;
 mod unsure;
+
+use rustc_hash::FxHashMap;
 
 use crate::input::StrategyKind;
 use crate::learning::Mixture;
@@ -36,6 +39,7 @@ use exact::ExactSearch;
 use frame::{Frame, Standing};
 use knowledge::Knowledge;
 use left_out::{kept, Kept};
+use priced::{greedy, PricedSearch};
 use queries::{QueryModel, StrategyTooLarge};
 use query_all::in_order_cost;
 use unsure::UnsureSearch;
@@ -56,6 +60,9 @@ pub enum Decision {
         candidate: CandidateIndex,
         /// Expected remaining cost under this strategy.
         expected_cost: f64,
+        /// Where the rule would be finished, with this set: the question
+        /// is asked only for its price.
+        beyond: Option<CandidateSet>,
     },
 }
 
@@ -92,6 +99,10 @@ pub struct QuerySolver {
     not_sure_rate: f64,
     /// The search over `(K, N, S)`, once a state needs it.
     unsure: Option<UnsureSearch>,
+    /// The price of a unit of question cost, `λ`; `None`: the rule.
+    price: Option<f64>,
+    /// The search for `W`, once a price is set.
+    priced: Option<PricedSearch>,
     /// The model with the one class's `θ` as its prior, once seen.
     own: Option<QueryModel>,
 }
@@ -110,8 +121,18 @@ impl QuerySolver {
             search,
             not_sure_rate: 0.0,
             unsure: None,
+            price: None,
+            priced: None,
             own: None,
         }
+    }
+
+    /// The solver with questions priced at `price` units of value per unit
+    /// of cost; `None`: the rule. `query_all` asks as it does whatever the
+    /// price.
+    pub fn with_question_price(mut self, price: Option<f64>) -> Self {
+        self.price = price.filter(|_| self.kind == StrategyKind::Optimal);
+        self
     }
 
     /// The solver with "not sure" answered at `rate`, in [0, 1).
@@ -147,19 +168,22 @@ impl QuerySolver {
     /// Memoized cost entries so far.
     pub fn memo_len(&self) -> usize {
         let plain = self.search.as_ref().map_or(0, ExactSearch::memo_len);
-        plain + self.unsure.as_ref().map_or(0, UnsureSearch::memo_len)
+        let priced = self.priced.as_ref().map_or(0, PricedSearch::memo_len);
+        plain + priced + self.unsure.as_ref().map_or(0, UnsureSearch::memo_len)
     }
 
     /// The decision at `knowledge`.
     ///
     /// `value_of(set)` gives the value of an achievable set; it is called
-    /// to break ties between queries of equal cost and to choose what a
-    /// state with "not sure" candidates left out keeps.
+    /// to break ties between queries of equal cost, to choose what a state
+    /// with "not sure" candidates left out keeps and, under a price, for
+    /// every finished state the search meets.
     ///
     /// # Complexity
     /// Exact: O(R · |U| · |maximal|) for the `R` distinct cost keys
     /// reachable from the state, at most 3^|U| (4^|U| with "not sure"
-    /// answers). See the other strategies' modules.
+    /// answers); under a price every state is a key. See the other
+    /// strategies' modules.
     pub fn decide<E>(
         &mut self,
         model: &QueryModel,
@@ -173,8 +197,37 @@ impl QuerySolver {
         let model = read(&mut self.own, &self.belief, model);
         let frame = Frame::at(model, knowledge);
         let Knowledge { known, denied, .. } = knowledge;
-        let rate = self.not_sure_rate;
+        let (rate, limit) = (self.not_sure_rate, self.limit);
         let belief = &self.belief;
+        if let Some(price) = self.price {
+            let finished = match frame.standing {
+                Standing::Achievable(set) => Some(set),
+                _ => None,
+            };
+            let ask = match (&self.search, frame.standing) {
+                (_, Standing::Infeasible | Standing::LeftOut) => None,
+                (Some(_), _) => {
+                    let search =
+                        (self.priced).get_or_insert_with(|| PricedSearch::new(price, rate, limit));
+                    let plan = search.plan(model, belief, knowledge, value_of)?;
+                    plan.query.map(|q| (q, plan.cost))
+                }
+                (None, Standing::Achievable(set)) => {
+                    greedy(model, belief, knowledge, set, (price, rate), value_of)?
+                        .map(|(q, _)| (q, model.cost[q]))
+                }
+                (None, Standing::Open) => {
+                    Some(lookahead::choice(model, belief, &frame, knowledge, rate))
+                }
+            };
+            if let Some((candidate, expected_cost)) = ask {
+                return Ok(Decision::Ask {
+                    candidate,
+                    expected_cost,
+                    beyond: finished,
+                });
+            }
+        }
         Ok(match frame.standing {
             Standing::Achievable(set) => Decision::Achievable(set),
             Standing::Infeasible => Decision::Infeasible,
@@ -182,7 +235,6 @@ impl QuerySolver {
             Standing::Open => {
                 let (candidate, expected_cost) = match &mut self.search {
                     Some(_) if unsure => {
-                        let limit = self.limit;
                         let search =
                             (self.unsure).get_or_insert_with(|| UnsureSearch::new(rate, limit));
                         (
@@ -203,39 +255,123 @@ impl QuerySolver {
                 Decision::Ask {
                     candidate,
                     expected_cost,
+                    beyond: None,
                 }
             }
         })
     }
 
-    /// `Q(K, N, S)` under this strategy; needs no values.
-    pub fn expected_cost(
+    /// The expected cost of the questions still to ask at `knowledge`
+    /// under this strategy: `Q(K, N, S)`, or under a price the cost of the
+    /// questions `W` asks. Only a price needs `value_of`.
+    pub fn expected_cost<E>(
         &mut self,
         model: &QueryModel,
         knowledge: Knowledge,
-    ) -> Result<f64, StrategyTooLarge> {
+        value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
+    ) -> Result<f64, E>
+    where
+        E: From<StrategyTooLarge>,
+    {
+        if self.price.is_some() {
+            return Ok(match self.decide(model, knowledge, value_of)? {
+                Decision::Ask { expected_cost, .. } => expected_cost,
+                _ => 0.0,
+            });
+        }
         let unsure = self.needs_unsure(knowledge);
         let model = read(&mut self.own, &self.belief, model);
         let (rate, limit, belief) = (self.not_sure_rate, self.limit, &self.belief);
-        match &mut self.search {
+        Ok(match &mut self.search {
             Some(_) if unsure => (self
                 .unsure
                 .get_or_insert_with(|| UnsureSearch::new(rate, limit)))
-            .cost(model, belief, knowledge),
-            Some(search) => search.cost(model, belief, knowledge.known, knowledge.denied),
+            .cost(model, belief, knowledge)?,
+            Some(search) => search.cost(model, belief, knowledge.known, knowledge.denied)?,
             None if self.kind == StrategyKind::QueryAll => {
-                Ok(in_order_cost(model, belief, knowledge, rate, false))
+                in_order_cost(model, belief, knowledge, rate, false)
             }
             None => {
                 let frame = Frame::at(model, knowledge);
-                Ok(match frame.standing {
+                match frame.standing {
                     Standing::Open => lookahead::choice(model, belief, &frame, knowledge, rate).1,
                     _ => 0.0,
-                })
+                }
+            }
+        })
+    }
+
+    /// The expected final value at `knowledge` under this strategy: the
+    /// final policy's value times its honour probability (0 where
+    /// infeasible), averaged over the answers. `None` where the strategy's
+    /// tree from `knowledge` has more than [`MOST_WALKED`] open states
+    /// (the exact priced search knows it without a walk).
+    pub fn expected_value<E>(
+        &mut self,
+        model: &QueryModel,
+        knowledge: Knowledge,
+        value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
+    ) -> Result<Option<f64>, E>
+    where
+        E: From<StrategyTooLarge>,
+    {
+        if let (Some(price), Some(_)) = (self.price, &self.search) {
+            let model = read(&mut self.own, &self.belief, model);
+            let (rate, limit) = (self.not_sure_rate, self.limit);
+            let search = (self.priced).get_or_insert_with(|| PricedSearch::new(price, rate, limit));
+            return Ok(Some(
+                search.plan(model, &self.belief, knowledge, value_of)?.value,
+            ));
+        }
+        let mut walked = FxHashMap::default();
+        self.walk(model, knowledge, value_of, &mut walked)
+    }
+
+    /// The expected final value by walking the strategy's decisions,
+    /// memoized per state.
+    fn walk<E>(
+        &mut self,
+        model: &QueryModel,
+        knowledge: Knowledge,
+        value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
+        walked: &mut FxHashMap<Knowledge, f64>,
+    ) -> Result<Option<f64>, E>
+    where
+        E: From<StrategyTooLarge>,
+    {
+        if let Some(&value) = walked.get(&knowledge) {
+            return Ok(Some(value));
+        }
+        let q = match self.decide(model, knowledge, value_of)? {
+            Decision::Achievable(set) => return value_of(set).map(Some),
+            Decision::Infeasible => return Ok(Some(0.0)),
+            Decision::LeftOut(kept) => return Ok(Some(kept.value * kept.honour_probability)),
+            Decision::Ask { candidate, .. } => candidate,
+        };
+        if walked.len() >= MOST_WALKED {
+            return Ok(None);
+        }
+        let p = self.belief.predictive(q, knowledge.known, knowledge.denied);
+        let mut value = 0.0;
+        for (next, chance) in knowledge.branches(q, p, self.not_sure_rate) {
+            match self.walk(model, next, value_of, walked)? {
+                Some(then) => value += chance * then,
+                None => return Ok(None),
             }
         }
+        walked.insert(knowledge, value);
+        Ok(Some(value))
     }
 }
+
+/// A `value_of` for where no values are at hand: the rule's expected costs
+/// never read one, and a search that would gets an error.
+pub fn no_values(_: CandidateSet) -> Result<f64, StrategyTooLarge> {
+    Err(StrategyTooLarge { limit: 0 })
+}
+
+/// The most open states a walk for the expected final value visits.
+pub const MOST_WALKED: usize = 1 << 12;
 
 /// The model the strategies read: with one class, `model` with the
 /// class's `θ` as its prior (made once, in `own`).

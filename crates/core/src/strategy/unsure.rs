@@ -19,7 +19,7 @@
 use rustc_hash::FxHashMap;
 
 use super::frame::{Frame, Standing};
-use super::knowledge::{Answer, Knowledge};
+use super::knowledge::Knowledge;
 use super::left_out::kept;
 use super::queries::{QueryModel, StrategyTooLarge, TIE};
 use crate::learning::Mixture;
@@ -47,20 +47,6 @@ impl UnsureSearch {
 
     pub(super) fn memo_len(&self) -> usize {
         self.costs.len()
-    }
-
-    /// The states an answer about `q` leads to, with their probabilities;
-    /// "not sure" only where its rate is above 0.
-    fn answers(&self, knowledge: Knowledge, q: CandidateIndex, p: f64) -> Vec<(Knowledge, f64)> {
-        let sure = 1.0 - self.rate;
-        let mut next = vec![
-            (knowledge.with(q, Answer::Yes), sure * p),
-            (knowledge.with(q, Answer::No), sure * (1.0 - p)),
-        ];
-        if self.rate > 0.0 {
-            next.push((knowledge.with(q, Answer::NotSure), self.rate));
-        }
-        next
     }
 
     /// `Q(K, N, S)`.
@@ -99,7 +85,7 @@ impl UnsureSearch {
         p: f64,
     ) -> Result<f64, StrategyTooLarge> {
         let mut expected = 0.0;
-        for (next, weight) in self.answers(knowledge, q, p) {
+        for (next, weight) in knowledge.branches(q, p, self.rate) {
             expected += weight * self.cost(model, belief, next)?;
         }
         Ok(model.cost[q] + expected)
@@ -183,7 +169,7 @@ impl UnsureSearch {
         value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
     ) -> Result<f64, E> {
         let mut expected = 0.0;
-        for (next, weight) in self.answers(knowledge, q, p) {
+        for (next, weight) in knowledge.branches(q, p, self.rate) {
             expected += weight * self.final_value(model, belief, next, value_of)?;
         }
         Ok(expected)

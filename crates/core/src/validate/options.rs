@@ -41,6 +41,10 @@ pub struct Options {
     pub costs: Vec<(String, u32, f64)>,
     /// The chance that a person answers "not sure", in [0, 1).
     pub not_sure_rate: f64,
+    /// The price of a unit of question cost in units of value, `λ ≥ 0`;
+    /// `None`: the rule that stops once every possible subgoal can be
+    /// honoured.
+    pub question_price: Option<f64>,
 }
 
 impl Default for Options {
@@ -54,6 +58,7 @@ impl Default for Options {
             cost: DEFAULT_COST,
             costs: Vec::new(),
             not_sure_rate: 0.0,
+            question_price: None,
         }
     }
 }
@@ -123,6 +128,16 @@ pub fn resolve_options(
             errors.push(FieldError::new(
                 "/options/not_sure_rate",
                 format!("the rate of \"not sure\" answers must be in [0, 1), got {r}"),
+            ));
+        }
+    }
+    if let Some(price) = input.question_price {
+        if price >= 0.0 && price.is_finite() {
+            options.question_price = Some(price);
+        } else {
+            errors.push(FieldError::new(
+                "/options/question_price",
+                format!("the price of a question must be a number >= 0 or null, got {price}"),
             ));
         }
     }

@@ -604,7 +604,7 @@ pub struct BruteUnsure<'a> {
 }
 
 impl BruteUnsure<'_> {
-    fn with(&self, said: &[Said], i: usize, what: Said) -> Vec<Said> {
+    pub fn with(&self, said: &[Said], i: usize, what: Said) -> Vec<Said> {
         let mut next = said.to_vec();
         next[i] = what;
         next
@@ -702,5 +702,72 @@ impl BruteUnsure<'_> {
         tied.into_iter()
             .find(|s| (self.value)(&s.0) >= top - 1e-9)
             .unwrap()
+    }
+}
+
+/// What the priced recursion does at a state: stop with the rule's step,
+/// or ask.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PricedStep {
+    Stop(BruteStep),
+    Ask(usize),
+}
+
+/// The priced recursion `W` over `(K, N, S)` from the definitions: every
+/// state, finished by the rule or not, every unknown candidate a question
+/// and every answer a branch; `stop` the rule's final value where the rule
+/// is finished (infeasible states included, at 0), none where it asks.
+pub struct BrutePriced<'a> {
+    pub rule: BruteUnsure<'a>,
+    pub price: f64,
+    pub memo: std::cell::RefCell<HashMap<Vec<Said>, (f64, f64, f64, PricedStep)>>,
+}
+
+impl BrutePriced<'_> {
+    /// `(W, expected final value, expected cost, step)` at a state.
+    pub fn solve(&self, said: &[Said]) -> (f64, f64, f64, PricedStep) {
+        if let Some(known) = self.memo.borrow().get(said) {
+            return known.clone();
+        }
+        let solved = self.solve_fresh(said);
+        self.memo.borrow_mut().insert(said.to_vec(), solved.clone());
+        solved
+    }
+
+    fn solve_fresh(&self, said: &[Said]) -> (f64, f64, f64, PricedStep) {
+        let rule = &self.rule;
+        let stop = match rule.solve(said) {
+            (_, _, BruteStep::Ask(_)) => None,
+            (_, value, step) => Some((value, step)),
+        };
+        let mut options = Vec::new();
+        for q in (0..rule.n).filter(|&i| said[i] == Said::Nothing) {
+            let (p, r) = (rule.prior[q], rule.rate);
+            let (wy, vy, cy, _) = self.solve(&rule.with(said, q, Said::Yes));
+            let (wn, vn, cn, _) = self.solve(&rule.with(said, q, Said::No));
+            let (ws, vs, cs, _) = self.solve(&rule.with(said, q, Said::NotSure));
+            let mix = |y: f64, n: f64, s: f64| (1.0 - r) * (p * y + (1.0 - p) * n) + r * s;
+            options.push((
+                q,
+                -self.price * rule.cost[q] + mix(wy, wn, ws),
+                mix(vy, vn, vs),
+                rule.cost[q] + mix(cy, cn, cs),
+            ));
+        }
+        let best = options
+            .iter()
+            .map(|o| o.1)
+            .fold(f64::NEG_INFINITY, f64::max);
+        // Within 1e-9, relative to the best where it is above 1 in size.
+        let tie = 1e-9 * best.abs().max(1.0);
+        if let Some((value, step)) = stop {
+            if value >= best - tie {
+                return (value, value, 0.0, PricedStep::Stop(step));
+            }
+        }
+        let close: Vec<_> = options.iter().filter(|o| o.1 >= best - tie).collect();
+        let top = close.iter().map(|o| o.2).fold(f64::NEG_INFINITY, f64::max);
+        let pick = close.iter().find(|o| o.2 >= top - 1e-9).unwrap();
+        (pick.1, pick.2, pick.3, PricedStep::Ask(pick.0))
     }
 }

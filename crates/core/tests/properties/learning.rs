@@ -8,7 +8,7 @@ use implicit_goals_core::learning::{fit, fit_classes, Mixture};
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::knowledge::{Answer, Knowledge};
 use implicit_goals_core::strategy::queries::{QueryModel, StrategyTooLarge};
-use implicit_goals_core::strategy::{Decision, QuerySolver, Tier};
+use implicit_goals_core::strategy::{no_values, Decision, QuerySolver, Tier};
 use implicit_goals_core::StrategyKind;
 use proptest::prelude::*;
 
@@ -159,7 +159,7 @@ proptest! {
             let tolerance = 1e-9 * brute.abs().max(1.0);
             for solver in [&mut exact, &mut reduced] {
                 match solver.decide(&model, Knowledge::of(k, d), &mut value_of).unwrap() {
-                    Decision::Ask { candidate, expected_cost } => {
+                    Decision::Ask { candidate, expected_cost, .. } => {
                         prop_assert!((expected_cost - brute).abs() <= tolerance, "cost {} vs {}", expected_cost, brute);
                         let q = candidate;
                         prop_assert!(!known[q] && !denied[q]);
@@ -176,7 +176,7 @@ proptest! {
                     _ => prop_assert_eq!(brute, 0.0),
                 }
             }
-            let all = query_all.expected_cost(&model, Knowledge::of(k, d)).unwrap();
+            let all = query_all.expected_cost(&model, Knowledge::of(k, d), &mut no_values).unwrap();
             prop_assert!((all - in_order).abs() <= 1e-9 * in_order.abs().max(1.0), "query_all {} vs {}", all, in_order);
         }
     }
@@ -202,13 +202,13 @@ proptest! {
             let a = today.decide(&model, Knowledge::of(k, d), &mut value_of).unwrap();
             let b = mixed.decide(&other, Knowledge::of(k, d), &mut value_of).unwrap();
             match (a, b) {
-                (Decision::Ask { candidate: qa, expected_cost: ca }, Decision::Ask { candidate: qb, expected_cost: cb }) => {
+                (Decision::Ask { candidate: qa, expected_cost: ca, .. }, Decision::Ask { candidate: qb, expected_cost: cb, .. }) => {
                     prop_assert_eq!(qa, qb);
                     prop_assert_eq!(ca.to_bits(), cb.to_bits());
                 }
                 (a, b) => prop_assert_eq!(a, b),
             }
-            prop_assert_eq!(today.expected_cost(&model, Knowledge::of(k, d)).unwrap().to_bits(), mixed.expected_cost(&other, Knowledge::of(k, d)).unwrap().to_bits());
+            prop_assert_eq!(today.expected_cost(&model, Knowledge::of(k, d), &mut no_values).unwrap().to_bits(), mixed.expected_cost(&other, Knowledge::of(k, d), &mut no_values).unwrap().to_bits());
         }
         prop_assert_eq!(today.tier(), mixed.tier());
     }
@@ -224,8 +224,8 @@ proptest! {
         let mut mixed = QuerySolver::new(StrategyKind::Optimal, Tier::Exact, 1_000_000, mixture);
         for (known, denied) in states(n) {
             let (k, d) = (mask(&known), mask(&denied));
-            let a = today.expected_cost(&model, Knowledge::of(k, d)).unwrap();
-            let b = mixed.expected_cost(&model, Knowledge::of(k, d)).unwrap();
+            let a = today.expected_cost(&model, Knowledge::of(k, d), &mut no_values).unwrap();
+            let b = mixed.expected_cost(&model, Knowledge::of(k, d), &mut no_values).unwrap();
             prop_assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "{} vs {}", a, b);
         }
     }
@@ -247,11 +247,11 @@ proptest! {
         prop_assert_eq!(lookahead.tier(), Tier::Lookahead);
         for (known, denied) in states(n) {
             let (k, d) = (mask(&known), mask(&denied));
-            let best = exact.expected_cost(&model, Knowledge::of(k, d)).unwrap();
-            let all = query_all.expected_cost(&model, Knowledge::of(k, d)).unwrap();
+            let best = exact.expected_cost(&model, Knowledge::of(k, d), &mut no_values).unwrap();
+            let all = query_all.expected_cost(&model, Knowledge::of(k, d), &mut no_values).unwrap();
             let tolerance = 1e-9 * all.abs().max(1.0);
             match lookahead.decide(&model, Knowledge::of(k, d), &mut value_of).unwrap() {
-                Decision::Ask { candidate, expected_cost } => {
+                Decision::Ask { candidate, expected_cost, .. } => {
                     prop_assert!(!known[candidate] && !denied[candidate]);
                     prop_assert!(best <= expected_cost + tolerance, "{} below the optimum {}", expected_cost, best);
                     prop_assert!(expected_cost <= all + tolerance, "{} above query_all {}", expected_cost, all);
@@ -667,6 +667,7 @@ fn a_planner_under_a_mixture_has_the_recursions_costs() {
             implicit_goals_core::Step::Ask {
                 candidate,
                 expected_remaining_cost,
+                ..
             } => {
                 assert!(
                     (expected_remaining_cost - best).abs() < 1e-12,

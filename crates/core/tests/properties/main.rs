@@ -20,7 +20,7 @@ use implicit_goals_core::input::{ModelInput, OptionsInput, Outcomes, StateInput,
 use implicit_goals_core::product::{Memory, Rule};
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::knowledge::{Answer, Knowledge};
-use implicit_goals_core::strategy::Tier;
+use implicit_goals_core::strategy::{no_values, Tier};
 use implicit_goals_core::{
     Achievement, Budget, Outcome, Planner, SessionRequest, Step, StrategyKind, Task,
 };
@@ -505,7 +505,7 @@ proptest! {
         let (strategy_cost, strategy_choice) = if query_all { (all_cost, all_choice) } else { (optimal_cost, optimal_choice) };
         prop_assert!((analysis.expected_cost_strategy - strategy_cost).abs() < 1e-9);
         match planner.step(&[], None).unwrap() {
-            Step::Ask { candidate, expected_remaining_cost } => {
+            Step::Ask { candidate, expected_remaining_cost, .. } => {
                 prop_assert_eq!(Some(candidate), strategy_choice);
                 prop_assert!((expected_remaining_cost - strategy_cost).abs() < 1e-9);
             }
@@ -622,12 +622,12 @@ proptest! {
             let d = (0..n).filter(|&i| denied[i]).fold(0u64, |m, i| m | (1 << i));
             let (k, d) = (bits(k), bits(d));
             match solver.decide(&model, Knowledge::of(k, d), &mut value_of).unwrap() {
-                Decision::Ask { candidate, expected_cost } => {
+                Decision::Ask { candidate, expected_cost, .. } => {
                     prop_assert!((expected_cost - cost).abs() < 1e-9, "cost {} vs {}", expected_cost, cost);
                     prop_assert_eq!(Some(candidate), choice, "at K={:?} N={:?}", k, d);
                     // The reduced search: the same cost, and an optimal question.
                     match reduced.decide(&model, Knowledge::of(k, d), &mut value_of).unwrap() {
-                        Decision::Ask { candidate, expected_cost } => {
+                        Decision::Ask { candidate, expected_cost, .. } => {
                             prop_assert!((expected_cost - cost).abs() < 1e-9);
                             let q = candidate;
                             let (mut yes, mut no) = (known.clone(), denied.clone());
@@ -698,7 +698,7 @@ proptest! {
                 let decided = solver.decide(&model, knowledge, &mut value_of).unwrap();
                 let as_set = |v: &[usize]| bits(to_mask(v));
                 match (decided, step) {
-                    (Decision::Ask { candidate, expected_cost }, BruteStep::Ask(q)) => {
+                    (Decision::Ask { candidate, expected_cost, .. }, BruteStep::Ask(q)) => {
                         prop_assert!((expected_cost - cost).abs() < 1e-9, "cost {} vs {} at {:?}", expected_cost, cost, said);
                         // The reduced tier's ties may fall otherwise where it
                         // runs, without "not sure" answers possible or given.
@@ -768,7 +768,7 @@ proptest! {
             let (cost, _, expected) = optimal.solve(&said);
             let states = |members: &[usize]| members.iter().map(|&i| cands[i] as u32).collect::<Vec<u32>>();
             match (planner.step(&answers, None).unwrap(), expected) {
-                (Step::Ask { candidate, expected_remaining_cost }, BruteStep::Ask(q)) => {
+                (Step::Ask { candidate, expected_remaining_cost, .. }, BruteStep::Ask(q)) => {
                     prop_assert_eq!(candidate, q, "at {:?}", said);
                     prop_assert!((expected_remaining_cost - cost).abs() < 1e-9);
                 }
@@ -958,9 +958,9 @@ proptest! {
         let mut reduced = QuerySolver::independent(StrategyKind::Optimal, Tier::Reduced, 10_000_000, &model);
         for (known, denied) in std::iter::once((0, 0)).chain(states.into_iter().map(|(k, d)| (k, d & !k))) {
             let plain = plain_cost(&model, known, denied, &mut memo);
-            let fast = solver.expected_cost(&model, Knowledge::of(bits(known), bits(denied))).unwrap();
+            let fast = solver.expected_cost(&model, Knowledge::of(bits(known), bits(denied)), &mut no_values).unwrap();
             prop_assert!((fast - plain).abs() < 1e-9, "{} sets, K={:b} N={:b}: {} vs {}", model.maximal.len(), known, denied, fast, plain);
-            let fast = reduced.expected_cost(&model, Knowledge::of(bits(known), bits(denied))).unwrap();
+            let fast = reduced.expected_cost(&model, Knowledge::of(bits(known), bits(denied)), &mut no_values).unwrap();
             prop_assert!((fast - plain).abs() < 1e-9, "reduced, {} sets: {} vs {}", model.maximal.len(), fast, plain);
         }
     }
@@ -997,9 +997,9 @@ proptest! {
                 match c % 3 { 1 => known.insert(i), 2 => denied.insert(i), _ => {} }
                 c /= 3;
             }
-            let best = optimal.expected_cost(&model, Knowledge::of(known, denied)).unwrap();
+            let best = optimal.expected_cost(&model, Knowledge::of(known, denied), &mut no_values).unwrap();
             let actual = true_cost(&mut lookahead, &model, known, denied);
-            let estimate = lookahead.expected_cost(&model, Knowledge::of(known, denied)).unwrap();
+            let estimate = lookahead.expected_cost(&model, Knowledge::of(known, denied), &mut no_values).unwrap();
             let baseline = query_all_cost(&model, known, denied);
             prop_assert!(best <= actual + 1e-9, "below the optimum: {} < {}", actual, best);
             prop_assert!(actual <= estimate + 1e-9, "estimate {} under the true cost {}", estimate, actual);
@@ -1064,6 +1064,7 @@ fn ties_between_interchangeable_unachievable_candidates_stay_small() {
         Decision::Ask {
             candidate,
             expected_cost,
+            ..
         } => {
             assert_eq!(candidate, 0);
             assert!(
@@ -1080,3 +1081,6 @@ fn ties_between_interchangeable_unachievable_candidates_stay_small() {
         "{decision:?}"
     );
 }
+
+// Last, so that it sees the macros and generators above.
+mod priced;
