@@ -713,6 +713,9 @@ pub enum PricedStep {
     Ask(usize),
 }
 
+/// `(W, expected final value, expected cost, step)` at a state.
+pub type PricedSolution = (f64, f64, f64, PricedStep);
+
 /// The priced recursion `W` over `(K, N, S)` from the definitions: every
 /// state, finished by the rule or not, every unknown candidate a question
 /// and every answer a branch; `stop` the rule's final value where the rule
@@ -720,12 +723,12 @@ pub enum PricedStep {
 pub struct BrutePriced<'a> {
     pub rule: BruteUnsure<'a>,
     pub price: f64,
-    pub memo: std::cell::RefCell<HashMap<Vec<Said>, (f64, f64, f64, PricedStep)>>,
+    pub memo: std::cell::RefCell<HashMap<Vec<Said>, PricedSolution>>,
 }
 
 impl BrutePriced<'_> {
     /// `(W, expected final value, expected cost, step)` at a state.
-    pub fn solve(&self, said: &[Said]) -> (f64, f64, f64, PricedStep) {
+    pub fn solve(&self, said: &[Said]) -> PricedSolution {
         if let Some(known) = self.memo.borrow().get(said) {
             return known.clone();
         }
@@ -734,7 +737,7 @@ impl BrutePriced<'_> {
         solved
     }
 
-    fn solve_fresh(&self, said: &[Said]) -> (f64, f64, f64, PricedStep) {
+    fn solve_fresh(&self, said: &[Said]) -> PricedSolution {
         let rule = &self.rule;
         let stop = match rule.solve(said) {
             (_, _, BruteStep::Ask(_)) => None,
