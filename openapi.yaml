@@ -1238,6 +1238,16 @@ components:
         cost: {$ref: '#/components/schemas/Cost'}
         costs: {$ref: '#/components/schemas/Costs'}
         not_sure_rate: {$ref: '#/components/schemas/NotSureRate'}
+        question_price: {$ref: '#/components/schemas/QuestionPrice'}
+    QuestionPrice:
+      type: [number, 'null']
+      minimum: 0
+      description: >-
+        The price of one unit of question cost in units of value (a policy's
+        value is its expected discount at the goal, at most 1). With a price
+        the strategy asks while a question is worth it, beyond the point where
+        every possible subgoal can be honoured when a "no" would buy a better
+        route; null (the default) stops there.
     NotSureRate:
       type: number
       minimum: 0
@@ -1260,7 +1270,10 @@ components:
       description: Per state id, a cost > 0.
       additionalProperties: {type: number, exclusiveMinimum: 0}
     ResolvedOptions:
-      description: The three main options, resolved; prior, priors, cost, costs and not_sure_rate where the request gave them.
+      description: >-
+        The three main options, resolved; prior, priors, cost, costs and
+        not_sure_rate where the request gave them; question_price where it is
+        set.
       type: object
       additionalProperties: false
       required: [achievement, discount, strategy]
@@ -1280,6 +1293,7 @@ components:
           type: object
           additionalProperties: {type: number}
         not_sure_rate: {type: number}
+        question_price: {type: number, minimum: 0}
     ScenarioRequest:
       type: object
       additionalProperties: false
@@ -1885,10 +1899,23 @@ components:
     ExpectedCost:
       type: object
       additionalProperties: false
-      required: [strategy, query_all]
+      required: [strategy, query_all, value]
       properties:
-        strategy: {type: number}
-        query_all: {type: number}
+        strategy:
+          type: number
+          description: The expected cost of the questions the session's strategy asks.
+        query_all:
+          type: number
+          description: The expected cost of asking about every candidate in turn.
+        value:
+          type: [number, 'null']
+          description: >-
+            The expected final value under the session's strategy: the final
+            policy's value times its honour_probability, 0 where infeasible,
+            averaged over the answers. With a question_price, value minus the
+            price times strategy is the expected utility the strategy
+            maximises. Null where the strategy's decision tree is too large to
+            walk, and in sessions stored before it was reported.
     Answer:
       description: A current answer, in the form it was given.
       oneOf:

@@ -127,7 +127,12 @@ async fn the_reduced_strategy_is_declared_and_survives_a_restart(store: Store) {
     // example; the reduced search fits and keeps expected costs exact.
     let (session, full) =
         strategy_tier_survives_a_restart(store, 200, "exceeded 20 knowledge states").await;
-    assert_eq!(session["expected_cost"], full["expected_cost"]);
+    let (cost, full_cost) = (&session["expected_cost"], &full["expected_cost"]);
+    assert_eq!(cost["strategy"], full_cost["strategy"]);
+    assert_eq!(cost["query_all"], full_cost["query_all"]);
+    // The walk for the expected value has the same budget: within it the
+    // value is the full search's; past it, unknown.
+    assert!(cost["value"].is_null() || cost["value"] == full_cost["value"]);
 }
 
 async fn the_approximate_strategy_is_declared_and_survives_a_restart(store: Store) {

@@ -30,6 +30,7 @@ mod migrations;
 mod not_sure;
 mod openapi;
 mod page;
+mod priced;
 mod questions;
 mod scenario_data;
 mod scenario_lifetime;

@@ -74,6 +74,11 @@ impl ExactSearch {
         }
     }
 
+    /// Forgets the chosen queries (the costs stay).
+    pub(super) fn forget_choices(&mut self) {
+        self.choices.clear();
+    }
+
     /// Memoized cost entries so far.
     pub(super) fn memo_len(&self) -> usize {
         match &self.costs {

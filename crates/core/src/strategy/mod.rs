@@ -324,7 +324,21 @@ impl QuerySolver {
             ));
         }
         let mut walked = FxHashMap::default();
-        self.walk(model, knowledge, value_of, &mut walked)
+        let mut value_of = |set| value_of(set).map_err(Walk::Value);
+        let value = match self.walk(model, knowledge, &mut value_of, &mut walked) {
+            Ok(value) => Ok(value),
+            Err(Walk::TooLarge) => Ok(None),
+            Err(Walk::Value(e)) => Err(e),
+        };
+        // The walk's choices are not the session's: they must not use up
+        // the budget its own steps need.
+        if let Some(search) = &mut self.search {
+            search.forget_choices();
+        }
+        if let Some(search) = &mut self.unsure {
+            search.forget_choices();
+        }
+        value
     }
 
     /// The expected final value by walking the strategy's decisions,
@@ -333,12 +347,9 @@ impl QuerySolver {
         &mut self,
         model: &QueryModel,
         knowledge: Knowledge,
-        value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, E>,
+        value_of: &mut dyn FnMut(CandidateSet) -> Result<f64, Walk<E>>,
         walked: &mut FxHashMap<Knowledge, f64>,
-    ) -> Result<Option<f64>, E>
-    where
-        E: From<StrategyTooLarge>,
-    {
+    ) -> Result<Option<f64>, Walk<E>> {
         if let Some(&value) = walked.get(&knowledge) {
             return Ok(Some(value));
         }
@@ -361,6 +372,19 @@ impl QuerySolver {
         }
         walked.insert(knowledge, value);
         Ok(Some(value))
+    }
+}
+
+/// Why a walk for the expected final value stopped: its decisions outgrew
+/// the strategy's budget (the value is then unknown), or a value failed.
+enum Walk<E> {
+    TooLarge,
+    Value(E),
+}
+
+impl<E> From<StrategyTooLarge> for Walk<E> {
+    fn from(_: StrategyTooLarge) -> Self {
+        Walk::TooLarge
     }
 }
 

@@ -45,6 +45,11 @@ impl UnsureSearch {
         }
     }
 
+    /// Forgets the chosen queries (the costs stay).
+    pub(super) fn forget_choices(&mut self) {
+        self.choices.clear();
+    }
+
     pub(super) fn memo_len(&self) -> usize {
         self.costs.len()
     }
