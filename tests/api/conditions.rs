@@ -103,6 +103,7 @@ async fn a_condition_plans_as_its_options_say(store: Store) {
         {"name": "declared"},
         {"name": "asks_all", "options": {"strategy": "query_all"}},
         {"name": "priced", "options": {"cost": 0.25, "prior": 0.8}},
+        {"name": "worth_asking", "options": {"question_price": 0.01}},
     ]);
     let (id, read) = computed_scenario(&app, &body).await;
     let conditions = read["conditions"].as_array().unwrap();
@@ -110,7 +111,7 @@ async fn a_condition_plans_as_its_options_say(store: Store) {
     assert_eq!(read["options"]["strategy"], "optimal", "{read}");
     assert_eq!(read["expected_cost"], conditions[0]["expected_cost"]);
     let mut seen = BTreeMap::new();
-    for _ in 0..3 {
+    for _ in 0..4 {
         let started = start(&app, &id).await;
         seen.insert(condition_of(&started), id_of(&started));
     }

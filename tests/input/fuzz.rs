@@ -34,6 +34,7 @@ const KEYS: &[&str] = &[
     "cost",
     "costs",
     "not_sure_rate",
+    "question_price",
     "a",
     "b",
     "S",
@@ -139,9 +140,10 @@ fn realistic() -> impl Strategy<Value = Value> {
         prop::option::of(Just(serde_json::json!({"r0c1": 0.2, "r1c0": 0.9}))),
         prop::option::of(Just(serde_json::json!({"r1c1": 3.0}))),
         prop::option::of(prop::sample::select(vec![0.0, 1e-9, 0.3, 0.99])),
+        prop::option::of(prop::sample::select(vec![0.0, 1e-12, 0.01, 1e9])),
     );
     (grid.clone(), prop::collection::vec(grid, 1..4), 0.0f64..0.4, options).prop_map(
-        |(robot, humans, slip, (achievement, discount, strategy, prior, priors, costs, unsure))| {
+        |(robot, humans, slip, (achievement, discount, strategy, prior, priors, costs, unsure, price))| {
             let mut options = Map::new();
             let mut put = |k: &str, v: Option<Value>| {
                 if let Some(v) = v {
@@ -155,6 +157,7 @@ fn realistic() -> impl Strategy<Value = Value> {
             put("priors", priors);
             put("costs", costs);
             put("not_sure_rate", unsure.map(|r| serde_json::json!(r)));
+            put("question_price", price.map(|p| serde_json::json!(p)));
             serde_json::json!({
                 "robot": {"grid": {"rows": robot, "slip": slip}},
                 "humans": humans.into_iter().map(|rows| serde_json::json!({"grid": {"rows": rows}})).collect::<Vec<_>>(),
