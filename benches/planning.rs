@@ -10,6 +10,7 @@ use implicit_goals_core::bottlenecks::{bottlenecks, candidates, model_groups};
 use implicit_goals_core::maximal::maximal_sets;
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::knowledge::Knowledge;
+use implicit_goals_core::strategy::queries::StrategyTooLarge;
 use implicit_goals_core::strategy::{no_values, QuerySolver, Tier};
 use implicit_goals_core::{
     Achievement, Budget, Planner, SessionRequest, SizeLimits, StrategyKind, Task,
@@ -170,6 +171,27 @@ fn optimal_strategy(bencher: Bencher, n: usize) {
                 &mut no_values,
             )
             .expect("unbounded")
+    });
+}
+
+/// The expected cost and value of the exact strategy from a fresh solver,
+/// by the rule and with a price on questions, on the same families (the
+/// value of a set shrinks with its size): what the priced search costs
+/// against the rule's, in one run.
+#[divan::bench(args = [(6, None), (6, Some(0.01)), (8, None), (8, Some(0.01)), (10, None), (10, Some(0.01))], sample_count = 10)]
+fn strategy_by_price(bencher: Bencher, (n, price): (usize, Option<f64>)) {
+    let model = conflict_family(n, 0.3, 7);
+    let mut value_of =
+        |set: CandidateSet| Ok::<_, StrategyTooLarge>(0.95f64.powi(set.len() as i32));
+    bencher.bench_local(|| {
+        let mut solver =
+            QuerySolver::independent(StrategyKind::Optimal, Tier::Exact, usize::MAX, &model)
+                .with_question_price(price);
+        let cost = solver.expected_cost(&model, Knowledge::NONE, &mut value_of);
+        (
+            cost,
+            solver.expected_value(&model, Knowledge::NONE, &mut value_of),
+        )
     });
 }
 

@@ -25,6 +25,19 @@ pub fn warning_text(warning: &Warning) -> String {
              priors): expected costs stay exact, ties between equally good questions may fall \
              differently"
         ),
+        Warning::ApproximatePricedStrategy {
+            candidates,
+            knowledge_states,
+            values,
+        } => format!(
+            "approximate strategy: the exact search with a price on questions takes at most \
+             {candidates} open candidates, {knowledge_states} knowledge states and the values of \
+             {values} sets, and this task needs more, so where every possible subgoal can be \
+             honoured the next question is the one whose \"no\" gains the most value over its \
+             price, while that is above 0, and elsewhere the best one assuming later questions \
+             follow query_all's order (skipping those that cannot matter); expected costs are \
+             estimates"
+        ),
         Warning::ApproximateStrategy(reason) => {
             let why = match reason {
                 LookaheadReason::Candidates { open, allowed } => format!(

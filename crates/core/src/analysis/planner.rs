@@ -21,7 +21,7 @@ use crate::sets::{CandidateIndex, CandidateSet, MAX_CANDIDATES};
 use crate::strategy::knowledge::{Answer, Knowledge};
 use crate::strategy::left_out::Kept;
 use crate::strategy::queries::{QueryModel, TIE};
-use crate::strategy::{Decision, QuerySolver, Tier};
+use crate::strategy::{priced, Decision, QuerySolver, Tier};
 use crate::validate::options::Prior;
 use crate::validate::task::Task;
 
@@ -43,49 +43,65 @@ enum TierEvent {
     TooLarge(Tier),
 }
 
-/// A tier with the knowledge states its search may hold, and why it is
-/// the lookahead when it is.
-#[derive(Debug, Clone, Copy)]
+/// A tier with the knowledge states its search may hold, and the warning
+/// that declares it where it is not the exact one.
+#[derive(Debug, Clone)]
 struct TierChoice {
     tier: Tier,
     limit: usize,
-    reason: Option<LookaheadReason>,
+    warning: Option<Warning>,
 }
 
 impl TierChoice {
     /// The one rule for a session's tier: the exact search (with a share
     /// of the budget, so that the reduction has room) unless too many
     /// candidates are open; then down a tier each time a search is too
-    /// large: exact, reduced, lookahead.
-    fn of(event: TierEvent, budget: Budget) -> TierChoice {
+    /// large: exact, reduced, lookahead. With a price on questions
+    /// (`priced`) there is no reduced tier, and the exact search takes on
+    /// fewer candidates.
+    fn of(event: TierEvent, budget: Budget, priced: bool) -> TierChoice {
         let limit = budget.knowledge_states;
-        match event {
-            TierEvent::Start { open } if open > budget.exact_candidates => {
-                let allowed = budget.exact_candidates;
-                let reason = LookaheadReason::Candidates { open, allowed };
-                TierChoice {
-                    tier: Tier::Lookahead,
-                    limit,
-                    reason: Some(reason),
+        let lookahead = |reason| TierChoice {
+            tier: Tier::Lookahead,
+            limit,
+            warning: Some(if priced {
+                Warning::ApproximatePricedStrategy {
+                    candidates: priced::MOST_CANDIDATES.min(budget.exact_candidates),
+                    knowledge_states: priced::MOST_STATES.min(limit),
+                    values: priced::MOST_VALUES,
                 }
+            } else {
+                Warning::ApproximateStrategy(reason)
+            }),
+        };
+        let allowed = if priced {
+            priced::MOST_CANDIDATES.min(budget.exact_candidates)
+        } else {
+            budget.exact_candidates
+        };
+        match event {
+            TierEvent::Start { open } if open > allowed => {
+                lookahead(LookaheadReason::Candidates { open, allowed })
             }
             TierEvent::Start { .. } => TierChoice {
                 tier: Tier::Exact,
-                limit: full_search_budget(budget),
-                reason: None,
+                limit: if priced {
+                    limit
+                } else {
+                    full_search_budget(budget)
+                },
+                warning: None,
             },
-            TierEvent::TooLarge(Tier::Exact) => TierChoice {
+            TierEvent::TooLarge(Tier::Exact) if !priced => TierChoice {
                 tier: Tier::Reduced,
                 limit,
-                reason: None,
-            },
-            TierEvent::TooLarge(Tier::Reduced | Tier::Lookahead) => TierChoice {
-                tier: Tier::Lookahead,
-                limit,
-                reason: Some(LookaheadReason::Budget {
-                    knowledge_states: limit,
+                warning: Some(Warning::ReducedStrategy {
+                    knowledge_states: full_search_budget(budget),
                 }),
             },
+            TierEvent::TooLarge(_) => lookahead(LookaheadReason::Budget {
+                knowledge_states: limit,
+            }),
         }
     }
 }
@@ -204,7 +220,8 @@ impl Planner {
         monitor(Phase::Strategy, 1, 2)?;
         if planner.task.options.strategy == StrategyKind::Optimal {
             let open = planner.open_candidates();
-            planner.move_to(TierChoice::of(TierEvent::Start { open }, budget));
+            let priced = planner.task.options.question_price.is_some();
+            planner.move_to(TierChoice::of(TierEvent::Start { open }, budget, priced));
         }
         let (strategy_cost, expected_value) = planner.strategy_expectations()?;
         monitor(Phase::Strategy, 2, 2)?;
@@ -329,7 +346,7 @@ impl Planner {
     /// The next tier after a search grew past its budget.
     fn escalate(&mut self) {
         let event = TierEvent::TooLarge(self.solver.tier());
-        self.move_to(TierChoice::of(event, self.budget));
+        self.move_to(TierChoice::of(event, self.budget, self.solver.priced()));
     }
 
     /// Searches at the tier chosen; a session that moves down a tier does
@@ -339,19 +356,14 @@ impl Planner {
         let TierChoice {
             tier,
             limit,
-            reason,
+            warning,
         } = choice;
         self.solver = self.solver(StrategyKind::Optimal, tier, limit);
         if self.analysis.tier >= tier {
             return;
         }
         self.analysis.tier = tier;
-        self.analysis.warnings.push(match reason {
-            Some(reason) => Warning::ApproximateStrategy(reason),
-            None => Warning::ReducedStrategy {
-                knowledge_states: full_search_budget(self.budget),
-            },
-        });
+        self.analysis.warnings.extend(warning);
     }
 
     /// A solver of `kind` at `tier` under the prior the strategy uses, with

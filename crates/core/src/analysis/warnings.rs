@@ -46,4 +46,14 @@ pub enum Warning {
     },
     /// Exact search is out of reach: the lookahead answers.
     ApproximateStrategy(LookaheadReason),
+    /// The exact search for the strategy with a price on questions is out
+    /// of reach: its declared approximation answers.
+    ApproximatePricedStrategy {
+        /// The most open candidates it takes on.
+        candidates: usize,
+        /// The most knowledge states it holds.
+        knowledge_states: usize,
+        /// The most distinct sets whose values it reads.
+        values: usize,
+    },
 }

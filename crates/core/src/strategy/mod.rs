@@ -24,7 +24,7 @@ pub mod knowledge;
 pub mod left_out;
 mod lookahead;
 mod memo;
-mod priced;
+pub mod priced;
 pub mod queries;
 pub mod query_all;
 mod state_memo;
@@ -155,6 +155,11 @@ impl QuerySolver {
     /// The belief it asks under.
     pub fn mixture(&self) -> &Mixture {
         &self.belief
+    }
+
+    /// Whether questions have a price.
+    pub fn priced(&self) -> bool {
+        self.price.is_some()
     }
 
     /// The tier of an optimal strategy (`query_all` counts as exact).
@@ -304,8 +309,9 @@ impl QuerySolver {
     /// The expected final value at `knowledge` under this strategy: the
     /// final policy's value times its honour probability (0 where
     /// infeasible), averaged over the answers. `None` where the strategy's
-    /// tree from `knowledge` has more than [`MOST_WALKED`] open states
-    /// (the exact priced search knows it without a walk).
+    /// tree from `knowledge` has more than [`MOST_WALKED`] open states, and
+    /// under the priced strategy's approximation (the exact priced search
+    /// knows it without a walk).
     pub fn expected_value<E>(
         &mut self,
         model: &QueryModel,
@@ -315,13 +321,21 @@ impl QuerySolver {
     where
         E: From<StrategyTooLarge>,
     {
-        if let (Some(price), Some(_)) = (self.price, &self.search) {
-            let model = read(&mut self.own, &self.belief, model);
-            let (rate, limit) = (self.not_sure_rate, self.limit);
-            let search = (self.priced).get_or_insert_with(|| PricedSearch::new(price, rate, limit));
-            return Ok(Some(
-                search.plan(model, &self.belief, knowledge, value_of)?.value,
-            ));
+        match (self.price, &self.search) {
+            (Some(price), Some(_)) => {
+                let model = read(&mut self.own, &self.belief, model);
+                let (rate, limit) = (self.not_sure_rate, self.limit);
+                let search =
+                    (self.priced).get_or_insert_with(|| PricedSearch::new(price, rate, limit));
+                return Ok(Some(
+                    search.plan(model, &self.belief, knowledge, value_of)?.value,
+                ));
+            }
+            // Each of the approximation's steps past the rule reads the
+            // value of a set per unknown candidate: a walk would cost
+            // thousands of product computations.
+            (Some(_), None) => return Ok(None),
+            (None, _) => {}
         }
         let mut walked = FxHashMap::default();
         let mut value_of = |set| value_of(set).map_err(Walk::Value);

@@ -29,8 +29,16 @@ use super::queries::{QueryModel, StrategyTooLarge, TIE};
 use crate::learning::Mixture;
 use crate::sets::{CandidateIndex, CandidateSet};
 
-/// The most distinct sets whose values one priced search reads.
-pub const MOST_VALUES: usize = 1 << 12;
+/// The most distinct sets whose values one priced search reads: each may
+/// be a product computation of milliseconds.
+pub const MOST_VALUES: usize = 1 << 10;
+
+/// The most knowledge states one priced search holds.
+pub const MOST_STATES: usize = 1 << 21;
+
+/// The most open candidates the exact priced search takes on: it has no
+/// family memo, so it visits up to 3^|U| states.
+pub const MOST_CANDIDATES: usize = 16;
 
 /// What the priced strategy does at a state, and what it expects.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,7 +80,7 @@ impl PricedSearch {
         PricedSearch {
             price,
             rate,
-            limit,
+            limit: limit.min(MOST_STATES),
             plans: FxHashMap::default(),
             values: FxHashMap::default(),
         }
