@@ -482,6 +482,35 @@ for (const width of [1440, 390]) {
   });
 }
 
+test("a price on questions: the grid asks about row 1, column 0 last, says what a no saves, and goes straight", async () => {
+  const base = await startService();
+  const { page, problems } = await open(base, { width: 1440, height: 900 });
+  await page.selectOption("#example", "grid");
+  await page.fill("#question_price", "0.01");
+  await page.click("#start");
+  await page.waitForSelector("#question-panel:not([hidden])");
+  const id = await sessionId(page);
+  assert.equal((await api(base, `/v1/sessions/${id}`)).options.question_price, 0.01);
+  // Answer as a person who wants only row 0, column 2, until the question
+  // the price pays for.
+  for (;;) {
+    const query = (await api(base, `/v1/sessions/${id}`)).next_query;
+    if (query.state === "r1c0") break;
+    const question = await page.textContent("#question");
+    await page.click(query.state === "r0c2" ? "#yes" : "#no");
+    await page.waitForFunction((q) => document.querySelector("#question").textContent !== q, question);
+  }
+  assert.match(await page.textContent("#question"), /row 1, column 0/);
+  assert.match(await page.textContent("#explanation"), /If you say no, the route can be about \d+\.\d steps shorter on average\.$/);
+  await page.screenshot({ path: join(shots, "grid-priced-question.png"), fullPage: true });
+  await page.click("#no");
+  await page.waitForSelector("#outcome-panel:not([hidden])");
+  const outcome = (await api(base, `/v1/sessions/${id}`)).outcome;
+  assert.ok(!outcome.subgoals.includes("r1c0"), JSON.stringify(outcome.subgoals));
+  await page.screenshot({ path: join(shots, "grid-priced-outcome.png"), fullPage: true });
+  assert.deepEqual(problems, []);
+});
+
 test("zoom and pan: buttons, Ctrl + wheel and drag move the view, never the page", async () => {
   const base = await startService();
   const { page, problems } = await open(base, { width: 360, height: 740 });
@@ -608,7 +637,7 @@ test("an option typed wrongly is an error at its field, and nothing is sent", as
   assert.equal(await page.getAttribute("#prior", "aria-invalid"), "true");
   assert.ok((await page.getAttribute("#prior", "aria-describedby")).split(" ").includes("prior-error"));
   assert.equal(await page.evaluate(() => document.activeElement.id), "prior");
-  for (const [field, typed] of [["discount", "1.5"], ["cost", "0"]]) {
+  for (const [field, typed] of [["discount", "1.5"], ["cost", "0"], ["question_price", "-0.1"]]) {
     await page.fill(`#${field}`, typed);
     await page.click("#start");
     await page.waitForSelector(`#${field}-error:not([hidden])`);
@@ -621,6 +650,7 @@ test("an option typed wrongly is an error at its field, and nothing is sent", as
   await page.fill("#prior", "frequency");
   await page.fill("#discount", "0.9");
   await page.fill("#cost", "2");
+  await page.fill("#question_price", "");
   assert.equal(await page.isVisible("#prior-error"), false);
   // The service's own refusal of an option is shown at its field as well.
   await page.route("**/v1/sessions", (route) => route.fulfill({
@@ -644,7 +674,7 @@ test("a first visit explains itself: the example in words, drawn; every option e
   assert.match(about, /metro/);
   assert.equal(about.split(/(?<=[.;!?])\s+(?=[A-Z])/).length, 2, `two sentences: ${about}`);
   assert.ok((await page.$$eval("#start-drawing text", (texts) => texts.map((t) => t.textContent))).some((t) => t.startsWith("the river bridge")));
-  for (const field of ["achievement", "strategy", "discount", "prior", "cost"]) {
+  for (const field of ["achievement", "strategy", "discount", "prior", "cost", "question_price"]) {
     const hint = await page.textContent(`#${field}-hint`);
     assert.ok(hint.trim().length > 20, field);
     assert.ok((await page.getAttribute(`#${field}`, "aria-describedby")).split(" ").includes(`${field}-hint`), field);

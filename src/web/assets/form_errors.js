@@ -12,6 +12,7 @@ export const FIELDS = {
   discount: "Discount",
   prior: "Prior",
   cost: "Cost of one question",
+  question_price: "Price of a question",
 };
 
 export function clearFieldErrors() {

@@ -59,6 +59,12 @@ export function readOptions() {
   if (cost.error) errors.cost = cost.error;
   else if (!(cost.value > 0)) errors.cost = `The cost of a question must be above 0 (for example 1); ${cost.typed} is not.`;
   else options.cost = cost.value;
+  if ($("question_price").value.trim() !== "") {
+    const price = numberIn("question_price", "a number from 0 (for example 0.01), or nothing");
+    if (price.error) errors.question_price = price.error;
+    else if (!(price.value >= 0)) errors.question_price = `The price of a question is a number from 0 (for example 0.01), or nothing; ${price.typed} is not.`;
+    else options.question_price = price.value;
+  }
   return { options, errors };
 }
 
