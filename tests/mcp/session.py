@@ -39,11 +39,18 @@ def museum():
     return robot, humans
 
 
-def solve(subgoals):
+def solve(subgoals, options=None):
     """The queries and the outcome of `implicit-goals solve` for a truth set."""
+    extra = []
+    if options is not None:
+        handle, path = tempfile.mkstemp(suffix=".json")
+        with os.fdopen(handle, "w") as f:
+            json.dump(options, f)
+        extra = ["--options", path]
     out = subprocess.run(
         [BINARY, "solve", os.path.join(EXAMPLES, "museum", "robot.json"),
-         os.path.join(EXAMPLES, "museum", "humans.json"), "--subgoals", ",".join(subgoals) or ","],
+         os.path.join(EXAMPLES, "museum", "humans.json"), "--subgoals", ",".join(subgoals) or ","]
+        + extra,
         check=True, capture_output=True, text=True,
     ).stdout
     body = json.loads(out)
@@ -85,18 +92,22 @@ async def list_and_check_tools(client):
     check("Model" in create.input_schema["$defs"], "create_session's models are described")
 
 
-async def whole_session(client, subgoals):
+async def whole_session(client, subgoals, options=None):
     """Runs one museum session as a user whose true subgoals are `subgoals`."""
     robot, humans = museum()
-    created = await ok(client, "create_session", {"robot": robot, "humans": humans})
+    arguments = {"robot": robot, "humans": humans}
+    if options is not None:
+        arguments["options"] = options
+    created = await ok(client, "create_session", arguments)
     session_id = created["id"]
     check(created["status"] in ("queued", "computing", "awaiting_answer", "finished"), created["status"])
-    asked = []
+    asked, explained = [], []
     while True:
         step = await ok(client, "next_question", {"session_id": session_id, "wait": 25})
         if "question" in step:
             check(step["question"].startswith("Do you want the route to pass through "), step["question"])
             asked.append(step["state"])
+            explained.append(step["explanation"])
             body = await ok(client, "answer", {
                 "session_id": session_id, "state": step["state"],
                 "is_subgoal": step["state"] in subgoals,
@@ -111,8 +122,14 @@ async def whole_session(client, subgoals):
     outcome = await ok(client, "get_policy", {"session_id": session_id})
     session = await ok(client, "get_session", {"session_id": session_id})
     check(session["outcome"] == outcome, "get_session shows the outcome")
-    queries, expected = solve(subgoals)
+    queries, expected = solve(subgoals, options)
     check(asked == queries, f"asked {asked}, solve asks {queries}")
+    if options is not None and "question_price" in options and not subgoals:
+        # Both crossings ruled out, the street and the square are asked for
+        # their price, each saying what a "no" saves.
+        check(asked[2:] == ["street", "square"], f"asked {asked}")
+        for explanation in explained[2:]:
+            check("If you say no, the route can be " in explanation, explanation)
     check(outcome == expected, f"outcome {outcome} differs from solve's {expected}")
     plan = outcome if outcome["kind"] == "achievable" else outcome["best_effort"]
     if plan is not None:
@@ -183,6 +200,7 @@ async def over_stdio(database):
         await list_and_check_tools(client)
         await whole_session(client, {"bridge"})
         await whole_session(client, set())
+        await whole_session(client, set(), {"question_price": 0.001})
         await errors(client)
     print("stdio: whole sessions and errors: ok")
 
