@@ -737,14 +737,7 @@ proptest! {
         let analysis = planner.analysis().clone();
         let cands: Vec<usize> = analysis.candidates.iter().map(|&s| s as usize).collect();
         let n = cands.len();
-        let mut truth: HashMap<u64, (bool, f64)> = HashMap::new();
-        for mask in 0u64..(1 << n) {
-            let set: Vec<usize> = (0..n).filter(|&i| mask & (1 << i) != 0).map(|i| cands[i]).collect();
-            let Some(e) = exhaustive(&robot, &set, false, 0.95, MAX_POLICIES) else {
-                return Ok(());
-            };
-            truth.insert(mask, (e.achievable, e.value));
-        }
+        let Some(truth) = product_truth(&robot, &cands) else { return Ok(()) };
         let to_mask = |set: &[usize]| set.iter().fold(0u64, |m, &i| m | (1 << i));
         let achievable = |set: &[usize]| truth[&to_mask(set)].0;
         let value = |set: &[usize]| truth[&to_mask(set)].1;
@@ -1080,6 +1073,23 @@ fn ties_between_interchangeable_unachievable_candidates_stay_small() {
         matches!(decision, Decision::Ask { candidate: 2, .. }),
         "{decision:?}"
     );
+}
+
+/// Whether each subset of the candidate states `cands` (by mask) is
+/// achievable, and its value, by the exhaustive product search; `None`
+/// where that search is too large.
+fn product_truth(robot: &Tiny, cands: &[usize]) -> Option<HashMap<u64, (bool, f64)>> {
+    let n = cands.len();
+    let mut truth = HashMap::new();
+    for mask in 0u64..(1 << n) {
+        let set: Vec<usize> = (0..n)
+            .filter(|&i| mask & (1 << i) != 0)
+            .map(|i| cands[i])
+            .collect();
+        let e = exhaustive(robot, &set, false, 0.95, MAX_POLICIES)?;
+        truth.insert(mask, (e.achievable, e.value));
+    }
+    Some(truth)
 }
 
 // Last, so that it sees the macros and generators above.

@@ -3,8 +3,6 @@
 //! query state of random families, and along whole sessions on the values
 //! of the exhaustive product search.
 
-use std::collections::HashMap;
-
 use implicit_goals_core::sets::CandidateSet;
 use implicit_goals_core::strategy::knowledge::{Answer, Knowledge};
 use implicit_goals_core::strategy::queries::{QueryModel, StrategyTooLarge};
@@ -12,8 +10,8 @@ use implicit_goals_core::strategy::{Decision, QuerySolver, Tier};
 use implicit_goals_core::{Achievement, Budget, Outcome, Planner, Step, StrategyKind};
 use proptest::prelude::*;
 
-use super::brute::{exhaustive, BrutePriced, BruteStep, BruteUnsure, PricedStep, Said};
-use super::{bits, chain_instance, not_sure_rate, set_family, task, MAX_POLICIES};
+use super::brute::{BrutePriced, BruteStep, BruteUnsure, PricedStep, Said};
+use super::{bits, chain_instance, not_sure_rate, product_truth, set_family, task};
 
 /// Prices at their edges: nothing, tiny, middling, and so large that no
 /// question beyond the rule is worth it.
@@ -138,14 +136,7 @@ proptest! {
         let analysis = planner.analysis().clone();
         let cands: Vec<usize> = analysis.candidates.iter().map(|&s| s as usize).collect();
         let n = cands.len();
-        let mut truth: HashMap<u64, (bool, f64)> = HashMap::new();
-        for mask in 0u64..(1 << n) {
-            let set: Vec<usize> = (0..n).filter(|&i| mask & (1 << i) != 0).map(|i| cands[i]).collect();
-            let Some(e) = exhaustive(&robot, &set, false, 0.95, MAX_POLICIES) else {
-                return Ok(());
-            };
-            truth.insert(mask, (e.achievable, e.value));
-        }
+        let Some(truth) = product_truth(&robot, &cands) else { return Ok(()) };
         let to_mask = |set: &[usize]| set.iter().fold(0u64, |m, &i| m | (1 << i));
         let achievable = |set: &[usize]| truth[&to_mask(set)].0;
         let value = |set: &[usize]| truth[&to_mask(set)].1;
