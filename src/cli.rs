@@ -229,8 +229,16 @@ pub fn solve(
         let answer = match &truth {
             Some(truth) => Answer::from(truth.contains(&info.id)),
             None => {
-                let words = candidate_question(&Lexicon::of(planner), candidate);
-                ask_person(&words.question, &words.explanation)?
+                // The words of `next_query`, a priced question's reason too.
+                let words = Lexicon::of(planner);
+                let asked = step_view(&words, &step, answers.len()).and_then(|v| v.next_query);
+                match asked {
+                    Some(query) => ask_person(&query.question, &query.explanation)?,
+                    None => {
+                        let words = candidate_question(&words, candidate);
+                        ask_person(&words.question, &words.explanation)?
+                    }
+                }
             }
         };
         queries.push(info.id.clone());

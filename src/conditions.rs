@@ -207,14 +207,14 @@ fn read_condition(at: &str, value: &Value, errors: &mut Vec<FieldError>) -> Opti
                 }
                 let message = if SCENARIO_OPTIONS.contains(&key.as_str()) {
                     format!(
-                        "a condition sets only strategy, prior, priors, cost and costs; \
-                         {key} is the scenario's, the same for every condition: set it in \
+                        "a condition sets only strategy, prior, priors, cost, costs, \
+                         not_sure_rate and question_price; {key} is the scenario's, the same for every condition: set it in \
                          the scenario's options"
                     )
                 } else {
                     format!(
                         "unknown option `{key}`: a condition sets only strategy, prior, \
-                         priors, cost and costs"
+                         priors, cost, costs, not_sure_rate and question_price"
                     )
                 };
                 errors.push(FieldError::new(

@@ -9,6 +9,7 @@ use super::read::session;
 use super::refusals::{refuse, Needs};
 use crate::problem::Problem;
 use crate::state::AppState;
+use crate::store::steps::{StepRecord, StoredStep};
 use crate::views::body::SessionBody;
 use crate::views::question::{candidate_questions, CandidateQuestion};
 use crate::views::status::Status;
@@ -60,5 +61,13 @@ pub async fn questions(
     let (row, _) = load(state, id).await?;
     refuse(Needs::Candidates, row.status, row.failure.as_deref())?;
     let words = planner_of(state, &row).await?.words;
-    Ok(candidate_questions(&words))
+    let priced = match row.step.as_ref().map(|s| &s.0) {
+        Some(StoredStep::Record(StepRecord::Ask {
+            candidate,
+            steps_a_no_saves: Some(steps),
+            ..
+        })) => Some((*candidate, *steps)),
+        _ => None,
+    };
+    Ok(candidate_questions(&words, priced))
 }

@@ -33,11 +33,33 @@ pub fn candidate_question(words: &Lexicon, candidate: usize) -> CandidateQuestio
     }
 }
 
-/// Every candidate's question and explanation, in candidate order.
-pub fn candidate_questions(words: &Lexicon) -> Vec<CandidateQuestion> {
+/// Every candidate's question and explanation, in candidate order; the one
+/// asked now for its price (`priced`: the candidate and the steps a "no"
+/// saves) says so, as when it is asked.
+pub fn candidate_questions(
+    words: &Lexicon,
+    priced: Option<(usize, f64)>,
+) -> Vec<CandidateQuestion> {
     (0..words.analysis().candidates.len())
-        .map(|i| candidate_question(words, i))
+        .map(|i| {
+            let mut question = candidate_question(words, i);
+            if let Some((_, steps)) = priced.filter(|&(asked, _)| asked == i) {
+                question.explanation = with_priced_reason(&question.explanation, steps);
+            }
+            question
+        })
         .collect()
+}
+
+/// The explanation of a question the rule would not ask, worth its price:
+/// what a "no" saves in expected steps, or, where it saves less than a
+/// tenth of one, that the route can then be surer.
+pub fn with_priced_reason(explanation: &str, steps: f64) -> String {
+    if steps >= 0.05 {
+        format!("{explanation} If you say no, the route can be about {steps:.1} steps shorter on average.")
+    } else {
+        format!("{explanation} If you say no, the route can be surer to reach the goal.")
+    }
 }
 
 /// Why a candidate is asked, in the words of docs/api.md: the names of the ways of

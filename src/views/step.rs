@@ -7,7 +7,7 @@ use implicit_goals_core::Step;
 use super::lexicon::Lexicon;
 
 use super::policy::{outcome_view, OutcomeView};
-use super::question::candidate_question;
+use super::question::{candidate_question, with_priced_reason};
 
 /// `next_query`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -55,7 +55,7 @@ fn render(words: &Lexicon, step: &Step, asked_so_far: usize) -> StepView {
         } => {
             let question = candidate_question(words, *candidate);
             let explanation = match steps_a_no_saves {
-                Some(steps) => format!("{} {}", question.explanation, priced_reason(*steps)),
+                Some(steps) => with_priced_reason(&question.explanation, *steps),
                 None => question.explanation,
             };
             StepView {
@@ -75,16 +75,5 @@ fn render(words: &Lexicon, step: &Step, asked_so_far: usize) -> StepView {
             next_query: None,
             outcome: Some(outcome_view(words, outcome)),
         },
-    }
-}
-
-/// Why a question the rule would not ask is worth its price: what a "no"
-/// saves in expected steps, or, where it saves less than a tenth of one,
-/// that the route can then be surer.
-fn priced_reason(steps: f64) -> String {
-    if steps >= 0.05 {
-        format!("If you say no, the route can be about {steps:.1} steps shorter on average.")
-    } else {
-        "If you say no, the route can be surer to reach the goal.".to_owned()
     }
 }

@@ -30,6 +30,15 @@ async fn top_route(app: &TestApp, options: Value) -> (Value, Vec<(String, String
             state.clone(),
             query["explanation"].as_str().unwrap().to_owned(),
         ));
+        // `/questions` words the asked one as `next_query` does.
+        let listed = app.get(&format!("/v1/sessions/{id}/questions")).await;
+        let listed = listed.json().as_array().unwrap().clone();
+        let entry = listed.iter().find(|q| q["state"] == state.as_str());
+        assert_eq!(
+            entry.unwrap()["explanation"],
+            query["explanation"],
+            "{state}"
+        );
         body = app
             .answer(&id, &state, state == "r0c2")
             .await

@@ -53,7 +53,7 @@ def test_every_session_route(client, example):
     assert body["options"]["question_price"] == 0.01
     assert body["expected_cost"]["value"] > 0
     etag = client.last_headers["etag"]
-    assert client.session(created["id"], wait=1, etag=etag) is None
+    assert client.session_if_changed(created["id"], etag, wait=1) is None
     query = client.query(created["id"], wait=5)
     assert query == body["next_query"]
     questions = client.questions(created["id"])
@@ -87,10 +87,10 @@ def test_every_scenario_route(client, example):
     with pytest.raises(ProblemError) as not_theirs:
         person.scenario(created["id"])
     assert not_theirs.value.status in (401, 403)
-    rows = client.scenario_sessions(created["id"])
+    rows = client.scenario_rows(created["id"])
     assert [row["participant"] for row in rows] == ["p-1"]
-    assert client.scenario_sessions(created["id"], csv=True).splitlines()[0].startswith("id,")
-    answers = client.scenario_sessions(created["id"], shape="answers")
+    assert client.scenario_csv(created["id"]).splitlines()[0].startswith("id,")
+    answers = client.scenario_rows(created["id"], shape="answers")
     assert len(answers) == len(session["answers"])
     assert "version" in client.scenario_prior(created["id"])
     first = next(iter(client.scenario_events(created["id"])))
@@ -138,3 +138,25 @@ def test_frozenlake_from_gymnasium(client):
     assert session["outcome"]["kind"] in ("achievable", "infeasible")
     tabular = client.request(session["id"], models="tabular")
     assert len(tabular["robot"]["states"]) == 16
+
+
+def test_the_readme_example_runs(base_url, monkeypatch):
+    """README's "From Python", as written, answering no to every question."""
+    import builtins
+    import os
+    import re
+
+    root = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+    with open(os.path.join(root, "README.md")) as f:
+        readme = f.read()
+    section = readme[readme.index("## From Python"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    asked, printed = [], []
+    monkeypatch.chdir(root)
+    monkeypatch.setattr(builtins, "input", lambda prompt: asked.append(prompt) or "n")
+    monkeypatch.setattr(builtins, "print", lambda *values: printed.append(values))
+    # The service here has an operator's token; the README's has none.
+    code = code.replace('Client("http://127.0.0.1:8080")', "Client(BASE, token=TOKEN)")
+    exec(code, {"BASE": base_url, "TOKEN": "python-client-token"})
+    assert asked and all(p.startswith("Do you want the route to pass through ") for p in asked)
+    assert printed[-1][0][0] == "your hotel" and printed[-1][0][-1] == "the museum"

@@ -7,8 +7,8 @@ wants a route to pass but never said, asking the fewest questions.
     print(session["outcome"]["route"])
 """
 
-from .client import Client, Event, ProblemError
+from .client import Client, Event, Json, ProblemError
 from .gymnasium import from_gymnasium
 from .sessions import run_session
 
-__all__ = ["Client", "Event", "ProblemError", "from_gymnasium", "run_session"]
+__all__ = ["Client", "Event", "Json", "ProblemError", "from_gymnasium", "run_session"]

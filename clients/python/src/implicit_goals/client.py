@@ -8,7 +8,7 @@ import json
 import urllib.error
 import urllib.parse
 import urllib.request
-from typing import Any, Dict, Iterator, List, Mapping, Optional, Tuple, Union
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Tuple
 
 Json = Dict[str, Any]
 
@@ -49,8 +49,10 @@ class Event(Tuple[str, Optional[str], Any]):
 class Client:
     """A client of one service, at `base_url` (e.g. `http://127.0.0.1:8080`).
 
-    `token` is the operator's API token, a session's `session_key` or a
-    participant's key: whatever the routes called need."""
+    `token` is sent as the bearer key of every request: the operator's API
+    token, a scenario's join key (to `join` as a participant) or a
+    session's `session_key` (to answer that session alone; `join` returns
+    it). Use one client per key."""
 
     def __init__(self, base_url: str, token: Optional[str] = None, timeout: float = 60.0):
         self.base_url = base_url.rstrip("/")
@@ -117,17 +119,21 @@ class Client:
         headers = {"idempotency-key": idempotency_key} if idempotency_key else None
         return self._json("POST", "/v1/sessions", body, headers=headers)
 
-    def session(self, session_id: str, wait: Optional[int] = None, etag: Optional[str] = None) -> Optional[Json]:
+    def session(self, session_id: str, wait: Optional[int] = None) -> Json:
         """`GET /v1/sessions/{id}`, held up to `wait` seconds while it
-        computes (or, with `etag`, until it changes: `None` if it did not)."""
-        headers = {"if-none-match": etag} if etag else None
+        computes."""
+        return self._json("GET", f"/v1/sessions/{session_id}", query={"wait": wait})
+
+    def session_if_changed(self, session_id: str, etag: str, wait: Optional[int] = None) -> Optional[Json]:
+        """`GET /v1/sessions/{id}` with `If-None-Match: etag`, held up to
+        `wait` seconds until the body changes: `None` if it did not."""
+        headers = {"if-none-match": etag}
         return self._json("GET", f"/v1/sessions/{session_id}", query={"wait": wait}, headers=headers)
 
     def wait_computed(self, session_id: str) -> Json:
         """The session once it is no longer queued or computing."""
         while True:
             body = self.session(session_id, wait=25)
-            assert body is not None
             if body["status"] not in ("queued", "computing"):
                 return body
 
@@ -213,16 +219,18 @@ class Client:
         them); the session with its `session_key`."""
         return self._json("POST", "/v1/sessions", {"scenario": scenario_id, **participant})
 
-    def scenario_sessions(self, scenario_id: str, csv: bool = False, **query: Any) -> Union[List[Json], str]:
+    def scenario_rows(self, scenario_id: str, **query: Any) -> List[Json]:
         """`GET /v1/scenarios/{id}/sessions` (`status`, `shape`,
-        `participants`, `after`, `limit` as the API takes them): the study's
-        rows parsed from NDJSON, or with `csv=True` the CSV text."""
-        headers = {"accept": "text/csv"} if csv else None
-        path = f"/v1/scenarios/{scenario_id}/sessions"
-        text = self._send("GET", path, query=query, headers=headers)[2].decode()
-        if csv:
-            return text
+        `participants`, `after`, `limit` as the API takes them): one page of
+        the study's rows, parsed from NDJSON (the next page's address is in
+        `last_headers["link"]`)."""
+        text = self._text(f"/v1/scenarios/{scenario_id}/sessions", query)
         return [json.loads(line) for line in text.splitlines() if line.strip()]
+
+    def scenario_csv(self, scenario_id: str, **query: Any) -> str:
+        """The same rows as CSV text (`Accept: text/csv`)."""
+        path = f"/v1/scenarios/{scenario_id}/sessions"
+        return self._send("GET", path, query=query, headers={"accept": "text/csv"})[2].decode()
 
     def scenario_prior(self, scenario_id: str, version: Optional[int] = None) -> Json:
         """`GET /v1/scenarios/{id}/prior`."""
